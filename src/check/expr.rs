@@ -1,0 +1,896 @@
+//! Lowering of expressions: name resolution, type inference, linearity and the rules
+//! of where each kind of variable may appear ([`Place`]).
+
+use crate::diagnostic::Diagnostic;
+use crate::ir::{
+    Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId,
+};
+use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
+use crate::syntax::Span;
+
+use super::scope::{Definition, Scope, Symbol};
+
+/// Where an expression stands; decides which variables, primes and `turn` it may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// `const`, range bounds: numbers only.
+    Constant,
+    /// A `define` body: anything; checked again where the definition is used.
+    Definition,
+    /// `observe ... when`, predicate sensors: current inputs.
+    SensorCondition,
+    /// `init`: current inputs, outputs, `turn`.
+    Init,
+    /// The formula of an `allow` clause: the outputs (the chosen value).
+    SystemChoice,
+    /// The `when` of an `allow` clause: outputs and always-observed inputs.
+    SystemGuard,
+    /// The guard of an environment branch: current inputs and outputs.
+    EnvironmentGuard,
+    /// The body of an environment branch: current and primed inputs, current outputs.
+    EnvironmentUpdate,
+    /// `always not`: current inputs, outputs, `turn`.
+    Spec,
+}
+
+impl Place {
+    fn description(self) -> &'static str {
+        match self {
+            Place::Constant => "a constant expression",
+            Place::Definition => "a definition",
+            Place::SensorCondition => "a sensor formula",
+            Place::Init => "the initial condition",
+            Place::SystemChoice => "the output formula of an `allow` clause",
+            Place::SystemGuard => "a system guard",
+            Place::EnvironmentGuard => "an environment guard",
+            Place::EnvironmentUpdate => "an environment update",
+            Place::Spec => "a specification",
+        }
+    }
+
+    fn allows_turn(self) -> bool {
+        matches!(self, Place::Definition | Place::Init | Place::Spec)
+    }
+
+    /// Why a variable may not be read here, if it may not.
+    fn forbids(self, role: Role, time: Time) -> Option<Forbidden> {
+        match (self, role, time) {
+            (Place::Definition, _, _) => None,
+            (Place::Constant, _, _) => Some(Forbidden::NotConstant),
+            (Place::EnvironmentUpdate, Role::Input, _) => None,
+            (Place::EnvironmentUpdate, Role::Output, Time::Next) => Some(Forbidden::PrimedOutput),
+            (_, _, Time::Next) => Some(Forbidden::Prime),
+            (Place::SensorCondition, Role::Output, _) => Some(Forbidden::Role),
+            (Place::SystemChoice, Role::Input, _) => Some(Forbidden::Role),
+            _ => None,
+        }
+    }
+}
+
+enum Forbidden {
+    NotConstant,
+    Prime,
+    PrimedOutput,
+    Role,
+}
+
+/// A variable read, with where it was read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Use {
+    pub var: VarId,
+    pub time: Time,
+    pub span: Span,
+}
+
+/// A lowered expression with its type.
+#[derive(Debug, Clone)]
+pub enum Typed {
+    Formula(Formula),
+    Num(Term),
+    Enum(EnumTerm, EnumId),
+    /// A bare enum value whose enum is not known yet: the candidates.
+    Value(Vec<(EnumId, usize)>, String),
+    /// `turn`, which only makes sense compared with a player.
+    Turn,
+    Player(Player),
+}
+
+impl Typed {
+    pub fn describe(&self) -> String {
+        match self {
+            Typed::Formula(_) => "a formula".to_string(),
+            Typed::Num(_) => "a number".to_string(),
+            Typed::Enum(..) => "an enum value".to_string(),
+            Typed::Value(_, name) => format!("the enum value `{name}`"),
+            Typed::Turn => "`turn`".to_string(),
+            Typed::Player(_) => "a player".to_string(),
+        }
+    }
+
+    fn shift_to_next(self) -> Typed {
+        match self {
+            Typed::Formula(f) => Typed::Formula(shift_formula(f)),
+            Typed::Num(t) => Typed::Num(shift_term(t)),
+            Typed::Enum(t, id) => Typed::Enum(shift_enum(t), id),
+            other => other,
+        }
+    }
+}
+
+fn shift_formula(formula: Formula) -> Formula {
+    match formula {
+        Formula::BoolVar(var, _) => Formula::BoolVar(var, Time::Next),
+        Formula::Not(inner) => Formula::Not(Box::new(shift_formula(*inner))),
+        Formula::And(parts) => Formula::And(parts.into_iter().map(shift_formula).collect()),
+        Formula::Or(parts) => Formula::Or(parts.into_iter().map(shift_formula).collect()),
+        Formula::Implies(a, b) => {
+            Formula::Implies(Box::new(shift_formula(*a)), Box::new(shift_formula(*b)))
+        }
+        Formula::Iff(a, b) => {
+            Formula::Iff(Box::new(shift_formula(*a)), Box::new(shift_formula(*b)))
+        }
+        Formula::Compare(op, a, b) => Formula::Compare(op, shift_term(a), shift_term(b)),
+        Formula::EnumEq(a, b) => Formula::EnumEq(shift_enum(a), shift_enum(b)),
+        Formula::Ite(c, a, b) => Formula::Ite(
+            Box::new(shift_formula(*c)),
+            Box::new(shift_formula(*a)),
+            Box::new(shift_formula(*b)),
+        ),
+        other @ (Formula::Const(_) | Formula::Turn(_)) => other,
+    }
+}
+
+fn shift_term(term: Term) -> Term {
+    match term {
+        Term::Var(var, _) => Term::Var(var, Time::Next),
+        Term::Add(parts) => Term::Add(parts.into_iter().map(shift_term).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor, Box::new(shift_term(*inner))),
+        Term::Ite(c, a, b) => Term::Ite(
+            Box::new(shift_formula(*c)),
+            Box::new(shift_term(*a)),
+            Box::new(shift_term(*b)),
+        ),
+        other @ Term::Const(_) => other,
+    }
+}
+
+fn shift_enum(term: EnumTerm) -> EnumTerm {
+    match term {
+        EnumTerm::Var(var, _) => EnumTerm::Var(var, Time::Next),
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(shift_formula(*c)),
+            Box::new(shift_enum(*a)),
+            Box::new(shift_enum(*b)),
+        ),
+        other @ EnumTerm::Value(..) => other,
+    }
+}
+
+/// Lowers expressions in one place, collecting diagnostics and variable uses.
+pub struct Lowerer<'a> {
+    scope: &'a Scope,
+    place: Place,
+    diagnostics: &'a mut Vec<Diagnostic>,
+    uses: Vec<Use>,
+}
+
+impl<'a> Lowerer<'a> {
+    pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
+        Lowerer {
+            scope,
+            place,
+            diagnostics,
+            uses: Vec::new(),
+        }
+    }
+
+    /// The variables read so far (with their spans), in order.
+    pub fn take_uses(&mut self) -> Vec<Use> {
+        std::mem::take(&mut self.uses)
+    }
+
+    fn error(&mut self, diagnostic: Diagnostic) -> Option<Typed> {
+        self.diagnostics.push(diagnostic);
+        None
+    }
+
+    fn mismatch(
+        &mut self,
+        wanted: &str,
+        found: &Typed,
+        span: Span,
+        context: &str,
+    ) -> Option<Typed> {
+        let diagnostic = Diagnostic::error(
+            "E0103",
+            format!("expected {wanted}, found {}", found.describe()),
+            span,
+            format!("this is {}", found.describe()),
+        )
+        .with_note(context.to_string());
+        let diagnostic = match found {
+            Typed::Num(_) if wanted == "a formula" => {
+                diagnostic.with_help("compare it with something, e.g. `x >= 0`")
+            }
+            Typed::Turn => diagnostic.with_help("compare the turn with a player: `turn == system`"),
+            _ => diagnostic,
+        };
+        self.error(diagnostic)
+    }
+
+    pub fn expect_formula(&mut self, typed: Typed, span: Span) -> Option<Formula> {
+        match typed {
+            Typed::Formula(formula) => Some(formula),
+            other => {
+                self.mismatch("a formula", &other, span, "a formula is a comparison, a bool variable, or formulas joined by && || ! => <=>");
+                None
+            }
+        }
+    }
+
+    fn expect_num(&mut self, typed: Typed, span: Span) -> Option<Term> {
+        match typed {
+            Typed::Num(term) => Some(term),
+            other => {
+                self.mismatch(
+                    "a number",
+                    &other,
+                    span,
+                    "arithmetic works on `real` and `int` variables and constants",
+                );
+                None
+            }
+        }
+    }
+
+    /// Resolves what is left open after lowering a whole definition body.
+    pub fn settle(&mut self, typed: Typed, span: Span) -> Option<Typed> {
+        match typed {
+            Typed::Value(candidates, name) => self
+                .single_value(&candidates, &name, span)
+                .map(|(id, index)| Typed::Enum(EnumTerm::Value(id, index), id)),
+            Typed::Turn | Typed::Player(_) => self.error(
+                Diagnostic::error(
+                    "E0121",
+                    "a definition cannot be `turn` or a player alone",
+                    span,
+                    "incomplete",
+                )
+                .with_help("define the whole comparison: `define mine = turn == system`"),
+            ),
+            other => Some(other),
+        }
+    }
+
+    fn single_value(
+        &mut self,
+        candidates: &[(EnumId, usize)],
+        name: &str,
+        span: Span,
+    ) -> Option<(EnumId, usize)> {
+        if candidates.len() == 1 {
+            return Some(candidates[0]);
+        }
+        let enums: Vec<String> = candidates
+            .iter()
+            .map(|(id, _)| format!("`{}.{name}`", self.scope.enums[id.0].name))
+            .collect();
+        self.error(
+            Diagnostic::error(
+                "E0118",
+                format!("`{name}` is a value of several enums"),
+                span,
+                "which enum is meant?",
+            )
+            .with_help(format!("write {}", enums.join(" or "))),
+        );
+        None
+    }
+
+    /// Lowers an expression, or reports why it is ill-formed.
+    pub fn lower(&mut self, expr: &Expr) -> Option<Typed> {
+        let span = expr.span;
+        match &expr.kind {
+            ExprKind::Number(text) => match text.parse::<Rational>() {
+                Ok(value) => Some(Typed::Num(Term::Const(value))),
+                Err(message) => {
+                    self.error(Diagnostic::error("E0103", message, span, "not a number"))
+                }
+            },
+            ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
+            ExprKind::Paren(inner) => self.lower(inner),
+            ExprKind::Name { name, primed } => self.name(name, *primed),
+            ExprKind::Qualified { ty, value } => self.qualified(ty, value),
+            ExprKind::Turn => {
+                if self.place.allows_turn() {
+                    Some(Typed::Turn)
+                } else {
+                    self.error(
+                        Diagnostic::error(
+                            "E0121",
+                            format!("`turn` cannot be used in {}", self.place.description()),
+                            span,
+                            "not allowed here",
+                        )
+                        .with_note("the turn is known in every place but this one: it is `system` in system guards and `environment` in environment branches")
+                        .with_help("`turn` may appear in `init`, `always not` and `define`"),
+                    )
+                }
+            }
+            ExprKind::Player(player) => Some(Typed::Player(match player {
+                PlayerName::System => Player::System,
+                PlayerName::Environment => Player::Environment,
+            })),
+            ExprKind::Unary {
+                op: UnaryOp::Not,
+                operand,
+            } => {
+                let inner = self.lower(operand)?;
+                let formula = self.expect_formula(inner, operand.span)?;
+                Some(Typed::Formula(formula.negate()))
+            }
+            ExprKind::Unary {
+                op: UnaryOp::Neg,
+                operand,
+            } => {
+                let inner = self.lower(operand)?;
+                let term = self.expect_num(inner, operand.span)?;
+                Some(Typed::Num(scale(Rational::one().neg(), term)))
+            }
+            ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, span),
+            ExprKind::Ite { cond, then, els } => {
+                let condition = self
+                    .lower(cond)
+                    .and_then(|c| self.expect_formula(c, cond.span));
+                let a = self.lower(then);
+                let b = self.lower(els);
+                let (condition, a, b) = (condition?, a?, b?);
+                let condition = Box::new(condition);
+                match (a, b) {
+                    (Typed::Formula(a), Typed::Formula(b)) => Some(Typed::Formula(Formula::Ite(
+                        condition,
+                        Box::new(a),
+                        Box::new(b),
+                    ))),
+                    (Typed::Num(a), Typed::Num(b)) => {
+                        Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b))))
+                    }
+                    (a, b) => {
+                        let (a, ida) = self.enum_operand(a, None, then.span)?;
+                        let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
+                        if ida != idb {
+                            return self.enum_mismatch(ida, idb, span);
+                        }
+                        Some(Typed::Enum(
+                            EnumTerm::Ite(condition, Box::new(a), Box::new(b)),
+                            ida,
+                        ))
+                    }
+                }
+            }
+        }
+    }
+
+    fn enum_mismatch(&mut self, a: EnumId, b: EnumId, span: Span) -> Option<Typed> {
+        let (a, b) = (&self.scope.enums[a.0].name, &self.scope.enums[b.0].name);
+        self.error(Diagnostic::error(
+            "E0130",
+            format!("cannot compare a `{a}` with a `{b}`"),
+            span,
+            "different enums",
+        ))
+    }
+
+    /// Turns an operand into an enum term, resolving a bare value against `expected`.
+    fn enum_operand(
+        &mut self,
+        typed: Typed,
+        expected: Option<EnumId>,
+        span: Span,
+    ) -> Option<(EnumTerm, EnumId)> {
+        match typed {
+            Typed::Enum(term, id) => Some((term, id)),
+            Typed::Value(candidates, name) => {
+                if let Some(expected) = expected {
+                    if let Some(&(id, index)) = candidates.iter().find(|(id, _)| *id == expected) {
+                        return Some((EnumTerm::Value(id, index), id));
+                    }
+                    let enumeration = &self.scope.enums[expected.0];
+                    self.error(
+                        Diagnostic::error(
+                            "E0104",
+                            format!("`{name}` is not a value of enum `{}`", enumeration.name),
+                            span,
+                            format!("not a `{}`", enumeration.name),
+                        )
+                        .with_note(format!(
+                            "the values of `{}` are {}",
+                            enumeration.name,
+                            enumeration.values.join(", ")
+                        )),
+                    );
+                    return None;
+                }
+                let (id, index) = self.single_value(&candidates, &name, span)?;
+                Some((EnumTerm::Value(id, index), id))
+            }
+            other => {
+                self.mismatch(
+                    "an enum value",
+                    &other,
+                    span,
+                    "both sides must have the same type",
+                );
+                None
+            }
+        }
+    }
+
+    fn qualified(&mut self, ty: &Ident, value: &Ident) -> Option<Typed> {
+        let Some(Symbol::Enum(id)) = self.scope.lookup(&ty.name) else {
+            return self.error(
+                Diagnostic::error(
+                    "E0123",
+                    format!("`{}` is not an enum", ty.name),
+                    ty.span,
+                    "expected an enum name",
+                )
+                .with_help("a qualified value is written `Enum.value`"),
+            );
+        };
+        let enumeration = &self.scope.enums[id.0];
+        match enumeration.values.iter().position(|v| *v == value.name) {
+            Some(index) => Some(Typed::Enum(EnumTerm::Value(id, index), id)),
+            None => {
+                let suggestion = crate::diagnostic::closest(
+                    &value.name,
+                    enumeration.values.iter().map(String::as_str),
+                );
+                let mut diagnostic = Diagnostic::error(
+                    "E0104",
+                    format!(
+                        "`{}` is not a value of enum `{}`",
+                        value.name, enumeration.name
+                    ),
+                    value.span,
+                    "unknown value",
+                )
+                .with_note(format!(
+                    "the values of `{}` are {}",
+                    enumeration.name,
+                    enumeration.values.join(", ")
+                ));
+                if let Some(best) = suggestion {
+                    diagnostic = diagnostic.with_help(format!("did you mean `{best}`?"));
+                }
+                self.error(diagnostic)
+            }
+        }
+    }
+
+    fn name(&mut self, ident: &Ident, primed: bool) -> Option<Typed> {
+        let time = if primed { Time::Next } else { Time::Current };
+        let span = ident.span;
+        let full_span = if primed {
+            Span::new(span.start, span.end + 1)
+        } else {
+            span
+        };
+        match self.scope.lookup(&ident.name) {
+            Some(Symbol::Var(var)) => {
+                if self.scope.broken.contains(&var) {
+                    return None;
+                }
+                self.check_use(
+                    Use {
+                        var,
+                        time,
+                        span: full_span,
+                    },
+                    None,
+                )?;
+                self.uses.push(Use {
+                    var,
+                    time,
+                    span: full_span,
+                });
+                let variable = &self.scope.variables[var.0];
+                Some(match variable.sort {
+                    Sort::Bool => Typed::Formula(Formula::BoolVar(var, time)),
+                    Sort::Int | Sort::Real => Typed::Num(Term::Var(var, time)),
+                    Sort::Enum(id) => Typed::Enum(EnumTerm::Var(var, time), id),
+                })
+            }
+            Some(Symbol::Const(value)) => {
+                if primed {
+                    return self.error(cannot_prime(ident, "a constant", full_span));
+                }
+                Some(Typed::Num(Term::Const(value)))
+            }
+            Some(Symbol::Define(definition)) => {
+                self.definition(ident, &definition, primed, full_span)
+            }
+            Some(Symbol::Enum(_)) => self.error(
+                Diagnostic::error(
+                    "E0129",
+                    format!("`{}` is an enum type, not a value", ident.name),
+                    span,
+                    "a type",
+                )
+                .with_help(format!(
+                    "write one of its values, e.g. `{}.VALUE`",
+                    ident.name
+                )),
+            ),
+            Some(Symbol::SensorName) => self.error(
+                Diagnostic::error(
+                    "E0129",
+                    format!(
+                        "`{}` is the name of a predicate sensor, not a value",
+                        ident.name
+                    ),
+                    span,
+                    "a sensor name",
+                )
+                .with_help("repeat the sensor's predicate, or name it with `define`"),
+            ),
+            Some(Symbol::Broken) => None,
+            None => match self.scope.enum_value(&ident.name) {
+                Some(candidates) => {
+                    if primed {
+                        return self.error(cannot_prime(ident, "an enum value", full_span));
+                    }
+                    Some(Typed::Value(candidates, ident.name.clone()))
+                }
+                None => {
+                    let wanted = if self.place == Place::Constant {
+                        "a constant"
+                    } else {
+                        "a variable, constant or definition"
+                    };
+                    let diagnostic = self.scope.undeclared(ident, wanted);
+                    self.error(diagnostic)
+                }
+            },
+        }
+    }
+
+    /// Checks that a variable may be read here; `through` names the definition it was
+    /// read through, if any.
+    fn check_use(&mut self, read: Use, through: Option<(&Ident, &Definition)>) -> Option<()> {
+        let variable = &self.scope.variables[read.var.0];
+        let Some(forbidden) = self.place.forbids(variable.role, read.time) else {
+            return Some(());
+        };
+        let name = &variable.name;
+        let role = match variable.role {
+            Role::Input => "an input",
+            Role::Output => "an output",
+        };
+        let place = self.place.description();
+        let span = through.map_or(read.span, |(ident, _)| ident.span);
+        let mut diagnostic = match forbidden {
+            Forbidden::NotConstant => Diagnostic::error(
+                "E0126",
+                format!("{place} cannot mention the variable `{name}`"),
+                span,
+                "a variable",
+            )
+            .with_help("constants and range bounds are computed from numbers and other constants"),
+            Forbidden::Prime => Diagnostic::error(
+                "E0105",
+                format!("primed variables cannot be used in {place}"),
+                span,
+                format!("`{name}'` is the next value of `{name}`"),
+            )
+            .with_help(match self.place {
+                Place::EnvironmentGuard => format!("the guard is about the current state: write `{name}`; put conditions on `{name}'` after the `:`"),
+                _ => format!("primes are only allowed in the body of an environment branch; write `{name}`"),
+            }),
+            Forbidden::PrimedOutput => Diagnostic::error(
+                "E0106",
+                format!("the environment cannot change the output `{name}`"),
+                span,
+                "outputs are written by the system",
+            )
+            .with_note("outputs keep their value during the environment's move; the system chooses them in its own move"),
+            Forbidden::Role => Diagnostic::error(
+                "E0107",
+                format!("`{name}` is {role} and cannot be used in {place}"),
+                span,
+                format!("{role}"),
+            )
+            .with_help(match self.place {
+                Place::SensorCondition => "sensor formulas are about the inputs: they say when an input can be seen".to_string(),
+                Place::SystemChoice => "the formula after `allow` names output values; put conditions on inputs after `when`".to_string(),
+                _ => String::new(),
+            }),
+        };
+        if let Some((ident, definition)) = through {
+            diagnostic = diagnostic
+                .with_label(read.span, format!("`{}` reads `{name}` here", ident.name))
+                .with_note(format!(
+                    "`{}` is a definition; its body is checked where it is used",
+                    ident.name
+                ));
+            let _ = definition;
+        }
+        self.diagnostics.push(diagnostic);
+        None
+    }
+
+    fn definition(
+        &mut self,
+        ident: &Ident,
+        definition: &Definition,
+        primed: bool,
+        span: Span,
+    ) -> Option<Typed> {
+        if primed {
+            if let Some(primed_use) = definition.uses.iter().find(|u| u.time == Time::Next) {
+                return self.error(
+                    Diagnostic::error(
+                        "E0120",
+                        format!(
+                            "`{}` already mentions primed variables and cannot be primed again",
+                            ident.name
+                        ),
+                        span,
+                        "primed definition",
+                    )
+                    .with_label(primed_use.span, "primed here"),
+                );
+            }
+            if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) {
+                return self.error(cannot_prime(
+                    ident,
+                    "a definition that mentions `turn`",
+                    span,
+                ));
+            }
+        } else if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn())
+            && !self.place.allows_turn()
+        {
+            return self.error(
+                Diagnostic::error(
+                    "E0121",
+                    format!(
+                        "`{}` mentions `turn`, which cannot be used in {}",
+                        ident.name,
+                        self.place.description()
+                    ),
+                    ident.span,
+                    "mentions `turn`",
+                )
+                .with_label(definition.span, "defined here"),
+            );
+        }
+        let time = if primed { Time::Next } else { Time::Current };
+        for read in &definition.uses {
+            let read = Use {
+                time: if primed { time } else { read.time },
+                ..*read
+            };
+            self.check_use(read, Some((ident, definition)))?;
+            self.uses.push(Use {
+                span: ident.span,
+                ..read
+            });
+        }
+        let value = definition.value.clone();
+        Some(if primed { value.shift_to_next() } else { value })
+    }
+
+    fn binary(&mut self, op: BinaryOp, lhs: &Expr, rhs: &Expr, span: Span) -> Option<Typed> {
+        let left = self.lower(lhs);
+        let right = self.lower(rhs);
+        let (left, right) = (left?, right?);
+        match op {
+            BinaryOp::And | BinaryOp::Or | BinaryOp::Implies | BinaryOp::Iff => {
+                let a = self.expect_formula(left, lhs.span);
+                let b = self.expect_formula(right, rhs.span);
+                let (a, b) = (a?, b?);
+                Some(Typed::Formula(match op {
+                    BinaryOp::And => Formula::and([a, b]),
+                    BinaryOp::Or => Formula::or([a, b]),
+                    BinaryOp::Implies => Formula::Implies(Box::new(a), Box::new(b)),
+                    _ => Formula::Iff(Box::new(a), Box::new(b)),
+                }))
+            }
+            BinaryOp::Eq | BinaryOp::Ne => {
+                let equal = self.equality(left, right, lhs.span, rhs.span, span)?;
+                Some(Typed::Formula(if op == BinaryOp::Ne {
+                    equal.negate()
+                } else {
+                    equal
+                }))
+            }
+            BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
+                let a = self.expect_num(left, lhs.span);
+                let b = self.expect_num(right, rhs.span);
+                let comparison = match op {
+                    BinaryOp::Lt => Comparison::Lt,
+                    BinaryOp::Le => Comparison::Le,
+                    BinaryOp::Gt => Comparison::Gt,
+                    _ => Comparison::Ge,
+                };
+                Some(Typed::Formula(Formula::Compare(comparison, a?, b?)))
+            }
+            BinaryOp::Add | BinaryOp::Sub => {
+                let a = self.expect_num(left, lhs.span);
+                let b = self.expect_num(right, rhs.span);
+                let (a, mut b) = (a?, b?);
+                if op == BinaryOp::Sub {
+                    b = scale(Rational::one().neg(), b);
+                }
+                Some(Typed::Num(add(a, b)))
+            }
+            BinaryOp::Mul => {
+                let a = self.expect_num(left, lhs.span);
+                let b = self.expect_num(right, rhs.span);
+                let (a, b) = (a?, b?);
+                match (&a, &b) {
+                    (Term::Const(c), _) => Some(Typed::Num(scale(c.clone(), b))),
+                    (_, Term::Const(c)) => Some(Typed::Num(scale(c.clone(), a))),
+                    _ => self.error(
+                        Diagnostic::error("E0109", "non-linear term: a product of two variables", span, "both sides mention variables")
+                            .with_note("psg works in linear arithmetic: one side of `*` must be a constant")
+                            .with_help("introduce a new input for the product, or bound it with linear constraints"),
+                    ),
+                }
+            }
+            BinaryOp::Div => {
+                let a = self.expect_num(left, lhs.span);
+                let b = self.expect_num(right, rhs.span);
+                let (a, b) = (a?, b?);
+                match b {
+                    Term::Const(divisor) => match Rational::one().div(&divisor) {
+                        Some(reciprocal) => Some(Typed::Num(scale(reciprocal, a))),
+                        None => self.error(Diagnostic::error(
+                            "E0117",
+                            "division by zero",
+                            rhs.span,
+                            "this is zero",
+                        )),
+                    },
+                    _ => self.error(
+                        Diagnostic::error(
+                            "E0109",
+                            "non-linear term: division by a variable",
+                            rhs.span,
+                            "not a constant",
+                        )
+                        .with_note(
+                            "psg works in linear arithmetic: the divisor must be a constant",
+                        ),
+                    ),
+                }
+            }
+        }
+    }
+
+    fn equality(
+        &mut self,
+        left: Typed,
+        right: Typed,
+        lspan: Span,
+        rspan: Span,
+        span: Span,
+    ) -> Option<Formula> {
+        match (left, right) {
+            (Typed::Num(a), Typed::Num(b)) => Some(Formula::Compare(Comparison::Eq, a, b)),
+            (Typed::Formula(a), Typed::Formula(b)) => Some(Formula::Iff(Box::new(a), Box::new(b))),
+            (Typed::Turn, Typed::Player(player)) | (Typed::Player(player), Typed::Turn) => {
+                Some(Formula::Turn(player))
+            }
+            (Typed::Turn, other) | (other, Typed::Turn) => {
+                self.error(
+                    Diagnostic::error(
+                        "E0121",
+                        format!(
+                            "`turn` can only be compared with `system` or `environment`, not {}",
+                            other.describe()
+                        ),
+                        span,
+                        "bad comparison",
+                    )
+                    .with_help("write `turn == system` or `turn == environment`"),
+                );
+                None
+            }
+            (Typed::Player(_), _) | (_, Typed::Player(_)) => {
+                self.error(
+                    Diagnostic::error(
+                        "E0121",
+                        "`system` and `environment` are values of `turn`",
+                        span,
+                        "compared with something else",
+                    )
+                    .with_help("write `turn == system` or `turn == environment`"),
+                );
+                None
+            }
+            (Typed::Value(ca, na), Typed::Value(cb, nb)) => {
+                let (ida, ia) = self.single_value(&ca, &na, lspan)?;
+                let (idb, ib) = self.single_value(&cb, &nb, rspan)?;
+                if ida != idb {
+                    self.enum_mismatch(ida, idb, span);
+                    return None;
+                }
+                Some(EnumTerm::Value(ida, ia).eq(EnumTerm::Value(idb, ib)))
+            }
+            (left @ (Typed::Enum(..) | Typed::Value(..)), right)
+            | (right, left @ (Typed::Enum(..) | Typed::Value(..))) => {
+                // Put the side whose enum is known first, so a bare value can resolve
+                // against it.
+                let (known, known_span, other, other_span) = match (&left, &right) {
+                    (Typed::Enum(..), _) => (left, lspan, right, rspan),
+                    _ => (right, rspan, left, lspan),
+                };
+                let (a, ida) = self.enum_operand(known, None, known_span)?;
+                let (b, idb) = self.enum_operand(other, Some(ida), other_span)?;
+                if ida != idb {
+                    self.enum_mismatch(ida, idb, span);
+                    return None;
+                }
+                Some(a.eq(b))
+            }
+            (left, right) => {
+                self.error(
+                    Diagnostic::error(
+                        "E0103",
+                        format!(
+                            "cannot compare {} with {}",
+                            left.describe(),
+                            right.describe()
+                        ),
+                        span,
+                        "the two sides have different types",
+                    )
+                    .with_label(lspan, left.describe())
+                    .with_label(rspan, right.describe()),
+                );
+                None
+            }
+        }
+    }
+}
+
+fn cannot_prime(ident: &Ident, what: &str, span: Span) -> Diagnostic {
+    Diagnostic::error(
+        "E0106",
+        format!("`{}` is {what} and cannot be primed", ident.name),
+        span,
+        "primed here",
+    )
+    .with_help("only inputs (and definitions over them) have a next value")
+}
+
+/// `factor * term`, folding constants.
+fn scale(factor: Rational, term: Term) -> Term {
+    match term {
+        Term::Const(value) => Term::Const(factor.mul(&value)),
+        Term::Scale(inner_factor, inner) => scale(factor.mul(&inner_factor), *inner),
+        _ if factor.is_one() => term,
+        Term::Add(parts) if factor.is_zero() => {
+            drop(parts);
+            Term::Const(Rational::zero())
+        }
+        other => Term::Scale(factor, Box::new(other)),
+    }
+}
+
+/// `a + b`, flattening sums and folding constants.
+fn add(a: Term, b: Term) -> Term {
+    if let (Term::Const(x), Term::Const(y)) = (&a, &b) {
+        return Term::Const(x.add(y));
+    }
+    let mut parts = Vec::new();
+    for term in [a, b] {
+        match term {
+            Term::Add(inner) => parts.extend(inner),
+            other => parts.push(other),
+        }
+    }
+    Term::Add(parts)
+}

@@ -1,0 +1,1147 @@
+//! The checker: resolves names, infers and checks types, enforces where each kind of
+//! variable may appear (primes only in environment updates, sensor formulas over
+//! inputs only, system guards over always-observable inputs only, linear arithmetic
+//! only), and lowers the AST into the IR ([`crate::ir::Game`]).
+//!
+//! Every problem is a [`Diagnostic`]; the checker reports as many as it can in one run
+//! and never panics on any input.
+
+mod expr;
+mod scope;
+
+use std::collections::BTreeMap;
+
+use num_bigint::BigInt;
+
+use crate::diagnostic::Diagnostic;
+use crate::ir::{
+    Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter,
+    PredicateSensor, Rational, Role, Sort, Term, Time, VarId, Variable,
+};
+use crate::syntax::ast::{
+    AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation,
+    TypeExpr,
+};
+use crate::syntax::{parse, FailedDeclaration, ParsedFile, Span};
+
+use expr::{Lowerer, Place, Typed};
+use scope::{Scope, Symbol};
+
+/// The result of checking a model: the game when there were no errors, and every
+/// diagnostic (errors and warnings) in source order.
+#[derive(Debug)]
+pub struct Checked {
+    pub game: Option<Game>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// Parses and checks a source text: the usual entry point.
+pub fn check_source(source: &str) -> (ParsedFile, Checked) {
+    let parsed = parse(source);
+    let mut checked = check_with(&parsed.model, &parsed.failed);
+    let mut diagnostics = parsed.diagnostics.clone();
+    diagnostics.append(&mut checked.diagnostics);
+    diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
+    let has_errors = diagnostics.iter().any(Diagnostic::is_error);
+    let game = if has_errors { None } else { checked.game };
+    (parsed, Checked { game, diagnostics })
+}
+
+/// Checks a parsed model and lowers it to the IR.
+pub fn check(model: &Model) -> Checked {
+    check_with(model, &[])
+}
+
+/// Checks a model some of whose declarations did not parse: problems those
+/// declarations would have settled (a missing `init`, an undeclared name) are not
+/// reported again.
+pub fn check_with(model: &Model, failed: &[FailedDeclaration]) -> Checked {
+    let mut checker = Checker {
+        failed: failed.to_vec(),
+        ..Checker::default()
+    };
+    let game = checker.run(model);
+    let mut diagnostics = checker.diagnostics;
+    diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
+    let has_errors = diagnostics.iter().any(Diagnostic::is_error);
+    Checked {
+        game: if has_errors { None } else { game },
+        diagnostics,
+    }
+}
+
+#[derive(Default)]
+struct Checker {
+    scope: Scope,
+    diagnostics: Vec<Diagnostic>,
+    failed: Vec<FailedDeclaration>,
+}
+
+/// A system guard's use of an input, checked once every `observe` line is known.
+struct GuardUse {
+    var: VarId,
+    span: Span,
+}
+
+impl Checker {
+    fn error(&mut self, diagnostic: Diagnostic) {
+        self.diagnostics.push(diagnostic);
+    }
+
+    /// Whether a declaration starting with `keyword` failed to parse.
+    fn failed(&self, keyword: &str) -> bool {
+        self.failed.iter().any(|failure| failure.keyword == keyword)
+    }
+
+    fn lowerer(&mut self, place: Place) -> Lowerer<'_> {
+        Lowerer::new(&self.scope, place, &mut self.diagnostics)
+    }
+
+    /// Lowers a formula in `place`, or reports why it is not one.
+    fn formula(&mut self, expr: &Expr, place: Place) -> Option<Formula> {
+        let mut lowerer = self.lowerer(place);
+        let typed = lowerer.lower(expr)?;
+        lowerer.expect_formula(typed, expr.span)
+    }
+
+    fn run(&mut self, model: &Model) -> Option<Game> {
+        for item in &model.items {
+            let name = match &item.kind {
+                ItemKind::Enum { name, .. }
+                | ItemKind::Const { name, .. }
+                | ItemKind::Input { name, .. }
+                | ItemKind::Output { name, .. }
+                | ItemKind::Define { name, .. }
+                | ItemKind::Sensor { name, .. } => name,
+                _ => continue,
+            };
+            self.scope
+                .declared_later
+                .entry(name.name.clone())
+                .or_insert(name.span);
+        }
+        for failure in self.failed.clone() {
+            if let Some(name) = failure.name {
+                if matches!(
+                    failure.keyword.as_str(),
+                    "enum" | "const" | "input" | "output" | "sensor" | "define"
+                ) {
+                    self.scope.insert(
+                        &Ident {
+                            name,
+                            span: Span::default(),
+                        },
+                        Symbol::Broken,
+                    );
+                }
+            }
+        }
+        let name = self.game_name(model);
+        self.declare_enums(model);
+        self.declare_consts(model);
+        self.declare_variables(model);
+        self.declare_defines(model);
+
+        let sensors = self.sensor_model(model);
+        let predicate_sensors = self.predicate_sensors(model);
+        let init = self.init(model);
+        let alphabet = self.alphabet(model);
+        let (system_guards, guard_uses) =
+            self.system_guards(model, alphabet.as_deref().unwrap_or(&[]));
+        self.check_guard_observability(&guard_uses, &sensors);
+        let environment = self.environment(model);
+        let specs = self.specs(model);
+
+        let alphabet = alphabet?;
+        Some(Game {
+            name,
+            enums: self.scope.enums.clone(),
+            variables: self.scope.variables.clone(),
+            alphabet,
+            init: init?,
+            system_guards,
+            environment: environment?,
+            sensors,
+            predicate_sensors,
+            specs: specs?,
+        })
+    }
+
+    fn game_name(&mut self, model: &Model) -> String {
+        let mut name: Option<&Ident> = None;
+        for (index, item) in model.items.iter().enumerate() {
+            let ItemKind::Game { name: this } = &item.kind else {
+                continue;
+            };
+            if let Some(first) = name {
+                self.error(
+                    Diagnostic::error(
+                        "E0124",
+                        "the game is named twice",
+                        this.span,
+                        "second `game` declaration",
+                    )
+                    .with_label(first.span, "first named here")
+                    .with_help("keep one `game NAME` line"),
+                );
+            } else if index != 0 {
+                self.error(
+                    Diagnostic::error(
+                        "E0124",
+                        "`game NAME` must be the first declaration",
+                        item.span,
+                        "this names the game after other declarations",
+                    )
+                    .with_help("move this line to the top of the file"),
+                );
+                name = Some(this);
+            } else {
+                name = Some(this);
+            }
+        }
+        name.map_or_else(|| "game".to_string(), |ident| ident.name.clone())
+    }
+
+    fn declare(&mut self, ident: &Ident, symbol: Symbol) -> bool {
+        if let Some(previous) = self.scope.declared_at(&ident.name) {
+            self.error(
+                Diagnostic::error(
+                    "E0101",
+                    format!("`{}` is declared twice", ident.name),
+                    ident.span,
+                    "declared again here",
+                )
+                .with_label(previous, "first declared here")
+                .with_help(
+                    "every name (variable, enum, value, constant, definition) must be unique",
+                ),
+            );
+            return false;
+        }
+        self.scope.insert(ident, symbol);
+        true
+    }
+
+    fn declare_enums(&mut self, model: &Model) {
+        for item in &model.items {
+            let ItemKind::Enum { name, values } = &item.kind else {
+                continue;
+            };
+            if values.is_empty() {
+                self.error(
+                    Diagnostic::error(
+                        "E0125",
+                        format!("enum `{}` has no values", name.name),
+                        item.span,
+                        "empty enum",
+                    )
+                    .with_help("list at least one value: `enum Move { left, right }`"),
+                );
+                continue;
+            }
+            let id = EnumId(self.scope.enums.len());
+            if !self.declare(name, Symbol::Enum(id)) {
+                continue;
+            }
+            let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
+            let mut names = Vec::new();
+            for value in values {
+                if let Some(first) = seen.get(value.name.as_str()) {
+                    self.error(
+                        Diagnostic::error(
+                            "E0122",
+                            format!("`{}` appears twice in enum `{}`", value.name, name.name),
+                            value.span,
+                            "repeated value",
+                        )
+                        .with_label(*first, "first listed here"),
+                    );
+                    continue;
+                }
+                if let Some(previous) = self.scope.non_value_declared_at(&value.name) {
+                    self.error(
+                        Diagnostic::error(
+                            "E0101",
+                            format!(
+                                "enum value `{}` has the name of another declaration",
+                                value.name
+                            ),
+                            value.span,
+                            "this value",
+                        )
+                        .with_label(previous, "declared here"),
+                    );
+                    continue;
+                }
+                seen.insert(&value.name, value.span);
+                self.scope
+                    .add_enum_value(&value.name, id, names.len(), value.span);
+                names.push(value.name.clone());
+            }
+            self.scope.enums.push(EnumType {
+                name: name.name.clone(),
+                values: names,
+            });
+        }
+    }
+
+    fn declare_consts(&mut self, model: &Model) {
+        for item in &model.items {
+            let ItemKind::Const { name, value } = &item.kind else {
+                continue;
+            };
+            let constant = self.constant(value);
+            // A bad constant is still declared, so that its uses do not also report
+            // "not declared".
+            self.declare(name, Symbol::Const(constant.unwrap_or_else(Rational::zero)));
+        }
+    }
+
+    /// Evaluates a constant expression.
+    fn constant(&mut self, expr: &Expr) -> Option<Rational> {
+        let mut lowerer = self.lowerer(Place::Constant);
+        let typed = lowerer.lower(expr)?;
+        match typed {
+            Typed::Num(Term::Const(value)) => Some(value),
+            other => {
+                let found = other.describe();
+                self.error(Diagnostic::error(
+                    "E0103",
+                    format!("expected a number, found {found}"),
+                    expr.span,
+                    "this must be a constant number",
+                ));
+                None
+            }
+        }
+    }
+
+    fn declare_variables(&mut self, model: &Model) {
+        for item in &model.items {
+            let (name, ty, role) = match &item.kind {
+                ItemKind::Input { name, ty } => (name, ty, Role::Input),
+                ItemKind::Output { name, ty } => (name, ty, Role::Output),
+                _ => continue,
+            };
+            let Some((sort, range)) = self.resolve_type(ty, role) else {
+                // Declared anyway (as a real) so that later uses are not "undeclared".
+                let id = VarId(self.scope.variables.len());
+                if self.declare(name, Symbol::Var(id)) {
+                    self.scope.variables.push(Variable {
+                        name: name.name.clone(),
+                        sort: Sort::Real,
+                        role,
+                        range: None,
+                    });
+                    self.scope.broken.insert(id);
+                }
+                continue;
+            };
+            let id = VarId(self.scope.variables.len());
+            if self.declare(name, Symbol::Var(id)) {
+                self.scope.variables.push(Variable {
+                    name: name.name.clone(),
+                    sort,
+                    role,
+                    range,
+                });
+            }
+        }
+        if !self
+            .scope
+            .variables
+            .iter()
+            .any(|var| var.role == Role::Output)
+            && !self.failed("output")
+            && !model
+                .items
+                .iter()
+                .any(|item| matches!(item.kind, ItemKind::Output { .. }))
+        {
+            let span = model.items.first().map_or(Span::default(), |item| {
+                Span::new(item.span.start, item.span.start)
+            });
+            self.error(
+                Diagnostic::error("E0110", "the model declares no output", span, "the system has nothing to choose")
+                    .with_help("declare the system's choice, e.g. `enum Move { left, right }` and `output u: Move`"),
+            );
+        }
+    }
+
+    fn resolve_type(
+        &mut self,
+        ty: &TypeExpr,
+        role: Role,
+    ) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
+        let resolved = match ty {
+            TypeExpr::Real(_) => (Sort::Real, None),
+            TypeExpr::Int(_) => (Sort::Int, None),
+            TypeExpr::Bool(_) => (Sort::Bool, None),
+            TypeExpr::Range { lo, hi, span } => {
+                let lo_value = self.constant(lo);
+                let hi_value = self.constant(hi);
+                let (lo_value, hi_value) = (lo_value?, hi_value?);
+                let (Some(lo_int), Some(hi_int)) = (lo_value.to_integer(), hi_value.to_integer())
+                else {
+                    self.error(
+                        Diagnostic::error(
+                            "E0116",
+                            "the bounds of an `int` range must be integers",
+                            *span,
+                            "non-integer bound",
+                        )
+                        .with_note(format!("the bounds are {lo_value} and {hi_value}")),
+                    );
+                    return None;
+                };
+                if lo_int > hi_int {
+                    self.error(
+                        Diagnostic::error(
+                            "E0116",
+                            format!("the range int[{lo_int}..{hi_int}] is empty"),
+                            *span,
+                            "lower bound above upper bound",
+                        )
+                        .with_help(format!("write int[{hi_int}..{lo_int}]")),
+                    );
+                    return None;
+                }
+                (Sort::Int, Some((lo_int, hi_int)))
+            }
+            TypeExpr::Named(name) => match self.scope.lookup(&name.name) {
+                Some(Symbol::Enum(id)) => (Sort::Enum(id), None),
+                _ => {
+                    let candidates: Vec<String> =
+                        self.scope.enums.iter().map(|e| e.name.clone()).collect();
+                    let mut diagnostic = Diagnostic::error(
+                        "E0123",
+                        format!("unknown type `{}`", name.name),
+                        name.span,
+                        "not a type",
+                    );
+                    let builtin = ["real", "int", "bool"];
+                    let suggestion = crate::diagnostic::closest(
+                        &name.name,
+                        candidates.iter().map(String::as_str).chain(builtin),
+                    );
+                    diagnostic = match suggestion {
+                        Some(best) => diagnostic.with_help(format!("did you mean `{best}`?")),
+                        None => diagnostic.with_help(
+                            "types are `real`, `int`, `int[LO..HI]`, `bool` and declared enums",
+                        ),
+                    };
+                    self.error(diagnostic);
+                    return None;
+                }
+            },
+        };
+        if role == Role::Output && !matches!(resolved.0, Sort::Enum(_)) {
+            self.error(
+                Diagnostic::error(
+                    "E0111",
+                    "an output must have an enum type",
+                    ty.span(),
+                    "not an enum",
+                )
+                .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
+                .with_help("declare the values, e.g. `enum Move { left, right }`, and use `output u: Move`"),
+            );
+            return None;
+        }
+        Some(resolved)
+    }
+
+    fn declare_defines(&mut self, model: &Model) {
+        for item in &model.items {
+            let ItemKind::Define { name, body } = &item.kind else {
+                continue;
+            };
+            let mut lowerer = self.lowerer(Place::Definition);
+            let lowered = lowerer.lower(body);
+            let uses = lowerer.take_uses();
+            if let Some(value) = lowered {
+                if let Some(value) = self.lowerer(Place::Definition).settle(value, body.span) {
+                    self.declare(
+                        name,
+                        Symbol::Define(Box::new(scope::Definition {
+                            value,
+                            uses,
+                            span: body.span,
+                        })),
+                    );
+                    continue;
+                }
+            }
+            self.declare(name, Symbol::Broken);
+        }
+    }
+
+    fn sensor_model(&mut self, model: &Model) -> Vec<InputSensor> {
+        let mut conditions: BTreeMap<VarId, (Formula, Span)> = BTreeMap::new();
+        let mut has_line: Vec<String> = self
+            .failed
+            .iter()
+            .filter(|failure| failure.keyword == "observe")
+            .filter_map(|failure| failure.name.clone())
+            .collect();
+        for item in &model.items {
+            let ItemKind::Observe { var, observation } = &item.kind else {
+                continue;
+            };
+            has_line.push(var.name.clone());
+            let id = match self.scope.lookup(&var.name) {
+                Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => id,
+                Some(Symbol::Var(id)) => {
+                    let name = &self.scope.variables[id.0].name;
+                    self.error(
+                        Diagnostic::error(
+                            "E0115",
+                            format!("`{name}` is an output; only inputs have sensors"),
+                            var.span,
+                            "an output",
+                        )
+                        .with_note("outputs and the turn are always observable"),
+                    );
+                    continue;
+                }
+                Some(Symbol::Broken) => continue,
+                _ => {
+                    let diagnostic = self.scope.undeclared_input(var);
+                    self.error(diagnostic);
+                    continue;
+                }
+            };
+            let condition = match observation {
+                Observation::Always(_) => Some(Formula::Const(true)),
+                Observation::Never(_) => Some(Formula::Const(false)),
+                Observation::When(formula) => self.formula(formula, Place::SensorCondition),
+            };
+            if let Some((_, first)) = conditions.get(&id) {
+                let first = *first;
+                self.error(
+                    Diagnostic::error(
+                        "E0114",
+                        format!("`{}` has two `observe` lines", var.name),
+                        item.span,
+                        "second sensor for this input",
+                    )
+                    .with_label(first, "first here")
+                    .with_help("combine the conditions into one `observe ... when` formula"),
+                );
+                continue;
+            }
+            if let Some(condition) = condition {
+                conditions.insert(id, (condition, item.span));
+            }
+        }
+        let mut sensors = Vec::new();
+        for (index, var) in self.scope.variables.clone().iter().enumerate() {
+            if var.role != Role::Input {
+                continue;
+            }
+            let id = VarId(index);
+            let condition = match conditions.remove(&id) {
+                Some((condition, _)) => condition,
+                None => {
+                    let span = self.scope.declared_at(&var.name);
+                    if let (false, Some(span)) = (has_line.contains(&var.name), span) {
+                        self.error(
+                            Diagnostic::warning(
+                                "W0101",
+                                format!(
+                                    "input `{}` has no `observe` line, so it is never observed",
+                                    var.name
+                                ),
+                                span,
+                                "no sensor",
+                            )
+                            .with_help(format!(
+                                "write `observe {0} never` to say so, or `observe {0} always`",
+                                var.name
+                            )),
+                        );
+                    }
+                    Formula::Const(false)
+                }
+            };
+            sensors.push(InputSensor { var: id, condition });
+        }
+        sensors
+    }
+
+    fn predicate_sensors(&mut self, model: &Model) -> Vec<PredicateSensor> {
+        let mut out = Vec::new();
+        for item in &model.items {
+            let ItemKind::Sensor {
+                name,
+                predicate,
+                condition,
+            } = &item.kind
+            else {
+                continue;
+            };
+            let lowered = self.formula(predicate, Place::SensorCondition);
+            let condition = match condition {
+                Some(condition) => self.formula(condition, Place::SensorCondition),
+                None => Some(Formula::Const(true)),
+            };
+            if !self.declare(name, Symbol::SensorName) {
+                continue;
+            }
+            let Some(lowered) = lowered else { continue };
+            let atom = match &lowered {
+                Formula::Not(inner) => inner.as_ref(),
+                other => other,
+            };
+            if !matches!(
+                atom,
+                Formula::Compare(..) | Formula::EnumEq(..) | Formula::BoolVar(..)
+            ) {
+                self.error(
+                    Diagnostic::error(
+                        "E0119",
+                        "a predicate sensor reports one predicate",
+                        predicate.span,
+                        "not a single comparison",
+                    )
+                    .with_help("split it into one `sensor` per comparison, e.g. `sensor low: y <= 1` and `sensor high: y >= 3`"),
+                );
+                continue;
+            }
+            if let Some(condition) = condition {
+                out.push(PredicateSensor {
+                    name: name.name.clone(),
+                    predicate: lowered,
+                    condition,
+                });
+            }
+        }
+        out
+    }
+
+    fn init(&mut self, model: &Model) -> Option<Formula> {
+        let mut parts = Vec::new();
+        let mut ok = true;
+        let mut any = false;
+        for item in &model.items {
+            let ItemKind::Init { formula } = &item.kind else {
+                continue;
+            };
+            any = true;
+            match self.formula(formula, Place::Init) {
+                Some(lowered) => parts.push(lowered),
+                None => ok = false,
+            }
+        }
+        if !any && !self.failed("init") {
+            self.error(
+                Diagnostic::error("E0131", "the model has no `init`", Span::default(), "no initial condition")
+                    .with_help("add an initial condition such as `init x == 0`, or `init true` if every state may be initial"),
+            );
+            return None;
+        }
+        let init = Formula::and(parts);
+        let init = if init.mentions_turn() {
+            init
+        } else {
+            Formula::and([init, Formula::Turn(crate::ir::Player::System)])
+        };
+        ok.then_some(init)
+    }
+
+    fn alphabet(&mut self, _model: &Model) -> Option<Vec<Letter>> {
+        let outputs: Vec<(VarId, usize)> = self
+            .scope
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(_, var)| var.role == Role::Output)
+            .filter_map(|(index, var)| match var.sort {
+                Sort::Enum(id) => Some((VarId(index), self.scope.enums[id.0].values.len())),
+                _ => None,
+            })
+            .collect();
+        if outputs.is_empty() {
+            return None;
+        }
+        let mut letters = vec![Letter { values: Vec::new() }];
+        for (var, count) in outputs {
+            letters = letters
+                .into_iter()
+                .flat_map(|letter| {
+                    (0..count).map(move |value| {
+                        let mut values = letter.values.clone();
+                        values.push((var, value));
+                        Letter { values }
+                    })
+                })
+                .collect();
+        }
+        Some(letters)
+    }
+
+    fn system_guards(
+        &mut self,
+        model: &Model,
+        alphabet: &[Letter],
+    ) -> (Vec<Formula>, Vec<GuardUse>) {
+        let mut guards: Vec<Vec<Formula>> = vec![Vec::new(); alphabet.len()];
+        let mut uses = Vec::new();
+        let mut seen: Option<Span> = None;
+        for item in &model.items {
+            let ItemKind::System { clauses } = &item.kind else {
+                continue;
+            };
+            if let Some(first) = seen {
+                self.error(
+                    Diagnostic::error(
+                        "E0127",
+                        "the model has two `system` blocks",
+                        item.span,
+                        "second block",
+                    )
+                    .with_label(first, "first here")
+                    .with_help("put every `allow` clause into one `system` block"),
+                );
+                continue;
+            }
+            seen = Some(item.span);
+            for AllowClause { choice, guard, .. } in clauses {
+                let choice = self.formula(choice, Place::SystemChoice);
+                let mut lowerer = self.lowerer(Place::SystemGuard);
+                let lowered_guard = lowerer
+                    .lower(guard)
+                    .and_then(|typed| lowerer.expect_formula(typed, guard.span));
+                for read in lowerer.take_uses() {
+                    uses.push(GuardUse {
+                        var: read.var,
+                        span: read.span,
+                    });
+                }
+                let (Some(choice), Some(lowered_guard)) = (choice, lowered_guard) else {
+                    continue;
+                };
+                let mut allowed_any = false;
+                for (letter, letter_guards) in alphabet.iter().zip(guards.iter_mut()) {
+                    if evaluate_on_letter(&choice, letter) {
+                        letter_guards.push(lowered_guard.clone());
+                        allowed_any = true;
+                    }
+                }
+                if !allowed_any {
+                    self.error(Diagnostic::warning(
+                        "W0106",
+                        "this `allow` clause matches no output value",
+                        clauses
+                            .iter()
+                            .find(|c| c.guard.span == guard.span)
+                            .map_or(guard.span, |c| c.span),
+                        "it restricts nothing",
+                    ));
+                }
+            }
+        }
+        (guards.into_iter().map(Formula::and).collect(), uses)
+    }
+
+    fn check_guard_observability(&mut self, uses: &[GuardUse], sensors: &[InputSensor]) {
+        let mut reported = Vec::new();
+        for guard_use in uses {
+            let var = &self.scope.variables[guard_use.var.0];
+            if var.role != Role::Input {
+                continue;
+            }
+            let always = sensors.iter().any(|sensor| {
+                sensor.var == guard_use.var && sensor.condition == Formula::Const(true)
+            });
+            if always || reported.contains(&guard_use.span) {
+                continue;
+            }
+            reported.push(guard_use.span);
+            let always_observed: Vec<String> = sensors
+                .iter()
+                .filter(|sensor| sensor.condition == Formula::Const(true))
+                .map(|sensor| format!("`{}`", self.scope.variables[sensor.var.0].name))
+                .collect();
+            let note = if always_observed.is_empty() {
+                "no input is observed always".to_string()
+            } else {
+                format!("always-observed inputs: {}", always_observed.join(", "))
+            };
+            self.error(
+                Diagnostic::error(
+                    "E0108",
+                    format!("a system guard may only mention inputs that are always observed, and `{}` is not", var.name),
+                    guard_use.span,
+                    "not always observable",
+                )
+                .with_note(note)
+                .with_help("the system must always know which outputs it may choose; use `observe NAME always`, or a predicate sensor and a guard over observed inputs"),
+            );
+        }
+    }
+
+    fn environment(&mut self, model: &Model) -> Option<Vec<EnvironmentBranch>> {
+        let mut found: Option<(Vec<EnvironmentBranch>, Span)> = None;
+        let mut ok = true;
+        for item in &model.items {
+            let ItemKind::Environment { body } = &item.kind else {
+                continue;
+            };
+            if let Some((_, first)) = &found {
+                let first = *first;
+                self.error(
+                    Diagnostic::error(
+                        "E0127",
+                        "the model has two `environment` declarations",
+                        item.span,
+                        "second one",
+                    )
+                    .with_label(first, "first here")
+                    .with_help("put every branch into one `environment { ... }` block"),
+                );
+                continue;
+            }
+            let branches = match body {
+                EnvironmentBody::Branches(branches) => {
+                    let mut lowered = Vec::new();
+                    for branch in branches {
+                        let guard = self.formula(&branch.guard, Place::EnvironmentGuard);
+                        let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
+                        let update = lowerer
+                            .lower(&branch.update)
+                            .and_then(|t| lowerer.expect_formula(t, branch.update.span));
+                        let (Some(guard), Some(update)) = (guard, update) else {
+                            ok = false;
+                            continue;
+                        };
+                        let primed = primed_inputs(&update);
+                        if primed.is_empty() {
+                            let suggestion = first_unprimed_input(&branch.update, &self.scope);
+                            let mut diagnostic = Diagnostic::warning(
+                                "W0105",
+                                "this branch primes no input, so it changes nothing",
+                                branch.update.span,
+                                "no primed variable",
+                            )
+                            .with_note("by the frame rule every input keeps its value, and this formula only constrains the current state");
+                            if let Some(name) = suggestion {
+                                diagnostic =
+                                    diagnostic.with_help(format!("did you mean `{name}'`?"));
+                            }
+                            self.error(diagnostic);
+                        }
+                        let frame = self.frame(&primed);
+                        lowered.push(EnvironmentBranch {
+                            guard,
+                            update: Formula::and([update].into_iter().chain(frame)),
+                        });
+                    }
+                    self.check_enum_cover(branches.iter().map(|b| &b.guard).collect(), item.span);
+                    lowered
+                }
+                EnvironmentBody::Formula(formula) => {
+                    let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
+                    let update = lowerer
+                        .lower(formula)
+                        .and_then(|t| lowerer.expect_formula(t, formula.span));
+                    let Some(update) = update else {
+                        ok = false;
+                        found = Some((Vec::new(), item.span));
+                        continue;
+                    };
+                    let primed = primed_inputs(&update);
+                    for (index, var) in self.scope.variables.iter().enumerate() {
+                        if var.role == Role::Input && !primed.contains(&VarId(index)) {
+                            self.diagnostics.push(
+                                Diagnostic::warning(
+                                    "W0102",
+                                    format!("`{0}'` does not occur in the environment formula, so the environment may set `{0}` to any value", var.name),
+                                    formula.span,
+                                    format!("`{}'` is unconstrained", var.name),
+                                )
+                                .with_help(format!("add `{0}' == {0}` to keep it, or use `environment {{ when ...: ... }}`, whose branches keep unmentioned inputs", var.name)),
+                            );
+                        }
+                    }
+                    vec![EnvironmentBranch {
+                        guard: Formula::Const(true),
+                        update,
+                    }]
+                }
+            };
+            found = Some((branches, item.span));
+        }
+        match found {
+            None if self.failed("environment") => None,
+            None => {
+                self.error(
+                    Diagnostic::error("E0112", "the model has no `environment`", Span::default(), "the environment never moves")
+                        .with_help("describe the environment's moves: `environment { when u == left: x' == x - 1 }`"),
+                );
+                None
+            }
+            Some((branches, span)) => {
+                if ok && branches.is_empty() {
+                    self.error(
+                        Diagnostic::error(
+                            "E0112",
+                            "the `environment` block has no branches",
+                            span,
+                            "empty",
+                        )
+                        .with_help("add at least one `when GUARD: UPDATE` branch"),
+                    );
+                    return None;
+                }
+                ok.then_some(branches)
+            }
+        }
+    }
+
+    /// `x' == x` for every input the update does not prime.
+    fn frame(&self, primed: &[VarId]) -> Vec<Formula> {
+        self.scope
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(index, var)| var.role == Role::Input && !primed.contains(&VarId(*index)))
+            .map(|(index, var)| keep(VarId(index), var.sort))
+            .collect()
+    }
+
+    /// Warns when branch guards are equalities on one enum variable that miss a value
+    /// (W0103) or name a value twice (W0104).
+    fn check_enum_cover(&mut self, guards: Vec<&Expr>, block: Span) {
+        let mut var_name: Option<String> = None;
+        let mut covered: Vec<(String, Span)> = Vec::new();
+        for guard in &guards {
+            let mut values = Vec::new();
+            if !enum_guard_values(guard, &mut var_name, &mut values) {
+                return;
+            }
+            covered.extend(values);
+        }
+        let Some(name) = var_name else { return };
+        let Some(Symbol::Var(id)) = self.scope.lookup(&name) else {
+            return;
+        };
+        let Sort::Enum(enum_id) = self.scope.variables[id.0].sort else {
+            return;
+        };
+        let values = self.scope.enums[enum_id.0].values.clone();
+        if covered.iter().any(|(value, _)| !values.contains(value)) {
+            return;
+        }
+        for value in &values {
+            let hits: Vec<Span> = covered
+                .iter()
+                .filter(|(v, _)| v == value)
+                .map(|(_, span)| *span)
+                .collect();
+            if hits.is_empty() {
+                let guard_span = Span::new(block.start, block.start + "environment".len());
+                self.diagnostics.push(
+                    Diagnostic::warning(
+                        "W0103",
+                        format!("no environment branch applies when `{name} == {value}`"),
+                        guard_span,
+                        format!("`{value}` is not covered"),
+                    )
+                    .with_note("in such states the environment has no move, which counts as a loss for the environment: the system wins by choosing it")
+                    .with_help(format!("add `when {name} == {value}: ...` (an empty update is written `true`)")),
+                );
+            } else if hits.len() > 1 {
+                self.diagnostics.push(
+                    Diagnostic::warning(
+                        "W0104",
+                        format!("two environment branches apply when `{name} == {value}`"),
+                        hits[1],
+                        "second branch for this value",
+                    )
+                    .with_label(hits[0], "first branch")
+                    .with_note("branches are alternatives: the environment may take either"),
+                );
+            }
+        }
+    }
+
+    fn specs(&mut self, model: &Model) -> Option<Vec<Formula>> {
+        let mut specs = Vec::new();
+        let mut ok = true;
+        for item in &model.items {
+            let ItemKind::Spec { formula } = &item.kind else {
+                continue;
+            };
+            match self.formula(formula, Place::Spec) {
+                Some(lowered) => specs.push(lowered),
+                None => ok = false,
+            }
+        }
+        if specs.is_empty() && ok && !self.failed("always") {
+            self.error(
+                Diagnostic::error(
+                    "E0113",
+                    "the model has no specification",
+                    Span::default(),
+                    "nothing to check",
+                )
+                .with_help("add a safety specification, e.g. `always not (x >= 9 || x <= -1)`"),
+            );
+            return None;
+        }
+        ok.then_some(specs)
+    }
+}
+
+/// `x' == x` (or `<=>` for bools).
+fn keep(var: VarId, sort: Sort) -> Formula {
+    match sort {
+        Sort::Bool => Formula::Iff(
+            Box::new(Formula::BoolVar(var, Time::Next)),
+            Box::new(Formula::BoolVar(var, Time::Current)),
+        ),
+        Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
+        Sort::Int | Sort::Real => Formula::Compare(
+            Comparison::Eq,
+            Term::Var(var, Time::Next),
+            Term::Var(var, Time::Current),
+        ),
+    }
+}
+
+fn primed_inputs(formula: &Formula) -> Vec<VarId> {
+    formula
+        .variables()
+        .into_iter()
+        .filter(|(_, time)| *time == Time::Next)
+        .map(|(var, _)| var)
+        .collect()
+}
+
+/// The first input named (unprimed) on the left of a comparison, for "did you mean
+/// `x'`?".
+fn first_unprimed_input(expr: &Expr, scope: &Scope) -> Option<String> {
+    match &expr.kind {
+        ExprKind::Binary { op, lhs, rhs } => {
+            if op.is_comparison() {
+                if let ExprKind::Name {
+                    name,
+                    primed: false,
+                } = &lhs.strip_parens().kind
+                {
+                    if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
+                        if scope.variables[id.0].role == Role::Input {
+                            return Some(name.name.clone());
+                        }
+                    }
+                }
+            }
+            first_unprimed_input(lhs, scope).or_else(|| first_unprimed_input(rhs, scope))
+        }
+        ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => {
+            first_unprimed_input(inner, scope)
+        }
+        _ => None,
+    }
+}
+
+/// Collects the values of a guard of the form `v == a || v == b` (on one variable);
+/// false when the guard has another shape.
+fn enum_guard_values(
+    expr: &Expr,
+    var: &mut Option<String>,
+    values: &mut Vec<(String, Span)>,
+) -> bool {
+    match &expr.strip_parens().kind {
+        ExprKind::Binary {
+            op: BinaryOp::Or,
+            lhs,
+            rhs,
+        } => enum_guard_values(lhs, var, values) && enum_guard_values(rhs, var, values),
+        ExprKind::Binary {
+            op: BinaryOp::Eq,
+            lhs,
+            rhs,
+        } => {
+            let name_of = |e: &Expr| match &e.strip_parens().kind {
+                ExprKind::Name {
+                    name,
+                    primed: false,
+                } => Some(name.name.clone()),
+                _ => None,
+            };
+            let value_of = |e: &Expr| match &e.strip_parens().kind {
+                ExprKind::Name {
+                    name,
+                    primed: false,
+                } => Some(name.name.clone()),
+                ExprKind::Qualified { value, .. } => Some(value.name.clone()),
+                _ => None,
+            };
+            let (Some(left), Some(right)) = (name_of(lhs), value_of(rhs)) else {
+                return false;
+            };
+            match var {
+                Some(existing) if *existing != left => false,
+                _ => {
+                    *var = Some(left);
+                    values.push((right, expr.span));
+                    true
+                }
+            }
+        }
+        _ => false,
+    }
+}
+
+/// Evaluates a formula over outputs only on one letter.
+fn evaluate_on_letter(formula: &Formula, letter: &Letter) -> bool {
+    fn value(term: &EnumTerm, letter: &Letter) -> Option<(usize, bool)> {
+        match term {
+            EnumTerm::Value(_, index) => Some((*index, true)),
+            EnumTerm::Var(var, _) => letter
+                .values
+                .iter()
+                .find(|(v, _)| v == var)
+                .map(|(_, index)| (*index, true)),
+            EnumTerm::Ite(c, a, b) => {
+                if evaluate_on_letter(c, letter) {
+                    value(a, letter)
+                } else {
+                    value(b, letter)
+                }
+            }
+        }
+    }
+    match formula {
+        Formula::Const(value) => *value,
+        Formula::Not(inner) => !evaluate_on_letter(inner, letter),
+        Formula::And(parts) => parts.iter().all(|part| evaluate_on_letter(part, letter)),
+        Formula::Or(parts) => parts.iter().any(|part| evaluate_on_letter(part, letter)),
+        Formula::Implies(a, b) => !evaluate_on_letter(a, letter) || evaluate_on_letter(b, letter),
+        Formula::Iff(a, b) => evaluate_on_letter(a, letter) == evaluate_on_letter(b, letter),
+        Formula::Ite(c, a, b) => {
+            if evaluate_on_letter(c, letter) {
+                evaluate_on_letter(a, letter)
+            } else {
+                evaluate_on_letter(b, letter)
+            }
+        }
+        Formula::EnumEq(a, b) => match (value(a, letter), value(b, letter)) {
+            (Some((x, _)), Some((y, _))) => x == y,
+            _ => false,
+        },
+        // The checker only lets outputs into a choice formula, so nothing else occurs.
+        Formula::BoolVar(..) | Formula::Turn(_) | Formula::Compare(..) => false,
+    }
+}
+
+#[cfg(test)]
+mod tests;

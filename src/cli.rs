@@ -1,0 +1,210 @@
+//! Command-line interface: `psg check`, `psg ir`, `psg fmt`. It reads files, calls
+//! the library, prints, and chooses the exit code; it holds no logic of its own.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use psg::check::check_source;
+use psg::diagnostic::{render, render_json, Colour, Diagnostic, Severity};
+use psg::ir::{print_game, Game};
+use psg::syntax::format::format_source;
+
+/// Exit code when the input had errors.
+const EXIT_DIAGNOSTICS: u8 = 1;
+/// Exit code when psg could not do its job (unreadable file, bad usage).
+const EXIT_FAILURE: u8 = 2;
+
+#[derive(Parser)]
+#[command(
+    name = "psg",
+    version,
+    about = "Partial-information reactive synthesis with abstraction refinement and sensor design"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and type-check model files; print a summary per file or every diagnostic.
+    Check {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// `human` (default) or `json` (one JSON object per diagnostic per line, on stdout).
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
+    },
+    /// Print the lowered intermediate representation of a model.
+    Ir { file: PathBuf },
+    /// Print a model in canonical layout (comments kept).
+    Fmt {
+        file: PathBuf,
+        /// Print nothing; exit 1 if the file is not already formatted.
+        #[arg(long, conflicts_with = "write")]
+        check: bool,
+        /// Rewrite the file in place.
+        #[arg(long)]
+        write: bool,
+    },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Format {
+    Human,
+    Json,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check { files, format } => check(&files, format),
+        Command::Ir { file } => ir(&file),
+        Command::Fmt { file, check, write } => fmt(&file, check, write),
+    }
+}
+
+fn colour() -> Colour {
+    if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
+        Colour::Terminal
+    } else {
+        Colour::Plain
+    }
+}
+
+fn read(path: &Path) -> Result<String, ExitCode> {
+    std::fs::read_to_string(path).map_err(|error| {
+        eprintln!("error: cannot read {}: {error}", path.display());
+        ExitCode::from(EXIT_FAILURE)
+    })
+}
+
+fn report(diagnostics: &[Diagnostic], path: &Path, source: &str, format: Format) {
+    let name = path.display().to_string();
+    match format {
+        Format::Human => eprint!("{}", render(diagnostics, &name, source, colour())),
+        Format::Json => print!("{}", render_json(diagnostics, &name, source)),
+    }
+}
+
+fn summary(game: &Game) -> String {
+    let inputs = game.inputs().count();
+    let outputs = game.outputs().count();
+    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+    format!(
+        "game {}: {}, {}, {}, {}, {}",
+        game.name,
+        plural(inputs, "input"),
+        plural(outputs, "output"),
+        plural(game.alphabet.len(), "letter"),
+        plural(game.environment.len(), "environment branch").replace("branchs", "branches"),
+        plural(game.specs.len(), "spec"),
+    )
+}
+
+fn check(files: &[PathBuf], format: Format) -> ExitCode {
+    let mut worst = 0u8;
+    for path in files {
+        let source = match read(path) {
+            Ok(source) => source,
+            Err(_) => {
+                worst = EXIT_FAILURE;
+                continue;
+            }
+        };
+        let started = Instant::now();
+        let (_, checked) = check_source(&source);
+        let elapsed = started.elapsed();
+        report(&checked.diagnostics, path, &source, format);
+        let warnings = checked
+            .diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Warning)
+            .count();
+        let errors = checked.diagnostics.len() - warnings;
+        match &checked.game {
+            Some(game) if errors == 0 => {
+                if format == Format::Human {
+                    let warned = match warnings {
+                        0 => String::new(),
+                        1 => " with 1 warning".to_string(),
+                        n => format!(" with {n} warnings"),
+                    };
+                    println!(
+                        "{}: ok{warned} ({}; {:.1} ms)",
+                        path.display(),
+                        summary(game),
+                        elapsed.as_secs_f64() * 1e3
+                    );
+                }
+            }
+            _ => {
+                if format == Format::Human {
+                    eprintln!(
+                        "{}: {errors} error{}",
+                        path.display(),
+                        if errors == 1 { "" } else { "s" }
+                    );
+                }
+                worst = worst.max(EXIT_DIAGNOSTICS);
+            }
+        }
+    }
+    ExitCode::from(worst)
+}
+
+fn ir(path: &Path) -> ExitCode {
+    let source = match read(path) {
+        Ok(source) => source,
+        Err(code) => return code,
+    };
+    let (_, checked) = check_source(&source);
+    report(&checked.diagnostics, path, &source, Format::Human);
+    match checked.game {
+        Some(game) => {
+            print!("{}", print_game(&game));
+            ExitCode::SUCCESS
+        }
+        None => ExitCode::from(EXIT_DIAGNOSTICS),
+    }
+}
+
+fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
+    let source = match read(path) {
+        Ok(source) => source,
+        Err(code) => return code,
+    };
+    let formatted = match format_source(&source) {
+        Ok(formatted) => formatted,
+        Err(diagnostics) => {
+            report(&diagnostics, path, &source, Format::Human);
+            return ExitCode::from(EXIT_DIAGNOSTICS);
+        }
+    };
+    if check {
+        if formatted == source {
+            return ExitCode::SUCCESS;
+        }
+        eprintln!(
+            "{} is not formatted; run `psg fmt --write {}`",
+            path.display(),
+            path.display()
+        );
+        return ExitCode::from(EXIT_DIAGNOSTICS);
+    }
+    if write {
+        if formatted != source {
+            if let Err(error) = std::fs::write(path, &formatted) {
+                eprintln!("error: cannot write {}: {error}", path.display());
+                return ExitCode::from(EXIT_FAILURE);
+            }
+        }
+        return ExitCode::SUCCESS;
+    }
+    print!("{formatted}");
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,272 @@
+//! Renderer-neutral diagnostics shared by every stage, and their two renderings: the
+//! human one (ariadne, with the offending span underlined) and JSON lines for editors.
+//!
+//! Codes are stable and grouped by stage: `E00xx` syntax, `E01xx` names and types,
+//! `W01xx` checker warnings. Every code has a UI test in `tests/ui/`.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::syntax::Span;
+
+/// How bad a diagnostic is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Warning,
+    Error,
+}
+
+/// A span with a short message pointing at it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Label {
+    pub span: Span,
+    pub message: String,
+}
+
+/// One problem found in a source file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    /// A stable code such as `E0102`.
+    pub code: &'static str,
+    /// What is wrong, in one sentence.
+    pub message: String,
+    /// The primary label comes first.
+    pub labels: Vec<Label>,
+    /// Background facts ("inputs are x, y").
+    pub notes: Vec<String>,
+    /// What to do about it ("did you mean `x'`?").
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            code,
+            message: message.into(),
+            labels: vec![Label {
+                span,
+                message: label.into(),
+            }],
+            notes: Vec::new(),
+            help: None,
+        }
+    }
+
+    pub fn warning(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, message, span, label)
+        }
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Self {
+        self.notes.push(note.into());
+        self
+    }
+
+    pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
+        self.labels.push(Label {
+            span,
+            message: message.into(),
+        });
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+
+    /// The primary span.
+    pub fn span(&self) -> Span {
+        self.labels
+            .first()
+            .map(|label| label.span)
+            .unwrap_or_default()
+    }
+}
+
+/// Whether rendered diagnostics may use terminal colours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Colour {
+    Plain,
+    Terminal,
+}
+
+/// Renders diagnostics for humans: file, line, column, the span underlined, code,
+/// notes and help.
+pub fn render(diagnostics: &[Diagnostic], file_name: &str, source: &str, colour: Colour) -> String {
+    use ariadne::{Config, IndexType, Label as AriadneLabel, Report, ReportKind, Source};
+
+    let mut out = Vec::new();
+    for diagnostic in diagnostics {
+        let kind = match diagnostic.severity {
+            Severity::Error => ReportKind::Error,
+            Severity::Warning => ReportKind::Warning,
+        };
+        let clamp = |span: Span| {
+            let start = span.start.min(source.len());
+            start..span.end.clamp(start, source.len())
+        };
+        let config = Config::default()
+            .with_index_type(IndexType::Byte)
+            .with_color(colour == Colour::Terminal);
+        let mut report = Report::build(kind, (file_name, clamp(diagnostic.span())))
+            .with_config(config)
+            .with_code(diagnostic.code)
+            .with_message(&diagnostic.message);
+        for label in &diagnostic.labels {
+            report = report.with_label(
+                AriadneLabel::new((file_name, clamp(label.span))).with_message(&label.message),
+            );
+        }
+        for note in &diagnostic.notes {
+            report = report.with_note(note);
+        }
+        if let Some(help) = &diagnostic.help {
+            report = report.with_help(help);
+        }
+        // Writing into a Vec cannot fail.
+        let _ = report
+            .finish()
+            .write((file_name, Source::from(source)), &mut out);
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// One JSON object per line per diagnostic, with 1-based line and column numbers
+/// (columns count characters) for editors.
+pub fn render_json(diagnostics: &[Diagnostic], file_name: &str, source: &str) -> String {
+    #[derive(Serialize)]
+    struct JsonLabel<'a> {
+        start: Position,
+        end: Position,
+        byte_start: usize,
+        byte_end: usize,
+        message: &'a str,
+    }
+    #[derive(Serialize)]
+    struct JsonDiagnostic<'a> {
+        file: &'a str,
+        severity: Severity,
+        code: &'a str,
+        message: &'a str,
+        labels: Vec<JsonLabel<'a>>,
+        notes: &'a [String],
+        help: Option<&'a str>,
+    }
+    let mut out = String::new();
+    for diagnostic in diagnostics {
+        let labels = diagnostic
+            .labels
+            .iter()
+            .map(|label| JsonLabel {
+                start: position(source, label.span.start),
+                end: position(source, label.span.end),
+                byte_start: label.span.start,
+                byte_end: label.span.end,
+                message: &label.message,
+            })
+            .collect();
+        let json = JsonDiagnostic {
+            file: file_name,
+            severity: diagnostic.severity,
+            code: diagnostic.code,
+            message: &diagnostic.message,
+            labels,
+            notes: &diagnostic.notes,
+            help: diagnostic.help.as_deref(),
+        };
+        let line = serde_json::to_string(&json)
+            .unwrap_or_else(|error| format!("{{\"error\":\"{error}\"}}"));
+        let _ = writeln!(out, "{line}");
+    }
+    out
+}
+
+fn position(source: &str, byte: usize) -> Position {
+    let byte = byte.min(source.len());
+    let before = source.get(..byte).unwrap_or(source);
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |index| index + 1);
+    let column = before[line_start..].chars().count() + 1;
+    Position { line, column }
+}
+
+/// A 1-based line and character column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Position {
+    pub line: usize,
+    pub column: usize,
+}
+
+/// The 1-based line and column of a byte offset.
+pub fn line_column(source: &str, byte: usize) -> Position {
+    position(source, byte)
+}
+
+/// The closest of `candidates` to `name`, if it is close enough to be a likely typo.
+pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (name.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .map(|candidate| (edit_distance(name, candidate), candidate))
+        .filter(|(distance, _)| *distance <= limit)
+        .min_by_key(|(distance, candidate)| (*distance, *candidate))
+        .map(|(_, candidate)| candidate)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut current = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let substitution = previous[j] + usize::from(ca != cb);
+            current.push(substitution.min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_are_one_based_and_count_characters() {
+        let source = "ab\nçd x";
+        assert_eq!(line_column(source, 0), Position { line: 1, column: 1 });
+        assert_eq!(
+            line_column(source, source.find('x').unwrap_or(0)),
+            Position { line: 2, column: 4 }
+        );
+    }
+
+    #[test]
+    fn closest_finds_typos_only() {
+        assert_eq!(closest("xp", ["x", "xp", "xo"]), Some("xp"));
+        assert_eq!(closest("yy", ["x", "y"]), Some("y"));
+        assert_eq!(closest("velocity", ["x", "y"]), None);
+    }
+}

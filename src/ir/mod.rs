@@ -1,0 +1,466 @@
+//! The typed first-order IR of a game: variables with sorts, the alphabet Σ, the
+//! initial condition, the two transition relations, the sensor model and the unsafe
+//! states. The checker produces it; the engine consumes it. It does not know the
+//! solver, and it prints itself as valid psg syntax (see [`print`]).
+
+mod print;
+pub mod rational;
+
+pub use print::{print_game, FormulaDisplay, TermDisplay};
+pub use rational::Rational;
+
+use num_bigint::BigInt;
+
+/// An index into [`Game::variables`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct VarId(pub usize);
+
+/// An index into [`Game::enums`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct EnumId(pub usize);
+
+/// Which copy of a variable a term reads: the current state or the next one (`x'`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Time {
+    Current,
+    Next,
+}
+
+/// The sort of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Sort {
+    Bool,
+    Int,
+    Real,
+    Enum(EnumId),
+}
+
+/// The two players. The system is the paper's player 1 (t = 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Player {
+    System,
+    Environment,
+}
+
+/// Who writes a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Role {
+    /// Written by the environment (the paper's X_I).
+    Input,
+    /// Written by the system (the paper's X_O).
+    Output,
+}
+
+/// A finite type.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EnumType {
+    pub name: String,
+    pub values: Vec<String>,
+}
+
+/// A state variable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Variable {
+    pub name: String,
+    pub sort: Sort,
+    pub role: Role,
+    /// For `int[lo..hi]`: the inclusive bounds, an invariant of every state.
+    pub range: Option<(BigInt, BigInt)>,
+}
+
+/// Comparison operators on numeric terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Comparison {
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl Comparison {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Comparison::Eq => "==",
+            Comparison::Ne => "!=",
+            Comparison::Lt => "<",
+            Comparison::Le => "<=",
+            Comparison::Gt => ">",
+            Comparison::Ge => ">=",
+        }
+    }
+}
+
+/// A linear numeric term.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Term {
+    Const(Rational),
+    Var(VarId, Time),
+    Add(Vec<Term>),
+    /// A constant times a term: the only product linear arithmetic allows.
+    Scale(Rational, Box<Term>),
+    Ite(Box<Formula>, Box<Term>, Box<Term>),
+}
+
+/// A term of an enum sort.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum EnumTerm {
+    /// The value with this index in the enum's value list.
+    Value(EnumId, usize),
+    Var(VarId, Time),
+    Ite(Box<Formula>, Box<EnumTerm>, Box<EnumTerm>),
+}
+
+/// A quantifier-free formula.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Formula {
+    Const(bool),
+    BoolVar(VarId, Time),
+    /// `turn == player` in the current state.
+    Turn(Player),
+    Not(Box<Formula>),
+    And(Vec<Formula>),
+    Or(Vec<Formula>),
+    Implies(Box<Formula>, Box<Formula>),
+    Iff(Box<Formula>, Box<Formula>),
+    Compare(Comparison, Term, Term),
+    EnumEq(EnumTerm, EnumTerm),
+    Ite(Box<Formula>, Box<Formula>, Box<Formula>),
+}
+
+impl Formula {
+    /// A conjunction, flattening nested conjunctions and dropping `true`.
+    pub fn and(parts: impl IntoIterator<Item = Formula>) -> Formula {
+        let mut out = Vec::new();
+        for part in parts {
+            match part {
+                Formula::Const(true) => {}
+                Formula::And(inner) => out.extend(inner),
+                Formula::Const(false) => return Formula::Const(false),
+                other => out.push(other),
+            }
+        }
+        match out.len() {
+            0 => Formula::Const(true),
+            1 => out.remove(0),
+            _ => Formula::And(out),
+        }
+    }
+
+    /// A disjunction, flattening nested disjunctions and dropping `false`.
+    pub fn or(parts: impl IntoIterator<Item = Formula>) -> Formula {
+        let mut out = Vec::new();
+        for part in parts {
+            match part {
+                Formula::Const(false) => {}
+                Formula::Or(inner) => out.extend(inner),
+                Formula::Const(true) => return Formula::Const(true),
+                other => out.push(other),
+            }
+        }
+        match out.len() {
+            0 => Formula::Const(false),
+            1 => out.remove(0),
+            _ => Formula::Or(out),
+        }
+    }
+
+    pub fn negate(self) -> Formula {
+        match self {
+            Formula::Const(value) => Formula::Const(!value),
+            Formula::Not(inner) => *inner,
+            other => Formula::Not(Box::new(other)),
+        }
+    }
+
+    /// Calls `visit` on every variable occurrence.
+    pub fn for_each_var(&self, visit: &mut impl FnMut(VarId, Time)) {
+        match self {
+            Formula::Const(_) | Formula::Turn(_) => {}
+            Formula::BoolVar(var, time) => visit(*var, *time),
+            Formula::Not(inner) => inner.for_each_var(visit),
+            Formula::And(parts) | Formula::Or(parts) => {
+                parts.iter().for_each(|part| part.for_each_var(visit))
+            }
+            Formula::Implies(a, b) | Formula::Iff(a, b) => {
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+            Formula::Compare(_, a, b) => {
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+            Formula::EnumEq(a, b) => {
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+            Formula::Ite(c, a, b) => {
+                c.for_each_var(visit);
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+        }
+    }
+
+    /// Whether `turn` occurs.
+    pub fn mentions_turn(&self) -> bool {
+        match self {
+            Formula::Turn(_) => true,
+            Formula::Const(_) | Formula::BoolVar(..) => false,
+            Formula::Not(inner) => inner.mentions_turn(),
+            Formula::And(parts) | Formula::Or(parts) => parts.iter().any(Formula::mentions_turn),
+            Formula::Implies(a, b) | Formula::Iff(a, b) => a.mentions_turn() || b.mentions_turn(),
+            Formula::Compare(_, a, b) => a.mentions_turn() || b.mentions_turn(),
+            Formula::EnumEq(a, b) => a.mentions_turn() || b.mentions_turn(),
+            Formula::Ite(c, a, b) => c.mentions_turn() || a.mentions_turn() || b.mentions_turn(),
+        }
+    }
+
+    /// The variables that occur, sorted and without repeats.
+    pub fn variables(&self) -> Vec<(VarId, Time)> {
+        let mut out = Vec::new();
+        self.for_each_var(&mut |var, time| out.push((var, time)));
+        out.sort();
+        out.dedup();
+        out
+    }
+}
+
+impl Term {
+    pub fn for_each_var(&self, visit: &mut impl FnMut(VarId, Time)) {
+        match self {
+            Term::Const(_) => {}
+            Term::Var(var, time) => visit(*var, *time),
+            Term::Add(parts) => parts.iter().for_each(|part| part.for_each_var(visit)),
+            Term::Scale(_, inner) => inner.for_each_var(visit),
+            Term::Ite(c, a, b) => {
+                c.for_each_var(visit);
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+        }
+    }
+
+    fn mentions_turn(&self) -> bool {
+        match self {
+            Term::Const(_) | Term::Var(..) => false,
+            Term::Add(parts) => parts.iter().any(Term::mentions_turn),
+            Term::Scale(_, inner) => inner.mentions_turn(),
+            Term::Ite(c, a, b) => c.mentions_turn() || a.mentions_turn() || b.mentions_turn(),
+        }
+    }
+}
+
+impl EnumTerm {
+    pub fn for_each_var(&self, visit: &mut impl FnMut(VarId, Time)) {
+        match self {
+            EnumTerm::Value(..) => {}
+            EnumTerm::Var(var, time) => visit(*var, *time),
+            EnumTerm::Ite(c, a, b) => {
+                c.for_each_var(visit);
+                a.for_each_var(visit);
+                b.for_each_var(visit);
+            }
+        }
+    }
+
+    fn mentions_turn(&self) -> bool {
+        match self {
+            EnumTerm::Value(..) | EnumTerm::Var(..) => false,
+            EnumTerm::Ite(c, a, b) => c.mentions_turn() || a.mentions_turn() || b.mentions_turn(),
+        }
+    }
+}
+
+/// One letter σ of the system's alphabet: a value for each output, in declaration order.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Letter {
+    pub values: Vec<(VarId, usize)>,
+}
+
+/// When an input is visible: the paper's O_x, a formula over current inputs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputSensor {
+    pub var: VarId,
+    pub condition: Formula,
+}
+
+/// A Boolean sensor that reports whether `predicate` holds, whenever `condition` does.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PredicateSensor {
+    pub name: String,
+    pub predicate: Formula,
+    pub condition: Formula,
+}
+
+/// One guarded alternative of the environment's move, with the frame rule applied:
+/// `update` constrains every primed input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EnvironmentBranch {
+    pub guard: Formula,
+    pub update: Formula,
+}
+
+/// A whole game, ready for the engine.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Game {
+    pub name: String,
+    pub enums: Vec<EnumType>,
+    /// Inputs and outputs in declaration order.
+    pub variables: Vec<Variable>,
+    /// Σ: every combination of output values, lexicographic in declaration order.
+    pub alphabet: Vec<Letter>,
+    /// The initial condition, including `turn == system` unless the model says
+    /// otherwise. Range invariants are in [`Game::invariant`], not here.
+    pub init: Formula,
+    /// For each letter of the alphabet (same index), when the system may choose it:
+    /// a formula over outputs and always-observable inputs.
+    pub system_guards: Vec<Formula>,
+    /// The alternatives of the environment's move (at least one).
+    pub environment: Vec<EnvironmentBranch>,
+    /// One sensor per input, in the order of the inputs.
+    pub sensors: Vec<InputSensor>,
+    pub predicate_sensors: Vec<PredicateSensor>,
+    /// Each `always not φ`, as φ.
+    pub specs: Vec<Formula>,
+}
+
+impl Game {
+    pub fn var(&self, id: VarId) -> &Variable {
+        &self.variables[id.0]
+    }
+
+    pub fn var_named(&self, name: &str) -> Option<VarId> {
+        self.variables
+            .iter()
+            .position(|var| var.name == name)
+            .map(VarId)
+    }
+
+    pub fn inputs(&self) -> impl Iterator<Item = VarId> + '_ {
+        self.variables
+            .iter()
+            .enumerate()
+            .filter(|(_, var)| var.role == Role::Input)
+            .map(|(index, _)| VarId(index))
+    }
+
+    pub fn outputs(&self) -> impl Iterator<Item = VarId> + '_ {
+        self.variables
+            .iter()
+            .enumerate()
+            .filter(|(_, var)| var.role == Role::Output)
+            .map(|(index, _)| VarId(index))
+    }
+
+    /// E: the unsafe states, the union of the specs.
+    pub fn unsafe_states(&self) -> Formula {
+        Formula::or(self.specs.iter().cloned())
+    }
+
+    /// The range invariants of bounded-int variables at `time`.
+    pub fn invariant(&self, time: Time) -> Formula {
+        Formula::and(
+            self.variables
+                .iter()
+                .enumerate()
+                .filter_map(|(index, var)| {
+                    let (lo, hi) = var.range.as_ref()?;
+                    let term = Term::Var(VarId(index), time);
+                    Some(Formula::and([
+                        Formula::Compare(
+                            Comparison::Ge,
+                            term.clone(),
+                            Term::Const(Rational::from_integer(lo.clone())),
+                        ),
+                        Formula::Compare(
+                            Comparison::Le,
+                            term,
+                            Term::Const(Rational::from_integer(hi.clone())),
+                        ),
+                    ]))
+                }),
+        )
+    }
+
+    /// `u == σ` for a letter, over the given copy of the outputs.
+    pub fn letter_formula(&self, letter: &Letter, time: Time) -> Formula {
+        Formula::and(letter.values.iter().map(|&(var, value)| {
+            let Sort::Enum(id) = self.var(var).sort else {
+                return Formula::Const(false);
+            };
+            EnumTerm::Var(var, time).eq(EnumTerm::Value(id, value))
+        }))
+    }
+
+    /// The environment's transition relation T₂ over current and next variables: some
+    /// branch applies, outputs keep their value, and the next state satisfies the
+    /// range invariants. (The turn is not a variable of the formula: it is
+    /// `environment` before and `system` after.)
+    pub fn environment_transition(&self) -> Formula {
+        let frame = self
+            .outputs()
+            .map(|var| EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)));
+        let branches = Formula::or(
+            self.environment
+                .iter()
+                .map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
+        );
+        Formula::and(
+            std::iter::once(branches)
+                .chain(frame)
+                .chain([self.invariant(Time::Next)]),
+        )
+    }
+
+    /// The system's transition relation T₁ for one letter: the letter is allowed, the
+    /// next outputs are the letter, and the inputs keep their values.
+    pub fn system_transition(&self, letter_index: usize) -> Formula {
+        let letter = &self.alphabet[letter_index];
+        let keep_inputs = self.inputs().map(|var| match self.var(var).sort {
+            Sort::Bool => Formula::Iff(
+                Box::new(Formula::BoolVar(var, Time::Next)),
+                Box::new(Formula::BoolVar(var, Time::Current)),
+            ),
+            Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
+            Sort::Int | Sort::Real => Formula::Compare(
+                Comparison::Eq,
+                Term::Var(var, Time::Next),
+                Term::Var(var, Time::Current),
+            ),
+        });
+        Formula::and(
+            [
+                self.system_guards[letter_index].clone(),
+                self.letter_formula(letter, Time::Next),
+            ]
+            .into_iter()
+            .chain(keep_inputs),
+        )
+    }
+
+    /// How a letter is written: `right`, or `(right, on)` with several outputs.
+    pub fn letter_name(&self, letter: &Letter) -> String {
+        let names: Vec<&str> = letter
+            .values
+            .iter()
+            .map(|&(var, value)| match self.var(var).sort {
+                Sort::Enum(id) => self.enums[id.0].values[value].as_str(),
+                _ => "?",
+            })
+            .collect();
+        if names.len() == 1 {
+            names[0].to_string()
+        } else {
+            format!("({})", names.join(", "))
+        }
+    }
+}
+
+impl EnumTerm {
+    /// `self == other` as a formula.
+    pub fn eq(self, other: EnumTerm) -> Formula {
+        Formula::EnumEq(self, other)
+    }
+}

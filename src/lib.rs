@@ -1,0 +1,8 @@
+//! psg: partial-information reactive synthesis with abstraction refinement and sensor
+//! design. The stages, in the order data flows through them, are `syntax` → `check` →
+//! `ir`; see ARCHITECTURE.md for the map.
+
+pub mod check;
+pub mod diagnostic;
+pub mod ir;
+pub mod syntax;
