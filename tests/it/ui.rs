@@ -1,0 +1,83 @@
+//! Bad-input tests: every `tests/ui/NAME.psg` is checked and its rendered diagnostics
+//! are compared with `tests/ui/NAME.stderr`. `UPDATE_EXPECT=1 cargo test` rewrites the
+//! expected files (never in CI, where a missing file is a failure).
+
+use std::collections::BTreeSet;
+
+use psg::check::check_source;
+use psg::diagnostic::{render, Colour};
+
+use super::{files_under, relative, root};
+
+fn rendered(path: &std::path::Path) -> String {
+    let source = std::fs::read_to_string(path).unwrap_or_default();
+    let (_, checked) = check_source(&source);
+    render(&checked.diagnostics, &relative(path), &source, Colour::Plain)
+}
+
+#[test]
+fn every_bad_model_renders_its_expected_diagnostics() {
+    let update = std::env::var_os("UPDATE_EXPECT").is_some() && std::env::var_os("CI").is_none();
+    let mut failures = Vec::new();
+    let files = files_under("tests/ui", "psg");
+    assert!(files.len() >= 25, "expected at least 25 bad models in tests/ui, found {}", files.len());
+    for path in files {
+        let actual = rendered(&path);
+        let expected_path = path.with_extension("stderr");
+        if update {
+            std::fs::write(&expected_path, &actual).unwrap_or_else(|error| panic!("{error}"));
+            continue;
+        }
+        match std::fs::read_to_string(&expected_path) {
+            Ok(expected) if expected == actual => {}
+            Ok(expected) => failures.push(format!(
+                "{}: diagnostics differ\n--- expected\n{expected}\n--- actual\n{actual}",
+                relative(&path)
+            )),
+            Err(_) => failures.push(format!("{}: no expected output; run UPDATE_EXPECT=1 cargo test", relative(&path))),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_bad_model_has_an_error_or_warning() {
+    for path in files_under("tests/ui", "psg") {
+        let source = std::fs::read_to_string(&path).unwrap_or_default();
+        let (_, checked) = check_source(&source);
+        assert!(!checked.diagnostics.is_empty(), "{} produces no diagnostic", relative(&path));
+    }
+}
+
+/// Every diagnostic code that occurs in the source has a UI test that triggers it.
+#[test]
+fn every_diagnostic_code_has_a_ui_test() {
+    let mut codes = BTreeSet::new();
+    for path in files_under("src", "rs") {
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        for (index, _) in text.match_indices('"') {
+            let rest = &text[index + 1..];
+            let code: String = rest.chars().take(5).collect();
+            let bytes = code.as_bytes();
+            if code.len() == 5
+                && (bytes[0] == b'E' || bytes[0] == b'W')
+                && bytes[1..].iter().all(u8::is_ascii_digit)
+                && rest[5..].starts_with('"')
+            {
+                codes.insert(code);
+            }
+        }
+    }
+    assert!(codes.len() >= 25, "found only {} codes: {codes:?}", codes.len());
+    let mut triggered = BTreeSet::new();
+    for path in files_under("tests/ui", "stderr") {
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        for code in &codes {
+            if text.contains(&format!("[{code}]")) {
+                triggered.insert(code.clone());
+            }
+        }
+    }
+    let missing: Vec<_> = codes.difference(&triggered).collect();
+    assert!(missing.is_empty(), "codes with no UI test in {}: {missing:?}", relative(&root().join("tests/ui")));
+}
