@@ -598,7 +598,7 @@ impl<'a> Lowerer<'a> {
                 "E0107",
                 format!("`{name}` is {role} and cannot be used in {place}"),
                 span,
-                format!("{role}"),
+                role.to_string(),
             )
             .with_help(match self.place {
                 Place::SensorCondition => "sensor formulas are about the inputs: they say when an input can be seen".to_string(),

@@ -13,7 +13,13 @@ use super::lexer::{lex, Comment, LexErrorKind, Token};
 use super::Span;
 use crate::diagnostic::Diagnostic;
 
-#[allow(clippy::all, clippy::pedantic, unused_parens, dead_code)]
+#[allow(
+    clippy::all,
+    clippy::pedantic,
+    clippy::unwrap_used,
+    unused_parens,
+    dead_code
+)]
 mod generated {
     include!(concat!(env!("OUT_DIR"), "/psg.rs"));
 }
