@@ -19,8 +19,7 @@ use std::path::Path;
 
 fn read(relative: &str) -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(relative);
-    std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }
 
 /// The lines strictly between the line containing `BEGIN KEYWORDS` and the line
@@ -33,6 +32,10 @@ fn marked_section<'a>(text: &'a str, file: &str) -> Vec<&'a str> {
         (Some(b), Some(e)) if b < e => lines[b + 1..e].to_vec(),
         _ => panic!("{file}: no `BEGIN KEYWORDS` ... `END KEYWORDS` section"),
     }
+}
+
+fn set(words: &[&str]) -> BTreeSet<String> {
+    words.iter().map(ToString::to_string).collect()
 }
 
 fn is_word(s: &str) -> bool {
@@ -62,8 +65,8 @@ fn tmlanguage_keywords() -> BTreeSet<String> {
 }
 
 fn tmlanguage_words(text: &str, file: &str) -> BTreeSet<String> {
-    let json: serde_json::Value = serde_json::from_str(text)
-        .unwrap_or_else(|e| panic!("{file} is not JSON: {e}"));
+    let json: serde_json::Value =
+        serde_json::from_str(text).unwrap_or_else(|e| panic!("{file} is not JSON: {e}"));
     let patterns = json["repository"]["keywords"]["patterns"]
         .as_array()
         .unwrap_or_else(|| panic!("{file}: no repository.keywords.patterns array"));
@@ -77,7 +80,10 @@ fn tmlanguage_words(text: &str, file: &str) -> BTreeSet<String> {
             .and_then(|r| r.strip_suffix(r")\b"))
             .unwrap_or_else(|| panic!(r"{file}: keywords pattern {regex:?} is not \b(a|b|...)\b"));
         for word in alternation.split('|') {
-            assert!(is_word(word), "{file}: {word:?} in {regex:?} is not a plain word");
+            assert!(
+                is_word(word),
+                "{file}: {word:?} in {regex:?} is not a plain word"
+            );
             words.insert(word.to_string());
         }
     }
@@ -91,8 +97,15 @@ fn vim_keywords() -> BTreeSet<String> {
 
 fn vim_words(text: &str, file: &str) -> BTreeSet<String> {
     const OPTIONS: &[&str] = &[
-        "contained", "skipwhite", "skipnl", "skipempty", "transparent", "display", "conceal",
-        "extend", "fold",
+        "contained",
+        "skipwhite",
+        "skipnl",
+        "skipempty",
+        "transparent",
+        "display",
+        "conceal",
+        "extend",
+        "fold",
     ];
     let mut words = BTreeSet::new();
     for line in marked_section(text, file) {
@@ -126,7 +139,7 @@ fn tree_sitter_highlights_keywords() -> BTreeSet<String> {
 
 /// Panics with the differences when `found` is not the lexer's keyword set.
 fn assert_is_keyword_set(file: &str, found: &BTreeSet<String>) {
-    let expected: BTreeSet<String> = psg::syntax::KEYWORDS.iter().map(|k| k.to_string()).collect();
+    let expected = set(psg::syntax::KEYWORDS);
     let missing: Vec<&String> = expected.difference(found).collect();
     let extra: Vec<&String> = found.difference(&expected).collect();
     assert!(
@@ -140,7 +153,10 @@ fn assert_is_keyword_set(file: &str, found: &BTreeSet<String>) {
 
 #[test]
 fn vscode_textmate_grammar_reserves_the_keywords() {
-    assert_is_keyword_set("editors/vscode/syntaxes/psg.tmLanguage.json", &tmlanguage_keywords());
+    assert_is_keyword_set(
+        "editors/vscode/syntaxes/psg.tmLanguage.json",
+        &tmlanguage_keywords(),
+    );
 }
 
 #[test]
@@ -150,7 +166,10 @@ fn vim_syntax_reserves_the_keywords() {
 
 #[test]
 fn tree_sitter_grammar_reserves_the_keywords() {
-    assert_is_keyword_set("editors/tree-sitter-psg/grammar.js", &tree_sitter_grammar_keywords());
+    assert_is_keyword_set(
+        "editors/tree-sitter-psg/grammar.js",
+        &tree_sitter_grammar_keywords(),
+    );
 }
 
 #[test]
@@ -169,25 +188,19 @@ fn keyword_extraction_sees_through_the_file_formats() {
                syn keyword psgA game enum nextgroup=psgX skipwhite skipnl\n\
                syntax keyword psgB when contained\nsyn match psgC \"real\"\n\
                \" END KEYWORDS\nsyn keyword psgZ after\n";
-    assert_eq!(
-        vim_words(vim, "vim"),
-        ["enum", "game", "when"].iter().map(|s| s.to_string()).collect()
-    );
+    assert_eq!(vim_words(vim, "vim"), set(&["enum", "game", "when"]));
     let tm = r#"{"repository": {"keywords": {"patterns": [
         {"match": "\\b(game|enum)\\b", "name": "a"}, {"match": "\\b(when)\\b"}]}}}"#;
-    assert_eq!(
-        tmlanguage_words(tm, "tm"),
-        ["enum", "game", "when"].iter().map(|s| s.to_string()).collect()
-    );
+    assert_eq!(tmlanguage_words(tm, "tm"), set(&["enum", "game", "when"]));
     let js = ["  'game', 'enum', \"x\", 'Not', 'a b',", "'when'"];
-    assert_eq!(
-        quoted_words(&js, '\''),
-        ["enum", "game", "when"].iter().map(|s| s.to_string()).collect()
+    assert_eq!(quoted_words(&js, '\''), set(&["enum", "game", "when"]));
+    let scm = [
+        "[ \"always\" \"not\" ] @keyword",
+        "(x) @y (#eq? @y \"turn\")",
+    ];
+    assert_eq!(quoted_words(&scm, '"'), set(&["always", "not", "turn"]));
+    assert!(
+        psg::syntax::KEYWORDS.len() >= 20,
+        "psg::syntax::KEYWORDS looks truncated"
     );
-    let scm = ["[ \"always\" \"not\" ] @keyword", "(x) @y (#eq? @y \"turn\")"];
-    assert_eq!(
-        quoted_words(&scm, '"'),
-        ["always", "not", "turn"].iter().map(|s| s.to_string()).collect()
-    );
-    assert!(psg::syntax::KEYWORDS.len() >= 20, "psg::syntax::KEYWORDS looks truncated");
 }

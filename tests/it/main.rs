@@ -1,6 +1,7 @@
 //! The integration tests: one binary, driven by the files in `examples/` and
 //! `tests/ui/`.
 
+mod cli;
 mod examples;
 mod robustness;
 mod ui;
@@ -15,7 +16,9 @@ pub fn root() -> PathBuf {
 /// Every file with `extension` under `dir` (relative to the root), sorted.
 pub fn files_under(dir: &str, extension: &str) -> Vec<PathBuf> {
     fn walk(dir: &Path, extension: &str, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
         for entry in entries.flatten() {
             let path = entry.path();
             if path.is_dir() {
@@ -33,5 +36,8 @@ pub fn files_under(dir: &str, extension: &str) -> Vec<PathBuf> {
 
 /// The path relative to the root, with forward slashes, for messages and snapshots.
 pub fn relative(path: &Path) -> String {
-    path.strip_prefix(root()).unwrap_or(path).to_string_lossy().replace('\\', "/")
+    path.strip_prefix(root())
+        .unwrap_or(path)
+        .to_string_lossy()
+        .replace('\\', "/")
 }
