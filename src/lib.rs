@@ -4,5 +4,6 @@
 
 pub mod check;
 pub mod diagnostic;
+pub mod explicit;
 pub mod ir;
 pub mod syntax;

@@ -2,9 +2,7 @@
 //! of where each kind of variable may appear ([`Place`]).
 
 use crate::diagnostic::Diagnostic;
-use crate::ir::{
-    Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId,
-};
+use crate::ir::{Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
 use crate::syntax::Span;
 
@@ -123,19 +121,13 @@ fn shift_formula(formula: Formula) -> Formula {
         Formula::Not(inner) => Formula::Not(Box::new(shift_formula(*inner))),
         Formula::And(parts) => Formula::And(parts.into_iter().map(shift_formula).collect()),
         Formula::Or(parts) => Formula::Or(parts.into_iter().map(shift_formula).collect()),
-        Formula::Implies(a, b) => {
-            Formula::Implies(Box::new(shift_formula(*a)), Box::new(shift_formula(*b)))
-        }
-        Formula::Iff(a, b) => {
-            Formula::Iff(Box::new(shift_formula(*a)), Box::new(shift_formula(*b)))
-        }
+        Formula::Implies(a, b) => Formula::Implies(Box::new(shift_formula(*a)), Box::new(shift_formula(*b))),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(shift_formula(*a)), Box::new(shift_formula(*b))),
         Formula::Compare(op, a, b) => Formula::Compare(op, shift_term(a), shift_term(b)),
         Formula::EnumEq(a, b) => Formula::EnumEq(shift_enum(a), shift_enum(b)),
-        Formula::Ite(c, a, b) => Formula::Ite(
-            Box::new(shift_formula(*c)),
-            Box::new(shift_formula(*a)),
-            Box::new(shift_formula(*b)),
-        ),
+        Formula::Ite(c, a, b) => {
+            Formula::Ite(Box::new(shift_formula(*c)), Box::new(shift_formula(*a)), Box::new(shift_formula(*b)))
+        }
         other @ (Formula::Const(_) | Formula::Turn(_)) => other,
     }
 }
@@ -145,11 +137,9 @@ fn shift_term(term: Term) -> Term {
         Term::Var(var, _) => Term::Var(var, Time::Next),
         Term::Add(parts) => Term::Add(parts.into_iter().map(shift_term).collect()),
         Term::Scale(factor, inner) => Term::Scale(factor, Box::new(shift_term(*inner))),
-        Term::Ite(c, a, b) => Term::Ite(
-            Box::new(shift_formula(*c)),
-            Box::new(shift_term(*a)),
-            Box::new(shift_term(*b)),
-        ),
+        Term::Ite(c, a, b) => {
+            Term::Ite(Box::new(shift_formula(*c)), Box::new(shift_term(*a)), Box::new(shift_term(*b)))
+        }
         other @ Term::Const(_) => other,
     }
 }
@@ -157,11 +147,9 @@ fn shift_term(term: Term) -> Term {
 fn shift_enum(term: EnumTerm) -> EnumTerm {
     match term {
         EnumTerm::Var(var, _) => EnumTerm::Var(var, Time::Next),
-        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
-            Box::new(shift_formula(*c)),
-            Box::new(shift_enum(*a)),
-            Box::new(shift_enum(*b)),
-        ),
+        EnumTerm::Ite(c, a, b) => {
+            EnumTerm::Ite(Box::new(shift_formula(*c)), Box::new(shift_enum(*a)), Box::new(shift_enum(*b)))
+        }
         other @ EnumTerm::Value(..) => other,
     }
 }
@@ -172,16 +160,13 @@ pub struct Lowerer<'a> {
     place: Place,
     diagnostics: &'a mut Vec<Diagnostic>,
     uses: Vec<Use>,
+    /// The enum a bare value is expected to belong to, from the other side of `==`.
+    expected_enum: Option<EnumId>,
 }
 
 impl<'a> Lowerer<'a> {
     pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
-        Lowerer {
-            scope,
-            place,
-            diagnostics,
-            uses: Vec::new(),
-        }
+        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None }
     }
 
     /// The variables read so far (with their spans), in order.
@@ -194,13 +179,7 @@ impl<'a> Lowerer<'a> {
         None
     }
 
-    fn mismatch(
-        &mut self,
-        wanted: &str,
-        found: &Typed,
-        span: Span,
-        context: &str,
-    ) -> Option<Typed> {
+    fn mismatch(&mut self, wanted: &str, found: &Typed, span: Span, context: &str) -> Option<Typed> {
         let diagnostic = Diagnostic::error(
             "E0103",
             format!("expected {wanted}, found {}", found.describe()),
@@ -209,9 +188,7 @@ impl<'a> Lowerer<'a> {
         )
         .with_note(context.to_string());
         let diagnostic = match found {
-            Typed::Num(_) if wanted == "a formula" => {
-                diagnostic.with_help("compare it with something, e.g. `x >= 0`")
-            }
+            Typed::Num(_) if wanted == "a formula" => diagnostic.with_help("compare it with something, e.g. `x >= 0`"),
             Typed::Turn => diagnostic.with_help("compare the turn with a player: `turn == system`"),
             _ => diagnostic,
         };
@@ -222,7 +199,12 @@ impl<'a> Lowerer<'a> {
         match typed {
             Typed::Formula(formula) => Some(formula),
             other => {
-                self.mismatch("a formula", &other, span, "a formula is a comparison, a bool variable, or formulas joined by && || ! => <=>");
+                self.mismatch(
+                    "a formula",
+                    &other,
+                    span,
+                    "a formula is a comparison, a bool variable, or formulas joined by && || ! => <=>",
+                );
                 None
             }
         }
@@ -232,12 +214,7 @@ impl<'a> Lowerer<'a> {
         match typed {
             Typed::Num(term) => Some(term),
             other => {
-                self.mismatch(
-                    "a number",
-                    &other,
-                    span,
-                    "arithmetic works on `real` and `int` variables and constants",
-                );
+                self.mismatch("a number", &other, span, "arithmetic works on `real` and `int` variables and constants");
                 None
             }
         }
@@ -250,39 +227,22 @@ impl<'a> Lowerer<'a> {
                 .single_value(&candidates, &name, span)
                 .map(|(id, index)| Typed::Enum(EnumTerm::Value(id, index), id)),
             Typed::Turn | Typed::Player(_) => self.error(
-                Diagnostic::error(
-                    "E0121",
-                    "a definition cannot be `turn` or a player alone",
-                    span,
-                    "incomplete",
-                )
-                .with_help("define the whole comparison: `define mine = turn == system`"),
+                Diagnostic::error("E0121", "a definition cannot be `turn` or a player alone", span, "incomplete")
+                    .with_help("define the whole comparison: `define mine = turn == system`"),
             ),
             other => Some(other),
         }
     }
 
-    fn single_value(
-        &mut self,
-        candidates: &[(EnumId, usize)],
-        name: &str,
-        span: Span,
-    ) -> Option<(EnumId, usize)> {
+    fn single_value(&mut self, candidates: &[(EnumId, usize)], name: &str, span: Span) -> Option<(EnumId, usize)> {
         if candidates.len() == 1 {
             return Some(candidates[0]);
         }
-        let enums: Vec<String> = candidates
-            .iter()
-            .map(|(id, _)| format!("`{}.{name}`", self.scope.enums[id.0].name))
-            .collect();
+        let enums: Vec<String> =
+            candidates.iter().map(|(id, _)| format!("`{}.{name}`", self.scope.enums[id.0].name)).collect();
         self.error(
-            Diagnostic::error(
-                "E0118",
-                format!("`{name}` is a value of several enums"),
-                span,
-                "which enum is meant?",
-            )
-            .with_help(format!("write {}", enums.join(" or "))),
+            Diagnostic::error("E0118", format!("`{name}` is a value of several enums"), span, "which enum is meant?")
+                .with_help(format!("write {}", enums.join(" or "))),
         );
         None
     }
@@ -293,9 +253,7 @@ impl<'a> Lowerer<'a> {
         match &expr.kind {
             ExprKind::Number(text) => match text.parse::<Rational>() {
                 Ok(value) => Some(Typed::Num(Term::Const(value))),
-                Err(message) => {
-                    self.error(Diagnostic::error("E0103", message, span, "not a number"))
-                }
+                Err(message) => self.error(Diagnostic::error("E0103", message, span, "not a number")),
             },
             ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
             ExprKind::Paren(inner) => self.lower(inner),
@@ -312,7 +270,7 @@ impl<'a> Lowerer<'a> {
                             span,
                             "not allowed here",
                         )
-                        .with_note("the turn is known in every place but this one: it is `system` in system guards and `environment` in environment branches")
+                        .with_note("here the turn is already known: system guards apply on the system's turn and environment branches on the environment's, so a test of `turn` would be constant")
                         .with_help("`turn` may appear in `init`, `always not` and `define`"),
                     )
                 }
@@ -321,50 +279,35 @@ impl<'a> Lowerer<'a> {
                 PlayerName::System => Player::System,
                 PlayerName::Environment => Player::Environment,
             })),
-            ExprKind::Unary {
-                op: UnaryOp::Not,
-                operand,
-            } => {
+            ExprKind::Unary { op: UnaryOp::Not, operand } => {
                 let inner = self.lower(operand)?;
                 let formula = self.expect_formula(inner, operand.span)?;
                 Some(Typed::Formula(formula.negate()))
             }
-            ExprKind::Unary {
-                op: UnaryOp::Neg,
-                operand,
-            } => {
+            ExprKind::Unary { op: UnaryOp::Neg, operand } => {
                 let inner = self.lower(operand)?;
                 let term = self.expect_num(inner, operand.span)?;
                 Some(Typed::Num(scale(Rational::one().neg(), term)))
             }
             ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, span),
             ExprKind::Ite { cond, then, els } => {
-                let condition = self
-                    .lower(cond)
-                    .and_then(|c| self.expect_formula(c, cond.span));
+                let condition = self.lower(cond).and_then(|c| self.expect_formula(c, cond.span));
                 let a = self.lower(then);
                 let b = self.lower(els);
                 let (condition, a, b) = (condition?, a?, b?);
                 let condition = Box::new(condition);
                 match (a, b) {
-                    (Typed::Formula(a), Typed::Formula(b)) => Some(Typed::Formula(Formula::Ite(
-                        condition,
-                        Box::new(a),
-                        Box::new(b),
-                    ))),
-                    (Typed::Num(a), Typed::Num(b)) => {
-                        Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b))))
+                    (Typed::Formula(a), Typed::Formula(b)) => {
+                        Some(Typed::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
                     }
+                    (Typed::Num(a), Typed::Num(b)) => Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b)))),
                     (a, b) => {
-                        let (a, ida) = self.enum_operand(a, None, then.span)?;
+                        let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
                         let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
                         if ida != idb {
                             return self.enum_mismatch(ida, idb, span);
                         }
-                        Some(Typed::Enum(
-                            EnumTerm::Ite(condition, Box::new(a), Box::new(b)),
-                            ida,
-                        ))
+                        Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
                     }
                 }
             }
@@ -373,21 +316,11 @@ impl<'a> Lowerer<'a> {
 
     fn enum_mismatch(&mut self, a: EnumId, b: EnumId, span: Span) -> Option<Typed> {
         let (a, b) = (&self.scope.enums[a.0].name, &self.scope.enums[b.0].name);
-        self.error(Diagnostic::error(
-            "E0130",
-            format!("cannot compare a `{a}` with a `{b}`"),
-            span,
-            "different enums",
-        ))
+        self.error(Diagnostic::error("E0130", format!("cannot compare a `{a}` with a `{b}`"), span, "different enums"))
     }
 
     /// Turns an operand into an enum term, resolving a bare value against `expected`.
-    fn enum_operand(
-        &mut self,
-        typed: Typed,
-        expected: Option<EnumId>,
-        span: Span,
-    ) -> Option<(EnumTerm, EnumId)> {
+    fn enum_operand(&mut self, typed: Typed, expected: Option<EnumId>, span: Span) -> Option<(EnumTerm, EnumId)> {
         match typed {
             Typed::Enum(term, id) => Some((term, id)),
             Typed::Value(candidates, name) => {
@@ -415,12 +348,7 @@ impl<'a> Lowerer<'a> {
                 Some((EnumTerm::Value(id, index), id))
             }
             other => {
-                self.mismatch(
-                    "an enum value",
-                    &other,
-                    span,
-                    "both sides must have the same type",
-                );
+                self.mismatch("an enum value", &other, span, "both sides must have the same type");
                 None
             }
         }
@@ -429,29 +357,18 @@ impl<'a> Lowerer<'a> {
     fn qualified(&mut self, ty: &Ident, value: &Ident) -> Option<Typed> {
         let Some(Symbol::Enum(id)) = self.scope.lookup(&ty.name) else {
             return self.error(
-                Diagnostic::error(
-                    "E0123",
-                    format!("`{}` is not an enum", ty.name),
-                    ty.span,
-                    "expected an enum name",
-                )
-                .with_help("a qualified value is written `Enum.value`"),
+                Diagnostic::error("E0123", format!("`{}` is not an enum", ty.name), ty.span, "expected an enum name")
+                    .with_help("a qualified value is written `Enum.value`"),
             );
         };
         let enumeration = &self.scope.enums[id.0];
         match enumeration.values.iter().position(|v| *v == value.name) {
             Some(index) => Some(Typed::Enum(EnumTerm::Value(id, index), id)),
             None => {
-                let suggestion = crate::diagnostic::closest(
-                    &value.name,
-                    enumeration.values.iter().map(String::as_str),
-                );
+                let suggestion = crate::diagnostic::closest(&value.name, enumeration.values.iter().map(String::as_str));
                 let mut diagnostic = Diagnostic::error(
                     "E0104",
-                    format!(
-                        "`{}` is not a value of enum `{}`",
-                        value.name, enumeration.name
-                    ),
+                    format!("`{}` is not a value of enum `{}`", value.name, enumeration.name),
                     value.span,
                     "unknown value",
                 )
@@ -471,29 +388,14 @@ impl<'a> Lowerer<'a> {
     fn name(&mut self, ident: &Ident, primed: bool) -> Option<Typed> {
         let time = if primed { Time::Next } else { Time::Current };
         let span = ident.span;
-        let full_span = if primed {
-            Span::new(span.start, span.end + 1)
-        } else {
-            span
-        };
+        let full_span = if primed { Span::new(span.start, span.end + 1) } else { span };
         match self.scope.lookup(&ident.name) {
             Some(Symbol::Var(var)) => {
                 if self.scope.broken.contains(&var) {
                     return None;
                 }
-                self.check_use(
-                    Use {
-                        var,
-                        time,
-                        span: full_span,
-                    },
-                    None,
-                )?;
-                self.uses.push(Use {
-                    var,
-                    time,
-                    span: full_span,
-                });
+                self.check_use(Use { var, time, span: full_span }, None)?;
+                self.uses.push(Use { var, time, span: full_span });
                 let variable = &self.scope.variables[var.0];
                 Some(match variable.sort {
                     Sort::Bool => Typed::Formula(Formula::BoolVar(var, time)),
@@ -507,28 +409,15 @@ impl<'a> Lowerer<'a> {
                 }
                 Some(Typed::Num(Term::Const(value)))
             }
-            Some(Symbol::Define(definition)) => {
-                self.definition(ident, &definition, primed, full_span)
-            }
+            Some(Symbol::Define(definition)) => self.definition(ident, &definition, primed, full_span),
             Some(Symbol::Enum(_)) => self.error(
-                Diagnostic::error(
-                    "E0129",
-                    format!("`{}` is an enum type, not a value", ident.name),
-                    span,
-                    "a type",
-                )
-                .with_help(format!(
-                    "write one of its values, e.g. `{}.VALUE`",
-                    ident.name
-                )),
+                Diagnostic::error("E0129", format!("`{}` is an enum type, not a value", ident.name), span, "a type")
+                    .with_help(format!("write one of its values, e.g. `{}.VALUE`", ident.name)),
             ),
             Some(Symbol::SensorName) => self.error(
                 Diagnostic::error(
                     "E0129",
-                    format!(
-                        "`{}` is the name of a predicate sensor, not a value",
-                        ident.name
-                    ),
+                    format!("`{}` is the name of a predicate sensor, not a value", ident.name),
                     span,
                     "a sensor name",
                 )
@@ -542,12 +431,18 @@ impl<'a> Lowerer<'a> {
                     }
                     Some(Typed::Value(candidates, ident.name.clone()))
                 }
+                None if self.place == Place::Constant && self.scope.variable_names.contains(&ident.name) => self.error(
+                    Diagnostic::error(
+                        "E0126",
+                        format!("a constant expression cannot mention the variable `{}`", ident.name),
+                        span,
+                        "a variable",
+                    )
+                    .with_help("constants and range bounds are computed from numbers and other constants"),
+                ),
                 None => {
-                    let wanted = if self.place == Place::Constant {
-                        "a constant"
-                    } else {
-                        "a variable, constant or definition"
-                    };
+                    let wanted =
+                        if self.place == Place::Constant { "a constant" } else { "a variable, constant or definition" };
                     let diagnostic = self.scope.undeclared(ident, wanted);
                     self.error(diagnostic)
                 }
@@ -570,13 +465,10 @@ impl<'a> Lowerer<'a> {
         let place = self.place.description();
         let span = through.map_or(read.span, |(ident, _)| ident.span);
         let mut diagnostic = match forbidden {
-            Forbidden::NotConstant => Diagnostic::error(
-                "E0126",
-                format!("{place} cannot mention the variable `{name}`"),
-                span,
-                "a variable",
-            )
-            .with_help("constants and range bounds are computed from numbers and other constants"),
+            Forbidden::NotConstant => {
+                Diagnostic::error("E0126", format!("{place} cannot mention the variable `{name}`"), span, "a variable")
+                    .with_help("constants and range bounds are computed from numbers and other constants")
+            }
             Forbidden::Prime => Diagnostic::error(
                 "E0105",
                 format!("primed variables cannot be used in {place}"),
@@ -584,7 +476,9 @@ impl<'a> Lowerer<'a> {
                 format!("`{name}'` is the next value of `{name}`"),
             )
             .with_help(match self.place {
-                Place::EnvironmentGuard => format!("the guard is about the current state: write `{name}`; put conditions on `{name}'` after the `:`"),
+                Place::EnvironmentGuard => format!(
+                    "the guard is about the current state: write `{name}`; put conditions on `{name}'` after the `:`"
+                ),
                 _ => format!("primes are only allowed in the body of an environment branch; write `{name}`"),
             }),
             Forbidden::PrimedOutput => Diagnostic::error(
@@ -593,7 +487,9 @@ impl<'a> Lowerer<'a> {
                 span,
                 "outputs are written by the system",
             )
-            .with_note("outputs keep their value during the environment's move; the system chooses them in its own move"),
+            .with_note(
+                "outputs keep their value during the environment's move; the system chooses them in its own move",
+            ),
             Forbidden::Role => Diagnostic::error(
                 "E0107",
                 format!("`{name}` is {role} and cannot be used in {place}"),
@@ -601,64 +497,47 @@ impl<'a> Lowerer<'a> {
                 role.to_string(),
             )
             .with_help(match self.place {
-                Place::SensorCondition => "sensor formulas are about the inputs: they say when an input can be seen".to_string(),
-                Place::SystemChoice => "the formula after `allow` names output values; put conditions on inputs after `when`".to_string(),
+                Place::SensorCondition => {
+                    "sensor formulas are about the inputs: they say when an input can be seen".to_string()
+                }
+                Place::SystemChoice => {
+                    "the formula after `allow` names output values; put conditions on inputs after `when`".to_string()
+                }
                 _ => String::new(),
             }),
         };
         if let Some((ident, definition)) = through {
             diagnostic = diagnostic
                 .with_label(read.span, format!("`{}` reads `{name}` here", ident.name))
-                .with_note(format!(
-                    "`{}` is a definition; its body is checked where it is used",
-                    ident.name
-                ));
+                .with_note(format!("`{}` is a definition; its body is checked where it is used", ident.name));
             let _ = definition;
         }
         self.diagnostics.push(diagnostic);
         None
     }
 
-    fn definition(
-        &mut self,
-        ident: &Ident,
-        definition: &Definition,
-        primed: bool,
-        span: Span,
-    ) -> Option<Typed> {
+    fn definition(&mut self, ident: &Ident, definition: &Definition, primed: bool, span: Span) -> Option<Typed> {
         if primed {
             if let Some(primed_use) = definition.uses.iter().find(|u| u.time == Time::Next) {
                 return self.error(
                     Diagnostic::error(
                         "E0120",
-                        format!(
-                            "`{}` already mentions primed variables and cannot be primed again",
-                            ident.name
-                        ),
+                        format!("`{}` already mentions primed variables and cannot be primed again", ident.name),
                         span,
                         "primed definition",
                     )
-                    .with_label(primed_use.span, "primed here"),
+                    .with_label(primed_use.span, "primed here")
+                    .with_help(format!("`{}` already describes the next state; write it without `'`", ident.name)),
                 );
             }
             if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) {
-                return self.error(cannot_prime(
-                    ident,
-                    "a definition that mentions `turn`",
-                    span,
-                ));
+                return self.error(cannot_prime(ident, "a definition that mentions `turn`", span));
             }
-        } else if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn())
-            && !self.place.allows_turn()
-        {
+        } else if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) && !self.place.allows_turn() {
             return self.error(
                 Diagnostic::error(
                     "E0121",
-                    format!(
-                        "`{}` mentions `turn`, which cannot be used in {}",
-                        ident.name,
-                        self.place.description()
-                    ),
+                    format!("`{}` mentions `turn`, which cannot be used in {}", ident.name, self.place.description()),
                     ident.span,
                     "mentions `turn`",
                 )
@@ -667,15 +546,9 @@ impl<'a> Lowerer<'a> {
         }
         let time = if primed { Time::Next } else { Time::Current };
         for read in &definition.uses {
-            let read = Use {
-                time: if primed { time } else { read.time },
-                ..*read
-            };
+            let read = Use { time: if primed { time } else { read.time }, ..*read };
             self.check_use(read, Some((ident, definition)))?;
-            self.uses.push(Use {
-                span: ident.span,
-                ..read
-            });
+            self.uses.push(Use { span: ident.span, ..read });
         }
         let value = definition.value.clone();
         Some(if primed { value.shift_to_next() } else { value })
@@ -683,7 +556,14 @@ impl<'a> Lowerer<'a> {
 
     fn binary(&mut self, op: BinaryOp, lhs: &Expr, rhs: &Expr, span: Span) -> Option<Typed> {
         let left = self.lower(lhs);
+        // In `lamp == (if dark then off else dim)` the left side fixes the enum of
+        // the bare values on the right.
+        let saved = self.expected_enum;
+        if let (BinaryOp::Eq | BinaryOp::Ne, Some(Typed::Enum(_, id))) = (op, &left) {
+            self.expected_enum = Some(*id);
+        }
         let right = self.lower(rhs);
+        self.expected_enum = saved;
         let (left, right) = (left?, right?);
         match op {
             BinaryOp::And | BinaryOp::Or | BinaryOp::Implies | BinaryOp::Iff => {
@@ -699,11 +579,7 @@ impl<'a> Lowerer<'a> {
             }
             BinaryOp::Eq | BinaryOp::Ne => {
                 let equal = self.equality(left, right, lhs.span, rhs.span, span)?;
-                Some(Typed::Formula(if op == BinaryOp::Ne {
-                    equal.negate()
-                } else {
-                    equal
-                }))
+                Some(Typed::Formula(if op == BinaryOp::Ne { equal.negate() } else { equal }))
             }
             BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
                 let a = self.expect_num(left, lhs.span);
@@ -733,9 +609,14 @@ impl<'a> Lowerer<'a> {
                     (Term::Const(c), _) => Some(Typed::Num(scale(c.clone(), b))),
                     (_, Term::Const(c)) => Some(Typed::Num(scale(c.clone(), a))),
                     _ => self.error(
-                        Diagnostic::error("E0109", "non-linear term: a product of two variables", span, "both sides mention variables")
-                            .with_note("psg works in linear arithmetic: one side of `*` must be a constant")
-                            .with_help("introduce a new input for the product, or bound it with linear constraints"),
+                        Diagnostic::error(
+                            "E0109",
+                            "non-linear term: a product of two variables",
+                            span,
+                            "both sides mention variables",
+                        )
+                        .with_note("psg works in linear arithmetic: one side of `*` must be a constant")
+                        .with_help("introduce a new input for the product, or bound it with linear constraints"),
                     ),
                 }
             }
@@ -746,12 +627,7 @@ impl<'a> Lowerer<'a> {
                 match b {
                     Term::Const(divisor) => match Rational::one().div(&divisor) {
                         Some(reciprocal) => Some(Typed::Num(scale(reciprocal, a))),
-                        None => self.error(Diagnostic::error(
-                            "E0117",
-                            "division by zero",
-                            rhs.span,
-                            "this is zero",
-                        )),
+                        None => self.error(Diagnostic::error("E0117", "division by zero", rhs.span, "this is zero")),
                     },
                     _ => self.error(
                         Diagnostic::error(
@@ -760,37 +636,23 @@ impl<'a> Lowerer<'a> {
                             rhs.span,
                             "not a constant",
                         )
-                        .with_note(
-                            "psg works in linear arithmetic: the divisor must be a constant",
-                        ),
+                        .with_note("psg works in linear arithmetic: the divisor must be a constant"),
                     ),
                 }
             }
         }
     }
 
-    fn equality(
-        &mut self,
-        left: Typed,
-        right: Typed,
-        lspan: Span,
-        rspan: Span,
-        span: Span,
-    ) -> Option<Formula> {
+    fn equality(&mut self, left: Typed, right: Typed, lspan: Span, rspan: Span, span: Span) -> Option<Formula> {
         match (left, right) {
             (Typed::Num(a), Typed::Num(b)) => Some(Formula::Compare(Comparison::Eq, a, b)),
             (Typed::Formula(a), Typed::Formula(b)) => Some(Formula::Iff(Box::new(a), Box::new(b))),
-            (Typed::Turn, Typed::Player(player)) | (Typed::Player(player), Typed::Turn) => {
-                Some(Formula::Turn(player))
-            }
+            (Typed::Turn, Typed::Player(player)) | (Typed::Player(player), Typed::Turn) => Some(Formula::Turn(player)),
             (Typed::Turn, other) | (other, Typed::Turn) => {
                 self.error(
                     Diagnostic::error(
                         "E0121",
-                        format!(
-                            "`turn` can only be compared with `system` or `environment`, not {}",
-                            other.describe()
-                        ),
+                        format!("`turn` can only be compared with `system` or `environment`, not {}", other.describe()),
                         span,
                         "bad comparison",
                     )
@@ -819,14 +681,25 @@ impl<'a> Lowerer<'a> {
                 }
                 Some(EnumTerm::Value(ida, ia).eq(EnumTerm::Value(idb, ib)))
             }
-            (left @ (Typed::Enum(..) | Typed::Value(..)), right)
-            | (right, left @ (Typed::Enum(..) | Typed::Value(..))) => {
+            (left, right) if is_enum_like(&left) || is_enum_like(&right) => {
                 // Put the side whose enum is known first, so a bare value can resolve
                 // against it.
-                let (known, known_span, other, other_span) = match (&left, &right) {
-                    (Typed::Enum(..), _) => (left, lspan, right, rspan),
-                    _ => (right, rspan, left, lspan),
-                };
+                let left_first =
+                    matches!(left, Typed::Enum(..)) || (!matches!(right, Typed::Enum(..)) && is_enum_like(&left));
+                let (known, known_span, other, other_span) =
+                    if left_first { (left, lspan, right, rspan) } else { (right, rspan, left, lspan) };
+                if !is_enum_like(&other) {
+                    self.error(
+                        Diagnostic::error(
+                            "E0103",
+                            format!("cannot compare {} with {}", other.describe(), known.describe()),
+                            span,
+                            "the two sides have different types",
+                        )
+                        .with_label(other_span, format!("this is {}", other.describe())),
+                    );
+                    return None;
+                }
                 let (a, ida) = self.enum_operand(known, None, known_span)?;
                 let (b, idb) = self.enum_operand(other, Some(ida), other_span)?;
                 if ida != idb {
@@ -839,11 +712,7 @@ impl<'a> Lowerer<'a> {
                 self.error(
                     Diagnostic::error(
                         "E0103",
-                        format!(
-                            "cannot compare {} with {}",
-                            left.describe(),
-                            right.describe()
-                        ),
+                        format!("cannot compare {} with {}", left.describe(), right.describe()),
                         span,
                         "the two sides have different types",
                     )
@@ -856,14 +725,13 @@ impl<'a> Lowerer<'a> {
     }
 }
 
+fn is_enum_like(typed: &Typed) -> bool {
+    matches!(typed, Typed::Enum(..) | Typed::Value(..))
+}
+
 fn cannot_prime(ident: &Ident, what: &str, span: Span) -> Diagnostic {
-    Diagnostic::error(
-        "E0106",
-        format!("`{}` is {what} and cannot be primed", ident.name),
-        span,
-        "primed here",
-    )
-    .with_help("only inputs (and definitions over them) have a next value")
+    Diagnostic::error("E0106", format!("`{}` is {what} and cannot be primed", ident.name), span, "primed here")
+        .with_help("only inputs (and definitions over them) have a next value")
 }
 
 /// `factor * term`, folding constants.

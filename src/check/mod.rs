@@ -15,12 +15,11 @@ use num_bigint::BigInt;
 
 use crate::diagnostic::Diagnostic;
 use crate::ir::{
-    Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter,
-    PredicateSensor, Rational, Role, Sort, Term, Time, VarId, Variable,
+    Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter, PredicateSensor,
+    Rational, Role, Sort, Term, Time, VarId, Variable,
 };
 use crate::syntax::ast::{
-    AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation,
-    TypeExpr,
+    AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, TypeExpr,
 };
 use crate::syntax::{parse, FailedDeclaration, ParsedFile, Span};
 
@@ -62,22 +61,18 @@ pub fn check(model: &Model) -> Checked {
 /// declarations would have settled (a missing `init`, an undeclared name) are not
 /// reported again.
 pub fn check_with(model: &Model, failed: &[FailedDeclaration]) -> Checked {
-    let mut checker = Checker {
-        failed: failed.to_vec(),
-        ..Checker::default()
-    };
+    let mut checker = Checker { failed: failed.to_vec(), ..Checker::default() };
     let game = checker.run(model);
     let mut diagnostics = checker.diagnostics;
     diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
     let has_errors = diagnostics.iter().any(Diagnostic::is_error);
-    Checked {
-        game: if has_errors { None } else { game },
-        diagnostics,
-    }
+    Checked { game: if has_errors { None } else { game }, diagnostics }
 }
 
 #[derive(Default)]
 struct Checker {
+    /// Where "the model has no ..." errors point: the `game` line, or the start.
+    anchor: Span,
     scope: Scope,
     diagnostics: Vec<Diagnostic>,
     failed: Vec<FailedDeclaration>,
@@ -96,7 +91,7 @@ impl Checker {
 
     /// Whether a declaration starting with `keyword` failed to parse.
     fn failed(&self, keyword: &str) -> bool {
-        self.failed.iter().any(|failure| failure.keyword == keyword)
+        self.failed.iter().any(|failure| failure.keyword == keyword || failure.keyword == "*")
     }
 
     fn lowerer(&mut self, place: Place) -> Lowerer<'_> {
@@ -121,27 +116,28 @@ impl Checker {
                 | ItemKind::Sensor { name, .. } => name,
                 _ => continue,
             };
-            self.scope
-                .declared_later
-                .entry(name.name.clone())
-                .or_insert(name.span);
+            self.scope.declared_later.entry(name.name.clone()).or_insert(name.span);
+            if matches!(item.kind, ItemKind::Input { .. } | ItemKind::Output { .. }) {
+                self.scope.variable_names.insert(name.name.clone());
+            }
         }
         for failure in self.failed.clone() {
+            if failure.keyword == "enum" {
+                for value in &failure.names {
+                    self.scope.insert(&Ident { name: value.clone(), span: Span::default() }, Symbol::Broken);
+                }
+            }
             if let Some(name) = failure.name {
-                if matches!(
-                    failure.keyword.as_str(),
-                    "enum" | "const" | "input" | "output" | "sensor" | "define"
-                ) {
-                    self.scope.insert(
-                        &Ident {
-                            name,
-                            span: Span::default(),
-                        },
-                        Symbol::Broken,
-                    );
+                if matches!(failure.keyword.as_str(), "enum" | "const" | "input" | "output" | "sensor" | "define") {
+                    self.scope.insert(&Ident { name, span: Span::default() }, Symbol::Broken);
                 }
             }
         }
+        self.anchor = model
+            .items
+            .iter()
+            .find(|item| matches!(item.kind, ItemKind::Game { .. }))
+            .map_or(Span::default(), |item| item.span);
         let name = self.game_name(model);
         self.declare_enums(model);
         self.declare_consts(model);
@@ -152,8 +148,7 @@ impl Checker {
         let predicate_sensors = self.predicate_sensors(model);
         let init = self.init(model);
         let alphabet = self.alphabet(model);
-        let (system_guards, guard_uses) =
-            self.system_guards(model, alphabet.as_deref().unwrap_or(&[]));
+        let (system_guards, guard_uses) = self.system_guards(model, alphabet.as_deref().unwrap_or(&[]));
         self.check_guard_observability(&guard_uses, &sensors);
         let environment = self.environment(model);
         let specs = self.specs(model);
@@ -181,14 +176,9 @@ impl Checker {
             };
             if let Some(first) = name {
                 self.error(
-                    Diagnostic::error(
-                        "E0124",
-                        "the game is named twice",
-                        this.span,
-                        "second `game` declaration",
-                    )
-                    .with_label(first.span, "first named here")
-                    .with_help("keep one `game NAME` line"),
+                    Diagnostic::error("E0124", "the game is named twice", this.span, "second `game` declaration")
+                        .with_label(first.span, "first named here")
+                        .with_help("keep one `game NAME` line"),
                 );
             } else if index != 0 {
                 self.error(
@@ -209,6 +199,25 @@ impl Checker {
     }
 
     fn declare(&mut self, ident: &Ident, symbol: Symbol) -> bool {
+        if self.scope.non_value_declared_at(&ident.name).is_none() {
+            if let Some(values) = self.scope.enum_value(&ident.name) {
+                let enumeration = &self.scope.enums[values[0].0 .0];
+                let previous = self.scope.declared_at(&ident.name).unwrap_or_default();
+                self.diagnostics.push(
+                    Diagnostic::error(
+                        "E0101",
+                        format!("`{}` has the same name as a value of enum `{}`", ident.name, enumeration.name),
+                        ident.span,
+                        "declared here",
+                    )
+                    .with_label(previous, "the enum value")
+                    .with_help("rename one of them: enum values and other names share one namespace"),
+                );
+                // Uses of the name are ambiguous now; report nothing more about them.
+                self.scope.insert(ident, Symbol::Broken);
+                return false;
+            }
+        }
         if let Some(previous) = self.scope.declared_at(&ident.name) {
             self.error(
                 Diagnostic::error(
@@ -218,9 +227,7 @@ impl Checker {
                     "declared again here",
                 )
                 .with_label(previous, "first declared here")
-                .with_help(
-                    "every name (variable, enum, value, constant, definition) must be unique",
-                ),
+                .with_help("every name (variable, enum, value, constant, definition) must be unique"),
             );
             return false;
         }
@@ -235,13 +242,8 @@ impl Checker {
             };
             if values.is_empty() {
                 self.error(
-                    Diagnostic::error(
-                        "E0125",
-                        format!("enum `{}` has no values", name.name),
-                        item.span,
-                        "empty enum",
-                    )
-                    .with_help("list at least one value: `enum Move { left, right }`"),
+                    Diagnostic::error("E0125", format!("enum `{}` has no values", name.name), item.span, "empty enum")
+                        .with_help("list at least one value: `enum Move { left, right }`"),
                 );
                 continue;
             }
@@ -268,10 +270,7 @@ impl Checker {
                     self.error(
                         Diagnostic::error(
                             "E0101",
-                            format!(
-                                "enum value `{}` has the name of another declaration",
-                                value.name
-                            ),
+                            format!("enum value `{}` has the name of another declaration", value.name),
                             value.span,
                             "this value",
                         )
@@ -280,14 +279,10 @@ impl Checker {
                     continue;
                 }
                 seen.insert(&value.name, value.span);
-                self.scope
-                    .add_enum_value(&value.name, id, names.len(), value.span);
+                self.scope.add_enum_value(&value.name, id, names.len(), value.span);
                 names.push(value.name.clone());
             }
-            self.scope.enums.push(EnumType {
-                name: name.name.clone(),
-                values: names,
-            });
+            self.scope.enums.push(EnumType { name: name.name.clone(), values: names });
         }
     }
 
@@ -345,40 +340,37 @@ impl Checker {
             };
             let id = VarId(self.scope.variables.len());
             if self.declare(name, Symbol::Var(id)) {
-                self.scope.variables.push(Variable {
-                    name: name.name.clone(),
-                    sort,
-                    role,
-                    range,
-                });
+                self.scope.variables.push(Variable { name: name.name.clone(), sort, role, range });
             }
         }
-        if !self
-            .scope
-            .variables
-            .iter()
-            .any(|var| var.role == Role::Output)
+        if !self.scope.variables.iter().any(|var| var.role == Role::Output)
             && !self.failed("output")
-            && !model
-                .items
-                .iter()
-                .any(|item| matches!(item.kind, ItemKind::Output { .. }))
+            && !model.items.iter().any(|item| matches!(item.kind, ItemKind::Output { .. }))
         {
-            let span = model.items.first().map_or(Span::default(), |item| {
-                Span::new(item.span.start, item.span.start)
+            let input_enum = model.items.iter().find_map(|item| match &item.kind {
+                ItemKind::Input { name, ty: TypeExpr::Named(ty) } => {
+                    Some((name.name.clone(), ty.name.clone(), item.span))
+                }
+                _ => None,
             });
+            let (span, help) = match input_enum {
+                Some((name, ty, span)) => (
+                    span,
+                    format!("did you mean `output {name}: {ty}`? inputs are written by the environment, outputs by the system"),
+                ),
+                None => (
+                    self.anchor,
+                    "declare the system's choice, e.g. `enum Move { left, right }` and `output u: Move`".to_string(),
+                ),
+            };
             self.error(
                 Diagnostic::error("E0110", "the model declares no output", span, "the system has nothing to choose")
-                    .with_help("declare the system's choice, e.g. `enum Move { left, right }` and `output u: Move`"),
+                    .with_help(help),
             );
         }
     }
 
-    fn resolve_type(
-        &mut self,
-        ty: &TypeExpr,
-        role: Role,
-    ) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
+    fn resolve_type(&mut self, ty: &TypeExpr, role: Role) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
         let resolved = match ty {
             TypeExpr::Real(_) => (Sort::Real, None),
             TypeExpr::Int(_) => (Sort::Int, None),
@@ -387,8 +379,7 @@ impl Checker {
                 let lo_value = self.constant(lo);
                 let hi_value = self.constant(hi);
                 let (lo_value, hi_value) = (lo_value?, hi_value?);
-                let (Some(lo_int), Some(hi_int)) = (lo_value.to_integer(), hi_value.to_integer())
-                else {
+                let (Some(lo_int), Some(hi_int)) = (lo_value.to_integer(), hi_value.to_integer()) else {
                     self.error(
                         Diagnostic::error(
                             "E0116",
@@ -408,7 +399,7 @@ impl Checker {
                             *span,
                             "lower bound above upper bound",
                         )
-                        .with_help(format!("write int[{hi_int}..{lo_int}]")),
+                        .with_help(format!("write `int[{hi_int}..{lo_int}]`")),
                     );
                     return None;
                 }
@@ -416,25 +407,20 @@ impl Checker {
             }
             TypeExpr::Named(name) => match self.scope.lookup(&name.name) {
                 Some(Symbol::Enum(id)) => (Sort::Enum(id), None),
+                // The enum did not parse; that error is enough.
+                Some(Symbol::Broken) => return None,
                 _ => {
-                    let candidates: Vec<String> =
-                        self.scope.enums.iter().map(|e| e.name.clone()).collect();
-                    let mut diagnostic = Diagnostic::error(
-                        "E0123",
-                        format!("unknown type `{}`", name.name),
-                        name.span,
-                        "not a type",
-                    );
+                    let candidates: Vec<String> = self.scope.enums.iter().map(|e| e.name.clone()).collect();
+                    let mut diagnostic =
+                        Diagnostic::error("E0123", format!("unknown type `{}`", name.name), name.span, "not a type");
                     let builtin = ["real", "int", "bool"];
-                    let suggestion = crate::diagnostic::closest(
-                        &name.name,
-                        candidates.iter().map(String::as_str).chain(builtin),
-                    );
+                    let suggestion =
+                        crate::diagnostic::closest(&name.name, candidates.iter().map(String::as_str).chain(builtin));
                     diagnostic = match suggestion {
                         Some(best) => diagnostic.with_help(format!("did you mean `{best}`?")),
-                        None => diagnostic.with_help(
-                            "types are `real`, `int`, `int[LO..HI]`, `bool` and declared enums",
-                        ),
+                        None => {
+                            diagnostic.with_help("types are `real`, `int`, `int[LO..HI]`, `bool` and declared enums")
+                        }
                     };
                     self.error(diagnostic);
                     return None;
@@ -443,14 +429,9 @@ impl Checker {
         };
         if role == Role::Output && !matches!(resolved.0, Sort::Enum(_)) {
             self.error(
-                Diagnostic::error(
-                    "E0111",
-                    "an output must have an enum type",
-                    ty.span(),
-                    "not an enum",
-                )
-                .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
-                .with_help("declare the values, e.g. `enum Move { left, right }`, and use `output u: Move`"),
+                Diagnostic::error("E0111", "an output must have an enum type", ty.span(), "not an enum")
+                    .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
+                    .with_help("declare the values, e.g. `enum Move { left, right }`, and use `output u: Move`"),
             );
             return None;
         }
@@ -467,14 +448,7 @@ impl Checker {
             let uses = lowerer.take_uses();
             if let Some(value) = lowered {
                 if let Some(value) = self.lowerer(Place::Definition).settle(value, body.span) {
-                    self.declare(
-                        name,
-                        Symbol::Define(Box::new(scope::Definition {
-                            value,
-                            uses,
-                            span: body.span,
-                        })),
-                    );
+                    self.declare(name, Symbol::Define(Box::new(scope::Definition { value, uses, span: body.span })));
                     continue;
                 }
             }
@@ -506,7 +480,8 @@ impl Checker {
                             var.span,
                             "an output",
                         )
-                        .with_note("outputs and the turn are always observable"),
+                        .with_note("outputs and the turn are always observable")
+                        .with_help("remove this line"),
                     );
                     continue;
                 }
@@ -554,10 +529,7 @@ impl Checker {
                         self.error(
                             Diagnostic::warning(
                                 "W0101",
-                                format!(
-                                    "input `{}` has no `observe` line, so it is never observed",
-                                    var.name
-                                ),
+                                format!("input `{}` has no `observe` line, so it is never observed", var.name),
                                 span,
                                 "no sensor",
                             )
@@ -578,12 +550,7 @@ impl Checker {
     fn predicate_sensors(&mut self, model: &Model) -> Vec<PredicateSensor> {
         let mut out = Vec::new();
         for item in &model.items {
-            let ItemKind::Sensor {
-                name,
-                predicate,
-                condition,
-            } = &item.kind
-            else {
+            let ItemKind::Sensor { name, predicate, condition } = &item.kind else {
                 continue;
             };
             let lowered = self.formula(predicate, Place::SensorCondition);
@@ -599,10 +566,7 @@ impl Checker {
                 Formula::Not(inner) => inner.as_ref(),
                 other => other,
             };
-            if !matches!(
-                atom,
-                Formula::Compare(..) | Formula::EnumEq(..) | Formula::BoolVar(..)
-            ) {
+            if !matches!(atom, Formula::Compare(..) | Formula::EnumEq(..) | Formula::BoolVar(..)) {
                 self.error(
                     Diagnostic::error(
                         "E0119",
@@ -615,11 +579,7 @@ impl Checker {
                 continue;
             }
             if let Some(condition) = condition {
-                out.push(PredicateSensor {
-                    name: name.name.clone(),
-                    predicate: lowered,
-                    condition,
-                });
+                out.push(PredicateSensor { name: name.name.clone(), predicate: lowered, condition });
             }
         }
         out
@@ -641,17 +601,21 @@ impl Checker {
         }
         if !any && !self.failed("init") {
             self.error(
-                Diagnostic::error("E0131", "the model has no `init`", Span::default(), "no initial condition")
-                    .with_help("add an initial condition such as `init x == 0`, or `init true` if every state may be initial"),
+                Diagnostic::error(
+                    "E0131",
+                    "the model has no `init`",
+                    self.anchor,
+                    "this model has no initial condition",
+                )
+                .with_help(
+                    "add an initial condition such as `init x == 0`, or `init true` if every state may be initial",
+                ),
             );
             return None;
         }
         let init = Formula::and(parts);
-        let init = if init.mentions_turn() {
-            init
-        } else {
-            Formula::and([init, Formula::Turn(crate::ir::Player::System)])
-        };
+        let init =
+            if init.mentions_turn() { init } else { Formula::and([init, Formula::Turn(crate::ir::Player::System)]) };
         ok.then_some(init)
     }
 
@@ -686,11 +650,7 @@ impl Checker {
         Some(letters)
     }
 
-    fn system_guards(
-        &mut self,
-        model: &Model,
-        alphabet: &[Letter],
-    ) -> (Vec<Formula>, Vec<GuardUse>) {
+    fn system_guards(&mut self, model: &Model, alphabet: &[Letter]) -> (Vec<Formula>, Vec<GuardUse>) {
         let mut guards: Vec<Vec<Formula>> = vec![Vec::new(); alphabet.len()];
         let mut uses = Vec::new();
         let mut seen: Option<Span> = None;
@@ -700,14 +660,9 @@ impl Checker {
             };
             if let Some(first) = seen {
                 self.error(
-                    Diagnostic::error(
-                        "E0127",
-                        "the model has two `system` blocks",
-                        item.span,
-                        "second block",
-                    )
-                    .with_label(first, "first here")
-                    .with_help("put every `allow` clause into one `system` block"),
+                    Diagnostic::error("E0127", "the model has two `system` blocks", item.span, "second block")
+                        .with_label(first, "first here")
+                        .with_help("put every `allow` clause into one `system` block"),
                 );
                 continue;
             }
@@ -715,14 +670,9 @@ impl Checker {
             for AllowClause { choice, guard, .. } in clauses {
                 let choice = self.formula(choice, Place::SystemChoice);
                 let mut lowerer = self.lowerer(Place::SystemGuard);
-                let lowered_guard = lowerer
-                    .lower(guard)
-                    .and_then(|typed| lowerer.expect_formula(typed, guard.span));
+                let lowered_guard = lowerer.lower(guard).and_then(|typed| lowerer.expect_formula(typed, guard.span));
                 for read in lowerer.take_uses() {
-                    uses.push(GuardUse {
-                        var: read.var,
-                        span: read.span,
-                    });
+                    uses.push(GuardUse { var: read.var, span: read.span });
                 }
                 let (Some(choice), Some(lowered_guard)) = (choice, lowered_guard) else {
                     continue;
@@ -735,15 +685,16 @@ impl Checker {
                     }
                 }
                 if !allowed_any {
-                    self.error(Diagnostic::warning(
-                        "W0106",
-                        "this `allow` clause matches no output value",
-                        clauses
-                            .iter()
-                            .find(|c| c.guard.span == guard.span)
-                            .map_or(guard.span, |c| c.span),
-                        "it restricts nothing",
-                    ));
+                    self.error(
+                        Diagnostic::warning(
+                            "W0106",
+                            "this `allow` clause matches no output value",
+                            clauses.iter().find(|c| c.guard.span == guard.span).map_or(guard.span, |c| c.span),
+                            "it restricts nothing",
+                        )
+                        .with_note("its output formula is false for every letter of the alphabet")
+                        .with_help("to restrict several values, use `||`: `allow u == up || u == down when ...`"),
+                    );
                 }
             }
         }
@@ -757,9 +708,8 @@ impl Checker {
             if var.role != Role::Input {
                 continue;
             }
-            let always = sensors.iter().any(|sensor| {
-                sensor.var == guard_use.var && sensor.condition == Formula::Const(true)
-            });
+            let always =
+                sensors.iter().any(|sensor| sensor.var == guard_use.var && sensor.condition == Formula::Const(true));
             if always || reported.contains(&guard_use.span) {
                 continue;
             }
@@ -797,14 +747,9 @@ impl Checker {
             if let Some((_, first)) = &found {
                 let first = *first;
                 self.error(
-                    Diagnostic::error(
-                        "E0127",
-                        "the model has two `environment` declarations",
-                        item.span,
-                        "second one",
-                    )
-                    .with_label(first, "first here")
-                    .with_help("put every branch into one `environment { ... }` block"),
+                    Diagnostic::error("E0127", "the model has two `environment` declarations", item.span, "second one")
+                        .with_label(first, "first here")
+                        .with_help("put every branch into one `environment { ... }` block"),
                 );
                 continue;
             }
@@ -814,9 +759,8 @@ impl Checker {
                     for branch in branches {
                         let guard = self.formula(&branch.guard, Place::EnvironmentGuard);
                         let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
-                        let update = lowerer
-                            .lower(&branch.update)
-                            .and_then(|t| lowerer.expect_formula(t, branch.update.span));
+                        let update =
+                            lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
                         let (Some(guard), Some(update)) = (guard, update) else {
                             ok = false;
                             continue;
@@ -826,31 +770,29 @@ impl Checker {
                             let suggestion = first_unprimed_input(&branch.update, &self.scope);
                             let mut diagnostic = Diagnostic::warning(
                                 "W0105",
-                                "this branch primes no input, so it changes nothing",
+                                "this branch primes no input: it only tests the current state",
                                 branch.update.span,
                                 "no primed variable",
                             )
-                            .with_note("by the frame rule every input keeps its value, and this formula only constrains the current state");
+                            .with_note("by the frame rule every input keeps its value in this branch; if the formula is false, the branch never applies");
                             if let Some(name) = suggestion {
-                                diagnostic =
-                                    diagnostic.with_help(format!("did you mean `{name}'`?"));
+                                diagnostic = diagnostic.with_help(format!("did you mean `{name}'`?"));
                             }
                             self.error(diagnostic);
                         }
                         let frame = self.frame(&primed);
-                        lowered.push(EnvironmentBranch {
-                            guard,
-                            update: Formula::and([update].into_iter().chain(frame)),
-                        });
+                        lowered
+                            .push(EnvironmentBranch { guard, update: Formula::and([update].into_iter().chain(frame)) });
                     }
-                    self.check_enum_cover(branches.iter().map(|b| &b.guard).collect(), item.span);
+                    let blocks = model.items.iter().filter(|i| matches!(i.kind, ItemKind::Environment { .. })).count();
+                    if blocks == 1 {
+                        self.check_enum_cover(branches.iter().map(|b| &b.guard).collect(), item.span);
+                    }
                     lowered
                 }
                 EnvironmentBody::Formula(formula) => {
                     let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
-                    let update = lowerer
-                        .lower(formula)
-                        .and_then(|t| lowerer.expect_formula(t, formula.span));
+                    let update = lowerer.lower(formula).and_then(|t| lowerer.expect_formula(t, formula.span));
                     let Some(update) = update else {
                         ok = false;
                         found = Some((Vec::new(), item.span));
@@ -870,10 +812,7 @@ impl Checker {
                             );
                         }
                     }
-                    vec![EnvironmentBranch {
-                        guard: Formula::Const(true),
-                        update,
-                    }]
+                    vec![EnvironmentBranch { guard: Formula::Const(true), update }]
                 }
             };
             found = Some((branches, item.span));
@@ -882,21 +821,21 @@ impl Checker {
             None if self.failed("environment") => None,
             None => {
                 self.error(
-                    Diagnostic::error("E0112", "the model has no `environment`", Span::default(), "the environment never moves")
-                        .with_help("describe the environment's moves: `environment { when u == left: x' == x - 1 }`"),
+                    Diagnostic::error(
+                        "E0112",
+                        "the model has no `environment`",
+                        self.anchor,
+                        "this model does not say how the environment moves",
+                    )
+                    .with_help("describe the environment's moves: `environment { when u == left: x' == x - 1 }`"),
                 );
                 None
             }
             Some((branches, span)) => {
                 if ok && branches.is_empty() {
                     self.error(
-                        Diagnostic::error(
-                            "E0112",
-                            "the `environment` block has no branches",
-                            span,
-                            "empty",
-                        )
-                        .with_help("add at least one `when GUARD: UPDATE` branch"),
+                        Diagnostic::error("E0112", "the `environment` block has no branches", span, "empty")
+                            .with_help("add at least one `when GUARD: UPDATE` branch"),
                     );
                     return None;
                 }
@@ -940,11 +879,7 @@ impl Checker {
             return;
         }
         for value in &values {
-            let hits: Vec<Span> = covered
-                .iter()
-                .filter(|(v, _)| v == value)
-                .map(|(_, span)| *span)
-                .collect();
+            let hits: Vec<Span> = covered.iter().filter(|(v, _)| v == value).map(|(_, span)| *span).collect();
             if hits.is_empty() {
                 let guard_span = Span::new(block.start, block.start + "environment".len());
                 self.diagnostics.push(
@@ -989,8 +924,8 @@ impl Checker {
                 Diagnostic::error(
                     "E0113",
                     "the model has no specification",
-                    Span::default(),
-                    "nothing to check",
+                    self.anchor,
+                    "this model has nothing to check",
                 )
                 .with_help("add a safety specification, e.g. `always not (x >= 9 || x <= -1)`"),
             );
@@ -1003,26 +938,18 @@ impl Checker {
 /// `x' == x` (or `<=>` for bools).
 fn keep(var: VarId, sort: Sort) -> Formula {
     match sort {
-        Sort::Bool => Formula::Iff(
-            Box::new(Formula::BoolVar(var, Time::Next)),
-            Box::new(Formula::BoolVar(var, Time::Current)),
-        ),
+        Sort::Bool => {
+            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Next)), Box::new(Formula::BoolVar(var, Time::Current)))
+        }
         Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
-        Sort::Int | Sort::Real => Formula::Compare(
-            Comparison::Eq,
-            Term::Var(var, Time::Next),
-            Term::Var(var, Time::Current),
-        ),
+        Sort::Int | Sort::Real => {
+            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
+        }
     }
 }
 
 fn primed_inputs(formula: &Formula) -> Vec<VarId> {
-    formula
-        .variables()
-        .into_iter()
-        .filter(|(_, time)| *time == Time::Next)
-        .map(|(var, _)| var)
-        .collect()
+    formula.variables().into_iter().filter(|(_, time)| *time == Time::Next).map(|(var, _)| var).collect()
 }
 
 /// The first input named (unprimed) on the left of a comparison, for "did you mean
@@ -1031,11 +958,7 @@ fn first_unprimed_input(expr: &Expr, scope: &Scope) -> Option<String> {
     match &expr.kind {
         ExprKind::Binary { op, lhs, rhs } => {
             if op.is_comparison() {
-                if let ExprKind::Name {
-                    name,
-                    primed: false,
-                } = &lhs.strip_parens().kind
-                {
+                if let ExprKind::Name { name, primed: false } = &lhs.strip_parens().kind {
                     if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
                         if scope.variables[id.0].role == Role::Input {
                             return Some(name.name.clone());
@@ -1045,43 +968,25 @@ fn first_unprimed_input(expr: &Expr, scope: &Scope) -> Option<String> {
             }
             first_unprimed_input(lhs, scope).or_else(|| first_unprimed_input(rhs, scope))
         }
-        ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => {
-            first_unprimed_input(inner, scope)
-        }
+        ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => first_unprimed_input(inner, scope),
         _ => None,
     }
 }
 
 /// Collects the values of a guard of the form `v == a || v == b` (on one variable);
 /// false when the guard has another shape.
-fn enum_guard_values(
-    expr: &Expr,
-    var: &mut Option<String>,
-    values: &mut Vec<(String, Span)>,
-) -> bool {
+fn enum_guard_values(expr: &Expr, var: &mut Option<String>, values: &mut Vec<(String, Span)>) -> bool {
     match &expr.strip_parens().kind {
-        ExprKind::Binary {
-            op: BinaryOp::Or,
-            lhs,
-            rhs,
-        } => enum_guard_values(lhs, var, values) && enum_guard_values(rhs, var, values),
-        ExprKind::Binary {
-            op: BinaryOp::Eq,
-            lhs,
-            rhs,
-        } => {
+        ExprKind::Binary { op: BinaryOp::Or, lhs, rhs } => {
+            enum_guard_values(lhs, var, values) && enum_guard_values(rhs, var, values)
+        }
+        ExprKind::Binary { op: BinaryOp::Eq, lhs, rhs } => {
             let name_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name {
-                    name,
-                    primed: false,
-                } => Some(name.name.clone()),
+                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
                 _ => None,
             };
             let value_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name {
-                    name,
-                    primed: false,
-                } => Some(name.name.clone()),
+                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
                 ExprKind::Qualified { value, .. } => Some(value.name.clone()),
                 _ => None,
             };
@@ -1106,11 +1011,7 @@ fn evaluate_on_letter(formula: &Formula, letter: &Letter) -> bool {
     fn value(term: &EnumTerm, letter: &Letter) -> Option<(usize, bool)> {
         match term {
             EnumTerm::Value(_, index) => Some((*index, true)),
-            EnumTerm::Var(var, _) => letter
-                .values
-                .iter()
-                .find(|(v, _)| v == var)
-                .map(|(_, index)| (*index, true)),
+            EnumTerm::Var(var, _) => letter.values.iter().find(|(v, _)| v == var).map(|(_, index)| (*index, true)),
             EnumTerm::Ite(c, a, b) => {
                 if evaluate_on_letter(c, letter) {
                     value(a, letter)

@@ -38,6 +38,8 @@ pub struct Scope {
     enum_values: BTreeMap<String, Vec<(EnumId, usize, Span)>>,
     /// Every name declared anywhere in the file, for "used before its declaration".
     pub declared_later: BTreeMap<String, Span>,
+    /// The names of every input and output in the file, known before their types.
+    pub variable_names: BTreeSet<String>,
     pub enums: Vec<EnumType>,
     pub variables: Vec<Variable>,
     /// Variables whose type had errors.
@@ -51,12 +53,8 @@ impl Scope {
 
     /// Where `name` was declared, as a declaration or an enum value.
     pub fn declared_at(&self, name: &str) -> Option<Span> {
-        self.non_value_declared_at(name).or_else(|| {
-            self.enum_values
-                .get(name)
-                .and_then(|values| values.first())
-                .map(|(_, _, span)| *span)
-        })
+        self.non_value_declared_at(name)
+            .or_else(|| self.enum_values.get(name).and_then(|values| values.first()).map(|(_, _, span)| *span))
     }
 
     pub fn non_value_declared_at(&self, name: &str) -> Option<Span> {
@@ -68,36 +66,23 @@ impl Scope {
     }
 
     pub fn add_enum_value(&mut self, name: &str, id: EnumId, index: usize, span: Span) {
-        self.enum_values
-            .entry(name.to_string())
-            .or_default()
-            .push((id, index, span));
+        self.enum_values.entry(name.to_string()).or_default().push((id, index, span));
     }
 
     /// The enums (and value indices) that have a value called `name`.
     pub fn enum_value(&self, name: &str) -> Option<Vec<(EnumId, usize)>> {
-        self.enum_values
-            .get(name)
-            .map(|values| values.iter().map(|(id, index, _)| (*id, *index)).collect())
+        self.enum_values.get(name).map(|values| values.iter().map(|(id, index, _)| (*id, *index)).collect())
     }
 
     fn names_of(&self, role: Role) -> Vec<&str> {
-        self.variables
-            .iter()
-            .filter(|var| var.role == role)
-            .map(|var| var.name.as_str())
-            .collect()
+        self.variables.iter().filter(|var| var.role == role).map(|var| var.name.as_str()).collect()
     }
 
     /// E0102 for a name that should be an input, suggesting only inputs.
     pub fn undeclared_input(&self, ident: &Ident) -> Diagnostic {
         let inputs = self.names_of(Role::Input);
-        let mut diagnostic = Diagnostic::error(
-            "E0102",
-            format!("`{}` is not declared", ident.name),
-            ident.span,
-            "expected an input",
-        );
+        let mut diagnostic =
+            Diagnostic::error("E0102", format!("`{}` is not declared", ident.name), ident.span, "expected an input");
         if let Some(best) = closest(&ident.name, inputs.iter().copied()) {
             diagnostic = diagnostic.with_help(format!("did you mean `{best}`?"));
         }
@@ -124,11 +109,7 @@ impl Scope {
                 .with_help("constants and definitions must be declared before they are used; move the declaration up");
             }
         }
-        let candidates = self
-            .names
-            .keys()
-            .map(String::as_str)
-            .chain(self.enum_values.keys().map(String::as_str));
+        let candidates = self.names.keys().map(String::as_str).chain(self.enum_values.keys().map(String::as_str));
         let mut diagnostic = Diagnostic::error(
             "E0102",
             format!("`{}` is not declared", ident.name),

@@ -37,16 +37,9 @@ pub enum ItemKind {
     /// `output NAME: TYPE`
     Output { name: Ident, ty: TypeExpr },
     /// `observe NAME always | never | when FORMULA`
-    Observe {
-        var: Ident,
-        observation: Observation,
-    },
+    Observe { var: Ident, observation: Observation },
     /// `sensor NAME: FORMULA [when FORMULA]`
-    Sensor {
-        name: Ident,
-        predicate: Expr,
-        condition: Option<Expr>,
-    },
+    Sensor { name: Ident, predicate: Expr, condition: Option<Expr> },
     /// `define NAME = FORMULA`
     Define { name: Ident, body: Expr },
     /// `init FORMULA`
@@ -201,10 +194,7 @@ impl BinaryOp {
     }
 
     pub fn is_comparison(self) -> bool {
-        matches!(
-            self,
-            BinaryOp::Eq | BinaryOp::Ne | BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge
-        )
+        matches!(self, BinaryOp::Eq | BinaryOp::Ne | BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge)
     }
 }
 

@@ -9,8 +9,7 @@
 //! not change, and formatting formatted text changes nothing.
 
 use super::ast::{
-    AllowClause, Branch, EnvironmentBody, Expr, ExprKind, Item, ItemKind, Observation, PlayerName,
-    TypeExpr, UnaryOp,
+    AllowClause, Branch, EnvironmentBody, Expr, ExprKind, Item, ItemKind, Observation, PlayerName, TypeExpr, UnaryOp,
 };
 use super::lexer::Comment;
 use super::{parse, Span};
@@ -28,13 +27,8 @@ pub fn format_source(source: &str) -> Result<String, Vec<Diagnostic>> {
     if !parsed.diagnostics.is_empty() {
         return Err(parsed.diagnostics);
     }
-    let mut printer = Printer {
-        source,
-        comments: parsed.comments,
-        next_comment: 0,
-        out: String::new(),
-        last_end: None,
-    };
+    let mut printer =
+        Printer { source, comments: parsed.comments, next_comment: 0, out: String::new(), last_end: None };
     for item in &parsed.model.items {
         printer.item(item);
     }
@@ -64,10 +58,7 @@ impl Printer<'_> {
     fn gap(&mut self, start: usize) {
         if let Some(end) = self.last_end {
             let between = self.source.get(end..start).unwrap_or("");
-            if between.matches('\n').count() >= 2
-                && !self.out.ends_with("\n\n")
-                && !self.out.ends_with("{\n")
-            {
+            if between.matches('\n').count() >= 2 && !self.out.ends_with("\n\n") && !self.out.ends_with("{\n") {
                 self.out.push('\n');
             }
         }
@@ -135,17 +126,11 @@ impl Printer<'_> {
         self.gap(item.span.start);
         match &item.kind {
             ItemKind::System { clauses } => self.system(item, clauses),
-            ItemKind::Environment {
-                body: EnvironmentBody::Branches(branches),
-            } => self.environment(item, branches),
+            ItemKind::Environment { body: EnvironmentBody::Branches(branches) } => self.environment(item, branches),
             _ => {
                 self.inner_comments("", item.span);
                 let line = single_line_item(&item.kind);
-                let text = if line.chars().count() > WIDTH {
-                    wrapped_item(&item.kind).unwrap_or(line)
-                } else {
-                    line
-                };
+                let text = if line.chars().count() > WIDTH { wrapped_item(&item.kind).unwrap_or(line) } else { line };
                 self.out.push_str(&text);
                 self.finish_line(item.span.end);
             }
@@ -155,10 +140,7 @@ impl Printer<'_> {
     fn block_header(&mut self, item: &Item, keyword: &str) {
         self.out.push_str(keyword);
         self.out.push_str(" {");
-        let open = self
-            .source
-            .get(item.span.start..item.span.end)
-            .and_then(|text| text.find('{'));
+        let open = self.source.get(item.span.start..item.span.end).and_then(|text| text.find('{'));
         let open_end = item.span.start + open.map_or(0, |offset| offset + 1);
         self.finish_line(open_end);
     }
@@ -176,11 +158,7 @@ impl Printer<'_> {
             self.remaining_comments("  ", clause.span.start);
             self.gap(clause.span.start);
             self.inner_comments("  ", clause.span);
-            self.out.push_str(&format!(
-                "  allow {} when {}",
-                expr(&clause.choice),
-                expr(&clause.guard)
-            ));
+            self.out.push_str(&format!("  allow {} when {}", expr(&clause.choice), expr(&clause.guard)));
             self.finish_line(clause.span.end);
         }
         self.block_footer(item);
@@ -189,29 +167,20 @@ impl Printer<'_> {
     fn environment(&mut self, item: &Item, branches: &[Branch]) {
         self.block_header(item, "environment");
         let guards: Vec<String> = branches.iter().map(|branch| expr(&branch.guard)).collect();
-        let widest = guards
-            .iter()
-            .map(|guard| guard.chars().count())
-            .max()
-            .unwrap_or(0);
+        let widest = guards.iter().map(|guard| guard.chars().count()).max().unwrap_or(0);
         let align = widest <= ALIGN_LIMIT;
         for (branch, guard) in branches.iter().zip(&guards) {
             self.remaining_comments("  ", branch.span.start);
             self.gap(branch.span.start);
             self.inner_comments("  ", branch.span);
-            let padding = if align {
-                widest - guard.chars().count()
-            } else {
-                0
-            };
+            let padding = if align { widest - guard.chars().count() } else { 0 };
             let head = format!("  when {guard}:{} ", " ".repeat(padding));
             let update = expr(&branch.update);
             let line = format!("{head}{update}");
             if line.chars().count() > WIDTH {
                 let continuation = " ".repeat(head.chars().count());
                 self.out.push_str(&head);
-                self.out
-                    .push_str(&wrap(&branch.update, &continuation).unwrap_or(update));
+                self.out.push_str(&wrap(&branch.update, &continuation).unwrap_or(update));
             } else {
                 self.out.push_str(&line);
             }
@@ -234,10 +203,7 @@ fn wrapped_item(kind: &ItemKind) -> Option<String> {
     let (head, body) = item_parts(kind);
     let body = body?;
     let tail = match kind {
-        ItemKind::Sensor {
-            condition: Some(condition),
-            ..
-        } => format!(" when {}", expr(condition)),
+        ItemKind::Sensor { condition: Some(condition), .. } => format!(" when {}", expr(condition)),
         _ => String::new(),
     };
     Some(format!("{head}{}{tail}", wrap(body, "    ")?))
@@ -250,10 +216,7 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
         ItemKind::Game { name } => (format!("game {}", name.name), None),
         ItemKind::Enum { name, values } => {
             let values: Vec<&str> = values.iter().map(|value| value.name.as_str()).collect();
-            (
-                format!("enum {} {{ {} }}", name.name, values.join(", ")),
-                None,
-            )
+            (format!("enum {} {{ {} }}", name.name, values.join(", ")), None)
         }
         ItemKind::Const { name, value } => (format!("const {} = ", name.name), Some(value)),
         ItemKind::Input { name, ty } => (format!("input {}: {}", name.name, type_expr(ty)), None),
@@ -263,27 +226,15 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
             Observation::Never(_) => (format!("observe {} never", var.name), None),
             Observation::When(formula) => (format!("observe {} when ", var.name), Some(formula)),
         },
-        ItemKind::Sensor {
-            name,
-            predicate,
-            condition,
-        } => match condition {
-            Some(condition) => (
-                format!(
-                    "sensor {}: {} when {}",
-                    name.name,
-                    expr(predicate),
-                    expr(condition)
-                ),
-                None,
-            ),
+        ItemKind::Sensor { name, predicate, condition } => match condition {
+            Some(condition) => (format!("sensor {}: {} when {}", name.name, expr(predicate), expr(condition)), None),
             None => (format!("sensor {}: ", name.name), Some(predicate)),
         },
         ItemKind::Define { name, body } => (format!("define {} = ", name.name), Some(body)),
         ItemKind::Init { formula } => ("init ".to_string(), Some(formula)),
-        ItemKind::Environment {
-            body: EnvironmentBody::Formula(formula),
-        } => ("environment ".to_string(), Some(formula)),
+        ItemKind::Environment { body: EnvironmentBody::Formula(formula) } => {
+            ("environment ".to_string(), Some(formula))
+        }
         ItemKind::Spec { formula } => ("always not ".to_string(), Some(formula)),
         ItemKind::System { .. } | ItemKind::Environment { .. } => (String::new(), None),
     }
@@ -305,11 +256,7 @@ fn wrap(formula: &Expr, indent: &str) -> Option<String> {
     let mut operands = Vec::new();
     collect_chain(inner, *op, &mut operands);
     let separator = format!("\n{indent}{} ", op.symbol());
-    let body = operands
-        .iter()
-        .map(|operand| expr(operand))
-        .collect::<Vec<_>>()
-        .join(&separator);
+    let body = operands.iter().map(|operand| expr(operand)).collect::<Vec<_>>().join(&separator);
     Some(if parens { format!("({body})") } else { body })
 }
 
@@ -345,14 +292,8 @@ pub fn expr(e: &Expr) -> String {
         ExprKind::Turn => "turn".to_string(),
         ExprKind::Player(PlayerName::System) => "system".to_string(),
         ExprKind::Player(PlayerName::Environment) => "environment".to_string(),
-        ExprKind::Unary {
-            op: UnaryOp::Not,
-            operand,
-        } => format!("!{}", expr(operand)),
-        ExprKind::Unary {
-            op: UnaryOp::Neg,
-            operand,
-        } => format!("-{}", expr(operand)),
+        ExprKind::Unary { op: UnaryOp::Not, operand } => format!("!{}", expr(operand)),
+        ExprKind::Unary { op: UnaryOp::Neg, operand } => format!("-{}", expr(operand)),
         ExprKind::Binary { op, lhs, rhs } => format!("{} {} {}", expr(lhs), op.symbol(), expr(rhs)),
         ExprKind::Ite { cond, then, els } => {
             format!("if {} then {} else {}", expr(cond), expr(then), expr(els))
@@ -371,8 +312,7 @@ mod tests {
 
     #[test]
     fn canonical_spacing_and_alignment() {
-        let source =
-            "game g\ninput x:real\nenvironment{when u==right:x'==x+2\nwhen u==left: x'==x-2}\n";
+        let source = "game g\ninput x:real\nenvironment{when u==right:x'==x+2\nwhen u==left: x'==x-2}\n";
         assert_eq!(
             fmt(source),
             "game g\ninput x: real\nenvironment {\n  when u == right: x' == x + 2\n  when u == left:  x' == x - 2\n}\n"
@@ -399,16 +339,10 @@ mod tests {
 
     #[test]
     fn long_chains_are_broken() {
-        let long = (0..12)
-            .map(|i| format!("x{i} >= {i}"))
-            .collect::<Vec<_>>()
-            .join(" || ");
+        let long = (0..12).map(|i| format!("x{i} >= {i}")).collect::<Vec<_>>().join(" || ");
         let formatted = fmt(&format!("always not ({long})\n"));
         assert!(formatted.lines().count() > 1, "{formatted}");
-        assert!(
-            formatted.lines().all(|line| line.len() <= WIDTH),
-            "{formatted}"
-        );
+        assert!(formatted.lines().all(|line| line.len() <= WIDTH), "{formatted}");
         assert_eq!(fmt(&formatted), formatted);
     }
 

@@ -170,10 +170,10 @@ impl Token<'_> {
     /// How the token is named in messages ("`&&`", "a number", "`when`").
     pub fn describe(&self) -> String {
         match self {
-            Token::Ident(name) => format!("the name `{name}`"),
-            Token::Number(text) => format!("the number `{text}`"),
-            Token::LineComment(_) | Token::BlockComment(_) => "a comment".to_string(),
-            Token::UnterminatedComment(_) => "an unterminated comment".to_string(),
+            Token::Ident(name) => format!("name `{name}`"),
+            Token::Number(text) => format!("number `{text}`"),
+            Token::LineComment(_) | Token::BlockComment(_) => "comment".to_string(),
+            Token::UnterminatedComment(_) => "unterminated comment".to_string(),
             other => format!("`{}`", other.text()),
         }
     }
@@ -261,10 +261,7 @@ pub struct LexError {
 pub enum LexErrorKind {
     /// A character that is not part of any token, with a suggested replacement if it
     /// looks like a common mistake.
-    InvalidCharacter {
-        found: String,
-        suggestion: Option<&'static str>,
-    },
+    InvalidCharacter { found: String, suggestion: Option<&'static str> },
     /// A `/*` comment that never ends.
     UnterminatedComment,
 }
@@ -286,10 +283,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
         let span = Span::new(range.start, range.end);
         match result {
             Ok(Token::LineComment(text)) | Ok(Token::BlockComment(text)) => {
-                out.comments.push(Comment {
-                    text: text.trim_end().to_string(),
-                    span,
-                });
+                out.comments.push(Comment { text: text.trim_end().to_string(), span });
             }
             Ok(Token::UnterminatedComment(_)) => out.errors.push(LexError {
                 span: Span::new(range.start, range.start + 2),
@@ -299,10 +293,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
             Err(InvalidCharacter) => {
                 let found = source[range.clone()].to_string();
                 let suggestion = suggest_for(&found, &source[range.end..]);
-                out.errors.push(LexError {
-                    span,
-                    kind: LexErrorKind::InvalidCharacter { found, suggestion },
-                });
+                out.errors.push(LexError { span, kind: LexErrorKind::InvalidCharacter { found, suggestion } });
             }
         }
     }
@@ -325,7 +316,7 @@ fn suggest_for(found: &str, rest: &str) -> Option<&'static str> {
         "~" => Some("!"),
         "%" if rest.starts_with(' ') || rest.is_empty() => None,
         "#" => Some("//"),
-        ";" => Some("a line break (declarations need no separator)"),
+        ";" => Some("nothing: remove the `;`, declarations need no separator"),
         _ => None,
     }
 }
@@ -335,53 +326,27 @@ mod tests {
     use super::*;
 
     fn kinds(source: &str) -> Vec<Token<'_>> {
-        lex(source)
-            .tokens
-            .into_iter()
-            .map(|(token, _)| token)
-            .collect()
+        lex(source).tokens.into_iter().map(|(token, _)| token).collect()
     }
 
     #[test]
     fn primes_and_ranges_lex_separately() {
         assert_eq!(
             kinds("x' >= 0..5"),
-            vec![
-                Token::Ident("x"),
-                Token::Prime,
-                Token::Ge,
-                Token::Number("0"),
-                Token::DotDot,
-                Token::Number("5")
-            ]
+            vec![Token::Ident("x"), Token::Prime, Token::Ge, Token::Number("0"), Token::DotDot, Token::Number("5")]
         );
     }
 
     #[test]
     fn decimals_are_one_number() {
-        assert_eq!(
-            kinds("1.5 3/2"),
-            vec![
-                Token::Number("1.5"),
-                Token::Number("3"),
-                Token::Slash,
-                Token::Number("2")
-            ]
-        );
+        assert_eq!(kinds("1.5 3/2"), vec![Token::Number("1.5"), Token::Number("3"), Token::Slash, Token::Number("2")]);
     }
 
     #[test]
     fn comments_are_kept_apart() {
         let lexed = lex("x // one\n/* two */ y");
         assert_eq!(lexed.tokens.len(), 2);
-        assert_eq!(
-            lexed
-                .comments
-                .iter()
-                .map(|c| c.text.as_str())
-                .collect::<Vec<_>>(),
-            ["// one", "/* two */"]
-        );
+        assert_eq!(lexed.comments.iter().map(|c| c.text.as_str()).collect::<Vec<_>>(), ["// one", "/* two */"]);
     }
 
     #[test]
@@ -389,10 +354,7 @@ mod tests {
         for keyword in KEYWORDS {
             let tokens = kinds(keyword);
             assert_eq!(tokens.len(), 1, "{keyword}");
-            assert!(
-                !matches!(tokens[0], Token::Ident(_)),
-                "{keyword} lexes as a name"
-            );
+            assert!(!matches!(tokens[0], Token::Ident(_)), "{keyword} lexes as a name");
             assert_eq!(tokens[0].text(), *keyword);
         }
         assert_eq!(kinds("games"), vec![Token::Ident("games")]);
@@ -402,13 +364,7 @@ mod tests {
     fn bad_characters_get_suggestions() {
         let lexed = lex("x ≥ 2 & y");
         assert_eq!(lexed.errors.len(), 2);
-        assert!(matches!(
-            &lexed.errors[0].kind,
-            LexErrorKind::InvalidCharacter {
-                suggestion: Some(">="),
-                ..
-            }
-        ));
+        assert!(matches!(&lexed.errors[0].kind, LexErrorKind::InvalidCharacter { suggestion: Some(">="), .. }));
     }
 
     #[test]

@@ -13,13 +13,7 @@ use super::lexer::{lex, Comment, LexErrorKind, Token};
 use super::Span;
 use crate::diagnostic::Diagnostic;
 
-#[allow(
-    clippy::all,
-    clippy::pedantic,
-    clippy::unwrap_used,
-    unused_parens,
-    dead_code
-)]
+#[allow(clippy::all, clippy::pedantic, clippy::unwrap_used, unused_parens, dead_code)]
 mod generated {
     include!(concat!(env!("OUT_DIR"), "/psg.rs"));
 }
@@ -42,21 +36,23 @@ pub struct ParsedFile {
 /// far, the name it declares.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FailedDeclaration {
+    /// The keyword, or `*` when an unterminated comment hid the rest of the file.
     pub keyword: String,
     pub name: Option<String>,
+    /// Every other name in the declaration (the values of a broken `enum`).
+    pub names: Vec<String>,
 }
 
 /// Parses a whole `.psg` file. Never panics, never fails: errors are diagnostics.
 pub fn parse(source: &str) -> ParsedFile {
     let lexed = lex(source);
     let mut diagnostics: Vec<Diagnostic> = lexed.errors.iter().map(lex_diagnostic).collect();
+    let swallowed = lexed.errors.iter().any(|error| error.kind == LexErrorKind::UnterminatedComment);
     let tokens = &lexed.tokens;
     let mut items = Vec::new();
     let mut failed = Vec::new();
 
-    let starts: Vec<usize> = (0..tokens.len())
-        .filter(|&index| starts_declaration(tokens, index))
-        .collect();
+    let starts: Vec<usize> = (0..tokens.len()).filter(|&index| starts_declaration(tokens, index)).collect();
     if let Some(&(_, first_span)) = tokens.first() {
         if starts.first() != Some(&0) {
             let end = starts.first().map_or(tokens.len(), |&start| start);
@@ -84,18 +80,20 @@ pub fn parse(source: &str) -> ParsedFile {
                 Some((Token::Ident(name), _)) => Some(name.to_string()),
                 _ => None,
             },
+            names: chunk
+                .iter()
+                .skip(2)
+                .filter_map(|(token, _)| match token {
+                    Token::Ident(name) => Some(name.to_string()),
+                    _ => None,
+                })
+                .collect(),
         };
-        if lexed
-            .errors
-            .iter()
-            .any(|error| chunk_span.contains(error.span.start))
-        {
+        if lexed.errors.iter().any(|error| chunk_span.contains(error.span.start)) {
             failed.push(failure());
             continue;
         }
-        let stream = chunk
-            .iter()
-            .map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
+        let stream = chunk.iter().map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
         match generated::ItemParser::new().parse(stream) {
             Ok(item) => items.push(item),
             Err(error) => {
@@ -104,13 +102,12 @@ pub fn parse(source: &str) -> ParsedFile {
             }
         }
     }
-    diagnostics.sort_by_key(|diagnostic| diagnostic.span().start);
-    ParsedFile {
-        model: Model { items },
-        comments: lexed.comments,
-        diagnostics,
-        failed,
+    if swallowed {
+        // An unterminated comment hides the rest of the file: anything may be there.
+        failed.push(FailedDeclaration { keyword: "*".to_string(), name: None, names: Vec::new() });
     }
+    diagnostics.sort_by_key(|diagnostic| diagnostic.span().start);
+    ParsedFile { model: Model { items }, comments: lexed.comments, diagnostics, failed }
 }
 
 /// Parses one formula or term on its own (used for the REPL and for tests).
@@ -119,14 +116,9 @@ pub fn parse_expr(source: &str) -> Result<super::ast::Expr, Vec<Diagnostic>> {
     if !lexed.errors.is_empty() {
         return Err(lexed.errors.iter().map(lex_diagnostic).collect());
     }
-    let stream = lexed
-        .tokens
-        .iter()
-        .map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
+    let stream = lexed.tokens.iter().map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
     let whole = Span::new(0, source.len());
-    ExprParser::new()
-        .parse(stream)
-        .map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])
+    ExprParser::new().parse(stream).map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])
 }
 
 /// Whether the token at `index` begins a declaration. `always`, `system` and
@@ -165,19 +157,19 @@ fn lex_diagnostic(error: &super::lexer::LexError) -> Diagnostic {
                 "no token starts with this character",
             );
             match suggestion {
+                Some(replacement) if replacement.starts_with("nothing: ") => {
+                    diagnostic.with_help(replacement.trim_start_matches("nothing: ").to_string())
+                }
                 Some(replacement) => diagnostic.with_help(format!("write {} instead", quote_suggestion(replacement))),
                 None => diagnostic.with_note(
                     "tokens are names, numbers, and the operators && || ! => <=> == != < <= > >= + - * / ' ( ) { } [ ] .. . : , =",
                 ),
             }
         }
-        LexErrorKind::UnterminatedComment => Diagnostic::error(
-            "E0004",
-            "this block comment is never closed",
-            error.span,
-            "opened here",
-        )
-        .with_help("close it with `*/`"),
+        LexErrorKind::UnterminatedComment => {
+            Diagnostic::error("E0004", "this block comment is never closed", error.span, "opened here")
+                .with_help("close it with `*/`")
+        }
     }
 }
 
@@ -194,45 +186,35 @@ fn syntax_diagnostic(
     chunk: &[(Token<'_>, Span)],
     chunk_span: Span,
 ) -> Diagnostic {
-    let keyword = chunk
-        .first()
-        .map(|(token, _)| token.text().to_string())
-        .unwrap_or_default();
+    let keyword = chunk.first().map(|(token, _)| token.text().to_string()).unwrap_or_default();
     match error {
-        ParseError::UnrecognizedToken {
-            token: (start, token, end),
-            expected,
-        } => {
+        ParseError::UnrecognizedToken { token: (start, token, end), expected } => {
             let span = Span::new(start, end);
             let wanted = describe_expected(&expected);
             let mut diagnostic = Diagnostic::error(
                 "E0002",
-                format!(
-                    "unexpected {} in this `{keyword}` declaration",
-                    token.describe()
-                ),
+                format!("unexpected {} in this `{keyword}` declaration", token.describe()),
                 span,
                 format!("expected {wanted}"),
             );
             let expects = |name: &str| expected.iter().any(|e| e.trim_matches('"') == name);
             if token == Token::Assign && expects("==") {
-                diagnostic = diagnostic.with_help(
-                    "equality is written `==`; a single `=` only appears in `const` and `define`",
-                );
-            } else if token == Token::Not {
-                diagnostic = diagnostic
-                    .with_help("negation is written `!`; `not` only appears in `always not`");
-            } else if super::lexer::KEYWORDS.contains(&token.text()) && expects("name") {
-                diagnostic = diagnostic.with_help(format!(
-                    "`{}` is a reserved word and cannot be used as a name",
-                    token.text()
-                ));
-            } else if token == Token::Prime {
-                diagnostic = diagnostic
-                    .with_help("only a variable or a `define` name can be primed, as in `x'`");
-            } else if keyword == "always" && expects("not") {
                 diagnostic =
-                    diagnostic.with_help("a specification is written `always not FORMULA`");
+                    diagnostic.with_help("equality is written `==`; a single `=` only appears in `const` and `define`");
+            } else if token == Token::Not {
+                diagnostic = diagnostic.with_help("negation is written `!`; `not` only appears in `always not`");
+            } else if super::lexer::KEYWORDS.contains(&token.text()) && expects("name") {
+                diagnostic =
+                    diagnostic.with_help(format!("`{}` is a reserved word and cannot be used as a name", token.text()));
+            } else if token == Token::Prime {
+                diagnostic = diagnostic.with_help("only a variable or a `define` name can be primed, as in `x'`");
+            } else if keyword == "enum" && matches!(token, Token::Ident(_)) && expects(",") {
+                diagnostic = diagnostic.with_help("separate the values with commas: `enum Move { right, left }`");
+            } else if matches!(keyword.as_str(), "input" | "output") && expects(":") {
+                diagnostic = diagnostic
+                    .with_help(format!("a {keyword} is declared with its type after a colon: `{keyword} x: real`"));
+            } else if keyword == "always" && expects("not") {
+                diagnostic = diagnostic.with_help("a specification is written `always not FORMULA`");
             }
             diagnostic
         }
@@ -244,10 +226,7 @@ fn syntax_diagnostic(
                 Span::new(end, end),
                 format!("expected {} here", describe_expected(&expected)),
             )
-            .with_label(
-                Span::new(chunk_span.start, chunk_span.start + keyword.len()),
-                "the declaration starts here",
-            );
+            .with_label(Span::new(chunk_span.start, chunk_span.start + keyword.len()), "the declaration starts here");
             let depth = |open: Token<'_>, close: Token<'_>| {
                 chunk.iter().filter(|(t, _)| *t == open).count() as isize
                     - chunk.iter().filter(|(t, _)| *t == close).count() as isize
@@ -259,23 +238,16 @@ fn syntax_diagnostic(
             }
             diagnostic
         }
-        ParseError::ExtraToken {
-            token: (start, token, end),
-        } => Diagnostic::error(
+        ParseError::ExtraToken { token: (start, token, end) } => Diagnostic::error(
             "E0002",
             format!("unexpected {}", token.describe()),
             Span::new(start, end),
             "expected the end of the declaration",
         ),
-        ParseError::InvalidToken { location } => Diagnostic::error(
-            "E0001",
-            "invalid token",
-            Span::new(location, location),
-            "here",
-        ),
-        ParseError::User { .. } => {
-            Diagnostic::error("E0002", "syntax error", chunk_span, "in this declaration")
+        ParseError::InvalidToken { location } => {
+            Diagnostic::error("E0001", "invalid token", Span::new(location, location), "here")
         }
+        ParseError::User { .. } => Diagnostic::error("E0002", "syntax error", chunk_span, "in this declaration"),
     }
 }
 
@@ -284,12 +256,8 @@ fn describe_expected(expected: &[String]) -> String {
     let names: Vec<&str> = expected.iter().map(|e| e.trim_matches('"')).collect();
     let has = |name: &str| names.contains(&name);
     let mut parts: Vec<String> = Vec::new();
-    let expression_start = [
-        "name", "number", "(", "!", "-", "true", "false", "turn", "if",
-    ];
-    let operators = [
-        "&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "'", ".",
-    ];
+    let expression_start = ["name", "number", "(", "!", "-", "true", "false", "turn", "if"];
+    let operators = ["&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "'", "."];
     let is_expression = has("name") && has("number") && has("(");
     if is_expression {
         parts.push("an expression".to_string());
@@ -335,10 +303,7 @@ mod tests {
         let parsed = parse(source);
         assert!(parsed.diagnostics.is_empty(), "{:?}", parsed.diagnostics);
         assert_eq!(parsed.model.items.len(), 8);
-        let ItemKind::Environment {
-            body: EnvironmentBody::Branches(branches),
-        } = &parsed.model.items[6].kind
-        else {
+        let ItemKind::Environment { body: EnvironmentBody::Branches(branches) } = &parsed.model.items[6].kind else {
             panic!("expected an environment block");
         };
         assert_eq!(branches.len(), 2);
@@ -350,17 +315,12 @@ mod tests {
         let codes: Vec<_> = parsed.diagnostics.iter().map(|d| d.code).collect();
         assert_eq!(codes, ["E0002", "E0002"]);
         assert_eq!(parsed.model.items.len(), 2);
-        assert!(parsed.diagnostics[1]
-            .help
-            .as_deref()
-            .unwrap_or("")
-            .contains("=="));
+        assert!(parsed.diagnostics[1].help.as_deref().unwrap_or("").contains("=="));
     }
 
     #[test]
     fn turn_values_do_not_start_declarations() {
-        let parsed =
-            parse("always not turn == environment && x >= 1\nobserve x always\nalways not x <= 0");
+        let parsed = parse("always not turn == environment && x >= 1\nobserve x always\nalways not x <= 0");
         assert!(parsed.diagnostics.is_empty(), "{:?}", parsed.diagnostics);
         assert_eq!(parsed.model.items.len(), 3);
     }
@@ -369,10 +329,7 @@ mod tests {
     fn early_end_names_what_is_missing() {
         let parsed = parse("init (x >= 1");
         assert_eq!(parsed.diagnostics[0].code, "E0003");
-        assert_eq!(
-            parsed.diagnostics[0].help.as_deref(),
-            Some("a `(` is not closed")
-        );
+        assert_eq!(parsed.diagnostics[0].help.as_deref(), Some("a `(` is not closed"));
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! `tests/ui/`.
 
 mod cli;
+mod editors;
 mod examples;
 mod robustness;
 mod ui;
@@ -36,8 +37,5 @@ pub fn files_under(dir: &str, extension: &str) -> Vec<PathBuf> {
 
 /// The path relative to the root, with forward slashes, for messages and snapshots.
 pub fn relative(path: &Path) -> String {
-    path.strip_prefix(root())
-        .unwrap_or(path)
-        .to_string_lossy()
-        .replace('\\', "/")
+    path.strip_prefix(root()).unwrap_or(path).to_string_lossy().replace('\\', "/")
 }
