@@ -3,6 +3,7 @@
 //! states. The checker produces it; the engine consumes it. It does not know the
 //! solver, and it prints itself as valid psg syntax (see [`print`]).
 
+pub mod eval;
 mod print;
 pub mod rational;
 
@@ -180,9 +181,7 @@ impl Formula {
             Formula::Const(_) | Formula::Turn(_) => {}
             Formula::BoolVar(var, time) => visit(*var, *time),
             Formula::Not(inner) => inner.for_each_var(visit),
-            Formula::And(parts) | Formula::Or(parts) => {
-                parts.iter().for_each(|part| part.for_each_var(visit))
-            }
+            Formula::And(parts) | Formula::Or(parts) => parts.iter().for_each(|part| part.for_each_var(visit)),
             Formula::Implies(a, b) | Formula::Iff(a, b) => {
                 a.for_each_var(visit);
                 b.for_each_var(visit);
@@ -332,26 +331,15 @@ impl Game {
     }
 
     pub fn var_named(&self, name: &str) -> Option<VarId> {
-        self.variables
-            .iter()
-            .position(|var| var.name == name)
-            .map(VarId)
+        self.variables.iter().position(|var| var.name == name).map(VarId)
     }
 
     pub fn inputs(&self) -> impl Iterator<Item = VarId> + '_ {
-        self.variables
-            .iter()
-            .enumerate()
-            .filter(|(_, var)| var.role == Role::Input)
-            .map(|(index, _)| VarId(index))
+        self.variables.iter().enumerate().filter(|(_, var)| var.role == Role::Input).map(|(index, _)| VarId(index))
     }
 
     pub fn outputs(&self) -> impl Iterator<Item = VarId> + '_ {
-        self.variables
-            .iter()
-            .enumerate()
-            .filter(|(_, var)| var.role == Role::Output)
-            .map(|(index, _)| VarId(index))
+        self.variables.iter().enumerate().filter(|(_, var)| var.role == Role::Output).map(|(index, _)| VarId(index))
     }
 
     /// E: the unsafe states, the union of the specs.
@@ -361,27 +349,14 @@ impl Game {
 
     /// The range invariants of bounded-int variables at `time`.
     pub fn invariant(&self, time: Time) -> Formula {
-        Formula::and(
-            self.variables
-                .iter()
-                .enumerate()
-                .filter_map(|(index, var)| {
-                    let (lo, hi) = var.range.as_ref()?;
-                    let term = Term::Var(VarId(index), time);
-                    Some(Formula::and([
-                        Formula::Compare(
-                            Comparison::Ge,
-                            term.clone(),
-                            Term::Const(Rational::from_integer(lo.clone())),
-                        ),
-                        Formula::Compare(
-                            Comparison::Le,
-                            term,
-                            Term::Const(Rational::from_integer(hi.clone())),
-                        ),
-                    ]))
-                }),
-        )
+        Formula::and(self.variables.iter().enumerate().filter_map(|(index, var)| {
+            let (lo, hi) = var.range.as_ref()?;
+            let term = Term::Var(VarId(index), time);
+            Some(Formula::and([
+                Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::from_integer(lo.clone()))),
+                Formula::Compare(Comparison::Le, term, Term::Const(Rational::from_integer(hi.clone()))),
+            ]))
+        }))
     }
 
     /// `u == σ` for a letter, over the given copy of the outputs.
@@ -399,19 +374,11 @@ impl Game {
     /// range invariants. (The turn is not a variable of the formula: it is
     /// `environment` before and `system` after.)
     pub fn environment_transition(&self) -> Formula {
-        let frame = self
-            .outputs()
-            .map(|var| EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)));
+        let frame = self.outputs().map(|var| EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)));
         let branches = Formula::or(
-            self.environment
-                .iter()
-                .map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
+            self.environment.iter().map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
         );
-        Formula::and(
-            std::iter::once(branches)
-                .chain(frame)
-                .chain([self.invariant(Time::Next)]),
-        )
+        Formula::and(std::iter::once(branches).chain(frame).chain([self.invariant(Time::Next)]))
     }
 
     /// The system's transition relation T₁ for one letter: the letter is allowed, the
@@ -424,19 +391,14 @@ impl Game {
                 Box::new(Formula::BoolVar(var, Time::Current)),
             ),
             Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
-            Sort::Int | Sort::Real => Formula::Compare(
-                Comparison::Eq,
-                Term::Var(var, Time::Next),
-                Term::Var(var, Time::Current),
-            ),
+            Sort::Int | Sort::Real => {
+                Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
+            }
         });
         Formula::and(
-            [
-                self.system_guards[letter_index].clone(),
-                self.letter_formula(letter, Time::Next),
-            ]
-            .into_iter()
-            .chain(keep_inputs),
+            [self.system_guards[letter_index].clone(), self.letter_formula(letter, Time::Next)]
+                .into_iter()
+                .chain(keep_inputs),
         )
     }
 

@@ -34,11 +34,7 @@ pub struct TermDisplay<'a> {
 impl fmt::Display for FormulaDisplay<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut out = String::new();
-        Printer {
-            game: self.game,
-            out: &mut out,
-        }
-        .formula(self.formula, TOP);
+        Printer { game: self.game, out: &mut out }.formula(self.formula, TOP);
         f.write_str(&out)
     }
 }
@@ -46,11 +42,7 @@ impl fmt::Display for FormulaDisplay<'_> {
 impl fmt::Display for TermDisplay<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut out = String::new();
-        Printer {
-            game: self.game,
-            out: &mut out,
-        }
-        .term(self.term, TOP);
+        Printer { game: self.game, out: &mut out }.term(self.term, TOP);
         f.write_str(&out)
     }
 }
@@ -58,10 +50,7 @@ impl fmt::Display for TermDisplay<'_> {
 impl Game {
     /// `formula` in psg syntax.
     pub fn show<'a>(&'a self, formula: &'a Formula) -> FormulaDisplay<'a> {
-        FormulaDisplay {
-            game: self,
-            formula,
-        }
+        FormulaDisplay { game: self, formula }
     }
 
     /// `term` in psg syntax.
@@ -164,22 +153,13 @@ impl Printer<'_> {
             }
             Formula::Ite(c, a, b) => {
                 let parens = self.open(TOP, context.min(IFF));
-                self.ite(
-                    |p| p.formula(c, TOP),
-                    |p| p.formula(a, TOP),
-                    |p| p.formula(b, TOP),
-                );
+                self.ite(|p| p.formula(c, TOP), |p| p.formula(a, TOP), |p| p.formula(b, TOP));
                 self.close(parens);
             }
         }
     }
 
-    fn ite(
-        &mut self,
-        c: impl FnOnce(&mut Self),
-        a: impl FnOnce(&mut Self),
-        b: impl FnOnce(&mut Self),
-    ) {
+    fn ite(&mut self, c: impl FnOnce(&mut Self), a: impl FnOnce(&mut Self), b: impl FnOnce(&mut Self)) {
         self.out.push_str("if ");
         c(self);
         self.out.push_str(" then ");
@@ -205,13 +185,7 @@ impl Printer<'_> {
             EnumTerm::Var(var, time) => self.var(*var, *time),
             EnumTerm::Value(id, value) => {
                 let name = &self.game.enums[id.0].values[*value];
-                let shared = self
-                    .game
-                    .enums
-                    .iter()
-                    .filter(|e| e.values.contains(name))
-                    .count()
-                    > 1;
+                let shared = self.game.enums.iter().filter(|e| e.values.contains(name)).count() > 1;
                 if shared {
                     let _ = write!(self.out, "{}.", self.game.enums[id.0].name);
                 }
@@ -219,11 +193,7 @@ impl Printer<'_> {
             }
             EnumTerm::Ite(c, a, b) => {
                 self.out.push('(');
-                self.ite(
-                    |p| p.formula(c, TOP),
-                    |p| p.enum_term(a),
-                    |p| p.enum_term(b),
-                );
+                self.ite(|p| p.formula(c, TOP), |p| p.enum_term(a), |p| p.enum_term(b));
                 self.out.push(')');
             }
         }
@@ -274,11 +244,7 @@ impl Printer<'_> {
             Term::Scale(factor, inner) => self.scaled(factor, inner, context),
             Term::Ite(c, a, b) => {
                 self.out.push('(');
-                self.ite(
-                    |p| p.formula(c, TOP),
-                    |p| p.term(a, TOP),
-                    |p| p.term(b, TOP),
-                );
+                self.ite(|p| p.formula(c, TOP), |p| p.term(a, TOP), |p| p.term(b, TOP));
                 self.out.push(')');
             }
         }
@@ -331,12 +297,7 @@ pub fn print_game(game: &Game) -> String {
         let _ = writeln!(out, "  (none)");
     }
     for enumeration in &game.enums {
-        let _ = writeln!(
-            out,
-            "  {} = {{ {} }}",
-            enumeration.name,
-            enumeration.values.join(", ")
-        );
+        let _ = writeln!(out, "  {} = {{ {} }}", enumeration.name, enumeration.values.join(", "));
     }
     let _ = writeln!(out, "variables:");
     for (index, var) in game.variables.iter().enumerate() {
@@ -374,17 +335,8 @@ pub fn print_game(game: &Game) -> String {
         }
         let _ = writeln!(out);
     }
-    let letters: Vec<String> = game
-        .alphabet
-        .iter()
-        .map(|letter| game.letter_name(letter))
-        .collect();
-    let _ = writeln!(
-        out,
-        "alphabet ({} letters): {}",
-        letters.len(),
-        letters.join(", ")
-    );
+    let letters: Vec<String> = game.alphabet.iter().map(|letter| game.letter_name(letter)).collect();
+    let _ = writeln!(out, "alphabet ({} letters): {}", letters.len(), letters.join(", "));
     let _ = writeln!(out, "init: {}", game.show(&game.init));
     let invariant = game.invariant(Time::Current);
     if invariant != Formula::Const(true) {
@@ -396,12 +348,7 @@ pub fn print_game(game: &Game) -> String {
     }
     let _ = writeln!(out, "environment:");
     for branch in &game.environment {
-        let _ = writeln!(
-            out,
-            "  when {}: {}",
-            game.show(&branch.guard),
-            game.show(&branch.update)
-        );
+        let _ = writeln!(out, "  when {}: {}", game.show(&branch.guard), game.show(&branch.update));
     }
     let _ = writeln!(out, "unsafe:");
     for spec in &game.specs {

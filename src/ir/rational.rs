@@ -109,10 +109,8 @@ impl FromStr for Rational {
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
         let digits = format!("{whole}{fraction}");
-        let numer = BigInt::from_str(&digits)
-            .map_err(|error| format!("`{text}` is not a number: {error}"))?;
-        let denom = BigInt::from(10)
-            .pow(u32::try_from(fraction.len()).map_err(|_| "too many digits".to_string())?);
+        let numer = BigInt::from_str(&digits).map_err(|error| format!("`{text}` is not a number: {error}"))?;
+        let denom = BigInt::from(10).pow(u32::try_from(fraction.len()).map_err(|_| "too many digits".to_string())?);
         Ok(Rational(BigRational::new(numer, denom)))
     }
 }
@@ -131,11 +129,7 @@ impl fmt::Display for Rational {
                 let magnitude = scaled.abs();
                 let whole = &magnitude / &scale;
                 let fraction = &magnitude % &scale;
-                write!(
-                    f,
-                    "{sign}{whole}.{fraction:0>places$}",
-                    fraction = fraction.to_string()
-                )
+                write!(f, "{sign}{whole}.{fraction:0>places$}", fraction = fraction.to_string())
             }
             _ => write!(f, "{}/{}", self.numer(), self.denom()),
         }
@@ -159,16 +153,10 @@ mod tests {
 
     #[test]
     fn display_prefers_decimals() {
-        assert_eq!(
-            r("1").div(&r("3")).map(|q| q.to_string()).as_deref(),
-            Some("1/3")
-        );
+        assert_eq!(r("1").div(&r("3")).map(|q| q.to_string()).as_deref(), Some("1/3"));
         assert_eq!(r("-1.05").to_string(), "-1.05");
         assert_eq!(r("-0.5").to_string(), "-0.5");
-        assert_eq!(
-            r("3").div(&r("2")).map(|q| q.to_string()).as_deref(),
-            Some("1.5")
-        );
+        assert_eq!(r("3").div(&r("2")).map(|q| q.to_string()).as_deref(), Some("1.5"));
     }
 
     #[test]

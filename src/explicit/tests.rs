@@ -1,0 +1,382 @@
+//! Tests of the explicit solver: hand-analysed toy games (the verdict is derived in a
+//! comment above each), the finite examples, and metamorphic properties over the
+//! seeded generator.
+
+use super::generate::{random_game, random_game_variant, Variant};
+use super::*;
+use crate::check::check_source;
+
+fn game(source: &str) -> Game {
+    let (_, checked) = check_source(source);
+    let errors: Vec<String> = checked.diagnostics.iter().filter(|d| d.is_error()).map(|d| format!("{d:?}")).collect();
+    assert!(errors.is_empty(), "model does not check:\n{source}\n{errors:#?}");
+    checked.game.expect("a checked game")
+}
+
+fn run(source: &str) -> ExplicitResult {
+    let g = game(source);
+    let result = solve(&g, Limits::default()).expect("finite game");
+    if result.verdict == Verdict::Realizable {
+        check_strategy(&g, &result).expect("strategy checks");
+    }
+    result
+}
+
+fn verdict(source: &str) -> Verdict {
+    run(source).verdict
+}
+
+// The system must echo a hidden coin b: unsafe right after its move (turn ==
+// environment) when u == a1 differs from b. The coin is free initially and re-tossed
+// by every environment move.
+// - observe b always: choose a1 iff b: REALIZABLE.
+// - observe b never: the initial knowledge set holds b and !b with the same u, and
+//   whichever letter the system picks, one of the two successors is unsafe:
+//   UNREALIZABLE.
+const ECHO: &str = "
+game echo
+enum Act { a0, a1 }
+input b: bool
+output u: Act
+observe b SENSOR
+init u == a0
+environment { when true: b' || !b' }
+always not (turn == environment && !(u == a1 <=> b))
+";
+
+#[test]
+fn explicit_hidden_input_breaks_full_observation_win() {
+    let full = run(&ECHO.replace("SENSOR", "always"));
+    assert_eq!(full.verdict, Verdict::Realizable);
+    // Two initial sets (b seen true / false), each a single state.
+    assert_eq!(full.initial.len(), 2);
+    assert_eq!(full.concrete_states, 2 * 2 * 2);
+    assert_eq!(verdict(&ECHO.replace("SENSOR", "never")), Verdict::Unrealizable);
+}
+
+// The same echo game on x: int[0..3]: the system must play a1 iff x >= 2, and x is
+// never observed. Without a sensor the four values share one knowledge set:
+// UNREALIZABLE. The predicate sensor `high: x >= 2` splits it into {0,1} and {2,3},
+// and each class has one safe letter: REALIZABLE.
+const THRESHOLD: &str = "
+game threshold
+enum Act { a0, a1 }
+input x: int[0..3]
+output u: Act
+observe x never
+SENSOR
+init u == a0
+environment { when true: x' >= 0 }
+always not (turn == environment && !(u == a1 <=> x >= 2))
+";
+
+#[test]
+fn explicit_predicate_sensor_makes_it_realizable() {
+    assert_eq!(verdict(&THRESHOLD.replace("SENSOR", "")), Verdict::Unrealizable);
+    let with = run(&THRESHOLD.replace("SENSOR", "sensor high: x >= 2"));
+    assert_eq!(with.verdict, Verdict::Realizable);
+    // A sensor that works only at x <= 1 reports false there and is silent at
+    // x >= 2; the silence itself tells the system x >= 2: still REALIZABLE.
+    let when = THRESHOLD.replace("SENSOR", "sensor high: x >= 2 when x <= 1");
+    assert_eq!(verdict(&when), Verdict::Realizable);
+    // A useless sensor (x >= 1) cannot separate 1 from 2: UNREALIZABLE.
+    let useless = THRESHOLD.replace("SENSOR", "sensor low: x >= 1");
+    assert_eq!(verdict(&useless), Verdict::Unrealizable);
+}
+
+// ECHO with b observed, but a1 may be chosen only when !b. When b holds, a0 is unsafe
+// and a1 is not allowed: the guard removes the only safe choice. b is free initially,
+// so the initial set with b true is losing: UNREALIZABLE.
+#[test]
+fn explicit_guard_removes_only_safe_choice() {
+    let src =
+        ECHO.replace("SENSOR", "always").replace("init u == a0", "init u == a0\nsystem { allow u == a1 when !b }");
+    let result = run(&src);
+    assert_eq!(result.verdict, Verdict::Unrealizable);
+    assert_eq!(result.mixed_guard_sets, 0);
+    // Starting from !b only, the environment can still toss b to true: UNREALIZABLE.
+    let from_false = src.replace("init u == a0\n", "init u == a0 && !b\n");
+    assert_eq!(verdict(&from_false), Verdict::Unrealizable);
+}
+
+// From (!b, a0) at the system's turn: a0 leads to the only environment branch, which
+// flips b, and b is unsafe at the system's turn. a1 leads to an environment state
+// with no branch: a dead end, which the system wins. REALIZABLE only through the dead
+// end. Knowledge sets: the initial one, the two environment sets, and the unsafe
+// (b, a0) system set: 4.
+#[test]
+fn explicit_environment_dead_end_is_a_system_win() {
+    let src = "
+game dead
+enum Act { a0, a1 }
+input b: bool
+output u: Act
+observe b always
+init !b && u == a0
+environment { when u == a0: (b' <=> !b) }
+always not (turn == system && b)
+";
+    let result = run(src);
+    assert_eq!(result.verdict, Verdict::Realizable);
+    assert_eq!(result.dead_ends, 1);
+    assert_eq!(result.knowledge_set_count(), 4);
+    let strategy = result.strategy.as_ref().expect("strategy");
+    assert_eq!(strategy.get(&result.initial[0]), Some(&1));
+}
+
+// The initial state already satisfies the spec's φ: UNREALIZABLE before anyone moves.
+#[test]
+fn explicit_unsafe_initial_state() {
+    let src = "
+game bad_start
+enum Act { a0, a1 }
+input b: bool
+output u: Act
+observe b always
+init b && u == a0
+environment { when true: !b' }
+always not b
+";
+    let result = run(src);
+    assert_eq!(result.verdict, Verdict::Unrealizable);
+    assert_eq!(result.knowledge_set_count(), 1);
+    // An empty initial condition: the system wins from every one of zero initial sets.
+    let empty = src.replace("init b && u == a0", "init b && !b");
+    assert_eq!(verdict(&empty), Verdict::Realizable);
+}
+
+// x starts at 3 and the environment may either step x up while setting b, or keep x
+// and clear b; b is unsafe. With x: int[0..3] the step to 4 leaves the range, so it is
+// not a transition: the only move keeps x = 3 with !b, forever: REALIZABLE (and no
+// dead end, since the other disjunct remains). With int[0..4] the environment steps to
+// (4, b): UNREALIZABLE.
+#[test]
+fn explicit_range_invariant_blocks_a_transition() {
+    let src = "
+game ranged
+enum Act { a0, a1 }
+input x: int[0..HI]
+input b: bool
+output u: Act
+observe x always
+observe b always
+init x == 3 && !b && u == a0
+environment { when true: (x' == x + 1 && b') || (x' == x && !b') }
+always not b
+";
+    let blocked = run(&src.replace("HI", "3"));
+    assert_eq!(blocked.verdict, Verdict::Realizable);
+    assert_eq!(blocked.dead_ends, 0);
+    assert_eq!(verdict(&src.replace("HI", "4")), Verdict::Unrealizable);
+}
+
+// Two outputs: the alphabet is H x V = (e,n), (e,s), (w,n), (w,s), indices 0..3. Right
+// after its move the system must have h == e iff b and v == n iff !b, b a fresh coin
+// each environment move. Observed: play (e,s) = 1 on b, (w,n) = 2 on !b: REALIZABLE.
+// Hidden: no single letter is right for both values of b: UNREALIZABLE.
+#[test]
+fn explicit_two_outputs_product_alphabet() {
+    let src = "
+game two
+enum H { e, w }
+enum V { n, s }
+input b: bool
+output h: H
+output v: V
+observe b SENSOR
+init h == e && v == n
+environment { when true: b' || !b' }
+always not (turn == environment && (!(h == e <=> b) || !(v == n <=> !b)))
+";
+    let full = run(&src.replace("SENSOR", "always"));
+    assert_eq!(full.verdict, Verdict::Realizable);
+    let strategy = full.strategy.as_ref().expect("strategy");
+    for (&id, &letter) in strategy {
+        let set = &full.knowledge_sets[id];
+        let b = set.states[0][0] == Value::Bool(true);
+        assert_eq!(letter, if b { 1 } else { 2 }, "set {set:?}");
+    }
+    assert_eq!(verdict(&src.replace("SENSOR", "never")), Verdict::Unrealizable);
+}
+
+// Memory through knowledge sets: a hidden x in int[0..1] is chosen initially and
+// never changes (the frame rule keeps it). A flag b, observed, is set by the first
+// environment move together with a sensor that shows x once (observe x when b, b
+// true only on the first move, then false forever). From then on the system must
+// play a1 iff x == 1. Its knowledge set remembers x after the sensor goes silent,
+// so a memoryless strategy on knowledge sets wins: REALIZABLE. Without the glimpse
+// (observe x never): UNREALIZABLE. The first move happens before the glimpse, so
+// the spec is only checked once c (set with b) holds.
+#[test]
+fn explicit_knowledge_remembers_a_glimpse() {
+    let src = "
+game glimpse
+enum Act { a0, a1 }
+input x: int[0..1]
+input b: bool
+input c: bool
+output u: Act
+observe x SENSOR
+observe b always
+observe c always
+init !b && !c && u == a0
+environment {
+  when !c: b' && c'
+  when c: !b'
+}
+always not (turn == environment && c && !b && !(u == a1 <=> x == 1))
+";
+    assert_eq!(verdict(&src.replace("SENSOR", "when b")), Verdict::Realizable);
+    assert_eq!(verdict(&src.replace("SENSOR", "never")), Verdict::Unrealizable);
+}
+
+#[test]
+fn explicit_errors_name_the_problem() {
+    let real = game(
+        "
+game r
+enum Act { a0, a1 }
+input y: real
+output u: Act
+observe y always
+init y == 0 && u == a0
+environment { when true: y' == y }
+always not y > 1
+",
+    );
+    assert_eq!(
+        solve(&real, Limits::default()).err(),
+        Some(ExplicitError::NotFinite { variable: "y".into(), sort: "real" })
+    );
+    let big = game(&THRESHOLD.replace("int[0..3]", "int[0..999999]").replace("SENSOR", ""));
+    let limits = Limits { max_states: 1000, ..Limits::default() };
+    match solve(&big, limits) {
+        Err(ExplicitError::TooManyStates { states, limit }) => {
+            assert_eq!(limit, 1000);
+            assert!(states > BigInt::from(1000));
+        }
+        other => panic!("expected TooManyStates, got {other:?}"),
+    }
+    // 4 values * 2 letters * 2 turns = 16 states: a limit of 15 is exceeded.
+    let small = game(&THRESHOLD.replace("SENSOR", ""));
+    let tight = Limits { max_states: 15, ..Limits::default() };
+    assert_eq!(solve(&small, tight).err(), Some(ExplicitError::TooManyStates { states: BigInt::from(16), limit: 15 }));
+}
+
+fn example(name: &str) -> String {
+    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+// grid.psg predicts REALIZABLE, and UNREALIZABLE with `observe t never`. It is the
+// only example whose inputs are all finite; the others must be rejected by name.
+#[test]
+fn explicit_examples_match_their_headers() {
+    let grid = example("grid.psg");
+    let result = run(&grid);
+    assert_eq!(result.verdict, Verdict::Realizable);
+    assert_eq!(result.concrete_states, 750);
+    assert_eq!(result.dead_ends, 0);
+    let blind = grid.replace("observe t when y >= 1", "observe t never");
+    assert_ne!(blind, grid);
+    assert_eq!(verdict(&blind), Verdict::Unrealizable);
+    for name in
+        ["guarded.psg", "lights.psg", "multi_output.psg", "proximity.psg", "threshold.psg", "threshold_when.psg"]
+    {
+        let g = game(&example(name));
+        assert!(
+            matches!(solve(&g, Limits::default()), Err(ExplicitError::NotFinite { sort: "real", .. })),
+            "{name} should be rejected as not finite"
+        );
+    }
+}
+
+fn solve_source(source: &str) -> (Game, ExplicitResult) {
+    let g = game(source);
+    let result = solve(&g, Limits::default()).expect("generated games are finite and small");
+    (g, result)
+}
+
+#[test]
+fn explicit_generated_games_check() {
+    for seed in 0..100 {
+        for variant in [Variant::default(), Variant { all_observed: true, extra_sensor: true }] {
+            let _ = game(&random_game_variant(seed, variant));
+        }
+    }
+    assert_eq!(random_game(7), random_game(7));
+    assert_ne!(random_game(7), random_game(8));
+}
+
+// (a) Observing every input never hurts the system; (c) every strategy checks.
+#[test]
+fn explicit_metamorphic_full_observation() {
+    let mut realizable = 0;
+    for seed in 0..200 {
+        let (g, base) = solve_source(&random_game(seed));
+        let full_src = random_game_variant(seed, Variant { all_observed: true, ..Variant::default() });
+        let (full_game, full) = solve_source(&full_src);
+        if base.verdict == Verdict::Realizable {
+            realizable += 1;
+            check_strategy(&g, &base).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert_eq!(full.verdict, Verdict::Realizable, "seed {seed}:\n{full_src}");
+        }
+        if full.verdict == Verdict::Realizable {
+            check_strategy(&full_game, &full).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        }
+        assert_eq!(base.mixed_guard_sets, 0, "seed {seed}");
+    }
+    // The generator should produce both verdicts, or the property is vacuous.
+    assert!(realizable > 20 && realizable < 180, "{realizable} of 200 realizable");
+}
+
+// (b) Adding a predicate sensor never hurts the system; (c) every strategy checks.
+#[test]
+fn explicit_metamorphic_extra_sensor() {
+    for seed in 200..400 {
+        let (g, base) = solve_source(&random_game(seed));
+        let more_src = random_game_variant(seed, Variant { extra_sensor: true, ..Variant::default() });
+        let (more_game, more) = solve_source(&more_src);
+        if base.verdict == Verdict::Realizable {
+            check_strategy(&g, &base).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert_eq!(more.verdict, Verdict::Realizable, "seed {seed}:\n{more_src}");
+        }
+        if more.verdict == Verdict::Realizable {
+            check_strategy(&more_game, &more).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        }
+    }
+}
+
+// check_strategy must reject a wrong strategy, or (c) proves nothing: in ECHO with b
+// observed, swapping every choice makes the system lose at its first move.
+#[test]
+fn explicit_check_strategy_rejects_a_wrong_strategy() {
+    let g = game(&ECHO.replace("SENSOR", "always"));
+    let mut result = solve(&g, Limits::default()).expect("finite");
+    check_strategy(&g, &result).expect("the solver's strategy is right");
+    let strategy = result.strategy.as_mut().expect("strategy");
+    for letter in strategy.values_mut() {
+        *letter = 1 - *letter;
+    }
+    assert!(check_strategy(&g, &result).is_err());
+    // A strategy with a reached set left out is rejected too.
+    let mut partial = solve(&g, Limits::default()).expect("finite");
+    let first = partial.initial[0];
+    partial.strategy.as_mut().expect("strategy").remove(&first);
+    assert!(check_strategy(&g, &partial).is_err());
+}
+
+// How often the metamorphic variants change the verdict: if never, the properties
+// would hold vacuously. Across 200 seeds, observing everything must turn at least a
+// few unrealizable games realizable (5 of 200 when this was written).
+#[test]
+fn explicit_metamorphic_variants_matter() {
+    let mut flips = 0;
+    for seed in 400..600 {
+        let (_, base) = solve_source(&random_game(seed));
+        let full = random_game_variant(seed, Variant { all_observed: true, extra_sensor: false });
+        let (_, full) = solve_source(&full);
+        flips += usize::from(base.verdict != full.verdict);
+    }
+    assert!(flips >= 3, "only {flips} verdicts changed");
+}
