@@ -65,25 +65,20 @@ fn tmlanguage_keywords() -> BTreeSet<String> {
 }
 
 fn tmlanguage_words(text: &str, file: &str) -> BTreeSet<String> {
-    let json: serde_json::Value =
-        serde_json::from_str(text).unwrap_or_else(|e| panic!("{file} is not JSON: {e}"));
+    let json: serde_json::Value = serde_json::from_str(text).unwrap_or_else(|e| panic!("{file} is not JSON: {e}"));
     let patterns = json["repository"]["keywords"]["patterns"]
         .as_array()
         .unwrap_or_else(|| panic!("{file}: no repository.keywords.patterns array"));
     let mut words = BTreeSet::new();
     for pattern in patterns {
-        let regex = pattern["match"]
-            .as_str()
-            .unwrap_or_else(|| panic!("{file}: a keywords pattern has no `match`: {pattern}"));
+        let regex =
+            pattern["match"].as_str().unwrap_or_else(|| panic!("{file}: a keywords pattern has no `match`: {pattern}"));
         let alternation = regex
             .strip_prefix(r"\b(")
             .and_then(|r| r.strip_suffix(r")\b"))
             .unwrap_or_else(|| panic!(r"{file}: keywords pattern {regex:?} is not \b(a|b|...)\b"));
         for word in alternation.split('|') {
-            assert!(
-                is_word(word),
-                "{file}: {word:?} in {regex:?} is not a plain word"
-            );
+            assert!(is_word(word), "{file}: {word:?} in {regex:?} is not a plain word");
             words.insert(word.to_string());
         }
     }
@@ -96,23 +91,12 @@ fn vim_keywords() -> BTreeSet<String> {
 }
 
 fn vim_words(text: &str, file: &str) -> BTreeSet<String> {
-    const OPTIONS: &[&str] = &[
-        "contained",
-        "skipwhite",
-        "skipnl",
-        "skipempty",
-        "transparent",
-        "display",
-        "conceal",
-        "extend",
-        "fold",
-    ];
+    const OPTIONS: &[&str] =
+        &["contained", "skipwhite", "skipnl", "skipempty", "transparent", "display", "conceal", "extend", "fold"];
     let mut words = BTreeSet::new();
     for line in marked_section(text, file) {
         let mut fields = line.split_whitespace();
-        let (Some(command), Some("keyword"), Some(_group)) =
-            (fields.next(), fields.next(), fields.next())
-        else {
+        let (Some(command), Some("keyword"), Some(_group)) = (fields.next(), fields.next(), fields.next()) else {
             continue;
         };
         if command != "syn" && command != "syntax" {
@@ -153,10 +137,7 @@ fn assert_is_keyword_set(file: &str, found: &BTreeSet<String>) {
 
 #[test]
 fn vscode_textmate_grammar_reserves_the_keywords() {
-    assert_is_keyword_set(
-        "editors/vscode/syntaxes/psg.tmLanguage.json",
-        &tmlanguage_keywords(),
-    );
+    assert_is_keyword_set("editors/vscode/syntaxes/psg.tmLanguage.json", &tmlanguage_keywords());
 }
 
 #[test]
@@ -166,18 +147,12 @@ fn vim_syntax_reserves_the_keywords() {
 
 #[test]
 fn tree_sitter_grammar_reserves_the_keywords() {
-    assert_is_keyword_set(
-        "editors/tree-sitter-psg/grammar.js",
-        &tree_sitter_grammar_keywords(),
-    );
+    assert_is_keyword_set("editors/tree-sitter-psg/grammar.js", &tree_sitter_grammar_keywords());
 }
 
 #[test]
 fn tree_sitter_highlights_cover_the_keywords() {
-    assert_is_keyword_set(
-        "editors/tree-sitter-psg/queries/highlights.scm",
-        &tree_sitter_highlights_keywords(),
-    );
+    assert_is_keyword_set("editors/tree-sitter-psg/queries/highlights.scm", &tree_sitter_highlights_keywords());
 }
 
 #[test]
@@ -194,13 +169,7 @@ fn keyword_extraction_sees_through_the_file_formats() {
     assert_eq!(tmlanguage_words(tm, "tm"), set(&["enum", "game", "when"]));
     let js = ["  'game', 'enum', \"x\", 'Not', 'a b',", "'when'"];
     assert_eq!(quoted_words(&js, '\''), set(&["enum", "game", "when"]));
-    let scm = [
-        "[ \"always\" \"not\" ] @keyword",
-        "(x) @y (#eq? @y \"turn\")",
-    ];
+    let scm = ["[ \"always\" \"not\" ] @keyword", "(x) @y (#eq? @y \"turn\")"];
     assert_eq!(quoted_words(&scm, '"'), set(&["always", "not", "turn"]));
-    assert!(
-        psg::syntax::KEYWORDS.len() >= 20,
-        "psg::syntax::KEYWORDS looks truncated"
-    );
+    assert!(psg::syntax::KEYWORDS.len() >= 20, "psg::syntax::KEYWORDS looks truncated");
 }
