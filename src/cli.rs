@@ -120,11 +120,7 @@ fn check(files: &[PathBuf], format: Format) -> ExitCode {
         let (_, checked) = check_source(&source);
         let elapsed = started.elapsed();
         report(&checked.diagnostics, path, &source, format);
-        let warnings = checked
-            .diagnostics
-            .iter()
-            .filter(|d| d.severity == Severity::Warning)
-            .count();
+        let warnings = checked.diagnostics.iter().filter(|d| d.severity == Severity::Warning).count();
         let errors = checked.diagnostics.len() - warnings;
         match &checked.game {
             Some(game) if errors == 0 => {
@@ -144,11 +140,7 @@ fn check(files: &[PathBuf], format: Format) -> ExitCode {
             }
             _ => {
                 if format == Format::Human {
-                    eprintln!(
-                        "{}: {errors} error{}",
-                        path.display(),
-                        if errors == 1 { "" } else { "s" }
-                    );
+                    eprintln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
                 }
                 worst = worst.max(EXIT_DIAGNOSTICS);
             }
@@ -189,11 +181,7 @@ fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
         if formatted == source {
             return ExitCode::SUCCESS;
         }
-        eprintln!(
-            "{} is not formatted; run `psg fmt --write {}`",
-            path.display(),
-            path.display()
-        );
+        eprintln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
         return ExitCode::from(EXIT_DIAGNOSTICS);
     }
     if write {

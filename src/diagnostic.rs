@@ -42,35 +42,19 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
-    pub fn error(
-        code: &'static str,
-        message: impl Into<String>,
-        span: Span,
-        label: impl Into<String>,
-    ) -> Self {
+    pub fn error(code: &'static str, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Diagnostic {
             severity: Severity::Error,
             code,
             message: message.into(),
-            labels: vec![Label {
-                span,
-                message: label.into(),
-            }],
+            labels: vec![Label { span, message: label.into() }],
             notes: Vec::new(),
             help: None,
         }
     }
 
-    pub fn warning(
-        code: &'static str,
-        message: impl Into<String>,
-        span: Span,
-        label: impl Into<String>,
-    ) -> Self {
-        Diagnostic {
-            severity: Severity::Warning,
-            ..Diagnostic::error(code, message, span, label)
-        }
+    pub fn warning(code: &'static str, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
+        Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message, span, label) }
     }
 
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
@@ -84,10 +68,7 @@ impl Diagnostic {
     }
 
     pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
-        self.labels.push(Label {
-            span,
-            message: message.into(),
-        });
+        self.labels.push(Label { span, message: message.into() });
         self
     }
 
@@ -97,10 +78,7 @@ impl Diagnostic {
 
     /// The primary span.
     pub fn span(&self) -> Span {
-        self.labels
-            .first()
-            .map(|label| label.span)
-            .unwrap_or_default()
+        self.labels.first().map(|label| label.span).unwrap_or_default()
     }
 }
 
@@ -126,17 +104,13 @@ pub fn render(diagnostics: &[Diagnostic], file_name: &str, source: &str, colour:
             let start = span.start.min(source.len());
             start..span.end.clamp(start, source.len())
         };
-        let config = Config::default()
-            .with_index_type(IndexType::Byte)
-            .with_color(colour == Colour::Terminal);
+        let config = Config::default().with_index_type(IndexType::Byte).with_color(colour == Colour::Terminal);
         let mut report = Report::build(kind, (file_name, clamp(diagnostic.span())))
             .with_config(config)
             .with_code(diagnostic.code)
             .with_message(&diagnostic.message);
         for label in &diagnostic.labels {
-            report = report.with_label(
-                AriadneLabel::new((file_name, clamp(label.span))).with_message(&label.message),
-            );
+            report = report.with_label(AriadneLabel::new((file_name, clamp(label.span))).with_message(&label.message));
         }
         for note in &diagnostic.notes {
             report = report.with_note(note);
@@ -145,9 +119,7 @@ pub fn render(diagnostics: &[Diagnostic], file_name: &str, source: &str, colour:
             report = report.with_help(help);
         }
         // Writing into a Vec cannot fail.
-        let _ = report
-            .finish()
-            .write((file_name, Source::from(source)), &mut out);
+        let _ = report.finish().write((file_name, Source::from(source)), &mut out);
     }
     String::from_utf8_lossy(&out).into_owned()
 }
@@ -195,8 +167,7 @@ pub fn render_json(diagnostics: &[Diagnostic], file_name: &str, source: &str) ->
             notes: &diagnostic.notes,
             help: diagnostic.help.as_deref(),
         };
-        let line = serde_json::to_string(&json)
-            .unwrap_or_else(|error| format!("{{\"error\":\"{error}\"}}"));
+        let line = serde_json::to_string(&json).unwrap_or_else(|error| format!("{{\"error\":\"{error}\"}}"));
         let _ = writeln!(out, "{line}");
     }
     out
@@ -257,10 +228,7 @@ mod tests {
     fn positions_are_one_based_and_count_characters() {
         let source = "ab\nçd x";
         assert_eq!(line_column(source, 0), Position { line: 1, column: 1 });
-        assert_eq!(
-            line_column(source, source.find('x').unwrap_or(0)),
-            Position { line: 2, column: 4 }
-        );
+        assert_eq!(line_column(source, source.find('x').unwrap_or(0)), Position { line: 2, column: 4 });
     }
 
     #[test]

@@ -19,54 +19,35 @@ fn text(bytes: &[u8]) -> String {
 
 #[test]
 fn check_prints_one_summary_line_per_good_file() {
-    let output = psg(&[
-        "check",
-        "examples/paper/example2.psg",
-        "examples/paper/case1.psg",
-    ]);
+    let output = psg(&["check", "examples/paper/example2.psg", "examples/paper/case1.psg"]);
     assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
     let stdout = text(&output.stdout);
     let lines: Vec<&str> = stdout.lines().collect();
     assert_eq!(lines.len(), 2, "{stdout}");
     assert!(
-        lines[0].starts_with(
-            "examples/paper/example2.psg: ok (game room: 2 inputs, 1 output, 4 letters"
-        ),
+        lines[0].starts_with("examples/paper/example2.psg: ok (game room: 2 inputs, 1 output, 4 letters"),
         "{stdout}"
     );
 }
 
 #[test]
 fn check_reports_every_diagnostic_and_exits_1() {
-    let output = psg(&[
-        "check",
-        "tests/ui/E0102_undeclared_name.psg",
-        "examples/paper/example2.psg",
-    ]);
+    let output = psg(&["check", "tests/ui/E0102_undeclared_name.psg", "examples/paper/example2.psg"]);
     assert_eq!(output.status.code(), Some(1));
     let stderr = text(&output.stderr);
     assert!(stderr.contains("[E0102] Error"), "{stderr}");
-    assert!(
-        stderr.contains("tests/ui/E0102_undeclared_name.psg:"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("tests/ui/E0102_undeclared_name.psg:"), "{stderr}");
     // The good file is still checked and summarised.
     assert!(text(&output.stdout).contains("examples/paper/example2.psg: ok"));
 }
 
 #[test]
 fn check_json_prints_one_object_per_diagnostic() {
-    let output = psg(&[
-        "check",
-        "--format",
-        "json",
-        "tests/ui/E0102_undeclared_name.psg",
-    ]);
+    let output = psg(&["check", "--format", "json", "tests/ui/E0102_undeclared_name.psg"]);
     assert_eq!(output.status.code(), Some(1));
     let stdout = text(&output.stdout);
     let first = stdout.lines().next().unwrap_or_default();
-    let value: serde_json::Value =
-        serde_json::from_str(first).unwrap_or_else(|error| panic!("{error}: {first}"));
+    let value: serde_json::Value = serde_json::from_str(first).unwrap_or_else(|error| panic!("{error}: {first}"));
     assert_eq!(value["code"], "E0102");
     assert_eq!(value["severity"], "error");
     assert!(value["labels"][0]["start"]["line"].as_u64().unwrap_or(0) >= 1);
@@ -95,12 +76,7 @@ fn ir_of_example2_matches_the_expected_dump() {
 
 #[test]
 fn fmt_check_tells_formatted_from_unformatted() {
-    assert_eq!(
-        psg(&["fmt", "--check", "examples/paper/example2.psg"])
-            .status
-            .code(),
-        Some(0)
-    );
+    assert_eq!(psg(&["fmt", "--check", "examples/paper/example2.psg"]).status.code(), Some(0));
     let dir = std::env::temp_dir().join(format!("psg-fmt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
     let messy = dir.join("messy.psg");
@@ -109,10 +85,7 @@ fn fmt_check_tells_formatted_from_unformatted() {
     let path = messy.to_string_lossy().to_string();
     assert_eq!(psg(&["fmt", "--check", &path]).status.code(), Some(1));
     let printed = text(&psg(&["fmt", &path]).stdout);
-    assert!(
-        printed.contains("environment {\n  when u == a: x' == x + 1\n}\n"),
-        "{printed}"
-    );
+    assert!(printed.contains("environment {\n  when u == a: x' == x + 1\n}\n"), "{printed}");
     assert!(printed.contains("always not x >= 3  // bad\n"), "{printed}");
     assert_eq!(psg(&["fmt", "--write", &path]).status.code(), Some(0));
     assert_eq!(psg(&["fmt", "--check", &path]).status.code(), Some(0));

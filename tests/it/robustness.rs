@@ -75,10 +75,7 @@ fn exercise(source: &str) {
         let again = format_source(&formatted).expect("formatted text parses");
         assert_eq!(again, formatted, "fmt is not idempotent on {source:?}");
         let before = checked.game.map(|game| print_game(&game));
-        let after = check_source(&formatted)
-            .1
-            .game
-            .map(|game| print_game(&game));
+        let after = check_source(&formatted).1.game.map(|game| print_game(&game));
         assert_eq!(before, after, "fmt changed the IR of {source:?}");
     }
 }
@@ -92,10 +89,7 @@ fn pieces() -> impl Strategy<Value = String> {
 }
 
 fn examples() -> Vec<String> {
-    files_under("examples", "psg")
-        .iter()
-        .filter_map(|path| std::fs::read_to_string(path).ok())
-        .collect()
+    files_under("examples", "psg").iter().filter_map(|path| std::fs::read_to_string(path).ok()).collect()
 }
 
 #[derive(Debug, Clone)]
@@ -132,10 +126,8 @@ fn apply(source: &str, mutation: &Mutation) -> String {
 fn mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
         (any::<usize>(), 1usize..12).prop_map(|(s, l)| Mutation::Delete(s, l)),
-        (any::<usize>(), prop::sample::select(PIECES.to_vec()))
-            .prop_map(|(p, t)| Mutation::Insert(p, t)),
-        (any::<usize>(), prop::sample::select(KEYWORDS.to_vec()))
-            .prop_map(|(p, t)| Mutation::Insert(p, t)),
+        (any::<usize>(), prop::sample::select(PIECES.to_vec())).prop_map(|(p, t)| Mutation::Insert(p, t)),
+        (any::<usize>(), prop::sample::select(KEYWORDS.to_vec())).prop_map(|(p, t)| Mutation::Insert(p, t)),
         (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::Swap(a, b)),
     ]
 }

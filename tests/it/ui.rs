@@ -12,12 +12,7 @@ use super::{files_under, relative, root};
 fn rendered(path: &std::path::Path) -> String {
     let source = std::fs::read_to_string(path).unwrap_or_default();
     let (_, checked) = check_source(&source);
-    render(
-        &checked.diagnostics,
-        &relative(path),
-        &source,
-        Colour::Plain,
-    )
+    render(&checked.diagnostics, &relative(path), &source, Colour::Plain)
 }
 
 #[test]
@@ -25,11 +20,7 @@ fn every_bad_model_renders_its_expected_diagnostics() {
     let update = std::env::var_os("UPDATE_EXPECT").is_some() && std::env::var_os("CI").is_none();
     let mut failures = Vec::new();
     let files = files_under("tests/ui", "psg");
-    assert!(
-        files.len() >= 25,
-        "expected at least 25 bad models in tests/ui, found {}",
-        files.len()
-    );
+    assert!(files.len() >= 25, "expected at least 25 bad models in tests/ui, found {}", files.len());
     for path in files {
         let actual = rendered(&path);
         let expected_path = path.with_extension("stderr");
@@ -43,10 +34,7 @@ fn every_bad_model_renders_its_expected_diagnostics() {
                 "{}: diagnostics differ\n--- expected\n{expected}\n--- actual\n{actual}",
                 relative(&path)
             )),
-            Err(_) => failures.push(format!(
-                "{}: no expected output; run UPDATE_EXPECT=1 cargo test",
-                relative(&path)
-            )),
+            Err(_) => failures.push(format!("{}: no expected output; run UPDATE_EXPECT=1 cargo test", relative(&path))),
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -57,11 +45,7 @@ fn every_bad_model_has_an_error_or_warning() {
     for path in files_under("tests/ui", "psg") {
         let source = std::fs::read_to_string(&path).unwrap_or_default();
         let (_, checked) = check_source(&source);
-        assert!(
-            !checked.diagnostics.is_empty(),
-            "{} produces no diagnostic",
-            relative(&path)
-        );
+        assert!(!checked.diagnostics.is_empty(), "{} produces no diagnostic", relative(&path));
     }
 }
 
@@ -84,11 +68,7 @@ fn every_diagnostic_code_has_a_ui_test() {
             }
         }
     }
-    assert!(
-        codes.len() >= 25,
-        "found only {} codes: {codes:?}",
-        codes.len()
-    );
+    assert!(codes.len() >= 25, "found only {} codes: {codes:?}", codes.len());
     let mut triggered = BTreeSet::new();
     for path in files_under("tests/ui", "stderr") {
         let text = std::fs::read_to_string(&path).unwrap_or_default();
@@ -99,9 +79,5 @@ fn every_diagnostic_code_has_a_ui_test() {
         }
     }
     let missing: Vec<_> = codes.difference(&triggered).collect();
-    assert!(
-        missing.is_empty(),
-        "codes with no UI test in {}: {missing:?}",
-        relative(&root().join("tests/ui"))
-    );
+    assert!(missing.is_empty(), "codes with no UI test in {}: {missing:?}", relative(&root().join("tests/ui")));
 }
