@@ -6,4 +6,5 @@ pub mod check;
 pub mod diagnostic;
 pub mod explicit;
 pub mod ir;
+pub mod smt;
 pub mod syntax;

@@ -4,6 +4,7 @@
 //! solver, and it prints itself as valid psg syntax (see [`print`]).
 
 pub mod eval;
+pub mod linear;
 mod print;
 pub mod rational;
 

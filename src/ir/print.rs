@@ -117,7 +117,8 @@ impl Printer<'_> {
                 _ => {
                     let parens = self.open(NOT, context);
                     self.out.push('!');
-                    self.formula(inner, NOT);
+                    // `!(a < b)` rather than the equivalent but misleading `!a < b`.
+                    self.formula(inner, SUM);
                     self.close(parens);
                 }
             },

@@ -1,0 +1,306 @@
+//! Linear normal forms: turning comparisons into `Σ cᵢ·xᵢ + k ⋈ 0` with integer,
+//! coprime coefficients and a positive leading coefficient, so that equal predicates
+//! get equal keys and only one of each complementary pair (`x < 3` / `x >= 3`) is
+//! kept. Also lifts `if-then-else` out of terms, so every atom is a plain comparison.
+
+use std::collections::BTreeMap;
+
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, Zero};
+
+use super::{Comparison, EnumTerm, Formula, Rational, Term, Time, VarId};
+
+/// `Σ coefficient·variable + constant`.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub struct LinearExpr {
+    pub coefficients: BTreeMap<(VarId, Time), Rational>,
+    pub constant: Rational,
+}
+
+impl LinearExpr {
+    pub fn constant(value: Rational) -> Self {
+        LinearExpr { coefficients: BTreeMap::new(), constant: value }
+    }
+
+    fn add_scaled(&mut self, other: &LinearExpr, factor: &Rational) {
+        for (key, value) in &other.coefficients {
+            let entry = self.coefficients.entry(*key).or_insert_with(Rational::zero);
+            *entry = entry.add(&value.mul(factor));
+        }
+        self.coefficients.retain(|_, value| !value.is_zero());
+        self.constant = self.constant.add(&other.constant.mul(factor));
+    }
+
+    /// The linear form of an ite-free term; `None` if the term contains an ite.
+    pub fn of_term(term: &Term) -> Option<LinearExpr> {
+        match term {
+            Term::Const(value) => Some(LinearExpr::constant(value.clone())),
+            Term::Var(var, time) => {
+                let mut out = LinearExpr::default();
+                out.coefficients.insert((*var, *time), Rational::one());
+                Some(out)
+            }
+            Term::Add(parts) => {
+                let mut out = LinearExpr::default();
+                for part in parts {
+                    out.add_scaled(&LinearExpr::of_term(part)?, &Rational::one());
+                }
+                Some(out)
+            }
+            Term::Scale(factor, inner) => {
+                let mut out = LinearExpr::default();
+                out.add_scaled(&LinearExpr::of_term(inner)?, factor);
+                Some(out)
+            }
+            Term::Ite(..) => None,
+        }
+    }
+
+    /// `a - b`.
+    pub fn difference(a: &LinearExpr, b: &LinearExpr) -> LinearExpr {
+        let mut out = a.clone();
+        out.add_scaled(b, &Rational::one().neg());
+        out
+    }
+
+    fn negated(&self) -> LinearExpr {
+        let mut out = LinearExpr::default();
+        out.add_scaled(self, &Rational::one().neg());
+        out
+    }
+
+    /// Back to an IR term.
+    pub fn to_term(&self) -> Term {
+        let mut parts: Vec<Term> = self
+            .coefficients
+            .iter()
+            .map(|(&(var, time), factor)| {
+                if factor.is_one() {
+                    Term::Var(var, time)
+                } else {
+                    Term::Scale(factor.clone(), Box::new(Term::Var(var, time)))
+                }
+            })
+            .collect();
+        if !self.constant.is_zero() || parts.is_empty() {
+            parts.push(Term::Const(self.constant.clone()));
+        }
+        if parts.len() == 1 {
+            parts.remove(0)
+        } else {
+            Term::Add(parts)
+        }
+    }
+}
+
+/// The relation of a normalised atom `expr ⋈ 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Relation {
+    Eq,
+    Lt,
+    Le,
+}
+
+/// A numeric atom in normal form: `expr ⋈ 0` with integer coprime coefficients and a
+/// positive first coefficient.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct NormalAtom {
+    pub expr: LinearExpr,
+    pub relation: Relation,
+}
+
+impl NormalAtom {
+    /// `expr ⋈ 0` as an IR formula, written with the variables on the left and the
+    /// constant on the right (`x - y <= 2`).
+    pub fn to_formula(&self) -> Formula {
+        let mut lhs = self.expr.clone();
+        let rhs = Term::Const(lhs.constant.neg());
+        lhs.constant = Rational::zero();
+        let comparison = match self.relation {
+            Relation::Eq => Comparison::Eq,
+            Relation::Lt => Comparison::Lt,
+            Relation::Le => Comparison::Le,
+        };
+        Formula::Compare(comparison, lhs.to_term(), rhs)
+    }
+}
+
+/// Normalises `a ⋈ b`: returns the atom and whether the comparison is its negation.
+/// `None` when the comparison has no variables (it is constant) or contains an ite.
+pub fn normalise(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAtom, bool)> {
+    let a = LinearExpr::of_term(a)?;
+    let b = LinearExpr::of_term(b)?;
+    // Every comparison becomes `e ⋈ 0` with ⋈ ∈ {=, <, <=}, possibly negated.
+    let (expr, relation, negated) = match comparison {
+        Comparison::Eq => (LinearExpr::difference(&a, &b), Relation::Eq, false),
+        Comparison::Ne => (LinearExpr::difference(&a, &b), Relation::Eq, true),
+        Comparison::Lt => (LinearExpr::difference(&a, &b), Relation::Lt, false),
+        Comparison::Le => (LinearExpr::difference(&a, &b), Relation::Le, false),
+        Comparison::Gt => (LinearExpr::difference(&b, &a), Relation::Lt, false),
+        Comparison::Ge => (LinearExpr::difference(&b, &a), Relation::Le, false),
+    };
+    if expr.coefficients.is_empty() {
+        return None;
+    }
+    let expr = scale_to_coprime_integers(&expr);
+    let leading_negative = expr.coefficients.values().next().is_some_and(Rational::is_negative);
+    if !leading_negative {
+        return Some((NormalAtom { expr, relation }, negated));
+    }
+    // -e < 0 is e > 0, the negation of e <= 0; -e <= 0 is the negation of e < 0.
+    let flipped = expr.negated();
+    Some(match relation {
+        Relation::Eq => (NormalAtom { expr: flipped, relation: Relation::Eq }, negated),
+        Relation::Lt => (NormalAtom { expr: flipped, relation: Relation::Le }, !negated),
+        Relation::Le => (NormalAtom { expr: flipped, relation: Relation::Lt }, !negated),
+    })
+}
+
+fn scale_to_coprime_integers(expr: &LinearExpr) -> LinearExpr {
+    let values = expr.coefficients.values().chain(std::iter::once(&expr.constant));
+    let lcm = values.clone().fold(BigInt::one(), |acc, value| acc.lcm(value.denom()));
+    let integers: Vec<BigInt> = values.map(|value| (value.numer() * &lcm) / value.denom()).collect();
+    let gcd = integers.iter().fold(BigInt::zero(), |acc, value| acc.gcd(value));
+    let divisor = if gcd.is_zero() { BigInt::one() } else { gcd.abs() };
+    let factor = Rational::from_integer(lcm).div(&Rational::from_integer(divisor)).unwrap_or_else(Rational::one);
+    let mut out = LinearExpr::default();
+    out.add_scaled(expr, &factor);
+    out
+}
+
+/// Replaces every `if-then-else` inside terms and formulas by Boolean structure, so
+/// that every comparison compares ite-free terms.
+pub fn lift_ite(formula: &Formula) -> Formula {
+    match formula {
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Turn(_) => formula.clone(),
+        Formula::Not(inner) => lift_ite(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(lift_ite)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(lift_ite)),
+        Formula::Implies(a, b) => Formula::or([lift_ite(a).negate(), lift_ite(b)]),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(lift_ite(a)), Box::new(lift_ite(b))),
+        Formula::Ite(c, a, b) => {
+            let c = lift_ite(c);
+            Formula::or([Formula::and([c.clone(), lift_ite(a)]), Formula::and([c.negate(), lift_ite(b)])])
+        }
+        Formula::Compare(op, a, b) => {
+            for (term, is_left) in [(a, true), (b, false)] {
+                if let Some((condition, then, els)) = first_ite(term) {
+                    let rebuild = |branch: Term| {
+                        let replaced = replace_first_ite(term, &branch);
+                        if is_left {
+                            Formula::Compare(*op, replaced, b.clone())
+                        } else {
+                            Formula::Compare(*op, a.clone(), replaced)
+                        }
+                    };
+                    let ite = Formula::Ite(Box::new(condition), Box::new(rebuild(then)), Box::new(rebuild(els)));
+                    return lift_ite(&ite);
+                }
+            }
+            formula.clone()
+        }
+        Formula::EnumEq(a, b) => {
+            for (term, is_left) in [(a, true), (b, false)] {
+                if let EnumTerm::Ite(condition, then, els) = term {
+                    let rebuild = |branch: &EnumTerm| {
+                        if is_left {
+                            Formula::EnumEq(branch.clone(), b.clone())
+                        } else {
+                            Formula::EnumEq(a.clone(), branch.clone())
+                        }
+                    };
+                    let ite = Formula::Ite(condition.clone(), Box::new(rebuild(then)), Box::new(rebuild(els)));
+                    return lift_ite(&ite);
+                }
+            }
+            formula.clone()
+        }
+    }
+}
+
+fn first_ite(term: &Term) -> Option<(Formula, Term, Term)> {
+    match term {
+        Term::Ite(c, a, b) => Some(((**c).clone(), (**a).clone(), (**b).clone())),
+        Term::Const(_) | Term::Var(..) => None,
+        Term::Add(parts) => parts.iter().find_map(first_ite),
+        Term::Scale(_, inner) => first_ite(inner),
+    }
+}
+
+/// `term` with its first ite (in the order [`first_ite`] finds it) replaced.
+fn replace_first_ite(term: &Term, replacement: &Term) -> Term {
+    fn go(term: &Term, replacement: &Term, done: &mut bool) -> Term {
+        if *done {
+            return term.clone();
+        }
+        match term {
+            Term::Ite(..) => {
+                *done = true;
+                replacement.clone()
+            }
+            Term::Const(_) | Term::Var(..) => term.clone(),
+            Term::Add(parts) => Term::Add(parts.iter().map(|part| go(part, replacement, done)).collect()),
+            Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(go(inner, replacement, done))),
+        }
+    }
+    go(term, replacement, &mut false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn x() -> Term {
+        Term::Var(VarId(0), Time::Current)
+    }
+
+    fn c(value: i64) -> Term {
+        Term::Const(Rational::from_i64(value))
+    }
+
+    #[test]
+    fn complementary_comparisons_share_one_atom() {
+        let (lt, lt_negated) = normalise(Comparison::Lt, &x(), &c(3)).unwrap_or_else(|| panic!());
+        let (ge, ge_negated) = normalise(Comparison::Ge, &x(), &c(3)).unwrap_or_else(|| panic!());
+        assert_eq!(lt, ge);
+        assert_ne!(lt_negated, ge_negated);
+    }
+
+    #[test]
+    fn coefficients_become_coprime_integers() {
+        // 2x <= 3 and x <= 1.5 are the same predicate.
+        let twice = Term::Scale(Rational::from_i64(2), Box::new(x()));
+        let a = normalise(Comparison::Le, &twice, &c(3));
+        let b = normalise(Comparison::Le, &x(), &Term::Const("1.5".parse().unwrap_or_else(|_| Rational::zero())));
+        assert_eq!(a, b);
+        let (atom, _) = a.unwrap_or_else(|| panic!());
+        assert_eq!(atom.expr.coefficients.values().next(), Some(&Rational::from_i64(2)));
+        assert_eq!(atom.expr.constant, Rational::from_i64(-3));
+    }
+
+    #[test]
+    fn constant_comparisons_are_not_atoms() {
+        assert!(normalise(Comparison::Le, &c(1), &c(2)).is_none());
+    }
+
+    #[test]
+    fn ite_is_lifted_out_of_comparisons() {
+        let term = Term::Ite(Box::new(Formula::BoolVar(VarId(1), Time::Current)), Box::new(x()), Box::new(c(0)));
+        let lifted = lift_ite(&Formula::Compare(Comparison::Ge, term, c(2)));
+        let mut has_ite = false;
+        fn scan(f: &Formula, found: &mut bool) {
+            match f {
+                Formula::Ite(..) => *found = true,
+                Formula::Compare(_, a, b) => {
+                    *found |= matches!(a, Term::Ite(..)) || matches!(b, Term::Ite(..));
+                }
+                Formula::And(parts) | Formula::Or(parts) => parts.iter().for_each(|p| scan(p, found)),
+                Formula::Not(inner) => scan(inner, found),
+                _ => {}
+            }
+        }
+        scan(&lifted, &mut has_ite);
+        assert!(!has_ite, "{lifted:?}");
+    }
+}

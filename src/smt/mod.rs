@@ -1,0 +1,641 @@
+//! The only module that talks to z3. It encodes IR formulas over numbered copies of the
+//! state variables, runs satisfiability checks (counting them per phase), eliminates
+//! quantifiers with z3's `qe` tactic, and reads z3 formulas back as IR atoms.
+//!
+//! Variable copies: a copy is a number; copy `c` of variable `x` is the z3 constant
+//! `x#c`, and the turn of copy `c` is `turn#c` (true when it is the system's turn).
+//! Enum values are integers `0..n` with their domain asserted wherever a copy is used.
+
+use std::cell::Cell;
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::Duration;
+
+use num_bigint::BigInt;
+use z3::ast::{Ast, Bool, Dynamic, Int, Real};
+use z3::{DeclKind, Goal, Params, SatResult, Solver, Tactic};
+
+use crate::ir::{EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
+
+/// A copy number of the state variables.
+pub type CopyId = u32;
+
+/// The phases whose solver calls are counted separately.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Phase {
+    Abstraction,
+    Analysis,
+    Refinement,
+    Verification,
+}
+
+thread_local! {
+    static CALLS: [Cell<u64>; 4] = const { [Cell::new(0), Cell::new(0), Cell::new(0), Cell::new(0)] };
+}
+
+/// How many solver calls each phase has made on this thread so far.
+pub fn solver_calls(phase: Phase) -> u64 {
+    CALLS.with(|calls| calls[phase as usize].get())
+}
+
+fn count(phase: Phase) {
+    CALLS.with(|calls| {
+        let cell = &calls[phase as usize];
+        cell.set(cell.get() + 1);
+    });
+}
+
+/// The answer of one satisfiability check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Answer {
+    Sat,
+    Unsat,
+    /// z3 gave up (timeout, resource limit, incompleteness), with its reason.
+    Unknown(String),
+}
+
+/// A z3 solver with the phase its calls count towards.
+pub struct SmtSolver {
+    pub solver: Solver,
+    phase: Phase,
+}
+
+impl SmtSolver {
+    pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
+        let solver = Solver::new();
+        if let Some(timeout) = timeout {
+            let mut params = Params::new();
+            params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
+            solver.set_params(&params);
+        }
+        SmtSolver { solver, phase }
+    }
+
+    pub fn assert(&self, formula: &Bool) {
+        self.solver.assert(formula);
+    }
+
+    pub fn push(&self) {
+        self.solver.push();
+    }
+
+    pub fn pop(&self) {
+        self.solver.pop(1);
+    }
+
+    pub fn check(&self) -> Answer {
+        count(self.phase);
+        self.answer(self.solver.check())
+    }
+
+    pub fn check_assuming(&self, assumptions: &[Bool]) -> Answer {
+        count(self.phase);
+        self.answer(self.solver.check_assumptions(assumptions))
+    }
+
+    fn answer(&self, result: SatResult) -> Answer {
+        match result {
+            SatResult::Sat => Answer::Sat,
+            SatResult::Unsat => Answer::Unsat,
+            SatResult::Unknown => {
+                Answer::Unknown(self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string()))
+            }
+        }
+    }
+
+    pub fn model(&self) -> Option<z3::Model> {
+        self.solver.get_model()
+    }
+}
+
+/// A value read from a model.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ModelValue {
+    Bool(bool),
+    Num(Rational),
+    Enum(usize),
+}
+
+/// Encodes IR formulas of one game over variable copies.
+pub struct Encoder<'g> {
+    pub game: &'g Game,
+    vars: BTreeMap<(VarId, CopyId), Dynamic>,
+    turns: BTreeMap<CopyId, Bool>,
+}
+
+impl<'g> Encoder<'g> {
+    pub fn new(game: &'g Game) -> Self {
+        Encoder { game, vars: BTreeMap::new(), turns: BTreeMap::new() }
+    }
+
+    /// The name of copy `copy` of a variable, as z3 sees it.
+    pub fn name(&self, var: VarId, copy: CopyId) -> String {
+        format!("{}#{copy}", self.game.var(var).name)
+    }
+
+    /// Copy `copy` of `var`.
+    pub fn var(&mut self, var: VarId, copy: CopyId) -> Dynamic {
+        if let Some(existing) = self.vars.get(&(var, copy)) {
+            return existing.clone();
+        }
+        let name = self.name(var, copy);
+        let value: Dynamic = match self.game.var(var).sort {
+            Sort::Bool => Bool::new_const(name).into(),
+            Sort::Int | Sort::Enum(_) => Int::new_const(name).into(),
+            Sort::Real => Real::new_const(name).into(),
+        };
+        self.vars.insert((var, copy), value.clone());
+        value
+    }
+
+    /// `turn#copy`: true on the system's turn.
+    pub fn turn(&mut self, copy: CopyId) -> Bool {
+        self.turns.entry(copy).or_insert_with(|| Bool::new_const(format!("turn#{copy}"))).clone()
+    }
+
+    /// The domain of every enum variable and the range of every bounded int, for one
+    /// copy: true in every state.
+    pub fn domain(&mut self, copy: CopyId) -> Bool {
+        let mut parts = Vec::new();
+        for (index, variable) in self.game.variables.iter().enumerate() {
+            let var = VarId(index);
+            let bounds = match (&variable.sort, &variable.range) {
+                (Sort::Enum(id), _) => {
+                    Some((BigInt::from(0), BigInt::from(self.game.enums[id.0].values.len().saturating_sub(1))))
+                }
+                (_, Some((lo, hi))) => Some((lo.clone(), hi.clone())),
+                _ => None,
+            };
+            if let Some((lo, hi)) = bounds {
+                if let Some(value) = self.var(var, copy).as_int() {
+                    parts.push(value.ge(Int::from_big_int(&lo)));
+                    parts.push(value.le(Int::from_big_int(&hi)));
+                }
+            }
+        }
+        Bool::and(&parts)
+    }
+
+    /// Encodes `formula`, reading `Time::Current` from copy `current` and
+    /// `Time::Next` from copy `next`.
+    pub fn formula(&mut self, formula: &Formula, current: CopyId, next: CopyId) -> Bool {
+        match formula {
+            Formula::Const(value) => Bool::from_bool(*value),
+            Formula::BoolVar(var, time) => {
+                let copy = pick(*time, current, next);
+                self.var(*var, copy).as_bool().unwrap_or_else(|| Bool::from_bool(false))
+            }
+            Formula::Turn(player) => {
+                let turn = self.turn(current);
+                match player {
+                    Player::System => turn,
+                    Player::Environment => turn.not(),
+                }
+            }
+            Formula::Not(inner) => self.formula(inner, current, next).not(),
+            Formula::And(parts) => {
+                let parts: Vec<Bool> = parts.iter().map(|part| self.formula(part, current, next)).collect();
+                Bool::and(&parts)
+            }
+            Formula::Or(parts) => {
+                let parts: Vec<Bool> = parts.iter().map(|part| self.formula(part, current, next)).collect();
+                Bool::or(&parts)
+            }
+            Formula::Implies(a, b) => self.formula(a, current, next).implies(self.formula(b, current, next)),
+            Formula::Iff(a, b) => self.formula(a, current, next).eq(self.formula(b, current, next)),
+            Formula::Ite(c, a, b) => {
+                let c = self.formula(c, current, next);
+                let a = self.formula(a, current, next);
+                let b = self.formula(b, current, next);
+                c.ite(&a, &b)
+            }
+            Formula::EnumEq(a, b) => {
+                let a = self.enum_term(a, current, next);
+                let b = self.enum_term(b, current, next);
+                a.eq(b)
+            }
+            Formula::Compare(op, a, b) => {
+                let integral = self.is_integral(a) && self.is_integral(b);
+                if integral {
+                    let a = self.int_term(a, current, next);
+                    let b = self.int_term(b, current, next);
+                    compare(*op, &a, &b, |x, y| x.lt(y), |x, y| x.le(y))
+                } else {
+                    let a = self.real_term(a, current, next);
+                    let b = self.real_term(b, current, next);
+                    compare(*op, &a, &b, |x, y| x.lt(y), |x, y| x.le(y))
+                }
+            }
+        }
+    }
+
+    fn enum_term(&mut self, term: &EnumTerm, current: CopyId, next: CopyId) -> Int {
+        match term {
+            EnumTerm::Value(_, index) => Int::from_u64(*index as u64),
+            EnumTerm::Var(var, time) => {
+                self.var(*var, pick(*time, current, next)).as_int().unwrap_or_else(|| Int::from_i64(0))
+            }
+            EnumTerm::Ite(c, a, b) => {
+                let c = self.formula(c, current, next);
+                let a = self.enum_term(a, current, next);
+                let b = self.enum_term(b, current, next);
+                c.ite(&a, &b)
+            }
+        }
+    }
+
+    /// Whether a term has only integer variables and integer constants.
+    fn is_integral(&self, term: &Term) -> bool {
+        match term {
+            Term::Const(value) => value.is_integer(),
+            Term::Var(var, _) => matches!(self.game.var(*var).sort, Sort::Int),
+            Term::Add(parts) => parts.iter().all(|part| self.is_integral(part)),
+            Term::Scale(factor, inner) => factor.is_integer() && self.is_integral(inner),
+            Term::Ite(_, a, b) => self.is_integral(a) && self.is_integral(b),
+        }
+    }
+
+    fn int_term(&mut self, term: &Term, current: CopyId, next: CopyId) -> Int {
+        match term {
+            Term::Const(value) => Int::from_big_int(&value.to_integer().unwrap_or_default()),
+            Term::Var(var, time) => {
+                self.var(*var, pick(*time, current, next)).as_int().unwrap_or_else(|| Int::from_i64(0))
+            }
+            Term::Add(parts) => {
+                let parts: Vec<Int> = parts.iter().map(|part| self.int_term(part, current, next)).collect();
+                Int::add(&parts)
+            }
+            Term::Scale(factor, inner) => {
+                let factor = Int::from_big_int(&factor.to_integer().unwrap_or_default());
+                Int::mul(&[factor, self.int_term(inner, current, next)])
+            }
+            Term::Ite(c, a, b) => {
+                let c = self.formula(c, current, next);
+                let a = self.int_term(a, current, next);
+                let b = self.int_term(b, current, next);
+                c.ite(&a, &b)
+            }
+        }
+    }
+
+    fn real_term(&mut self, term: &Term, current: CopyId, next: CopyId) -> Real {
+        match term {
+            Term::Const(value) => real_constant(value),
+            Term::Var(var, time) => {
+                let value = self.var(*var, pick(*time, current, next));
+                match (value.as_real(), value.as_int()) {
+                    (Some(real), _) => real,
+                    (None, Some(int)) => int.to_real(),
+                    _ => real_constant(&Rational::zero()),
+                }
+            }
+            Term::Add(parts) => {
+                let parts: Vec<Real> = parts.iter().map(|part| self.real_term(part, current, next)).collect();
+                Real::add(&parts)
+            }
+            Term::Scale(factor, inner) => Real::mul(&[real_constant(factor), self.real_term(inner, current, next)]),
+            Term::Ite(c, a, b) => {
+                let c = self.formula(c, current, next);
+                let a = self.real_term(a, current, next);
+                let b = self.real_term(b, current, next);
+                c.ite(&a, &b)
+            }
+        }
+    }
+
+    /// Every copy of a variable created so far, for quantifier elimination.
+    pub fn copies_of(&self, copies: &BTreeSet<CopyId>) -> Vec<Dynamic> {
+        let mut out: Vec<Dynamic> = self
+            .vars
+            .iter()
+            .filter(|((_, copy), _)| copies.contains(copy))
+            .map(|(_, value)| value.clone())
+            .collect();
+        out.extend(self.turns.iter().filter(|(copy, _)| copies.contains(copy)).map(|(_, turn)| Dynamic::from(turn.clone())));
+        out
+    }
+
+    /// The value of copy `copy` of `var` in a model (completed with defaults).
+    pub fn value(&mut self, model: &z3::Model, var: VarId, copy: CopyId) -> ModelValue {
+        let value = self.var(var, copy);
+        match self.game.var(var).sort {
+            Sort::Bool => ModelValue::Bool(
+                value.as_bool().and_then(|b| model.eval(&b, true)).and_then(|b| b.as_bool()).unwrap_or(false),
+            ),
+            Sort::Enum(_) => ModelValue::Enum(
+                value
+                    .as_int()
+                    .and_then(|i| model.eval(&i, true))
+                    .and_then(|i| i.as_u64())
+                    .and_then(|i| usize::try_from(i).ok())
+                    .unwrap_or(0),
+            ),
+            Sort::Int => ModelValue::Num(
+                value
+                    .as_int()
+                    .and_then(|i| model.eval(&i, true))
+                    .and_then(|i| parse_numeral(&i.to_string()))
+                    .unwrap_or_else(Rational::zero),
+            ),
+            Sort::Real => ModelValue::Num(
+                value
+                    .as_real()
+                    .and_then(|r| model.eval(&r, true))
+                    .and_then(|r| parse_numeral(&r.to_string()))
+                    .unwrap_or_else(Rational::zero),
+            ),
+        }
+    }
+
+    /// The truth of a Boolean in a model (completed).
+    pub fn truth(model: &z3::Model, formula: &Bool) -> bool {
+        model.eval(formula, true).and_then(|b| b.as_bool()).unwrap_or(false)
+    }
+
+    /// Reads a quantifier-free z3 formula over copies back into IR atoms: each atom
+    /// with the copy of every variable in it. Atoms psg cannot represent (`mod`,
+    /// non-linear terms) are returned in `unsupported` as text.
+    pub fn atoms(&self, formula: &Bool) -> DecodedAtoms {
+        let mut out = DecodedAtoms::default();
+        let names = self.name_table();
+        collect_atoms(&Dynamic::from(formula.clone()), &names, &mut out);
+        out
+    }
+
+    fn name_table(&self) -> BTreeMap<String, NameRef> {
+        let mut names = BTreeMap::new();
+        for ((var, copy), value) in &self.vars {
+            names.insert(value.to_string(), NameRef::Var(*var, *copy));
+        }
+        for (copy, turn) in &self.turns {
+            names.insert(turn.to_string(), NameRef::Turn(*copy));
+        }
+        names
+    }
+}
+
+fn pick(time: Time, current: CopyId, next: CopyId) -> CopyId {
+    match time {
+        Time::Current => current,
+        Time::Next => next,
+    }
+}
+
+fn compare<T>(
+    op: crate::ir::Comparison,
+    a: &T,
+    b: &T,
+    lt: impl Fn(&T, &T) -> Bool,
+    le: impl Fn(&T, &T) -> Bool,
+) -> Bool
+where
+    T: Ast + Clone,
+{
+    use crate::ir::Comparison;
+    match op {
+        Comparison::Eq => a.eq(b.clone()),
+        Comparison::Ne => a.eq(b.clone()).not(),
+        Comparison::Lt => lt(a, b),
+        Comparison::Le => le(a, b),
+        Comparison::Gt => lt(b, a),
+        Comparison::Ge => le(b, a),
+    }
+}
+
+/// A rational constant built from strings, since `Real::from_rational` truncates to i32.
+pub fn real_constant(value: &Rational) -> Real {
+    Real::from_rational_str(&value.numer().to_string(), &value.denom().to_string())
+        .unwrap_or_else(|| Real::from_rational(0, 1))
+}
+
+/// Parses z3's printing of a numeral: `3`, `(- 3)`, `(/ 3.0 2.0)`, `(- (/ 3.0 2.0))`, `1.5`.
+pub fn parse_numeral(text: &str) -> Option<Rational> {
+    let text = text.trim();
+    if let Some(inner) = text.strip_prefix("(-").and_then(|rest| rest.strip_suffix(')')) {
+        return parse_numeral(inner).map(|value| value.neg());
+    }
+    if let Some(inner) = text.strip_prefix("(/").and_then(|rest| rest.strip_suffix(')')) {
+        let mut parts = inner.split_whitespace();
+        let numer = parse_numeral(parts.next()?)?;
+        let denom = parse_numeral(parts.next()?)?;
+        return numer.div(&denom);
+    }
+    let text = text.strip_suffix(".0").unwrap_or(text);
+    text.parse().ok()
+}
+
+/// The result of reading z3 atoms back.
+#[derive(Debug, Default)]
+pub struct DecodedAtoms {
+    pub atoms: Vec<CopiedAtom>,
+    pub unsupported: Vec<String>,
+}
+
+/// An atom over variable copies: a linear comparison `Σ c·x#copy + k ⋈ 0`, a Boolean
+/// variable, a turn, or an enum variable compared with constants.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CopiedAtom {
+    Linear { coefficients: Vec<(VarId, CopyId, Rational)>, constant: Rational, relation: crate::ir::linear::Relation },
+    BoolVar(VarId, CopyId),
+    Turn(CopyId),
+}
+
+#[derive(Debug, Clone, Copy)]
+enum NameRef {
+    Var(VarId, CopyId),
+    Turn(CopyId),
+}
+
+fn children(ast: &Dynamic) -> Vec<Dynamic> {
+    ast.children()
+}
+
+fn collect_atoms(ast: &Dynamic, names: &BTreeMap<String, NameRef>, out: &mut DecodedAtoms) {
+    use crate::ir::linear::Relation;
+    let Ok(decl) = ast.safe_decl() else {
+        return;
+    };
+    let kind = decl.kind();
+    let args = children(ast);
+    match kind {
+        DeclKind::TRUE | DeclKind::FALSE => {}
+        DeclKind::AND | DeclKind::OR | DeclKind::NOT | DeclKind::IMPLIES | DeclKind::XOR | DeclKind::IFF => {
+            args.iter().for_each(|arg| collect_atoms(arg, names, out));
+        }
+        DeclKind::ITE => {
+            if ast.as_bool().is_some() {
+                args.iter().for_each(|arg| collect_atoms(arg, names, out));
+            } else {
+                out.unsupported.push(ast.to_string());
+            }
+        }
+        DeclKind::UNINTERPRETED => match names.get(&ast.to_string()) {
+            Some(NameRef::Var(var, copy)) => out.atoms.push(CopiedAtom::BoolVar(*var, *copy)),
+            Some(NameRef::Turn(copy)) => out.atoms.push(CopiedAtom::Turn(*copy)),
+            None => out.unsupported.push(ast.to_string()),
+        },
+        DeclKind::EQ | DeclKind::LE | DeclKind::GE | DeclKind::LT | DeclKind::GT | DeclKind::DISTINCT
+            if args.len() == 2 =>
+        {
+            if args[0].as_bool().is_some() {
+                args.iter().for_each(|arg| collect_atoms(arg, names, out));
+                return;
+            }
+            let (Some(a), Some(b)) = (linear(&args[0], names), linear(&args[1], names)) else {
+                out.unsupported.push(ast.to_string());
+                return;
+            };
+            // a ⋈ b as (a - b) ⋈ 0, or (b - a) for > and >=.
+            let (lhs, rhs, relation) = match kind {
+                DeclKind::LE => (a, b, Relation::Le),
+                DeclKind::LT => (a, b, Relation::Lt),
+                DeclKind::GE => (b, a, Relation::Le),
+                DeclKind::GT => (b, a, Relation::Lt),
+                _ => (a, b, Relation::Eq),
+            };
+            let mut coefficients = lhs.0;
+            for (key, value) in rhs.0 {
+                let entry = coefficients.entry(key).or_insert_with(Rational::zero);
+                *entry = entry.sub(&value);
+            }
+            coefficients.retain(|_, value| !value.is_zero());
+            let constant = lhs.1.sub(&rhs.1);
+            if coefficients.is_empty() {
+                return;
+            }
+            out.atoms.push(CopiedAtom::Linear {
+                coefficients: coefficients.into_iter().map(|((var, copy), value)| (var, copy, value)).collect(),
+                constant,
+                relation,
+            });
+        }
+        _ => out.unsupported.push(ast.to_string()),
+    }
+}
+
+type Linear = (BTreeMap<(VarId, CopyId), Rational>, Rational);
+
+fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
+    let decl = ast.safe_decl().ok()?;
+    let args = children(ast);
+    match decl.kind() {
+        DeclKind::ANUM => Some((BTreeMap::new(), parse_numeral(&ast.to_string())?)),
+        DeclKind::UNINTERPRETED if args.is_empty() => match names.get(&ast.to_string())? {
+            NameRef::Var(var, copy) => Some((BTreeMap::from([((*var, *copy), Rational::one())]), Rational::zero())),
+            NameRef::Turn(_) => None,
+        },
+        DeclKind::TO_REAL | DeclKind::TO_INT if args.len() == 1 => {
+            if decl.kind() == DeclKind::TO_INT {
+                return None;
+            }
+            linear(&args[0], names)
+        }
+        DeclKind::ADD => {
+            let mut out: Linear = (BTreeMap::new(), Rational::zero());
+            for arg in &args {
+                let (coefficients, constant) = linear(arg, names)?;
+                for (key, value) in coefficients {
+                    let entry = out.0.entry(key).or_insert_with(Rational::zero);
+                    *entry = entry.add(&value);
+                }
+                out.1 = out.1.add(&constant);
+            }
+            Some(out)
+        }
+        DeclKind::SUB if !args.is_empty() => {
+            let mut out = linear(&args[0], names)?;
+            for arg in &args[1..] {
+                let (coefficients, constant) = linear(arg, names)?;
+                for (key, value) in coefficients {
+                    let entry = out.0.entry(key).or_insert_with(Rational::zero);
+                    *entry = entry.sub(&value);
+                }
+                out.1 = out.1.sub(&constant);
+            }
+            Some(out)
+        }
+        DeclKind::UMINUS if args.len() == 1 => {
+            let (coefficients, constant) = linear(&args[0], names)?;
+            Some((coefficients.into_iter().map(|(k, v)| (k, v.neg())).collect(), constant.neg()))
+        }
+        DeclKind::MUL => {
+            let mut factor = Rational::one();
+            let mut rest: Option<Linear> = None;
+            for arg in &args {
+                let (coefficients, constant) = linear(arg, names)?;
+                if coefficients.is_empty() {
+                    factor = factor.mul(&constant);
+                } else if rest.is_none() {
+                    rest = Some((coefficients, constant));
+                } else {
+                    return None;
+                }
+            }
+            let (coefficients, constant) = rest.unwrap_or((BTreeMap::new(), Rational::one()));
+            Some((coefficients.into_iter().map(|(k, v)| (k, v.mul(&factor))).collect(), constant.mul(&factor)))
+        }
+        DeclKind::DIV if args.len() == 2 => {
+            let (coefficients, constant) = linear(&args[0], names)?;
+            let (divisor_vars, divisor) = linear(&args[1], names)?;
+            if !divisor_vars.is_empty() {
+                return None;
+            }
+            let inverse = Rational::one().div(&divisor)?;
+            Some((coefficients.into_iter().map(|(k, v)| (k, v.mul(&inverse))).collect(), constant.mul(&inverse)))
+        }
+        _ => None,
+    }
+}
+
+/// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result
+/// simplified. `None` when z3 fails (the caller reports it).
+pub fn eliminate(vars: &[Dynamic], body: &Bool, timeout: Option<Duration>) -> Option<Bool> {
+    if vars.is_empty() {
+        return Some(body.simplify());
+    }
+    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| var as &dyn Ast).collect();
+    let quantified = z3::ast::exists_const(&bounds, &[], body);
+    let goal = Goal::new(false, false, false);
+    goal.assert(&quantified);
+    let mut tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
+    if let Some(timeout) = timeout {
+        tactic = tactic.try_for(timeout);
+    }
+    let result = tactic.apply(&goal, None).ok()?;
+    let mut disjuncts = Vec::new();
+    for subgoal in result.list_subgoals() {
+        let formulas = subgoal.get_formulas();
+        disjuncts.push(Bool::and(&formulas));
+    }
+    let eliminated = Bool::or(&disjuncts).simplify();
+    // The qe tactic leaves a quantifier in place when it cannot eliminate it.
+    if eliminated.to_string().contains("exists") {
+        return None;
+    }
+    Some(eliminated)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numerals_parse_exactly() {
+        assert_eq!(parse_numeral("3"), Some(Rational::from_i64(3)));
+        assert_eq!(parse_numeral("(- 3)"), Some(Rational::from_i64(-3)));
+        assert_eq!(parse_numeral("(/ 3.0 2.0)"), "1.5".parse().ok());
+        assert_eq!(parse_numeral("(- (/ 1.0 3.0))"), Rational::from_i64(-1).div(&Rational::from_i64(3)));
+    }
+
+    #[test]
+    fn quantifier_elimination_gives_the_precondition() {
+        let x = Real::new_const("x#0");
+        let y = Real::new_const("x#1");
+        // ∃ x'. x' = x + 2 ∧ x' >= 9  ≡  x >= 7
+        let body = Bool::and(&[y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])), y.ge(real_constant(&Rational::from_i64(9)))]);
+        let eliminated = eliminate(&[Dynamic::from(y)], &body, None).unwrap_or_else(|| panic!("qe failed"));
+        let solver = SmtSolver::new(Phase::Refinement, None);
+        let expected = x.ge(real_constant(&Rational::from_i64(7)));
+        solver.assert(&eliminated.eq(expected).not());
+        assert_eq!(solver.check(), Answer::Unsat, "{eliminated}");
+    }
+}
