@@ -39,6 +39,25 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Human)]
         format: Format,
     },
+    /// Decide whether the system can meet the specification with its sensors.
+    Solve {
+        file: PathBuf,
+        /// Stop after this many iterations (inconclusive).
+        #[arg(long, default_value_t = 100)]
+        max_iterations: usize,
+        /// Stop after this many seconds (inconclusive).
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Stop when an abstract game has more knowledge sets than this.
+        #[arg(long, default_value_t = 200_000)]
+        max_states: usize,
+        /// Print one JSON document instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Print every iteration's report.
+        #[arg(long, short)]
+        verbose: bool,
+    },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
     /// Print a model in canonical layout (comments kept).
@@ -64,6 +83,14 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
+        Command::Solve { file, max_iterations, timeout, max_states, json, verbose } => {
+            let limits = psg::engine::Limits {
+                max_iterations,
+                timeout: timeout.map(std::time::Duration::from_secs_f64),
+                max_states,
+            };
+            crate::solve::solve(&file, limits, json, verbose)
+        }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
     }
 }

@@ -2,9 +2,13 @@
 //! design. The stages, in the order data flows through them, are `syntax` → `check` →
 //! `ir`; see ARCHITECTURE.md for the map.
 
+pub mod abstraction;
 pub mod check;
 pub mod diagnostic;
+pub mod engine;
 pub mod explicit;
+pub mod game;
 pub mod ir;
+pub mod refine;
 pub mod smt;
 pub mod syntax;

@@ -162,11 +162,14 @@ pub struct Lowerer<'a> {
     uses: Vec<Use>,
     /// The enum a bare value is expected to belong to, from the other side of `==`.
     expected_enum: Option<EnumId>,
+    /// Where a variable was named directly (not through a definition), for messages
+    /// that can name it.
+    direct: Vec<(Span, VarId, Time)>,
 }
 
 impl<'a> Lowerer<'a> {
     pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
-        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None }
+        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new() }
     }
 
     /// The variables read so far (with their spans), in order.
@@ -179,16 +182,42 @@ impl<'a> Lowerer<'a> {
         None
     }
 
+    /// The variable named directly at `span`, with how it is written (`x` or `x'`).
+    fn direct_variable(&self, span: Span) -> Option<(&crate::ir::Variable, String)> {
+        let &(_, var, time) = self.direct.iter().find(|(at, _, _)| *at == span)?;
+        let variable = self.scope.variables.get(var.0)?;
+        let written = if time == Time::Next { format!("{}'", variable.name) } else { variable.name.clone() };
+        Some((variable, written))
+    }
+
+    /// "`x` is a real input" for a variable named at `span`, else "this is a number".
+    fn what_is(&self, typed: &Typed, span: Span) -> String {
+        match typed {
+            Typed::Num(Term::Var(..)) | Typed::Formula(Formula::BoolVar(..)) | Typed::Enum(EnumTerm::Var(..), _) => {
+                self.direct_variable(span)
+                    .map(|(variable, written)| format!("`{written}` is {}", describe_variable(self.scope, variable)))
+            }
+            _ => None,
+        }
+        .unwrap_or_else(|| format!("this is {}", typed.describe()))
+    }
+
     fn mismatch(&mut self, wanted: &str, found: &Typed, span: Span, context: &str) -> Option<Typed> {
-        let diagnostic = Diagnostic::error(
-            "E0103",
-            format!("expected {wanted}, found {}", found.describe()),
-            span,
-            format!("this is {}", found.describe()),
-        )
-        .with_note(context.to_string());
+        let named = match found {
+            Typed::Num(Term::Var(..)) | Typed::Formula(Formula::BoolVar(..)) | Typed::Enum(EnumTerm::Var(..), _) => {
+                self.direct_variable(span).map(|(variable, written)| (describe_variable(self.scope, variable), written))
+            }
+            _ => None,
+        };
+        let label = self.what_is(found, span);
+        let diagnostic =
+            Diagnostic::error("E0103", format!("expected {wanted}, found {}", found.describe()), span, label)
+                .with_note(context.to_string());
         let diagnostic = match found {
-            Typed::Num(_) if wanted == "a formula" => diagnostic.with_help("compare it with something, e.g. `x >= 0`"),
+            Typed::Num(_) if wanted == "a formula" => {
+                let example = named.as_ref().map_or("x", |(_, written)| written.as_str());
+                diagnostic.with_help(format!("compare it with something, e.g. `{example} <= 0`"))
+            }
             Typed::Turn => diagnostic.with_help("compare the turn with a player: `turn == system`"),
             _ => diagnostic,
         };
@@ -305,7 +334,7 @@ impl<'a> Lowerer<'a> {
                         let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
                         let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
                         if ida != idb {
-                            return self.enum_mismatch(ida, idb, span);
+                            return self.enum_mismatch((ida, then.span), (idb, els.span));
                         }
                         Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
                     }
@@ -314,9 +343,30 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn enum_mismatch(&mut self, a: EnumId, b: EnumId, span: Span) -> Option<Typed> {
-        let (a, b) = (&self.scope.enums[a.0].name, &self.scope.enums[b.0].name);
-        self.error(Diagnostic::error("E0130", format!("cannot compare a `{a}` with a `{b}`"), span, "different enums"))
+    /// E0130, with each side labelled with its enum.
+    fn enum_mismatch(&mut self, (a, aspan): (EnumId, Span), (b, bspan): (EnumId, Span)) -> Option<Typed> {
+        let (Some(first), Some(second)) = (self.scope.enums.get(a.0), self.scope.enums.get(b.0)) else {
+            return None;
+        };
+        let shared: Vec<&str> =
+            first.values.iter().filter(|value| second.values.contains(value)).map(String::as_str).collect();
+        let mut diagnostic = Diagnostic::error(
+            "E0130",
+            format!("cannot compare a `{}` with a `{}`", first.name, second.name),
+            aspan,
+            format!("a `{}`", first.name),
+        )
+        .with_label(bspan, format!("a `{}`", second.name));
+        diagnostic = if shared.is_empty() {
+            diagnostic.with_note("values of different enums are never equal, so psg rejects the comparison")
+        } else {
+            let values = shared.iter().map(|value| format!("`{value}`")).collect::<Vec<_>>().join(", ");
+            diagnostic.with_note(format!(
+                "`{}` and `{}` both have {values}, but enums that share value names are still different types",
+                first.name, second.name
+            ))
+        };
+        self.error(diagnostic)
     }
 
     /// Turns an operand into an enum term, resolving a bare value against `expected`.
@@ -329,19 +379,30 @@ impl<'a> Lowerer<'a> {
                         return Some((EnumTerm::Value(id, index), id));
                     }
                     let enumeration = &self.scope.enums[expected.0];
-                    self.error(
-                        Diagnostic::error(
-                            "E0104",
-                            format!("`{name}` is not a value of enum `{}`", enumeration.name),
-                            span,
-                            format!("not a `{}`", enumeration.name),
-                        )
-                        .with_note(format!(
-                            "the values of `{}` are {}",
-                            enumeration.name,
-                            enumeration.values.join(", ")
-                        )),
+                    let owners: Vec<String> = candidates
+                        .iter()
+                        .filter_map(|(id, _)| self.scope.enums.get(id.0))
+                        .map(|owner| format!("`{}`", owner.name))
+                        .collect();
+                    let mut diagnostic = Diagnostic::error(
+                        "E0104",
+                        format!("`{name}` is not a value of enum `{}`", enumeration.name),
+                        span,
+                        format!("not a `{}`", enumeration.name),
                     );
+                    if !owners.is_empty() {
+                        diagnostic = diagnostic.with_note(format!("`{name}` is a value of {}", owners.join(" and ")));
+                    }
+                    diagnostic = diagnostic.with_note(format!(
+                        "the values of `{}` are {}",
+                        enumeration.name,
+                        enumeration.values.join(", ")
+                    ));
+                    if let Some(best) = crate::diagnostic::closest(&name, enumeration.values.iter().map(String::as_str))
+                    {
+                        diagnostic = diagnostic.with_help(format!("did you mean `{best}`?"));
+                    }
+                    self.error(diagnostic);
                     return None;
                 }
                 let (id, index) = self.single_value(&candidates, &name, span)?;
@@ -355,7 +416,30 @@ impl<'a> Lowerer<'a> {
     }
 
     fn qualified(&mut self, ty: &Ident, value: &Ident) -> Option<Typed> {
-        let Some(Symbol::Enum(id)) = self.scope.lookup(&ty.name) else {
+        let symbol = self.scope.lookup(&ty.name);
+        if let Some(Symbol::Var(var)) = symbol {
+            if let Some(Sort::Enum(id)) = self.scope.variables.get(var.0).map(|variable| variable.sort) {
+                let enum_name = self.scope.enums.get(id.0).map_or("", |e| e.name.as_str());
+                let known = self.scope.enums.get(id.0).is_some_and(|e| e.values.contains(&value.name));
+                let unambiguous = self.scope.enum_value(&value.name).is_some_and(|owners| owners.len() == 1);
+                let help = match (known, unambiguous) {
+                    (true, true) => format!("write `{enum_name}.{0}` or `{0}`", value.name),
+                    (true, false) => format!("write `{enum_name}.{}`", value.name),
+                    (false, _) => format!("write `{enum_name}.VALUE`"),
+                };
+                return self.error(
+                    Diagnostic::error(
+                        "E0123",
+                        format!("`{}` is not an enum", ty.name),
+                        ty.span,
+                        "a variable, not an enum",
+                    )
+                    .with_note(format!("`{}` is a variable of type `{enum_name}`", ty.name))
+                    .with_help(help),
+                );
+            }
+        }
+        let Some(Symbol::Enum(id)) = symbol else {
             return self.error(
                 Diagnostic::error("E0123", format!("`{}` is not an enum", ty.name), ty.span, "expected an enum name")
                     .with_help("a qualified value is written `Enum.value`"),
@@ -396,6 +480,7 @@ impl<'a> Lowerer<'a> {
                 }
                 self.check_use(Use { var, time, span: full_span }, None)?;
                 self.uses.push(Use { var, time, span: full_span });
+                self.direct.push((full_span, var, time));
                 let variable = &self.scope.variables[var.0];
                 Some(match variable.sort {
                     Sort::Bool => Typed::Formula(Formula::BoolVar(var, time)),
@@ -414,15 +499,25 @@ impl<'a> Lowerer<'a> {
                 Diagnostic::error("E0129", format!("`{}` is an enum type, not a value", ident.name), span, "a type")
                     .with_help(format!("write one of its values, e.g. `{}.VALUE`", ident.name)),
             ),
-            Some(Symbol::SensorName) => self.error(
-                Diagnostic::error(
+            Some(Symbol::SensorName(predicate)) => {
+                let diagnostic = Diagnostic::error(
                     "E0129",
                     format!("`{}` is the name of a predicate sensor, not a value", ident.name),
                     span,
                     "a sensor name",
                 )
-                .with_help("repeat the sensor's predicate, or name it with `define`"),
-            ),
+                .with_note(format!(
+                    "a predicate sensor reports `{predicate}` to the controller, but its name is not a value in formulas"
+                ));
+                self.error(if self.place == Place::SystemGuard {
+                    diagnostic.with_help(
+                        "a system guard may only use always-observed inputs (`observe NAME always`); \
+                         what predicate sensors report is not available to guards",
+                    )
+                } else {
+                    diagnostic.with_help(format!("write the predicate itself: `{predicate}`"))
+                })
+            }
             Some(Symbol::Broken) => None,
             None => match self.scope.enum_value(&ident.name) {
                 Some(candidates) => {
@@ -676,7 +771,7 @@ impl<'a> Lowerer<'a> {
                 let (ida, ia) = self.single_value(&ca, &na, lspan)?;
                 let (idb, ib) = self.single_value(&cb, &nb, rspan)?;
                 if ida != idb {
-                    self.enum_mismatch(ida, idb, span);
+                    self.enum_mismatch((ida, lspan), (idb, rspan));
                     return None;
                 }
                 Some(EnumTerm::Value(ida, ia).eq(EnumTerm::Value(idb, ib)))
@@ -693,35 +788,82 @@ impl<'a> Lowerer<'a> {
                         Diagnostic::error(
                             "E0103",
                             format!("cannot compare {} with {}", other.describe(), known.describe()),
-                            span,
-                            "the two sides have different types",
+                            other_span,
+                            self.what_is(&other, other_span),
                         )
-                        .with_label(other_span, format!("this is {}", other.describe())),
+                        .with_label(known_span, self.what_is(&known, known_span)),
                     );
                     return None;
                 }
                 let (a, ida) = self.enum_operand(known, None, known_span)?;
                 let (b, idb) = self.enum_operand(other, Some(ida), other_span)?;
                 if ida != idb {
-                    self.enum_mismatch(ida, idb, span);
+                    let (first, second) = if left_first {
+                        ((ida, known_span), (idb, other_span))
+                    } else {
+                        ((idb, other_span), (ida, known_span))
+                    };
+                    self.enum_mismatch(first, second);
                     return None;
                 }
                 Some(a.eq(b))
             }
             (left, right) => {
-                self.error(
-                    Diagnostic::error(
+                // A formula compared with a number: the formula side is the odd one out.
+                let formula_side = match (&left, &right) {
+                    (Typed::Formula(_), Typed::Num(_)) => Some(lspan),
+                    (Typed::Num(_), Typed::Formula(_)) => Some(rspan),
+                    _ => None,
+                };
+                let diagnostic = match formula_side {
+                    Some(side) => match self.direct_variable(side) {
+                        Some((variable, written)) if variable.sort == Sort::Bool => {
+                            let what = describe_variable(self.scope, variable);
+                            Diagnostic::error(
+                                "E0103",
+                                format!("`{written}` is a bool and cannot be compared with a number"),
+                                side,
+                                format!("`{written}` is {what}"),
+                            )
+                            .with_help(format!("write `{written}` or `!{written}`"))
+                        }
+                        _ => Diagnostic::error(
+                            "E0103",
+                            "cannot compare a formula with a number",
+                            side,
+                            "this is a formula, true or false",
+                        )
+                        .with_help("a formula is compared with another formula: `A == B` means `A <=> B`"),
+                    },
+                    None => Diagnostic::error(
                         "E0103",
                         format!("cannot compare {} with {}", left.describe(), right.describe()),
-                        span,
-                        "the two sides have different types",
+                        lspan,
+                        self.what_is(&left, lspan),
                     )
-                    .with_label(lspan, left.describe())
-                    .with_label(rspan, right.describe()),
-                );
+                    .with_label(rspan, self.what_is(&right, rspan)),
+                };
+                self.error(diagnostic);
                 None
             }
         }
+    }
+}
+
+/// "a real input", "a bool input", "an input of type `Move`".
+fn describe_variable(scope: &Scope, variable: &crate::ir::Variable) -> String {
+    let role = match variable.role {
+        Role::Input => "input",
+        Role::Output => "output",
+    };
+    match variable.sort {
+        Sort::Bool => format!("a bool {role}"),
+        Sort::Int => format!("an int {role}"),
+        Sort::Real => format!("a real {role}"),
+        Sort::Enum(id) => match scope.enums.get(id.0) {
+            Some(enumeration) => format!("an {role} of type `{}`", enumeration.name),
+            None => format!("an enum {role}"),
+        },
     }
 }
 

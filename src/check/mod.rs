@@ -89,6 +89,48 @@ impl Checker {
         self.diagnostics.push(diagnostic);
     }
 
+    /// The first output and its values (for examples in help texts).
+    fn example_output(&self) -> Option<(&str, &[String])> {
+        self.scope.variables.iter().filter(|var| var.role == Role::Output).find_map(|var| match var.sort {
+            Sort::Enum(id) => {
+                self.scope.enums.get(id.0).filter(|e| !e.values.is_empty()).map(|e| (var.name.as_str(), &e.values[..]))
+            }
+            _ => None,
+        })
+    }
+
+    /// The first input, preferring a numeric one (for examples in help texts).
+    fn example_input(&self) -> Option<&Variable> {
+        let mut inputs = self.scope.variables.iter().filter(|var| var.role == Role::Input);
+        let numeric = inputs.clone().find(|var| matches!(var.sort, Sort::Int | Sort::Real));
+        numeric.or_else(|| inputs.next())
+    }
+
+    /// A formula over the example input `var` and `time`, such as `x' == x + 1`: `kind`
+    /// is "update", "spec" or "init".
+    fn example_formula(&self, var: &Variable, kind: &str) -> String {
+        let name = &var.name;
+        let first_value = |var: &Variable| match var.sort {
+            Sort::Enum(id) => self.scope.enums.get(id.0).and_then(|e| e.values.first()).cloned(),
+            _ => None,
+        };
+        match (var.sort, kind) {
+            (Sort::Int | Sort::Real, "update") => format!("{name}' == {name} + 1"),
+            (Sort::Int | Sort::Real, "spec") => format!("{name} <= 0"),
+            (Sort::Int | Sort::Real, _) => format!("{name} == 1"),
+            (Sort::Bool, "update") => format!("{name}' == !{name}"),
+            (Sort::Bool, _) => name.clone(),
+            (Sort::Enum(_), "update") => match first_value(var) {
+                Some(value) => format!("{name}' == {value}"),
+                None => format!("{name}' == {name}"),
+            },
+            (Sort::Enum(_), _) => match first_value(var) {
+                Some(value) => format!("{name} == {value}"),
+                None => "true".to_string(),
+            },
+        }
+    }
+
     /// Whether a declaration starting with `keyword` failed to parse.
     fn failed(&self, keyword: &str) -> bool {
         self.failed.iter().any(|failure| failure.keyword == keyword || failure.keyword == "*")
@@ -243,7 +285,11 @@ impl Checker {
             if values.is_empty() {
                 self.error(
                     Diagnostic::error("E0125", format!("enum `{}` has no values", name.name), item.span, "empty enum")
-                        .with_help("list at least one value: `enum Move { left, right }`"),
+                        .with_help(format!(
+                            "list at least one value: `enum {} {{ {1}_1, {1}_2 }}`",
+                            name.name,
+                            name.name.to_lowercase()
+                        )),
                 );
                 continue;
             }
@@ -324,7 +370,7 @@ impl Checker {
                 ItemKind::Output { name, ty } => (name, ty, Role::Output),
                 _ => continue,
             };
-            let Some((sort, range)) = self.resolve_type(ty, role) else {
+            let Some((sort, range)) = self.resolve_type(ty, role, name) else {
                 // Declared anyway (as a real) so that later uses are not "undeclared".
                 let id = VarId(self.scope.variables.len());
                 if self.declare(name, Symbol::Var(id)) {
@@ -370,7 +416,7 @@ impl Checker {
         }
     }
 
-    fn resolve_type(&mut self, ty: &TypeExpr, role: Role) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
+    fn resolve_type(&mut self, ty: &TypeExpr, role: Role, name: &Ident) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
         let resolved = match ty {
             TypeExpr::Real(_) => (Sort::Real, None),
             TypeExpr::Int(_) => (Sort::Int, None),
@@ -380,15 +426,40 @@ impl Checker {
                 let hi_value = self.constant(hi);
                 let (lo_value, hi_value) = (lo_value?, hi_value?);
                 let (Some(lo_int), Some(hi_int)) = (lo_value.to_integer(), hi_value.to_integer()) else {
-                    self.error(
-                        Diagnostic::error(
-                            "E0116",
-                            "the bounds of an `int` range must be integers",
-                            *span,
-                            "non-integer bound",
-                        )
-                        .with_note(format!("the bounds are {lo_value} and {hi_value}")),
-                    );
+                    // The integers inside the range: round the lower bound up, the upper down.
+                    let lo_fixed = lo_value.to_integer().unwrap_or_else(|| lo_value.0.ceil().to_integer());
+                    let hi_fixed = hi_value.to_integer().unwrap_or_else(|| hi_value.0.floor().to_integer());
+                    let mut diagnostic: Option<Diagnostic> = None;
+                    for (bound, value, fixed, rounded) in
+                        [(lo, &lo_value, &lo_fixed, "up"), (hi, &hi_value, &hi_fixed, "down")]
+                    {
+                        if value.is_integer() {
+                            continue;
+                        }
+                        let text = crate::syntax::format::expr(bound);
+                        let label = if text == value.to_string() {
+                            format!("not an integer (rounded {rounded}: {fixed})")
+                        } else {
+                            format!("`{text}` is {value} (rounded {rounded}: {fixed})")
+                        };
+                        diagnostic = Some(match diagnostic {
+                            None => Diagnostic::error(
+                                "E0116",
+                                "the bounds of an `int` range must be integers",
+                                bound.span,
+                                label,
+                            ),
+                            Some(diagnostic) => diagnostic.with_label(bound.span, label),
+                        });
+                    }
+                    if let Some(diagnostic) = diagnostic {
+                        let help = if lo_fixed <= hi_fixed {
+                            format!("the integers in this range are `int[{lo_fixed}..{hi_fixed}]`")
+                        } else {
+                            "no integer lies between the bounds; use `real` or widen the range".to_string()
+                        };
+                        self.error(diagnostic.with_help(help));
+                    }
                     return None;
                 };
                 if lo_int > hi_int {
@@ -428,10 +499,25 @@ impl Checker {
             },
         };
         if role == Role::Output && !matches!(resolved.0, Sort::Enum(_)) {
+            let output = &name.name;
+            let mut enum_name: String = output
+                .chars()
+                .enumerate()
+                .map(|(index, c)| if index == 0 { c.to_ascii_uppercase() } else { c })
+                .collect();
+            if enum_name == *output || self.scope.declared_at(&enum_name).is_some() {
+                enum_name.push_str("Choice");
+            }
+            let values = match resolved.0 {
+                Sort::Bool => "on, off",
+                _ => "low, high",
+            };
             self.error(
                 Diagnostic::error("E0111", "an output must have an enum type", ty.span(), "not an enum")
                     .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
-                    .with_help("declare the values, e.g. `enum Move { left, right }`, and use `output u: Move`"),
+                    .with_help(format!(
+                        "declare the values, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
+                    )),
             );
             return None;
         }
@@ -458,6 +544,8 @@ impl Checker {
 
     fn sensor_model(&mut self, model: &Model) -> Vec<InputSensor> {
         let mut conditions: BTreeMap<VarId, (Formula, Span)> = BTreeMap::new();
+        // The first `observe` line of each input, for E0114's help.
+        let mut first_lines: BTreeMap<VarId, &Observation> = BTreeMap::new();
         let mut has_line: Vec<String> = self
             .failed
             .iter()
@@ -499,18 +587,31 @@ impl Checker {
             };
             if let Some((_, first)) = conditions.get(&id) {
                 let first = *first;
+                let name = &var.name;
+                let help = match (first_lines.get(&id), observation) {
+                    (Some(Observation::When(a)), Observation::When(b)) => format!(
+                        "combine the conditions into one line: `observe {name} when {} || {}`",
+                        disjunct(a),
+                        disjunct(b)
+                    ),
+                    (Some(Observation::Always(_)), _) | (_, Observation::Always(_)) => {
+                        format!("keep one line: `observe {name} always` already covers every state")
+                    }
+                    _ => format!("keep one `observe {name} ...` line, with every condition joined by `||`"),
+                };
                 self.error(
                     Diagnostic::error(
                         "E0114",
-                        format!("`{}` has two `observe` lines", var.name),
+                        format!("`{name}` has two `observe` lines"),
                         item.span,
                         "second sensor for this input",
                     )
                     .with_label(first, "first here")
-                    .with_help("combine the conditions into one `observe ... when` formula"),
+                    .with_help(help),
                 );
                 continue;
             }
+            first_lines.entry(id).or_insert(observation);
             if let Some(condition) = condition {
                 conditions.insert(id, (condition, item.span));
             }
@@ -553,12 +654,13 @@ impl Checker {
             let ItemKind::Sensor { name, predicate, condition } = &item.kind else {
                 continue;
             };
+            let condition_expr = condition.clone();
             let lowered = self.formula(predicate, Place::SensorCondition);
             let condition = match condition {
                 Some(condition) => self.formula(condition, Place::SensorCondition),
                 None => Some(Formula::Const(true)),
             };
-            if !self.declare(name, Symbol::SensorName) {
+            if !self.declare(name, Symbol::SensorName(crate::syntax::format::expr(predicate))) {
                 continue;
             }
             let Some(lowered) = lowered else { continue };
@@ -574,7 +676,7 @@ impl Checker {
                         predicate.span,
                         "not a single comparison",
                     )
-                    .with_help("split it into one `sensor` per comparison, e.g. `sensor low: y <= 1` and `sensor high: y >= 3`"),
+                    .with_help(split_sensor_help(&name.name, predicate, condition_expr.as_ref())),
                 );
                 continue;
             }
@@ -607,9 +709,15 @@ impl Checker {
                     self.anchor,
                     "this model has no initial condition",
                 )
-                .with_help(
-                    "add an initial condition such as `init x == 0`, or `init true` if every state may be initial",
-                ),
+                .with_help({
+                    let mut parts: Vec<String> =
+                        self.example_input().map(|var| self.example_formula(var, "init")).into_iter().collect();
+                    if let Some((name, values)) = self.example_output() {
+                        parts.push(format!("{name} == {}", values[0]));
+                    }
+                    let example = if parts.is_empty() { "x == 0".to_string() } else { parts.join(" && ") };
+                    format!("add an initial condition such as `init {example}`, or `init true` if every state may be initial")
+                }),
             );
             return None;
         }
@@ -660,9 +768,14 @@ impl Checker {
             };
             if let Some(first) = seen {
                 self.error(
-                    Diagnostic::error("E0127", "the model has two `system` blocks", item.span, "second block")
-                        .with_label(first, "first here")
-                        .with_help("put every `allow` clause into one `system` block"),
+                    Diagnostic::error(
+                        "E0127",
+                        "the model has two `system` blocks",
+                        keyword_span(item.span, "system"),
+                        "second block",
+                    )
+                    .with_label(keyword_span(first, "system"), "first here")
+                    .with_help("put every `allow` clause into one `system` block"),
                 );
                 continue;
             }
@@ -747,9 +860,14 @@ impl Checker {
             if let Some((_, first)) = &found {
                 let first = *first;
                 self.error(
-                    Diagnostic::error("E0127", "the model has two `environment` declarations", item.span, "second one")
-                        .with_label(first, "first here")
-                        .with_help("put every branch into one `environment { ... }` block"),
+                    Diagnostic::error(
+                        "E0127",
+                        "the model has two `environment` declarations",
+                        keyword_span(item.span, "environment"),
+                        "second one",
+                    )
+                    .with_label(keyword_span(first, "environment"), "first here")
+                    .with_help("put every branch into one `environment { ... }` block"),
                 );
                 continue;
             }
@@ -827,7 +945,7 @@ impl Checker {
                         self.anchor,
                         "this model does not say how the environment moves",
                     )
-                    .with_help("describe the environment's moves: `environment { when u == left: x' == x - 1 }`"),
+                    .with_help(self.environment_example()),
                 );
                 None
             }
@@ -842,6 +960,23 @@ impl Checker {
                 ok.then_some(branches)
             }
         }
+    }
+
+    /// "describe the environment's moves: `environment { when u == left: x' == x - 1 }`",
+    /// with the model's own output and input.
+    fn environment_example(&self) -> String {
+        if self.example_output().is_none() && self.example_input().is_none() {
+            return "describe the environment's moves: `environment { when u == left: x' == x - 1 }`".to_string();
+        }
+        let guard = match self.example_output() {
+            Some((name, values)) => format!("{name} == {}", values[0]),
+            None => "true".to_string(),
+        };
+        let update = match self.example_input() {
+            Some(var) => self.example_formula(var, "update"),
+            None => "true".to_string(),
+        };
+        format!("describe the environment's moves, e.g. `environment {{ when {guard}: {update} }}`")
     }
 
     /// `x' == x` for every input the update does not prime.
@@ -927,12 +1062,81 @@ impl Checker {
                     self.anchor,
                     "this model has nothing to check",
                 )
-                .with_help("add a safety specification, e.g. `always not (x >= 9 || x <= -1)`"),
+                .with_help(match self.example_input() {
+                    Some(var) => format!(
+                        "add a safety specification: the states to avoid, e.g. `always not {}`",
+                        self.example_formula(var, "spec")
+                    ),
+                    None => match self.example_output() {
+                        Some((name, values)) => format!(
+                            "add a safety specification: the states to avoid, e.g. `always not {name} == {}`",
+                            values[0]
+                        ),
+                        None => "add a safety specification, e.g. `always not (x >= 9 || x <= -1)`".to_string(),
+                    },
+                }),
             );
             return None;
         }
         ok.then_some(specs)
     }
+}
+
+/// A formula as written, parenthesised when it would not parse as one side of `||`.
+fn disjunct(expr: &Expr) -> String {
+    let text = crate::syntax::format::expr(expr);
+    match &expr.kind {
+        ExprKind::Binary { op: BinaryOp::Implies | BinaryOp::Iff, .. } | ExprKind::Ite { .. } => format!("({text})"),
+        _ => text,
+    }
+}
+
+/// E0119's help: one `sensor` line per operand of the top-level `&&` or `||`.
+fn split_sensor_help(name: &str, predicate: &Expr, condition: Option<&Expr>) -> String {
+    fn operands<'e>(expr: &'e Expr, op: BinaryOp, out: &mut Vec<&'e Expr>) {
+        match &expr.strip_parens().kind {
+            ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
+                operands(lhs, op, out);
+                operands(rhs, op, out);
+            }
+            _ => out.push(expr.strip_parens()),
+        }
+    }
+    let generic = "split it into one `sensor` per comparison, e.g. `sensor low: y <= 1` and `sensor high: y >= 3`";
+    let op = match &predicate.strip_parens().kind {
+        ExprKind::Binary { op: op @ (BinaryOp::And | BinaryOp::Or), .. } => *op,
+        _ => return generic.to_string(),
+    };
+    let mut parts = Vec::new();
+    operands(predicate, op, &mut parts);
+    let bound = |part: &Expr| match &part.kind {
+        ExprKind::Binary { op: BinaryOp::Gt | BinaryOp::Ge, .. } => Some("lo"),
+        ExprKind::Binary { op: BinaryOp::Lt | BinaryOp::Le, .. } => Some("hi"),
+        _ => None,
+    };
+    let suffixes: Vec<String> = match parts.as_slice() {
+        [a, b] if bound(a).is_some() && bound(b).is_some() && bound(a) != bound(b) => {
+            [bound(a), bound(b)].iter().map(|s| s.unwrap_or_default().to_string()).collect()
+        }
+        _ => (1..=parts.len()).map(|index| index.to_string()).collect(),
+    };
+    let when = condition.map(|c| format!(" when {}", crate::syntax::format::expr(c))).unwrap_or_default();
+    let lines: Vec<String> = parts
+        .iter()
+        .zip(&suffixes)
+        .map(|(part, suffix)| format!("`sensor {name}_{suffix}: {}{when}`", crate::syntax::format::expr(part)))
+        .collect();
+    let listed = match lines.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => return generic.to_string(),
+    };
+    format!("split it into one `sensor` per predicate: {listed}")
+}
+
+/// The span of the keyword that starts a declaration.
+fn keyword_span(item: Span, keyword: &str) -> Span {
+    Span::new(item.start, item.end.min(item.start + keyword.len()))
 }
 
 /// `x' == x` (or `<=>` for bools).

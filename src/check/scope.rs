@@ -26,8 +26,9 @@ pub enum Symbol {
     Const(Rational),
     Var(VarId),
     Define(Box<Definition>),
-    /// The name of a predicate sensor (used only in reports).
-    SensorName,
+    /// The name of a predicate sensor (used only in reports), with its predicate as
+    /// written.
+    SensorName(String),
     /// A declaration with errors: uses of it are not reported again.
     Broken,
 }

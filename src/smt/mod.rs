@@ -304,13 +304,11 @@ impl<'g> Encoder<'g> {
 
     /// Every copy of a variable created so far, for quantifier elimination.
     pub fn copies_of(&self, copies: &BTreeSet<CopyId>) -> Vec<Dynamic> {
-        let mut out: Vec<Dynamic> = self
-            .vars
-            .iter()
-            .filter(|((_, copy), _)| copies.contains(copy))
-            .map(|(_, value)| value.clone())
-            .collect();
-        out.extend(self.turns.iter().filter(|(copy, _)| copies.contains(copy)).map(|(_, turn)| Dynamic::from(turn.clone())));
+        let mut out: Vec<Dynamic> =
+            self.vars.iter().filter(|((_, copy), _)| copies.contains(copy)).map(|(_, value)| value.clone()).collect();
+        out.extend(
+            self.turns.iter().filter(|(copy, _)| copies.contains(copy)).map(|(_, turn)| Dynamic::from(turn.clone())),
+        );
         out
     }
 
@@ -380,13 +378,7 @@ fn pick(time: Time, current: CopyId, next: CopyId) -> CopyId {
     }
 }
 
-fn compare<T>(
-    op: crate::ir::Comparison,
-    a: &T,
-    b: &T,
-    lt: impl Fn(&T, &T) -> Bool,
-    le: impl Fn(&T, &T) -> Bool,
-) -> Bool
+fn compare<T>(op: crate::ir::Comparison, a: &T, b: &T, lt: impl Fn(&T, &T) -> Bool, le: impl Fn(&T, &T) -> Bool) -> Bool
 where
     T: Ast + Clone,
 {
@@ -631,7 +623,10 @@ mod tests {
         let x = Real::new_const("x#0");
         let y = Real::new_const("x#1");
         // ∃ x'. x' = x + 2 ∧ x' >= 9  ≡  x >= 7
-        let body = Bool::and(&[y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])), y.ge(real_constant(&Rational::from_i64(9)))]);
+        let body = Bool::and(&[
+            y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])),
+            y.ge(real_constant(&Rational::from_i64(9))),
+        ]);
         let eliminated = eliminate(&[Dynamic::from(y)], &body, None).unwrap_or_else(|| panic!("qe failed"));
         let solver = SmtSolver::new(Phase::Refinement, None);
         let expected = x.ge(real_constant(&Rational::from_i64(7)));

@@ -190,14 +190,18 @@ fn syntax_diagnostic(
     match error {
         ParseError::UnrecognizedToken { token: (start, token, end), expected } => {
             let span = Span::new(start, end);
-            let wanted = describe_expected(&expected);
+            let expects = |name: &str| expected.iter().any(|e| e.trim_matches('"') == name);
+            let wanted = if token == Token::Assign && expects("==") {
+                "`==` or another operator".to_string()
+            } else {
+                describe_expected(&expected)
+            };
             let mut diagnostic = Diagnostic::error(
                 "E0002",
                 format!("unexpected {} in this `{keyword}` declaration", token.describe()),
                 span,
                 format!("expected {wanted}"),
             );
-            let expects = |name: &str| expected.iter().any(|e| e.trim_matches('"') == name);
             if token == Token::Assign && expects("==") {
                 diagnostic =
                     diagnostic.with_help("equality is written `==`; a single `=` only appears in `const` and `define`");

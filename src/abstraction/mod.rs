@@ -1,0 +1,505 @@
+//! Predicate abstraction with knowledge-based subset construction: from the predicates
+//! 𝒫, the reachable part of the finite abstract game whose states are knowledge sets
+//! (non-empty sets of pairwise observation-equivalent bit vectors, one player's turn).
+//! System moves are *must* moves (a letter is available in a knowledge set only if its
+//! guard holds in all of it); environment moves are *may* moves (every observation
+//! class of the post-image is a successor).
+
+pub mod predicates;
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::time::{Duration, Instant};
+
+use z3::ast::Bool;
+
+use crate::ir::{Game, Player, Time};
+use crate::smt::{Answer, Encoder, Phase, SmtSolver};
+
+pub use predicates::{Origin, Predicate, PredicateFormula, PredicateKey, Predicates};
+
+/// The truth values of every predicate in one abstract state: the paper's binary
+/// vector s ∈ {0,1}^|𝒫|.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct BitVector {
+    words: Vec<u64>,
+    len: usize,
+}
+
+impl BitVector {
+    pub fn new(len: usize) -> Self {
+        BitVector { words: vec![0; len.div_ceil(64)], len }
+    }
+
+    pub fn from_bits(bits: &[bool]) -> Self {
+        let mut out = BitVector::new(bits.len());
+        for (index, bit) in bits.iter().enumerate() {
+            out.set(index, *bit);
+        }
+        out
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn get(&self, index: usize) -> bool {
+        self.words[index / 64] >> (index % 64) & 1 == 1
+    }
+
+    pub fn set(&mut self, index: usize, value: bool) {
+        let mask = 1u64 << (index % 64);
+        if value {
+            self.words[index / 64] |= mask;
+        } else {
+            self.words[index / 64] &= !mask;
+        }
+    }
+
+    /// `0`/`1` per predicate, in predicate order, as the paper writes them.
+    pub fn to_text(&self) -> String {
+        (0..self.len).map(|index| if self.get(index) { '1' } else { '0' }).collect()
+    }
+}
+
+/// An abstract state: a set of observation-equivalent bit vectors, and whose turn it is.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct KnowledgeSet {
+    pub player: Player,
+    /// Sorted, without repeats.
+    pub vectors: Vec<BitVector>,
+}
+
+/// What the system observes of a bit vector: which predicates it sees and their values.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Observation {
+    pub visible: BitVector,
+    pub values: BitVector,
+}
+
+/// An outgoing move of an abstract state.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AbstractMove {
+    /// The letter for system moves; `None` for the environment.
+    pub letter: Option<usize>,
+    /// The successor knowledge sets (ids): for a system move normally one; for the
+    /// environment, one per observation class of the post-image.
+    pub successors: Vec<usize>,
+}
+
+/// The reachable abstract game.
+#[derive(Debug, Clone, Default)]
+pub struct AbstractGame {
+    pub sets: Vec<KnowledgeSet>,
+    pub moves: Vec<Vec<AbstractMove>>,
+    pub unsafe_sets: Vec<bool>,
+    pub initial: Vec<usize>,
+    /// Environment knowledge sets with no successor (a loss for the environment).
+    pub dead_ends: usize,
+}
+
+impl AbstractGame {
+    pub fn edge_count(&self) -> usize {
+        self.moves.iter().flatten().map(|m| m.successors.len()).sum()
+    }
+}
+
+/// Why building the abstract game stopped early.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum AbstractionError {
+    /// More knowledge sets than the limit.
+    TooManyStates { limit: usize },
+    /// The time budget ran out.
+    Timeout,
+    /// z3 answered unknown.
+    SolverUnknown(String),
+    /// A formula that should be a Boolean combination of predicates is not.
+    NotOverPredicates(&'static str),
+}
+
+/// The facts about the game that the abstraction reads as Boolean functions of bit
+/// vectors (their atoms are predicates by construction of the initial set).
+pub struct Interpretation {
+    pub unsafe_states: PredicateFormula,
+    /// One per input, in input order: when it is observed.
+    pub sensors: Vec<(crate::ir::VarId, PredicateFormula)>,
+    /// Predicate sensors: the observed predicate's index and its condition.
+    pub predicate_sensors: Vec<(usize, PredicateFormula)>,
+    /// Per letter: its guard.
+    pub guards: Vec<PredicateFormula>,
+    /// Per letter: the output predicate values it sets (index, value), and the turn
+    /// predicate's index.
+    pub letter_bits: Vec<Vec<(usize, bool)>>,
+    pub turn: usize,
+    /// Whether each predicate reads only outputs (then a system move sets it from the
+    /// letter) or only inputs (then a system move keeps it).
+    pub output_only: Vec<bool>,
+    pub mixed: bool,
+}
+
+impl Interpretation {
+    pub fn new(game: &Game, predicates: &Predicates) -> Result<Self, AbstractionError> {
+        let over = |formula: &crate::ir::Formula, what| {
+            predicates.translate(formula).ok_or(AbstractionError::NotOverPredicates(what))
+        };
+        let unsafe_formula = game.unsafe_states();
+        let unsafe_states = over(&unsafe_formula, "the specification")?;
+        let sensors = game
+            .sensors
+            .iter()
+            .map(|sensor| Ok((sensor.var, over(&sensor.condition, "a sensor condition")?)))
+            .collect::<Result<_, AbstractionError>>()?;
+        let predicate_sensors = game
+            .predicate_sensors
+            .iter()
+            .map(|sensor| {
+                let key = predicates::atom_key(&sensor.predicate)
+                    .ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?
+                    .0;
+                let index =
+                    predicates.index_of(&key).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?;
+                Ok((index, over(&sensor.condition, "a predicate sensor's condition")?))
+            })
+            .collect::<Result<_, AbstractionError>>()?;
+        let guards = game.system_guards.iter().map(|guard| over(guard, "a system guard")).collect::<Result<_, _>>()?;
+        let output_only: Vec<bool> = predicates
+            .list
+            .iter()
+            .map(|p| !p.vars.is_empty() && p.vars.iter().all(|var| game.var(*var).role == crate::ir::Role::Output))
+            .collect();
+        let mixed = predicates.list.iter().any(|p| {
+            let outputs = p.vars.iter().filter(|var| game.var(**var).role == crate::ir::Role::Output).count();
+            outputs > 0 && outputs < p.vars.len()
+        });
+        let turn = predicates.index_of(&PredicateKey::Turn).ok_or(AbstractionError::NotOverPredicates("the turn"))?;
+        let letter_bits = game
+            .alphabet
+            .iter()
+            .map(|letter| {
+                predicates
+                    .list
+                    .iter()
+                    .enumerate()
+                    .filter(|(index, _)| output_only[*index])
+                    .map(|(index, p)| (index, letter_satisfies(game, &p.formula, letter)))
+                    .collect()
+            })
+            .collect();
+        Ok(Interpretation { unsafe_states, sensors, predicate_sensors, guards, letter_bits, turn, output_only, mixed })
+    }
+
+    /// What the system sees of a bit vector: a predicate is visible when every input
+    /// it reads is observed there, or when it is a predicate sensor whose condition
+    /// holds there. Outputs and the turn are always visible.
+    pub fn observation(&self, game: &Game, predicates: &Predicates, bits: &BitVector) -> Observation {
+        let observed: BTreeSet<crate::ir::VarId> =
+            self.sensors.iter().filter(|(_, condition)| condition.eval(bits)).map(|(var, _)| *var).collect();
+        let mut visible = BitVector::new(bits.len());
+        for (index, predicate) in predicates.list.iter().enumerate() {
+            let all_seen = predicate
+                .vars
+                .iter()
+                .all(|var| game.var(*var).role == crate::ir::Role::Output || observed.contains(var));
+            if all_seen {
+                visible.set(index, true);
+            }
+        }
+        for (index, condition) in &self.predicate_sensors {
+            if condition.eval(bits) {
+                visible.set(*index, true);
+            }
+        }
+        let mut values = BitVector::new(bits.len());
+        for index in 0..bits.len() {
+            if visible.get(index) {
+                values.set(index, bits.get(index));
+            }
+        }
+        Observation { visible, values }
+    }
+
+    /// Which inputs are observed in a bit vector.
+    pub fn observed_inputs(&self, bits: &BitVector) -> Vec<crate::ir::VarId> {
+        self.sensors.iter().filter(|(_, condition)| condition.eval(bits)).map(|(var, _)| *var).collect()
+    }
+}
+
+/// Whether a formula over outputs holds when the outputs take the letter's values.
+fn letter_satisfies(game: &Game, formula: &crate::ir::Formula, letter: &crate::ir::Letter) -> bool {
+    use crate::ir::eval::{eval_formula, Valuation, Value};
+    let mut values: Vec<Value> = game
+        .variables
+        .iter()
+        .map(|var| match var.sort {
+            crate::ir::Sort::Bool => Value::Bool(false),
+            crate::ir::Sort::Enum(_) => Value::Enum(0),
+            _ => Value::Num(crate::ir::Rational::zero()),
+        })
+        .collect();
+    for &(var, value) in &letter.values {
+        values[var.0] = Value::Enum(value);
+    }
+    eval_formula(formula, &Valuation::current(&values, Player::System))
+}
+
+/// Limits on building the abstract game.
+#[derive(Debug, Clone, Copy)]
+pub struct AbstractionLimits {
+    pub max_states: usize,
+    pub deadline: Option<Instant>,
+}
+
+/// Builds the reachable abstract game for the current predicates.
+pub struct Abstractor<'g> {
+    game: &'g Game,
+    predicates: &'g Predicates,
+    interpretation: Interpretation,
+    encoder: Encoder<'g>,
+    /// Current and next indicator literals for every predicate.
+    current: Vec<Bool>,
+    next: Vec<Bool>,
+    environment: SmtSolver,
+    /// The environment post-image of each bit vector.
+    post_cache: HashMap<BitVector, Vec<BitVector>>,
+    timeout: Option<Duration>,
+}
+
+impl<'g> Abstractor<'g> {
+    pub fn new(
+        game: &'g Game,
+        predicates: &'g Predicates,
+        timeout: Option<Duration>,
+    ) -> Result<Self, AbstractionError> {
+        let interpretation = Interpretation::new(game, predicates)?;
+        let mut encoder = Encoder::new(game);
+        let current: Vec<Bool> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 0, 1)).collect();
+        let next: Vec<Bool> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 1, 2)).collect();
+        let environment = SmtSolver::new(Phase::Abstraction, timeout);
+        let transition = encoder.formula(&game.environment_transition(), 0, 1);
+        environment.assert(&transition);
+        environment.assert(&encoder.domain(0));
+        environment.assert(&encoder.domain(1));
+        environment.assert(&encoder.turn(0).not());
+        environment.assert(&encoder.turn(1));
+        Ok(Abstractor {
+            game,
+            predicates,
+            interpretation,
+            encoder,
+            current,
+            next,
+            environment,
+            post_cache: HashMap::new(),
+            timeout,
+        })
+    }
+
+    pub fn interpretation(&self) -> &Interpretation {
+        &self.interpretation
+    }
+
+    /// Every bit vector (over `indicators`) of the models of what `solver` holds,
+    /// by enumeration with blocking clauses.
+    fn enumerate(solver: &SmtSolver, indicators: &[Bool]) -> Result<Vec<BitVector>, AbstractionError> {
+        let mut out = Vec::new();
+        loop {
+            match solver.check() {
+                Answer::Unsat => break,
+                Answer::Unknown(reason) => return Err(AbstractionError::SolverUnknown(reason)),
+                Answer::Sat => {}
+            }
+            let Some(model) = solver.model() else { break };
+            let bits: Vec<bool> = indicators.iter().map(|indicator| Encoder::truth(&model, indicator)).collect();
+            let blocking: Vec<Bool> = indicators
+                .iter()
+                .zip(&bits)
+                .map(|(indicator, bit)| if *bit { indicator.not() } else { indicator.clone() })
+                .collect();
+            solver.assert(&Bool::or(&blocking));
+            out.push(BitVector::from_bits(&bits));
+        }
+        out.sort();
+        Ok(out)
+    }
+
+    fn literals(indicators: &[Bool], bits: &BitVector) -> Vec<Bool> {
+        indicators.iter().enumerate().map(|(index, p)| if bits.get(index) { p.clone() } else { p.not() }).collect()
+    }
+
+    /// The bit vectors of the initial states.
+    pub fn initial_vectors(&mut self) -> Result<Vec<BitVector>, AbstractionError> {
+        let solver = SmtSolver::new(Phase::Abstraction, self.timeout);
+        solver.assert(&self.encoder.formula(&self.game.init, 0, 1));
+        solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 0, 1));
+        solver.assert(&self.encoder.domain(0));
+        Self::enumerate(&solver, &self.current)
+    }
+
+    /// The environment's post-image of one bit vector.
+    fn environment_post(&mut self, bits: &BitVector) -> Result<Vec<BitVector>, AbstractionError> {
+        if let Some(cached) = self.post_cache.get(bits) {
+            return Ok(cached.clone());
+        }
+        self.environment.push();
+        for literal in Self::literals(&self.current, bits) {
+            self.environment.assert(&literal);
+        }
+        let result = Self::enumerate(&self.environment, &self.next);
+        self.environment.pop();
+        let result = result?;
+        self.post_cache.insert(bits.clone(), result.clone());
+        Ok(result)
+    }
+
+    /// The system's post-image of one bit vector under a letter (the inputs keep their
+    /// values, the output predicates take the letter's values, the turn passes).
+    fn system_post(&mut self, bits: &BitVector, letter: usize) -> Result<Vec<BitVector>, AbstractionError> {
+        if self.interpretation.mixed {
+            let solver = SmtSolver::new(Phase::Abstraction, self.timeout);
+            solver.assert(&self.encoder.formula(&self.game.system_transition(letter), 0, 1));
+            solver.assert(&self.encoder.domain(0));
+            solver.assert(&self.encoder.domain(1));
+            solver.assert(&self.encoder.turn(0));
+            solver.assert(&self.encoder.turn(1).not());
+            for literal in Self::literals(&self.current, bits) {
+                solver.assert(&literal);
+            }
+            return Self::enumerate(&solver, &self.next);
+        }
+        let mut next = bits.clone();
+        for &(index, value) in &self.interpretation.letter_bits[letter] {
+            next.set(index, value);
+        }
+        next.set(self.interpretation.turn, false);
+        Ok(vec![next])
+    }
+
+    /// Splits bit vectors into observation classes, each a knowledge set.
+    fn classes(&self, player: Player, vectors: Vec<BitVector>) -> Vec<KnowledgeSet> {
+        let mut classes: BTreeMap<Observation, Vec<BitVector>> = BTreeMap::new();
+        for bits in vectors {
+            let observation = self.interpretation.observation(self.game, self.predicates, &bits);
+            classes.entry(observation).or_default().push(bits);
+        }
+        classes
+            .into_values()
+            .map(|mut vectors| {
+                vectors.sort();
+                vectors.dedup();
+                KnowledgeSet { player, vectors }
+            })
+            .collect()
+    }
+
+    /// Builds the reachable abstract game.
+    pub fn build(&mut self, limits: AbstractionLimits) -> Result<AbstractGame, AbstractionError> {
+        let mut game = AbstractGame::default();
+        let mut ids: HashMap<KnowledgeSet, usize> = HashMap::new();
+        let mut queue = std::collections::VecDeque::new();
+        let add = |set: KnowledgeSet,
+                   game: &mut AbstractGame,
+                   ids: &mut HashMap<KnowledgeSet, usize>,
+                   queue: &mut std::collections::VecDeque<usize>,
+                   unsafe_states: &PredicateFormula|
+         -> Result<usize, AbstractionError> {
+            if let Some(&id) = ids.get(&set) {
+                return Ok(id);
+            }
+            if game.sets.len() >= limits.max_states {
+                return Err(AbstractionError::TooManyStates { limit: limits.max_states });
+            }
+            let id = game.sets.len();
+            game.unsafe_sets.push(set.vectors.iter().any(|bits| unsafe_states.eval(bits)));
+            ids.insert(set.clone(), id);
+            game.sets.push(set);
+            game.moves.push(Vec::new());
+            queue.push_back(id);
+            Ok(id)
+        };
+        let initial = self.initial_vectors()?;
+        for set in self.classes(Player::System, initial) {
+            let id = add(set, &mut game, &mut ids, &mut queue, &self.interpretation.unsafe_states)?;
+            if !game.initial.contains(&id) {
+                game.initial.push(id);
+            }
+        }
+        while let Some(id) = queue.pop_front() {
+            if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
+                return Err(AbstractionError::Timeout);
+            }
+            // Unsafe states are losing whatever follows; their moves are not needed.
+            if game.unsafe_sets[id] {
+                continue;
+            }
+            let set = game.sets[id].clone();
+            let mut moves = Vec::new();
+            match set.player {
+                Player::System => {
+                    for letter in 0..self.game.alphabet.len() {
+                        let guard = &self.interpretation.guards[letter];
+                        if !set.vectors.iter().all(|bits| guard.eval(bits)) {
+                            continue;
+                        }
+                        let mut post = Vec::new();
+                        for bits in &set.vectors {
+                            post.extend(self.system_post(bits, letter)?);
+                        }
+                        let mut successors = Vec::new();
+                        for class in self.classes(Player::Environment, post) {
+                            successors.push(add(
+                                class,
+                                &mut game,
+                                &mut ids,
+                                &mut queue,
+                                &self.interpretation.unsafe_states,
+                            )?);
+                        }
+                        moves.push(AbstractMove { letter: Some(letter), successors });
+                    }
+                }
+                Player::Environment => {
+                    let mut post = Vec::new();
+                    for bits in &set.vectors {
+                        post.extend(self.environment_post(bits)?);
+                    }
+                    if post.is_empty() {
+                        game.dead_ends += 1;
+                    } else {
+                        let mut successors = Vec::new();
+                        for class in self.classes(Player::System, post) {
+                            successors.push(add(
+                                class,
+                                &mut game,
+                                &mut ids,
+                                &mut queue,
+                                &self.interpretation.unsafe_states,
+                            )?);
+                        }
+                        moves.push(AbstractMove { letter: None, successors });
+                    }
+                }
+            }
+            game.moves[id] = moves;
+        }
+        Ok(game)
+    }
+}
+
+/// `[s]`: the conjunction of predicate literals of a bit vector, as an IR formula.
+pub fn vector_formula(predicates: &Predicates, bits: &BitVector) -> crate::ir::Formula {
+    crate::ir::Formula::and(predicates.list.iter().enumerate().map(|(index, predicate)| {
+        if bits.get(index) {
+            predicate.formula.clone()
+        } else {
+            predicate.formula.clone().negate()
+        }
+    }))
+}
+
+/// `[s^a]`: the disjunction of its bit vectors' formulas.
+pub fn knowledge_formula(predicates: &Predicates, set: &KnowledgeSet) -> crate::ir::Formula {
+    crate::ir::Formula::or(set.vectors.iter().map(|bits| vector_formula(predicates, bits)))
+}

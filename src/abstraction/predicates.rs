@@ -1,0 +1,243 @@
+//! The predicate set 𝒫: atoms over the current state, normalised so that no predicate
+//! occurs twice, each with where it came from.
+
+use std::collections::BTreeMap;
+
+use crate::ir::linear::{lift_ite, normalise, NormalAtom};
+use crate::ir::{EnumTerm, Formula, Game, Player, Role, Time, VarId};
+
+/// The identity of a predicate: equal keys are the same predicate.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum PredicateKey {
+    Linear(NormalAtom),
+    Bool(VarId),
+    /// `var == value` for an enum variable.
+    EnumValue(VarId, usize),
+    /// Two enum variables are equal.
+    EnumVars(VarId, VarId),
+    /// `turn == system`.
+    Turn,
+}
+
+/// Why a predicate is in 𝒫.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// One of the initial predicates (spec, sensor model, guards, outputs, turn).
+    Initial,
+    /// The node formula (preconditions) of a counterexample-tree node.
+    Precondition { iteration: usize, node: usize },
+    /// An interpolant between traces of a counterexample tree.
+    Interpolant { iteration: usize, node: usize },
+    /// Added by hand (the REPL).
+    User,
+}
+
+/// One predicate.
+#[derive(Debug, Clone)]
+pub struct Predicate {
+    pub key: PredicateKey,
+    /// The predicate as a formula over the current state (in the orientation it was
+    /// first written).
+    pub formula: Formula,
+    pub origin: Origin,
+    /// The variables it reads.
+    pub vars: Vec<VarId>,
+}
+
+/// The indexed predicate set.
+#[derive(Debug, Clone, Default)]
+pub struct Predicates {
+    pub list: Vec<Predicate>,
+    index: BTreeMap<PredicateKey, usize>,
+}
+
+/// A formula whose atoms have been replaced by predicate literals.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PredicateFormula {
+    Const(bool),
+    /// Predicate `index`, negated when `positive` is false.
+    Literal {
+        index: usize,
+        positive: bool,
+    },
+    Not(Box<PredicateFormula>),
+    And(Vec<PredicateFormula>),
+    Or(Vec<PredicateFormula>),
+    Iff(Box<PredicateFormula>, Box<PredicateFormula>),
+}
+
+impl PredicateFormula {
+    /// The value on a bit vector.
+    pub fn eval(&self, bits: &super::BitVector) -> bool {
+        match self {
+            PredicateFormula::Const(value) => *value,
+            PredicateFormula::Literal { index, positive } => bits.get(*index) == *positive,
+            PredicateFormula::Not(inner) => !inner.eval(bits),
+            PredicateFormula::And(parts) => parts.iter().all(|part| part.eval(bits)),
+            PredicateFormula::Or(parts) => parts.iter().any(|part| part.eval(bits)),
+            PredicateFormula::Iff(a, b) => a.eval(bits) == b.eval(bits),
+        }
+    }
+}
+
+/// The key of an atom and whether the atom is the negation of the keyed predicate.
+/// `None` for constant atoms (`1 < 2`).
+pub fn atom_key(atom: &Formula) -> Option<(PredicateKey, bool)> {
+    match atom {
+        Formula::BoolVar(var, Time::Current) => Some((PredicateKey::Bool(*var), false)),
+        Formula::Turn(Player::System) => Some((PredicateKey::Turn, false)),
+        Formula::Turn(Player::Environment) => Some((PredicateKey::Turn, true)),
+        Formula::Compare(op, a, b) => normalise(*op, a, b).map(|(atom, negated)| (PredicateKey::Linear(atom), negated)),
+        Formula::EnumEq(a, b) => match (a, b) {
+            (EnumTerm::Var(var, _), EnumTerm::Value(_, value)) | (EnumTerm::Value(_, value), EnumTerm::Var(var, _)) => {
+                Some((PredicateKey::EnumValue(*var, *value), false))
+            }
+            (EnumTerm::Var(x, _), EnumTerm::Var(y, _)) if x != y => {
+                Some((PredicateKey::EnumVars((*x).min(*y), (*x).max(*y)), false))
+            }
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// Every atom of a formula (after lifting if-then-else), in order of occurrence.
+pub fn atoms_of(formula: &Formula) -> Vec<Formula> {
+    fn go(formula: &Formula, out: &mut Vec<Formula>) {
+        match formula {
+            Formula::Const(_) => {}
+            Formula::BoolVar(..) | Formula::Turn(_) | Formula::Compare(..) | Formula::EnumEq(..) => {
+                out.push(formula.clone())
+            }
+            Formula::Not(inner) => go(inner, out),
+            Formula::And(parts) | Formula::Or(parts) => parts.iter().for_each(|part| go(part, out)),
+            Formula::Implies(a, b) | Formula::Iff(a, b) => {
+                go(a, out);
+                go(b, out);
+            }
+            Formula::Ite(c, a, b) => {
+                go(c, out);
+                go(a, out);
+                go(b, out);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    go(&lift_ite(formula), &mut out);
+    out
+}
+
+impl Predicates {
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    pub fn index_of(&self, key: &PredicateKey) -> Option<usize> {
+        self.index.get(key).copied()
+    }
+
+    /// Adds an atom unless an equal one is present; returns whether it was new.
+    pub fn add_atom(&mut self, atom: &Formula, origin: Origin) -> bool {
+        let Some((key, negated)) = atom_key(atom) else { return false };
+        if self.index.contains_key(&key) {
+            return false;
+        }
+        // An enum equality between a variable and a value is kept as `var == value`,
+        // and a negated comparison as its positive form, so lists read naturally.
+        let formula = match (&key, negated) {
+            (PredicateKey::Turn, _) => Formula::Turn(Player::System),
+            (_, false) => atom.clone(),
+            (PredicateKey::Linear(normal), true) => normal.to_formula(),
+            (_, true) => atom.clone().negate(),
+        };
+        let formula = match formula {
+            Formula::Not(inner) => *inner,
+            other => other,
+        };
+        let vars = formula.variables().into_iter().map(|(var, _)| var).collect();
+        self.index.insert(key.clone(), self.list.len());
+        self.list.push(Predicate { key, formula, origin, vars });
+        true
+    }
+
+    /// Adds every atom of `formula`; returns how many were new.
+    pub fn add_atoms_of(&mut self, formula: &Formula, origin: Origin) -> usize {
+        atoms_of(formula).iter().filter(|atom| self.add_atom(atom, origin.clone())).count()
+    }
+
+    /// The initial predicates: the atoms of the specs, of the sensor model (input
+    /// sensors and predicate sensors), of the system guards, `u == σ` for each value
+    /// of each output, and the turn.
+    pub fn initial(game: &Game) -> Predicates {
+        let mut predicates = Predicates::default();
+        for spec in &game.specs {
+            predicates.add_atoms_of(spec, Origin::Initial);
+        }
+        for sensor in &game.sensors {
+            predicates.add_atoms_of(&sensor.condition, Origin::Initial);
+        }
+        for sensor in &game.predicate_sensors {
+            predicates.add_atoms_of(&sensor.predicate, Origin::Initial);
+            predicates.add_atoms_of(&sensor.condition, Origin::Initial);
+        }
+        for guard in &game.system_guards {
+            predicates.add_atoms_of(guard, Origin::Initial);
+        }
+        for (index, var) in game.variables.iter().enumerate() {
+            if var.role != Role::Output {
+                continue;
+            }
+            if let crate::ir::Sort::Enum(id) = var.sort {
+                for value in 0..game.enums[id.0].values.len() {
+                    let atom = EnumTerm::Var(VarId(index), Time::Current).eq(EnumTerm::Value(id, value));
+                    predicates.add_atom(&atom, Origin::Initial);
+                }
+            }
+        }
+        predicates.add_atom(&Formula::Turn(Player::System), Origin::Initial);
+        predicates
+    }
+
+    /// `formula` with its atoms replaced by predicate literals; `None` if an atom is
+    /// not a predicate.
+    pub fn translate(&self, formula: &Formula) -> Option<PredicateFormula> {
+        let formula = lift_ite(formula);
+        self.translate_lifted(&formula)
+    }
+
+    fn translate_lifted(&self, formula: &Formula) -> Option<PredicateFormula> {
+        Some(match formula {
+            Formula::Const(value) => PredicateFormula::Const(*value),
+            Formula::Not(inner) => PredicateFormula::Not(Box::new(self.translate_lifted(inner)?)),
+            Formula::And(parts) => {
+                PredicateFormula::And(parts.iter().map(|part| self.translate_lifted(part)).collect::<Option<_>>()?)
+            }
+            Formula::Or(parts) => {
+                PredicateFormula::Or(parts.iter().map(|part| self.translate_lifted(part)).collect::<Option<_>>()?)
+            }
+            Formula::Implies(a, b) => PredicateFormula::Or(vec![
+                PredicateFormula::Not(Box::new(self.translate_lifted(a)?)),
+                self.translate_lifted(b)?,
+            ]),
+            Formula::Iff(a, b) => {
+                PredicateFormula::Iff(Box::new(self.translate_lifted(a)?), Box::new(self.translate_lifted(b)?))
+            }
+            Formula::Ite(..) => return None,
+            atom => match atom_key(atom) {
+                None if !atom.variables().is_empty() => return None,
+                None => {
+                    // A constant comparison such as `1 < 2`.
+                    let value =
+                        crate::ir::eval::eval_formula(atom, &crate::ir::eval::Valuation::current(&[], Player::System));
+                    PredicateFormula::Const(value)
+                }
+                Some((PredicateKey::EnumVars(..), _)) if !self.index.contains_key(&atom_key(atom)?.0) => return None,
+                Some((key, negated)) => PredicateFormula::Literal { index: self.index_of(&key)?, positive: !negated },
+            },
+        })
+    }
+}

@@ -1,0 +1,308 @@
+//! The steppable abstraction-refinement loop (the paper's AbstractAndRefine): each
+//! [`Engine::step`] builds the abstract game for the current predicates, solves it,
+//! and either stops with a checked verdict or analyses the counterexample tree and
+//! adds predicates. The CLI's `solve` and the REPL's `:step` share this loop.
+
+pub mod verify;
+
+use std::time::{Duration, Instant};
+
+use crate::abstraction::{AbstractGame, AbstractionError, AbstractionLimits, Abstractor, Origin, Predicates};
+use crate::game::{solve, CounterexampleTree, Solution, Winner};
+use crate::ir::Game;
+use crate::refine::{replay, Analyser, Analysis, RefinementKind, Witness};
+use crate::smt::{solver_calls, Phase};
+
+/// Limits of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    pub max_iterations: usize,
+    pub timeout: Option<Duration>,
+    pub max_states: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { max_iterations: 100, timeout: None, max_states: 200_000 }
+    }
+}
+
+/// Time and solver calls of one phase.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseCost {
+    pub seconds: f64,
+    pub solver_calls: u64,
+}
+
+/// Where one iteration spent its effort.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Costs {
+    pub abstraction: PhaseCost,
+    pub solving: PhaseCost,
+    pub analysis: PhaseCost,
+    pub refinement: PhaseCost,
+    pub verification: PhaseCost,
+}
+
+impl Costs {
+    pub fn add(&mut self, other: &Costs) {
+        for (a, b) in [
+            (&mut self.abstraction, &other.abstraction),
+            (&mut self.solving, &other.solving),
+            (&mut self.analysis, &other.analysis),
+            (&mut self.refinement, &other.refinement),
+            (&mut self.verification, &other.verification),
+        ] {
+            a.seconds += b.seconds;
+            a.solver_calls += b.solver_calls;
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone)]
+pub enum Verdict {
+    /// The system wins; the controller passed the independent check.
+    Realizable,
+    /// A genuine counterexample, replayed against the concrete game.
+    Unrealizable(Witness),
+    /// No verdict: a limit, solver `unknown`, or a refinement that found nothing new.
+    Inconclusive(String),
+}
+
+impl Verdict {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Verdict::Realizable => "realizable",
+            Verdict::Unrealizable(_) => "unrealizable",
+            Verdict::Inconclusive(_) => "inconclusive",
+        }
+    }
+}
+
+/// The report of one iteration.
+#[derive(Debug, Clone)]
+pub struct Iteration {
+    pub index: usize,
+    /// Predicates the abstraction of this iteration used.
+    pub predicate_count: usize,
+    pub abstract_states: usize,
+    pub abstract_edges: usize,
+    pub winner: Option<Winner>,
+    pub tree_size: Option<usize>,
+    /// The predicates this iteration added (indices into the predicate list).
+    pub added: Vec<usize>,
+    pub refinement: Option<RefinementKind>,
+    /// What the analysis found, in words.
+    pub explanation: Vec<String>,
+    pub costs: Costs,
+    /// Set when the run ends with this iteration.
+    pub verdict: Option<Verdict>,
+}
+
+/// The abstraction-refinement engine for one game.
+pub struct Engine {
+    pub game: Game,
+    pub predicates: Predicates,
+    pub limits: Limits,
+    pub iterations: Vec<Iteration>,
+    started: Instant,
+    /// The artefacts of the last iteration, for export and inspection.
+    pub last_game: Option<AbstractGame>,
+    pub last_solution: Option<Solution>,
+    pub last_tree: Option<CounterexampleTree>,
+    pub verdict: Option<Verdict>,
+}
+
+fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
+    PhaseCost { seconds: started.elapsed().as_secs_f64(), solver_calls: solver_calls(phase) - calls_before }
+}
+
+impl Engine {
+    pub fn new(game: Game, limits: Limits) -> Self {
+        let predicates = Predicates::initial(&game);
+        Engine {
+            game,
+            predicates,
+            limits,
+            iterations: Vec::new(),
+            started: Instant::now(),
+            last_game: None,
+            last_solution: None,
+            last_tree: None,
+            verdict: None,
+        }
+    }
+
+    fn remaining(&self) -> Option<Duration> {
+        self.limits.timeout.map(|timeout| timeout.saturating_sub(self.started.elapsed()))
+    }
+
+    fn finish(&mut self, mut iteration: Iteration, verdict: Verdict) -> Iteration {
+        iteration.verdict = Some(verdict.clone());
+        self.verdict = Some(verdict);
+        self.iterations.push(iteration.clone());
+        iteration
+    }
+
+    /// Runs one iteration. Once a verdict is reached, further calls return it again
+    /// without work.
+    pub fn step(&mut self) -> Iteration {
+        let index = self.iterations.len() + 1;
+        let mut iteration = Iteration {
+            index,
+            predicate_count: self.predicates.len(),
+            abstract_states: 0,
+            abstract_edges: 0,
+            winner: None,
+            tree_size: None,
+            added: Vec::new(),
+            refinement: None,
+            explanation: Vec::new(),
+            costs: Costs::default(),
+            verdict: None,
+        };
+        if let Some(verdict) = &self.verdict {
+            iteration.verdict = Some(verdict.clone());
+            return iteration;
+        }
+        if index > self.limits.max_iterations {
+            let reason = format!("the iteration limit ({}) was reached", self.limits.max_iterations);
+            return self.finish(iteration, Verdict::Inconclusive(reason));
+        }
+        if self.remaining().is_some_and(|left| left.is_zero()) {
+            return self.finish(iteration, Verdict::Inconclusive("the time limit was reached".to_string()));
+        }
+        let timeout = self.remaining();
+        let deadline = timeout.map(|left| Instant::now() + left);
+
+        // 1. Abstraction.
+        let started = Instant::now();
+        let calls = solver_calls(Phase::Abstraction);
+        let built = Abstractor::new(&self.game, &self.predicates, timeout).and_then(|mut abstractor| {
+            let game = abstractor.build(AbstractionLimits { max_states: self.limits.max_states, deadline })?;
+            Ok((game, abstractor))
+        });
+        iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);
+        let (abstract_game, abstractor) = match built {
+            Ok(built) => built,
+            Err(error) => {
+                let reason = match error {
+                    AbstractionError::TooManyStates { limit } => {
+                        format!("the abstract game exceeded the state limit ({limit} knowledge sets)")
+                    }
+                    AbstractionError::Timeout => {
+                        "the time limit was reached while building the abstraction".to_string()
+                    }
+                    AbstractionError::SolverUnknown(reason) => format!("z3 answered unknown ({reason})"),
+                    AbstractionError::NotOverPredicates(what) => {
+                        format!("internal error: {what} is not over the predicates")
+                    }
+                };
+                return self.finish(iteration, Verdict::Inconclusive(reason));
+            }
+        };
+        iteration.abstract_states = abstract_game.sets.len();
+        iteration.abstract_edges = abstract_game.edge_count();
+
+        // 2. Solving the finite game.
+        let started = Instant::now();
+        let solution = solve(&abstract_game);
+        iteration.costs.solving = cost(started, Phase::Abstraction, solver_calls(Phase::Abstraction));
+        iteration.winner = Some(solution.winner);
+
+        if solution.winner == Winner::System {
+            let started = Instant::now();
+            let calls = solver_calls(Phase::Verification);
+            let check = verify::check_strategy(&self.game, &self.predicates, &abstract_game, &solution, timeout);
+            iteration.costs.verification = cost(started, Phase::Verification, calls);
+            self.last_game = Some(abstract_game);
+            self.last_solution = Some(solution);
+            self.last_tree = None;
+            return match check {
+                Ok(()) => self.finish(iteration, Verdict::Realizable),
+                Err(problem) => self.finish(
+                    iteration,
+                    Verdict::Inconclusive(format!("the controller failed its independent check: {problem}")),
+                ),
+            };
+        }
+
+        // 3. Analysis of the counterexample tree.
+        let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).unwrap_or(0);
+        let tree = CounterexampleTree::build(&abstract_game, &solution, root);
+        iteration.tree_size = Some(tree.len());
+        let started = Instant::now();
+        let analysis_calls = solver_calls(Phase::Analysis);
+        let refinement_calls = solver_calls(Phase::Refinement);
+        let analysis = {
+            let mut analyser = Analyser::new(
+                &self.game,
+                &self.predicates,
+                &abstract_game,
+                abstractor.interpretation(),
+                &tree,
+                index,
+                timeout,
+            );
+            analyser.analyse()
+        };
+        let elapsed = started.elapsed().as_secs_f64();
+        let refinement_share = solver_calls(Phase::Refinement) - refinement_calls;
+        iteration.costs.analysis =
+            PhaseCost { seconds: elapsed, solver_calls: solver_calls(Phase::Analysis) - analysis_calls };
+        iteration.costs.refinement = PhaseCost { seconds: 0.0, solver_calls: refinement_share };
+        drop(abstractor);
+        self.last_game = Some(abstract_game);
+        self.last_solution = Some(solution);
+        let tree_for_replay = tree.clone();
+        self.last_tree = Some(tree);
+        match analysis {
+            Analysis::Genuine(witness) => match replay(&self.game, &tree_for_replay, &witness) {
+                Ok(()) => self.finish(iteration, Verdict::Unrealizable(witness)),
+                Err(problem) => self.finish(
+                    iteration,
+                    Verdict::Inconclusive(format!("the counterexample failed its replay: {problem}")),
+                ),
+            },
+            Analysis::Unknown(reason) => self.finish(iteration, Verdict::Inconclusive(format!("z3: {reason}"))),
+            Analysis::Spurious { kind, found, explanation } => {
+                iteration.refinement = Some(kind);
+                iteration.explanation = explanation;
+                for predicate in found {
+                    if self.predicates.add_atom(&predicate.formula, predicate.origin) {
+                        iteration.added.push(self.predicates.len() - 1);
+                    }
+                }
+                if iteration.added.is_empty() {
+                    return self
+                        .finish(iteration, Verdict::Inconclusive("refinement found no new predicate".to_string()));
+                }
+                self.iterations.push(iteration.clone());
+                iteration
+            }
+        }
+    }
+
+    /// Steps until a verdict.
+    pub fn run(&mut self) -> &Verdict {
+        while self.verdict.is_none() {
+            self.step();
+        }
+        self.verdict.as_ref().unwrap_or(&Verdict::Realizable)
+    }
+
+    /// The total costs of every iteration so far.
+    pub fn total_costs(&self) -> Costs {
+        let mut total = Costs::default();
+        for iteration in &self.iterations {
+            total.add(&iteration.costs);
+        }
+        total
+    }
+
+    /// Adds a predicate by hand (the REPL's `:pred`).
+    pub fn add_predicate(&mut self, formula: &crate::ir::Formula) -> usize {
+        self.predicates.add_atoms_of(formula, Origin::User)
+    }
+}

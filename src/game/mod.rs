@@ -1,0 +1,244 @@
+//! Solving the finite abstract safety game: the environment's attractor of the unsafe
+//! knowledge sets with ranks, the system's memoryless strategy on the rest, and, when
+//! the environment wins, its rank-decreasing strategy unfolded into the abstract
+//! counterexample tree (ACT) of the paper.
+
+use crate::abstraction::AbstractGame;
+use crate::ir::Player;
+
+/// Who wins the abstract game from its initial states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Winner {
+    System,
+    Environment,
+}
+
+/// The solution of an abstract game.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// The environment's rank of each knowledge set: `Some(r)` when the environment
+    /// can force an unsafe set (or a system set without moves) within r rounds.
+    pub rank: Vec<Option<usize>>,
+    pub winner: Winner,
+    /// For system sets outside the attractor: the index (into the set's moves) of the
+    /// move the controller takes, the first whose successors all stay outside.
+    pub strategy: Vec<Option<usize>>,
+}
+
+impl Solution {
+    pub fn winning_for_system(&self, id: usize) -> bool {
+        self.rank[id].is_none()
+    }
+}
+
+/// Solves the safety game by a layered attractor computation.
+pub fn solve(game: &AbstractGame) -> Solution {
+    let count = game.sets.len();
+    let mut rank: Vec<Option<usize>> = vec![None; count];
+    for id in 0..count {
+        let stuck = game.sets[id].player == Player::System && game.moves[id].is_empty();
+        if game.unsafe_sets[id] || stuck {
+            rank[id] = Some(0);
+        }
+    }
+    let mut layer = 0;
+    loop {
+        layer += 1;
+        let mut added = Vec::new();
+        for id in 0..count {
+            if rank[id].is_some() {
+                continue;
+            }
+            let in_attractor = |successor: &usize| rank[*successor].is_some_and(|r| r < layer);
+            let forced = match game.sets[id].player {
+                // The environment picks one successor class.
+                Player::Environment => game.moves[id].iter().any(|m| m.successors.iter().any(in_attractor)),
+                // Every letter leads (through some observation class) into the attractor.
+                Player::System => {
+                    !game.moves[id].is_empty() && game.moves[id].iter().all(|m| m.successors.iter().any(in_attractor))
+                }
+            };
+            if forced {
+                added.push(id);
+            }
+        }
+        if added.is_empty() {
+            break;
+        }
+        for id in added {
+            rank[id] = Some(layer);
+        }
+    }
+    let strategy = (0..count)
+        .map(|id| {
+            if rank[id].is_some() || game.sets[id].player != Player::System {
+                return None;
+            }
+            game.moves[id].iter().position(|m| m.successors.iter().all(|s| rank[*s].is_none()))
+        })
+        .collect();
+    let winner = if game.initial.iter().all(|id| rank[*id].is_none()) { Winner::System } else { Winner::Environment };
+    Solution { rank, winner, strategy }
+}
+
+/// One node of the abstract counterexample tree.
+#[derive(Debug, Clone)]
+pub struct TreeNode {
+    /// The knowledge set labelling the node.
+    pub set: usize,
+    pub parent: Option<usize>,
+    /// The letter on the edge from the parent (for children of system nodes).
+    pub letter: Option<usize>,
+    pub children: Vec<usize>,
+    /// Why the node is a leaf, when it is one.
+    pub leaf: Option<LeafKind>,
+}
+
+/// Why a counterexample-tree node is a leaf.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeafKind {
+    /// Its knowledge set meets the unsafe states.
+    Unsafe,
+    /// A system set where no letter is allowed.
+    NoMove,
+}
+
+/// The abstract counterexample tree: the environment's strategy from one losing
+/// initial knowledge set against every system choice.
+#[derive(Debug, Clone)]
+pub struct CounterexampleTree {
+    pub nodes: Vec<TreeNode>,
+}
+
+impl CounterexampleTree {
+    /// Unfolds the rank-decreasing environment strategy from `root`. At a system node
+    /// every allowed letter gets one child: the successor class of least rank (ties:
+    /// the smallest id); at an environment node the single child is the successor of
+    /// least rank.
+    pub fn build(game: &AbstractGame, solution: &Solution, root: usize) -> CounterexampleTree {
+        let mut tree = CounterexampleTree { nodes: Vec::new() };
+        tree.nodes.push(TreeNode { set: root, parent: None, letter: None, children: Vec::new(), leaf: None });
+        let mut stack = vec![0usize];
+        while let Some(node) = stack.pop() {
+            let set = tree.nodes[node].set;
+            let player = game.sets[set].player;
+            if game.unsafe_sets[set] {
+                tree.nodes[node].leaf = Some(LeafKind::Unsafe);
+                continue;
+            }
+            if player == Player::System && game.moves[set].is_empty() {
+                tree.nodes[node].leaf = Some(LeafKind::NoMove);
+                continue;
+            }
+            let best = |successors: &[usize]| {
+                successors
+                    .iter()
+                    .copied()
+                    .filter(|s| solution.rank[*s].is_some())
+                    .min_by_key(|s| (solution.rank[*s], *s))
+            };
+            let mut children = Vec::new();
+            for abstract_move in &game.moves[set] {
+                if let Some(child) = best(&abstract_move.successors) {
+                    children.push((abstract_move.letter, child));
+                }
+                if player == Player::Environment {
+                    break;
+                }
+            }
+            for (letter, child_set) in children {
+                let id = tree.nodes.len();
+                tree.nodes.push(TreeNode {
+                    set: child_set,
+                    parent: Some(node),
+                    letter,
+                    children: Vec::new(),
+                    leaf: None,
+                });
+                tree.nodes[node].children.push(id);
+                stack.push(id);
+            }
+        }
+        // Children were pushed in stack order; keep them in letter order for output.
+        tree
+    }
+
+    /// The root-to-leaf paths (the traces of the root), each as a list of node ids.
+    pub fn paths(&self) -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        let mut stack = vec![vec![0usize]];
+        while let Some(path) = stack.pop() {
+            let last = *path.last().unwrap_or(&0);
+            if self.nodes[last].children.is_empty() {
+                out.push(path);
+                continue;
+            }
+            for child in self.nodes[last].children.iter().rev() {
+                let mut next = path.clone();
+                next.push(*child);
+                stack.push(next);
+            }
+        }
+        out
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::abstraction::{AbstractMove, BitVector, KnowledgeSet};
+
+    fn set(player: Player) -> KnowledgeSet {
+        KnowledgeSet { player, vectors: vec![BitVector::new(1)] }
+    }
+
+    /// 0 (system) -a-> 1 (env) -> 0 ; 0 -b-> 2 (env) -> 3 (system, unsafe)
+    fn small_game() -> AbstractGame {
+        AbstractGame {
+            sets: vec![set(Player::System), set(Player::Environment), set(Player::Environment), set(Player::System)],
+            moves: vec![
+                vec![
+                    AbstractMove { letter: Some(0), successors: vec![1] },
+                    AbstractMove { letter: Some(1), successors: vec![2] },
+                ],
+                vec![AbstractMove { letter: None, successors: vec![0] }],
+                vec![AbstractMove { letter: None, successors: vec![3] }],
+                vec![],
+            ],
+            unsafe_sets: vec![false, false, false, true],
+            initial: vec![0],
+            dead_ends: 0,
+        }
+    }
+
+    #[test]
+    fn the_system_avoids_the_bad_letter() {
+        let solution = solve(&small_game());
+        assert_eq!(solution.winner, Winner::System);
+        assert_eq!(solution.strategy[0], Some(0));
+        assert_eq!(solution.rank[2], Some(1));
+        assert_eq!(solution.rank[0], None);
+    }
+
+    #[test]
+    fn the_environment_wins_when_every_letter_loses() {
+        let mut game = small_game();
+        game.moves[1] = vec![AbstractMove { letter: None, successors: vec![3] }];
+        let solution = solve(&game);
+        assert_eq!(solution.winner, Winner::Environment);
+        assert_eq!(solution.rank[0], Some(2));
+        let tree = CounterexampleTree::build(&game, &solution, 0);
+        // root, two env children, two unsafe leaves
+        assert_eq!(tree.len(), 5);
+        assert_eq!(tree.paths().len(), 2);
+        assert!(tree.nodes.iter().filter(|n| n.children.is_empty()).all(|n| n.leaf == Some(LeafKind::Unsafe)));
+    }
+}

@@ -1,0 +1,610 @@
+//! Counterexample analysis and refinement (the paper's Sections on analysing the
+//! counterexample and refining the abstraction): trace formulas and the tree formula
+//! of an abstract counterexample tree, checked with z3; for a genuine counterexample a
+//! concrete witness replayed against the concrete game; otherwise new predicates, from
+//! node formulas with preconditions when a trace is infeasible, or from an interpolant
+//! over the observable variables when only the observation equivalence is too coarse.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::Duration;
+
+use z3::ast::{Ast, Bool, Dynamic, Int};
+
+use crate::abstraction::{knowledge_formula, AbstractGame, Interpretation, Origin, Predicates};
+use crate::game::{CounterexampleTree, LeafKind};
+use crate::ir::eval::{eval_formula, Valuation, Value};
+use crate::ir::linear::Relation;
+use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
+use crate::smt::{eliminate, Answer, CopiedAtom, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+
+/// The concrete state of one tree node on one trace.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WitnessState {
+    pub node: usize,
+    pub values: Vec<Value>,
+    pub turn: Player,
+}
+
+/// A genuine counterexample: for every trace of the tree (every sequence of system
+/// choices), the concrete run the environment plays.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Witness {
+    pub traces: Vec<Vec<WitnessState>>,
+}
+
+/// How a refinement found its predicates.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RefinementKind {
+    /// A trace formula was unsatisfiable: node formulas (preconditions).
+    Precondition,
+    /// All traces were feasible but not together: an interpolant.
+    Interpolant,
+}
+
+/// One predicate found by a refinement, with its explanation.
+#[derive(Debug, Clone)]
+pub struct FoundPredicate {
+    pub formula: Formula,
+    pub origin: Origin,
+}
+
+/// What the analysis of a counterexample tree concluded.
+#[derive(Debug, Clone)]
+pub enum Analysis {
+    Genuine(Witness),
+    Spurious {
+        kind: RefinementKind,
+        found: Vec<FoundPredicate>,
+        explanation: Vec<String>,
+    },
+    /// z3 could not decide, or could not eliminate a quantifier.
+    Unknown(String),
+}
+
+/// The analysis of one counterexample tree.
+pub struct Analyser<'a> {
+    game: &'a Game,
+    predicates: &'a Predicates,
+    abstract_game: &'a AbstractGame,
+    interpretation: &'a Interpretation,
+    tree: &'a CounterexampleTree,
+    iteration: usize,
+    timeout: Option<Duration>,
+    encoder: Encoder<'a>,
+    paths: Vec<Vec<usize>>,
+    /// The copy of the variables at (node, path).
+    copies: BTreeMap<(usize, usize), CopyId>,
+    /// The shared copy of the observable variables at a node.
+    shared: BTreeMap<usize, CopyId>,
+}
+
+/// Copies 0..3 are kept free for preconditions.
+const FIRST_TREE_COPY: CopyId = 4;
+
+impl<'a> Analyser<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        game: &'a Game,
+        predicates: &'a Predicates,
+        abstract_game: &'a AbstractGame,
+        interpretation: &'a Interpretation,
+        tree: &'a CounterexampleTree,
+        iteration: usize,
+        timeout: Option<Duration>,
+    ) -> Self {
+        let paths = tree.paths();
+        let mut copies = BTreeMap::new();
+        let mut shared = BTreeMap::new();
+        let mut next = FIRST_TREE_COPY;
+        for (index, path) in paths.iter().enumerate() {
+            for &node in path {
+                copies.insert((node, index), next);
+                next += 1;
+            }
+        }
+        for node in 0..tree.len() {
+            shared.insert(node, next);
+            next += 1;
+        }
+        Analyser {
+            game,
+            predicates,
+            abstract_game,
+            interpretation,
+            tree,
+            iteration,
+            timeout,
+            encoder: Encoder::new(game),
+            paths,
+            copies,
+            shared,
+        }
+    }
+
+    fn knowledge(&self, node: usize) -> Formula {
+        knowledge_formula(self.predicates, &self.abstract_game.sets[self.tree.nodes[node].set])
+    }
+
+    fn player(&self, node: usize) -> Player {
+        self.abstract_game.sets[self.tree.nodes[node].set].player
+    }
+
+    /// The inputs observed at a node (all bit vectors of a knowledge set agree).
+    fn observed_inputs(&self, node: usize) -> Vec<VarId> {
+        let set = &self.abstract_game.sets[self.tree.nodes[node].set];
+        set.vectors.first().map(|bits| self.interpretation.observed_inputs(bits)).unwrap_or_default()
+    }
+
+    /// The constraints of one node of one path: its knowledge set, the domains, its
+    /// turn, and, for a leaf, that the state is unsafe.
+    fn node_constraints(&mut self, node: usize, copy: CopyId) -> Vec<Bool> {
+        let mut out = vec![
+            self.encoder.formula(&self.knowledge(node), copy, copy),
+            self.encoder.domain(copy),
+            self.encoder.formula(&self.game.invariant(Time::Current), copy, copy),
+        ];
+        let turn = self.encoder.turn(copy);
+        out.push(if self.player(node) == Player::System { turn } else { turn.not() });
+        if self.tree.nodes[node].leaf == Some(LeafKind::Unsafe) {
+            out.push(self.encoder.formula(&self.game.unsafe_states(), copy, copy));
+        }
+        out
+    }
+
+    /// The transition from `node` to its child `child` on copies `from` → `to`.
+    fn edge(&mut self, node: usize, child: usize, from: CopyId, to: CopyId) -> Bool {
+        let transition = match (self.player(node), self.tree.nodes[child].letter) {
+            (Player::System, Some(letter)) => self.game.system_transition(letter),
+            _ => self.game.environment_transition(),
+        };
+        self.encoder.formula(&transition, from, to)
+    }
+
+    /// The trace formula of the suffix of path `index` starting at position `start`.
+    fn suffix(&mut self, index: usize, start: usize) -> Vec<Bool> {
+        let path = self.paths[index].clone();
+        let mut out = Vec::new();
+        for position in start..path.len() {
+            let node = path[position];
+            let copy = self.copies[&(node, index)];
+            out.extend(self.node_constraints(node, copy));
+            if position + 1 < path.len() {
+                let child = path[position + 1];
+                let next = self.copies[&(child, index)];
+                out.push(self.edge(node, child, copy, next));
+            }
+        }
+        out
+    }
+
+    fn init(&mut self, index: usize) -> Bool {
+        let copy = self.copies[&(self.paths[index][0], index)];
+        self.encoder.formula(&self.game.init, copy, copy)
+    }
+
+    /// The path copies of the observable variables (observed inputs, outputs, turn)
+    /// equal the node's shared copy.
+    fn sharing(&mut self, index: usize) -> Vec<Bool> {
+        let path = self.paths[index].clone();
+        let mut out = Vec::new();
+        for node in path {
+            let copy = self.copies[&(node, index)];
+            let shared = self.shared[&node];
+            let mut visible: Vec<VarId> = self.observed_inputs(node);
+            visible.extend(self.game.outputs());
+            for var in visible {
+                let a = self.encoder.var(var, copy);
+                let b = self.encoder.var(var, shared);
+                out.push(a.eq(b));
+            }
+            let a = self.encoder.turn(copy);
+            let b = self.encoder.turn(shared);
+            out.push(a.eq(b));
+        }
+        out
+    }
+
+    /// The formula Φ_w of one whole trace: F(0, w) ∧ init, with its observable copies
+    /// tied to the shared ones.
+    fn trace(&mut self, index: usize) -> Bool {
+        let mut parts = self.suffix(index, 0);
+        parts.push(self.init(index));
+        parts.extend(self.sharing(index));
+        Bool::and(&parts)
+    }
+
+    /// Decides whether the counterexample is genuine, and refines if it is not.
+    pub fn analyse(&mut self) -> Analysis {
+        let traces: Vec<Bool> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
+        let tree_solver = SmtSolver::new(Phase::Analysis, self.timeout);
+        for trace in &traces {
+            tree_solver.assert(trace);
+        }
+        match tree_solver.check() {
+            Answer::Sat => {
+                let Some(model) = tree_solver.model() else {
+                    return Analysis::Unknown("z3 said sat but gave no model".to_string());
+                };
+                return Analysis::Genuine(self.witness(&model));
+            }
+            Answer::Unknown(reason) => return Analysis::Unknown(format!("tree formula: {reason}")),
+            Answer::Unsat => {}
+        }
+        // Some trace infeasible on its own: refine the transitions with node formulas.
+        let mut found = Vec::new();
+        let mut explanation = Vec::new();
+        let mut infeasible = 0;
+        for index in 0..self.paths.len() {
+            let solver = SmtSolver::new(Phase::Analysis, self.timeout);
+            solver.assert(&traces[index]);
+            match solver.check() {
+                Answer::Sat => continue,
+                Answer::Unknown(reason) => return Analysis::Unknown(format!("trace formula: {reason}")),
+                Answer::Unsat => {}
+            }
+            infeasible += 1;
+            let position = match self.deepest_infeasible(index) {
+                Ok(position) => position,
+                Err(reason) => return Analysis::Unknown(reason),
+            };
+            let node = self.paths[index][position];
+            match self.node_formula(index, position) {
+                Ok(formula) => {
+                    let atoms = self.decode(&formula);
+                    explanation.push(format!(
+                        "trace {} is infeasible from node {node}; its node formula gives {} atom(s)",
+                        self.trace_name(index),
+                        atoms.len()
+                    ));
+                    for atom in atoms {
+                        found.push(FoundPredicate {
+                            formula: atom,
+                            origin: Origin::Precondition { iteration: self.iteration, node },
+                        });
+                    }
+                }
+                Err(reason) => explanation.push(format!("node formula at node {node}: {reason}")),
+            }
+        }
+        if infeasible > 0 && !found.is_empty() {
+            return Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation };
+        }
+        // Every trace is feasible alone: the observation equivalence is too coarse.
+        match self.interpolate(&traces) {
+            Ok((node, atoms, text)) => {
+                explanation.push(text);
+                let found = atoms
+                    .into_iter()
+                    .map(|formula| FoundPredicate {
+                        formula,
+                        origin: Origin::Interpolant { iteration: self.iteration, node },
+                    })
+                    .collect();
+                Analysis::Spurious { kind: RefinementKind::Interpolant, found, explanation }
+            }
+            Err(reason) => {
+                explanation.push(reason);
+                if found.is_empty() {
+                    Analysis::Spurious { kind: RefinementKind::Interpolant, found: Vec::new(), explanation }
+                } else {
+                    Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation }
+                }
+            }
+        }
+    }
+
+    /// The trace as the letters on its edges.
+    pub fn trace_name(&self, index: usize) -> String {
+        let letters: Vec<String> = self.paths[index]
+            .iter()
+            .filter_map(|node| self.tree.nodes[*node].letter)
+            .map(|letter| self.game.letter_name(&self.game.alphabet[letter]))
+            .collect();
+        if letters.is_empty() {
+            "ε".to_string()
+        } else {
+            letters.join(" ")
+        }
+    }
+
+    /// The deepest position on the path whose suffix trace formula (without `init`)
+    /// is unsatisfiable; the root when only `init` makes the trace infeasible.
+    fn deepest_infeasible(&mut self, index: usize) -> Result<usize, String> {
+        let length = self.paths[index].len();
+        let solver = SmtSolver::new(Phase::Analysis, self.timeout);
+        // Add nodes from the leaf upwards until the suffix becomes unsatisfiable.
+        let path = self.paths[index].clone();
+        for position in (0..length).rev() {
+            let node = path[position];
+            let copy = self.copies[&(node, index)];
+            for constraint in self.node_constraints(node, copy) {
+                solver.assert(&constraint);
+            }
+            if position + 1 < length {
+                let child = path[position + 1];
+                let next = self.copies[&(child, index)];
+                let edge = self.edge(node, child, copy, next);
+                solver.assert(&edge);
+            }
+            match solver.check() {
+                Answer::Unsat => return Ok(position),
+                Answer::Sat => {}
+                Answer::Unknown(reason) => return Err(format!("suffix formula: {reason}")),
+            }
+        }
+        Ok(0)
+    }
+
+    /// The node formula F̃ at `position` of a path, over copy 0 (the current state).
+    fn node_formula(&mut self, index: usize, position: usize) -> Result<Bool, String> {
+        let path = self.paths[index].clone();
+        let leaf = *path.last().ok_or("empty path")?;
+        let set = &self.abstract_game.sets[self.tree.nodes[leaf].set];
+        let leaf_formula = match self.tree.nodes[leaf].leaf {
+            Some(LeafKind::Unsafe) => Formula::or(
+                set.vectors
+                    .iter()
+                    .filter(|bits| self.interpretation.unsafe_states.eval(bits))
+                    .map(|bits| crate::abstraction::vector_formula(self.predicates, bits)),
+            ),
+            _ => self.knowledge(leaf),
+        };
+        let mut current = self.encoder.formula(&leaf_formula, 0, 0);
+        for position_up in (position..path.len() - 1).rev() {
+            let node = path[position_up];
+            let child = path[position_up + 1];
+            let knowledge = self.encoder.formula(&self.knowledge(node), 0, 0);
+            let pre = match (self.player(node), self.tree.nodes[child].letter) {
+                (Player::System, Some(letter)) => self.pre_system(letter, &current),
+                _ => self.pre_environment(&current)?,
+            };
+            current = Bool::and(&[knowledge, pre]).simplify();
+        }
+        Ok(current)
+    }
+
+    /// Pre₁(σ, φ): the guard of σ, and φ with the outputs set to σ and the turn to the
+    /// environment (the inputs do not change).
+    fn pre_system(&mut self, letter: usize, formula: &Bool) -> Bool {
+        let guard = self.encoder.formula(&self.game.system_guards[letter], 0, 0);
+        let mut from: Vec<Dynamic> = Vec::new();
+        let mut to: Vec<Dynamic> = Vec::new();
+        for &(var, value) in &self.game.alphabet[letter].values {
+            from.push(self.encoder.var(var, 0));
+            to.push(Int::from_u64(value as u64).into());
+        }
+        from.push(self.encoder.turn(0).into());
+        to.push(Bool::from_bool(false).into());
+        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
+        let substituted = Dynamic::from(formula.clone()).substitute(&pairs);
+        Bool::and(&[guard, substituted.as_bool().unwrap_or_else(|| Bool::from_bool(false)), self.encoder.turn(0)])
+    }
+
+    /// Pre₂(φ) = ∃X'. T₂(X, X') ∧ φ(X'), by quantifier elimination.
+    fn pre_environment(&mut self, formula: &Bool) -> Result<Bool, String> {
+        let transition = self.encoder.formula(&self.game.environment_transition(), 0, 1);
+        // φ over copy 1: rename copy 0 to copy 1.
+        let mut from: Vec<Dynamic> = Vec::new();
+        let mut to: Vec<Dynamic> = Vec::new();
+        for index in 0..self.game.variables.len() {
+            from.push(self.encoder.var(VarId(index), 0));
+            to.push(self.encoder.var(VarId(index), 1));
+        }
+        from.push(self.encoder.turn(0).into());
+        to.push(Bool::from_bool(true).into());
+        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
+        let next = Dynamic::from(formula.clone()).substitute(&pairs).as_bool().ok_or("not a formula")?;
+        let body = Bool::and(&[
+            transition,
+            next,
+            self.encoder.domain(1),
+            self.encoder.formula(&self.game.invariant(Time::Current), 1, 1),
+        ]);
+        let bound: Vec<Dynamic> =
+            (0..self.game.variables.len()).map(|index| self.encoder.var(VarId(index), 1)).collect();
+        let eliminated = eliminate(&bound, &body, self.timeout).ok_or("z3 could not eliminate the quantifier")?;
+        Ok(Bool::and(&[eliminated, self.encoder.turn(0).not()]))
+    }
+
+    /// The atoms of a formula over copies, mapped back to state variables.
+    fn decode(&self, formula: &Bool) -> Vec<Formula> {
+        let decoded = self.encoder.atoms(formula);
+        let mut out = Vec::new();
+        for atom in decoded.atoms {
+            out.extend(self.atom_formulas(&atom));
+        }
+        out
+    }
+
+    fn atom_formulas(&self, atom: &CopiedAtom) -> Vec<Formula> {
+        match atom {
+            CopiedAtom::BoolVar(var, _) => vec![Formula::BoolVar(*var, Time::Current)],
+            CopiedAtom::Turn(_) => vec![Formula::Turn(Player::System)],
+            CopiedAtom::Linear { coefficients, constant, relation } => {
+                let mut merged: BTreeMap<VarId, Rational> = BTreeMap::new();
+                for (var, _, value) in coefficients {
+                    let entry = merged.entry(*var).or_insert_with(Rational::zero);
+                    *entry = entry.add(value);
+                }
+                merged.retain(|_, value| !value.is_zero());
+                if merged.is_empty() {
+                    return Vec::new();
+                }
+                let enum_vars: Vec<VarId> =
+                    merged.keys().copied().filter(|var| matches!(self.game.var(*var).sort, Sort::Enum(_))).collect();
+                if !enum_vars.is_empty() {
+                    // An enum compared numerically: the equalities with its values say
+                    // the same in the language of the model.
+                    return enum_vars
+                        .into_iter()
+                        .flat_map(|var| {
+                            let Sort::Enum(id) = self.game.var(var).sort else { return Vec::new() };
+                            (0..self.game.enums[id.0].values.len())
+                                .map(|value| EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, value)))
+                                .collect()
+                        })
+                        .collect();
+                }
+                let lhs = Term::Add(
+                    merged
+                        .into_iter()
+                        .map(|(var, value)| Term::Scale(value, Box::new(Term::Var(var, Time::Current))))
+                        .collect(),
+                );
+                let comparison = match relation {
+                    Relation::Eq => Comparison::Eq,
+                    Relation::Lt => Comparison::Lt,
+                    Relation::Le => Comparison::Le,
+                };
+                vec![Formula::Compare(comparison, lhs, Term::Const(constant.neg()))]
+            }
+        }
+    }
+
+    /// Craig interpolation between a satisfiable set Ψ of traces and a trace φ that
+    /// contradicts it, over the shared (observable) copies: θ = ∃(non-shared). ψ,
+    /// checked with two solver calls.
+    fn interpolate(&mut self, traces: &[Bool]) -> Result<(usize, Vec<Formula>, String), String> {
+        let solver = SmtSolver::new(Phase::Refinement, self.timeout);
+        let mut psi: Vec<usize> = Vec::new();
+        let mut conflict = None;
+        for (index, trace) in traces.iter().enumerate() {
+            solver.push();
+            solver.assert(trace);
+            match solver.check() {
+                Answer::Sat => psi.push(index),
+                Answer::Unsat => {
+                    solver.pop();
+                    conflict = Some(index);
+                    break;
+                }
+                Answer::Unknown(reason) => return Err(format!("interpolation: {reason}")),
+            }
+        }
+        let Some(phi_index) = conflict else {
+            return Err("every trace is feasible and so are all together; nothing to interpolate".to_string());
+        };
+        let psi_formula = Bool::and(&psi.iter().map(|index| traces[*index].clone()).collect::<Vec<_>>());
+        let phi_formula = traces[phi_index].clone();
+        // Shared variables: the shared copies of the nodes on φ's path.
+        let phi_nodes: BTreeSet<usize> = self.paths[phi_index].iter().copied().collect();
+        let keep: BTreeSet<CopyId> = phi_nodes.iter().map(|node| self.shared[node]).collect();
+        let all_copies: BTreeSet<CopyId> = psi
+            .iter()
+            .flat_map(|index| self.paths[*index].iter().map(move |node| (*node, *index)))
+            .map(|key| self.copies[&key])
+            .chain(self.shared.values().copied().filter(|copy| !keep.contains(copy)))
+            .collect();
+        let bound = self.encoder.copies_of(&all_copies);
+        let theta = eliminate(&bound, &psi_formula, self.timeout).ok_or("z3 could not compute the interpolant")?;
+        // Check: ψ ⇒ θ, and θ ∧ φ is unsatisfiable.
+        let implied = SmtSolver::new(Phase::Refinement, self.timeout);
+        implied.assert(&psi_formula);
+        implied.assert(&theta.not());
+        let contradicts = SmtSolver::new(Phase::Refinement, self.timeout);
+        contradicts.assert(&theta);
+        contradicts.assert(&phi_formula);
+        if implied.check() != Answer::Unsat || contradicts.check() != Answer::Unsat {
+            return Err("the interpolant failed its check".to_string());
+        }
+        let atoms = self.decode(&theta);
+        let node = self.paths[phi_index].iter().copied().find(|node| node > &0).unwrap_or(0);
+        let text = format!(
+            "traces {} are feasible together but not with trace {}; an interpolant over the observable variables gives {} atom(s)",
+            psi.iter().map(|index| self.trace_name(*index)).collect::<Vec<_>>().join(", "),
+            self.trace_name(phi_index),
+            atoms.len()
+        );
+        Ok((node, atoms, text))
+    }
+
+    fn witness(&mut self, model: &z3::Model) -> Witness {
+        let mut traces = Vec::new();
+        for (index, path) in self.paths.clone().iter().enumerate() {
+            let mut states = Vec::new();
+            for &node in path {
+                let copy = self.copies[&(node, index)];
+                let values = (0..self.game.variables.len())
+                    .map(|var| match self.encoder.value(model, VarId(var), copy) {
+                        ModelValue::Bool(value) => Value::Bool(value),
+                        ModelValue::Num(value) => Value::Num(value),
+                        ModelValue::Enum(value) => Value::Enum(value),
+                    })
+                    .collect();
+                states.push(WitnessState { node, values, turn: self.player(node) });
+            }
+            traces.push(states);
+        }
+        Witness { traces }
+    }
+}
+
+/// Replays a witness against the concrete game by evaluation: every trace starts in an
+/// initial state, every step is a transition (with the letter of the tree edge), the
+/// last state is unsafe or has no allowed letter, and traces agree on what the system
+/// observes wherever they pass through the same node. Returns what failed.
+pub fn replay(game: &Game, tree: &CounterexampleTree, witness: &Witness) -> Result<(), String> {
+    let mut observed: BTreeMap<usize, Vec<(VarId, Value)>> = BTreeMap::new();
+    for (trace_index, trace) in witness.traces.iter().enumerate() {
+        let Some(first) = trace.first() else { return Err(format!("trace {trace_index} is empty")) };
+        let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
+        if !eval_formula(&init, &Valuation::current(&first.values, first.turn)) {
+            return Err(format!("trace {trace_index} does not start in an initial state"));
+        }
+        for step in trace.windows(2) {
+            let (from, to) = (&step[0], &step[1]);
+            let letter = tree.nodes[to.node].letter;
+            let transition = match (from.turn, letter) {
+                (Player::System, Some(letter)) => game.system_transition(letter),
+                (Player::Environment, None) => game.environment_transition(),
+                _ => return Err(format!("trace {trace_index}: a step has no letter")),
+            };
+            if from.turn == to.turn {
+                return Err(format!("trace {trace_index}: the turn does not alternate"));
+            }
+            if !eval_formula(&transition, &Valuation::new(&from.values, &to.values, from.turn)) {
+                return Err(format!(
+                    "trace {trace_index}: the step from node {} to node {} is not a transition",
+                    from.node, to.node
+                ));
+            }
+        }
+        let Some(last) = trace.last() else { continue };
+        let valuation = Valuation::current(&last.values, last.turn);
+        let lost = match tree.nodes[last.node].leaf {
+            Some(LeafKind::Unsafe) => eval_formula(&game.unsafe_states(), &valuation),
+            Some(LeafKind::NoMove) => {
+                last.turn == Player::System && game.system_guards.iter().all(|guard| !eval_formula(guard, &valuation))
+            }
+            None => false,
+        };
+        if !lost {
+            return Err(format!("trace {trace_index} does not end in an unsafe state or a state without moves"));
+        }
+        for state in trace {
+            let valuation = Valuation::current(&state.values, state.turn);
+            let mut seen: Vec<(VarId, Value)> = game
+                .sensors
+                .iter()
+                .filter(|sensor| eval_formula(&sensor.condition, &valuation))
+                .map(|sensor| (sensor.var, state.values[sensor.var.0].clone()))
+                .collect();
+            seen.extend(game.outputs().map(|var| (var, state.values[var.0].clone())));
+            for sensor in &game.predicate_sensors {
+                if eval_formula(&sensor.condition, &valuation) {
+                    seen.push((VarId(usize::MAX), Value::Bool(eval_formula(&sensor.predicate, &valuation))));
+                }
+            }
+            match observed.get(&state.node) {
+                Some(previous) if *previous != seen => {
+                    return Err(format!("two traces observe node {} differently", state.node));
+                }
+                Some(_) => {}
+                None => {
+                    observed.insert(state.node, seen);
+                }
+            }
+        }
+    }
+    Ok(())
+}
