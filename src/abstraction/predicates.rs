@@ -150,6 +150,8 @@ impl Predicates {
         // and a negated comparison as its positive form, so lists read naturally.
         let formula = match (&key, negated) {
             (PredicateKey::Turn, _) => Formula::Turn(Player::System),
+            // Predicates found by refinement are shown in normal form.
+            (PredicateKey::Linear(normal), _) if origin != Origin::Initial => normal.to_formula(),
             (_, false) => atom.clone(),
             (PredicateKey::Linear(normal), true) => normal.to_formula(),
             (_, true) => atom.clone().negate(),

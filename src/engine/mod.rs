@@ -245,13 +245,15 @@ impl Engine {
                 index,
                 timeout,
             );
-            analyser.analyse()
+            let analysis = analyser.analyse();
+            (analysis, analyser.refinement_seconds)
         };
-        let elapsed = started.elapsed().as_secs_f64();
+        let (analysis, refinement_seconds) = analysis;
+        let elapsed = started.elapsed().as_secs_f64() - refinement_seconds;
         let refinement_share = solver_calls(Phase::Refinement) - refinement_calls;
         iteration.costs.analysis =
             PhaseCost { seconds: elapsed, solver_calls: solver_calls(Phase::Analysis) - analysis_calls };
-        iteration.costs.refinement = PhaseCost { seconds: 0.0, solver_calls: refinement_share };
+        iteration.costs.refinement = PhaseCost { seconds: refinement_seconds, solver_calls: refinement_share };
         drop(abstractor);
         self.last_game = Some(abstract_game);
         self.last_solution = Some(solution);

@@ -115,6 +115,14 @@ impl NormalAtom {
     /// constant on the right (`x - y <= 2`).
     pub fn to_formula(&self) -> Formula {
         let mut lhs = self.expr.clone();
+        // One variable: divide by its (positive) coefficient, `y < 5.5` not `2 * y < 11`.
+        if lhs.coefficients.len() == 1 {
+            if let Some(factor) = lhs.coefficients.values().next().and_then(|c| Rational::one().div(c)) {
+                let mut scaled = LinearExpr::default();
+                scaled.add_scaled(&lhs, &factor);
+                lhs = scaled;
+            }
+        }
         let rhs = Term::Const(lhs.constant.neg());
         lhs.constant = Rational::zero();
         let comparison = match self.relation {

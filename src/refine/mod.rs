@@ -15,7 +15,7 @@ use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
-use crate::smt::{eliminate, Answer, CopiedAtom, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+use crate::smt::{project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, ModelValue, Phase, SmtSolver};
 
 /// The concrete state of one tree node on one trace.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -76,7 +76,16 @@ pub struct Analyser<'a> {
     copies: BTreeMap<(usize, usize), CopyId>,
     /// The shared copy of the observable variables at a node.
     shared: BTreeMap<usize, CopyId>,
+    /// Seconds spent computing node formulas and interpolants (the refinement proper,
+    /// as opposed to deciding feasibility).
+    pub refinement_seconds: f64,
 }
+
+/// The time `ctx-solver-simplify` may take on one node formula.
+const SIMPLIFY_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// At most this many cubes per projection (precondition or interpolant).
+const PROJECTION_LIMIT: usize = 500;
 
 /// Copies 0..3 are kept free for preconditions.
 const FIRST_TREE_COPY: CopyId = 4;
@@ -118,6 +127,7 @@ impl<'a> Analyser<'a> {
             paths,
             copies,
             shared,
+            refinement_seconds: 0.0,
         }
     }
 
@@ -248,9 +258,19 @@ impl<'a> Analyser<'a> {
                 Err(reason) => return Analysis::Unknown(reason),
             };
             let node = self.paths[index][position];
-            match self.node_formula(index, position) {
+            let started = std::time::Instant::now();
+            let node_formula = self.node_formula(index, position);
+            self.refinement_seconds += started.elapsed().as_secs_f64();
+            match node_formula {
                 Ok(formula) => {
                     let atoms = self.decode(&formula);
+                    let new = atoms
+                        .iter()
+                        .filter(|atom| {
+                            crate::abstraction::predicates::atom_key(atom)
+                                .is_some_and(|(key, _)| self.predicates.index_of(&key).is_none())
+                        })
+                        .count();
                     explanation.push(format!(
                         "trace {} is infeasible from node {node}; its node formula gives {} atom(s)",
                         self.trace_name(index),
@@ -262,6 +282,11 @@ impl<'a> Analyser<'a> {
                             origin: Origin::Precondition { iteration: self.iteration, node },
                         });
                     }
+                    // One trace's new predicates per iteration keep the abstraction
+                    // small; the next iteration's tree shows what is still missing.
+                    if new > 0 {
+                        break;
+                    }
                 }
                 Err(reason) => explanation.push(format!("node formula at node {node}: {reason}")),
             }
@@ -270,7 +295,10 @@ impl<'a> Analyser<'a> {
             return Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation };
         }
         // Every trace is feasible alone: the observation equivalence is too coarse.
-        match self.interpolate(&traces) {
+        let started = std::time::Instant::now();
+        let interpolant = self.interpolate(&traces);
+        self.refinement_seconds += started.elapsed().as_secs_f64();
+        match interpolant {
             Ok((node, atoms, text)) => {
                 explanation.push(text);
                 let found = atoms
@@ -358,7 +386,7 @@ impl<'a> Analyser<'a> {
                 (Player::System, Some(letter)) => self.pre_system(letter, &current),
                 _ => self.pre_environment(&current)?,
             };
-            current = Bool::and(&[knowledge, pre]).simplify();
+            current = simplify_in_context(&Bool::and(&[knowledge, pre]), SIMPLIFY_TIMEOUT);
         }
         Ok(current)
     }
@@ -402,7 +430,8 @@ impl<'a> Analyser<'a> {
         ]);
         let bound: Vec<Dynamic> =
             (0..self.game.variables.len()).map(|index| self.encoder.var(VarId(index), 1)).collect();
-        let eliminated = eliminate(&bound, &body, self.timeout).ok_or("z3 could not eliminate the quantifier")?;
+        let eliminated = project(&bound, &body, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
+            .ok_or("z3 could not eliminate the quantifier")?;
         Ok(Bool::and(&[eliminated, self.encoder.turn(0).not()]))
     }
 
@@ -496,7 +525,8 @@ impl<'a> Analyser<'a> {
             .chain(self.shared.values().copied().filter(|copy| !keep.contains(copy)))
             .collect();
         let bound = self.encoder.copies_of(&all_copies);
-        let theta = eliminate(&bound, &psi_formula, self.timeout).ok_or("z3 could not compute the interpolant")?;
+        let theta = project(&bound, &psi_formula, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
+            .ok_or("z3 could not compute the interpolant")?;
         // Check: ψ ⇒ θ, and θ ∧ φ is unsatisfiable.
         let implied = SmtSolver::new(Phase::Refinement, self.timeout);
         implied.assert(&psi_formula);

@@ -578,6 +578,64 @@ fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
     }
 }
 
+/// `∃ vars. body` as a disjunction of cubes, by model-based projection: while some
+/// state satisfies the body but no cube found so far, project the body at that model
+/// onto the remaining variables and add the projection. Each projection implies the
+/// quantified formula and contains the model, so the loop ends with an equivalent
+/// formula (for linear real arithmetic it ends after finitely many cubes; `limit`
+/// bounds it anyway). Boolean variables are fixed to their model values before the
+/// projection. `None` when z3 answers unknown or the limit is reached.
+pub fn project(vars: &[Dynamic], body: &Bool, phase: Phase, timeout: Option<Duration>, limit: usize) -> Option<Bool> {
+    let solver = SmtSolver::new(phase, timeout);
+    solver.assert(body);
+    let mut cubes: Vec<Bool> = Vec::new();
+    let (booleans, numbers): (Vec<&Dynamic>, Vec<&Dynamic>) = vars.iter().partition(|var| var.as_bool().is_some());
+    for _ in 0..limit {
+        match solver.check() {
+            Answer::Unsat => return Some(Bool::or(&cubes).simplify()),
+            Answer::Unknown(_) => return None,
+            Answer::Sat => {}
+        }
+        let model = solver.model()?;
+        let fixed: Vec<(Dynamic, Dynamic)> = booleans
+            .iter()
+            .map(|var| {
+                let value = var.as_bool().and_then(|b| model.eval(&b, true)).unwrap_or_else(|| Bool::from_bool(false));
+                ((*var).clone(), Dynamic::from(value))
+            })
+            .collect();
+        let pairs: Vec<(&Dynamic, &Dynamic)> = fixed.iter().map(|(a, b)| (a, b)).collect();
+        let instantiated = Dynamic::from(body.clone()).substitute(&pairs).as_bool()?;
+        let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
+        let cube = if bounds.is_empty() {
+            instantiated
+        } else {
+            z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
+        }
+        .simplify();
+        solver.assert(&cube.not());
+        cubes.push(cube);
+    }
+    None
+}
+
+/// Simplifies a formula with z3's `ctx-solver-simplify`, which drops literals implied
+/// by the rest of the formula (so a precondition conjoined with its knowledge set keeps
+/// only the atoms that say something new). Falls back to plain simplification when the
+/// tactic fails or runs out of time.
+pub fn simplify_in_context(formula: &Bool, timeout: Duration) -> Bool {
+    let goal = Goal::new(false, false, false);
+    goal.assert(formula);
+    let tactic = Tactic::new("simplify").and_then(&Tactic::new("ctx-solver-simplify")).try_for(timeout);
+    match tactic.apply(&goal, None) {
+        Ok(result) => {
+            let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
+            Bool::or(&parts).simplify()
+        }
+        Err(_) => formula.simplify(),
+    }
+}
+
 /// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result
 /// simplified. `None` when z3 fails (the caller reports it).
 pub fn eliminate(vars: &[Dynamic], body: &Bool, timeout: Option<Duration>) -> Option<Bool> {
