@@ -262,17 +262,26 @@ impl<'a> Analyser<'a> {
             let node_formula = self.node_formula(index, position);
             self.refinement_seconds += started.elapsed().as_secs_f64();
             match node_formula {
-                Ok(formula) => {
-                    let atoms = self.decode(&formula);
-                    let new = atoms
-                        .iter()
-                        .filter(|atom| {
-                            crate::abstraction::predicates::atom_key(atom)
-                                .is_some_and(|(key, _)| self.predicates.index_of(&key).is_none())
-                        })
-                        .count();
+                Ok(chain) => {
+                    // The node formula's atoms, or else those of the nearest formula of
+                    // its chain that has a new one.
+                    let mut atoms = Vec::new();
+                    for (depth, formula) in chain.iter().enumerate() {
+                        let candidates = self.decode(formula);
+                        if candidates.iter().any(|atom| self.is_new(atom)) {
+                            if depth > 0 {
+                                explanation.push(format!(
+                                    "the node formula of trace {} at node {node} is false; using the precondition chain below it",
+                                    self.trace_name(index)
+                                ));
+                            }
+                            atoms = candidates;
+                            break;
+                        }
+                    }
+                    let new = atoms.iter().filter(|atom| self.is_new(atom)).count();
                     explanation.push(format!(
-                        "trace {} is infeasible from node {node}; its node formula gives {} atom(s)",
+                        "trace {} is infeasible from node {node}; its node formula gives {} atom(s), {new} new",
                         self.trace_name(index),
                         atoms.len()
                     ));
@@ -291,7 +300,9 @@ impl<'a> Analyser<'a> {
                 Err(reason) => explanation.push(format!("node formula at node {node}: {reason}")),
             }
         }
-        if infeasible > 0 && !found.is_empty() {
+        if infeasible > 0 {
+            // Interpolation needs every trace to be feasible; an infeasible trace whose
+            // preconditions say nothing new leaves the refinement with nothing.
             return Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation };
         }
         // Every trace is feasible alone: the observation equivalence is too coarse.
@@ -363,8 +374,12 @@ impl<'a> Analyser<'a> {
         Ok(0)
     }
 
-    /// The node formula F̃ at `position` of a path, over copy 0 (the current state).
-    fn node_formula(&mut self, index: usize, position: usize) -> Result<Bool, String> {
+    /// The node formula F̃ at `position` of a path, over copy 0 (the current state),
+    /// followed by the formulas it was built from, nearest first: the precondition at
+    /// that node, then the node formula and precondition of the child, and so on down
+    /// to the leaf. When F̃ itself is false (no state of the knowledge set can follow
+    /// the trace), the predicates that cut the spurious edge are in those.
+    fn node_formula(&mut self, index: usize, position: usize) -> Result<Vec<Bool>, String> {
         let path = self.paths[index].clone();
         let leaf = *path.last().ok_or("empty path")?;
         let set = &self.abstract_game.sets[self.tree.nodes[leaf].set];
@@ -378,6 +393,7 @@ impl<'a> Analyser<'a> {
             _ => self.knowledge(leaf),
         };
         let mut current = self.encoder.formula(&leaf_formula, 0, 0);
+        let mut chain = vec![current.clone()];
         for position_up in (position..path.len() - 1).rev() {
             let node = path[position_up];
             let child = path[position_up + 1];
@@ -386,9 +402,17 @@ impl<'a> Analyser<'a> {
                 (Player::System, Some(letter)) => self.pre_system(letter, &current),
                 _ => self.pre_environment(&current)?,
             };
+            chain.push(pre.simplify());
             current = simplify_in_context(&Bool::and(&[knowledge, pre]), SIMPLIFY_TIMEOUT);
+            chain.push(current.clone());
         }
-        Ok(current)
+        chain.reverse();
+        Ok(chain)
+    }
+
+    /// Whether an IR atom is not yet a predicate.
+    fn is_new(&self, atom: &Formula) -> bool {
+        crate::abstraction::predicates::atom_key(atom).is_some_and(|(key, _)| self.predicates.index_of(&key).is_none())
     }
 
     /// Pre₁(σ, φ): the guard of σ, and φ with the outputs set to σ and the turn to the
