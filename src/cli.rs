@@ -1,4 +1,4 @@
-//! Command-line interface: `psg check`, `psg ir`, `psg fmt`. It reads files, calls
+//! Command-line interface: `psg check`, `psg solve`, `psg ir`, `psg fmt`. It reads files, calls
 //! the library, prints, and chooses the exit code; it holds no logic of its own.
 
 use std::io::IsTerminal;
@@ -17,6 +17,15 @@ use psg::syntax::format::format_source;
 const EXIT_DIAGNOSTICS: u8 = 1;
 /// Exit code when psg could not do its job (unreadable file, bad usage).
 const EXIT_FAILURE: u8 = 2;
+
+/// The exit codes of `psg solve`, shown by `psg solve --help`.
+const SOLVE_EXIT_CODES: &str = "\
+Exit codes:
+   0  realizable (the controller passed an independent check)
+  10  unrealizable (a counterexample, replayed against the model)
+  20  inconclusive (a limit was reached, z3 answered unknown, or refinement found nothing new)
+   1  the model has errors
+   2  the file cannot be read, or an output file cannot be written";
 
 #[derive(Parser)]
 #[command(
@@ -40,6 +49,7 @@ enum Command {
         format: Format,
     },
     /// Decide whether the system can meet the specification with its sensors.
+    #[command(after_help = SOLVE_EXIT_CODES)]
     Solve {
         file: PathBuf,
         /// Stop after this many iterations (inconclusive).
@@ -57,6 +67,12 @@ enum Command {
         /// Print every iteration's report.
         #[arg(long, short)]
         verbose: bool,
+        /// When realizable, write the controller (knowledge sets, letters, observations) as JSON to FILE.
+        #[arg(long, value_name = "FILE")]
+        strategy: Option<PathBuf>,
+        /// Write the last abstract game (game.dot) and counterexample tree (tree.dot) into DIR.
+        #[arg(long, value_name = "DIR")]
+        dot: Option<PathBuf>,
     },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
@@ -83,13 +99,13 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
-        Command::Solve { file, max_iterations, timeout, max_states, json, verbose } => {
+        Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot } => {
             let limits = psg::engine::Limits {
                 max_iterations,
                 timeout: timeout.map(std::time::Duration::from_secs_f64),
                 max_states,
             };
-            crate::solve::solve(&file, limits, json, verbose)
+            crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
     }

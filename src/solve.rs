@@ -1,29 +1,55 @@
 //! `psg solve`: runs the engine on a model and reports the verdict, the iterations and
-//! where the time went, as text or as one JSON document.
+//! where the time went, as text or as one JSON document; on request it writes the
+//! controller as JSON (`--strategy`) and the last abstract game and counterexample tree
+//! as Graphviz files (`--dot`).
 
-use std::path::Path;
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::json;
 
+use psg::abstraction::{AbstractGame, BitVector, Interpretation, KnowledgeSet, Origin, Predicates};
 use psg::check::check_source;
 use psg::diagnostic::{render, Colour};
 use psg::engine::{Costs, Engine, Iteration, Limits, Verdict};
+use psg::game::{LeafKind, Solution, Winner};
 use psg::ir::eval::Value;
+use psg::ir::{Formula, Game, Player};
+use psg::refine::RefinementKind;
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
 const EXIT_UNREALIZABLE: u8 = 10;
 const EXIT_INCONCLUSIVE: u8 = 20;
 const EXIT_ERROR: u8 = 1;
+/// An unreadable model or an unwritable output file.
+const EXIT_FAILURE: u8 = 2;
 
-pub fn solve(path: &Path, limits: Limits, json: bool, verbose: bool) -> ExitCode {
+/// A knowledge-set formula longer than this is left out of the strategy file.
+const SMALL_FORMULA: usize = 240;
+/// At most this many bit vectors are written into a node label of `game.dot`.
+const DOT_VECTORS: usize = 8;
+
+/// What `psg solve` prints and writes besides the verdict.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    pub json: bool,
+    pub verbose: bool,
+    /// Where to write the controller (JSON) when the model is realizable.
+    pub strategy: Option<PathBuf>,
+    /// The directory for `game.dot` and `tree.dot`.
+    pub dot: Option<PathBuf>,
+}
+
+pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let source = match std::fs::read_to_string(path) {
         Ok(source) => source,
         Err(error) => {
             eprintln!("error: cannot read {}: {error}", path.display());
-            return ExitCode::from(2);
+            return ExitCode::from(EXIT_FAILURE);
         }
     };
     let (_, checked) = check_source(&source);
@@ -35,7 +61,7 @@ pub fn solve(path: &Path, limits: Limits, json: bool, verbose: bool) -> ExitCode
     let mut engine = Engine::new(game, limits);
     while engine.verdict.is_none() {
         let iteration = engine.step();
-        if verbose && !json {
+        if options.verbose && !options.json {
             print_iteration(&engine, &iteration);
         }
     }
@@ -45,7 +71,12 @@ pub fn solve(path: &Path, limits: Limits, json: bool, verbose: bool) -> ExitCode
         engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
     let states = engine.iterations.last().map_or(0, |i| i.abstract_states);
     let costs = engine.total_costs();
-    if json {
+    let dead_ends = engine.last_game.as_ref().map_or(0, |game| game.dead_ends);
+    let mut warnings = Vec::new();
+    if dead_ends > 0 {
+        warnings.push(dead_end_warning(dead_ends));
+    }
+    if options.json {
         let witness = match &verdict {
             Verdict::Unrealizable(witness) => witness_json(&engine, witness),
             _ => serde_json::Value::Null,
@@ -54,16 +85,21 @@ pub fn solve(path: &Path, limits: Limits, json: bool, verbose: bool) -> ExitCode
             Verdict::Inconclusive(reason) => json!(reason),
             _ => serde_json::Value::Null,
         };
+        let origins: Vec<String> = engine.predicates.list.iter().map(|p| origin_text(&p.origin)).collect();
         let document = json!({
             "file": path.display().to_string(),
             "verdict": verdict.name(),
             "reason": reason,
             "iterations": engine.iterations.len(),
             "predicates": predicates,
+            "predicate_origins": origins,
             "abstract_states": states,
+            "dead_ends": dead_ends,
+            "warnings": warnings,
             "seconds": elapsed,
             "phases": costs_json(&costs),
             "witness": witness,
+            "iterations_report": engine.iterations.iter().map(|i| iteration_json(&engine, i)).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
@@ -82,15 +118,88 @@ pub fn solve(path: &Path, limits: Limits, json: bool, verbose: bool) -> ExitCode
             elapsed
         );
         print_costs(&costs);
+        println!("  predicates:");
+        for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
+            println!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+        }
         if let Verdict::Unrealizable(witness) = &verdict {
             print_witness(&engine, witness);
         }
+        for warning in &warnings {
+            eprintln!("warning: {warning}");
+        }
+    }
+    let mut failed = false;
+    if let Some(file) = &options.strategy {
+        match (&verdict, &engine.last_game, &engine.last_solution) {
+            (Verdict::Realizable, Some(abstract_game), Some(solution)) => {
+                let document = strategy_json(&engine, abstract_game, solution);
+                let text = serde_json::to_string_pretty(&document).unwrap_or_default() + "\n";
+                failed |= !write(file, &text);
+            }
+            _ => eprintln!("note: the model is {}; no controller written to {}", verdict.name(), file.display()),
+        }
+    }
+    if let Some(dir) = &options.dot {
+        failed |= !write_dots(&engine, dir);
+    }
+    if failed {
+        return ExitCode::from(EXIT_FAILURE);
     }
     ExitCode::from(match verdict {
         Verdict::Realizable => EXIT_REALIZABLE,
         Verdict::Unrealizable(_) => EXIT_UNREALIZABLE,
         Verdict::Inconclusive(_) => EXIT_INCONCLUSIVE,
     })
+}
+
+fn dead_end_warning(count: usize) -> String {
+    let states = if count == 1 { "state" } else { "states" };
+    format!(
+        "the environment has no move in {count} abstract {states}; the system wins there — often a modelling mistake"
+    )
+}
+
+/// Writes a file; reports a failure on stderr.
+fn write(path: &Path, text: &str) -> bool {
+    match std::fs::write(path, text) {
+        Ok(()) => true,
+        Err(error) => {
+            eprintln!("error: cannot write {}: {error}", path.display());
+            false
+        }
+    }
+}
+
+/// Where a predicate came from, in words.
+fn origin_text(origin: &Origin) -> String {
+    match origin {
+        Origin::Initial => "initial".to_string(),
+        Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
+        Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
+        Origin::User => "added by hand".to_string(),
+    }
+}
+
+fn winner_name(winner: Winner) -> &'static str {
+    match winner {
+        Winner::System => "system",
+        Winner::Environment => "environment",
+    }
+}
+
+fn player_name(player: Player) -> &'static str {
+    match player {
+        Player::System => "system",
+        Player::Environment => "environment",
+    }
+}
+
+fn refinement_name(kind: &RefinementKind) -> &'static str {
+    match kind {
+        RefinementKind::Precondition => "precondition",
+        RefinementKind::Interpolant => "interpolant",
+    }
 }
 
 fn costs_json(costs: &Costs) -> serde_json::Value {
@@ -101,6 +210,27 @@ fn costs_json(costs: &Costs) -> serde_json::Value {
         "analysis": phase(&costs.analysis),
         "refinement": phase(&costs.refinement),
         "verification": phase(&costs.verification),
+    })
+}
+
+fn iteration_json(engine: &Engine, iteration: &Iteration) -> serde_json::Value {
+    let added: Vec<String> = iteration
+        .added
+        .iter()
+        .map(|index| engine.game.show(&engine.predicates.list[*index].formula).to_string())
+        .collect();
+    json!({
+        "index": iteration.index,
+        "predicates": iteration.predicate_count,
+        "abstract_states": iteration.abstract_states,
+        "edges": iteration.abstract_edges,
+        "winner": iteration.winner.map(winner_name),
+        "tree_size": iteration.tree_size,
+        "added": added,
+        "refinement": iteration.refinement.as_ref().map(refinement_name),
+        "explanation": iteration.explanation,
+        "costs": costs_json(&iteration.costs),
+        "verdict": iteration.verdict.as_ref().map(Verdict::name),
     })
 }
 
@@ -118,12 +248,12 @@ fn print_costs(costs: &Costs) {
 
 fn print_iteration(engine: &Engine, iteration: &Iteration) {
     println!(
-        "iteration {}: {} predicates, {} abstract states, {} edges, winner {:?}, tree {}",
+        "iteration {}: {} predicates, {} abstract states, {} edges, winner {}, tree {}",
         iteration.index,
         iteration.predicate_count,
         iteration.abstract_states,
         iteration.abstract_edges,
-        iteration.winner,
+        iteration.winner.map_or("-", winner_name),
         iteration.tree_size.map_or("-".to_string(), |size| size.to_string()),
     );
     for line in &iteration.explanation {
@@ -131,7 +261,7 @@ fn print_iteration(engine: &Engine, iteration: &Iteration) {
     }
     for index in &iteration.added {
         let predicate = &engine.predicates.list[*index];
-        println!("  + {}   ({:?})", engine.game.show(&predicate.formula), predicate.origin);
+        println!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
     }
 }
 
@@ -162,7 +292,7 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
                             (engine.game.variables[var].name.clone(), json!(value_text(engine, var, value)))
                         })
                         .collect();
-                    json!({ "node": state.node, "turn": format!("{:?}", state.turn).to_lowercase(), "values": values })
+                    json!({ "node": state.node, "turn": player_name(state.turn), "values": values })
                 })
                 .collect();
             json!(states)
@@ -182,7 +312,267 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
                 .enumerate()
                 .map(|(var, value)| format!("{} = {}", engine.game.variables[var].name, value_text(engine, var, value)))
                 .collect();
-            println!("    node {:>3} ({:?}): {}", state.node, state.turn, values.join(", "));
+            println!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
+    }
+}
+
+/// A knowledge set as a formula: the literals all its bit vectors share, and the
+/// disjunction of what remains of each vector (exactly the set, but shorter than the
+/// disjunction of full vectors).
+fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
+    let literal = |index: usize, value: bool| {
+        let formula = predicates.list[index].formula.clone();
+        if value {
+            formula
+        } else {
+            formula.negate()
+        }
+    };
+    let Some(first) = set.vectors.first() else { return Formula::Const(false) };
+    let common: Vec<usize> =
+        (0..first.len()).filter(|index| set.vectors.iter().all(|bits| bits.get(*index) == first.get(*index))).collect();
+    let shared = Formula::and(common.iter().map(|index| literal(*index, first.get(*index))));
+    let rest = Formula::or(set.vectors.iter().map(|bits| {
+        Formula::and(
+            (0..bits.len()).filter(|index| !common.contains(index)).map(|index| literal(index, bits.get(index))),
+        )
+    }));
+    Formula::and([shared, rest])
+}
+
+/// The sets the controller can reach: from the initial sets, the chosen move at system
+/// sets and every move at environment sets.
+fn reachable(abstract_game: &AbstractGame, solution: &Solution) -> BTreeSet<usize> {
+    let mut reached = BTreeSet::new();
+    let mut stack = abstract_game.initial.clone();
+    while let Some(id) = stack.pop() {
+        if !reached.insert(id) {
+            continue;
+        }
+        match abstract_game.sets[id].player {
+            Player::System => {
+                if let Some(choice) = solution.strategy[id] {
+                    stack.extend(abstract_game.moves[id][choice].successors.iter().copied());
+                }
+            }
+            Player::Environment => {
+                stack.extend(abstract_game.moves[id].iter().flat_map(|m| m.successors.iter().copied()));
+            }
+        }
+    }
+    reached
+}
+
+/// What the controller observes on entering a knowledge set: each visible predicate
+/// and its value. With the interpretation, the visible predicates are those the sensor
+/// model shows; without it (it could not be built), the predicates equal across the set.
+fn observation_json(
+    game: &Game,
+    predicates: &Predicates,
+    interpretation: Option<&Interpretation>,
+    set: &KnowledgeSet,
+) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    let Some(first) = set.vectors.first() else { return json!(out) };
+    let observation = interpretation.map(|interpretation| interpretation.observation(game, predicates, first));
+    for (index, predicate) in predicates.list.iter().enumerate() {
+        let equal = set.vectors.iter().all(|bits| bits.get(index) == first.get(index));
+        let visible = observation.as_ref().is_none_or(|o| o.visible.get(index));
+        if equal && visible {
+            out.insert(game.show(&predicate.formula).to_string(), json!(first.get(index)));
+        }
+    }
+    json!(out)
+}
+
+/// The controller: the sets it can reach, the letter it plays in each system set, and
+/// how it tracks the environment's moves by observation.
+fn strategy_json(engine: &Engine, abstract_game: &AbstractGame, solution: &Solution) -> serde_json::Value {
+    let game = &engine.game;
+    let predicates = &engine.predicates;
+    let interpretation = Interpretation::new(game, predicates).ok();
+    let successor = |id: usize| {
+        json!({
+            "set": id,
+            "observation": observation_json(game, predicates, interpretation.as_ref(), &abstract_game.sets[id]),
+        })
+    };
+    let sets: Vec<serde_json::Value> = reachable(abstract_game, solution)
+        .into_iter()
+        .map(|id| {
+            let set = &abstract_game.sets[id];
+            let formula = game.show(&set_formula(predicates, set)).to_string();
+            let mut entry = serde_json::Map::new();
+            entry.insert("id".to_string(), json!(id));
+            entry.insert("player".to_string(), json!(player_name(set.player)));
+            entry.insert("vectors".to_string(), json!(set.vectors.iter().map(BitVector::to_text).collect::<Vec<_>>()));
+            entry.insert(
+                "formula".to_string(),
+                if formula.chars().count() <= SMALL_FORMULA { json!(formula) } else { serde_json::Value::Null },
+            );
+            match set.player {
+                Player::System => {
+                    let chosen = solution.strategy[id].map(|choice| &abstract_game.moves[id][choice]);
+                    let letter = chosen.and_then(|m| m.letter).map(|letter| game.letter_name(&game.alphabet[letter]));
+                    let successors: Vec<usize> = chosen.map(|m| m.successors.clone()).unwrap_or_default();
+                    entry.insert("letter".to_string(), json!(letter));
+                    entry.insert(
+                        "successor".to_string(),
+                        if successors.len() == 1 { json!(successors[0]) } else { serde_json::Value::Null },
+                    );
+                    entry.insert(
+                        "successors".to_string(),
+                        json!(successors.iter().map(|s| successor(*s)).collect::<Vec<_>>()),
+                    );
+                }
+                Player::Environment => {
+                    let successors: Vec<serde_json::Value> = abstract_game.moves[id]
+                        .iter()
+                        .flat_map(|m| m.successors.iter().map(|s| successor(*s)))
+                        .collect();
+                    entry.insert("successors".to_string(), json!(successors));
+                }
+            }
+            serde_json::Value::Object(entry)
+        })
+        .collect();
+    json!({
+        "game": game.name,
+        "predicates": predicates.list.iter().map(|p| game.show(&p.formula).to_string()).collect::<Vec<_>>(),
+        "initial": abstract_game.initial,
+        "sets": sets,
+    })
+}
+
+/// A string as a double-quoted DOT identifier.
+fn dot_string(text: &str) -> String {
+    let mut out = String::from("\"");
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            other => out.push(other),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// `game.dot`: one node per knowledge set (boxes for the system, ellipses for the
+/// environment, unsafe sets red, initial sets doubled), edges labelled with the letter;
+/// the controller's chosen moves are bold when the system wins.
+pub fn game_dot(game: &Game, abstract_game: &AbstractGame, solution: Option<&Solution>) -> String {
+    let mut out = String::from("digraph game {\n  node [fontname=\"monospace\"];\n");
+    for (id, set) in abstract_game.sets.iter().enumerate() {
+        let mut label = format!("{id} ({})", player_name(set.player));
+        for bits in set.vectors.iter().take(DOT_VECTORS) {
+            label.push('\n');
+            label.push_str(&bits.to_text());
+        }
+        if set.vectors.len() > DOT_VECTORS {
+            let _ = write!(label, "\n… {} more", set.vectors.len() - DOT_VECTORS);
+        }
+        let shape = match set.player {
+            Player::System => "box",
+            Player::Environment => "ellipse",
+        };
+        let mut attributes = format!("label={}, shape={shape}", dot_string(&label));
+        if abstract_game.unsafe_sets[id] {
+            attributes.push_str(", color=red, fontcolor=red");
+        }
+        if abstract_game.initial.contains(&id) {
+            attributes.push_str(", peripheries=2");
+        }
+        let _ = writeln!(out, "  s{id} [{attributes}];");
+    }
+    for (id, moves) in abstract_game.moves.iter().enumerate() {
+        let chosen = solution.and_then(|s| s.strategy[id]);
+        for (index, abstract_move) in moves.iter().enumerate() {
+            let label =
+                abstract_move.letter.map_or("ε".to_string(), |letter| game.letter_name(&game.alphabet[letter]));
+            let bold = if chosen == Some(index) { ", style=bold" } else { "" };
+            for successor in &abstract_move.successors {
+                let _ = writeln!(out, "  s{id} -> s{successor} [label={}{bold}];", dot_string(&label));
+            }
+        }
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// `tree.dot`: the counterexample tree; each node shows its id and knowledge set, leaves
+/// their kind; edges carry the letter (σ) or ε for environment moves.
+pub fn tree_dot(game: &Game, abstract_game: &AbstractGame, tree: &psg::game::CounterexampleTree) -> String {
+    let mut out = String::from("digraph tree {\n  node [fontname=\"monospace\"];\n");
+    for (id, node) in tree.nodes.iter().enumerate() {
+        let player = abstract_game.sets.get(node.set).map_or(Player::System, |set| set.player);
+        let mut label = format!("n{id}: set {}", node.set);
+        let mut attributes = String::new();
+        match node.leaf {
+            Some(LeafKind::Unsafe) => {
+                label.push_str("\nunsafe");
+                attributes.push_str(", color=red, fontcolor=red");
+            }
+            Some(LeafKind::NoMove) => {
+                label.push_str("\nno move");
+                attributes.push_str(", color=red, fontcolor=red");
+            }
+            None => {}
+        }
+        let shape = match player {
+            Player::System => "box",
+            Player::Environment => "ellipse",
+        };
+        let _ = writeln!(out, "  n{id} [label={}, shape={shape}{attributes}];", dot_string(&label));
+    }
+    for (id, node) in tree.nodes.iter().enumerate() {
+        for child in &node.children {
+            let label =
+                tree.nodes[*child].letter.map_or("ε".to_string(), |letter| game.letter_name(&game.alphabet[letter]));
+            let _ = writeln!(out, "  n{id} -> n{child} [label={}];", dot_string(&label));
+        }
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
+fn write_dots(engine: &Engine, dir: &Path) -> bool {
+    if let Err(error) = std::fs::create_dir_all(dir) {
+        eprintln!("error: cannot create {}: {error}", dir.display());
+        return false;
+    }
+    let Some(abstract_game) = &engine.last_game else {
+        eprintln!("note: no abstract game was built; nothing written to {}", dir.display());
+        return true;
+    };
+    let mut ok = write(&dir.join("game.dot"), &game_dot(&engine.game, abstract_game, engine.last_solution.as_ref()));
+    if let Some(tree) = &engine.last_tree {
+        ok &= write(&dir.join("tree.dot"), &tree_dot(&engine.game, abstract_game, tree));
+    }
+    ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_strings_are_escaped() {
+        assert_eq!(dot_string("a \"b\"\nc\\"), "\"a \\\"b\\\"\\nc\\\\\"");
+    }
+
+    #[test]
+    fn origins_read_as_words() {
+        assert_eq!(origin_text(&Origin::Precondition { iteration: 2, node: 3 }), "precondition at iteration 2 node 3");
+        assert_eq!(origin_text(&Origin::Initial), "initial");
+    }
+
+    #[test]
+    fn the_dead_end_warning_counts_states() {
+        assert!(dead_end_warning(1).contains("in 1 abstract state;"));
+        assert!(dead_end_warning(3).contains("in 3 abstract states;"));
     }
 }

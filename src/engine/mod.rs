@@ -208,7 +208,8 @@ impl Engine {
         // 2. Solving the finite game.
         let started = Instant::now();
         let solution = solve(&abstract_game);
-        iteration.costs.solving = cost(started, Phase::Abstraction, solver_calls(Phase::Abstraction));
+        // Solving the finite game makes no solver calls.
+        iteration.costs.solving = PhaseCost { seconds: started.elapsed().as_secs_f64(), solver_calls: 0 };
         iteration.winner = Some(solution.winner);
 
         if solution.winner == Winner::System {

@@ -35,10 +35,10 @@ impl Solution {
 pub fn solve(game: &AbstractGame) -> Solution {
     let count = game.sets.len();
     let mut rank: Vec<Option<usize>> = vec![None; count];
-    for id in 0..count {
+    for (id, slot) in rank.iter_mut().enumerate() {
         let stuck = game.sets[id].player == Player::System && game.moves[id].is_empty();
         if game.unsafe_sets[id] || stuck {
-            rank[id] = Some(0);
+            *slot = Some(0);
         }
     }
     let mut layer = 0;

@@ -244,9 +244,9 @@ impl<'a> Analyser<'a> {
         let mut found = Vec::new();
         let mut explanation = Vec::new();
         let mut infeasible = 0;
-        for index in 0..self.paths.len() {
+        for (index, trace) in traces.iter().enumerate() {
             let solver = SmtSolver::new(Phase::Analysis, self.timeout);
-            solver.assert(&traces[index]);
+            solver.assert(trace);
             match solver.check() {
                 Answer::Sat => continue,
                 Answer::Unknown(reason) => return Analysis::Unknown(format!("trace formula: {reason}")),

@@ -1,0 +1,278 @@
+//! End-to-end tests of `psg solve`: verdicts and their exit codes, the JSON report, the
+//! controller file (`--strategy`) and the Graphviz files (`--dot`).
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+use super::root;
+
+/// Example 2 with `x` hidden and a robot that moves x by +1 or +2 (right) or by -1 or
+/// -2 (left), the environment choosing how much. Safe is 1 < x < 7, starting at 4.
+/// Blind, the controller plays a fixed sequence of letters; after k moves the possible
+/// values of x form an interval of k + 1 integers, and every sequence of three letters
+/// reaches 7 or 1: right gives {5, 6}; right again reaches 7; left gives {3, 4, 5},
+/// then right reaches 7 and left reaches 1; a first left is symmetric. Unrealizable.
+/// (With `observe x always` it is realizable: go right below 4, left above.)
+const BLIND: &str = "\
+game blind
+
+enum Move { right, left }
+
+input x: real
+output u: Move
+
+observe x never
+
+init x == 4 && u == right
+
+environment {
+  when u == right: x' == x + 1 || x' == x + 2
+  when u == left:  x' == x - 1 || x' == x - 2
+}
+
+always not (x >= 7 || x <= 1)
+";
+
+fn psg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(args)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap_or_else(|error| panic!("cannot run psg: {error}"))
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh, empty scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("psg-solve-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("cannot create {}: {error}", dir.display()));
+    dir
+}
+
+/// Writes the blind model into `dir` and returns its path as a string.
+fn blind_model(dir: &std::path::Path) -> String {
+    let path = dir.join("blind.psg");
+    std::fs::write(&path, BLIND).unwrap_or_else(|error| panic!("cannot write {}: {error}", path.display()));
+    path.to_string_lossy().into_owned()
+}
+
+fn json_of(output: &Output) -> Value {
+    let stdout = text(&output.stdout);
+    serde_json::from_str(&stdout).unwrap_or_else(|error| panic!("{error}: {stdout}\n{}", text(&output.stderr)))
+}
+
+fn read_json(path: &std::path::Path) -> Value {
+    let contents = std::fs::read_to_string(path).unwrap_or_else(|error| panic!("{}: {error}", path.display()));
+    serde_json::from_str(&contents).unwrap_or_else(|error| panic!("{error}: {contents}"))
+}
+
+#[test]
+fn example2_is_realizable_and_starts_from_the_nine_initial_predicates() {
+    let output = psg(&["solve", "--json", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "realizable");
+    assert_eq!(report["iterations_report"][0]["predicates"], 9, "{report:#}");
+    assert_eq!(report["iterations_report"][0]["winner"], "environment");
+    let predicates: Vec<&str> =
+        report["predicates"].as_array().map(|a| a.iter().filter_map(Value::as_str).collect()).unwrap_or_default();
+    assert!(predicates.len() > 9, "refinement should have added predicates: {predicates:?}");
+    let initial = &predicates[..9];
+    for required in ["u == right", "u == left", "u == up", "u == down", "turn == system"] {
+        assert!(initial.contains(&required), "{required} is not among the initial predicates {initial:?}");
+    }
+    // The four walls, in whatever orientation the normal form chose.
+    for (var, bound) in [("x", "9"), ("y", "4"), ("x", "-1"), ("y", "-4")] {
+        let found = initial.iter().any(|p| {
+            let tokens: Vec<&str> = p.split_whitespace().collect();
+            tokens.contains(&var) && tokens.contains(&bound)
+        });
+        assert!(found, "no initial predicate compares {var} with {bound}: {initial:?}");
+    }
+    // Every iteration is reported, and the added predicates are the tail of the list.
+    let iterations = report["iterations_report"].as_array().cloned().unwrap_or_default();
+    assert_eq!(iterations.len() as u64, report["iterations"].as_u64().unwrap_or(0));
+    let added: Vec<&str> = iterations
+        .iter()
+        .flat_map(|i| i["added"].as_array().cloned().unwrap_or_default())
+        .filter_map(|p| p.as_str().map(str::to_string))
+        .map(|p| predicates.iter().copied().find(|q| *q == p).unwrap_or_else(|| panic!("{p} not in {predicates:?}")))
+        .collect();
+    assert_eq!(added, predicates[9..].to_vec());
+    assert_eq!(iterations[0]["refinement"], "precondition");
+    assert!(iterations[0]["costs"]["abstraction"]["solver_calls"].as_u64().unwrap_or(0) > 0);
+    assert_eq!(iterations.last().map(|i| i["verdict"].clone()), Some(Value::from("realizable")));
+}
+
+#[test]
+fn example2_text_lists_the_predicates_with_their_origins() {
+    let output = psg(&["solve", "-v", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    assert!(stdout.contains("iteration 1: 9 predicates"), "{stdout}");
+    assert!(stdout.contains("examples/paper/example2.psg: realizable"), "{stdout}");
+    assert!(stdout.contains("     1. "), "{stdout}");
+    assert!(stdout.contains("   (initial)"), "{stdout}");
+    assert!(stdout.contains("(precondition at iteration 1 node "), "{stdout}");
+}
+
+#[test]
+fn a_blind_robot_is_unrealizable_with_a_witness() {
+    let dir = scratch("blind");
+    let model = blind_model(&dir);
+    let output = psg(&["solve", "--json", &model]);
+    assert_eq!(output.status.code(), Some(10), "{}\n{}", text(&output.stdout), text(&output.stderr));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "unrealizable");
+    let traces = report["witness"]["traces"].as_array().cloned().unwrap_or_default();
+    assert!(!traces.is_empty(), "{report:#}");
+    for trace in &traces {
+        let states = trace.as_array().cloned().unwrap_or_default();
+        assert_eq!(states.first().map(|s| s["values"]["x"].clone()), Some(Value::from("4")), "{trace}");
+        // Every trace ends on a wall.
+        let last = states.last().and_then(|s| s["values"]["x"].as_str()).unwrap_or_default().to_string();
+        assert!(last == "7" || last == "1" || last.parse::<f64>().is_ok_and(|x| !(1.0 < x && x < 7.0)), "{trace}");
+    }
+    // Text output prints the counterexample too.
+    let output = psg(&["solve", &model]);
+    assert_eq!(output.status.code(), Some(10));
+    let stdout = text(&output.stdout);
+    assert!(stdout.contains("unrealizable with these sensors"), "{stdout}");
+    assert!(stdout.contains("counterexample ("), "{stdout}");
+}
+
+#[test]
+fn the_blind_robot_becomes_realizable_when_it_sees_x() {
+    let dir = scratch("seen");
+    let path = dir.join("seen.psg");
+    std::fs::write(&path, BLIND.replace("observe x never", "observe x always")).unwrap_or_default();
+    let output = psg(&["solve", "--json", &path.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stdout));
+    assert_eq!(json_of(&output)["verdict"], "realizable");
+}
+
+#[test]
+fn an_iteration_limit_gives_inconclusive_with_a_reason() {
+    let output = psg(&["solve", "--json", "--max-iterations", "1", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(20), "{}", text(&output.stdout));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "inconclusive");
+    let reason = report["reason"].as_str().unwrap_or_default();
+    assert!(reason.contains("iteration limit (1)"), "{reason}");
+    let output = psg(&["solve", "--max-iterations", "1", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(20));
+    assert!(text(&output.stdout).contains("inconclusive: the iteration limit (1) was reached"));
+}
+
+#[test]
+fn strategy_writes_the_controller_as_json() {
+    let dir = scratch("strategy");
+    let file = dir.join("controller.json");
+    let output = psg(&["solve", "examples/paper/example2.psg", "--strategy", &file.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let controller = read_json(&file);
+    assert_eq!(controller["game"], "room");
+    assert_eq!(controller["predicates"][8], "turn == system");
+    let sets = controller["sets"].as_array().cloned().unwrap_or_default();
+    let ids: BTreeSet<u64> = sets.iter().filter_map(|s| s["id"].as_u64()).collect();
+    let initial: Vec<u64> =
+        controller["initial"].as_array().map(|a| a.iter().filter_map(Value::as_u64).collect()).unwrap_or_default();
+    assert!(!initial.is_empty() && initial.iter().all(|id| ids.contains(id)), "{controller:#}");
+    let predicate_count = controller["predicates"].as_array().map_or(0, Vec::len);
+    let mut letters = BTreeSet::new();
+    for set in &sets {
+        let vectors = set["vectors"].as_array().cloned().unwrap_or_default();
+        assert!(!vectors.is_empty(), "{set}");
+        for bits in &vectors {
+            let bits = bits.as_str().unwrap_or_default();
+            assert_eq!(bits.len(), predicate_count, "{set}");
+            assert!(bits.chars().all(|c| c == '0' || c == '1'), "{set}");
+        }
+        let successors = set["successors"].as_array().cloned().unwrap_or_default();
+        assert!(!successors.is_empty(), "{set}");
+        for successor in &successors {
+            // The controller is closed: every successor is itself described.
+            assert!(ids.contains(&successor["set"].as_u64().unwrap_or(u64::MAX)), "{set}");
+            assert!(successor["observation"].is_object(), "{set}");
+        }
+        match set["player"].as_str() {
+            Some("system") => {
+                let letter = set["letter"].as_str().unwrap_or_default().to_string();
+                assert!(["right", "left", "up", "down"].contains(&letter.as_str()), "{set}");
+                assert!(ids.contains(&set["successor"].as_u64().unwrap_or(u64::MAX)), "{set}");
+                letters.insert(letter);
+            }
+            Some("environment") => assert!(set.get("letter").is_none(), "{set}"),
+            other => panic!("unexpected player {other:?} in {set}"),
+        }
+    }
+    // The controller the paper describes: alternate right and left.
+    assert!(letters.contains("right") && letters.contains("left"), "{letters:?}");
+}
+
+#[test]
+fn strategy_writes_nothing_when_not_realizable() {
+    let dir = scratch("no-strategy");
+    let model = blind_model(&dir);
+    let file = dir.join("controller.json");
+    let output = psg(&["solve", &model, "--strategy", &file.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(10));
+    assert!(text(&output.stderr).contains("no controller written"), "{}", text(&output.stderr));
+    assert!(!file.exists());
+}
+
+#[test]
+fn dot_writes_the_game_and_the_counterexample_tree() {
+    let dir = scratch("dot");
+    let model = blind_model(&dir);
+    let out = dir.join("graphs");
+    let output = psg(&["solve", &model, "--dot", &out.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+    let game = std::fs::read_to_string(out.join("game.dot")).unwrap_or_default();
+    let tree = std::fs::read_to_string(out.join("tree.dot")).unwrap_or_default();
+    assert!(game.starts_with("digraph"), "{game}");
+    assert!(game.contains("color=red"), "unsafe sets are red: {game}");
+    assert!(game.contains("shape=box") && game.contains("shape=ellipse"), "{game}");
+    assert!(game.contains("label=\"right\""), "{game}");
+    assert!(tree.starts_with("digraph"), "{tree}");
+    assert!(tree.contains("unsafe"), "{tree}");
+    assert!(tree.contains("label=\"ε\""), "{tree}");
+    // A realizable run has no counterexample tree: only the game.
+    let out = dir.join("realizable");
+    let output = psg(&["solve", "examples/paper/example2.psg", "--dot", &out.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(std::fs::read_to_string(out.join("game.dot")).unwrap_or_default().starts_with("digraph"));
+    assert!(!out.join("tree.dot").exists());
+}
+
+#[test]
+fn environment_dead_ends_are_warned_about() {
+    let dir = scratch("dead-end");
+    let path = dir.join("dead.psg");
+    std::fs::write(&path, BLIND.replace("  when u == left:  x' == x - 1 || x' == x - 2\n", "")).unwrap_or_default();
+    let output = psg(&["solve", &path.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let stderr = text(&output.stderr);
+    assert!(stderr.contains("warning: the environment has no move in 1 abstract state;"), "{stderr}");
+    let report = json_of(&psg(&["solve", "--json", &path.to_string_lossy()]));
+    assert_eq!(report["dead_ends"], 1);
+}
+
+#[test]
+fn solve_exit_codes_for_bad_input_and_help() {
+    assert_eq!(psg(&["solve", "no/such/file.psg"]).status.code(), Some(2));
+    assert_eq!(psg(&["solve", "tests/ui/E0102_undeclared_name.psg"]).status.code(), Some(1));
+    let help = text(&psg(&["solve", "--help"]).stdout);
+    for line in ["0  realizable", "10  unrealizable", "20  inconclusive", "1  the model has errors", "2  the file"] {
+        assert!(help.contains(line), "{line:?} missing from:\n{help}");
+    }
+    assert!(help.contains("--strategy") && help.contains("--dot"), "{help}");
+}
