@@ -78,6 +78,11 @@ pub struct KnowledgeSet {
 pub struct Observation {
     pub visible: BitVector,
     pub values: BitVector,
+    /// Which sensors report in this state: one bit per input sensor, then one per
+    /// predicate sensor. Getting a reading or not is itself information (the paper's
+    /// observation is a projection onto the observed variables, so which variables
+    /// are observed is part of it).
+    pub active: BitVector,
 }
 
 /// An outgoing move of an abstract state.
@@ -156,9 +161,13 @@ impl Interpretation {
             .predicate_sensors
             .iter()
             .map(|sensor| {
-                let key = predicates::atom_key(&sensor.predicate)
-                    .ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?
-                    .0;
+                // A sensor for `x != c` reports the same as one for `x == c`.
+                let atom = match &sensor.predicate {
+                    crate::ir::Formula::Not(inner) => inner.as_ref(),
+                    other => other,
+                };
+                let key =
+                    predicates::atom_key(atom).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?.0;
                 let index =
                     predicates.index_of(&key).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?;
                 Ok((index, over(&sensor.condition, "a predicate sensor's condition")?))
@@ -218,7 +227,13 @@ impl Interpretation {
                 values.set(index, bits.get(index));
             }
         }
-        Observation { visible, values }
+        let conditions = self
+            .sensors
+            .iter()
+            .map(|(_, condition)| condition)
+            .chain(self.predicate_sensors.iter().map(|(_, condition)| condition));
+        let active: Vec<bool> = conditions.map(|condition| condition.eval(bits)).collect();
+        Observation { visible, values, active: BitVector::from_bits(&active) }
     }
 
     /// Which inputs are observed in a bit vector.

@@ -2,10 +2,13 @@
 //! `tests/ui/`.
 
 mod cli;
+mod differential;
 mod editors;
 mod examples;
 mod robustness;
+mod solve;
 mod ui;
+mod verdicts;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,171 @@
+//! The engine's verdicts on the models in `examples/`: each file's header comment
+//! predicts a verdict ("Expected verdict: REALIZABLE ...") and, for most files, a
+//! small change that makes the model unrealizable (an input changed to `observe ...
+//! never`, a sensor removed, a guard tightened). The variants are built here by text
+//! substitution.
+//!
+//! `examples/paper/case1.psg` and `case2.psg` are skipped: they take too long for a
+//! debug-profile test (run them with `cargo run --release -- solve`).
+
+use std::time::Duration;
+
+use psg::check::check_source;
+use psg::engine::{Engine, Limits, Verdict};
+
+use super::{files_under, relative, root};
+
+/// Too slow for the debug test profile; see the module comment.
+const SKIPPED: [&str; 2] = ["examples/paper/case1.psg", "examples/paper/case2.psg"];
+
+/// Generous limits, so that a regression fails instead of hanging.
+fn limits() -> Limits {
+    Limits { max_iterations: 100, timeout: Some(Duration::from_secs(120)), max_states: 200_000 }
+}
+
+fn read(name: &str) -> String {
+    std::fs::read_to_string(root().join(name)).unwrap_or_else(|error| panic!("{name}: {error}"))
+}
+
+fn engine_for(name: &str, source: &str) -> Engine {
+    let game = check_source(source).1.game.unwrap_or_else(|| panic!("{name} does not check:\n{source}"));
+    Engine::new(game, limits())
+}
+
+/// The verdict the header comment predicts: the word after "Expected verdict:" in
+/// the leading `//` lines.
+fn expected_verdict(name: &str, source: &str) -> &'static str {
+    let header: String =
+        source.lines().take_while(|line| line.starts_with("//")).collect::<Vec<_>>().join(" ").to_lowercase();
+    let rest = header
+        .split_once("expected verdict:")
+        .unwrap_or_else(|| panic!("{name}: the header names no expected verdict"))
+        .1;
+    let word = rest.trim_start_matches(|c: char| c == '/' || c.is_whitespace());
+    if word.starts_with("unrealizable") {
+        "unrealizable"
+    } else if word.starts_with("realizable") {
+        "realizable"
+    } else {
+        panic!("{name}: cannot read the expected verdict from {:?}", &word[..word.len().min(40)])
+    }
+}
+
+#[test]
+fn verdicts_of_the_examples_match_their_headers() {
+    let mut files: Vec<String> = files_under("examples", "psg").iter().map(|path| relative(path)).collect();
+    assert!(files.iter().any(|name| name == "examples/paper/example2.psg"), "example 2 is missing: {files:?}");
+    files.retain(|name| !SKIPPED.contains(&name.as_str()));
+    assert!(files.len() >= 8, "expected at least eight examples besides the case studies: {files:?}");
+    let mut wrong = Vec::new();
+    for name in &files {
+        let source = read(name);
+        let expected = expected_verdict(name, &source);
+        let mut engine = engine_for(name, &source);
+        let verdict = engine.run();
+        if let Verdict::Unrealizable(witness) = verdict {
+            assert!(!witness.traces.is_empty(), "{name}: an unrealizable verdict with no trace");
+        }
+        eprintln!("verdicts: {name}: expected {expected}, engine {}", verdict.name());
+        if verdict.name() != expected {
+            wrong.push(format!("{name}: expected {expected}, engine says {verdict:?}"));
+        }
+    }
+    assert!(wrong.is_empty(), "verdicts differ from the headers:\n{}", wrong.join("\n"));
+}
+
+/// A variant a header describes as unrealizable: the model's line `from` replaced
+/// by `to`.
+struct Variant {
+    file: &'static str,
+    from: &'static str,
+    to: &'static str,
+}
+
+const UNREALIZABLE_VARIANTS: [Variant; 4] = [
+    // "With `observe t never` it is UNREALIZABLE."
+    Variant { file: "examples/grid.psg", from: "observe t when y >= 1", to: "observe t never" },
+    // "Variant: change the first guard to `allow h == on when temp <= 13`. ... UNREALIZABLE."
+    Variant {
+        file: "examples/guarded.psg",
+        from: "allow h == on when temp <= 20",
+        to: "allow h == on when temp <= 13",
+    },
+    // "With `observe light never` it is UNREALIZABLE."
+    Variant { file: "examples/lights.psg", from: "observe light always", to: "observe light never" },
+    // "With `observe xo never` it is UNREALIZABLE."
+    Variant {
+        file: "examples/proximity.psg",
+        from: "observe xo when xo - x <= 2 && x - xo <= 2",
+        to: "observe xo never",
+    },
+];
+
+/// The file with its one line that is `from` (after indentation) changed to `to`.
+fn variant_source(variant: &Variant) -> String {
+    let source = read(variant.file);
+    let lines = source.lines().filter(|line| line.trim_start() == variant.from).count();
+    assert_eq!(lines, 1, "{}: no single line `{}`", variant.file, variant.from);
+    let changed: Vec<String> = source
+        .lines()
+        .map(|line| {
+            if line.trim_start() == variant.from {
+                line.replacen(variant.from, variant.to, 1)
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    changed.join("\n") + "\n"
+}
+
+fn assert_unrealizable(name: &str, source: &str) {
+    let mut engine = engine_for(name, source);
+    match engine.run() {
+        Verdict::Unrealizable(witness) => {
+            assert!(!witness.traces.is_empty(), "{name}: the witness has no trace");
+            assert!(witness.traces.iter().all(|trace| !trace.is_empty()), "{name}: a witness trace is empty");
+        }
+        other => panic!("{name}: expected unrealizable, the engine says {other:?}\n{source}"),
+    }
+}
+
+#[test]
+fn verdicts_of_the_unrealizable_variants_the_headers_describe() {
+    for variant in &UNREALIZABLE_VARIANTS {
+        let header = read(variant.file);
+        assert!(header.contains(variant.to), "{}: the header does not describe `{}`", variant.file, variant.to);
+        let name = format!("{} with `{}`", variant.file, variant.to);
+        assert_unrealizable(&name, &variant_source(variant));
+    }
+}
+
+/// threshold.psg: "Without the sensor (delete the `sensor` line) it is
+/// UNREALIZABLE." A counterexample needs about 16 steps, so this takes about ten
+/// iterations (some 30 s in the debug profile); before commits 5312967 and 6a0bb57
+/// the engine stopped at iteration 4 with "refinement found no new predicate".
+#[test]
+fn verdicts_of_threshold_without_its_sensor() {
+    let name = "examples/threshold.psg";
+    let source = read(name);
+    let line = "sensor high: y >= 2.5";
+    assert_eq!(source.lines().filter(|l| *l == line).count(), 1, "{name}: no single line `{line}`");
+    let without: Vec<&str> = source.lines().filter(|l| *l != line).collect();
+    assert_unrealizable(&format!("{name} without its sensor"), &without.join("\n"));
+}
+
+#[test]
+fn verdicts_are_deterministic_on_example2() {
+    let name = "examples/paper/example2.psg";
+    let source = read(name);
+    let run = || {
+        let mut engine = engine_for(name, &source);
+        let verdict = engine.run().name();
+        let predicates: Vec<String> =
+            engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
+        (verdict, predicates, engine.iterations.len())
+    };
+    let first = run();
+    let second = run();
+    assert_eq!(first.0, "realizable", "{name}");
+    assert_eq!(first, second, "{name}: two runs differ");
+}
