@@ -4,5 +4,13 @@ mod cli;
 mod solve;
 
 fn main() -> std::process::ExitCode {
+    // `psg solve ... | head` should end quietly when the reader goes away, as other
+    // command-line tools do, instead of panicking on a failed write.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE at startup, before any
+    // thread exists, is what C programs get by default.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     cli::main()
 }
