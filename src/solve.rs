@@ -69,7 +69,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let verdict = engine.verdict.clone().unwrap_or(Verdict::Inconclusive("no verdict".to_string()));
     let predicates: Vec<String> =
         engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
-    let states = engine.iterations.last().map_or(0, |i| i.abstract_states);
+    // The last abstract game that was built completely (a limit may stop the last
+    // iteration before its abstraction is finished).
+    let states = engine.iterations.iter().rev().map(|i| i.abstract_states).find(|states| *states > 0).unwrap_or(0);
     let costs = engine.total_costs();
     let dead_ends = engine.last_game.as_ref().map_or(0, |game| game.dead_ends);
     let mut warnings = Vec::new();
@@ -111,8 +113,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Inconclusive(reason) => println!("{}: inconclusive: {reason}", path.display()),
         }
         println!(
-            "  {} iterations, {} predicates, {} abstract states, {:.3} s",
+            "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
             engine.iterations.len(),
+            if engine.iterations.len() == 1 { "" } else { "s" },
             predicates.len(),
             states,
             elapsed
