@@ -369,6 +369,18 @@ impl<'g> Abstractor<'g> {
         Ok(result)
     }
 
+    /// The environment's post-image of a whole knowledge set in one enumeration: when
+    /// its bit vectors share most successors (they differ only in hidden predicates),
+    /// this finds each successor once instead of once per bit vector.
+    fn environment_post_of_set(&mut self, vectors: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
+        let cubes: Vec<Bool> = vectors.iter().map(|bits| Bool::and(&Self::literals(&self.current, bits))).collect();
+        self.environment.push();
+        self.environment.assert(&Bool::or(&cubes));
+        let result = Self::enumerate(&self.environment, &self.next);
+        self.environment.pop();
+        result
+    }
+
     /// The system's post-image of one bit vector under a letter (the inputs keep their
     /// values, the output predicates take the letter's values, the turn passes).
     fn system_post(&mut self, bits: &BitVector, letter: usize) -> Result<Vec<BitVector>, AbstractionError> {
@@ -476,10 +488,18 @@ impl<'g> Abstractor<'g> {
                     }
                 }
                 Player::Environment => {
-                    let mut post = Vec::new();
-                    for bits in &set.vectors {
-                        post.extend(self.environment_post(bits)?);
-                    }
+                    // A single bit vector's post-image is cached (it recurs in many sets);
+                    // a larger set is enumerated as a whole, so that successors its
+                    // vectors share are found once.
+                    let post = if set.vectors.len() == 1 {
+                        let mut post = Vec::new();
+                        for bits in &set.vectors {
+                            post.extend(self.environment_post(bits)?);
+                        }
+                        post
+                    } else {
+                        self.environment_post_of_set(&set.vectors)?
+                    };
                     if post.is_empty() {
                         game.dead_ends += 1;
                     } else {
