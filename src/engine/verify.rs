@@ -12,31 +12,42 @@ use crate::game::Solution;
 use crate::ir::{Formula, Game, Player, Time};
 use crate::smt::{Answer, Encoder, Phase, SmtSolver};
 
-/// Whether the conjunction of `parts` is unsatisfiable, with the domains and range
-/// invariants of copies 0 and 1 and the turns of both copies fixed. Each part is a
-/// formula with the copies its current and next variables are read from.
-fn unsatisfiable(
-    game: &Game,
-    parts: &[(&Formula, u32, u32)],
-    timeout: Option<Duration>,
-    turns: (bool, bool),
-) -> Result<bool, String> {
-    let mut encoder = Encoder::new(game);
-    let solver = SmtSolver::new(Phase::Verification, timeout);
-    for (formula, current, next) in parts {
-        solver.assert(&encoder.formula(formula, *current, *next));
+/// One solver for all the checks of a controller (fresh, and shared by no other
+/// stage), with the domains and range invariants of copies 0 and 1 asserted once.
+struct Checker<'g> {
+    encoder: Encoder<'g>,
+    solver: SmtSolver,
+}
+
+impl<'g> Checker<'g> {
+    fn new(game: &'g Game, timeout: Option<Duration>) -> Self {
+        let mut encoder = Encoder::new(game);
+        let solver = SmtSolver::new(Phase::Verification, timeout);
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.domain(1));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), 1, 1));
+        Checker { encoder, solver }
     }
-    solver.assert(&encoder.domain(0));
-    solver.assert(&encoder.domain(1));
-    solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
-    solver.assert(&encoder.formula(&game.invariant(Time::Current), 1, 1));
-    let (now, next) = (encoder.turn(0), encoder.turn(1));
-    solver.assert(&if turns.0 { now } else { now.not() });
-    solver.assert(&if turns.1 { next } else { next.not() });
-    match solver.check() {
-        Answer::Unsat => Ok(true),
-        Answer::Sat => Ok(false),
-        Answer::Unknown(reason) => Err(format!("z3 answered unknown ({reason})")),
+
+    /// Whether the conjunction of `parts` is unsatisfiable with the turns of both
+    /// copies fixed. Each part is a formula with the copies its current and next
+    /// variables are read from.
+    fn unsatisfiable(&mut self, parts: &[(&Formula, u32, u32)], turns: (bool, bool)) -> Result<bool, String> {
+        self.solver.push();
+        for (formula, current, next) in parts {
+            self.solver.assert(&self.encoder.formula(formula, *current, *next));
+        }
+        let (now, next) = (self.encoder.turn(0), self.encoder.turn(1));
+        self.solver.assert(&if turns.0 { now } else { now.not() });
+        self.solver.assert(&if turns.1 { next } else { next.not() });
+        let answer = self.solver.check();
+        self.solver.pop();
+        match answer {
+            Answer::Unsat => Ok(true),
+            Answer::Sat => Ok(false),
+            Answer::Unknown(reason) => Err(format!("z3 answered unknown ({reason})")),
+        }
     }
 }
 
@@ -83,11 +94,12 @@ pub fn check_strategy(
         Answer::Unknown(reason) => return Err(format!("z3 answered unknown ({reason})")),
     }
     let unsafe_states = game.unsafe_states();
+    let mut checker = Checker::new(game, timeout);
     for &id in &reached {
         let set = &abstract_game.sets[id];
         let here = knowledge_formula(predicates, set);
         let is_system = set.player == Player::System;
-        if !unsatisfiable(game, &[(&here, 0, 0), (&unsafe_states, 0, 0)], timeout, (is_system, !is_system))? {
+        if !checker.unsatisfiable(&[(&here, 0, 0), (&unsafe_states, 0, 0)], (is_system, !is_system))? {
             return Err(format!("knowledge set {id} meets the unsafe states"));
         }
         let (transition, successors) = match set.player {
@@ -97,7 +109,7 @@ pub fn check_strategy(
                 let letter = chosen.letter.ok_or("a system move without a letter")?;
                 let guard = &game.system_guards[letter];
                 let forbidden = guard.clone().negate();
-                if !unsatisfiable(game, &[(&here, 0, 0), (&forbidden, 0, 0)], timeout, (true, false))? {
+                if !checker.unsatisfiable(&[(&here, 0, 0), (&forbidden, 0, 0)], (true, false))? {
                     return Err(format!("the letter chosen in knowledge set {id} is not always allowed there"));
                 }
                 (game.system_transition(letter), chosen.successors.clone())
@@ -120,12 +132,7 @@ pub fn check_strategy(
         }
         let landing = Formula::or(successors.iter().map(|s| knowledge_formula(predicates, &abstract_game.sets[*s])));
         let elsewhere = landing.negate();
-        if !unsatisfiable(
-            game,
-            &[(&here, 0, 0), (&transition, 0, 1), (&elsewhere, 1, 1)],
-            timeout,
-            (is_system, !is_system),
-        )? {
+        if !checker.unsatisfiable(&[(&here, 0, 0), (&transition, 0, 1), (&elsewhere, 1, 1)], (is_system, !is_system))? {
             return Err(format!("a concrete move from knowledge set {id} leaves the sets the controller tracks"));
         }
     }
