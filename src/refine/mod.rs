@@ -81,9 +81,6 @@ pub struct Analyser<'a> {
     pub refinement_seconds: f64,
 }
 
-/// The time `ctx-solver-simplify` may take on one node formula.
-const SIMPLIFY_TIMEOUT: Duration = Duration::from_secs(2);
-
 /// At most this many cubes per projection (precondition or interpolant).
 const PROJECTION_LIMIT: usize = 500;
 
@@ -403,7 +400,7 @@ impl<'a> Analyser<'a> {
                 _ => self.pre_environment(&current)?,
             };
             chain.push(pre.simplify());
-            current = simplify_in_context(&Bool::and(&[knowledge, pre]), SIMPLIFY_TIMEOUT);
+            current = simplify_in_context(&Bool::and(&[knowledge, pre]));
             chain.push(current.clone());
         }
         chain.reverse();

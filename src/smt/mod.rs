@@ -619,14 +619,15 @@ pub fn project(vars: &[Dynamic], body: &Bool, phase: Phase, timeout: Option<Dura
     None
 }
 
-/// Simplifies a formula with z3's `ctx-solver-simplify`, which drops literals implied
-/// by the rest of the formula (so a precondition conjoined with its knowledge set keeps
-/// only the atoms that say something new). Falls back to plain simplification when the
-/// tactic fails or runs out of time.
-pub fn simplify_in_context(formula: &Bool, timeout: Duration) -> Bool {
+/// Simplifies a formula with z3's `ctx-simplify`, which drops literals that the rest
+/// of the formula already decides (so a precondition conjoined with its knowledge set
+/// keeps fewer redundant atoms). It works without solver calls or time limits, so the
+/// result, and with it the predicates psg finds, never depends on how busy the machine
+/// is (`ctx-solver-simplify` under a time limit did).
+pub fn simplify_in_context(formula: &Bool) -> Bool {
     let goal = Goal::new(false, false, false);
     goal.assert(formula);
-    let tactic = Tactic::new("simplify").and_then(&Tactic::new("ctx-solver-simplify")).try_for(timeout);
+    let tactic = Tactic::new("simplify").and_then(&Tactic::new("ctx-simplify")).and_then(&Tactic::new("simplify"));
     match tactic.apply(&goal, None) {
         Ok(result) => {
             let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
