@@ -619,15 +619,21 @@ pub fn project(vars: &[Dynamic], body: &Bool, phase: Phase, timeout: Option<Dura
     None
 }
 
-/// Simplifies a formula with z3's `ctx-simplify`, which drops literals that the rest
-/// of the formula already decides (so a precondition conjoined with its knowledge set
-/// keeps fewer redundant atoms). It works without solver calls or time limits, so the
-/// result, and with it the predicates psg finds, never depends on how busy the machine
-/// is (`ctx-solver-simplify` under a time limit did).
+/// Formulas larger than this (in printed characters) get the cheaper `ctx-simplify`.
+const SOLVER_SIMPLIFY_LIMIT: usize = 100_000;
+
+/// Simplifies a formula in context: literals that the rest of the formula already
+/// implies are dropped, so a precondition conjoined with its knowledge set keeps only
+/// the atoms that say something new. Up to a size bound it uses `ctx-solver-simplify`
+/// (which decides implication with a solver), beyond it the syntactic `ctx-simplify`.
+/// Neither runs under a time limit: the result, and with it the predicates psg finds,
+/// must not depend on how busy the machine is.
 pub fn simplify_in_context(formula: &Bool) -> Bool {
     let goal = Goal::new(false, false, false);
     goal.assert(formula);
-    let tactic = Tactic::new("simplify").and_then(&Tactic::new("ctx-simplify")).and_then(&Tactic::new("simplify"));
+    let contextual =
+        if formula.to_string().len() <= SOLVER_SIMPLIFY_LIMIT { "ctx-solver-simplify" } else { "ctx-simplify" };
+    let tactic = Tactic::new("simplify").and_then(&Tactic::new(contextual)).and_then(&Tactic::new("simplify"));
     match tactic.apply(&goal, None) {
         Ok(result) => {
             let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
