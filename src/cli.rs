@@ -76,6 +76,8 @@ enum Command {
     },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
+    /// Step through abstraction refinement interactively (reads commands from stdin when it is not a terminal).
+    Repl { file: Option<PathBuf> },
     /// Print a model in canonical layout (comments kept).
     Fmt {
         file: PathBuf,
@@ -85,6 +87,29 @@ enum Command {
         /// Rewrite the file in place.
         #[arg(long)]
         write: bool,
+    },
+    /// Sensor design: which new sensors make an unrealizable model realizable (verified, minimal).
+    #[command(after_help = crate::sensors_cmd::EXIT_CODES)]
+    Sensors {
+        file: PathBuf,
+        /// Stop each solve after this many iterations (inconclusive).
+        #[arg(long, default_value_t = 100)]
+        max_iterations: usize,
+        /// Stop each solve after this many seconds (inconclusive).
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Stop the whole design after this many seconds (what is not done is reported as such).
+        #[arg(long)]
+        budget: Option<f64>,
+        /// Stop a solve when an abstract game has more knowledge sets than this.
+        #[arg(long, default_value_t = 200_000)]
+        max_states: usize,
+        /// Print the report as one JSON document.
+        #[arg(long)]
+        json: bool,
+        /// Write the model with the chosen sensors added (formatted) to FILE.
+        #[arg(long, value_name = "FILE")]
+        emit_model: Option<PathBuf>,
     },
 }
 
@@ -108,6 +133,19 @@ pub fn main() -> ExitCode {
             crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
+        Command::Sensors { file, max_iterations, timeout, budget, max_states, json, emit_model } => {
+            let design = psg::sensors::DesignOptions {
+                limits: psg::engine::Limits {
+                    max_iterations,
+                    timeout: timeout.map(crate::sensors_cmd::seconds),
+                    max_states,
+                },
+                budget: budget.map(crate::sensors_cmd::seconds),
+                ..psg::sensors::DesignOptions::default()
+            };
+            crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })
+        }
+        Command::Repl { file } => psg::repl::terminal::main(file.as_deref()),
     }
 }
 

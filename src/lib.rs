@@ -10,5 +10,7 @@ pub mod explicit;
 pub mod game;
 pub mod ir;
 pub mod refine;
+pub mod repl;
+pub mod sensors;
 pub mod smt;
 pub mod syntax;

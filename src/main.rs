@@ -1,6 +1,7 @@
 //! The `psg` command-line program: a thin layer over the library.
 
 mod cli;
+mod sensors_cmd;
 mod solve;
 
 fn main() -> std::process::ExitCode {

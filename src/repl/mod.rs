@@ -1,0 +1,902 @@
+//! The REPL's backend: a [`Session`] holds the loaded model, its sensor-model edits, the
+//! engine and a history of engine snapshots, and turns each typed line into text
+//! ([`Session::execute`]). It has no terminal code; `terminal` is the rustyline
+//! frontend on top of it, and the transcript tests drive it directly.
+
+pub mod command;
+pub mod formula;
+pub mod terminal;
+pub mod view;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use crate::abstraction::{AbstractGame, Origin, Predicates};
+use crate::check::check_source;
+use crate::diagnostic::{render, Colour};
+use crate::engine::{Engine, Iteration, Limits, Verdict};
+use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
+use crate::ir::{Formula, Game, Player, Role, Time};
+use crate::smt::{Answer, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+use crate::syntax::ast::ItemKind;
+
+pub use command::{Command, CommandError, Edits, ExportKind, ObserveEdit, COMMANDS};
+pub use view::Timings;
+
+/// How long `:sat` and `:node` let z3 think about one formula.
+const SOLVER_TIMEOUT: Duration = Duration::from_secs(10);
+/// The default depth of `:tree`.
+const TREE_DEPTH: usize = 8;
+/// The first variable copy of the tree's traces (the analyser keeps 0..3 free).
+const FIRST_TREE_COPY: CopyId = 4;
+
+/// What a command did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    /// The command failed; the session is unchanged.
+    Error,
+    /// `:quit`.
+    Quit,
+}
+
+/// The text a command printed and how it ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Output {
+    pub text: String,
+    pub status: Status,
+}
+
+impl Output {
+    fn ok(text: impl Into<String>) -> Output {
+        Output { text: text.into(), status: Status::Ok }
+    }
+
+    fn error(text: impl Into<String>) -> Output {
+        let text = text.into();
+        let text = if text.ends_with('\n') { text } else { text + "\n" };
+        Output { text, status: Status::Error }
+    }
+}
+
+/// How a session is set up.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Relative paths in `:load` and `:export` are taken from here.
+    pub base: PathBuf,
+    pub timings: Timings,
+    pub limits: Limits,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { base: PathBuf::from("."), timings: Timings::Show, limits: Limits::default() }
+    }
+}
+
+/// The engine state `:back` returns to.
+#[derive(Clone)]
+struct Snapshot {
+    predicates: Predicates,
+    iterations: Vec<Iteration>,
+    last_game: Option<AbstractGame>,
+    last_solution: Option<Solution>,
+    last_tree: Option<CounterexampleTree>,
+    verdict: Option<Verdict>,
+}
+
+impl Snapshot {
+    fn of(engine: &Engine) -> Snapshot {
+        Snapshot {
+            predicates: engine.predicates.clone(),
+            iterations: engine.iterations.clone(),
+            last_game: engine.last_game.clone(),
+            last_solution: engine.last_solution.clone(),
+            last_tree: engine.last_tree.clone(),
+            verdict: engine.verdict.clone(),
+        }
+    }
+
+    fn restore(self, engine: &mut Engine) {
+        engine.predicates = self.predicates;
+        engine.iterations = self.iterations;
+        engine.last_game = self.last_game;
+        engine.last_solution = self.last_solution;
+        engine.last_tree = self.last_tree;
+        engine.verdict = self.verdict;
+    }
+}
+
+/// The loaded model.
+struct Loaded {
+    /// As typed, for messages.
+    path: String,
+    /// The file's text.
+    file_source: String,
+    /// `:observe` edits, in the order they were made (one per input).
+    edits: Vec<(String, ObserveEdit)>,
+    /// The file's text with the edits applied: what the engine runs on.
+    source: String,
+    engine: Engine,
+    history: Vec<Snapshot>,
+}
+
+/// One REPL session.
+pub struct Session {
+    options: Options,
+    loaded: Option<Loaded>,
+    interrupt: Option<&'static AtomicBool>,
+}
+
+fn observe_text(var: &str, edit: &ObserveEdit) -> String {
+    match edit {
+        ObserveEdit::Always => format!("observe {var} always"),
+        ObserveEdit::Never => format!("observe {var} never"),
+        ObserveEdit::When(formula) => format!("observe {var} when {formula}"),
+    }
+}
+
+/// The source with the `observe` lines of `edits` replaced (or appended), and for each
+/// edit the offset of its `observe` text in the result.
+fn apply_edits(source: &str, edits: &[(String, ObserveEdit)]) -> (String, Vec<usize>) {
+    let parsed = crate::syntax::parse(source);
+    let mut replacements: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, edit)
+    let mut appended = Vec::new();
+    for (index, (var, _)) in edits.iter().enumerate() {
+        let item = parsed
+            .model
+            .items
+            .iter()
+            .find(|item| matches!(&item.kind, ItemKind::Observe { var: v, .. } if v.name == *var));
+        match item {
+            Some(item) => replacements.push((item.span.start, item.span.end, index)),
+            None => appended.push(index),
+        }
+    }
+    replacements.sort();
+    let mut out = String::new();
+    let mut offsets = vec![0; edits.len()];
+    let mut at = 0;
+    for (start, end, index) in replacements {
+        out.push_str(&source[at..start]);
+        offsets[index] = out.len();
+        let (var, edit) = &edits[index];
+        out.push_str(&observe_text(var, edit));
+        at = end;
+    }
+    out.push_str(&source[at..]);
+    for index in appended {
+        if !out.ends_with('\n') {
+            out.push('\n');
+        }
+        offsets[index] = out.len();
+        let (var, edit) = &edits[index];
+        out.push_str(&observe_text(var, edit));
+        out.push('\n');
+    }
+    (out, offsets)
+}
+
+fn plural(n: usize, word: &str) -> String {
+    format!("{n} {word}{}", if n == 1 { "" } else { "s" })
+}
+
+impl Session {
+    pub fn new(options: Options) -> Session {
+        Session { options, loaded: None, interrupt: None }
+    }
+
+    /// A flag that, once set (by a Ctrl-C handler), stops `:step N` and `:run` after
+    /// the current iteration. The session clears it when it stops.
+    pub fn set_interrupt(&mut self, flag: &'static AtomicBool) {
+        self.interrupt = Some(flag);
+    }
+
+    /// The loaded game, for completion.
+    pub fn game(&self) -> Option<&Game> {
+        self.loaded.as_ref().map(|loaded| &loaded.engine.game)
+    }
+
+    fn resolve(&self, file: &str) -> PathBuf {
+        let path = Path::new(file);
+        if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            self.options.base.join(path)
+        }
+    }
+
+    /// Runs one line. Empty lines and `//` comments do nothing.
+    pub fn execute(&mut self, line: &str) -> Output {
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with("//") {
+            return Output::ok("");
+        }
+        let command = match trimmed.parse::<Command>() {
+            Ok(command) => command,
+            Err(error) => return Output::error(format!("error: {error}")),
+        };
+        match command {
+            Command::Load(file) => self.load(&file),
+            Command::Help(topic) => help(topic.as_deref()),
+            Command::Quit => Output { text: String::new(), status: Status::Quit },
+            Command::Design => Output::ok("sensor design: not available yet\n"),
+            other => match self.loaded.as_mut() {
+                None => Output::error("error: no model loaded; use :load FILE"),
+                Some(_) => self.with_model(other),
+            },
+        }
+    }
+
+    fn with_model(&mut self, command: Command) -> Output {
+        match command {
+            Command::Reload(edits) => self.reload(edits),
+            Command::Reset => self.reset(),
+            Command::Step(count) => self.step(Some(count)),
+            Command::Run => self.step(None),
+            Command::Back => self.back(),
+            Command::Preds => self.preds(),
+            Command::Game => self.game_summary(),
+            Command::State(id) => self.state(id),
+            Command::Strategy => self.strategy(),
+            Command::Tree(depth) => self.tree(depth.unwrap_or(TREE_DEPTH)),
+            Command::Node(id) => self.node(id),
+            Command::Why => self.why(),
+            Command::Sensors => self.sensors(),
+            Command::Observe { var, edit } => self.observe(&var, edit),
+            Command::Pred(text) => self.pred(&text),
+            Command::Sat(text) => self.sat(&text),
+            Command::Export { kind, file } => self.export(kind, &file),
+            Command::Load(_) | Command::Help(_) | Command::Quit | Command::Design => Output::ok(""),
+        }
+    }
+
+    fn loaded(&self) -> Result<&Loaded, Output> {
+        self.loaded.as_ref().ok_or_else(|| Output::error("error: no model loaded; use :load FILE"))
+    }
+
+    /// Checks `source` and builds a fresh engine, or renders the errors.
+    fn build(&self, path: &str, file_source: String, edits: Vec<(String, ObserveEdit)>) -> Result<Loaded, String> {
+        let (source, _) = apply_edits(&file_source, &edits);
+        let (_, checked) = check_source(&source);
+        let Some(game) = checked.game else {
+            return Err(render(&checked.diagnostics, path, &source, Colour::Plain) + &format!("{path}: not loaded\n"));
+        };
+        let engine = Engine::new(game, self.options.limits);
+        Ok(Loaded { path: path.to_string(), file_source, edits, source, engine, history: Vec::new() })
+    }
+
+    fn loaded_text(loaded: &Loaded) -> String {
+        let game = &loaded.engine.game;
+        format!(
+            "loaded game {} from {}: {}, {}, {}; {}\n",
+            game.name,
+            loaded.path,
+            plural(game.inputs().count(), "input"),
+            plural(game.outputs().count(), "output"),
+            plural(game.alphabet.len(), "letter"),
+            plural(loaded.engine.predicates.len(), "initial predicate"),
+        )
+    }
+
+    fn load(&mut self, file: &str) -> Output {
+        let text = match std::fs::read_to_string(self.resolve(file)) {
+            Ok(text) => text,
+            Err(error) => return Output::error(format!("error: cannot read {file}: {error}")),
+        };
+        match self.build(file, text, Vec::new()) {
+            Ok(loaded) => {
+                let text = Self::loaded_text(&loaded);
+                self.loaded = Some(loaded);
+                Output::ok(text)
+            }
+            Err(text) => Output::error(text),
+        }
+    }
+
+    fn reload(&mut self, keep: Edits) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let path = loaded.path.clone();
+        let edits = if keep == Edits::Keep { loaded.edits.clone() } else { Vec::new() };
+        let text = match std::fs::read_to_string(self.resolve(&path)) {
+            Ok(text) => text,
+            Err(error) => return Output::error(format!("error: cannot read {path}: {error}")),
+        };
+        let count = edits.len();
+        match self.build(&path, text, edits) {
+            Ok(loaded) => {
+                let mut text = Self::loaded_text(&loaded);
+                if count > 0 {
+                    let _ = writeln!(text, "kept {}", plural(count, "sensor-model edit"));
+                }
+                self.loaded = Some(loaded);
+                Output::ok(text)
+            }
+            Err(text) => Output::error(text),
+        }
+    }
+
+    fn reset(&mut self) -> Output {
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        let game = loaded.engine.game.clone();
+        loaded.engine = Engine::new(game, self.options.limits);
+        loaded.history.clear();
+        Output::ok(format!("restarted from {}\n", plural(loaded.engine.predicates.len(), "initial predicate")))
+    }
+
+    fn step(&mut self, count: Option<usize>) -> Output {
+        let timings = self.options.timings;
+        let interrupt = self.interrupt;
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        if let Some(verdict) = &loaded.engine.verdict {
+            return Output::error(format!(
+                "error: the run is over ({}); use :back, :reset, :pred or :observe to go on",
+                verdict.name()
+            ));
+        }
+        let mut text = String::new();
+        let mut done = 0;
+        while count.is_none_or(|count| done < count) && loaded.engine.verdict.is_none() {
+            if interrupt.is_some_and(|flag| flag.swap(false, Ordering::SeqCst)) {
+                let _ = writeln!(text, "interrupted after {}", plural(done, "iteration"));
+                break;
+            }
+            loaded.history.push(Snapshot::of(&loaded.engine));
+            let iteration = loaded.engine.step();
+            text.push_str(&view::iteration_text(&loaded.engine, &iteration, timings));
+            done += 1;
+        }
+        Output::ok(text)
+    }
+
+    fn back(&mut self) -> Output {
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        let Some(snapshot) = loaded.history.pop() else { return Output::error("error: nothing to undo") };
+        snapshot.restore(&mut loaded.engine);
+        Output::ok(format!(
+            "back to {} with {}\n",
+            match loaded.engine.iterations.len() {
+                0 => "the start".to_string(),
+                n => format!("after iteration {n}"),
+            },
+            plural(loaded.engine.predicates.len(), "predicate")
+        ))
+    }
+
+    fn preds(&self) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let engine = &loaded.engine;
+        let mut text = String::new();
+        let width = engine
+            .predicates
+            .list
+            .iter()
+            .map(|p| engine.game.show(&p.formula).to_string().chars().count())
+            .max()
+            .unwrap_or(0);
+        for (index, predicate) in engine.predicates.list.iter().enumerate() {
+            let formula = engine.game.show(&predicate.formula).to_string();
+            let _ = writeln!(
+                text,
+                "{:>4}. {formula:<width$}   {:<10}   {}",
+                index + 1,
+                view::predicate_visibility(&engine.game, &predicate.vars),
+                view::origin_text(&predicate.origin),
+            );
+        }
+        Output::ok(text)
+    }
+
+    fn last_game(&self) -> Result<(&Engine, &AbstractGame), Output> {
+        let loaded = self.loaded()?;
+        match &loaded.engine.last_game {
+            Some(game) => Ok((&loaded.engine, game)),
+            None => Err(Output::error("error: no abstract game yet; use :step")),
+        }
+    }
+
+    fn game_summary(&self) -> Output {
+        let (engine, abstract_game) = match self.last_game() {
+            Ok(found) => found,
+            Err(output) => return output,
+        };
+        let system = abstract_game.sets.iter().filter(|set| set.player == Player::System).count();
+        let unsafe_count = abstract_game.unsafe_sets.iter().filter(|u| **u).count();
+        let mut text = format!(
+            "abstract game of iteration {}: {} ({system} system, {} environment), {}, {} initial, {} unsafe, {}",
+            engine.iterations.len(),
+            plural(abstract_game.sets.len(), "knowledge set"),
+            abstract_game.sets.len() - system,
+            plural(abstract_game.edge_count(), "edge"),
+            abstract_game.initial.len(),
+            unsafe_count,
+            plural(abstract_game.dead_ends, "dead end"),
+        );
+        if let Some(solution) = &engine.last_solution {
+            let _ = write!(text, "; winner {}", view::winner_name(solution.winner));
+        }
+        text.push('\n');
+        for (id, set) in abstract_game.sets.iter().enumerate() {
+            let mut flags = Vec::new();
+            if abstract_game.initial.contains(&id) {
+                flags.push("initial".to_string());
+            }
+            if abstract_game.unsafe_sets[id] {
+                flags.push("unsafe".to_string());
+            }
+            if let Some(Some(rank)) = engine.last_solution.as_ref().and_then(|s| s.rank.get(id)) {
+                flags.push(format!("environment wins in {rank}"));
+            }
+            let successors: Vec<String> = abstract_game.moves[id]
+                .iter()
+                .map(|m| {
+                    let to: Vec<String> = m.successors.iter().map(|s| s.to_string()).collect();
+                    format!("{} → {}", view::letter_text(&engine.game, m.letter), to.join(","))
+                })
+                .collect();
+            let _ = writeln!(
+                text,
+                "  set {id:>3} {:<11} {:<10} {}{}",
+                view::player_name(set.player),
+                plural(set.vectors.len(), "vector"),
+                if successors.is_empty() { "no moves".to_string() } else { successors.join("; ") },
+                if flags.is_empty() { String::new() } else { format!("  ({})", flags.join(", ")) },
+            );
+        }
+        Output::ok(text)
+    }
+
+    fn state(&self, id: usize) -> Output {
+        let (engine, abstract_game) = match self.last_game() {
+            Ok(found) => found,
+            Err(output) => return output,
+        };
+        let Some(set) = abstract_game.sets.get(id) else {
+            return Output::error(format!(
+                "error: there is no knowledge set {id}; the last abstract game has sets 0 to {}",
+                abstract_game.sets.len().saturating_sub(1)
+            ));
+        };
+        let game = &engine.game;
+        let mut text = format!(
+            "set {id} ({}{}{})\n  formula: {}\n  bit vectors (one bit per predicate 1..{}):\n",
+            view::player_name(set.player),
+            if abstract_game.initial.contains(&id) { ", initial" } else { "" },
+            if abstract_game.unsafe_sets[id] { ", unsafe" } else { "" },
+            game.show(&view::set_formula(&engine.predicates, set)),
+            set.vectors.first().map_or(0, |bits| bits.len()),
+        );
+        for bits in &set.vectors {
+            let _ = writeln!(text, "    {}", bits.to_text());
+        }
+        for m in &abstract_game.moves[id] {
+            let to: Vec<String> = m.successors.iter().map(|s| s.to_string()).collect();
+            let _ = writeln!(text, "  move {} → {}", view::letter_text(game, m.letter), to.join(", "));
+        }
+        Output::ok(text)
+    }
+
+    fn strategy(&self) -> Output {
+        let (engine, abstract_game) = match self.last_game() {
+            Ok(found) => found,
+            Err(output) => return output,
+        };
+        let Some(solution) = engine.last_solution.as_ref().filter(|s| s.winner == Winner::System) else {
+            return Output::error("error: the system does not win the last abstract game; there is no controller");
+        };
+        let mut text = format!(
+            "controller over {} (initial {:?}):\n",
+            plural(engine.predicates.len(), "predicate"),
+            abstract_game.initial
+        );
+        for id in view::reachable(abstract_game, solution) {
+            let set = &abstract_game.sets[id];
+            if set.player != Player::System {
+                continue;
+            }
+            let Some(choice) = solution.strategy[id] else { continue };
+            let chosen = &abstract_game.moves[id][choice];
+            let to: Vec<String> = chosen.successors.iter().map(|s| s.to_string()).collect();
+            let _ = writeln!(
+                text,
+                "  in set {id:>3} play {:<8} → {}   [{}]",
+                view::letter_text(&engine.game, chosen.letter),
+                to.join(", "),
+                view::short(engine.game.show(&view::set_formula(&engine.predicates, set)).to_string()),
+            );
+        }
+        Output::ok(text)
+    }
+
+    fn last_tree(&self) -> Result<(&Engine, &AbstractGame, &CounterexampleTree), Output> {
+        let (engine, abstract_game) = self.last_game()?;
+        match &engine.last_tree {
+            Some(tree) => Ok((engine, abstract_game, tree)),
+            None => Err(Output::error("error: the last iteration has no counterexample tree (the system won it)")),
+        }
+    }
+
+    fn tree(&self, depth: usize) -> Output {
+        match self.last_tree() {
+            Ok((engine, abstract_game, tree)) => {
+                Output::ok(view::tree_text(&engine.game, &engine.predicates, abstract_game, tree, depth))
+            }
+            Err(output) => output,
+        }
+    }
+
+    fn node(&self, id: usize) -> Output {
+        let (engine, abstract_game, tree) = match self.last_tree() {
+            Ok(found) => found,
+            Err(output) => return output,
+        };
+        let Some(node) = tree.nodes.get(id) else {
+            return Output::error(format!(
+                "error: there is no node {id}; the tree has nodes 0 to {}",
+                tree.len().saturating_sub(1)
+            ));
+        };
+        let game = &engine.game;
+        let set = &abstract_game.sets[node.set];
+        let mut text = format!("node {id}: {} set {}", view::player_name(set.player), node.set);
+        if let Some(parent) = node.parent {
+            let _ = write!(text, ", reached from node {parent} by {}", view::letter_text(game, node.letter));
+        }
+        match node.leaf {
+            Some(LeafKind::Unsafe) => text.push_str(", leaf: unsafe"),
+            Some(LeafKind::NoMove) => text.push_str(", leaf: no move for the system"),
+            None => {
+                let children: Vec<String> = node.children.iter().map(|c| c.to_string()).collect();
+                let _ = write!(text, ", children {}", children.join(", "));
+            }
+        }
+        let _ = writeln!(text, "\n  knowledge set: {}", game.show(&view::set_formula(&engine.predicates, set)));
+        for bits in &set.vectors {
+            let _ = writeln!(text, "    {}", bits.to_text());
+        }
+        // The analyser's numbering of variable copies: one copy per (path, node), path
+        // after path, then one shared copy of the observable variables per node.
+        let paths = tree.paths();
+        let mut next = FIRST_TREE_COPY;
+        let mut copies = Vec::new();
+        for path in &paths {
+            let row: Vec<CopyId> = path
+                .iter()
+                .map(|_| {
+                    next += 1;
+                    next - 1
+                })
+                .collect();
+            copies.push(row);
+        }
+        let shared = next + CopyId::try_from(id).unwrap_or(0);
+        let names: Vec<&str> = game.variables.iter().map(|v| v.name.as_str()).chain(["turn"]).collect();
+        let _ = writeln!(text, "  shared copy of the observable variables: #{shared}");
+        for (index, path) in paths.iter().enumerate() {
+            let Some(position) = path.iter().position(|n| *n == id) else { continue };
+            let copy = copies[index][position];
+            let letters: Vec<String> =
+                path.iter().filter_map(|n| tree.nodes[*n].letter).map(|l| view::letter_text(game, Some(l))).collect();
+            let name = if letters.is_empty() { "ε".to_string() } else { letters.join(" ") };
+            let vars: Vec<String> = names.iter().map(|v| format!("{v}#{copy}")).collect();
+            let _ = writeln!(text, "  trace {name}: copy {}", vars.join(", "));
+            let prefix = trace_answer(engine, abstract_game, tree, path, 0, position + 1, true);
+            let suffix = trace_answer(engine, abstract_game, tree, path, position, path.len(), false);
+            let _ = writeln!(text, "    from the initial states to this node: {prefix}");
+            let whole = trace_answer(engine, abstract_game, tree, path, 0, path.len(), true);
+            let _ = writeln!(text, "    from this node to the leaf: {suffix}");
+            let _ = writeln!(text, "    the whole trace, from the initial states to the leaf: {whole}");
+        }
+        if let Some(Verdict::Unrealizable(witness)) = &engine.verdict {
+            for (index, trace) in witness.traces.iter().enumerate() {
+                for state in trace.iter().filter(|state| state.node == id) {
+                    let _ = writeln!(
+                        text,
+                        "  concrete state on trace {}: {}",
+                        index + 1,
+                        view::values_text(game, &state.values)
+                    );
+                }
+            }
+        }
+        Output::ok(text)
+    }
+
+    fn why(&self) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let engine = &loaded.engine;
+        let Some(iteration) = engine.iterations.last() else {
+            return Output::ok("no iteration yet; use :step\n");
+        };
+        let mut text = format!("iteration {}: ", iteration.index);
+        match (&iteration.verdict, iteration.winner) {
+            (Some(Verdict::Realizable), _) => text.push_str(
+                "the system wins the abstract game, and its controller passed the independent check on the concrete game: the predicates are precise enough\n",
+            ),
+            (Some(Verdict::Unrealizable(_)), _) => text.push_str(
+                "the environment wins the abstract game and the tree formula of its counterexample tree is satisfiable: the counterexample is genuine (:node N shows the concrete states)\n",
+            ),
+            (Some(Verdict::Inconclusive(reason)), _) => {
+                let _ = writeln!(text, "no verdict: {reason}");
+                for line in &iteration.explanation {
+                    let _ = writeln!(text, "  {line}");
+                }
+            }
+            (None, _) => {
+                text.push_str("the environment wins the abstract game, but its counterexample tree is spurious:\n");
+                for line in &iteration.explanation {
+                    let _ = writeln!(text, "  {line}");
+                }
+                for index in &iteration.added {
+                    let predicate = &engine.predicates.list[*index];
+                    let source = match &predicate.origin {
+                        Origin::Precondition { node, .. } => format!("the node formula (precondition) of node {node}"),
+                        Origin::Interpolant { node, .. } => format!("the interpolant at node {node}"),
+                        Origin::Initial | Origin::User => view::origin_text(&predicate.origin),
+                    };
+                    let _ = writeln!(text, "  {source} gave predicate {}: {}", index + 1, engine.game.show(&predicate.formula));
+                }
+            }
+        }
+        Output::ok(text)
+    }
+
+    fn sensors(&self) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let engine = &loaded.engine;
+        let game = &engine.game;
+        let mut text = String::new();
+        for (index, predicate) in engine.predicates.list.iter().enumerate() {
+            let hidden = view::hidden_inputs(game, &predicate.vars);
+            if hidden.is_empty() {
+                continue;
+            }
+            let reads: Vec<String> = hidden
+                .iter()
+                .map(|var| {
+                    let how = match view::visibility(game, *var) {
+                        view::Visibility::Never => "never observed".to_string(),
+                        view::Visibility::When(condition) => format!("observed only when {condition}"),
+                        view::Visibility::Always => "observed".to_string(),
+                    };
+                    format!("{} ({how})", game.var(*var).name)
+                })
+                .collect();
+            let _ = writeln!(
+                text,
+                "{:>4}. {}   reads {}; {}",
+                index + 1,
+                game.show(&predicate.formula),
+                reads.join(", "),
+                view::origin_text(&predicate.origin)
+            );
+        }
+        if text.is_empty() {
+            text.push_str("every predicate is over observed inputs and outputs: no new sensor is needed\n");
+        } else {
+            text.insert_str(0, "predicates over inputs that are not always observed (candidate sensors):\n");
+        }
+        Output::ok(text)
+    }
+
+    fn observe(&mut self, var: &str, edit: ObserveEdit) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let game = &loaded.engine.game;
+        match game.var_named(var) {
+            Some(id) if game.var(id).role == Role::Input => {}
+            _ => {
+                let inputs: Vec<String> = game.inputs().map(|id| game.var(id).name.clone()).collect();
+                return Output::error(format!("error: `{var}` is not an input; the inputs are {}", inputs.join(", ")));
+            }
+        }
+        if let ObserveEdit::When(formula) = &edit {
+            if let Err(diagnostics) = crate::syntax::parse_expr(formula) {
+                return Output::error(formula::render_typed(&diagnostics, formula));
+            }
+        }
+        let mut edits: Vec<(String, ObserveEdit)> = loaded.edits.iter().filter(|(v, _)| v != var).cloned().collect();
+        edits.push((var.to_string(), edit.clone()));
+        let (source, offsets) = apply_edits(&loaded.file_source, &edits);
+        let (_, checked) = check_source(&source);
+        let Some(new_game) = checked.game else {
+            let line = observe_text(var, &edit);
+            let offset = offsets.last().copied().unwrap_or(0);
+            let typed = match &edit {
+                ObserveEdit::When(formula) => formula.clone(),
+                _ => line.clone(),
+            };
+            let start = offset + line.len() - typed.len();
+            return Output::error(formula::render_inserted(&checked.diagnostics, &source, start, &typed));
+        };
+        let limits = self.options.limits;
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        loaded.edits = edits;
+        loaded.source = source;
+        loaded.engine = Engine::new(new_game, limits);
+        loaded.history.clear();
+        Output::ok(format!(
+            "sensor model: {}; restarted from {}\n",
+            observe_text(var, &edit),
+            plural(loaded.engine.predicates.len(), "initial predicate")
+        ))
+    }
+
+    fn pred(&mut self, typed: &str) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let formula = match formula::lower(&loaded.source, typed) {
+            Ok(formula) => formula,
+            Err(text) => return Output::error(text),
+        };
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        let snapshot = Snapshot::of(&loaded.engine);
+        let before = loaded.engine.predicates.len();
+        let added = loaded.engine.add_predicate(&formula);
+        if added == 0 {
+            return Output::ok("no new predicate: every atom is already one\n");
+        }
+        loaded.history.push(snapshot);
+        // A verdict was for the old predicates; the next :step decides again.
+        loaded.engine.verdict = None;
+        let mut text = String::new();
+        for index in before..loaded.engine.predicates.len() {
+            let predicate = &loaded.engine.predicates.list[index];
+            let _ =
+                writeln!(text, "  + {}. {}   (added by hand)", index + 1, loaded.engine.game.show(&predicate.formula));
+        }
+        Output::ok(text)
+    }
+
+    fn sat(&self, typed: &str) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let formula = match formula::lower(&loaded.source, typed) {
+            Ok(formula) => formula,
+            Err(text) => return Output::error(text),
+        };
+        let game = &loaded.engine.game;
+        let mut encoder = Encoder::new(game);
+        let solver = SmtSolver::new(Phase::Analysis, Some(SOLVER_TIMEOUT));
+        solver.assert(&encoder.formula(&formula, 0, 0));
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
+        match solver.check() {
+            Answer::Unsat => Output::ok("unsat\n"),
+            Answer::Unknown(reason) => Output::ok(format!("unknown ({reason})\n")),
+            Answer::Sat => {
+                let Some(model) = solver.model() else { return Output::ok("sat\n") };
+                let mut vars: Vec<usize> = formula.variables().into_iter().map(|(var, _)| var.0).collect();
+                vars.sort_unstable();
+                vars.dedup();
+                let mut parts: Vec<String> = vars
+                    .iter()
+                    .map(|&var| {
+                        let value = match encoder.value(&model, crate::ir::VarId(var), 0) {
+                            ModelValue::Bool(b) => b.to_string(),
+                            ModelValue::Num(n) => n.to_string(),
+                            ModelValue::Enum(index) => {
+                                view::value_text(game, var, &crate::ir::eval::Value::Enum(index))
+                            }
+                        };
+                        format!("{} = {value}", game.variables[var].name)
+                    })
+                    .collect();
+                if formula.mentions_turn() {
+                    let turn = Encoder::truth(&model, &encoder.turn(0));
+                    parts.push(format!("turn = {}", if turn { "system" } else { "environment" }));
+                }
+                if parts.is_empty() {
+                    Output::ok("sat\n")
+                } else {
+                    Output::ok(format!("sat: {}\n", parts.join(", ")))
+                }
+            }
+        }
+    }
+
+    fn export(&self, kind: ExportKind, file: &str) -> Output {
+        let (engine, abstract_game) = match self.last_game() {
+            Ok(found) => found,
+            Err(output) => return output,
+        };
+        let text = match kind {
+            ExportKind::Game => view::game_dot(&engine.game, abstract_game, engine.last_solution.as_ref()),
+            ExportKind::Tree => match &engine.last_tree {
+                Some(tree) => view::tree_dot(&engine.game, abstract_game, tree),
+                None => return Output::error("error: the last iteration has no counterexample tree"),
+            },
+            ExportKind::Strategy => match engine.last_solution.as_ref().filter(|s| s.winner == Winner::System) {
+                Some(solution) => view::strategy_json(&engine.game, &engine.predicates, abstract_game, solution),
+                None => {
+                    return Output::error(
+                        "error: the system does not win the last abstract game; there is no controller",
+                    )
+                }
+            },
+        };
+        let path = self.resolve(file);
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            if let Err(error) = std::fs::create_dir_all(parent) {
+                return Output::error(format!("error: cannot create {}: {error}", parent.display()));
+            }
+        }
+        match std::fs::write(&path, &text) {
+            Ok(()) => Output::ok(format!("wrote {file} ({} lines)\n", text.lines().count())),
+            Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
+        }
+    }
+}
+
+/// Whether the trace formula of `path[from..to]` is satisfiable, in words; with
+/// `with_init`, the first node must also be initial.
+fn trace_answer(
+    engine: &Engine,
+    abstract_game: &AbstractGame,
+    tree: &CounterexampleTree,
+    path: &[usize],
+    from: usize,
+    to: usize,
+    with_init: bool,
+) -> &'static str {
+    let game = &engine.game;
+    let mut encoder = Encoder::new(game);
+    let solver = SmtSolver::new(Phase::Analysis, Some(SOLVER_TIMEOUT));
+    let copy = |position: usize| CopyId::try_from(position).unwrap_or(0);
+    for position in from..to {
+        let node = path[position];
+        let c = copy(position);
+        let set = &abstract_game.sets[tree.nodes[node].set];
+        solver.assert(&encoder.formula(&view::knowledge_formula(&engine.predicates, set), c, c));
+        solver.assert(&encoder.domain(c));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), c, c));
+        let turn = encoder.turn(c);
+        solver.assert(&if set.player == Player::System { turn } else { turn.not() });
+        if tree.nodes[node].leaf == Some(LeafKind::Unsafe) {
+            solver.assert(&encoder.formula(&game.unsafe_states(), c, c));
+        }
+        if position + 1 < to {
+            let child = path[position + 1];
+            let transition: Formula = match (set.player, tree.nodes[child].letter) {
+                (Player::System, Some(letter)) => game.system_transition(letter),
+                _ => game.environment_transition(),
+            };
+            solver.assert(&encoder.formula(&transition, c, copy(position + 1)));
+        }
+    }
+    if with_init {
+        solver.assert(&encoder.formula(&game.init, copy(from), copy(from)));
+    }
+    match solver.check() {
+        Answer::Sat => "satisfiable",
+        Answer::Unsat => "unsatisfiable",
+        Answer::Unknown(_) => "unknown",
+    }
+}
+
+/// `:help` and `:help CMD`.
+pub fn help(topic: Option<&str>) -> Output {
+    match topic {
+        None => {
+            let mut text = String::from("commands (aliases in brackets):\n");
+            for info in COMMANDS {
+                let aliases: Vec<String> = info.aliases.iter().map(|a| format!(":{a}")).collect();
+                let aliases = if aliases.is_empty() { String::new() } else { format!(" [{}]", aliases.join(" ")) };
+                let _ = writeln!(text, "  {:<48} {}", format!("{}{aliases}", info.usage), info.summary);
+            }
+            text.push_str("formulas use the syntax of .psg files (docs/language.md); :help CMD explains one command\n");
+            Output::ok(text)
+        }
+        Some(name) => match command::lookup(name) {
+            Some(info) => {
+                let aliases: Vec<String> = info.aliases.iter().map(|a| format!(":{a}")).collect();
+                let mut text = format!("{}\n  {}\n", info.usage, info.summary);
+                if !aliases.is_empty() {
+                    let _ = writeln!(text, "  aliases: {}", aliases.join(", "));
+                }
+                let _ = writeln!(text, "  example: {}", info.example);
+                Output::ok(text)
+            }
+            None => Output::error(format!("error: no command `{name}`; type :help for the list")),
+        },
+    }
+}

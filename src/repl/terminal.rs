@@ -1,0 +1,369 @@
+//! The terminal frontend of the REPL: rustyline reads lines (with history in the
+//! user's cache directory, completion, hints, highlighting and a validator that asks
+//! for more input while a formula is unfinished) and prints what the [`Session`]
+//! returns. When stdin is not a terminal it reads commands plainly, without prompt or
+//! colour, so `psg repl FILE < script` can be scripted.
+
+use std::borrow::Cow;
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use rustyline::completion::{Completer, FilenameCompleter, Pair};
+use rustyline::error::ReadlineError;
+use rustyline::highlight::Highlighter;
+use rustyline::hint::{Hinter, HistoryHinter};
+use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::{Context, Editor, Helper};
+
+use super::command::{formula_start, lookup, COMMANDS};
+use super::formula::is_unfinished;
+use super::{Options, Session, Status, Timings};
+use crate::ir::{Game, Sort};
+
+/// Set by the SIGINT handler while a command runs; the session stops between
+/// iterations when it sees it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+#[cfg(unix)]
+extern "C" fn on_interrupt(_: libc::c_int) {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+fn install_interrupt_handler() {
+    #[cfg(unix)]
+    // SAFETY: the handler only stores into an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_interrupt as extern "C" fn(libc::c_int) as libc::sighandler_t);
+    }
+}
+
+/// `$XDG_CACHE_HOME/psg/history`, else `~/.cache/psg/history`.
+pub fn history_path() -> Option<PathBuf> {
+    let cache = match std::env::var_os("XDG_CACHE_HOME").filter(|v| !v.is_empty()) {
+        Some(dir) => PathBuf::from(dir),
+        None => PathBuf::from(std::env::var_os("HOME")?).join(".cache"),
+    };
+    Some(cache.join("psg").join("history"))
+}
+
+/// Every name completion offers after a command: variables, enum values, keywords.
+fn game_words(game: Option<&Game>) -> Vec<String> {
+    let mut words: Vec<String> = crate::syntax::KEYWORDS.iter().map(|k| k.to_string()).collect();
+    if let Some(game) = game {
+        words.extend(game.variables.iter().map(|v| v.name.clone()));
+        for var in &game.variables {
+            if let Sort::Enum(id) = var.sort {
+                words.extend(game.enums[id.0].values.iter().cloned());
+            }
+        }
+    }
+    words.sort();
+    words.dedup();
+    words
+}
+
+/// Completion, hints, highlighting and validation for the prompt.
+pub struct ReplHelper {
+    words: Vec<String>,
+    files: FilenameCompleter,
+    history: HistoryHinter,
+}
+
+impl ReplHelper {
+    pub fn new(game: Option<&Game>) -> Self {
+        ReplHelper { words: game_words(game), files: FilenameCompleter::new(), history: HistoryHinter::new() }
+    }
+
+    /// Completions of `line[..pos]`: command names at the start, file paths after
+    /// `:load`/`:export KIND`, otherwise names of the game.
+    pub fn candidates(&self, line: &str, pos: usize) -> (usize, Vec<String>) {
+        let before = &line[..pos];
+        let start = before.rfind(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).map_or(0, |i| i + 1);
+        let word = &before[start..];
+        if start == 0 && word.starts_with(':') {
+            let mut names: Vec<String> = COMMANDS
+                .iter()
+                .flat_map(|info| std::iter::once(info.name).chain(info.aliases.iter().copied()))
+                .map(|name| format!(":{name}"))
+                .filter(|name| name.starts_with(word))
+                .collect();
+            names.sort();
+            names.dedup();
+            return (0, names);
+        }
+        let command = before.split_whitespace().next().and_then(lookup).map(|info| info.name);
+        match command {
+            Some("export")
+                if before.split_whitespace().count() == 1
+                    || (before.split_whitespace().count() == 2 && !before.ends_with(' ')) =>
+            {
+                let kinds = ["tree", "game", "strategy"].iter().filter(|k| k.starts_with(word)).map(|k| k.to_string());
+                (start, kinds.collect())
+            }
+            _ => (start, self.words.iter().filter(|w| w.starts_with(word) && !word.is_empty()).cloned().collect()),
+        }
+    }
+}
+
+impl Completer for ReplHelper {
+    type Candidate = Pair;
+
+    fn complete(&self, line: &str, pos: usize, ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
+        let command = line.split_whitespace().next().and_then(lookup).map(|info| info.name);
+        let words = line[..pos].split_whitespace().count() + usize::from(line[..pos].ends_with(' '));
+        if matches!((command, words), (Some("load"), 2) | (Some("export"), 3)) {
+            return self.files.complete(line, pos, ctx);
+        }
+        let (start, names) = self.candidates(line, pos);
+        Ok((start, names.into_iter().map(|name| Pair { display: name.clone(), replacement: name }).collect()))
+    }
+}
+
+impl Hinter for ReplHelper {
+    type Hint = String;
+
+    fn hint(&self, line: &str, pos: usize, ctx: &Context<'_>) -> Option<String> {
+        if pos == line.len() && line.starts_with(':') && !line.contains(' ') {
+            // The rest of the one command this prefix names, and its arguments.
+            let matching: Vec<_> = COMMANDS.iter().filter(|info| format!(":{}", info.name).starts_with(line)).collect();
+            if let [info] = matching.as_slice() {
+                let rest = info.usage.get(line.len()..).unwrap_or("");
+                if !rest.is_empty() {
+                    return Some(rest.to_string());
+                }
+            }
+        }
+        self.history.hint(line, pos, ctx)
+    }
+}
+
+/// ANSI colours of the highlighter.
+const COMMAND: &str = "\x1b[1;32m";
+const KEYWORD: &str = "\x1b[1;34m";
+const OPERATOR: &str = "\x1b[33m";
+const NUMBER: &str = "\x1b[36m";
+const HINT: &str = "\x1b[2m";
+const RESET: &str = "\x1b[0m";
+
+/// The line with the command name, and in formulas keywords, operators and numbers,
+/// coloured.
+pub fn highlight_line(line: &str) -> String {
+    let mut out = String::with_capacity(line.len() * 2);
+    let formula_from = formula_start(line).unwrap_or(line.len());
+    let mut chars = line.char_indices().peekable();
+    let mut first_word = true;
+    while let Some((at, c)) = chars.next() {
+        if c.is_alphanumeric() || c == '_' || c == ':' || c == '.' {
+            let mut end = at + c.len_utf8();
+            while let Some(&(next, d)) = chars.peek() {
+                if d.is_alphanumeric() || d == '_' || d == '.' {
+                    end = next + d.len_utf8();
+                    chars.next();
+                } else {
+                    break;
+                }
+            }
+            let word = &line[at..end];
+            let colour = if first_word && word.starts_with(':') {
+                Some(COMMAND)
+            } else if at >= formula_from && crate::syntax::KEYWORDS.contains(&word) {
+                Some(KEYWORD)
+            } else if at >= formula_from && word.starts_with(|c: char| c.is_ascii_digit()) {
+                Some(NUMBER)
+            } else {
+                None
+            };
+            first_word = false;
+            match colour {
+                Some(colour) => {
+                    out.push_str(colour);
+                    out.push_str(word);
+                    out.push_str(RESET);
+                }
+                None => out.push_str(word),
+            }
+        } else if at >= formula_from && "&|!=<>+-*/'?".contains(c) {
+            out.push_str(OPERATOR);
+            out.push(c);
+            out.push_str(RESET);
+        } else {
+            if !c.is_whitespace() {
+                first_word = false;
+            }
+            out.push(c);
+        }
+    }
+    out
+}
+
+impl Highlighter for ReplHelper {
+    fn highlight<'l>(&self, line: &'l str, _pos: usize) -> Cow<'l, str> {
+        Cow::Owned(highlight_line(line))
+    }
+
+    fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
+        Cow::Owned(format!("{HINT}{hint}{RESET}"))
+    }
+
+    fn highlight_char(&self, _line: &str, _pos: usize, _forced: bool) -> bool {
+        true
+    }
+}
+
+/// Whether a line needs more input: a formula argument that ends too early.
+pub fn needs_more(input: &str) -> bool {
+    formula_start(input).is_some_and(|start| is_unfinished(&input[start..]))
+}
+
+impl Validator for ReplHelper {
+    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
+        if needs_more(ctx.input()) {
+            Ok(ValidationResult::Incomplete)
+        } else {
+            Ok(ValidationResult::Valid(None))
+        }
+    }
+}
+
+impl Helper for ReplHelper {}
+
+/// `psg repl [FILE]`.
+pub fn main(file: Option<&Path>) -> ExitCode {
+    let interactive = std::io::stdin().is_terminal();
+    let options = Options {
+        base: PathBuf::from("."),
+        timings: if interactive { Timings::Show } else { Timings::Hide },
+        ..Options::default()
+    };
+    let mut session = Session::new(options);
+    let mut failed = false;
+    if let Some(file) = file {
+        let output = session.execute(&format!(":load {}", file.display()));
+        print!("{}", output.text);
+        failed |= output.status == Status::Error;
+    }
+    if interactive {
+        interactive_loop(&mut session)
+    } else {
+        failed |= plain_loop(&mut session);
+        if failed {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+/// Reads commands from a non-terminal stdin; returns whether any command failed.
+fn plain_loop(session: &mut Session) -> bool {
+    let mut failed = false;
+    let stdin = std::io::stdin();
+    let mut pending = String::new();
+    for line in stdin.lock().lines() {
+        let Ok(line) = line else { break };
+        if !pending.is_empty() {
+            pending.push('\n');
+        }
+        pending.push_str(&line);
+        if needs_more(&pending) {
+            continue;
+        }
+        let output = session.execute(&pending);
+        pending.clear();
+        print!("{}", output.text);
+        let _ = std::io::stdout().flush();
+        match output.status {
+            Status::Quit => return failed,
+            Status::Error => failed = true,
+            Status::Ok => {}
+        }
+    }
+    if !pending.is_empty() {
+        let output = session.execute(&pending);
+        print!("{}", output.text);
+        failed |= output.status == Status::Error;
+    }
+    failed
+}
+
+fn interactive_loop(session: &mut Session) -> ExitCode {
+    install_interrupt_handler();
+    session.set_interrupt(&INTERRUPTED);
+    let mut editor: Editor<ReplHelper, rustyline::history::DefaultHistory> = match Editor::new() {
+        Ok(editor) => editor,
+        Err(error) => {
+            eprintln!("error: cannot start the line editor: {error}");
+            return ExitCode::from(2);
+        }
+    };
+    editor.set_helper(Some(ReplHelper::new(session.game())));
+    let history = history_path();
+    if let Some(path) = &history {
+        let _ = editor.load_history(path);
+    }
+    println!("psg repl: :help lists the commands, Ctrl-D quits");
+    loop {
+        match editor.readline("psg> ") {
+            Ok(line) => {
+                let _ = editor.add_history_entry(line.as_str());
+                INTERRUPTED.store(false, Ordering::SeqCst);
+                let output = session.execute(&line);
+                INTERRUPTED.store(false, Ordering::SeqCst);
+                if output.status == Status::Error {
+                    eprint!("{}", output.text);
+                } else {
+                    print!("{}", output.text);
+                }
+                if output.status == Status::Quit {
+                    break;
+                }
+                if let Some(helper) = editor.helper_mut() {
+                    *helper = ReplHelper::new(session.game());
+                }
+            }
+            Err(ReadlineError::Interrupted) => println!("(Ctrl-C: the line is dropped; Ctrl-D or :quit leaves)"),
+            Err(ReadlineError::Eof) => break,
+            Err(error) => {
+                eprintln!("error: {error}");
+                break;
+            }
+        }
+    }
+    if let Some(path) = &history {
+        if let Some(dir) = path.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        let _ = editor.save_history(path);
+    }
+    ExitCode::SUCCESS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commands_complete_at_the_start() {
+        let helper = ReplHelper::new(None);
+        let (start, names) = helper.candidates(":st", 3);
+        assert_eq!(start, 0);
+        assert_eq!(names, vec![":state", ":step", ":strategy"]);
+    }
+
+    #[test]
+    fn formulas_are_highlighted() {
+        let line = highlight_line(":sat x >= 1 && true");
+        assert!(line.contains(&format!("{COMMAND}:sat{RESET}")), "{line:?}");
+        assert!(line.contains(&format!("{KEYWORD}true{RESET}")), "{line:?}");
+        assert!(line.contains(&format!("{OPERATOR}&{RESET}")), "{line:?}");
+    }
+
+    #[test]
+    fn unfinished_formulas_ask_for_more() {
+        assert!(needs_more(":sat (x >= 1 &&"));
+        assert!(!needs_more(":sat x >= 1"));
+        assert!(!needs_more(":step"));
+    }
+}

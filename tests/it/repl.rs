@@ -1,0 +1,188 @@
+//! The REPL: scripted transcripts (`tests/repl/NAME.psgr`, one command a line, with
+//! the expected output in `NAME.out`) run through `psg::repl::Session`; the binary
+//! reading commands from a non-terminal stdin; the tutorial's sessions. Set
+//! `UPDATE_EXPECT=1` (never under CI) to rewrite the expected files.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use psg::repl::{Options, Session, Timings, COMMANDS};
+
+use crate::{files_under, relative, root};
+
+fn update() -> bool {
+    std::env::var_os("UPDATE_EXPECT").is_some() && std::env::var_os("CI").is_none()
+}
+
+/// Runs a script through a fresh session on a fresh thread (z3's context is per
+/// thread, and what it answers can depend on the terms created before): each command
+/// echoed after `> `, then what it printed.
+fn transcript(script: &str) -> String {
+    let script = script.to_string();
+    std::thread::spawn(move || transcript_here(&script)).join().expect("the transcript thread panicked")
+}
+
+fn transcript_here(script: &str) -> String {
+    let mut session = Session::new(Options { base: root(), timings: Timings::Hide, ..Options::default() });
+    let mut out = String::new();
+    for line in script.lines() {
+        out.push_str("> ");
+        out.push_str(line);
+        out.push('\n');
+        out.push_str(&session.execute(line).text);
+    }
+    out
+}
+
+fn compare(expected_path: &Path, actual: &str) {
+    if update() {
+        std::fs::write(expected_path, actual).expect("write the expected file");
+        return;
+    }
+    let expected = std::fs::read_to_string(expected_path).unwrap_or_default();
+    if expected != actual {
+        let line = expected.lines().zip(actual.lines()).position(|(a, b)| a != b).unwrap_or(0) + 1;
+        panic!(
+            "{} differs from the transcript at line {line} (UPDATE_EXPECT=1 rewrites it):\n--- actual\n{actual}",
+            relative(expected_path)
+        );
+    }
+}
+
+#[test]
+fn transcripts_match() {
+    let scripts = files_under("tests/repl", "psgr");
+    assert!(scripts.len() >= 3, "{scripts:?}");
+    for script in scripts {
+        let text = std::fs::read_to_string(&script).expect("read the script");
+        compare(&script.with_extension("out"), &transcript(&text));
+    }
+}
+
+#[test]
+fn every_command_has_a_transcript() {
+    let mut all = String::new();
+    for script in files_under("tests/repl", "psgr") {
+        all.push_str(&std::fs::read_to_string(script).expect("read the script"));
+    }
+    for info in COMMANDS {
+        let name = format!(":{}", info.name);
+        assert!(
+            all.lines().any(|line| line == name || line.starts_with(&format!("{name} "))),
+            "no transcript uses {name}"
+        );
+    }
+}
+
+#[test]
+fn back_restores_the_iteration_reports_exactly() {
+    let mut session = Session::new(Options { base: root(), timings: Timings::Hide, ..Options::default() });
+    session.execute(":load examples/paper/example2.psg");
+    let before = session.execute(":preds").text;
+    let first = session.execute(":step").text;
+    let after_first = session.execute(":preds").text;
+    let second = session.execute(":step").text;
+    assert!(second.contains("verdict: realizable"), "{second}");
+    session.execute(":back");
+    assert_eq!(session.execute(":preds").text, after_first);
+    assert_eq!(session.execute(":step").text, second);
+    session.execute(":back");
+    session.execute(":back");
+    assert_eq!(session.execute(":preds").text, before);
+    assert_eq!(session.execute(":step").text, first);
+    assert_eq!(session.execute(":back").status, psg::repl::Status::Ok);
+    assert_eq!(session.execute(":back").status, psg::repl::Status::Error);
+}
+
+#[test]
+fn the_binary_reads_commands_from_stdin() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["repl", "tests/repl/blind.psg"])
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start psg repl");
+    let script = ":run\n:sat (x >= 1 &&\n  x < 2)\n:quit\n:preds\n";
+    child.stdin.take().expect("stdin").write_all(script.as_bytes()).expect("write the script");
+    let output = child.wait_with_output().expect("run psg repl");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.starts_with("loaded game blind from tests/repl/blind.psg"), "{stdout}");
+    assert!(stdout.contains("verdict: unrealizable"), "{stdout}");
+    // The unfinished formula continued on the next line.
+    assert!(stdout.contains("sat: x = 1"), "{stdout}");
+    // No prompt, no colour, nothing after :quit.
+    assert!(!stdout.contains("psg>") && !stdout.contains('\x1b'), "{stdout}");
+    assert!(!stdout.contains("initial\n"), "{stdout}");
+    assert!(output.status.success(), "{output:?}");
+}
+
+#[test]
+fn the_binary_exits_1_when_a_command_failed() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .arg("repl")
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start psg repl");
+    child.stdin.take().expect("stdin").write_all(b":step\n").expect("write the script");
+    let output = child.wait_with_output().expect("run psg repl");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("no model loaded"), "{output:?}");
+    assert_eq!(output.status.code(), Some(1));
+}
+
+/// The tutorial's ```repl blocks, joined, are the tutorial transcript. With
+/// `UPDATE_EXPECT=1` the blocks are rewritten from the transcript, each keeping its
+/// number of commands.
+#[test]
+fn the_tutorial_is_a_tested_transcript() {
+    let path = root().join("docs/tutorial.md");
+    let doc = std::fs::read_to_string(&path).expect("read docs/tutorial.md");
+    let script = std::fs::read_to_string(root().join("tests/repl/tutorial.psgr")).expect("read tutorial.psgr");
+    let expected = transcript(&script);
+    // The transcript cut into one piece per command.
+    let mut pieces: Vec<String> = Vec::new();
+    for line in expected.lines() {
+        match pieces.last_mut() {
+            Some(piece) if !line.starts_with("> ") => piece.push_str(&format!("{line}\n")),
+            _ => pieces.push(format!("{line}\n")),
+        }
+    }
+    let mut pieces = pieces.into_iter();
+    let mut blocks = String::new();
+    let mut rewritten = String::new();
+    let mut block: Option<String> = None;
+    for line in doc.lines() {
+        match &mut block {
+            Some(text) if line == "```" => {
+                let commands = text.lines().filter(|l| l.starts_with("> ")).count();
+                let fresh: String = pieces.by_ref().take(commands).collect();
+                blocks.push_str(text);
+                rewritten.push_str(&fresh);
+                rewritten.push_str("```\n");
+                block = None;
+            }
+            Some(text) => {
+                text.push_str(line);
+                text.push('\n');
+            }
+            None => {
+                rewritten.push_str(line);
+                rewritten.push('\n');
+                if line == "```repl" {
+                    block = Some(String::new());
+                }
+            }
+        }
+    }
+    if update() {
+        std::fs::write(&path, rewritten).expect("rewrite docs/tutorial.md");
+        return;
+    }
+    assert_eq!(blocks, expected, "docs/tutorial.md's repl blocks must be the transcript of tests/repl/tutorial.psgr");
+    assert_eq!(std::fs::read_to_string(root().join("tests/repl/tutorial.out")).expect("read tutorial.out"), expected);
+}
