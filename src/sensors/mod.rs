@@ -1,0 +1,912 @@
+//! Sensor design (the paper's Algorithm 2, SensorReconfigure, and further): from a
+//! model whose sensors do not suffice to a verified, minimal set of predicate sensors
+//! that does, written back into the model's source text.
+//!
+//! The procedure, [`design`]:
+//! 1. Solve the model as it is. Realizable: the sensors suffice
+//!    ([`DesignVerdict::Sufficient`]); for up to [`DesignOptions::max_necessity_inputs`]
+//!    observed inputs psg also drops each `observe` in turn (to `never`) and re-solves,
+//!    to say which of them the controller does not need.
+//! 2. Unrealizable (a genuine, replayed counterexample): solve again with every input
+//!    observed everywhere (every sensor condition `true`). Still unrealizable: no
+//!    sensor can help ([`DesignVerdict::Impossible`]), and the full-observation
+//!    counterexample says why.
+//! 3. Otherwise the final predicates of the full-observation run that mention an input
+//!    not always observed in the model are the candidate sensors. Each is grouped under
+//!    every such input it mentions (and marked relational when it mentions more than
+//!    one variable); its constants give the precision a sensor needs. Inputs not
+//!    always observed that no candidate mentions need no sensing.
+//! 4. Local sensors: when a candidate reads inputs observed only `when φ`, it is
+//!    already observable where all their conditions hold, so the proposed sensor
+//!    carries the condition `!(φ₁ && ...)`: it is needed only where the inputs are not
+//!    already seen. (The system knows whether φ holds, so the two are equivalent in
+//!    information; the condition says where the new sensor has to work.) An input
+//!    observed `never` contributes no condition.
+//! 5. Verify: the candidates are added to the original source as `sensor sN: p` lines
+//!    and the model is checked and solved; only a realizable run (whose controller the
+//!    engine checks independently) makes a design ([`DesignVerdict::Designed`]).
+//! 6. Minimise: drop one sensor at a time, in candidate order, while the model stays
+//!    realizable, until no single sensor can be dropped (each such claim is a solve
+//!    of its own). For up to [`DesignOptions::max_minimum_candidates`] candidates, the
+//!    subsets smaller than the minimal set are also searched by increasing size for an
+//!    exact minimum; a subset of a set with a genuine counterexample is skipped, since
+//!    fewer sensors cannot help the system.
+//!
+//! Every solve has the per-run [`Limits`] and the whole design an optional budget. A
+//! limit in steps 1–5 makes the verdict [`DesignVerdict::Inconclusive`] with the
+//! reason; psg never claims a design it has not verified.
+
+pub mod report;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use crate::check::check_source;
+use crate::diagnostic::Diagnostic;
+use crate::engine::{Engine, Limits, Verdict};
+use crate::ir::eval::Value;
+use crate::ir::{Formula, Game, Player, Rational, Sort, Term, VarId};
+use crate::syntax::format::format_source;
+
+/// Limits of a design.
+#[derive(Debug, Clone, Copy)]
+pub struct DesignOptions {
+    /// The limits of each solve.
+    pub limits: Limits,
+    /// The time for the whole design; solves that would start after it are inconclusive.
+    pub budget: Option<Duration>,
+    /// With a realizable model, test each observed input's necessity only when there are
+    /// at most this many observed inputs.
+    pub max_necessity_inputs: usize,
+    /// Search a minimum-size set exactly only with at most this many candidates.
+    pub max_minimum_candidates: usize,
+}
+
+impl Default for DesignOptions {
+    fn default() -> Self {
+        DesignOptions { limits: Limits::default(), budget: None, max_necessity_inputs: 6, max_minimum_candidates: 12 }
+    }
+}
+
+/// The outcome of a design, with stable names for JSON (`sufficient`, `designed`,
+/// `impossible`, `inconclusive`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignVerdict {
+    /// The model is realizable with its own sensors.
+    Sufficient,
+    /// Unrealizable as it is; realizable (verified) with the reported sensors.
+    Designed,
+    /// Unrealizable even when every input is observed: no sensor can help.
+    Impossible,
+    /// No claim: a limit, z3 `unknown`, or candidates that did not verify.
+    Inconclusive,
+}
+
+impl DesignVerdict {
+    /// The stable name used in JSON.
+    pub fn code(self) -> &'static str {
+        match self {
+            DesignVerdict::Sufficient => "sufficient",
+            DesignVerdict::Designed => "designed",
+            DesignVerdict::Impossible => "impossible",
+            DesignVerdict::Inconclusive => "inconclusive",
+        }
+    }
+
+    /// The verdict in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DesignVerdict::Sufficient => "sensors suffice",
+            DesignVerdict::Designed => "design found",
+            DesignVerdict::Impossible => "no sensor can help",
+            DesignVerdict::Inconclusive => "inconclusive",
+        }
+    }
+}
+
+/// A short record of one engine run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// `realizable`, `unrealizable` or `inconclusive`.
+    pub verdict: String,
+    pub reason: Option<String>,
+    pub iterations: usize,
+    pub predicates: usize,
+    pub seconds: f64,
+}
+
+/// How an input is observed in the model: `always`, `never` or `when φ`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CurrentSensor {
+    pub input: String,
+    pub observation: String,
+}
+
+/// Whether the controller needs an observed input (the model being realizable).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Necessity {
+    pub input: String,
+    /// `needed` (unrealizable without it), `not needed` (realizable with `observe x
+    /// never`) or `unknown` (that solve was inconclusive).
+    pub status: String,
+    pub reason: Option<String>,
+}
+
+/// The precision a sensor needs: the decimal places of the constants it compares with.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Precision {
+    /// The largest number of decimal places among the constants; `None` when a constant
+    /// has no finite decimal expansion (such as 1/3).
+    pub decimal_places: Option<usize>,
+    pub constants: Vec<String>,
+}
+
+impl Precision {
+    /// In words: "whole units", "one decimal place", "3 decimal places", ...
+    pub fn describe(&self) -> String {
+        match self.decimal_places {
+            None => "exact rational constants (no finite decimal expansion)".to_string(),
+            Some(0) => "whole units".to_string(),
+            Some(1) => "one decimal place".to_string(),
+            Some(2) => "two decimal places".to_string(),
+            Some(n) => format!("{n} decimal places"),
+        }
+    }
+}
+
+/// A candidate sensor: a predicate of the full-observation run over an input that is
+/// not always observed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    /// The sensor's name in the written-back model (`s1`, `s2`, ...).
+    pub name: String,
+    /// The predicate in psg syntax.
+    pub predicate: String,
+    /// Where the sensor must report (inputs with local sensors); `None`: everywhere.
+    pub condition: Option<String>,
+    /// The declaration to add: `sensor s1: y >= 2.5 [when ...]`.
+    pub line: String,
+    /// The inputs it reads that are not always observed.
+    pub hidden: Vec<String>,
+    /// Every variable it reads.
+    pub variables: Vec<String>,
+    /// It relates several variables (such as `y <= y_o`).
+    pub relational: bool,
+    pub precision: Precision,
+    /// Where the predicate came from in the full-observation run.
+    pub origin: String,
+}
+
+/// The candidates that read one hidden input (indices into [`SensorReport::candidates`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Group {
+    pub variable: String,
+    pub candidates: Vec<usize>,
+    /// The precision of the group: the most decimal places any of its constants needs.
+    pub precision: Precision,
+}
+
+/// The result of trying to drop one sensor from the minimal set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DropCheck {
+    pub sensor: String,
+    /// `realizable`, `unrealizable` or `inconclusive` without that sensor.
+    pub verdict: String,
+}
+
+/// What the exact minimum search found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MinimumStatus {
+    /// No smaller subset of the candidates is realizable: the minimal set is a minimum.
+    MinimalIsMinimum,
+    /// A smaller set than the minimal one (in [`SensorReport::minimum`]).
+    Smaller,
+    /// Not searched (too many candidates, or no design to minimise).
+    NotSearched,
+    /// The search met inconclusive solves or ran out of budget; no claim.
+    Incomplete,
+}
+
+/// The whole report of a design.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorReport {
+    pub verdict: DesignVerdict,
+    /// The chosen sensors as psg declarations (the minimum when known, else the minimal
+    /// set); empty unless the verdict is `designed`.
+    pub sensors: Vec<String>,
+    /// Why the design is inconclusive or impossible, in words.
+    pub reason: Option<String>,
+    pub current_sensors: Vec<CurrentSensor>,
+    /// The predicate sensors the model already has.
+    pub current_predicate_sensors: Vec<String>,
+    /// The run on the model as it is.
+    pub original: RunSummary,
+    /// With a realizable model: which observed inputs the controller needs.
+    pub necessity: Vec<Necessity>,
+    /// The run with every input observed.
+    pub full_observation: Option<RunSummary>,
+    /// The counterexample of the full-observation run (no sensor can help), or else of
+    /// the original run: one list of states per trace, as text.
+    pub counterexample: Vec<Vec<String>>,
+    pub candidates: Vec<Candidate>,
+    pub groups: Vec<Group>,
+    /// Inputs not always observed that no candidate reads.
+    pub needs_no_sensing: Vec<String>,
+    /// The run with every candidate added.
+    pub verification: Option<RunSummary>,
+    /// The minimal set (indices into `candidates`).
+    pub minimal: Vec<usize>,
+    /// Dropping each sensor of the minimal set: every one must be unrealizable for the
+    /// set to be minimal.
+    pub minimality_checks: Vec<DropCheck>,
+    /// Every drop check answered unrealizable.
+    pub minimality_verified: bool,
+    pub minimum_status: MinimumStatus,
+    pub minimum: Vec<usize>,
+    /// Why the minimum search was not done or not finished.
+    pub minimum_note: Option<String>,
+    /// How many sensor sets were solved while verifying and minimising.
+    pub solves: usize,
+    pub seconds: f64,
+    /// The original model with the chosen sensors added, formatted (also the formatted
+    /// original when the sensors suffice); `None` otherwise.
+    pub model: Option<String>,
+}
+
+/// Why a design could not start.
+#[derive(Debug, Clone)]
+pub enum DesignError {
+    /// The model has errors.
+    Model(Vec<Diagnostic>),
+}
+
+impl std::fmt::Display for DesignError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DesignError::Model(diagnostics) => {
+                let errors: Vec<&str> =
+                    diagnostics.iter().filter(|d| d.is_error()).map(|d| d.message.as_str()).collect();
+                write!(f, "the model has errors: {}", errors.join("; "))
+            }
+        }
+    }
+}
+
+impl std::error::Error for DesignError {}
+
+/// The outcome of one solve, without the engine.
+#[derive(Debug, Clone, PartialEq)]
+enum Outcome {
+    Realizable,
+    Unrealizable,
+    Inconclusive(String),
+}
+
+impl Outcome {
+    fn name(&self) -> &'static str {
+        match self {
+            Outcome::Realizable => "realizable",
+            Outcome::Unrealizable => "unrealizable",
+            Outcome::Inconclusive(_) => "inconclusive",
+        }
+    }
+}
+
+struct Designer {
+    options: DesignOptions,
+    deadline: Option<Instant>,
+}
+
+impl Designer {
+    /// Per-solve limits, cut to what is left of the budget; `None` when it is spent.
+    fn limits(&self) -> Option<Limits> {
+        let mut limits = self.options.limits;
+        if let Some(deadline) = self.deadline {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return None;
+            }
+            limits.timeout = Some(limits.timeout.map_or(left, |timeout| timeout.min(left)));
+        }
+        Some(limits)
+    }
+
+    /// Solves a game; the engine is returned for its predicates and counterexample.
+    fn solve(&self, game: Game) -> (RunSummary, Option<Engine>) {
+        let Some(limits) = self.limits() else {
+            return (
+                RunSummary {
+                    verdict: "inconclusive".to_string(),
+                    reason: Some("the design's time budget was spent".to_string()),
+                    iterations: 0,
+                    predicates: 0,
+                    seconds: 0.0,
+                },
+                None,
+            );
+        };
+        let started = Instant::now();
+        let mut engine = Engine::new(game, limits);
+        let verdict = engine.run().clone();
+        let summary = RunSummary {
+            verdict: verdict.name().to_string(),
+            reason: match &verdict {
+                Verdict::Inconclusive(reason) => Some(reason.clone()),
+                _ => None,
+            },
+            iterations: engine.iterations.len(),
+            predicates: engine.predicates.len(),
+            seconds: started.elapsed().as_secs_f64(),
+        };
+        (summary, Some(engine))
+    }
+}
+
+fn outcome_of(summary: &RunSummary) -> Outcome {
+    match summary.verdict.as_str() {
+        "realizable" => Outcome::Realizable,
+        "unrealizable" => Outcome::Unrealizable,
+        _ => Outcome::Inconclusive(summary.reason.clone().unwrap_or_else(|| "no verdict".to_string())),
+    }
+}
+
+fn value_text(game: &Game, var: usize, value: &Value) -> String {
+    match value {
+        Value::Bool(b) => b.to_string(),
+        Value::Num(n) => n.to_string(),
+        Value::Enum(index) => match game.variables.get(var).map(|v| v.sort) {
+            Some(Sort::Enum(id)) => {
+                game.enums.get(id.0).and_then(|e| e.values.get(*index)).cloned().unwrap_or_else(|| index.to_string())
+            }
+            _ => index.to_string(),
+        },
+    }
+}
+
+fn counterexample_text(engine: &Engine) -> Vec<Vec<String>> {
+    let Some(Verdict::Unrealizable(witness)) = &engine.verdict else { return Vec::new() };
+    witness
+        .traces
+        .iter()
+        .map(|trace| {
+            trace
+                .iter()
+                .map(|state| {
+                    let values: Vec<String> = state
+                        .values
+                        .iter()
+                        .enumerate()
+                        .map(|(var, value)| {
+                            let name = engine.game.variables.get(var).map_or("?", |v| v.name.as_str());
+                            format!("{name} = {}", value_text(&engine.game, var, value))
+                        })
+                        .collect();
+                    let player = match state.turn {
+                        Player::System => "system",
+                        Player::Environment => "environment",
+                    };
+                    format!("node {} ({player}): {}", state.node, values.join(", "))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn origin_text(origin: &crate::abstraction::Origin) -> String {
+    use crate::abstraction::Origin;
+    match origin {
+        Origin::Initial => "initial".to_string(),
+        Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
+        Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
+        Origin::User => "added by hand".to_string(),
+    }
+}
+
+fn term_constants(term: &Term, out: &mut Vec<Rational>) {
+    match term {
+        Term::Const(value) => out.push(value.clone()),
+        Term::Var(..) => {}
+        Term::Add(parts) => parts.iter().for_each(|part| term_constants(part, out)),
+        Term::Scale(_, inner) => term_constants(inner, out),
+        Term::Ite(c, a, b) => {
+            formula_constants(c, out);
+            term_constants(a, out);
+            term_constants(b, out);
+        }
+    }
+}
+
+fn formula_constants(formula: &Formula, out: &mut Vec<Rational>) {
+    match formula {
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Turn(_) | Formula::EnumEq(..) => {}
+        Formula::Not(inner) => formula_constants(inner, out),
+        Formula::And(parts) | Formula::Or(parts) => parts.iter().for_each(|part| formula_constants(part, out)),
+        Formula::Implies(a, b) | Formula::Iff(a, b) => {
+            formula_constants(a, out);
+            formula_constants(b, out);
+        }
+        Formula::Compare(_, a, b) => {
+            term_constants(a, out);
+            term_constants(b, out);
+        }
+        Formula::Ite(c, a, b) => {
+            formula_constants(c, out);
+            formula_constants(a, out);
+            formula_constants(b, out);
+        }
+    }
+}
+
+fn precision_of(constants: &[Rational]) -> Precision {
+    let mut places = Some(0);
+    for constant in constants {
+        places = match (places, constant.decimal_places()) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+    }
+    let mut texts: Vec<String> = constants.iter().map(Rational::to_string).collect();
+    texts.dedup();
+    Precision { decimal_places: places, constants: texts }
+}
+
+fn merge_precision(precisions: &[&Precision]) -> Precision {
+    let mut places = Some(0);
+    let mut constants = Vec::new();
+    for precision in precisions {
+        places = match (places, precision.decimal_places) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+        for constant in &precision.constants {
+            if !constants.contains(constant) {
+                constants.push(constant.clone());
+            }
+        }
+    }
+    Precision { decimal_places: places, constants }
+}
+
+/// The identifier-like words of a source text, to keep new sensor names unique.
+fn words(source: &str) -> BTreeSet<String> {
+    source
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .filter(|word| !word.is_empty())
+        .map(str::to_string)
+        .collect()
+}
+
+/// The original source with the given sensor declarations appended.
+pub fn with_sensors(source: &str, lines: &[&str]) -> String {
+    let mut text = source.to_string();
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    if !lines.is_empty() {
+        text.push_str("\n// Sensors proposed by `psg sensors`.\n");
+        for line in lines {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    text
+}
+
+fn is_true(formula: &Formula) -> bool {
+    matches!(formula, Formula::Const(true))
+}
+
+fn is_false(formula: &Formula) -> bool {
+    matches!(formula, Formula::Const(false))
+}
+
+/// The observation of an input, in psg syntax.
+fn observation_text(game: &Game, condition: &Formula) -> String {
+    if is_true(condition) {
+        "always".to_string()
+    } else if is_false(condition) {
+        "never".to_string()
+    } else {
+        format!("when {}", game.show(condition))
+    }
+}
+
+/// Runs the sensor design on a model's source text.
+pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, DesignError> {
+    let started = Instant::now();
+    let (_, checked) = check_source(source);
+    let Some(game) = checked.game else { return Err(DesignError::Model(checked.diagnostics)) };
+    let designer = Designer { options: *options, deadline: options.budget.map(|budget| started + budget) };
+
+    let sensor_of = |game: &Game, var: VarId| -> Formula {
+        game.sensors.iter().find(|s| s.var == var).map_or(Formula::Const(false), |s| s.condition.clone())
+    };
+    let current_sensors: Vec<CurrentSensor> = game
+        .inputs()
+        .map(|var| CurrentSensor {
+            input: game.var(var).name.clone(),
+            observation: observation_text(&game, &sensor_of(&game, var)),
+        })
+        .collect();
+    let current_predicate_sensors: Vec<String> = game
+        .predicate_sensors
+        .iter()
+        .map(|sensor| {
+            let mut line = format!("sensor {}: {}", sensor.name, game.show(&sensor.predicate));
+            if !is_true(&sensor.condition) {
+                line.push_str(&format!(" when {}", game.show(&sensor.condition)));
+            }
+            line
+        })
+        .collect();
+
+    let (original, engine) = designer.solve(game.clone());
+    let mut report = SensorReport {
+        verdict: DesignVerdict::Inconclusive,
+        sensors: Vec::new(),
+        reason: None,
+        current_sensors,
+        current_predicate_sensors,
+        original: original.clone(),
+        necessity: Vec::new(),
+        full_observation: None,
+        counterexample: engine.as_ref().map(counterexample_text).unwrap_or_default(),
+        candidates: Vec::new(),
+        groups: Vec::new(),
+        needs_no_sensing: Vec::new(),
+        verification: None,
+        minimal: Vec::new(),
+        minimality_checks: Vec::new(),
+        minimality_verified: false,
+        minimum_status: MinimumStatus::NotSearched,
+        minimum: Vec::new(),
+        minimum_note: None,
+        solves: 0,
+        seconds: 0.0,
+        model: None,
+    };
+    let finish = |mut report: SensorReport| {
+        report.seconds = started.elapsed().as_secs_f64();
+        Ok(report)
+    };
+
+    match outcome_of(&original) {
+        Outcome::Inconclusive(reason) => {
+            report.reason = Some(format!("solving the model as it is was inconclusive: {reason}"));
+            return finish(report);
+        }
+        Outcome::Realizable => {
+            report.verdict = DesignVerdict::Sufficient;
+            report.model = format_source(source).ok();
+            let observed: Vec<VarId> = game.inputs().filter(|var| !is_false(&sensor_of(&game, *var))).collect();
+            if observed.len() <= options.max_necessity_inputs {
+                for var in observed {
+                    let mut blind = game.clone();
+                    for sensor in blind.sensors.iter_mut().filter(|s| s.var == var) {
+                        sensor.condition = Formula::Const(false);
+                    }
+                    let (run, _) = designer.solve(blind);
+                    let (status, reason) = match outcome_of(&run) {
+                        Outcome::Realizable => ("not needed", None),
+                        Outcome::Unrealizable => ("needed", None),
+                        Outcome::Inconclusive(reason) => ("unknown", Some(reason)),
+                    };
+                    report.necessity.push(Necessity {
+                        input: game.var(var).name.clone(),
+                        status: status.to_string(),
+                        reason,
+                    });
+                }
+            }
+            return finish(report);
+        }
+        Outcome::Unrealizable => {}
+    }
+
+    // Full observation.
+    let mut full = game.clone();
+    for sensor in &mut full.sensors {
+        sensor.condition = Formula::Const(true);
+    }
+    let (full_run, full_engine) = designer.solve(full);
+    report.full_observation = Some(full_run.clone());
+    match outcome_of(&full_run) {
+        Outcome::Inconclusive(reason) => {
+            report.reason = Some(format!("solving with every input observed was inconclusive: {reason}"));
+            return finish(report);
+        }
+        Outcome::Unrealizable => {
+            report.verdict = DesignVerdict::Impossible;
+            report.counterexample = full_engine.as_ref().map(counterexample_text).unwrap_or_default();
+            report.reason = Some(
+                "the model is unrealizable even when every input is observed (counterexample replayed)".to_string(),
+            );
+            return finish(report);
+        }
+        Outcome::Realizable => {}
+    }
+    let Some(full_engine) = full_engine else {
+        report.reason = Some("internal error: no engine for the full-observation run".to_string());
+        return finish(report);
+    };
+
+    // Candidates.
+    let not_always: Vec<VarId> = game.inputs().filter(|var| !is_true(&sensor_of(&game, *var))).collect();
+    let existing: BTreeSet<String> = game
+        .predicate_sensors
+        .iter()
+        .filter(|s| is_true(&s.condition))
+        .map(|s| game.show(&s.predicate).to_string())
+        .collect();
+    let taken = words(source);
+    let mut next_name = 1usize;
+    let mut fresh_name = || loop {
+        let name = format!("s{next_name}");
+        next_name += 1;
+        if !taken.contains(&name) {
+            return name;
+        }
+    };
+    let mut seen = BTreeSet::new();
+    for predicate in &full_engine.predicates.list {
+        let hidden: Vec<VarId> = predicate.vars.iter().copied().filter(|var| not_always.contains(var)).collect();
+        if hidden.is_empty() {
+            continue;
+        }
+        let text = game.show(&predicate.formula).to_string();
+        if existing.contains(&text) || !seen.insert(text.clone()) {
+            continue;
+        }
+        // Already observable where every hidden input it reads is observed.
+        let seen_where = Formula::and(hidden.iter().map(|var| sensor_of(&game, *var)));
+        let condition = match seen_where.negate() {
+            Formula::Const(true) => None,
+            other => Some(game.show(&other).to_string()),
+        };
+        let name = fresh_name();
+        let line = match &condition {
+            Some(condition) => format!("sensor {name}: {text} when {condition}"),
+            None => format!("sensor {name}: {text}"),
+        };
+        let mut constants = Vec::new();
+        formula_constants(&predicate.formula, &mut constants);
+        let variables: Vec<String> = predicate.vars.iter().map(|var| game.var(*var).name.clone()).collect();
+        report.candidates.push(Candidate {
+            name,
+            predicate: text,
+            condition,
+            line,
+            hidden: hidden.iter().map(|var| game.var(*var).name.clone()).collect(),
+            relational: variables.len() > 1,
+            variables,
+            precision: precision_of(&constants),
+            origin: origin_text(&predicate.origin),
+        });
+    }
+    for var in &not_always {
+        let name = &game.var(*var).name;
+        let members: Vec<usize> =
+            (0..report.candidates.len()).filter(|index| report.candidates[*index].hidden.contains(name)).collect();
+        if members.is_empty() {
+            report.needs_no_sensing.push(name.clone());
+        } else {
+            let precisions: Vec<&Precision> =
+                members.iter().map(|index| &report.candidates[*index].precision).collect();
+            let precision = merge_precision(&precisions);
+            report.groups.push(Group { variable: name.clone(), candidates: members, precision });
+        }
+    }
+    if report.candidates.is_empty() {
+        report.reason =
+            Some("the full-observation run found no predicate over an input that is not always observed".to_string());
+        return finish(report);
+    }
+
+    // Verification and minimisation.
+    let mut sets = SetSolver { designer: &designer, source, candidates: &report.candidates, cache: BTreeMap::new() };
+    let all: Vec<usize> = (0..report.candidates.len()).collect();
+    let (verification, outcome) = sets.solve(&all);
+    report.verification = Some(verification);
+    match outcome {
+        Outcome::Realizable => {}
+        Outcome::Unrealizable => {
+            report.solves = sets.cache.len();
+            report.reason = Some(
+                "the model with every candidate sensor added is still unrealizable; no design is claimed".to_string(),
+            );
+            return finish(report);
+        }
+        Outcome::Inconclusive(reason) => {
+            report.solves = sets.cache.len();
+            report.reason = Some(format!("verifying the candidate sensors was inconclusive: {reason}"));
+            return finish(report);
+        }
+    }
+
+    let mut current = all.clone();
+    loop {
+        let mut changed = false;
+        for index in current.clone() {
+            let trial: Vec<usize> = current.iter().copied().filter(|i| *i != index).collect();
+            if sets.solve(&trial).1 == Outcome::Realizable {
+                current = trial;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    // The final pass tried every drop from `current` (cached): these are the checks.
+    report.minimality_checks = current
+        .iter()
+        .map(|index| {
+            let trial: Vec<usize> = current.iter().copied().filter(|i| i != index).collect();
+            DropCheck {
+                sensor: report.candidates[*index].name.clone(),
+                verdict: sets.solve(&trial).1.name().to_string(),
+            }
+        })
+        .collect();
+    report.minimality_verified = report.minimality_checks.iter().all(|check| check.verdict == "unrealizable");
+    report.minimal = current.clone();
+
+    // The exact minimum.
+    let n = report.candidates.len();
+    if n > options.max_minimum_candidates {
+        report.minimum_note =
+            Some(format!("{n} candidates; the exact search runs with at most {}", options.max_minimum_candidates));
+    } else {
+        let mut incomplete = None;
+        let mut found = None;
+        'sizes: for size in 1..current.len() {
+            for subset in combinations(n, size) {
+                if sets.known_unrealizable(&subset) {
+                    continue;
+                }
+                match sets.solve(&subset).1 {
+                    Outcome::Realizable => {
+                        found = Some(subset);
+                        break 'sizes;
+                    }
+                    Outcome::Unrealizable => {}
+                    Outcome::Inconclusive(reason) => {
+                        incomplete.get_or_insert(reason);
+                    }
+                }
+            }
+            if incomplete.is_some() {
+                break;
+            }
+        }
+        match (found, incomplete) {
+            (Some(subset), _) => {
+                report.minimum_status = MinimumStatus::Smaller;
+                report.minimum = subset;
+            }
+            (None, Some(reason)) => {
+                report.minimum_status = MinimumStatus::Incomplete;
+                report.minimum_note = Some(format!("a solve of the search was inconclusive: {reason}"));
+            }
+            (None, None) => {
+                report.minimum_status = MinimumStatus::MinimalIsMinimum;
+                report.minimum = current.clone();
+            }
+        }
+    }
+    report.solves = sets.cache.len();
+
+    let chosen = if report.minimum_status == MinimumStatus::Smaller { &report.minimum } else { &report.minimal };
+    report.sensors = chosen.iter().map(|index| report.candidates[*index].line.clone()).collect();
+    let lines: Vec<&str> = report.sensors.iter().map(String::as_str).collect();
+    let text = with_sensors(source, &lines);
+    report.model = Some(format_source(&text).unwrap_or(text));
+    report.verdict = DesignVerdict::Designed;
+    finish(report)
+}
+
+/// Solves the original model with subsets of the candidates added, with a cache.
+struct SetSolver<'a> {
+    designer: &'a Designer,
+    source: &'a str,
+    candidates: &'a [Candidate],
+    cache: BTreeMap<Vec<usize>, (RunSummary, Outcome)>,
+}
+
+impl SetSolver<'_> {
+    fn solve(&mut self, set: &[usize]) -> (RunSummary, Outcome) {
+        if let Some(done) = self.cache.get(set) {
+            return done.clone();
+        }
+        let lines: Vec<&str> =
+            set.iter().filter_map(|index| self.candidates.get(*index)).map(|c| c.line.as_str()).collect();
+        let text = with_sensors(self.source, &lines);
+        let (_, checked) = check_source(&text);
+        let done = match checked.game {
+            Some(game) => {
+                let (summary, _) = self.designer.solve(game);
+                let outcome = outcome_of(&summary);
+                (summary, outcome)
+            }
+            None => {
+                let errors: Vec<String> =
+                    checked.diagnostics.iter().filter(|d| d.is_error()).map(|d| d.message.clone()).collect();
+                let reason = format!("the model with the sensors added has errors: {}", errors.join("; "));
+                let summary = RunSummary {
+                    verdict: "inconclusive".to_string(),
+                    reason: Some(reason.clone()),
+                    iterations: 0,
+                    predicates: 0,
+                    seconds: 0.0,
+                };
+                (summary, Outcome::Inconclusive(reason))
+            }
+        };
+        // A spent budget is not a fact about the set: do not remember it.
+        if !matches!(&done.1, Outcome::Inconclusive(reason) if reason.contains("time")) {
+            self.cache.insert(set.to_vec(), done.clone());
+        }
+        done
+    }
+
+    /// A subset of a set with a genuine counterexample has one too (fewer sensors never
+    /// help the system).
+    fn known_unrealizable(&self, set: &[usize]) -> bool {
+        self.cache.iter().any(|(known, (_, outcome))| {
+            *outcome == Outcome::Unrealizable && set.iter().all(|index| known.contains(index))
+        })
+    }
+}
+
+/// The `size`-element subsets of 0..n in lexicographic order.
+fn combinations(n: usize, size: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    let mut current = Vec::with_capacity(size);
+    fn go(start: usize, n: usize, size: usize, current: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        if current.len() == size {
+            out.push(current.clone());
+            return;
+        }
+        for next in start..n {
+            if n - next < size - current.len() {
+                break;
+            }
+            current.push(next);
+            go(next + 1, n, size, current, out);
+            current.pop();
+        }
+    }
+    go(0, n, size, &mut current, &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combinations_are_lexicographic_and_complete() {
+        assert_eq!(combinations(4, 2), vec![vec![0, 1], vec![0, 2], vec![0, 3], vec![1, 2], vec![1, 3], vec![2, 3]]);
+        assert_eq!(combinations(3, 0), vec![Vec::<usize>::new()]);
+        assert_eq!(combinations(12, 4).len(), 495);
+    }
+
+    #[test]
+    fn precision_counts_decimal_places() {
+        let parse = |text: &str| text.parse::<Rational>().unwrap_or_else(|error| panic!("{error}"));
+        assert_eq!(precision_of(&[parse("2.5"), parse("4")]).describe(), "one decimal place");
+        assert_eq!(precision_of(&[parse("3")]).describe(), "whole units");
+        assert_eq!(precision_of(&[parse("1.25")]).decimal_places, Some(2));
+    }
+
+    #[test]
+    fn sensor_lines_are_appended() {
+        let text = with_sensors("game g", &["sensor s1: y >= 0"]);
+        assert!(text.starts_with("game g\n"));
+        assert!(text.ends_with("sensor s1: y >= 0\n"));
+    }
+}

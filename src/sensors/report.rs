@@ -1,0 +1,155 @@
+//! The sensor-design report as text and as JSON.
+
+use std::fmt::Write as _;
+
+use super::{DesignVerdict, MinimumStatus, RunSummary, SensorReport};
+
+/// At most this many counterexample traces are printed in the text report.
+const TRACES: usize = 2;
+
+fn run_line(run: &RunSummary) -> String {
+    let mut line = format!(
+        "{} ({} iteration{}, {} predicates, {:.3} s)",
+        run.verdict,
+        run.iterations,
+        if run.iterations == 1 { "" } else { "s" },
+        run.predicates,
+        run.seconds
+    );
+    if let Some(reason) = &run.reason {
+        let _ = write!(line, ": {reason}");
+    }
+    line
+}
+
+impl SensorReport {
+    /// The JSON document: top-level `verdict` (`sufficient`, `designed`, `impossible`,
+    /// `inconclusive`) and `sensors` (the chosen sensor declarations), then the rest.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut value = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        if let serde_json::Value::Object(map) = &mut value {
+            map.insert("verdict_text".to_string(), serde_json::Value::from(self.verdict.describe()));
+        }
+        value
+    }
+
+    /// The names of a set of candidates, for text.
+    fn names(&self, set: &[usize]) -> Vec<String> {
+        set.iter().filter_map(|index| self.candidates.get(*index)).map(|c| c.line.clone()).collect()
+    }
+
+    /// The report as text, for `psg sensors FILE`.
+    pub fn text(&self, file: &str) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "{file}: {} [{}]", self.verdict.describe(), self.verdict.code());
+        if let Some(reason) = &self.reason {
+            let _ = writeln!(out, "  {reason}");
+        }
+        let _ = writeln!(out, "\ncurrent sensors:");
+        for sensor in &self.current_sensors {
+            let _ = writeln!(out, "  observe {} {}", sensor.input, sensor.observation);
+        }
+        for sensor in &self.current_predicate_sensors {
+            let _ = writeln!(out, "  {sensor}");
+        }
+        let _ = writeln!(out, "  as modelled: {}", run_line(&self.original));
+        if let Some(full) = &self.full_observation {
+            let _ = writeln!(out, "  every input observed: {}", run_line(full));
+        }
+        if !self.necessity.is_empty() {
+            let _ = writeln!(out, "\nobserved inputs (each dropped to `never` in turn):");
+            for need in &self.necessity {
+                let reason = need.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default();
+                let _ = writeln!(out, "  {}: {}{reason}", need.input, need.status);
+            }
+        }
+        if !self.counterexample.is_empty()
+            && matches!(self.verdict, DesignVerdict::Impossible | DesignVerdict::Inconclusive)
+        {
+            let which =
+                if self.verdict == DesignVerdict::Impossible { "with every input observed" } else { "as modelled" };
+            let _ = writeln!(out, "\ncounterexample {which} ({} trace(s)):", self.counterexample.len());
+            for (index, trace) in self.counterexample.iter().take(TRACES).enumerate() {
+                let _ = writeln!(out, "  trace {}:", index + 1);
+                for state in trace {
+                    let _ = writeln!(out, "    {state}");
+                }
+            }
+            if self.counterexample.len() > TRACES {
+                let _ =
+                    writeln!(out, "  ... {} more trace(s) (--json has them all)", self.counterexample.len() - TRACES);
+            }
+        }
+        if !self.candidates.is_empty() {
+            let _ = writeln!(
+                out,
+                "\ncandidate sensors (predicates of the full-observation run over inputs not always observed):"
+            );
+            for group in &self.groups {
+                let _ = writeln!(out, "  {}: precision {}", group.variable, group.precision.describe());
+                for index in &group.candidates {
+                    let Some(candidate) = self.candidates.get(*index) else { continue };
+                    let mut tags = Vec::new();
+                    if candidate.relational {
+                        tags.push(format!("relational: {}", candidate.variables.join(", ")));
+                    }
+                    if let Some(condition) = &candidate.condition {
+                        tags.push(format!("needed only where {condition}"));
+                    }
+                    tags.push(candidate.precision.describe());
+                    let _ = writeln!(out, "    {}: {}   ({})", candidate.name, candidate.predicate, tags.join("; "));
+                }
+            }
+        }
+        if !self.needs_no_sensing.is_empty() {
+            let _ = writeln!(out, "\nneed no sensing: {}", self.needs_no_sensing.join(", "));
+        }
+        if let Some(verification) = &self.verification {
+            let _ = writeln!(
+                out,
+                "\nverification (all {} candidates added as sensors): {}",
+                self.candidates.len(),
+                run_line(verification)
+            );
+        }
+        if self.verdict == DesignVerdict::Designed {
+            let _ = writeln!(out, "\nminimal set ({} sensor(s); {} sets solved):", self.minimal.len(), self.solves);
+            for line in self.names(&self.minimal) {
+                let _ = writeln!(out, "  {line}");
+            }
+            let drops: Vec<String> = self
+                .minimality_checks
+                .iter()
+                .map(|check| format!("without {}: {}", check.sensor, check.verdict))
+                .collect();
+            let claim = if self.minimality_verified {
+                "minimal: no single sensor can be dropped"
+            } else {
+                "minimality not fully verified (a drop check was not unrealizable)"
+            };
+            let _ = writeln!(out, "  {claim} [{}]", drops.join("; "));
+            let _ = write!(out, "\nminimum set: ");
+            match self.minimum_status {
+                MinimumStatus::MinimalIsMinimum => {
+                    let _ = writeln!(out, "the minimal set is a minimum (no smaller set of candidates suffices)");
+                }
+                MinimumStatus::Smaller => {
+                    let _ = writeln!(out, "{} sensor(s), smaller than the minimal set:", self.minimum.len());
+                    for line in self.names(&self.minimum) {
+                        let _ = writeln!(out, "  {line}");
+                    }
+                }
+                MinimumStatus::NotSearched | MinimumStatus::Incomplete => {
+                    let note = self.minimum_note.clone().unwrap_or_default();
+                    let _ = writeln!(out, "not known ({note}); the minimal set is reported");
+                }
+            }
+            let _ = writeln!(out, "\nchosen sensors:");
+            for line in &self.sensors {
+                let _ = writeln!(out, "  {line}");
+            }
+        }
+        let _ = writeln!(out, "\n{:.3} s in all", self.seconds);
+        out
+    }
+}

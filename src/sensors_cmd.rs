@@ -1,0 +1,86 @@
+//! `psg sensors`: runs the sensor design ([`psg::sensors::design`]) on a model and prints
+//! the report as text or JSON; `--emit-model` writes the model with the chosen sensors.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use psg::diagnostic::{render, Colour};
+use psg::sensors::{design, DesignError, DesignOptions, DesignVerdict};
+
+/// The exit codes of `psg sensors`, shown by `psg sensors --help`.
+pub const EXIT_CODES: &str = "\
+Verdicts (JSON `verdict`):
+  sufficient    the model is realizable with its own sensors
+  designed      a set of new sensors makes it realizable (verified by solving)
+  impossible    unrealizable even with every input observed: no sensor can help
+  inconclusive  a limit, z3 unknown, or candidates that did not verify
+
+Exit codes:
+   0  sufficient or designed
+  10  impossible
+  20  inconclusive
+   1  the model has errors
+   2  the file cannot be read, or the output model cannot be written";
+
+const EXIT_IMPOSSIBLE: u8 = 10;
+const EXIT_INCONCLUSIVE: u8 = 20;
+const EXIT_ERROR: u8 = 1;
+const EXIT_FAILURE: u8 = 2;
+
+/// A duration from a command-line number of seconds; a negative or non-finite number
+/// counts as no time at all (the solves are then inconclusive), rather than a panic.
+pub fn seconds(value: f64) -> std::time::Duration {
+    std::time::Duration::try_from_secs_f64(value).unwrap_or(std::time::Duration::ZERO)
+}
+
+/// What `psg sensors` prints and writes.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    pub json: bool,
+    pub emit_model: Option<PathBuf>,
+}
+
+pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -> ExitCode {
+    let source = match std::fs::read_to_string(path) {
+        Ok(source) => source,
+        Err(error) => {
+            eprintln!("error: cannot read {}: {error}", path.display());
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    };
+    let report = match design(&source, design_options) {
+        Ok(report) => report,
+        Err(DesignError::Model(diagnostics)) => {
+            eprint!("{}", render(&diagnostics, &path.display().to_string(), &source, Colour::Plain));
+            return ExitCode::from(EXIT_ERROR);
+        }
+    };
+    if options.json {
+        let mut document = report.to_json();
+        if let serde_json::Value::Object(map) = &mut document {
+            map.insert("file".to_string(), serde_json::Value::from(path.display().to_string()));
+        }
+        println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
+    } else {
+        print!("{}", report.text(&path.display().to_string()));
+    }
+    if let Some(out) = &options.emit_model {
+        match &report.model {
+            Some(model) => {
+                if let Err(error) = std::fs::write(out, model) {
+                    eprintln!("error: cannot write {}: {error}", out.display());
+                    return ExitCode::from(EXIT_FAILURE);
+                }
+                if !options.json {
+                    println!("wrote {}", out.display());
+                }
+            }
+            None => eprintln!("note: the design is {}; no model written to {}", report.verdict.code(), out.display()),
+        }
+    }
+    ExitCode::from(match report.verdict {
+        DesignVerdict::Sufficient | DesignVerdict::Designed => 0,
+        DesignVerdict::Impossible => EXIT_IMPOSSIBLE,
+        DesignVerdict::Inconclusive => EXIT_INCONCLUSIVE,
+    })
+}

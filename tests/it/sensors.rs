@@ -1,0 +1,231 @@
+//! Sensor design (`psg::sensors::design` and `psg sensors`): one test per outcome
+//! (sensors suffice, design found, no sensor can help, inconclusive), the local-sensor
+//! condition, the minimality claim re-checked by solving, and the emitted model solving
+//! as realizable.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+
+use psg::check::check_source;
+use psg::engine::{Engine, Limits, Verdict};
+use psg::sensors::{design, with_sensors, DesignOptions, DesignVerdict, MinimumStatus, SensorReport};
+
+use super::root;
+
+fn read(path: &str) -> String {
+    std::fs::read_to_string(root().join(path)).unwrap_or_else(|error| panic!("cannot read {path}: {error}"))
+}
+
+fn options() -> DesignOptions {
+    DesignOptions {
+        limits: Limits { max_iterations: 30, timeout: Some(Duration::from_secs(60)), max_states: 50_000 },
+        budget: Some(Duration::from_secs(120)),
+        ..DesignOptions::default()
+    }
+}
+
+fn run(path: &str) -> SensorReport {
+    design(&read(path), &options()).unwrap_or_else(|error| panic!("{path}: {error}"))
+}
+
+/// Solves a source text with the engine directly.
+fn solve(source: &str) -> Verdict {
+    let (_, checked) = check_source(source);
+    let game = checked.game.unwrap_or_else(|| panic!("the model has errors: {:?}", checked.diagnostics));
+    let mut engine = Engine::new(game, options().limits);
+    engine.run().clone()
+}
+
+#[test]
+fn example2_sensors_suffice_and_x_is_not_needed() {
+    let report = run("examples/paper/example2.psg");
+    assert_eq!(report.verdict, DesignVerdict::Sufficient, "{report:?}");
+    assert!(report.sensors.is_empty());
+    assert!(report.candidates.is_empty());
+    // Dead reckoning: x moves by exactly 2, so the controller never needs to see it.
+    assert_eq!(report.necessity.len(), 1);
+    assert_eq!(report.necessity[0].input, "x");
+    assert_eq!(report.necessity[0].status, "not needed");
+    assert_eq!(report.to_json()["verdict"], "sufficient");
+}
+
+#[test]
+fn example2_with_x_hidden_is_still_realizable() {
+    let source = read("examples/paper/example2.psg").replace("observe x always", "observe x never");
+    let report = design(&source, &options()).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Sufficient, "{report:?}");
+    assert!(report.necessity.is_empty(), "no observed input to test");
+}
+
+#[test]
+fn band_design_is_found_verified_and_minimal() {
+    let source = read("examples/sensors/band.psg");
+    let report = design(&source, &options()).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("band.psg"));
+    assert_eq!(report.original.verdict, "unrealizable");
+    assert_eq!(report.full_observation.as_ref().map(|run| run.verdict.as_str()), Some("realizable"));
+    assert_eq!(report.verification.as_ref().map(|run| run.verdict.as_str()), Some("realizable"));
+    // Every candidate reads y, the one hidden input, and is grouped under it.
+    assert!(!report.candidates.is_empty());
+    assert!(report.candidates.iter().all(|c| c.hidden == ["y"] && c.condition.is_none()));
+    assert_eq!(report.groups.len(), 1);
+    assert_eq!(report.groups[0].variable, "y");
+    assert_eq!(report.groups[0].candidates.len(), report.candidates.len());
+    assert!(report.needs_no_sensing.is_empty());
+    // One threshold sensor suffices, and it is a minimum.
+    assert_eq!(report.minimal.len(), 1, "{}", report.text("band.psg"));
+    assert!(report.minimality_verified);
+    assert_eq!(report.minimum_status, MinimumStatus::MinimalIsMinimum);
+    assert_eq!(report.sensors.len(), 1);
+    assert!(report.sensors[0].starts_with("sensor s"), "{:?}", report.sensors);
+
+    // The minimality claim, checked independently: the chosen sensors make the model
+    // realizable, and dropping any one of them makes it unrealizable.
+    let chosen: Vec<&str> = report.sensors.iter().map(String::as_str).collect();
+    assert!(matches!(solve(&with_sensors(&source, &chosen)), Verdict::Realizable));
+    for dropped in 0..chosen.len() {
+        let rest: Vec<&str> = chosen.iter().enumerate().filter(|(i, _)| *i != dropped).map(|(_, line)| *line).collect();
+        assert!(matches!(solve(&with_sensors(&source, &rest)), Verdict::Unrealizable(_)), "{rest:?}");
+    }
+
+    let json = report.to_json();
+    assert_eq!(json["verdict"], "designed");
+    assert_eq!(json["sensors"].as_array().map(Vec::len), Some(1));
+    assert_eq!(json["minimum_status"], "minimal_is_minimum");
+}
+
+#[test]
+fn blind_design_precision_and_emitted_model() {
+    // tests/it/solve.rs's BLIND model: x hidden, moves by 1 or 2, must stay in (1, 7).
+    let source = "\
+game blind
+enum Move { right, left }
+input x: real
+output u: Move
+observe x never
+init x == 4 && u == right
+environment {
+  when u == right: x' == x + 1 || x' == x + 2
+  when u == left:  x' == x - 1 || x' == x - 2
+}
+always not (x >= 7 || x <= 1)
+";
+    let report = design(source, &options()).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("blind"));
+    assert!(report.candidates.iter().all(|c| c.precision.decimal_places == Some(0)));
+    assert_eq!(report.groups[0].precision.describe(), "whole units");
+    let model = report.model.clone().unwrap_or_else(|| panic!("no model"));
+    assert_eq!(psg::syntax::format::format_source(&model).ok().as_deref(), Some(model.as_str()), "not formatted");
+    assert!(matches!(solve(&model), Verdict::Realizable));
+    // Minimality, again by solving: each single drop from the minimal set is unrealizable.
+    assert!(report.minimality_verified);
+    assert!(report.minimality_checks.iter().all(|check| check.verdict == "unrealizable"));
+    assert_eq!(report.minimality_checks.len(), report.minimal.len());
+}
+
+#[test]
+fn local_sensor_candidates_carry_the_complement_condition() {
+    let report = run("examples/sensors/local.psg");
+    assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("local.psg"));
+    assert!(!report.candidates.is_empty());
+    for candidate in &report.candidates {
+        assert_eq!(candidate.hidden, ["y"]);
+        assert_eq!(candidate.condition.as_deref(), Some("!(x <= 4)"), "{candidate:?}");
+        assert!(candidate.line.ends_with(" when !(x <= 4)"), "{}", candidate.line);
+    }
+    let model = report.model.clone().unwrap_or_else(|| panic!("no model"));
+    assert!(matches!(solve(&model), Verdict::Realizable));
+}
+
+#[test]
+fn hopeless_no_sensor_can_help() {
+    let report = run("examples/sensors/hopeless.psg");
+    assert_eq!(report.verdict, DesignVerdict::Impossible, "{report:?}");
+    assert_eq!(report.full_observation.as_ref().map(|run| run.verdict.as_str()), Some("unrealizable"));
+    assert!(!report.counterexample.is_empty(), "the full-observation counterexample is shown");
+    assert!(report.sensors.is_empty());
+    assert!(report.model.is_none());
+    assert_eq!(report.to_json()["verdict"], "impossible");
+}
+
+#[test]
+fn a_limit_makes_the_design_inconclusive() {
+    let limited = DesignOptions {
+        limits: Limits { max_iterations: 1, timeout: None, max_states: 50_000 },
+        ..DesignOptions::default()
+    };
+    let report = design(&read("examples/sensors/band.psg"), &limited).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Inconclusive, "{report:?}");
+    assert!(report.reason.as_deref().is_some_and(|reason| reason.contains("iteration limit")), "{report:?}");
+    assert!(report.sensors.is_empty());
+    assert!(report.model.is_none());
+}
+
+#[test]
+fn a_model_with_errors_is_an_error() {
+    assert!(design("game g\ninput x: real\n", &options()).is_err());
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("psg-sensors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
+    dir.join(name)
+}
+
+#[test]
+fn cli_emits_a_model_that_psg_solve_finds_realizable() {
+    let out = temp("band_designed.psg");
+    let band = root().join("examples/sensors/band.psg");
+    let output = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["sensors", "--json", "--emit-model"])
+        .arg(&out)
+        .arg(&band)
+        .output()
+        .unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stderr));
+    let json: serde_json::Value =
+        serde_json::from_slice(&output.stdout).unwrap_or_else(|error| panic!("not JSON: {error}"));
+    assert_eq!(json["verdict"], "designed");
+    let emitted = std::fs::read_to_string(&out).unwrap_or_else(|error| panic!("{error}"));
+    for sensor in json["sensors"].as_array().unwrap_or_else(|| panic!("no sensors")) {
+        let line = sensor.as_str().unwrap_or_else(|| panic!("not a string"));
+        assert!(emitted.contains(line), "{line} not in the emitted model");
+    }
+    let solved = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .arg("solve")
+        .arg(&out)
+        .output()
+        .unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(solved.status.code(), Some(0), "{}", String::from_utf8_lossy(&solved.stdout));
+    assert!(String::from_utf8_lossy(&solved.stdout).contains("realizable"));
+    let formatted = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["fmt", "--check"])
+        .arg(&out)
+        .output()
+        .unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(formatted.status.code(), Some(0), "the emitted model is not formatted");
+}
+
+#[test]
+fn cli_exit_codes_and_text_sections() {
+    let psg = |file: &str| {
+        Command::new(env!("CARGO_BIN_EXE_psg"))
+            .arg("sensors")
+            .arg(root().join(file))
+            .output()
+            .unwrap_or_else(|error| panic!("{error}"))
+    };
+    let hopeless = psg("examples/sensors/hopeless.psg");
+    assert_eq!(hopeless.status.code(), Some(10));
+    assert!(String::from_utf8_lossy(&hopeless.stdout).contains("no sensor can help"));
+    let band = psg("examples/sensors/band.psg");
+    assert_eq!(band.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&band.stdout);
+    for section in ["design found", "current sensors:", "candidate sensors", "minimal set", "minimum set", "chosen"] {
+        assert!(text.contains(section), "no {section:?} in\n{text}");
+    }
+    let sufficient = psg("examples/paper/example2.psg");
+    assert_eq!(sufficient.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&sufficient.stdout).contains("sensors suffice"));
+}
