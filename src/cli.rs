@@ -125,11 +125,15 @@ pub fn main() -> ExitCode {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
         Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot } => {
-            let limits = psg::engine::Limits {
-                max_iterations,
-                timeout: timeout.map(std::time::Duration::from_secs_f64),
-                max_states,
+            let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
+                Some(Err(_)) => {
+                    eprintln!("error: --timeout must be a non-negative number of seconds");
+                    return ExitCode::from(EXIT_FAILURE);
+                }
+                Some(Ok(timeout)) => Some(timeout),
+                None => None,
             };
+            let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
