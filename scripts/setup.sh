@@ -6,7 +6,7 @@
 # (macOS: `brew install z3 llvm pkg-config node`).
 set -euo pipefail
 
-packages=(libz3-dev libclang-dev pkg-config build-essential nodejs npm)
+packages=(libz3-dev libclang-dev pkg-config build-essential tmux nodejs npm)
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")

@@ -6,6 +6,7 @@ mod differential;
 mod editors;
 mod examples;
 mod repl;
+mod repl_terminal;
 mod robustness;
 mod sensors;
 mod solve;

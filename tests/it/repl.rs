@@ -186,3 +186,20 @@ fn the_tutorial_is_a_tested_transcript() {
     assert_eq!(blocks, expected, "docs/tutorial.md's repl blocks must be the transcript of tests/repl/tutorial.psgr");
     assert_eq!(std::fs::read_to_string(root().join("tests/repl/tutorial.out")).expect("read tutorial.out"), expected);
 }
+
+/// Ctrl-C during `:run` sets the flag the terminal frontend installs; the session stops
+/// before the next iteration and keeps everything done so far.
+#[test]
+fn an_interrupt_stops_a_run_between_iterations() {
+    static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let mut session = psg::repl::Session::new(Default::default());
+    session.set_interrupt(&INTERRUPTED);
+    let loaded = session.execute(":load examples/paper/example2.psg");
+    assert!(loaded.text.contains("loaded game room"), "{}", loaded.text);
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    let stopped = session.execute(":run");
+    assert!(stopped.text.contains("interrupted after 0 iterations"), "{}", stopped.text);
+    // The flag is consumed: the next run goes to the verdict.
+    let finished = session.execute(":run");
+    assert!(finished.text.contains("realizable"), "{}", finished.text);
+}
