@@ -222,7 +222,7 @@ impl Session {
             Command::Load(file) => self.load(&file),
             Command::Help(topic) => help(topic.as_deref()),
             Command::Quit => Output { text: String::new(), status: Status::Quit },
-            Command::Design => Output::ok("sensor design: not available yet\n"),
+            Command::Design => self.design(),
             other => match self.loaded.as_mut() {
                 None => Output::error("error: no model loaded; use :load FILE"),
                 Some(_) => self.with_model(other),
@@ -324,6 +324,19 @@ impl Session {
         loaded.engine = Engine::new(game, self.options.limits);
         loaded.history.clear();
         Output::ok(format!("restarted from {}\n", plural(loaded.engine.predicates.len(), "initial predicate")))
+    }
+
+    /// Runs sensor design (`psg sensors`) on the loaded model with its `:observe` edits.
+    fn design(&mut self) -> Output {
+        let Some(loaded) = self.loaded.as_ref() else { return Output::error("error: no model loaded") };
+        let options = crate::sensors::DesignOptions { limits: self.options.limits, ..Default::default() };
+        match crate::sensors::design(&loaded.source, &options) {
+            Ok(report) => {
+                let text = report.text(&loaded.path);
+                Output::ok(if self.options.timings == Timings::Show { text } else { without_seconds(&text) })
+            }
+            Err(error) => Output::error(format!("error: {error}")),
+        }
     }
 
     fn step(&mut self, count: Option<usize>) -> Output {
@@ -899,4 +912,31 @@ pub fn help(topic: Option<&str>) -> Output {
             None => Output::error(format!("error: no command `{name}`; type :help for the list")),
         },
     }
+}
+
+/// The text with every ", 1.234 s" duration and every "1.234 s in all" line removed,
+/// for transcripts that must not depend on how fast the machine is.
+fn without_seconds(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        if line.ends_with(" s in all") {
+            continue;
+        }
+        let mut rest = line;
+        while let Some(at) = rest.find(", ") {
+            let (before, after) = rest.split_at(at);
+            out.push_str(before);
+            let tail = &after[2..];
+            let digits = tail.chars().take_while(|c| c.is_ascii_digit() || *c == '.').count();
+            if digits > 0 && tail[digits..].starts_with(" s") {
+                rest = &tail[digits + 2..];
+            } else {
+                out.push_str(", ");
+                rest = tail;
+            }
+        }
+        out.push_str(rest);
+        out.push('\n');
+    }
+    out
 }
