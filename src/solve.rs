@@ -3,8 +3,6 @@
 //! controller as JSON (`--strategy`) and the last abstract game and counterexample tree
 //! as Graphviz files (`--dot`).
 
-use std::collections::BTreeSet;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -14,10 +12,11 @@ use serde_json::json;
 use psg::abstraction::{AbstractGame, BitVector, Interpretation, KnowledgeSet, Origin, Predicates};
 use psg::check::check_source;
 use psg::diagnostic::{render, Colour};
+use psg::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
 use psg::engine::{Costs, Engine, Iteration, Limits, Verdict};
-use psg::game::{LeafKind, Solution, Winner};
+use psg::game::{Solution, Winner};
 use psg::ir::eval::Value;
-use psg::ir::{Formula, Game, Player};
+use psg::ir::{Game, Player};
 use psg::refine::RefinementKind;
 
 /// Exit codes: distinct for each verdict.
@@ -30,8 +29,6 @@ const EXIT_FAILURE: u8 = 2;
 
 /// A knowledge-set formula longer than this is left out of the strategy file.
 const SMALL_FORMULA: usize = 240;
-/// At most this many bit vectors are written into a node label of `game.dot`.
-const DOT_VECTORS: usize = 8;
 
 /// What `psg solve` prints and writes besides the verdict.
 #[derive(Debug, Clone, Default)]
@@ -191,13 +188,6 @@ fn winner_name(winner: Winner) -> &'static str {
     }
 }
 
-fn player_name(player: Player) -> &'static str {
-    match player {
-        Player::System => "system",
-        Player::Environment => "environment",
-    }
-}
-
 fn refinement_name(kind: &RefinementKind) -> &'static str {
     match kind {
         RefinementKind::Precondition => "precondition",
@@ -320,53 +310,6 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
     }
 }
 
-/// A knowledge set as a formula: the literals all its bit vectors share, and the
-/// disjunction of what remains of each vector (exactly the set, but shorter than the
-/// disjunction of full vectors).
-fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
-    let literal = |index: usize, value: bool| {
-        let formula = predicates.list[index].formula.clone();
-        if value {
-            formula
-        } else {
-            formula.negate()
-        }
-    };
-    let Some(first) = set.vectors.first() else { return Formula::Const(false) };
-    let common: Vec<usize> =
-        (0..first.len()).filter(|index| set.vectors.iter().all(|bits| bits.get(*index) == first.get(*index))).collect();
-    let shared = Formula::and(common.iter().map(|index| literal(*index, first.get(*index))));
-    let rest = Formula::or(set.vectors.iter().map(|bits| {
-        Formula::and(
-            (0..bits.len()).filter(|index| !common.contains(index)).map(|index| literal(index, bits.get(index))),
-        )
-    }));
-    Formula::and([shared, rest])
-}
-
-/// The sets the controller can reach: from the initial sets, the chosen move at system
-/// sets and every move at environment sets.
-fn reachable(abstract_game: &AbstractGame, solution: &Solution) -> BTreeSet<usize> {
-    let mut reached = BTreeSet::new();
-    let mut stack = abstract_game.initial.clone();
-    while let Some(id) = stack.pop() {
-        if !reached.insert(id) {
-            continue;
-        }
-        match abstract_game.sets[id].player {
-            Player::System => {
-                if let Some(choice) = solution.strategy[id] {
-                    stack.extend(abstract_game.moves[id][choice].successors.iter().copied());
-                }
-            }
-            Player::Environment => {
-                stack.extend(abstract_game.moves[id].iter().flat_map(|m| m.successors.iter().copied()));
-            }
-        }
-    }
-    reached
-}
-
 /// What the controller observes on entering a knowledge set: each visible predicate
 /// and its value. With the interpretation, the visible predicates are those the sensor
 /// model shows; without it (it could not be built), the predicates equal across the set.
@@ -448,99 +391,6 @@ fn strategy_json(engine: &Engine, abstract_game: &AbstractGame, solution: &Solut
     })
 }
 
-/// A string as a double-quoted DOT identifier.
-fn dot_string(text: &str) -> String {
-    let mut out = String::from("\"");
-    for c in text.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            other => out.push(other),
-        }
-    }
-    out.push('"');
-    out
-}
-
-/// `game.dot`: one node per knowledge set (boxes for the system, ellipses for the
-/// environment, unsafe sets red, initial sets doubled), edges labelled with the letter;
-/// the controller's chosen moves are bold when the system wins.
-pub fn game_dot(game: &Game, abstract_game: &AbstractGame, solution: Option<&Solution>) -> String {
-    let mut out = String::from("digraph game {\n  node [fontname=\"monospace\"];\n");
-    for (id, set) in abstract_game.sets.iter().enumerate() {
-        let mut label = format!("{id} ({})", player_name(set.player));
-        for bits in set.vectors.iter().take(DOT_VECTORS) {
-            label.push('\n');
-            label.push_str(&bits.to_text());
-        }
-        if set.vectors.len() > DOT_VECTORS {
-            let _ = write!(label, "\n… {} more", set.vectors.len() - DOT_VECTORS);
-        }
-        let shape = match set.player {
-            Player::System => "box",
-            Player::Environment => "ellipse",
-        };
-        let mut attributes = format!("label={}, shape={shape}", dot_string(&label));
-        if abstract_game.unsafe_sets[id] {
-            attributes.push_str(", color=red, fontcolor=red");
-        }
-        if abstract_game.initial.contains(&id) {
-            attributes.push_str(", peripheries=2");
-        }
-        let _ = writeln!(out, "  s{id} [{attributes}];");
-    }
-    for (id, moves) in abstract_game.moves.iter().enumerate() {
-        let chosen = solution.and_then(|s| s.strategy[id]);
-        for (index, abstract_move) in moves.iter().enumerate() {
-            let label =
-                abstract_move.letter.map_or("ε".to_string(), |letter| game.letter_name(&game.alphabet[letter]));
-            let bold = if chosen == Some(index) { ", style=bold" } else { "" };
-            for successor in &abstract_move.successors {
-                let _ = writeln!(out, "  s{id} -> s{successor} [label={}{bold}];", dot_string(&label));
-            }
-        }
-    }
-    out.push_str("}\n");
-    out
-}
-
-/// `tree.dot`: the counterexample tree; each node shows its id and knowledge set, leaves
-/// their kind; edges carry the letter (σ) or ε for environment moves.
-pub fn tree_dot(game: &Game, abstract_game: &AbstractGame, tree: &psg::game::CounterexampleTree) -> String {
-    let mut out = String::from("digraph tree {\n  node [fontname=\"monospace\"];\n");
-    for (id, node) in tree.nodes.iter().enumerate() {
-        let player = abstract_game.sets.get(node.set).map_or(Player::System, |set| set.player);
-        let mut label = format!("n{id}: set {}", node.set);
-        let mut attributes = String::new();
-        match node.leaf {
-            Some(LeafKind::Unsafe) => {
-                label.push_str("\nunsafe");
-                attributes.push_str(", color=red, fontcolor=red");
-            }
-            Some(LeafKind::NoMove) => {
-                label.push_str("\nno move");
-                attributes.push_str(", color=red, fontcolor=red");
-            }
-            None => {}
-        }
-        let shape = match player {
-            Player::System => "box",
-            Player::Environment => "ellipse",
-        };
-        let _ = writeln!(out, "  n{id} [label={}, shape={shape}{attributes}];", dot_string(&label));
-    }
-    for (id, node) in tree.nodes.iter().enumerate() {
-        for child in &node.children {
-            let label =
-                tree.nodes[*child].letter.map_or("ε".to_string(), |letter| game.letter_name(&game.alphabet[letter]));
-            let _ = writeln!(out, "  n{id} -> n{child} [label={}];", dot_string(&label));
-        }
-    }
-    out.push_str("}\n");
-    out
-}
-
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
 fn write_dots(engine: &Engine, dir: &Path) -> bool {
     if let Err(error) = std::fs::create_dir_all(dir) {
@@ -561,11 +411,6 @@ fn write_dots(engine: &Engine, dir: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn dot_strings_are_escaped() {
-        assert_eq!(dot_string("a \"b\"\nc\\"), "\"a \\\"b\\\"\\nc\\\\\"");
-    }
 
     #[test]
     fn origins_read_as_words() {

@@ -3,6 +3,7 @@
 //! and either stops with a checked verdict or analyses the counterexample tree and
 //! adds predicates. The CLI's `solve` and the REPL's `:step` share this loop.
 
+pub mod export;
 pub mod verify;
 
 use std::time::{Duration, Instant};

@@ -2,7 +2,6 @@
 //! their origins, knowledge sets as formulas, the abstract game, the counterexample
 //! tree, the controller. Everything here is a pure function of its arguments.
 
-use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use serde_json::json;
@@ -13,6 +12,8 @@ use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
 use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Role, VarId};
 use crate::refine::{RefinementKind, Witness};
+
+pub use crate::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
 
 /// Whether reports include times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,13 +31,6 @@ pub fn origin_text(origin: &Origin) -> String {
         Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
         Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
         Origin::User => "added by hand".to_string(),
-    }
-}
-
-pub fn player_name(player: Player) -> &'static str {
-    match player {
-        Player::System => "system",
-        Player::Environment => "environment",
     }
 }
 
@@ -111,29 +105,6 @@ pub fn knowledge_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula
             }
         }))
     }))
-}
-
-/// A knowledge set as a formula: the literals all its vectors share, then the
-/// disjunction of what remains of each vector.
-pub fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
-    let literal = |index: usize, value: bool| {
-        let formula = predicates.list[index].formula.clone();
-        if value {
-            formula
-        } else {
-            formula.negate()
-        }
-    };
-    let Some(first) = set.vectors.first() else { return Formula::Const(false) };
-    let common: Vec<usize> =
-        (0..first.len()).filter(|index| set.vectors.iter().all(|bits| bits.get(*index) == first.get(*index))).collect();
-    let shared = Formula::and(common.iter().map(|index| literal(*index, first.get(*index))));
-    let rest = Formula::or(set.vectors.iter().map(|bits| {
-        Formula::and(
-            (0..bits.len()).filter(|index| !common.contains(index)).map(|index| literal(index, bits.get(index))),
-        )
-    }));
-    Formula::and([shared, rest])
 }
 
 pub fn letter_text(game: &Game, letter: Option<usize>) -> String {
@@ -285,100 +256,6 @@ pub fn tree_text(
             if folded == 1 { "" } else { "s" }
         );
     }
-    out
-}
-
-/// The sets the controller can reach from the initial sets.
-pub fn reachable(abstract_game: &AbstractGame, solution: &Solution) -> BTreeSet<usize> {
-    let mut reached = BTreeSet::new();
-    let mut stack = abstract_game.initial.clone();
-    while let Some(id) = stack.pop() {
-        if !reached.insert(id) {
-            continue;
-        }
-        match abstract_game.sets[id].player {
-            Player::System => {
-                if let Some(choice) = solution.strategy[id] {
-                    stack.extend(abstract_game.moves[id][choice].successors.iter().copied());
-                }
-            }
-            Player::Environment => {
-                stack.extend(abstract_game.moves[id].iter().flat_map(|m| m.successors.iter().copied()))
-            }
-        }
-    }
-    reached
-}
-
-fn dot_string(text: &str) -> String {
-    let mut out = String::from("\"");
-    for c in text.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            other => out.push(other),
-        }
-    }
-    out.push('"');
-    out
-}
-
-/// The abstract game as DOT: boxes for system sets, ellipses for the environment,
-/// unsafe sets red, initial sets doubled, the controller's choices bold.
-pub fn game_dot(game: &Game, abstract_game: &AbstractGame, solution: Option<&Solution>) -> String {
-    let mut out = String::from("digraph game {\n  node [fontname=\"monospace\"];\n");
-    for (id, set) in abstract_game.sets.iter().enumerate() {
-        let mut label = format!("{id} ({})", player_name(set.player));
-        for bits in &set.vectors {
-            label.push('\n');
-            label.push_str(&bits.to_text());
-        }
-        let shape = if set.player == Player::System { "box" } else { "ellipse" };
-        let mut attributes = format!("label={}, shape={shape}", dot_string(&label));
-        if abstract_game.unsafe_sets[id] {
-            attributes.push_str(", color=red");
-        }
-        if abstract_game.initial.contains(&id) {
-            attributes.push_str(", peripheries=2");
-        }
-        let _ = writeln!(out, "  s{id} [{attributes}];");
-    }
-    for (id, moves) in abstract_game.moves.iter().enumerate() {
-        let chosen = solution.and_then(|s| s.strategy.get(id).copied().flatten());
-        for (index, abstract_move) in moves.iter().enumerate() {
-            let bold = if chosen == Some(index) { ", style=bold" } else { "" };
-            for successor in &abstract_move.successors {
-                let label = dot_string(&letter_text(game, abstract_move.letter));
-                let _ = writeln!(out, "  s{id} -> s{successor} [label={label}{bold}];");
-            }
-        }
-    }
-    out.push_str("}\n");
-    out
-}
-
-/// The counterexample tree as DOT.
-pub fn tree_dot(game: &Game, abstract_game: &AbstractGame, tree: &CounterexampleTree) -> String {
-    let mut out = String::from("digraph tree {\n  node [fontname=\"monospace\"];\n");
-    for (id, node) in tree.nodes.iter().enumerate() {
-        let player = abstract_game.sets.get(node.set).map_or(Player::System, |set| set.player);
-        let mut label = format!("n{id}: set {}", node.set);
-        let mut attributes = String::new();
-        if let Some(kind) = node.leaf {
-            label.push_str(if kind == LeafKind::Unsafe { "\nunsafe" } else { "\nno move" });
-            attributes.push_str(", color=red");
-        }
-        let shape = if player == Player::System { "box" } else { "ellipse" };
-        let _ = writeln!(out, "  n{id} [label={}, shape={shape}{attributes}];", dot_string(&label));
-    }
-    for (id, node) in tree.nodes.iter().enumerate() {
-        for child in &node.children {
-            let label = dot_string(&letter_text(game, tree.nodes[*child].letter));
-            let _ = writeln!(out, "  n{id} -> n{child} [label={label}];");
-        }
-    }
-    out.push_str("}\n");
     out
 }
 
