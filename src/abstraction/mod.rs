@@ -7,7 +7,7 @@
 
 pub mod predicates;
 
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::time::{Duration, Instant};
 
 use z3::ast::Bool;
@@ -424,36 +424,15 @@ impl<'g> Abstractor<'g> {
     /// Builds the reachable abstract game.
     pub fn build(&mut self, limits: AbstractionLimits) -> Result<AbstractGame, AbstractionError> {
         let mut game = AbstractGame::default();
-        let mut ids: HashMap<KnowledgeSet, usize> = HashMap::new();
-        let mut queue = std::collections::VecDeque::new();
-        let add = |set: KnowledgeSet,
-                   game: &mut AbstractGame,
-                   ids: &mut HashMap<KnowledgeSet, usize>,
-                   queue: &mut std::collections::VecDeque<usize>,
-                   unsafe_states: &PredicateFormula|
-         -> Result<usize, AbstractionError> {
-            if let Some(&id) = ids.get(&set) {
-                return Ok(id);
-            }
-            if game.sets.len() >= limits.max_states {
-                return Err(AbstractionError::TooManyStates { limit: limits.max_states });
-            }
-            let id = game.sets.len();
-            game.unsafe_sets.push(set.vectors.iter().any(|bits| unsafe_states.eval(bits)));
-            ids.insert(set.clone(), id);
-            game.sets.push(set);
-            game.moves.push(Vec::new());
-            queue.push_back(id);
-            Ok(id)
-        };
+        let mut frontier = Frontier { ids: HashMap::new(), queue: VecDeque::new(), max_states: limits.max_states };
+        let unsafe_states = self.interpretation.unsafe_states.clone();
         let initial = self.initial_vectors()?;
-        for set in self.classes(Player::System, initial) {
-            let id = add(set, &mut game, &mut ids, &mut queue, &self.interpretation.unsafe_states)?;
+        for id in frontier.intern_all(self.classes(Player::System, initial), &mut game, &unsafe_states)? {
             if !game.initial.contains(&id) {
                 game.initial.push(id);
             }
         }
-        while let Some(id) = queue.pop_front() {
+        while let Some(id) = frontier.queue.pop_front() {
             if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
                 return Err(AbstractionError::Timeout);
             }
@@ -474,16 +453,8 @@ impl<'g> Abstractor<'g> {
                         for bits in &set.vectors {
                             post.extend(self.system_post(bits, letter)?);
                         }
-                        let mut successors = Vec::new();
-                        for class in self.classes(Player::Environment, post) {
-                            successors.push(add(
-                                class,
-                                &mut game,
-                                &mut ids,
-                                &mut queue,
-                                &self.interpretation.unsafe_states,
-                            )?);
-                        }
+                        let classes = self.classes(Player::Environment, post);
+                        let successors = frontier.intern_all(classes, &mut game, &unsafe_states)?;
                         moves.push(AbstractMove { letter: Some(letter), successors });
                     }
                 }
@@ -491,28 +462,15 @@ impl<'g> Abstractor<'g> {
                     // A single bit vector's post-image is cached (it recurs in many sets);
                     // a larger set is enumerated as a whole, so that successors its
                     // vectors share are found once.
-                    let post = if set.vectors.len() == 1 {
-                        let mut post = Vec::new();
-                        for bits in &set.vectors {
-                            post.extend(self.environment_post(bits)?);
-                        }
-                        post
-                    } else {
-                        self.environment_post_of_set(&set.vectors)?
+                    let post = match set.vectors.as_slice() {
+                        [bits] => self.environment_post(bits)?,
+                        vectors => self.environment_post_of_set(vectors)?,
                     };
                     if post.is_empty() {
                         game.dead_ends += 1;
                     } else {
-                        let mut successors = Vec::new();
-                        for class in self.classes(Player::System, post) {
-                            successors.push(add(
-                                class,
-                                &mut game,
-                                &mut ids,
-                                &mut queue,
-                                &self.interpretation.unsafe_states,
-                            )?);
-                        }
+                        let classes = self.classes(Player::System, post);
+                        let successors = frontier.intern_all(classes, &mut game, &unsafe_states)?;
                         moves.push(AbstractMove { letter: None, successors });
                     }
                 }
@@ -520,6 +478,46 @@ impl<'g> Abstractor<'g> {
             game.moves[id] = moves;
         }
         Ok(game)
+    }
+}
+
+/// The knowledge sets found so far and those whose moves are still to be built.
+struct Frontier {
+    ids: HashMap<KnowledgeSet, usize>,
+    queue: VecDeque<usize>,
+    max_states: usize,
+}
+
+impl Frontier {
+    /// The id of a knowledge set, adding it to the game (and the queue) when it is new.
+    fn intern(
+        &mut self,
+        set: KnowledgeSet,
+        game: &mut AbstractGame,
+        unsafe_states: &PredicateFormula,
+    ) -> Result<usize, AbstractionError> {
+        if let Some(&id) = self.ids.get(&set) {
+            return Ok(id);
+        }
+        if game.sets.len() >= self.max_states {
+            return Err(AbstractionError::TooManyStates { limit: self.max_states });
+        }
+        let id = game.sets.len();
+        game.unsafe_sets.push(set.vectors.iter().any(|bits| unsafe_states.eval(bits)));
+        self.ids.insert(set.clone(), id);
+        game.sets.push(set);
+        game.moves.push(Vec::new());
+        self.queue.push_back(id);
+        Ok(id)
+    }
+
+    fn intern_all(
+        &mut self,
+        sets: Vec<KnowledgeSet>,
+        game: &mut AbstractGame,
+        unsafe_states: &PredicateFormula,
+    ) -> Result<Vec<usize>, AbstractionError> {
+        sets.into_iter().map(|set| self.intern(set, game, unsafe_states)).collect()
     }
 }
 

@@ -1,21 +1,6 @@
 //! End-to-end tests of the `psg` program: exit codes, output streams and formats.
 
-use std::process::{Command, Output};
-
-use super::root;
-
-fn psg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psg"))
-        .args(args)
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap_or_else(|error| panic!("cannot run psg: {error}"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+use super::{psg, root, text};
 
 #[test]
 fn check_prints_one_summary_line_per_good_file() {

@@ -14,6 +14,7 @@ mod ui;
 mod verdicts;
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 /// The repository root.
 pub fn root() -> PathBuf {
@@ -44,4 +45,19 @@ pub fn files_under(dir: &str, extension: &str) -> Vec<PathBuf> {
 /// The path relative to the root, with forward slashes, for messages and snapshots.
 pub fn relative(path: &Path) -> String {
     path.strip_prefix(root()).unwrap_or(path).to_string_lossy().replace('\\', "/")
+}
+
+/// Runs the `psg` program from the repository root, without colours.
+pub fn psg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(args)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap_or_else(|error| panic!("cannot run psg: {error}"))
+}
+
+/// Program output as text.
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
 }

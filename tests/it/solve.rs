@@ -3,11 +3,12 @@
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-use super::root;
+use std::process::Output;
+
+use super::{psg, text};
 
 /// Example 2 with `x` hidden and a robot that moves x by +1 or +2 (right) or by -1 or
 /// -2 (left), the environment choosing how much. Safe is 1 < x < 7, starting at 4.
@@ -35,19 +36,6 @@ environment {
 
 always not (x >= 7 || x <= 1)
 ";
-
-fn psg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psg"))
-        .args(args)
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap_or_else(|error| panic!("cannot run psg: {error}"))
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
 
 /// A fresh, empty scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
