@@ -5,9 +5,12 @@
 //! guard holds in all of it); environment moves are *may* moves (every observation
 //! class of the post-image is a successor).
 
+pub mod neighbours;
 pub mod predicates;
+#[cfg(test)]
+mod tests;
 
-use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::time::{Duration, Instant};
 
 use z3::ast::Bool;
@@ -260,6 +263,9 @@ fn letter_satisfies(game: &Game, formula: &crate::ir::Formula, letter: &crate::i
     eval_formula(formula, &Valuation::current(&values, Player::System))
 }
 
+/// How many candidate transitions the neighbour search checks exactly per solver model.
+const NEIGHBOUR_BUDGET: usize = 256;
+
 /// Limits on building the abstract game.
 #[derive(Debug, Clone, Copy)]
 pub struct AbstractionLimits {
@@ -273,10 +279,18 @@ pub struct Abstractor<'g> {
     predicates: &'g Predicates,
     interpretation: Interpretation,
     encoder: Encoder<'g>,
-    /// Current and next indicator literals for every predicate.
+    /// Current and next atoms of every predicate.
     current: Vec<Bool>,
     next: Vec<Bool>,
+    /// Boolean names of the current and next atoms in the environment solver, defined
+    /// there once at the base level: cubes and blocking clauses are then over plain
+    /// Boolean constants, so z3 internalises each arithmetic atom once, not once per
+    /// enumeration.
+    current_names: Vec<Bool>,
+    next_names: Vec<Bool>,
     environment: SmtSolver,
+    /// Finds successors by evaluation near each solver model (`None`: not for this game).
+    neighbours: Option<neighbours::NeighbourSearch>,
     /// The environment post-image of each bit vector.
     post_cache: HashMap<BitVector, Vec<BitVector>>,
     timeout: Option<Duration>,
@@ -299,6 +313,12 @@ impl<'g> Abstractor<'g> {
         environment.assert(&encoder.domain(1));
         environment.assert(&encoder.turn(0).not());
         environment.assert(&encoder.turn(1));
+        let name = |index: usize, copy: u32| Bool::new_const(format!("pred{index}@{copy}"));
+        let current_names: Vec<Bool> = (0..current.len()).map(|index| name(index, 0)).collect();
+        let next_names: Vec<Bool> = (0..next.len()).map(|index| name(index, 1)).collect();
+        for (named, atom) in current_names.iter().zip(&current).chain(next_names.iter().zip(&next)) {
+            environment.assert(&named.iff(atom));
+        }
         Ok(Abstractor {
             game,
             predicates,
@@ -306,10 +326,19 @@ impl<'g> Abstractor<'g> {
             encoder,
             current,
             next,
+            current_names,
+            next_names,
             environment,
+            neighbours: neighbours::NeighbourSearch::new(game, predicates),
             post_cache: HashMap::new(),
             timeout,
         })
+    }
+
+    /// Turns the neighbour search off (or on again): the game built is the same either
+    /// way, only the number of solver calls differs.
+    pub fn set_neighbour_search(&mut self, on: bool) {
+        self.neighbours = if on { neighbours::NeighbourSearch::new(self.game, self.predicates) } else { None };
     }
 
     pub fn interpretation(&self) -> &Interpretation {
@@ -358,13 +387,8 @@ impl<'g> Abstractor<'g> {
         if let Some(cached) = self.post_cache.get(bits) {
             return Ok(cached.clone());
         }
-        self.environment.push();
-        for literal in Self::literals(&self.current, bits) {
-            self.environment.assert(&literal);
-        }
-        let result = Self::enumerate(&self.environment, &self.next);
-        self.environment.pop();
-        let result = result?;
+        let cube = Self::literals(&self.current_names, bits);
+        let result = self.enumerate_environment(cube, std::slice::from_ref(bits))?;
         self.post_cache.insert(bits.clone(), result.clone());
         Ok(result)
     }
@@ -373,12 +397,73 @@ impl<'g> Abstractor<'g> {
     /// its bit vectors share most successors (they differ only in hidden predicates),
     /// this finds each successor once instead of once per bit vector.
     fn environment_post_of_set(&mut self, vectors: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
-        let cubes: Vec<Bool> = vectors.iter().map(|bits| Bool::and(&Self::literals(&self.current, bits))).collect();
+        let cubes: Vec<Bool> =
+            vectors.iter().map(|bits| Bool::and(&Self::literals(&self.current_names, bits))).collect();
+        self.enumerate_environment(vec![Bool::or(&cubes)], vectors)
+    }
+
+    /// Every successor bit vector of the states satisfying `source` (the states of the
+    /// bit vectors `sources`), enumerated in the environment solver with blocking
+    /// clauses in a scope of their own. Near each model, the neighbour search adds the
+    /// successors it can confirm by evaluation, blocked at once.
+    fn enumerate_environment(
+        &mut self,
+        source: Vec<Bool>,
+        sources: &[BitVector],
+    ) -> Result<Vec<BitVector>, AbstractionError> {
         self.environment.push();
-        self.environment.assert(&Bool::or(&cubes));
-        let result = Self::enumerate(&self.environment, &self.next);
+        for literal in &source {
+            self.environment.assert(literal);
+        }
+        let result = self.enumerate_with_neighbours(sources);
         self.environment.pop();
         result
+    }
+
+    fn enumerate_with_neighbours(&mut self, sources: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
+        let sources: HashSet<BitVector> = sources.iter().cloned().collect();
+        let mut known: HashSet<BitVector> = HashSet::new();
+        let mut tried: HashSet<BitVector> = HashSet::new();
+        let mut out = Vec::new();
+        loop {
+            match self.environment.check() {
+                Answer::Unsat => break,
+                Answer::Unknown(reason) => return Err(AbstractionError::SolverUnknown(reason)),
+                Answer::Sat => {}
+            }
+            let Some(model) = self.environment.model() else { break };
+            let bits: Vec<bool> = self.next_names.iter().map(|name| Encoder::truth(&model, name)).collect();
+            let bits = BitVector::from_bits(&bits);
+            let mut new = vec![bits.clone()];
+            known.insert(bits);
+            if self.neighbours.is_some() {
+                let seed = self.concrete_transition(&model);
+                let Some(search) = &self.neighbours else { unreachable!() };
+                new.extend(search.search(self.predicates, seed, &sources, &mut known, &mut tried, NEIGHBOUR_BUDGET));
+            }
+            for bits in new {
+                let blocking = Self::literals(&self.next_names, &bits).iter().map(Bool::not).collect::<Vec<_>>();
+                self.environment.assert(&Bool::or(&blocking));
+                out.push(bits);
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+
+    fn concrete_transition(&mut self, model: &z3::Model) -> neighbours::ConcreteTransition {
+        let mut read = |copy| {
+            (0..self.game.variables.len())
+                .map(|index| match self.encoder.value(model, crate::ir::VarId(index), copy) {
+                    crate::smt::ModelValue::Bool(b) => crate::ir::eval::Value::Bool(b),
+                    crate::smt::ModelValue::Num(n) => crate::ir::eval::Value::Num(n),
+                    crate::smt::ModelValue::Enum(e) => crate::ir::eval::Value::Enum(e),
+                })
+                .collect::<Vec<_>>()
+        };
+        let current = read(0);
+        let next = read(1);
+        neighbours::ConcreteTransition { current, next }
     }
 
     /// The system's post-image of one bit vector under a letter (the inputs keep their

@@ -1,0 +1,84 @@
+//! The neighbour search must not change the abstract game: it only finds some
+//! successors without the solver. These tests build each game twice, with the search
+//! and without it, and require the same knowledge sets, moves and initial sets.
+
+use super::*;
+use crate::check::check_source;
+use crate::explicit::generate::random_game;
+
+fn game(source: &str) -> Game {
+    let (_, checked) = check_source(source);
+    assert!(!checked.has_errors(), "model does not check:\n{source}");
+    checked.game.expect("a checked game")
+}
+
+fn build(game: &Game, predicates: &Predicates, neighbours: bool) -> (AbstractGame, u64) {
+    let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
+    abstractor.set_neighbour_search(neighbours);
+    let before = crate::smt::solver_calls(Phase::Abstraction);
+    let built = abstractor.build(AbstractionLimits { max_states: 20_000, deadline: None }).expect("abstraction");
+    (built, crate::smt::solver_calls(Phase::Abstraction) - before)
+}
+
+/// Builds both ways, compares, and returns the solver calls (without, with).
+fn same_game(game: &Game, predicates: &Predicates) -> (u64, u64) {
+    let (plain, plain_calls) = build(game, predicates, false);
+    let (searched, searched_calls) = build(game, predicates, true);
+    assert_eq!(plain.sets, searched.sets, "knowledge sets differ");
+    assert_eq!(plain.moves, searched.moves, "moves differ");
+    assert_eq!(plain.initial, searched.initial);
+    assert_eq!(plain.unsafe_sets, searched.unsafe_sets);
+    assert_eq!(plain.dead_ends, searched.dead_ends);
+    (plain_calls, searched_calls)
+}
+
+fn example(path: &str) -> String {
+    std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR"))).expect("example exists")
+}
+
+/// The initial predicates of `source` and the extra atoms, lowered by appending each
+/// as a specification (the last spec of the checked copy is the atom).
+fn with_atoms(source: &str, atoms: &[&str]) -> (Game, Predicates) {
+    let g = game(source);
+    let mut predicates = Predicates::initial(&g);
+    for atom in atoms {
+        let extended = game(&format!("{source}\nalways not {atom}\n"));
+        let formula = extended.specs.last().expect("the appended spec").clone();
+        assert!(predicates.add_atom(&formula, Origin::User), "{atom} is new");
+    }
+    (g, predicates)
+}
+
+#[test]
+fn examples_give_the_same_game_with_and_without_the_search() {
+    for path in ["paper/example2.psg", "grid.psg", "guarded.psg", "lights.psg", "proximity.psg", "threshold_when.psg"] {
+        let g = game(&example(path));
+        same_game(&g, &Predicates::initial(&g));
+    }
+}
+
+#[test]
+fn refined_example2_gives_the_same_game_with_fewer_solver_calls() {
+    // The predicates of the paper's second iteration, and some relative ones.
+    let (g, predicates) =
+        with_atoms(&example("paper/example2.psg"), &["x < 7", "x <= -3", "x - y < 2", "y <= 0.5", "x + y >= 3"]);
+    let (plain, searched) = same_game(&g, &predicates);
+    assert!(searched < plain, "the search saves solver calls: {searched} vs {plain}");
+}
+
+#[test]
+fn random_finite_games_give_the_same_game_with_and_without_the_search() {
+    for seed in 0..40 {
+        let g = game(&random_game(seed));
+        same_game(&g, &Predicates::initial(&g));
+    }
+}
+
+#[test]
+fn case_study_1_initial_predicates_give_the_same_game() {
+    // Real-valued, with hidden y and obstacles that move freely: the search finds
+    // most successors here, so this is where a wrong one would show.
+    let g = game(&example("paper/case1.psg"));
+    let (plain, searched) = same_game(&g, &Predicates::initial(&g));
+    assert!(searched * 4 < plain, "the search saves most solver calls: {searched} vs {plain}");
+}
