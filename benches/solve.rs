@@ -1,14 +1,15 @@
 //! `cargo bench --bench solve`: how long the abstraction-refinement engine takes on
-//! every example (`examples/*.psg` and the paper's Example 2), as a table of the median
-//! and the fastest of five runs, with the size of the last abstraction and the solver
-//! calls of each phase. The paper's case studies are slow; they are included only with
-//! `PSG_BENCH_CASES=1`. `PSG_BENCH_TIMEOUT=SECONDS` bounds every run.
+//! every example (`examples/*.psg`, `examples/sensors/*.psg` and the paper's models),
+//! as a table of the median and the fastest of five runs, with the size of the last
+//! abstraction, and for the median run the seconds and solver calls of each phase (where
+//! the time goes). `PSG_BENCH_CASES=0` leaves out the two case studies (the slowest
+//! rows); `PSG_BENCH_TIMEOUT=SECONDS` bounds every run.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use psg::check::check_source;
-use psg::engine::{Costs, Engine, Limits};
+use psg::engine::{Costs, Engine, Limits, PhaseCost};
 
 const RUNS: usize = 5;
 
@@ -39,13 +40,19 @@ fn run(source: &str, limits: Limits) -> Option<Run> {
     })
 }
 
-fn examples(root: &Path, cases: bool) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("examples"))
+fn models_in(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|entries| {
             entries.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "psg")).collect()
         })
         .unwrap_or_default();
     files.sort();
+    files
+}
+
+fn examples(root: &Path, cases: bool) -> Vec<PathBuf> {
+    let mut files = models_in(&root.join("examples"));
+    files.extend(models_in(&root.join("examples/sensors")));
     files.push(root.join("examples/paper/example2.psg"));
     if cases {
         files.push(root.join("examples/paper/case1.psg"));
@@ -56,12 +63,22 @@ fn examples(root: &Path, cases: bool) -> Vec<PathBuf> {
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let cases = std::env::var("PSG_BENCH_CASES").is_ok_and(|v| v == "1");
+    let cases = std::env::var("PSG_BENCH_CASES").map_or(true, |v| v != "0");
     let timeout = std::env::var("PSG_BENCH_TIMEOUT").ok().and_then(|v| v.parse::<f64>().ok());
     let limits = Limits { timeout: timeout.map(Duration::from_secs_f64), ..Limits::default() };
     println!(
-        "{:<28} {:>12} {:>9} {:>9} {:>5} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7}",
-        "example", "verdict", "median s", "min s", "iter", "preds", "states", "abstr", "anal", "refine", "verify"
+        "{:<28} {:>12} {:>9} {:>9} {:>5} {:>6} {:>7} {:>15} {:>13} {:>13} {:>13}",
+        "example",
+        "verdict",
+        "median s",
+        "min s",
+        "iter",
+        "preds",
+        "states",
+        "abstr s/calls",
+        "anal s/calls",
+        "refine s/calls",
+        "verify s/calls"
     );
     for path in examples(&root, cases) {
         let name = path.strip_prefix(&root).unwrap_or(&path).to_string_lossy().replace('\\', "/");
@@ -74,8 +91,9 @@ fn main() {
         runs.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
         let median = &runs[runs.len() / 2];
         let fastest = &runs[0];
+        let phase = |cost: &PhaseCost| format!("{:.3}/{}", cost.seconds, cost.solver_calls);
         println!(
-            "{:<28} {:>12} {:>9.3} {:>9.3} {:>5} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7}",
+            "{:<28} {:>12} {:>9.3} {:>9.3} {:>5} {:>6} {:>7} {:>15} {:>13} {:>13} {:>13}",
             name,
             median.verdict,
             median.seconds,
@@ -83,14 +101,14 @@ fn main() {
             median.iterations,
             median.predicates,
             median.states,
-            median.costs.abstraction.solver_calls,
-            median.costs.analysis.solver_calls,
-            median.costs.refinement.solver_calls,
-            median.costs.verification.solver_calls,
+            phase(&median.costs.abstraction),
+            phase(&median.costs.analysis),
+            phase(&median.costs.refinement),
+            phase(&median.costs.verification),
         );
     }
     println!(
-        "solver calls per phase: abstr = abstraction, anal = analysis, refine = refinement, verify = verification"
+        "seconds/solver calls per phase of the median run: abstr = abstraction, anal = analysis, refine = refinement, verify = verification"
     );
     println!("(solving the finite game makes no solver calls)");
 }

@@ -147,8 +147,15 @@ impl Engine {
     }
 
     /// Runs one iteration. Once a verdict is reached, further calls return it again
-    /// without work.
+    /// without work. Each iteration gets a fresh z3 context, so that what z3 answers
+    /// (its models, hence the predicates found) depends only on the game and the
+    /// predicates, not on what this process asked z3 before: a second run, a `:back`
+    /// and `:step` again in the REPL, or a benchmark's fifth run finds the same.
     pub fn step(&mut self) -> Iteration {
+        crate::smt::in_fresh_context(|| self.step_in_context())
+    }
+
+    fn step_in_context(&mut self) -> Iteration {
         let index = self.iterations.len() + 1;
         let mut iteration = Iteration {
             index,

@@ -44,6 +44,14 @@ fn count(phase: Phase) {
     });
 }
 
+/// Runs `work` with a z3 context of its own (the default configuration), dropped when
+/// `work` ends. z3's answers depend on the history of its context (term ids decide the
+/// order of its search), so work that must be reproducible starts from a fresh one.
+/// z3 objects must not leave `work` (its bounds make them hard to smuggle out).
+pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) -> R {
+    z3::with_z3_config(&z3::Config::new(), work)
+}
+
 /// The answer of one satisfiability check.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Answer {
