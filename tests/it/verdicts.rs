@@ -155,17 +155,24 @@ fn verdicts_of_threshold_without_its_sensor() {
 
 #[test]
 fn verdicts_are_deterministic_on_example2() {
-    let name = "examples/paper/example2.psg";
-    let source = read(name);
-    let run = || {
+    let run = |name: &str| {
+        let source = read(name);
         let mut engine = engine_for(name, &source);
         let verdict = engine.run().name();
         let predicates: Vec<String> =
             engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
         (verdict, predicates, engine.iterations.len())
     };
-    let first = run();
-    let second = run();
+    let name = "examples/paper/example2.psg";
+    let first = run(name);
+    let second = run(name);
     assert_eq!(first.0, "realizable", "{name}");
     assert_eq!(first, second, "{name}: two runs differ");
+    // What z3 answers depends on what its context saw before; the engine gives each
+    // iteration a fresh context, so other work in between changes nothing.
+    let other = "examples/threshold_when.psg";
+    let alone = run(other);
+    let _ = run("examples/multi_output.psg");
+    assert_eq!(run(other), alone, "{other}: a run after other runs differs");
+    assert_eq!(run(name), first, "{name}: a run after other runs differs");
 }
