@@ -58,12 +58,17 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let mut engine = Engine::new(game, limits);
     while engine.verdict.is_none() {
         let iteration = engine.step();
+        // `psg solve` interrupts nothing (Ctrl-C ends the process), but a step that
+        // was interrupted would be taken again forever.
+        if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
+            break;
+        }
         if options.verbose && !options.json {
             print_iteration(&engine, &iteration);
         }
     }
     let elapsed = started.elapsed().as_secs_f64();
-    let verdict = engine.verdict.clone().unwrap_or(Verdict::Inconclusive("no verdict".to_string()));
+    let verdict = engine.verdict.clone().unwrap_or(Verdict::Interrupted);
     let predicates: Vec<String> =
         engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
     // The last abstract game that was built completely (a limit may stop the last
@@ -108,6 +113,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 println!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
             }
             Verdict::Inconclusive(reason) => println!("{}: inconclusive: {reason}", path.display()),
+            Verdict::Interrupted => println!("{}: interrupted", path.display()),
         }
         println!(
             "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
@@ -149,7 +155,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     ExitCode::from(match verdict {
         Verdict::Realizable => EXIT_REALIZABLE,
         Verdict::Unrealizable(_) => EXIT_UNREALIZABLE,
-        Verdict::Inconclusive(_) => EXIT_INCONCLUSIVE,
+        Verdict::Inconclusive(_) | Verdict::Interrupted => EXIT_INCONCLUSIVE,
     })
 }
 

@@ -130,6 +130,7 @@ pub enum AbstractionError {
 
 /// The facts about the game that the abstraction reads as Boolean functions of bit
 /// vectors (their atoms are predicates by construction of the initial set).
+#[derive(Debug, Clone)]
 pub struct Interpretation {
     pub unsafe_states: PredicateFormula,
     /// One per input, in input order: when it is observed.

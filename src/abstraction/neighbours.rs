@@ -311,7 +311,21 @@ impl NeighbourSearch {
             let root = find(&mut parent, *slot);
             groups.entry(root).or_default().push(*slot);
         }
-        groups.into_values().collect()
+        // Also a variable's current and next value together, with their groups: a
+        // move `y' in [y + 1, y + 1.5]` is kept by shifting both, which reaches the
+        // successors of the other source bit vectors of a knowledge set.
+        let mut out: Vec<Vec<usize>> = groups.values().cloned().collect();
+        for (slot, _) in self.numeric.iter().filter(|(slot, _)| slot % 2 == 0) {
+            let (now, next) = (find(&mut parent, *slot), find(&mut parent, slot + 1));
+            if now != next {
+                let mut both: Vec<usize> = groups[&now].iter().chain(&groups[&next]).copied().collect();
+                both.sort_unstable();
+                if !out.contains(&both) {
+                    out.push(both);
+                }
+            }
+        }
+        out
     }
 
     /// The shifts of a group that put some boundary at zero, with the points between

@@ -2,6 +2,10 @@
 //! [`Engine::step`] builds the abstract game for the current predicates, solves it,
 //! and either stops with a checked verdict or analyses the counterexample tree and
 //! adds predicates. The CLI's `solve` and the REPL's `:step` share this loop.
+//!
+//! A step whose z3 calls are interrupted (`smt::interruptible`, Ctrl-C in the REPL)
+//! changes nothing: it returns an iteration with [`Verdict::Interrupted`] and leaves
+//! the engine as it was, so the same step can be taken again.
 
 pub mod export;
 pub mod verify;
@@ -12,7 +16,7 @@ use crate::abstraction::{AbstractGame, AbstractionError, AbstractionLimits, Abst
 use crate::game::{solve, CounterexampleTree, Solution, Winner};
 use crate::ir::Game;
 use crate::refine::{replay, Analyser, Analysis, RefinementKind, Witness};
-use crate::smt::{solver_calls, Phase};
+use crate::smt::{interrupted, solver_calls, Phase};
 
 /// Limits of a run.
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +73,10 @@ pub enum Verdict {
     Unrealizable(Witness),
     /// No verdict: a limit, solver `unknown`, or a refinement that found nothing new.
     Inconclusive(String),
+    /// z3 was interrupted during the iteration, and the engine is as it was before it.
+    /// Only what [`Engine::step`] and [`Engine::run`] return has it, never
+    /// [`Engine::verdict`].
+    Interrupted,
 }
 
 impl Verdict {
@@ -77,6 +85,7 @@ impl Verdict {
             Verdict::Realizable => "realizable",
             Verdict::Unrealizable(_) => "unrealizable",
             Verdict::Inconclusive(_) => "inconclusive",
+            Verdict::Interrupted => "interrupted",
         }
     }
 }
@@ -97,7 +106,8 @@ pub struct Iteration {
     /// What the analysis found, in words.
     pub explanation: Vec<String>,
     pub costs: Costs,
-    /// Set when the run ends with this iteration.
+    /// Set when the run ends with this iteration, or to [`Verdict::Interrupted`] when
+    /// the iteration was interrupted (and is not recorded).
     pub verdict: Option<Verdict>,
 }
 
@@ -139,6 +149,12 @@ impl Engine {
         self.limits.timeout.map(|timeout| timeout.saturating_sub(self.started.elapsed()))
     }
 
+    /// An interrupted iteration: reported, not recorded.
+    fn interrupted(mut iteration: Iteration) -> Iteration {
+        iteration.verdict = Some(Verdict::Interrupted);
+        iteration
+    }
+
     fn finish(&mut self, mut iteration: Iteration, verdict: Verdict) -> Iteration {
         iteration.verdict = Some(verdict.clone());
         self.verdict = Some(verdict);
@@ -151,6 +167,10 @@ impl Engine {
     /// (its models, hence the predicates found) depends only on the game and the
     /// predicates, not on what this process asked z3 before: a second run, a `:back`
     /// and `:step` again in the REPL, or a benchmark's fifth run finds the same.
+    ///
+    /// Every phase that calls z3 is followed by a look at [`interrupted`] before
+    /// anything it computed is kept: after an interrupt z3 answers unknown, and a phase
+    /// may have carried on without the answers.
     pub fn step(&mut self) -> Iteration {
         crate::smt::in_fresh_context(|| self.step_in_context())
     }
@@ -187,12 +207,21 @@ impl Engine {
         // 1. Abstraction.
         let started = Instant::now();
         let calls = solver_calls(Phase::Abstraction);
-        let built = Abstractor::new(&self.game, &self.predicates, timeout).and_then(|mut abstractor| {
-            let game = abstractor.build(AbstractionLimits { max_states: self.limits.max_states, deadline })?;
-            Ok((game, abstractor))
+        // Each phase has a z3 context of its own, so that how one phase talks to z3 (how
+        // many solver calls the abstraction makes, in which order) cannot change what
+        // another finds: the predicates depend only on the game, the predicates and the
+        // abstract game.
+        let (game, predicates, max_states) = (&self.game, &self.predicates, self.limits.max_states);
+        let built = crate::smt::in_fresh_context(|| {
+            let mut abstractor = Abstractor::new(game, predicates, timeout)?;
+            let built = abstractor.build(AbstractionLimits { max_states, deadline })?;
+            Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
         iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);
-        let (abstract_game, abstractor) = match built {
+        if interrupted() {
+            return Self::interrupted(iteration);
+        }
+        let (abstract_game, interpretation) = match built {
             Ok(built) => built,
             Err(error) => {
                 let reason = match error {
@@ -223,8 +252,13 @@ impl Engine {
         if solution.winner == Winner::System {
             let started = Instant::now();
             let calls = solver_calls(Phase::Verification);
-            let check = verify::check_strategy(&self.game, &self.predicates, &abstract_game, &solution, timeout);
+            let check = crate::smt::in_fresh_context(|| {
+                verify::check_strategy(game, predicates, &abstract_game, &solution, timeout)
+            });
             iteration.costs.verification = cost(started, Phase::Verification, calls);
+            if interrupted() {
+                return Self::interrupted(iteration);
+            }
             self.last_game = Some(abstract_game);
             self.last_solution = Some(solution);
             self.last_tree = None;
@@ -244,26 +278,20 @@ impl Engine {
         let started = Instant::now();
         let analysis_calls = solver_calls(Phase::Analysis);
         let refinement_calls = solver_calls(Phase::Refinement);
-        let analysis = {
-            let mut analyser = Analyser::new(
-                &self.game,
-                &self.predicates,
-                &abstract_game,
-                abstractor.interpretation(),
-                &tree,
-                index,
-                timeout,
-            );
+        let analysis = crate::smt::in_fresh_context(|| {
+            let mut analyser = Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
             let analysis = analyser.analyse();
             (analysis, analyser.refinement_seconds)
-        };
+        });
         let (analysis, refinement_seconds) = analysis;
         let elapsed = started.elapsed().as_secs_f64() - refinement_seconds;
         let refinement_share = solver_calls(Phase::Refinement) - refinement_calls;
         iteration.costs.analysis =
             PhaseCost { seconds: elapsed, solver_calls: solver_calls(Phase::Analysis) - analysis_calls };
         iteration.costs.refinement = PhaseCost { seconds: refinement_seconds, solver_calls: refinement_share };
-        drop(abstractor);
+        if interrupted() || matches!(analysis, Analysis::Interrupted) {
+            return Self::interrupted(iteration);
+        }
         self.last_game = Some(abstract_game);
         self.last_solution = Some(solution);
         let tree_for_replay = tree.clone();
@@ -277,6 +305,7 @@ impl Engine {
                 ),
             },
             Analysis::Unknown(reason) => self.finish(iteration, Verdict::Inconclusive(format!("z3: {reason}"))),
+            Analysis::Interrupted => Self::interrupted(iteration),
             Analysis::Spurious { kind, found, explanation } => {
                 iteration.refinement = Some(kind);
                 iteration.explanation = explanation;
@@ -295,10 +324,13 @@ impl Engine {
         }
     }
 
-    /// Steps until a verdict.
+    /// Steps until a verdict, or until an iteration is interrupted.
     pub fn run(&mut self) -> &Verdict {
+        static INTERRUPTED: Verdict = Verdict::Interrupted;
         while self.verdict.is_none() {
-            self.step();
+            if matches!(self.step().verdict, Some(Verdict::Interrupted)) {
+                return &INTERRUPTED;
+            }
         }
         self.verdict.as_ref().unwrap_or(&Verdict::Realizable)
     }
@@ -315,5 +347,48 @@ impl Engine {
     /// Adds a predicate by hand (the REPL's `:pred`).
     pub fn add_predicate(&mut self, formula: &crate::ir::Formula) -> usize {
         self.predicates.add_atoms_of(formula, Origin::User)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use super::*;
+    use crate::smt::interruptible;
+
+    fn example2() -> Game {
+        let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
+        checked.game.expect("example 2 checks")
+    }
+
+    fn formulas(engine: &Engine) -> Vec<String> {
+        engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect()
+    }
+
+    /// With the interrupt asked for before the step, every z3 call answers unknown at
+    /// once; the step says so and keeps nothing, and the same step can be taken again.
+    #[test]
+    fn an_interrupted_step_changes_nothing() {
+        static STOP: AtomicBool = AtomicBool::new(true);
+        let mut engine = Engine::new(example2(), Limits::default());
+        let before = formulas(&engine);
+        let (iteration, interrupted) = interruptible(&STOP, || engine.step());
+        assert!(interrupted);
+        assert!(matches!(iteration.verdict, Some(Verdict::Interrupted)), "{:?}", iteration.verdict);
+        assert_eq!(iteration.index, 1);
+        assert!(engine.iterations.is_empty() && engine.verdict.is_none() && engine.last_game.is_none());
+        assert_eq!(formulas(&engine), before);
+        // `run` stops at the interrupted step rather than taking it forever.
+        let (verdict, _) = interruptible(&STOP, || engine.run().clone());
+        assert!(matches!(verdict, Verdict::Interrupted), "{verdict:?}");
+        assert!(engine.iterations.is_empty());
+        // Afterwards the step is the one a fresh engine takes.
+        let mut fresh = Engine::new(example2(), Limits::default());
+        let expected = fresh.step();
+        let again = engine.step();
+        assert_eq!((again.index, again.added.clone()), (expected.index, expected.added.clone()));
+        assert_eq!(formulas(&engine), formulas(&fresh));
+        assert!(matches!(engine.run(), Verdict::Realizable));
     }
 }

@@ -1,6 +1,7 @@
 //! The IR's text form: formulas and terms print as valid psg syntax with the fewest
 //! parentheses the precedence allows, and [`print_game`] gives the stable dump of
-//! `psg ir`.
+//! `psg ir`. [`Game::show_copies`] prints a formula over numbered copies of the state
+//! variables instead (`x#4`, for the REPL's trace formulas), which is not psg syntax.
 
 use std::fmt::{self, Write as _};
 
@@ -23,6 +24,8 @@ const ATOM: u8 = 10;
 pub struct FormulaDisplay<'a> {
     pub game: &'a Game,
     pub formula: &'a Formula,
+    /// The copies the current and the next state are read from, if any.
+    pub copies: Option<(u32, u32)>,
 }
 
 /// Displays a term of `game` in psg syntax.
@@ -34,7 +37,7 @@ pub struct TermDisplay<'a> {
 impl fmt::Display for FormulaDisplay<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut out = String::new();
-        Printer { game: self.game, out: &mut out }.formula(self.formula, TOP);
+        Printer { game: self.game, copies: self.copies, out: &mut out }.formula(self.formula, TOP);
         f.write_str(&out)
     }
 }
@@ -42,7 +45,7 @@ impl fmt::Display for FormulaDisplay<'_> {
 impl fmt::Display for TermDisplay<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut out = String::new();
-        Printer { game: self.game, out: &mut out }.term(self.term, TOP);
+        Printer { game: self.game, copies: None, out: &mut out }.term(self.term, TOP);
         f.write_str(&out)
     }
 }
@@ -50,7 +53,13 @@ impl fmt::Display for TermDisplay<'_> {
 impl Game {
     /// `formula` in psg syntax.
     pub fn show<'a>(&'a self, formula: &'a Formula) -> FormulaDisplay<'a> {
-        FormulaDisplay { game: self, formula }
+        FormulaDisplay { game: self, formula, copies: None }
+    }
+
+    /// `formula` with the current state read from copy `current` and the next from copy
+    /// `next`: `x` prints as `x#current`, `x'` as `x#next`, the turn as `turn#current`.
+    pub fn show_copies<'a>(&'a self, formula: &'a Formula, current: u32, next: u32) -> FormulaDisplay<'a> {
+        FormulaDisplay { game: self, formula, copies: Some((current, next)) }
     }
 
     /// `term` in psg syntax.
@@ -61,6 +70,7 @@ impl Game {
 
 struct Printer<'a> {
     game: &'a Game,
+    copies: Option<(u32, u32)>,
     out: &'a mut String,
 }
 
@@ -81,8 +91,23 @@ impl Printer<'_> {
 
     fn var(&mut self, var: VarId, time: Time) {
         self.out.push_str(&self.game.var(var).name);
-        if time == Time::Next {
-            self.out.push('\'');
+        match (self.copies, time) {
+            (None, Time::Current) => {}
+            (None, Time::Next) => self.out.push('\''),
+            (Some((current, _)), Time::Current) => {
+                let _ = write!(self.out, "#{current}");
+            }
+            (Some((_, next)), Time::Next) => {
+                let _ = write!(self.out, "#{next}");
+            }
+        }
+    }
+
+    /// `turn`, or `turn#c` over copies.
+    fn turn(&mut self) {
+        self.out.push_str("turn");
+        if let Some((current, _)) = self.copies {
+            let _ = write!(self.out, "#{current}");
         }
     }
 
@@ -92,9 +117,10 @@ impl Printer<'_> {
             Formula::BoolVar(var, time) => self.var(*var, *time),
             Formula::Turn(player) => {
                 let parens = self.open(COMPARE, context);
+                self.turn();
                 self.out.push_str(match player {
-                    Player::System => "turn == system",
-                    Player::Environment => "turn == environment",
+                    Player::System => " == system",
+                    Player::Environment => " == environment",
                 });
                 self.close(parens);
             }
@@ -108,9 +134,10 @@ impl Printer<'_> {
                 }
                 Formula::Turn(player) => {
                     let parens = self.open(COMPARE, context);
+                    self.turn();
                     self.out.push_str(match player {
-                        Player::System => "turn != system",
-                        Player::Environment => "turn != environment",
+                        Player::System => " != system",
+                        Player::Environment => " != environment",
                     });
                     self.close(parens);
                 }

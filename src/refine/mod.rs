@@ -4,18 +4,26 @@
 //! concrete witness replayed against the concrete game; otherwise new predicates, from
 //! node formulas with preconditions when a trace is infeasible, or from an interpolant
 //! over the observable variables when only the observation equivalence is too coarse.
+//! The trace formulas themselves are built as IR in `traces`.
+//!
+//! An interrupt (see `smt::interruptible`) makes every later z3 check answer unknown;
+//! the analysis then reports [`Analysis::Interrupted`], whatever it was doing.
+
+pub mod traces;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
 use z3::ast::{Ast, Bool, Dynamic, Int};
 
-use crate::abstraction::{knowledge_formula, AbstractGame, Interpretation, Origin, Predicates};
+use crate::abstraction::{AbstractGame, Interpretation, Origin, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 use crate::smt::{project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+
+pub use traces::{Conjunct, Source, TraceFormulas, TracePart};
 
 /// The concrete state of one tree node on one trace.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -59,6 +67,30 @@ pub enum Analysis {
     },
     /// z3 could not decide, or could not eliminate a quantifier.
     Unknown(String),
+    /// z3 was interrupted (Ctrl-C in the REPL): the analysis is incomplete.
+    Interrupted,
+}
+
+impl Conjunct {
+    pub fn encode(&self, encoder: &mut Encoder) -> Bool {
+        match self {
+            Conjunct::Formula { formula, current, next } => encoder.formula(formula, *current, *next),
+            Conjunct::Knowledge { formula, copy, .. } => encoder.formula(formula, *copy, *copy),
+            Conjunct::Domain(copy) => encoder.domain(*copy),
+        }
+    }
+}
+
+impl TraceFormulas<'_> {
+    /// Whether the conjunction of `parts` is satisfiable.
+    pub fn check(&self, parts: &[TracePart], timeout: Option<Duration>) -> Answer {
+        let mut encoder = Encoder::new(self.game);
+        let solver = SmtSolver::new(Phase::Analysis, timeout);
+        for conjunct in parts.iter().flat_map(|part| &part.conjuncts) {
+            solver.assert(&conjunct.encode(&mut encoder));
+        }
+        solver.check()
+    }
 }
 
 /// The analysis of one counterexample tree.
@@ -71,11 +103,8 @@ pub struct Analyser<'a> {
     iteration: usize,
     timeout: Option<Duration>,
     encoder: Encoder<'a>,
+    traces: TraceFormulas<'a>,
     paths: Vec<Vec<usize>>,
-    /// The copy of the variables at (node, path).
-    copies: BTreeMap<(usize, usize), CopyId>,
-    /// The shared copy of the observable variables at a node.
-    shared: BTreeMap<usize, CopyId>,
     /// Seconds spent computing node formulas and interpolants (the refinement proper,
     /// as opposed to deciding feasibility).
     pub refinement_seconds: f64,
@@ -83,9 +112,6 @@ pub struct Analyser<'a> {
 
 /// At most this many cubes per projection (precondition or interpolant).
 const PROJECTION_LIMIT: usize = 500;
-
-/// Copies 0..3 are kept free for preconditions.
-const FIRST_TREE_COPY: CopyId = 4;
 
 impl<'a> Analyser<'a> {
     #[allow(clippy::too_many_arguments)]
@@ -98,20 +124,8 @@ impl<'a> Analyser<'a> {
         iteration: usize,
         timeout: Option<Duration>,
     ) -> Self {
-        let paths = tree.paths();
-        let mut copies = BTreeMap::new();
-        let mut shared = BTreeMap::new();
-        let mut next = FIRST_TREE_COPY;
-        for (index, path) in paths.iter().enumerate() {
-            for &node in path {
-                copies.insert((node, index), next);
-                next += 1;
-            }
-        }
-        for node in 0..tree.len() {
-            shared.insert(node, next);
-            next += 1;
-        }
+        let traces = TraceFormulas::new(game, predicates, abstract_game, tree);
+        let paths = traces.paths().to_vec();
         Analyser {
             game,
             predicates,
@@ -121,19 +135,26 @@ impl<'a> Analyser<'a> {
             iteration,
             timeout,
             encoder: Encoder::new(game),
+            traces,
             paths,
-            copies,
-            shared,
             refinement_seconds: 0.0,
         }
     }
 
     fn knowledge(&self, node: usize) -> Formula {
-        knowledge_formula(self.predicates, &self.abstract_game.sets[self.tree.nodes[node].set])
+        self.traces.knowledge(node)
     }
 
     fn player(&self, node: usize) -> Player {
-        self.abstract_game.sets[self.tree.nodes[node].set].player
+        self.traces.player(node)
+    }
+
+    fn copy(&self, node: usize, path: usize) -> CopyId {
+        self.traces.copy(node, path)
+    }
+
+    fn encode(&mut self, part: &TracePart) -> Vec<Bool> {
+        part.conjuncts.iter().map(|conjunct| conjunct.encode(&mut self.encoder)).collect()
     }
 
     /// The inputs observed at a node (all bit vectors of a knowledge set agree).
@@ -142,51 +163,11 @@ impl<'a> Analyser<'a> {
         set.vectors.first().map(|bits| self.interpretation.observed_inputs(bits)).unwrap_or_default()
     }
 
-    /// The constraints of one node of one path: its knowledge set, the domains, its
-    /// turn, and, for a leaf, that the state is unsafe.
-    fn node_constraints(&mut self, node: usize, copy: CopyId) -> Vec<Bool> {
-        let mut out = vec![
-            self.encoder.formula(&self.knowledge(node), copy, copy),
-            self.encoder.domain(copy),
-            self.encoder.formula(&self.game.invariant(Time::Current), copy, copy),
-        ];
-        let turn = self.encoder.turn(copy);
-        out.push(if self.player(node) == Player::System { turn } else { turn.not() });
-        if self.tree.nodes[node].leaf == Some(LeafKind::Unsafe) {
-            out.push(self.encoder.formula(&self.game.unsafe_states(), copy, copy));
-        }
-        out
-    }
-
-    /// The transition from `node` to its child `child` on copies `from` → `to`.
-    fn edge(&mut self, node: usize, child: usize, from: CopyId, to: CopyId) -> Bool {
-        let transition = match (self.player(node), self.tree.nodes[child].letter) {
-            (Player::System, Some(letter)) => self.game.system_transition(letter),
-            _ => self.game.environment_transition(),
-        };
-        self.encoder.formula(&transition, from, to)
-    }
-
-    /// The trace formula of the suffix of path `index` starting at position `start`.
-    fn suffix(&mut self, index: usize, start: usize) -> Vec<Bool> {
-        let path = self.paths[index].clone();
-        let mut out = Vec::new();
-        for position in start..path.len() {
-            let node = path[position];
-            let copy = self.copies[&(node, index)];
-            out.extend(self.node_constraints(node, copy));
-            if position + 1 < path.len() {
-                let child = path[position + 1];
-                let next = self.copies[&(child, index)];
-                out.push(self.edge(node, child, copy, next));
-            }
-        }
-        out
-    }
-
-    fn init(&mut self, index: usize) -> Bool {
-        let copy = self.copies[&(self.paths[index][0], index)];
-        self.encoder.formula(&self.game.init, copy, copy)
+    /// The trace formula of path `index`, with `init`: its nodes and the edges between
+    /// them from the root down, then that the root is initial.
+    fn conjuncts(&mut self, index: usize) -> Vec<Bool> {
+        let parts = self.traces.trace(index, 0, self.paths[index].len(), true);
+        parts.iter().flat_map(|part| self.encode(part)).collect()
     }
 
     /// The path copies of the observable variables (observed inputs, outputs, turn)
@@ -195,8 +176,8 @@ impl<'a> Analyser<'a> {
         let path = self.paths[index].clone();
         let mut out = Vec::new();
         for node in path {
-            let copy = self.copies[&(node, index)];
-            let shared = self.shared[&node];
+            let copy = self.copy(node, index);
+            let shared = self.traces.shared(node);
             let mut visible: Vec<VarId> = self.observed_inputs(node);
             visible.extend(self.game.outputs());
             for var in visible {
@@ -214,14 +195,24 @@ impl<'a> Analyser<'a> {
     /// The formula Φ_w of one whole trace: F(0, w) ∧ init, with its observable copies
     /// tied to the shared ones.
     fn trace(&mut self, index: usize) -> Bool {
-        let mut parts = self.suffix(index, 0);
-        parts.push(self.init(index));
+        let mut parts = self.conjuncts(index);
         parts.extend(self.sharing(index));
         Bool::and(&parts)
     }
 
     /// Decides whether the counterexample is genuine, and refines if it is not.
     pub fn analyse(&mut self) -> Analysis {
+        let analysis = self.analyse_tree();
+        // After an interrupt every check answered unknown, and the refinement may have
+        // gone on without the answers it needed (a node formula left out, say).
+        if crate::smt::interrupted() {
+            Analysis::Interrupted
+        } else {
+            analysis
+        }
+    }
+
+    fn analyse_tree(&mut self) -> Analysis {
         let traces: Vec<Bool> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
         let tree_solver = SmtSolver::new(Phase::Analysis, self.timeout);
         for trace in &traces {
@@ -331,16 +322,7 @@ impl<'a> Analyser<'a> {
 
     /// The trace as the letters on its edges.
     pub fn trace_name(&self, index: usize) -> String {
-        let letters: Vec<String> = self.paths[index]
-            .iter()
-            .filter_map(|node| self.tree.nodes[*node].letter)
-            .map(|letter| self.game.letter_name(&self.game.alphabet[letter]))
-            .collect();
-        if letters.is_empty() {
-            "ε".to_string()
-        } else {
-            letters.join(" ")
-        }
+        self.traces.name(index)
     }
 
     /// The deepest position on the path whose suffix trace formula (without `init`)
@@ -349,18 +331,16 @@ impl<'a> Analyser<'a> {
         let length = self.paths[index].len();
         let solver = SmtSolver::new(Phase::Analysis, self.timeout);
         // Add nodes from the leaf upwards until the suffix becomes unsatisfiable.
-        let path = self.paths[index].clone();
         for position in (0..length).rev() {
-            let node = path[position];
-            let copy = self.copies[&(node, index)];
-            for constraint in self.node_constraints(node, copy) {
+            let node = self.traces.node_part(index, position);
+            for constraint in self.encode(&node) {
                 solver.assert(&constraint);
             }
             if position + 1 < length {
-                let child = path[position + 1];
-                let next = self.copies[&(child, index)];
-                let edge = self.edge(node, child, copy, next);
-                solver.assert(&edge);
+                let edge = self.traces.edge_part(index, position);
+                for constraint in self.encode(&edge) {
+                    solver.assert(&constraint);
+                }
             }
             match solver.check() {
                 Answer::Unsat => return Ok(position),
@@ -538,12 +518,12 @@ impl<'a> Analyser<'a> {
         let phi_formula = traces[phi_index].clone();
         // Shared variables: the shared copies of the nodes on φ's path.
         let phi_nodes: BTreeSet<usize> = self.paths[phi_index].iter().copied().collect();
-        let keep: BTreeSet<CopyId> = phi_nodes.iter().map(|node| self.shared[node]).collect();
+        let keep: BTreeSet<CopyId> = phi_nodes.iter().map(|node| self.traces.shared(*node)).collect();
         let all_copies: BTreeSet<CopyId> = psi
             .iter()
             .flat_map(|index| self.paths[*index].iter().map(move |node| (*node, *index)))
-            .map(|key| self.copies[&key])
-            .chain(self.shared.values().copied().filter(|copy| !keep.contains(copy)))
+            .map(|(node, index)| self.copy(node, index))
+            .chain((0..self.tree.len()).map(|node| self.traces.shared(node)).filter(|copy| !keep.contains(copy)))
             .collect();
         let bound = self.encoder.copies_of(&all_copies);
         let theta = project(&bound, &psi_formula, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
@@ -574,7 +554,7 @@ impl<'a> Analyser<'a> {
         for (index, path) in self.paths.clone().iter().enumerate() {
             let mut states = Vec::new();
             for &node in path {
-                let copy = self.copies[&(node, index)];
+                let copy = self.copy(node, index);
                 let values = (0..self.game.variables.len())
                     .map(|var| match self.encoder.value(model, VarId(var), copy) {
                         ModelValue::Bool(value) => Value::Bool(value),
@@ -658,4 +638,37 @@ pub fn replay(game: &Game, tree: &CounterexampleTree, witness: &Witness) -> Resu
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use super::*;
+    use crate::abstraction::{AbstractionLimits, Abstractor};
+    use crate::game::solve;
+    use crate::smt::interruptible;
+
+    /// The analysis of example 2's first counterexample tree, interrupted from the
+    /// start: it reports the interrupt, not the unknown answers or a refinement
+    /// without them.
+    #[test]
+    fn an_interrupted_analysis_says_so() {
+        static STOP: AtomicBool = AtomicBool::new(true);
+        let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
+        let game = checked.game.expect("example 2 checks");
+        let predicates = Predicates::initial(&game);
+        let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
+        let abstract_game =
+            abstractor.build(AbstractionLimits { max_states: 1000, deadline: None }).expect("the abstract game");
+        let solution = solve(&abstract_game);
+        let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
+        let mut analyser =
+            Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
+        let (analysis, interrupted) = interruptible(&STOP, || analyser.analyse());
+        assert!(interrupted);
+        assert!(matches!(analysis, Analysis::Interrupted), "{analysis:?}");
+        // Without the interrupt the same analysis refines.
+        assert!(matches!(analyser.analyse(), Analysis::Spurious { .. }));
+    }
 }

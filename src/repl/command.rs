@@ -97,7 +97,7 @@ pub const COMMANDS: &[CommandInfo] = &[
         name: "run",
         aliases: &[],
         usage: ":run",
-        summary: "run iterations until a verdict or a limit (Ctrl-C stops between iterations)",
+        summary: "run iterations until a verdict or a limit (Ctrl-C stops it, also inside an iteration)",
         example: ":run",
     },
     CommandInfo {
@@ -146,7 +146,7 @@ pub const COMMANDS: &[CommandInfo] = &[
         name: "node",
         aliases: &[],
         usage: ":node N",
-        summary: "show tree node N: its knowledge set, variable copies, trace formulas and whether each is satisfiable",
+        summary: "show tree node N: its knowledge set, variable copies, trace formulas over the copies (x#4), whether each is satisfiable, and a genuine counterexample's state",
         example: ":node 0",
     },
     CommandInfo {
@@ -167,7 +167,7 @@ pub const COMMANDS: &[CommandInfo] = &[
         name: "design",
         aliases: &[],
         usage: ":design",
-        summary: "run sensor design (not available yet)",
+        summary: "run sensor design on the loaded model with its :observe edits (which sensors would make it realizable)",
         example: ":design",
     },
     CommandInfo {

@@ -2,6 +2,12 @@
 //! engine and a history of engine snapshots, and turns each typed line into text
 //! ([`Session::execute`]). It has no terminal code; `terminal` is the rustyline
 //! frontend on top of it, and the transcript tests drive it directly.
+//!
+//! Interrupts: with a flag set by [`Session::set_interrupt`], every command runs under
+//! `smt::interruptible`, so setting the flag (Ctrl-C) stops the z3 call in progress.
+//! An interrupted iteration is undone as `:back` would undo it, and the other commands
+//! that call z3 (`:sat`, `:node`, `:design`) say that they were interrupted instead of
+//! reporting z3's unknown answers.
 
 pub mod command;
 pub mod formula;
@@ -18,8 +24,9 @@ use crate::check::check_source;
 use crate::diagnostic::{render, Colour};
 use crate::engine::{Engine, Iteration, Limits, Verdict};
 use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
-use crate::ir::{Formula, Game, Player, Role, Time};
-use crate::smt::{Answer, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+use crate::ir::{Game, Player, Role, Time};
+use crate::refine::{Source, TraceFormulas, TracePart};
+use crate::smt::{interrupted, Answer, Encoder, ModelValue, Phase, SmtSolver};
 use crate::syntax::ast::ItemKind;
 
 pub use command::{Command, CommandError, Edits, ExportKind, ObserveEdit, COMMANDS};
@@ -29,8 +36,6 @@ pub use view::Timings;
 const SOLVER_TIMEOUT: Duration = Duration::from_secs(10);
 /// The default depth of `:tree`.
 const TREE_DEPTH: usize = 8;
-/// The first variable copy of the tree's traces (the analyser keeps 0..3 free).
-const FIRST_TREE_COPY: CopyId = 4;
 
 /// What a command did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -188,8 +193,10 @@ impl Session {
         Session { options, loaded: None, interrupt: None }
     }
 
-    /// A flag that, once set (by a Ctrl-C handler), stops `:step N` and `:run` after
-    /// the current iteration. The session clears it when it stops.
+    /// A flag that, once set (by a Ctrl-C handler, or any other thread), stops the
+    /// command that runs: the z3 call in progress is interrupted, an interrupted
+    /// iteration is undone, and `:step N` and `:run` do not start another. The session
+    /// clears it when the command ends.
     pub fn set_interrupt(&mut self, flag: &'static AtomicBool) {
         self.interrupt = Some(flag);
     }
@@ -218,6 +225,17 @@ impl Session {
             Ok(command) => command,
             Err(error) => return Output::error(format!("error: {error}")),
         };
+        match self.interrupt {
+            Some(flag) => {
+                let (output, _) = crate::smt::interruptible(flag, || self.run(command));
+                flag.store(false, Ordering::SeqCst);
+                output
+            }
+            None => self.run(command),
+        }
+    }
+
+    fn run(&mut self, command: Command) -> Output {
         match command {
             Command::Load(file) => self.load(&file),
             Command::Help(topic) => help(topic.as_deref()),
@@ -330,7 +348,12 @@ impl Session {
     fn design(&mut self) -> Output {
         let Some(loaded) = self.loaded.as_ref() else { return Output::error("error: no model loaded") };
         let options = crate::sensors::DesignOptions { limits: self.options.limits, ..Default::default() };
-        match crate::sensors::design(&loaded.source, &options) {
+        let designed = crate::sensors::design(&loaded.source, &options);
+        if interrupted() {
+            // Its solves stopped at the interrupt: what it would report is not a design.
+            return Output::ok("interrupted: sensor design stopped; the session is unchanged\n");
+        }
+        match designed {
             Ok(report) => {
                 let text = report.text(&loaded.path);
                 Output::ok(if self.options.timings == Timings::Show { text } else { without_seconds(&text) })
@@ -358,6 +381,26 @@ impl Session {
             }
             loaded.history.push(Snapshot::of(&loaded.engine));
             let iteration = loaded.engine.step();
+            if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
+                // The engine keeps nothing of an interrupted step; restoring the
+                // snapshot makes the session exactly what `:back` would leave.
+                if let Some(snapshot) = loaded.history.pop() {
+                    snapshot.restore(&mut loaded.engine);
+                }
+                let _ = writeln!(
+                    text,
+                    "interrupted during iteration {}; the session is as it was {}",
+                    iteration.index,
+                    match iteration.index - 1 {
+                        0 => "at the start".to_string(),
+                        n => format!("after iteration {n}"),
+                    }
+                );
+                if let Some(flag) = interrupt {
+                    flag.store(false, Ordering::SeqCst);
+                }
+                break;
+            }
             text.push_str(&view::iteration_text(&loaded.engine, &iteration, timings));
             done += 1;
         }
@@ -569,50 +612,61 @@ impl Session {
         for bits in &set.vectors {
             let _ = writeln!(text, "    {}", bits.to_text());
         }
-        // The analyser's numbering of variable copies: one copy per (path, node), path
-        // after path, then one shared copy of the observable variables per node.
-        let paths = tree.paths();
-        let mut next = FIRST_TREE_COPY;
-        let mut copies = Vec::new();
-        for path in &paths {
-            let row: Vec<CopyId> = path
-                .iter()
-                .map(|_| {
-                    next += 1;
-                    next - 1
-                })
-                .collect();
-            copies.push(row);
-        }
-        let shared = next + CopyId::try_from(id).unwrap_or(0);
+        let traces = TraceFormulas::new(game, &engine.predicates, abstract_game, tree);
         let names: Vec<&str> = game.variables.iter().map(|v| v.name.as_str()).chain(["turn"]).collect();
-        let _ = writeln!(text, "  shared copy of the observable variables: #{shared}");
-        for (index, path) in paths.iter().enumerate() {
+        let _ = writeln!(text, "  shared copy of the observable variables: #{}", traces.shared(id));
+        let witness = match &engine.verdict {
+            Some(Verdict::Unrealizable(witness)) => Some(witness),
+            _ => None,
+        };
+        let answer = |parts: &[TracePart]| match traces.check(parts, Some(SOLVER_TIMEOUT)) {
+            Answer::Sat => "satisfiable".to_string(),
+            Answer::Unsat => "unsatisfiable".to_string(),
+            Answer::Unknown(_) if interrupted() => "not decided (interrupted)".to_string(),
+            Answer::Unknown(reason) => format!("unknown ({reason})"),
+        };
+        for (index, path) in traces.paths().iter().enumerate() {
             let Some(position) = path.iter().position(|n| *n == id) else { continue };
-            let copy = copies[index][position];
-            let letters: Vec<String> =
-                path.iter().filter_map(|n| tree.nodes[*n].letter).map(|l| view::letter_text(game, Some(l))).collect();
-            let name = if letters.is_empty() { "ε".to_string() } else { letters.join(" ") };
+            let copy = traces.copy(id, index);
             let vars: Vec<String> = names.iter().map(|v| format!("{v}#{copy}")).collect();
-            let _ = writeln!(text, "  trace {name}: copy {}", vars.join(", "));
-            let prefix = trace_answer(engine, abstract_game, tree, path, 0, position + 1, true);
-            let suffix = trace_answer(engine, abstract_game, tree, path, position, path.len(), false);
-            let _ = writeln!(text, "    from the initial states to this node: {prefix}");
-            let whole = trace_answer(engine, abstract_game, tree, path, 0, path.len(), true);
-            let _ = writeln!(text, "    from this node to the leaf: {suffix}");
-            let _ = writeln!(text, "    the whole trace, from the initial states to the leaf: {whole}");
-        }
-        if let Some(Verdict::Unrealizable(witness)) = &engine.verdict {
-            for (index, trace) in witness.traces.iter().enumerate() {
-                for state in trace.iter().filter(|state| state.node == id) {
-                    let _ = writeln!(
-                        text,
-                        "  concrete state on trace {}: {}",
-                        index + 1,
-                        view::values_text(game, &state.values)
-                    );
-                }
+            let _ = writeln!(text, "  trace {}: copy {}", traces.name(index), vars.join(", "));
+            let whole = traces.trace(index, 0, path.len(), true);
+            let _ = writeln!(
+                text,
+                "    from the initial states to this node: {}",
+                answer(&traces.trace(index, 0, position + 1, true))
+            );
+            let _ = writeln!(
+                text,
+                "    from this node to the leaf: {}",
+                answer(&traces.trace(index, position, path.len(), false))
+            );
+            let _ = writeln!(text, "    the whole trace, from the initial states to the leaf: {}", answer(&whole));
+            // The whole trace formula, as the analyser encodes it, with init first.
+            let _ = writeln!(text, "    the trace formula, the conjunction of:");
+            let mut parts: Vec<&TracePart> = whole.iter().collect();
+            parts.sort_by_key(|part| part.source != Source::Init);
+            let labels: Vec<String> =
+                parts.iter().map(|part| view::source_text(game, tree, part.source) + ":").collect();
+            let width = labels.iter().map(|label| label.chars().count()).max().unwrap_or(0);
+            for (label, part) in labels.iter().zip(parts) {
+                let formula = view::trace_part_text(game, &engine.predicates, abstract_game, part);
+                let _ = writeln!(text, "      {label:<width$} {formula}");
             }
+            let state = witness.and_then(|w| w.traces.get(index)).and_then(|t| t.iter().find(|s| s.node == id));
+            if let Some(state) = state {
+                let values: Vec<String> = state
+                    .values
+                    .iter()
+                    .enumerate()
+                    .map(|(var, value)| format!("{}#{copy} = {}", names[var], view::value_text(game, var, value)))
+                    .chain([format!("turn#{copy} = {}", view::player_name(state.turn))])
+                    .collect();
+                let _ = writeln!(text, "    concrete state (genuine counterexample): {}", values.join(", "));
+            }
+        }
+        if interrupted() {
+            text.push_str("interrupted: z3 was stopped, and the formulas marked so were not decided\n");
         }
         Output::ok(text)
     }
@@ -631,6 +685,8 @@ impl Session {
             (Some(Verdict::Unrealizable(_)), _) => text.push_str(
                 "the environment wins the abstract game and the tree formula of its counterexample tree is satisfiable: the counterexample is genuine (:node N shows the concrete states)\n",
             ),
+            // Never recorded: an interrupted iteration is undone.
+            (Some(Verdict::Interrupted), _) => text.push_str("interrupted\n"),
             (Some(Verdict::Inconclusive(reason)), _) => {
                 let _ = writeln!(text, "no verdict: {reason}");
                 for line in &iteration.explanation {
@@ -775,6 +831,7 @@ impl Session {
         solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
         match solver.check() {
             Answer::Unsat => Output::ok("unsat\n"),
+            Answer::Unknown(_) if interrupted() => Output::ok("interrupted: z3 was stopped before it answered\n"),
             Answer::Unknown(reason) => Output::ok(format!("unknown ({reason})\n")),
             Answer::Sat => {
                 let Some(model) = solver.model() else { return Output::ok("sat\n") };
@@ -837,52 +894,6 @@ impl Session {
             Ok(()) => Output::ok(format!("wrote {file} ({} lines)\n", text.lines().count())),
             Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
         }
-    }
-}
-
-/// Whether the trace formula of `path[from..to]` is satisfiable, in words; with
-/// `with_init`, the first node must also be initial.
-fn trace_answer(
-    engine: &Engine,
-    abstract_game: &AbstractGame,
-    tree: &CounterexampleTree,
-    path: &[usize],
-    from: usize,
-    to: usize,
-    with_init: bool,
-) -> &'static str {
-    let game = &engine.game;
-    let mut encoder = Encoder::new(game);
-    let solver = SmtSolver::new(Phase::Analysis, Some(SOLVER_TIMEOUT));
-    let copy = |position: usize| CopyId::try_from(position).unwrap_or(0);
-    for position in from..to {
-        let node = path[position];
-        let c = copy(position);
-        let set = &abstract_game.sets[tree.nodes[node].set];
-        solver.assert(&encoder.formula(&view::knowledge_formula(&engine.predicates, set), c, c));
-        solver.assert(&encoder.domain(c));
-        solver.assert(&encoder.formula(&game.invariant(Time::Current), c, c));
-        let turn = encoder.turn(c);
-        solver.assert(&if set.player == Player::System { turn } else { turn.not() });
-        if tree.nodes[node].leaf == Some(LeafKind::Unsafe) {
-            solver.assert(&encoder.formula(&game.unsafe_states(), c, c));
-        }
-        if position + 1 < to {
-            let child = path[position + 1];
-            let transition: Formula = match (set.player, tree.nodes[child].letter) {
-                (Player::System, Some(letter)) => game.system_transition(letter),
-                _ => game.environment_transition(),
-            };
-            solver.assert(&encoder.formula(&transition, c, copy(position + 1)));
-        }
-    }
-    if with_init {
-        solver.assert(&encoder.formula(&game.init, copy(from), copy(from)));
-    }
-    match solver.check() {
-        Answer::Sat => "satisfiable",
-        Answer::Unsat => "unsatisfiable",
-        Answer::Unknown(_) => "unknown",
     }
 }
 

@@ -22,13 +22,18 @@ use super::formula::is_unfinished;
 use super::{Options, Session, Status, Timings};
 use crate::ir::{Game, Sort};
 
-/// Set by the SIGINT handler while a command runs; the session stops between
-/// iterations when it sees it.
+/// Set by the SIGINT handler while a command runs. The session's watcher thread sees it
+/// and interrupts z3 (a signal handler must not call z3 itself: `Z3_interrupt` is not
+/// async-signal-safe), and `:step N`/`:run` start no further iteration.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Also set by the handler, and only read here: the session clears [`INTERRUPTED`].
+static SIGNALLED: AtomicBool = AtomicBool::new(false);
 
 #[cfg(unix)]
 extern "C" fn on_interrupt(_: libc::c_int) {
     INTERRUPTED.store(true, Ordering::SeqCst);
+    SIGNALLED.store(true, Ordering::SeqCst);
 }
 
 fn install_interrupt_handler() {
@@ -309,8 +314,13 @@ fn interactive_loop(session: &mut Session) -> ExitCode {
             Ok(line) => {
                 let _ = editor.add_history_entry(line.as_str());
                 INTERRUPTED.store(false, Ordering::SeqCst);
+                SIGNALLED.store(false, Ordering::SeqCst);
                 let output = session.execute(&line);
                 INTERRUPTED.store(false, Ordering::SeqCst);
+                if SIGNALLED.swap(false, Ordering::SeqCst) {
+                    // The terminal echoed `^C` where the output was going to start.
+                    println!();
+                }
                 if output.status == Status::Error {
                     eprint!("{}", output.text);
                 } else {

@@ -11,7 +11,7 @@ use crate::engine::{Engine, Iteration, Verdict};
 use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
 use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Role, VarId};
-use crate::refine::{RefinementKind, Witness};
+use crate::refine::{Conjunct, RefinementKind, Source, TracePart, Witness};
 
 pub use crate::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
 
@@ -24,6 +24,8 @@ pub enum Timings {
 
 /// Formulas longer than this are cut in one-line views.
 const LINE_FORMULA: usize = 120;
+/// A line of a trace formula shows this many conjuncts and counts the rest.
+const LINE_CONJUNCTS: usize = 20;
 
 pub fn origin_text(origin: &Origin) -> String {
     match origin {
@@ -190,6 +192,7 @@ pub fn verdict_text(game: &Game, verdict: &Verdict) -> String {
             out
         }
         Verdict::Inconclusive(reason) => format!("verdict: inconclusive: {reason}\n"),
+        Verdict::Interrupted => "verdict: none, the iteration was interrupted\n".to_string(),
     }
 }
 
@@ -300,4 +303,100 @@ pub fn strategy_json(
         "sets": sets,
     });
     serde_json::to_string_pretty(&document).unwrap_or_default() + "\n"
+}
+
+/// What a part of a trace formula says, as the label of its line.
+pub fn source_text(game: &Game, tree: &CounterexampleTree, source: Source) -> String {
+    match source {
+        Source::Init => "init".to_string(),
+        Source::Node(node) => format!("node {node}"),
+        Source::Edge { from, to } => {
+            format!("{} from node {from} to {to}", letter_text(game, tree.nodes.get(to).and_then(|n| n.letter)))
+        }
+    }
+}
+
+/// The conjuncts of one part of a trace formula in psg syntax over variable copies
+/// (`x#4`), the first `LINE_CONJUNCTS` of them and how many more. A knowledge set is
+/// printed as `:state` prints it, shorter than the disjunction of its bit vectors that
+/// z3 is given but equivalent to it; the domains of enum and bounded variables, which
+/// their types imply, and repeated conjuncts are left out.
+pub fn trace_part_text(game: &Game, predicates: &Predicates, abstract_game: &AbstractGame, part: &TracePart) -> String {
+    let mut conjuncts: Vec<String> = Vec::new();
+    let mut push = |formula: &Formula, current: u32, next: u32| {
+        let parts = match formula {
+            Formula::And(parts) => parts.as_slice(),
+            Formula::Const(true) => &[],
+            other => std::slice::from_ref(other),
+        };
+        for part in parts {
+            let text = game.show_copies(part, current, next).to_string();
+            // Joined with `&&`, the looser operators need parentheses.
+            let looser = matches!(part, Formula::Or(_) | Formula::Implies(..) | Formula::Iff(..) | Formula::Ite(..));
+            let text = if looser { format!("({text})") } else { text };
+            // The turn predicate of a knowledge set says what the node's turn says.
+            if !conjuncts.contains(&text) {
+                conjuncts.push(text);
+            }
+        }
+    };
+    for conjunct in &part.conjuncts {
+        match conjunct {
+            Conjunct::Formula { formula, current, next } => push(formula, *current, *next),
+            Conjunct::Knowledge { set, formula, copy } => match abstract_game.sets.get(*set) {
+                Some(set) => push(&set_formula(predicates, set), *copy, *copy),
+                None => push(formula, *copy, *copy),
+            },
+            Conjunct::Domain(_) => {}
+        }
+    }
+    if conjuncts.is_empty() {
+        return "true".to_string();
+    }
+    let more = conjuncts.len().saturating_sub(LINE_CONJUNCTS);
+    conjuncts.truncate(LINE_CONJUNCTS);
+    let mut text = conjuncts.join(" && ");
+    if more > 0 {
+        let _ = write!(text, " && … ({more} more)");
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Comparison, Term, Time};
+
+    #[test]
+    fn trace_parts_print_over_copies_and_fold() {
+        let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
+        let game = checked.game.expect("example 2 checks");
+        let x = game.var_named("x").expect("x");
+        let below = |bound: i64, time: Time| {
+            Formula::Compare(Comparison::Lt, Term::Var(x, time), Term::Const(crate::ir::Rational::from_i64(bound)))
+        };
+        let predicates = Predicates::initial(&game);
+        let abstract_game = AbstractGame::default();
+        let either = Formula::or([below(1, Time::Current), below(2, Time::Next)]);
+        let part = |count: i64| TracePart {
+            source: Source::Node(0),
+            conjuncts: vec![
+                Conjunct::Domain(4),
+                Conjunct::Formula {
+                    formula: Formula::and((0..count).map(|k| below(k, Time::Current)).chain([either.clone()])),
+                    current: 4,
+                    next: 5,
+                },
+                // Said twice, shown once.
+                Conjunct::Formula { formula: below(0, Time::Current), current: 4, next: 5 },
+            ],
+        };
+        assert_eq!(
+            trace_part_text(&game, &predicates, &abstract_game, &part(2)),
+            "x#4 < 0 && x#4 < 1 && (x#4 < 1 || x#5 < 2)"
+        );
+        let long = trace_part_text(&game, &predicates, &abstract_game, &part(25));
+        assert!(long.starts_with("x#4 < 0 && x#4 < 1 && "), "{long}");
+        assert!(long.ends_with(" && x#4 < 19 && … (6 more)"), "{long}");
+    }
 }

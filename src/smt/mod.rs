@@ -5,9 +5,16 @@
 //! Variable copies: a copy is a number; copy `c` of variable `x` is the z3 constant
 //! `x#c`, and the turn of copy `c` is `turn#c` (true when it is the system's turn).
 //! Enum values are integers `0..n` with their domain asserted wherever a copy is used.
+//!
+//! Interrupts: [`interruptible`] runs some work while a watcher thread waits for a
+//! flag (set by a Ctrl-C handler, which itself may not call z3) and then stops the z3
+//! call in progress on the working thread. From then on every check of that work
+//! answers unknown ([`INTERRUPTED`]) at once, so callers see one consistent reason.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use num_bigint::BigInt;
@@ -57,8 +64,174 @@ pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) 
 pub enum Answer {
     Sat,
     Unsat,
-    /// z3 gave up (timeout, resource limit, incompleteness), with its reason.
+    /// z3 gave up (timeout, resource limit, incompleteness, [`INTERRUPTED`]), with its
+    /// reason.
     Unknown(String),
+}
+
+/// The reason of every unknown answer after an interrupt.
+pub const INTERRUPTED: &str = "interrupted";
+
+/// What the watcher and the working thread share about one [`interruptible`] run.
+#[derive(Default)]
+struct Interrupts {
+    /// While the working thread is inside a z3 call that may be stopped (a check or a
+    /// tactic), the context the call runs in. The engine gives every iteration (and
+    /// phase) a fresh context, so it is looked up at each call.
+    running: Option<Running>,
+    /// An interrupt was asked for; it stays until the run ends.
+    requested: bool,
+}
+
+/// The context of a z3 call in progress, as the z3 crate's handle for interrupting
+/// from another thread, with its borrow of the context widened to `'static`.
+struct Running(z3::ContextHandle<'static>);
+
+impl Running {
+    /// # Safety
+    ///
+    /// The value must be dropped before `context` is dropped or moved; [`stoppable`]
+    /// keeps the context in place for the whole call and takes the value out of
+    /// [`Interrupts`] (under the lock the watcher interrupts under) before it lets the
+    /// context go.
+    unsafe fn new(context: &z3::Context) -> Running {
+        // SAFETY: only the lifetime changes; the caller keeps the context alive.
+        Running(unsafe { std::mem::transmute::<z3::ContextHandle<'_>, z3::ContextHandle<'static>>(context.handle()) })
+    }
+}
+
+type Shared = Arc<Mutex<Interrupts>>;
+
+thread_local! {
+    /// The interrupt state of the [`interruptible`] run on this thread, if any.
+    static RUN: RefCell<Option<Shared>> = const { RefCell::new(None) };
+}
+
+fn lock(shared: &Shared) -> std::sync::MutexGuard<'_, Interrupts> {
+    shared.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Stops, from another thread, the z3 calls of the work an [`interruptible`] run does.
+#[derive(Clone)]
+pub struct InterruptHandle {
+    shared: Shared,
+}
+
+impl InterruptHandle {
+    /// Asks the work to stop: the z3 call in progress, if it may be stopped, is
+    /// interrupted, and every later check answers unknown. z3 is only interrupted while
+    /// the working thread is inside such a call, and under the lock the working thread
+    /// takes to leave it: an interrupt outside one would stay pending in z3's context
+    /// and make the next `simplify` fail, which the z3 crate turns into a panic. Call it
+    /// again while the work runs: z3 drops an interrupt that arrives just before it
+    /// starts a check.
+    pub fn interrupt(&self) {
+        let mut state = lock(&self.shared);
+        state.requested = true;
+        if let Some(running) = &state.running {
+            running.0.interrupt();
+        }
+    }
+}
+
+/// How often the watcher looks at the flag.
+const WATCH_INTERVAL: Duration = Duration::from_millis(20);
+
+/// Runs `work` on this thread while a watcher thread polls `stop`; once `stop` is set,
+/// the watcher interrupts the z3 call in progress (again at every poll, until the work
+/// returns) and every later check of the work answers unknown with reason
+/// [`INTERRUPTED`]. Returns what the work returned and whether it was interrupted. The
+/// work should look at [`interrupted`] before it trusts an unknown answer, or any
+/// answer once it has seen one. z3 is left ready for the next command; `stop` is not
+/// reset. A run inside another one shares its state: either flag stops both. Only this
+/// thread's calls are stopped, never those of other threads.
+pub fn interruptible<T>(stop: &AtomicBool, work: impl FnOnce() -> T) -> (T, bool) {
+    let shared: Shared = RUN.with(|run| run.borrow().clone()).unwrap_or_default();
+    let handle = InterruptHandle { shared: shared.clone() };
+    /// Puts back the run this one is inside, if any, also when the work panics.
+    struct Restore(Option<Shared>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            RUN.with(|run| run.replace(outer));
+        }
+    }
+    let _restore = Restore(RUN.with(|run| run.replace(Some(shared.clone()))));
+    let done = AtomicBool::new(false);
+    let result = std::thread::scope(|scope| {
+        let watcher = scope.spawn(|| {
+            while !done.load(Ordering::SeqCst) {
+                if stop.load(Ordering::SeqCst) {
+                    handle.interrupt();
+                }
+                std::thread::park_timeout(WATCH_INTERVAL);
+            }
+        });
+        // Set on every way out of the work, a panic included, or the scope would wait
+        // for the watcher forever.
+        struct Done<'a>(&'a AtomicBool, &'a std::thread::Thread);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                self.0.store(true, Ordering::SeqCst);
+                self.1.unpark();
+            }
+        }
+        let _done = Done(&done, watcher.thread());
+        work()
+    });
+    let interrupted = lock(&shared).requested;
+    (result, interrupted)
+}
+
+/// The handle of the [`interruptible`] run on this thread, for another thread to stop
+/// it directly (the run's flag does the same); `None` outside a run. Once the run has
+/// ended, interrupting through the handle does nothing.
+pub fn interrupt_handle() -> Option<InterruptHandle> {
+    RUN.with(|run| run.borrow().clone()).map(|shared| InterruptHandle { shared })
+}
+
+/// Whether the [`interruptible`] work running on this thread has been interrupted.
+pub fn interrupted() -> bool {
+    RUN.with(|run| run.borrow().as_ref().is_some_and(|shared| lock(shared).requested))
+}
+
+/// Runs one z3 call that an interrupt may stop; `None`, without the call, when the
+/// work was interrupted already.
+fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
+    let Some(shared) = RUN.with(|run| run.borrow().clone()) else {
+        return Some(call());
+    };
+    if lock(&shared).requested {
+        return None;
+    }
+    /// Leaves the call on every way out of it. It owns the call's context, which the
+    /// handle in [`Interrupts::running`] borrows: `drop` takes the handle out before
+    /// the fields, the context among them, are dropped.
+    struct Leave {
+        shared: Shared,
+        context: z3::Context,
+    }
+    impl Drop for Leave {
+        fn drop(&mut self) {
+            let requested = {
+                let mut state = lock(&self.shared);
+                state.running = None;
+                state.requested
+            };
+            // An interrupt that reached z3 may still be pending in its context (it is
+            // after a tactic): a check clears it, so that `simplify` and the tactics
+            // work again.
+            if requested && !std::thread::panicking() {
+                let _ = Solver::new().check();
+            }
+        }
+    }
+    let leave = Leave { shared, context: z3::Context::thread_local() };
+    // SAFETY: `leave` is not moved again, and it takes the handle out before it drops
+    // the context. (An interrupt asked for since the look above reaches the call at the
+    // watcher's next poll.)
+    lock(&leave.shared).running = Some(unsafe { Running::new(&leave.context) });
+    Some(call())
 }
 
 /// A z3 solver with the phase its calls count towards.
@@ -91,22 +264,36 @@ impl SmtSolver {
     }
 
     pub fn check(&self) -> Answer {
-        count(self.phase);
-        self.answer(self.solver.check())
+        self.answer(stoppable(|| {
+            count(self.phase);
+            self.solver.check()
+        }))
     }
 
     pub fn check_assuming(&self, assumptions: &[Bool]) -> Answer {
-        count(self.phase);
-        self.answer(self.solver.check_assumptions(assumptions))
+        self.answer(stoppable(|| {
+            count(self.phase);
+            self.solver.check_assumptions(assumptions)
+        }))
     }
 
-    fn answer(&self, result: SatResult) -> Answer {
+    /// The answer of a check, `None` when it was not made because of an interrupt.
+    fn answer(&self, result: Option<SatResult>) -> Answer {
+        // Nothing decided during an interrupt is trusted: z3 4.8.12 answered `sat` for
+        // an unsatisfiable problem when an interrupt had reached its context between
+        // calls (which `stoppable` now avoids), and interrupted work is thrown away.
+        if interrupted() {
+            return Answer::Unknown(INTERRUPTED.to_string());
+        }
         match result {
-            SatResult::Sat => Answer::Sat,
-            SatResult::Unsat => Answer::Unsat,
-            SatResult::Unknown => {
+            Some(SatResult::Sat) => Answer::Sat,
+            Some(SatResult::Unsat) => Answer::Unsat,
+            // z3 says "interrupted" or "canceled" depending on where it was stopped.
+            Some(SatResult::Unknown) if interrupted() => Answer::Unknown(INTERRUPTED.to_string()),
+            Some(SatResult::Unknown) => {
                 Answer::Unknown(self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string()))
             }
+            None => Answer::Unknown(INTERRUPTED.to_string()),
         }
     }
 
@@ -642,7 +829,8 @@ pub fn simplify_in_context(formula: &Bool) -> Bool {
     let contextual =
         if formula.to_string().len() <= SOLVER_SIMPLIFY_LIMIT { "ctx-solver-simplify" } else { "ctx-simplify" };
     let tactic = Tactic::new("simplify").and_then(&Tactic::new(contextual)).and_then(&Tactic::new("simplify"));
-    match tactic.apply(&goal, None) {
+    // After an interrupt the caller throws the result away: any equivalent will do.
+    match stoppable(|| tactic.apply(&goal, None)).unwrap_or_else(|| Err(INTERRUPTED.to_string())) {
         Ok(result) => {
             let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
             Bool::or(&parts).simplify()
@@ -665,7 +853,7 @@ pub fn eliminate(vars: &[Dynamic], body: &Bool, timeout: Option<Duration>) -> Op
     if let Some(timeout) = timeout {
         tactic = tactic.try_for(timeout);
     }
-    let result = tactic.apply(&goal, None).ok()?;
+    let result = stoppable(|| tactic.apply(&goal, None))?.ok()?;
     let mut disjuncts = Vec::new();
     for subgoal in result.list_subgoals() {
         let formulas = subgoal.get_formulas();
@@ -705,5 +893,133 @@ mod tests {
         let expected = x.ge(real_constant(&Rational::from_i64(7)));
         solver.assert(&eliminated.eq(expected).not());
         assert_eq!(solver.check(), Answer::Unsat, "{eliminated}");
+    }
+
+    /// The pigeonhole formula for `holes + 1` pigeons: unsatisfiable, and z3 needs
+    /// many seconds to say so for ten holes.
+    fn pigeonhole(holes: usize) -> Vec<Bool> {
+        let pigeons: Vec<Vec<Bool>> = (0..=holes)
+            .map(|pigeon| (0..holes).map(|hole| Bool::new_const(format!("p{pigeon}_{hole}"))).collect())
+            .collect();
+        let mut out: Vec<Bool> = pigeons.iter().map(|row| Bool::or(row)).collect();
+        for hole in 0..holes {
+            for (index, first) in pigeons.iter().enumerate() {
+                for second in &pigeons[index + 1..] {
+                    out.push(Bool::and(&[first[hole].clone(), second[hole].clone()]).not());
+                }
+            }
+        }
+        out
+    }
+
+    /// Sets `flag` after `delay`, from another thread, as a Ctrl-C handler would.
+    fn set_later(flag: &'static AtomicBool, delay: Duration) -> std::thread::JoinHandle<()> {
+        std::thread::spawn(move || {
+            std::thread::sleep(delay);
+            flag.store(true, Ordering::SeqCst);
+        })
+    }
+
+    /// `x > 3 || x > 2`, which only the contextual simplification shortens.
+    fn simple() -> Bool {
+        let x = Int::new_const("x");
+        Bool::or(&[x.gt(Int::from_i64(3)), x.gt(Int::from_i64(2))])
+    }
+
+    const SHORTENED: &str = "(not (<= x 2))";
+    const SIMPLIFIED: &str = "(or (not (<= x 3)) (not (<= x 2)))";
+
+    #[test]
+    fn an_interrupt_stops_a_long_check_and_every_later_one() {
+        static STOP: AtomicBool = AtomicBool::new(false);
+        let hard = SmtSolver::new(Phase::Analysis, None);
+        pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+        let easy = SmtSolver::new(Phase::Analysis, None);
+        easy.assert(&simple());
+        let setter = set_later(&STOP, Duration::from_millis(200));
+        let started = std::time::Instant::now();
+        let ((first, second, inside), interrupted) =
+            interruptible(&STOP, || (hard.check(), easy.check(), super::interrupted()));
+        let _ = setter.join();
+        assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+        assert_eq!(first, Answer::Unknown(INTERRUPTED.to_string()));
+        assert_eq!(second, Answer::Unknown(INTERRUPTED.to_string()));
+        assert!(inside && interrupted);
+        // Afterwards z3 works as before: checks, tactics and simplification.
+        assert!(!super::interrupted());
+        assert_eq!(easy.check(), Answer::Sat);
+        assert_eq!(simplify_in_context(&simple()).to_string(), SHORTENED);
+        STOP.store(false, Ordering::SeqCst);
+        let (answer, interrupted) = interruptible(&STOP, || easy.check());
+        assert_eq!((answer, interrupted), (Answer::Sat, false));
+    }
+
+    /// The same in a fresh context, as the engine's steps run: the watcher stops the
+    /// context the call runs in.
+    #[test]
+    fn an_interrupt_stops_a_check_in_a_fresh_context() {
+        static STOP: AtomicBool = AtomicBool::new(false);
+        let setter = set_later(&STOP, Duration::from_millis(200));
+        let (answer, interrupted) = interruptible(&STOP, || {
+            in_fresh_context(|| {
+                let hard = SmtSolver::new(Phase::Analysis, None);
+                pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+                hard.check()
+            })
+        });
+        let _ = setter.join();
+        assert!(interrupted);
+        assert_eq!(answer, Answer::Unknown(INTERRUPTED.to_string()));
+    }
+
+    #[test]
+    fn an_interrupt_stops_a_long_tactic() {
+        static STOP: AtomicBool = AtomicBool::new(false);
+        let hard = Bool::and(&pigeonhole(10));
+        let setter = set_later(&STOP, Duration::from_millis(200));
+        let started = std::time::Instant::now();
+        let (_, interrupted) = interruptible(&STOP, || simplify_in_context(&hard));
+        let _ = setter.join();
+        assert!(interrupted);
+        assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+        assert_eq!(simplify_in_context(&simple()).to_string(), SHORTENED);
+        assert_eq!(simple().simplify().to_string(), SIMPLIFIED);
+    }
+
+    #[test]
+    fn a_handle_stops_the_work_from_another_thread() {
+        static NEVER: AtomicBool = AtomicBool::new(false);
+        assert!(interrupt_handle().is_none());
+        let hard = SmtSolver::new(Phase::Analysis, None);
+        pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+        let (answer, interrupted) = interruptible(&NEVER, || {
+            let handle = interrupt_handle().expect("the run's handle");
+            let stopper = std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(200));
+                handle.interrupt();
+            });
+            // One interrupt may come too early for z3; every later check is stopped.
+            let answers = [hard.check(), hard.check()];
+            let _ = stopper.join();
+            answers
+        });
+        assert!(interrupted);
+        assert_eq!(answer[1], Answer::Unknown(INTERRUPTED.to_string()));
+    }
+
+    /// An interrupt while no z3 call runs is not passed to z3, where it would stay
+    /// pending and make the next `simplify` fail (a panic in the z3 crate).
+    #[test]
+    fn an_interrupt_between_calls_leaves_z3_usable() {
+        static STOP: AtomicBool = AtomicBool::new(true);
+        let ((), interrupted) = interruptible(&STOP, || std::thread::sleep(Duration::from_millis(100)));
+        assert!(interrupted);
+        assert_eq!(simple().simplify().to_string(), SIMPLIFIED);
+        let ((), interrupted) = interruptible(&STOP, || {
+            std::thread::sleep(Duration::from_millis(100));
+            // Within the run the tactic is skipped, and simplification still works.
+            assert_eq!(simplify_in_context(&simple()).to_string(), SIMPLIFIED);
+        });
+        assert!(interrupted);
     }
 }

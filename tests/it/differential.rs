@@ -76,6 +76,8 @@ fn outcome(game: &Game) -> Option<Outcome> {
             (Said::Unrealizable, String::new())
         }
         Verdict::Inconclusive(reason) => (Said::Inconclusive, reason.clone()),
+        // Nothing interrupts these runs.
+        Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };
     Some(Outcome { explicit, engine, reason })
 }

@@ -203,3 +203,49 @@ fn an_interrupt_stops_a_run_between_iterations() {
     let finished = session.execute(":run");
     assert!(finished.text.contains("realizable"), "{}", finished.text);
 }
+
+/// Ctrl-C in the middle of an iteration stops z3 there (one `:step` on case 1 takes
+/// seconds, seven in a debug build): the step comes back interrupted, sooner than a
+/// whole step takes, with the session as it was before it, and the next commands work.
+#[test]
+fn an_interrupt_stops_an_iteration_in_the_middle() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::{Duration, Instant};
+    static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+    let mut session = Session::new(Options { base: root(), timings: Timings::Hide, ..Options::default() });
+    session.set_interrupt(&INTERRUPTED);
+    let loaded = session.execute(":load examples/paper/case1.psg");
+    assert!(loaded.text.contains("loaded game case1"), "{}", loaded.text);
+    let before = session.execute(":preds").text;
+    let setter = std::thread::spawn(|| {
+        std::thread::sleep(Duration::from_millis(300));
+        INTERRUPTED.store(true, Ordering::SeqCst);
+    });
+    let started = Instant::now();
+    let stopped = session.execute(":step");
+    let interrupted_after = started.elapsed();
+    setter.join().expect("the thread that interrupts");
+    assert_eq!(stopped.status, psg::repl::Status::Ok);
+    assert_eq!(
+        stopped.text, "interrupted during iteration 1; the session is as it was at the start\n",
+        "the step was not interrupted"
+    );
+    assert!(!INTERRUPTED.load(Ordering::SeqCst), "the session clears the flag");
+    assert_eq!(session.execute(":preds").text, before);
+    assert_eq!(session.execute(":game").text, "error: no abstract game yet; use :step\n");
+    assert_eq!(session.execute(":back").text, "error: nothing to undo\n");
+    // z3 answers again, and the same step runs to its end.
+    assert_eq!(session.execute(":sat x >= 1 && x < 2").text, "sat: x = 1\n");
+    let started = Instant::now();
+    let step = session.execute(":step");
+    let whole_step = started.elapsed();
+    assert!(step.text.starts_with("iteration 1: 21 predicates"), "{}", step.text);
+    assert!(!step.text.contains("interrupted"), "{}", step.text);
+    assert!(
+        interrupted_after < whole_step,
+        "interrupted after {interrupted_after:?}, a whole step takes {whole_step:?}"
+    );
+    assert_ne!(session.execute(":preds").text, before);
+    assert_eq!(session.execute(":back").text, "back to the start with 21 predicates\n");
+    assert_eq!(session.execute(":preds").text, before);
+}

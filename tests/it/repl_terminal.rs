@@ -1,7 +1,8 @@
 //! The real terminal program under tmux: tab completion of commands at the prompt,
-//! Ctrl-C dropping the line being typed with the session intact, and Ctrl-D leaving.
-//! (That Ctrl-C during `:run` stops between iterations is tested on the session in
-//! `repl.rs`, where it does not depend on timing.) tmux is installed by
+//! Ctrl-C dropping the line being typed with the session intact, Ctrl-C during a long
+//! `:step` stopping z3 in the middle of the iteration (the signal handler, the watcher
+//! thread and z3's interrupt together), and Ctrl-D leaving. (The finer points of
+//! interrupts are tested on the session in `repl.rs`.) tmux is installed by
 //! `scripts/setup.sh`.
 
 use std::process::Command;
@@ -88,6 +89,32 @@ fn completion_and_ctrl_c_in_the_real_terminal() {
         screen.matches("psg>").count() > prompts_before && screen.contains("turn == system")
     });
     assert!(screen.contains("precondition at iteration 1"), "{screen}");
+
+    // Ctrl-C while a `:step` runs (one on case 1 takes seconds in a debug build) stops
+    // it in the middle; the predicates are those before it.
+    let case1 = root().join("examples/paper/case1.psg");
+    let prompts_before = screen.matches("psg>").count();
+    tmux.keys(&[&format!(":load {}", case1.display()), "Enter"]);
+    let screen = tmux.wait_for("case 1 loaded", |screen| {
+        screen.contains("loaded game case1") && screen.matches("psg>").count() > prompts_before
+    });
+    let prompts_before = screen.matches("psg>").count();
+    tmux.keys(&[":step", "Enter"]);
+    std::thread::sleep(Duration::from_millis(500));
+    tmux.keys(&["C-c"]);
+    let screen = tmux.wait_for("the interrupted step", |screen| {
+        screen.contains("interrupted during iteration 1; the session is as it was at the start")
+            && screen.matches("psg>").count() > prompts_before
+    });
+    // The Ctrl-C reached the running command, not the line editor.
+    assert_eq!(screen.matches("the line is dropped").count(), 1, "{screen}");
+    let prompts_before = screen.matches("psg>").count();
+    tmux.keys(&[":preds", "Enter"]);
+    let screen = tmux.wait_for("the predicates of case 1", |screen| {
+        screen.matches("psg>").count() > prompts_before && screen.contains("21. turn == system")
+    });
+    let listed = screen.rsplit("psg> :preds").next().unwrap_or_default();
+    assert!(!listed.contains("precondition") && !listed.contains("22. "), "{screen}");
     // Ctrl-D quits: the tmux session ends with the program.
     tmux.keys(&["C-d"]);
     let started = Instant::now();
