@@ -4,8 +4,8 @@
 //! never`, a sensor removed, a guard tightened). The variants are built here by text
 //! substitution.
 //!
-//! `examples/paper/case1.psg`, `case2.psg` and `examples/sensors/case1_no_y.psg` are
-//! skipped: they take too long for a debug-profile test (run them with `cargo run
+//! `examples/paper/case1.psg`, `case2.psg`, `examples/sensors/case1_no_y.psg` and
+//! `case1_deadline.psg` are skipped: they take too long for a debug-profile test (run them with `cargo run
 //! --release -- solve`, or `cargo bench --bench solve`).
 
 use std::time::Duration;
@@ -16,7 +16,12 @@ use psg::engine::{Engine, Limits, Verdict};
 use super::{files_under, relative, root};
 
 /// Too slow for the debug test profile; see the module comment.
-const SKIPPED: [&str; 3] = ["examples/paper/case1.psg", "examples/paper/case2.psg", "examples/sensors/case1_no_y.psg"];
+const SKIPPED: [&str; 4] = [
+    "examples/paper/case1.psg",
+    "examples/paper/case2.psg",
+    "examples/sensors/case1_no_y.psg",
+    "examples/sensors/case1_deadline.psg",
+];
 
 /// Generous limits, so that a regression fails instead of hanging.
 fn limits() -> Limits {
