@@ -16,6 +16,33 @@ mod verdicts;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// Example 2 with `x` hidden and a robot that moves x by +1 or +2 (right) or by -1 or
+/// -2 (left), the environment choosing how much. Safe is 1 < x < 7, starting at 4.
+/// Blind, the controller plays a fixed sequence of letters; after k moves the possible
+/// values of x form an interval of k + 1 integers, and every sequence of three letters
+/// reaches 7 or 1: right gives {5, 6}; right again reaches 7; left gives {3, 4, 5},
+/// then right reaches 7 and left reaches 1; a first left is symmetric. Unrealizable.
+/// (With `observe x always` it is realizable: go right below 4, left above.)
+pub const BLIND: &str = "\
+game blind
+
+enum Move { right, left }
+
+input x: real
+output u: Move
+
+observe x never
+
+init x == 4 && u == right
+
+environment {
+  when u == right: x' == x + 1 || x' == x + 2
+  when u == left:  x' == x - 1 || x' == x - 2
+}
+
+always not (x >= 7 || x <= 1)
+";
+
 /// The repository root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

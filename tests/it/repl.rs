@@ -95,19 +95,24 @@ fn back_restores_the_iteration_reports_exactly() {
     assert_eq!(session.execute(":back").status, psg::repl::Status::Error);
 }
 
-#[test]
-fn the_binary_reads_commands_from_stdin() {
+/// Runs the psg binary with `args` from the root, `script` on its standard input.
+fn repl_on_stdin(args: &[&str], script: &str) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
-        .args(["repl", "tests/repl/blind.psg"])
+        .args(args)
         .current_dir(root())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("start psg repl");
-    let script = ":run\n:sat (x >= 1 &&\n  x < 2)\n:quit\n:preds\n";
     child.stdin.take().expect("stdin").write_all(script.as_bytes()).expect("write the script");
-    let output = child.wait_with_output().expect("run psg repl");
+    child.wait_with_output().expect("run psg repl")
+}
+
+#[test]
+fn the_binary_reads_commands_from_stdin() {
+    let script = ":run\n:sat (x >= 1 &&\n  x < 2)\n:quit\n:preds\n";
+    let output = repl_on_stdin(&["repl", "tests/repl/blind.psg"], script);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(stdout.starts_with("loaded game blind from tests/repl/blind.psg"), "{stdout}");
     assert!(stdout.contains("verdict: unrealizable"), "{stdout}");
@@ -121,16 +126,7 @@ fn the_binary_reads_commands_from_stdin() {
 
 #[test]
 fn the_binary_exits_1_when_a_command_failed() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
-        .arg("repl")
-        .current_dir(root())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start psg repl");
-    child.stdin.take().expect("stdin").write_all(b":step\n").expect("write the script");
-    let output = child.wait_with_output().expect("run psg repl");
+    let output = repl_on_stdin(&["repl"], ":step\n");
     assert!(String::from_utf8_lossy(&output.stdout).contains("no model loaded"), "{output:?}");
     assert_eq!(output.status.code(), Some(1));
 }

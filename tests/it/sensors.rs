@@ -11,7 +11,7 @@ use psg::check::check_source;
 use psg::engine::{Engine, Limits, Verdict};
 use psg::sensors::{design, with_sensors, DesignOptions, DesignVerdict, MinimumStatus, SensorReport};
 
-use super::root;
+use super::{root, BLIND};
 
 fn read(path: &str) -> String {
     std::fs::read_to_string(root().join(path)).unwrap_or_else(|error| panic!("cannot read {path}: {error}"))
@@ -97,20 +97,8 @@ fn band_design_is_found_verified_and_minimal() {
 
 #[test]
 fn blind_design_precision_and_emitted_model() {
-    // tests/it/solve.rs's BLIND model: x hidden, moves by 1 or 2, must stay in (1, 7).
-    let source = "\
-game blind
-enum Move { right, left }
-input x: real
-output u: Move
-observe x never
-init x == 4 && u == right
-environment {
-  when u == right: x' == x + 1 || x' == x + 2
-  when u == left:  x' == x - 1 || x' == x - 2
-}
-always not (x >= 7 || x <= 1)
-";
+    // BLIND: x hidden, moves by 1 or 2, must stay in (1, 7).
+    let source = BLIND;
     let report = design(source, &options()).unwrap_or_else(|error| panic!("{error}"));
     assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("blind"));
     assert!(report.candidates.iter().all(|c| c.precision.decimal_places == Some(0)));

@@ -8,34 +8,7 @@ use serde_json::Value;
 
 use std::process::Output;
 
-use super::{psg, text};
-
-/// Example 2 with `x` hidden and a robot that moves x by +1 or +2 (right) or by -1 or
-/// -2 (left), the environment choosing how much. Safe is 1 < x < 7, starting at 4.
-/// Blind, the controller plays a fixed sequence of letters; after k moves the possible
-/// values of x form an interval of k + 1 integers, and every sequence of three letters
-/// reaches 7 or 1: right gives {5, 6}; right again reaches 7; left gives {3, 4, 5},
-/// then right reaches 7 and left reaches 1; a first left is symmetric. Unrealizable.
-/// (With `observe x always` it is realizable: go right below 4, left above.)
-const BLIND: &str = "\
-game blind
-
-enum Move { right, left }
-
-input x: real
-output u: Move
-
-observe x never
-
-init x == 4 && u == right
-
-environment {
-  when u == right: x' == x + 1 || x' == x + 2
-  when u == left:  x' == x - 1 || x' == x - 2
-}
-
-always not (x >= 7 || x <= 1)
-";
+use super::{psg, text, BLIND};
 
 /// A fresh, empty scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
