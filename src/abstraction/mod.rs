@@ -453,18 +453,7 @@ impl<'g> Abstractor<'g> {
     }
 
     fn concrete_transition(&mut self, model: &z3::Model) -> neighbours::ConcreteTransition {
-        let mut read = |copy| {
-            (0..self.game.variables.len())
-                .map(|index| match self.encoder.value(model, crate::ir::VarId(index), copy) {
-                    crate::smt::ModelValue::Bool(b) => crate::ir::eval::Value::Bool(b),
-                    crate::smt::ModelValue::Num(n) => crate::ir::eval::Value::Num(n),
-                    crate::smt::ModelValue::Enum(e) => crate::ir::eval::Value::Enum(e),
-                })
-                .collect::<Vec<_>>()
-        };
-        let current = read(0);
-        let next = read(1);
-        neighbours::ConcreteTransition { current, next }
+        neighbours::ConcreteTransition { current: self.encoder.state(model, 0), next: self.encoder.state(model, 1) }
     }
 
     /// The system's post-image of one bit vector under a letter (the inputs keep their

@@ -21,7 +21,7 @@ use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
-use crate::smt::{project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, ModelValue, Phase, SmtSolver};
+use crate::smt::{project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, SmtSolver};
 
 pub use traces::{Conjunct, Source, TraceFormulas, TracePart};
 
@@ -555,13 +555,7 @@ impl<'a> Analyser<'a> {
             let mut states = Vec::new();
             for &node in path {
                 let copy = self.copy(node, index);
-                let values = (0..self.game.variables.len())
-                    .map(|var| match self.encoder.value(model, VarId(var), copy) {
-                        ModelValue::Bool(value) => Value::Bool(value),
-                        ModelValue::Num(value) => Value::Num(value),
-                        ModelValue::Enum(value) => Value::Enum(value),
-                    })
-                    .collect();
+                let values = self.encoder.state(model, copy);
                 states.push(WitnessState { node, values, turn: self.player(node) });
             }
             traces.push(states);

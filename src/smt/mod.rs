@@ -539,6 +539,18 @@ impl<'g> Encoder<'g> {
         }
     }
 
+    /// Copy `copy` of every variable in a model, as values the IR evaluator reads.
+    pub fn state(&mut self, model: &z3::Model, copy: CopyId) -> Vec<crate::ir::eval::Value> {
+        use crate::ir::eval::Value;
+        (0..self.game.variables.len())
+            .map(|index| match self.value(model, VarId(index), copy) {
+                ModelValue::Bool(value) => Value::Bool(value),
+                ModelValue::Num(value) => Value::Num(value),
+                ModelValue::Enum(value) => Value::Enum(value),
+            })
+            .collect()
+    }
+
     /// The truth of a Boolean in a model (completed).
     pub fn truth(model: &z3::Model, formula: &Bool) -> bool {
         model.eval(formula, true).and_then(|b| b.as_bool()).unwrap_or(false)
