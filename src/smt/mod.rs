@@ -190,6 +190,16 @@ pub fn interrupt_handle() -> Option<InterruptHandle> {
     RUN.with(|run| run.borrow().clone()).map(|shared| InterruptHandle { shared })
 }
 
+/// Records that the [`interruptible`] work on this thread was stopped by a Ctrl-C that
+/// z3 caught itself (where its `ctrl_c` switch is not off).
+fn note_canceled() {
+    RUN.with(|run| {
+        if let Some(shared) = run.borrow().as_ref() {
+            lock(shared).requested = true;
+        }
+    });
+}
+
 /// Whether the [`interruptible`] work running on this thread has been interrupted.
 pub fn interrupted() -> bool {
     RUN.with(|run| run.borrow().as_ref().is_some_and(|shared| lock(shared).requested))
@@ -243,11 +253,15 @@ pub struct SmtSolver {
 impl SmtSolver {
     pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
         let solver = Solver::new();
+        let mut params = Params::new();
+        // z3 would otherwise install its own SIGINT handler during each check and take
+        // a Ctrl-C meant for psg: the check would stop as "canceled" while psg's flag,
+        // and so `interrupted`, never learnt of it.
+        params.set_bool("ctrl_c", false);
         if let Some(timeout) = timeout {
-            let mut params = Params::new();
             params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
-            solver.set_params(&params);
         }
+        solver.set_params(&params);
         SmtSolver { solver, phase }
     }
 
@@ -291,7 +305,12 @@ impl SmtSolver {
             // z3 says "interrupted" or "canceled" depending on where it was stopped.
             Some(SatResult::Unknown) if interrupted() => Answer::Unknown(INTERRUPTED.to_string()),
             Some(SatResult::Unknown) => {
-                Answer::Unknown(self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string()))
+                let reason = self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string());
+                if reason == "canceled" && RUN.with(|run| run.borrow().is_some()) {
+                    note_canceled();
+                    return Answer::Unknown(INTERRUPTED.to_string());
+                }
+                Answer::Unknown(reason)
             }
             None => Answer::Unknown(INTERRUPTED.to_string()),
         }
