@@ -134,6 +134,94 @@ impl NormalAtom {
     }
 }
 
+/// What a literal of a normal atom says about its linear part `Σ cᵢ·xᵢ` (the
+/// expression without its constant).
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Bound {
+    Upper { value: Rational, strict: bool },
+    Lower { value: Rational, strict: bool },
+    Point(Rational),
+    NotPoint(Rational),
+}
+
+impl Bound {
+    fn contains(&self, point: &Rational) -> bool {
+        match self {
+            Bound::Upper { value, strict } => point < value || (!strict && point == value),
+            Bound::Lower { value, strict } => point > value || (!strict && point == value),
+            Bound::Point(value) => point == value,
+            Bound::NotPoint(value) => point != value,
+        }
+    }
+
+    /// Whether every value inside `self` is inside `other` (over the reals; for
+    /// integer expressions this is sufficient, not necessary).
+    fn within(&self, other: &Bound) -> bool {
+        match (self, other) {
+            (Bound::Point(point), _) => other.contains(point),
+            (Bound::Upper { value: a, strict: sa }, Bound::Upper { value: b, strict: sb }) => {
+                a < b || (a == b && (*sa || !*sb))
+            }
+            (Bound::Lower { value: a, strict: sa }, Bound::Lower { value: b, strict: sb }) => {
+                a > b || (a == b && (*sa || !*sb))
+            }
+            (Bound::Upper { value, strict }, Bound::NotPoint(point)) => point > value || (*strict && point == value),
+            (Bound::Lower { value, strict }, Bound::NotPoint(point)) => point < value || (*strict && point == value),
+            (Bound::NotPoint(a), Bound::NotPoint(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+impl NormalAtom {
+    /// The atom (`positive`) or its negation as a bound on its linear part.
+    fn bound(&self, positive: bool) -> Bound {
+        let value = self.expr.constant.neg();
+        match (self.relation, positive) {
+            (Relation::Lt, true) => Bound::Upper { value, strict: true },
+            (Relation::Lt, false) => Bound::Lower { value, strict: false },
+            (Relation::Le, true) => Bound::Upper { value, strict: false },
+            (Relation::Le, false) => Bound::Lower { value, strict: true },
+            (Relation::Eq, true) => Bound::Point(value),
+            (Relation::Eq, false) => Bound::NotPoint(value),
+        }
+    }
+
+    /// Whether the literal (this atom when `positive`, else its negation) implies the
+    /// literal `other`/`other_positive`, decided on the atoms alone: both must compare
+    /// the same linear part (`x < 3` implies `x <= 5`; `x < 3` and `y < 5` are not
+    /// compared). `false` means "not shown", not "does not imply".
+    pub fn implies(&self, positive: bool, other: &NormalAtom, other_positive: bool) -> bool {
+        // Normal forms have integer coefficients, so `x <= 1.5` is `2x - 3 <= 0`: the
+        // linear parts may differ by a positive factor k, and a bound on one is the
+        // bound times k on the other.
+        if !self.expr.coefficients.keys().eq(other.expr.coefficients.keys()) {
+            return false;
+        }
+        let (Some(mine), Some(theirs)) =
+            (self.expr.coefficients.values().next(), other.expr.coefficients.values().next())
+        else {
+            return false;
+        };
+        let Some(factor) = theirs.div(mine) else { return false };
+        if self
+            .expr
+            .coefficients
+            .iter()
+            .any(|(key, value)| other.expr.coefficients.get(key) != Some(&value.mul(&factor)))
+        {
+            return false;
+        }
+        let scaled = match self.bound(positive) {
+            Bound::Upper { value, strict } => Bound::Upper { value: value.mul(&factor), strict },
+            Bound::Lower { value, strict } => Bound::Lower { value: value.mul(&factor), strict },
+            Bound::Point(value) => Bound::Point(value.mul(&factor)),
+            Bound::NotPoint(value) => Bound::NotPoint(value.mul(&factor)),
+        };
+        scaled.within(&other.bound(other_positive))
+    }
+}
+
 /// Normalises `a ⋈ b`: returns the atom and whether the comparison is its negation.
 /// `None` when the comparison has no variables (it is constant) or contains an ite.
 pub fn normalise(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAtom, bool)> {
@@ -257,6 +345,47 @@ fn replace_first_ite(term: &Term, replacement: &Term) -> Term {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn literal_implication_compares_bounds_on_the_same_linear_part() {
+        use crate::ir::{Comparison, Term, VarId};
+        let x = || Term::Var(VarId(0), Time::Current);
+        let y = || Term::Var(VarId(1), Time::Current);
+        let c = |n: i64, d: i64| Term::Const(Rational::from_i64(n).div(&Rational::from_i64(d)).unwrap());
+        let atom = |comparison, lhs: Term, rhs: Term| {
+            let (atom, negated) = normalise(comparison, &lhs, &rhs).unwrap();
+            (atom, !negated)
+        };
+        let implies = |a: &(NormalAtom, bool), b: &(NormalAtom, bool)| a.0.implies(a.1, &b.0, b.1);
+        let x_le_m3 = atom(Comparison::Le, x(), c(-3, 1));
+        let x_le_m1 = atom(Comparison::Le, x(), c(-1, 1));
+        let x_lt_m1 = atom(Comparison::Lt, x(), c(-1, 1));
+        let x_ge_9 = atom(Comparison::Ge, x(), c(9, 1));
+        let x_ge_10 = atom(Comparison::Ge, x(), c(10, 1));
+        let x_gt_9 = atom(Comparison::Gt, x(), c(9, 1));
+        let x_eq_m2 = atom(Comparison::Eq, x(), c(-2, 1));
+        let x_ne_0 = atom(Comparison::Ne, x(), c(0, 1));
+        let y_le_m3 = atom(Comparison::Le, y(), c(-3, 1));
+        let half = atom(Comparison::Le, x(), c(3, 2));
+        assert!(implies(&x_le_m3, &x_le_m1));
+        assert!(!implies(&x_le_m1, &x_le_m3));
+        assert!(implies(&x_lt_m1, &x_le_m1));
+        assert!(!implies(&x_le_m1, &x_lt_m1));
+        assert!(implies(&x_ge_10, &x_ge_9));
+        assert!(implies(&x_gt_9, &x_ge_9));
+        assert!(!implies(&x_ge_9, &x_gt_9));
+        assert!(!implies(&x_ge_9, &x_ge_10));
+        assert!(implies(&x_eq_m2, &x_le_m1));
+        assert!(!implies(&x_eq_m2, &x_le_m3));
+        assert!(implies(&x_le_m1, &x_ne_0));
+        assert!(implies(&x_ge_9, &x_ne_0));
+        assert!(!implies(&x_le_m3, &y_le_m3));
+        assert!(implies(&x_le_m1, &half));
+        assert!(implies(&atom(Comparison::Le, x(), c(-11, 2)), &x_le_m1));
+        assert!(implies(&atom(Comparison::Lt, x(), c(-3, 2)), &x_le_m1));
+        // The negation: !(x <= -1) is x > -1, which implies !(x <= -3).
+        assert!(x_le_m1.0.implies(!x_le_m1.1, &x_le_m3.0, !x_le_m3.1));
+    }
+
     use super::*;
 
     fn x() -> Term {

@@ -16,7 +16,7 @@ use std::time::Duration;
 
 use z3::ast::{Ast, Bool, Dynamic, Int};
 
-use crate::abstraction::{AbstractGame, Interpretation, Origin, Predicates};
+use crate::abstraction::{AbstractGame, Interpretation, Origin, PredicateFormula, PredicateKey, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::Relation;
@@ -108,6 +108,10 @@ pub struct Analyser<'a> {
     /// Seconds spent computing node formulas and interpolants (the refinement proper,
     /// as opposed to deciding feasibility).
     pub refinement_seconds: f64,
+    /// Whether each new atom seen so far is informative (`is_informative`).
+    informative: BTreeMap<PredicateKey, bool>,
+    /// See `unsafe_literals`.
+    unsafe_literals: Option<Vec<(usize, bool)>>,
 }
 
 /// At most this many cubes per projection (precondition or interpolant).
@@ -138,6 +142,8 @@ impl<'a> Analyser<'a> {
             traces,
             paths,
             refinement_seconds: 0.0,
+            informative: BTreeMap::new(),
+            unsafe_literals: None,
         }
     }
 
@@ -241,8 +247,8 @@ impl<'a> Analyser<'a> {
                 Answer::Unsat => {}
             }
             infeasible += 1;
-            let position = match self.deepest_infeasible(index) {
-                Ok(position) => position,
+            let (position, suffix_infeasible) = match self.deepest_infeasible(index) {
+                Ok(found) => found,
                 Err(reason) => return Analysis::Unknown(reason),
             };
             let node = self.paths[index][position];
@@ -252,14 +258,31 @@ impl<'a> Analyser<'a> {
             match node_formula {
                 Ok(chain) => {
                     // The node formula's atoms, or else those of the nearest formula of
-                    // its chain that has a new one.
+                    // its chain that has a new one. When the trace is infeasible from
+                    // the node itself (not only from the initial states), its node
+                    // formula is unsatisfiable and says nothing: the edge below the node
+                    // is the spurious one. It is cut by the predicates of the child's
+                    // node formula, which separate the child's states that can go on
+                    // from those the node reaches. The preconditions come last: they
+                    // split the node's own states, none of which can follow the trace,
+                    // and taking them first feeds each iteration's predicates into the
+                    // next precondition without ever cutting the edge (x == 8, 10, 12,
+                    // ... for a robot that moves by 2).
+                    let order = chain_order(chain.len(), suffix_infeasible);
                     let mut atoms = Vec::new();
-                    for (depth, formula) in chain.iter().enumerate() {
+                    for depth in order {
+                        let formula = &chain[depth];
                         let candidates = self.decode(formula);
-                        if candidates.iter().any(|atom| self.is_new(atom)) {
+                        if self.any_informative(&candidates) {
                             if depth > 0 {
+                                let below = self.paths[index][position + depth.div_ceil(2)];
+                                let source = if depth % 2 == 0 {
+                                    format!("the node formula at node {below}")
+                                } else {
+                                    format!("the precondition of node {below}'s node formula")
+                                };
                                 explanation.push(format!(
-                                    "the node formula of trace {} at node {node} is false; using the precondition chain below it",
+                                    "no state of node {node} can follow trace {}, so its node formula is false; using {source}",
                                     self.trace_name(index)
                                 ));
                             }
@@ -267,13 +290,18 @@ impl<'a> Analyser<'a> {
                             break;
                         }
                     }
-                    let new = atoms.iter().filter(|atom| self.is_new(atom)).count();
+                    let new = self.count_informative(&atoms);
+                    let unsafe_only = self.count_unsafe_only(&atoms);
                     explanation.push(format!(
-                        "trace {} is infeasible from node {node}; its node formula gives {} atom(s), {new} new",
+                        "trace {} is infeasible from node {node}; its node formula gives {} atom(s), {new} new{}",
                         self.trace_name(index),
-                        atoms.len()
+                        atoms.len(),
+                        left_out(unsafe_only)
                     ));
                     for atom in atoms {
+                        if !self.is_informative(&atom) {
+                            continue;
+                        }
                         found.push(FoundPredicate {
                             formula: atom,
                             origin: Origin::Precondition { iteration: self.iteration, node },
@@ -299,7 +327,9 @@ impl<'a> Analyser<'a> {
         self.refinement_seconds += started.elapsed().as_secs_f64();
         match interpolant {
             Ok((node, atoms, text)) => {
-                explanation.push(text);
+                let unsafe_only = self.count_unsafe_only(&atoms);
+                explanation.push(format!("{text}{}", left_out(unsafe_only)));
+                let atoms: Vec<Formula> = atoms.into_iter().filter(|atom| self.is_informative(atom)).collect();
                 let found = atoms
                     .into_iter()
                     .map(|formula| FoundPredicate {
@@ -326,8 +356,9 @@ impl<'a> Analyser<'a> {
     }
 
     /// The deepest position on the path whose suffix trace formula (without `init`)
-    /// is unsatisfiable; the root when only `init` makes the trace infeasible.
-    fn deepest_infeasible(&mut self, index: usize) -> Result<usize, String> {
+    /// is unsatisfiable, with `true`; the root and `false` when only `init` makes the
+    /// trace infeasible.
+    fn deepest_infeasible(&mut self, index: usize) -> Result<(usize, bool), String> {
         let length = self.paths[index].len();
         let solver = SmtSolver::new(Phase::Analysis, self.timeout);
         // Add nodes from the leaf upwards until the suffix becomes unsatisfiable.
@@ -343,12 +374,12 @@ impl<'a> Analyser<'a> {
                 }
             }
             match solver.check() {
-                Answer::Unsat => return Ok(position),
+                Answer::Unsat => return Ok((position, true)),
                 Answer::Sat => {}
                 Answer::Unknown(reason) => return Err(format!("suffix formula: {reason}")),
             }
         }
-        Ok(0)
+        Ok((0, false))
     }
 
     /// The node formula F̃ at `position` of a path, over copy 0 (the current state),
@@ -385,6 +416,76 @@ impl<'a> Analyser<'a> {
         }
         chain.reverse();
         Ok(chain)
+    }
+
+    fn any_informative(&mut self, atoms: &[Formula]) -> bool {
+        atoms.iter().any(|atom| self.is_informative(atom))
+    }
+
+    fn count_informative(&mut self, atoms: &[Formula]) -> usize {
+        atoms.iter().filter(|atom| self.is_informative(atom)).count()
+    }
+
+    /// How many distinct new atoms are left out because they only split unsafe states.
+    fn count_unsafe_only(&mut self, atoms: &[Formula]) -> usize {
+        let keys: BTreeSet<PredicateKey> = atoms
+            .iter()
+            .filter(|atom| self.is_new(atom) && !self.is_informative(atom))
+            .filter_map(|atom| crate::abstraction::predicates::atom_key(atom).map(|(key, _)| key))
+            .collect();
+        keys.len()
+    }
+
+    /// Whether an atom would tell the abstraction something new: it is not yet a
+    /// predicate, and it does not only tell unsafe states apart.
+    fn is_informative(&mut self, atom: &Formula) -> bool {
+        if !self.is_new(atom) {
+            return false;
+        }
+        let Some((key, _)) = crate::abstraction::predicates::atom_key(atom) else { return false };
+        if let Some(&known) = self.informative.get(&key) {
+            return known;
+        }
+        let informative = !self.splits_only_unsafe(atom);
+        self.informative.insert(key, informative);
+        informative
+    }
+
+    /// Whether a new atom p can only split bit vectors that are unsafe anyway: p or ¬p
+    /// implies a literal L over the current predicates that alone implies the unsafe
+    /// states (x <= -3 when x <= -1 is unsafe; x < 12 when x >= 9 is). A bit vector
+    /// with L lies inside the unsafe states; one without L has ¬L, so p is constant on
+    /// it. Unsafe knowledge sets are losing and never expanded, so such a predicate
+    /// only multiplies unsafe successors. Decided on the atoms alone (same linear part,
+    /// compared bounds), so it reads the same variables as L: where p is observable L
+    /// is too, and p cannot split an observation class that L leaves whole.
+    fn splits_only_unsafe(&mut self, atom: &Formula) -> bool {
+        let Some((PredicateKey::Linear(normal), _)) = crate::abstraction::predicates::atom_key(atom) else {
+            return false;
+        };
+        let literals = self.unsafe_literals();
+        literals.iter().any(|&(index, positive)| {
+            // A literal's sign is that of the predicate as written; its key may be the
+            // written atom's negation.
+            match crate::abstraction::predicates::atom_key(&self.predicates.list[index].formula) {
+                Some((PredicateKey::Linear(unsafe_atom), negated)) => {
+                    let sign = positive != negated;
+                    normal.implies(true, &unsafe_atom, sign) || normal.implies(false, &unsafe_atom, sign)
+                }
+                _ => false,
+            }
+        })
+    }
+
+    /// The predicate literals that alone imply the unsafe states: the literals among
+    /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
+    fn unsafe_literals(&mut self) -> Vec<(usize, bool)> {
+        if self.unsafe_literals.is_none() {
+            let mut literals = Vec::new();
+            disjunct_literals(&self.interpretation.unsafe_states, true, &mut literals);
+            self.unsafe_literals = Some(literals);
+        }
+        self.unsafe_literals.clone().unwrap_or_default()
     }
 
     /// Whether an IR atom is not yet a predicate.
@@ -562,6 +663,42 @@ impl<'a> Analyser<'a> {
         }
         Witness { traces }
     }
+}
+
+/// The literals that are disjuncts of `formula` (of its negation when `positive` is
+/// false), looking through `||`, `!` and the negation of `&&`.
+fn disjunct_literals(formula: &PredicateFormula, positive: bool, out: &mut Vec<(usize, bool)>) {
+    match formula {
+        PredicateFormula::Literal { index, positive: sign } => out.push((*index, *sign == positive)),
+        PredicateFormula::Not(inner) => disjunct_literals(inner, !positive, out),
+        PredicateFormula::Or(parts) if positive => parts.iter().for_each(|part| disjunct_literals(part, true, out)),
+        PredicateFormula::And(parts) if !positive => parts.iter().for_each(|part| disjunct_literals(part, false, out)),
+        _ => {}
+    }
+}
+
+/// The tail of an explanation line for atoms left out as uninformative.
+fn left_out(unsafe_only: usize) -> String {
+    match unsafe_only {
+        0 => String::new(),
+        1 => " (1 more left out: it only tells unsafe states apart)".to_string(),
+        n => format!(" ({n} more left out: they only tell unsafe states apart)"),
+    }
+}
+
+/// The order in which the formulas of a node-formula chain (see
+/// `Analyser::node_formula`: F̃ at the node, then alternately the precondition and
+/// the node formula of each node below) are tried for new predicates. When the trace
+/// is infeasible from the node itself, the node formulas below come first, nearest
+/// first, then the node's own (unsatisfiable) node formula and the preconditions;
+/// otherwise the chain is taken as it is.
+fn chain_order(length: usize, suffix_infeasible: bool) -> Vec<usize> {
+    if !suffix_infeasible {
+        return (0..length).collect();
+    }
+    let node_formulas = (2..length).step_by(2);
+    let preconditions = (1..length).step_by(2);
+    node_formulas.chain(std::iter::once(0)).chain(preconditions).collect()
 }
 
 /// Replays a witness against the concrete game by evaluation: every trace starts in an

@@ -87,7 +87,7 @@ struct Variant {
     to: &'static str,
 }
 
-const UNREALIZABLE_VARIANTS: [Variant; 4] = [
+const UNREALIZABLE_VARIANTS: [Variant; 5] = [
     // "With `observe t never` it is UNREALIZABLE."
     Variant { file: "examples/grid.psg", from: "observe t when y >= 1", to: "observe t never" },
     // "Variant: change the first guard to `allow h == on when temp <= 13`. ... UNREALIZABLE."
@@ -95,6 +95,12 @@ const UNREALIZABLE_VARIANTS: [Variant; 4] = [
         file: "examples/guarded.psg",
         from: "allow h == on when temp <= 20",
         to: "allow h == on when temp <= 13",
+    },
+    // "With `always not (t == 2 && x < 9)` it is UNREALIZABLE."
+    Variant {
+        file: "examples/deadline.psg",
+        from: "always not (t == 2 && x < 6)  // be at the far end by the deadline",
+        to: "always not (t == 2 && x < 9)",
     },
     // "With `observe light never` it is UNREALIZABLE."
     Variant { file: "examples/lights.psg", from: "observe light always", to: "observe light never" },
