@@ -727,39 +727,33 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         }
     }
 
-    let mut current = all.clone();
-    loop {
-        let mut changed = false;
-        for index in current.clone() {
-            let trial: Vec<usize> = current.iter().copied().filter(|i| *i != index).collect();
-            if sets.solve(&trial).1 == Outcome::Realizable {
-                current = trial;
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    // The final pass tried every drop from `current` (cached): these are the checks.
+    // Without any candidate the model is the original, whose counterexample is genuine.
+    sets.cache.insert(Vec::new(), (original.clone(), Outcome::Unrealizable));
+    let current = sets.minimise(all.clone());
+    // The last pass tried every drop from `current` (cached, or ruled out by a larger
+    // set's genuine counterexample): these are the checks.
     report.minimality_checks = current
         .iter()
         .map(|index| {
             let trial: Vec<usize> = current.iter().copied().filter(|i| i != index).collect();
-            DropCheck {
-                sensor: report.candidates[*index].name.clone(),
-                verdict: sets.solve(&trial).1.name().to_string(),
-            }
+            let verdict = if sets.known_unrealizable(&trial) { Outcome::Unrealizable } else { sets.solve(&trial).1 };
+            DropCheck { sensor: report.candidates[*index].name.clone(), verdict: verdict.name().to_string() }
         })
         .collect();
     report.minimality_verified = report.minimality_checks.iter().all(|check| check.verdict == "unrealizable");
     report.minimal = current.clone();
 
-    // The exact minimum.
+    // The exact minimum: every smaller subset, smallest first. With many candidates
+    // only when that is few solves (a minimal set of one sensor is a minimum at once:
+    // the model without sensors is unrealizable).
     let n = report.candidates.len();
-    if n > options.max_minimum_candidates {
-        report.minimum_note =
-            Some(format!("{n} candidates; the exact search runs with at most {}", options.max_minimum_candidates));
+    let smaller_subsets: usize = (1..current.len()).map(|size| binomial(n, size)).sum();
+    if n > options.max_minimum_candidates && smaller_subsets > MAX_MINIMUM_SUBSETS {
+        report.minimum_note = Some(format!(
+            "{n} candidates and {smaller_subsets} smaller subsets; the exact search runs with at most {} candidates or \
+             {MAX_MINIMUM_SUBSETS} subsets",
+            options.max_minimum_candidates
+        ));
     } else {
         let mut incomplete = None;
         let mut found = None;
@@ -853,6 +847,32 @@ impl SetSolver<'_> {
         done
     }
 
+    /// Drops sensors from a realizable set while it stays realizable, until no single
+    /// one can be dropped. Halves first (a design often needs few of many candidates),
+    /// then smaller runs, then one at a time; a run is not tried when a larger set
+    /// without it is already known to be unrealizable. One pass at each run length
+    /// suffices: a drop that failed fails again from a smaller set (fewer sensors
+    /// never help the system), and the verdicts say so unless a solve is inconclusive.
+    fn minimise(&mut self, mut current: Vec<usize>) -> Vec<usize> {
+        let mut run = current.len().div_ceil(2).max(1);
+        loop {
+            let mut start = 0;
+            while start < current.len() {
+                let end = (start + run).min(current.len());
+                let trial: Vec<usize> = current[..start].iter().chain(&current[end..]).copied().collect();
+                if !self.known_unrealizable(&trial) && self.solve(&trial).1 == Outcome::Realizable {
+                    current = trial;
+                } else {
+                    start = end;
+                }
+            }
+            if run == 1 {
+                return current;
+            }
+            run = run.div_ceil(2);
+        }
+    }
+
     /// A subset of a set with a genuine counterexample has one too (fewer sensors never
     /// help the system).
     fn known_unrealizable(&self, set: &[usize]) -> bool {
@@ -860,6 +880,18 @@ impl SetSolver<'_> {
             *outcome == Outcome::Unrealizable && set.iter().all(|index| known.contains(index))
         })
     }
+}
+
+/// With more candidates than `max_minimum_candidates`, the exact minimum is still
+/// searched when there are at most this many smaller subsets to solve.
+const MAX_MINIMUM_SUBSETS: usize = 64;
+
+/// n choose k, saturating.
+fn binomial(n: usize, k: usize) -> usize {
+    if k > n {
+        return 0;
+    }
+    (0..k).fold(1usize, |acc, i| acc.saturating_mul(n - i) / (i + 1))
 }
 
 /// The `size`-element subsets of 0..n in lexicographic order.
@@ -887,6 +919,15 @@ fn combinations(n: usize, size: usize) -> Vec<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn binomials_count_subsets() {
+        assert_eq!(binomial(12, 4), 495);
+        assert_eq!(binomial(18, 1), 18);
+        assert_eq!(binomial(5, 0), 1);
+        assert_eq!(binomial(3, 5), 0);
+        assert_eq!((1..3).map(|size| binomial(14, size)).sum::<usize>(), 14 + 91);
+    }
 
     #[test]
     fn combinations_are_lexicographic_and_complete() {
