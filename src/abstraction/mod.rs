@@ -11,6 +11,8 @@ pub mod predicates;
 mod tests;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use z3::ast::Bool;
@@ -295,6 +297,8 @@ pub struct Abstractor<'g> {
     /// The environment post-image of each bit vector.
     post_cache: HashMap<BitVector, Vec<BitVector>>,
     timeout: Option<Duration>,
+    /// Helper threads that compute environment post-images beside this one.
+    helpers: usize,
 }
 
 impl<'g> Abstractor<'g> {
@@ -333,7 +337,15 @@ impl<'g> Abstractor<'g> {
             neighbours: neighbours::NeighbourSearch::new(game, predicates),
             post_cache: HashMap::new(),
             timeout,
+            helpers: default_helpers(),
         })
+    }
+
+    /// How many helper threads compute environment post-images beside this one
+    /// (0: none). The game built is the same for any number: a post-image is a set,
+    /// and the knowledge sets are still numbered in the order this thread meets them.
+    pub fn set_helpers(&mut self, helpers: usize) {
+        self.helpers = helpers;
     }
 
     /// Turns the neighbour search off (or on again): the game built is the same either
@@ -401,6 +413,16 @@ impl<'g> Abstractor<'g> {
         let cubes: Vec<Bool> =
             vectors.iter().map(|bits| Bool::and(&Self::literals(&self.current_names, bits))).collect();
         self.enumerate_environment(vec![Bool::or(&cubes)], vectors)
+    }
+
+    /// The environment's post-image of a knowledge set's bit vectors. A single bit
+    /// vector's post-image is cached (it recurs in many sets); a larger set is
+    /// enumerated as a whole, so that successors its vectors share are found once.
+    fn environment_post_of(&mut self, vectors: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
+        match vectors {
+            [bits] => self.environment_post(bits),
+            vectors => self.environment_post_of_set(vectors),
+        }
     }
 
     /// Every successor bit vector of the states satisfying `source` (the states of the
@@ -496,9 +518,55 @@ impl<'g> Abstractor<'g> {
             .collect()
     }
 
-    /// Builds the reachable abstract game.
+    /// Builds the reachable abstract game, with helper threads for the environment's
+    /// post-images when there are any.
     pub fn build(&mut self, limits: AbstractionLimits) -> Result<AbstractGame, AbstractionError> {
+        if self.helpers == 0 {
+            return self.build_with(limits, None);
+        }
+        std::thread::scope(|scope| self.build_with(limits, Some(scope)))
+    }
+
+    fn build_with<'scope, 'env: 'scope>(
+        &mut self,
+        limits: AbstractionLimits,
+        scope: Option<&'scope std::thread::Scope<'scope, 'env>>,
+    ) -> Result<AbstractGame, AbstractionError>
+    where
+        'g: 'env,
+    {
+        let (game_ref, predicates, timeout, search) =
+            (self.game, self.predicates, self.timeout, self.neighbours.is_some());
+        // Started at the first batch large enough to share: a small game is built
+        // before a helper would have its solver ready.
+        let mut pool: Option<PostPool> = None;
+        let built = self.build_frontier(limits, |abstractor, batch| {
+            match (&pool, scope) {
+                (None, Some(scope)) if batch.len() >= MIN_SHARED_BATCH => {
+                    pool = Some(PostPool::start(scope, abstractor.helpers, game_ref, predicates, timeout, search));
+                }
+                _ => {}
+            }
+            match &pool {
+                Some(pool) => pool.posts(abstractor, batch),
+                // Alone, one at a time: the loop checks the deadline between sets.
+                None => Ok(vec![abstractor.environment_post_of(&batch[0])?]),
+            }
+        });
+        if let Some(pool) = pool {
+            pool.stop();
+        }
+        built
+    }
+
+    fn build_frontier(
+        &mut self,
+        limits: AbstractionLimits,
+        mut posts: impl FnMut(&mut Self, Vec<Vec<BitVector>>) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
+    ) -> Result<AbstractGame, AbstractionError> {
         let mut game = AbstractGame::default();
+        // Post-images computed ahead, with the helpers, by knowledge-set id.
+        let mut ahead: HashMap<usize, Vec<BitVector>> = HashMap::new();
         let mut frontier = Frontier { ids: HashMap::new(), queue: VecDeque::new(), max_states: limits.max_states };
         let unsafe_states = self.interpretation.unsafe_states.clone();
         let initial = self.initial_vectors()?;
@@ -534,12 +602,41 @@ impl<'g> Abstractor<'g> {
                     }
                 }
                 Player::Environment => {
-                    // A single bit vector's post-image is cached (it recurs in many sets);
-                    // a larger set is enumerated as a whole, so that successors its
-                    // vectors share are found once.
-                    let post = match set.vectors.as_slice() {
-                        [bits] => self.environment_post(bits)?,
-                        vectors => self.environment_post_of_set(vectors)?,
+                    let post = match ahead.remove(&id) {
+                        Some(post) => post,
+                        None if set.vectors.len() == 1 && self.post_cache.contains_key(&set.vectors[0]) => {
+                            self.environment_post(&set.vectors[0])?
+                        }
+                        None => {
+                            // This set and the environment sets waiting in the queue
+                            // whose post-images are not known, shared out between this
+                            // thread and the helpers.
+                            let ids: Vec<usize> = std::iter::once(id)
+                                .chain(frontier.queue.iter().copied().filter(|&other| {
+                                    let cached = match game.sets[other].vectors.as_slice() {
+                                        [bits] => self.post_cache.contains_key(bits),
+                                        _ => false,
+                                    };
+                                    !game.unsafe_sets[other]
+                                        && game.sets[other].player == Player::Environment
+                                        && !ahead.contains_key(&other)
+                                        && !cached
+                                }))
+                                .take(MAX_SHARED_BATCH)
+                                .collect();
+                            let batch: Vec<Vec<BitVector>> =
+                                ids.iter().map(|&other| game.sets[other].vectors.clone()).collect();
+                            let posts = posts(self, batch)?;
+                            // One cache for single bit vectors, here: a vector is then
+                            // enumerated once, whichever thread did it.
+                            for (&other, post) in ids.iter().zip(&posts) {
+                                if let [bits] = game.sets[other].vectors.as_slice() {
+                                    self.post_cache.entry(bits.clone()).or_insert_with(|| post.clone());
+                                }
+                            }
+                            ahead.extend(ids.into_iter().zip(posts));
+                            ahead.remove(&id).unwrap_or_default()
+                        }
                     };
                     if post.is_empty() {
                         game.dead_ends += 1;
@@ -553,6 +650,151 @@ impl<'g> Abstractor<'g> {
             game.moves[id] = moves;
         }
         Ok(game)
+    }
+}
+
+/// The smallest batch of environment post-images that starts the helper threads.
+const MIN_SHARED_BATCH: usize = 8;
+
+/// The largest batch: the deadline is checked between batches.
+const MAX_SHARED_BATCH: usize = 64;
+
+/// Helper threads for the environment's post-images: `PSG_THREADS` threads in all when
+/// that is set (1: none), else one fewer than the machine's cores (this thread is
+/// one), at most three.
+fn default_helpers() -> usize {
+    if let Some(threads) = std::env::var("PSG_THREADS").ok().and_then(|value| value.trim().parse::<usize>().ok()) {
+        return threads.saturating_sub(1);
+    }
+    std::thread::available_parallelism().map_or(0, |cores| cores.get().saturating_sub(1).min(3))
+}
+
+/// A helper's share of a batch: knowledge sets with their index in the batch.
+type PostShare = Vec<(usize, Vec<BitVector>)>;
+
+/// Helper threads, each with its own z3 context, encoder and solver (z3 objects cannot
+/// cross threads), computing post-images of the batches the building thread sends.
+struct PostPool {
+    requests: Vec<std::sync::mpsc::Sender<PostShare>>,
+    replies: std::sync::mpsc::Receiver<PostReply>,
+    /// Set when the building thread gives up (an error, an interrupt): helpers stop
+    /// taking work.
+    abandoned: Arc<AtomicBool>,
+}
+
+/// One post-image, with the solver calls it took on the helper's thread.
+struct PostReply {
+    index: usize,
+    post: Result<Vec<BitVector>, AbstractionError>,
+    calls: u64,
+}
+
+impl PostPool {
+    fn start<'scope, 'env: 'scope>(
+        scope: &'scope std::thread::Scope<'scope, 'env>,
+        helpers: usize,
+        game: &'env Game,
+        predicates: &'env Predicates,
+        timeout: Option<Duration>,
+        search: bool,
+    ) -> PostPool {
+        let (reply_to, replies) = std::sync::mpsc::channel::<PostReply>();
+        let abandoned = Arc::new(AtomicBool::new(false));
+        let mut requests = Vec::new();
+        for _ in 0..helpers {
+            let (request_to, incoming) = std::sync::mpsc::channel::<PostShare>();
+            requests.push(request_to);
+            let reply_to = reply_to.clone();
+            let abandoned = Arc::clone(&abandoned);
+            scope.spawn(move || {
+                // A new thread has a fresh z3 context, so its answers (and the
+                // successors it finds) do not depend on what ran before.
+                let Ok(mut abstractor) = Abstractor::new(game, predicates, timeout) else { return };
+                abstractor.set_neighbour_search(search);
+                for share in incoming {
+                    for (index, vectors) in share {
+                        if abandoned.load(Ordering::Relaxed) {
+                            break;
+                        }
+                        let before = crate::smt::solver_calls(Phase::Abstraction);
+                        let post = abstractor.environment_post_of(&vectors);
+                        let calls = crate::smt::solver_calls(Phase::Abstraction) - before;
+                        if reply_to.send(PostReply { index, post, calls }).is_err() {
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+        PostPool { requests, replies, abandoned }
+    }
+
+    /// The post-images of `sets`, in order, computed by `builder` and the helpers.
+    fn posts(
+        &self,
+        builder: &mut Abstractor<'_>,
+        sets: Vec<Vec<BitVector>>,
+    ) -> Result<Vec<Vec<BitVector>>, AbstractionError> {
+        // Set i goes to thread i mod (helpers + 1), this one being thread 0: every
+        // thread then meets the same sets in the same order on every run, so its z3
+        // context's history, and with it the solver calls counted, are reproducible.
+        let count = sets.len();
+        let threads = self.requests.len() + 1;
+        let mut shares: Vec<PostShare> = (0..threads).map(|_| Vec::new()).collect();
+        for (index, vectors) in sets.into_iter().enumerate() {
+            shares[index % threads].push((index, vectors));
+        }
+        let mut shares = shares.into_iter();
+        let own = shares.next().unwrap_or_default();
+        for (request, share) in self.requests.iter().zip(shares) {
+            if !share.is_empty() && request.send(share).is_err() {
+                return Err(AbstractionError::SolverUnknown("a helper thread of the abstraction stopped".to_string()));
+            }
+        }
+        let mut posts: Vec<Option<Result<Vec<BitVector>, AbstractionError>>> = (0..count).map(|_| None).collect();
+        let mut done = 0;
+        for (index, vectors) in own {
+            let post = builder.environment_post_of(&vectors);
+            let failed = post.is_err();
+            posts[index] = Some(post);
+            done += 1;
+            if failed {
+                self.abandoned.store(true, Ordering::Relaxed);
+                break;
+            }
+        }
+        while done < count && !self.abandoned.load(Ordering::Relaxed) {
+            let Ok(reply) = self.replies.recv() else {
+                return Err(AbstractionError::SolverUnknown("a helper thread of the abstraction stopped".to_string()));
+            };
+            crate::smt::add_solver_calls(Phase::Abstraction, reply.calls);
+            if reply.post.is_err() {
+                self.abandoned.store(true, Ordering::Relaxed);
+            }
+            posts[reply.index] = Some(reply.post);
+            done += 1;
+        }
+        // The first error in batch order, else every post-image (all are there when
+        // none failed).
+        let mut out = Vec::with_capacity(count);
+        let mut missing = false;
+        for post in posts {
+            match post {
+                Some(Ok(post)) => out.push(post),
+                Some(Err(error)) => return Err(error),
+                None => missing = true,
+            }
+        }
+        if missing {
+            return Err(AbstractionError::SolverUnknown("a post-image of the batch is missing".to_string()));
+        }
+        Ok(out)
+    }
+
+    /// Lets the helpers finish: they see no more batches and end.
+    fn stop(self) {
+        self.abandoned.store(true, Ordering::Relaxed);
+        drop(self.requests);
     }
 }
 

@@ -1,6 +1,8 @@
 //! The neighbour search must not change the abstract game: it only finds some
-//! successors without the solver. These tests build each game twice, with the search
-//! and without it, and require the same knowledge sets, moves and initial sets.
+//! successors without the solver. Nor may the helper threads: a post-image is a set,
+//! whichever thread enumerates it. These tests build each game three times, without
+//! the search, with it, and with it and two helper threads, and require the same
+//! knowledge sets, moves and initial sets.
 
 use super::*;
 use crate::check::check_source;
@@ -12,9 +14,10 @@ fn game(source: &str) -> Game {
     checked.game.expect("a checked game")
 }
 
-fn build(game: &Game, predicates: &Predicates, neighbours: bool) -> (AbstractGame, u64) {
+fn build(game: &Game, predicates: &Predicates, neighbours: bool, helpers: usize) -> (AbstractGame, u64) {
     let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
     abstractor.set_neighbour_search(neighbours);
+    abstractor.set_helpers(helpers);
     let before = crate::smt::solver_calls(Phase::Abstraction);
     let built = abstractor.build(AbstractionLimits { max_states: 20_000, deadline: None }).expect("abstraction");
     (built, crate::smt::solver_calls(Phase::Abstraction) - before)
@@ -22,13 +25,16 @@ fn build(game: &Game, predicates: &Predicates, neighbours: bool) -> (AbstractGam
 
 /// Builds both ways, compares, and returns the solver calls (without, with).
 fn same_game(game: &Game, predicates: &Predicates) -> (u64, u64) {
-    let (plain, plain_calls) = build(game, predicates, false);
-    let (searched, searched_calls) = build(game, predicates, true);
-    assert_eq!(plain.sets, searched.sets, "knowledge sets differ");
-    assert_eq!(plain.moves, searched.moves, "moves differ");
-    assert_eq!(plain.initial, searched.initial);
-    assert_eq!(plain.unsafe_sets, searched.unsafe_sets);
-    assert_eq!(plain.dead_ends, searched.dead_ends);
+    let (plain, plain_calls) = build(game, predicates, false, 0);
+    let (searched, searched_calls) = build(game, predicates, true, 0);
+    let (shared, _) = build(game, predicates, true, 2);
+    for (other, what) in [(&searched, "with the search"), (&shared, "with helper threads")] {
+        assert_eq!(plain.sets, other.sets, "knowledge sets differ {what}");
+        assert_eq!(plain.moves, other.moves, "moves differ {what}");
+        assert_eq!(plain.initial, other.initial, "initial sets differ {what}");
+        assert_eq!(plain.unsafe_sets, other.unsafe_sets, "unsafe sets differ {what}");
+        assert_eq!(plain.dead_ends, other.dead_ends, "dead ends differ {what}");
+    }
     (plain_calls, searched_calls)
 }
 

@@ -44,6 +44,15 @@ pub fn solver_calls(phase: Phase) -> u64 {
     CALLS.with(|calls| calls[phase as usize].get())
 }
 
+/// Adds calls made for this thread's work on another thread (the abstraction's
+/// helpers), so that the phase's count is the same however the work was shared.
+pub fn add_solver_calls(phase: Phase, calls: u64) {
+    CALLS.with(|counts| {
+        let cell = &counts[phase as usize];
+        cell.set(cell.get() + calls);
+    });
+}
+
 fn count(phase: Phase) {
     CALLS.with(|calls| {
         let cell = &calls[phase as usize];
