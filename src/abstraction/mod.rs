@@ -65,6 +65,12 @@ impl BitVector {
     }
 
     /// `0`/`1` per predicate, in predicate order, as the paper writes them.
+    /// The bits set in both.
+    pub fn and(&self, other: &BitVector) -> BitVector {
+        let words = self.words.iter().zip(&other.words).map(|(a, b)| a & b).collect();
+        BitVector { words, len: self.len }
+    }
+
     pub fn to_text(&self) -> String {
         (0..self.len).map(|index| if self.get(index) { '1' } else { '0' }).collect()
     }
@@ -242,6 +248,19 @@ impl Interpretation {
         Observation { visible, values, active: BitVector::from_bits(&active) }
     }
 
+    /// The predicates visible in every state, when that does not depend on the state
+    /// (every sensor condition is constant): an observation class is then the cube of
+    /// their values.
+    pub fn fixed_visibility(&self, game: &Game, predicates: &Predicates) -> Option<Vec<usize>> {
+        let mut conditions = self.sensors.iter().map(|(_, c)| c).chain(self.predicate_sensors.iter().map(|(_, c)| c));
+        if !conditions.all(|condition| matches!(condition, PredicateFormula::Const(_))) {
+            return None;
+        }
+        // With constant conditions any bit vector shows which predicates are visible.
+        let visible = self.observation(game, predicates, &BitVector::new(predicates.len())).visible;
+        Some((0..predicates.len()).filter(|index| visible.get(*index)).collect())
+    }
+
     /// Which inputs are observed in a bit vector.
     pub fn observed_inputs(&self, bits: &BitVector) -> Vec<crate::ir::VarId> {
         self.sensors.iter().filter(|(_, condition)| condition.eval(bits)).map(|(var, _)| *var).collect()
@@ -299,6 +318,19 @@ pub struct Abstractor<'g> {
     timeout: Option<Duration>,
     /// Helper threads that compute environment post-images beside this one.
     helpers: usize,
+    /// When observation classes are cubes over fixed predicates (no sensor has a
+    /// condition): those predicates, and the unsafe states over the next atoms' names.
+    /// A class found unsafe then needs only its unsafe bit vectors enumerated.
+    unsafe_class_cut: Option<UnsafeClassCut>,
+}
+
+/// See `Abstractor::enumerate_with_neighbours`.
+struct UnsafeClassCut {
+    /// The predicates visible in every state, as indices and as a mask.
+    visible: Vec<usize>,
+    mask: BitVector,
+    /// The unsafe states over the next atoms' names.
+    unsafe_next: Bool,
 }
 
 impl<'g> Abstractor<'g> {
@@ -324,6 +356,17 @@ impl<'g> Abstractor<'g> {
         for (named, atom) in current_names.iter().zip(&current).chain(next_names.iter().zip(&next)) {
             environment.assert(&named.iff(atom));
         }
+        let unsafe_class_cut = interpretation.fixed_visibility(game, predicates).map(|visible| {
+            let mut mask = BitVector::new(predicates.len());
+            for &index in &visible {
+                mask.set(index, true);
+            }
+            UnsafeClassCut {
+                visible,
+                mask,
+                unsafe_next: predicate_formula_over(&interpretation.unsafe_states, &next_names),
+            }
+        });
         Ok(Abstractor {
             game,
             predicates,
@@ -338,6 +381,7 @@ impl<'g> Abstractor<'g> {
             post_cache: HashMap::new(),
             timeout,
             helpers: default_helpers(),
+            unsafe_class_cut,
         })
     }
 
@@ -443,10 +487,17 @@ impl<'g> Abstractor<'g> {
         result
     }
 
+    /// The successors are system states; an observation class of them with an unsafe
+    /// bit vector becomes an unsafe knowledge set, which is losing and never expanded.
+    /// Such a set is kept as its unsafe bit vectors alone (the same set whichever were
+    /// found first), and where classes are cubes the solver is told to look in the
+    /// class only for unsafe ones: about half of case study 1's successors are safe
+    /// vectors of unsafe classes.
     fn enumerate_with_neighbours(&mut self, sources: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
         let sources: HashSet<BitVector> = sources.iter().cloned().collect();
         let mut known: HashSet<BitVector> = HashSet::new();
         let mut tried: HashSet<BitVector> = HashSet::new();
+        let mut unsafe_classes: HashSet<ClassKey> = HashSet::new();
         let mut out = Vec::new();
         loop {
             match self.environment.check() {
@@ -467,11 +518,43 @@ impl<'g> Abstractor<'g> {
             for bits in new {
                 let blocking = Self::literals(&self.next_names, &bits).iter().map(Bool::not).collect::<Vec<_>>();
                 self.environment.assert(&Bool::or(&blocking));
+                if self.interpretation.unsafe_states.eval(&bits) && unsafe_classes.insert(self.class_key(&bits)) {
+                    if let Some(UnsafeClassCut { visible, unsafe_next, .. }) = &self.unsafe_class_cut {
+                        // Outside this class, or unsafe.
+                        let mut clause: Vec<Bool> = visible
+                            .iter()
+                            .map(|&index| {
+                                let name = &self.next_names[index];
+                                if bits.get(index) {
+                                    name.not()
+                                } else {
+                                    name.clone()
+                                }
+                            })
+                            .collect();
+                        clause.push(unsafe_next.clone());
+                        self.environment.assert(&Bool::or(&clause));
+                    }
+                }
                 out.push(bits);
             }
         }
+        if !unsafe_classes.is_empty() {
+            out.retain(|bits| {
+                self.interpretation.unsafe_states.eval(bits) || !unsafe_classes.contains(&self.class_key(bits))
+            });
+        }
         out.sort();
         Ok(out)
+    }
+
+    /// What tells a bit vector's observation class: its visible bits where those are
+    /// fixed, else its whole observation.
+    fn class_key(&self, bits: &BitVector) -> ClassKey {
+        match &self.unsafe_class_cut {
+            Some(cut) => ClassKey::Visible(bits.and(&cut.mask)),
+            None => ClassKey::Observation(self.interpretation.observation(self.game, self.predicates, bits)),
+        }
     }
 
     fn concrete_transition(&mut self, model: &z3::Model) -> neighbours::ConcreteTransition {
@@ -650,6 +733,35 @@ impl<'g> Abstractor<'g> {
             game.moves[id] = moves;
         }
         Ok(game)
+    }
+}
+
+/// The observation class of a bit vector (see `Abstractor::class_key`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum ClassKey {
+    Visible(BitVector),
+    Observation(Observation),
+}
+
+/// A formula over predicates as a z3 formula over the predicates' names.
+fn predicate_formula_over(formula: &PredicateFormula, names: &[Bool]) -> Bool {
+    match formula {
+        PredicateFormula::Const(value) => Bool::from_bool(*value),
+        PredicateFormula::Literal { index, positive } => {
+            if *positive {
+                names[*index].clone()
+            } else {
+                names[*index].not()
+            }
+        }
+        PredicateFormula::Not(inner) => predicate_formula_over(inner, names).not(),
+        PredicateFormula::And(parts) => {
+            Bool::and(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
+        }
+        PredicateFormula::Or(parts) => {
+            Bool::or(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
+        }
+        PredicateFormula::Iff(a, b) => predicate_formula_over(a, names).iff(predicate_formula_over(b, names)),
     }
 }
 
