@@ -22,6 +22,50 @@ use crate::smt::{Answer, Encoder, Phase, SmtSolver};
 
 pub use predicates::{Origin, Predicate, PredicateFormula, PredicateKey, Predicates};
 
+/// A hasher for bit vectors and knowledge sets (words of bits, hashed by the million
+/// in the abstraction): the multiply-rotate step of rustc's FxHash. Not resistant to
+/// chosen collisions, which no input here can choose.
+#[derive(Default, Clone, Copy)]
+pub struct WordHasher(u64);
+
+impl WordHasher {
+    const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(Self::SEED);
+    }
+}
+
+impl std::hash::Hasher for WordHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for chunk in &mut chunks {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(chunk);
+            self.add(u64::from_le_bytes(word));
+        }
+        for byte in chunks.remainder() {
+            self.add(u64::from(*byte));
+        }
+    }
+
+    fn write_u64(&mut self, word: u64) {
+        self.add(word);
+    }
+
+    fn write_usize(&mut self, word: usize) {
+        self.add(word as u64);
+    }
+}
+
+/// Hash sets and maps with [`WordHasher`].
+pub type FastSet<T> = HashSet<T, std::hash::BuildHasherDefault<WordHasher>>;
+pub type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<WordHasher>>;
+
 /// The truth values of every predicate in one abstract state: the paper's binary
 /// vector s ∈ {0,1}^|𝒫|.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -314,7 +358,7 @@ pub struct Abstractor<'g> {
     /// Finds successors by evaluation near each solver model (`None`: not for this game).
     neighbours: Option<neighbours::NeighbourSearch>,
     /// The environment post-image of each bit vector.
-    post_cache: HashMap<BitVector, Vec<BitVector>>,
+    post_cache: FastMap<BitVector, Vec<BitVector>>,
     timeout: Option<Duration>,
     /// Helper threads that compute environment post-images beside this one.
     helpers: usize,
@@ -378,7 +422,7 @@ impl<'g> Abstractor<'g> {
             next_names,
             environment,
             neighbours: neighbours::NeighbourSearch::new(game, predicates),
-            post_cache: HashMap::new(),
+            post_cache: FastMap::default(),
             timeout,
             helpers: default_helpers(),
             unsafe_class_cut,
@@ -494,10 +538,10 @@ impl<'g> Abstractor<'g> {
     /// class only for unsafe ones: about half of case study 1's successors are safe
     /// vectors of unsafe classes.
     fn enumerate_with_neighbours(&mut self, sources: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
-        let sources: HashSet<BitVector> = sources.iter().cloned().collect();
-        let mut known: HashSet<BitVector> = HashSet::new();
-        let mut tried: HashSet<BitVector> = HashSet::new();
-        let mut unsafe_classes: HashSet<ClassKey> = HashSet::new();
+        let sources: FastSet<BitVector> = sources.iter().cloned().collect();
+        let mut known: FastSet<BitVector> = FastSet::default();
+        let mut tried: FastSet<BitVector> = FastSet::default();
+        let mut unsafe_classes: FastSet<ClassKey> = FastSet::default();
         let mut out = Vec::new();
         loop {
             match self.environment.check() {
@@ -650,7 +694,7 @@ impl<'g> Abstractor<'g> {
         let mut game = AbstractGame::default();
         // Post-images computed ahead, with the helpers, by knowledge-set id.
         let mut ahead: HashMap<usize, Vec<BitVector>> = HashMap::new();
-        let mut frontier = Frontier { ids: HashMap::new(), queue: VecDeque::new(), max_states: limits.max_states };
+        let mut frontier = Frontier { ids: FastMap::default(), queue: VecDeque::new(), max_states: limits.max_states };
         let unsafe_states = self.interpretation.unsafe_states.clone();
         let initial = self.initial_vectors()?;
         for id in frontier.intern_all(self.classes(Player::System, initial), &mut game, &unsafe_states)? {
@@ -912,7 +956,7 @@ impl PostPool {
 
 /// The knowledge sets found so far and those whose moves are still to be built.
 struct Frontier {
-    ids: HashMap<KnowledgeSet, usize>,
+    ids: FastMap<KnowledgeSet, usize>,
     queue: VecDeque<usize>,
     max_states: usize,
 }

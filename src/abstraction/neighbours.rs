@@ -12,12 +12,12 @@
 //! Candidates are screened in floating point and confirmed exactly, so rounding can
 //! only make the search miss a successor (the solver then finds it), never invent one.
 
-use std::collections::{BTreeMap, HashSet, VecDeque};
+use std::collections::{BTreeMap, VecDeque};
 
 use num_bigint::BigInt;
 use num_traits::{ToPrimitive, Zero};
 
-use super::{BitVector, Predicates};
+use super::{BitVector, FastSet, Predicates};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::{lift_ite, LinearExpr};
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Time, VarId};
@@ -374,9 +374,9 @@ impl NeighbourSearch {
         &self,
         predicates: &Predicates,
         seed: ConcreteTransition,
-        sources: &HashSet<BitVector>,
-        known: &mut HashSet<BitVector>,
-        tried: &mut HashSet<BitVector>,
+        sources: &FastSet<BitVector>,
+        known: &mut FastSet<BitVector>,
+        tried: &mut FastSet<BitVector>,
         budget: usize,
     ) -> Vec<BitVector> {
         let mut found = Vec::new();
