@@ -847,30 +847,10 @@ impl SetSolver<'_> {
         done
     }
 
-    /// Drops sensors from a realizable set while it stays realizable, until no single
-    /// one can be dropped. Halves first (a design often needs few of many candidates),
-    /// then smaller runs, then one at a time; a run is not tried when a larger set
-    /// without it is already known to be unrealizable. One pass at each run length
-    /// suffices: a drop that failed fails again from a smaller set (fewer sensors
-    /// never help the system), and the verdicts say so unless a solve is inconclusive.
-    fn minimise(&mut self, mut current: Vec<usize>) -> Vec<usize> {
-        let mut run = current.len().div_ceil(2).max(1);
-        loop {
-            let mut start = 0;
-            while start < current.len() {
-                let end = (start + run).min(current.len());
-                let trial: Vec<usize> = current[..start].iter().chain(&current[end..]).copied().collect();
-                if !self.known_unrealizable(&trial) && self.solve(&trial).1 == Outcome::Realizable {
-                    current = trial;
-                } else {
-                    start = end;
-                }
-            }
-            if run == 1 {
-                return current;
-            }
-            run = run.div_ceil(2);
-        }
+    /// See [`minimise`]; a drop is not solved when a larger set without it is already
+    /// known to be unrealizable.
+    fn minimise(&mut self, current: Vec<usize>) -> Vec<usize> {
+        minimise(current, |trial| !self.known_unrealizable(trial) && self.solve(trial).1 == Outcome::Realizable)
     }
 
     /// A subset of a set with a genuine counterexample has one too (fewer sensors never
@@ -879,6 +859,31 @@ impl SetSolver<'_> {
         self.cache.iter().any(|(known, (_, outcome))| {
             *outcome == Outcome::Unrealizable && set.iter().all(|index| known.contains(index))
         })
+    }
+}
+
+/// Drops sensors from a realizable set while it stays realizable (`realizable` says
+/// whether a subset is), until no single one can be dropped. Halves first (a design
+/// often needs few of many candidates), then smaller runs, then one at a time. One
+/// pass at each run length suffices: a drop that failed fails again from a smaller set
+/// (fewer sensors never help the system), unless a solve was inconclusive.
+fn minimise(mut current: Vec<usize>, mut realizable: impl FnMut(&[usize]) -> bool) -> Vec<usize> {
+    let mut run = current.len().div_ceil(2).max(1);
+    loop {
+        let mut start = 0;
+        while start < current.len() {
+            let end = (start + run).min(current.len());
+            let trial: Vec<usize> = current[..start].iter().chain(&current[end..]).copied().collect();
+            if realizable(&trial) {
+                current = trial;
+            } else {
+                start = end;
+            }
+        }
+        if run == 1 {
+            return current;
+        }
+        run = run.div_ceil(2);
     }
 }
 
@@ -919,6 +924,35 @@ fn combinations(n: usize, size: usize) -> Vec<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn minimisation_finds_one_needed_sensor_among_many_in_few_solves() {
+        let mut solves = 0;
+        let minimal = minimise((0..18).collect(), |set| {
+            solves += 1;
+            set.contains(&13)
+        });
+        assert_eq!(minimal, vec![13]);
+        // Dropping one at a time would take 18.
+        assert!(solves <= 12, "{solves} solves");
+    }
+
+    #[test]
+    fn minimisation_leaves_a_set_from_which_no_sensor_can_be_dropped() {
+        // Realizable with {2, 5}, or with {7, 11, 12}.
+        let realizable = |set: &[usize]| {
+            (set.contains(&2) && set.contains(&5)) || [7, 11, 12].iter().all(|index| set.contains(index))
+        };
+        for size in [6, 13, 20] {
+            let minimal = minimise((0..size).collect(), realizable);
+            assert!(realizable(&minimal), "{minimal:?}");
+            for index in 0..minimal.len() {
+                let mut smaller = minimal.clone();
+                smaller.remove(index);
+                assert!(!realizable(&smaller), "{minimal:?} is not minimal");
+            }
+        }
+    }
 
     #[test]
     fn binomials_count_subsets() {
