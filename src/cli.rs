@@ -104,6 +104,10 @@ enum Command {
         /// Stop a solve when an abstract game has more knowledge sets than this.
         #[arg(long, default_value_t = 200_000)]
         max_states: usize,
+        /// When the model is realizable, drop each observed input in turn to see which the
+        /// controller needs, if it observes at most this many (one solve each).
+        #[arg(long, value_name = "N", default_value_t = 6)]
+        necessity_inputs: usize,
         /// Print the report as one JSON document.
         #[arg(long)]
         json: bool,
@@ -137,7 +141,7 @@ pub fn main() -> ExitCode {
             crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
-        Command::Sensors { file, max_iterations, timeout, budget, max_states, json, emit_model } => {
+        Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
             let design = psg::sensors::DesignOptions {
                 limits: psg::engine::Limits {
                     max_iterations,
@@ -145,6 +149,7 @@ pub fn main() -> ExitCode {
                     max_states,
                 },
                 budget: budget.map(crate::sensors_cmd::seconds),
+                max_necessity_inputs: necessity_inputs,
                 ..psg::sensors::DesignOptions::default()
             };
             crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })

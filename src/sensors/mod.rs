@@ -227,6 +227,8 @@ pub struct SensorReport {
     pub original: RunSummary,
     /// With a realizable model: which observed inputs the controller needs.
     pub necessity: Vec<Necessity>,
+    /// Why that check was not made.
+    pub necessity_note: Option<String>,
     /// The run with every input observed.
     pub full_observation: Option<RunSummary>,
     /// The counterexample of the full-observation run (no sensor can help), or else of
@@ -553,6 +555,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         current_predicate_sensors,
         original: original.clone(),
         necessity: Vec::new(),
+        necessity_note: None,
         full_observation: None,
         counterexample: engine.as_ref().map(counterexample_text).unwrap_or_default(),
         candidates: Vec::new(),
@@ -583,7 +586,13 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
             report.verdict = DesignVerdict::Sufficient;
             report.model = format_source(source).ok();
             let observed: Vec<VarId> = game.inputs().filter(|var| !is_false(&sensor_of(&game, *var))).collect();
-            if observed.len() <= options.max_necessity_inputs {
+            if observed.len() > options.max_necessity_inputs {
+                report.necessity_note = Some(format!(
+                    "not checked: {} observed inputs, the check runs with at most {} (--necessity-inputs N)",
+                    observed.len(),
+                    options.max_necessity_inputs
+                ));
+            } else {
                 for var in observed {
                     let mut blind = game.clone();
                     for sensor in blind.sensors.iter_mut().filter(|s| s.var == var) {

@@ -56,6 +56,9 @@ impl SensorReport {
         if let Some(full) = &self.full_observation {
             let _ = writeln!(out, "  every input observed: {}", run_line(full));
         }
+        if let Some(note) = &self.necessity_note {
+            let _ = writeln!(out, "\nwhich observed inputs the controller needs: {note}");
+        }
         if !self.necessity.is_empty() {
             let _ = writeln!(out, "\nobserved inputs (each dropped to `never` in turn):");
             for need in &self.necessity {

@@ -51,6 +51,17 @@ fn example2_sensors_suffice_and_x_is_not_needed() {
 }
 
 #[test]
+fn the_necessity_check_says_when_it_is_skipped() {
+    let skipping = DesignOptions { max_necessity_inputs: 0, ..options() };
+    let report = design(&read("examples/paper/example2.psg"), &skipping).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Sufficient, "{report:?}");
+    assert!(report.necessity.is_empty());
+    let note = report.necessity_note.as_deref().expect("a note that the check was skipped");
+    assert!(note.contains("1 observed inputs") && note.contains("--necessity-inputs"), "{note}");
+    assert!(report.text("example2.psg").contains("which observed inputs the controller needs: not checked"));
+}
+
+#[test]
 fn example2_with_x_hidden_is_still_realizable() {
     let source = read("examples/paper/example2.psg").replace("observe x always", "observe x never");
     let report = design(&source, &options()).unwrap_or_else(|error| panic!("{error}"));
