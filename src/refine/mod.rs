@@ -784,6 +784,14 @@ mod tests {
     /// start: it reports the interrupt, not the unknown answers or a refinement
     /// without them.
     #[test]
+    fn a_node_no_state_can_leave_looks_below_it_first() {
+        // Chain: F̃(n), pre(n), F̃(n+1), pre(n+1), F̃(n+2).
+        assert_eq!(chain_order(5, true), vec![2, 4, 0, 1, 3]);
+        assert_eq!(chain_order(5, false), vec![0, 1, 2, 3, 4]);
+        assert_eq!(chain_order(1, true), vec![0]);
+    }
+
+    #[test]
     fn an_interrupted_analysis_says_so() {
         static STOP: AtomicBool = AtomicBool::new(true);
         let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
