@@ -513,6 +513,11 @@ impl<'g> Abstractor<'g> {
         }
     }
 
+    /// Whether the post-image of these bit vectors is in the single-vector cache.
+    fn post_cached(&self, vectors: &[BitVector]) -> bool {
+        matches!(vectors, [bits] if self.post_cache.contains_key(bits))
+    }
+
     /// Every successor bit vector of the states satisfying `source` (the states of the
     /// bit vectors `sources`), enumerated in the environment solver with blocking
     /// clauses in a scope of their own. Near each model, the neighbour search adds the
@@ -731,23 +736,17 @@ impl<'g> Abstractor<'g> {
                 Player::Environment => {
                     let post = match ahead.remove(&id) {
                         Some(post) => post,
-                        None if set.vectors.len() == 1 && self.post_cache.contains_key(&set.vectors[0]) => {
-                            self.environment_post(&set.vectors[0])?
-                        }
+                        None if self.post_cached(&set.vectors) => self.environment_post_of(&set.vectors)?,
                         None => {
                             // This set and the environment sets waiting in the queue
                             // whose post-images are not known, shared out between this
                             // thread and the helpers.
                             let ids: Vec<usize> = std::iter::once(id)
                                 .chain(frontier.queue.iter().copied().filter(|&other| {
-                                    let cached = match game.sets[other].vectors.as_slice() {
-                                        [bits] => self.post_cache.contains_key(bits),
-                                        _ => false,
-                                    };
                                     !game.unsafe_sets[other]
                                         && game.sets[other].player == Player::Environment
                                         && !ahead.contains_key(&other)
-                                        && !cached
+                                        && !self.post_cached(&game.sets[other].vectors)
                                 }))
                                 .take(MAX_SHARED_BATCH)
                                 .collect();

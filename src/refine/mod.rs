@@ -110,8 +110,9 @@ pub struct Analyser<'a> {
     pub refinement_seconds: f64,
     /// Whether each new atom seen so far is informative (`is_informative`).
     informative: BTreeMap<PredicateKey, bool>,
-    /// See `unsafe_literals`.
-    unsafe_literals: Option<Vec<(usize, bool)>>,
+    /// The predicate literals that alone imply the unsafe states: the literals among
+    /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
+    unsafe_literals: Vec<(usize, bool)>,
 }
 
 /// At most this many cubes per projection (precondition or interpolant).
@@ -143,7 +144,11 @@ impl<'a> Analyser<'a> {
             paths,
             refinement_seconds: 0.0,
             informative: BTreeMap::new(),
-            unsafe_literals: None,
+            unsafe_literals: {
+                let mut literals = Vec::new();
+                disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
+                literals
+            },
         }
     }
 
@@ -459,12 +464,11 @@ impl<'a> Analyser<'a> {
     /// only multiplies unsafe successors. Decided on the atoms alone (same linear part,
     /// compared bounds), so it reads the same variables as L: where p is observable L
     /// is too, and p cannot split an observation class that L leaves whole.
-    fn splits_only_unsafe(&mut self, atom: &Formula) -> bool {
+    fn splits_only_unsafe(&self, atom: &Formula) -> bool {
         let Some((PredicateKey::Linear(normal), _)) = crate::abstraction::predicates::atom_key(atom) else {
             return false;
         };
-        let literals = self.unsafe_literals();
-        literals.iter().any(|&(index, positive)| {
+        self.unsafe_literals.iter().any(|&(index, positive)| {
             // A literal's sign is that of the predicate as written; its key may be the
             // written atom's negation.
             match crate::abstraction::predicates::atom_key(&self.predicates.list[index].formula) {
@@ -475,17 +479,6 @@ impl<'a> Analyser<'a> {
                 _ => false,
             }
         })
-    }
-
-    /// The predicate literals that alone imply the unsafe states: the literals among
-    /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
-    fn unsafe_literals(&mut self) -> Vec<(usize, bool)> {
-        if self.unsafe_literals.is_none() {
-            let mut literals = Vec::new();
-            disjunct_literals(&self.interpretation.unsafe_states, true, &mut literals);
-            self.unsafe_literals = Some(literals);
-        }
-        self.unsafe_literals.clone().unwrap_or_default()
     }
 
     /// Whether an IR atom is not yet a predicate.
