@@ -156,6 +156,9 @@ pub struct AbstractGame {
     pub sets: Vec<KnowledgeSet>,
     pub moves: Vec<Vec<AbstractMove>>,
     pub unsafe_sets: Vec<bool>,
+    /// Whether a set's moves are built (an unsafe set needs none). Only a game built on
+    /// demand has unbuilt sets: environment sets that no controller needed yet.
+    pub explored: Vec<bool>,
     pub initial: Vec<usize>,
     /// Environment knowledge sets with no successor (a loss for the environment).
     pub dead_ends: usize,
@@ -165,6 +168,81 @@ impl AbstractGame {
     pub fn edge_count(&self) -> usize {
         self.moves.iter().flatten().map(|m| m.successors.len()).sum()
     }
+
+    /// Whether every set's moves are built.
+    pub fn is_complete(&self) -> bool {
+        self.explored.iter().all(|built| *built)
+    }
+
+    /// The same game with its sets numbered in breadth-first order from the initial
+    /// sets (moves in order, successors in order). That is the order a complete build
+    /// meets them in, so a game built on demand and then completed is numbered as if it
+    /// had been built in one go.
+    fn numbered_breadth_first(self) -> AbstractGame {
+        let mut order: Vec<usize> = Vec::with_capacity(self.sets.len());
+        let mut new_id: Vec<Option<usize>> = vec![None; self.sets.len()];
+        let mut visit = |id: usize, order: &mut Vec<usize>| {
+            if new_id[id].is_none() {
+                new_id[id] = Some(order.len());
+                order.push(id);
+            }
+        };
+        for &id in &self.initial {
+            visit(id, &mut order);
+        }
+        let mut next = 0;
+        while next < order.len() {
+            let id = order[next];
+            next += 1;
+            for successor in self.moves[id].iter().flat_map(|m| m.successors.iter()) {
+                visit(*successor, &mut order);
+            }
+        }
+        // Every set was met as a successor of a built set, so all are numbered; a set
+        // that was not (none should be) keeps its place after the others.
+        for id in 0..self.sets.len() {
+            visit(id, &mut order);
+        }
+        let renumber = |id: &usize| new_id[*id].unwrap_or(*id);
+        let mut numbered: Vec<(usize, KnowledgeSet, Vec<AbstractMove>, bool, bool)> = self
+            .sets
+            .into_iter()
+            .zip(self.moves)
+            .zip(self.unsafe_sets.into_iter().zip(self.explored))
+            .enumerate()
+            .map(|(id, ((set, mut moves), (unsafe_set, explored)))| {
+                for m in &mut moves {
+                    m.successors = m.successors.iter().map(renumber).collect();
+                }
+                (renumber(&id), set, moves, unsafe_set, explored)
+            })
+            .collect();
+        numbered.sort_by_key(|entry| entry.0);
+        let mut game = AbstractGame {
+            initial: self.initial.iter().map(renumber).collect(),
+            dead_ends: self.dead_ends,
+            ..AbstractGame::default()
+        };
+        for (_, set, moves, unsafe_set, explored) in numbered {
+            game.sets.push(set);
+            game.moves.push(moves);
+            game.unsafe_sets.push(unsafe_set);
+            game.explored.push(explored);
+        }
+        game
+    }
+}
+
+/// What a game built on demand needs next, as the game solver judges the part built so
+/// far (see `Abstractor::build_on_demand`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Demand {
+    /// The game answers the question: stop building.
+    Done,
+    /// Build these environment sets' moves.
+    Sets(Vec<usize>),
+    /// Build the rest of the reachable game.
+    Everything,
 }
 
 /// Why building the abstract game stopped early.
@@ -653,15 +731,29 @@ impl<'g> Abstractor<'g> {
     /// Builds the reachable abstract game, with helper threads for the environment's
     /// post-images when there are any.
     pub fn build(&mut self, limits: AbstractionLimits) -> Result<AbstractGame, AbstractionError> {
+        self.build_on_demand(limits, |_| Demand::Everything)
+    }
+
+    /// Builds the abstract game as far as `demand` asks. System sets are built when
+    /// they are met (their moves cost no solver call); an environment set's post-image
+    /// is computed only when `demand`, shown the game built so far, names the set, or
+    /// asks for everything. It is asked again whenever what it asked for is built. The
+    /// game is numbered breadth-first, so a complete game is the one `build` returns.
+    pub fn build_on_demand(
+        &mut self,
+        limits: AbstractionLimits,
+        demand: impl FnMut(&AbstractGame) -> Demand,
+    ) -> Result<AbstractGame, AbstractionError> {
         if self.helpers == 0 {
-            return self.build_with(limits, None);
+            return self.build_with(limits, demand, None);
         }
-        std::thread::scope(|scope| self.build_with(limits, Some(scope)))
+        std::thread::scope(|scope| self.build_with(limits, demand, Some(scope)))
     }
 
     fn build_with<'scope, 'env: 'scope>(
         &mut self,
         limits: AbstractionLimits,
+        demand: impl FnMut(&AbstractGame) -> Demand,
         scope: Option<&'scope std::thread::Scope<'scope, 'env>>,
     ) -> Result<AbstractGame, AbstractionError>
     where
@@ -672,7 +764,7 @@ impl<'g> Abstractor<'g> {
         // Started at the first batch large enough to share: a small game is built
         // before a helper would have its solver ready.
         let mut pool: Option<PostPool> = None;
-        let built = self.build_frontier(limits, |abstractor, batch| {
+        let built = self.build_frontier(limits, demand, |abstractor, batch| {
             match (&pool, scope) {
                 (None, Some(scope)) if batch.len() >= MIN_SHARED_BATCH => {
                     pool = Some(PostPool::start(scope, abstractor.helpers, game_ref, predicates, timeout, search));
@@ -694,6 +786,7 @@ impl<'g> Abstractor<'g> {
     fn build_frontier(
         &mut self,
         limits: AbstractionLimits,
+        mut demand: impl FnMut(&AbstractGame) -> Demand,
         mut posts: impl FnMut(&mut Self, Vec<Vec<BitVector>>) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
     ) -> Result<AbstractGame, AbstractionError> {
         let mut game = AbstractGame::default();
@@ -707,37 +800,24 @@ impl<'g> Abstractor<'g> {
                 game.initial.push(id);
             }
         }
-        while let Some(id) = frontier.queue.pop_front() {
-            if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
-                return Err(AbstractionError::Timeout);
-            }
-            // Unsafe states are losing whatever follows; their moves are not needed.
-            if game.unsafe_sets[id] {
-                continue;
-            }
-            let set = game.sets[id].clone();
-            let mut moves = Vec::new();
-            match set.player {
-                Player::System => {
-                    for letter in 0..self.game.alphabet.len() {
-                        let guard = &self.interpretation.guards[letter];
-                        if !set.vectors.iter().all(|bits| guard.eval(bits)) {
-                            continue;
-                        }
-                        let mut post = Vec::new();
-                        for bits in &set.vectors {
-                            post.extend(self.system_post(bits, letter)?);
-                        }
-                        let classes = self.classes(Player::Environment, post);
-                        let successors = frontier.intern_all(classes, &mut game, &unsafe_states)?;
-                        moves.push(AbstractMove { letter: Some(letter), successors });
-                    }
+        // Environment sets met but not built, waiting for `demand`.
+        let mut waiting: Vec<usize> = Vec::new();
+        let mut everything = false;
+        loop {
+            while let Some(id) = frontier.queue.pop_front() {
+                if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
+                    return Err(AbstractionError::Timeout);
                 }
-                Player::Environment => {
-                    let post = match ahead.remove(&id) {
-                        Some(post) => post,
-                        None if self.post_cached(&set.vectors) => self.environment_post_of(&set.vectors)?,
-                        None => {
+                // Unsafe states are losing whatever follows; their moves are not needed.
+                if game.unsafe_sets[id] {
+                    game.explored[id] = true;
+                    continue;
+                }
+                match game.sets[id].player {
+                    Player::System => self.build_system_set(id, &mut game, &mut frontier, &unsafe_states)?,
+                    Player::Environment if !everything => waiting.push(id),
+                    Player::Environment => {
+                        if !ahead.contains_key(&id) && !self.post_cached(&game.sets[id].vectors) {
                             // This set and the environment sets waiting in the queue
                             // whose post-images are not known, shared out between this
                             // thread and the helpers.
@@ -750,32 +830,124 @@ impl<'g> Abstractor<'g> {
                                 }))
                                 .take(MAX_SHARED_BATCH)
                                 .collect();
-                            let batch: Vec<Vec<BitVector>> =
-                                ids.iter().map(|&other| game.sets[other].vectors.clone()).collect();
-                            let posts = posts(self, batch)?;
-                            // One cache for single bit vectors, here: a vector is then
-                            // enumerated once, whichever thread did it.
-                            for (&other, post) in ids.iter().zip(&posts) {
-                                if let [bits] = game.sets[other].vectors.as_slice() {
-                                    self.post_cache.entry(bits.clone()).or_insert_with(|| post.clone());
-                                }
-                            }
-                            ahead.extend(ids.into_iter().zip(posts));
-                            ahead.remove(&id).unwrap_or_default()
+                            self.compute_ahead(&ids, &game, &mut ahead, &mut posts)?;
                         }
-                    };
-                    if post.is_empty() {
-                        game.dead_ends += 1;
-                    } else {
-                        let classes = self.classes(Player::System, post);
-                        let successors = frontier.intern_all(classes, &mut game, &unsafe_states)?;
-                        moves.push(AbstractMove { letter: None, successors });
+                        self.build_environment_set(id, &mut game, &mut frontier, &unsafe_states, &mut ahead)?;
                     }
                 }
             }
-            game.moves[id] = moves;
+            if everything {
+                break;
+            }
+            match demand(&game) {
+                Demand::Done => break,
+                Demand::Everything => {
+                    everything = true;
+                    frontier.queue.extend(waiting.drain(..));
+                }
+                Demand::Sets(ids) => {
+                    let ids: Vec<usize> = ids.into_iter().filter(|&id| !game.explored[id]).collect();
+                    if ids.is_empty() {
+                        // Nothing it asks for is left to build: it would ask again.
+                        break;
+                    }
+                    let mut pending: Vec<usize> = ids
+                        .iter()
+                        .copied()
+                        .filter(|&id| !ahead.contains_key(&id) && !self.post_cached(&game.sets[id].vectors))
+                        .collect();
+                    while !pending.is_empty() {
+                        if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
+                            return Err(AbstractionError::Timeout);
+                        }
+                        let batch: Vec<usize> = pending.iter().copied().take(MAX_SHARED_BATCH).collect();
+                        let done = self.compute_ahead(&batch, &game, &mut ahead, &mut posts)?;
+                        pending.drain(..done);
+                    }
+                    for id in ids {
+                        self.build_environment_set(id, &mut game, &mut frontier, &unsafe_states, &mut ahead)?;
+                    }
+                    waiting.retain(|id| !game.explored[*id]);
+                }
+            }
         }
-        Ok(game)
+        Ok(game.numbered_breadth_first())
+    }
+
+    /// The moves of a system set: one per letter whose guard holds in all of it.
+    fn build_system_set(
+        &mut self,
+        id: usize,
+        game: &mut AbstractGame,
+        frontier: &mut Frontier,
+        unsafe_states: &PredicateFormula,
+    ) -> Result<(), AbstractionError> {
+        let set = game.sets[id].clone();
+        let mut moves = Vec::new();
+        for letter in 0..self.game.alphabet.len() {
+            let guard = &self.interpretation.guards[letter];
+            if !set.vectors.iter().all(|bits| guard.eval(bits)) {
+                continue;
+            }
+            let mut post = Vec::new();
+            for bits in &set.vectors {
+                post.extend(self.system_post(bits, letter)?);
+            }
+            let classes = self.classes(Player::Environment, post);
+            let successors = frontier.intern_all(classes, game, unsafe_states)?;
+            moves.push(AbstractMove { letter: Some(letter), successors });
+        }
+        game.moves[id] = moves;
+        game.explored[id] = true;
+        Ok(())
+    }
+
+    /// The move of an environment set, from its post-image (computed ahead, cached, or
+    /// computed now).
+    fn build_environment_set(
+        &mut self,
+        id: usize,
+        game: &mut AbstractGame,
+        frontier: &mut Frontier,
+        unsafe_states: &PredicateFormula,
+        ahead: &mut HashMap<usize, Vec<BitVector>>,
+    ) -> Result<(), AbstractionError> {
+        let post = match ahead.remove(&id) {
+            Some(post) => post,
+            None => self.environment_post_of(&game.sets[id].vectors)?,
+        };
+        if post.is_empty() {
+            game.dead_ends += 1;
+        } else {
+            let classes = self.classes(Player::System, post);
+            let successors = frontier.intern_all(classes, game, unsafe_states)?;
+            game.moves[id] = vec![AbstractMove { letter: None, successors }];
+        }
+        game.explored[id] = true;
+        Ok(())
+    }
+
+    /// Computes post-images of the environment sets `ids` (a prefix of them, at least
+    /// the first) with `posts` into `ahead`; returns how many.
+    fn compute_ahead(
+        &mut self,
+        ids: &[usize],
+        game: &AbstractGame,
+        ahead: &mut HashMap<usize, Vec<BitVector>>,
+        posts: &mut impl FnMut(&mut Self, Vec<Vec<BitVector>>) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
+    ) -> Result<usize, AbstractionError> {
+        let batch: Vec<Vec<BitVector>> = ids.iter().map(|&other| game.sets[other].vectors.clone()).collect();
+        let posts = posts(self, batch)?;
+        let done = posts.len();
+        // One cache for single bit vectors, here: a vector is then enumerated once,
+        // whichever thread did it.
+        for (&other, post) in ids.iter().zip(&posts) {
+            if let [bits] = game.sets[other].vectors.as_slice() {
+                self.post_cache.entry(bits.clone()).or_insert_with(|| post.clone());
+            }
+        }
+        ahead.extend(ids.iter().copied().zip(posts));
+        Ok(done)
     }
 }
 
@@ -976,6 +1148,7 @@ impl Frontier {
         }
         let id = game.sets.len();
         game.unsafe_sets.push(set.vectors.iter().any(|bits| unsafe_states.eval(bits)));
+        game.explored.push(false);
         self.ids.insert(set.clone(), id);
         game.sets.push(set);
         game.moves.push(Vec::new());

@@ -88,3 +88,65 @@ fn case_study_1_initial_predicates_give_the_same_game() {
     let (plain, searched) = same_game(&g, &Predicates::initial(&g));
     assert!(searched * 4 < plain, "the search saves most solver calls: {searched} vs {plain}");
 }
+
+/// A demand that asks for a few unbuilt sets at a time (`rounds` times), then for
+/// everything: the completed game must be the one built in one go, numbered alike.
+fn built_in_rounds(game: &Game, predicates: &Predicates, rounds: usize, helpers: usize) -> AbstractGame {
+    let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
+    abstractor.set_helpers(helpers);
+    let mut asked = 0;
+    abstractor
+        .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |partial| {
+            asked += 1;
+            let unbuilt: Vec<usize> = (0..partial.sets.len()).filter(|id| !partial.explored[*id]).collect();
+            if asked > rounds || unbuilt.is_empty() {
+                return Demand::Everything;
+            }
+            // The last unbuilt sets first: the order of building differs from the
+            // breadth-first one as much as it can.
+            Demand::Sets(unbuilt.into_iter().rev().take(asked).collect())
+        })
+        .expect("abstraction")
+}
+
+#[test]
+fn a_game_built_on_demand_and_completed_is_the_whole_game() {
+    let mut games: Vec<Game> = ["paper/example2.psg", "grid.psg", "lights.psg", "multi_output.psg", "deadline.psg"]
+        .iter()
+        .map(|path| game(&example(path)))
+        .collect();
+    games.extend((0..20).map(|seed| game(&random_game(seed))));
+    for g in &games {
+        let predicates = Predicates::initial(g);
+        let (whole, _) = build(g, &predicates, true, 0);
+        assert!(whole.is_complete());
+        for (rounds, helpers) in [(1, 0), (4, 0), (4, 2)] {
+            let completed = built_in_rounds(g, &predicates, rounds, helpers);
+            assert!(completed.is_complete());
+            assert_eq!(whole.sets, completed.sets, "knowledge sets differ after {rounds} rounds");
+            assert_eq!(whole.moves, completed.moves, "moves differ after {rounds} rounds");
+            assert_eq!(whole.initial, completed.initial, "initial sets differ after {rounds} rounds");
+            assert_eq!(whole.unsafe_sets, completed.unsafe_sets, "unsafe sets differ after {rounds} rounds");
+            assert_eq!(whole.dead_ends, completed.dead_ends, "dead ends differ after {rounds} rounds");
+        }
+    }
+}
+
+#[test]
+fn a_demand_that_asks_for_nothing_builds_only_system_sets() {
+    let g = game(&example("paper/example2.psg"));
+    let predicates = Predicates::initial(&g);
+    let mut abstractor = Abstractor::new(&g, &predicates, None).expect("predicates cover the game");
+    let partial = abstractor
+        .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |_| Demand::Done)
+        .expect("abstraction");
+    assert!(!partial.is_complete());
+    for (id, set) in partial.sets.iter().enumerate() {
+        // The initial sets and the environment sets their letters lead to.
+        assert_eq!(partial.explored[id], set.player == Player::System || partial.unsafe_sets[id], "set {id}");
+        if set.player == Player::Environment {
+            assert!(partial.moves[id].is_empty());
+        }
+    }
+    assert_eq!(partial.dead_ends, 0);
+}

@@ -47,24 +47,7 @@ pub fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
 /// The sets the controller can reach: from the initial sets, the chosen move at system
 /// sets and every move at environment sets.
 pub fn reachable(abstract_game: &AbstractGame, solution: &Solution) -> BTreeSet<usize> {
-    let mut reached = BTreeSet::new();
-    let mut stack = abstract_game.initial.clone();
-    while let Some(id) = stack.pop() {
-        if !reached.insert(id) {
-            continue;
-        }
-        match abstract_game.sets[id].player {
-            Player::System => {
-                if let Some(choice) = solution.strategy[id] {
-                    stack.extend(abstract_game.moves[id][choice].successors.iter().copied());
-                }
-            }
-            Player::Environment => {
-                stack.extend(abstract_game.moves[id].iter().flat_map(|m| m.successors.iter().copied()));
-            }
-        }
-    }
-    reached
+    crate::game::controller_region(abstract_game, solution)
 }
 
 /// A string as a double-quoted DOT identifier.
@@ -83,7 +66,8 @@ fn dot_string(text: &str) -> String {
 }
 
 /// `game.dot`: one node per knowledge set (boxes for the system, ellipses for the
-/// environment, unsafe sets red, initial sets doubled), edges labelled with the letter;
+/// environment, unsafe sets red, initial sets doubled, sets whose moves were not built
+/// dashed), edges labelled with the letter;
 /// the controller's chosen moves are bold when the system wins.
 pub fn game_dot(game: &Game, abstract_game: &AbstractGame, solution: Option<&Solution>) -> String {
     let mut out = String::from("digraph game {\n  node [fontname=\"monospace\"];\n");
@@ -106,6 +90,9 @@ pub fn game_dot(game: &Game, abstract_game: &AbstractGame, solution: Option<&Sol
         }
         if abstract_game.initial.contains(&id) {
             attributes.push_str(", peripheries=2");
+        }
+        if !abstract_game.explored[id] {
+            attributes.push_str(", style=dashed");
         }
         let _ = writeln!(out, "  s{id} [{attributes}];");
     }

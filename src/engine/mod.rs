@@ -214,7 +214,10 @@ impl Engine {
         let (game, predicates, max_states) = (&self.game, &self.predicates, self.limits.max_states);
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
-            let built = abstractor.build(AbstractionLimits { max_states, deadline })?;
+            // Built on demand: a controller found in part of the game is checked to
+            // reach only built sets, and when the environment wins the whole game is
+            // built, so that its counterexample tree is the complete game's.
+            let built = abstractor.build_on_demand(AbstractionLimits { max_states, deadline }, crate::game::demand)?;
             Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
         iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);

@@ -69,16 +69,64 @@ pub fn solve(game: &AbstractGame) -> Solution {
             rank[id] = Some(layer);
         }
     }
+    // In a game built on demand, a move into sets whose moves are built is preferred:
+    // it closes the controller's region sooner (in a complete game every set is built,
+    // and this is the first safe move).
     let strategy = (0..count)
         .map(|id| {
             if rank[id].is_some() || game.sets[id].player != Player::System {
                 return None;
             }
-            game.moves[id].iter().position(|m| m.successors.iter().all(|s| rank[*s].is_none()))
+            let safe = |m: &&crate::abstraction::AbstractMove| m.successors.iter().all(|s| rank[*s].is_none());
+            let built = |m: &&crate::abstraction::AbstractMove| m.successors.iter().all(|s| game.explored[*s]);
+            let moves = &game.moves[id];
+            moves.iter().position(|m| safe(&m) && built(&m)).or_else(|| moves.iter().position(|m| safe(&m)))
         })
         .collect();
     let winner = if game.initial.iter().all(|id| rank[*id].is_none()) { Winner::System } else { Winner::Environment };
     Solution { rank, winner, strategy }
+}
+
+/// The sets the controller can reach: from the initial sets, the chosen move at system
+/// sets and every move at environment sets. In ascending order.
+pub fn controller_region(game: &AbstractGame, solution: &Solution) -> std::collections::BTreeSet<usize> {
+    let mut reached = std::collections::BTreeSet::new();
+    let mut stack = game.initial.clone();
+    while let Some(id) = stack.pop() {
+        if !reached.insert(id) {
+            continue;
+        }
+        match game.sets[id].player {
+            Player::System => {
+                if let Some(choice) = solution.strategy[id] {
+                    stack.extend(game.moves[id][choice].successors.iter().copied());
+                }
+            }
+            Player::Environment => {
+                stack.extend(game.moves[id].iter().flat_map(|m| m.successors.iter().copied()));
+            }
+        }
+    }
+    reached
+}
+
+/// What a game built on demand needs next (see `abstraction::Demand`): nothing when the
+/// system wins and its controller only reaches built sets; every set when the
+/// environment wins (its counterexample tree is then the one of the whole game);
+/// otherwise the unbuilt sets the controller would reach, which is where the
+/// optimistic answer (an unbuilt set counts as winning for the system) may be wrong.
+pub fn demand(game: &AbstractGame) -> crate::abstraction::Demand {
+    use crate::abstraction::Demand;
+    let solution = solve(game);
+    if solution.winner == Winner::Environment {
+        return Demand::Everything;
+    }
+    let unbuilt: Vec<usize> = controller_region(game, &solution).into_iter().filter(|id| !game.explored[*id]).collect();
+    if unbuilt.is_empty() {
+        Demand::Done
+    } else {
+        Demand::Sets(unbuilt)
+    }
 }
 
 /// One node of the abstract counterexample tree.
@@ -214,6 +262,7 @@ mod tests {
                 vec![],
             ],
             unsafe_sets: vec![false, false, false, true],
+            explored: vec![true; 4],
             initial: vec![0],
             dead_ends: 0,
         }
@@ -240,5 +289,94 @@ mod tests {
         assert_eq!(tree.len(), 5);
         assert_eq!(tree.paths().len(), 2);
         assert!(tree.nodes.iter().filter(|n| n.children.is_empty()).all(|n| n.leaf == Some(LeafKind::Unsafe)));
+    }
+
+    #[test]
+    fn demand_names_the_unbuilt_sets_the_controller_reaches() {
+        use crate::abstraction::Demand;
+        let mut game = small_game();
+        assert_eq!(demand(&game), Demand::Done);
+        game.moves[1].clear();
+        game.explored[1] = false;
+        // Optimistically set 1 wins; the controller goes there, so it is needed.
+        assert_eq!(demand(&game), Demand::Sets(vec![1]));
+        game.explored[2] = false;
+        game.moves[2].clear();
+        // With both unbuilt, the first letter is still the choice.
+        assert_eq!(demand(&game), Demand::Sets(vec![1]));
+        // A built safe move is preferred to an unbuilt one.
+        let mut game = small_game();
+        game.moves[2] = vec![AbstractMove { letter: None, successors: vec![0] }];
+        game.unsafe_sets[3] = false;
+        game.moves[1].clear();
+        game.explored[1] = false;
+        assert_eq!(solve(&game).strategy[0], Some(1));
+        assert_eq!(demand(&game), Demand::Done);
+        // When the environment wins, the whole game is asked for.
+        let mut game = small_game();
+        game.moves[1] = vec![AbstractMove { letter: None, successors: vec![3] }];
+        assert_eq!(demand(&game), Demand::Everything);
+    }
+
+    fn built_both_ways(source: &str) -> (AbstractGame, AbstractGame) {
+        use crate::abstraction::{AbstractionLimits, Abstractor, Predicates};
+        let (_, checked) = crate::check::check_source(source);
+        let game = checked.game.expect("a checked game");
+        let predicates = Predicates::initial(&game);
+        let limits = || AbstractionLimits { max_states: 20_000, deadline: None };
+        let whole = Abstractor::new(&game, &predicates, None).and_then(|mut a| a.build(limits())).expect("whole");
+        let partial = Abstractor::new(&game, &predicates, None)
+            .and_then(|mut a| a.build_on_demand(limits(), demand))
+            .expect("part");
+        (whole, partial)
+    }
+
+    #[test]
+    fn a_game_built_on_demand_has_the_whole_games_winner_and_is_part_of_it() {
+        let mut sources: Vec<String> = ["paper/example2.psg", "grid.psg", "lights.psg", "threshold_when.psg"]
+            .iter()
+            .map(|path| {
+                std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR"))).expect("example")
+            })
+            .collect();
+        sources.extend((0..40).map(crate::explicit::generate::random_game));
+        let mut partial_games = 0;
+        for source in &sources {
+            let (whole, partial) = built_both_ways(source);
+            let (whole_solution, partial_solution) = (solve(&whole), solve(&partial));
+            assert_eq!(whole_solution.winner, partial_solution.winner, "{source}");
+            if whole_solution.winner == Winner::Environment {
+                // Then the whole game is built, and numbered as in one go.
+                assert_eq!(whole.sets, partial.sets);
+                assert_eq!(whole.moves, partial.moves);
+                continue;
+            }
+            assert_eq!(demand(&partial), crate::abstraction::Demand::Done);
+            partial_games += usize::from(!partial.is_complete());
+            // Every built set is a set of the whole game with the same successors.
+            let id_in_whole = |id: usize| whole.sets.iter().position(|set| *set == partial.sets[id]).expect("a set");
+            for id in (0..partial.sets.len()).filter(|id| partial.explored[*id]) {
+                let successors = |game: &AbstractGame, moves: &[AbstractMove], map: &dyn Fn(usize) -> usize| {
+                    moves
+                        .iter()
+                        .map(|m| {
+                            (m.letter, m.successors.iter().map(|s| game.sets[map(*s)].clone()).collect::<Vec<_>>())
+                        })
+                        .collect::<Vec<_>>()
+                };
+                let whole_id = id_in_whole(id);
+                assert_eq!(
+                    successors(&partial, &partial.moves[id], &|s| s),
+                    successors(&whole, &whole.moves[whole_id], &|s| s),
+                    "set {id}"
+                );
+            }
+            // The controller reaches built sets only, and they win in the whole game.
+            for id in controller_region(&partial, &partial_solution) {
+                assert!(partial.explored[id]);
+                assert!(whole_solution.winning_for_system(id_in_whole(id)));
+            }
+        }
+        assert!(partial_games > 0, "some games are left partly unbuilt");
     }
 }

@@ -470,6 +470,10 @@ impl Session {
             unsafe_count,
             plural(abstract_game.dead_ends, "dead end"),
         );
+        let unbuilt = abstract_game.explored.iter().filter(|built| !**built).count();
+        if unbuilt > 0 {
+            let _ = write!(text, ", {unbuilt} not built (the controller found does not reach them)");
+        }
         if let Some(solution) = &engine.last_solution {
             let _ = write!(text, "; winner {}", view::winner_name(solution.winner));
         }
@@ -497,7 +501,11 @@ impl Session {
                 "  set {id:>3} {:<11} {:<10} {}{}",
                 view::player_name(set.player),
                 plural(set.vectors.len(), "vector"),
-                if successors.is_empty() { "no moves".to_string() } else { successors.join("; ") },
+                match (abstract_game.explored[id], successors.is_empty()) {
+                    (false, _) => "not built".to_string(),
+                    (true, true) => "no moves".to_string(),
+                    (true, false) => successors.join("; "),
+                },
                 if flags.is_empty() { String::new() } else { format!("  ({})", flags.join(", ")) },
             );
         }
@@ -530,6 +538,9 @@ impl Session {
         for m in &abstract_game.moves[id] {
             let to: Vec<String> = m.successors.iter().map(|s| s.to_string()).collect();
             let _ = writeln!(text, "  move {} → {}", view::letter_text(game, m.letter), to.join(", "));
+        }
+        if !abstract_game.explored[id] {
+            text.push_str("  moves not built: the controller found does not reach this set\n");
         }
         Output::ok(text)
     }
