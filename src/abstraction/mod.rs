@@ -764,9 +764,9 @@ impl<'g> Abstractor<'g> {
         // Started at the first batch large enough to share: a small game is built
         // before a helper would have its solver ready.
         let mut pool: Option<PostPool> = None;
-        let built = self.build_frontier(limits, demand, |abstractor, batch| {
+        let built = self.build_frontier(limits, demand, |abstractor, batch, met| {
             match (&pool, scope) {
-                (None, Some(scope)) if batch.len() >= MIN_SHARED_BATCH => {
+                (None, Some(scope)) if batch.len() >= MIN_SHARED_BATCH || met >= MIN_SHARED_GAME => {
                     pool = Some(PostPool::start(scope, abstractor.helpers, game_ref, predicates, timeout, search));
                 }
                 _ => {}
@@ -787,7 +787,7 @@ impl<'g> Abstractor<'g> {
         &mut self,
         limits: AbstractionLimits,
         mut demand: impl FnMut(&AbstractGame) -> Demand,
-        mut posts: impl FnMut(&mut Self, Vec<Vec<BitVector>>) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
+        mut posts: impl FnMut(&mut Self, Vec<Vec<BitVector>>, usize) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
     ) -> Result<AbstractGame, AbstractionError> {
         let mut game = AbstractGame::default();
         // Post-images computed ahead, with the helpers, by knowledge-set id.
@@ -860,9 +860,28 @@ impl<'g> Abstractor<'g> {
                         if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
                             return Err(AbstractionError::Timeout);
                         }
-                        let batch: Vec<usize> = pending.iter().copied().take(MAX_SHARED_BATCH).collect();
+                        let mut batch: Vec<usize> = pending.iter().copied().take(MAX_SHARED_BATCH).collect();
+                        let required = batch.len();
+                        // Helpers would idle while a short batch is computed: they
+                        // take waiting sets besides, the latest met first (the likeliest
+                        // to be asked for next). Their post-images only go to `ahead`,
+                        // so the game does not depend on how many threads there are.
+                        let threads = self.helpers + 1;
+                        let spare = required.div_ceil(threads) * threads - required;
+                        batch.extend(
+                            waiting
+                                .iter()
+                                .rev()
+                                .copied()
+                                .filter(|id| {
+                                    !ids.contains(id)
+                                        && !ahead.contains_key(id)
+                                        && !self.post_cached(&game.sets[*id].vectors)
+                                })
+                                .take(spare),
+                        );
                         let done = self.compute_ahead(&batch, &game, &mut ahead, &mut posts)?;
-                        pending.drain(..done);
+                        pending.drain(..done.min(required));
                     }
                     for id in ids {
                         self.build_environment_set(id, &mut game, &mut frontier, &unsafe_states, &mut ahead)?;
@@ -934,10 +953,10 @@ impl<'g> Abstractor<'g> {
         ids: &[usize],
         game: &AbstractGame,
         ahead: &mut HashMap<usize, Vec<BitVector>>,
-        posts: &mut impl FnMut(&mut Self, Vec<Vec<BitVector>>) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
+        posts: &mut impl FnMut(&mut Self, Vec<Vec<BitVector>>, usize) -> Result<Vec<Vec<BitVector>>, AbstractionError>,
     ) -> Result<usize, AbstractionError> {
         let batch: Vec<Vec<BitVector>> = ids.iter().map(|&other| game.sets[other].vectors.clone()).collect();
-        let posts = posts(self, batch)?;
+        let posts = posts(self, batch, game.sets.len())?;
         let done = posts.len();
         // One cache for single bit vectors, here: a vector is then enumerated once,
         // whichever thread did it.
@@ -982,6 +1001,10 @@ fn predicate_formula_over(formula: &PredicateFormula, names: &[Bool]) -> Bool {
 
 /// The smallest batch of environment post-images that starts the helper threads.
 const MIN_SHARED_BATCH: usize = 8;
+
+/// The number of knowledge sets met that starts the helper threads however small the
+/// batch: a game built on demand asks for few sets at a time.
+const MIN_SHARED_GAME: usize = 32;
 
 /// The largest batch: the deadline is checked between batches.
 const MAX_SHARED_BATCH: usize = 64;
