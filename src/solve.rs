@@ -9,14 +9,13 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use psg::abstraction::{AbstractGame, BitVector, Interpretation, KnowledgeSet, Origin, Predicates};
+use psg::abstraction::Origin;
 use psg::check::check_source;
 use psg::diagnostic::{render, Colour};
-use psg::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
+use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Iteration, Limits, Verdict};
-use psg::game::{Solution, Winner};
+use psg::game::Winner;
 use psg::ir::eval::Value;
-use psg::ir::{Game, Player};
 use psg::refine::RefinementKind;
 
 /// Exit codes: distinct for each verdict.
@@ -26,9 +25,6 @@ const EXIT_INCONCLUSIVE: u8 = 20;
 const EXIT_ERROR: u8 = 1;
 /// An unreadable model or an unwritable output file.
 const EXIT_FAILURE: u8 = 2;
-
-/// A knowledge-set formula longer than this is left out of the strategy file.
-const SMALL_FORMULA: usize = 240;
 
 /// What `psg solve` prints and writes besides the verdict.
 #[derive(Debug, Clone, Default)]
@@ -139,7 +135,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     if let Some(file) = &options.strategy {
         match (&verdict, &engine.last_game, &engine.last_solution) {
             (Verdict::Realizable, Some(abstract_game), Some(solution)) => {
-                let document = strategy_json(&engine, abstract_game, solution);
+                let document = controller_json(&engine.game, &engine.predicates, abstract_game, solution);
                 let text = serde_json::to_string_pretty(&document).unwrap_or_default() + "\n";
                 failed |= !write(file, &text);
             }
@@ -314,87 +310,6 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
             println!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
     }
-}
-
-/// What the controller observes on entering a knowledge set: each visible predicate
-/// and its value. With the interpretation, the visible predicates are those the sensor
-/// model shows; without it (it could not be built), the predicates equal across the set.
-fn observation_json(
-    game: &Game,
-    predicates: &Predicates,
-    interpretation: Option<&Interpretation>,
-    set: &KnowledgeSet,
-) -> serde_json::Value {
-    let mut out = serde_json::Map::new();
-    let Some(first) = set.vectors.first() else { return json!(out) };
-    let observation = interpretation.map(|interpretation| interpretation.observation(game, predicates, first));
-    for (index, predicate) in predicates.list.iter().enumerate() {
-        let equal = set.vectors.iter().all(|bits| bits.get(index) == first.get(index));
-        let visible = observation.as_ref().is_none_or(|o| o.visible.get(index));
-        if equal && visible {
-            out.insert(game.show(&predicate.formula).to_string(), json!(first.get(index)));
-        }
-    }
-    json!(out)
-}
-
-/// The controller: the sets it can reach, the letter it plays in each system set, and
-/// how it tracks the environment's moves by observation.
-fn strategy_json(engine: &Engine, abstract_game: &AbstractGame, solution: &Solution) -> serde_json::Value {
-    let game = &engine.game;
-    let predicates = &engine.predicates;
-    let interpretation = Interpretation::new(game, predicates).ok();
-    let successor = |id: usize| {
-        json!({
-            "set": id,
-            "observation": observation_json(game, predicates, interpretation.as_ref(), &abstract_game.sets[id]),
-        })
-    };
-    let sets: Vec<serde_json::Value> = reachable(abstract_game, solution)
-        .into_iter()
-        .map(|id| {
-            let set = &abstract_game.sets[id];
-            let formula = game.show(&set_formula(predicates, set)).to_string();
-            let mut entry = serde_json::Map::new();
-            entry.insert("id".to_string(), json!(id));
-            entry.insert("player".to_string(), json!(player_name(set.player)));
-            entry.insert("vectors".to_string(), json!(set.vectors.iter().map(BitVector::to_text).collect::<Vec<_>>()));
-            entry.insert(
-                "formula".to_string(),
-                if formula.chars().count() <= SMALL_FORMULA { json!(formula) } else { serde_json::Value::Null },
-            );
-            match set.player {
-                Player::System => {
-                    let chosen = solution.strategy[id].map(|choice| &abstract_game.moves[id][choice]);
-                    let letter = chosen.and_then(|m| m.letter).map(|letter| game.letter_name(&game.alphabet[letter]));
-                    let successors: Vec<usize> = chosen.map(|m| m.successors.clone()).unwrap_or_default();
-                    entry.insert("letter".to_string(), json!(letter));
-                    entry.insert(
-                        "successor".to_string(),
-                        if successors.len() == 1 { json!(successors[0]) } else { serde_json::Value::Null },
-                    );
-                    entry.insert(
-                        "successors".to_string(),
-                        json!(successors.iter().map(|s| successor(*s)).collect::<Vec<_>>()),
-                    );
-                }
-                Player::Environment => {
-                    let successors: Vec<serde_json::Value> = abstract_game.moves[id]
-                        .iter()
-                        .flat_map(|m| m.successors.iter().map(|s| successor(*s)))
-                        .collect();
-                    entry.insert("successors".to_string(), json!(successors));
-                }
-            }
-            serde_json::Value::Object(entry)
-        })
-        .collect();
-    json!({
-        "game": game.name,
-        "predicates": predicates.list.iter().map(|p| game.show(&p.formula).to_string()).collect::<Vec<_>>(),
-        "initial": abstract_game.initial,
-        "sets": sets,
-    })
 }
 
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.

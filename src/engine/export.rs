@@ -1,13 +1,18 @@
 //! Exporting the engine's artefacts for people and tools: the abstract game and the
-//! counterexample tree as Graphviz DOT, the knowledge sets a controller can reach, and a
-//! knowledge set as a short formula. Used by `psg solve` and the REPL alike.
+//! counterexample tree as Graphviz DOT, the controller as JSON, the knowledge sets a
+//! controller can reach, and a knowledge set as a short formula. Used by `psg solve` and the REPL alike.
 
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use crate::abstraction::{AbstractGame, KnowledgeSet, Predicates};
+use serde_json::json;
+
+use crate::abstraction::{AbstractGame, BitVector, Interpretation, KnowledgeSet, Predicates};
 use crate::game::{CounterexampleTree, LeafKind, Solution};
 use crate::ir::{Formula, Game, Player};
+
+/// A knowledge-set formula longer than this is left out of the controller's JSON.
+const SMALL_FORMULA: usize = 240;
 
 /// At most this many bit vectors are written into a node label of `game.dot`.
 const DOT_VECTORS: usize = 8;
@@ -155,4 +160,89 @@ mod tests {
     fn dot_strings_are_escaped() {
         assert_eq!(dot_string("a \"b\"\nc\\"), "\"a \\\"b\\\"\\nc\\\\\"");
     }
+}
+
+/// What the controller observes on entering a knowledge set: each visible predicate
+/// and its value. With the interpretation, the visible predicates are those the sensor
+/// model shows; without it (it could not be built), the predicates equal across the set.
+fn observation_json(
+    game: &Game,
+    predicates: &Predicates,
+    interpretation: Option<&Interpretation>,
+    set: &KnowledgeSet,
+) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    let Some(first) = set.vectors.first() else { return json!(out) };
+    let observation = interpretation.map(|interpretation| interpretation.observation(game, predicates, first));
+    for (index, predicate) in predicates.list.iter().enumerate() {
+        let equal = set.vectors.iter().all(|bits| bits.get(index) == first.get(index));
+        let visible = observation.as_ref().is_none_or(|o| o.visible.get(index));
+        if equal && visible {
+            out.insert(game.show(&predicate.formula).to_string(), json!(first.get(index)));
+        }
+    }
+    json!(out)
+}
+
+/// The controller, as `psg solve --strategy` and the REPL's `:export strategy` write it:
+/// the sets it can reach, the letter it plays in each system set, and
+/// how it tracks the environment's moves by observation.
+pub fn controller_json(
+    game: &Game,
+    predicates: &Predicates,
+    abstract_game: &AbstractGame,
+    solution: &Solution,
+) -> serde_json::Value {
+    let interpretation = Interpretation::new(game, predicates).ok();
+    let successor = |id: usize| {
+        json!({
+            "set": id,
+            "observation": observation_json(game, predicates, interpretation.as_ref(), &abstract_game.sets[id]),
+        })
+    };
+    let sets: Vec<serde_json::Value> = reachable(abstract_game, solution)
+        .into_iter()
+        .map(|id| {
+            let set = &abstract_game.sets[id];
+            let formula = game.show(&set_formula(predicates, set)).to_string();
+            let mut entry = serde_json::Map::new();
+            entry.insert("id".to_string(), json!(id));
+            entry.insert("player".to_string(), json!(player_name(set.player)));
+            entry.insert("vectors".to_string(), json!(set.vectors.iter().map(BitVector::to_text).collect::<Vec<_>>()));
+            entry.insert(
+                "formula".to_string(),
+                if formula.chars().count() <= SMALL_FORMULA { json!(formula) } else { serde_json::Value::Null },
+            );
+            match set.player {
+                Player::System => {
+                    let chosen = solution.strategy[id].map(|choice| &abstract_game.moves[id][choice]);
+                    let letter = chosen.and_then(|m| m.letter).map(|letter| game.letter_name(&game.alphabet[letter]));
+                    let successors: Vec<usize> = chosen.map(|m| m.successors.clone()).unwrap_or_default();
+                    entry.insert("letter".to_string(), json!(letter));
+                    entry.insert(
+                        "successor".to_string(),
+                        if successors.len() == 1 { json!(successors[0]) } else { serde_json::Value::Null },
+                    );
+                    entry.insert(
+                        "successors".to_string(),
+                        json!(successors.iter().map(|s| successor(*s)).collect::<Vec<_>>()),
+                    );
+                }
+                Player::Environment => {
+                    let successors: Vec<serde_json::Value> = abstract_game.moves[id]
+                        .iter()
+                        .flat_map(|m| m.successors.iter().map(|s| successor(*s)))
+                        .collect();
+                    entry.insert("successors".to_string(), json!(successors));
+                }
+            }
+            serde_json::Value::Object(entry)
+        })
+        .collect();
+    json!({
+        "game": game.name,
+        "predicates": predicates.list.iter().map(|p| game.show(&p.formula).to_string()).collect::<Vec<_>>(),
+        "initial": abstract_game.initial,
+        "sets": sets,
+    })
 }

@@ -887,7 +887,15 @@ impl Session {
                 None => return Output::error("error: the last iteration has no counterexample tree"),
             },
             ExportKind::Strategy => match engine.last_solution.as_ref().filter(|s| s.winner == Winner::System) {
-                Some(solution) => view::strategy_json(&engine.game, &engine.predicates, abstract_game, solution),
+                Some(solution) => {
+                    let document = crate::engine::export::controller_json(
+                        &engine.game,
+                        &engine.predicates,
+                        abstract_game,
+                        solution,
+                    );
+                    serde_json::to_string_pretty(&document).unwrap_or_default() + "\n"
+                }
                 None => {
                     return Output::error(
                         "error: the system does not win the last abstract game; there is no controller",

@@ -4,13 +4,11 @@
 
 use std::fmt::Write as _;
 
-use serde_json::json;
-
 use crate::abstraction::{AbstractGame, KnowledgeSet, Origin, Predicates};
 use crate::engine::{Engine, Iteration, Verdict};
-use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
+use crate::game::{CounterexampleTree, LeafKind, Winner};
 use crate::ir::eval::Value;
-use crate::ir::{Formula, Game, Player, Role, VarId};
+use crate::ir::{Formula, Game, Role, VarId};
 use crate::refine::{Conjunct, RefinementKind, Source, TracePart, Witness};
 
 pub use crate::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
@@ -260,49 +258,6 @@ pub fn tree_text(
         );
     }
     out
-}
-
-/// The controller as JSON: the predicates, the initial sets, and for every reachable
-/// set its vectors, formula, and the chosen letter (system) or successors.
-pub fn strategy_json(
-    game: &Game,
-    predicates: &Predicates,
-    abstract_game: &AbstractGame,
-    solution: &Solution,
-) -> String {
-    let sets: Vec<serde_json::Value> = reachable(abstract_game, solution)
-        .into_iter()
-        .map(|id| {
-            let set = &abstract_game.sets[id];
-            let (letter, successors) = match set.player {
-                Player::System => {
-                    let chosen = solution.strategy[id].map(|choice| &abstract_game.moves[id][choice]);
-                    (
-                        chosen.map(|m| letter_text(game, m.letter)),
-                        chosen.map(|m| m.successors.clone()).unwrap_or_default(),
-                    )
-                }
-                Player::Environment => {
-                    (None, abstract_game.moves[id].iter().flat_map(|m| m.successors.iter().copied()).collect())
-                }
-            };
-            json!({
-                "id": id,
-                "player": player_name(set.player),
-                "vectors": set.vectors.iter().map(|bits| bits.to_text()).collect::<Vec<_>>(),
-                "formula": game.show(&set_formula(predicates, set)).to_string(),
-                "letter": letter,
-                "successors": successors,
-            })
-        })
-        .collect();
-    let document = json!({
-        "game": game.name,
-        "predicates": predicates.list.iter().map(|p| game.show(&p.formula).to_string()).collect::<Vec<_>>(),
-        "initial": abstract_game.initial,
-        "sets": sets,
-    });
-    serde_json::to_string_pretty(&document).unwrap_or_default() + "\n"
 }
 
 /// What a part of a trace formula says, as the label of its line.

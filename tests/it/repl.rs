@@ -245,3 +245,27 @@ fn an_interrupt_stops_an_iteration_in_the_middle() {
     assert_eq!(session.execute(":back").text, "back to the start with 21 predicates\n");
     assert_eq!(session.execute(":preds").text, before);
 }
+
+#[test]
+fn the_exported_controller_is_the_one_psg_solve_writes() {
+    let dir = std::env::temp_dir().join(format!("psg-repl-controller-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let (from_repl, from_solve) = (dir.join("repl.json"), dir.join("solve.json"));
+    let script = format!(":load examples/paper/example2.psg\n:run\n:export strategy {}\n", from_repl.display());
+    let out = transcript(&script);
+    assert!(out.contains("realizable"), "{out}");
+    let solved = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .current_dir(root())
+        .args(["solve", "examples/paper/example2.psg", "--strategy"])
+        .arg(&from_solve)
+        .output()
+        .expect("run psg solve");
+    assert_eq!(solved.status.code(), Some(0));
+    let read = |path: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).expect("the controller file")).expect("JSON")
+    };
+    let controller = read(&from_repl);
+    assert!(controller["sets"].as_array().is_some_and(|sets| !sets.is_empty()), "{controller:#}");
+    assert_eq!(controller, read(&from_solve));
+}
