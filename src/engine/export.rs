@@ -152,16 +152,6 @@ pub fn tree_dot(game: &Game, abstract_game: &AbstractGame, tree: &Counterexample
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn dot_strings_are_escaped() {
-        assert_eq!(dot_string("a \"b\"\nc\\"), "\"a \\\"b\\\"\\nc\\\\\"");
-    }
-}
-
 /// What the controller observes on entering a knowledge set: each visible predicate
 /// and its value. With the interpretation, the visible predicates are those the sensor
 /// model shows; without it (it could not be built), the predicates equal across the set.
@@ -245,4 +235,14 @@ pub fn controller_json(
         "initial": abstract_game.initial,
         "sets": sets,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_strings_are_escaped() {
+        assert_eq!(dot_string("a \"b\"\nc\\"), "\"a \\\"b\\\"\\nc\\\\\"");
+    }
 }

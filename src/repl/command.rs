@@ -195,7 +195,7 @@ pub const COMMANDS: &[CommandInfo] = &[
         name: "export",
         aliases: &["e"],
         usage: ":export tree|game|strategy FILE",
-        summary: "write the counterexample tree or abstract game as Graphviz DOT, or the controller as JSON",
+        summary: "write the counterexample tree or abstract game as Graphviz DOT, or the controller as JSON (the file psg solve --strategy writes)",
         example: ":export game game.dot",
     },
     CommandInfo {
