@@ -15,10 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use z3::ast::Bool;
-
 use crate::ir::{Game, Player, Time};
-use crate::smt::{Answer, Encoder, Phase, SmtSolver};
+use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtModel, SmtSolver};
 
 pub use predicates::{Origin, Predicate, PredicateFormula, PredicateKey, Predicates};
 
@@ -424,14 +422,14 @@ pub struct Abstractor<'g> {
     interpretation: Interpretation,
     encoder: Encoder<'g>,
     /// Current and next atoms of every predicate.
-    current: Vec<Bool>,
-    next: Vec<Bool>,
+    current: Vec<SmtFormula>,
+    next: Vec<SmtFormula>,
     /// Boolean names of the current and next atoms in the environment solver, defined
     /// there once at the base level: cubes and blocking clauses are then over plain
     /// Boolean constants, so z3 internalises each arithmetic atom once, not once per
     /// enumeration.
-    current_names: Vec<Bool>,
-    next_names: Vec<Bool>,
+    current_names: Vec<SmtFormula>,
+    next_names: Vec<SmtFormula>,
     environment: SmtSolver,
     /// Finds successors by evaluation near each solver model (`None`: not for this game).
     neighbours: Option<neighbours::NeighbourSearch>,
@@ -452,7 +450,7 @@ struct UnsafeClassCut {
     visible: Vec<usize>,
     mask: BitVector,
     /// The unsafe states over the next atoms' names.
-    unsafe_next: Bool,
+    unsafe_next: SmtFormula,
 }
 
 impl<'g> Abstractor<'g> {
@@ -463,8 +461,8 @@ impl<'g> Abstractor<'g> {
     ) -> Result<Self, AbstractionError> {
         let interpretation = Interpretation::new(game, predicates)?;
         let mut encoder = Encoder::new(game);
-        let current: Vec<Bool> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 0, 1)).collect();
-        let next: Vec<Bool> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 1, 2)).collect();
+        let current: Vec<SmtFormula> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 0, 1)).collect();
+        let next: Vec<SmtFormula> = predicates.list.iter().map(|p| encoder.formula(&p.formula, 1, 2)).collect();
         let environment = SmtSolver::new(Phase::Abstraction, timeout);
         let transition = encoder.formula(&game.environment_transition(), 0, 1);
         environment.assert(&transition);
@@ -472,9 +470,9 @@ impl<'g> Abstractor<'g> {
         environment.assert(&encoder.domain(1));
         environment.assert(&encoder.turn(0).not());
         environment.assert(&encoder.turn(1));
-        let name = |index: usize, copy: u32| Bool::new_const(format!("pred{index}@{copy}"));
-        let current_names: Vec<Bool> = (0..current.len()).map(|index| name(index, 0)).collect();
-        let next_names: Vec<Bool> = (0..next.len()).map(|index| name(index, 1)).collect();
+        let name = |index: usize, copy: u32| SmtFormula::named(&format!("pred{index}@{copy}"));
+        let current_names: Vec<SmtFormula> = (0..current.len()).map(|index| name(index, 0)).collect();
+        let next_names: Vec<SmtFormula> = (0..next.len()).map(|index| name(index, 1)).collect();
         for (named, atom) in current_names.iter().zip(&current).chain(next_names.iter().zip(&next)) {
             environment.assert(&named.iff(atom));
         }
@@ -526,7 +524,7 @@ impl<'g> Abstractor<'g> {
 
     /// Every bit vector (over `indicators`) of the models of what `solver` holds,
     /// by enumeration with blocking clauses.
-    fn enumerate(solver: &SmtSolver, indicators: &[Bool]) -> Result<Vec<BitVector>, AbstractionError> {
+    fn enumerate(solver: &SmtSolver, indicators: &[SmtFormula]) -> Result<Vec<BitVector>, AbstractionError> {
         let mut out = Vec::new();
         loop {
             match solver.check() {
@@ -536,19 +534,19 @@ impl<'g> Abstractor<'g> {
             }
             let Some(model) = solver.model() else { break };
             let bits: Vec<bool> = indicators.iter().map(|indicator| Encoder::truth(&model, indicator)).collect();
-            let blocking: Vec<Bool> = indicators
+            let blocking: Vec<SmtFormula> = indicators
                 .iter()
                 .zip(&bits)
                 .map(|(indicator, bit)| if *bit { indicator.not() } else { indicator.clone() })
                 .collect();
-            solver.assert(&Bool::or(&blocking));
+            solver.assert(&SmtFormula::or(&blocking));
             out.push(BitVector::from_bits(&bits));
         }
         out.sort();
         Ok(out)
     }
 
-    fn literals(indicators: &[Bool], bits: &BitVector) -> Vec<Bool> {
+    fn literals(indicators: &[SmtFormula], bits: &BitVector) -> Vec<SmtFormula> {
         indicators.iter().enumerate().map(|(index, p)| if bits.get(index) { p.clone() } else { p.not() }).collect()
     }
 
@@ -576,9 +574,9 @@ impl<'g> Abstractor<'g> {
     /// its bit vectors share most successors (they differ only in hidden predicates),
     /// this finds each successor once instead of once per bit vector.
     fn environment_post_of_set(&mut self, vectors: &[BitVector]) -> Result<Vec<BitVector>, AbstractionError> {
-        let cubes: Vec<Bool> =
-            vectors.iter().map(|bits| Bool::and(&Self::literals(&self.current_names, bits))).collect();
-        self.enumerate_environment(vec![Bool::or(&cubes)], vectors)
+        let cubes: Vec<SmtFormula> =
+            vectors.iter().map(|bits| SmtFormula::and(&Self::literals(&self.current_names, bits))).collect();
+        self.enumerate_environment(vec![SmtFormula::or(&cubes)], vectors)
     }
 
     /// The environment's post-image of a knowledge set's bit vectors. A single bit
@@ -602,7 +600,7 @@ impl<'g> Abstractor<'g> {
     /// successors it can confirm by evaluation, blocked at once.
     fn enumerate_environment(
         &mut self,
-        source: Vec<Bool>,
+        source: Vec<SmtFormula>,
         sources: &[BitVector],
     ) -> Result<Vec<BitVector>, AbstractionError> {
         self.environment.push();
@@ -643,12 +641,12 @@ impl<'g> Abstractor<'g> {
                 new.extend(search.search(self.predicates, seed, &sources, &mut known, &mut tried, NEIGHBOUR_BUDGET));
             }
             for bits in new {
-                let blocking = Self::literals(&self.next_names, &bits).iter().map(Bool::not).collect::<Vec<_>>();
-                self.environment.assert(&Bool::or(&blocking));
+                let blocking = Self::literals(&self.next_names, &bits).iter().map(SmtFormula::not).collect::<Vec<_>>();
+                self.environment.assert(&SmtFormula::or(&blocking));
                 if self.interpretation.unsafe_states.eval(&bits) && unsafe_classes.insert(self.class_key(&bits)) {
                     if let Some(UnsafeClassCut { visible, unsafe_next, .. }) = &self.unsafe_class_cut {
                         // Outside this class, or unsafe.
-                        let mut clause: Vec<Bool> = visible
+                        let mut clause: Vec<SmtFormula> = visible
                             .iter()
                             .map(|&index| {
                                 let name = &self.next_names[index];
@@ -660,7 +658,7 @@ impl<'g> Abstractor<'g> {
                             })
                             .collect();
                         clause.push(unsafe_next.clone());
-                        self.environment.assert(&Bool::or(&clause));
+                        self.environment.assert(&SmtFormula::or(&clause));
                     }
                 }
                 out.push(bits);
@@ -684,7 +682,7 @@ impl<'g> Abstractor<'g> {
         }
     }
 
-    fn concrete_transition(&mut self, model: &z3::Model) -> neighbours::ConcreteTransition {
+    fn concrete_transition(&mut self, model: &SmtModel) -> neighbours::ConcreteTransition {
         neighbours::ConcreteTransition { current: self.encoder.state(model, 0), next: self.encoder.state(model, 1) }
     }
 
@@ -977,10 +975,10 @@ enum ClassKey {
     Observation(Observation),
 }
 
-/// A formula over predicates as a z3 formula over the predicates' names.
-fn predicate_formula_over(formula: &PredicateFormula, names: &[Bool]) -> Bool {
+/// A formula over predicates as a solver formula over the predicates' names.
+fn predicate_formula_over(formula: &PredicateFormula, names: &[SmtFormula]) -> SmtFormula {
     match formula {
-        PredicateFormula::Const(value) => Bool::from_bool(*value),
+        PredicateFormula::Const(value) => SmtFormula::constant(*value),
         PredicateFormula::Literal { index, positive } => {
             if *positive {
                 names[*index].clone()
@@ -990,12 +988,12 @@ fn predicate_formula_over(formula: &PredicateFormula, names: &[Bool]) -> Bool {
         }
         PredicateFormula::Not(inner) => predicate_formula_over(inner, names).not(),
         PredicateFormula::And(parts) => {
-            Bool::and(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
+            SmtFormula::and(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
         }
         PredicateFormula::Or(parts) => {
-            Bool::or(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
+            SmtFormula::or(&parts.iter().map(|part| predicate_formula_over(part, names)).collect::<Vec<_>>())
         }
-        PredicateFormula::Iff(a, b) => predicate_formula_over(a, names).iff(predicate_formula_over(b, names)),
+        PredicateFormula::Iff(a, b) => predicate_formula_over(a, names).iff(&predicate_formula_over(b, names)),
     }
 }
 

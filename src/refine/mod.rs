@@ -14,14 +14,14 @@ pub mod traces;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
 
-use z3::ast::{Ast, Bool, Dynamic, Int};
-
 use crate::abstraction::{AbstractGame, Interpretation, Origin, PredicateFormula, PredicateKey, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
-use crate::smt::{project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, SmtSolver};
+use crate::smt::{
+    project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, SmtFormula, SmtModel, SmtSolver,
+};
 
 pub use traces::{Conjunct, Source, TraceFormulas, TracePart};
 
@@ -72,7 +72,7 @@ pub enum Analysis {
 }
 
 impl Conjunct {
-    pub fn encode(&self, encoder: &mut Encoder) -> Bool {
+    pub fn encode(&self, encoder: &mut Encoder) -> SmtFormula {
         match self {
             Conjunct::Formula { formula, current, next } => encoder.formula(formula, *current, *next),
             Conjunct::Knowledge { formula, copy, .. } => encoder.formula(formula, *copy, *copy),
@@ -164,7 +164,7 @@ impl<'a> Analyser<'a> {
         self.traces.copy(node, path)
     }
 
-    fn encode(&mut self, part: &TracePart) -> Vec<Bool> {
+    fn encode(&mut self, part: &TracePart) -> Vec<SmtFormula> {
         part.conjuncts.iter().map(|conjunct| conjunct.encode(&mut self.encoder)).collect()
     }
 
@@ -176,14 +176,14 @@ impl<'a> Analyser<'a> {
 
     /// The trace formula of path `index`, with `init`: its nodes and the edges between
     /// them from the root down, then that the root is initial.
-    fn conjuncts(&mut self, index: usize) -> Vec<Bool> {
+    fn conjuncts(&mut self, index: usize) -> Vec<SmtFormula> {
         let parts = self.traces.trace(index, 0, self.paths[index].len(), true);
         parts.iter().flat_map(|part| self.encode(part)).collect()
     }
 
     /// The path copies of the observable variables (observed inputs, outputs, turn)
     /// equal the node's shared copy.
-    fn sharing(&mut self, index: usize) -> Vec<Bool> {
+    fn sharing(&mut self, index: usize) -> Vec<SmtFormula> {
         let path = self.paths[index].clone();
         let mut out = Vec::new();
         for node in path {
@@ -192,23 +192,19 @@ impl<'a> Analyser<'a> {
             let mut visible: Vec<VarId> = self.observed_inputs(node);
             visible.extend(self.game.outputs());
             for var in visible {
-                let a = self.encoder.var(var, copy);
-                let b = self.encoder.var(var, shared);
-                out.push(a.eq(b));
+                out.push(self.encoder.equal_copies(var, copy, shared));
             }
-            let a = self.encoder.turn(copy);
-            let b = self.encoder.turn(shared);
-            out.push(a.eq(b));
+            out.push(self.encoder.equal_turns(copy, shared));
         }
         out
     }
 
     /// The formula Φ_w of one whole trace: F(0, w) ∧ init, with its observable copies
     /// tied to the shared ones.
-    fn trace(&mut self, index: usize) -> Bool {
+    fn trace(&mut self, index: usize) -> SmtFormula {
         let mut parts = self.conjuncts(index);
         parts.extend(self.sharing(index));
-        Bool::and(&parts)
+        SmtFormula::and(&parts)
     }
 
     /// Decides whether the counterexample is genuine, and refines if it is not.
@@ -224,7 +220,7 @@ impl<'a> Analyser<'a> {
     }
 
     fn analyse_tree(&mut self) -> Analysis {
-        let traces: Vec<Bool> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
+        let traces: Vec<SmtFormula> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
         let tree_solver = SmtSolver::new(Phase::Analysis, self.timeout);
         for trace in &traces {
             tree_solver.assert(trace);
@@ -392,7 +388,7 @@ impl<'a> Analyser<'a> {
     /// that node, then the node formula and precondition of the child, and so on down
     /// to the leaf. When F̃ itself is false (no state of the knowledge set can follow
     /// the trace), the predicates that cut the spurious edge are in those.
-    fn node_formula(&mut self, index: usize, position: usize) -> Result<Vec<Bool>, String> {
+    fn node_formula(&mut self, index: usize, position: usize) -> Result<Vec<SmtFormula>, String> {
         let path = self.paths[index].clone();
         let leaf = *path.last().ok_or("empty path")?;
         let set = &self.abstract_game.sets[self.tree.nodes[leaf].set];
@@ -416,7 +412,7 @@ impl<'a> Analyser<'a> {
                 _ => self.pre_environment(&current)?,
             };
             chain.push(pre.simplify());
-            current = simplify_in_context(&Bool::and(&[knowledge, pre]));
+            current = simplify_in_context(&SmtFormula::and(&[knowledge, pre]));
             chain.push(current.clone());
         }
         chain.reverse();
@@ -488,50 +484,30 @@ impl<'a> Analyser<'a> {
 
     /// Pre₁(σ, φ): the guard of σ, and φ with the outputs set to σ and the turn to the
     /// environment (the inputs do not change).
-    fn pre_system(&mut self, letter: usize, formula: &Bool) -> Bool {
+    fn pre_system(&mut self, letter: usize, formula: &SmtFormula) -> SmtFormula {
         let guard = self.encoder.formula(&self.game.system_guards[letter], 0, 0);
-        let mut from: Vec<Dynamic> = Vec::new();
-        let mut to: Vec<Dynamic> = Vec::new();
-        for &(var, value) in &self.game.alphabet[letter].values {
-            from.push(self.encoder.var(var, 0));
-            to.push(Int::from_u64(value as u64).into());
-        }
-        from.push(self.encoder.turn(0).into());
-        to.push(Bool::from_bool(false).into());
-        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
-        let substituted = Dynamic::from(formula.clone()).substitute(&pairs);
-        Bool::and(&[guard, substituted.as_bool().unwrap_or_else(|| Bool::from_bool(false)), self.encoder.turn(0)])
+        let moved = self.encoder.after_system_move(formula, letter, 0);
+        SmtFormula::and(&[guard, moved.unwrap_or_else(|| SmtFormula::constant(false)), self.encoder.turn(0)])
     }
 
     /// Pre₂(φ) = ∃X'. T₂(X, X') ∧ φ(X'), by quantifier elimination.
-    fn pre_environment(&mut self, formula: &Bool) -> Result<Bool, String> {
+    fn pre_environment(&mut self, formula: &SmtFormula) -> Result<SmtFormula, String> {
         let transition = self.encoder.formula(&self.game.environment_transition(), 0, 1);
-        // φ over copy 1: rename copy 0 to copy 1.
-        let mut from: Vec<Dynamic> = Vec::new();
-        let mut to: Vec<Dynamic> = Vec::new();
-        for index in 0..self.game.variables.len() {
-            from.push(self.encoder.var(VarId(index), 0));
-            to.push(self.encoder.var(VarId(index), 1));
-        }
-        from.push(self.encoder.turn(0).into());
-        to.push(Bool::from_bool(true).into());
-        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
-        let next = Dynamic::from(formula.clone()).substitute(&pairs).as_bool().ok_or("not a formula")?;
-        let body = Bool::and(&[
+        let next = self.encoder.after_environment_move(formula, 0, 1).ok_or("not a formula")?;
+        let body = SmtFormula::and(&[
             transition,
             next,
             self.encoder.domain(1),
             self.encoder.formula(&self.game.invariant(Time::Current), 1, 1),
         ]);
-        let bound: Vec<Dynamic> =
-            (0..self.game.variables.len()).map(|index| self.encoder.var(VarId(index), 1)).collect();
+        let bound = self.encoder.variables(1);
         let eliminated = project(&bound, &body, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
             .ok_or("z3 could not eliminate the quantifier")?;
-        Ok(Bool::and(&[eliminated, self.encoder.turn(0).not()]))
+        Ok(SmtFormula::and(&[eliminated, self.encoder.turn(0).not()]))
     }
 
     /// The atoms of a formula over copies, mapped back to state variables.
-    fn decode(&self, formula: &Bool) -> Vec<Formula> {
+    fn decode(&self, formula: &SmtFormula) -> Vec<Formula> {
         let decoded = self.encoder.atoms(formula);
         let mut out = Vec::new();
         for atom in decoded.atoms {
@@ -588,7 +564,7 @@ impl<'a> Analyser<'a> {
     /// Craig interpolation between a satisfiable set Ψ of traces and a trace φ that
     /// contradicts it, over the shared (observable) copies: θ = ∃(non-shared). ψ,
     /// checked with two solver calls.
-    fn interpolate(&mut self, traces: &[Bool]) -> Result<(usize, Vec<Formula>, String), String> {
+    fn interpolate(&mut self, traces: &[SmtFormula]) -> Result<(usize, Vec<Formula>, String), String> {
         let solver = SmtSolver::new(Phase::Refinement, self.timeout);
         let mut psi: Vec<usize> = Vec::new();
         let mut conflict = None;
@@ -608,7 +584,7 @@ impl<'a> Analyser<'a> {
         let Some(phi_index) = conflict else {
             return Err("every trace is feasible and so are all together; nothing to interpolate".to_string());
         };
-        let psi_formula = Bool::and(&psi.iter().map(|index| traces[*index].clone()).collect::<Vec<_>>());
+        let psi_formula = SmtFormula::and(&psi.iter().map(|index| traces[*index].clone()).collect::<Vec<_>>());
         let phi_formula = traces[phi_index].clone();
         // Shared variables: the shared copies of the nodes on φ's path.
         let phi_nodes: BTreeSet<usize> = self.paths[phi_index].iter().copied().collect();
@@ -643,7 +619,7 @@ impl<'a> Analyser<'a> {
         Ok((node, atoms, text))
     }
 
-    fn witness(&mut self, model: &z3::Model) -> Witness {
+    fn witness(&mut self, model: &SmtModel) -> Witness {
         let mut traces = Vec::new();
         for (index, path) in self.paths.clone().iter().enumerate() {
             let mut states = Vec::new();

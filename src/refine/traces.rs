@@ -1,6 +1,6 @@
 //! The trace formulas of a counterexample tree as IR formulas over numbered variable
-//! copies, before any z3 encoding (which is in the parent module, with the rest of the
-//! z3 terms): the analyser encodes exactly these conjuncts, and the REPL's `:node`
+//! copies, before any solver encoding (the parent module encodes them with
+//! `smt::Encoder`): the analyser encodes exactly these conjuncts, and the REPL's `:node`
 //! prints and checks them, so what it shows is what was decided.
 //!
 //! Copies: the first [`FIRST_TREE_COPY`] numbers are left to the preconditions; then

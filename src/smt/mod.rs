@@ -1,6 +1,12 @@
 //! The only module that talks to z3. It encodes IR formulas over numbered copies of the
-//! state variables, runs satisfiability checks (counting them per phase), eliminates
-//! quantifiers with z3's `qe` tactic, and reads z3 formulas back as IR atoms.
+//! state variables, runs satisfiability checks (counting them per phase), substitutes
+//! into encoded formulas (the successor of a move), eliminates quantifiers (by
+//! model-based projection, or z3's `qe` tactic), simplifies, and reads z3 formulas back
+//! as IR atoms.
+//!
+//! Other modules hold z3's terms and models only as the opaque [`SmtFormula`],
+//! [`SmtVariable`] and [`SmtModel`], so that what psg asks of z3, and in which order, is
+//! decided here alone.
 //!
 //! Variable copies: a copy is a number; copy `c` of variable `x` is the z3 constant
 //! `x#c`, and the turn of copy `c` is `turn#c` (true when it is the system's turn).
@@ -253,9 +259,73 @@ fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
     Some(call())
 }
 
+/// A Boolean term of the solver: an encoded formula, a turn, a predicate's name, or a
+/// combination of them. Like every z3 object it belongs to the z3 context of the thread
+/// (and [`in_fresh_context`] run) that made it.
+#[derive(Clone, Debug)]
+pub struct SmtFormula(Bool);
+
+impl SmtFormula {
+    /// `true` or `false`.
+    pub fn constant(value: bool) -> Self {
+        SmtFormula(Bool::from_bool(value))
+    }
+
+    /// The Boolean constant called `name`: the same term for the same name, so that a
+    /// name defined once in a solver (`name ⇔ formula`) stands for its definition there.
+    pub fn named(name: &str) -> Self {
+        SmtFormula(Bool::new_const(name))
+    }
+
+    pub fn and(parts: &[SmtFormula]) -> Self {
+        SmtFormula(Bool::and(&raw(parts)))
+    }
+
+    pub fn or(parts: &[SmtFormula]) -> Self {
+        SmtFormula(Bool::or(&raw(parts)))
+    }
+
+    pub fn not(&self) -> Self {
+        SmtFormula(self.0.not())
+    }
+
+    pub fn iff(&self, other: &SmtFormula) -> Self {
+        SmtFormula(self.0.iff(&other.0))
+    }
+
+    /// z3's rewriting without a solver (constant propagation, flattening, normal forms
+    /// of arithmetic atoms): cheap, and it makes the atoms [`Encoder::atoms`] reads
+    /// back simpler.
+    pub fn simplify(&self) -> Self {
+        SmtFormula(self.0.simplify())
+    }
+}
+
+impl std::fmt::Display for SmtFormula {
+    /// z3's SMT-LIB printing.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+/// The z3 terms of some formulas, for z3's functions over lists of terms.
+fn raw(formulas: &[SmtFormula]) -> Vec<Bool> {
+    formulas.iter().map(|formula| formula.0.clone()).collect()
+}
+
+/// A copy of a state variable (or of the turn) as a solver constant: what [`project`]
+/// and [`eliminate`] quantify over.
+#[derive(Clone, Debug)]
+pub struct SmtVariable(Dynamic);
+
+/// A model of the last satisfiable check of a solver, read through
+/// [`Encoder::value`], [`Encoder::state`] and [`Encoder::truth`].
+#[derive(Debug)]
+pub struct SmtModel(z3::Model);
+
 /// A z3 solver with the phase its calls count towards.
 pub struct SmtSolver {
-    pub solver: Solver,
+    solver: Solver,
     phase: Phase,
 }
 
@@ -274,8 +344,8 @@ impl SmtSolver {
         SmtSolver { solver, phase }
     }
 
-    pub fn assert(&self, formula: &Bool) {
-        self.solver.assert(formula);
+    pub fn assert(&self, formula: &SmtFormula) {
+        self.solver.assert(&formula.0);
     }
 
     pub fn push(&self) {
@@ -293,10 +363,11 @@ impl SmtSolver {
         }))
     }
 
-    pub fn check_assuming(&self, assumptions: &[Bool]) -> Answer {
+    pub fn check_assuming(&self, assumptions: &[SmtFormula]) -> Answer {
+        let assumptions = raw(assumptions);
         self.answer(stoppable(|| {
             count(self.phase);
-            self.solver.check_assumptions(assumptions)
+            self.solver.check_assumptions(&assumptions)
         }))
     }
 
@@ -325,8 +396,8 @@ impl SmtSolver {
         }
     }
 
-    pub fn model(&self) -> Option<z3::Model> {
-        self.solver.get_model()
+    pub fn model(&self) -> Option<SmtModel> {
+        self.solver.get_model().map(SmtModel)
     }
 }
 
@@ -356,7 +427,7 @@ impl<'g> Encoder<'g> {
     }
 
     /// Copy `copy` of `var`.
-    pub fn var(&mut self, var: VarId, copy: CopyId) -> Dynamic {
+    fn var(&mut self, var: VarId, copy: CopyId) -> Dynamic {
         if let Some(existing) = self.vars.get(&(var, copy)) {
             return existing.clone();
         }
@@ -371,13 +442,79 @@ impl<'g> Encoder<'g> {
     }
 
     /// `turn#copy`: true on the system's turn.
-    pub fn turn(&mut self, copy: CopyId) -> Bool {
+    pub fn turn(&mut self, copy: CopyId) -> SmtFormula {
+        SmtFormula(self.turn_constant(copy))
+    }
+
+    fn turn_constant(&mut self, copy: CopyId) -> Bool {
         self.turns.entry(copy).or_insert_with(|| Bool::new_const(format!("turn#{copy}"))).clone()
+    }
+
+    /// Copy `copy` of every state variable, in declaration order (the turn not among
+    /// them).
+    pub fn variables(&mut self, copy: CopyId) -> Vec<SmtVariable> {
+        (0..self.game.variables.len()).map(|index| SmtVariable(self.var(VarId(index), copy))).collect()
+    }
+
+    /// Copy `a` of `var` equals copy `b`: what ties a trace's copy of an observable
+    /// variable to the copy its traces share.
+    pub fn equal_copies(&mut self, var: VarId, a: CopyId, b: CopyId) -> SmtFormula {
+        let a = self.var(var, a);
+        let b = self.var(var, b);
+        SmtFormula(a.eq(b))
+    }
+
+    /// `turn#a` equals `turn#b`.
+    pub fn equal_turns(&mut self, a: CopyId, b: CopyId) -> SmtFormula {
+        let a = self.turn_constant(a);
+        let b = self.turn_constant(b);
+        SmtFormula(a.eq(b))
+    }
+
+    /// What `formula` (over copy `copy`) says of the state a system move with `letter`
+    /// leads to from copy `copy`: the letter's outputs replaced by its values, the turn
+    /// by the environment's. The inputs keep their values in a system move, so the
+    /// precondition Pre₁ needs this substitution (and the guard), no quantifier
+    /// elimination. `None` when z3 gives back no formula.
+    pub fn after_system_move(&mut self, formula: &SmtFormula, letter: usize, copy: CopyId) -> Option<SmtFormula> {
+        let mut from: Vec<Dynamic> = Vec::new();
+        let mut to: Vec<Dynamic> = Vec::new();
+        for &(var, value) in &self.game.alphabet[letter].values {
+            from.push(self.var(var, copy));
+            to.push(Int::from_u64(value as u64).into());
+        }
+        from.push(self.turn_constant(copy).into());
+        to.push(Bool::from_bool(false).into());
+        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
+        Dynamic::from(formula.0.clone()).substitute(&pairs).as_bool().map(SmtFormula)
+    }
+
+    /// `formula` (over copy `current`) as a condition on the state an environment move
+    /// leads to: over copy `next` of every variable, with the turn the system's. The
+    /// environment may change every input, so the precondition Pre₂ conjoins this with
+    /// the transition and projects copy `next` away. `None` when z3 gives back no
+    /// formula.
+    pub fn after_environment_move(
+        &mut self,
+        formula: &SmtFormula,
+        current: CopyId,
+        next: CopyId,
+    ) -> Option<SmtFormula> {
+        let mut from: Vec<Dynamic> = Vec::new();
+        let mut to: Vec<Dynamic> = Vec::new();
+        for index in 0..self.game.variables.len() {
+            from.push(self.var(VarId(index), current));
+            to.push(self.var(VarId(index), next));
+        }
+        from.push(self.turn_constant(current).into());
+        to.push(Bool::from_bool(true).into());
+        let pairs: Vec<(&Dynamic, &Dynamic)> = from.iter().zip(&to).collect();
+        Dynamic::from(formula.0.clone()).substitute(&pairs).as_bool().map(SmtFormula)
     }
 
     /// The domain of every enum variable and the range of every bounded int, for one
     /// copy: true in every state.
-    pub fn domain(&mut self, copy: CopyId) -> Bool {
+    pub fn domain(&mut self, copy: CopyId) -> SmtFormula {
         let mut parts = Vec::new();
         for (index, variable) in self.game.variables.iter().enumerate() {
             let var = VarId(index);
@@ -395,12 +532,16 @@ impl<'g> Encoder<'g> {
                 }
             }
         }
-        Bool::and(&parts)
+        SmtFormula(Bool::and(&parts))
     }
 
     /// Encodes `formula`, reading `Time::Current` from copy `current` and
     /// `Time::Next` from copy `next`.
-    pub fn formula(&mut self, formula: &Formula, current: CopyId, next: CopyId) -> Bool {
+    pub fn formula(&mut self, formula: &Formula, current: CopyId, next: CopyId) -> SmtFormula {
+        SmtFormula(self.encode(formula, current, next))
+    }
+
+    fn encode(&mut self, formula: &Formula, current: CopyId, next: CopyId) -> Bool {
         match formula {
             Formula::Const(value) => Bool::from_bool(*value),
             Formula::BoolVar(var, time) => {
@@ -408,27 +549,27 @@ impl<'g> Encoder<'g> {
                 self.var(*var, copy).as_bool().unwrap_or_else(|| Bool::from_bool(false))
             }
             Formula::Turn(player) => {
-                let turn = self.turn(current);
+                let turn = self.turn_constant(current);
                 match player {
                     Player::System => turn,
                     Player::Environment => turn.not(),
                 }
             }
-            Formula::Not(inner) => self.formula(inner, current, next).not(),
+            Formula::Not(inner) => self.encode(inner, current, next).not(),
             Formula::And(parts) => {
-                let parts: Vec<Bool> = parts.iter().map(|part| self.formula(part, current, next)).collect();
+                let parts: Vec<Bool> = parts.iter().map(|part| self.encode(part, current, next)).collect();
                 Bool::and(&parts)
             }
             Formula::Or(parts) => {
-                let parts: Vec<Bool> = parts.iter().map(|part| self.formula(part, current, next)).collect();
+                let parts: Vec<Bool> = parts.iter().map(|part| self.encode(part, current, next)).collect();
                 Bool::or(&parts)
             }
-            Formula::Implies(a, b) => self.formula(a, current, next).implies(self.formula(b, current, next)),
-            Formula::Iff(a, b) => self.formula(a, current, next).eq(self.formula(b, current, next)),
+            Formula::Implies(a, b) => self.encode(a, current, next).implies(self.encode(b, current, next)),
+            Formula::Iff(a, b) => self.encode(a, current, next).eq(self.encode(b, current, next)),
             Formula::Ite(c, a, b) => {
-                let c = self.formula(c, current, next);
-                let a = self.formula(a, current, next);
-                let b = self.formula(b, current, next);
+                let c = self.encode(c, current, next);
+                let a = self.encode(a, current, next);
+                let b = self.encode(b, current, next);
                 c.ite(&a, &b)
             }
             Formula::EnumEq(a, b) => {
@@ -458,7 +599,7 @@ impl<'g> Encoder<'g> {
                 self.var(*var, pick(*time, current, next)).as_int().unwrap_or_else(|| Int::from_i64(0))
             }
             EnumTerm::Ite(c, a, b) => {
-                let c = self.formula(c, current, next);
+                let c = self.encode(c, current, next);
                 let a = self.enum_term(a, current, next);
                 let b = self.enum_term(b, current, next);
                 c.ite(&a, &b)
@@ -492,7 +633,7 @@ impl<'g> Encoder<'g> {
                 Int::mul(&[factor, self.int_term(inner, current, next)])
             }
             Term::Ite(c, a, b) => {
-                let c = self.formula(c, current, next);
+                let c = self.encode(c, current, next);
                 let a = self.int_term(a, current, next);
                 let b = self.int_term(b, current, next);
                 c.ite(&a, &b)
@@ -517,7 +658,7 @@ impl<'g> Encoder<'g> {
             }
             Term::Scale(factor, inner) => Real::mul(&[real_constant(factor), self.real_term(inner, current, next)]),
             Term::Ite(c, a, b) => {
-                let c = self.formula(c, current, next);
+                let c = self.encode(c, current, next);
                 let a = self.real_term(a, current, next);
                 let b = self.real_term(b, current, next);
                 c.ite(&a, &b)
@@ -526,17 +667,25 @@ impl<'g> Encoder<'g> {
     }
 
     /// Every copy of a variable created so far, for quantifier elimination.
-    pub fn copies_of(&self, copies: &BTreeSet<CopyId>) -> Vec<Dynamic> {
-        let mut out: Vec<Dynamic> =
-            self.vars.iter().filter(|((_, copy), _)| copies.contains(copy)).map(|(_, value)| value.clone()).collect();
+    pub fn copies_of(&self, copies: &BTreeSet<CopyId>) -> Vec<SmtVariable> {
+        let mut out: Vec<SmtVariable> = self
+            .vars
+            .iter()
+            .filter(|((_, copy), _)| copies.contains(copy))
+            .map(|(_, value)| SmtVariable(value.clone()))
+            .collect();
         out.extend(
-            self.turns.iter().filter(|(copy, _)| copies.contains(copy)).map(|(_, turn)| Dynamic::from(turn.clone())),
+            self.turns
+                .iter()
+                .filter(|(copy, _)| copies.contains(copy))
+                .map(|(_, turn)| SmtVariable(Dynamic::from(turn.clone()))),
         );
         out
     }
 
     /// The value of copy `copy` of `var` in a model (completed with defaults).
-    pub fn value(&mut self, model: &z3::Model, var: VarId, copy: CopyId) -> ModelValue {
+    pub fn value(&mut self, model: &SmtModel, var: VarId, copy: CopyId) -> ModelValue {
+        let model = &model.0;
         let value = self.var(var, copy);
         match self.game.var(var).sort {
             Sort::Bool => ModelValue::Bool(
@@ -568,7 +717,7 @@ impl<'g> Encoder<'g> {
     }
 
     /// Copy `copy` of every variable in a model, as values the IR evaluator reads.
-    pub fn state(&mut self, model: &z3::Model, copy: CopyId) -> Vec<crate::ir::eval::Value> {
+    pub fn state(&mut self, model: &SmtModel, copy: CopyId) -> Vec<crate::ir::eval::Value> {
         use crate::ir::eval::Value;
         (0..self.game.variables.len())
             .map(|index| match self.value(model, VarId(index), copy) {
@@ -580,17 +729,17 @@ impl<'g> Encoder<'g> {
     }
 
     /// The truth of a Boolean in a model (completed).
-    pub fn truth(model: &z3::Model, formula: &Bool) -> bool {
-        model.eval(formula, true).and_then(|b| b.as_bool()).unwrap_or(false)
+    pub fn truth(model: &SmtModel, formula: &SmtFormula) -> bool {
+        model.0.eval(&formula.0, true).and_then(|b| b.as_bool()).unwrap_or(false)
     }
 
     /// Reads a quantifier-free z3 formula over copies back into IR atoms: each atom
     /// with the copy of every variable in it. Atoms psg cannot represent (`mod`,
     /// non-linear terms) are returned in `unsupported` as text.
-    pub fn atoms(&self, formula: &Bool) -> DecodedAtoms {
+    pub fn atoms(&self, formula: &SmtFormula) -> DecodedAtoms {
         let mut out = DecodedAtoms::default();
         let names = self.name_table();
-        collect_atoms(&Dynamic::from(formula.clone()), &names, &mut out);
+        collect_atoms(&Dynamic::from(formula.0.clone()), &names, &mut out);
         out
     }
 
@@ -629,7 +778,7 @@ where
 }
 
 /// A rational constant built from strings, since `Real::from_rational` truncates to i32.
-pub fn real_constant(value: &Rational) -> Real {
+fn real_constant(value: &Rational) -> Real {
     Real::from_rational_str(&value.numer().to_string(), &value.denom().to_string())
         .unwrap_or_else(|| Real::from_rational(0, 1))
 }
@@ -820,18 +969,26 @@ fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
 /// formula (for linear real arithmetic it ends after finitely many cubes; `limit`
 /// bounds it anyway). Boolean variables are fixed to their model values before the
 /// projection. `None` when z3 answers unknown or the limit is reached.
-pub fn project(vars: &[Dynamic], body: &Bool, phase: Phase, timeout: Option<Duration>, limit: usize) -> Option<Bool> {
+pub fn project(
+    vars: &[SmtVariable],
+    body: &SmtFormula,
+    phase: Phase,
+    timeout: Option<Duration>,
+    limit: usize,
+) -> Option<SmtFormula> {
     let solver = SmtSolver::new(phase, timeout);
     solver.assert(body);
+    let body = &body.0;
     let mut cubes: Vec<Bool> = Vec::new();
-    let (booleans, numbers): (Vec<&Dynamic>, Vec<&Dynamic>) = vars.iter().partition(|var| var.as_bool().is_some());
+    let (booleans, numbers): (Vec<&Dynamic>, Vec<&Dynamic>) =
+        vars.iter().map(|var| &var.0).partition(|var| var.as_bool().is_some());
     for _ in 0..limit {
         match solver.check() {
-            Answer::Unsat => return Some(Bool::or(&cubes).simplify()),
+            Answer::Unsat => return Some(SmtFormula(Bool::or(&cubes).simplify())),
             Answer::Unknown(_) => return None,
             Answer::Sat => {}
         }
-        let model = solver.model()?;
+        let SmtModel(model) = solver.model()?;
         let fixed: Vec<(Dynamic, Dynamic)> = booleans
             .iter()
             .map(|var| {
@@ -848,7 +1005,7 @@ pub fn project(vars: &[Dynamic], body: &Bool, phase: Phase, timeout: Option<Dura
             z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
         }
         .simplify();
-        solver.assert(&cube.not());
+        solver.assert(&SmtFormula(cube.not()));
         cubes.push(cube);
     }
     None
@@ -863,7 +1020,8 @@ const SOLVER_SIMPLIFY_LIMIT: usize = 100_000;
 /// (which decides implication with a solver), beyond it the syntactic `ctx-simplify`.
 /// Neither runs under a time limit: the result, and with it the predicates psg finds,
 /// must not depend on how busy the machine is.
-pub fn simplify_in_context(formula: &Bool) -> Bool {
+pub fn simplify_in_context(formula: &SmtFormula) -> SmtFormula {
+    let formula = &formula.0;
     let goal = Goal::new(false, false, false);
     goal.assert(formula);
     let contextual =
@@ -873,19 +1031,20 @@ pub fn simplify_in_context(formula: &Bool) -> Bool {
     match stoppable(|| tactic.apply(&goal, None)).unwrap_or_else(|| Err(INTERRUPTED.to_string())) {
         Ok(result) => {
             let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
-            Bool::or(&parts).simplify()
+            SmtFormula(Bool::or(&parts).simplify())
         }
-        Err(_) => formula.simplify(),
+        Err(_) => SmtFormula(formula.simplify()),
     }
 }
 
 /// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result
 /// simplified. `None` when z3 fails (the caller reports it).
-pub fn eliminate(vars: &[Dynamic], body: &Bool, timeout: Option<Duration>) -> Option<Bool> {
+pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Duration>) -> Option<SmtFormula> {
+    let body = &body.0;
     if vars.is_empty() {
-        return Some(body.simplify());
+        return Some(SmtFormula(body.simplify()));
     }
-    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| var as &dyn Ast).collect();
+    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| &var.0 as &dyn Ast).collect();
     let quantified = z3::ast::exists_const(&bounds, &[], body);
     let goal = Goal::new(false, false, false);
     goal.assert(&quantified);
@@ -904,7 +1063,7 @@ pub fn eliminate(vars: &[Dynamic], body: &Bool, timeout: Option<Duration>) -> Op
     if eliminated.to_string().contains("exists") {
         return None;
     }
-    Some(eliminated)
+    Some(SmtFormula(eliminated))
 }
 
 #[cfg(test)]
@@ -928,16 +1087,17 @@ mod tests {
             y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])),
             y.ge(real_constant(&Rational::from_i64(9))),
         ]);
-        let eliminated = eliminate(&[Dynamic::from(y)], &body, None).unwrap_or_else(|| panic!("qe failed"));
+        let eliminated =
+            eliminate(&[SmtVariable(Dynamic::from(y))], &SmtFormula(body), None).unwrap_or_else(|| panic!("qe failed"));
         let solver = SmtSolver::new(Phase::Refinement, None);
         let expected = x.ge(real_constant(&Rational::from_i64(7)));
-        solver.assert(&eliminated.eq(expected).not());
+        solver.assert(&SmtFormula(eliminated.0.eq(expected).not()));
         assert_eq!(solver.check(), Answer::Unsat, "{eliminated}");
     }
 
     /// The pigeonhole formula for `holes + 1` pigeons: unsatisfiable, and z3 needs
     /// many seconds to say so for ten holes.
-    fn pigeonhole(holes: usize) -> Vec<Bool> {
+    fn pigeonhole(holes: usize) -> Vec<SmtFormula> {
         let pigeons: Vec<Vec<Bool>> = (0..=holes)
             .map(|pigeon| (0..holes).map(|hole| Bool::new_const(format!("p{pigeon}_{hole}"))).collect())
             .collect();
@@ -949,7 +1109,7 @@ mod tests {
                 }
             }
         }
-        out
+        out.into_iter().map(SmtFormula).collect()
     }
 
     /// Sets `flag` after `delay`, from another thread, as a Ctrl-C handler would.
@@ -961,9 +1121,9 @@ mod tests {
     }
 
     /// `x > 3 || x > 2`, which only the contextual simplification shortens.
-    fn simple() -> Bool {
+    fn simple() -> SmtFormula {
         let x = Int::new_const("x");
-        Bool::or(&[x.gt(Int::from_i64(3)), x.gt(Int::from_i64(2))])
+        SmtFormula(Bool::or(&[x.gt(Int::from_i64(3)), x.gt(Int::from_i64(2))]))
     }
 
     const SHORTENED: &str = "(not (<= x 2))";
@@ -1015,7 +1175,7 @@ mod tests {
     #[test]
     fn an_interrupt_stops_a_long_tactic() {
         static STOP: AtomicBool = AtomicBool::new(false);
-        let hard = Bool::and(&pigeonhole(10));
+        let hard = SmtFormula::and(&pigeonhole(10));
         let setter = set_later(&STOP, Duration::from_millis(200));
         let started = std::time::Instant::now();
         let (_, interrupted) = interruptible(&STOP, || simplify_in_context(&hard));
