@@ -10,6 +10,7 @@
 pub mod export;
 pub mod verify;
 
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use crate::abstraction::{AbstractGame, AbstractionError, AbstractionLimits, Abstractor, Origin, Predicates};
@@ -281,10 +282,16 @@ impl Engine {
         let started = Instant::now();
         let analysis_calls = solver_calls(Phase::Analysis);
         let refinement_calls = solver_calls(Phase::Refinement);
-        let analysis = crate::smt::in_fresh_context(|| {
-            let mut analyser = Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
-            let analysis = analyser.analyse();
-            (analysis, analyser.refinement_seconds)
+        // Inside an interruptible run (one of its own if the caller has none), whose
+        // watcher stops a tactic that runs past the time limit.
+        static NO_STOP: AtomicBool = AtomicBool::new(false);
+        let (analysis, _) = crate::smt::interruptible(&NO_STOP, || {
+            crate::smt::in_fresh_context(|| {
+                let mut analyser =
+                    Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
+                let analysis = analyser.analyse();
+                (analysis, analyser.refinement_seconds)
+            })
         });
         let (analysis, refinement_seconds) = analysis;
         let elapsed = started.elapsed().as_secs_f64() - refinement_seconds;
@@ -307,6 +314,12 @@ impl Engine {
                     Verdict::Inconclusive(format!("the counterexample failed its replay: {problem}")),
                 ),
             },
+            Analysis::Unknown(reason) if self.remaining().is_some_and(|left| left.is_zero()) => self.finish(
+                iteration,
+                Verdict::Inconclusive(format!(
+                    "the time limit was reached while analysing the counterexample tree (z3: {reason})"
+                )),
+            ),
             Analysis::Unknown(reason) => self.finish(iteration, Verdict::Inconclusive(format!("z3: {reason}"))),
             Analysis::Interrupted => Self::interrupted(iteration),
             Analysis::Spurious { kind, found, explanation } => {

@@ -12,7 +12,7 @@
 pub mod traces;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::abstraction::{AbstractGame, Interpretation, Origin, PredicateFormula, PredicateKey, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
@@ -101,7 +101,8 @@ pub struct Analyser<'a> {
     interpretation: &'a Interpretation,
     tree: &'a CounterexampleTree,
     iteration: usize,
-    timeout: Option<Duration>,
+    /// When the time limit runs out: every solver call and tactic gets what is left.
+    deadline: Option<Instant>,
     encoder: Encoder<'a>,
     traces: TraceFormulas<'a>,
     paths: Vec<Vec<usize>>,
@@ -118,7 +119,15 @@ pub struct Analyser<'a> {
 /// At most this many cubes per projection (precondition or interpolant).
 const PROJECTION_LIMIT: usize = 500;
 
+/// Why a refinement stopped when the time limit ran out in the middle of it.
+const TIME_LIMIT_REACHED: &str = "the time limit was reached while computing a node formula";
+
 impl<'a> Analyser<'a> {
+    /// What is left of the time limit (at least a millisecond: z3 reads 0 as no limit).
+    fn time_left(&self) -> Option<Duration> {
+        self.deadline.map(|deadline| deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1)))
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         game: &'a Game,
@@ -138,7 +147,7 @@ impl<'a> Analyser<'a> {
             interpretation,
             tree,
             iteration,
-            timeout,
+            deadline: timeout.map(|left| Instant::now() + left),
             encoder: Encoder::new(game),
             traces,
             paths,
@@ -221,7 +230,7 @@ impl<'a> Analyser<'a> {
 
     fn analyse_tree(&mut self) -> Analysis {
         let traces: Vec<SmtFormula> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
-        let tree_solver = SmtSolver::new(Phase::Analysis, self.timeout);
+        let tree_solver = SmtSolver::new(Phase::Analysis, self.time_left());
         for trace in &traces {
             tree_solver.assert(trace);
         }
@@ -240,7 +249,7 @@ impl<'a> Analyser<'a> {
         let mut explanation = Vec::new();
         let mut infeasible = 0;
         for (index, trace) in traces.iter().enumerate() {
-            let solver = SmtSolver::new(Phase::Analysis, self.timeout);
+            let solver = SmtSolver::new(Phase::Analysis, self.time_left());
             solver.assert(trace);
             match solver.check() {
                 Answer::Sat => continue,
@@ -361,7 +370,7 @@ impl<'a> Analyser<'a> {
     /// trace infeasible.
     fn deepest_infeasible(&mut self, index: usize) -> Result<(usize, bool), String> {
         let length = self.paths[index].len();
-        let solver = SmtSolver::new(Phase::Analysis, self.timeout);
+        let solver = SmtSolver::new(Phase::Analysis, self.time_left());
         // Add nodes from the leaf upwards until the suffix becomes unsatisfiable.
         for position in (0..length).rev() {
             let node = self.traces.node_part(index, position);
@@ -412,7 +421,8 @@ impl<'a> Analyser<'a> {
                 _ => self.pre_environment(&current)?,
             };
             chain.push(pre.simplify());
-            current = simplify_in_context(&SmtFormula::and(&[knowledge, pre]));
+            current = simplify_in_context(&SmtFormula::and(&[knowledge, pre]), self.time_left())
+                .ok_or_else(|| TIME_LIMIT_REACHED.to_string())?;
             chain.push(current.clone());
         }
         chain.reverse();
@@ -501,7 +511,7 @@ impl<'a> Analyser<'a> {
             self.encoder.formula(&self.game.invariant(Time::Current), 1, 1),
         ]);
         let bound = self.encoder.variables(1);
-        let eliminated = project(&bound, &body, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
+        let eliminated = project(&bound, &body, Phase::Refinement, self.time_left(), PROJECTION_LIMIT)
             .ok_or("z3 could not eliminate the quantifier")?;
         Ok(SmtFormula::and(&[eliminated, self.encoder.turn(0).not()]))
     }
@@ -565,7 +575,7 @@ impl<'a> Analyser<'a> {
     /// contradicts it, over the shared (observable) copies: θ = ∃(non-shared). ψ,
     /// checked with two solver calls.
     fn interpolate(&mut self, traces: &[SmtFormula]) -> Result<(usize, Vec<Formula>, String), String> {
-        let solver = SmtSolver::new(Phase::Refinement, self.timeout);
+        let solver = SmtSolver::new(Phase::Refinement, self.time_left());
         let mut psi: Vec<usize> = Vec::new();
         let mut conflict = None;
         for (index, trace) in traces.iter().enumerate() {
@@ -596,13 +606,13 @@ impl<'a> Analyser<'a> {
             .chain((0..self.tree.len()).map(|node| self.traces.shared(node)).filter(|copy| !keep.contains(copy)))
             .collect();
         let bound = self.encoder.copies_of(&all_copies);
-        let theta = project(&bound, &psi_formula, Phase::Refinement, self.timeout, PROJECTION_LIMIT)
+        let theta = project(&bound, &psi_formula, Phase::Refinement, self.time_left(), PROJECTION_LIMIT)
             .ok_or("z3 could not compute the interpolant")?;
         // Check: ψ ⇒ θ, and θ ∧ φ is unsatisfiable.
-        let implied = SmtSolver::new(Phase::Refinement, self.timeout);
+        let implied = SmtSolver::new(Phase::Refinement, self.time_left());
         implied.assert(&psi_formula);
         implied.assert(&theta.not());
-        let contradicts = SmtSolver::new(Phase::Refinement, self.timeout);
+        let contradicts = SmtSolver::new(Phase::Refinement, self.time_left());
         contradicts.assert(&theta);
         contradicts.assert(&phi_formula);
         if implied.check() != Answer::Unsat || contradicts.check() != Answer::Unsat {

@@ -21,7 +21,7 @@ use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use num_bigint::BigInt;
 use z3::ast::{Ast, Bool, Dynamic, Int, Real};
@@ -96,6 +96,10 @@ struct Interrupts {
     running: Option<Running>,
     /// An interrupt was asked for; it stays until the run ends.
     requested: bool,
+    /// When the call in progress must stop (see [`stoppable_until`]), and whether the
+    /// watcher stopped it for that; both are for that one call only.
+    deadline: Option<Instant>,
+    overdue: bool,
 }
 
 /// The context of a z3 call in progress, as the z3 crate's handle for interrupting
@@ -147,6 +151,18 @@ impl InterruptHandle {
             running.0.interrupt();
         }
     }
+
+    /// Stops the call in progress when it has run past its deadline, without
+    /// interrupting the run: the caller reports the time limit, and later calls work.
+    fn interrupt_if_overdue(&self) {
+        let mut state = lock(&self.shared);
+        if state.deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+            if let Some(running) = &state.running {
+                running.0.interrupt();
+                state.overdue = true;
+            }
+        }
+    }
 }
 
 /// How often the watcher looks at the flag.
@@ -178,6 +194,8 @@ pub fn interruptible<T>(stop: &AtomicBool, work: impl FnOnce() -> T) -> (T, bool
             while !done.load(Ordering::SeqCst) {
                 if stop.load(Ordering::SeqCst) {
                     handle.interrupt();
+                } else {
+                    handle.interrupt_if_overdue();
                 }
                 std::thread::park_timeout(WATCH_INTERVAL);
             }
@@ -223,8 +241,16 @@ pub fn interrupted() -> bool {
 /// Runs one z3 call that an interrupt may stop; `None`, without the call, when the
 /// work was interrupted already.
 fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
+    stoppable_until(None, call).map(|(result, _)| result)
+}
+
+/// [`stoppable`], and the watcher of the [`interruptible`] run also stops the call once
+/// `deadline` has passed (for tactics, which have no reliable time limit of their own
+/// in z3 4.8: `try_for` cancels `ctx-solver-simplify` at once). With the result, whether
+/// it was stopped for the deadline. Outside a run there is no watcher, and no deadline.
+fn stoppable_until<T>(deadline: Option<Instant>, call: impl FnOnce() -> T) -> Option<(T, bool)> {
     let Some(shared) = RUN.with(|run| run.borrow().clone()) else {
-        return Some(call());
+        return Some((call(), false));
     };
     if lock(&shared).requested {
         return None;
@@ -241,7 +267,8 @@ fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
             let requested = {
                 let mut state = lock(&self.shared);
                 state.running = None;
-                state.requested
+                state.deadline = None;
+                state.requested || std::mem::take(&mut state.overdue)
             };
             // An interrupt that reached z3 may still be pending in its context (it is
             // after a tactic): a check clears it, so that `simplify` and the tactics
@@ -255,8 +282,15 @@ fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
     // SAFETY: `leave` is not moved again, and it takes the handle out before it drops
     // the context. (An interrupt asked for since the look above reaches the call at the
     // watcher's next poll.)
-    lock(&leave.shared).running = Some(unsafe { Running::new(&leave.context) });
-    Some(call())
+    {
+        let mut state = lock(&leave.shared);
+        state.running = Some(unsafe { Running::new(&leave.context) });
+        state.deadline = deadline;
+        state.overdue = false;
+    }
+    let result = call();
+    let overdue = lock(&leave.shared).overdue;
+    Some((result, overdue))
 }
 
 /// A Boolean term of the solver: an encoded formula, a turn, a predicate's name, or a
@@ -1018,22 +1052,25 @@ const SOLVER_SIMPLIFY_LIMIT: usize = 100_000;
 /// implies are dropped, so a precondition conjoined with its knowledge set keeps only
 /// the atoms that say something new. Up to a size bound it uses `ctx-solver-simplify`
 /// (which decides implication with a solver), beyond it the syntactic `ctx-simplify`.
-/// Neither runs under a time limit: the result, and with it the predicates psg finds,
-/// must not depend on how busy the machine is.
-pub fn simplify_in_context(formula: &SmtFormula) -> SmtFormula {
+/// `None` when `time_left` runs out first. The result is never a cheaper stand-in
+/// computed because time was short: the predicates psg finds must not depend on how
+/// busy the machine is, so a run either finds them or reports the time limit.
+pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) -> Option<SmtFormula> {
     let formula = &formula.0;
     let goal = Goal::new(false, false, false);
     goal.assert(formula);
     let contextual =
         if formula.to_string().len() <= SOLVER_SIMPLIFY_LIMIT { "ctx-solver-simplify" } else { "ctx-simplify" };
     let tactic = Tactic::new("simplify").and_then(&Tactic::new(contextual)).and_then(&Tactic::new("simplify"));
+    let deadline = time_left.map(|left| Instant::now() + left);
     // After an interrupt the caller throws the result away: any equivalent will do.
-    match stoppable(|| tactic.apply(&goal, None)).unwrap_or_else(|| Err(INTERRUPTED.to_string())) {
-        Ok(result) => {
+    match stoppable_until(deadline, || tactic.apply(&goal, None)) {
+        Some((_, true)) => None,
+        Some((Ok(result), false)) => {
             let parts: Vec<Bool> = result.list_subgoals().map(|goal| Bool::and(&goal.get_formulas())).collect();
-            SmtFormula(Bool::or(&parts).simplify())
+            Some(SmtFormula(Bool::or(&parts).simplify()))
         }
-        Err(_) => SmtFormula(formula.simplify()),
+        Some((Err(_), false)) | None => Some(SmtFormula(formula.simplify())),
     }
 }
 
@@ -1148,7 +1185,7 @@ mod tests {
         // Afterwards z3 works as before: checks, tactics and simplification.
         assert!(!super::interrupted());
         assert_eq!(easy.check(), Answer::Sat);
-        assert_eq!(simplify_in_context(&simple()).to_string(), SHORTENED);
+        assert_eq!(simplify_in_context(&simple(), None).expect("no time limit").to_string(), SHORTENED);
         STOP.store(false, Ordering::SeqCst);
         let (answer, interrupted) = interruptible(&STOP, || easy.check());
         assert_eq!((answer, interrupted), (Answer::Sat, false));
@@ -1178,12 +1215,32 @@ mod tests {
         let hard = SmtFormula::and(&pigeonhole(10));
         let setter = set_later(&STOP, Duration::from_millis(200));
         let started = std::time::Instant::now();
-        let (_, interrupted) = interruptible(&STOP, || simplify_in_context(&hard));
+        let (_, interrupted) = interruptible(&STOP, || simplify_in_context(&hard, None));
         let _ = setter.join();
         assert!(interrupted);
         assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
-        assert_eq!(simplify_in_context(&simple()).to_string(), SHORTENED);
+        assert_eq!(simplify_in_context(&simple(), None).expect("no time limit").to_string(), SHORTENED);
         assert_eq!(simple().simplify().to_string(), SIMPLIFIED);
+    }
+
+    #[test]
+    fn a_time_limit_stops_a_long_tactic_and_says_so() {
+        static NEVER: AtomicBool = AtomicBool::new(false);
+        let hard = SmtFormula::and(&pigeonhole(10));
+        let started = std::time::Instant::now();
+        let (stopped, interrupted) =
+            interruptible(&NEVER, || simplify_in_context(&hard, Some(Duration::from_millis(200))));
+        assert!(stopped.is_none());
+        assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+        // The deadline stops that call, not the run: later calls work, and with time to
+        // spare the answer is the one without a limit.
+        assert!(!interrupted);
+        let (limited, _) = interruptible(&NEVER, || {
+            simplify_in_context(&simple(), Some(Duration::from_secs(60))).map(|f| f.to_string())
+        });
+        assert_eq!(limited.as_deref(), Some(SHORTENED));
+        let solver = SmtSolver::new(Phase::Analysis, None);
+        assert_eq!(interruptible(&NEVER, || solver.check()).0, Answer::Sat);
     }
 
     #[test]
@@ -1218,7 +1275,7 @@ mod tests {
         let ((), interrupted) = interruptible(&STOP, || {
             std::thread::sleep(Duration::from_millis(100));
             // Within the run the tactic is skipped, and simplification still works.
-            assert_eq!(simplify_in_context(&simple()).to_string(), SIMPLIFIED);
+            assert_eq!(simplify_in_context(&simple(), None).expect("no time limit").to_string(), SIMPLIFIED);
         });
         assert!(interrupted);
     }

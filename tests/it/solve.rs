@@ -237,3 +237,45 @@ fn solve_exit_codes_for_bad_input_and_help() {
     }
     assert!(help.contains("--strategy") && help.contains("--dot"), "{help}");
 }
+
+/// Example 2 with x hidden and imprecise moves: unrealizable only over long plays, so
+/// its counterexample trees, and the simplification of their node formulas, grow
+/// fast (iteration 6 alone takes minutes).
+const SLOW_TO_REFUTE: &str = "\
+game room
+enum Move { right, left, up, down }
+input x: real
+input y: real
+output u: Move
+observe x never
+observe y never
+init x == 4 && y == 3 && u == right
+environment {
+  when u == right: x' >= x + 1.5 && x' <= x + 2.5
+  when u == left:  x' <= x - 1.5 && x' >= x - 2.5
+  when u == up:    y' >= y + 1 && y' <= y + 1.5
+  when u == down:  y' <= y - 1 && y' >= y - 1.5
+}
+always not (x >= 9 || y >= 4 || x <= -1 || y <= -4)
+";
+
+#[test]
+fn the_time_limit_stops_a_long_refinement_and_says_so() {
+    let dir = scratch("timeout");
+    let model = dir.join("slow.psg");
+    std::fs::write(&model, SLOW_TO_REFUTE).expect("write the model");
+    let started = std::time::Instant::now();
+    // 20 s reaches iteration 6, whose refinement alone takes minutes: psg used to give
+    // its simplification all the time it wanted and finish after 57 s.
+    let output = psg(&["solve", "--json", "--timeout", "20", &model.to_string_lossy()]);
+    let elapsed = started.elapsed();
+    assert_eq!(output.status.code(), Some(20), "{}", text(&output.stderr));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "inconclusive");
+    assert!(report["reason"].as_str().is_some_and(|reason| reason.contains("time limit")), "{report:#}");
+    // What was finished is kept: the iterations before the limit and their predicates.
+    assert!(report["iterations"].as_u64().is_some_and(|n| n >= 2), "{report:#}");
+    assert!(report["predicates"].as_array().is_some_and(|p| p.len() > 9), "{report:#}");
+    // Not a performance bound: the limit is kept within twice its length.
+    assert!(elapsed < std::time::Duration::from_secs(40), "{elapsed:?}");
+}
