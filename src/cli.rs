@@ -73,6 +73,10 @@ enum Command {
         /// Write the last abstract game (game.dot) and counterexample tree (tree.dot) into DIR.
         #[arg(long, value_name = "DIR")]
         dot: Option<PathBuf>,
+        /// Build the whole reachable abstract game when the environment wins (slower): the game and
+        /// counterexample tree the paper describes, rather than the part that shows the win.
+        #[arg(long)]
+        whole_game: bool,
     },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
@@ -128,7 +132,7 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
-        Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot } => {
+        Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot, whole_game } => {
             let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
                 Some(Err(_)) => {
                     eprintln!("error: --timeout must be a non-negative number of seconds");
@@ -138,7 +142,7 @@ pub fn main() -> ExitCode {
                 None => None,
             };
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
-            crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot })
+            crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot, whole_game })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {

@@ -35,6 +35,8 @@ pub struct Options {
     pub strategy: Option<PathBuf>,
     /// The directory for `game.dot` and `tree.dot`.
     pub dot: Option<PathBuf>,
+    /// See `Engine::whole_game`.
+    pub whole_game: bool,
 }
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
@@ -52,6 +54,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
     let mut engine = Engine::new(game, limits);
+    engine.whole_game = options.whole_game;
     while engine.verdict.is_none() {
         let iteration = engine.step();
         // `psg solve` interrupts nothing (Ctrl-C ends the process), but a step that

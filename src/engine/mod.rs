@@ -124,6 +124,9 @@ pub struct Engine {
     pub last_solution: Option<Solution>,
     pub last_tree: Option<CounterexampleTree>,
     pub verdict: Option<Verdict>,
+    /// Build the whole reachable abstract game when the environment wins, as the paper
+    /// does, rather than only the part that shows it (see `game::demand`).
+    pub whole_game: bool,
 }
 
 fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
@@ -143,6 +146,7 @@ impl Engine {
             last_solution: None,
             last_tree: None,
             verdict: None,
+            whole_game: false,
         }
     }
 
@@ -212,13 +216,14 @@ impl Engine {
         // many solver calls the abstraction makes, in which order) cannot change what
         // another finds: the predicates depend only on the game, the predicates and the
         // abstract game.
-        let (game, predicates, max_states) = (&self.game, &self.predicates, self.limits.max_states);
+        let (game, predicates, max_states, whole_game) =
+            (&self.game, &self.predicates, self.limits.max_states, self.whole_game);
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
             // Built on demand: a controller found in part of the game is checked to
-            // reach only built sets, and when the environment wins the whole game is
-            // built, so that its counterexample tree is the complete game's.
-            let built = abstractor.build_on_demand(AbstractionLimits { max_states, deadline }, crate::game::demand)?;
+            // reach only built sets, and an environment win in part of it is real.
+            let limits = AbstractionLimits { max_states, deadline };
+            let built = abstractor.build_on_demand(limits, |partial| crate::game::demand(partial, whole_game))?;
             Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
         iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);

@@ -110,16 +110,21 @@ pub fn controller_region(game: &AbstractGame, solution: &Solution) -> std::colle
     reached
 }
 
-/// What a game built on demand needs next (see `abstraction::Demand`): nothing when the
-/// system wins and its controller only reaches built sets; every set when the
-/// environment wins (its counterexample tree is then the one of the whole game);
-/// otherwise the unbuilt sets the controller would reach, which is where the
-/// optimistic answer (an unbuilt set counts as winning for the system) may be wrong.
-pub fn demand(game: &AbstractGame) -> crate::abstraction::Demand {
+/// What a game built on demand needs next (see `abstraction::Demand`), as the part
+/// built so far shows with an unbuilt set counted as a win for the system:
+/// - the system wins, and its controller reaches built sets only: done, and the win is
+///   real (a closed winning region of real moves);
+/// - the system wins, but its controller reaches unbuilt sets: those, where the
+///   optimistic answer may be wrong;
+/// - the environment wins: that is real already, as building more only adds choices
+///   for the environment, and every set of its counterexample tree is built (the
+///   system's sets with every letter). Done, unless `whole_game` asks for the rest of
+///   the game, so that the tree is the one of the whole game.
+pub fn demand(game: &AbstractGame, whole_game: bool) -> crate::abstraction::Demand {
     use crate::abstraction::Demand;
     let solution = solve(game);
     if solution.winner == Winner::Environment {
-        return Demand::Everything;
+        return if whole_game { Demand::Everything } else { Demand::Done };
     }
     let unbuilt: Vec<usize> = controller_region(game, &solution).into_iter().filter(|id| !game.explored[*id]).collect();
     if unbuilt.is_empty() {
@@ -295,15 +300,15 @@ mod tests {
     fn demand_names_the_unbuilt_sets_the_controller_reaches() {
         use crate::abstraction::Demand;
         let mut game = small_game();
-        assert_eq!(demand(&game), Demand::Done);
+        assert_eq!(demand(&game, false), Demand::Done);
         game.moves[1].clear();
         game.explored[1] = false;
         // Optimistically set 1 wins; the controller goes there, so it is needed.
-        assert_eq!(demand(&game), Demand::Sets(vec![1]));
+        assert_eq!(demand(&game, false), Demand::Sets(vec![1]));
         game.explored[2] = false;
         game.moves[2].clear();
         // With both unbuilt, the first letter is still the choice.
-        assert_eq!(demand(&game), Demand::Sets(vec![1]));
+        assert_eq!(demand(&game, false), Demand::Sets(vec![1]));
         // A built safe move is preferred to an unbuilt one.
         let mut game = small_game();
         game.moves[2] = vec![AbstractMove { letter: None, successors: vec![0] }];
@@ -311,72 +316,87 @@ mod tests {
         game.moves[1].clear();
         game.explored[1] = false;
         assert_eq!(solve(&game).strategy[0], Some(1));
-        assert_eq!(demand(&game), Demand::Done);
-        // When the environment wins, the whole game is asked for.
+        assert_eq!(demand(&game, false), Demand::Done);
+        // When the environment wins, that is the answer, or the whole game is asked for.
         let mut game = small_game();
         game.moves[1] = vec![AbstractMove { letter: None, successors: vec![3] }];
-        assert_eq!(demand(&game), Demand::Everything);
+        assert_eq!(demand(&game, false), Demand::Done);
+        assert_eq!(demand(&game, true), Demand::Everything);
     }
 
-    fn built_both_ways(source: &str) -> (AbstractGame, AbstractGame) {
+    /// The game built in one go, on demand, and on demand with the whole game asked
+    /// for when the environment wins.
+    fn built_three_ways(source: &str) -> (AbstractGame, AbstractGame, AbstractGame) {
         use crate::abstraction::{AbstractionLimits, Abstractor, Predicates};
         let (_, checked) = crate::check::check_source(source);
         let game = checked.game.expect("a checked game");
         let predicates = Predicates::initial(&game);
         let limits = || AbstractionLimits { max_states: 20_000, deadline: None };
         let whole = Abstractor::new(&game, &predicates, None).and_then(|mut a| a.build(limits())).expect("whole");
-        let partial = Abstractor::new(&game, &predicates, None)
-            .and_then(|mut a| a.build_on_demand(limits(), demand))
-            .expect("part");
-        (whole, partial)
+        let on_demand = |whole_game: bool| {
+            Abstractor::new(&game, &predicates, None)
+                .and_then(|mut a| a.build_on_demand(limits(), |g| demand(g, whole_game)))
+                .expect("part")
+        };
+        (whole, on_demand(false), on_demand(true))
     }
 
     #[test]
     fn a_game_built_on_demand_has_the_whole_games_winner_and_is_part_of_it() {
-        let mut sources: Vec<String> = ["paper/example2.psg", "grid.psg", "lights.psg", "threshold_when.psg"]
-            .iter()
-            .map(|path| {
-                std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR"))).expect("example")
-            })
-            .collect();
+        let mut sources: Vec<String> =
+            ["paper/example2.psg", "grid.psg", "lights.psg", "threshold_when.psg", "sensors/local.psg"]
+                .iter()
+                .map(|path| {
+                    std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR"))).expect("example")
+                })
+                .collect();
         sources.extend((0..40).map(crate::explicit::generate::random_game));
-        let mut partial_games = 0;
+        let (mut partial_wins, mut partial_losses) = (0, 0);
         for source in &sources {
-            let (whole, partial) = built_both_ways(source);
+            let (whole, partial, completed) = built_three_ways(source);
             let (whole_solution, partial_solution) = (solve(&whole), solve(&partial));
             assert_eq!(whole_solution.winner, partial_solution.winner, "{source}");
-            if whole_solution.winner == Winner::Environment {
-                // Then the whole game is built, and numbered as in one go.
-                assert_eq!(whole.sets, partial.sets);
-                assert_eq!(whole.moves, partial.moves);
-                continue;
-            }
-            assert_eq!(demand(&partial), crate::abstraction::Demand::Done);
-            partial_games += usize::from(!partial.is_complete());
+            assert_eq!(demand(&partial, false), crate::abstraction::Demand::Done);
             // Every built set is a set of the whole game with the same successors.
             let id_in_whole = |id: usize| whole.sets.iter().position(|set| *set == partial.sets[id]).expect("a set");
             for id in (0..partial.sets.len()).filter(|id| partial.explored[*id]) {
-                let successors = |game: &AbstractGame, moves: &[AbstractMove], map: &dyn Fn(usize) -> usize| {
+                let successors = |game: &AbstractGame, moves: &[AbstractMove]| {
                     moves
                         .iter()
-                        .map(|m| {
-                            (m.letter, m.successors.iter().map(|s| game.sets[map(*s)].clone()).collect::<Vec<_>>())
-                        })
+                        .map(|m| (m.letter, m.successors.iter().map(|s| game.sets[*s].clone()).collect::<Vec<_>>()))
                         .collect::<Vec<_>>()
                 };
-                let whole_id = id_in_whole(id);
                 assert_eq!(
-                    successors(&partial, &partial.moves[id], &|s| s),
-                    successors(&whole, &whole.moves[whole_id], &|s| s),
+                    successors(&partial, &partial.moves[id]),
+                    successors(&whole, &whole.moves[id_in_whole(id)]),
                     "set {id}"
                 );
             }
+            if whole_solution.winner == Winner::Environment {
+                partial_losses += usize::from(!partial.is_complete());
+                // Asked for, the whole game is built, and numbered as in one go.
+                assert_eq!(whole.sets, completed.sets);
+                assert_eq!(whole.moves, completed.moves);
+                // The partial game's counterexample tree is one of the whole game: its
+                // sets are built, and losing there too.
+                let root = partial.initial.iter().copied().find(|id| partial_solution.rank[*id].is_some());
+                let tree = CounterexampleTree::build(&partial, &partial_solution, root.expect("a losing initial set"));
+                for node in &tree.nodes {
+                    assert!(partial.explored[node.set], "{source}");
+                    assert!(!whole_solution.winning_for_system(id_in_whole(node.set)), "{source}");
+                }
+                continue;
+            }
+            partial_wins += usize::from(!partial.is_complete());
             // The controller reaches built sets only, and they win in the whole game.
             for id in controller_region(&partial, &partial_solution) {
                 assert!(partial.explored[id]);
                 assert!(whole_solution.winning_for_system(id_in_whole(id)));
             }
         }
-        assert!(partial_games > 0, "some games are left partly unbuilt");
+        assert!(
+            partial_wins > 0 && partial_losses > 0,
+            "some games are left partly unbuilt: {partial_wins} {partial_losses}"
+        );
     }
 }

@@ -90,8 +90,9 @@ fn completion_and_ctrl_c_in_the_real_terminal() {
     });
     assert!(screen.contains("precondition at iteration 1"), "{screen}");
 
-    // Ctrl-C while a `:step` runs (one on case 1 takes seconds in a debug build) stops
-    // it in the middle; the predicates are those before it.
+    // Ctrl-C while a `:step` runs stops it in the middle; the predicates are those
+    // before it. Case 1's second iteration builds most of its game (a second in a
+    // release build, many in a debug one).
     let case1 = root().join("examples/paper/case1.psg");
     let prompts_before = screen.matches("psg>").count();
     tmux.keys(&[&format!(":load {}", case1.display()), "Enter"]);
@@ -100,10 +101,15 @@ fn completion_and_ctrl_c_in_the_real_terminal() {
     });
     let prompts_before = screen.matches("psg>").count();
     tmux.keys(&[":step", "Enter"]);
-    std::thread::sleep(Duration::from_millis(500));
+    let screen = tmux.wait_for("case 1's first iteration", |screen| {
+        screen.contains("iteration 1: 21 predicates") && screen.matches("psg>").count() > prompts_before
+    });
+    let prompts_before = screen.matches("psg>").count();
+    tmux.keys(&[":step", "Enter"]);
+    std::thread::sleep(Duration::from_millis(300));
     tmux.keys(&["C-c"]);
     let screen = tmux.wait_for("the interrupted step", |screen| {
-        screen.contains("interrupted during iteration 1; the session is as it was at the start")
+        screen.contains("interrupted during iteration 2; the session is as it was after iteration 1")
             && screen.matches("psg>").count() > prompts_before
     });
     // The Ctrl-C reached the running command, not the line editor.
@@ -111,10 +117,10 @@ fn completion_and_ctrl_c_in_the_real_terminal() {
     let prompts_before = screen.matches("psg>").count();
     tmux.keys(&[":preds", "Enter"]);
     let screen = tmux.wait_for("the predicates of case 1", |screen| {
-        screen.matches("psg>").count() > prompts_before && screen.contains("21. turn == system")
+        screen.matches("psg>").count() > prompts_before && screen.contains("32. ")
     });
     let listed = screen.rsplit("psg> :preds").next().unwrap_or_default();
-    assert!(!listed.contains("precondition") && !listed.contains("22. "), "{screen}");
+    assert!(listed.contains("precondition at iteration 1") && !listed.contains("33. "), "{screen}");
     // Ctrl-D quits: the tmux session ends with the program.
     tmux.keys(&["C-d"]);
     let started = Instant::now();

@@ -279,3 +279,19 @@ fn the_time_limit_stops_a_long_refinement_and_says_so() {
     // Not a performance bound: the limit is kept within twice its length.
     assert!(elapsed < std::time::Duration::from_secs(40), "{elapsed:?}");
 }
+
+#[test]
+fn whole_game_builds_the_rest_of_a_game_the_environment_wins() {
+    let states = |args: &[&str]| {
+        let output = psg(args);
+        assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+        let report = json_of(&output);
+        (report["abstract_states"].as_u64().unwrap_or(0), report["predicates"].clone())
+    };
+    let (part, part_predicates) = states(&["solve", "--json", "examples/sensors/local.psg"]);
+    let (whole, whole_predicates) = states(&["solve", "--json", "--whole-game", "examples/sensors/local.psg"]);
+    // The part of the game that shows the environment's win is smaller, and here it
+    // leads to the same refinements.
+    assert!(0 < part && part < whole, "{part} {whole}");
+    assert_eq!(part_predicates, whole_predicates);
+}
