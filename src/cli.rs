@@ -81,7 +81,12 @@ enum Command {
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
     /// Step through abstraction refinement interactively (reads commands from stdin when it is not a terminal).
-    Repl { file: Option<PathBuf> },
+    Repl {
+        file: Option<PathBuf>,
+        /// Build the whole reachable abstract game when the environment wins (see `psg solve --whole-game`).
+        #[arg(long)]
+        whole_game: bool,
+    },
     /// Print a model in canonical layout (comments kept).
     Fmt {
         file: PathBuf,
@@ -158,7 +163,7 @@ pub fn main() -> ExitCode {
             };
             crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })
         }
-        Command::Repl { file } => psg::repl::terminal::main(file.as_deref()),
+        Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
     }
 }
 

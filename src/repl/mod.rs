@@ -73,12 +73,21 @@ pub struct Options {
     pub base: PathBuf,
     pub timings: Timings,
     pub limits: Limits,
+    /// See `Engine::whole_game`.
+    pub whole_game: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { base: PathBuf::from("."), timings: Timings::Show, limits: Limits::default() }
+        Options { base: PathBuf::from("."), timings: Timings::Show, limits: Limits::default(), whole_game: false }
     }
+}
+
+/// A fresh engine with the session's options.
+fn new_engine(options: &Options, game: crate::ir::Game) -> Engine {
+    let mut engine = Engine::new(game, options.limits);
+    engine.whole_game = options.whole_game;
+    engine
 }
 
 /// The engine state `:back` returns to.
@@ -282,7 +291,7 @@ impl Session {
         let Some(game) = checked.game else {
             return Err(render(&checked.diagnostics, path, &source, Colour::Plain) + &format!("{path}: not loaded\n"));
         };
-        let engine = Engine::new(game, self.options.limits);
+        let engine = new_engine(&self.options, game);
         Ok(Loaded { path: path.to_string(), file_source, edits, source, engine, history: Vec::new() })
     }
 
@@ -339,7 +348,7 @@ impl Session {
     fn reset(&mut self) -> Output {
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         let game = loaded.engine.game.clone();
-        loaded.engine = Engine::new(game, self.options.limits);
+        loaded.engine = new_engine(&self.options, game);
         loaded.history.clear();
         Output::ok(format!("restarted from {}\n", plural(loaded.engine.predicates.len(), "initial predicate")))
     }
@@ -790,11 +799,11 @@ impl Session {
             let start = offset + line.len() - typed.len();
             return Output::error(formula::render_inserted(&checked.diagnostics, &source, start, &typed));
         };
-        let limits = self.options.limits;
+        let engine = new_engine(&self.options, new_game);
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         loaded.edits = edits;
         loaded.source = source;
-        loaded.engine = Engine::new(new_game, limits);
+        loaded.engine = engine;
         loaded.history.clear();
         Output::ok(format!(
             "sensor model: {}; restarted from {}\n",

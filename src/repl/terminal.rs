@@ -235,11 +235,12 @@ impl Validator for ReplHelper {
 impl Helper for ReplHelper {}
 
 /// `psg repl [FILE]`.
-pub fn main(file: Option<&Path>) -> ExitCode {
+pub fn main(file: Option<&Path>, whole_game: bool) -> ExitCode {
     let interactive = std::io::stdin().is_terminal();
     let options = Options {
         base: PathBuf::from("."),
         timings: if interactive { Timings::Show } else { Timings::Hide },
+        whole_game,
         ..Options::default()
     };
     let mut session = Session::new(options);

@@ -269,3 +269,24 @@ fn the_exported_controller_is_the_one_psg_solve_writes() {
     assert!(controller["sets"].as_array().is_some_and(|sets| !sets.is_empty()), "{controller:#}");
     assert_eq!(controller, read(&from_solve));
 }
+
+#[test]
+fn a_session_can_build_the_whole_game() {
+    let run = |whole_game: bool| {
+        std::thread::spawn(move || {
+            let mut session =
+                Session::new(Options { base: root(), timings: Timings::Hide, whole_game, ..Options::default() });
+            session.execute(":load examples/sensors/local.psg");
+            let run = session.execute(":run").text;
+            (run, session.execute(":game").text)
+        })
+        .join()
+        .expect("the session thread panicked")
+    };
+    let (part, part_game) = run(false);
+    let (whole, whole_game) = run(true);
+    assert!(part.contains("iteration 4: 23 predicates, 123 abstract states"), "{part}");
+    assert!(part_game.contains("not built"), "{part_game}");
+    assert!(whole.contains("iteration 4: 23 predicates, 355 abstract states"), "{whole}");
+    assert!(!whole_game.contains("not built"), "{whole_game}");
+}
