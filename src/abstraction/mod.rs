@@ -594,6 +594,11 @@ impl<'g> Abstractor<'g> {
         matches!(vectors, [bits] if self.post_cache.contains_key(bits))
     }
 
+    /// Whether set `id`'s post-image is known: computed ahead, or cached.
+    fn post_known(&self, id: usize, game: &AbstractGame, ahead: &HashMap<usize, Vec<BitVector>>) -> bool {
+        ahead.contains_key(&id) || self.post_cached(&game.sets[id].vectors)
+    }
+
     /// Every successor bit vector of the states satisfying `source` (the states of the
     /// bit vectors `sources`), enumerated in the environment solver with blocking
     /// clauses in a scope of their own. Near each model, the neighbour search adds the
@@ -815,7 +820,7 @@ impl<'g> Abstractor<'g> {
                     Player::System => self.build_system_set(id, &mut game, &mut frontier, &unsafe_states)?,
                     Player::Environment if !everything => waiting.push(id),
                     Player::Environment => {
-                        if !ahead.contains_key(&id) && !self.post_cached(&game.sets[id].vectors) {
+                        if !self.post_known(id, &game, &ahead) {
                             // This set and the environment sets waiting in the queue
                             // whose post-images are not known, shared out between this
                             // thread and the helpers.
@@ -823,8 +828,7 @@ impl<'g> Abstractor<'g> {
                                 .chain(frontier.queue.iter().copied().filter(|&other| {
                                     !game.unsafe_sets[other]
                                         && game.sets[other].player == Player::Environment
-                                        && !ahead.contains_key(&other)
-                                        && !self.post_cached(&game.sets[other].vectors)
+                                        && !self.post_known(other, &game, &ahead)
                                 }))
                                 .take(MAX_SHARED_BATCH)
                                 .collect();
@@ -849,11 +853,8 @@ impl<'g> Abstractor<'g> {
                         // Nothing it asks for is left to build: it would ask again.
                         break;
                     }
-                    let mut pending: Vec<usize> = ids
-                        .iter()
-                        .copied()
-                        .filter(|&id| !ahead.contains_key(&id) && !self.post_cached(&game.sets[id].vectors))
-                        .collect();
+                    let mut pending: Vec<usize> =
+                        ids.iter().copied().filter(|&id| !self.post_known(id, &game, &ahead)).collect();
                     while !pending.is_empty() {
                         if limits.deadline.is_some_and(|deadline| Instant::now() > deadline) {
                             return Err(AbstractionError::Timeout);
@@ -871,11 +872,7 @@ impl<'g> Abstractor<'g> {
                                 .iter()
                                 .rev()
                                 .copied()
-                                .filter(|id| {
-                                    !ids.contains(id)
-                                        && !ahead.contains_key(id)
-                                        && !self.post_cached(&game.sets[*id].vectors)
-                                })
+                                .filter(|id| !ids.contains(id) && !self.post_known(*id, &game, &ahead))
                                 .take(spare),
                         );
                         let done = self.compute_ahead(&batch, &game, &mut ahead, &mut posts)?;

@@ -1,8 +1,7 @@
 //! Exporting the engine's artefacts for people and tools: the abstract game and the
-//! counterexample tree as Graphviz DOT, the controller as JSON, the knowledge sets a
-//! controller can reach, and a knowledge set as a short formula. Used by `psg solve` and the REPL alike.
+//! counterexample tree as Graphviz DOT, the controller as JSON, and a knowledge set as
+//! a short formula. Used by `psg solve` and the REPL alike.
 
-use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use serde_json::json;
@@ -47,12 +46,6 @@ pub fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
         )
     }));
     Formula::and([shared, rest])
-}
-
-/// The sets the controller can reach: from the initial sets, the chosen move at system
-/// sets and every move at environment sets.
-pub fn reachable(abstract_game: &AbstractGame, solution: &Solution) -> BTreeSet<usize> {
-    crate::game::controller_region(abstract_game, solution)
 }
 
 /// A string as a double-quoted DOT identifier.
@@ -190,7 +183,7 @@ pub fn controller_json(
             "observation": observation_json(game, predicates, interpretation.as_ref(), &abstract_game.sets[id]),
         })
     };
-    let sets: Vec<serde_json::Value> = reachable(abstract_game, solution)
+    let sets: Vec<serde_json::Value> = crate::game::controller_region(abstract_game, solution)
         .into_iter()
         .map(|id| {
             let set = &abstract_game.sets[id];

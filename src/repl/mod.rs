@@ -567,7 +567,7 @@ impl Session {
             plural(engine.predicates.len(), "predicate"),
             abstract_game.initial
         );
-        for id in view::reachable(abstract_game, solution) {
+        for id in crate::game::controller_region(abstract_game, solution) {
             let set = &abstract_game.sets[id];
             if set.player != Player::System {
                 continue;

@@ -11,7 +11,7 @@ use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Role, VarId};
 use crate::refine::{Conjunct, RefinementKind, Source, TracePart, Witness};
 
-pub use crate::engine::export::{game_dot, player_name, reachable, set_formula, tree_dot};
+pub use crate::engine::export::{game_dot, player_name, set_formula, tree_dot};
 
 /// Whether reports include times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
