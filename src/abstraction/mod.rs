@@ -731,6 +731,18 @@ impl<'g> Abstractor<'g> {
             .collect()
     }
 
+    /// The initial knowledge sets: the observation classes of the initial bit vectors,
+    /// each belonging to the player whose turn its states have. `init` may say
+    /// `turn == environment`; the turn is always observed, so a class never mixes turns.
+    fn initial_classes(&self, vectors: Vec<BitVector>) -> Vec<KnowledgeSet> {
+        let turn = self.interpretation.turn;
+        let (system, environment): (Vec<BitVector>, Vec<BitVector>) =
+            vectors.into_iter().partition(|bits| bits.get(turn));
+        let mut classes = self.classes(Player::System, system);
+        classes.extend(self.classes(Player::Environment, environment));
+        classes
+    }
+
     /// Builds the reachable abstract game, with helper threads for the environment's
     /// post-images when there are any.
     pub fn build(&mut self, limits: AbstractionLimits) -> Result<AbstractGame, AbstractionError> {
@@ -798,7 +810,7 @@ impl<'g> Abstractor<'g> {
         let mut frontier = Frontier { ids: FastMap::default(), queue: VecDeque::new(), max_states: limits.max_states };
         let unsafe_states = self.interpretation.unsafe_states.clone();
         let initial = self.initial_vectors()?;
-        for id in frontier.intern_all(self.classes(Player::System, initial), &mut game, &unsafe_states)? {
+        for id in frontier.intern_all(self.initial_classes(initial), &mut game, &unsafe_states)? {
             if !game.initial.contains(&id) {
                 game.initial.push(id);
             }

@@ -188,3 +188,27 @@ fn verdicts_are_deterministic_on_example2() {
     assert_eq!(run(other), alone, "{other}: a run after other runs differs");
     assert_eq!(run(name), first, "{name}: a run after other runs differs");
 }
+
+/// The environment moves first (`turn == environment` in `init`), `u` keeps the value
+/// `a`, and the system's first state is unsafe: unrealizable. psg used to label every
+/// initial observation class a system set, so every check of it was vacuous and this
+/// came out "realizable".
+#[test]
+fn an_environment_first_initial_state_belongs_to_the_environment() {
+    let source = "\
+game turn_init
+enum Move { a, b }
+input x: int[0..1]
+output u: Move
+observe x always
+init u == a && x == 0 && turn == environment
+environment { when true: x' == x }
+always not (turn == system && u == a)
+";
+    assert_unrealizable("turn_init", source);
+    // Starting from `u == b` instead, the environment's first move leads to a safe
+    // system state, and the system keeps choosing `b`.
+    let from_b = source.replace("init u == a", "init u == b");
+    let mut engine = engine_for("turn_init from u == b", &from_b);
+    assert!(matches!(engine.run(), Verdict::Realizable));
+}
