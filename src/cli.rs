@@ -77,6 +77,25 @@ enum Command {
         /// counterexample tree the paper describes, rather than the part that shows the win.
         #[arg(long)]
         whole_game: bool,
+        /// Write the verdict's certificate (controller or counter-strategy, JSON) to FILE; check it
+        /// again with `psg certify`.
+        #[arg(long, value_name = "FILE")]
+        certificate: Option<PathBuf>,
+        /// Write the certificate's proof obligations as SMT-LIB 2 files into DIR, for another solver.
+        #[arg(long, value_name = "DIR")]
+        certificate_smt: Option<PathBuf>,
+    },
+    /// Check a saved certificate against a model, from the model alone; say which obligation fails.
+    #[command(after_help = crate::certify_cmd::EXIT_CODES)]
+    Certify {
+        model: PathBuf,
+        certificate: PathBuf,
+        /// Give each solver call at most this many seconds (undecided beyond).
+        #[arg(long)]
+        timeout: Option<f64>,
+        /// Also write the proof obligations as SMT-LIB 2 files into DIR.
+        #[arg(long, value_name = "DIR")]
+        smt: Option<PathBuf>,
     },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
@@ -137,7 +156,19 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
-        Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot, whole_game } => {
+        Command::Solve {
+            file,
+            max_iterations,
+            timeout,
+            max_states,
+            json,
+            verbose,
+            strategy,
+            dot,
+            whole_game,
+            certificate,
+            certificate_smt,
+        } => {
             let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
                 Some(Err(_)) => {
                     eprintln!("error: --timeout must be a non-negative number of seconds");
@@ -147,7 +178,9 @@ pub fn main() -> ExitCode {
                 None => None,
             };
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
-            crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot, whole_game })
+            let options =
+                crate::solve::Options { json, verbose, strategy, dot, whole_game, certificate, certificate_smt };
+            crate::solve::solve(&file, limits, &options)
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
@@ -162,6 +195,17 @@ pub fn main() -> ExitCode {
                 ..psg::sensors::DesignOptions::default()
             };
             crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })
+        }
+        Command::Certify { model, certificate, timeout, smt } => {
+            let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
+                Some(Err(_)) => {
+                    eprintln!("error: --timeout must be a non-negative number of seconds");
+                    return ExitCode::from(EXIT_FAILURE);
+                }
+                Some(Ok(timeout)) => Some(timeout),
+                None => None,
+            };
+            crate::certify_cmd::certify(&model, &certificate, timeout, smt.as_deref())
         }
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
     }

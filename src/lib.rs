@@ -3,6 +3,7 @@
 //! `ir`; see ARCHITECTURE.md for the map.
 
 pub mod abstraction;
+pub mod certify;
 pub mod check;
 pub mod diagnostic;
 pub mod engine;

@@ -1,5 +1,6 @@
 //! The `psg` command-line program: a thin layer over the library.
 
+mod certify_cmd;
 mod cli;
 mod sensors_cmd;
 mod solve;

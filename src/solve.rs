@@ -37,6 +37,10 @@ pub struct Options {
     pub dot: Option<PathBuf>,
     /// See `Engine::whole_game`.
     pub whole_game: bool,
+    /// Where to write the verdict's certificate (JSON).
+    pub certificate: Option<PathBuf>,
+    /// The directory for the certificate's SMT-LIB obligations.
+    pub certificate_smt: Option<PathBuf>,
 }
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
@@ -92,6 +96,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         let document = json!({
             "file": path.display().to_string(),
             "verdict": verdict.name(),
+            "vacuous": engine.vacuous,
             "reason": reason,
             "iterations": engine.iterations.len(),
             "predicates": predicates,
@@ -107,6 +112,10 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
         match &verdict {
+            Verdict::Realizable if engine.vacuous => println!(
+                "{}: realizable, vacuously: the model has no initial state (`init` is unsatisfiable)",
+                path.display()
+            ),
             Verdict::Realizable => println!("{}: realizable (controller checked independently)", path.display()),
             Verdict::Unrealizable(_) => {
                 println!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
@@ -147,6 +156,20 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     if let Some(dir) = &options.dot {
         failed |= !write_dots(&engine, dir);
+    }
+    if options.certificate.is_some() || options.certificate_smt.is_some() {
+        match &engine.certificate {
+            Some(certificate) => {
+                if let Some(file) = &options.certificate {
+                    let written = psg::engine::certificate::written(&engine.game, certificate);
+                    failed |= !write(file, &written.to_json());
+                }
+                if let Some(dir) = &options.certificate_smt {
+                    failed |= !crate::certify_cmd::write_smt(&engine.game, certificate, dir);
+                }
+            }
+            None => eprintln!("note: the model is {}; there is no certificate to write", verdict.name()),
+        }
     }
     if failed {
         return ExitCode::from(EXIT_FAILURE);

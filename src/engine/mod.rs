@@ -7,16 +7,18 @@
 //! changes nothing: it returns an iteration with [`Verdict::Interrupted`] and leaves
 //! the engine as it was, so the same step can be taken again.
 
+pub mod certificate;
 pub mod export;
-pub mod verify;
 
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use crate::abstraction::{AbstractGame, AbstractionError, AbstractionLimits, Abstractor, Origin, Predicates};
+use crate::certify::{Certificate, Evidence};
 use crate::game::{solve, CounterexampleTree, Solution, Winner};
+use crate::ir::Formula;
 use crate::ir::Game;
-use crate::refine::{replay, Analyser, Analysis, RefinementKind, Witness};
+use crate::refine::{Analyser, Analysis, RefinementKind, Witness};
 use crate::smt::{interrupted, solver_calls, Phase};
 
 /// Limits of a run.
@@ -124,6 +126,10 @@ pub struct Engine {
     pub last_solution: Option<Solution>,
     pub last_tree: Option<CounterexampleTree>,
     pub verdict: Option<Verdict>,
+    /// The certificate the checker accepted for the verdict (realizable or unrealizable).
+    pub certificate: Option<Certificate<Formula>>,
+    /// Whether the verdict holds vacuously: the model has no initial state.
+    pub vacuous: bool,
     /// Build the whole reachable abstract game when the environment wins, as the paper
     /// does, rather than only the part that shows it (see `game::demand`).
     pub whole_game: bool,
@@ -146,6 +152,8 @@ impl Engine {
             last_solution: None,
             last_tree: None,
             verdict: None,
+            certificate: None,
+            vacuous: false,
             whole_game: false,
         }
     }
@@ -261,8 +269,11 @@ impl Engine {
         if solution.winner == Winner::System {
             let started = Instant::now();
             let calls = solver_calls(Phase::Verification);
-            let check = crate::smt::in_fresh_context(|| {
-                verify::check_strategy(game, predicates, &abstract_game, &solution, timeout)
+            let controller = certificate::controller(game, predicates, &abstract_game, &solution);
+            let certified = controller.map(|controller| {
+                let certificate = Certificate::new(game, Evidence::Realizable { controller });
+                let checked = crate::certify::check(game, &certificate, timeout);
+                (certificate, checked)
             });
             iteration.costs.verification = cost(started, Phase::Verification, calls);
             if interrupted() {
@@ -271,11 +282,19 @@ impl Engine {
             self.last_game = Some(abstract_game);
             self.last_solution = Some(solution);
             self.last_tree = None;
-            return match check {
-                Ok(()) => self.finish(iteration, Verdict::Realizable),
-                Err(problem) => self.finish(
+            return match certified {
+                Some((certificate, Ok(accepted))) => {
+                    self.certificate = Some(certificate);
+                    self.vacuous = accepted.vacuous;
+                    self.finish(iteration, Verdict::Realizable)
+                }
+                Some((_, Err(rejection))) => self.finish(
                     iteration,
-                    Verdict::Inconclusive(format!("the controller failed its independent check: {problem}")),
+                    Verdict::Inconclusive(format!("the controller's certificate was rejected: {rejection}")),
+                ),
+                None => self.finish(
+                    iteration,
+                    Verdict::Inconclusive("internal error: the controller cannot be written as a certificate".into()),
                 ),
             };
         }
@@ -309,16 +328,31 @@ impl Engine {
         }
         self.last_game = Some(abstract_game);
         self.last_solution = Some(solution);
-        let tree_for_replay = tree.clone();
+        let tree_for_certificate = tree.clone();
         self.last_tree = Some(tree);
         match analysis {
-            Analysis::Genuine(witness) => match replay(&self.game, &tree_for_replay, &witness) {
-                Ok(()) => self.finish(iteration, Verdict::Unrealizable(witness)),
-                Err(problem) => self.finish(
-                    iteration,
-                    Verdict::Inconclusive(format!("the counterexample failed its replay: {problem}")),
-                ),
-            },
+            Analysis::Genuine(witness) => {
+                let started = Instant::now();
+                let counter_strategy = certificate::counter_strategy(
+                    &self.game,
+                    self.last_game.as_ref().unwrap_or(&AbstractGame::default()),
+                    &tree_for_certificate,
+                    &witness,
+                );
+                let certificate = Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy });
+                let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+                iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
+                match checked {
+                    Ok(_) => {
+                        self.certificate = Some(certificate);
+                        self.finish(iteration, Verdict::Unrealizable(witness))
+                    }
+                    Err(rejection) => self.finish(
+                        iteration,
+                        Verdict::Inconclusive(format!("the counterexample's certificate was rejected: {rejection}")),
+                    ),
+                }
+            }
             Analysis::Unknown(reason) if self.remaining().is_some_and(|left| left.is_zero()) => self.finish(
                 iteration,
                 Verdict::Inconclusive(format!(
@@ -345,15 +379,17 @@ impl Engine {
         }
     }
 
-    /// Steps until a verdict, or until an iteration is interrupted.
-    pub fn run(&mut self) -> &Verdict {
-        static INTERRUPTED: Verdict = Verdict::Interrupted;
-        while self.verdict.is_none() {
+    /// Steps until a verdict, or until an iteration is interrupted. No verdict is
+    /// assumed: what is returned is what a step concluded.
+    pub fn run(&mut self) -> Verdict {
+        loop {
+            if let Some(verdict) = &self.verdict {
+                return verdict.clone();
+            }
             if matches!(self.step().verdict, Some(Verdict::Interrupted)) {
-                return &INTERRUPTED;
+                return Verdict::Interrupted;
             }
         }
-        self.verdict.as_ref().unwrap_or(&Verdict::Realizable)
     }
 
     /// The total costs of every iteration so far.

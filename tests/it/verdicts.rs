@@ -68,7 +68,7 @@ fn verdicts_of_the_examples_match_their_headers() {
         let expected = expected_verdict(name, &source);
         let mut engine = engine_for(name, &source);
         let verdict = engine.run();
-        if let Verdict::Unrealizable(witness) = verdict {
+        if let Verdict::Unrealizable(witness) = &verdict {
             assert!(!witness.traces.is_empty(), "{name}: an unrealizable verdict with no trace");
         }
         eprintln!("verdicts: {name}: expected {expected}, engine {}", verdict.name());

@@ -1,0 +1,424 @@
+//! Certificates: what a verdict must come with, and the checker that accepts or rejects
+//! it from the model alone. The checker reads the IR (`ir`, `ir::eval`) and asks the
+//! solver (`smt`); it never looks at what the abstraction computed (knowledge sets,
+//! labels, observation classes, ranks), so a bug there cannot vouch for itself.
+//!
+//! - *Realizable*: a [`Controller`], a finite-state machine over observations. Each
+//!   memory state has a formula over concrete states, whose turn it is, the letter it
+//!   outputs (system states) and its successors, each selected by an
+//!   [`ObservationKey`]: a conjunction of facts the system observes (which sensors
+//!   report, what they read, formulas over observed variables), checked to be a
+//!   function of the observation the model's sensor model gives a concrete state.
+//!   The memory-state formulas form an inductive invariant that avoids the unsafe
+//!   states ([`controller`]).
+//! - *Unrealizable*: a [`CounterStrategy`], a tree whose system nodes branch on every
+//!   allowed letter, with one concrete run per root-to-leaf path, in exact arithmetic,
+//!   each ending unsafe or stuck; runs through one node look the same to the system
+//!   ([`counterexample`]).
+//!
+//! The format (JSON, see docs/certificates.md) names variables, letters, sensors and
+//! values as the model does, and writes formulas in psg syntax, so a certificate can be
+//! read, saved and checked again with `psg certify MODEL FILE`. The obligations can also
+//! be written as SMT-LIB 2 files for a second solver ([`smtlib`]).
+
+pub mod controller;
+pub mod counterexample;
+mod lower;
+mod observation;
+pub mod smtlib;
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::ir::{Formula, Game, Player};
+
+pub use lower::{lower_certificate, LoweringError};
+pub use observation::key_formula;
+
+/// The format's name and version, written into every certificate.
+pub const FORMAT: &str = "psg-certificate";
+pub const VERSION: u32 = 1;
+
+/// A verdict with the evidence for it, over formulas of type `F`: `String` (psg syntax,
+/// as in a file) or [`Formula`] (lowered against the model).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Certificate<F = String> {
+    pub format: String,
+    pub version: u32,
+    /// The model's `game` name.
+    pub model: String,
+    #[serde(flatten)]
+    pub evidence: Evidence<F>,
+}
+
+/// The evidence for one of the two verdicts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "verdict", rename_all = "lowercase")]
+pub enum Evidence<F = String> {
+    Realizable { controller: Controller<F> },
+    Unrealizable { counter_strategy: CounterStrategy },
+}
+
+/// Whose turn it is, as the format writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Turn {
+    System,
+    Environment,
+}
+
+impl From<Player> for Turn {
+    fn from(player: Player) -> Self {
+        match player {
+            Player::System => Turn::System,
+            Player::Environment => Turn::Environment,
+        }
+    }
+}
+
+impl From<Turn> for Player {
+    fn from(turn: Turn) -> Self {
+        match turn {
+            Turn::System => Player::System,
+            Turn::Environment => Player::Environment,
+        }
+    }
+}
+
+impl fmt::Display for Turn {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Turn::System => "system",
+            Turn::Environment => "environment",
+        })
+    }
+}
+
+/// A controller as a finite-state machine over observations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Controller<F = String> {
+    /// Where the controller starts: the first observation selects a memory state.
+    pub initial: Vec<Edge<F>>,
+    pub states: Vec<MemoryState<F>>,
+}
+
+/// One memory state of a [`Controller`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MemoryState<F = String> {
+    /// Its index in [`Controller::states`] (written for people reading the file).
+    pub id: usize,
+    pub turn: Turn,
+    /// The concrete states the controller may be in when in this memory state.
+    pub formula: F,
+    /// For a system memory state: the letter it outputs, as the model writes it
+    /// (`right`, or `(right, on)` with several outputs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub letter: Option<String>,
+    /// The next memory state, selected by what the system observes of the next state.
+    pub successors: Vec<Edge<F>>,
+}
+
+/// A move of the controller's memory: to `state` when the observation matches `key`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Edge<F = String> {
+    pub observation: ObservationKey<F>,
+    pub state: usize,
+}
+
+/// A test on what the system observes of one concrete state. It holds when every
+/// entry holds. The checker confirms that it depends only on the observation: a fact
+/// may read outputs, the turn and the inputs this key says are observed; a reading
+/// needs its sensor to report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(bound(deserialize = "F: Deserialize<'de>"))]
+pub struct ObservationKey<F = String> {
+    /// Per input: whether its sensor reports (its `observe` condition holds).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub observed: BTreeMap<String, bool>,
+    /// Per predicate sensor: whether it reports (its `when` condition holds).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub reporting: BTreeMap<String, bool>,
+    /// Per predicate sensor: what it reads (whether its predicate holds).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub readings: BTreeMap<String, bool>,
+    /// Formulas over observed variables, with their values.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub facts: Vec<Fact<F>>,
+}
+
+/// A formula and its value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fact<F = String> {
+    pub formula: F,
+    pub value: bool,
+}
+
+/// A counter-strategy of the environment: a tree and one concrete run per path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CounterStrategy {
+    /// Node 0 is the root.
+    pub nodes: Vec<TreeNode>,
+    pub traces: Vec<Trace>,
+}
+
+/// A node of a [`CounterStrategy`]'s tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TreeNode {
+    pub id: usize,
+    pub turn: Turn,
+    /// System nodes: one child per letter; environment nodes: one child; leaves: none.
+    pub children: Vec<Child>,
+}
+
+/// An edge of the tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Child {
+    /// The system's letter on an edge from a system node.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub letter: Option<String>,
+    pub node: usize,
+}
+
+/// One concrete run along a root-to-leaf path of the tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// The path: node ids from the root to a leaf.
+    pub nodes: Vec<usize>,
+    /// The concrete state at each node of the path.
+    pub states: Vec<ConcreteState>,
+}
+
+/// A concrete state: the turn and every variable's value, as the model writes values
+/// (`true`, `right`, `3`, `-7/2`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConcreteState {
+    pub turn: Turn,
+    pub values: BTreeMap<String, String>,
+}
+
+impl<F> Certificate<F> {
+    pub fn new(game: &Game, evidence: Evidence<F>) -> Self {
+        Certificate { format: FORMAT.to_string(), version: VERSION, model: game.name.clone(), evidence }
+    }
+
+    pub fn verdict(&self) -> &'static str {
+        match self.evidence {
+            Evidence::Realizable { .. } => "realizable",
+            Evidence::Unrealizable { .. } => "unrealizable",
+        }
+    }
+}
+
+impl Certificate<String> {
+    pub fn to_json(&self) -> String {
+        let mut text = serde_json::to_string_pretty(self).unwrap_or_default();
+        text.push('\n');
+        text
+    }
+
+    /// Reads a certificate file's text; the error says what is wrong with it.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let certificate: Certificate = serde_json::from_str(text).map_err(|error| error.to_string())?;
+        if certificate.format != FORMAT {
+            return Err(format!(
+                "this is not a psg certificate (format {:?}, expected {FORMAT:?})",
+                certificate.format
+            ));
+        }
+        if certificate.version != VERSION {
+            return Err(format!(
+                "certificate version {} is not supported (this psg reads {VERSION})",
+                certificate.version
+            ));
+        }
+        Ok(certificate)
+    }
+}
+
+/// A proof obligation of a certificate: what the checker confirms, one by one.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Obligation {
+    /// The certificate is about this model, and its names and ids resolve.
+    WellFormed,
+    /// Realizable: every initial state matches an initial observation key.
+    InitialCovered,
+    /// Realizable: an initial state that matches initial key `edge` lies in the memory
+    /// state that key selects.
+    InitialLands { edge: usize },
+    /// Realizable: no concrete state matches two keys of one choice (`state` is `None`
+    /// for the initial choice).
+    KeysDisjoint { state: Option<usize>, first: usize, second: usize },
+    /// Realizable: a key reads only what the system observes.
+    KeyObservable { state: Option<usize>, edge: usize },
+    /// Realizable: a memory state's formula has a state.
+    StateSatisfiable { state: usize },
+    /// Realizable: every state of a memory state has the turn it claims.
+    StateTurn { state: usize },
+    /// Realizable: no state of a memory state is unsafe.
+    StateSafe { state: usize },
+    /// Realizable: a system memory state's letter is allowed in every one of its states.
+    LetterAllowed { state: usize },
+    /// Realizable: every concrete successor of a memory state matches one of its keys.
+    SuccessorsCovered { state: usize },
+    /// Realizable: a concrete successor that matches key `edge` of memory state
+    /// `state` lies in the memory state that key selects.
+    SuccessorLands { state: usize, edge: usize },
+    /// Unrealizable: the tree is a tree (one root, one parent per node, ids in order,
+    /// one child at environment nodes, distinct letters at system nodes).
+    TreeShape,
+    /// Unrealizable: every root-to-leaf path has a trace, and every trace follows one.
+    PathsCovered,
+    /// Unrealizable: a trace's values fit the variables' types and its turns the nodes'.
+    TraceStates { trace: usize },
+    /// Unrealizable: a trace starts in an initial state.
+    TraceInitial { trace: usize },
+    /// Unrealizable: a trace's step from position `step` is a move of the game.
+    TraceStep { trace: usize, step: usize },
+    /// Unrealizable: a trace ends in an unsafe state or a system state without moves.
+    TraceLost { trace: usize },
+    /// Unrealizable: a system node has a child for every letter allowed in its states.
+    AllLettersBranched { node: usize },
+    /// Unrealizable: all traces through a node show the system the same observation.
+    ObservationsAgree { node: usize },
+}
+
+impl fmt::Display for Obligation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let at = |state: &Option<usize>| match state {
+            Some(state) => format!("of memory state {state}"),
+            None => "of the initial choice".to_string(),
+        };
+        match self {
+            Obligation::WellFormed => write!(f, "well-formed"),
+            Obligation::InitialCovered => write!(f, "initial states covered"),
+            Obligation::InitialLands { edge } => write!(f, "initial key {edge} lands in its memory state"),
+            Obligation::KeysDisjoint { state, first, second } => {
+                write!(f, "keys {first} and {second} {} disjoint", at(state))
+            }
+            Obligation::KeyObservable { state, edge } => write!(f, "key {edge} {} observable", at(state)),
+            Obligation::StateSatisfiable { state } => write!(f, "memory state {state} satisfiable"),
+            Obligation::StateTurn { state } => write!(f, "memory state {state} has its turn"),
+            Obligation::StateSafe { state } => write!(f, "memory state {state} safe"),
+            Obligation::LetterAllowed { state } => write!(f, "letter of memory state {state} allowed"),
+            Obligation::SuccessorsCovered { state } => write!(f, "successors of memory state {state} covered"),
+            Obligation::SuccessorLands { state, edge } => {
+                write!(f, "successor key {edge} of memory state {state} lands in its memory state")
+            }
+            Obligation::TreeShape => write!(f, "tree shape"),
+            Obligation::PathsCovered => write!(f, "paths covered by traces"),
+            Obligation::TraceStates { trace } => write!(f, "states of trace {trace}"),
+            Obligation::TraceInitial { trace } => write!(f, "trace {trace} starts initial"),
+            Obligation::TraceStep { trace, step } => write!(f, "step {step} of trace {trace} is a move"),
+            Obligation::TraceLost { trace } => write!(f, "trace {trace} ends lost"),
+            Obligation::AllLettersBranched { node } => write!(f, "every allowed letter branched at node {node}"),
+            Obligation::ObservationsAgree { node } => write!(f, "observations agree at node {node}"),
+        }
+    }
+}
+
+/// Why a certificate was not accepted.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Rejection {
+    /// The obligation does not hold; `detail` says how (a counterexample state, names).
+    Failed { obligation: Obligation, detail: String },
+    /// The solver could not decide the obligation.
+    Unknown { obligation: Obligation, reason: String },
+}
+
+impl Rejection {
+    pub fn failed(obligation: Obligation, detail: impl Into<String>) -> Self {
+        Rejection::Failed { obligation, detail: detail.into() }
+    }
+
+    pub fn obligation(&self) -> &Obligation {
+        match self {
+            Rejection::Failed { obligation, .. } | Rejection::Unknown { obligation, .. } => obligation,
+        }
+    }
+}
+
+impl fmt::Display for Rejection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rejection::Failed { obligation, detail } => write!(f, "obligation \"{obligation}\" fails: {detail}"),
+            Rejection::Unknown { obligation, reason } => {
+                write!(f, "obligation \"{obligation}\" is undecided: z3 answered unknown ({reason})")
+            }
+        }
+    }
+}
+
+/// What the checker found when it accepted a certificate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Accepted {
+    /// How many obligations were discharged.
+    pub obligations: usize,
+    /// Whether the model has no initial state, so that every verdict holds vacuously.
+    pub vacuous: bool,
+}
+
+/// Checks a lowered certificate against the game. `timeout` bounds each solver call.
+pub fn check(
+    game: &Game,
+    certificate: &Certificate<Formula>,
+    timeout: Option<Duration>,
+) -> Result<Accepted, Rejection> {
+    if certificate.model != game.name {
+        return Err(Rejection::failed(
+            Obligation::WellFormed,
+            format!("the certificate is for model `{}`, not `{}`", certificate.model, game.name),
+        ));
+    }
+    let obligations = match &certificate.evidence {
+        Evidence::Realizable { controller } => controller::check(game, controller, timeout)?,
+        Evidence::Unrealizable { counter_strategy } => counterexample::check(game, counter_strategy)?,
+    };
+    let vacuous = match initial_states_exist(game, timeout) {
+        Some(exist) => !exist,
+        None => false,
+    };
+    Ok(Accepted { obligations, vacuous })
+}
+
+/// Whether the model has an initial state (`init` and the types' ranges together are
+/// satisfiable); `None` when z3 cannot tell.
+pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bool> {
+    crate::smt::in_fresh_context(|| {
+        let mut encoder = crate::smt::Encoder::new(game);
+        let solver = crate::smt::SmtSolver::new(crate::smt::Phase::Verification, timeout);
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.formula(&game.invariant(crate::ir::Time::Current), 0, 0));
+        solver.assert(&encoder.formula(&game.init, 0, 0));
+        match solver.check() {
+            crate::smt::Answer::Sat => Some(true),
+            crate::smt::Answer::Unsat => Some(false),
+            crate::smt::Answer::Unknown(_) => None,
+        }
+    })
+}
+
+/// The solver queries of a certificate, for SMT-LIB files ([`smtlib::files`]): for a
+/// controller, the queries its check asks; for a counter-strategy (checked by exact
+/// evaluation), one satisfiable-expected query per trace that pins its states and
+/// asserts that they start initial, follow the game's moves and end lost.
+pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
+    match &certificate.evidence {
+        Evidence::Realizable { controller } => Ok(controller::queries(game, controller)?.queries),
+        Evidence::Unrealizable { counter_strategy } => counterexample::queries(game, counter_strategy),
+    }
+}
+
+/// Resolves a letter written as the model writes it.
+pub(crate) fn letter_index(game: &Game, name: &str) -> Option<usize> {
+    let wanted: String = name.chars().filter(|c| !c.is_whitespace()).collect();
+    game.alphabet.iter().position(|letter| {
+        let written: String = game.letter_name(letter).chars().filter(|c| !c.is_whitespace()).collect();
+        written == wanted
+    })
+}
+
+#[cfg(test)]
+mod tests;

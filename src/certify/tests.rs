@@ -1,0 +1,1 @@
+//! Tests of the certificate checker: see the parent module.

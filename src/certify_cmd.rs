@@ -1,0 +1,117 @@
+//! `psg certify MODEL CERTIFICATE`: checks a saved certificate (`psg solve
+//! --certificate`) against the model alone and says which obligation fails, and
+//! writes certificates and their SMT-LIB obligations for `psg solve`.
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
+use psg::check::check_source;
+use psg::diagnostic::{render, Colour};
+use psg::ir::{Formula, Game};
+
+/// The exit codes of `psg certify`, shown by `psg certify --help`.
+pub const EXIT_CODES: &str = "\
+Exit codes:
+   0  the certificate is accepted: the verdict it carries holds
+   3  the certificate is rejected (the failing obligation is printed)
+  20  undecided: z3 answered unknown on an obligation
+   1  the model has errors
+   2  a file cannot be read, or the certificate is not one psg can read";
+
+const EXIT_ERROR: u8 = 1;
+const EXIT_FAILURE: u8 = 2;
+const EXIT_REJECTED: u8 = 3;
+const EXIT_UNDECIDED: u8 = 20;
+
+pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option<&Path>) -> ExitCode {
+    let read = |path: &Path| {
+        std::fs::read_to_string(path).map_err(|error| {
+            eprintln!("error: cannot read {}: {error}", path.display());
+            ExitCode::from(EXIT_FAILURE)
+        })
+    };
+    let (source, text) = match (read(model), read(file)) {
+        (Ok(source), Ok(text)) => (source, text),
+        (Err(code), _) | (_, Err(code)) => return code,
+    };
+    let (_, checked) = check_source(&source);
+    if checked.has_errors() {
+        eprint!("{}", render(&checked.diagnostics, &model.display().to_string(), &source, Colour::Plain));
+        return ExitCode::from(EXIT_ERROR);
+    }
+    let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
+    let certificate = match Certificate::from_json(&text) {
+        Ok(certificate) => certificate,
+        Err(error) => {
+            eprintln!("error: {} is not a psg certificate: {error}", file.display());
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    };
+    let lowered = match lower_certificate(&source, &certificate) {
+        Ok(lowered) => lowered,
+        Err(error) => {
+            println!("{}: certificate rejected: obligation \"well-formed\" fails: {error}", file.display());
+            return ExitCode::from(EXIT_REJECTED);
+        }
+    };
+    if let Some(dir) = smt {
+        if !write_smt(&game, &lowered, dir) {
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    }
+    match check(&game, &lowered, timeout) {
+        Ok(accepted) => {
+            let vacuous = if accepted.vacuous { ", vacuously: the model has no initial state" } else { "" };
+            println!(
+                "{}: certificate accepted: {} ({} obligations){vacuous}",
+                file.display(),
+                certificate.verdict(),
+                accepted.obligations
+            );
+            ExitCode::SUCCESS
+        }
+        Err(rejection @ psg::certify::Rejection::Unknown { .. }) => {
+            println!("{}: certificate undecided: {rejection}", file.display());
+            ExitCode::from(EXIT_UNDECIDED)
+        }
+        Err(rejection) => {
+            println!("{}: certificate rejected: {rejection}", file.display());
+            ExitCode::from(EXIT_REJECTED)
+        }
+    }
+}
+
+/// Writes the certificate's solver queries as SMT-LIB 2 files into `dir`, with an
+/// `expected.txt` listing each file's needed answer. Reports failures on stderr.
+pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) -> bool {
+    let queries = match queries(game, certificate) {
+        Ok(queries) => queries,
+        Err(rejection) => {
+            eprintln!("error: the certificate's obligations cannot be written: {rejection}");
+            return false;
+        }
+    };
+    if let Err(error) = std::fs::create_dir_all(dir) {
+        eprintln!("error: cannot create {}: {error}", dir.display());
+        return false;
+    }
+    let mut expected = String::new();
+    for file in smtlib::files(game, &queries) {
+        let answer = match file.expect {
+            psg::certify::controller::Expect::Sat => "sat",
+            psg::certify::controller::Expect::Unsat => "unsat",
+        };
+        expected.push_str(&format!("{} {answer}\n", file.name));
+        if let Err(error) = std::fs::write(dir.join(&file.name), &file.text) {
+            eprintln!("error: cannot write {}: {error}", dir.join(&file.name).display());
+            return false;
+        }
+    }
+    if let Err(error) = std::fs::write(dir.join("expected.txt"), expected) {
+        eprintln!("error: cannot write {}: {error}", dir.join("expected.txt").display());
+        return false;
+    }
+    true
+}
