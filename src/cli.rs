@@ -260,7 +260,10 @@ fn check(files: &[PathBuf], format: Format) -> ExitCode {
             }
         };
         let started = Instant::now();
-        let (_, checked) = check_source(&source);
+        let (parsed, mut checked) = check_source(&source);
+        if let (Some(game), false) = (&checked.game, checked.has_errors()) {
+            checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
+        }
         let elapsed = started.elapsed();
         report(&checked.diagnostics, path, &source, format);
         let warnings = checked.diagnostics.iter().filter(|d| d.severity == Severity::Warning).count();

@@ -51,7 +51,10 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             return ExitCode::from(EXIT_FAILURE);
         }
     };
-    let (_, checked) = check_source(&source);
+    let (parsed, mut checked) = check_source(&source);
+    if let (Some(game), false) = (&checked.game, checked.has_errors()) {
+        checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
+    }
     if !checked.diagnostics.is_empty() {
         eprint!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
     }

@@ -121,8 +121,10 @@ pub fn queries(game: &Game, controller: &Controller<Formula>) -> Result<Plan, Re
     }
 
     let formulas: Vec<&Formula> = controller.states.iter().map(|state| &state.formula).collect();
+    // First what each memory state claims on its own, then the choices: a formula that
+    // is wrong by itself is named as such, not as a successor that misses it.
     let mut queries = Vec::new();
-    discharged += choice(None, &[(game.init.clone(), 0, 0)], &initial, &formulas, &mut queries);
+    let mut transitions = Vec::new();
     for (index, state) in controller.states.iter().enumerate() {
         let here = (state.formula.clone(), 0, 0);
         let player = Player::from(state.turn);
@@ -157,8 +159,11 @@ pub fn queries(game: &Game, controller: &Controller<Formula>) -> Result<Plan, Re
             None => game.environment_transition(),
         };
         let next_turn = (Formula::Turn(player).negate(), 1, 1);
-        let source = [here, own_turn, next_turn, (transition, 0, 1)];
-        discharged += choice(Some(index), &source, &successors[index], &formulas, &mut queries);
+        transitions.push([here, own_turn, next_turn, (transition, 0, 1)]);
+    }
+    discharged += choice(None, &[(game.init.clone(), 0, 0)], &initial, &formulas, &mut queries);
+    for (index, source) in transitions.iter().enumerate() {
+        discharged += choice(Some(index), source, &successors[index], &formulas, &mut queries);
     }
     Ok(Plan { queries, discharged })
 }

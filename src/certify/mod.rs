@@ -411,6 +411,31 @@ pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<co
     }
 }
 
+/// Warnings about a checked model that need the solver: an `init` with no state
+/// (W0107), which makes every verdict vacuous. `None` from z3 gives no warning.
+pub fn model_warnings(parsed: &crate::syntax::ParsedFile, game: &Game) -> Vec<crate::diagnostic::Diagnostic> {
+    let mut warnings = Vec::new();
+    if initial_states_exist(game, Some(Duration::from_secs(10))) == Some(false) {
+        let span = parsed
+            .model
+            .items
+            .iter()
+            .find(|item| matches!(item.kind, crate::syntax::ast::ItemKind::Init { .. }))
+            .map_or(crate::syntax::Span::new(0, 0), |item| item.span);
+        warnings.push(
+            crate::diagnostic::Diagnostic::warning(
+                "W0107",
+                "no state satisfies `init`",
+                span,
+                "this initial condition is unsatisfiable (with the variables' ranges)",
+            )
+            .with_help("every verdict would hold vacuously: `psg solve` reports such a model as realizable, vacuously")
+            .with_note("check the initial condition against the types: a bounded int outside its range, or contradicting conjuncts"),
+        );
+    }
+    warnings
+}
+
 /// Resolves a letter written as the model writes it.
 pub(crate) fn letter_index(game: &Game, name: &str) -> Option<usize> {
     let wanted: String = name.chars().filter(|c| !c.is_whitespace()).collect();

@@ -1,1 +1,372 @@
-//! Tests of the certificate checker: see the parent module.
+//! The checker must be able to fail: certificates the engine produced are accepted,
+//! and each corruption of one (a successor dropped, a letter flipped, a memory state
+//! shrunk, an observation changed, a branch or a trace removed, ...) is rejected with
+//! the obligation it breaks named.
+
+use super::*;
+use crate::check::check_source;
+use crate::engine::{Engine, Limits, Verdict};
+
+const EXAMPLE2: &str = include_str!("../../examples/paper/example2.psg");
+const THERMOSTAT: &str = include_str!("../../examples/guarded.psg");
+const BAND: &str = include_str!("../../examples/sensors/band.psg");
+
+/// The system picks `a` or `b`; the environment then loses unless the letter matches
+/// x (a for x = 1, b for x = 0)... seen from the other side: a letter that does not
+/// match x is unsafe. Realizable when x is observed, unrealizable when it is not.
+const GUESS: &str = "\
+game guess
+enum Pick { a, b }
+input x: int[0..1]
+output u: Pick
+observe x never
+init u == a
+environment { when true: x' == x }
+always not (turn == environment && (u == a && x == 0 || u == b && x == 1))
+";
+
+fn game(source: &str) -> Game {
+    check_source(source).1.game.expect("the model checks")
+}
+
+/// The engine's certificate for a model, which the checker accepted.
+fn certified(source: &str) -> (Game, Certificate<Formula>) {
+    let game = game(source);
+    let mut engine = Engine::new(game.clone(), Limits::default());
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Realizable | Verdict::Unrealizable(_)), "{verdict:?}");
+    let certificate = engine.certificate.expect("a verdict has a certificate");
+    assert!(check(&game, &certificate, None).is_ok());
+    (game, certificate)
+}
+
+fn controller_of(certificate: &mut Certificate<Formula>) -> &mut Controller<Formula> {
+    match &mut certificate.evidence {
+        Evidence::Realizable { controller } => controller,
+        Evidence::Unrealizable { .. } => panic!("expected a controller"),
+    }
+}
+
+fn counter_strategy(certificate: &mut Certificate<Formula>) -> &mut CounterStrategy {
+    match &mut certificate.evidence {
+        Evidence::Unrealizable { counter_strategy } => counter_strategy,
+        Evidence::Realizable { .. } => panic!("expected a counter-strategy"),
+    }
+}
+
+/// The obligation the checker names when it rejects the certificate.
+fn rejected(game: &Game, certificate: &Certificate<Formula>) -> Obligation {
+    match check(game, certificate, None) {
+        Ok(accepted) => panic!("the corrupted certificate was accepted ({accepted:?})"),
+        Err(Rejection::Unknown { obligation, reason }) => panic!("undecided {obligation}: {reason}"),
+        Err(rejection) => rejection.obligation().clone(),
+    }
+}
+
+/// A formula in the model's syntax.
+fn formula(source: &str, text: &str) -> Formula {
+    crate::repl::formula::lower(source, text).expect("the formula checks")
+}
+
+/// The first memory state with successors, of the given turn.
+fn state_with_successors(controller: &Controller<Formula>, turn: Turn) -> usize {
+    controller
+        .states
+        .iter()
+        .position(|state| state.turn == turn && !state.successors.is_empty())
+        .expect("such a memory state")
+}
+
+#[test]
+fn a_dropped_successor_leaves_a_successor_uncovered() {
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::Environment);
+    controller.states[state].successors.pop();
+    assert_eq!(rejected(&game, &certificate), Obligation::SuccessorsCovered { state });
+}
+
+#[test]
+fn a_flipped_letter_is_caught() {
+    // Without guards every letter is allowed: the other letter's successors match none
+    // of the keys, which say which letter was output.
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::System);
+    let letter = controller.states[state].letter.clone().expect("a letter");
+    controller.states[state].letter = Some(if letter == "left" { "right" } else { "left" }.to_string());
+    assert_eq!(rejected(&game, &certificate), Obligation::SuccessorsCovered { state });
+
+    // With guards, a letter not allowed everywhere in the memory state is caught first;
+    // where both letters are allowed, the successors give it away.
+    let (game, certificate) = certified(THERMOSTAT);
+    let mut not_allowed = 0;
+    let mut certificate = certificate;
+    let count = controller_of(&mut certificate).states.len();
+    for state in 0..count {
+        let mut flipped = certificate.clone();
+        let controller = controller_of(&mut flipped);
+        let Some(letter) = controller.states[state].letter.clone() else { continue };
+        controller.states[state].letter = Some(if letter == "on" { "off" } else { "on" }.to_string());
+        match rejected(&game, &flipped) {
+            Obligation::LetterAllowed { state: named } if named == state => not_allowed += 1,
+            Obligation::SuccessorsCovered { state: named } if named == state => {}
+            other => panic!("flipping the letter of memory state {state} was rejected as {other:?}"),
+        }
+    }
+    assert!(not_allowed > 0, "no flipped letter was caught as not allowed");
+}
+
+#[test]
+fn a_shrunk_memory_state_misses_states_that_reach_it() {
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    // The initial memory state without the initial state x = 4.
+    let initial = controller.initial[0].state;
+    let shrunk = Formula::and([controller.states[initial].formula.clone(), formula(EXAMPLE2, "x != 4")]);
+    controller.states[initial].formula = shrunk;
+    assert_eq!(rejected(&game, &certificate), Obligation::InitialLands { edge: 0 });
+
+    // A successor memory state cut down to y >= 3.9: still satisfiable, but the first
+    // choice (in the checker's order) that leads there reaches states it left out.
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let target = controller.states.iter().position(|state| state.turn == Turn::System && state.id != 0).expect("one");
+    let shrunk = Formula::and([controller.states[target].formula.clone(), formula(EXAMPLE2, "y >= 3.9")]);
+    controller.states[target].formula = shrunk;
+    let expected = match controller.initial.iter().position(|edge| edge.state == target) {
+        Some(edge) => Obligation::InitialLands { edge },
+        None => controller
+            .states
+            .iter()
+            .find_map(|state| {
+                let edge = state.successors.iter().position(|edge| edge.state == target)?;
+                Some(Obligation::SuccessorLands { state: state.id, edge })
+            })
+            .expect("a memory state leads to the target"),
+    };
+    assert_eq!(rejected(&game, &certificate), expected);
+}
+
+#[test]
+fn memory_state_formulas_must_be_satisfiable_of_their_turn_and_safe() {
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    controller.states[1].formula = Formula::Const(false);
+    assert_eq!(rejected(&game, &certificate), Obligation::StateSatisfiable { state: 1 });
+
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::System);
+    let widened = Formula::or([controller.states[state].formula.clone(), formula(EXAMPLE2, "turn == environment")]);
+    controller.states[state].formula = widened;
+    assert_eq!(rejected(&game, &certificate), Obligation::StateTurn { state });
+
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::System);
+    let widened =
+        Formula::or([controller.states[state].formula.clone(), formula(EXAMPLE2, "turn == system && x >= 9")]);
+    controller.states[state].formula = widened;
+    assert_eq!(rejected(&game, &certificate), Obligation::StateSafe { state });
+}
+
+#[test]
+fn a_changed_observation_is_caught() {
+    // A fact of a key with its value flipped: the real successors match no key.
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::Environment);
+    for edge in &mut controller.states[state].successors {
+        let fact = edge.observation.facts.iter_mut().find(|fact| game.show(&fact.formula).to_string().contains('x'));
+        if let Some(fact) = fact {
+            fact.value = !fact.value;
+        }
+    }
+    assert_eq!(rejected(&game, &certificate), Obligation::SuccessorsCovered { state });
+
+    // A key that reads the hidden y.
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::Environment);
+    controller.states[state].successors[0]
+        .observation
+        .facts
+        .push(Fact { formula: formula(EXAMPLE2, "y < 2"), value: true });
+    assert_eq!(rejected(&game, &certificate), Obligation::KeyObservable { state: Some(state), edge: 0 });
+
+    // A key that claims the hidden y is observed: no state matches it.
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::Environment);
+    for edge in &mut controller.states[state].successors {
+        edge.observation.observed.insert("y".to_string(), true);
+    }
+    assert_eq!(rejected(&game, &certificate), Obligation::SuccessorsCovered { state });
+}
+
+#[test]
+fn two_successors_with_one_observation_are_caught() {
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::Environment);
+    let first = controller.states[state].successors[0].clone();
+    // The same key once more, selecting another memory state.
+    let other = (first.state + 1) % controller.states.len();
+    controller.states[state].successors.push(Edge { observation: first.observation, state: other });
+    let count = controller.states[state].successors.len();
+    assert_eq!(
+        rejected(&game, &certificate),
+        Obligation::KeysDisjoint { state: Some(state), first: 0, second: count - 1 }
+    );
+}
+
+#[test]
+fn unknown_names_are_not_well_formed() {
+    let (game, mut certificate) = certified(EXAMPLE2);
+    let controller = controller_of(&mut certificate);
+    let state = state_with_successors(controller, Turn::System);
+    controller.states[state].letter = Some("sideways".to_string());
+    assert_eq!(rejected(&game, &certificate), Obligation::WellFormed);
+
+    let (game, mut certificate) = certified(EXAMPLE2);
+    certificate.model = "another".to_string();
+    assert_eq!(rejected(&game, &certificate), Obligation::WellFormed);
+}
+
+/// The counter-strategy without the subtree below `node`'s child `child`, and without
+/// the traces through it; nodes renumbered.
+fn without_branch(strategy: &CounterStrategy, node: usize, child: usize) -> CounterStrategy {
+    let removed_root = strategy.nodes[node].children[child].node;
+    let mut removed = std::collections::BTreeSet::new();
+    let mut stack = vec![removed_root];
+    while let Some(next) = stack.pop() {
+        removed.insert(next);
+        stack.extend(strategy.nodes[next].children.iter().map(|child| child.node));
+    }
+    let kept: Vec<usize> = (0..strategy.nodes.len()).filter(|id| !removed.contains(id)).collect();
+    let renumber = |id: usize| kept.iter().position(|kept| *kept == id).expect("kept");
+    let nodes = kept
+        .iter()
+        .map(|&id| {
+            let original = &strategy.nodes[id];
+            TreeNode {
+                id: renumber(id),
+                turn: original.turn,
+                children: original
+                    .children
+                    .iter()
+                    .filter(|child| !removed.contains(&child.node))
+                    .map(|child| Child { letter: child.letter.clone(), node: renumber(child.node) })
+                    .collect(),
+            }
+        })
+        .collect();
+    let traces = strategy
+        .traces
+        .iter()
+        .filter(|trace| !trace.nodes.contains(&removed_root))
+        .map(|trace| Trace {
+            nodes: trace.nodes.iter().map(|id| renumber(*id)).collect(),
+            states: trace.states.clone(),
+        })
+        .collect();
+    CounterStrategy { nodes, traces }
+}
+
+#[test]
+fn a_dropped_branch_leaves_a_letter_unanswered() {
+    let (game, mut certificate) = certified(BAND);
+    let strategy = counter_strategy(&mut certificate);
+    let pruned = without_branch(strategy, 0, 1);
+    *strategy = pruned;
+    assert_eq!(rejected(&game, &certificate), Obligation::AllLettersBranched { node: 0 });
+}
+
+#[test]
+fn a_removed_trace_leaves_a_path_uncovered() {
+    let (game, mut certificate) = certified(BAND);
+    counter_strategy(&mut certificate).traces.pop();
+    assert_eq!(rejected(&game, &certificate), Obligation::PathsCovered);
+}
+
+#[test]
+fn a_changed_state_breaks_the_run() {
+    let (game, mut certificate) = certified(BAND);
+    let strategy = counter_strategy(&mut certificate);
+    let state = &mut strategy.traces[0].states[0];
+    let (name, value) = state.values.iter().find(|(_, value)| value.parse::<f64>().is_ok()).expect("a number");
+    let (name, changed) = (name.clone(), format!("{value}1"));
+    state.values.insert(name, changed);
+    let obligation = rejected(&game, &certificate);
+    assert!(
+        matches!(obligation, Obligation::TraceInitial { trace: 0 } | Obligation::TraceStep { trace: 0, step: 0 }),
+        "{obligation:?}"
+    );
+
+    let (game, mut certificate) = certified(BAND);
+    let strategy = counter_strategy(&mut certificate);
+    let last = strategy.traces[0].states.len() - 1;
+    let state = &mut strategy.traces[0].states[last];
+    let name = state.values.keys().next().cloned().expect("a variable");
+    state.values.insert(name, "not a value".to_string());
+    assert_eq!(rejected(&game, &certificate), Obligation::TraceStates { trace: 0 });
+}
+
+/// The environment may not choose its run by the system's letter where the system
+/// would have seen the difference: accepted when x is hidden, rejected when observed.
+#[test]
+fn traces_through_a_node_must_look_alike() {
+    let (game, certificate) = certified(GUESS);
+    assert!(matches!(certificate.evidence, Evidence::Unrealizable { .. }));
+    let observed = GUESS.replace("observe x never", "observe x always");
+    let observed_game = check_source(&observed).1.game.expect("checks");
+    let mut moved = certificate.clone();
+    moved.model = observed_game.name.clone();
+    assert!(check(&game, &certificate, None).is_ok());
+    assert_eq!(rejected(&observed_game, &moved), Obligation::ObservationsAgree { node: 0 });
+}
+
+#[test]
+fn certificates_survive_their_file_format() {
+    for source in [EXAMPLE2, BAND, THERMOSTAT, GUESS] {
+        let (game, certificate) = certified(source);
+        let written = crate::engine::certificate::written(&game, &certificate);
+        let read = Certificate::from_json(&written.to_json()).expect("reads back");
+        assert_eq!(read, written);
+        let lowered = lower_certificate(source, &read).expect("lowers");
+        assert!(check(&game, &lowered, None).is_ok(), "{}", game.name);
+    }
+}
+
+#[test]
+fn a_formula_that_does_not_check_is_reported_with_its_place() {
+    let (game, certificate) = certified(EXAMPLE2);
+    let mut written = crate::engine::certificate::written(&game, &certificate);
+    let Evidence::Realizable { controller } = &mut written.evidence else { panic!("a controller") };
+    controller.states[2].formula = "x >= nowhere".to_string();
+    let error = lower_certificate(EXAMPLE2, &written).expect_err("does not lower");
+    assert_eq!(error.place, "memory state 2");
+    assert!(error.diagnostics.contains("nowhere"), "{}", error.diagnostics);
+}
+
+#[test]
+fn the_format_rejects_other_files() {
+    assert!(Certificate::from_json("{}").is_err());
+    let (game, certificate) = certified(EXAMPLE2);
+    let text = crate::engine::certificate::written(&game, &certificate).to_json().replace("psg-certificate", "other");
+    assert!(Certificate::from_json(&text).unwrap_err().contains("not a psg certificate"));
+}
+
+#[test]
+fn numbers_read_as_psg_writes_them() {
+    use counterexample::parse_number;
+    assert_eq!(parse_number("-7/2"), Some(Rational::from_i64(-7).div(&Rational::from_i64(2)).expect("nonzero")));
+    assert_eq!(parse_number("1.25").map(|r| r.to_string()), Some("1.25".to_string()));
+    assert_eq!(parse_number("3"), Some(Rational::from_i64(3)));
+    assert_eq!(parse_number("1/0"), None);
+    assert_eq!(parse_number("x"), None);
+    assert_eq!(parse_number(""), None);
+}
+
+use crate::ir::Rational;

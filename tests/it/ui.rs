@@ -11,7 +11,11 @@ use super::{files_under, relative, root};
 
 fn rendered(path: &std::path::Path) -> String {
     let source = std::fs::read_to_string(path).unwrap_or_default();
-    let (_, checked) = check_source(&source);
+    let (parsed, mut checked) = check_source(&source);
+    // The warnings `psg check` adds with the solver's help (an unsatisfiable `init`).
+    if let (Some(game), false) = (&checked.game, checked.has_errors()) {
+        checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
+    }
     render(&checked.diagnostics, &relative(path), &source, Colour::Plain)
 }
 
@@ -43,9 +47,7 @@ fn every_bad_model_renders_its_expected_diagnostics() {
 #[test]
 fn every_bad_model_has_an_error_or_warning() {
     for path in files_under("tests/ui", "psg") {
-        let source = std::fs::read_to_string(&path).unwrap_or_default();
-        let (_, checked) = check_source(&source);
-        assert!(!checked.diagnostics.is_empty(), "{} produces no diagnostic", relative(&path));
+        assert!(!rendered(&path).is_empty(), "{} produces no diagnostic", relative(&path));
     }
 }
 
