@@ -532,7 +532,7 @@ impl<'g> Abstractor<'g> {
                 Answer::Unknown(reason) => return Err(AbstractionError::SolverUnknown(reason)),
                 Answer::Sat => {}
             }
-            let Some(model) = solver.model() else { break };
+            let model = model_of_sat(solver.model())?;
             let bits: Vec<bool> = indicators.iter().map(|indicator| Encoder::truth(&model, indicator)).collect();
             let blocking: Vec<SmtFormula> = indicators
                 .iter()
@@ -635,7 +635,7 @@ impl<'g> Abstractor<'g> {
                 Answer::Unknown(reason) => return Err(AbstractionError::SolverUnknown(reason)),
                 Answer::Sat => {}
             }
-            let Some(model) = self.environment.model() else { break };
+            let model = model_of_sat(self.environment.model())?;
             let bits: Vec<bool> = self.next_names.iter().map(|name| Encoder::truth(&model, name)).collect();
             let bits = BitVector::from_bits(&bits);
             let mut new = vec![bits.clone()];
@@ -975,6 +975,13 @@ impl<'g> Abstractor<'g> {
         ahead.extend(ids.iter().copied().zip(posts));
         Ok(done)
     }
+}
+
+/// The model of a `sat` answer. Without one the enumeration cannot go on, and
+/// stopping there would leave a post-image smaller than it is (a system win that is
+/// not one): it is an unknown answer.
+fn model_of_sat(model: Option<SmtModel>) -> Result<SmtModel, AbstractionError> {
+    model.ok_or_else(|| AbstractionError::SolverUnknown("z3 answered sat but gave no model".to_string()))
 }
 
 /// The observation class of a bit vector (see `Abstractor::class_key`).

@@ -150,3 +150,11 @@ fn a_demand_that_asks_for_nothing_builds_only_system_sets() {
     }
     assert_eq!(partial.dead_ends, 0);
 }
+
+/// A `sat` answer without a model is an unknown, never the end of an enumeration
+/// (which would leave the post-image smaller than it is).
+#[test]
+fn sat_without_a_model_is_unknown() {
+    let error = model_of_sat(None).expect_err("no model");
+    assert!(matches!(&error, AbstractionError::SolverUnknown(reason) if reason.contains("no model")), "{error:?}");
+}

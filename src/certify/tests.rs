@@ -370,3 +370,19 @@ fn numbers_read_as_psg_writes_them() {
 }
 
 use crate::ir::Rational;
+
+#[test]
+fn a_trace_that_ends_safe_is_not_lost() {
+    // The run after letter `a` with x = 1 everywhere: a run of the game, but safe.
+    let (game, mut certificate) = certified(GUESS);
+    let strategy = counter_strategy(&mut certificate);
+    let index = strategy
+        .traces
+        .iter()
+        .position(|trace| trace.states.last().and_then(|state| state.values.get("u")) == Some(&"a".to_string()))
+        .expect("a trace after letter a");
+    for state in &mut strategy.traces[index].states {
+        state.values.insert("x".to_string(), "1".to_string());
+    }
+    assert_eq!(rejected(&game, &certificate), Obligation::TraceLost { trace: index });
+}

@@ -448,4 +448,19 @@ mod tests {
         assert_eq!(formulas(&engine), formulas(&fresh));
         assert!(matches!(engine.run(), Verdict::Realizable));
     }
+
+    /// `run` returns what a step concluded; no verdict is taken for granted, and the
+    /// certificate the checker accepted is kept with it.
+    #[test]
+    fn run_returns_the_verdict_a_step_reached() {
+        let mut engine = Engine::new(example2(), Limits::default());
+        let verdict = engine.run();
+        assert_eq!(verdict.name(), engine.verdict.as_ref().map_or("none", Verdict::name));
+        assert!(matches!(verdict, Verdict::Realizable));
+        assert!(engine.certificate.is_some() && !engine.vacuous);
+        // With no iteration allowed, the answer is inconclusive, not realizable.
+        let mut limited = Engine::new(example2(), Limits { max_iterations: 0, ..Limits::default() });
+        assert!(matches!(limited.run(), Verdict::Inconclusive(_)));
+        assert!(limited.certificate.is_none());
+    }
 }

@@ -1,7 +1,8 @@
 //! Counterexample analysis and refinement (the paper's Sections on analysing the
 //! counterexample and refining the abstraction): trace formulas and the tree formula
 //! of an abstract counterexample tree, checked with z3; for a genuine counterexample a
-//! concrete witness replayed against the concrete game; otherwise new predicates, from
+//! concrete witness (the engine writes it as a certificate that `certify` checks);
+//! otherwise new predicates, from
 //! node formulas with preconditions when a trace is infeasible, or from an interpolant
 //! over the observable variables when only the observation equivalence is too coarse.
 //! The trace formulas themselves are built as IR in `traces`.
@@ -16,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use crate::abstraction::{AbstractGame, Interpretation, Origin, PredicateFormula, PredicateKey, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
-use crate::ir::eval::{eval_formula, Valuation, Value};
+use crate::ir::eval::Value;
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 use crate::smt::{
@@ -678,76 +679,6 @@ fn chain_order(length: usize, suffix_infeasible: bool) -> Vec<usize> {
     let node_formulas = (2..length).step_by(2);
     let preconditions = (1..length).step_by(2);
     node_formulas.chain(std::iter::once(0)).chain(preconditions).collect()
-}
-
-/// Replays a witness against the concrete game by evaluation: every trace starts in an
-/// initial state, every step is a transition (with the letter of the tree edge), the
-/// last state is unsafe or has no allowed letter, and traces agree on what the system
-/// observes wherever they pass through the same node. Returns what failed.
-pub fn replay(game: &Game, tree: &CounterexampleTree, witness: &Witness) -> Result<(), String> {
-    let mut observed: BTreeMap<usize, Vec<(VarId, Value)>> = BTreeMap::new();
-    for (trace_index, trace) in witness.traces.iter().enumerate() {
-        let Some(first) = trace.first() else { return Err(format!("trace {trace_index} is empty")) };
-        let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
-        if !eval_formula(&init, &Valuation::current(&first.values, first.turn)) {
-            return Err(format!("trace {trace_index} does not start in an initial state"));
-        }
-        for step in trace.windows(2) {
-            let (from, to) = (&step[0], &step[1]);
-            let letter = tree.nodes[to.node].letter;
-            let transition = match (from.turn, letter) {
-                (Player::System, Some(letter)) => game.system_transition(letter),
-                (Player::Environment, None) => game.environment_transition(),
-                _ => return Err(format!("trace {trace_index}: a step has no letter")),
-            };
-            if from.turn == to.turn {
-                return Err(format!("trace {trace_index}: the turn does not alternate"));
-            }
-            if !eval_formula(&transition, &Valuation::new(&from.values, &to.values, from.turn)) {
-                return Err(format!(
-                    "trace {trace_index}: the step from node {} to node {} is not a transition",
-                    from.node, to.node
-                ));
-            }
-        }
-        let Some(last) = trace.last() else { continue };
-        let valuation = Valuation::current(&last.values, last.turn);
-        let lost = match tree.nodes[last.node].leaf {
-            Some(LeafKind::Unsafe) => eval_formula(&game.unsafe_states(), &valuation),
-            Some(LeafKind::NoMove) => {
-                last.turn == Player::System && game.system_guards.iter().all(|guard| !eval_formula(guard, &valuation))
-            }
-            None => false,
-        };
-        if !lost {
-            return Err(format!("trace {trace_index} does not end in an unsafe state or a state without moves"));
-        }
-        for state in trace {
-            let valuation = Valuation::current(&state.values, state.turn);
-            let mut seen: Vec<(VarId, Value)> = game
-                .sensors
-                .iter()
-                .filter(|sensor| eval_formula(&sensor.condition, &valuation))
-                .map(|sensor| (sensor.var, state.values[sensor.var.0].clone()))
-                .collect();
-            seen.extend(game.outputs().map(|var| (var, state.values[var.0].clone())));
-            for sensor in &game.predicate_sensors {
-                if eval_formula(&sensor.condition, &valuation) {
-                    seen.push((VarId(usize::MAX), Value::Bool(eval_formula(&sensor.predicate, &valuation))));
-                }
-            }
-            match observed.get(&state.node) {
-                Some(previous) if *previous != seen => {
-                    return Err(format!("two traces observe node {} differently", state.node));
-                }
-                Some(_) => {}
-                None => {
-                    observed.insert(state.node, seen);
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

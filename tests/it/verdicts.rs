@@ -4,9 +4,10 @@
 //! never`, a sensor removed, a guard tightened). The variants are built here by text
 //! substitution.
 //!
-//! `examples/paper/case1.psg`, `case2.psg`, `examples/sensors/case1_no_y.psg` and
-//! `case1_deadline.psg` are skipped: they take too long for a debug-profile test (run them with `cargo run
-//! --release -- solve`, or `cargo bench --bench solve`).
+//! The paper's case studies (`examples/paper/case1.psg`, `case2.psg`) and their
+//! variants (`examples/sensors/case1_no_y.psg`, `case1_deadline.psg`) take 20 to 40 s
+//! each in the debug profile, so each has a test of its own, which the harness runs
+//! beside the others.
 
 use std::time::Duration;
 
@@ -15,7 +16,7 @@ use psg::engine::{Engine, Limits, Verdict};
 
 use super::{files_under, relative, root};
 
-/// Too slow for the debug test profile; see the module comment.
+/// Slow in the debug profile: each has its own test (see the module comment).
 const SKIPPED: [&str; 4] = [
     "examples/paper/case1.psg",
     "examples/paper/case2.psg",
@@ -77,6 +78,37 @@ fn verdicts_of_the_examples_match_their_headers() {
         }
     }
     assert!(wrong.is_empty(), "verdicts differ from the headers:\n{}", wrong.join("\n"));
+}
+
+/// The verdict of one example matches its header, and the certificate the engine's
+/// checker accepted is there.
+fn assert_header_verdict(name: &str) {
+    let source = read(name);
+    let expected = expected_verdict(name, &source);
+    let mut engine = engine_for(name, &source);
+    let verdict = engine.run();
+    assert_eq!(verdict.name(), expected, "{name}: {verdict:?}");
+    assert!(engine.certificate.is_some(), "{name}: no certificate");
+}
+
+#[test]
+fn verdict_of_case_study_1() {
+    assert_header_verdict("examples/paper/case1.psg");
+}
+
+#[test]
+fn verdict_of_case_study_2() {
+    assert_header_verdict("examples/paper/case2.psg");
+}
+
+#[test]
+fn verdict_of_case_study_1_without_a_y_sensor() {
+    assert_header_verdict("examples/sensors/case1_no_y.psg");
+}
+
+#[test]
+fn verdict_of_case_study_1_with_a_deadline() {
+    assert_header_verdict("examples/sensors/case1_deadline.psg");
 }
 
 /// A variant a header describes as unrealizable: the model's line `from` replaced
