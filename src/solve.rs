@@ -91,9 +91,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Unrealizable(witness) => witness_json(&engine, witness),
             _ => serde_json::Value::Null,
         };
-        let reason = match &verdict {
-            Verdict::Inconclusive(reason) => json!(reason),
-            _ => serde_json::Value::Null,
+        let (reason, reason_kind) = match &verdict {
+            Verdict::Inconclusive(reason) => (json!(reason.to_string()), json!(reason.kind())),
+            _ => (serde_json::Value::Null, serde_json::Value::Null),
         };
         let origins: Vec<String> = engine.predicates.list.iter().map(|p| origin_text(&p.origin)).collect();
         let document = json!({
@@ -101,6 +101,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "verdict": verdict.name(),
             "vacuous": engine.vacuous,
             "reason": reason,
+            "reason_kind": reason_kind,
             "iterations": engine.iterations.len(),
             "predicates": predicates,
             "predicate_origins": origins,

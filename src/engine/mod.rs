@@ -74,8 +74,9 @@ pub enum Verdict {
     Realizable,
     /// A genuine counterexample, replayed against the concrete game.
     Unrealizable(Witness),
-    /// No verdict: a limit, solver `unknown`, or a refinement that found nothing new.
-    Inconclusive(String),
+    /// No verdict: a limit, solver `unknown`, a refinement that found nothing new, or
+    /// a certificate the checker rejected.
+    Inconclusive(Inconclusive),
     /// z3 was interrupted during the iteration, and the engine is as it was before it.
     /// Only what [`Engine::step`] and [`Engine::run`] return has it, never
     /// [`Engine::verdict`].
@@ -89,6 +90,72 @@ impl Verdict {
             Verdict::Unrealizable(_) => "unrealizable",
             Verdict::Inconclusive(_) => "inconclusive",
             Verdict::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// Why a run ended without a verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Inconclusive {
+    /// `Limits::max_iterations` iterations were run.
+    IterationLimit(usize),
+    /// `Limits::timeout` ran out, in the phase named (or between iterations), with
+    /// z3's last word where it had one.
+    TimeLimit { during: Option<&'static str>, solver: Option<String> },
+    /// An abstract game had more knowledge sets than `Limits::max_states`.
+    StateLimit(usize),
+    /// z3 answered unknown, with its reason.
+    SolverUnknown(String),
+    /// The counterexample was spurious but its analysis found no new predicate.
+    NoNewPredicate,
+    /// The certificate of the verdict the engine reached was rejected: the verdict is
+    /// not reported.
+    CertificateRejected { verdict: &'static str, rejection: crate::certify::Rejection },
+    /// A bug of psg's, in words.
+    Internal(String),
+}
+
+impl Inconclusive {
+    /// A stable name for the kind of reason (the JSON `reason_kind`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Inconclusive::IterationLimit(_) => "iteration-limit",
+            Inconclusive::TimeLimit { .. } => "time-limit",
+            Inconclusive::StateLimit(_) => "state-limit",
+            Inconclusive::SolverUnknown(_) => "solver-unknown",
+            Inconclusive::NoNewPredicate => "no-new-predicate",
+            Inconclusive::CertificateRejected { .. } => "certificate-rejected",
+            Inconclusive::Internal(_) => "internal-error",
+        }
+    }
+
+    /// Whether the reason is the time limit: then it says nothing about the model, and
+    /// more time may give a verdict.
+    pub fn is_time_limit(&self) -> bool {
+        matches!(self, Inconclusive::TimeLimit { .. })
+    }
+}
+
+impl std::fmt::Display for Inconclusive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Inconclusive::IterationLimit(limit) => write!(f, "the iteration limit ({limit}) was reached"),
+            Inconclusive::TimeLimit { during: None, .. } => write!(f, "the time limit was reached"),
+            Inconclusive::TimeLimit { during: Some(during), solver: None } => {
+                write!(f, "the time limit was reached while {during}")
+            }
+            Inconclusive::TimeLimit { during: Some(during), solver: Some(reason) } => {
+                write!(f, "the time limit was reached while {during} (z3: {reason})")
+            }
+            Inconclusive::StateLimit(limit) => {
+                write!(f, "the abstract game exceeded the state limit ({limit} knowledge sets)")
+            }
+            Inconclusive::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
+            Inconclusive::NoNewPredicate => write!(f, "refinement found no new predicate"),
+            Inconclusive::CertificateRejected { verdict, rejection } => {
+                write!(f, "the certificate of the {verdict} verdict was rejected: {rejection}")
+            }
+            Inconclusive::Internal(what) => write!(f, "internal error: {what}"),
         }
     }
 }
@@ -208,11 +275,12 @@ impl Engine {
             return iteration;
         }
         if index > self.limits.max_iterations {
-            let reason = format!("the iteration limit ({}) was reached", self.limits.max_iterations);
+            let reason = Inconclusive::IterationLimit(self.limits.max_iterations);
             return self.finish(iteration, Verdict::Inconclusive(reason));
         }
         if self.remaining().is_some_and(|left| left.is_zero()) {
-            return self.finish(iteration, Verdict::Inconclusive("the time limit was reached".to_string()));
+            let reason = Inconclusive::TimeLimit { during: None, solver: None };
+            return self.finish(iteration, Verdict::Inconclusive(reason));
         }
         let timeout = self.remaining();
         let deadline = timeout.map(|left| Instant::now() + left);
@@ -242,15 +310,13 @@ impl Engine {
             Ok(built) => built,
             Err(error) => {
                 let reason = match error {
-                    AbstractionError::TooManyStates { limit } => {
-                        format!("the abstract game exceeded the state limit ({limit} knowledge sets)")
-                    }
+                    AbstractionError::TooManyStates { limit } => Inconclusive::StateLimit(limit),
                     AbstractionError::Timeout => {
-                        "the time limit was reached while building the abstraction".to_string()
+                        Inconclusive::TimeLimit { during: Some("building the abstraction"), solver: None }
                     }
-                    AbstractionError::SolverUnknown(reason) => format!("z3 answered unknown ({reason})"),
+                    AbstractionError::SolverUnknown(reason) => Inconclusive::SolverUnknown(reason),
                     AbstractionError::NotOverPredicates(what) => {
-                        format!("internal error: {what} is not over the predicates")
+                        Inconclusive::Internal(format!("{what} is not over the predicates"))
                     }
                 };
                 return self.finish(iteration, Verdict::Inconclusive(reason));
@@ -290,11 +356,13 @@ impl Engine {
                 }
                 Some((_, Err(rejection))) => self.finish(
                     iteration,
-                    Verdict::Inconclusive(format!("the controller's certificate was rejected: {rejection}")),
+                    Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "realizable", rejection }),
                 ),
                 None => self.finish(
                     iteration,
-                    Verdict::Inconclusive("internal error: the controller cannot be written as a certificate".into()),
+                    Verdict::Inconclusive(Inconclusive::Internal(
+                        "the controller cannot be written as a certificate".to_string(),
+                    )),
                 ),
             };
         }
@@ -349,17 +417,20 @@ impl Engine {
                     }
                     Err(rejection) => self.finish(
                         iteration,
-                        Verdict::Inconclusive(format!("the counterexample's certificate was rejected: {rejection}")),
+                        Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "unrealizable", rejection }),
                     ),
                 }
             }
             Analysis::Unknown(reason) if self.remaining().is_some_and(|left| left.is_zero()) => self.finish(
                 iteration,
-                Verdict::Inconclusive(format!(
-                    "the time limit was reached while analysing the counterexample tree (z3: {reason})"
-                )),
+                Verdict::Inconclusive(Inconclusive::TimeLimit {
+                    during: Some("analysing the counterexample tree"),
+                    solver: Some(reason),
+                }),
             ),
-            Analysis::Unknown(reason) => self.finish(iteration, Verdict::Inconclusive(format!("z3: {reason}"))),
+            Analysis::Unknown(reason) => {
+                self.finish(iteration, Verdict::Inconclusive(Inconclusive::SolverUnknown(reason)))
+            }
             Analysis::Interrupted => Self::interrupted(iteration),
             Analysis::Spurious { kind, found, explanation } => {
                 iteration.refinement = Some(kind);
@@ -370,8 +441,7 @@ impl Engine {
                     }
                 }
                 if iteration.added.is_empty() {
-                    return self
-                        .finish(iteration, Verdict::Inconclusive("refinement found no new predicate".to_string()));
+                    return self.finish(iteration, Verdict::Inconclusive(Inconclusive::NoNewPredicate));
                 }
                 self.iterations.push(iteration.clone());
                 iteration
@@ -460,7 +530,13 @@ mod tests {
         assert!(engine.certificate.is_some() && !engine.vacuous);
         // With no iteration allowed, the answer is inconclusive, not realizable.
         let mut limited = Engine::new(example2(), Limits { max_iterations: 0, ..Limits::default() });
-        assert!(matches!(limited.run(), Verdict::Inconclusive(_)));
+        let verdict = limited.run();
+        assert!(matches!(&verdict, Verdict::Inconclusive(Inconclusive::IterationLimit(0))), "{verdict:?}");
+        let Verdict::Inconclusive(reason) = verdict else { unreachable!() };
+        assert_eq!(
+            (reason.kind(), reason.to_string().as_str()),
+            ("iteration-limit", "the iteration limit (0) was reached")
+        );
         assert!(limited.certificate.is_none());
     }
 }

@@ -113,6 +113,8 @@ pub struct RunSummary {
     /// `realizable`, `unrealizable` or `inconclusive`.
     pub verdict: String,
     pub reason: Option<String>,
+    /// The kind of the reason (`Inconclusive::kind`, e.g. `time-limit`).
+    pub reason_kind: Option<&'static str>,
     pub iterations: usize,
     pub predicates: usize,
     pub seconds: f64,
@@ -324,6 +326,7 @@ impl Designer {
                 RunSummary {
                     verdict: "inconclusive".to_string(),
                     reason: Some("the design's time budget was spent".to_string()),
+                    reason_kind: Some("time-limit"),
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,
@@ -337,7 +340,11 @@ impl Designer {
         let summary = RunSummary {
             verdict: verdict.name().to_string(),
             reason: match &verdict {
-                Verdict::Inconclusive(reason) => Some(reason.clone()),
+                Verdict::Inconclusive(reason) => Some(reason.to_string()),
+                _ => None,
+            },
+            reason_kind: match &verdict {
+                Verdict::Inconclusive(reason) => Some(reason.kind()),
                 _ => None,
             },
             iterations: engine.iterations.len(),
@@ -842,6 +849,7 @@ impl SetSolver<'_> {
                 let summary = RunSummary {
                     verdict: "inconclusive".to_string(),
                     reason: Some(reason.clone()),
+                    reason_kind: Some("model-errors"),
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,
@@ -850,7 +858,7 @@ impl SetSolver<'_> {
             }
         };
         // A spent budget is not a fact about the set: do not remember it.
-        if !matches!(&done.1, Outcome::Inconclusive(reason) if reason.contains("time")) {
+        if done.0.reason_kind != Some("time-limit") {
             self.cache.insert(set.to_vec(), done.clone());
         }
         done

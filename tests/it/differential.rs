@@ -75,7 +75,7 @@ fn outcome(game: &Game) -> Option<Outcome> {
             assert!(!witness.traces.is_empty(), "an Unrealizable verdict with an empty witness");
             (Said::Unrealizable, String::new())
         }
-        Verdict::Inconclusive(reason) => (Said::Inconclusive, reason.clone()),
+        Verdict::Inconclusive(reason) => (Said::Inconclusive, reason.to_string()),
         // Nothing interrupts these runs.
         Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };

@@ -273,6 +273,7 @@ fn the_time_limit_stops_a_long_refinement_and_says_so() {
     let report = json_of(&output);
     assert_eq!(report["verdict"], "inconclusive");
     assert!(report["reason"].as_str().is_some_and(|reason| reason.contains("time limit")), "{report:#}");
+    assert_eq!(report["reason_kind"], serde_json::json!("time-limit"), "{report:#}");
     // What was finished is kept: the iterations before the limit and their predicates.
     assert!(report["iterations"].as_u64().is_some_and(|n| n >= 2), "{report:#}");
     assert!(report["predicates"].as_array().is_some_and(|p| p.len() > 9), "{report:#}");
