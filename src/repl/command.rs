@@ -10,6 +10,8 @@ pub enum ExportKind {
     Tree,
     Game,
     Strategy,
+    /// The verdict's certificate (the file `psg solve --certificate` writes).
+    Certificate,
 }
 
 /// When an input is visible, as typed after `:observe x`.
@@ -194,8 +196,8 @@ pub const COMMANDS: &[CommandInfo] = &[
     CommandInfo {
         name: "export",
         aliases: &["e"],
-        usage: ":export tree|game|strategy FILE",
-        summary: "write the counterexample tree or abstract game as Graphviz DOT, or the controller as JSON (the file psg solve --strategy writes)",
+        usage: ":export tree|game|strategy|certificate FILE",
+        summary: "write the counterexample tree or abstract game as Graphviz DOT, the controller as JSON (the file psg solve --strategy writes), or the verdict's certificate (psg solve --certificate; check it with psg certify)",
         example: ":export game game.dot",
     },
     CommandInfo {
@@ -339,7 +341,8 @@ impl FromStr for Command {
                     Some("tree") => ExportKind::Tree,
                     Some("game") => ExportKind::Game,
                     Some("strategy") => ExportKind::Strategy,
-                    _ => return Err(usage("export `tree`, `game` or `strategy`")),
+                    Some("certificate") => ExportKind::Certificate,
+                    _ => return Err(usage("export `tree`, `game`, `strategy` or `certificate`")),
                 };
                 match (words.next(), words.next()) {
                     (Some(file), None) => Ok(Command::Export { kind, file: file.to_string() }),

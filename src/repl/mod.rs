@@ -890,6 +890,14 @@ impl Session {
             Err(output) => return output,
         };
         let text = match kind {
+            ExportKind::Certificate => match &engine.certificate {
+                Some(certificate) => crate::engine::certificate::written(&engine.game, certificate).to_json(),
+                None => {
+                    return Output::error(
+                        "error: there is no verdict yet, so no certificate; `:run` or `:step` until there is one",
+                    )
+                }
+            },
             ExportKind::Game => view::game_dot(&engine.game, abstract_game, engine.last_solution.as_ref()),
             ExportKind::Tree => match &engine.last_tree {
                 Some(tree) => view::tree_dot(&engine.game, abstract_game, tree),

@@ -271,6 +271,34 @@ fn the_exported_controller_is_the_one_psg_solve_writes() {
 }
 
 #[test]
+fn the_exported_certificate_is_the_one_psg_solve_writes_and_psg_certify_accepts() {
+    let dir = std::env::temp_dir().join(format!("psg-repl-certificate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let (from_repl, from_solve) = (dir.join("repl.json"), dir.join("solve.json"));
+    let script = format!(":load examples/sensors/band.psg\n:run\n:export certificate {}\n", from_repl.display());
+    let out = transcript(&script);
+    assert!(out.contains("unrealizable"), "{out}");
+    let solved = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .current_dir(root())
+        .args(["solve", "examples/sensors/band.psg", "--certificate"])
+        .arg(&from_solve)
+        .output()
+        .expect("run psg solve");
+    assert_eq!(solved.status.code(), Some(10));
+    let repl_text = std::fs::read_to_string(&from_repl).expect("the REPL's certificate");
+    assert_eq!(repl_text, std::fs::read_to_string(&from_solve).expect("psg solve's certificate"));
+    let certified = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .current_dir(root())
+        .arg("certify")
+        .arg("examples/sensors/band.psg")
+        .arg(&from_repl)
+        .output()
+        .expect("run psg certify");
+    assert_eq!(certified.status.code(), Some(0), "{}", String::from_utf8_lossy(&certified.stdout));
+}
+
+#[test]
 fn a_session_can_build_the_whole_game() {
     let run = |whole_game: bool| {
         std::thread::spawn(move || {
