@@ -31,25 +31,85 @@ impl SplitMix64 {
 }
 
 /// How to vary the generated game, for metamorphic tests: the same seed gives the
-/// same game up to these changes.
+/// same game up to these changes (for one set of `features`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Variant {
     /// Replace every `observe` line by `observe x always`.
     pub all_observed: bool,
     /// Add one more predicate sensor.
     pub extra_sensor: bool,
+    /// Language features the base generator leaves out.
+    pub features: Features,
+}
+
+/// Language features beyond the base generator's, so that the differential tests reach
+/// the code that handles them. With every feature off the games are the base games;
+/// a feature that is on draws more random numbers, so it changes the rest of the game
+/// too (but never depends on `all_observed` or `extra_sensor`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Features {
+    /// `turn` in `init`: mostly `turn == environment` (the environment moves first),
+    /// sometimes `turn == system` or a disjunction that lets either player start; and
+    /// specs of the form `turn == system && ...`.
+    pub turn_in_init: bool,
+    /// A second output `v: Side`, sometimes a third `w: Flag`: Σ is their product.
+    pub more_outputs: bool,
+    /// At least two inputs of one enum `Colour`, compared with each other (`i0 == i1`,
+    /// `i0' == i1`, `i0' != i1'`).
+    pub enum_atoms: bool,
+    /// `define`s, used in sensor conditions, environment guards and updates (primed, so
+    /// the frame rule sees through them) and in the spec.
+    pub defines: bool,
+    /// `environment F` instead of the block: no frame rule, each input kept by an
+    /// explicit `x' == x` or left free.
+    pub plain_environment: bool,
+    /// A `system` block with two to four `allow` clauses (several for one letter are
+    /// conjoined), so that some states may allow no letter at all.
+    pub several_allows: bool,
+    /// `int` ranges of five to eight values, some with a negative lower bound, instead
+    /// of `int[0..3]`.
+    pub wide_ranges: bool,
+}
+
+impl Features {
+    /// Every feature at once.
+    pub const ALL: Features = Features {
+        turn_in_init: true,
+        more_outputs: true,
+        enum_atoms: true,
+        defines: true,
+        plain_environment: true,
+        several_allows: true,
+        wide_ranges: true,
+    };
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
     Bool,
     Enum(usize),
-    Int,
+    /// The shared enum `Colour`, so that two inputs can be compared.
+    Colour,
+    Int {
+        lo: i64,
+        hi: i64,
+    },
 }
 
+/// The values of `Colour`: names no other enum uses.
+const COLOURS: [&str; 3] = ["red", "green", "blue"];
+
+#[derive(Clone)]
 struct Input {
     name: String,
     kind: Kind,
+}
+
+/// An output other than `u`: its name, the prefix of its values and their number.
+struct Output {
+    name: &'static str,
+    prefix: &'static str,
+    values: usize,
 }
 
 /// The generated game for `seed`, as psg source.
@@ -59,21 +119,46 @@ pub fn random_game(seed: u64) -> String {
 
 /// The game for `seed`, changed as `variant` says.
 pub fn random_game_variant(seed: u64, variant: Variant) -> String {
+    let features = variant.features;
     let mut rng = SplitMix64::new(seed);
     let outputs = 2 + rng.below(2);
-    let inputs: Vec<Input> = (0..1 + rng.below(3))
+    let mut inputs: Vec<Input> = (0..1 + rng.below(3))
         .map(|i| Input {
             name: format!("i{i}"),
-            kind: match rng.below(3) {
+            kind: match rng.below(if features.enum_atoms { 4 } else { 3 }) {
                 0 => Kind::Bool,
                 1 => Kind::Enum(2 + rng.below(2)),
-                _ => Kind::Int,
+                2 => int_kind(&mut rng, features),
+                _ => Kind::Colour,
             },
         })
         .collect();
+    if features.enum_atoms {
+        // Two inputs of `Colour` at least, so that enum-to-enum atoms can be drawn.
+        while inputs.iter().filter(|input| input.kind == Kind::Colour).count() < 2 {
+            match inputs.iter_mut().find(|input| input.kind != Kind::Colour) {
+                Some(input) => input.kind = Kind::Colour,
+                None => inputs.push(Input { name: format!("i{}", inputs.len()), kind: Kind::Colour }),
+            }
+        }
+    }
+    let mut others = Vec::new();
+    if features.more_outputs {
+        others.push(Output { name: "v", prefix: "p", values: 2 });
+        if rng.chance(30) {
+            others.push(Output { name: "w", prefix: "f", values: 2 });
+        }
+    }
 
     let mut out = format!("game random_{seed}\n\n");
     out += &format!("enum Out {{ {} }}\n", (0..outputs).map(|k| format!("o{k}")).collect::<Vec<_>>().join(", "));
+    for other in &others {
+        let values: Vec<String> = (0..other.values).map(|k| format!("{}{k}", other.prefix)).collect();
+        out += &format!("enum {} {{ {} }}\n", enum_name(other), values.join(", "));
+    }
+    if inputs.iter().any(|input| input.kind == Kind::Colour) {
+        out += &format!("enum Colour {{ {} }}\n", COLOURS.join(", "));
+    }
     for (i, input) in inputs.iter().enumerate() {
         if let Kind::Enum(n) = input.kind {
             // Value names are unique across enums, so bare values are never ambiguous.
@@ -86,23 +171,42 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         let ty = match input.kind {
             Kind::Bool => "bool".to_string(),
             Kind::Enum(_) => format!("E{i}"),
-            Kind::Int => "int[0..3]".to_string(),
+            Kind::Colour => "Colour".to_string(),
+            Kind::Int { lo, hi } => format!("int[{lo}..{hi}]"),
         };
         out += &format!("input {}: {ty}\n", input.name);
     }
-    out += "output u: Out\n\n";
+    out += "output u: Out\n";
+    for other in &others {
+        out += &format!("output {}: {}\n", other.name, enum_name(other));
+    }
+    out += "\n";
+
+    // A definition over current inputs, used below where a formula over them may go.
+    let define = features.defines.then(|| {
+        let body = match rng.below(3) {
+            0 => format!("{} || {}", atom(&mut rng, &inputs), atom(&mut rng, &inputs)),
+            1 => format!("{} && {}", atom(&mut rng, &inputs), atom(&mut rng, &inputs)),
+            _ => format!("!({})", atom(&mut rng, &inputs)),
+        };
+        out += &format!("define d0 = {body}\n\n");
+        "d0".to_string()
+    });
 
     let mut always = Vec::new();
     for input in &inputs {
         let sensor = match rng.below(3) {
             0 => "always".to_string(),
             1 => "never".to_string(),
-            _ => format!("when {}", atom(&mut rng, &inputs)),
+            _ => match &define {
+                Some(name) if rng.chance(30) => format!("when {name}"),
+                _ => format!("when {}", atom(&mut rng, &inputs)),
+            },
         };
         // Which inputs are always observed in the base game decides the system guard
         // below, so that every variant draws the same game.
         if sensor == "always" {
-            always.push(input);
+            always.push(input.clone());
         }
         let sensor = if variant.all_observed { "always".to_string() } else { sensor };
         out += &format!("observe {} {sensor}\n", input.name);
@@ -124,9 +228,27 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         }
     }
     init.push(format!("u == o{}", rng.below(outputs)));
+    for other in &others {
+        // Sometimes free: then the initial states differ in an observed output.
+        if rng.chance(70) {
+            init.push(format!("{} == {}{}", other.name, other.prefix, rng.below(other.values)));
+        }
+    }
+    if features.turn_in_init {
+        let first = &inputs[rng.below(inputs.len())];
+        init.push(match rng.below(6) {
+            0..=2 => "turn == environment".to_string(),
+            3 => "turn == system".to_string(),
+            4 => "turn != system".to_string(),
+            // Either player may move first, depending on an input.
+            _ => format!("(turn == system || {})", value_atom(&mut rng, first)),
+        });
+    }
     out += &format!("init {}\n\n", init.join(" && "));
 
-    if rng.chance(30) {
+    if features.several_allows {
+        out += &several_allows(&mut rng, outputs, &others, &always);
+    } else if rng.chance(30) {
         let letter = rng.below(outputs);
         // Guards may read outputs and always-observed inputs only (E0108). Which
         // inputs are always observed depends on `variant`, so the choice of guard is
@@ -136,11 +258,11 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         let input_guard = atom_for(&mut rng, &inputs[pick], &inputs);
         let output_guard = format!("u != o{}", rng.below(outputs));
         let guard =
-            if want_input && always.iter().any(|i| i.name == inputs[pick].name) { input_guard } else { output_guard };
+            if want_input && mentions_only(&input_guard, &always, &inputs) { input_guard } else { output_guard };
         out += &format!("system {{\n  allow u == o{letter} when {guard}\n}}\n\n");
     }
 
-    out += "environment {\n";
+    let mut branches_text = Vec::new();
     let branches = 1 + rng.below(3);
     for branch in 0..branches {
         // The last branch is usually unguarded: with only guarded branches the
@@ -148,32 +270,79 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         let guard = if branch + 1 == branches && rng.chance(70) {
             "true".to_string()
         } else {
-            match rng.below(3) {
+            let kinds = 3 + usize::from(define.is_some()) + usize::from(!others.is_empty());
+            match rng.below(kinds) {
                 0 => format!("u == o{}", rng.below(outputs)),
                 1 => atom(&mut rng, &inputs),
-                _ => format!("u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)),
+                2 => format!("u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)),
+                3 if define.is_some() => {
+                    let name = define.clone().unwrap_or_default();
+                    if rng.chance(50) {
+                        name
+                    } else {
+                        format!("!{name}")
+                    }
+                }
+                _ => output_atom(&mut rng, &others),
             }
         };
         let mut updates = Vec::new();
+        let mut updated = vec![false; inputs.len()];
         for (index, input) in inputs.iter().enumerate() {
             if rng.chance(60) || updates.is_empty() && index + 1 == inputs.len() {
-                updates.push(update(&mut rng, input));
+                updates.push(update(&mut rng, input, &inputs));
+                updated[index] = true;
             }
         }
-        out += &format!("  when {guard}: {}\n", updates.join(" && "));
+        if let Some(name) = &define {
+            // Through the definition, the branch primes the inputs it mentions.
+            if rng.chance(25) {
+                updates.push(if rng.chance(50) { format!("{name}'") } else { format!("!{name}'") });
+            }
+        }
+        if features.plain_environment {
+            // No frame rule: an input is kept only if the formula says so.
+            for (input, _) in inputs.iter().zip(&updated).filter(|(_, &updated)| !updated) {
+                if rng.chance(85) {
+                    updates.push(keep(input));
+                }
+            }
+            let mut conjuncts = if guard == "true" { Vec::new() } else { vec![guard] };
+            conjuncts.extend(updates);
+            branches_text.push(format!("({})", conjuncts.join(" && ")));
+        } else {
+            branches_text.push(format!("  when {guard}: {}\n", updates.join(" && ")));
+        }
     }
-    out += "}\n\n";
+    if features.plain_environment {
+        out += &format!("environment {}\n\n", branches_text.join(" || "));
+    } else {
+        out += &format!("environment {{\n{}}}\n\n", branches_text.concat());
+    }
 
     // Mostly "choosing o_k is bad where this atom holds", for most letters: the
     // system then has to know the atoms, so the sensor model matters.
     let mut bad = Vec::new();
     for letter in 0..outputs {
-        let condition = atom(&mut rng, &inputs);
+        let condition = match &define {
+            Some(name) if rng.chance(35) => name.clone(),
+            _ => atom(&mut rng, &inputs),
+        };
         if rng.chance(80) {
             // Checked only right after the system's move: otherwise the environment
             // decides it by moving the inputs, whatever the system knows.
-            bad.push(format!("turn == environment && u == o{letter} && {condition}"));
+            let also = if !others.is_empty() && rng.chance(50) {
+                format!(" && {}", output_atom(&mut rng, &others))
+            } else {
+                String::new()
+            };
+            bad.push(format!("turn == environment && u == o{letter}{also} && {condition}"));
         }
+    }
+    if features.turn_in_init && rng.chance(40) {
+        // As in the model of issue 12: bad when the environment has moved and left an
+        // output the system chose before (or at the start) where an atom holds.
+        bad.push(format!("turn == system && u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)));
     }
     if bad.is_empty() || rng.chance(20) {
         bad.push(atom(&mut rng, &inputs));
@@ -181,6 +350,74 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     let spec = bad.join(" || ");
     out += &format!("always not ({spec})\n");
     out
+}
+
+fn enum_name(output: &Output) -> &'static str {
+    match output.name {
+        "v" => "Side",
+        _ => "Flag",
+    }
+}
+
+/// An `int` range: `0..3` in the base games, five to eight values otherwise.
+fn int_kind(rng: &mut SplitMix64, features: Features) -> Kind {
+    if features.wide_ranges {
+        let lo = [-3, -1, 0, 2][rng.below(4)];
+        Kind::Int { lo, hi: lo + 4 + rng.below(4) as i64 }
+    } else {
+        Kind::Int { lo: 0, hi: 3 }
+    }
+}
+
+/// The number of values of an int range.
+fn width(lo: i64, hi: i64) -> usize {
+    (hi - lo + 1) as usize
+}
+
+/// `v == p1` (or `!=`) for one of the outputs other than `u`.
+fn output_atom(rng: &mut SplitMix64, others: &[Output]) -> String {
+    let other = &others[rng.below(others.len())];
+    let op = if rng.chance(70) { "==" } else { "!=" };
+    format!("{} {op} {}{}", other.name, other.prefix, rng.below(other.values))
+}
+
+/// Whether every input `text` names is among `allowed` (names are tokens `i<k>`).
+fn mentions_only(text: &str, allowed: &[Input], inputs: &[Input]) -> bool {
+    let tokens: Vec<&str> = text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).collect();
+    inputs
+        .iter()
+        .filter(|input| tokens.contains(&input.name.as_str()))
+        .all(|input| allowed.iter().any(|a| a.name == input.name))
+}
+
+/// A system block of two to four `allow` clauses over every output, each guard over
+/// outputs and the inputs in `always` (E0108).
+fn several_allows(rng: &mut SplitMix64, outputs: usize, others: &[Output], always: &[Input]) -> String {
+    let mut clauses = String::new();
+    for _ in 0..2 + rng.below(3) {
+        let letters = match rng.below(if others.is_empty() { 2 } else { 4 }) {
+            0 => format!("u == o{}", rng.below(outputs)),
+            1 => format!("u != o{}", rng.below(outputs)),
+            2 => output_atom(rng, others),
+            _ => format!("u == o{} && {}", rng.below(outputs), output_atom(rng, others)),
+        };
+        let output_guard = |rng: &mut SplitMix64| {
+            if !others.is_empty() && rng.chance(30) {
+                output_atom(rng, others)
+            } else {
+                let op = if rng.chance(60) { "!=" } else { "==" };
+                format!("u {op} o{}", rng.below(outputs))
+            }
+        };
+        let guard = match rng.below(3) {
+            _ if always.is_empty() => output_guard(rng),
+            0 => output_guard(rng),
+            1 => atom(rng, always),
+            _ => format!("{} && {}", output_guard(rng), atom(rng, always)),
+        };
+        clauses += &format!("  allow {letters} when {guard}\n");
+    }
+    format!("system {{\n{clauses}}}\n\n")
 }
 
 /// `x == v` for a random value of the input's domain.
@@ -194,7 +431,8 @@ fn value_atom(rng: &mut SplitMix64, input: &Input) -> String {
             }
         }
         Kind::Enum(n) => format!("{} == {}_{}", input.name, enum_prefix(input), rng.below(n)),
-        Kind::Int => format!("{} == {}", input.name, rng.below(4)),
+        Kind::Colour => format!("{} == {}", input.name, COLOURS[rng.below(COLOURS.len())]),
+        Kind::Int { lo, hi } => format!("{} == {}", input.name, lo + rng.below(width(lo, hi)) as i64),
     }
 }
 
@@ -209,7 +447,14 @@ fn atom(rng: &mut SplitMix64, inputs: &[Input]) -> String {
     atom_for(rng, input, inputs)
 }
 
-/// A random atom mentioning `input` (and perhaps another int input).
+/// Another input of `Colour` than `input`, if there is one.
+fn colour_partner<'a>(rng: &mut SplitMix64, input: &Input, inputs: &'a [Input]) -> Option<&'a Input> {
+    let partners: Vec<&Input> =
+        inputs.iter().filter(|other| other.kind == Kind::Colour && other.name != input.name).collect();
+    (!partners.is_empty()).then(|| partners[rng.below(partners.len())])
+}
+
+/// A random atom mentioning `input` (and perhaps another int or `Colour` input).
 fn atom_for(rng: &mut SplitMix64, input: &Input, inputs: &[Input]) -> String {
     match input.kind {
         Kind::Bool => value_atom(rng, input),
@@ -217,14 +462,23 @@ fn atom_for(rng: &mut SplitMix64, input: &Input, inputs: &[Input]) -> String {
             let op = if rng.chance(70) { "==" } else { "!=" };
             format!("{} {op} {}_{}", input.name, enum_prefix(input), rng.below(n))
         }
-        Kind::Int => {
+        Kind::Colour => {
+            let op = if rng.chance(60) { "==" } else { "!=" };
+            match colour_partner(rng, input, inputs) {
+                Some(other) if rng.chance(60) => format!("{} {op} {}", input.name, other.name),
+                _ => format!("{} {op} {}", input.name, COLOURS[rng.below(COLOURS.len())]),
+            }
+        }
+        Kind::Int { lo, hi } => {
             let op = ["<=", ">=", "==", "<", ">", "!="][rng.below(6)];
-            let other = inputs.iter().find(|i| i.kind == Kind::Int && i.name != input.name);
+            let other = inputs.iter().find(|i| matches!(i.kind, Kind::Int { .. }) && i.name != input.name);
             match other {
                 Some(other) if rng.chance(30) => {
-                    format!("{} + {} {op} {}", input.name, other.name, rng.below(7))
+                    let Kind::Int { lo: other_lo, hi: other_hi } = other.kind else { unreachable!() };
+                    let sum = lo + other_lo + rng.below(width(lo, hi) + width(other_lo, other_hi) - 1) as i64;
+                    format!("{} + {} {op} {sum}", input.name, other.name)
                 }
-                _ => format!("{} {op} {}", input.name, rng.below(4)),
+                _ => format!("{} {op} {}", input.name, lo + rng.below(width(lo, hi)) as i64),
             }
         }
     }
@@ -245,8 +499,18 @@ fn predicate_sensor(rng: &mut SplitMix64, inputs: &[Input], name: &str) -> Strin
     }
 }
 
-/// A random update of one input (the frame rule keeps the others).
-fn update(rng: &mut SplitMix64, input: &Input) -> String {
+/// `x' == x`: the input keeps its value (for the plain environment, which has no frame
+/// rule).
+fn keep(input: &Input) -> String {
+    let x = &input.name;
+    match input.kind {
+        Kind::Bool => format!("({x}' <=> {x})"),
+        _ => format!("{x}' == {x}"),
+    }
+}
+
+/// A random update of one input (the frame rule keeps the others in the block form).
+fn update(rng: &mut SplitMix64, input: &Input, inputs: &[Input]) -> String {
     let x = &input.name;
     match input.kind {
         Kind::Bool => match rng.below(4) {
@@ -260,14 +524,25 @@ fn update(rng: &mut SplitMix64, input: &Input) -> String {
             1 => format!("{x}' != {x}"),
             _ => format!("{x}' != {}_{}", enum_prefix(input), rng.below(n)),
         },
-        // Some of these leave the range (x' == x + 1 at 3): then that move is not a
-        // transition, which is part of what is being tested.
-        Kind::Int => match rng.below(5) {
+        Kind::Colour => {
+            let colour = COLOURS[rng.below(COLOURS.len())];
+            match (rng.below(4), colour_partner(rng, input, inputs)) {
+                (0, Some(other)) => format!("{x}' == {}", other.name),
+                // The partner's next value: in the block form this primes the partner
+                // too, so the frame rule no longer keeps it.
+                (1, Some(other)) => format!("{x}' != {}'", other.name),
+                (2, _) => format!("{x}' != {x}"),
+                _ => format!("{x}' != {colour}"),
+            }
+        }
+        // Some of these leave the range (x' == x + 1 at the top): then that move is not
+        // a transition, which is part of what is being tested.
+        Kind::Int { lo, hi } => match rng.below(5) {
             0 => format!("{x}' == {x} + 1"),
             1 => format!("{x}' == {x} - 1"),
             2 => format!("{x}' >= {x}"),
-            3 => format!("{x}' <= {}", 1 + rng.below(3)),
-            _ => format!("{x}' == 3 - {x}"),
+            3 => format!("{x}' <= {}", lo + 1 + rng.below(width(lo, hi) - 1) as i64),
+            _ => format!("{x}' == {} - {x}", lo + hi),
         },
     }
 }

@@ -300,7 +300,7 @@ fn solve_source(source: &str) -> (Game, ExplicitResult) {
 #[test]
 fn explicit_generated_games_check() {
     for seed in 0..100 {
-        for variant in [Variant::default(), Variant { all_observed: true, extra_sensor: true }] {
+        for variant in [Variant::default(), Variant { all_observed: true, extra_sensor: true, ..Variant::default() }] {
             let _ = game(&random_game_variant(seed, variant));
         }
     }
@@ -374,7 +374,7 @@ fn explicit_metamorphic_variants_matter() {
     let mut flips = 0;
     for seed in 400..600 {
         let (_, base) = solve_source(&random_game(seed));
-        let full = random_game_variant(seed, Variant { all_observed: true, extra_sensor: false });
+        let full = random_game_variant(seed, Variant { all_observed: true, ..Variant::default() });
         let (_, full) = solve_source(&full);
         flips += usize::from(base.verdict != full.verdict);
     }

@@ -1,23 +1,131 @@
 //! Differential test: the abstraction-refinement engine against the explicit-state
 //! solver (`psg::explicit`) on small generated finite games with partial
 //! information. The two share only the front end and the IR, so a game that one
-//! calls realizable and the other unrealizable is a bug in one of them. The engine
-//! may give up (`Inconclusive`); those are counted and must stay rare (at most 10%).
+//! calls realizable and the other unrealizable is a bug in one of them.
+//!
+//! The games come in families (generator variants), each reaching some part of the
+//! language the others leave out: `turn` in `init`, several outputs, enum-to-enum
+//! atoms, definitions, the plain environment formula, several `allow` clauses, wider
+//! ranges, and all of them at once. Per family the test prints (to stdout, seen with
+//! `cargo test --test it differential -- --nocapture`) how many games agree, disagree
+//! or are inconclusive, and why. It fails on any disagreement that is not in
+//! [`KNOWN_DISAGREEMENTS`], on any verdict that [`check_outcome`] rejects, and when a
+//! family has more inconclusive games than its allowance (0 for the base games).
 //!
 //! On a disagreement the generated source is shrunk by deleting single lines
 //! (keeping only texts that still check and still disagree) before the test fails
 //! with the seed, the shrunk source and both verdicts.
 
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use psg::check::check_source;
 use psg::engine::{Engine, Limits, Verdict};
-use psg::explicit::generate::{random_game_variant, Variant};
+use psg::explicit::generate::{random_game_variant, Features, Variant};
 use psg::explicit::{self, Verdict as Explicit};
 use psg::ir::Game;
 
-/// Seeds per generator variant; three variants give 330 games.
-const SEEDS: u64 = 110;
+/// A family of generated games: a generator variant, the seeds drawn from it, and
+/// how many of its games the engine may leave inconclusive.
+struct Family {
+    name: &'static str,
+    variant: Variant,
+    seeds: u64,
+    /// Inconclusive engine runs tolerated. Each is reported with its reason; a
+    /// non-zero allowance must say in a comment why it cannot be 0.
+    inconclusive_allowance: usize,
+}
+
+/// Games per family, unless a family says otherwise.
+const SEEDS: u64 = 90;
+
+const fn with(features: Features) -> Variant {
+    Variant { all_observed: false, extra_sensor: false, features }
+}
+
+const NONE: Features = Features {
+    turn_in_init: false,
+    more_outputs: false,
+    enum_atoms: false,
+    defines: false,
+    plain_environment: false,
+    several_allows: false,
+    wide_ranges: false,
+};
+
+/// The families: the base generator and its two metamorphic variants, one family per
+/// language feature, and all features together (with and without every input
+/// observed, so that both verdicts are common).
+const FAMILIES: [Family; 12] = [
+    Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0 },
+    Family {
+        name: "all_observed",
+        variant: Variant { all_observed: true, extra_sensor: false, features: NONE },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "extra_sensor",
+        variant: Variant { all_observed: false, extra_sensor: true, features: NONE },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "turn_in_init",
+        variant: with(Features { turn_in_init: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "more_outputs",
+        variant: with(Features { more_outputs: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "enum_atoms",
+        variant: with(Features { enum_atoms: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "defines",
+        variant: with(Features { defines: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "plain_environment",
+        variant: with(Features { plain_environment: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "several_allows",
+        variant: with(Features { several_allows: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family {
+        name: "wide_ranges",
+        variant: with(Features { wide_ranges: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+    Family { name: "all_features", variant: with(Features::ALL), seeds: SEEDS, inconclusive_allowance: 0 },
+    Family {
+        name: "all_features_observed",
+        variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+    },
+];
+
+/// Disagreements known and reported but not yet fixed, as (family, seed). Each entry
+/// is an engine bug (the explicit solver's verdict was checked by hand); the lead
+/// removes it with the fix. A listed game that no longer disagrees fails the test, so
+/// the list cannot go stale.
+const KNOWN_DISAGREEMENTS: &[(&str, u64)] = &[];
 
 /// Per-game engine limits: nothing may hang; a timeout is `Inconclusive`.
 fn engine_limits() -> Limits {
@@ -38,6 +146,8 @@ struct Outcome {
     engine: Said,
     /// The engine's reason, when inconclusive.
     reason: String,
+    /// What [`check_outcome`] found wrong with the engine's verdict, if anything.
+    rejected: Option<String>,
 }
 
 impl Outcome {
@@ -56,6 +166,22 @@ impl Outcome {
     }
 }
 
+/// The reason of an inconclusive run, as a short kind for the table.
+fn reason_kind(reason: &str) -> &'static str {
+    const KINDS: [(&str, &str); 9] = [
+        ("iteration limit", "iteration limit"),
+        ("time limit", "time limit"),
+        ("state limit", "state limit"),
+        ("independent check", "controller check failed"),
+        ("replay", "replay failed"),
+        ("no new predicate", "no new predicate"),
+        ("z3", "z3 unknown"),
+        ("internal error", "internal error"),
+        ("interrupted", "interrupted"),
+    ];
+    KINDS.iter().find(|(needle, _)| reason.contains(needle)).map_or("other", |&(_, kind)| kind)
+}
+
 fn game_of(source: &str) -> Option<Game> {
     check_source(source).1.game
 }
@@ -64,22 +190,33 @@ fn explicit_verdict(game: &Game) -> Option<Explicit> {
     Some(explicit::solve(game, explicit::Limits::default()).ok()?.verdict)
 }
 
+/// The per-game check of the engine's verdict, after it is given: today, that an
+/// `Unrealizable` verdict comes with a witness. This is where a check of the
+/// verdict's certificate goes (`psg certify`). `Err` says what is wrong.
+fn check_outcome(_game: &Game, _engine: &Engine, verdict: &Verdict) -> Result<(), String> {
+    match verdict {
+        Verdict::Unrealizable(witness) if witness.traces.is_empty() => {
+            Err("an Unrealizable verdict with an empty witness".to_string())
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Both verdicts for a checked game, or `None` when the explicit solver cannot
 /// handle it (it never should for generated games).
 fn outcome(game: &Game) -> Option<Outcome> {
     let explicit = explicit_verdict(game)?;
     let mut engine = Engine::new(game.clone(), engine_limits());
-    let (engine, reason) = match engine.run() {
+    let verdict = engine.run().clone();
+    let rejected = check_outcome(game, &engine, &verdict).err();
+    let (engine, reason) = match verdict {
         Verdict::Realizable => (Said::Realizable, String::new()),
-        Verdict::Unrealizable(witness) => {
-            assert!(!witness.traces.is_empty(), "an Unrealizable verdict with an empty witness");
-            (Said::Unrealizable, String::new())
-        }
-        Verdict::Inconclusive(reason) => (Said::Inconclusive, reason.clone()),
+        Verdict::Unrealizable(_) => (Said::Unrealizable, String::new()),
+        Verdict::Inconclusive(reason) => (Said::Inconclusive, reason),
         // Nothing interrupts these runs.
         Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };
-    Some(Outcome { explicit, engine, reason })
+    Some(Outcome { explicit, engine, reason, rejected })
 }
 
 /// The outcome of a source text that checks without errors.
@@ -117,27 +254,39 @@ fn blind(source: &str) -> String {
         .join("\n")
 }
 
-/// The generated games: several variants of the generator, so that both verdicts
-/// and both hidden and observed inputs occur.
-fn cases() -> Vec<(String, String)> {
-    let variants = [
-        ("base", Variant::default()),
-        ("all_observed", Variant { all_observed: true, extra_sensor: false }),
-        ("extra_sensor", Variant { all_observed: false, extra_sensor: true }),
-    ];
-    let mut cases = Vec::new();
-    for (name, variant) in variants {
-        for seed in 0..SEEDS {
-            cases.push((format!("{name} seed {seed}"), random_game_variant(seed, variant)));
-        }
+/// One generated game.
+struct Case {
+    family: &'static str,
+    seed: u64,
+    source: String,
+}
+
+impl Case {
+    fn label(&self) -> String {
+        format!("{} seed {}", self.family, self.seed)
     }
-    cases
+
+    fn known_bad(&self) -> bool {
+        KNOWN_DISAGREEMENTS.contains(&(self.family, self.seed))
+    }
+}
+
+fn cases() -> Vec<Case> {
+    FAMILIES
+        .iter()
+        .flat_map(|family| {
+            (0..family.seeds).map(|seed| Case {
+                family: family.name,
+                seed,
+                source: random_game_variant(seed, family.variant),
+            })
+        })
+        .collect()
 }
 
 /// One solved case.
-struct Solved {
-    label: String,
-    source: String,
+struct Solved<'c> {
+    case: &'c Case,
     outcome: Outcome,
     /// For games the explicit solver calls realizable: its verdict once every sensor
     /// is removed, when that text still checks (guards may read observed inputs).
@@ -145,21 +294,82 @@ struct Solved {
     seconds: f64,
 }
 
-fn solve_case(label: &str, source: &str) -> Solved {
+fn solve_case(case: &Case) -> Solved<'_> {
     let started = Instant::now();
+    let label = case.label();
+    let source = &case.source;
     let game = game_of(source).unwrap_or_else(|| panic!("{label} does not check:\n{source}"));
     let outcome = outcome(&game).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
     let blind = match outcome.explicit {
         Explicit::Realizable => game_of(&blind(source)).and_then(|game| explicit_verdict(&game)),
         Explicit::Unrealizable => None,
     };
-    Solved {
-        label: label.to_string(),
-        source: source.to_string(),
-        outcome,
-        blind,
-        seconds: started.elapsed().as_secs_f64(),
+    Solved { case, outcome, blind, seconds: started.elapsed().as_secs_f64() }
+}
+
+/// The counts of one family.
+#[derive(Default)]
+struct Tally {
+    games: usize,
+    explicit_realizable: usize,
+    agree: usize,
+    disagree: usize,
+    inconclusive: BTreeMap<&'static str, usize>,
+    rejected: usize,
+    seconds: f64,
+}
+
+impl Tally {
+    fn inconclusive(&self) -> usize {
+        self.inconclusive.values().sum()
     }
+}
+
+/// The per-family table: games, the explicit solver's realizable count, agree /
+/// disagree / inconclusive (by reason), verdicts `check_outcome` rejected, time.
+fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
+    let mut text = format!(
+        "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7}  inconclusive by reason\n",
+        "family", "games", "real.", "agree", "disagree", "inconclusive", "rejected", "seconds"
+    );
+    let mut total = Tally::default();
+    for family in &FAMILIES {
+        let Some(t) = tallies.get(family.name) else { continue };
+        let reasons: Vec<String> = t.inconclusive.iter().map(|(kind, n)| format!("{kind}: {n}")).collect();
+        text += &format!(
+            "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7.1}  {}\n",
+            family.name,
+            t.games,
+            t.explicit_realizable,
+            t.agree,
+            t.disagree,
+            t.inconclusive(),
+            t.rejected,
+            t.seconds,
+            reasons.join(", ")
+        );
+        total.games += t.games;
+        total.explicit_realizable += t.explicit_realizable;
+        total.agree += t.agree;
+        total.disagree += t.disagree;
+        total.rejected += t.rejected;
+        total.seconds += t.seconds;
+        for (kind, n) in &t.inconclusive {
+            *total.inconclusive.entry(kind).or_default() += n;
+        }
+    }
+    text += &format!(
+        "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7.1}\n",
+        "total",
+        total.games,
+        total.explicit_realizable,
+        total.agree,
+        total.disagree,
+        total.inconclusive(),
+        total.rejected,
+        total.seconds
+    );
+    text
 }
 
 #[test]
@@ -172,61 +382,95 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         let handles: Vec<_> = (0..workers)
             .map(|worker| {
                 let cases = &cases;
-                scope.spawn(move || {
-                    cases
-                        .iter()
-                        .skip(worker)
-                        .step_by(workers)
-                        .map(|(label, source)| solve_case(label, source))
-                        .collect::<Vec<_>>()
-                })
+                scope.spawn(move || cases.iter().skip(worker).step_by(workers).map(solve_case).collect::<Vec<_>>())
             })
             .collect();
         handles.into_iter().flat_map(|handle| handle.join().expect("a worker panicked")).collect()
     });
 
-    let count = |f: &dyn Fn(&Solved) -> bool| solved.iter().filter(|s| f(s)).count();
+    let mut tallies: BTreeMap<&'static str, Tally> = BTreeMap::new();
+    for s in &solved {
+        let t = tallies.entry(s.case.family).or_default();
+        t.games += 1;
+        t.explicit_realizable += usize::from(s.outcome.explicit == Explicit::Realizable);
+        t.agree += usize::from(s.outcome.agrees());
+        t.disagree += usize::from(s.outcome.disagrees());
+        t.rejected += usize::from(s.outcome.rejected.is_some());
+        t.seconds += s.seconds;
+        if s.outcome.engine == Said::Inconclusive {
+            *t.inconclusive.entry(reason_kind(&s.outcome.reason)).or_default() += 1;
+        }
+    }
     let total = solved.len();
-    let explicit_realizable = count(&|s| s.outcome.explicit == Explicit::Realizable);
-    let explicit_unrealizable = count(&|s| s.outcome.explicit == Explicit::Unrealizable);
-    let sensor_essential = count(&|s| s.blind == Some(Explicit::Unrealizable));
-    let engine_realizable = count(&|s| s.outcome.engine == Said::Realizable);
-    let engine_unrealizable = count(&|s| s.outcome.engine == Said::Unrealizable);
-    let inconclusive = count(&|s| s.outcome.engine == Said::Inconclusive);
-    let agree = count(&|s| s.outcome.agrees());
-    let disagree = count(&|s| s.outcome.disagrees());
-    eprintln!(
-        "differential: {total} games in {:.1?}; explicit solver: {explicit_realizable} realizable \
-         ({sensor_essential} of them only because of a sensor), {explicit_unrealizable} unrealizable; \
-         engine: {engine_realizable} realizable, {engine_unrealizable} unrealizable, {inconclusive} inconclusive; \
-         {agree} agree, {disagree} disagree",
-        started.elapsed()
+    let explicit_unrealizable = solved.iter().filter(|s| s.outcome.explicit == Explicit::Unrealizable).count();
+    let sensor_essential = solved.iter().filter(|s| s.blind == Some(Explicit::Unrealizable)).count();
+    println!(
+        "differential: {total} games in {:.1?} on {workers} workers; {sensor_essential} realizable only because \
+         of a sensor\n{}",
+        started.elapsed(),
+        table(&tallies)
     );
     for s in solved.iter().filter(|s| s.outcome.engine == Said::Inconclusive) {
-        eprintln!("  inconclusive: {} (explicit: {:?}): {}", s.label, s.outcome.explicit, s.outcome.reason);
+        println!("  inconclusive: {} (explicit: {:?}): {}", s.case.label(), s.outcome.explicit, s.outcome.reason);
+    }
+    for s in solved.iter().filter(|s| s.case.known_bad()) {
+        println!(
+            "  known disagreement: {} (explicit {:?}, engine {:?})",
+            s.case.label(),
+            s.outcome.explicit,
+            s.outcome.engine
+        );
     }
     solved.sort_by(|a, b| b.seconds.total_cmp(&a.seconds));
     for s in solved.iter().take(3) {
-        eprintln!("  slowest: {} {:.2} s", s.label, s.seconds);
+        println!("  slowest: {} {:.2} s", s.case.label(), s.seconds);
     }
 
-    if let Some(first) = solved.iter().find(|s| s.outcome.disagrees()) {
-        let shrunk = shrink(&first.source, |text| outcome_of(text).is_some_and(|o| o.disagrees()));
+    let rejected: Vec<String> =
+        solved.iter().filter_map(|s| Some(format!("{}: {}", s.case.label(), s.outcome.rejected.as_ref()?))).collect();
+    assert!(rejected.is_empty(), "verdicts rejected by check_outcome: {rejected:#?}");
+    let stale: Vec<String> =
+        solved.iter().filter(|s| s.case.known_bad() && !s.outcome.disagrees()).map(|s| s.case.label()).collect();
+    assert!(stale.is_empty(), "listed in KNOWN_DISAGREEMENTS but no longer disagreeing: {stale:?}");
+    if let Some(first) = solved.iter().find(|s| s.outcome.disagrees() && !s.case.known_bad()) {
+        let shrunk = shrink(&first.case.source, |text| outcome_of(text).is_some_and(|o| o.disagrees()));
         let after = outcome_of(&shrunk).expect("the shrunk source still checks");
-        let all: Vec<&str> = solved.iter().filter(|s| s.outcome.disagrees()).map(|s| s.label.as_str()).collect();
+        let all: Vec<String> =
+            solved.iter().filter(|s| s.outcome.disagrees() && !s.case.known_bad()).map(|s| s.case.label()).collect();
         panic!(
-            "{disagree} disagreement(s): {all:?}\nfirst: {} (explicit {:?}, engine {:?})\n\
+            "{} disagreement(s): {all:?}\nfirst: {} (explicit {:?}, engine {:?})\n\
              shrunk source (explicit {:?}, engine {:?}):\n{shrunk}\n\noriginal source:\n{}",
-            first.label, first.outcome.explicit, first.outcome.engine, after.explicit, after.engine, first.source
+            all.len(),
+            first.case.label(),
+            first.outcome.explicit,
+            first.outcome.engine,
+            after.explicit,
+            after.engine,
+            first.case.source
         );
     }
-    assert!(total >= 300, "only {total} games");
+    for family in &FAMILIES {
+        let t = &tallies[family.name];
+        assert!(
+            t.inconclusive() <= family.inconclusive_allowance,
+            "{}: {} of {} games inconclusive, more than the allowance of {}; see the list above",
+            family.name,
+            t.inconclusive(),
+            t.games,
+            family.inconclusive_allowance
+        );
+        // Both verdicts in every family, or the comparison is half vacuous.
+        assert!(
+            t.explicit_realizable > 0 && t.explicit_realizable < t.games,
+            "{}: {} of {} games realizable",
+            family.name,
+            t.explicit_realizable,
+            t.games
+        );
+    }
+    assert!(total >= 1000, "only {total} games");
     assert!(explicit_unrealizable * 5 >= total, "fewer than 20% unrealizable games: {explicit_unrealizable}");
     assert!(sensor_essential > 0, "no game is realizable only because of a sensor");
-    assert!(
-        inconclusive * 10 <= total,
-        "{inconclusive} of {total} games inconclusive (more than 10%); see the list above"
-    );
 }
 
 /// The shrinker ends in a text that keeps the property and from which no single
