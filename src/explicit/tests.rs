@@ -2,7 +2,7 @@
 //! comment above each), the finite examples, and metamorphic properties over the
 //! seeded generator.
 
-use super::generate::{random_game, random_game_variant, Variant};
+use super::generate::{random_game, random_game_variant, Features, Variant};
 use super::*;
 use crate::check::check_source;
 
@@ -263,6 +263,144 @@ always not y > 1
     assert_eq!(solve(&small, tight).err(), Some(ExplicitError::TooManyStates { states: BigInt::from(16), limit: 15 }));
 }
 
+// The model of issue 12. The environment moves first (x stays 0, u stays a), and the
+// first system state has u == a and is unsafe: UNREALIZABLE. With `turn == system`
+// the system moves first, picks b, and keeps picking it: REALIZABLE. With `turn ==
+// system || x == 1` both players start: the environment's initial state (x == 1) leads
+// to the unsafe system state, so UNREALIZABLE, and there are initial sets of both
+// players.
+const TURN_INIT: &str = "
+game turn_init
+enum Move { a, b }
+input x: int[0..1]
+output u: Move
+observe x always
+init u == a && FIRST
+environment { when true: x' == x }
+always not (turn == system && u == a)
+";
+
+#[test]
+fn explicit_initial_turn_comes_from_init() {
+    let env_first = run(&TURN_INIT.replace("FIRST", "x == 0 && turn == environment"));
+    assert_eq!(env_first.verdict, Verdict::Unrealizable);
+    let turns: Vec<Player> = env_first.initial.iter().map(|&id| env_first.knowledge_sets[id].turn).collect();
+    assert_eq!(turns, [Player::Environment]);
+    // Unsafe at once when the system starts with u == a; the system must not start.
+    let system_first = TURN_INIT.replace("FIRST", "x == 0 && turn == system");
+    assert_eq!(verdict(&system_first), Verdict::Unrealizable);
+    let safe_start =
+        TURN_INIT.replace("always not (turn == system && u == a)", "always not (turn == system && u == a && x == 1)");
+    assert_eq!(verdict(&safe_start.replace("FIRST", "x == 0 && turn == system")), Verdict::Realizable);
+    assert_eq!(verdict(&safe_start.replace("FIRST", "x == 1 && turn == environment")), Verdict::Unrealizable);
+    let both = run(&safe_start.replace("FIRST", "(turn == system || x == 1)"));
+    assert_eq!(both.verdict, Verdict::Unrealizable);
+    let turns: BTreeSet<bool> =
+        both.initial.iter().map(|&id| both.knowledge_sets[id].turn == Player::Environment).collect();
+    assert_eq!(turns.len(), 2, "initial sets of both players");
+    // Without the environment's x == 1 start, both-players-first is REALIZABLE.
+    let both_safe = run(&safe_start.replace("FIRST", "x == 0 && (turn == system || turn == environment)"));
+    assert_eq!(both_safe.verdict, Verdict::Realizable);
+    assert_eq!(both_safe.initial.len(), 2);
+}
+
+// The environment moves first and has no move at all in the initial state (its only
+// branch needs x == 1): a dead end, which the system wins without moving. REALIZABLE,
+// one dead end, and the initial set is the only knowledge set.
+#[test]
+fn explicit_environment_first_dead_end_is_a_system_win() {
+    let src = TURN_INIT
+        .replace("FIRST", "x == 0 && turn == environment")
+        .replace("when true: x' == x", "when x == 1: x' == x");
+    let result = run(&src);
+    assert_eq!(result.verdict, Verdict::Realizable);
+    assert_eq!(result.dead_ends, 1);
+    assert_eq!(result.knowledge_set_count(), 1);
+}
+
+// Both letters need !x, the environment may set x at will, and nothing is ever
+// unsafe. After the environment sets x, the system has no allowed letter: a loss
+// for the system, though no state is unsafe: UNREALIZABLE. With a allowed always:
+// REALIZABLE. Several clauses for one letter are conjoined: `allow u == a when !x`
+// with `allow u == a when u == b` allows a only where both hold, so from (x, a) no
+// letter is allowed again: UNREALIZABLE.
+const STUCK: &str = "
+game stuck
+enum Move { a, b }
+input x: bool
+output u: Move
+observe x always
+init !x && u == a
+system {
+ALLOW
+}
+environment { when true: x' || !x' }
+always not (turn == environment && u == b && x)
+";
+
+#[test]
+fn explicit_system_state_without_an_allowed_letter_is_a_loss() {
+    let both = run(&STUCK.replace("ALLOW", "  allow u == a when !x\n  allow u == b when !x"));
+    assert_eq!(both.verdict, Verdict::Unrealizable);
+    assert_eq!(both.mixed_guard_sets, 0);
+    assert_eq!(verdict(&STUCK.replace("ALLOW", "  allow u == b when !x")), Verdict::Realizable);
+    let conjoined =
+        STUCK.replace("ALLOW", "  allow u == a when !x\n  allow u == a when u == b\n  allow u == b when !x");
+    assert_eq!(verdict(&conjoined), Verdict::Unrealizable);
+}
+
+// The system must echo a hidden c after its move (u == a1 iff c). The environment
+// flips an observed b. In the block form the frame rule keeps c false: play a0
+// forever, REALIZABLE. In the plain form `environment F` there is no frame rule, so
+// c is free and hidden: UNREALIZABLE; unless F keeps it (`c' <=> c`): REALIZABLE.
+// Priming a definition over c in a block branch primes c, so the frame rule no longer
+// keeps it: `(d' || !d')` constrains nothing, yet makes c free: UNREALIZABLE.
+const FRAME: &str = "
+game frame
+enum Act { a0, a1 }
+input b: bool
+input c: bool
+output u: Act
+observe b always
+observe c never
+define d = c && b
+init !b && !c && u == a0
+ENVIRONMENT
+always not (turn == environment && !(u == a1 <=> c))
+";
+
+#[test]
+fn explicit_plain_environment_has_no_frame_rule() {
+    let env = |text: &str| FRAME.replace("ENVIRONMENT", text);
+    assert_eq!(verdict(&env("environment { when true: (b' <=> !b) }")), Verdict::Realizable);
+    assert_eq!(verdict(&env("environment (b' <=> !b)")), Verdict::Unrealizable);
+    assert_eq!(verdict(&env("environment (b' <=> !b) && (c' <=> c)")), Verdict::Realizable);
+    assert_eq!(verdict(&env("environment { when true: (b' <=> !b) && (d' || !d') }")), Verdict::Unrealizable);
+}
+
+// Enum-to-enum atoms: the environment copies the observed a into the hidden b and
+// draws a fresh a. The system must play a1 right after its move iff a == b. It saw
+// the a that b now holds, so its knowledge set tells b: REALIZABLE. With a hidden
+// too, b is known only at the start: UNREALIZABLE.
+#[test]
+fn explicit_enum_to_enum_atoms() {
+    let src = "
+game copy
+enum C { r, g }
+enum Act { a0, a1 }
+input a: C
+input b: C
+output u: Act
+observe a SENSOR
+observe b never
+init a == r && b == g && u == a0
+environment { when true: b' == a && (a' == r || a' == g) }
+always not (turn == environment && !(u == a1 <=> a == b))
+";
+    assert_eq!(verdict(&src.replace("SENSOR", "always")), Verdict::Realizable);
+    assert_eq!(verdict(&src.replace("SENSOR", "never")), Verdict::Unrealizable);
+}
+
 fn example(name: &str) -> String {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
@@ -300,8 +438,13 @@ fn solve_source(source: &str) -> (Game, ExplicitResult) {
 #[test]
 fn explicit_generated_games_check() {
     for seed in 0..100 {
-        for variant in [Variant::default(), Variant { all_observed: true, extra_sensor: true, ..Variant::default() }] {
-            let _ = game(&random_game_variant(seed, variant));
+        for features in [Features::default(), Features::ALL] {
+            for variant in [
+                Variant { features, ..Variant::default() },
+                Variant { all_observed: true, extra_sensor: true, features },
+            ] {
+                let _ = game(&random_game_variant(seed, variant));
+            }
         }
     }
     assert_eq!(random_game(7), random_game(7));
@@ -379,4 +522,35 @@ fn explicit_metamorphic_variants_matter() {
         flips += usize::from(base.verdict != full.verdict);
     }
     assert!(flips >= 3, "only {flips} verdicts changed");
+}
+
+// The metamorphic properties on games with every feature of the generator: observing
+// every input or adding a sensor never hurts the system, every strategy checks, no
+// guard holds in part of a knowledge set only, and both verdicts occur.
+#[test]
+fn explicit_metamorphic_with_every_feature() {
+    let features = Features::ALL;
+    let mut realizable = 0;
+    for seed in 0..150 {
+        let (g, base) = solve_source(&random_game_variant(seed, Variant { features, ..Variant::default() }));
+        assert_eq!(base.mixed_guard_sets, 0, "seed {seed}");
+        for changed in [
+            Variant { all_observed: true, features, ..Variant::default() },
+            Variant { extra_sensor: true, features, ..Variant::default() },
+        ] {
+            let src = random_game_variant(seed, changed);
+            let (changed_game, more) = solve_source(&src);
+            if base.verdict == Verdict::Realizable {
+                assert_eq!(more.verdict, Verdict::Realizable, "seed {seed}:\n{src}");
+            }
+            if more.verdict == Verdict::Realizable {
+                check_strategy(&changed_game, &more).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            }
+        }
+        if base.verdict == Verdict::Realizable {
+            realizable += 1;
+            check_strategy(&g, &base).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        }
+    }
+    assert!(realizable > 15 && realizable < 135, "{realizable} of 150 realizable");
 }
