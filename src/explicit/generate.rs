@@ -223,7 +223,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
 
     let mut init: Vec<String> = Vec::new();
     for input in &inputs {
-        if rng.chance(50) {
+        // With `turn` in init every input is pinned: otherwise a game whose environment
+        // moves first is mostly lost at once, to a `turn == environment` spec.
+        if features.turn_in_init || rng.chance(50) {
             init.push(value_atom(&mut rng, input));
         }
     }
@@ -331,7 +333,7 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         if rng.chance(80) {
             // Checked only right after the system's move: otherwise the environment
             // decides it by moving the inputs, whatever the system knows.
-            let also = if !others.is_empty() && rng.chance(50) {
+            let also = if !others.is_empty() && rng.chance(30) {
                 format!(" && {}", output_atom(&mut rng, &others))
             } else {
                 String::new()
@@ -339,7 +341,17 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
             bad.push(format!("turn == environment && u == o{letter}{also} && {condition}"));
         }
     }
-    if features.turn_in_init && rng.chance(40) {
+    if let Some(v) = others.first() {
+        // The other outputs must follow the inputs too, or the system could escape the
+        // conditions above through them and its knowledge would rarely matter.
+        for value in 0..v.values {
+            if rng.chance(60) {
+                let condition = atom(&mut rng, &inputs);
+                bad.push(format!("turn == environment && {} == {}{value} && {condition}", v.name, v.prefix));
+            }
+        }
+    }
+    if features.turn_in_init && rng.chance(25) {
         // As in the model of issue 12: bad when the environment has moved and left an
         // output the system chose before (or at the start) where an atom holds.
         bad.push(format!("turn == system && u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)));
@@ -395,17 +407,19 @@ fn mentions_only(text: &str, allowed: &[Input], inputs: &[Input]) -> bool {
 fn several_allows(rng: &mut SplitMix64, outputs: usize, others: &[Output], always: &[Input]) -> String {
     let mut clauses = String::new();
     for _ in 0..2 + rng.below(3) {
-        let letters = match rng.below(if others.is_empty() { 2 } else { 4 }) {
-            0 => format!("u == o{}", rng.below(outputs)),
-            1 => format!("u != o{}", rng.below(outputs)),
-            2 => output_atom(rng, others),
+        // Mostly one value of u: `u != o1 when G` restricts every other letter, and
+        // with several such clauses the system is mostly stuck.
+        let letters = match rng.below(if others.is_empty() { 5 } else { 7 }) {
+            0..=3 => format!("u == o{}", rng.below(outputs)),
+            4 => format!("u != o{}", rng.below(outputs)),
+            5 => output_atom(rng, others),
             _ => format!("u == o{} && {}", rng.below(outputs), output_atom(rng, others)),
         };
         let output_guard = |rng: &mut SplitMix64| {
             if !others.is_empty() && rng.chance(30) {
                 output_atom(rng, others)
             } else {
-                let op = if rng.chance(60) { "!=" } else { "==" };
+                let op = if rng.chance(70) { "!=" } else { "==" };
                 format!("u {op} o{}", rng.below(outputs))
             }
         };

@@ -11,6 +11,7 @@
 //! or are inconclusive, and why. It fails on any disagreement that is not in
 //! [`KNOWN_DISAGREEMENTS`], on any verdict that [`check_outcome`] rejects, and when a
 //! family has more inconclusive games than its allowance (0 for the base games).
+//! Games on which z3 aborts the process are listed in [`KNOWN_ABORTS`] and skipped.
 //!
 //! On a disagreement the generated source is shrunk by deleting single lines
 //! (keeping only texts that still check and still disagree) before the test fails
@@ -126,6 +127,18 @@ const FAMILIES: [Family; 12] = [
 /// removes it with the fix. A listed game that no longer disagrees fails the test, so
 /// the list cannot go stale.
 const KNOWN_DISAGREEMENTS: &[(&str, u64)] = &[];
+
+/// Games on which the engine takes the whole test process down, as (family, seed): z3
+/// fails an internal assertion and exits, which no `catch_unwind` can stop, so the
+/// engine is not run on them; the table counts them as skipped. The lead removes each
+/// with the fix (shrunk models are in the notes of issue 12).
+const KNOWN_ABORTS: &[(&str, u64)] = &[
+    // z3 4.8.12 "ASSERTION VIOLATION spacer_qe_project.cpp:495 a.is_numeral(val, r)",
+    // exit code 114, in the model-based projection of `smt::project` called from
+    // `refine::Analyser::pre_environment` (Pre₂ of the first counterexample tree).
+    // `psg solve` on the model aborts the same way.
+    ("all_features", 60),
+];
 
 /// Per-game engine limits: nothing may hang; a timeout is `Inconclusive`.
 fn engine_limits() -> Limits {
@@ -269,6 +282,10 @@ impl Case {
     fn known_bad(&self) -> bool {
         KNOWN_DISAGREEMENTS.contains(&(self.family, self.seed))
     }
+
+    fn known_abort(&self) -> bool {
+        KNOWN_ABORTS.contains(&(self.family, self.seed))
+    }
 }
 
 fn cases() -> Vec<Case> {
@@ -312,10 +329,14 @@ fn solve_case(case: &Case) -> Solved<'_> {
 struct Tally {
     games: usize,
     explicit_realizable: usize,
+    /// Realizable, but unrealizable with every sensor removed.
+    sensor_essential: usize,
     agree: usize,
     disagree: usize,
     inconclusive: BTreeMap<&'static str, usize>,
     rejected: usize,
+    /// Not run: in [`KNOWN_ABORTS`].
+    skipped: usize,
     seconds: f64,
 }
 
@@ -325,48 +346,56 @@ impl Tally {
     }
 }
 
-/// The per-family table: games, the explicit solver's realizable count, agree /
-/// disagree / inconclusive (by reason), verdicts `check_outcome` rejected, time.
+/// The per-family table: games, the explicit solver's realizable count and how many of
+/// those need a sensor, agree / disagree / inconclusive (by reason), verdicts
+/// `check_outcome` rejected, games skipped as known aborts, and the time spent on the
+/// family (summed over workers).
 fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
     let mut text = format!(
-        "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7}  inconclusive by reason\n",
-        "family", "games", "real.", "agree", "disagree", "inconclusive", "rejected", "seconds"
+        "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7}  inconclusive by reason\n",
+        "family", "games", "real.", "sensor", "agree", "disagree", "inconclusive", "rejected", "skipped", "seconds"
     );
     let mut total = Tally::default();
     for family in &FAMILIES {
         let Some(t) = tallies.get(family.name) else { continue };
         let reasons: Vec<String> = t.inconclusive.iter().map(|(kind, n)| format!("{kind}: {n}")).collect();
         text += &format!(
-            "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7.1}  {}\n",
+            "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}  {}\n",
             family.name,
             t.games,
             t.explicit_realizable,
+            t.sensor_essential,
             t.agree,
             t.disagree,
             t.inconclusive(),
             t.rejected,
+            t.skipped,
             t.seconds,
             reasons.join(", ")
         );
         total.games += t.games;
         total.explicit_realizable += t.explicit_realizable;
+        total.sensor_essential += t.sensor_essential;
         total.agree += t.agree;
         total.disagree += t.disagree;
         total.rejected += t.rejected;
+        total.skipped += t.skipped;
         total.seconds += t.seconds;
         for (kind, n) in &t.inconclusive {
             *total.inconclusive.entry(kind).or_default() += n;
         }
     }
     text += &format!(
-        "{:<22} {:>5} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7.1}\n",
+        "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}\n",
         "total",
         total.games,
         total.explicit_realizable,
+        total.sensor_essential,
         total.agree,
         total.disagree,
         total.inconclusive(),
         total.rejected,
+        total.skipped,
         total.seconds
     );
     text
@@ -382,17 +411,24 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         let handles: Vec<_> = (0..workers)
             .map(|worker| {
                 let cases = &cases;
-                scope.spawn(move || cases.iter().skip(worker).step_by(workers).map(solve_case).collect::<Vec<_>>())
+                scope.spawn(move || {
+                    let mine = cases.iter().filter(|case| !case.known_abort()).skip(worker).step_by(workers);
+                    mine.map(solve_case).collect::<Vec<_>>()
+                })
             })
             .collect();
         handles.into_iter().flat_map(|handle| handle.join().expect("a worker panicked")).collect()
     });
 
     let mut tallies: BTreeMap<&'static str, Tally> = BTreeMap::new();
+    for case in cases.iter().filter(|case| case.known_abort()) {
+        tallies.entry(case.family).or_default().skipped += 1;
+    }
     for s in &solved {
         let t = tallies.entry(s.case.family).or_default();
         t.games += 1;
         t.explicit_realizable += usize::from(s.outcome.explicit == Explicit::Realizable);
+        t.sensor_essential += usize::from(s.blind == Some(Explicit::Unrealizable));
         t.agree += usize::from(s.outcome.agrees());
         t.disagree += usize::from(s.outcome.disagrees());
         t.rejected += usize::from(s.outcome.rejected.is_some());
