@@ -269,7 +269,10 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     for branch in 0..branches {
         // The last branch is usually unguarded: with only guarded branches the
         // environment is often stuck, and a stuck environment hands the system a win.
-        let guard = if branch + 1 == branches && rng.chance(70) {
+        // The features' games more so: their guards on other outputs and their
+        // environment-first starts made most of their realizable games such wins.
+        let unguarded = if features == Features::default() { 70 } else { 90 };
+        let guard = if branch + 1 == branches && rng.chance(unguarded) {
             "true".to_string()
         } else {
             let kinds = 3 + usize::from(define.is_some()) + usize::from(!others.is_empty());

@@ -156,6 +156,8 @@ enum Said {
 /// What both sides said about one game.
 struct Outcome {
     explicit: Explicit,
+    /// Environment dead ends the explicit solver reached (wins the system did not earn).
+    dead_ends: usize,
     engine: Said,
     /// The engine's reason, when inconclusive.
     reason: String,
@@ -218,7 +220,8 @@ fn check_outcome(_game: &Game, _engine: &Engine, verdict: &Verdict) -> Result<()
 /// Both verdicts for a checked game, or `None` when the explicit solver cannot
 /// handle it (it never should for generated games).
 fn outcome(game: &Game) -> Option<Outcome> {
-    let explicit = explicit_verdict(game)?;
+    let solved = explicit::solve(game, explicit::Limits::default()).ok()?;
+    let (explicit, dead_ends) = (solved.verdict, solved.dead_ends);
     let mut engine = Engine::new(game.clone(), engine_limits());
     let verdict = engine.run().clone();
     let rejected = check_outcome(game, &engine, &verdict).err();
@@ -229,7 +232,7 @@ fn outcome(game: &Game) -> Option<Outcome> {
         // Nothing interrupts these runs.
         Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };
-    Some(Outcome { explicit, engine, reason, rejected })
+    Some(Outcome { explicit, dead_ends, engine, reason, rejected })
 }
 
 /// The outcome of a source text that checks without errors.
@@ -254,14 +257,25 @@ fn shrink(source: &str, keep: impl Fn(&str) -> bool) -> String {
     }
 }
 
-/// The source with every input unobserved and every predicate sensor deleted.
-fn blind(source: &str) -> String {
+/// Which sensors [`blind`] keeps.
+#[derive(Clone, Copy)]
+enum Keep {
+    Nothing,
+    /// `observe x always`, which system guards may read (E0108).
+    AlwaysObserved,
+}
+
+/// The source with every predicate sensor deleted and every input unobserved, except
+/// those `keep` says.
+fn blind(source: &str, keep: Keep) -> String {
     source
         .lines()
         .filter(|line| !line.starts_with("sensor "))
         .map(|line| match line.strip_prefix("observe ") {
-            Some(rest) => format!("observe {} never", rest.split_whitespace().next().unwrap_or("")),
-            None => line.to_string(),
+            Some(rest) if matches!(keep, Keep::Nothing) || !rest.ends_with(" always") => {
+                format!("observe {} never", rest.split_whitespace().next().unwrap_or(""))
+            }
+            _ => line.to_string(),
         })
         .collect::<Vec<_>>()
         .join("\n")
@@ -306,7 +320,8 @@ struct Solved<'c> {
     case: &'c Case,
     outcome: Outcome,
     /// For games the explicit solver calls realizable: its verdict once every sensor
-    /// is removed, when that text still checks (guards may read observed inputs).
+    /// is removed, or when that text does not check (guards may read observed inputs)
+    /// every sensor but `observe x always`.
     blind: Option<Explicit>,
     seconds: f64,
 }
@@ -318,7 +333,9 @@ fn solve_case(case: &Case) -> Solved<'_> {
     let game = game_of(source).unwrap_or_else(|| panic!("{label} does not check:\n{source}"));
     let outcome = outcome(&game).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
     let blind = match outcome.explicit {
-        Explicit::Realizable => game_of(&blind(source)).and_then(|game| explicit_verdict(&game)),
+        Explicit::Realizable => game_of(&blind(source, Keep::Nothing))
+            .or_else(|| game_of(&blind(source, Keep::AlwaysObserved)))
+            .and_then(|game| explicit_verdict(&game)),
         Explicit::Unrealizable => None,
     };
     Solved { case, outcome, blind, seconds: started.elapsed().as_secs_f64() }
@@ -331,6 +348,8 @@ struct Tally {
     explicit_realizable: usize,
     /// Realizable, but unrealizable with every sensor removed.
     sensor_essential: usize,
+    /// Realizable, with an environment dead end reached (perhaps a win by default).
+    dead_end: usize,
     agree: usize,
     disagree: usize,
     inconclusive: BTreeMap<&'static str, usize>,
@@ -346,25 +365,36 @@ impl Tally {
     }
 }
 
-/// The per-family table: games, the explicit solver's realizable count and how many of
-/// those need a sensor, agree / disagree / inconclusive (by reason), verdicts
+/// The per-family table: games, the explicit solver's realizable count, how many of
+/// those need a sensor and how many reach an environment dead end, agree / disagree / inconclusive (by reason), verdicts
 /// `check_outcome` rejected, games skipped as known aborts, and the time spent on the
 /// family (summed over workers).
 fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
     let mut text = format!(
-        "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7}  inconclusive by reason\n",
-        "family", "games", "real.", "sensor", "agree", "disagree", "inconclusive", "rejected", "skipped", "seconds"
+        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7}  inconclusive by reason\n",
+        "family",
+        "games",
+        "real.",
+        "sensor",
+        "dead end",
+        "agree",
+        "disagree",
+        "inconclusive",
+        "rejected",
+        "skipped",
+        "seconds"
     );
     let mut total = Tally::default();
     for family in &FAMILIES {
         let Some(t) = tallies.get(family.name) else { continue };
         let reasons: Vec<String> = t.inconclusive.iter().map(|(kind, n)| format!("{kind}: {n}")).collect();
         text += &format!(
-            "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}  {}\n",
+            "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}  {}\n",
             family.name,
             t.games,
             t.explicit_realizable,
             t.sensor_essential,
+            t.dead_end,
             t.agree,
             t.disagree,
             t.inconclusive(),
@@ -376,6 +406,7 @@ fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
         total.games += t.games;
         total.explicit_realizable += t.explicit_realizable;
         total.sensor_essential += t.sensor_essential;
+        total.dead_end += t.dead_end;
         total.agree += t.agree;
         total.disagree += t.disagree;
         total.rejected += t.rejected;
@@ -386,11 +417,12 @@ fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
         }
     }
     text += &format!(
-        "{:<22} {:>5} {:>6} {:>6} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}\n",
+        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}\n",
         "total",
         total.games,
         total.explicit_realizable,
         total.sensor_essential,
+        total.dead_end,
         total.agree,
         total.disagree,
         total.inconclusive(),
@@ -429,6 +461,7 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         t.games += 1;
         t.explicit_realizable += usize::from(s.outcome.explicit == Explicit::Realizable);
         t.sensor_essential += usize::from(s.blind == Some(Explicit::Unrealizable));
+        t.dead_end += usize::from(s.outcome.explicit == Explicit::Realizable && s.outcome.dead_ends > 0);
         t.agree += usize::from(s.outcome.agrees());
         t.disagree += usize::from(s.outcome.disagrees());
         t.rejected += usize::from(s.outcome.rejected.is_some());
