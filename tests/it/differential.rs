@@ -131,14 +131,35 @@ const KNOWN_DISAGREEMENTS: &[(&str, u64)] = &[];
 /// Games on which the engine takes the whole test process down, as (family, seed): z3
 /// fails an internal assertion and exits, which no `catch_unwind` can stop, so the
 /// engine is not run on them; the table counts them as skipped. The lead removes each
-/// with the fix (shrunk models are in the notes of issue 12).
-const KNOWN_ABORTS: &[(&str, u64)] = &[
-    // z3 4.8.12 "ASSERTION VIOLATION spacer_qe_project.cpp:495 a.is_numeral(val, r)",
-    // exit code 114, in the model-based projection of `smt::project` called from
-    // `refine::Analyser::pre_environment` (Pre₂ of the first counterexample tree).
-    // `psg solve` on the model aborts the same way.
-    ("all_features", 60),
-];
+/// with the fix.
+///
+/// All seen so far are one bug: z3 4.8.12 "ASSERTION VIOLATION
+/// spacer_qe_project.cpp:495 a.is_numeral(val, r)", exit code 114, in the model-based
+/// projection of `smt::project` called from `refine::Analyser::pre_environment`
+/// (Pre₂), and `psg solve` aborts the same way. Beyond the seeds run here it also hits
+/// turn_in_init 127 and 146, all_features 193 and all_features_observed 125. Shrunk
+/// from turn_in_init 127 (the explicit solver: realizable; with `turn ==
+/// environment` deleted from `init` the engine says realizable and does not abort):
+///
+/// ```text
+/// enum Out { o0, o1 }
+/// input i0: int[0..3]
+/// input i1: int[0..3]
+/// input i2: int[0..3]
+/// output u: Out
+/// observe i0 when i2 <= 0
+/// observe i2 when i1 >= 1
+/// init i0 == 1 && i1 == 3 && i2 == 3 && u == o1 && turn == environment
+/// system {
+///   allow u == o1 when u != o1
+/// }
+/// environment {
+///   when u == o1: i1' <= 2 && i2' == 3 - i2
+///   when u == o1 && i0 + i1 <= 2: i0' == i0 + 1 && i1' == i1 + 1 && i2' == i2 + 1
+/// }
+/// always not (turn == environment && u == o0 && i0 == 2 || turn == environment && u == o1 && i0 + i1 > 6 || turn == system && u == o0 && i0 < 2)
+/// ```
+const KNOWN_ABORTS: &[(&str, u64)] = &[("all_features", 60)];
 
 /// Per-game engine limits: nothing may hang; a timeout is `Inconclusive`.
 fn engine_limits() -> Limits {
