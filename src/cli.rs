@@ -27,10 +27,19 @@ Exit codes:
    1  the model has errors
    2  the file cannot be read, or an output file cannot be written";
 
+/// `psg --version`: psg's version and, on a second line, the Z3 release it runs with.
+fn version_text() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        let (major, minor, build) = psg::smt::z3_version();
+        format!("{}\nz3 {major}.{minor}.{build}", env!("CARGO_PKG_VERSION"))
+    })
+}
+
 #[derive(Parser)]
 #[command(
     name = "psg",
-    version,
+    version = version_text(),
     about = "Partial-information reactive synthesis with abstraction refinement and sensor design"
 )]
 struct Cli {

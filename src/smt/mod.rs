@@ -29,6 +29,8 @@ use z3::{DeclKind, Goal, Params, SatResult, Solver, Tactic};
 
 use crate::ir::{EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 
+mod projection;
+
 /// A copy number of the state variables.
 pub type CopyId = u32;
 
@@ -231,6 +233,16 @@ fn note_canceled() {
             lock(shared).requested = true;
         }
     });
+}
+
+/// The release of the Z3 library psg runs with (the one loaded, which need not be the one
+/// it was built against): `(major, minor, build)`, as `Z3_get_version` reports it.
+pub fn z3_version() -> (u32, u32, u32) {
+    // z3's `Version` keeps its numbers private; its full version reads "Z3 4.15.4.0".
+    let full = z3::full_version();
+    let mut numbers =
+        full.trim_start_matches(|c: char| !c.is_ascii_digit()).split('.').map(|part| part.parse().unwrap_or(0));
+    (numbers.next().unwrap_or(0), numbers.next().unwrap_or(0), numbers.next().unwrap_or(0))
 }
 
 /// Whether the [`interruptible`] work running on this thread has been interrupted.
@@ -1002,7 +1014,8 @@ fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
 /// quantified formula and contains the model, so the loop ends with an equivalent
 /// formula (for linear real arithmetic it ends after finitely many cubes; `limit`
 /// bounds it anyway). Boolean variables are fixed to their model values before the
-/// projection. `None` when z3 answers unknown or the limit is reached.
+/// projection, which is psg's own for real variables ([`projection`]). `None` when z3
+/// answers unknown or the limit is reached.
 pub fn project(
     vars: &[SmtVariable],
     body: &SmtFormula,
@@ -1032,11 +1045,13 @@ pub fn project(
             .collect();
         let pairs: Vec<(&Dynamic, &Dynamic)> = fixed.iter().map(|(a, b)| (a, b)).collect();
         let instantiated = Dynamic::from(body.clone()).substitute(&pairs).as_bool()?;
-        let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
-        let cube = if bounds.is_empty() {
+        let cube = if numbers.is_empty() {
             instantiated
-        } else {
+        } else if projection::z3_only() {
+            let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
             z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
+        } else {
+            projection::project_at(&model, &numbers, &instantiated)
         }
         .simplify();
         solver.assert(&SmtFormula(cube.not()));

@@ -84,3 +84,21 @@ fn fmt_refuses_files_with_syntax_errors() {
     assert!(text(&output.stderr).contains("[E0002]"));
     assert!(output.stdout.is_empty());
 }
+
+#[test]
+fn version_names_the_z3_release_psg_runs_with() {
+    let output = psg(&["--version"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    let z3_line = stdout.lines().find_map(|line| line.strip_prefix("z3 ")).unwrap_or_else(|| panic!("{stdout}"));
+    let release: Vec<u32> =
+        z3_line.split('.').map(|part| part.parse().unwrap_or_else(|_| panic!("{stdout}"))).collect();
+    assert_eq!(release.len(), 3, "{stdout}");
+    // scripts/setup.sh installs Z3 4.15 into .z3/ when the system's is too old for psg
+    // (4.13.3); the build then links it.
+    let minimum = if root().join(".z3/z3/lib").is_dir() { [4, 15, 0] } else { [4, 13, 3] };
+    assert!(
+        release.as_slice() >= minimum.as_slice(),
+        "psg runs with z3 {z3_line}, older than {minimum:?}: run scripts/setup.sh"
+    );
+}
