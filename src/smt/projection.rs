@@ -470,6 +470,16 @@ impl Projection<'_> {
         let bound = linear.constant.neg();
         let constants: Vec<(&Dynamic, &Rational)> =
             linear.coefficients.iter().filter_map(|(name, value)| Some((self.constants.get(name)?, value))).collect();
+        if constants.is_empty() {
+            // `0 ⋈ k`, after a substitution.
+            let zero = Rational::zero();
+            let truth = match relation {
+                Relation::Le => zero <= bound,
+                Relation::Lt => zero < bound,
+                Relation::Eq => zero == bound,
+            };
+            return Bool::from_bool(truth);
+        }
         if constants.iter().all(|(constant, _)| constant.sort_kind() == SortKind::Int) {
             let number = |value: &Rational| Int::from_big_int(value.numer());
             let parts: Vec<Int> = constants

@@ -285,8 +285,8 @@ fn a_session_can_build_the_whole_game() {
     };
     let (part, part_game) = run(false);
     let (whole, whole_game) = run(true);
-    assert!(part.contains("iteration 4: 23 predicates, 123 abstract states"), "{part}");
+    assert!(part.contains("iteration 4: 27 predicates, 163 abstract states"), "{part}");
     assert!(part_game.contains("not built"), "{part_game}");
-    assert!(whole.contains("iteration 4: 23 predicates, 355 abstract states"), "{whole}");
+    assert!(whole.contains("iteration 4: 27 predicates, 649 abstract states"), "{whole}");
     assert!(!whole_game.contains("not built"), "{whole_game}");
 }

@@ -295,3 +295,11 @@ fn whole_game_builds_the_rest_of_a_game_the_environment_wins() {
     assert!(0 < part && part < whole, "{part} {whole}");
     assert_eq!(part_predicates, whole_predicates);
 }
+
+#[test]
+fn a_game_whose_projections_stopped_z3_gets_its_verdict() {
+    let output = psg(&["solve", "tests/models/five_reals_hidden.psg"]);
+    let stdout = text(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{stdout}\n{}", text(&output.stderr));
+    assert!(stdout.starts_with("tests/models/five_reals_hidden.psg: realizable"), "{stdout}");
+}
