@@ -84,7 +84,13 @@ enum Command {
         /// Write the certificate's proof obligations as SMT-LIB 2 files into DIR, for another solver.
         #[arg(long, value_name = "DIR")]
         certificate_smt: Option<PathBuf>,
+        /// When realizable, write the certificate's controller as code: `rust`, `c` or `python`, to OUT.
+        #[arg(long, num_args = 2, value_names = ["LANG", "OUT"])]
+        emit_controller: Vec<String>,
     },
+    /// Run the synthesized controller against the game, with environment moves from z3.
+    #[command(after_help = crate::simulate_cmd::EXIT_CODES)]
+    Simulate(crate::simulate_cmd::Args),
     /// Check a saved certificate against a model, from the model alone; say which obligation fails.
     #[command(after_help = crate::certify_cmd::EXIT_CODES)]
     Certify {
@@ -168,6 +174,7 @@ pub fn main() -> ExitCode {
             whole_game,
             certificate,
             certificate_smt,
+            emit_controller,
         } => {
             let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
                 Some(Err(_)) => {
@@ -178,8 +185,23 @@ pub fn main() -> ExitCode {
                 None => None,
             };
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
-            let options =
-                crate::solve::Options { json, verbose, strategy, dot, whole_game, certificate, certificate_smt };
+            let emit_controller = match crate::emit_cmd::parse(&emit_controller) {
+                Ok(emit) => emit,
+                Err(message) => {
+                    eprintln!("error: {message}");
+                    return ExitCode::from(EXIT_FAILURE);
+                }
+            };
+            let options = crate::solve::Options {
+                json,
+                verbose,
+                strategy,
+                dot,
+                whole_game,
+                certificate,
+                certificate_smt,
+                emit_controller,
+            };
             crate::solve::solve(&file, limits, &options)
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
@@ -207,6 +229,7 @@ pub fn main() -> ExitCode {
             };
             crate::certify_cmd::certify(&model, &certificate, timeout, smt.as_deref())
         }
+        Command::Simulate(args) => crate::simulate_cmd::simulate(&args),
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
     }
 }

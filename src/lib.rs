@@ -5,6 +5,7 @@
 pub mod abstraction;
 pub mod certify;
 pub mod check;
+pub mod codegen;
 pub mod diagnostic;
 pub mod engine;
 pub mod explicit;
@@ -13,5 +14,6 @@ pub mod ir;
 pub mod refine;
 pub mod repl;
 pub mod sensors;
+pub mod simulate;
 pub mod smt;
 pub mod syntax;

@@ -2,7 +2,9 @@
 
 mod certify_cmd;
 mod cli;
+mod emit_cmd;
 mod sensors_cmd;
+mod simulate_cmd;
 mod solve;
 
 fn main() -> std::process::ExitCode {

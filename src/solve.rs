@@ -41,6 +41,8 @@ pub struct Options {
     pub certificate: Option<PathBuf>,
     /// The directory for the certificate's SMT-LIB obligations.
     pub certificate_smt: Option<PathBuf>,
+    /// Where to write the controller as code, and in which language.
+    pub emit_controller: Option<(psg::codegen::Language, PathBuf)>,
 }
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
@@ -174,6 +176,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             }
             None => eprintln!("note: the model is {}; there is no certificate to write", verdict.name()),
         }
+    }
+    if let Some((language, file)) = &options.emit_controller {
+        failed |= !crate::emit_cmd::emit(&engine, *language, file);
     }
     if failed {
         return ExitCode::from(EXIT_FAILURE);

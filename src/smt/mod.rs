@@ -1280,3 +1280,141 @@ mod tests {
         assert!(interrupted);
     }
 }
+
+/// One end of the range of a numeric variable over a formula's states.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Extreme {
+    /// No bound in this direction.
+    Unbounded,
+    /// Some state has exactly this value.
+    Attained(Rational),
+    /// A strict bound: values come arbitrarily close, none equals it.
+    Approached(Rational),
+}
+
+/// The minimum and maximum of numeric variable `var` over the states (copy 0, of
+/// `turn`) that satisfy `formula`, the types' ranges and the domains. `None` when the
+/// formula has no state or z3 cannot tell.
+///
+/// Ints: z3's optimiser gives a candidate, confirmed by asking for a smaller (larger)
+/// value; if there is one, the variable is unbounded that way (a bounded set of
+/// integers has a least element). Reals: an optimiser's model says nothing exact about
+/// a strict or missing bound, so the formula is projected onto `var` (z3's `qe`), whose
+/// atoms' constants c₁ < … < cₖ cut the line into cells (-∞, c₁), {c₁}, (c₁, c₂), …;
+/// the projection is constant on each, so the first (last) cell with a state gives the
+/// infimum (supremum), attained when that cell is a point.
+pub fn extremes(
+    game: &Game,
+    formula: &Formula,
+    turn: Player,
+    var: VarId,
+    timeout: Option<Duration>,
+) -> Option<(Extreme, Extreme)> {
+    let sort = game.var(var).sort;
+    if !matches!(sort, Sort::Int | Sort::Real) {
+        return None;
+    }
+    let mut encoder = Encoder::new(game);
+    let system = encoder.turn(0);
+    let states = SmtFormula::and(&[
+        encoder.domain(0),
+        encoder.formula(&game.invariant(Time::Current), 0, 0),
+        encoder.formula(formula, 0, 0),
+        if turn == Player::System { system } else { system.not() },
+    ]);
+    let solver = SmtSolver::new(Phase::Verification, timeout);
+    solver.assert(&states);
+    let has = |encoder: &mut Encoder, cell: Formula| -> Option<bool> {
+        match solver.check_assuming(&[encoder.formula(&cell, 0, 0)]) {
+            Answer::Sat => Some(true),
+            Answer::Unsat => Some(false),
+            Answer::Unknown(_) => None,
+        }
+    };
+    if !has(&mut encoder, Formula::Const(true))? {
+        return None;
+    }
+    let term = Term::Var(var, Time::Current);
+    let compare =
+        |op: crate::ir::Comparison, value: &Rational| Formula::Compare(op, term.clone(), Term::Const(value.clone()));
+    use crate::ir::Comparison::{Eq, Gt, Lt};
+    if sort == Sort::Int {
+        let value = encoder.var(var, 0);
+        let mut end = |maximise: bool| -> Option<Extreme> {
+            let optimize = z3::Optimize::new();
+            let mut params = Params::new();
+            params.set_bool("ctrl_c", false);
+            if let Some(timeout) = timeout {
+                params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
+            }
+            optimize.set_params(&params);
+            optimize.assert(&states.0);
+            if maximise {
+                optimize.maximize(&value);
+            } else {
+                optimize.minimize(&value);
+            }
+            count(Phase::Verification);
+            if optimize.check(&[]) != SatResult::Sat {
+                return None;
+            }
+            let model = optimize.get_model()?;
+            let candidate = parse_numeral(&model.eval(&value, true)?.to_string())?;
+            let beyond = compare(if maximise { Gt } else { Lt }, &candidate);
+            Some(if has(&mut encoder, beyond)? { Extreme::Unbounded } else { Extreme::Attained(candidate) })
+        };
+        return Some((end(false)?, end(true)?));
+    }
+    let others: Vec<SmtVariable> =
+        encoder.copies_of(&BTreeSet::from([0])).into_iter().filter(|other| other.0 != encoder.var(var, 0)).collect();
+    let projected = eliminate(&others, &states, timeout)?;
+    let decoded = encoder.atoms(&projected);
+    if !decoded.unsupported.is_empty() {
+        return None;
+    }
+    let mut cuts: Vec<Rational> = decoded
+        .atoms
+        .iter()
+        .filter_map(|atom| match atom {
+            CopiedAtom::Linear { coefficients, constant, .. } => match coefficients.as_slice() {
+                [(v, 0, coefficient)] if *v == var => constant.neg().div(coefficient),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect();
+    cuts.sort();
+    cuts.dedup();
+    // The cells in increasing order: open intervals between the cuts and the cuts.
+    let mut cells: Vec<(Formula, Extreme, Extreme)> = Vec::new();
+    let Some(first) = cuts.first() else {
+        return Some((Extreme::Unbounded, Extreme::Unbounded));
+    };
+    cells.push((compare(Lt, first), Extreme::Unbounded, Extreme::Approached(first.clone())));
+    for (index, cut) in cuts.iter().enumerate() {
+        cells.push((compare(Eq, cut), Extreme::Attained(cut.clone()), Extreme::Attained(cut.clone())));
+        match cuts.get(index + 1) {
+            Some(next) => cells.push((
+                Formula::and([compare(Gt, cut), compare(Lt, next)]),
+                Extreme::Approached(cut.clone()),
+                Extreme::Approached(next.clone()),
+            )),
+            None => cells.push((compare(Gt, cut), Extreme::Approached(cut.clone()), Extreme::Unbounded)),
+        }
+    }
+    let mut low = None;
+    for (cell, lower, _) in &cells {
+        if has(&mut encoder, cell.clone())? {
+            low = Some(lower.clone());
+            break;
+        }
+    }
+    let mut high = None;
+    for (cell, _, upper) in cells.iter().rev() {
+        if has(&mut encoder, cell.clone())? {
+            high = Some(upper.clone());
+            break;
+        }
+    }
+    Some((low?, high?))
+}

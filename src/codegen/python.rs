@@ -1,0 +1,337 @@
+//! The controller as Python 3 (standard library only): numbers are
+//! `fractions.Fraction`, enum values and the turn are strings, an input not visible is
+//! `None`, a predicate sensor not reporting is `None`. Run as a script it reads
+//! observations line by line from stdin.
+
+use std::fmt::Write;
+
+use crate::ir::{Comparison, EnumTerm, Formula, Player, Sort, Term, Time, VarId};
+
+use super::{ident, CodegenError, Field, Language, Plan, Visibility};
+
+const KEYWORDS: &[&str] = &[
+    "False", "None", "True", "and", "as", "assert", "async", "await", "break", "class", "continue", "def", "del",
+    "elif", "else", "except", "finally", "for", "from", "global", "if", "import", "in", "is", "lambda", "nonlocal",
+    "not", "or", "pass", "raise", "return", "try", "while", "with", "yield", "obs", "turn",
+];
+
+struct Writer<'p, 'a> {
+    plan: &'p Plan<'a>,
+}
+
+impl Writer<'_, '_> {
+    fn var(&self, var: VarId) -> String {
+        ident(self.plan.name(var), KEYWORDS)
+    }
+
+    fn access(&self, var: VarId) -> Result<String, CodegenError> {
+        if self.plan.is_input(var) && self.plan.visibility(var).is_none() {
+            return Err(CodegenError(format!("a key reads `{}`, which is never observed", self.plan.name(var))));
+        }
+        Ok(format!("obs.{}", self.var(var)))
+    }
+
+    fn formula(&self, formula: &Formula) -> Result<String, CodegenError> {
+        Ok(match formula {
+            Formula::Const(value) => (if *value { "True" } else { "False" }).to_string(),
+            Formula::BoolVar(var, Time::Current) => format!("({} is True)", self.access(*var)?),
+            Formula::Turn(Player::System) => "(obs.turn == \"system\")".to_string(),
+            Formula::Turn(Player::Environment) => "(obs.turn == \"environment\")".to_string(),
+            Formula::Not(inner) => format!("(not {})", self.formula(inner)?),
+            Formula::And(parts) => self.join(parts, " and ", "True")?,
+            Formula::Or(parts) => self.join(parts, " or ", "False")?,
+            Formula::Implies(a, b) => format!("((not {}) or {})", self.formula(a)?, self.formula(b)?),
+            Formula::Iff(a, b) => format!("({} == {})", self.formula(a)?, self.formula(b)?),
+            Formula::Compare(op, a, b) => {
+                let symbol = match op {
+                    Comparison::Eq => "==",
+                    Comparison::Ne => "!=",
+                    Comparison::Lt => "<",
+                    Comparison::Le => "<=",
+                    Comparison::Gt => ">",
+                    Comparison::Ge => ">=",
+                };
+                format!("({} {symbol} {})", self.term(a)?, self.term(b)?)
+            }
+            Formula::EnumEq(a, b) => format!("({} == {})", self.enum_term(a)?, self.enum_term(b)?),
+            Formula::Ite(c, a, b) => {
+                format!("({} if {} else {})", self.formula(a)?, self.formula(c)?, self.formula(b)?)
+            }
+            Formula::BoolVar(_, Time::Next) => return Err(primed()),
+        })
+    }
+
+    fn join(&self, parts: &[Formula], operator: &str, empty: &str) -> Result<String, CodegenError> {
+        if parts.is_empty() {
+            return Ok(empty.to_string());
+        }
+        let parts: Vec<String> = parts.iter().map(|part| self.formula(part)).collect::<Result<_, _>>()?;
+        Ok(format!("({})", parts.join(operator)))
+    }
+
+    fn term(&self, term: &Term) -> Result<String, CodegenError> {
+        Ok(match term {
+            Term::Const(value) => format!("Fraction({}, {})", value.numer(), value.denom()),
+            Term::Var(var, Time::Current) => format!("number({})", self.access(*var)?),
+            Term::Var(_, Time::Next) => return Err(primed()),
+            Term::Add(parts) => {
+                if parts.is_empty() {
+                    return Ok("Fraction(0)".to_string());
+                }
+                let parts: Vec<String> = parts.iter().map(|part| self.term(part)).collect::<Result<_, _>>()?;
+                format!("({})", parts.join(" + "))
+            }
+            Term::Scale(factor, inner) => {
+                format!("(Fraction({}, {}) * {})", factor.numer(), factor.denom(), self.term(inner)?)
+            }
+            Term::Ite(c, a, b) => format!("({} if {} else {})", self.term(a)?, self.formula(c)?, self.term(b)?),
+        })
+    }
+
+    fn enum_term(&self, term: &EnumTerm) -> Result<String, CodegenError> {
+        Ok(match term {
+            EnumTerm::Value(id, index) => format!("{:?}", self.plan.game.enums[id.0].values[*index]),
+            EnumTerm::Var(var, Time::Current) => self.access(*var)?,
+            EnumTerm::Var(_, Time::Next) => return Err(primed()),
+            EnumTerm::Ite(c, a, b) => {
+                format!("({} if {} else {})", self.enum_term(a)?, self.formula(c)?, self.enum_term(b)?)
+            }
+        })
+    }
+
+    fn key(&self, key: &crate::certify::ObservationKey<Formula>) -> Result<String, CodegenError> {
+        let game = self.plan.game;
+        let mut parts = Vec::new();
+        for (name, value) in &key.observed {
+            let var = game.var_named(name).ok_or_else(|| CodegenError(format!("unknown input `{name}`")))?;
+            let python = |b: bool| (if b { "True" } else { "False" }).to_string();
+            parts.push(match self.plan.visibility(var) {
+                Some(Visibility::Always) => python(*value),
+                None => python(!value),
+                Some(Visibility::Conditional) => {
+                    let op = if *value { "is not" } else { "is" };
+                    format!("(obs.{} {op} None)", self.var(var))
+                }
+            });
+        }
+        for (name, value) in &key.reporting {
+            let op = if *value { "is not" } else { "is" };
+            parts.push(format!("(obs.{} {op} None)", ident(name, KEYWORDS)));
+        }
+        for (name, value) in &key.readings {
+            let python = if *value { "True" } else { "False" };
+            parts.push(format!("(obs.{} is {python})", ident(name, KEYWORDS)));
+        }
+        for fact in &key.facts {
+            let formula = self.formula(&fact.formula)?;
+            parts.push(if fact.value { formula } else { format!("(not {formula})") });
+        }
+        if parts.is_empty() {
+            return Ok("True".to_string());
+        }
+        Ok(parts.join("\n            and "))
+    }
+}
+
+fn primed() -> CodegenError {
+    CodegenError("an observation key reads a primed variable".to_string())
+}
+
+pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
+    let w = Writer { plan };
+    let game = plan.game;
+    let mut out = String::from("\"\"\"\n");
+    for line in plan.header(Language::Python) {
+        let _ = writeln!(out, "{}", line.replace("\"\"\"", "'''"));
+    }
+    out.push_str(
+        "\nStandard library only. Run as a script, it reads one observation per line\n\
+         (fields in the order above, `-` for not visible / not reporting) and prints\n\
+         `STATE LETTER` or `STATE wait`.\n\"\"\"\n\n",
+    );
+    out.push_str("import sys\nfrom dataclasses import dataclass\nfrom fractions import Fraction\nfrom typing import Optional, Union\n\n");
+    for ty in &game.enums {
+        let values: Vec<String> = ty.values.iter().map(|value| format!("{value:?}")).collect();
+        let _ = writeln!(out, "{}_VALUES = ({},)", ty.name.to_uppercase(), values.join(", "));
+    }
+    out.push_str(
+        r#"
+
+class StepError(Exception):
+    """An observation the controller was not built for; the memory state is unchanged."""
+
+
+def number(value):
+    """An observed number as an exact Fraction (never a float)."""
+    if value is None:
+        raise StepError("a fact reads a value that is not visible")
+    return value
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the system observes of one state."""
+"#,
+    );
+    let mut checks = Vec::new();
+    for field in &plan.fields {
+        let (name, ty, var) = match field {
+            Field::Input { var, visibility } => {
+                let base = match plan.sort(*var) {
+                    Sort::Bool => "bool",
+                    Sort::Int | Sort::Real => "Fraction",
+                    Sort::Enum(_) => "str",
+                };
+                let ty = match visibility {
+                    Visibility::Always => base.to_string(),
+                    Visibility::Conditional => format!("Optional[{base}]"),
+                };
+                (w.var(*var), ty, Some(*var))
+            }
+            Field::Sensor { index } => {
+                (ident(&game.predicate_sensors[*index].name, KEYWORDS), "Optional[bool]".to_string(), None)
+            }
+            Field::Output { var } => (w.var(*var), "str".to_string(), Some(*var)),
+            Field::Turn => ("turn".to_string(), "str".to_string(), None),
+        };
+        let _ = writeln!(out, "    {name}: {ty}");
+        let optional = matches!(field, Field::Input { visibility: Visibility::Conditional, .. } | Field::Sensor { .. });
+        let check = match (field, var.map(|v| plan.sort(v))) {
+            (Field::Turn, _) => "obs.turn in (\"system\", \"environment\")".to_string(),
+            (Field::Sensor { .. }, _) => format!("isinstance(obs.{name}, bool)"),
+            (_, Some(Sort::Bool)) => format!("isinstance(obs.{name}, bool)"),
+            (_, Some(Sort::Real)) => format!("isinstance(obs.{name}, Fraction)"),
+            (_, Some(Sort::Int)) => {
+                let range = var
+                    .and_then(|v| game.var(v).range.clone())
+                    .map(|(lo, hi)| format!(" and {lo} <= obs.{name} <= {hi}"))
+                    .unwrap_or_default();
+                format!("isinstance(obs.{name}, Fraction) and obs.{name}.denominator == 1{range}")
+            }
+            (_, Some(Sort::Enum(id))) => format!("obs.{name} in {}_VALUES", game.enums[id.0].name.to_uppercase()),
+            (_, None) => "True".to_string(),
+        };
+        checks.push(if optional { format!("(obs.{name} is None or {check})") } else { check });
+    }
+    out.push_str("\n\ndef valid(obs):\n    return (\n        ");
+    out.push_str(&checks.join("\n        and "));
+    out.push_str("\n    )\n\n");
+    for from in std::iter::once(None).chain((0..plan.controller.states.len()).map(Some)) {
+        let name = from.map_or("initial".to_string(), |s| format!("state{s}"));
+        let _ = writeln!(out, "\ndef edges_{name}(obs):");
+        let _ = writeln!(
+            out,
+            "    \"\"\"The memory state reached from {}, None if no edge matches.\"\"\"",
+            from.map_or("the start".to_string(), |s| format!("memory state {s}"))
+        );
+        for edge in plan.edges(from) {
+            let _ = writeln!(
+                out,
+                "    if (\n            {}\n    ):\n        return {}",
+                w.key(&edge.observation)?,
+                edge.state
+            );
+        }
+        out.push_str("    return None\n\n");
+    }
+    out.push_str("\nEDGES = [");
+    let edge_names: Vec<String> = (0..plan.controller.states.len()).map(|s| format!("edges_state{s}")).collect();
+    out.push_str(&edge_names.join(", "));
+    out.push_str("]\n\n# The letter each system memory state plays (a tuple of output values).\nLETTERS = {\n");
+    for (index, letter) in plan.letters.iter().enumerate() {
+        if let Some(values) = letter {
+            let parts: Vec<String> = values
+                .iter()
+                .filter_map(|(var, value)| match plan.sort(*var) {
+                    Sort::Enum(id) => Some(format!("{:?}", game.enums[id.0].values[*value])),
+                    _ => None,
+                })
+                .collect();
+            let _ = writeln!(out, "    {index}: ({},),", parts.join(", "));
+        }
+    }
+    out.push_str(
+        r#"}
+
+
+class Controller:
+    """The controller's memory: the memory state, None before the first observation."""
+
+    def __init__(self):
+        self.state = None
+
+    def reset(self):
+        self.state = None
+
+    def step(self, obs: Observation) -> Union[tuple, str]:
+        """The letter to play (a tuple of output values), or "wait"; StepError if unexpected."""
+        if not valid(obs):
+            raise StepError("invalid observation")
+        edges = edges_initial if self.state is None else EDGES[self.state]
+        nxt = edges(obs)
+        if nxt is None:
+            raise StepError("unexpected observation")
+        self.state = nxt
+        return LETTERS.get(nxt, "wait")
+
+
+def _parse(line):
+    tokens = line.split()
+"#,
+    );
+    let _ = writeln!(out, "    if len(tokens) != {}:\n        return None", plan.fields.len());
+    let mut args = Vec::new();
+    for (position, field) in plan.fields.iter().enumerate() {
+        let token = format!("tokens[{position}]");
+        let parse_var = |var: VarId| match plan.sort(var) {
+            Sort::Bool => format!("{{\"true\": True, \"false\": False}}.get({token})"),
+            Sort::Int | Sort::Real => format!("Fraction({token})"),
+            Sort::Enum(_) => token.clone(),
+        };
+        args.push(match field {
+            Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => parse_var(*var),
+            Field::Input { var, visibility: Visibility::Conditional } => {
+                format!("None if {token} == \"-\" else {}", parse_var(*var))
+            }
+            Field::Sensor { .. } => format!("{{\"true\": True, \"false\": False}}.get({token})"),
+            Field::Turn => token.clone(),
+        });
+    }
+    out.push_str("    try:\n        return Observation(\n");
+    for arg in &args {
+        let _ = writeln!(out, "            {arg},");
+    }
+    out.push_str(
+        r#"        )
+    except (ValueError, ZeroDivisionError):
+        return None
+
+
+def main():
+    controller = Controller()
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        obs = _parse(line)
+        if obs is None:
+            print("error unreadable observation")
+            continue
+        try:
+            out = controller.step(obs)
+        except StepError as error:
+            print("error", error)
+            continue
+        if out == "wait":
+            print(controller.state, "wait")
+        elif len(out) == 1:
+            print(controller.state, out[0])
+        else:
+            print(controller.state, "(" + ",".join(out) + ")")
+
+
+if __name__ == "__main__":
+    main()
+"#,
+    );
+    Ok(out)
+}

@@ -1,0 +1,519 @@
+//! The controller as Rust: one file with no dependencies (the observation struct,
+//! `Controller::reset`, `Controller::step`) and, with `--cfg psg_controller_main`, a
+//! driver `main` that reads observations line by line from stdin.
+
+use std::fmt::Write;
+
+use crate::ir::{Comparison, EnumTerm, Formula, Player, Sort, Term, Time, VarId};
+
+use super::{ident, small_rational, CodegenError, Field, Language, Plan, Visibility};
+
+const KEYWORDS: &[&str] = &[
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in",
+    "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
+    "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box",
+    "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "turn", "obs",
+];
+
+const RUNTIME: &str = r#"#![allow(dead_code, clippy::all)]
+
+use std::fmt;
+
+/// An exact rational as observed: `den > 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rational {
+    pub num: i64,
+    pub den: i64,
+}
+
+/// Whether a predicate sensor reports, and what it reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reading {
+    NotReporting,
+    Reads(bool),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Turn {
+    System,
+    Environment,
+}
+
+/// Why a step failed; the memory state is left as it was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepError {
+    /// No edge of the current memory state matches the observation.
+    UnexpectedObservation,
+    /// A value outside its type: a denominator <= 0, a non-integer or out-of-range int.
+    InvalidObservation,
+    /// Exact arithmetic left 128 bits.
+    Overflow,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            StepError::UnexpectedObservation => "unexpected observation",
+            StepError::InvalidObservation => "invalid observation",
+            StepError::Overflow => "overflow",
+        })
+    }
+}
+
+/// Exact arithmetic on 128-bit rationals (reduced, positive denominator).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Q {
+    n: i128,
+    d: i128,
+}
+
+fn gcd(mut a: i128, mut b: i128) -> i128 {
+    a = a.abs();
+    b = b.abs();
+    while b != 0 {
+        let t = a % b;
+        a = b;
+        b = t;
+    }
+    a
+}
+
+fn norm(n: i128, d: i128) -> Q {
+    let g = gcd(n, d).max(1);
+    let (n, d) = if d < 0 { (-n, -d) } else { (n, d) };
+    Q { n: n / g, d: d / g }
+}
+
+fn q(n: i64, d: i64) -> Q {
+    norm(n as i128, d as i128)
+}
+
+fn of(r: Rational) -> Q {
+    q(r.num, r.den)
+}
+
+fn add(a: Q, b: Q) -> Result<Q, StepError> {
+    let x = a.n.checked_mul(b.d).ok_or(StepError::Overflow)?;
+    let y = b.n.checked_mul(a.d).ok_or(StepError::Overflow)?;
+    let n = x.checked_add(y).ok_or(StepError::Overflow)?;
+    let d = a.d.checked_mul(b.d).ok_or(StepError::Overflow)?;
+    Ok(norm(n, d))
+}
+
+fn mul(a: Q, b: Q) -> Result<Q, StepError> {
+    let n = a.n.checked_mul(b.n).ok_or(StepError::Overflow)?;
+    let d = a.d.checked_mul(b.d).ok_or(StepError::Overflow)?;
+    Ok(norm(n, d))
+}
+
+fn cmp(a: Q, b: Q) -> Result<std::cmp::Ordering, StepError> {
+    let x = a.n.checked_mul(b.d).ok_or(StepError::Overflow)?;
+    let y = b.n.checked_mul(a.d).ok_or(StepError::Overflow)?;
+    Ok(x.cmp(&y))
+}
+
+fn valid_number(r: Rational, integer: bool, range: Option<(i64, i64)>) -> bool {
+    if r.den <= 0 || (integer && r.num % r.den != 0) {
+        return false;
+    }
+    match range {
+        Some((lo, hi)) => r.num / r.den >= lo && r.num / r.den <= hi,
+        None => true,
+    }
+}
+"#;
+
+struct Writer<'p, 'a> {
+    plan: &'p Plan<'a>,
+}
+
+impl Writer<'_, '_> {
+    fn var(&self, var: VarId) -> String {
+        ident(self.plan.name(var), KEYWORDS)
+    }
+
+    fn enum_value(&self, id: crate::ir::EnumId, index: usize) -> String {
+        let ty = &self.plan.game.enums[id.0];
+        format!("{}::{}", ty.name, ident(&ty.values[index], KEYWORDS))
+    }
+
+    fn field_type(&self, var: VarId) -> String {
+        match self.plan.sort(var) {
+            Sort::Bool => "bool".to_string(),
+            Sort::Int | Sort::Real => "Rational".to_string(),
+            Sort::Enum(id) => self.plan.game.enums[id.0].name.clone(),
+        }
+    }
+
+    /// A variable's value; a conditionally observed input is unwrapped (keys check
+    /// that it is visible before a fact reads it, and a missing value is an error).
+    fn access(&self, var: VarId) -> Result<String, CodegenError> {
+        let name = self.var(var);
+        if self.plan.is_input(var) {
+            match self.plan.visibility(var) {
+                Some(Visibility::Always) => Ok(format!("obs.{name}")),
+                Some(Visibility::Conditional) => Ok(format!("obs.{name}.ok_or(StepError::UnexpectedObservation)?")),
+                None => Err(CodegenError(format!("a key reads `{}`, which is never observed", self.plan.name(var)))),
+            }
+        } else {
+            Ok(format!("obs.{name}"))
+        }
+    }
+
+    fn formula(&self, formula: &Formula) -> Result<String, CodegenError> {
+        Ok(match formula {
+            Formula::Const(value) => value.to_string(),
+            Formula::BoolVar(var, Time::Current) => self.access(*var)?,
+            Formula::Turn(Player::System) => "(obs.turn == Turn::System)".to_string(),
+            Formula::Turn(Player::Environment) => "(obs.turn == Turn::Environment)".to_string(),
+            Formula::Not(inner) => format!("!{}", self.formula(inner)?),
+            Formula::And(parts) => self.join(parts, " && ", "true")?,
+            Formula::Or(parts) => self.join(parts, " || ", "false")?,
+            Formula::Implies(a, b) => format!("(!{} || {})", self.formula(a)?, self.formula(b)?),
+            Formula::Iff(a, b) => format!("({} == {})", self.formula(a)?, self.formula(b)?),
+            Formula::Compare(op, a, b) => {
+                let test = match op {
+                    Comparison::Eq => "is_eq",
+                    Comparison::Ne => "is_ne",
+                    Comparison::Lt => "is_lt",
+                    Comparison::Le => "is_le",
+                    Comparison::Gt => "is_gt",
+                    Comparison::Ge => "is_ge",
+                };
+                format!("cmp({}, {})?.{test}()", self.term(a)?, self.term(b)?)
+            }
+            Formula::EnumEq(a, b) => format!("({} == {})", self.enum_term(a)?, self.enum_term(b)?),
+            Formula::Ite(c, a, b) => {
+                format!("(if {} {{ {} }} else {{ {} }})", self.formula(c)?, self.formula(a)?, self.formula(b)?)
+            }
+            Formula::BoolVar(_, Time::Next) => return Err(primed()),
+        })
+    }
+
+    fn join(&self, parts: &[Formula], operator: &str, empty: &str) -> Result<String, CodegenError> {
+        if parts.is_empty() {
+            return Ok(empty.to_string());
+        }
+        let parts: Vec<String> = parts.iter().map(|part| self.formula(part)).collect::<Result<_, _>>()?;
+        Ok(format!("({})", parts.join(operator)))
+    }
+
+    fn term(&self, term: &Term) -> Result<String, CodegenError> {
+        Ok(match term {
+            Term::Const(value) => {
+                let (n, d) = small_rational(value)?;
+                format!("q({n}, {d})")
+            }
+            Term::Var(var, Time::Current) => format!("of({})", self.access(*var)?),
+            Term::Var(_, Time::Next) => return Err(primed()),
+            Term::Add(parts) => {
+                let mut parts = parts.iter();
+                let Some(first) = parts.next() else { return Ok("q(0, 1)".to_string()) };
+                let mut sum = self.term(first)?;
+                for part in parts {
+                    sum = format!("add({sum}, {})?", self.term(part)?);
+                }
+                sum
+            }
+            Term::Scale(factor, inner) => {
+                let (n, d) = small_rational(factor)?;
+                format!("mul(q({n}, {d}), {})?", self.term(inner)?)
+            }
+            Term::Ite(c, a, b) => {
+                format!("(if {} {{ {} }} else {{ {} }})", self.formula(c)?, self.term(a)?, self.term(b)?)
+            }
+        })
+    }
+
+    fn enum_term(&self, term: &EnumTerm) -> Result<String, CodegenError> {
+        Ok(match term {
+            EnumTerm::Value(id, index) => self.enum_value(*id, *index),
+            EnumTerm::Var(var, Time::Current) => self.access(*var)?,
+            EnumTerm::Var(_, Time::Next) => return Err(primed()),
+            EnumTerm::Ite(c, a, b) => {
+                format!("(if {} {{ {} }} else {{ {} }})", self.formula(c)?, self.enum_term(a)?, self.enum_term(b)?)
+            }
+        })
+    }
+
+    fn key(&self, key: &crate::certify::ObservationKey<Formula>) -> Result<String, CodegenError> {
+        let game = self.plan.game;
+        let mut parts = Vec::new();
+        for (name, value) in &key.observed {
+            let var = game.var_named(name).ok_or_else(|| CodegenError(format!("unknown input `{name}`")))?;
+            parts.push(match self.plan.visibility(var) {
+                Some(Visibility::Always) => value.to_string(),
+                None => (!value).to_string(),
+                Some(Visibility::Conditional) => format!("(obs.{}.is_some() == {value})", self.var(var)),
+            });
+        }
+        for (name, value) in &key.reporting {
+            let op = if *value { "!=" } else { "==" };
+            parts.push(format!("(obs.{} {op} Reading::NotReporting)", ident(name, KEYWORDS)));
+        }
+        for (name, value) in &key.readings {
+            parts.push(format!("(obs.{} == Reading::Reads({value}))", ident(name, KEYWORDS)));
+        }
+        for fact in &key.facts {
+            let formula = self.formula(&fact.formula)?;
+            parts.push(if fact.value { formula } else { format!("!{formula}") });
+        }
+        if parts.is_empty() {
+            return Ok("true".to_string());
+        }
+        Ok(parts.join("\n        && "))
+    }
+
+    fn valid(&self, var: VarId, access: &str) -> Result<Option<String>, CodegenError> {
+        let game = self.plan.game;
+        Ok(match self.plan.sort(var) {
+            Sort::Bool | Sort::Enum(_) => None,
+            Sort::Real => Some(format!("valid_number({access}, false, None)")),
+            Sort::Int => Some(match &game.var(var).range {
+                Some((lo, hi)) => {
+                    let lo = small_rational(&crate::ir::Rational::from_integer(lo.clone()))?.0;
+                    let hi = small_rational(&crate::ir::Rational::from_integer(hi.clone()))?.0;
+                    format!("valid_number({access}, true, Some(({lo}, {hi})))")
+                }
+                None => format!("valid_number({access}, true, None)"),
+            }),
+        })
+    }
+}
+
+fn primed() -> CodegenError {
+    CodegenError("an observation key reads a primed variable".to_string())
+}
+
+pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
+    let w = Writer { plan };
+    let game = plan.game;
+    let mut out = String::new();
+    for line in plan.header(Language::Rust) {
+        let _ = writeln!(out, "//! {line}");
+    }
+    out.push_str("//!\n//! No dependencies. `rustc --edition 2021 --cfg psg_controller_main FILE` builds a driver\n");
+    out.push_str("//! that reads one observation per line (fields in the order above, `-` for not\n");
+    out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n\n");
+    out.push_str(RUNTIME);
+    for ty in &game.enums {
+        let values: Vec<String> = ty.values.iter().map(|value| ident(value, KEYWORDS)).collect();
+        let _ = writeln!(
+            out,
+            "\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\n#[allow(non_camel_case_types)]\npub enum {} {{ {} }}",
+            ty.name,
+            values.join(", ")
+        );
+    }
+    out.push_str("\n/// What the system observes of one state.\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\npub struct Observation {\n");
+    for field in &plan.fields {
+        match field {
+            Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
+                let _ = writeln!(out, "    pub {}: {},", w.var(*var), w.field_type(*var));
+            }
+            Field::Input { var, visibility: Visibility::Conditional } => {
+                let _ = writeln!(
+                    out,
+                    "    /// `None` when not visible.\n    pub {}: Option<{}>,",
+                    w.var(*var),
+                    w.field_type(*var)
+                );
+            }
+            Field::Sensor { index } => {
+                let _ = writeln!(out, "    pub {}: Reading,", ident(&game.predicate_sensors[*index].name, KEYWORDS));
+            }
+            Field::Turn => out.push_str("    pub turn: Turn,\n"),
+        }
+    }
+    out.push_str("}\n\n/// What to play: a letter of the system, or wait for the environment.\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\npub enum Output {\n");
+    let outputs: Vec<VarId> = game.outputs().collect();
+    let letter_type: Vec<String> = outputs.iter().map(|var| w.field_type(*var)).collect();
+    let _ = writeln!(out, "    Move({}),\n    Wait,\n}}\n", letter_type.join(", "));
+    out.push_str(
+        "/// The controller's memory: the memory state, `None` before the first observation.\n\
+         #[derive(Debug, Clone, Default)]\npub struct Controller {\n    pub state: Option<usize>,\n}\n\n",
+    );
+    out.push_str("fn valid(obs: &Observation) -> bool {\n    true");
+    for field in &plan.fields {
+        let check = match field {
+            Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
+                w.valid(*var, &format!("obs.{}", w.var(*var)))?
+            }
+            Field::Input { var, visibility: Visibility::Conditional } => {
+                w.valid(*var, "v")?.map(|check| format!("obs.{}.map_or(true, |v| {check})", w.var(*var)))
+            }
+            Field::Sensor { .. } | Field::Turn => None,
+        };
+        if let Some(check) = check {
+            let _ = write!(out, "\n        && {check}");
+        }
+    }
+    out.push_str("\n}\n\n");
+    for from in std::iter::once(None).chain((0..plan.controller.states.len()).map(Some)) {
+        let name = from.map_or("initial".to_string(), |s| format!("state{s}"));
+        let _ = writeln!(
+            out,
+            "/// The memory state reached from {}, `None` if no edge matches.",
+            from.map_or("the start".to_string(), |s| format!("memory state {s}"))
+        );
+        let _ = writeln!(out, "fn edges_{name}(obs: &Observation) -> Result<Option<usize>, StepError> {{");
+        for edge in plan.edges(from) {
+            let _ = writeln!(
+                out,
+                "    if {} {{\n        return Ok(Some({}));\n    }}",
+                w.key(&edge.observation)?,
+                edge.state
+            );
+        }
+        out.push_str("    let _ = obs;\n    Ok(None)\n}\n\n");
+    }
+    out.push_str("impl Controller {\n    pub fn new() -> Self {\n        Controller { state: None }\n    }\n\n");
+    out.push_str("    pub fn reset(&mut self) {\n        self.state = None;\n    }\n\n");
+    out.push_str("    /// Follows the edge the observation selects and says what to play.\n");
+    out.push_str("    pub fn step(&mut self, obs: &Observation) -> Result<Output, StepError> {\n");
+    out.push_str("        if !valid(obs) {\n            return Err(StepError::InvalidObservation);\n        }\n");
+    out.push_str("        let next = match self.state {\n            None => edges_initial(obs)?,\n");
+    for index in 0..plan.controller.states.len() {
+        let _ = writeln!(out, "            Some({index}) => edges_state{index}(obs)?,");
+    }
+    out.push_str("            Some(_) => None,\n        };\n");
+    out.push_str(
+        "        let next = next.ok_or(StepError::UnexpectedObservation)?;\n        self.state = Some(next);\n",
+    );
+    out.push_str("        Ok(match next {\n");
+    for (index, letter) in plan.letters.iter().enumerate() {
+        if let Some(values) = letter {
+            let parts: Vec<String> = values
+                .iter()
+                .filter_map(|(var, value)| match plan.sort(*var) {
+                    Sort::Enum(id) => Some(w.enum_value(id, *value)),
+                    _ => None,
+                })
+                .collect();
+            let _ = writeln!(out, "            {index} => Output::Move({}),", parts.join(", "));
+        }
+    }
+    out.push_str("            _ => Output::Wait,\n        })\n    }\n}\n");
+    out.push_str(&driver(&w, &outputs));
+    Ok(out)
+}
+
+fn driver(w: &Writer, outputs: &[VarId]) -> String {
+    let plan = w.plan;
+    let game = plan.game;
+    let mut out = String::new();
+    out.push_str(
+        r#"
+/// Reads `3`, `-1.5` or `7/3` exactly.
+#[cfg(psg_controller_main)]
+fn parse_number(text: &str) -> Option<Rational> {
+    if let Some((n, d)) = text.split_once('/') {
+        return Some(Rational { num: n.parse().ok()?, den: d.parse().ok()? });
+    }
+    let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
+    let den = 10i64.checked_pow(u32::try_from(fraction.len()).ok()?)?;
+    let num: i64 = format!("{whole}{fraction}").parse().ok()?;
+    Some(Rational { num, den })
+}
+
+#[cfg(psg_controller_main)]
+fn parse_observation(line: &str) -> Option<Observation> {
+    let mut tokens = line.split_whitespace();
+"#,
+    );
+    let parse = |var: VarId| -> String {
+        match plan.sort(var) {
+            Sort::Bool => "t.parse::<bool>().ok()?".to_string(),
+            Sort::Int | Sort::Real => "parse_number(t)?".to_string(),
+            Sort::Enum(id) => {
+                let ty = &game.enums[id.0];
+                let arms: Vec<String> = ty
+                    .values
+                    .iter()
+                    .map(|value| format!("\"{value}\" => {}::{}", ty.name, ident(value, KEYWORDS)))
+                    .collect();
+                format!("match t {{ {}, _ => return None }}", arms.join(", "))
+            }
+        }
+    };
+    let mut fields = Vec::new();
+    for field in &plan.fields {
+        out.push_str("    let t = tokens.next()?;\n");
+        match field {
+            Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
+                let _ = writeln!(out, "    let {} = {};", w.var(*var), parse(*var));
+                fields.push(w.var(*var));
+            }
+            Field::Input { var, visibility: Visibility::Conditional } => {
+                let _ = writeln!(
+                    out,
+                    "    let {} = if t == \"-\" {{ None }} else {{ Some({}) }};",
+                    w.var(*var),
+                    parse(*var)
+                );
+                fields.push(w.var(*var));
+            }
+            Field::Sensor { index } => {
+                let name = ident(&game.predicate_sensors[*index].name, KEYWORDS);
+                let _ = writeln!(
+                    out,
+                    "    let {name} = match t {{ \"-\" => Reading::NotReporting, \"true\" => Reading::Reads(true), \"false\" => Reading::Reads(false), _ => return None }};"
+                );
+                fields.push(name);
+            }
+            Field::Turn => {
+                out.push_str(
+                    "    let turn = match t { \"system\" => Turn::System, \"environment\" => Turn::Environment, _ => return None };\n",
+                );
+                fields.push("turn".to_string());
+            }
+        }
+    }
+    let _ = writeln!(out, "    Some(Observation {{ {} }})\n}}\n", fields.join(", "));
+    let bindings: Vec<String> = (0..outputs.len()).map(|i| format!("v{i}")).collect();
+    let shown: Vec<String> = outputs
+        .iter()
+        .zip(&bindings)
+        .map(|(var, binding)| {
+            let Sort::Enum(id) = plan.sort(*var) else { return "\"?\"".to_string() };
+            let ty = &game.enums[id.0];
+            let arms: Vec<String> = ty
+                .values
+                .iter()
+                .map(|value| format!("{}::{} => \"{value}\"", ty.name, ident(value, KEYWORDS)))
+                .collect();
+            format!("match {binding} {{ {} }}", arms.join(", "))
+        })
+        .collect();
+    let letter = if shown.len() == 1 {
+        shown[0].clone()
+    } else {
+        format!("format!(\"({})\", {})", vec!["{}"; shown.len()].join(","), shown.join(", "))
+    };
+    let _ = write!(
+        out,
+        r#"#[cfg(psg_controller_main)]
+fn main() {{
+    use std::io::BufRead;
+    let mut controller = Controller::new();
+    for line in std::io::stdin().lock().lines() {{
+        let Ok(line) = line else {{ break }};
+        if line.trim().is_empty() {{
+            continue;
+        }}
+        let Some(obs) = parse_observation(&line) else {{
+            println!("error unreadable observation");
+            continue;
+        }};
+        match controller.step(&obs) {{
+            Ok(Output::Move({bindings})) => println!("{{}} {{}}", controller.state.unwrap_or(0), {letter}),
+            Ok(Output::Wait) => println!("{{}} wait", controller.state.unwrap_or(0)),
+            Err(error) => println!("error {{error}}"),
+        }}
+    }}
+}}
+"#,
+        bindings = bindings.join(", "),
+    );
+    out
+}

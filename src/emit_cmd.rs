@@ -1,0 +1,48 @@
+//! `psg solve --emit-controller LANG OUT`: the accepted certificate's controller
+//! written as Rust, C or Python (see `psg::codegen`).
+
+use std::path::{Path, PathBuf};
+
+use psg::certify::Evidence;
+use psg::codegen::{generate, Language};
+use psg::engine::Engine;
+
+/// Reads the flag's two values; no values means the flag was not given.
+pub fn parse(values: &[String]) -> Result<Option<(Language, PathBuf)>, String> {
+    match values {
+        [] => Ok(None),
+        [language, out] => {
+            let language = match language.as_str() {
+                "rust" => Language::Rust,
+                "c" => Language::C,
+                "python" => Language::Python,
+                other => return Err(format!("--emit-controller: unknown language `{other}` (rust, c or python)")),
+            };
+            Ok(Some((language, PathBuf::from(out))))
+        }
+        _ => Err("--emit-controller takes a language and a file".to_string()),
+    }
+}
+
+/// Writes the controller; a note when there is none (not realizable). False when
+/// writing failed.
+pub fn emit(engine: &Engine, language: Language, file: &Path) -> bool {
+    let Some(psg::certify::Certificate { evidence: Evidence::Realizable { controller }, .. }) = &engine.certificate
+    else {
+        eprintln!("note: the model is not realizable; no controller written to {}", file.display());
+        return true;
+    };
+    match generate(&engine.game, controller, language) {
+        Ok(code) => match std::fs::write(file, code) {
+            Ok(()) => true,
+            Err(error) => {
+                eprintln!("error: cannot write {}: {error}", file.display());
+                false
+            }
+        },
+        Err(error) => {
+            eprintln!("error: the controller cannot be written as {}: {error}", language.name());
+            false
+        }
+    }
+}

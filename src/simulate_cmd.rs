@@ -1,0 +1,203 @@
+//! `psg simulate`: solves a model, then runs the certificate's controller against the
+//! concrete game (or replays the counterexample) and prints each step: the state, the
+//! observation, the memory state and what the controller knows of the inputs it does
+//! not see (see `psg::simulate`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::ValueEnum;
+use serde_json::json;
+
+use psg::check::check_source;
+use psg::codegen::Output;
+use psg::diagnostic::{render, Colour};
+use psg::engine::{Engine, Limits, Verdict};
+use psg::ir::{Game, Player, VarId};
+use psg::simulate::{show_interval, show_value, EnvironmentPolicy, Options, Outcome, Run};
+
+pub const EXIT_CODES: &str = "\
+Exit codes:
+   0  the run shows the verdict: realizable and every step safe, or unrealizable and the
+      counterexample ends lost
+   3  the run contradicts the verdict: an unsafe state (or a controller error) while the
+      controller claims to win, or a counterexample that does not end lost
+  20  no verdict to simulate (inconclusive), or z3 answered unknown during the run
+   1  the model has errors
+   2  the file cannot be read";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Environment {
+    /// Varied moves: branches in a seeded random order, successors near seeded random targets.
+    Random,
+    /// Moves into the unsafe set when there are any, far-reaching moves otherwise.
+    Adversarial,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    file: PathBuf,
+    /// States to visit (moves of either player).
+    #[arg(long, default_value_t = 20)]
+    steps: usize,
+    /// Seed of the environment's choices (and of which counterexample run is replayed).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// How the environment picks its moves.
+    #[arg(long = "env", value_enum, default_value_t = Environment::Random)]
+    environment: Environment,
+    /// Print one JSON document instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Stop solving after this many iterations (inconclusive).
+    #[arg(long, default_value_t = 100)]
+    max_iterations: usize,
+    /// Stop solving after this many seconds (inconclusive).
+    #[arg(long)]
+    timeout: Option<f64>,
+}
+
+pub fn simulate(args: &Args) -> ExitCode {
+    let source = match std::fs::read_to_string(&args.file) {
+        Ok(source) => source,
+        Err(error) => {
+            eprintln!("error: cannot read {}: {error}", args.file.display());
+            return ExitCode::from(2);
+        }
+    };
+    let (_, checked) = check_source(&source);
+    if !checked.diagnostics.is_empty() {
+        eprint!("{}", render(&checked.diagnostics, &args.file.display().to_string(), &source, Colour::Plain));
+    }
+    let Some(game) = checked.game else { return ExitCode::from(1) };
+    let timeout = args.timeout.and_then(|seconds| std::time::Duration::try_from_secs_f64(seconds).ok());
+    let limits = Limits { max_iterations: args.max_iterations, timeout, ..Limits::default() };
+    let mut engine = Engine::new(game, limits);
+    let verdict = engine.run();
+    let Some(certificate) = &engine.certificate else {
+        let reason = match &verdict {
+            Verdict::Inconclusive(reason) => reason.to_string(),
+            other => other.name().to_string(),
+        };
+        eprintln!("{}: nothing to simulate: {reason}", args.file.display());
+        return ExitCode::from(20);
+    };
+    let options = Options {
+        steps: args.steps,
+        seed: args.seed,
+        environment: match args.environment {
+            Environment::Random => EnvironmentPolicy::Random,
+            Environment::Adversarial => EnvironmentPolicy::Adversarial,
+        },
+        ..Options::default()
+    };
+    let run = psg::simulate::simulate(&engine.game, certificate, &options);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&run_json(&engine.game, &run)).unwrap_or_default());
+    } else {
+        print_run(&engine.game, &run, &args.file.display().to_string());
+    }
+    ExitCode::from(match run.outcome {
+        _ if run.outcome.agrees_with_verdict() => 0,
+        Outcome::Unknown(_) => 20,
+        _ => 3,
+    })
+}
+
+fn turn_name(turn: Player) -> &'static str {
+    match turn {
+        Player::System => "system",
+        Player::Environment => "environment",
+    }
+}
+
+fn state_text(game: &Game, values: &[psg::ir::eval::Value]) -> String {
+    values
+        .iter()
+        .enumerate()
+        .map(|(index, value)| format!("{}={}", game.variables[index].name, show_value(game, VarId(index), value)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// How a run ended, in words.
+pub fn outcome_text(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Safe => "every state safe".to_string(),
+        Outcome::EnvironmentStuck => "the environment has no move (the system wins there)".to_string(),
+        Outcome::UnsafeReached => "FAILURE: an unsafe state was reached while the controller claims to win".to_string(),
+        Outcome::ControllerFailed(reason) => format!("FAILURE: the controller failed: {reason}"),
+        Outcome::CounterexampleLost => "the counterexample's run ends lost, as it must".to_string(),
+        Outcome::CounterexampleNotLost => "FAILURE: the counterexample's run does not end lost".to_string(),
+        Outcome::NoInitialState => "the model has no initial state".to_string(),
+        Outcome::Unknown(reason) => format!("z3 answered unknown: {reason}"),
+    }
+}
+
+fn print_run(game: &Game, run: &Run, file: &str) {
+    match run.trace {
+        Some(trace) => println!("{file}: unrealizable; replaying run {trace} of the counterexample"),
+        None => println!("{file}: realizable; the certificate's controller against the game"),
+    }
+    for (index, step) in run.steps.iter().enumerate() {
+        println!("step {index} ({}): {}", turn_name(step.turn), state_text(game, &step.values));
+        println!("  observed: {}", step.observation);
+        if let Some(memory) = step.memory {
+            let plays = match &step.output {
+                Some(Output::Move(letter)) => format!(", plays {letter}"),
+                Some(Output::Wait) => ", waits".to_string(),
+                None => String::new(),
+            };
+            println!("  memory state {memory}{plays}");
+        }
+        for knowledge in &step.knowledge {
+            println!("  knows {} in {}", game.var(knowledge.var).name, show_interval(knowledge));
+        }
+        if step.unsafe_state {
+            println!("  UNSAFE");
+        }
+    }
+    println!("{}", outcome_text(&run.outcome));
+}
+
+fn run_json(game: &Game, run: &Run) -> serde_json::Value {
+    let steps: Vec<serde_json::Value> = run
+        .steps
+        .iter()
+        .map(|step| {
+            let values: serde_json::Map<String, serde_json::Value> = step
+                .values
+                .iter()
+                .enumerate()
+                .map(|(index, value)| {
+                    (game.variables[index].name.clone(), json!(show_value(game, VarId(index), value)))
+                })
+                .collect();
+            let knowledge: Vec<serde_json::Value> = step
+                .knowledge
+                .iter()
+                .map(|k| json!({ "input": game.var(k.var).name, "interval": show_interval(k) }))
+                .collect();
+            json!({
+                "turn": turn_name(step.turn),
+                "values": values,
+                "observation": step.observation,
+                "memory_state": step.memory,
+                "output": match &step.output {
+                    Some(Output::Move(letter)) => json!(letter),
+                    Some(Output::Wait) => json!("wait"),
+                    None => serde_json::Value::Null,
+                },
+                "knowledge": knowledge,
+                "unsafe": step.unsafe_state,
+            })
+        })
+        .collect();
+    json!({
+        "verdict": if run.realizable { "realizable" } else { "unrealizable" },
+        "trace": run.trace,
+        "outcome": outcome_text(&run.outcome),
+        "agrees_with_verdict": run.outcome.agrees_with_verdict(),
+        "steps": steps,
+    })
+}
