@@ -279,7 +279,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
         let _ = writeln!(out, " * {line}").map(|_| ());
     }
     out.push_str(" *\n * Compile with a C99 compiler that has __int128 (GCC, Clang); add -DPSG_CONTROLLER_MAIN\n");
-    out.push_str(" * for a driver that reads one observation per line (fields in the order above,\n");
+    out.push_str(" * for a driver that reads one observation per line (fields in the order above, or `reset`,\n");
     out.push_str(" * `-` for not visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n */\n\n");
     out.push_str(RUNTIME);
     out.push('\n');
@@ -456,6 +456,7 @@ int main(void) {
         memset(&obs, 0, sizeof obs);
         line[strcspn(line, "\r\n")] = '\0';
         if (line[0] == '\0') continue;
+        if (strcmp(line, "reset") == 0) { psg_reset(&ctl); printf("reset\n"); continue; }
 "#,
     );
     let mut first = true;

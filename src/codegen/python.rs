@@ -145,7 +145,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
         let _ = writeln!(out, "{}", line.replace("\"\"\"", "'''"));
     }
     out.push_str(
-        "\nStandard library only. Run as a script, it reads one observation per line\n\
+        "\nStandard library only. Run as a script, it reads one observation per line (or `reset`)\n\
          (fields in the order above, `-` for not visible / not reporting) and prints\n\
          `STATE LETTER` or `STATE wait`.\n\"\"\"\n\n",
     );
@@ -311,6 +311,10 @@ def main():
     controller = Controller()
     for line in sys.stdin:
         if not line.strip():
+            continue
+        if line.strip() == "reset":
+            controller.reset()
+            print("reset")
             continue
         obs = _parse(line)
         if obs is None:

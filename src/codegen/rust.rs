@@ -293,7 +293,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
         let _ = writeln!(out, "//! {line}");
     }
     out.push_str("//!\n//! No dependencies. `rustc --edition 2021 --cfg psg_controller_main FILE` builds a driver\n");
-    out.push_str("//! that reads one observation per line (fields in the order above, `-` for not\n");
+    out.push_str("//! that reads one observation per line (fields in the order above, or `reset`; `-` for not\n");
     out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n\n");
     out.push_str(RUNTIME);
     for ty in &game.enums {
@@ -423,8 +423,8 @@ fn parse_observation(line: &str) -> Option<Observation> {
     );
     let parse = |var: VarId| -> String {
         match plan.sort(var) {
-            Sort::Bool => "t.parse::<bool>().ok()?".to_string(),
-            Sort::Int | Sort::Real => "parse_number(t)?".to_string(),
+            Sort::Bool => "token.parse::<bool>().ok()?".to_string(),
+            Sort::Int | Sort::Real => "parse_number(token)?".to_string(),
             Sort::Enum(id) => {
                 let ty = &game.enums[id.0];
                 let arms: Vec<String> = ty
@@ -432,40 +432,40 @@ fn parse_observation(line: &str) -> Option<Observation> {
                     .iter()
                     .map(|value| format!("\"{value}\" => {}::{}", ty.name, ident(value, KEYWORDS)))
                     .collect();
-                format!("match t {{ {}, _ => return None }}", arms.join(", "))
+                format!("match token {{ {}, _ => return None }}", arms.join(", "))
             }
         }
     };
     let mut fields = Vec::new();
     for field in &plan.fields {
-        out.push_str("    let t = tokens.next()?;\n");
+        out.push_str("    let token = tokens.next()?;\n");
         match field {
             Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
-                let _ = writeln!(out, "    let {} = {};", w.var(*var), parse(*var));
-                fields.push(w.var(*var));
+                let _ = writeln!(out, "    let field_{} = {};", w.var(*var), parse(*var));
+                fields.push(format!("{0}: field_{0}", w.var(*var)));
             }
             Field::Input { var, visibility: Visibility::Conditional } => {
                 let _ = writeln!(
                     out,
-                    "    let {} = if t == \"-\" {{ None }} else {{ Some({}) }};",
+                    "    let field_{} = if token == \"-\" {{ None }} else {{ Some({}) }};",
                     w.var(*var),
                     parse(*var)
                 );
-                fields.push(w.var(*var));
+                fields.push(format!("{0}: field_{0}", w.var(*var)));
             }
             Field::Sensor { index } => {
                 let name = ident(&game.predicate_sensors[*index].name, KEYWORDS);
                 let _ = writeln!(
                     out,
-                    "    let {name} = match t {{ \"-\" => Reading::NotReporting, \"true\" => Reading::Reads(true), \"false\" => Reading::Reads(false), _ => return None }};"
+                    "    let field_{name} = match token {{ \"-\" => Reading::NotReporting, \"true\" => Reading::Reads(true), \"false\" => Reading::Reads(false), _ => return None }};"
                 );
-                fields.push(name);
+                fields.push(format!("{name}: field_{name}"));
             }
             Field::Turn => {
                 out.push_str(
-                    "    let turn = match t { \"system\" => Turn::System, \"environment\" => Turn::Environment, _ => return None };\n",
+                    "    let field_turn = match token { \"system\" => Turn::System, \"environment\" => Turn::Environment, _ => return None };\n",
                 );
-                fields.push("turn".to_string());
+                fields.push("turn: field_turn".to_string());
             }
         }
     }
@@ -499,6 +499,11 @@ fn main() {{
     for line in std::io::stdin().lock().lines() {{
         let Ok(line) = line else {{ break }};
         if line.trim().is_empty() {{
+            continue;
+        }}
+        if line.trim() == "reset" {{
+            controller.reset();
+            println!("reset");
             continue;
         }}
         let Some(obs) = parse_observation(&line) else {{

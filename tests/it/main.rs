@@ -3,6 +3,7 @@
 
 mod certify;
 mod cli;
+mod codegen;
 mod differential;
 mod editors;
 mod examples;

@@ -1,0 +1,203 @@
+//! Controllers as code: for every fast realizable example, the controller written as C
+//! (compiled with `cc`), Rust (compiled with `rustc`) and Python (run with `python3`)
+//! is fed the observations of simulated runs and must print, step by step, the memory
+//! state and letter that psg's own stepping of the certificate's controller gives.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use psg::certify::{Certificate, Evidence};
+use psg::codegen::{generate, observation_line, output_line, Language, Stepper};
+use psg::engine::{Engine, Limits, Verdict};
+use psg::ir::{Formula, Game};
+use psg::simulate::{simulate, EnvironmentPolicy, Options};
+
+use super::{psg, root, text};
+
+/// The realizable examples that solve in about a second in the debug profile.
+pub const REALIZABLE: [&str; 9] = [
+    "examples/paper/example2.psg",
+    "examples/guarded.psg",
+    "examples/threshold.psg",
+    "examples/threshold_when.psg",
+    "examples/lights.psg",
+    "examples/multi_output.psg",
+    "examples/proximity.psg",
+    "examples/deadline.psg",
+    "examples/grid.psg",
+];
+
+/// Checks and solves a model; the game and the accepted certificate.
+pub fn solved(model: &str) -> (Game, Certificate<Formula>, Verdict) {
+    let source = std::fs::read_to_string(root().join(model)).unwrap_or_else(|error| panic!("{model}: {error}"));
+    let (_, checked) = psg::check::check_source(&source);
+    let game = checked.game.unwrap_or_else(|| panic!("{model} does not check"));
+    let mut engine = Engine::new(game, Limits::default());
+    let verdict = engine.run();
+    let certificate = engine.certificate.clone().unwrap_or_else(|| panic!("{model}: no certificate ({verdict:?})"));
+    (engine.game, certificate, verdict)
+}
+
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("psg-codegen-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("cannot create {}: {error}", dir.display()));
+    dir
+}
+
+/// The observation lines of three simulated runs (two random seeds, one adversarial),
+/// each after a `reset` line, and the lines psg's stepping of the controller gives.
+fn runs(game: &Game, certificate: &Certificate<Formula>) -> (String, String) {
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("not realizable") };
+    let mut input = String::new();
+    let mut expected = String::new();
+    for (seed, environment) in
+        [(1, EnvironmentPolicy::Random), (2, EnvironmentPolicy::Random), (3, EnvironmentPolicy::Adversarial)]
+    {
+        let options = Options { steps: 16, seed, environment, ..Options::default() };
+        let run = simulate(game, certificate, &options);
+        assert!(run.outcome.agrees_with_verdict(), "{}: run {seed} ended {:?}", game.name, run.outcome);
+        let mut stepper = Stepper::new(game, controller).expect("the keys resolve");
+        input.push_str("reset\n");
+        expected.push_str("reset\n");
+        for step in &run.steps {
+            input.push_str(&observation_line(game, &step.values, step.turn));
+            input.push('\n');
+            let output = stepper.step(&step.values, step.turn).expect("psg's stepping follows its own run");
+            expected.push_str(&output_line(stepper.state.unwrap_or(0), &output));
+            expected.push('\n');
+        }
+    }
+    (input, expected)
+}
+
+fn run_program(program: &mut Command, input: &str) -> String {
+    let mut child = program
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|error| panic!("cannot run {program:?}: {error}"));
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().expect("stdin is piped");
+        stdin.write_all(input.as_bytes()).expect("the program reads its input");
+    }
+    let output = child.wait_with_output().expect("the program ends");
+    assert!(output.status.success(), "{program:?} failed: {}", text(&output.stderr));
+    text(&output.stdout)
+}
+
+fn compile(language: Language, source: &Path, binary: &Path) {
+    let output = match language {
+        Language::C => Command::new("cc")
+            .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-DPSG_CONTROLLER_MAIN", "-o"])
+            .arg(binary)
+            .arg(source)
+            .output(),
+        Language::Rust => Command::new("rustc")
+            .args(["--edition", "2021", "--cfg", "psg_controller_main", "-o"])
+            .arg(binary)
+            .arg(source)
+            .output(),
+        Language::Python => return,
+    }
+    .unwrap_or_else(|error| panic!("cannot run the {} compiler: {error}", language.name()));
+    assert!(output.status.success(), "{} does not compile:\n{}", source.display(), text(&output.stderr));
+}
+
+/// The controller of each of `models` in `language` agrees with psg's stepping.
+fn agrees(language: Language, models: &[&str]) {
+    let dir = scratch(language.name());
+    for &model in models {
+        let (game, certificate, _) = solved(model);
+        let Evidence::Realizable { controller } = &certificate.evidence else { panic!("{model} is not realizable") };
+        let code = generate(&game, controller, language).unwrap_or_else(|error| panic!("{model}: {error}"));
+        let stem = game.name.clone();
+        let extension = match language {
+            Language::C => "c",
+            Language::Rust => "rs",
+            Language::Python => "py",
+        };
+        let source = dir.join(format!("{stem}.{extension}"));
+        std::fs::write(&source, &code).expect("writes the source");
+        let binary = dir.join(&stem);
+        compile(language, &source, &binary);
+        let (input, expected) = runs(&game, &certificate);
+        let printed = match language {
+            Language::Python => run_program(Command::new("python3").arg(&source), &input),
+            _ => run_program(&mut Command::new(&binary), &input),
+        };
+        assert_eq!(printed, expected, "{model}: the {} controller disagrees with psg on\n{input}", language.name());
+        // An observation it was not built for is an error value, not a crash.
+        let wrong = input.lines().nth(1).unwrap_or_default().replace("system", "environment");
+        let printed = match language {
+            Language::Python => run_program(Command::new("python3").arg(&source), &format!("{wrong}\n")),
+            _ => run_program(&mut Command::new(&binary), &format!("{wrong}\n")),
+        };
+        assert!(printed.starts_with("error"), "{model}: {wrong:?} gave {printed:?}");
+    }
+}
+
+#[test]
+fn generated_c_compiles_and_agrees_with_psg_step_by_step() {
+    agrees(Language::C, &REALIZABLE);
+}
+
+#[test]
+fn generated_rust_compiles_and_agrees_with_psg_step_by_step() {
+    // rustc takes a second or two per file in the debug test run, so these five cover
+    // what the generators distinguish: a never-observed input (Example 2), a
+    // conditional predicate sensor (threshold_when), a conditionally observed real
+    // (proximity) and bounded int (grid), several outputs and a bool input
+    // (multi_output).
+    let models = [
+        "examples/paper/example2.psg",
+        "examples/threshold_when.psg",
+        "examples/proximity.psg",
+        "examples/grid.psg",
+        "examples/multi_output.psg",
+    ];
+    agrees(Language::Rust, &models);
+}
+
+#[test]
+fn generated_python_runs_and_agrees_with_psg_step_by_step() {
+    agrees(Language::Python, &REALIZABLE);
+}
+
+/// Exactness on a boundary: Example 2's controller decides `x < 7` by exact rationals,
+/// where 7 - 10⁻¹⁸ (not representable apart from 7 in a double) is still below 7.
+#[test]
+fn generated_c_decides_facts_exactly_on_boundaries() {
+    let (game, certificate, _) = solved("examples/paper/example2.psg");
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("not realizable") };
+    let dir = scratch("exact");
+    let source = dir.join("room.c");
+    std::fs::write(&source, generate(&game, controller, Language::C).expect("generates")).expect("writes");
+    let binary = dir.join("room");
+    compile(Language::C, &source, &binary);
+    // From x = 4 (right), x = 6 (right), then x just below 7 or exactly 7: the
+    // controller tells them apart as psg does (x < 7 is a predicate of its keys).
+    let below = "4 right system\n4 right environment\n6 right system\n6 right environment\n6999999999999999999/1000000000000000000 right system\n";
+    let at = "4 right system\n4 right environment\n6 right system\n6 right environment\n7 right system\n";
+    let (below, at) = (run_program(&mut Command::new(&binary), below), run_program(&mut Command::new(&binary), at));
+    assert_ne!(below.lines().last(), at.lines().last(), "x = 7 - 1e-18 and x = 7 look alike:\n{below}\n{at}");
+}
+
+#[test]
+fn psg_solve_emit_controller_writes_each_language() {
+    let dir = scratch("cli");
+    for language in ["c", "rust", "python"] {
+        let out = dir.join(format!("room.{language}"));
+        let output =
+            psg(&["solve", "examples/paper/example2.psg", "--emit-controller", language, &out.display().to_string()]);
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+        let code = std::fs::read_to_string(&out).expect("the controller is written");
+        assert!(code.contains("`room`"), "the header names the model:\n{code}");
+        assert!(code.contains("x < 7"), "the header gives the memory states' formulas:\n{code}");
+    }
+    let output = psg(&["solve", "examples/paper/example2.psg", "--emit-controller", "cobol", "x"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output.stderr).contains("unknown language"));
+}
