@@ -11,6 +11,7 @@ mod repl;
 mod repl_terminal;
 mod robustness;
 mod sensors;
+mod simulate;
 mod solve;
 mod ui;
 mod verdicts;

@@ -1,0 +1,146 @@
+//! Closed-loop simulation: every fast realizable example's controller runs against the
+//! game with random and adversarial environments and never meets an unsafe state;
+//! every fast unrealizable example's counterexample is replayed into the unsafe set; a
+//! controller that does not win is caught; the knowledge intervals are exact.
+
+use psg::certify::Evidence;
+use psg::ir::{Formula, Player};
+use psg::simulate::{show_interval, simulate, EnvironmentPolicy, Options, Outcome};
+use psg::smt::Extreme;
+
+use super::codegen::{scratch, solved, REALIZABLE};
+use super::{psg, text, BLIND};
+
+const UNREALIZABLE: [&str; 3] =
+    ["examples/sensors/band.psg", "examples/sensors/hopeless.psg", "examples/sensors/local.psg"];
+
+#[test]
+fn realizable_examples_stay_safe_against_random_and_adversarial_environments() {
+    for model in REALIZABLE {
+        let (game, certificate, _) = solved(model);
+        for (seed, environment) in
+            [(0, EnvironmentPolicy::Random), (7, EnvironmentPolicy::Random), (1, EnvironmentPolicy::Adversarial)]
+        {
+            let run = simulate(&game, &certificate, &Options { steps: 30, seed, environment, ..Options::default() });
+            assert!(
+                matches!(run.outcome, Outcome::Safe | Outcome::EnvironmentStuck),
+                "{model} seed {seed}: {:?} after {} steps",
+                run.outcome,
+                run.steps.len()
+            );
+            assert!(run.steps.iter().all(|step| !step.unsafe_state), "{model}: an unsafe step");
+            if run.outcome == Outcome::Safe {
+                assert_eq!(run.steps.len(), 30, "{model}: a safe run has every step");
+            }
+            assert!(run.steps.iter().all(|step| step.memory.is_some()), "{model}: every step has a memory state");
+        }
+    }
+}
+
+#[test]
+fn random_runs_depend_on_the_seed_and_repeat_for_one_seed() {
+    let (game, certificate, _) = solved("examples/threshold_when.psg");
+    let run = |seed| simulate(&game, &certificate, &Options { steps: 20, seed, ..Options::default() });
+    assert_eq!(run(3), run(3));
+    let values = |seed| run(seed).steps.into_iter().map(|step| step.values).collect::<Vec<_>>();
+    assert!((0..5).any(|seed| values(seed) != values(seed + 5)), "every seed gives the same run");
+}
+
+#[test]
+fn unrealizable_examples_replay_their_counterexample_into_the_unsafe_set() {
+    let dir = scratch("blind");
+    let blind = dir.join("blind.psg");
+    std::fs::write(&blind, BLIND).expect("writes the model");
+    let mut models: Vec<String> = UNREALIZABLE.iter().map(|m| m.to_string()).collect();
+    models.push(blind.display().to_string());
+    for model in &models {
+        let (game, certificate, _) = solved(model);
+        let Evidence::Unrealizable { counter_strategy } = &certificate.evidence else {
+            panic!("{model} is realizable")
+        };
+        for seed in 0..counter_strategy.traces.len() as u64 {
+            let run = simulate(&game, &certificate, &Options { seed, ..Options::default() });
+            assert_eq!(run.outcome, Outcome::CounterexampleLost, "{model} trace {seed}");
+            let last = run.steps.last().expect("a run has steps");
+            let stuck = last.turn == Player::System
+                && game.system_guards.iter().all(|guard| {
+                    !psg::ir::eval::eval_formula(guard, &psg::ir::eval::Valuation::current(&last.values, last.turn))
+                });
+            assert!(last.unsafe_state || stuck, "{model}: the replayed run ends safe");
+            assert!(run.steps[..run.steps.len() - 1].iter().all(|step| !step.unsafe_state));
+        }
+    }
+}
+
+#[test]
+fn a_controller_that_does_not_win_is_caught_with_its_trace() {
+    let (game, mut certificate, _) = solved("examples/paper/example2.psg");
+    let Evidence::Realizable { controller } = &mut certificate.evidence else { panic!("not realizable") };
+    // Always right, and keys that ignore x (the first edge is always taken): x goes
+    // 4, 6, 8, 10, and x >= 9 is unsafe.
+    for state in &mut controller.states {
+        if state.letter.is_some() {
+            state.letter = Some("right".to_string());
+        }
+        for edge in &mut state.successors {
+            edge.observation.facts.clear();
+        }
+    }
+    for edge in &mut controller.initial {
+        edge.observation.facts.clear();
+    }
+    let run = simulate(&game, &certificate, &Options::default());
+    assert_eq!(run.outcome, Outcome::UnsafeReached);
+    assert!(!run.outcome.agrees_with_verdict());
+    assert!(run.steps.last().is_some_and(|step| step.unsafe_state));
+    assert!(run.steps.len() > 1, "the trace leading there is kept");
+}
+
+#[test]
+fn knowledge_intervals_are_exact_bounds_of_the_memory_state() {
+    let (game, _, _) = solved("examples/threshold_when.psg");
+    let y = game.var_named("y").expect("y");
+    let x = game.var_named("x").expect("x");
+    let term = |var| psg::ir::Term::Var(var, psg::ir::Time::Current);
+    let constant = |text: &str| psg::ir::Term::Const(text.parse().expect("a number"));
+    let compare = |op, var, value: &str| Formula::Compare(op, term(var), constant(value));
+    use psg::ir::Comparison::{Ge, Le, Lt};
+    let band = Formula::and([compare(Ge, y, "2.5"), compare(Lt, y, "4")]);
+    let (low, high) = psg::smt::extremes(&game, &band, Player::System, y, None).expect("bounded");
+    assert_eq!(
+        (low, high),
+        (Extreme::Attained("2.5".parse().expect("n")), Extreme::Approached("4".parse().expect("n")))
+    );
+    // Through another variable: y <= x && x <= 3 bounds y above by 3, attained.
+    let linked = Formula::and([Formula::Compare(Le, term(y), term(x)), compare(Le, x, "3")]);
+    let (low, high) = psg::smt::extremes(&game, &linked, Player::System, y, None).expect("has states");
+    assert_eq!((low, high), (Extreme::Unbounded, Extreme::Attained("3".parse().expect("n"))));
+    let empty = Formula::and([compare(Ge, y, "5"), compare(Le, y, "4")]);
+    assert_eq!(psg::smt::extremes(&game, &empty, Player::System, y, None), None);
+    let knowledge = psg::simulate::Knowledge {
+        var: y,
+        low: Extreme::Approached("-4".parse().expect("n")),
+        high: Extreme::Attained("2.5".parse().expect("n")),
+    };
+    assert_eq!(show_interval(&knowledge), "(-4, 2.5]");
+}
+
+#[test]
+fn psg_simulate_prints_states_observations_memory_and_knowledge() {
+    let output = psg(&["simulate", "examples/paper/example2.psg", "--steps", "6"]);
+    let said = text(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{said}{}", text(&output.stderr));
+    assert!(said.contains("step 0 (system): x=4 y=3 u=right"), "{said}");
+    assert!(said.contains("observed: 4 right system"), "{said}");
+    assert!(said.contains("memory state 0, plays right"), "{said}");
+    assert!(said.contains("knows y in (-4, 4)"), "{said}");
+    assert!(said.contains("every state safe"), "{said}");
+
+    let output = psg(&["simulate", "examples/sensors/hopeless.psg", "--json", "--env", "adversarial"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let document: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(document["verdict"], "unrealizable");
+    assert_eq!(document["agrees_with_verdict"], true);
+    let steps = document["steps"].as_array().expect("steps");
+    assert_eq!(steps.last().map(|step| step["unsafe"].clone()), Some(serde_json::Value::Bool(true)));
+}
