@@ -243,7 +243,7 @@ fn targets(game: &Game, values: &[Value], random: &mut Random, spread: u64, time
             let Value::Num(current) = &values[var.0] else { return None };
             let offset = Rational::from_i64(random.signed(spread * 4)).div(&Rational::from_i64(4))?;
             let target = current.add(&offset);
-            let op = if random.next() % 2 == 0 { Comparison::Ge } else { Comparison::Le };
+            let op = if random.next().is_multiple_of(2) { Comparison::Ge } else { Comparison::Le };
             Some(Formula::Compare(op, Term::Var(var, time), Term::Const(target)))
         })
         .collect()
