@@ -276,7 +276,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     let mut out = String::new();
     out.push_str("/*\n");
     for line in plan.header(Language::C) {
-        let _ = writeln!(out, " * {line}").map(|_| ());
+        let _ = writeln!(out, "{}", format!(" * {line}").trim_end());
     }
     out.push_str(" *\n * Compile with a C99 compiler that has __int128 (GCC, Clang); add -DPSG_CONTROLLER_MAIN\n");
     out.push_str(" * for a driver that reads one observation per line (fields in the order above, or `reset`,\n");
