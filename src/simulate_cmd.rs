@@ -49,6 +49,13 @@ pub struct Args {
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,
+    /// Draw the run as SVG into OUT: a time series of the numeric variables, with the
+    /// knowledge interval of each unseen input as a band (or, with --plot, a trajectory).
+    #[arg(long, value_name = "OUT")]
+    svg: Option<PathBuf>,
+    /// With --svg: draw the trajectory in the plane of two numeric variables, `x,y`.
+    #[arg(long, value_name = "X,Y", requires = "svg")]
+    plot: Option<String>,
     /// Stop solving after this many iterations (inconclusive).
     #[arg(long, default_value_t = 100)]
     max_iterations: usize,
@@ -96,6 +103,12 @@ pub fn simulate(args: &Args) -> ExitCode {
         println!("{}", serde_json::to_string_pretty(&run_json(&engine.game, &run)).unwrap_or_default());
     } else {
         print_run(&engine.game, &run, &args.file.display().to_string());
+    }
+    if let Some(out) = &args.svg {
+        if let Err(message) = picture(&engine.game, &run, args, out) {
+            eprintln!("error: {message}");
+            return ExitCode::from(2);
+        }
     }
     ExitCode::from(match run.outcome {
         _ if run.outcome.agrees_with_verdict() => 0,
@@ -200,4 +213,23 @@ fn run_json(game: &Game, run: &Run) -> serde_json::Value {
         "agrees_with_verdict": run.outcome.agrees_with_verdict(),
         "steps": steps,
     })
+}
+
+/// Writes the run's picture (`--svg`, `--plot`).
+fn picture(game: &Game, run: &Run, args: &Args, out: &std::path::Path) -> Result<(), String> {
+    let title = format!("{}: {}", game.name, outcome_text(&run.outcome));
+    let svg = match &args.plot {
+        Some(pair) => {
+            let names: Vec<&str> = pair.split(',').map(str::trim).collect();
+            let [x, y] = names.as_slice() else {
+                return Err(format!("--plot wants two variables `x,y`, not `{pair}`"));
+            };
+            let var = |name: &str| {
+                game.var_named(name).ok_or_else(|| format!("--plot: `{name}` is not a variable of the model"))
+            };
+            psg::simulate::picture::trajectory(game, run, var(x)?, var(y)?, &title)?
+        }
+        None => psg::simulate::picture::time_series(game, run, &[], &title)?,
+    };
+    std::fs::write(out, svg).map_err(|error| format!("cannot write {}: {error}", out.display()))
 }

@@ -13,6 +13,8 @@
 //! repeat for one seed. `Adversarial` first asks for a successor in the unsafe set,
 //! and otherwise takes a random move with targets far from the current values.
 
+pub mod picture;
+
 use std::time::Duration;
 
 use crate::certify::{Certificate, Evidence};

@@ -144,3 +144,68 @@ fn psg_simulate_prints_states_observations_memory_and_knowledge() {
     let steps = document["steps"].as_array().expect("steps");
     assert_eq!(steps.last().map(|step| step["unsafe"].clone()), Some(serde_json::Value::Bool(true)));
 }
+
+/// Renders an SVG file with resvg; the pixels as RGBA.
+fn render(svg: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let text = std::fs::read_to_string(svg).unwrap_or_else(|error| panic!("{}: {error}", svg.display()));
+    let tree = resvg::usvg::Tree::from_str(&text, &resvg::usvg::Options::default()).expect("the SVG parses");
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).expect("a non-empty picture");
+    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    (size.width(), size.height(), pixmap.data().to_vec())
+}
+
+/// Pixels within 4 of `colour` on every channel.
+fn count(pixels: &[u8], colour: (u8, u8, u8)) -> usize {
+    pixels
+        .chunks(4)
+        .filter(|p| {
+            p[0].abs_diff(colour.0) <= 4 && p[1].abs_diff(colour.1) <= 4 && p[2].abs_diff(colour.2) <= 4 && p[3] == 255
+        })
+        .count()
+}
+
+/// The colour of a band of palette colour `index` over white (20% opaque).
+fn band(index: usize) -> (u8, u8, u8) {
+    let colour = psg::simulate::picture::colour(index);
+    let blend = |c: u8| (0.8 * 255.0 + 0.2 * f64::from(c)).round() as u8;
+    (blend(colour.0), blend(colour.1), blend(colour.2))
+}
+
+#[test]
+fn psg_simulate_draws_the_run_with_the_knowledge_band_of_the_hidden_input() {
+    let dir = scratch("svg");
+    let picture = dir.join("room.svg");
+    let output =
+        psg(&["simulate", "examples/paper/example2.psg", "--steps", "12", "--svg", &picture.display().to_string()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let (width, height, pixels) = render(&picture);
+    let drawn = pixels.chunks(4).filter(|p| p[0] < 250 || p[1] < 250 || p[2] < 250).count();
+    assert!(drawn > (width * height / 50) as usize, "the picture is nearly empty ({drawn} pixels drawn)");
+    // y (the second numeric variable) is never observed: its band, (-4, 4) at every
+    // step, covers a large part of the plot. x is observed and has no band.
+    let y_band = count(&pixels, band(1));
+    assert!(y_band > 10_000, "no knowledge band for y ({y_band} pixels)");
+    assert!(count(&pixels, band(0)) < 1_000, "a band for the observed x");
+
+    // A model whose only input is observed has no band at all.
+    let guarded = dir.join("guarded.svg");
+    let output = psg(&["simulate", "examples/guarded.psg", "--steps", "12", "--svg", &guarded.display().to_string()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let (_, _, pixels) = render(&guarded);
+    assert!(count(&pixels, band(0)) < 1_000, "a band for the observed temp");
+
+    let plane = dir.join("plane.svg");
+    let output =
+        psg(&["simulate", "examples/paper/example2.psg", "--svg", &plane.display().to_string(), "--plot", "x,y"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let (width, height, pixels) = render(&plane);
+    let trajectory = count(&pixels, {
+        let c = psg::simulate::picture::colour(0);
+        (c.0, c.1, c.2)
+    });
+    assert!(trajectory > 20, "no trajectory drawn in {width}x{height}");
+    let output = psg(&["simulate", "examples/paper/example2.psg", "--svg", "x.svg", "--plot", "x,nope"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output.stderr).contains("`nope` is not a variable"));
+}

@@ -1,0 +1,194 @@
+//! Pictures of a simulated run, as SVG (plotters' SVG backend): a time series of the
+//! numeric variables with, for each input the controller does not see, the interval
+//! its knowledge allows as a translucent band; or, for two chosen variables, the
+//! trajectory in their plane. Values are drawn as doubles: a picture is for eyes, the
+//! run itself was computed exactly.
+
+use num_traits::ToPrimitive;
+use plotters::prelude::*;
+
+use crate::ir::eval::Value;
+use crate::ir::{Game, Rational, Sort, VarId};
+use crate::smt::Extreme;
+
+use super::Run;
+
+/// The colour of variable number `index` in a picture (its knowledge band is the same
+/// colour, translucent).
+pub fn colour(index: usize) -> RGBColor {
+    const PALETTE: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(23, 190, 207),
+    ];
+    PALETTE[index % PALETTE.len()]
+}
+
+fn number(value: &Rational) -> f64 {
+    value.0.to_f64().unwrap_or(0.0)
+}
+
+fn numeric(game: &Game, values: &[Value], var: VarId) -> Option<f64> {
+    match (&values[var.0], game.var(var).sort) {
+        (Value::Num(value), Sort::Int | Sort::Real) => Some(number(value)),
+        _ => None,
+    }
+}
+
+fn finite(extreme: &Extreme) -> Option<f64> {
+    match extreme {
+        Extreme::Unbounded => None,
+        Extreme::Attained(value) | Extreme::Approached(value) => Some(number(value)),
+    }
+}
+
+/// The time series of `vars` (all numeric variables when empty) as an SVG document.
+pub fn time_series(game: &Game, run: &Run, vars: &[VarId], title: &str) -> Result<String, String> {
+    let vars: Vec<VarId> = if vars.is_empty() {
+        (0..game.variables.len())
+            .map(VarId)
+            .filter(|var| matches!(game.var(*var).sort, Sort::Int | Sort::Real))
+            .collect()
+    } else {
+        vars.to_vec()
+    };
+    if run.steps.is_empty() {
+        return Err("the run has no steps to draw".to_string());
+    }
+    // The vertical range: every value and every finite knowledge bound, with a margin;
+    // an unbounded side of a band is drawn to the edge.
+    let mut seen: Vec<f64> = Vec::new();
+    for step in &run.steps {
+        seen.extend(vars.iter().filter_map(|var| numeric(game, &step.values, *var)));
+        for knowledge in step.knowledge.iter().filter(|k| vars.contains(&k.var)) {
+            seen.extend(finite(&knowledge.low));
+            seen.extend(finite(&knowledge.high));
+        }
+    }
+    let (low, high) = seen.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+    let (low, high) = if low.is_finite() { (low, high) } else { (0.0, 1.0) };
+    let margin = ((high - low) * 0.1).max(0.5);
+    let (bottom, top) = (low - margin, high + margin);
+    let last = (run.steps.len() - 1).max(1) as f64;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0.0..last, bottom..top)
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc("step").draw().map_err(|e| e.to_string())?;
+        for (index, var) in vars.iter().enumerate() {
+            let colour = colour(index);
+            // The band: per step, the knowledge interval of this input when it is hidden.
+            let mut band: Vec<(f64, f64, f64)> = Vec::new();
+            for (position, step) in run.steps.iter().enumerate() {
+                if let Some(knowledge) = step.knowledge.iter().find(|k| k.var == *var) {
+                    let lo = finite(&knowledge.low).unwrap_or(bottom).max(bottom);
+                    let hi = finite(&knowledge.high).unwrap_or(top).min(top);
+                    band.push((position as f64, lo, hi));
+                }
+            }
+            for pair in band.windows(2) {
+                let ((x0, lo0, hi0), (x1, lo1, hi1)) = (pair[0], pair[1]);
+                if x1 - x0 > 1.0 {
+                    continue;
+                }
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        vec![(x0, lo0), (x1, lo1), (x1, hi1), (x0, hi0)],
+                        colour.mix(0.2).filled(),
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+            let points: Vec<(f64, f64)> = run
+                .steps
+                .iter()
+                .enumerate()
+                .filter_map(|(position, step)| Some((position as f64, numeric(game, &step.values, *var)?)))
+                .collect();
+            let name = game.var(*var).name.clone();
+            let hidden = if band.is_empty() { String::new() } else { " (band: what the controller knows)".to_string() };
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(format!("{name}{hidden}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        }
+        let unsafe_steps: Vec<(f64, f64)> = run
+            .steps
+            .iter()
+            .enumerate()
+            .filter(|(_, step)| step.unsafe_state)
+            .map(|(position, _)| (position as f64, top))
+            .collect();
+        chart
+            .draw_series(unsafe_steps.into_iter().map(|point| Cross::new(point, 6, RED.stroke_width(2))))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// The trajectory of the run in the plane of two numeric variables, as SVG; unsafe
+/// states are red crosses.
+pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Result<String, String> {
+    let points: Vec<(f64, f64, bool)> = run
+        .steps
+        .iter()
+        .filter_map(|step| Some((numeric(game, &step.values, x)?, numeric(game, &step.values, y)?, step.unsafe_state)))
+        .collect();
+    if points.is_empty() {
+        return Err(format!("`{}` and `{}` have no numeric values to draw", game.var(x).name, game.var(y).name));
+    }
+    let range = |values: Vec<f64>| {
+        let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        let margin = ((hi - lo) * 0.1).max(0.5);
+        (lo - margin)..(hi + margin)
+    };
+    let xs = range(points.iter().map(|p| p.0).collect());
+    let ys = range(points.iter().map(|p| p.1).collect());
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (640, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(xs, ys)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(game.var(x).name.as_str())
+            .y_desc(game.var(y).name.as_str())
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let colour = colour(0);
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(points.iter().filter(|p| !p.2).map(|p| Circle::new((p.0, p.1), 3, colour.filled())))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(points.iter().filter(|p| p.2).map(|p| Cross::new((p.0, p.1), 6, RED.stroke_width(2))))
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
