@@ -124,53 +124,12 @@ fn turn_name(turn: Player) -> &'static str {
     }
 }
 
-fn state_text(game: &Game, values: &[psg::ir::eval::Value]) -> String {
-    values
-        .iter()
-        .enumerate()
-        .map(|(index, value)| format!("{}={}", game.variables[index].name, show_value(game, VarId(index), value)))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// How a run ended, in words.
-pub fn outcome_text(outcome: &Outcome) -> String {
-    match outcome {
-        Outcome::Safe => "every state safe".to_string(),
-        Outcome::EnvironmentStuck => "the environment has no move (the system wins there)".to_string(),
-        Outcome::UnsafeReached => "FAILURE: an unsafe state was reached while the controller claims to win".to_string(),
-        Outcome::ControllerFailed(reason) => format!("FAILURE: the controller failed: {reason}"),
-        Outcome::CounterexampleLost => "the counterexample's run ends lost, as it must".to_string(),
-        Outcome::CounterexampleNotLost => "FAILURE: the counterexample's run does not end lost".to_string(),
-        Outcome::NoInitialState => "the model has no initial state".to_string(),
-        Outcome::Unknown(reason) => format!("z3 answered unknown: {reason}"),
-    }
-}
-
 fn print_run(game: &Game, run: &Run, file: &str) {
     match run.trace {
         Some(trace) => println!("{file}: unrealizable; replaying run {trace} of the counterexample"),
         None => println!("{file}: realizable; the certificate's controller against the game"),
     }
-    for (index, step) in run.steps.iter().enumerate() {
-        println!("step {index} ({}): {}", turn_name(step.turn), state_text(game, &step.values));
-        println!("  observed: {}", step.observation);
-        if let Some(memory) = step.memory {
-            let plays = match &step.output {
-                Some(Output::Move(letter)) => format!(", plays {letter}"),
-                Some(Output::Wait) => ", waits".to_string(),
-                None => String::new(),
-            };
-            println!("  memory state {memory}{plays}");
-        }
-        for knowledge in &step.knowledge {
-            println!("  knows {} in {}", game.var(knowledge.var).name, show_interval(knowledge));
-        }
-        if step.unsafe_state {
-            println!("  UNSAFE");
-        }
-    }
-    println!("{}", outcome_text(&run.outcome));
+    print!("{}", psg::simulate::run_text(game, run));
 }
 
 fn run_json(game: &Game, run: &Run) -> serde_json::Value {
@@ -209,7 +168,7 @@ fn run_json(game: &Game, run: &Run) -> serde_json::Value {
     json!({
         "verdict": if run.realizable { "realizable" } else { "unrealizable" },
         "trace": run.trace,
-        "outcome": outcome_text(&run.outcome),
+        "outcome": psg::simulate::outcome_text(&run.outcome),
         "agrees_with_verdict": run.outcome.agrees_with_verdict(),
         "steps": steps,
     })
@@ -217,7 +176,7 @@ fn run_json(game: &Game, run: &Run) -> serde_json::Value {
 
 /// Writes the run's picture (`--svg`, `--plot`).
 fn picture(game: &Game, run: &Run, args: &Args, out: &std::path::Path) -> Result<(), String> {
-    let title = format!("{}: {}", game.name, outcome_text(&run.outcome));
+    let title = format!("{}: {}", game.name, psg::simulate::outcome_text(&run.outcome));
     let svg = match &args.plot {
         Some(pair) => {
             let names: Vec<&str> = pair.split(',').map(str::trim).collect();

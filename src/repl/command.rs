@@ -41,15 +41,23 @@ pub enum Command {
     Game,
     State(usize),
     Strategy,
+    /// `:simulate [N]`: the certificate's controller run for N steps.
+    Simulate(usize),
     Tree(Option<usize>),
     Node(usize),
     Why,
     Sensors,
     Design,
-    Observe { var: String, edit: ObserveEdit },
+    Observe {
+        var: String,
+        edit: ObserveEdit,
+    },
     Pred(String),
     Sat(String),
-    Export { kind: ExportKind, file: String },
+    Export {
+        kind: ExportKind,
+        file: String,
+    },
     Help(Option<String>),
     Quit,
 }
@@ -148,6 +156,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":node N",
         summary: "show tree node N: its knowledge set, variable copies, trace formulas over the copies (x#4), whether each is satisfiable, and a genuine counterexample's state",
         example: ":node 0",
+    },
+    CommandInfo {
+        name: "simulate",
+        aliases: &[],
+        usage: ":simulate [STEPS]",
+        summary: "run the verdict's certificate against the concrete game (as psg simulate does): each step's state, observation, memory state and what the controller knows of unseen inputs; 10 steps by default",
+        example: ":simulate 6",
     },
     CommandInfo {
         name: "why",
@@ -310,6 +325,10 @@ impl FromStr for Command {
             },
             "node" => Ok(Command::Node(number(info, &required("a node id")?, "node id")?)),
             "why" => no_argument(Command::Why),
+            "simulate" => match argument {
+                "" => Ok(Command::Simulate(10)),
+                text => Ok(Command::Simulate(number(info, text, "number of steps")?)),
+            },
             "sensors" => no_argument(Command::Sensors),
             "design" => no_argument(Command::Design),
             "observe" => {

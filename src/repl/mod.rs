@@ -271,6 +271,7 @@ impl Session {
             Command::Tree(depth) => self.tree(depth.unwrap_or(TREE_DEPTH)),
             Command::Node(id) => self.node(id),
             Command::Why => self.why(),
+            Command::Simulate(steps) => self.simulate(steps),
             Command::Sensors => self.sensors(),
             Command::Observe { var, edit } => self.observe(&var, edit),
             Command::Pred(text) => self.pred(&text),
@@ -689,6 +690,26 @@ impl Session {
             text.push_str("interrupted: z3 was stopped, and the formulas marked so were not decided\n");
         }
         Output::ok(text)
+    }
+
+    fn simulate(&self, steps: usize) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let engine = &loaded.engine;
+        let Some(certificate) = &engine.certificate else {
+            return Output::error("error: no verdict with a certificate yet; use :run");
+        };
+        let options = crate::simulate::Options { steps, ..crate::simulate::Options::default() };
+        let run = crate::simulate::simulate(&engine.game, certificate, &options);
+        let header = match run.trace {
+            Some(trace) => format!("replaying run {trace} of the counterexample\n"),
+            None => "the certificate's controller against the game\n".to_string(),
+        };
+        let text = header + &crate::simulate::run_text(&engine.game, &run);
+        if run.outcome.agrees_with_verdict() {
+            Output::ok(text)
+        } else {
+            Output::error(text)
+        }
     }
 
     fn why(&self) -> Output {

@@ -432,3 +432,54 @@ pub fn show_interval(knowledge: &Knowledge) -> String {
 pub fn is_input(game: &Game, var: VarId) -> bool {
     game.var(var).role == Role::Input
 }
+
+/// How a run ended, in words.
+pub fn outcome_text(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Safe => "every state safe".to_string(),
+        Outcome::EnvironmentStuck => "the environment has no move (the system wins there)".to_string(),
+        Outcome::UnsafeReached => "FAILURE: an unsafe state was reached while the controller claims to win".to_string(),
+        Outcome::ControllerFailed(reason) => format!("FAILURE: the controller failed: {reason}"),
+        Outcome::CounterexampleLost => "the counterexample's run ends lost, as it must".to_string(),
+        Outcome::CounterexampleNotLost => "FAILURE: the counterexample's run does not end lost".to_string(),
+        Outcome::NoInitialState => "the model has no initial state".to_string(),
+        Outcome::Unknown(reason) => format!("z3 answered unknown: {reason}"),
+    }
+}
+
+/// A run as text, one block per step (state, observation, memory state, knowledge),
+/// then how it ended: what `psg simulate` and the REPL's `:simulate` print.
+pub fn run_text(game: &Game, run: &Run) -> String {
+    use std::fmt::Write;
+    let mut text = String::new();
+    for (index, step) in run.steps.iter().enumerate() {
+        let turn = match step.turn {
+            Player::System => "system",
+            Player::Environment => "environment",
+        };
+        let values: Vec<String> = step
+            .values
+            .iter()
+            .enumerate()
+            .map(|(var, value)| format!("{}={}", game.variables[var].name, show_value(game, VarId(var), value)))
+            .collect();
+        let _ = writeln!(text, "step {index} ({turn}): {}", values.join(" "));
+        let _ = writeln!(text, "  observed: {}", step.observation);
+        if let Some(memory) = step.memory {
+            let plays = match &step.output {
+                Some(Output::Move(letter)) => format!(", plays {letter}"),
+                Some(Output::Wait) => ", waits".to_string(),
+                None => String::new(),
+            };
+            let _ = writeln!(text, "  memory state {memory}{plays}");
+        }
+        for knowledge in &step.knowledge {
+            let _ = writeln!(text, "  knows {} in {}", game.var(knowledge.var).name, show_interval(knowledge));
+        }
+        if step.unsafe_state {
+            text.push_str("  UNSAFE\n");
+        }
+    }
+    let _ = writeln!(text, "{}", outcome_text(&run.outcome));
+    text
+}
