@@ -143,8 +143,61 @@ pub fn time_series(game: &Game, run: &Run, vars: &[VarId], title: &str) -> Resul
     Ok(svg)
 }
 
+/// A half-plane `var >= c` (`above`) or `var <= c` of the unsafe set.
+struct HalfPlane {
+    var: VarId,
+    bound: f64,
+    above: bool,
+}
+
+/// The unsafe set as half-planes over `x` and `y`, where every spec is a disjunction
+/// of comparisons of one of them with a constant (a box-shaped safe region, as in
+/// the paper's examples); `None` otherwise, and then no region is drawn.
+fn unsafe_half_planes(game: &Game, x: VarId, y: VarId) -> Option<Vec<HalfPlane>> {
+    use crate::ir::{Comparison, Formula, Term, Time};
+    fn disjuncts(formula: &Formula, out: &mut Vec<Formula>) {
+        match formula {
+            Formula::Or(parts) => parts.iter().for_each(|part| disjuncts(part, out)),
+            other => out.push(other.clone()),
+        }
+    }
+    let mut atoms = Vec::new();
+    game.specs.iter().for_each(|spec| disjuncts(spec, &mut atoms));
+    atoms
+        .iter()
+        .map(|atom| {
+            let Formula::Compare(op, left, right) = atom else { return None };
+            let (var, constant, op) = match (left, right) {
+                (Term::Var(var, Time::Current), Term::Const(c)) => (*var, c, *op),
+                (Term::Const(c), Term::Var(var, Time::Current)) => (
+                    *var,
+                    c,
+                    match op {
+                        Comparison::Lt => Comparison::Gt,
+                        Comparison::Le => Comparison::Ge,
+                        Comparison::Gt => Comparison::Lt,
+                        Comparison::Ge => Comparison::Le,
+                        other => *other,
+                    },
+                ),
+                _ => return None,
+            };
+            if var != x && var != y {
+                return None;
+            }
+            let above = match op {
+                Comparison::Ge | Comparison::Gt => true,
+                Comparison::Le | Comparison::Lt => false,
+                Comparison::Eq | Comparison::Ne => return None,
+            };
+            Some(HalfPlane { var, bound: number(constant), above })
+        })
+        .collect()
+}
+
 /// The trajectory of the run in the plane of two numeric variables, as SVG; unsafe
-/// states are red crosses.
+/// states are red crosses, and the unsafe region is shaded where the specs are
+/// comparisons of x or y with constants.
 pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Result<String, String> {
     let points: Vec<(f64, f64, bool)> = run
         .steps
@@ -159,8 +212,11 @@ pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Re
         let margin = ((hi - lo) * 0.1).max(0.5);
         (lo - margin)..(hi + margin)
     };
-    let xs = range(points.iter().map(|p| p.0).collect());
-    let ys = range(points.iter().map(|p| p.1).collect());
+    let region = unsafe_half_planes(game, x, y).unwrap_or_default();
+    let bounds = |var: VarId| region.iter().filter(move |h| h.var == var).map(|h| h.bound);
+    let xs = range(points.iter().map(|p| p.0).chain(bounds(x)).collect());
+    let ys = range(points.iter().map(|p| p.1).chain(bounds(y)).collect());
+    let (x_range, y_range) = ((xs.start, xs.end), (ys.start, ys.end));
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (640, 640)).into_drawing_area();
@@ -178,6 +234,17 @@ pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Re
             .y_desc(game.var(y).name.as_str())
             .draw()
             .map_err(|e| e.to_string())?;
+        for half in &region {
+            let ((x0, x1), (y0, y1)) = match (half.var == x, half.above) {
+                (true, true) => ((half.bound, x_range.1), y_range),
+                (true, false) => ((x_range.0, half.bound), y_range),
+                (false, true) => (x_range, (half.bound, y_range.1)),
+                (false, false) => (x_range, (y_range.0, half.bound)),
+            };
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], RED.mix(0.15).filled())))
+                .map_err(|e| e.to_string())?;
+        }
         let colour = colour(0);
         chart
             .draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), colour.stroke_width(2)))

@@ -205,6 +205,10 @@ fn psg_simulate_draws_the_run_with_the_knowledge_band_of_the_hidden_input() {
         (c.0, c.1, c.2)
     });
     assert!(trajectory > 20, "no trajectory drawn in {width}x{height}");
+    // The unsafe region x >= 9 || y >= 4 || x <= -1 || y <= -4 is shaded red (15%
+    // over white; darker where two half-planes overlap).
+    let shaded = count(&pixels, (255, 217, 217));
+    assert!(shaded > 5_000, "no unsafe region drawn ({shaded} pixels)");
     let output = psg(&["simulate", "examples/paper/example2.psg", "--svg", "x.svg", "--plot", "x,nope"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output.stderr).contains("`nope` is not a variable"));
