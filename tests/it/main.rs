@@ -3,6 +3,7 @@
 
 mod certify;
 mod cli;
+mod codegen;
 mod differential;
 mod editors;
 mod examples;
@@ -10,6 +11,7 @@ mod repl;
 mod repl_terminal;
 mod robustness;
 mod sensors;
+mod simulate;
 mod solve;
 mod ui;
 mod verdicts;
