@@ -650,6 +650,9 @@ impl<'a> Lowerer<'a> {
     }
 
     fn binary(&mut self, op: BinaryOp, lhs: &Expr, rhs: &Expr, span: Span) -> Option<Typed> {
+        if op.chain_level().is_some() {
+            return self.chain(lhs, op, rhs, span);
+        }
         let left = self.lower(lhs);
         // In `lamp == (if dark then off else dim)` the left side fixes the enum of
         // the bare values on the right.
@@ -659,11 +662,49 @@ impl<'a> Lowerer<'a> {
         }
         let right = self.lower(rhs);
         self.expected_enum = saved;
+        self.combine(op, left, right, (lhs.span, rhs.span, span))
+    }
+
+    /// A left-deep chain of one level (`a && b && c`, `a - b + c`), folded from the
+    /// left in a loop: recursing on the left operand would go as deep as the chain is
+    /// long. The result is the one the recursive fold gives (`Formula::and` and `add`
+    /// extend their first operand in place, so the fold is linear).
+    fn chain(&mut self, lhs: &Expr, op: BinaryOp, rhs: &Expr, span: Span) -> Option<Typed> {
+        let mut rest = Vec::new();
+        let mut first = lhs;
+        while let ExprKind::Binary { op: inner, lhs: left, rhs: right } = &first.kind {
+            if inner.chain_level() != op.chain_level() {
+                break;
+            }
+            rest.push((*inner, right.as_ref(), first.span));
+            first = left;
+        }
+        rest.reverse();
+        rest.push((op, rhs, span));
+        let mut left_span = first.span;
+        let mut acc = self.lower(first);
+        for (op, right, span) in rest {
+            let value = self.lower(right);
+            acc = self.combine(op, acc, value, (left_span, right.span, span));
+            left_span = span;
+        }
+        acc
+    }
+
+    /// Applies a binary operator to lowered operands; the spans are the left
+    /// operand's, the right operand's and the whole expression's.
+    fn combine(
+        &mut self,
+        op: BinaryOp,
+        left: Option<Typed>,
+        right: Option<Typed>,
+        (lspan, rspan, span): (Span, Span, Span),
+    ) -> Option<Typed> {
         let (left, right) = (left?, right?);
         match op {
             BinaryOp::And | BinaryOp::Or | BinaryOp::Implies | BinaryOp::Iff => {
-                let a = self.expect_formula(left, lhs.span);
-                let b = self.expect_formula(right, rhs.span);
+                let a = self.expect_formula(left, lspan);
+                let b = self.expect_formula(right, rspan);
                 let (a, b) = (a?, b?);
                 Some(Typed::Formula(match op {
                     BinaryOp::And => Formula::and([a, b]),
@@ -673,12 +714,12 @@ impl<'a> Lowerer<'a> {
                 }))
             }
             BinaryOp::Eq | BinaryOp::Ne => {
-                let equal = self.equality(left, right, lhs.span, rhs.span, span)?;
+                let equal = self.equality(left, right, lspan, rspan, span)?;
                 Some(Typed::Formula(if op == BinaryOp::Ne { equal.negate() } else { equal }))
             }
             BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let comparison = match op {
                     BinaryOp::Lt => Comparison::Lt,
                     BinaryOp::Le => Comparison::Le,
@@ -688,8 +729,8 @@ impl<'a> Lowerer<'a> {
                 Some(Typed::Formula(Formula::Compare(comparison, a?, b?)))
             }
             BinaryOp::Add | BinaryOp::Sub => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, mut b) = (a?, b?);
                 if op == BinaryOp::Sub {
                     b = scale(Rational::one().neg(), b);
@@ -697,8 +738,8 @@ impl<'a> Lowerer<'a> {
                 Some(Typed::Num(add(a, b)))
             }
             BinaryOp::Mul => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, b) = (a?, b?);
                 match (&a, &b) {
                     (Term::Const(c), _) => Some(Typed::Num(scale(c.clone(), b))),
@@ -716,19 +757,19 @@ impl<'a> Lowerer<'a> {
                 }
             }
             BinaryOp::Div => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, b) = (a?, b?);
                 match b {
                     Term::Const(divisor) => match Rational::one().div(&divisor) {
                         Some(reciprocal) => Some(Typed::Num(scale(reciprocal, a))),
-                        None => self.error(Diagnostic::error("E0117", "division by zero", rhs.span, "this is zero")),
+                        None => self.error(Diagnostic::error("E0117", "division by zero", rspan, "this is zero")),
                     },
                     _ => self.error(
                         Diagnostic::error(
                             "E0109",
                             "non-linear term: division by a variable",
-                            rhs.span,
+                            rspan,
                             "not a constant",
                         )
                         .with_note("psg works in linear arithmetic: the divisor must be a constant"),
@@ -890,17 +931,19 @@ fn scale(factor: Rational, term: Term) -> Term {
     }
 }
 
-/// `a + b`, flattening sums and folding constants.
+/// `a + b`, flattening sums and folding constants. A sum on the left is extended in
+/// place, so a chain of n terms is folded in linear time.
 fn add(a: Term, b: Term) -> Term {
     if let (Term::Const(x), Term::Const(y)) = (&a, &b) {
         return Term::Const(x.add(y));
     }
-    let mut parts = Vec::new();
-    for term in [a, b] {
-        match term {
-            Term::Add(inner) => parts.extend(inner),
-            other => parts.push(other),
-        }
+    let mut parts = match a {
+        Term::Add(inner) => inner,
+        other => vec![other],
+    };
+    match b {
+        Term::Add(inner) => parts.extend(inner),
+        other => parts.push(other),
     }
     Term::Add(parts)
 }

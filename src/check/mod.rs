@@ -654,7 +654,7 @@ impl Checker {
             let ItemKind::Sensor { name, predicate, condition } = &item.kind else {
                 continue;
             };
-            let condition_expr = condition.clone();
+            let condition_expr = condition.as_ref();
             let lowered = self.formula(predicate, Place::SensorCondition);
             let condition = match condition {
                 Some(condition) => self.formula(condition, Place::SensorCondition),
@@ -676,7 +676,7 @@ impl Checker {
                         predicate.span,
                         "not a single comparison",
                     )
-                    .with_help(split_sensor_help(&name.name, predicate, condition_expr.as_ref())),
+                    .with_help(split_sensor_help(&name.name, predicate, condition_expr)),
                 );
                 continue;
             }
@@ -1093,13 +1093,17 @@ fn disjunct(expr: &Expr) -> String {
 
 /// E0119's help: one `sensor` line per operand of the top-level `&&` or `||`.
 fn split_sensor_help(name: &str, predicate: &Expr, condition: Option<&Expr>) -> String {
+    // An explicit stack, left operands first: chains are as deep as they are long.
     fn operands<'e>(expr: &'e Expr, op: BinaryOp, out: &mut Vec<&'e Expr>) {
-        match &expr.strip_parens().kind {
-            ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
-                operands(lhs, op, out);
-                operands(rhs, op, out);
+        let mut pending = vec![expr];
+        while let Some(expr) = pending.pop() {
+            match &expr.strip_parens().kind {
+                ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
+                    pending.push(rhs);
+                    pending.push(lhs);
+                }
+                _ => out.push(expr.strip_parens()),
             }
-            _ => out.push(expr.strip_parens()),
         }
     }
     let generic = "split it into one `sensor` per comparison, e.g. `sensor low: y <= 1` and `sensor high: y >= 3`";
@@ -1159,55 +1163,68 @@ fn primed_inputs(formula: &Formula) -> Vec<VarId> {
 /// The first input named (unprimed) on the left of a comparison, for "did you mean
 /// `x'`?".
 fn first_unprimed_input(expr: &Expr, scope: &Scope) -> Option<String> {
-    match &expr.kind {
-        ExprKind::Binary { op, lhs, rhs } => {
-            if op.is_comparison() {
-                if let ExprKind::Name { name, primed: false } = &lhs.strip_parens().kind {
-                    if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
-                        if scope.variables[id.0].role == Role::Input {
-                            return Some(name.name.clone());
+    // Depth first, left before right, with an explicit stack: chains are as deep as
+    // they are long.
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Binary { op, lhs, rhs } => {
+                if op.is_comparison() {
+                    if let ExprKind::Name { name, primed: false } = &lhs.strip_parens().kind {
+                        if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
+                            if scope.variables[id.0].role == Role::Input {
+                                return Some(name.name.clone());
+                            }
                         }
                     }
                 }
+                pending.push(rhs);
+                pending.push(lhs);
             }
-            first_unprimed_input(lhs, scope).or_else(|| first_unprimed_input(rhs, scope))
+            ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
+            _ => {}
         }
-        ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => first_unprimed_input(inner, scope),
-        _ => None,
     }
+    None
 }
 
 /// Collects the values of a guard of the form `v == a || v == b` (on one variable);
 /// false when the guard has another shape.
 fn enum_guard_values(expr: &Expr, var: &mut Option<String>, values: &mut Vec<(String, Span)>) -> bool {
-    match &expr.strip_parens().kind {
-        ExprKind::Binary { op: BinaryOp::Or, lhs, rhs } => {
-            enum_guard_values(lhs, var, values) && enum_guard_values(rhs, var, values)
-        }
-        ExprKind::Binary { op: BinaryOp::Eq, lhs, rhs } => {
-            let name_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
-                _ => None,
-            };
-            let value_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
-                ExprKind::Qualified { value, .. } => Some(value.name.clone()),
-                _ => None,
-            };
-            let (Some(left), Some(right)) = (name_of(lhs), value_of(rhs)) else {
-                return false;
-            };
-            match var {
-                Some(existing) if *existing != left => false,
-                _ => {
-                    *var = Some(left);
-                    values.push((right, expr.span));
-                    true
+    // The disjuncts left to right with an explicit stack: a chain of `||` is as deep
+    // as it is long.
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.strip_parens().kind {
+            ExprKind::Binary { op: BinaryOp::Or, lhs, rhs } => {
+                pending.push(rhs);
+                pending.push(lhs);
+            }
+            ExprKind::Binary { op: BinaryOp::Eq, lhs, rhs } => {
+                let name_of = |e: &Expr| match &e.strip_parens().kind {
+                    ExprKind::Name { name, primed: false } => Some(name.name.clone()),
+                    _ => None,
+                };
+                let value_of = |e: &Expr| match &e.strip_parens().kind {
+                    ExprKind::Name { name, primed: false } => Some(name.name.clone()),
+                    ExprKind::Qualified { value, .. } => Some(value.name.clone()),
+                    _ => None,
+                };
+                let (Some(left), Some(right)) = (name_of(lhs), value_of(rhs)) else {
+                    return false;
+                };
+                match var {
+                    Some(existing) if *existing != left => return false,
+                    _ => {
+                        *var = Some(left);
+                        values.push((right, expr.span));
+                    }
                 }
             }
+            _ => return false,
         }
-        _ => false,
     }
+    true
 }
 
 /// Evaluates a formula over outputs only on one letter.

@@ -138,6 +138,8 @@ impl Formula {
         for part in parts {
             match part {
                 Formula::Const(true) => {}
+                // The first conjunct's vector is reused, so that folding a chain is linear.
+                Formula::And(inner) if out.is_empty() => out = inner,
                 Formula::And(inner) => out.extend(inner),
                 Formula::Const(false) => return Formula::Const(false),
                 other => out.push(other),
@@ -156,6 +158,8 @@ impl Formula {
         for part in parts {
             match part {
                 Formula::Const(false) => {}
+                // The first disjunct's vector is reused, so that folding a chain is linear.
+                Formula::Or(inner) if out.is_empty() => out = inner,
                 Formula::Or(inner) => out.extend(inner),
                 Formula::Const(true) => return Formula::Const(true),
                 other => out.push(other),

@@ -132,6 +132,9 @@ pub struct Branch {
 }
 
 /// An expression: formulas and terms share one syntax; the checker tells them apart.
+///
+/// Dropping one is iterative (see the `Drop` impl), so a left-deep chain of 10⁵
+/// operands is freed without recursion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Expr {
     pub kind: ExprKind,
@@ -238,12 +241,146 @@ pub enum ExprKind {
     Paren(Box<Expr>),
 }
 
+/// How deeply an expression may nest (see [`Expr::too_deep`]): deeper input is
+/// refused by the parser with E0006, so that the recursive stages after it (checker,
+/// formatter, IR printer, evaluator, SMT encoder) stay well inside the stack.
+pub const MAX_NESTING: usize = 256;
+
+impl BinaryOp {
+    /// Operators whose left-deep chains (`a && b && c`, `a - b + c`) every stage
+    /// walks iteratively, so that a chain counts as one level of nesting however long
+    /// it is. The others (`=>`, `<=>`, comparisons) nest: each adds a level.
+    pub fn chain_level(self) -> Option<u8> {
+        match self {
+            BinaryOp::And => Some(0),
+            BinaryOp::Or => Some(1),
+            BinaryOp::Add | BinaryOp::Sub => Some(2),
+            BinaryOp::Mul | BinaryOp::Div => Some(3),
+            _ => None,
+        }
+    }
+}
+
+impl Drop for Expr {
+    /// Frees the tree with an explicit stack: the derived drop would recurse once per
+    /// level, and a long chain is as deep as it is long.
+    fn drop(&mut self) {
+        let mut pending = Vec::new();
+        take_children(&mut self.kind, &mut pending);
+        while let Some(mut expr) = pending.pop() {
+            take_children(&mut expr.kind, &mut pending);
+            // `expr` now has no children, so dropping it here does not recurse.
+        }
+    }
+}
+
+/// Moves the boxed children of `kind` onto `out`, leaving a leaf behind.
+fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
+    if matches!(kind, ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Name { .. } | ExprKind::Qualified { .. } | ExprKind::Turn | ExprKind::Player(_)) {
+        return;
+    }
+    match std::mem::replace(kind, ExprKind::Turn) {
+        ExprKind::Unary { operand, .. } | ExprKind::Paren(operand) => out.push(*operand),
+        ExprKind::Binary { lhs, rhs, .. } => {
+            out.push(*lhs);
+            out.push(*rhs);
+        }
+        ExprKind::Ite { cond, then, els } => {
+            out.push(*cond);
+            out.push(*then);
+            out.push(*els);
+        }
+        _ => {}
+    }
+}
+
 impl Expr {
+    /// The first sub-expression (outermost first) that lies more than `limit` levels
+    /// deep, counting a left-deep chain of one [`BinaryOp::chain_level`] as one level.
+    /// Iterative, so it is safe on any tree the parser can build.
+    pub fn too_deep(&self, limit: usize) -> Option<Span> {
+        let mut pending = vec![(self, 0usize)];
+        while let Some((expr, depth)) = pending.pop() {
+            if depth > limit {
+                return Some(expr.span);
+            }
+            match &expr.kind {
+                ExprKind::Unary { operand: inner, .. } | ExprKind::Paren(inner) => pending.push((inner, depth + 1)),
+                ExprKind::Binary { op, lhs, rhs } => {
+                    let same_chain = match &lhs.kind {
+                        ExprKind::Binary { op: inner, .. } => {
+                            op.chain_level().is_some() && op.chain_level() == inner.chain_level()
+                        }
+                        _ => false,
+                    };
+                    pending.push((rhs, depth + 1));
+                    pending.push((lhs, if same_chain { depth } else { depth + 1 }));
+                }
+                ExprKind::Ite { cond, then, els } => {
+                    pending.push((els, depth + 1));
+                    pending.push((then, depth + 1));
+                    pending.push((cond, depth + 1));
+                }
+                _ => {}
+            }
+        }
+        None
+    }
+
+    /// The operands and operators of the left-deep chain of one
+    /// [`BinaryOp::chain_level`] rooted here: `a - b + c` gives `a` and
+    /// `[(-, b), (+, c)]`. A node that is not such a chain is its own first operand.
+    pub fn chain(&self) -> (&Expr, Vec<(BinaryOp, &Expr)>) {
+        let mut rest = Vec::new();
+        let mut current = self;
+        let level = match &self.kind {
+            ExprKind::Binary { op, .. } => op.chain_level(),
+            _ => None,
+        };
+        while let ExprKind::Binary { op, lhs, rhs } = &current.kind {
+            if level.is_none() || op.chain_level() != level {
+                break;
+            }
+            rest.push((*op, rhs.as_ref()));
+            current = lhs;
+        }
+        rest.reverse();
+        (current, rest)
+    }
+
     /// The expression without any enclosing parentheses.
     pub fn strip_parens(&self) -> &Expr {
+        let mut expr = self;
+        while let ExprKind::Paren(inner) = &expr.kind {
+            expr = inner;
+        }
+        expr
+    }
+}
+
+impl Item {
+    /// Every expression written in this declaration, in source order.
+    pub fn expressions(&self) -> Vec<&Expr> {
         match &self.kind {
-            ExprKind::Paren(inner) => inner.strip_parens(),
-            _ => self,
+            ItemKind::Game { .. } | ItemKind::Enum { .. } => Vec::new(),
+            ItemKind::Const { value: expr, .. }
+            | ItemKind::Define { body: expr, .. }
+            | ItemKind::Init { formula: expr }
+            | ItemKind::Spec { formula: expr }
+            | ItemKind::Observe { observation: Observation::When(expr), .. }
+            | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],
+            ItemKind::Observe { .. } => Vec::new(),
+            ItemKind::Input { ty, .. } | ItemKind::Output { ty, .. } => match ty {
+                TypeExpr::Range { lo, hi, .. } => vec![lo, hi],
+                _ => Vec::new(),
+            },
+            ItemKind::Sensor { predicate, condition, .. } => std::iter::once(predicate).chain(condition).collect(),
+            ItemKind::System { clauses } => {
+                clauses.iter().flat_map(|clause| [&clause.choice, &clause.guard]).collect()
+            }
+            ItemKind::Environment { body: EnvironmentBody::Branches(branches) } => {
+                branches.iter().flat_map(|branch| [&branch.guard, &branch.update]).collect()
+            }
         }
     }
 }

@@ -260,14 +260,20 @@ fn wrap(formula: &Expr, indent: &str) -> Option<String> {
     Some(if parens { format!("({body})") } else { body })
 }
 
+/// The operands of a left-deep chain of `op`, in a loop: a chain is as deep as it is
+/// long.
 fn collect_chain<'e>(formula: &'e Expr, op: super::ast::BinaryOp, out: &mut Vec<&'e Expr>) {
-    match &formula.kind {
-        ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
-            collect_chain(lhs, op, out);
-            out.push(rhs);
+    let mut rights = Vec::new();
+    let mut current = formula;
+    while let ExprKind::Binary { op: this, lhs, rhs } = &current.kind {
+        if *this != op {
+            break;
         }
-        _ => out.push(formula),
+        rights.push(rhs.as_ref());
+        current = lhs;
     }
+    out.push(current);
+    out.extend(rights.into_iter().rev());
 }
 
 fn type_expr(ty: &TypeExpr) -> String {
@@ -294,7 +300,25 @@ pub fn expr(e: &Expr) -> String {
         ExprKind::Player(PlayerName::Environment) => "environment".to_string(),
         ExprKind::Unary { op: UnaryOp::Not, operand } => format!("!{}", expr(operand)),
         ExprKind::Unary { op: UnaryOp::Neg, operand } => format!("-{}", expr(operand)),
-        ExprKind::Binary { op, lhs, rhs } => format!("{} {} {}", expr(lhs), op.symbol(), expr(rhs)),
+        ExprKind::Binary { .. } => {
+            // The left spine of binary operators in a loop, however long (a chain
+            // of 10⁵ operands is 10⁵ deep); the printer adds no parentheses, so
+            // this prints the same as recursing.
+            let mut rights = Vec::new();
+            let mut current = e;
+            while let ExprKind::Binary { op, lhs, rhs } = &current.kind {
+                rights.push((*op, rhs.as_ref()));
+                current = lhs;
+            }
+            let mut out = expr(current);
+            for (op, rhs) in rights.into_iter().rev() {
+                out.push(' ');
+                out.push_str(op.symbol());
+                out.push(' ');
+                out.push_str(&expr(rhs));
+            }
+            out
+        }
         ExprKind::Ite { cond, then, els } => {
             format!("if {} then {} else {}", expr(cond), expr(then), expr(els))
         }

@@ -8,7 +8,7 @@
 
 use lalrpop_util::ParseError;
 
-use super::ast::Model;
+use super::ast::{Model, MAX_NESTING};
 use super::lexer::{lex, Comment, LexErrorKind, Token};
 use super::Span;
 use crate::diagnostic::Diagnostic;
@@ -95,7 +95,13 @@ pub fn parse(source: &str) -> ParsedFile {
         }
         let stream = chunk.iter().map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
         match generated::ItemParser::new().parse(stream) {
-            Ok(item) => items.push(item),
+            Ok(item) => match item.expressions().into_iter().find_map(|expr| expr.too_deep(MAX_NESTING)) {
+                Some(span) => {
+                    diagnostics.push(too_deep(span));
+                    failed.push(failure());
+                }
+                None => items.push(item),
+            },
             Err(error) => {
                 diagnostics.push(syntax_diagnostic(error, chunk, chunk_span));
                 failed.push(failure());
@@ -118,7 +124,26 @@ pub fn parse_expr(source: &str) -> Result<super::ast::Expr, Vec<Diagnostic>> {
     }
     let stream = lexed.tokens.iter().map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
     let whole = Span::new(0, source.len());
-    ExprParser::new().parse(stream).map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])
+    let expr =
+        ExprParser::new().parse(stream).map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])?;
+    match expr.too_deep(MAX_NESTING) {
+        Some(span) => Err(vec![too_deep(span)]),
+        None => Ok(expr),
+    }
+}
+
+/// E0006: an expression nested deeper than [`MAX_NESTING`]. The later stages are
+/// recursive over nesting (chains of one operator are walked iteratively and do not
+/// count), so the limit keeps them inside the stack.
+fn too_deep(span: Span) -> Diagnostic {
+    Diagnostic::error(
+        "E0006",
+        format!("this expression is nested more than {MAX_NESTING} levels deep"),
+        span,
+        format!("nested deeper than {MAX_NESTING} levels (parentheses, `!`, `-`, `if`, `=>`, `<=>` each add one)"),
+    )
+    .with_note("a chain of one operator (`a && b && c`, `a + b - c`) counts as one level however long it is")
+    .with_help("name an inner part with `define` and use the name, or remove redundant parentheses and double negations")
 }
 
 /// Whether the token at `index` begins a declaration. `always`, `system` and

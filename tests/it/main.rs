@@ -5,6 +5,7 @@ mod cli;
 mod differential;
 mod editors;
 mod examples;
+mod hostile;
 mod repl;
 mod repl_terminal;
 mod robustness;
