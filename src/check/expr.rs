@@ -2,8 +2,23 @@
 //! of where each kind of variable may appear ([`Place`]).
 
 use crate::diagnostic::Diagnostic;
+use crate::ir::measure::{measure, Measure, Node};
 use crate::ir::{Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
+
+/// The most IR nodes one expression may copy in from definitions (E0132); a chain of
+/// 10⁵ comparisons has about 3·10⁵.
+pub const MAX_EXPANSION: usize = 1_000_000;
+
+/// The most bits an exact constant (or constant factor) may have (E0134): about 308
+/// decimal digits.
+pub const MAX_CONSTANT_BITS: u64 = 1024;
+
+/// The deepest a definition's formula may be with the definitions it uses expanded
+/// (E0133). One expression is at most [`crate::syntax::ast::MAX_NESTING`] deep, so
+/// every formula stays within a few times this, well inside the stack of the
+/// recursive stages.
+pub const MAX_DEFINITION_DEPTH: usize = 512;
 use crate::syntax::Span;
 
 use super::scope::{Definition, Scope, Symbol};
@@ -73,7 +88,7 @@ enum Forbidden {
 }
 
 /// A variable read, with where it was read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Use {
     pub var: VarId,
     pub time: Time,
@@ -94,6 +109,16 @@ pub enum Typed {
 }
 
 impl Typed {
+    /// The size and depth of the IR this stands for (see [`crate::ir::measure`]).
+    pub fn measure(&self, cap: usize) -> Measure {
+        match self {
+            Typed::Formula(formula) => measure(Node::Formula(formula), cap),
+            Typed::Num(term) => measure(Node::Term(term), cap),
+            Typed::Enum(term, _) => measure(Node::Enum(term), cap),
+            Typed::Value(..) | Typed::Turn | Typed::Player(_) => Measure { size: 1, depth: 1 },
+        }
+    }
+
     pub fn describe(&self) -> String {
         match self {
             Typed::Formula(_) => "a formula".to_string(),
@@ -165,11 +190,13 @@ pub struct Lowerer<'a> {
     /// Where a variable was named directly (not through a definition), for messages
     /// that can name it.
     direct: Vec<(Span, VarId, Time)>,
+    /// IR nodes copied in from definitions so far, limited by [`MAX_EXPANSION`].
+    inlined: usize,
 }
 
 impl<'a> Lowerer<'a> {
     pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
-        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new() }
+        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new(), inlined: 0 }
     }
 
     /// The variables read so far (with their spans), in order.
@@ -280,6 +307,11 @@ impl<'a> Lowerer<'a> {
     pub fn lower(&mut self, expr: &Expr) -> Option<Typed> {
         let span = expr.span;
         match &expr.kind {
+            // More digits than the limit allows in bits cannot be within it (a digit
+            // is more than 3 bits); checked before the parse, which is not linear.
+            ExprKind::Number(text) if text.len() as u64 > MAX_CONSTANT_BITS / 3 => {
+                self.error(constant_too_large(span, text.len() as u64 * 10 / 3))
+            }
             ExprKind::Number(text) => match text.parse::<Rational>() {
                 Ok(value) => Some(Typed::Num(Term::Const(value))),
                 Err(message) => self.error(Diagnostic::error("E0103", message, span, "not a number")),
@@ -639,6 +671,26 @@ impl<'a> Lowerer<'a> {
                 .with_label(definition.span, "defined here"),
             );
         }
+        // Checked before the value is copied, so that `define d2 = d1 || d1`, ... is
+        // refused at the use that would exceed the limit, in time linear in the limit.
+        self.inlined = self.inlined.saturating_add(definition.size);
+        if self.inlined > MAX_EXPANSION {
+            return self.error(
+                Diagnostic::error(
+                    "E0132",
+                    format!("expanding the definitions used here gives a formula of more than {MAX_EXPANSION} nodes"),
+                    span,
+                    if definition.size > MAX_EXPANSION {
+                        format!("`{}` alone has more than {MAX_EXPANSION} nodes", ident.name)
+                    } else {
+                        format!("`{}` alone has {} nodes", ident.name, definition.size)
+                    },
+                )
+                .with_label(definition.span, "defined here")
+                .with_note("each use of a definition is a copy of its formula, so `define d2 = d1 || d1` doubles the size at every level")
+                .with_help("introduce an input or output for the shared part, or simplify the definitions"),
+            );
+        }
         let time = if primed { Time::Next } else { Time::Current };
         for read in &definition.uses {
             let read = Use { time: if primed { time } else { read.time }, ..*read };
@@ -694,6 +746,26 @@ impl<'a> Lowerer<'a> {
     /// Applies a binary operator to lowered operands; the spans are the left
     /// operand's, the right operand's and the whole expression's.
     fn combine(
+        &mut self,
+        op: BinaryOp,
+        left: Option<Typed>,
+        right: Option<Typed>,
+        spans: (Span, Span, Span),
+    ) -> Option<Typed> {
+        let result = self.combine_unchecked(op, left, right, spans)?;
+        // Constants are folded exactly, so `c * c` squares the size of c: refuse one
+        // past the limit here, before the next step squares it again.
+        let factor = match &result {
+            Typed::Num(Term::Const(value) | Term::Scale(value, _)) => Some(value),
+            _ => None,
+        };
+        match factor {
+            Some(value) if value.bits() > MAX_CONSTANT_BITS => self.error(constant_too_large(spans.2, value.bits())),
+            _ => Some(result),
+        }
+    }
+
+    fn combine_unchecked(
         &mut self,
         op: BinaryOp,
         left: Option<Typed>,
@@ -766,13 +838,8 @@ impl<'a> Lowerer<'a> {
                         None => self.error(Diagnostic::error("E0117", "division by zero", rspan, "this is zero")),
                     },
                     _ => self.error(
-                        Diagnostic::error(
-                            "E0109",
-                            "non-linear term: division by a variable",
-                            rspan,
-                            "not a constant",
-                        )
-                        .with_note("psg works in linear arithmetic: the divisor must be a constant"),
+                        Diagnostic::error("E0109", "non-linear term: division by a variable", rspan, "not a constant")
+                            .with_note("psg works in linear arithmetic: the divisor must be a constant"),
                     ),
                 }
             }
@@ -915,6 +982,19 @@ fn is_enum_like(typed: &Typed) -> bool {
 fn cannot_prime(ident: &Ident, what: &str, span: Span) -> Diagnostic {
     Diagnostic::error("E0106", format!("`{}` is {what} and cannot be primed", ident.name), span, "primed here")
         .with_help("only inputs (and definitions over them) have a next value")
+}
+
+/// E0134: a constant, or a constant factor of a term, of more than
+/// [`MAX_CONSTANT_BITS`] bits (`bits` is its size, or an estimate from its digits).
+fn constant_too_large(span: Span, bits: u64) -> Diagnostic {
+    Diagnostic::error(
+        "E0134",
+        format!("this constant is too large: its exact value needs more than {MAX_CONSTANT_BITS} bits"),
+        span,
+        format!("about {bits} bits"),
+    )
+    .with_note("psg computes with exact rationals; numbers this large make every solver call slow, and repeated squaring would never finish")
+    .with_help("scale the model so that its constants have at most about 300 digits")
 }
 
 /// `factor * term`, folding constants.

@@ -23,7 +23,14 @@ use crate::syntax::ast::{
 };
 use crate::syntax::{parse, FailedDeclaration, ParsedFile, Span};
 
-use expr::{Lowerer, Place, Typed};
+use expr::{Lowerer, Place, Typed, Use, MAX_DEFINITION_DEPTH, MAX_EXPANSION};
+
+/// The most values one enum may have (E0135).
+pub const MAX_ENUM_VALUES: usize = 10_000;
+
+/// The most letters the system's alphabet (the product of the output enums) may have
+/// (E0136).
+pub const MAX_LETTERS: usize = 4096;
 use scope::{Scope, Symbol};
 
 /// The result of checking a model: the game when there were no errors, and every
@@ -293,6 +300,24 @@ impl Checker {
                 );
                 continue;
             }
+            if let Some(first_over) = values.get(MAX_ENUM_VALUES) {
+                // Declared anyway: the model has an error and no game is built, so the
+                // size costs nothing more, and its values are not also "undeclared".
+                self.error(
+                    Diagnostic::error(
+                        "E0135",
+                        format!(
+                            "enum `{}` has {} values, more than the limit of {MAX_ENUM_VALUES}",
+                            name.name,
+                            values.len()
+                        ),
+                        first_over.span,
+                        format!("value {} of {}", MAX_ENUM_VALUES + 1, values.len()),
+                    )
+                    .with_note("each value of an enum input or output is a predicate or a letter of the game")
+                    .with_help("use an `int[lo..hi]` range for a large finite domain"),
+                );
+            }
             let id = EnumId(self.scope.enums.len());
             if !self.declare(name, Symbol::Enum(id)) {
                 continue;
@@ -531,11 +556,26 @@ impl Checker {
             };
             let mut lowerer = self.lowerer(Place::Definition);
             let lowered = lowerer.lower(body);
-            let uses = lowerer.take_uses();
+            let uses = dedup_uses(lowerer.take_uses());
             if let Some(value) = lowered {
                 if let Some(value) = self.lowerer(Place::Definition).settle(value, body.span) {
-                    self.declare(name, Symbol::Define(Box::new(scope::Definition { value, uses, span: body.span })));
-                    continue;
+                    let measure = value.measure(MAX_EXPANSION);
+                    if measure.depth > MAX_DEFINITION_DEPTH {
+                        self.error(
+                            Diagnostic::error(
+                                "E0133",
+                                format!("`{}` nests more than {MAX_DEFINITION_DEPTH} levels deep once its definitions are expanded", name.name),
+                                body.span,
+                                format!("{} levels deep with the definitions it uses expanded", measure.depth),
+                            )
+                            .with_note("definitions are expanded where they are used, and the later stages are recursive over the depth of a formula")
+                            .with_help("flatten the definitions: use a chain of `&&` or `||` over smaller definitions rather than definitions nested in each other"),
+                        );
+                    } else {
+                        let definition = scope::Definition { value, uses, span: body.span, size: measure.size };
+                        self.declare(name, Symbol::Define(std::sync::Arc::new(definition)));
+                        continue;
+                    }
                 }
             }
             self.declare(name, Symbol::Broken);
@@ -741,6 +781,27 @@ impl Checker {
             .collect();
         if outputs.is_empty() {
             return None;
+        }
+        // The alphabet is the product of the output enums: check its size before
+        // building it.
+        let mut size: usize = 1;
+        for &(var, count) in &outputs {
+            size = size.saturating_mul(count);
+            if size > MAX_LETTERS {
+                let name = &self.scope.variables[var.0].name;
+                let span = self.scope.declared_at(name).unwrap_or(self.anchor);
+                self.error(
+                    Diagnostic::error(
+                        "E0136",
+                        format!("the system's alphabet has more than {MAX_LETTERS} letters"),
+                        span,
+                        format!("with `{name}`, the outputs have {} combinations", describe_product(&outputs)),
+                    )
+                    .with_note("a letter is one value of every output; the game has a move for each, and the system's guards are computed per letter")
+                    .with_help("use fewer outputs or fewer values, or make a numeric choice an input the system cannot pick"),
+                );
+                return None;
+            }
         }
         let mut letters = vec![Letter { values: Vec::new() }];
         for (var, count) in outputs {
@@ -1136,6 +1197,21 @@ fn split_sensor_help(name: &str, predicate: &Expr, condition: Option<&Expr>) -> 
         None => return generic.to_string(),
     };
     format!("split it into one `sensor` per predicate: {listed}")
+}
+
+/// The product of the output enums' sizes as written, `4 × 100 × 100`.
+fn describe_product(outputs: &[(VarId, usize)]) -> String {
+    let factors: Vec<String> = outputs.iter().map(|(_, count)| count.to_string()).collect();
+    let total = outputs.iter().fold(1u128, |acc, (_, count)| acc.saturating_mul(*count as u128));
+    format!("{} = {total}", factors.join(" × "))
+}
+
+/// The variable reads of a definition body without repeats (each read through a
+/// definition used twice is recorded twice, which doubles with every level of
+/// `define d2 = d1 || d1`), in first-read order.
+fn dedup_uses(uses: Vec<Use>) -> Vec<Use> {
+    let mut seen = std::collections::HashSet::new();
+    uses.into_iter().filter(|read| seen.insert(*read)).collect()
 }
 
 /// The span of the keyword that starts a declaration.

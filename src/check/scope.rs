@@ -17,6 +17,9 @@ pub struct Definition {
     /// Every variable the body reads, for checking the places it is used in.
     pub uses: Vec<Use>,
     pub span: Span,
+    /// The number of IR nodes of `value`: each use adds this much to the expression
+    /// it is used in, which is limited (E0132).
+    pub size: usize,
 }
 
 /// What a name stands for.
@@ -25,7 +28,9 @@ pub enum Symbol {
     Enum(EnumId),
     Const(Rational),
     Var(VarId),
-    Define(Box<Definition>),
+    /// Shared, not copied: [`Scope::lookup`] clones symbols, and a definition's value
+    /// may be large.
+    Define(std::sync::Arc<Definition>),
     /// The name of a predicate sensor (used only in reports), with its predicate as
     /// written.
     SensorName(String),

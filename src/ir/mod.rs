@@ -5,6 +5,7 @@
 
 pub mod eval;
 pub mod linear;
+pub mod measure;
 mod print;
 pub mod rational;
 

@@ -45,6 +45,11 @@ impl Rational {
         self.0.is_negative()
     }
 
+    /// The bits of the larger of numerator and denominator: how big the exact value is.
+    pub fn bits(&self) -> u64 {
+        self.numer().bits().max(self.denom().bits())
+    }
+
     pub fn numer(&self) -> &BigInt {
         self.0.numer()
     }

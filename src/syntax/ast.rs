@@ -276,7 +276,15 @@ impl Drop for Expr {
 
 /// Moves the boxed children of `kind` onto `out`, leaving a leaf behind.
 fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
-    if matches!(kind, ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Name { .. } | ExprKind::Qualified { .. } | ExprKind::Turn | ExprKind::Player(_)) {
+    if matches!(
+        kind,
+        ExprKind::Number(_)
+            | ExprKind::Bool(_)
+            | ExprKind::Name { .. }
+            | ExprKind::Qualified { .. }
+            | ExprKind::Turn
+            | ExprKind::Player(_)
+    ) {
         return;
     }
     match std::mem::replace(kind, ExprKind::Turn) {
@@ -375,9 +383,7 @@ impl Item {
                 _ => Vec::new(),
             },
             ItemKind::Sensor { predicate, condition, .. } => std::iter::once(predicate).chain(condition).collect(),
-            ItemKind::System { clauses } => {
-                clauses.iter().flat_map(|clause| [&clause.choice, &clause.guard]).collect()
-            }
+            ItemKind::System { clauses } => clauses.iter().flat_map(|clause| [&clause.choice, &clause.guard]).collect(),
             ItemKind::Environment { body: EnvironmentBody::Branches(branches) } => {
                 branches.iter().flat_map(|branch| [&branch.guard, &branch.update]).collect()
             }

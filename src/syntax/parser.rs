@@ -124,8 +124,7 @@ pub fn parse_expr(source: &str) -> Result<super::ast::Expr, Vec<Diagnostic>> {
     }
     let stream = lexed.tokens.iter().map(|&(token, span)| Ok::<_, ()>((span.start, token, span.end)));
     let whole = Span::new(0, source.len());
-    let expr =
-        ExprParser::new().parse(stream).map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])?;
+    let expr = ExprParser::new().parse(stream).map_err(|error| vec![syntax_diagnostic(error, &lexed.tokens, whole)])?;
     match expr.too_deep(MAX_NESTING) {
         Some(span) => Err(vec![too_deep(span)]),
         None => Ok(expr),
@@ -143,7 +142,9 @@ fn too_deep(span: Span) -> Diagnostic {
         format!("nested deeper than {MAX_NESTING} levels (parentheses, `!`, `-`, `if`, `=>`, `<=>` each add one)"),
     )
     .with_note("a chain of one operator (`a && b && c`, `a + b - c`) counts as one level however long it is")
-    .with_help("name an inner part with `define` and use the name, or remove redundant parentheses and double negations")
+    .with_help(
+        "name an inner part with `define` and use the name, or remove redundant parentheses and double negations",
+    )
 }
 
 /// Whether the token at `index` begins a declaration. `always`, `system` and

@@ -107,3 +107,27 @@ fn deep_nesting_in_the_repl_is_a_diagnostic() {
     let error = psg::syntax::parse_expr(&formula).err().unwrap_or_default();
     assert_eq!(error.first().map(|d| d.code), Some("E0006"));
 }
+
+#[test]
+fn resource_limits_are_diagnosed_quickly() {
+    // Before the limits these never returned (squaring), or ran out of memory
+    // (doubling definitions); now each is one coded diagnostic, fast even unoptimised.
+    for (file, code) in [
+        ("tests/ui/E0132_definition_expansion_too_large.psg", "E0132"),
+        ("tests/ui/E0133_definitions_nested_too_deep.psg", "E0133"),
+        ("tests/ui/E0134_constant_too_large.psg", "E0134"),
+        ("tests/ui/E0135_enum_too_large.psg", "E0135"),
+        ("tests/ui/E0136_alphabet_too_large.psg", "E0136"),
+    ] {
+        let started = std::time::Instant::now();
+        let output = psg(&["check", file]);
+        assert_ended(&output, &[1], file);
+        assert!(text(&output.stderr).contains(&format!("[{code}]")), "{file}: {}", text(&output.stderr));
+        assert!(started.elapsed().as_secs() < 10, "{file} took {:?}", started.elapsed());
+    }
+    // A long literal is refused before it is parsed into a number.
+    let path = model_with_spec("literal.psg", &format!("x >= {}", "9".repeat(200_000)));
+    let output = run(&["check"], &path);
+    assert_ended(&output, &[1], "literal");
+    assert!(text(&output.stderr).contains("[E0134]"));
+}
