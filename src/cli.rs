@@ -4,7 +4,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -12,6 +12,7 @@ use psg::check::check_source;
 use psg::diagnostic::{render, render_json, Colour, Diagnostic, Severity};
 use psg::ir::{print_game, Game};
 use psg::syntax::format::format_source;
+use psg::{err, errln, out, outln};
 
 /// Exit code when the input had errors.
 const EXIT_DIAGNOSTICS: u8 = 1;
@@ -56,8 +57,8 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         max_iterations: usize,
         /// Stop after this many seconds (inconclusive).
-        #[arg(long)]
-        timeout: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        timeout: Option<Duration>,
         /// Stop when an abstract game has more knowledge sets than this.
         #[arg(long, default_value_t = 200_000)]
         max_states: usize,
@@ -105,11 +106,11 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         max_iterations: usize,
         /// Stop each solve after this many seconds (inconclusive).
-        #[arg(long)]
-        timeout: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        timeout: Option<Duration>,
         /// Stop the whole design after this many seconds (what is not done is reported as such).
-        #[arg(long)]
-        budget: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        budget: Option<Duration>,
         /// Stop a solve when an abstract game has more knowledge sets than this.
         #[arg(long, default_value_t = 200_000)]
         max_states: usize,
@@ -138,26 +139,14 @@ pub fn main() -> ExitCode {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
         Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot, whole_game } => {
-            let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
-                Some(Err(_)) => {
-                    eprintln!("error: --timeout must be a non-negative number of seconds");
-                    return ExitCode::from(EXIT_FAILURE);
-                }
-                Some(Ok(timeout)) => Some(timeout),
-                None => None,
-            };
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot, whole_game })
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
             let design = psg::sensors::DesignOptions {
-                limits: psg::engine::Limits {
-                    max_iterations,
-                    timeout: timeout.map(crate::sensors_cmd::seconds),
-                    max_states,
-                },
-                budget: budget.map(crate::sensors_cmd::seconds),
+                limits: psg::engine::Limits { max_iterations, timeout, max_states },
+                budget,
                 max_necessity_inputs: necessity_inputs,
                 ..psg::sensors::DesignOptions::default()
             };
@@ -165,6 +154,22 @@ pub fn main() -> ExitCode {
         }
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
     }
+}
+
+/// The longest time limit accepted: a year. Longer is no limit in practice, and a
+/// deadline computed from a much larger one overflows the clock.
+const MAX_SECONDS: f64 = 365.0 * 24.0 * 3600.0;
+
+/// Parses a time limit in seconds: a finite, non-negative number of at most a year.
+fn parse_seconds(text: &str) -> Result<Duration, String> {
+    let value: f64 = text.trim().parse().map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if !value.is_finite() || value < 0.0 {
+        return Err(format!("`{text}` is not a non-negative number of seconds"));
+    }
+    if value > MAX_SECONDS {
+        return Err(format!("`{text}` seconds is more than a year ({MAX_SECONDS} s), the longest limit accepted"));
+    }
+    Duration::try_from_secs_f64(value).map_err(|error| format!("`{text}`: {error}"))
 }
 
 fn colour() -> Colour {
@@ -177,7 +182,7 @@ fn colour() -> Colour {
 
 fn read(path: &Path) -> Result<String, ExitCode> {
     std::fs::read_to_string(path).map_err(|error| {
-        eprintln!("error: cannot read {}: {error}", path.display());
+        errln!("error: cannot read {}: {error}", path.display());
         ExitCode::from(EXIT_FAILURE)
     })
 }
@@ -185,8 +190,8 @@ fn read(path: &Path) -> Result<String, ExitCode> {
 fn report(diagnostics: &[Diagnostic], path: &Path, source: &str, format: Format) {
     let name = path.display().to_string();
     match format {
-        Format::Human => eprint!("{}", render(diagnostics, &name, source, colour())),
-        Format::Json => print!("{}", render_json(diagnostics, &name, source)),
+        Format::Human => err!("{}", render(diagnostics, &name, source, colour())),
+        Format::Json => out!("{}", render_json(diagnostics, &name, source)),
     }
 }
 
@@ -229,17 +234,12 @@ fn check(files: &[PathBuf], format: Format) -> ExitCode {
                         1 => " with 1 warning".to_string(),
                         n => format!(" with {n} warnings"),
                     };
-                    println!(
-                        "{}: ok{warned} ({}; {:.1} ms)",
-                        path.display(),
-                        summary(game),
-                        elapsed.as_secs_f64() * 1e3
-                    );
+                    outln!("{}: ok{warned} ({}; {:.1} ms)", path.display(), summary(game), elapsed.as_secs_f64() * 1e3);
                 }
             }
             _ => {
                 if format == Format::Human {
-                    eprintln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
+                    errln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
                 }
                 worst = worst.max(EXIT_DIAGNOSTICS);
             }
@@ -257,7 +257,7 @@ fn ir(path: &Path) -> ExitCode {
     report(&checked.diagnostics, path, &source, Format::Human);
     match checked.game {
         Some(game) => {
-            print!("{}", print_game(&game));
+            out!("{}", print_game(&game));
             ExitCode::SUCCESS
         }
         None => ExitCode::from(EXIT_DIAGNOSTICS),
@@ -280,18 +280,19 @@ fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
         if formatted == source {
             return ExitCode::SUCCESS;
         }
-        eprintln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
+        errln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
         return ExitCode::from(EXIT_DIAGNOSTICS);
     }
     if write {
         if formatted != source {
-            if let Err(error) = std::fs::write(path, &formatted) {
-                eprintln!("error: cannot write {}: {error}", path.display());
+            // Atomically: on a full disk the user's model stays as it was.
+            if let Err(error) = psg::output::write_atomically(path, formatted.as_bytes()) {
+                errln!("error: cannot write {}: {error}", path.display());
                 return ExitCode::from(EXIT_FAILURE);
             }
         }
         return ExitCode::SUCCESS;
     }
-    print!("{formatted}");
+    out!("{formatted}");
     ExitCode::SUCCESS
 }

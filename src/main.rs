@@ -13,5 +13,9 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    cli::main()
+    let code = cli::main();
+    // The last line may still be buffered; a failure to write it is reported, not
+    // ignored as the standard library's exit-time flush would.
+    psg::output::flush_stdout();
+    code
 }

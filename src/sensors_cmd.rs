@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use psg::diagnostic::{render, Colour};
 use psg::sensors::{design, DesignError, DesignOptions, DesignVerdict};
+use psg::{err, errln, out, outln};
 
 /// The exit codes of `psg sensors`, shown by `psg sensors --help`.
 pub const EXIT_CODES: &str = "\
@@ -27,12 +28,6 @@ const EXIT_INCONCLUSIVE: u8 = 20;
 const EXIT_ERROR: u8 = 1;
 const EXIT_FAILURE: u8 = 2;
 
-/// A duration from a command-line number of seconds; a negative or non-finite number
-/// counts as no time at all (the solves are then inconclusive), rather than a panic.
-pub fn seconds(value: f64) -> std::time::Duration {
-    std::time::Duration::try_from_secs_f64(value).unwrap_or(std::time::Duration::ZERO)
-}
-
 /// What `psg sensors` prints and writes.
 #[derive(Debug, Clone, Default)]
 pub struct Options {
@@ -44,14 +39,20 @@ pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -
     let source = match std::fs::read_to_string(path) {
         Ok(source) => source,
         Err(error) => {
-            eprintln!("error: cannot read {}: {error}", path.display());
+            errln!("error: cannot read {}: {error}", path.display());
             return ExitCode::from(EXIT_FAILURE);
         }
     };
+    if let Some(out) = &options.emit_model {
+        if let Err(message) = psg::output::refuse_input_as_output(out, &[path]) {
+            errln!("error: {message}");
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    }
     let report = match design(&source, design_options) {
         Ok(report) => report,
         Err(DesignError::Model(diagnostics)) => {
-            eprint!("{}", render(&diagnostics, &path.display().to_string(), &source, Colour::Plain));
+            err!("{}", render(&diagnostics, &path.display().to_string(), &source, Colour::Plain));
             return ExitCode::from(EXIT_ERROR);
         }
     };
@@ -60,22 +61,22 @@ pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -
         if let serde_json::Value::Object(map) = &mut document {
             map.insert("file".to_string(), serde_json::Value::from(path.display().to_string()));
         }
-        println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
-        print!("{}", report.text(&path.display().to_string()));
+        out!("{}", report.text(&path.display().to_string()));
     }
     if let Some(out) = &options.emit_model {
         match &report.model {
             Some(model) => {
-                if let Err(error) = std::fs::write(out, model) {
-                    eprintln!("error: cannot write {}: {error}", out.display());
+                if let Err(error) = psg::output::write_atomically(out, model.as_bytes()) {
+                    errln!("error: cannot write {}: {error}", out.display());
                     return ExitCode::from(EXIT_FAILURE);
                 }
                 if !options.json {
-                    println!("wrote {}", out.display());
+                    outln!("wrote {}", out.display());
                 }
             }
-            None => eprintln!("note: the design is {}; no model written to {}", report.verdict.code(), out.display()),
+            None => errln!("note: the design is {}; no model written to {}", report.verdict.code(), out.display()),
         }
     }
     ExitCode::from(match report.verdict {

@@ -17,6 +17,7 @@ use psg::engine::{Costs, Engine, Iteration, Limits, Verdict};
 use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
+use psg::{err, errln, outln};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -43,13 +44,25 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let source = match std::fs::read_to_string(path) {
         Ok(source) => source,
         Err(error) => {
-            eprintln!("error: cannot read {}: {error}", path.display());
+            errln!("error: cannot read {}: {error}", path.display());
             return ExitCode::from(EXIT_FAILURE);
         }
     };
+    // Refused before the (possibly long) solve, so that nothing is overwritten later.
+    let outputs = options
+        .strategy
+        .iter()
+        .cloned()
+        .chain(options.dot.iter().flat_map(|dir| [dir.join("game.dot"), dir.join("tree.dot")]));
+    for output in outputs {
+        if let Err(message) = psg::output::refuse_input_as_output(&output, &[path]) {
+            errln!("error: {message}");
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    }
     let (_, checked) = check_source(&source);
     if !checked.diagnostics.is_empty() {
-        eprint!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
+        err!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
     }
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
@@ -104,17 +117,17 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "witness": witness,
             "iterations_report": engine.iterations.iter().map(|i| iteration_json(&engine, i)).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
         match &verdict {
-            Verdict::Realizable => println!("{}: realizable (controller checked independently)", path.display()),
+            Verdict::Realizable => outln!("{}: realizable (controller checked independently)", path.display()),
             Verdict::Unrealizable(_) => {
-                println!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
+                outln!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
             }
-            Verdict::Inconclusive(reason) => println!("{}: inconclusive: {reason}", path.display()),
-            Verdict::Interrupted => println!("{}: interrupted", path.display()),
+            Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
+            Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
-        println!(
+        outln!(
             "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
             engine.iterations.len(),
             if engine.iterations.len() == 1 { "" } else { "s" },
@@ -123,15 +136,15 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             elapsed
         );
         print_costs(&costs);
-        println!("  predicates:");
+        outln!("  predicates:");
         for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
-            println!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+            outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
         }
         if let Verdict::Unrealizable(witness) = &verdict {
             print_witness(&engine, witness);
         }
         for warning in &warnings {
-            eprintln!("warning: {warning}");
+            errln!("warning: {warning}");
         }
     }
     let mut failed = false;
@@ -142,7 +155,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 let text = serde_json::to_string_pretty(&document).unwrap_or_default() + "\n";
                 failed |= !write(file, &text);
             }
-            _ => eprintln!("note: the model is {}; no controller written to {}", verdict.name(), file.display()),
+            _ => errln!("note: the model is {}; no controller written to {}", verdict.name(), file.display()),
         }
     }
     if let Some(dir) = &options.dot {
@@ -165,12 +178,13 @@ fn dead_end_warning(count: usize) -> String {
     )
 }
 
-/// Writes a file; reports a failure on stderr.
+/// Writes a file (atomically: a failure leaves the old one); reports a failure on
+/// stderr.
 fn write(path: &Path, text: &str) -> bool {
-    match std::fs::write(path, text) {
+    match psg::output::write_atomically(path, text.as_bytes()) {
         Ok(()) => true,
         Err(error) => {
-            eprintln!("error: cannot write {}: {error}", path.display());
+            errln!("error: cannot write {}: {error}", path.display());
             false
         }
     }
@@ -240,12 +254,12 @@ fn print_costs(costs: &Costs) {
         ("refinement", &costs.refinement),
         ("verification", &costs.verification),
     ] {
-        println!("  {name:<13} {:>9.3} s {:>8} solver calls", cost.seconds, cost.solver_calls);
+        outln!("  {name:<13} {:>9.3} s {:>8} solver calls", cost.seconds, cost.solver_calls);
     }
 }
 
 fn print_iteration(engine: &Engine, iteration: &Iteration) {
-    println!(
+    outln!(
         "iteration {}: {} predicates, {} abstract states, {} edges, winner {}, tree {}",
         iteration.index,
         iteration.predicate_count,
@@ -255,11 +269,11 @@ fn print_iteration(engine: &Engine, iteration: &Iteration) {
         iteration.tree_size.map_or("-".to_string(), |size| size.to_string()),
     );
     for line in &iteration.explanation {
-        println!("  {line}");
+        outln!("  {line}");
     }
     for index in &iteration.added {
         let predicate = &engine.predicates.list[*index];
-        println!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
+        outln!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
     }
 }
 
@@ -300,9 +314,9 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
 }
 
 fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
-    println!("  counterexample ({} trace(s)):", witness.traces.len());
+    outln!("  counterexample ({} trace(s)):", witness.traces.len());
     for (index, trace) in witness.traces.iter().enumerate() {
-        println!("  trace {}:", index + 1);
+        outln!("  trace {}:", index + 1);
         for state in trace {
             let values: Vec<String> = state
                 .values
@@ -310,7 +324,7 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
                 .enumerate()
                 .map(|(var, value)| format!("{} = {}", engine.game.variables[var].name, value_text(engine, var, value)))
                 .collect();
-            println!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
+            outln!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
     }
 }
@@ -318,11 +332,11 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
 fn write_dots(engine: &Engine, dir: &Path) -> bool {
     if let Err(error) = std::fs::create_dir_all(dir) {
-        eprintln!("error: cannot create {}: {error}", dir.display());
+        errln!("error: cannot create {}: {error}", dir.display());
         return false;
     }
     let Some(abstract_game) = &engine.last_game else {
-        eprintln!("note: no abstract game was built; nothing written to {}", dir.display());
+        errln!("note: no abstract game was built; nothing written to {}", dir.display());
         return true;
     };
     let mut ok = write(&dir.join("game.dot"), &game_dot(&engine.game, abstract_game, engine.last_solution.as_ref()));

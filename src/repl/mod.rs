@@ -918,7 +918,7 @@ impl Session {
                 return Output::error(format!("error: cannot create {}: {error}", parent.display()));
             }
         }
-        match std::fs::write(&path, &text) {
+        match crate::output::write_atomically(&path, text.as_bytes()) {
             Ok(()) => Output::ok(format!("wrote {file} ({} lines)\n", text.lines().count())),
             Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
         }

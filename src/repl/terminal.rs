@@ -5,7 +5,7 @@
 //! colour, so `psg repl FILE < script` can be scripted.
 
 use std::borrow::Cow;
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::{BufRead, IsTerminal};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,6 +21,7 @@ use super::command::{formula_start, lookup, COMMANDS};
 use super::formula::is_unfinished;
 use super::{Options, Session, Status, Timings};
 use crate::ir::{Game, Sort};
+use crate::{err, errln, out, outln};
 
 /// Set by the SIGINT handler while a command runs. The session's watcher thread sees it
 /// and interrupts z3 (a signal handler must not call z3 itself: `Z3_interrupt` is not
@@ -247,7 +248,7 @@ pub fn main(file: Option<&Path>, whole_game: bool) -> ExitCode {
     let mut failed = false;
     if let Some(file) = file {
         let output = session.execute(&format!(":load {}", file.display()));
-        print!("{}", output.text);
+        out!("{}", output.text);
         failed |= output.status == Status::Error;
     }
     if interactive {
@@ -267,8 +268,29 @@ fn plain_loop(session: &mut Session) -> bool {
     let mut failed = false;
     let stdin = std::io::stdin();
     let mut pending = String::new();
-    for line in stdin.lock().lines() {
-        let Ok(line) = line else { break };
+    // Bytes, not `lines()`: a line that is not UTF-8 is reported by number and
+    // skipped (the exit status says so) instead of silently ending the script.
+    for (index, line) in stdin.lock().split(b'\n').enumerate() {
+        let Ok(mut bytes) = line else {
+            errln!("error: cannot read line {} of the script", index + 1);
+            failed = true;
+            break;
+        };
+        if bytes.last() == Some(&b'\r') {
+            bytes.pop();
+        }
+        let line = match String::from_utf8(bytes) {
+            Ok(line) => line,
+            Err(error) => {
+                errln!(
+                    "error: line {} of the script is not valid UTF-8 (byte {} of the line); the line is skipped",
+                    index + 1,
+                    error.utf8_error().valid_up_to() + 1
+                );
+                failed = true;
+                continue;
+            }
+        };
         if !pending.is_empty() {
             pending.push('\n');
         }
@@ -278,8 +300,8 @@ fn plain_loop(session: &mut Session) -> bool {
         }
         let output = session.execute(&pending);
         pending.clear();
-        print!("{}", output.text);
-        let _ = std::io::stdout().flush();
+        out!("{}", output.text);
+        crate::output::flush_stdout();
         match output.status {
             Status::Quit => return failed,
             Status::Error => failed = true,
@@ -288,7 +310,7 @@ fn plain_loop(session: &mut Session) -> bool {
     }
     if !pending.is_empty() {
         let output = session.execute(&pending);
-        print!("{}", output.text);
+        out!("{}", output.text);
         failed |= output.status == Status::Error;
     }
     failed
@@ -300,7 +322,7 @@ fn interactive_loop(session: &mut Session) -> ExitCode {
     let mut editor: Editor<ReplHelper, rustyline::history::DefaultHistory> = match Editor::new() {
         Ok(editor) => editor,
         Err(error) => {
-            eprintln!("error: cannot start the line editor: {error}");
+            errln!("error: cannot start the line editor: {error}");
             return ExitCode::from(2);
         }
     };
@@ -309,7 +331,7 @@ fn interactive_loop(session: &mut Session) -> ExitCode {
     if let Some(path) = &history {
         let _ = editor.load_history(path);
     }
-    println!("psg repl: :help lists the commands, Ctrl-D quits");
+    outln!("psg repl: :help lists the commands, Ctrl-D quits");
     loop {
         match editor.readline("psg> ") {
             Ok(line) => {
@@ -320,12 +342,12 @@ fn interactive_loop(session: &mut Session) -> ExitCode {
                 INTERRUPTED.store(false, Ordering::SeqCst);
                 if SIGNALLED.swap(false, Ordering::SeqCst) {
                     // The terminal echoed `^C` where the output was going to start.
-                    println!();
+                    outln!();
                 }
                 if output.status == Status::Error {
-                    eprint!("{}", output.text);
+                    err!("{}", output.text);
                 } else {
-                    print!("{}", output.text);
+                    out!("{}", output.text);
                 }
                 if output.status == Status::Quit {
                     break;
@@ -334,10 +356,10 @@ fn interactive_loop(session: &mut Session) -> ExitCode {
                     *helper = ReplHelper::new(session.game());
                 }
             }
-            Err(ReadlineError::Interrupted) => println!("(Ctrl-C: the line is dropped; Ctrl-D or :quit leaves)"),
+            Err(ReadlineError::Interrupted) => outln!("(Ctrl-C: the line is dropped; Ctrl-D or :quit leaves)"),
             Err(ReadlineError::Eof) => break,
             Err(error) => {
-                eprintln!("error: {error}");
+                errln!("error: {error}");
                 break;
             }
         }

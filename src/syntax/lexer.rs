@@ -278,6 +278,11 @@ pub struct Lexed<'src> {
 pub fn lex(source: &str) -> Lexed<'_> {
     let mut out = Lexed::default();
     let mut lexer = Token::lexer(source);
+    // A UTF-8 byte-order mark (editors on Windows write one) is not part of the text;
+    // it is stepped over, not removed, so that spans stay offsets into `source`.
+    if source.starts_with('\u{feff}') {
+        lexer.bump('\u{feff}'.len_utf8());
+    }
     while let Some(result) = lexer.next() {
         let range = lexer.span();
         let span = Span::new(range.start, range.end);

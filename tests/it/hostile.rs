@@ -131,3 +131,120 @@ fn resource_limits_are_diagnosed_quickly() {
     assert_ended(&output, &[1], "literal");
     assert!(text(&output.stderr).contains("[E0134]"));
 }
+
+/// Runs psg with stdout sent to `stdout` and stdin from `stdin`.
+fn psg_with(args: &[&str], stdout: std::process::Stdio, stdin: Option<&[u8]>) -> std::process::Output {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(args)
+        .current_dir(super::root())
+        .env("NO_COLOR", "1")
+        .stdin(if stdin.is_some() { std::process::Stdio::piped() } else { std::process::Stdio::null() })
+        .stdout(stdout)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|error| panic!("cannot run psg: {error}"));
+    if let (Some(bytes), Some(mut pipe)) = (stdin, child.stdin.take()) {
+        pipe.write_all(bytes).unwrap_or_else(|error| panic!("{error}"));
+    }
+    child.wait_with_output().unwrap_or_else(|error| panic!("{error}"))
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_stdout_is_an_error_message_and_status_2() {
+    for args in [
+        &["check", "examples/paper/example2.psg"][..],
+        &["solve", "examples/paper/example2.psg"],
+        &["ir", "examples/paper/example2.psg"],
+    ] {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap_or_else(|error| panic!("{error}"));
+        let output = psg_with(args, full.into(), None);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {}", text(&output.stderr));
+        let stderr = text(&output.stderr);
+        assert!(stderr.contains("cannot write to standard output"), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    // The reader goes away before psg writes: the write gets SIGPIPE (or EPIPE).
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["solve", "examples/paper/example2.psg"])
+        .current_dir(super::root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|error| panic!("cannot run psg: {error}"));
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap_or_else(|error| panic!("{error}"));
+    let quiet = output.status.signal() == Some(libc::SIGPIPE) || output.status.code() == Some(141);
+    assert!(quiet, "status {:?}: {}", output.status, text(&output.stderr));
+    assert!(output.stderr.is_empty(), "{}", text(&output.stderr));
+}
+
+#[test]
+fn bad_time_limits_are_refused_with_a_message() {
+    for (flag, command) in [("--timeout", "solve"), ("--timeout", "sensors"), ("--budget", "sensors")] {
+        for value in ["1e19", "NaN", "-1", "inf", "soon"] {
+            let argument = format!("{flag}={value}");
+            let output = psg(&[command, &argument, "examples/paper/example2.psg"]);
+            assert_eq!(output.status.code(), Some(2), "{command} {argument}: {}", text(&output.stderr));
+            let stderr = text(&output.stderr);
+            assert!(stderr.contains("seconds") && !stderr.contains("panicked"), "{command} {argument}: {stderr}");
+        }
+    }
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused() {
+    let path = write_model("same.psg", super::BLIND);
+    let dir = path.parent().unwrap_or(&path).to_path_buf();
+    let spelled_otherwise = dir.join(".").join("same.psg");
+    let spelled = spelled_otherwise.to_string_lossy().into_owned();
+    let output = run(&["solve", "--strategy", &spelled], &path);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output.stderr));
+    assert!(text(&output.stderr).contains("is the input file"), "{}", text(&output.stderr));
+    let output = run(&["sensors", "--emit-model", &spelled], &path);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output.stderr));
+    assert_eq!(std::fs::read_to_string(&path).unwrap_or_default(), super::BLIND, "the model is intact");
+}
+
+#[test]
+fn fmt_write_replaces_the_file_whole_and_leaves_no_temporary() {
+    let path = write_model("fmt_write.psg", &super::BLIND.replace("init x == 4", "init   x==4"));
+    let output = run(&["fmt", "--write"], &path);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    assert!(std::fs::read_to_string(&path).unwrap_or_default().contains("init x == 4"));
+    let dir = path.parent().unwrap_or(&path);
+    let leftovers: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| entries.flatten().map(|entry| entry.file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    assert!(leftovers.iter().all(|name| !name.contains("psg-tmp")), "{leftovers:?}");
+}
+
+#[test]
+fn a_byte_order_mark_crlf_and_tabs_are_accepted() {
+    let source = format!("\u{feff}{}", super::BLIND.replace('\n', "\r\n").replace("  ", "\t"));
+    let path = write_model("bom.psg", &source);
+    let output = run(&["check"], &path);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let formatted = run(&["fmt"], &path);
+    assert_eq!(formatted.status.code(), Some(0));
+    assert!(!text(&formatted.stdout).starts_with('\u{feff}'), "fmt drops the mark");
+    // A diagnostic's position still counts from the file's first byte.
+    let broken = write_model("bom_bad.psg", &format!("\u{feff}game g\ninput x: rea\n"));
+    let stderr = text(&run(&["check"], &broken).stderr);
+    assert!(stderr.contains("bom_bad.psg:2:10"), "{stderr}");
+}
+
+#[test]
+fn a_repl_script_line_that_is_not_utf8_is_an_error_naming_the_line() {
+    let script: &[u8] = b":predicates\n\xff\xfe :help\n:quit\n";
+    let output = psg_with(&["repl", "examples/paper/example2.psg"], std::process::Stdio::piped(), Some(script));
+    assert_eq!(output.status.code(), Some(1), "{}", text(&output.stderr));
+    assert!(text(&output.stderr).contains("line 2 of the script is not valid UTF-8"), "{}", text(&output.stderr));
+}
