@@ -78,6 +78,13 @@ enum Command {
         /// counterexample tree the paper describes, rather than the part that shows the win.
         #[arg(long)]
         whole_game: bool,
+        /// Print every trace of a counterexample (by default the first, and how many more).
+        #[arg(long)]
+        all_traces: bool,
+        /// Stop (inconclusive) when the process uses more memory than this many megabytes
+        /// [default: half the machine's memory].
+        #[arg(long, value_name = "MB", value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
+        max_memory: Option<u64>,
     },
     /// Print the lowered intermediate representation of a model.
     Ir { file: PathBuf },
@@ -138,9 +145,33 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format),
         Command::Ir { file } => ir(&file),
-        Command::Solve { file, max_iterations, timeout, max_states, json, verbose, strategy, dot, whole_game } => {
+        Command::Solve {
+            file,
+            max_iterations,
+            timeout,
+            max_states,
+            json,
+            verbose,
+            strategy,
+            dot,
+            whole_game,
+            all_traces,
+            max_memory,
+        } => {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
-            crate::solve::solve(&file, limits, &crate::solve::Options { json, verbose, strategy, dot, whole_game })
+            crate::solve::solve(
+                &file,
+                limits,
+                &crate::solve::Options {
+                    json,
+                    verbose,
+                    strategy,
+                    dot,
+                    whole_game,
+                    all_traces,
+                    max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
+                },
+            )
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {

@@ -9,6 +9,7 @@ pub mod engine;
 pub mod explicit;
 pub mod game;
 pub mod ir;
+pub mod memory;
 pub mod output;
 pub mod refine;
 pub mod repl;

@@ -18,6 +18,7 @@ use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
 use psg::{err, errln, outln};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -38,6 +39,10 @@ pub struct Options {
     pub dot: Option<PathBuf>,
     /// See `Engine::whole_game`.
     pub whole_game: bool,
+    /// Print every trace of a counterexample, not only the first.
+    pub all_traces: bool,
+    /// The memory cap in bytes (see `psg::memory`).
+    pub max_memory: u64,
 }
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
@@ -68,19 +73,34 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let started = Instant::now();
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
-    while engine.verdict.is_none() {
-        let iteration = engine.step();
-        // `psg solve` interrupts nothing (Ctrl-C ends the process), but a step that
-        // was interrupted would be taken again forever.
-        if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
-            break;
+    // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
+    // progress stops and the step ends as interrupted.
+    static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
+    let watch = psg::memory::Watch::start(options.max_memory, &OVER_MEMORY);
+    psg::smt::interruptible(&OVER_MEMORY, || {
+        while engine.verdict.is_none() {
+            let iteration = engine.step();
+            // A step that was interrupted would be taken again forever.
+            if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
+                break;
+            }
+            if options.verbose && !options.json {
+                print_iteration(&engine, &iteration);
+            }
         }
-        if options.verbose && !options.json {
-            print_iteration(&engine, &iteration);
-        }
-    }
+    });
+    let peak = watch.finish();
     let elapsed = started.elapsed().as_secs_f64();
-    let verdict = engine.verdict.clone().unwrap_or(Verdict::Interrupted);
+    let verdict = match engine.verdict.clone() {
+        Some(verdict) => verdict,
+        None if OVER_MEMORY.load(Ordering::SeqCst) => Verdict::Inconclusive(format!(
+            "the memory limit ({} MB) was reached (resident {} MB); {} iteration(s) finished",
+            options.max_memory >> 20,
+            peak >> 20,
+            engine.iterations.len()
+        )),
+        None => Verdict::Interrupted,
+    };
     let predicates: Vec<String> =
         engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
     // The last abstract game that was built completely (a limit may stop the last
@@ -141,7 +161,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
         }
         if let Verdict::Unrealizable(witness) = &verdict {
-            print_witness(&engine, witness);
+            print_witness(&engine, witness, options.all_traces);
         }
         for warning in &warnings {
             errln!("warning: {warning}");
@@ -313,9 +333,10 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
     json!({ "traces": traces })
 }
 
-fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
-    outln!("  counterexample ({} trace(s)):", witness.traces.len());
-    for (index, trace) in witness.traces.iter().enumerate() {
+fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bool) {
+    let shown = if all_traces { witness.traces.len() } else { witness.traces.len().min(1) };
+    outln!("  counterexample ({} trace(s), one per sequence of system choices):", witness.traces.len());
+    for (index, trace) in witness.traces.iter().take(shown).enumerate() {
         outln!("  trace {}:", index + 1);
         for state in trace {
             let values: Vec<String> = state
@@ -326,6 +347,34 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
                 .collect();
             outln!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
+        if let Some(last) = trace.last() {
+            outln!("    {}", loss_reason(engine, last));
+        }
+    }
+    let hidden = witness.traces.len() - shown;
+    if hidden > 0 {
+        outln!(
+            "  ... and {hidden} more trace{} (--all-traces prints them; --json has all)",
+            if hidden == 1 { "" } else { "s" }
+        );
+    }
+}
+
+/// Why the system loses at the last state of a trace: a spec holds there, or (the
+/// only other way a replayed trace ends) the system has no allowed letter.
+fn loss_reason(engine: &Engine, last: &psg::refine::WitnessState) -> String {
+    let valuation = psg::ir::eval::Valuation::current(&last.values, last.turn);
+    let holds = |formula: &&psg::ir::Formula| psg::ir::eval::eval_formula(formula, &valuation);
+    match engine.game.specs.iter().find(holds) {
+        Some(spec) => {
+            // The disjunct that holds says more than the whole `always not` formula.
+            let part = match spec {
+                psg::ir::Formula::Or(parts) => parts.iter().find(holds).unwrap_or(spec),
+                _ => spec,
+            };
+            format!("the system loses: node {} is unsafe (`{}`)", last.node, engine.game.show(part))
+        }
+        None => format!("the system loses: no letter is allowed at node {}", last.node),
     }
 }
 

@@ -1,10 +1,10 @@
 //! The predicate set 𝒫: atoms over the current state, normalised so that no predicate
 //! occurs twice, each with where it came from.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ir::linear::{lift_ite, normalise, NormalAtom};
-use crate::ir::{EnumTerm, Formula, Game, Player, Role, Time, VarId};
+use crate::ir::{EnumTerm, Formula, Game, Player, Role, Term, Time, VarId};
 
 /// The identity of a predicate: equal keys are the same predicate.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -49,6 +49,10 @@ pub struct Predicate {
 pub struct Predicates {
     pub list: Vec<Predicate>,
     index: BTreeMap<PredicateKey, usize>,
+    /// Inputs that no formula of the game reads (see [`unread_inputs`]): atoms over
+    /// them are not added, since no guard, update, sensor or spec can depend on them,
+    /// and each would double the abstract game.
+    unread: BTreeSet<VarId>,
 }
 
 /// A formula whose atoms have been replaced by predicate literals.
@@ -101,6 +105,55 @@ pub fn atom_key(atom: &Formula) -> Option<(PredicateKey, bool)> {
     }
 }
 
+/// The inputs that no formula of the game reads: not `init`, a spec, a guard, a
+/// sensor, nor an environment branch except through the frame rule's `v' == v` for
+/// the input itself. Such an input is noise: every state with it has the same future
+/// whatever its value, so predicates over it (which refinement would otherwise find
+/// in the frame rule, one per enum value) only multiply the abstract states.
+pub fn unread_inputs(game: &Game) -> BTreeSet<VarId> {
+    let mut read = BTreeSet::new();
+    let mut note = |formula: &Formula| {
+        formula.for_each_var(&mut |var, _| {
+            read.insert(var);
+        })
+    };
+    note(&game.init);
+    game.specs.iter().for_each(&mut note);
+    game.system_guards.iter().for_each(&mut note);
+    for sensor in &game.sensors {
+        note(&sensor.condition);
+    }
+    for sensor in &game.predicate_sensors {
+        note(&sensor.predicate);
+        note(&sensor.condition);
+    }
+    for branch in &game.environment {
+        note(&branch.guard);
+        let conjuncts = match &branch.update {
+            Formula::And(parts) => parts.iter().collect(),
+            other => vec![other],
+        };
+        for conjunct in conjuncts {
+            if !is_frame(conjunct) {
+                note(conjunct);
+            }
+        }
+    }
+    game.inputs().filter(|var| !read.contains(var)).collect()
+}
+
+/// `v' == v` (or `<=>` for bools) for one variable: the frame rule's conjunct.
+fn is_frame(formula: &Formula) -> bool {
+    match formula {
+        Formula::Compare(crate::ir::Comparison::Eq, Term::Var(a, Time::Next), Term::Var(b, Time::Current)) => a == b,
+        Formula::Iff(a, b) => {
+            matches!((a.as_ref(), b.as_ref()), (Formula::BoolVar(x, Time::Next), Formula::BoolVar(y, Time::Current)) if x == y)
+        }
+        Formula::EnumEq(EnumTerm::Var(a, Time::Next), EnumTerm::Var(b, Time::Current)) => a == b,
+        _ => false,
+    }
+}
+
 /// Every atom of a formula (after lifting if-then-else), in order of occurrence.
 pub fn atoms_of(formula: &Formula) -> Vec<Formula> {
     fn go(formula: &Formula, out: &mut Vec<Formula>) {
@@ -146,6 +199,9 @@ impl Predicates {
         if self.index.contains_key(&key) {
             return false;
         }
+        if !self.unread.is_empty() && atom.variables().iter().any(|(var, _)| self.unread.contains(var)) {
+            return false;
+        }
         // An enum equality between a variable and a value is kept as `var == value`,
         // and a negated comparison as its positive form, so lists read naturally.
         let formula = match (&key, negated) {
@@ -175,7 +231,7 @@ impl Predicates {
     /// sensors and predicate sensors), of the system guards, `u == σ` for each value
     /// of each output, and the turn.
     pub fn initial(game: &Game) -> Predicates {
-        let mut predicates = Predicates::default();
+        let mut predicates = Predicates { unread: unread_inputs(game), ..Predicates::default() };
         for spec in &game.specs {
             predicates.add_atoms_of(spec, Origin::Initial);
         }

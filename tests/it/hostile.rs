@@ -248,3 +248,51 @@ fn a_repl_script_line_that_is_not_utf8_is_an_error_naming_the_line() {
     assert_eq!(output.status.code(), Some(1), "{}", text(&output.stderr));
     assert!(text(&output.stderr).contains("line 2 of the script is not valid UTF-8"), "{}", text(&output.stderr));
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_memory_cap_ends_a_run_as_inconclusive() {
+    let output = psg(&["solve", "--max-memory", "1", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(20), "{}", text(&output.stderr));
+    assert!(
+        text(&output.stdout).contains("inconclusive: the memory limit (1 MB) was reached"),
+        "{}",
+        text(&output.stdout)
+    );
+    let output = psg(&["solve", "--max-memory", "0", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(2), "a cap of 0 MB is a usage error");
+}
+
+#[test]
+fn an_input_that_no_formula_reads_gets_no_predicates() {
+    // `w` is observed and kept by the frame rule, and read nowhere else: before,
+    // refinement added `w == n0` ... `w == n7` and the game grew from 8 to 64 sets.
+    let path = write_model(
+        "unread.psg",
+        "game g\nenum M { a, b }\nenum Noise { n0, n1, n2, n3, n4, n5, n6, n7 }\ninput x: int\ninput w: Noise\n\
+         output u: M\nobserve x always\nobserve w always\ninit x == 0 && u == a\n\
+         environment {\n  when u == a: x' == x + 1\n  when u == b: x' == x - 1\n}\nalways not x >= 3 || x <= -3\n",
+    );
+    let output = run(&["solve", "--json"], &path);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let document: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap_or_default();
+    let predicates = document["predicates"].as_array().cloned().unwrap_or_default();
+    assert!(predicates.iter().all(|p| !p.as_str().unwrap_or("").contains('w')), "{predicates:?}");
+    assert_eq!(document["abstract_states"], 8);
+}
+
+#[test]
+fn solve_prints_one_counterexample_trace_with_its_reason_and_counts_the_rest() {
+    let output = psg(&["solve", "examples/sensors/local.psg"]);
+    assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    assert_eq!(stdout.matches("  trace ").count(), 1, "{stdout}");
+    assert!(stdout.contains("the system loses: node"), "{stdout}");
+    assert!(stdout.contains("more traces (--all-traces prints them"), "{stdout}");
+    let all = text(&psg(&["solve", "--all-traces", "examples/sensors/local.psg"]).stdout);
+    let traces = all.matches("  trace ").count();
+    assert!(traces > 1 && all.matches("the system loses").count() == traces, "{all}");
+    let json = psg(&["solve", "--json", "examples/sensors/local.psg"]);
+    let document: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap_or_default();
+    assert_eq!(document["witness"]["traces"].as_array().map(Vec::len), Some(traces), "JSON keeps every trace");
+}
