@@ -5,7 +5,7 @@
 //! serve as the brute-force oracle in differential tests. [`check_strategy`] re-checks
 //! a winning strategy with a second, formula-driven successor computation.
 //!
-//! The semantics are those of `shared/SEMANTICS.md` and `docs/language.md`.
+//! The semantics are those of `docs/semantics.md` and `docs/language.md`.
 
 pub mod generate;
 
