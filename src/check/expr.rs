@@ -304,7 +304,62 @@ impl<'a> Lowerer<'a> {
     }
 
     /// Lowers an expression, or reports why it is ill-formed.
+    ///
+    /// This is the recursive step of lowering, so it is kept small: every arm that
+    /// builds a diagnostic or a compound result is a function of its own, so that an
+    /// unoptimised build's frame (where every temporary of every arm gets a slot) stays
+    /// small and [`crate::syntax::ast::MAX_NESTING`] levels fit in a 2 MiB thread.
     pub fn lower(&mut self, expr: &Expr) -> Option<Typed> {
+        match &expr.kind {
+            ExprKind::Paren(inner) => self.lower(inner),
+            ExprKind::Unary { op, operand } => self.unary(*op, operand),
+            ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, expr.span),
+            ExprKind::Ite { cond, then, els } => self.ite(cond, then, els),
+            _ => self.leaf(expr),
+        }
+    }
+
+    #[inline(never)]
+    fn unary(&mut self, op: UnaryOp, operand: &Expr) -> Option<Typed> {
+        let inner = self.lower(operand)?;
+        match op {
+            UnaryOp::Not => {
+                let formula = self.expect_formula(inner, operand.span)?;
+                Some(Typed::Formula(formula.negate()))
+            }
+            UnaryOp::Neg => {
+                let term = self.expect_num(inner, operand.span)?;
+                Some(Typed::Num(scale(Rational::one().neg(), term)))
+            }
+        }
+    }
+
+    #[inline(never)]
+    fn ite(&mut self, cond: &Expr, then: &Expr, els: &Expr) -> Option<Typed> {
+        let condition = self.lower(cond).and_then(|c| self.expect_formula(c, cond.span));
+        let a = self.lower(then);
+        let b = self.lower(els);
+        let (condition, a, b) = (condition?, a?, b?);
+        let condition = Box::new(condition);
+        match (a, b) {
+            (Typed::Formula(a), Typed::Formula(b)) => {
+                Some(Typed::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
+            }
+            (Typed::Num(a), Typed::Num(b)) => Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b)))),
+            (a, b) => {
+                let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
+                let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
+                if ida != idb {
+                    return self.enum_mismatch((ida, then.span), (idb, els.span));
+                }
+                Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
+            }
+        }
+    }
+
+    /// The expressions without sub-expressions.
+    #[inline(never)]
+    fn leaf(&mut self, expr: &Expr) -> Option<Typed> {
         let span = expr.span;
         match &expr.kind {
             // More digits than the limit allows in bits cannot be within it (a digit
@@ -317,7 +372,6 @@ impl<'a> Lowerer<'a> {
                 Err(message) => self.error(Diagnostic::error("E0103", message, span, "not a number")),
             },
             ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
-            ExprKind::Paren(inner) => self.lower(inner),
             ExprKind::Name { name, primed } => self.name(name, *primed),
             ExprKind::Qualified { ty, value } => self.qualified(ty, value),
             ExprKind::Turn => {
@@ -340,37 +394,8 @@ impl<'a> Lowerer<'a> {
                 PlayerName::System => Player::System,
                 PlayerName::Environment => Player::Environment,
             })),
-            ExprKind::Unary { op: UnaryOp::Not, operand } => {
-                let inner = self.lower(operand)?;
-                let formula = self.expect_formula(inner, operand.span)?;
-                Some(Typed::Formula(formula.negate()))
-            }
-            ExprKind::Unary { op: UnaryOp::Neg, operand } => {
-                let inner = self.lower(operand)?;
-                let term = self.expect_num(inner, operand.span)?;
-                Some(Typed::Num(scale(Rational::one().neg(), term)))
-            }
-            ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, span),
-            ExprKind::Ite { cond, then, els } => {
-                let condition = self.lower(cond).and_then(|c| self.expect_formula(c, cond.span));
-                let a = self.lower(then);
-                let b = self.lower(els);
-                let (condition, a, b) = (condition?, a?, b?);
-                let condition = Box::new(condition);
-                match (a, b) {
-                    (Typed::Formula(a), Typed::Formula(b)) => {
-                        Some(Typed::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
-                    }
-                    (Typed::Num(a), Typed::Num(b)) => Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b)))),
-                    (a, b) => {
-                        let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
-                        let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
-                        if ida != idb {
-                            return self.enum_mismatch((ida, then.span), (idb, els.span));
-                        }
-                        Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
-                    }
-                }
+            ExprKind::Paren(_) | ExprKind::Unary { .. } | ExprKind::Binary { .. } | ExprKind::Ite { .. } => {
+                self.lower(expr)
             }
         }
     }

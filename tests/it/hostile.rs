@@ -296,3 +296,57 @@ fn solve_prints_one_counterexample_trace_with_its_reason_and_counts_the_rest() {
     let document: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap_or_default();
     assert_eq!(document["witness"]["traces"].as_array().map(Vec::len), Some(traces), "JSON keeps every trace");
 }
+
+/// The library's promise: input within the nesting limit is checked, formatted,
+/// printed and solved in a thread with std's default 2 MiB stack, unoptimised. (The
+/// `psg` program gives its threads more, for definitions nested up to their limit.)
+#[test]
+fn the_nesting_limit_fits_a_default_thread_stack() {
+    let chain = (0..5000).map(|k| format!("x >= {}", k % 7)).collect::<Vec<_>>().join(" && ");
+    let shapes = [
+        format!("{}{chain}{}", "!(".repeat(127), ")".repeat(127)),
+        (0..250).map(|k| format!("x >= {k}")).collect::<Vec<_>>().join(" => "),
+        (0..250).map(|k| format!("x >= {k}")).collect::<Vec<_>>().join(" <=> "),
+        format!(
+            "{}x >= 0{}",
+            (0..120).map(|k| format!("(if x >= {k} then ")).collect::<String>(),
+            " else x <= 2)".repeat(120)
+        ),
+        format!("{}x{} >= 3", "-(".repeat(120), ")".repeat(120)),
+    ];
+    for spec in shapes {
+        let source = format!(
+            "game g\nenum M {{ a, b }}\ninput x: int\noutput u: M\nobserve x always\ninit x == 0 && u == a\n\
+             environment {{\n  when u == a: x' == x + 1\n  when u == b: x' == x - 1\n}}\nalways not {spec}\n"
+        );
+        let worker = std::thread::Builder::new().stack_size(2 << 20).spawn(move || {
+            let (_, checked) = psg::check::check_source(&source);
+            let game = checked.game.unwrap_or_else(|| panic!("{:?}", checked.diagnostics.first()));
+            let _ = psg::ir::print_game(&game);
+            let _ = psg::syntax::format::format_source(&source);
+            let limits = psg::engine::Limits {
+                max_iterations: 3,
+                timeout: Some(std::time::Duration::from_secs(30)),
+                max_states: 2000,
+            };
+            psg::engine::Engine::new(game, limits).run().name().to_string()
+        });
+        let verdict = worker.and_then(|thread| thread.join().map_err(|_| std::io::Error::other("panicked")));
+        assert!(verdict.is_ok(), "{verdict:?}");
+    }
+}
+
+#[test]
+fn definitions_nested_to_their_limit_solve_in_the_program() {
+    let mut source = String::from(
+        "game g\nenum M { a, b }\ninput x: real\noutput u: M\nobserve x always\ninit x == 0 && u == a\n\
+         environment { when u == a: x' == x + 1\n  when u == b: x' == x - 1 }\ndefine d0 = x >= 1\n",
+    );
+    for k in 1..250 {
+        source.push_str(&format!("define d{k} = !(d{} => x >= {k})\n", k - 1));
+    }
+    source.push_str("always not d249\n");
+    let path = write_model("deep_definitions.psg", &source);
+    let output = run(&["solve", "--max-iterations", "1", "--timeout", "60"], &path);
+    assert_ended(&output, &[0, 10, 20], "solve");
+}

@@ -5,6 +5,7 @@ mod cli;
 mod differential;
 mod editors;
 mod examples;
+mod fuzz;
 mod hostile;
 mod repl;
 mod repl_terminal;

@@ -63,7 +63,7 @@ const PIECES: &[&str] = &[
 ];
 
 /// Runs every front-end entry point on `source` and checks the invariants.
-fn exercise(source: &str) {
+pub(super) fn exercise(source: &str) {
     let (parsed, checked) = check_source(source);
     // Rendering must work for every diagnostic, whatever its span.
     let _ = render(&checked.diagnostics, "input.psg", source, Colour::Plain);

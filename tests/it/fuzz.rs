@@ -1,0 +1,160 @@
+//! Fuzzing as a habit (issue 13), bounded so that `cargo test` (and so CI) runs it in
+//! seconds: property tests over a corpus of every file in `examples/` and `tests/ui/`
+//! (mutated, and with CRLF, tabs and a byte-order mark), over generated expressions that
+//! are deep or long (near and past the nesting limit, chains of thousands of operands),
+//! and over small generated games, mutated, through the whole engine. Raise the case
+//! counts with `PROPTEST_CASES=N` to fuzz longer locally.
+
+use std::time::Duration;
+
+use proptest::prelude::*;
+
+use psg::check::check_source;
+use psg::engine::{Engine, Limits, Verdict};
+use psg::explicit::generate::random_game;
+
+use super::files_under;
+use super::robustness::exercise;
+
+/// The corpus: every example and every bad-input model.
+fn corpus() -> Vec<String> {
+    let mut files = files_under("examples", "psg");
+    files.extend(files_under("tests/ui", "psg"));
+    files.iter().filter_map(|path| std::fs::read_to_string(path).ok()).collect()
+}
+
+/// Changes a source the way files arrive from other systems or from attackers.
+#[derive(Debug, Clone)]
+enum Damage {
+    Crlf,
+    Tabs,
+    ByteOrderMark,
+    /// Cut the file at a byte position (on a character boundary).
+    Truncate(usize),
+    /// Repeat a slice of the file many times at its position.
+    Repeat(usize, usize, usize),
+    /// Put a byte of a character somewhere (maybe an invalid boundary, fixed up below).
+    Insert(usize, char),
+}
+
+fn damage() -> impl Strategy<Value = Damage> {
+    prop_oneof![
+        Just(Damage::Crlf),
+        Just(Damage::Tabs),
+        Just(Damage::ByteOrderMark),
+        any::<usize>().prop_map(Damage::Truncate),
+        (any::<usize>(), 1usize..20, 1usize..200).prop_map(|(at, len, times)| Damage::Repeat(at, len, times)),
+        (any::<usize>(), any::<char>()).prop_map(|(at, c)| Damage::Insert(at, c)),
+    ]
+}
+
+fn boundary(source: &str, at: usize) -> usize {
+    if source.is_empty() {
+        return 0;
+    }
+    let mut at = at % (source.len() + 1);
+    while !source.is_char_boundary(at) {
+        at -= 1;
+    }
+    at
+}
+
+fn apply(source: &str, damage: &Damage) -> String {
+    match damage {
+        Damage::Crlf => source.replace('\n', "\r\n"),
+        Damage::Tabs => source.replace("  ", "\t"),
+        Damage::ByteOrderMark => format!("\u{feff}{source}"),
+        Damage::Truncate(at) => source[..boundary(source, *at)].to_string(),
+        Damage::Repeat(at, len, times) => {
+            let start = boundary(source, *at);
+            let end = boundary(source, start + len).max(start);
+            let piece = &source[start..end];
+            format!("{}{}{}", &source[..start], piece.repeat(*times), &source[start..])
+        }
+        Damage::Insert(at, c) => {
+            let at = boundary(source, *at);
+            format!("{}{c}{}", &source[..at], &source[at..])
+        }
+    }
+}
+
+/// A random expression tree over `x`, with chains of up to `width` operands and nesting
+/// up to `depth` levels: deeper than the limit sometimes, so both sides are exercised.
+fn expression(depth: u32) -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        (0i64..100).prop_map(|k| format!("x >= {k}")),
+        (0i64..100).prop_map(|k| format!("x + {k} < 2 * x")),
+        Just("true".to_string()),
+    ];
+    leaf.prop_recursive(depth, 4000, 64, |inner| {
+        prop_oneof![
+            inner.clone().prop_map(|e| format!("!({e})")),
+            inner.clone().prop_map(|e| format!("(({e}))")),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("({a}) => ({b})")),
+            (prop::sample::select(vec![" && ", " || "]), prop::collection::vec(inner, 1..64))
+                .prop_map(|(op, parts)| parts.join(op)),
+        ]
+    })
+}
+
+fn with_spec(spec: &str) -> String {
+    format!(
+        "game g\nenum M {{ a, b }}\ninput x: int\noutput u: M\nobserve x always\ninit x == 0 && u == a\n\
+         environment {{\n  when u == a: x' == x + 1\n  when u == b: x' == x - 1\n}}\nalways not {spec}\n"
+    )
+}
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(default)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(200), ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_corpus_damaged_never_panics(index in any::<usize>(), damages in prop::collection::vec(damage(), 1..4)) {
+        let corpus = corpus();
+        let mut source = corpus[index % corpus.len()].clone();
+        for damage in &damages {
+            source = apply(&source, damage);
+        }
+        exercise(&source);
+    }
+
+    #[test]
+    fn deep_and_long_expressions_never_panic(spec in expression(150)) {
+        exercise(&with_spec(&spec));
+    }
+}
+
+/// A chain thousands of operands long, mixed with nesting up to near the limit.
+#[test]
+fn long_chains_keep_the_invariants() {
+    let chain = (0..5000).map(|k| format!("x >= {}", k % 97)).collect::<Vec<_>>().join(" && ");
+    let nested = format!("{}{chain}{}", "!(".repeat(100), ")".repeat(100));
+    exercise(&with_spec(&nested));
+    let sum = (0..5000).map(|k| if k % 3 == 0 { "x" } else { "2" }).collect::<Vec<_>>().join(" - ");
+    exercise(&with_spec(&format!("{sum} >= 0")));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(12), ..ProptestConfig::default() })]
+
+    /// Small generated games, damaged, through the whole engine with tight limits:
+    /// whatever checks must solve to an answer, never a panic.
+    #[test]
+    fn generated_games_damaged_solve_without_panic(seed in 0u64..10_000, damages in prop::collection::vec(damage(), 0..2)) {
+        let mut source = random_game(seed);
+        for damage in &damages {
+            source = apply(&source, damage);
+        }
+        exercise(&source);
+        if let Some(game) = check_source(&source).1.game {
+            let limits = Limits { max_iterations: 6, timeout: Some(Duration::from_secs(3)), max_states: 5_000 };
+            let mut engine = Engine::new(game, limits);
+            if let Verdict::Unrealizable(witness) = engine.run() {
+                prop_assert!(!witness.traces.is_empty());
+            }
+        }
+    }
+}
