@@ -1,0 +1,87 @@
+//! The docs stand on their own and say what the program does: every `$ psg ...`
+//! session quoted in a ```text block of README.md and docs/*.md is run and its quoted
+//! lines must appear in the output, in order (`...` stands for lines left out); every
+//! ```psg block must check without errors; and no doc points outside the repository
+//! (`../shared`). The tutorial's REPL sessions are tested in `repl.rs`.
+
+use super::{files_under, psg, root, text};
+
+fn documents() -> Vec<(String, String)> {
+    let mut paths = files_under("docs", "md");
+    paths.push(root().join("README.md"));
+    paths.push(root().join("ARCHITECTURE.md"));
+    paths.iter().map(|path| (super::relative(path), std::fs::read_to_string(path).unwrap_or_default())).collect()
+}
+
+/// The fenced blocks of `language` in a markdown text.
+fn blocks<'a>(doc: &'a str, language: &str) -> Vec<Vec<&'a str>> {
+    let mut out = Vec::new();
+    let mut current: Option<Vec<&str>> = None;
+    for line in doc.lines() {
+        match &mut current {
+            Some(block) if line.trim_start().starts_with("```") => {
+                out.push(std::mem::take(block));
+                current = None;
+            }
+            Some(block) => block.push(line),
+            None if line.trim_start() == format!("```{language}") => current = Some(Vec::new()),
+            None => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn quoted_sessions_match_the_program() {
+    let scratch = std::env::temp_dir().join(format!("psg-docs-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap_or_else(|error| panic!("{error}"));
+    let mut sessions = 0;
+    for (name, doc) in documents() {
+        for block in blocks(&doc, "text") {
+            let Some(command) = block.first().and_then(|line| line.strip_prefix("$ psg ")) else { continue };
+            sessions += 1;
+            // Files the session writes go to a scratch directory, not the repository.
+            let mut args: Vec<String> = command.split_whitespace().map(str::to_string).collect();
+            for index in 1..args.len() {
+                if matches!(args[index - 1].as_str(), "--emit-model" | "--strategy" | "--dot") {
+                    args[index] = scratch.join(&args[index]).to_string_lossy().into_owned();
+                }
+            }
+            let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+            let output = psg(&refs);
+            let actual = format!("{}{}", text(&output.stdout), text(&output.stderr));
+            let mut rest = actual.lines();
+            for expected in block.iter().skip(1).filter(|line| line.trim() != "...") {
+                assert!(
+                    rest.any(|line| line.trim_end() == expected.trim_end()),
+                    "{name}: `psg {command}` does not print, in this order, the line\n{expected}\n--- it printed\n{actual}"
+                );
+            }
+        }
+    }
+    assert!(sessions >= 1, "no quoted session found");
+}
+
+#[test]
+fn quoted_models_check() {
+    for (name, doc) in documents() {
+        for block in blocks(&doc, "psg") {
+            let source = block.join("\n");
+            // Fragments (a single declaration to add) are not whole models.
+            if !source.contains("always not") || !source.contains("game ") {
+                continue;
+            }
+            let (_, checked) = psg::check::check_source(&source);
+            let errors: Vec<_> = checked.diagnostics.iter().filter(|d| d.is_error()).collect();
+            assert!(errors.is_empty(), "{name}: a quoted model has errors: {errors:?}\n{source}");
+        }
+    }
+}
+
+#[test]
+fn the_docs_point_nowhere_outside_the_repository() {
+    for (name, doc) in documents() {
+        assert!(!doc.contains("../shared") && !doc.contains("shared/SEMANTICS"), "{name} refers to ../shared");
+    }
+    assert!(root().join("docs/semantics.md").is_file());
+}
