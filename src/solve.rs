@@ -112,6 +112,24 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     if dead_ends > 0 {
         warnings.push(dead_end_warning(dead_ends));
     }
+    // A system win may rest on states where the environment cannot move; the abstract
+    // dead-end count above sees only sets with no move at all.
+    if let (Verdict::Realizable, Some(abstract_game)) = (&verdict, &engine.last_game) {
+        let timeout = Some(std::time::Duration::from_secs(10));
+        if let Some(state) = psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, timeout) {
+            let values: Vec<String> = state
+                .iter()
+                .enumerate()
+                .map(|(var, value)| {
+                    format!("{} = {}", engine.game.variables[var].name, value_text(&engine, var, value))
+                })
+                .collect();
+            warnings.push(format!(
+                "the environment has no move from some states of a reachable knowledge set, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
+                values.join(", ")
+            ));
+        }
+    }
     if options.json {
         let witness = match &verdict {
             Verdict::Unrealizable(witness) => witness_json(&engine, witness),

@@ -7,6 +7,7 @@
 //! changes nothing: it returns an iteration with [`Verdict::Interrupted`] and leaves
 //! the engine as it was, so the same step can be taken again.
 
+pub mod dead_ends;
 pub mod export;
 pub mod verify;
 

@@ -350,3 +350,32 @@ fn definitions_nested_to_their_limit_solve_in_the_program() {
     let output = run(&["solve", "--max-iterations", "1", "--timeout", "60"], &path);
     assert_ended(&output, &[0, 10, 20], "solve");
 }
+
+#[test]
+fn a_concrete_dead_end_is_warned_about_with_an_example_state() {
+    // Before, both were "realizable" with no warning: the abstract game has no set
+    // without a move, but concrete states with none.
+    let guard = write_model(
+        "dead_guard.psg",
+        "game dead\nenum A { go, stop }\ninput x: int\noutput a: A\nobserve x always\ninit x == 0 && a == go\n\
+         environment {\n  when a == go && x < 3: x' == x + 1\n  when a == stop: x' == x\n}\nalways not x >= 10\n",
+    );
+    let range = write_model(
+        "dead_range.psg",
+        "game range\nenum A { go }\ninput x: int[0..3]\noutput a: A\nobserve x always\ninit x == 0\n\
+         environment {\n  when a == go: x' == x + 1\n}\nalways not x <= -1\n",
+    );
+    for (path, example) in [(&guard, "a = go"), (&range, "x = 3")] {
+        let output = run(&["solve"], path);
+        assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+        let stderr = text(&output.stderr);
+        assert!(
+            stderr.contains("the environment has no move from some states of a reachable knowledge set, e.g."),
+            "{stderr}"
+        );
+        assert!(stderr.contains(example), "{stderr}");
+    }
+    // A model whose environment can always move gets no such warning.
+    let output = psg(&["solve", "examples/paper/example2.psg"]);
+    assert!(!text(&output.stderr).contains("no move from some states"), "{}", text(&output.stderr));
+}

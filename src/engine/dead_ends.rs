@@ -1,0 +1,63 @@
+//! Concrete dead ends: a state of a reachable environment knowledge set from which the
+//! environment has no move. The system wins there (an environment with no move loses),
+//! which is rarely what a modeller means, and the abstract game shows it only when a
+//! whole knowledge set has no move: a set with one concrete dead end among states that
+//! can move looks normal. This asks z3 for one such state, with "the environment can
+//! move" computed once per game as ∃ next state. T₂ (quantifier elimination).
+
+use std::time::Duration;
+
+use crate::abstraction::{AbstractGame, Predicates};
+use crate::ir::eval::Value;
+use crate::ir::{Formula, Game, Player, Time};
+use crate::smt::{self, Answer, Encoder, Phase, SmtFormula, SmtSolver};
+
+/// One concrete environment state with no move, in some environment knowledge set of
+/// `abstract_game` (an unsafe set counts by its unsafe vectors only, as it is kept);
+/// `None` when there is none, or when z3 cannot tell within `timeout` (a warning is
+/// then not given, which is no worse than before).
+pub fn find(
+    game: &Game,
+    predicates: &Predicates,
+    abstract_game: &AbstractGame,
+    timeout: Option<Duration>,
+) -> Option<Vec<Value>> {
+    let literal = |index: usize, value: bool| {
+        let formula = predicates.list[index].formula.clone();
+        if value {
+            formula
+        } else {
+            formula.negate()
+        }
+    };
+    let reachable = Formula::or(
+        abstract_game
+            .sets
+            .iter()
+            .filter(|set| set.player == Player::Environment)
+            .flat_map(|set| &set.vectors)
+            .map(|bits| Formula::and((0..predicates.len()).map(|index| literal(index, bits.get(index))))),
+    );
+    if reachable == Formula::Const(false) {
+        return None;
+    }
+    smt::in_fresh_context(|| {
+        let mut encoder = Encoder::new(game);
+        let (current, next) = (0, 1);
+        let transition = encoder.formula(&game.environment_transition(), current, next);
+        let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
+        let can_move = smt::eliminate(&encoder.variables(next), &moves, timeout)?;
+        let solver = SmtSolver::new(Phase::Verification, timeout);
+        solver.assert(&encoder.formula(&reachable, current, current));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), current, current));
+        solver.assert(&encoder.domain(current));
+        solver.assert(&can_move.not());
+        match solver.check() {
+            Answer::Sat => {
+                let model = solver.model()?;
+                Some(encoder.state(&model, current))
+            }
+            Answer::Unsat | Answer::Unknown(_) => None,
+        }
+    })
+}
