@@ -3,7 +3,8 @@
 //! (mutated, and with CRLF, tabs and a byte-order mark), over generated expressions that
 //! are deep or long (near and past the nesting limit, chains of thousands of operands),
 //! and over small generated games, mutated, through the whole engine. Raise the case
-//! counts with `PROPTEST_CASES=N` to fuzz longer locally.
+//! counts to fuzz longer locally: `PSG_FUZZ_CASES=N` for the front end (200 by
+//! default), `PSG_FUZZ_GAMES=N` for the engine (12).
 
 use std::time::Duration;
 
@@ -104,12 +105,12 @@ fn with_spec(spec: &str) -> String {
     )
 }
 
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(default)
+fn cases(variable: &str, default: u32) -> u32 {
+    std::env::var(variable).ok().and_then(|n| n.parse().ok()).unwrap_or(default)
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(200), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases("PSG_FUZZ_CASES", 200), ..ProptestConfig::default() })]
 
     #[test]
     fn the_corpus_damaged_never_panics(index in any::<usize>(), damages in prop::collection::vec(damage(), 1..4)) {
@@ -138,7 +139,7 @@ fn long_chains_keep_the_invariants() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(12), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases("PSG_FUZZ_GAMES", 12), ..ProptestConfig::default() })]
 
     /// Small generated games, damaged, through the whole engine with tight limits:
     /// whatever checks must solve to an answer, never a panic.
