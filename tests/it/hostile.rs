@@ -236,7 +236,7 @@ fn a_byte_order_mark_crlf_and_tabs_are_accepted() {
     assert_eq!(formatted.status.code(), Some(0));
     assert!(!text(&formatted.stdout).starts_with('\u{feff}'), "fmt drops the mark");
     // A diagnostic's position still counts from the file's first byte.
-    let broken = write_model("bom_bad.psg", &format!("\u{feff}game g\ninput x: rea\n"));
+    let broken = write_model("bom_bad.psg", "\u{feff}game g\ninput x: rea\n");
     let stderr = text(&run(&["check"], &broken).stderr);
     assert!(stderr.contains("bom_bad.psg:2:10"), "{stderr}");
 }
