@@ -31,7 +31,7 @@ for limit in "${limits[@]}"; do
     end=$(date +%s.%N)
     seconds=$(echo "$end - $start" | bc)
     over=$(echo "$seconds - $limit" | bc)
-    peak=$(( $(cat "$scratch/mem") / 1024 ))
+    peak=$(( $(tail -1 "$scratch/mem") / 1024 ))
     printf '%-40s %6s %8.2f %9.2f %8s\n' "$(basename "$model")" "$limit" "$seconds" "$over" "$peak"
   done
 done
