@@ -25,7 +25,7 @@ open(f"{d}/noise.psg", "w").write(head.replace("input x: int\n", f"input x: int\
 PY
 printf '%-40s %6s %8s %9s %8s\n' model limit seconds overshoot peak_MB
 for limit in "${limits[@]}"; do
-  for model in examples/*/*.psg "$scratch"/chain.psg "$scratch"/noise.psg; do
+  for model in examples/*.psg examples/*/*.psg "$scratch"/chain.psg "$scratch"/noise.psg; do
     start=$(date +%s.%N)
     /usr/bin/time -f '%M' -o "$scratch/mem" "$psg" solve --timeout "$limit" "$model" >/dev/null 2>&1 || true
     end=$(date +%s.%N)

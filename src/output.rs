@@ -31,6 +31,9 @@ fn write_atomically_with(
     bytes: &[u8],
     write: impl FnOnce(&mut std::fs::File, &[u8]) -> io::Result<()>,
 ) -> io::Result<()> {
+    // Through a symbolic link to the file it names, so that the link stays a link.
+    let resolved = std::fs::canonicalize(path).ok();
+    let path = resolved.as_deref().unwrap_or(path);
     let temporary = temporary_path(path)?;
     let result = (|| {
         let mut file = std::fs::OpenOptions::new().write(true).create_new(true).open(&temporary)?;
@@ -196,6 +199,19 @@ mod tests {
         assert!(result.is_err());
         assert_eq!(std::fs::read_to_string(&path).unwrap_or_default(), "the user's model");
         assert_eq!(listing(&dir), ["m.psg"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symbolic_link_stays_a_link() {
+        let dir = scratch("link");
+        let target = dir.join("real.psg");
+        let link = dir.join("link.psg");
+        std::fs::write(&target, "old").unwrap_or_else(|error| panic!("{error}"));
+        std::os::unix::fs::symlink(&target, &link).unwrap_or_else(|error| panic!("{error}"));
+        write_atomically(&link, b"new").unwrap_or_else(|error| panic!("{error}"));
+        assert!(std::fs::symlink_metadata(&link).map(|m| m.file_type().is_symlink()).unwrap_or(false));
+        assert_eq!(std::fs::read_to_string(&target).unwrap_or_default(), "new");
     }
 
     #[test]
