@@ -5,7 +5,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use serde_json::json;
 
@@ -18,7 +19,6 @@ use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
 use psg::{err, errln, outln};
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -44,6 +44,9 @@ pub struct Options {
     /// The memory cap in bytes (see `psg::memory`).
     pub max_memory: u64,
 }
+
+/// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
+const DEAD_END_SECONDS: u64 = 2;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let source = match std::fs::read_to_string(path) {
@@ -71,6 +74,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
+    let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
@@ -115,8 +119,16 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     // A system win may rest on states where the environment cannot move; the abstract
     // dead-end count above sees only sets with no move at all.
     if let (Verdict::Realizable, Some(abstract_game)) = (&verdict, &engine.last_game) {
-        let timeout = Some(std::time::Duration::from_secs(10));
-        if let Some(state) = psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, timeout) {
+        // A warning is worth little time: at most DEAD_END_SECONDS, and never past
+        // --timeout (z3 4.8's quantifier elimination can take long and then fail).
+        let budget = Duration::from_secs(DEAD_END_SECONDS);
+        let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
+        let found = if budget.is_zero() {
+            None
+        } else {
+            psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget))
+        };
+        if let Some(state) = found {
             let values: Vec<String> = state
                 .iter()
                 .enumerate()
