@@ -10,6 +10,7 @@ use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
 use psg::check::check_source;
 use psg::diagnostic::{render, Colour};
 use psg::ir::{Formula, Game};
+use psg::{err, errln, outln};
 
 /// The exit codes of `psg certify`, shown by `psg certify --help`.
 pub const EXIT_CODES: &str = "\
@@ -28,7 +29,7 @@ const EXIT_UNDECIDED: u8 = 20;
 pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option<&Path>) -> ExitCode {
     let read = |path: &Path| {
         std::fs::read_to_string(path).map_err(|error| {
-            eprintln!("error: cannot read {}: {error}", path.display());
+            errln!("error: cannot read {}: {error}", path.display());
             ExitCode::from(EXIT_FAILURE)
         })
     };
@@ -38,21 +39,21 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
     };
     let (_, checked) = check_source(&source);
     if checked.has_errors() {
-        eprint!("{}", render(&checked.diagnostics, &model.display().to_string(), &source, Colour::Plain));
+        err!("{}", render(&checked.diagnostics, &model.display().to_string(), &source, Colour::Plain));
         return ExitCode::from(EXIT_ERROR);
     }
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let certificate = match Certificate::from_json(&text) {
         Ok(certificate) => certificate,
         Err(error) => {
-            eprintln!("error: {} is not a psg certificate: {error}", file.display());
+            errln!("error: {} is not a psg certificate: {error}", file.display());
             return ExitCode::from(EXIT_FAILURE);
         }
     };
     let lowered = match lower_certificate(&source, &certificate) {
         Ok(lowered) => lowered,
         Err(error) => {
-            println!("{}: certificate rejected: obligation \"well-formed\" fails: {error}", file.display());
+            outln!("{}: certificate rejected: obligation \"well-formed\" fails: {error}", file.display());
             return ExitCode::from(EXIT_REJECTED);
         }
     };
@@ -64,7 +65,7 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
     match check(&game, &lowered, timeout) {
         Ok(accepted) => {
             let vacuous = if accepted.vacuous { ", vacuously: the model has no initial state" } else { "" };
-            println!(
+            outln!(
                 "{}: certificate accepted: {} ({} obligations){vacuous}",
                 file.display(),
                 certificate.verdict(),
@@ -73,11 +74,11 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
             ExitCode::SUCCESS
         }
         Err(rejection @ psg::certify::Rejection::Unknown { .. }) => {
-            println!("{}: certificate undecided: {rejection}", file.display());
+            outln!("{}: certificate undecided: {rejection}", file.display());
             ExitCode::from(EXIT_UNDECIDED)
         }
         Err(rejection) => {
-            println!("{}: certificate rejected: {rejection}", file.display());
+            outln!("{}: certificate rejected: {rejection}", file.display());
             ExitCode::from(EXIT_REJECTED)
         }
     }
@@ -89,12 +90,12 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
     let queries = match queries(game, certificate) {
         Ok(queries) => queries,
         Err(rejection) => {
-            eprintln!("error: the certificate's obligations cannot be written: {rejection}");
+            errln!("error: the certificate's obligations cannot be written: {rejection}");
             return false;
         }
     };
     if let Err(error) = std::fs::create_dir_all(dir) {
-        eprintln!("error: cannot create {}: {error}", dir.display());
+        errln!("error: cannot create {}: {error}", dir.display());
         return false;
     }
     let mut expected = String::new();
@@ -104,13 +105,13 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
             psg::certify::controller::Expect::Unsat => "unsat",
         };
         expected.push_str(&format!("{} {answer}\n", file.name));
-        if let Err(error) = std::fs::write(dir.join(&file.name), &file.text) {
-            eprintln!("error: cannot write {}: {error}", dir.join(&file.name).display());
+        if let Err(error) = psg::output::write_atomically(&dir.join(&file.name), file.text.as_bytes()) {
+            errln!("error: cannot write {}: {error}", dir.join(&file.name).display());
             return false;
         }
     }
-    if let Err(error) = std::fs::write(dir.join("expected.txt"), expected) {
-        eprintln!("error: cannot write {}: {error}", dir.join("expected.txt").display());
+    if let Err(error) = psg::output::write_atomically(&dir.join("expected.txt"), expected.as_bytes()) {
+        errln!("error: cannot write {}: {error}", dir.join("expected.txt").display());
         return false;
     }
     true

@@ -4,7 +4,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -12,6 +12,7 @@ use psg::check::check_source;
 use psg::diagnostic::{render, render_json, Colour, Diagnostic, Severity};
 use psg::ir::{print_game, Game};
 use psg::syntax::format::format_source;
+use psg::{err, errln, out, outln};
 
 /// Exit code when the input had errors.
 const EXIT_DIAGNOSTICS: u8 = 1;
@@ -65,8 +66,8 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         max_iterations: usize,
         /// Stop after this many seconds (inconclusive).
-        #[arg(long)]
-        timeout: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        timeout: Option<Duration>,
         /// Stop when an abstract game has more knowledge sets than this.
         #[arg(long, default_value_t = 200_000)]
         max_states: usize,
@@ -96,6 +97,13 @@ enum Command {
         /// When realizable, write the certificate's controller as code: `rust`, `c` or `python`, to OUT.
         #[arg(long, num_args = 2, value_names = ["LANG", "OUT"])]
         emit_controller: Vec<String>,
+        /// Print every trace of a counterexample (by default the first, and how many more).
+        #[arg(long)]
+        all_traces: bool,
+        /// Stop (inconclusive) when the process uses more memory than this many megabytes
+        /// [default: half the machine's memory].
+        #[arg(long, value_name = "MB", value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
+        max_memory: Option<u64>,
     },
     /// Run the synthesized controller against the game, with environment moves from z3.
     #[command(after_help = crate::simulate_cmd::EXIT_CODES)]
@@ -106,8 +114,8 @@ enum Command {
         model: PathBuf,
         certificate: PathBuf,
         /// Give each solver call at most this many seconds (undecided beyond).
-        #[arg(long)]
-        timeout: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        timeout: Option<Duration>,
         /// Also write the proof obligations as SMT-LIB 2 files into DIR.
         #[arg(long, value_name = "DIR")]
         smt: Option<PathBuf>,
@@ -139,11 +147,11 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         max_iterations: usize,
         /// Stop each solve after this many seconds (inconclusive).
-        #[arg(long)]
-        timeout: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        timeout: Option<Duration>,
         /// Stop the whole design after this many seconds (what is not done is reported as such).
-        #[arg(long)]
-        budget: Option<f64>,
+        #[arg(long, value_parser = parse_seconds)]
+        budget: Option<Duration>,
         /// Stop a solve when an abstract game has more knowledge sets than this.
         #[arg(long, default_value_t = 200_000)]
         max_states: usize,
@@ -184,20 +192,14 @@ pub fn main() -> ExitCode {
             certificate,
             certificate_smt,
             emit_controller,
+            all_traces,
+            max_memory,
         } => {
-            let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
-                Some(Err(_)) => {
-                    eprintln!("error: --timeout must be a non-negative number of seconds");
-                    return ExitCode::from(EXIT_FAILURE);
-                }
-                Some(Ok(timeout)) => Some(timeout),
-                None => None,
-            };
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             let emit_controller = match crate::emit_cmd::parse(&emit_controller) {
                 Ok(emit) => emit,
                 Err(message) => {
-                    eprintln!("error: {message}");
+                    errln!("error: {message}");
                     return ExitCode::from(EXIT_FAILURE);
                 }
             };
@@ -210,37 +212,43 @@ pub fn main() -> ExitCode {
                 certificate,
                 certificate_smt,
                 emit_controller,
+                all_traces,
+                max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
             };
             crate::solve::solve(&file, limits, &options)
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
             let design = psg::sensors::DesignOptions {
-                limits: psg::engine::Limits {
-                    max_iterations,
-                    timeout: timeout.map(crate::sensors_cmd::seconds),
-                    max_states,
-                },
-                budget: budget.map(crate::sensors_cmd::seconds),
+                limits: psg::engine::Limits { max_iterations, timeout, max_states },
+                budget,
                 max_necessity_inputs: necessity_inputs,
                 ..psg::sensors::DesignOptions::default()
             };
             crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })
         }
         Command::Certify { model, certificate, timeout, smt } => {
-            let timeout = match timeout.map(std::time::Duration::try_from_secs_f64) {
-                Some(Err(_)) => {
-                    eprintln!("error: --timeout must be a non-negative number of seconds");
-                    return ExitCode::from(EXIT_FAILURE);
-                }
-                Some(Ok(timeout)) => Some(timeout),
-                None => None,
-            };
             crate::certify_cmd::certify(&model, &certificate, timeout, smt.as_deref())
         }
         Command::Simulate(args) => crate::simulate_cmd::simulate(&args),
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
     }
+}
+
+/// The longest time limit accepted: a year. Longer is no limit in practice, and a
+/// deadline computed from a much larger one overflows the clock.
+const MAX_SECONDS: f64 = 365.0 * 24.0 * 3600.0;
+
+/// Parses a time limit in seconds: a finite, non-negative number of at most a year.
+fn parse_seconds(text: &str) -> Result<Duration, String> {
+    let value: f64 = text.trim().parse().map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if !value.is_finite() || value < 0.0 {
+        return Err(format!("`{text}` is not a non-negative number of seconds"));
+    }
+    if value > MAX_SECONDS {
+        return Err(format!("`{text}` seconds is more than a year ({MAX_SECONDS} s), the longest limit accepted"));
+    }
+    Duration::try_from_secs_f64(value).map_err(|error| format!("`{text}`: {error}"))
 }
 
 fn colour() -> Colour {
@@ -253,7 +261,7 @@ fn colour() -> Colour {
 
 fn read(path: &Path) -> Result<String, ExitCode> {
     std::fs::read_to_string(path).map_err(|error| {
-        eprintln!("error: cannot read {}: {error}", path.display());
+        errln!("error: cannot read {}: {error}", path.display());
         ExitCode::from(EXIT_FAILURE)
     })
 }
@@ -261,8 +269,8 @@ fn read(path: &Path) -> Result<String, ExitCode> {
 fn report(diagnostics: &[Diagnostic], path: &Path, source: &str, format: Format) {
     let name = path.display().to_string();
     match format {
-        Format::Human => eprint!("{}", render(diagnostics, &name, source, colour())),
-        Format::Json => print!("{}", render_json(diagnostics, &name, source)),
+        Format::Human => err!("{}", render(diagnostics, &name, source, colour())),
+        Format::Json => out!("{}", render_json(diagnostics, &name, source)),
     }
 }
 
@@ -308,17 +316,12 @@ fn check(files: &[PathBuf], format: Format) -> ExitCode {
                         1 => " with 1 warning".to_string(),
                         n => format!(" with {n} warnings"),
                     };
-                    println!(
-                        "{}: ok{warned} ({}; {:.1} ms)",
-                        path.display(),
-                        summary(game),
-                        elapsed.as_secs_f64() * 1e3
-                    );
+                    outln!("{}: ok{warned} ({}; {:.1} ms)", path.display(), summary(game), elapsed.as_secs_f64() * 1e3);
                 }
             }
             _ => {
                 if format == Format::Human {
-                    eprintln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
+                    errln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
                 }
                 worst = worst.max(EXIT_DIAGNOSTICS);
             }
@@ -336,7 +339,7 @@ fn ir(path: &Path) -> ExitCode {
     report(&checked.diagnostics, path, &source, Format::Human);
     match checked.game {
         Some(game) => {
-            print!("{}", print_game(&game));
+            out!("{}", print_game(&game));
             ExitCode::SUCCESS
         }
         None => ExitCode::from(EXIT_DIAGNOSTICS),
@@ -359,18 +362,19 @@ fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
         if formatted == source {
             return ExitCode::SUCCESS;
         }
-        eprintln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
+        errln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
         return ExitCode::from(EXIT_DIAGNOSTICS);
     }
     if write {
         if formatted != source {
-            if let Err(error) = std::fs::write(path, &formatted) {
-                eprintln!("error: cannot write {}: {error}", path.display());
+            // Atomically: on a full disk the user's model stays as it was.
+            if let Err(error) = psg::output::write_atomically(path, formatted.as_bytes()) {
+                errln!("error: cannot write {}: {error}", path.display());
                 return ExitCode::from(EXIT_FAILURE);
             }
         }
         return ExitCode::SUCCESS;
     }
-    print!("{formatted}");
+    out!("{formatted}");
     ExitCode::SUCCESS
 }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use psg::certify::Evidence;
 use psg::codegen::{generate, Language};
 use psg::engine::Engine;
+use psg::errln;
 
 /// Reads the flag's two values; no values means the flag was not given.
 pub fn parse(values: &[String]) -> Result<Option<(Language, PathBuf)>, String> {
@@ -29,19 +30,19 @@ pub fn parse(values: &[String]) -> Result<Option<(Language, PathBuf)>, String> {
 pub fn emit(engine: &Engine, language: Language, file: &Path) -> bool {
     let Some(psg::certify::Certificate { evidence: Evidence::Realizable { controller }, .. }) = &engine.certificate
     else {
-        eprintln!("note: the model is not realizable; no controller written to {}", file.display());
+        errln!("note: the model is not realizable; no controller written to {}", file.display());
         return true;
     };
     match generate(&engine.game, controller, language) {
-        Ok(code) => match std::fs::write(file, code) {
+        Ok(code) => match psg::output::write_atomically(file, code.as_bytes()) {
             Ok(()) => true,
             Err(error) => {
-                eprintln!("error: cannot write {}: {error}", file.display());
+                errln!("error: cannot write {}: {error}", file.display());
                 false
             }
         },
         Err(error) => {
-            eprintln!("error: the controller cannot be written as {}: {error}", language.name());
+            errln!("error: the controller cannot be written as {}: {error}", language.name());
             false
         }
     }

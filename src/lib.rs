@@ -11,6 +11,8 @@ pub mod engine;
 pub mod explicit;
 pub mod game;
 pub mod ir;
+pub mod memory;
+pub mod output;
 pub mod refine;
 pub mod repl;
 pub mod sensors;

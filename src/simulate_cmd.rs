@@ -15,6 +15,7 @@ use psg::diagnostic::{render, Colour};
 use psg::engine::{Engine, Limits, Verdict};
 use psg::ir::{Game, Player, VarId};
 use psg::simulate::{show_interval, show_value, EnvironmentPolicy, Options, Outcome, Run};
+use psg::{err, errln, out, outln};
 
 pub const EXIT_CODES: &str = "\
 Exit codes:
@@ -68,13 +69,13 @@ pub fn simulate(args: &Args) -> ExitCode {
     let source = match std::fs::read_to_string(&args.file) {
         Ok(source) => source,
         Err(error) => {
-            eprintln!("error: cannot read {}: {error}", args.file.display());
+            errln!("error: cannot read {}: {error}", args.file.display());
             return ExitCode::from(2);
         }
     };
     let (_, checked) = check_source(&source);
     if !checked.diagnostics.is_empty() {
-        eprint!("{}", render(&checked.diagnostics, &args.file.display().to_string(), &source, Colour::Plain));
+        err!("{}", render(&checked.diagnostics, &args.file.display().to_string(), &source, Colour::Plain));
     }
     let Some(game) = checked.game else { return ExitCode::from(1) };
     let timeout = args.timeout.and_then(|seconds| std::time::Duration::try_from_secs_f64(seconds).ok());
@@ -86,7 +87,7 @@ pub fn simulate(args: &Args) -> ExitCode {
             Verdict::Inconclusive(reason) => reason.to_string(),
             other => other.name().to_string(),
         };
-        eprintln!("{}: nothing to simulate: {reason}", args.file.display());
+        errln!("{}: nothing to simulate: {reason}", args.file.display());
         return ExitCode::from(20);
     };
     let options = Options {
@@ -100,13 +101,13 @@ pub fn simulate(args: &Args) -> ExitCode {
     };
     let run = psg::simulate::simulate(&engine.game, certificate, &options);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&run_json(&engine.game, &run)).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&run_json(&engine.game, &run)).unwrap_or_default());
     } else {
         print_run(&engine.game, &run, &args.file.display().to_string());
     }
     if let Some(out) = &args.svg {
         if let Err(message) = picture(&engine.game, &run, args, out) {
-            eprintln!("error: {message}");
+            errln!("error: {message}");
             return ExitCode::from(2);
         }
     }
@@ -126,10 +127,10 @@ fn turn_name(turn: Player) -> &'static str {
 
 fn print_run(game: &Game, run: &Run, file: &str) {
     match run.trace {
-        Some(trace) => println!("{file}: unrealizable; replaying run {trace} of the counterexample"),
-        None => println!("{file}: realizable; the certificate's controller against the game"),
+        Some(trace) => outln!("{file}: unrealizable; replaying run {trace} of the counterexample"),
+        None => outln!("{file}: realizable; the certificate's controller against the game"),
     }
-    print!("{}", psg::simulate::run_text(game, run));
+    out!("{}", psg::simulate::run_text(game, run));
 }
 
 fn run_json(game: &Game, run: &Run) -> serde_json::Value {
@@ -190,5 +191,6 @@ fn picture(game: &Game, run: &Run, args: &Args, out: &std::path::Path) -> Result
         }
         None => psg::simulate::picture::time_series(game, run, &[], &title)?,
     };
-    std::fs::write(out, svg).map_err(|error| format!("cannot write {}: {error}", out.display()))
+    psg::output::write_atomically(out, svg.as_bytes())
+        .map_err(|error| format!("cannot write {}: {error}", out.display()))
 }

@@ -5,7 +5,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use serde_json::json;
 
@@ -13,10 +14,11 @@ use psg::abstraction::Origin;
 use psg::check::check_source;
 use psg::diagnostic::{render, Colour};
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
-use psg::engine::{Costs, Engine, Iteration, Limits, Verdict};
+use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
 use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
+use psg::{err, errln, outln};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -43,40 +45,76 @@ pub struct Options {
     pub certificate_smt: Option<PathBuf>,
     /// Where to write the controller as code, and in which language.
     pub emit_controller: Option<(psg::codegen::Language, PathBuf)>,
+    /// Print every trace of a counterexample, not only the first.
+    pub all_traces: bool,
+    /// The memory cap in bytes (see `psg::memory`).
+    pub max_memory: u64,
 }
+
+/// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
+const DEAD_END_SECONDS: u64 = 2;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let source = match std::fs::read_to_string(path) {
         Ok(source) => source,
         Err(error) => {
-            eprintln!("error: cannot read {}: {error}", path.display());
+            errln!("error: cannot read {}: {error}", path.display());
             return ExitCode::from(EXIT_FAILURE);
         }
     };
+    // Refused before the (possibly long) solve, so that nothing is overwritten later.
+    let outputs = options
+        .strategy
+        .iter()
+        .cloned()
+        .chain(options.dot.iter().flat_map(|dir| [dir.join("game.dot"), dir.join("tree.dot")]))
+        .chain(options.certificate.iter().cloned())
+        .chain(options.emit_controller.iter().map(|(_, out)| out.clone()));
+    for output in outputs {
+        if let Err(message) = psg::output::refuse_input_as_output(&output, &[path]) {
+            errln!("error: {message}");
+            return ExitCode::from(EXIT_FAILURE);
+        }
+    }
     let (parsed, mut checked) = check_source(&source);
     if let (Some(game), false) = (&checked.game, checked.has_errors()) {
         checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
     }
     if !checked.diagnostics.is_empty() {
-        eprint!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
+        err!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
     }
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
+    let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
-    while engine.verdict.is_none() {
-        let iteration = engine.step();
-        // `psg solve` interrupts nothing (Ctrl-C ends the process), but a step that
-        // was interrupted would be taken again forever.
-        if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
-            break;
+    // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
+    // progress stops and the step ends as interrupted.
+    static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
+    let watch = psg::memory::Watch::start(options.max_memory, &OVER_MEMORY);
+    psg::smt::interruptible(&OVER_MEMORY, || {
+        while engine.verdict.is_none() {
+            let iteration = engine.step();
+            // A step that was interrupted would be taken again forever.
+            if matches!(iteration.verdict, Some(Verdict::Interrupted)) {
+                break;
+            }
+            if options.verbose && !options.json {
+                print_iteration(&engine, &iteration);
+            }
         }
-        if options.verbose && !options.json {
-            print_iteration(&engine, &iteration);
-        }
-    }
+    });
+    let peak = watch.finish();
     let elapsed = started.elapsed().as_secs_f64();
-    let verdict = engine.verdict.clone().unwrap_or(Verdict::Interrupted);
+    let verdict = match engine.verdict.clone() {
+        Some(verdict) => verdict,
+        None if OVER_MEMORY.load(Ordering::SeqCst) => Verdict::Inconclusive(Inconclusive::MemoryLimit {
+            limit_mb: options.max_memory >> 20,
+            resident_mb: peak >> 20,
+            iterations: engine.iterations.len(),
+        }),
+        None => Verdict::Interrupted,
+    };
     let predicates: Vec<String> =
         engine.predicates.list.iter().map(|p| engine.game.show(&p.formula).to_string()).collect();
     // The last abstract game that was built completely (a limit may stop the last
@@ -87,6 +125,32 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let mut warnings = Vec::new();
     if dead_ends > 0 {
         warnings.push(dead_end_warning(dead_ends));
+    }
+    // A system win may rest on states where the environment cannot move; the abstract
+    // dead-end count above sees only sets with no move at all.
+    if let (Verdict::Realizable, Some(abstract_game)) = (&verdict, &engine.last_game) {
+        // A warning is worth little time: at most DEAD_END_SECONDS, and never past
+        // --timeout (z3 4.8's quantifier elimination can take long and then fail).
+        let budget = Duration::from_secs(DEAD_END_SECONDS);
+        let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
+        let found = if budget.is_zero() {
+            None
+        } else {
+            psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget))
+        };
+        if let Some(state) = found {
+            let values: Vec<String> = state
+                .iter()
+                .enumerate()
+                .map(|(var, value)| {
+                    format!("{} = {}", engine.game.variables[var].name, value_text(&engine, var, value))
+                })
+                .collect();
+            warnings.push(format!(
+                "the environment has no move from some states of a reachable knowledge set, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
+                values.join(", ")
+            ));
+        }
     }
     if options.json {
         let witness = match &verdict {
@@ -115,21 +179,21 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "witness": witness,
             "iterations_report": engine.iterations.iter().map(|i| iteration_json(&engine, i)).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
         match &verdict {
-            Verdict::Realizable if engine.vacuous => println!(
+            Verdict::Realizable if engine.vacuous => outln!(
                 "{}: realizable, vacuously: the model has no initial state (`init` is unsatisfiable)",
                 path.display()
             ),
-            Verdict::Realizable => println!("{}: realizable (controller checked independently)", path.display()),
+            Verdict::Realizable => outln!("{}: realizable (controller checked independently)", path.display()),
             Verdict::Unrealizable(_) => {
-                println!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
+                outln!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
             }
-            Verdict::Inconclusive(reason) => println!("{}: inconclusive: {reason}", path.display()),
-            Verdict::Interrupted => println!("{}: interrupted", path.display()),
+            Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
+            Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
-        println!(
+        outln!(
             "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
             engine.iterations.len(),
             if engine.iterations.len() == 1 { "" } else { "s" },
@@ -138,15 +202,15 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             elapsed
         );
         print_costs(&costs);
-        println!("  predicates:");
+        outln!("  predicates:");
         for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
-            println!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+            outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
         }
         if let Verdict::Unrealizable(witness) = &verdict {
-            print_witness(&engine, witness);
+            print_witness(&engine, witness, options.all_traces);
         }
         for warning in &warnings {
-            eprintln!("warning: {warning}");
+            errln!("warning: {warning}");
         }
     }
     let mut failed = false;
@@ -157,7 +221,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 let text = serde_json::to_string_pretty(&document).unwrap_or_default() + "\n";
                 failed |= !write(file, &text);
             }
-            _ => eprintln!("note: the model is {}; no controller written to {}", verdict.name(), file.display()),
+            _ => errln!("note: the model is {}; no controller written to {}", verdict.name(), file.display()),
         }
     }
     if let Some(dir) = &options.dot {
@@ -174,7 +238,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                     failed |= !crate::certify_cmd::write_smt(&engine.game, certificate, dir);
                 }
             }
-            None => eprintln!("note: the model is {}; there is no certificate to write", verdict.name()),
+            None => errln!("note: the model is {}; there is no certificate to write", verdict.name()),
         }
     }
     if let Some((language, file)) = &options.emit_controller {
@@ -197,12 +261,13 @@ fn dead_end_warning(count: usize) -> String {
     )
 }
 
-/// Writes a file; reports a failure on stderr.
+/// Writes a file (atomically: a failure leaves the old one); reports a failure on
+/// stderr.
 fn write(path: &Path, text: &str) -> bool {
-    match std::fs::write(path, text) {
+    match psg::output::write_atomically(path, text.as_bytes()) {
         Ok(()) => true,
         Err(error) => {
-            eprintln!("error: cannot write {}: {error}", path.display());
+            errln!("error: cannot write {}: {error}", path.display());
             false
         }
     }
@@ -272,12 +337,12 @@ fn print_costs(costs: &Costs) {
         ("refinement", &costs.refinement),
         ("verification", &costs.verification),
     ] {
-        println!("  {name:<13} {:>9.3} s {:>8} solver calls", cost.seconds, cost.solver_calls);
+        outln!("  {name:<13} {:>9.3} s {:>8} solver calls", cost.seconds, cost.solver_calls);
     }
 }
 
 fn print_iteration(engine: &Engine, iteration: &Iteration) {
-    println!(
+    outln!(
         "iteration {}: {} predicates, {} abstract states, {} edges, winner {}, tree {}",
         iteration.index,
         iteration.predicate_count,
@@ -287,11 +352,11 @@ fn print_iteration(engine: &Engine, iteration: &Iteration) {
         iteration.tree_size.map_or("-".to_string(), |size| size.to_string()),
     );
     for line in &iteration.explanation {
-        println!("  {line}");
+        outln!("  {line}");
     }
     for index in &iteration.added {
         let predicate = &engine.predicates.list[*index];
-        println!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
+        outln!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
     }
 }
 
@@ -331,10 +396,11 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
     json!({ "traces": traces })
 }
 
-fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
-    println!("  counterexample ({} trace(s)):", witness.traces.len());
-    for (index, trace) in witness.traces.iter().enumerate() {
-        println!("  trace {}:", index + 1);
+fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bool) {
+    let shown = if all_traces { witness.traces.len() } else { witness.traces.len().min(1) };
+    outln!("  counterexample ({} trace(s), one per sequence of system choices):", witness.traces.len());
+    for (index, trace) in witness.traces.iter().take(shown).enumerate() {
+        outln!("  trace {}:", index + 1);
         for state in trace {
             let values: Vec<String> = state
                 .values
@@ -342,19 +408,47 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness) {
                 .enumerate()
                 .map(|(var, value)| format!("{} = {}", engine.game.variables[var].name, value_text(engine, var, value)))
                 .collect();
-            println!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
+            outln!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
+        if let Some(last) = trace.last() {
+            outln!("    {}", loss_reason(engine, last));
+        }
+    }
+    let hidden = witness.traces.len() - shown;
+    if hidden > 0 {
+        outln!(
+            "  ... and {hidden} more trace{} (--all-traces prints them; --json has all)",
+            if hidden == 1 { "" } else { "s" }
+        );
+    }
+}
+
+/// Why the system loses at the last state of a trace: a spec holds there, or (the
+/// only other way a replayed trace ends) the system has no allowed letter.
+fn loss_reason(engine: &Engine, last: &psg::refine::WitnessState) -> String {
+    let valuation = psg::ir::eval::Valuation::current(&last.values, last.turn);
+    let holds = |formula: &&psg::ir::Formula| psg::ir::eval::eval_formula(formula, &valuation);
+    match engine.game.specs.iter().find(holds) {
+        Some(spec) => {
+            // The disjunct that holds says more than the whole `always not` formula.
+            let part = match spec {
+                psg::ir::Formula::Or(parts) => parts.iter().find(holds).unwrap_or(spec),
+                _ => spec,
+            };
+            format!("the system loses: node {} is unsafe (`{}`)", last.node, engine.game.show(part))
+        }
+        None => format!("the system loses: no letter is allowed at node {}", last.node),
     }
 }
 
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
 fn write_dots(engine: &Engine, dir: &Path) -> bool {
     if let Err(error) = std::fs::create_dir_all(dir) {
-        eprintln!("error: cannot create {}: {error}", dir.display());
+        errln!("error: cannot create {}: {error}", dir.display());
         return false;
     }
     let Some(abstract_game) = &engine.last_game else {
-        eprintln!("note: no abstract game was built; nothing written to {}", dir.display());
+        errln!("note: no abstract game was built; nothing written to {}", dir.display());
         return true;
     };
     let mut ok = write(&dir.join("game.dot"), &game_dot(&engine.game, abstract_game, engine.last_solution.as_ref()));

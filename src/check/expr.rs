@@ -2,8 +2,23 @@
 //! of where each kind of variable may appear ([`Place`]).
 
 use crate::diagnostic::Diagnostic;
+use crate::ir::measure::{measure, Measure, Node};
 use crate::ir::{Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
+
+/// The most IR nodes one expression may copy in from definitions (E0132); a chain of
+/// 10⁵ comparisons has about 3·10⁵.
+pub const MAX_EXPANSION: usize = 1_000_000;
+
+/// The most bits an exact constant (or constant factor) may have (E0134): about 308
+/// decimal digits.
+pub const MAX_CONSTANT_BITS: u64 = 1024;
+
+/// The deepest a definition's formula may be with the definitions it uses expanded
+/// (E0133). One expression is at most [`crate::syntax::ast::MAX_NESTING`] deep, so
+/// every formula stays within a few times this, well inside the stack of the
+/// recursive stages.
+pub const MAX_DEFINITION_DEPTH: usize = 512;
 use crate::syntax::Span;
 
 use super::scope::{Definition, Scope, Symbol};
@@ -73,7 +88,7 @@ enum Forbidden {
 }
 
 /// A variable read, with where it was read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Use {
     pub var: VarId,
     pub time: Time,
@@ -94,6 +109,16 @@ pub enum Typed {
 }
 
 impl Typed {
+    /// The size and depth of the IR this stands for (see [`crate::ir::measure`]).
+    pub fn measure(&self, cap: usize) -> Measure {
+        match self {
+            Typed::Formula(formula) => measure(Node::Formula(formula), cap),
+            Typed::Num(term) => measure(Node::Term(term), cap),
+            Typed::Enum(term, _) => measure(Node::Enum(term), cap),
+            Typed::Value(..) | Typed::Turn | Typed::Player(_) => Measure { size: 1, depth: 1 },
+        }
+    }
+
     pub fn describe(&self) -> String {
         match self {
             Typed::Formula(_) => "a formula".to_string(),
@@ -165,11 +190,13 @@ pub struct Lowerer<'a> {
     /// Where a variable was named directly (not through a definition), for messages
     /// that can name it.
     direct: Vec<(Span, VarId, Time)>,
+    /// IR nodes copied in from definitions so far, limited by [`MAX_EXPANSION`].
+    inlined: usize,
 }
 
 impl<'a> Lowerer<'a> {
     pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
-        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new() }
+        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new(), inlined: 0 }
     }
 
     /// The variables read so far (with their spans), in order.
@@ -277,15 +304,74 @@ impl<'a> Lowerer<'a> {
     }
 
     /// Lowers an expression, or reports why it is ill-formed.
+    ///
+    /// This is the recursive step of lowering, so it is kept small: every arm that
+    /// builds a diagnostic or a compound result is a function of its own, so that an
+    /// unoptimised build's frame (where every temporary of every arm gets a slot) stays
+    /// small and [`crate::syntax::ast::MAX_NESTING`] levels fit in a 2 MiB thread.
     pub fn lower(&mut self, expr: &Expr) -> Option<Typed> {
+        match &expr.kind {
+            ExprKind::Paren(inner) => self.lower(inner),
+            ExprKind::Unary { op, operand } => self.unary(*op, operand),
+            ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, expr.span),
+            ExprKind::Ite { cond, then, els } => self.ite(cond, then, els),
+            _ => self.leaf(expr),
+        }
+    }
+
+    #[inline(never)]
+    fn unary(&mut self, op: UnaryOp, operand: &Expr) -> Option<Typed> {
+        let inner = self.lower(operand)?;
+        match op {
+            UnaryOp::Not => {
+                let formula = self.expect_formula(inner, operand.span)?;
+                Some(Typed::Formula(formula.negate()))
+            }
+            UnaryOp::Neg => {
+                let term = self.expect_num(inner, operand.span)?;
+                Some(Typed::Num(scale(Rational::one().neg(), term)))
+            }
+        }
+    }
+
+    #[inline(never)]
+    fn ite(&mut self, cond: &Expr, then: &Expr, els: &Expr) -> Option<Typed> {
+        let condition = self.lower(cond).and_then(|c| self.expect_formula(c, cond.span));
+        let a = self.lower(then);
+        let b = self.lower(els);
+        let (condition, a, b) = (condition?, a?, b?);
+        let condition = Box::new(condition);
+        match (a, b) {
+            (Typed::Formula(a), Typed::Formula(b)) => {
+                Some(Typed::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
+            }
+            (Typed::Num(a), Typed::Num(b)) => Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b)))),
+            (a, b) => {
+                let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
+                let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
+                if ida != idb {
+                    return self.enum_mismatch((ida, then.span), (idb, els.span));
+                }
+                Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
+            }
+        }
+    }
+
+    /// The expressions without sub-expressions.
+    #[inline(never)]
+    fn leaf(&mut self, expr: &Expr) -> Option<Typed> {
         let span = expr.span;
         match &expr.kind {
+            // More digits than the limit allows in bits cannot be within it (a digit
+            // is more than 3 bits); checked before the parse, which is not linear.
+            ExprKind::Number(text) if text.len() as u64 > MAX_CONSTANT_BITS / 3 => {
+                self.error(constant_too_large(span, text.len() as u64 * 10 / 3))
+            }
             ExprKind::Number(text) => match text.parse::<Rational>() {
                 Ok(value) => Some(Typed::Num(Term::Const(value))),
                 Err(message) => self.error(Diagnostic::error("E0103", message, span, "not a number")),
             },
             ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
-            ExprKind::Paren(inner) => self.lower(inner),
             ExprKind::Name { name, primed } => self.name(name, *primed),
             ExprKind::Qualified { ty, value } => self.qualified(ty, value),
             ExprKind::Turn => {
@@ -308,37 +394,8 @@ impl<'a> Lowerer<'a> {
                 PlayerName::System => Player::System,
                 PlayerName::Environment => Player::Environment,
             })),
-            ExprKind::Unary { op: UnaryOp::Not, operand } => {
-                let inner = self.lower(operand)?;
-                let formula = self.expect_formula(inner, operand.span)?;
-                Some(Typed::Formula(formula.negate()))
-            }
-            ExprKind::Unary { op: UnaryOp::Neg, operand } => {
-                let inner = self.lower(operand)?;
-                let term = self.expect_num(inner, operand.span)?;
-                Some(Typed::Num(scale(Rational::one().neg(), term)))
-            }
-            ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, span),
-            ExprKind::Ite { cond, then, els } => {
-                let condition = self.lower(cond).and_then(|c| self.expect_formula(c, cond.span));
-                let a = self.lower(then);
-                let b = self.lower(els);
-                let (condition, a, b) = (condition?, a?, b?);
-                let condition = Box::new(condition);
-                match (a, b) {
-                    (Typed::Formula(a), Typed::Formula(b)) => {
-                        Some(Typed::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
-                    }
-                    (Typed::Num(a), Typed::Num(b)) => Some(Typed::Num(Term::Ite(condition, Box::new(a), Box::new(b)))),
-                    (a, b) => {
-                        let (a, ida) = self.enum_operand(a, self.expected_enum, then.span)?;
-                        let (b, idb) = self.enum_operand(b, Some(ida), els.span)?;
-                        if ida != idb {
-                            return self.enum_mismatch((ida, then.span), (idb, els.span));
-                        }
-                        Some(Typed::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), ida))
-                    }
-                }
+            ExprKind::Paren(_) | ExprKind::Unary { .. } | ExprKind::Binary { .. } | ExprKind::Ite { .. } => {
+                self.lower(expr)
             }
         }
     }
@@ -639,6 +696,26 @@ impl<'a> Lowerer<'a> {
                 .with_label(definition.span, "defined here"),
             );
         }
+        // Checked before the value is copied, so that `define d2 = d1 || d1`, ... is
+        // refused at the use that would exceed the limit, in time linear in the limit.
+        self.inlined = self.inlined.saturating_add(definition.size);
+        if self.inlined > MAX_EXPANSION {
+            return self.error(
+                Diagnostic::error(
+                    "E0132",
+                    format!("expanding the definitions used here gives a formula of more than {MAX_EXPANSION} nodes"),
+                    span,
+                    if definition.size > MAX_EXPANSION {
+                        format!("`{}` alone has more than {MAX_EXPANSION} nodes", ident.name)
+                    } else {
+                        format!("`{}` alone has {} nodes", ident.name, definition.size)
+                    },
+                )
+                .with_label(definition.span, "defined here")
+                .with_note("each use of a definition is a copy of its formula, so `define d2 = d1 || d1` doubles the size at every level")
+                .with_help("introduce an input or output for the shared part, or simplify the definitions"),
+            );
+        }
         let time = if primed { Time::Next } else { Time::Current };
         for read in &definition.uses {
             let read = Use { time: if primed { time } else { read.time }, ..*read };
@@ -650,6 +727,9 @@ impl<'a> Lowerer<'a> {
     }
 
     fn binary(&mut self, op: BinaryOp, lhs: &Expr, rhs: &Expr, span: Span) -> Option<Typed> {
+        if op.chain_level().is_some() {
+            return self.chain(lhs, op, rhs, span);
+        }
         let left = self.lower(lhs);
         // In `lamp == (if dark then off else dim)` the left side fixes the enum of
         // the bare values on the right.
@@ -659,11 +739,69 @@ impl<'a> Lowerer<'a> {
         }
         let right = self.lower(rhs);
         self.expected_enum = saved;
+        self.combine(op, left, right, (lhs.span, rhs.span, span))
+    }
+
+    /// A left-deep chain of one level (`a && b && c`, `a - b + c`), folded from the
+    /// left in a loop: recursing on the left operand would go as deep as the chain is
+    /// long. The result is the one the recursive fold gives (`Formula::and` and `add`
+    /// extend their first operand in place, so the fold is linear).
+    fn chain(&mut self, lhs: &Expr, op: BinaryOp, rhs: &Expr, span: Span) -> Option<Typed> {
+        let mut rest = Vec::new();
+        let mut first = lhs;
+        while let ExprKind::Binary { op: inner, lhs: left, rhs: right } = &first.kind {
+            if inner.chain_level() != op.chain_level() {
+                break;
+            }
+            rest.push((*inner, right.as_ref(), first.span));
+            first = left;
+        }
+        rest.reverse();
+        rest.push((op, rhs, span));
+        let mut left_span = first.span;
+        let mut acc = self.lower(first);
+        for (op, right, span) in rest {
+            let value = self.lower(right);
+            acc = self.combine(op, acc, value, (left_span, right.span, span));
+            left_span = span;
+        }
+        acc
+    }
+
+    /// Applies a binary operator to lowered operands; the spans are the left
+    /// operand's, the right operand's and the whole expression's.
+    fn combine(
+        &mut self,
+        op: BinaryOp,
+        left: Option<Typed>,
+        right: Option<Typed>,
+        spans: (Span, Span, Span),
+    ) -> Option<Typed> {
+        let result = self.combine_unchecked(op, left, right, spans)?;
+        // Constants are folded exactly, so `c * c` squares the size of c: refuse one
+        // past the limit here, before the next step squares it again.
+        let factor = match &result {
+            Typed::Num(Term::Const(value) | Term::Scale(value, _)) => Some(value),
+            _ => None,
+        };
+        match factor {
+            Some(value) if value.bits() > MAX_CONSTANT_BITS => self.error(constant_too_large(spans.2, value.bits())),
+            _ => Some(result),
+        }
+    }
+
+    fn combine_unchecked(
+        &mut self,
+        op: BinaryOp,
+        left: Option<Typed>,
+        right: Option<Typed>,
+        (lspan, rspan, span): (Span, Span, Span),
+    ) -> Option<Typed> {
         let (left, right) = (left?, right?);
         match op {
             BinaryOp::And | BinaryOp::Or | BinaryOp::Implies | BinaryOp::Iff => {
-                let a = self.expect_formula(left, lhs.span);
-                let b = self.expect_formula(right, rhs.span);
+                let a = self.expect_formula(left, lspan);
+                let b = self.expect_formula(right, rspan);
                 let (a, b) = (a?, b?);
                 Some(Typed::Formula(match op {
                     BinaryOp::And => Formula::and([a, b]),
@@ -673,12 +811,12 @@ impl<'a> Lowerer<'a> {
                 }))
             }
             BinaryOp::Eq | BinaryOp::Ne => {
-                let equal = self.equality(left, right, lhs.span, rhs.span, span)?;
+                let equal = self.equality(left, right, lspan, rspan, span)?;
                 Some(Typed::Formula(if op == BinaryOp::Ne { equal.negate() } else { equal }))
             }
             BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let comparison = match op {
                     BinaryOp::Lt => Comparison::Lt,
                     BinaryOp::Le => Comparison::Le,
@@ -688,8 +826,8 @@ impl<'a> Lowerer<'a> {
                 Some(Typed::Formula(Formula::Compare(comparison, a?, b?)))
             }
             BinaryOp::Add | BinaryOp::Sub => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, mut b) = (a?, b?);
                 if op == BinaryOp::Sub {
                     b = scale(Rational::one().neg(), b);
@@ -697,8 +835,8 @@ impl<'a> Lowerer<'a> {
                 Some(Typed::Num(add(a, b)))
             }
             BinaryOp::Mul => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, b) = (a?, b?);
                 match (&a, &b) {
                     (Term::Const(c), _) => Some(Typed::Num(scale(c.clone(), b))),
@@ -716,22 +854,17 @@ impl<'a> Lowerer<'a> {
                 }
             }
             BinaryOp::Div => {
-                let a = self.expect_num(left, lhs.span);
-                let b = self.expect_num(right, rhs.span);
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
                 let (a, b) = (a?, b?);
                 match b {
                     Term::Const(divisor) => match Rational::one().div(&divisor) {
                         Some(reciprocal) => Some(Typed::Num(scale(reciprocal, a))),
-                        None => self.error(Diagnostic::error("E0117", "division by zero", rhs.span, "this is zero")),
+                        None => self.error(Diagnostic::error("E0117", "division by zero", rspan, "this is zero")),
                     },
                     _ => self.error(
-                        Diagnostic::error(
-                            "E0109",
-                            "non-linear term: division by a variable",
-                            rhs.span,
-                            "not a constant",
-                        )
-                        .with_note("psg works in linear arithmetic: the divisor must be a constant"),
+                        Diagnostic::error("E0109", "non-linear term: division by a variable", rspan, "not a constant")
+                            .with_note("psg works in linear arithmetic: the divisor must be a constant"),
                     ),
                 }
             }
@@ -876,6 +1009,19 @@ fn cannot_prime(ident: &Ident, what: &str, span: Span) -> Diagnostic {
         .with_help("only inputs (and definitions over them) have a next value")
 }
 
+/// E0134: a constant, or a constant factor of a term, of more than
+/// [`MAX_CONSTANT_BITS`] bits (`bits` is its size, or an estimate from its digits).
+fn constant_too_large(span: Span, bits: u64) -> Diagnostic {
+    Diagnostic::error(
+        "E0134",
+        format!("this constant is too large: its exact value needs more than {MAX_CONSTANT_BITS} bits"),
+        span,
+        format!("about {bits} bits"),
+    )
+    .with_note("psg computes with exact rationals; numbers this large make every solver call slow, and repeated squaring would never finish")
+    .with_help("scale the model so that its constants have at most about 300 digits")
+}
+
 /// `factor * term`, folding constants.
 fn scale(factor: Rational, term: Term) -> Term {
     match term {
@@ -890,17 +1036,19 @@ fn scale(factor: Rational, term: Term) -> Term {
     }
 }
 
-/// `a + b`, flattening sums and folding constants.
+/// `a + b`, flattening sums and folding constants. A sum on the left is extended in
+/// place, so a chain of n terms is folded in linear time.
 fn add(a: Term, b: Term) -> Term {
     if let (Term::Const(x), Term::Const(y)) = (&a, &b) {
         return Term::Const(x.add(y));
     }
-    let mut parts = Vec::new();
-    for term in [a, b] {
-        match term {
-            Term::Add(inner) => parts.extend(inner),
-            other => parts.push(other),
-        }
+    let mut parts = match a {
+        Term::Add(inner) => inner,
+        other => vec![other],
+    };
+    match b {
+        Term::Add(inner) => parts.extend(inner),
+        other => parts.push(other),
     }
     Term::Add(parts)
 }

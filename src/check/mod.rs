@@ -23,7 +23,14 @@ use crate::syntax::ast::{
 };
 use crate::syntax::{parse, FailedDeclaration, ParsedFile, Span};
 
-use expr::{Lowerer, Place, Typed};
+use expr::{Lowerer, Place, Typed, Use, MAX_DEFINITION_DEPTH, MAX_EXPANSION};
+
+/// The most values one enum may have (E0135).
+pub const MAX_ENUM_VALUES: usize = 10_000;
+
+/// The most letters the system's alphabet (the product of the output enums) may have
+/// (E0136).
+pub const MAX_LETTERS: usize = 4096;
 use scope::{Scope, Symbol};
 
 /// The result of checking a model: the game when there were no errors, and every
@@ -293,6 +300,24 @@ impl Checker {
                 );
                 continue;
             }
+            if let Some(first_over) = values.get(MAX_ENUM_VALUES) {
+                // Declared anyway: the model has an error and no game is built, so the
+                // size costs nothing more, and its values are not also "undeclared".
+                self.error(
+                    Diagnostic::error(
+                        "E0135",
+                        format!(
+                            "enum `{}` has {} values, more than the limit of {MAX_ENUM_VALUES}",
+                            name.name,
+                            values.len()
+                        ),
+                        first_over.span,
+                        format!("value {} of {}", MAX_ENUM_VALUES + 1, values.len()),
+                    )
+                    .with_note("each value of an enum input or output is a predicate or a letter of the game")
+                    .with_help("use an `int[lo..hi]` range for a large finite domain"),
+                );
+            }
             let id = EnumId(self.scope.enums.len());
             if !self.declare(name, Symbol::Enum(id)) {
                 continue;
@@ -531,11 +556,26 @@ impl Checker {
             };
             let mut lowerer = self.lowerer(Place::Definition);
             let lowered = lowerer.lower(body);
-            let uses = lowerer.take_uses();
+            let uses = dedup_uses(lowerer.take_uses());
             if let Some(value) = lowered {
                 if let Some(value) = self.lowerer(Place::Definition).settle(value, body.span) {
-                    self.declare(name, Symbol::Define(Box::new(scope::Definition { value, uses, span: body.span })));
-                    continue;
+                    let measure = value.measure(MAX_EXPANSION);
+                    if measure.depth > MAX_DEFINITION_DEPTH {
+                        self.error(
+                            Diagnostic::error(
+                                "E0133",
+                                format!("`{}` nests more than {MAX_DEFINITION_DEPTH} levels deep once its definitions are expanded", name.name),
+                                body.span,
+                                format!("{} levels deep with the definitions it uses expanded", measure.depth),
+                            )
+                            .with_note("definitions are expanded where they are used, and the later stages are recursive over the depth of a formula")
+                            .with_help("flatten the definitions: use a chain of `&&` or `||` over smaller definitions rather than definitions nested in each other"),
+                        );
+                    } else {
+                        let definition = scope::Definition { value, uses, span: body.span, size: measure.size };
+                        self.declare(name, Symbol::Define(std::sync::Arc::new(definition)));
+                        continue;
+                    }
                 }
             }
             self.declare(name, Symbol::Broken);
@@ -654,7 +694,7 @@ impl Checker {
             let ItemKind::Sensor { name, predicate, condition } = &item.kind else {
                 continue;
             };
-            let condition_expr = condition.clone();
+            let condition_expr = condition.as_ref();
             let lowered = self.formula(predicate, Place::SensorCondition);
             let condition = match condition {
                 Some(condition) => self.formula(condition, Place::SensorCondition),
@@ -676,7 +716,7 @@ impl Checker {
                         predicate.span,
                         "not a single comparison",
                     )
-                    .with_help(split_sensor_help(&name.name, predicate, condition_expr.as_ref())),
+                    .with_help(split_sensor_help(&name.name, predicate, condition_expr)),
                 );
                 continue;
             }
@@ -741,6 +781,27 @@ impl Checker {
             .collect();
         if outputs.is_empty() {
             return None;
+        }
+        // The alphabet is the product of the output enums: check its size before
+        // building it.
+        let mut size: usize = 1;
+        for &(var, count) in &outputs {
+            size = size.saturating_mul(count);
+            if size > MAX_LETTERS {
+                let name = &self.scope.variables[var.0].name;
+                let span = self.scope.declared_at(name).unwrap_or(self.anchor);
+                self.error(
+                    Diagnostic::error(
+                        "E0136",
+                        format!("the system's alphabet has more than {MAX_LETTERS} letters"),
+                        span,
+                        format!("with `{name}`, the outputs have {} combinations", describe_product(&outputs)),
+                    )
+                    .with_note("a letter is one value of every output; the game has a move for each, and the system's guards are computed per letter")
+                    .with_help("use fewer outputs or fewer values, or make a numeric choice an input the system cannot pick"),
+                );
+                return None;
+            }
         }
         let mut letters = vec![Letter { values: Vec::new() }];
         for (var, count) in outputs {
@@ -1093,13 +1154,17 @@ fn disjunct(expr: &Expr) -> String {
 
 /// E0119's help: one `sensor` line per operand of the top-level `&&` or `||`.
 fn split_sensor_help(name: &str, predicate: &Expr, condition: Option<&Expr>) -> String {
+    // An explicit stack, left operands first: chains are as deep as they are long.
     fn operands<'e>(expr: &'e Expr, op: BinaryOp, out: &mut Vec<&'e Expr>) {
-        match &expr.strip_parens().kind {
-            ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
-                operands(lhs, op, out);
-                operands(rhs, op, out);
+        let mut pending = vec![expr];
+        while let Some(expr) = pending.pop() {
+            match &expr.strip_parens().kind {
+                ExprKind::Binary { op: this, lhs, rhs } if *this == op => {
+                    pending.push(rhs);
+                    pending.push(lhs);
+                }
+                _ => out.push(expr.strip_parens()),
             }
-            _ => out.push(expr.strip_parens()),
         }
     }
     let generic = "split it into one `sensor` per comparison, e.g. `sensor low: y <= 1` and `sensor high: y >= 3`";
@@ -1134,6 +1199,21 @@ fn split_sensor_help(name: &str, predicate: &Expr, condition: Option<&Expr>) -> 
     format!("split it into one `sensor` per predicate: {listed}")
 }
 
+/// The product of the output enums' sizes as written, `4 × 100 × 100`.
+fn describe_product(outputs: &[(VarId, usize)]) -> String {
+    let factors: Vec<String> = outputs.iter().map(|(_, count)| count.to_string()).collect();
+    let total = outputs.iter().fold(1u128, |acc, (_, count)| acc.saturating_mul(*count as u128));
+    format!("{} = {total}", factors.join(" × "))
+}
+
+/// The variable reads of a definition body without repeats (each read through a
+/// definition used twice is recorded twice, which doubles with every level of
+/// `define d2 = d1 || d1`), in first-read order.
+fn dedup_uses(uses: Vec<Use>) -> Vec<Use> {
+    let mut seen = std::collections::HashSet::new();
+    uses.into_iter().filter(|read| seen.insert(*read)).collect()
+}
+
 /// The span of the keyword that starts a declaration.
 fn keyword_span(item: Span, keyword: &str) -> Span {
     Span::new(item.start, item.end.min(item.start + keyword.len()))
@@ -1159,55 +1239,68 @@ fn primed_inputs(formula: &Formula) -> Vec<VarId> {
 /// The first input named (unprimed) on the left of a comparison, for "did you mean
 /// `x'`?".
 fn first_unprimed_input(expr: &Expr, scope: &Scope) -> Option<String> {
-    match &expr.kind {
-        ExprKind::Binary { op, lhs, rhs } => {
-            if op.is_comparison() {
-                if let ExprKind::Name { name, primed: false } = &lhs.strip_parens().kind {
-                    if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
-                        if scope.variables[id.0].role == Role::Input {
-                            return Some(name.name.clone());
+    // Depth first, left before right, with an explicit stack: chains are as deep as
+    // they are long.
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Binary { op, lhs, rhs } => {
+                if op.is_comparison() {
+                    if let ExprKind::Name { name, primed: false } = &lhs.strip_parens().kind {
+                        if let Some(Symbol::Var(id)) = scope.lookup(&name.name) {
+                            if scope.variables[id.0].role == Role::Input {
+                                return Some(name.name.clone());
+                            }
                         }
                     }
                 }
+                pending.push(rhs);
+                pending.push(lhs);
             }
-            first_unprimed_input(lhs, scope).or_else(|| first_unprimed_input(rhs, scope))
+            ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
+            _ => {}
         }
-        ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => first_unprimed_input(inner, scope),
-        _ => None,
     }
+    None
 }
 
 /// Collects the values of a guard of the form `v == a || v == b` (on one variable);
 /// false when the guard has another shape.
 fn enum_guard_values(expr: &Expr, var: &mut Option<String>, values: &mut Vec<(String, Span)>) -> bool {
-    match &expr.strip_parens().kind {
-        ExprKind::Binary { op: BinaryOp::Or, lhs, rhs } => {
-            enum_guard_values(lhs, var, values) && enum_guard_values(rhs, var, values)
-        }
-        ExprKind::Binary { op: BinaryOp::Eq, lhs, rhs } => {
-            let name_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
-                _ => None,
-            };
-            let value_of = |e: &Expr| match &e.strip_parens().kind {
-                ExprKind::Name { name, primed: false } => Some(name.name.clone()),
-                ExprKind::Qualified { value, .. } => Some(value.name.clone()),
-                _ => None,
-            };
-            let (Some(left), Some(right)) = (name_of(lhs), value_of(rhs)) else {
-                return false;
-            };
-            match var {
-                Some(existing) if *existing != left => false,
-                _ => {
-                    *var = Some(left);
-                    values.push((right, expr.span));
-                    true
+    // The disjuncts left to right with an explicit stack: a chain of `||` is as deep
+    // as it is long.
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.strip_parens().kind {
+            ExprKind::Binary { op: BinaryOp::Or, lhs, rhs } => {
+                pending.push(rhs);
+                pending.push(lhs);
+            }
+            ExprKind::Binary { op: BinaryOp::Eq, lhs, rhs } => {
+                let name_of = |e: &Expr| match &e.strip_parens().kind {
+                    ExprKind::Name { name, primed: false } => Some(name.name.clone()),
+                    _ => None,
+                };
+                let value_of = |e: &Expr| match &e.strip_parens().kind {
+                    ExprKind::Name { name, primed: false } => Some(name.name.clone()),
+                    ExprKind::Qualified { value, .. } => Some(value.name.clone()),
+                    _ => None,
+                };
+                let (Some(left), Some(right)) = (name_of(lhs), value_of(rhs)) else {
+                    return false;
+                };
+                match var {
+                    Some(existing) if *existing != left => return false,
+                    _ => {
+                        *var = Some(left);
+                        values.push((right, expr.span));
+                    }
                 }
             }
+            _ => return false,
         }
-        _ => false,
     }
+    true
 }
 
 /// Evaluates a formula over outputs only on one letter.

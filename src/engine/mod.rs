@@ -8,6 +8,7 @@
 //! the engine as it was, so the same step can be taken again.
 
 pub mod certificate;
+pub mod dead_ends;
 pub mod export;
 
 use std::sync::atomic::AtomicBool;
@@ -104,6 +105,9 @@ pub enum Inconclusive {
     TimeLimit { during: Option<&'static str>, solver: Option<String> },
     /// An abstract game had more knowledge sets than `Limits::max_states`.
     StateLimit(usize),
+    /// The process reached the memory cap (`psg solve --max-memory`), with the
+    /// iterations finished before it.
+    MemoryLimit { limit_mb: u64, resident_mb: u64, iterations: usize },
     /// z3 answered unknown, with its reason.
     SolverUnknown(String),
     /// The counterexample was spurious but its analysis found no new predicate.
@@ -122,6 +126,7 @@ impl Inconclusive {
             Inconclusive::IterationLimit(_) => "iteration-limit",
             Inconclusive::TimeLimit { .. } => "time-limit",
             Inconclusive::StateLimit(_) => "state-limit",
+            Inconclusive::MemoryLimit { .. } => "memory-limit",
             Inconclusive::SolverUnknown(_) => "solver-unknown",
             Inconclusive::NoNewPredicate => "no-new-predicate",
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
@@ -150,6 +155,10 @@ impl std::fmt::Display for Inconclusive {
             Inconclusive::StateLimit(limit) => {
                 write!(f, "the abstract game exceeded the state limit ({limit} knowledge sets)")
             }
+            Inconclusive::MemoryLimit { limit_mb, resident_mb, iterations } => write!(
+                f,
+                "the memory limit ({limit_mb} MB) was reached (resident {resident_mb} MB); {iterations} iteration(s) finished"
+            ),
             Inconclusive::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
             Inconclusive::NoNewPredicate => write!(f, "refinement found no new predicate"),
             Inconclusive::CertificateRejected { verdict, rejection } => {
