@@ -129,38 +129,16 @@ const FAMILIES: [Family; 12] = [
 /// the list cannot go stale.
 const KNOWN_DISAGREEMENTS: &[(&str, u64)] = &[];
 
-/// Games on which the engine takes the whole test process down, as (family, seed): z3
-/// fails an internal assertion and exits, which no `catch_unwind` can stop, so the
-/// engine is not run on them; the table counts them as skipped. The lead removes each
-/// with the fix.
-///
-/// All seen so far are one bug: z3 4.8.12 "ASSERTION VIOLATION
-/// spacer_qe_project.cpp:495 a.is_numeral(val, r)", exit code 114, in the model-based
-/// projection of `smt::project` called from `refine::Analyser::pre_environment`
-/// (Pre₂), and `psg solve` aborts the same way. Beyond the seeds run here it also hits
-/// turn_in_init 127 and 146, all_features 193 and all_features_observed 125. Shrunk
-/// from turn_in_init 127 (the explicit solver: realizable; with `turn ==
-/// environment` deleted from `init` the engine says realizable and does not abort):
-///
-/// ```text
-/// enum Out { o0, o1 }
-/// input i0: int[0..3]
-/// input i1: int[0..3]
-/// input i2: int[0..3]
-/// output u: Out
-/// observe i0 when i2 <= 0
-/// observe i2 when i1 >= 1
-/// init i0 == 1 && i1 == 3 && i2 == 3 && u == o1 && turn == environment
-/// system {
-///   allow u == o1 when u != o1
-/// }
-/// environment {
-///   when u == o1: i1' <= 2 && i2' == 3 - i2
-///   when u == o1 && i0 + i1 <= 2: i0' == i0 + 1 && i1' == i1 + 1 && i2' == i2 + 1
-/// }
-/// always not (turn == environment && u == o0 && i0 == 2 || turn == environment && u == o1 && i0 + i1 > 6 || turn == system && u == o0 && i0 < 2)
-/// ```
-const KNOWN_ABORTS: &[(&str, u64)] = &[("all_features", 60)];
+/// Games on which the engine takes the whole test process down, as (family, seed): a
+/// solver that fails an internal assertion and exits, which no `catch_unwind` can
+/// stop; the engine is not run on them, and the table counts them as skipped. None
+/// today. Until psg did its own model-based projection (src/smt/projection.rs), z3's
+/// aborted on all_features 60 (and, beyond the seeds run here, on turn_in_init 127 and
+/// 146, all_features 193 and all_features_observed 125): "ASSERTION VIOLATION
+/// spacer_qe_project.cpp:495", exit 114. Those games are now
+/// [`games_that_stopped_z3_get_verdicts_that_agree`]'s, and the game shrunk from
+/// turn_in_init 127 is `tests/models/environment_first_projection.psg`.
+const KNOWN_ABORTS: &[(&str, u64)] = &[];
 
 /// Per-game engine limits: nothing may hang; a timeout is `Inconclusive`.
 fn engine_limits() -> Limits {
@@ -596,5 +574,39 @@ fn differential_shrinker_is_one_line_minimal() {
         let mut fewer = lines.clone();
         fewer.remove(index);
         assert!(!unrealizable(&fewer.join("\n")), "line {index} of the shrunk text could go:\n{shrunk}");
+    }
+}
+
+/// The generated games on which z3's own model-based projection exited the process,
+/// and the model shrunk from one of them: with psg's projection the engine decides
+/// them, and agrees with the explicit solver.
+#[test]
+fn games_that_stopped_z3_get_verdicts_that_agree() {
+    let stopped = [
+        ("turn_in_init", 127),
+        ("turn_in_init", 146),
+        ("all_features", 60),
+        ("all_features", 193),
+        ("all_features_observed", 125),
+    ];
+    let mut sources: Vec<(String, String)> = stopped
+        .iter()
+        .map(|(name, seed)| {
+            let family = FAMILIES.iter().find(|family| family.name == *name).expect("a family");
+            (format!("{name} seed {seed}"), random_game_variant(*seed, family.variant))
+        })
+        .collect();
+    let shrunk = "tests/models/environment_first_projection.psg";
+    sources.push((shrunk.to_string(), std::fs::read_to_string(super::root().join(shrunk)).expect("the model")));
+    for (label, source) in sources {
+        let outcome = outcome_of(&source).unwrap_or_else(|| panic!("{label} does not check or solve:\n{source}"));
+        assert!(
+            outcome.agrees(),
+            "{label}: explicit {:?}, engine {:?} ({})",
+            outcome.explicit,
+            outcome.engine,
+            outcome.reason
+        );
+        assert!(outcome.rejected.is_none(), "{label}: {:?}", outcome.rejected);
     }
 }
