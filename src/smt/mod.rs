@@ -1051,7 +1051,7 @@ pub fn project(
             let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
             z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
         } else {
-            projection::project_at(&model, &numbers, &instantiated)
+            projection::project_at(&model, &numbers, &instantiated)?
         }
         .simplify();
         solver.assert(&SmtFormula(cube.not()));
@@ -1087,6 +1087,20 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
         }
         Some((Err(_), false)) | None => Some(SmtFormula(formula.simplify())),
     }
+}
+
+/// `∃ vars. body` by z3's `qe` tactic (not its model-based projection), simplified;
+/// `None` when the tactic fails or leaves a quantifier.
+fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
+    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| *var as &dyn Ast).collect();
+    let quantified = z3::ast::exists_const(&bounds, &[], body);
+    let goal = Goal::new(false, false, false);
+    goal.assert(&quantified);
+    let tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
+    let result = stoppable(|| tactic.apply(&goal, None))?.ok()?;
+    let disjuncts: Vec<Bool> = result.list_subgoals().map(|subgoal| Bool::and(&subgoal.get_formulas())).collect();
+    let eliminated = Bool::or(&disjuncts).simplify();
+    (!eliminated.to_string().contains("exists")).then_some(eliminated)
 }
 
 /// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result

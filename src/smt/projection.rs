@@ -3,8 +3,10 @@
 //! projection has failed inside z3 itself: 4.8.12 stops the whole process with exit code
 //! 114 on an assertion in `spacer_qe_project.cpp` (a game over five real inputs, one of
 //! them never observed), which psg cannot catch. Here the real variables are eliminated
-//! on exact rationals; only integer variables (and atoms psg cannot read, such as `mod`
-//! or an arithmetic `ite`, when they mention an eliminated variable) are left to z3.
+//! on exact rationals, and so are integers with coefficient ±1; the variables left
+//! (other integers, and atoms psg cannot read, such as `mod`, when they mention an
+//! eliminated variable) go to z3's `qe` tactic or, where it fails, take the model's
+//! values, never to z3's model-based projection.
 //!
 //! At a model M of a formula φ the projection takes the literals of φ that M makes true
 //! (an implicant of φ containing M) and eliminates each real variable x from them: with
@@ -105,10 +107,12 @@ struct Projection<'m> {
 
 /// Projects `body` (quantifier-free, true in `model`) at `model` onto the constants not
 /// in `eliminate`: a conjunction that implies `∃ eliminate. body` and is true in
-/// `model`. Real variables are eliminated here; the integer ones, and any variable in a
-/// literal psg cannot read, by z3's projection of the conjunction that is left (which
-/// is then no longer the disjunctive input on which z3's projection has failed).
-pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> Bool {
+/// `model`. Real variables are eliminated here, and integers with coefficient ±1; any
+/// other variable (an integer with another coefficient, or in a literal psg cannot
+/// read) by z3's `qe` tactic on the conjunction that is left, never by z3's model-based
+/// projection, whose failed assertions exit the process. `None` when that tactic
+/// fails: the caller reports an unknown answer, and psg lives on.
+pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> Option<Bool> {
     let mut projection = Projection {
         model,
         eliminated: eliminate.iter().map(|var| var.to_string()).collect(),
@@ -141,10 +145,19 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
     }
     let cube = Bool::and(&literals.iter().map(|literal| projection.term(literal)).collect::<Vec<_>>());
     if left.is_empty() {
-        return cube;
+        return Some(cube);
     }
-    let bounds: Vec<&dyn Ast> = left.iter().map(|var| *var as &dyn Ast).collect();
-    z3::quantifier_elimination::QuantifierElimination::model_project(model, &bounds, &cube)
+    // `∃ left. cube` exactly: it implies the quantified body and holds in the model,
+    // which is all a projection needs (it may be a disjunction, not a cube). Where the
+    // tactic cannot (mixed integer and real arithmetic), the model's values of what is
+    // left: weaker, but it too implies the quantified body and holds in the model, and
+    // `project`'s loop covers the other values (bounded by its limit).
+    super::eliminate_quantifier(&left, &cube).or_else(|| {
+        let values: Vec<(Dynamic, Dynamic)> =
+            left.iter().map(|var| Some(((*var).clone(), model.eval(*var, true)?))).collect::<Option<_>>()?;
+        let pairs: Vec<(&Dynamic, &Dynamic)> = values.iter().map(|(a, b)| (a, b)).collect();
+        Dynamic::from(cube.clone()).substitute(&pairs).as_bool()
+    })
 }
 
 impl Projection<'_> {
@@ -615,8 +628,11 @@ mod tests {
         }
     }
 
+    /// An integer in a literal psg does not read (inside `to_real`) is eliminated by
+    /// z3's `qe` tactic or, where that fails, by its model values, never by z3's
+    /// model-based projection.
     #[test]
-    fn integer_variables_are_left_to_z3() {
+    fn integer_variables_psg_cannot_read_are_eliminated_by_qe_or_by_the_model() {
         let (x, y) = (Real::new_const("x"), Real::new_const("y"));
         let n = Int::new_const("n");
         // ∃y, n. y = x + n ∧ 0 <= n <= 2 ∧ y >= 10  ≡  x >= 8
@@ -630,5 +646,22 @@ mod tests {
         let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
             .unwrap_or_else(|| panic!("projection failed"));
         assert!(equivalent(&projected, &SmtFormula(x.ge(number(8)))), "{projected}");
+    }
+
+    /// An integer with coefficient 2 is not psg's to eliminate: ∃n. 2n = x ∧ 0 <= n <= 3
+    /// over an integer x is x ∈ {0, 2, 4, 6}.
+    #[test]
+    fn an_integer_with_another_coefficient_is_eliminated_without_z3_projection() {
+        let (x, n) = (Int::new_const("x"), Int::new_const("n"));
+        let body = Bool::and(&[
+            Int::mul(&[Int::from_i64(2), n.clone()]).eq(&x),
+            n.ge(Int::from_i64(0)),
+            n.le(Int::from_i64(3)),
+        ]);
+        let bound = vec![SmtVariable(Dynamic::from(n))];
+        let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
+            .unwrap_or_else(|| panic!("projection failed"));
+        let expected = Bool::or(&[0, 2, 4, 6].map(|value| x.eq(Int::from_i64(value))));
+        assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
     }
 }
