@@ -45,6 +45,12 @@ pub enum Command {
     Strategy,
     /// `:simulate [N]`: the certificate's controller run for N steps.
     Simulate(usize),
+    /// `:plot FILE [X,Y]`: a simulated run as an SVG picture, the time series or, with
+    /// two variables, the trajectory in their plane.
+    Plot {
+        file: String,
+        plane: Option<(String, String)>,
+    },
     Tree(Option<usize>),
     Node(usize),
     Why,
@@ -165,6 +171,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":simulate [STEPS]",
         summary: "run the verdict's certificate against the concrete game (as psg simulate does): each step's state, observation, memory state and what the controller knows of unseen inputs; 10 steps by default",
         example: ":simulate 6",
+    },
+    CommandInfo {
+        name: "plot",
+        aliases: &[],
+        usage: ":plot FILE [X,Y]",
+        summary: "draw a simulated run (20 steps, as psg simulate --svg does) as an SVG: the time series with the knowledge band of each unseen input, or with X,Y the trajectory in that plane",
+        example: ":plot run.svg x,y",
     },
     CommandInfo {
         name: "why",
@@ -331,6 +344,22 @@ impl FromStr for Command {
                 "" => Ok(Command::Simulate(10)),
                 text => Ok(Command::Simulate(number(info, text, "number of steps")?)),
             },
+            "plot" => {
+                let text = required("a file, and optionally two variables `x,y`")?;
+                let mut words = text.split_whitespace();
+                let file = words.next().unwrap_or_default().to_string();
+                let plane = match (words.next(), words.next()) {
+                    (None, _) => None,
+                    (Some(pair), None) => match pair.split_once(',') {
+                        Some((x, y)) if !x.trim().is_empty() && !y.trim().is_empty() => {
+                            Some((x.trim().to_string(), y.trim().to_string()))
+                        }
+                        _ => return Err(usage("give the plane as two variables `x,y`")),
+                    },
+                    _ => return Err(usage("give a file and at most one `x,y`")),
+                };
+                Ok(Command::Plot { file, plane })
+            }
             "sensors" => no_argument(Command::Sensors),
             "design" => no_argument(Command::Design),
             "observe" => {

@@ -272,6 +272,7 @@ impl Session {
             Command::Node(id) => self.node(id),
             Command::Why => self.why(),
             Command::Simulate(steps) => self.simulate(steps),
+            Command::Plot { file, plane } => self.plot(&file, plane.as_ref()),
             Command::Sensors => self.sensors(),
             Command::Observe { var, edit } => self.observe(&var, edit),
             Command::Pred(text) => self.pred(&text),
@@ -709,6 +710,37 @@ impl Session {
             Output::ok(text)
         } else {
             Output::error(text)
+        }
+    }
+
+    fn plot(&self, file: &str, plane: Option<&(String, String)>) -> Output {
+        let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        let engine = &loaded.engine;
+        let Some(certificate) = &engine.certificate else {
+            return Output::error("error: no verdict with a certificate yet; use :run");
+        };
+        let game = &engine.game;
+        let run = crate::simulate::simulate(game, certificate, &crate::simulate::Options::default());
+        let title = format!("{}: {}", game.name, crate::simulate::outcome_text(&run.outcome));
+        let drawn = match plane {
+            Some((x, y)) => match (game.var_named(x), game.var_named(y)) {
+                (Some(x), Some(y)) => crate::simulate::picture::trajectory(game, &run, x, y, &title),
+                _ => return Output::error(format!("error: `{x}` and `{y}` must be variables of the model")),
+            },
+            None => crate::simulate::picture::time_series(game, &run, &[], &title),
+        };
+        let svg = match drawn {
+            Ok(svg) => svg,
+            Err(message) => return Output::error(format!("error: {message}")),
+        };
+        let path = self.resolve(file);
+        match crate::output::write_atomically(&path, svg.as_bytes()) {
+            Ok(()) => Output::ok(format!(
+                "wrote {file} ({} steps, {})\n",
+                run.steps.len(),
+                crate::simulate::outcome_text(&run.outcome)
+            )),
+            Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
         }
     }
 

@@ -213,3 +213,41 @@ fn psg_simulate_draws_the_run_with_the_knowledge_band_of_the_hidden_input() {
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output.stderr).contains("`nope` is not a variable"));
 }
+
+/// The REPL's `:plot` draws what `psg simulate --svg` draws: the knowledge band of the
+/// hidden y is there, and with `x,y` the trajectory.
+#[test]
+fn the_repl_plots_a_simulated_run() {
+    let dir = scratch("repl-plot");
+    let (series, plane) = (dir.join("series.svg"), dir.join("plane.svg"));
+    let script = format!(
+        ":load examples/paper/example2.psg\n:run\n:plot {}\n:plot {} x,y\n:plot {} x\n",
+        series.display(),
+        plane.display(),
+        dir.join("bad.svg").display()
+    );
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+        .arg("repl")
+        .current_dir(super::root())
+        .env("NO_COLOR", "1")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().expect("stdin").write_all(script.as_bytes())?;
+            child.wait_with_output()
+        })
+        .expect("run the REPL");
+    let said = text(&output.stdout) + &text(&output.stderr);
+    assert!(said.contains("wrote ") && said.contains("(20 steps, every state safe)"), "{said}");
+    // The last command was malformed: the script's status says so.
+    assert!(said.contains("x,y"), "{said}");
+    assert_eq!(output.status.code(), Some(1), "{said}");
+    let (_, _, pixels) = render(&series);
+    assert!(count(&pixels, band(1)) > 10_000, "no knowledge band for y in the REPL's picture");
+    let (width, height, pixels) = render(&plane);
+    let drawn = pixels.chunks(4).filter(|p| p[0] < 250 || p[1] < 250 || p[2] < 250).count();
+    assert!(drawn > (width * height / 100) as usize, "the trajectory picture is nearly empty ({drawn} pixels)");
+}
