@@ -56,35 +56,13 @@ pub fn controller(
             MemoryState {
                 id: index,
                 turn: Turn::from(set.player),
-                formula: knowledge(predicates, set),
+                formula: super::export::set_formula(predicates, set),
                 letter,
                 successors: successors.into_iter().filter_map(edge).collect(),
             }
         })
         .collect();
     Some(Controller { initial, states })
-}
-
-/// `[s^a]`, with the literals all its bit vectors share written once: `common &&
-/// (rest₁ || rest₂ || …)`.
-fn knowledge(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
-    let Some(first) = set.vectors.first() else { return Formula::Const(false) };
-    let width = first.len().min(predicates.len());
-    let literal = |index: usize, value: bool| {
-        let formula = predicates.list[index].formula.clone();
-        if value {
-            formula
-        } else {
-            formula.negate()
-        }
-    };
-    let common: Vec<usize> =
-        (0..width).filter(|index| set.vectors.iter().all(|bits| bits.get(*index) == first.get(*index))).collect();
-    let shared = Formula::and(common.iter().map(|index| literal(*index, first.get(*index))));
-    let rest = Formula::or(set.vectors.iter().map(|bits| {
-        Formula::and((0..width).filter(|index| !common.contains(index)).map(|index| literal(index, bits.get(index))))
-    }));
-    Formula::and([shared, rest])
 }
 
 /// The observation key of a knowledge set: which sensors report, what the predicate
