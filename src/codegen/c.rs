@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::ir::{Comparison, EnumTerm, Formula, Player, Sort, Term, Time};
+use crate::ir::{EnumTerm, Formula, Player, Sort, Term, Time};
 
 use super::{ident, small_rational, CodegenError, Field, Language, Plan, Visibility};
 
@@ -143,14 +143,7 @@ impl Writer<'_, '_> {
             Formula::Implies(a, b) => format!("(!{} || {})", self.formula(a)?, self.formula(b)?),
             Formula::Iff(a, b) => format!("(!{} == !{})", self.formula(a)?, self.formula(b)?),
             Formula::Compare(op, a, b) => {
-                let symbol = match op {
-                    Comparison::Eq => "==",
-                    Comparison::Ne => "!=",
-                    Comparison::Lt => "<",
-                    Comparison::Le => "<=",
-                    Comparison::Gt => ">",
-                    Comparison::Ge => ">=",
-                };
+                let symbol = op.symbol();
                 format!("(psg_cmp({}, {}, err) {symbol} 0)", self.term(a)?, self.term(b)?)
             }
             Formula::EnumEq(a, b) => format!("({} == {})", self.enum_term(a)?, self.enum_term(b)?),

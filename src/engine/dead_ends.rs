@@ -22,21 +22,13 @@ pub fn find(
     abstract_game: &AbstractGame,
     timeout: Option<Duration>,
 ) -> Option<Vec<Value>> {
-    let literal = |index: usize, value: bool| {
-        let formula = predicates.list[index].formula.clone();
-        if value {
-            formula
-        } else {
-            formula.negate()
-        }
-    };
     let reachable = Formula::or(
         abstract_game
             .sets
             .iter()
             .filter(|set| set.player == Player::Environment)
             .flat_map(|set| &set.vectors)
-            .map(|bits| Formula::and((0..predicates.len()).map(|index| literal(index, bits.get(index))))),
+            .map(|bits| crate::abstraction::vector_formula(predicates, bits)),
     );
     if reachable == Formula::Const(false) {
         return None;
