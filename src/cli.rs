@@ -104,6 +104,11 @@ enum Command {
         /// [default: half the machine's memory].
         #[arg(long, value_name = "MB", value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
         max_memory: Option<u64>,
+        /// Which engine decides the game: `symbolic` (the greatest fixpoint over concrete states; only
+        /// when every input is `observe … always`), `cegar` (abstraction refinement, any game), or `auto`
+        /// (symbolic where it applies).
+        #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
+        engine: EngineArg,
     },
     /// Run the synthesized controller against the game, with environment moves from z3.
     #[command(after_help = crate::simulate_cmd::EXIT_CODES)]
@@ -174,6 +179,24 @@ enum Format {
     Json,
 }
 
+/// `--engine`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EngineArg {
+    Auto,
+    Cegar,
+    Symbolic,
+}
+
+impl From<EngineArg> for psg::engine::EngineChoice {
+    fn from(engine: EngineArg) -> Self {
+        match engine {
+            EngineArg::Auto => psg::engine::EngineChoice::Auto,
+            EngineArg::Cegar => psg::engine::EngineChoice::Cegar,
+            EngineArg::Symbolic => psg::engine::EngineChoice::Symbolic,
+        }
+    }
+}
+
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -194,6 +217,7 @@ pub fn main() -> ExitCode {
             emit_controller,
             all_traces,
             max_memory,
+            engine,
         } => {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             let emit_controller = match crate::emit_cmd::parse(&emit_controller) {
@@ -214,6 +238,7 @@ pub fn main() -> ExitCode {
                 emit_controller,
                 all_traces,
                 max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
+                engine: engine.into(),
             };
             crate::solve::solve(&file, limits, &options)
         }

@@ -18,4 +18,5 @@ pub mod repl;
 pub mod sensors;
 pub mod simulate;
 pub mod smt;
+pub mod symbolic;
 pub mod syntax;

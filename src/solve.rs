@@ -49,6 +49,8 @@ pub struct Options {
     pub all_traces: bool,
     /// The memory cap in bytes (see `psg::memory`).
     pub max_memory: u64,
+    /// Which engine to run (`--engine`).
+    pub engine: psg::engine::EngineChoice,
 }
 
 /// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
@@ -88,6 +90,12 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
+    if let Err(not_applicable) = engine.choose(options.engine) {
+        errln!("error: `--engine symbolic` does not apply to {}", path.display());
+        errln!("  = note: {not_applicable}");
+        errln!("  = help: use `--engine cegar` (or `auto`), which decides games with hidden inputs");
+        return ExitCode::from(EXIT_ERROR);
+    }
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
     // progress stops and the step ends as interrupted.
     static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
@@ -165,6 +173,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         let document = json!({
             "file": path.display().to_string(),
             "verdict": verdict.name(),
+            "engine": engine.method.name(),
             "vacuous": engine.vacuous,
             "reason": reason,
             "reason_kind": reason_kind,
@@ -193,18 +202,31 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
             Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
-        outln!(
-            "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
-            engine.iterations.len(),
-            if engine.iterations.len() == 1 { "" } else { "s" },
-            predicates.len(),
-            states,
-            elapsed
-        );
+        if engine.method == psg::engine::Method::Symbolic {
+            let atoms = engine.iterations.last().map_or(0, |i| i.predicate_count);
+            outln!(
+                "  symbolic engine (every input observed): {} round{} of the fixpoint, {atoms} atoms in the last regions, {:.3} s",
+                engine.iterations.len(),
+                if engine.iterations.len() == 1 { "" } else { "s" },
+                elapsed
+            );
+        } else {
+            outln!(
+                "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
+                engine.iterations.len(),
+                if engine.iterations.len() == 1 { "" } else { "s" },
+                predicates.len(),
+                states,
+                elapsed
+            );
+        }
         print_costs(&costs);
-        outln!("  predicates:");
-        for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
-            outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+        // The symbolic engine uses no predicates; its certificate holds its regions.
+        if engine.method == psg::engine::Method::Cegar {
+            outln!("  predicates:");
+            for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
+                outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+            }
         }
         if let Verdict::Unrealizable(witness) = &verdict {
             print_witness(&engine, witness, options.all_traces);

@@ -10,6 +10,9 @@
 pub mod certificate;
 pub mod dead_ends;
 pub mod export;
+mod symbolic;
+
+pub use symbolic::{method_for, EngineChoice, Method};
 
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -115,6 +118,9 @@ pub enum Inconclusive {
     /// The certificate of the verdict the engine reached was rejected: the verdict is
     /// not reported.
     CertificateRejected { verdict: &'static str, rejection: crate::certify::Rejection },
+    /// The environment's winning strategy is too large to write as a counter-strategy
+    /// (more nodes than this).
+    CounterexampleTooLarge(usize),
     /// A bug of psg's, in words.
     Internal(String),
 }
@@ -130,6 +136,7 @@ impl Inconclusive {
             Inconclusive::SolverUnknown(_) => "solver-unknown",
             Inconclusive::NoNewPredicate => "no-new-predicate",
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
+            Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
             Inconclusive::Internal(_) => "internal-error",
         }
     }
@@ -164,6 +171,10 @@ impl std::fmt::Display for Inconclusive {
             Inconclusive::CertificateRejected { verdict, rejection } => {
                 write!(f, "the certificate of the {verdict} verdict was rejected: {rejection}")
             }
+            Inconclusive::CounterexampleTooLarge(nodes) => write!(
+                f,
+                "the environment wins, but its strategy unrolls into more than {nodes} nodes, too many to write and check"
+            ),
             Inconclusive::Internal(what) => write!(f, "internal error: {what}"),
         }
     }
@@ -209,6 +220,11 @@ pub struct Engine {
     /// Build the whole reachable abstract game when the environment wins, as the paper
     /// does, rather than only the part that shows it (see `game::demand`).
     pub whole_game: bool,
+    /// Which engine the steps run ([`Engine::choose`]); abstraction refinement unless
+    /// chosen otherwise.
+    pub method: Method,
+    /// The symbolic engine's rounds so far.
+    pub fixpoint: Option<crate::symbolic::Fixpoint>,
 }
 
 fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
@@ -231,6 +247,8 @@ impl Engine {
             certificate: None,
             vacuous: false,
             whole_game: false,
+            method: Method::Cegar,
+            fixpoint: None,
         }
     }
 
@@ -293,6 +311,9 @@ impl Engine {
         }
         let timeout = self.remaining();
         let deadline = timeout.map(|left| Instant::now() + left);
+        if self.method == Method::Symbolic {
+            return self.symbolic_step(iteration, deadline);
+        }
 
         // 1. Abstraction.
         let started = Instant::now();

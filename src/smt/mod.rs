@@ -29,6 +29,7 @@ use z3::{DeclKind, Goal, Params, SatResult, Solver, Tactic};
 
 use crate::ir::{EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 
+mod decode;
 mod projection;
 
 /// A copy number of the state variables.

@@ -1,0 +1,248 @@
+//! The engine's symbolic mode: where every input is observed always, each
+//! [`Engine::step`] is one round of the greatest fixpoint ([`crate::symbolic`]) instead
+//! of an abstraction-refinement iteration. Its verdicts go through the same checker
+//! as the abstraction's: the fixpoint's controller, or its losing tree written as a
+//! counter-strategy, must be accepted by `certify::check` before it is reported.
+
+use std::time::Instant;
+
+use crate::certify::{Certificate, Child, ConcreteState, CounterStrategy, Evidence, Trace, TreeNode, Turn};
+use crate::ir::Game;
+use crate::refine::{Witness, WitnessState};
+use crate::smt::{interrupted, solver_calls};
+use crate::symbolic::{self, Failure, Fixpoint, LosingTree, NotApplicable, RoundResult};
+
+use super::{certificate, cost, Engine, Inconclusive, Iteration, Verdict};
+
+/// Which engine a user asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EngineChoice {
+    /// The symbolic engine where it applies, abstraction refinement otherwise.
+    #[default]
+    Auto,
+    Cegar,
+    Symbolic,
+}
+
+impl EngineChoice {
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "auto" => Some(EngineChoice::Auto),
+            "cegar" => Some(EngineChoice::Cegar),
+            "symbolic" => Some(EngineChoice::Symbolic),
+            _ => None,
+        }
+    }
+}
+
+/// Which engine runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Abstraction refinement with knowledge sets (any game).
+    #[default]
+    Cegar,
+    /// The greatest fixpoint over concrete states (every input observed always).
+    Symbolic,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Cegar => "cegar",
+            Method::Symbolic => "symbolic",
+        }
+    }
+}
+
+/// The method `choice` means for `game`: `Auto` picks the symbolic engine exactly when
+/// it applies; asking for it where it does not is an error that says why.
+pub fn method_for(game: &Game, choice: EngineChoice) -> Result<Method, NotApplicable> {
+    match choice {
+        EngineChoice::Cegar => Ok(Method::Cegar),
+        EngineChoice::Symbolic => symbolic::applies(game).map(|()| Method::Symbolic),
+        EngineChoice::Auto => Ok(if symbolic::applies(game).is_ok() { Method::Symbolic } else { Method::Cegar }),
+    }
+}
+
+impl Engine {
+    /// Chooses the engine; call before the first step. Errors where the symbolic
+    /// engine was asked for and does not apply.
+    pub fn choose(&mut self, choice: EngineChoice) -> Result<Method, NotApplicable> {
+        let method = method_for(&self.game, choice)?;
+        if method != self.method {
+            self.method = method;
+            self.fixpoint = None;
+        }
+        Ok(method)
+    }
+
+    /// One round of the fixpoint.
+    pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
+        let started = Instant::now();
+        let calls = solver_calls(symbolic::PHASE);
+        let game = &self.game;
+        let fixpoint = self.fixpoint.get_or_insert_with(|| Fixpoint::new(game));
+        let before = fixpoint.rounds();
+        let result = fixpoint.round(game, deadline);
+        iteration.costs.solving = cost(started, symbolic::PHASE, calls);
+        if interrupted() {
+            return Self::interrupted(iteration);
+        }
+        let regions = fixpoint.last();
+        iteration.predicate_count = regions.system.iter().chain(&regions.environment).map(atom_count).sum();
+        iteration.explanation.push(format!(
+            "round {}: the environment's safe region and the system's next region computed ({} atoms in all)",
+            before + 1,
+            iteration.predicate_count
+        ));
+        let timeout = self.remaining();
+        match result {
+            Err(failure) => self.finish(iteration, Verdict::Inconclusive(inconclusive(failure))),
+            Ok(RoundResult::Continue) => {
+                self.iterations.push(iteration.clone());
+                iteration
+            }
+            Ok(RoundResult::Realizable) => {
+                iteration.explanation.push("the regions are a fixpoint that contains every initial state".to_string());
+                let started = Instant::now();
+                let calls = solver_calls(crate::smt::Phase::Verification);
+                let controller = self.fixpoint.as_ref().map(|fixpoint| fixpoint.controller(&self.game, timeout));
+                let result = match controller {
+                    Some(Ok(controller)) => {
+                        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller });
+                        let checked = crate::certify::check(&self.game, &certificate, timeout);
+                        Ok((certificate, checked))
+                    }
+                    Some(Err(failure)) => Err(failure),
+                    None => Err(Failure::Unreadable("no fixpoint".to_string())),
+                };
+                iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+                if interrupted() {
+                    return Self::interrupted(iteration);
+                }
+                match result {
+                    Ok((certificate, Ok(accepted))) => {
+                        self.certificate = Some(certificate);
+                        self.vacuous = accepted.vacuous;
+                        self.finish(iteration, Verdict::Realizable)
+                    }
+                    Ok((_, Err(rejection))) => self.finish(
+                        iteration,
+                        Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "realizable", rejection }),
+                    ),
+                    Err(failure) => self.finish(iteration, Verdict::Inconclusive(inconclusive(failure))),
+                }
+            }
+            Ok(RoundResult::Unrealizable) => {
+                iteration.explanation.push("an initial state lies outside the region: the environment wins".to_string());
+                let started = Instant::now();
+                let calls = solver_calls(crate::smt::Phase::Verification);
+                let tree = self.fixpoint.as_ref().map(|fixpoint| fixpoint.losing_tree(&self.game, timeout));
+                let result = match tree {
+                    Some(Ok(tree)) => {
+                        iteration.tree_size = Some(tree.nodes.len());
+                        let (counter_strategy, witness) = counter_strategy(&self.game, &tree);
+                        let certificate = Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy });
+                        let checked = crate::certify::check(&self.game, &certificate, timeout);
+                        Ok((certificate, witness, checked))
+                    }
+                    Some(Err(failure)) => Err(failure),
+                    None => Err(Failure::Unreadable("no fixpoint".to_string())),
+                };
+                iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+                if interrupted() {
+                    return Self::interrupted(iteration);
+                }
+                match result {
+                    Ok((certificate, witness, Ok(_))) => {
+                        self.certificate = Some(certificate);
+                        self.finish(iteration, Verdict::Unrealizable(witness))
+                    }
+                    Ok((_, _, Err(rejection))) => self.finish(
+                        iteration,
+                        Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "unrealizable", rejection }),
+                    ),
+                    Err(failure) => self.finish(iteration, Verdict::Inconclusive(inconclusive(failure))),
+                }
+            }
+        }
+    }
+}
+
+fn inconclusive(failure: Failure) -> Inconclusive {
+    match failure {
+        Failure::TimeLimit(during) => Inconclusive::TimeLimit { during: Some(during), solver: None },
+        Failure::SolverUnknown(reason) => Inconclusive::SolverUnknown(reason),
+        Failure::Unreadable(what) => Inconclusive::Internal(what),
+        Failure::TreeTooLarge(nodes) => Inconclusive::CounterexampleTooLarge(nodes),
+    }
+}
+
+/// The number of comparison and Boolean atoms of a region.
+fn atom_count(formula: &crate::ir::Formula) -> usize {
+    use crate::ir::Formula;
+    let mut count = 0;
+    let mut stack = vec![formula];
+    while let Some(formula) = stack.pop() {
+        match formula {
+            Formula::Const(_) => {}
+            Formula::BoolVar(..) | Formula::Turn(_) | Formula::Compare(..) | Formula::EnumEq(..) => count += 1,
+            Formula::Not(inner) => stack.push(inner),
+            Formula::And(parts) | Formula::Or(parts) => stack.extend(parts),
+            Formula::Implies(a, b) | Formula::Iff(a, b) => stack.extend([&**a, &**b]),
+            Formula::Ite(c, a, b) => stack.extend([&**c, &**a, &**b]),
+        }
+    }
+    count
+}
+
+/// The losing tree as a counter-strategy (one trace per root-to-leaf path) and as the
+/// witness the CLI prints.
+fn counter_strategy(game: &Game, tree: &LosingTree) -> (CounterStrategy, Witness) {
+    let nodes = tree
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(id, node)| TreeNode {
+            id,
+            turn: Turn::from(node.turn),
+            children: node
+                .children
+                .iter()
+                .map(|(letter, child)| Child {
+                    letter: letter.map(|letter| game.letter_name(&game.alphabet[letter])),
+                    node: *child,
+                })
+                .collect(),
+        })
+        .collect();
+    let paths = tree.paths();
+    let traces = paths
+        .iter()
+        .map(|path| Trace {
+            nodes: path.clone(),
+            states: path
+                .iter()
+                .map(|&node| ConcreteState {
+                    turn: Turn::from(tree.nodes[node].turn),
+                    values: certificate::written_values(game, &tree.nodes[node].values),
+                })
+                .collect(),
+        })
+        .collect();
+    let witness = Witness {
+        traces: paths
+            .iter()
+            .map(|path| {
+                path.iter()
+                    .map(|&node| WitnessState {
+                        node,
+                        values: tree.nodes[node].values.clone(),
+                        turn: tree.nodes[node].turn,
+                    })
+                    .collect()
+            })
+            .collect(),
+    };
+    (CounterStrategy { nodes, traces }, witness)
+}

@@ -1,0 +1,174 @@
+//! Reading a quantifier-free z3 formula over one copy of the state variables back into
+//! an IR [`Formula`], Boolean structure and all (not only its atoms, as
+//! [`Encoder::atoms`] does). The symbolic engine keeps its winning regions as IR between
+//! rounds (each round runs in a fresh z3 context) and writes them into certificates, so
+//! every formula z3 gives back must become IR again, exactly.
+//!
+//! Numeric atoms are normalised ([`crate::ir::linear::normalise`]); an atom over one
+//! enum variable (enums are integers to z3) becomes the disjunction of the values that
+//! satisfy it. What psg cannot represent (`mod`, `div`, non-linear terms, another copy)
+//! makes the whole reading fail with the offending term, never a guess.
+//!
+//! z3 hands back formulas whose nesting follows the formulas psg gave it (and its
+//! simplifier flattens `and`/`or`), so the walk is recursive over a bounded depth.
+
+use std::collections::BTreeMap;
+
+use z3::ast::{Ast, Dynamic};
+use z3::DeclKind;
+
+use super::{linear, CopyId, Encoder, NameRef, SmtFormula};
+use crate::ir::linear::normalise;
+use crate::ir::{Comparison, EnumTerm, Formula, Player, Rational, Sort, Term, Time, VarId};
+
+impl Encoder<'_> {
+    /// `formula` as IR over `Time::Current`, when every variable in it is of copy
+    /// `copy`; `Err` with the first term psg cannot read back.
+    pub fn decode(&self, formula: &SmtFormula, copy: CopyId) -> Result<Formula, String> {
+        let names = self.name_table();
+        let reader = Reader { encoder: self, names: &names, copy };
+        reader.formula(&Dynamic::from(formula.0.clone()))
+    }
+}
+
+struct Reader<'a, 'g> {
+    encoder: &'a Encoder<'g>,
+    names: &'a BTreeMap<String, NameRef>,
+    copy: CopyId,
+}
+
+impl Reader<'_, '_> {
+    fn formula(&self, ast: &Dynamic) -> Result<Formula, String> {
+        let unreadable = || format!("psg cannot read back z3's term {ast}");
+        let decl = ast.safe_decl().map_err(|_| unreadable())?;
+        let args = ast.children();
+        let parts = |args: &[Dynamic]| args.iter().map(|arg| self.formula(arg)).collect::<Result<Vec<_>, _>>();
+        Ok(match decl.kind() {
+            DeclKind::TRUE => Formula::Const(true),
+            DeclKind::FALSE => Formula::Const(false),
+            DeclKind::AND => Formula::and(parts(&args)?),
+            DeclKind::OR => Formula::or(parts(&args)?),
+            DeclKind::NOT if args.len() == 1 => self.formula(&args[0])?.negate(),
+            DeclKind::IMPLIES if args.len() == 2 => {
+                Formula::Implies(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?))
+            }
+            DeclKind::XOR if args.len() == 2 => {
+                Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?)).negate()
+            }
+            DeclKind::IFF if args.len() == 2 => {
+                Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?))
+            }
+            DeclKind::ITE if args.len() == 3 && ast.as_bool().is_some() => Formula::Ite(
+                Box::new(self.formula(&args[0])?),
+                Box::new(self.formula(&args[1])?),
+                Box::new(self.formula(&args[2])?),
+            ),
+            DeclKind::UNINTERPRETED if args.is_empty() => match self.names.get(&ast.to_string()) {
+                Some(NameRef::Var(var, copy)) if *copy == self.copy => Formula::BoolVar(*var, Time::Current),
+                Some(NameRef::Turn(copy)) if *copy == self.copy => Formula::Turn(Player::System),
+                _ => return Err(unreadable()),
+            },
+            DeclKind::EQ if args.len() == 2 && args[0].as_bool().is_some() => {
+                Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?))
+            }
+            DeclKind::DISTINCT if args.len() == 2 && args[0].as_bool().is_some() => {
+                Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?)).negate()
+            }
+            kind @ (DeclKind::EQ
+            | DeclKind::DISTINCT
+            | DeclKind::LE
+            | DeclKind::GE
+            | DeclKind::LT
+            | DeclKind::GT)
+                if args.len() == 2 =>
+            {
+                let comparison = match kind {
+                    DeclKind::EQ => Comparison::Eq,
+                    DeclKind::DISTINCT => Comparison::Ne,
+                    DeclKind::LE => Comparison::Le,
+                    DeclKind::GE => Comparison::Ge,
+                    DeclKind::LT => Comparison::Lt,
+                    _ => Comparison::Gt,
+                };
+                self.comparison(comparison, &args[0], &args[1]).ok_or_else(unreadable)?
+            }
+            _ => return Err(unreadable()),
+        })
+    }
+
+    /// `a ⋈ b` over numbers (ints, reals, enums as integers).
+    fn comparison(&self, comparison: Comparison, a: &Dynamic, b: &Dynamic) -> Option<Formula> {
+        let (a_coefficients, a_constant) = linear(a, self.names)?;
+        let (b_coefficients, b_constant) = linear(b, self.names)?;
+        let mut coefficients: BTreeMap<VarId, Rational> = BTreeMap::new();
+        for ((var, copy), value) in a_coefficients {
+            (copy == self.copy).then_some(())?;
+            let entry = coefficients.entry(var).or_insert_with(Rational::zero);
+            *entry = entry.add(&value);
+        }
+        for ((var, copy), value) in b_coefficients {
+            (copy == self.copy).then_some(())?;
+            let entry = coefficients.entry(var).or_insert_with(Rational::zero);
+            *entry = entry.sub(&value);
+        }
+        coefficients.retain(|_, value| !value.is_zero());
+        // Σ c·x + (a_k - b_k) ⋈ 0.
+        let constant = a_constant.sub(&b_constant);
+        if coefficients.is_empty() {
+            let zero = Rational::zero();
+            return Some(Formula::Const(holds(comparison, &constant, &zero)));
+        }
+        let enums: Vec<VarId> = coefficients
+            .keys()
+            .copied()
+            .filter(|var| matches!(self.encoder.game.var(*var).sort, Sort::Enum(_)))
+            .collect();
+        if !enums.is_empty() {
+            // Only `c·e + k ⋈ 0` over one enum: the values that satisfy it.
+            if coefficients.len() != 1 {
+                return None;
+            }
+            let var = enums[0];
+            let Sort::Enum(id) = self.encoder.game.var(var).sort else { return None };
+            let factor = &coefficients[&var];
+            let zero = Rational::zero();
+            let values = (0..self.encoder.game.enums[id.0].values.len()).filter(|&value| {
+                let at = factor.mul(&Rational::from_i64(value as i64)).add(&constant);
+                holds(comparison, &at, &zero)
+            });
+            return Some(Formula::or(
+                values.map(|value| EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, value))),
+            ));
+        }
+        let lhs = Term::Add(
+            coefficients
+                .into_iter()
+                .map(|(var, factor)| Term::Scale(factor, Box::new(Term::Var(var, Time::Current))))
+                .collect(),
+        );
+        let rhs = Term::Const(constant.neg());
+        Some(match normalise(comparison, &lhs, &rhs) {
+            Some((atom, negated)) => {
+                let formula = atom.to_formula();
+                if negated {
+                    formula.negate()
+                } else {
+                    formula
+                }
+            }
+            None => Formula::Compare(comparison, lhs, rhs),
+        })
+    }
+}
+
+fn holds(comparison: Comparison, a: &Rational, b: &Rational) -> bool {
+    match comparison {
+        Comparison::Eq => a == b,
+        Comparison::Ne => a != b,
+        Comparison::Lt => a < b,
+        Comparison::Le => a <= b,
+        Comparison::Gt => a > b,
+        Comparison::Ge => a >= b,
+    }
+}
+

@@ -1,0 +1,862 @@
+//! The symbolic engine: the greatest fixpoint of the system's safe, controllable states
+//! over concrete states, for games in which the system observes every input (every
+//! input's sensor is `observe x always`; predicate sensors then add nothing). There the
+//! knowledge-based subset construction is the identity and no abstraction is needed:
+//! the winning region is computed directly, as GenSys does, with quantifier elimination
+//! by psg's model-based projection ([`crate::smt::project`]).
+//!
+//! The regions are kept per value of the output `u` (a letter of Σ), as IR formulas
+//! over the inputs:
+//! - `S_k[τ]`: system states with `u = τ` from which the system stays safe for k more
+//!   rounds; `S_0[τ]` is the safe ones.
+//! - `N_k[σ] = safe ∧ ∀x'. T₂(x, σ, x') → S_k[σ](x')`: environment states with `u = σ`
+//!   all of whose moves stay in `S_k`; computed as `safe ∧ ¬∃x'. T₂ ∧ ¬S_k[σ](x')`.
+//! - `S_{k+1}[τ] = safe ∧ ⋁_σ guard_σ(τ, x) ∧ N_k[σ](x)`.
+//!
+//! Each round is one call of [`Fixpoint::round`], in a fresh z3 context (so the
+//! formulas found depend only on the game), and is simplified in context so formulas
+//! stay small. `S_{k+1} ⊆ S_k` always; the run ends
+//! - *realizable* when `S_k ⊆ S_{k+1}` (a fixpoint) and every initial state lies in it;
+//!   the [`Controller`] picks, in a system state, the first letter whose guard holds
+//!   and whose environment region contains the state; its memory states are the
+//!   regions, an inductive invariant the certificate checker confirms;
+//! - *unrealizable* as soon as an initial state lies outside `S_k` or `N_k`: the
+//!   environment then wins within k rounds. The complements of the regions are its
+//!   attractor layers, and [`Fixpoint::losing_tree`] unrolls them from one initial
+//!   state into a concrete counter-strategy (every allowed letter branched, each
+//!   environment move a concrete state the solver found, in exact arithmetic).
+//!
+//! It imports `ir`, `smt` and the certificate types of `certify` only; the engine
+//! (`crate::engine`) decides when it applies and turns its results into verdicts.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::time::{Duration, Instant};
+
+use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
+use crate::ir::eval::{eval_formula, Valuation, Value};
+use crate::ir::{EnumId, EnumTerm, Formula, Game, Letter, Player, Sort, Term, Time, VarId};
+use crate::smt::{project, simplify_in_context, Answer, Encoder, Phase, SmtSolver};
+
+#[cfg(test)]
+mod tests;
+
+/// The phase the fixpoint's solver calls count towards.
+pub const PHASE: Phase = Phase::Abstraction;
+
+/// Cubes one projection may produce before the round gives up.
+const PROJECTION_LIMIT: usize = 20_000;
+
+/// Nodes the losing tree may have before psg gives up writing it.
+pub const MAX_TREE_NODES: usize = 100_000;
+
+/// Why the symbolic engine does not apply to a game.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NotApplicable {
+    /// The inputs whose sensor is not `always`.
+    pub hidden: Vec<String>,
+}
+
+impl std::fmt::Display for NotApplicable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<String> = self.hidden.iter().map(|name| format!("`{name}`")).collect();
+        write!(
+            f,
+            "the symbolic engine needs every input observed always, and {} {} not (`observe {} always` would make it so)",
+            names.join(", "),
+            if names.len() == 1 { "is" } else { "are" },
+            self.hidden.first().map_or("x", String::as_str)
+        )
+    }
+}
+
+/// Whether the symbolic engine decides `game`: every input's sensor is `always`.
+pub fn applies(game: &Game) -> Result<(), NotApplicable> {
+    let hidden: Vec<String> = game
+        .sensors
+        .iter()
+        .filter(|sensor| sensor.condition != Formula::Const(true))
+        .map(|sensor| game.var(sensor.var).name.clone())
+        .collect();
+    if hidden.is_empty() {
+        Ok(())
+    } else {
+        Err(NotApplicable { hidden })
+    }
+}
+
+/// Why a round stopped without a result.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Failure {
+    /// The time limit ran out, while doing what is said.
+    TimeLimit(&'static str),
+    /// z3 answered unknown (or a projection produced too many cubes).
+    SolverUnknown(String),
+    /// z3 gave back a formula psg cannot read as IR.
+    Unreadable(String),
+    /// The losing tree has more than [`MAX_TREE_NODES`] nodes.
+    TreeTooLarge(usize),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::TimeLimit(during) => write!(f, "the time limit was reached while {during}"),
+            Failure::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
+            Failure::Unreadable(what) => write!(f, "{what}"),
+            Failure::TreeTooLarge(nodes) => {
+                write!(f, "the environment's winning strategy unrolls into more than {nodes} nodes")
+            }
+        }
+    }
+}
+
+/// What one round concluded.
+#[derive(Debug, Clone)]
+pub enum RoundResult {
+    /// Not yet a fixpoint, and every initial state is still inside.
+    Continue,
+    /// A fixpoint that contains every initial state.
+    Realizable,
+    /// An initial state outside the regions of this round.
+    Unrealizable,
+}
+
+/// The game's formulas with the turn and the output fixed to each letter, over the
+/// inputs only.
+struct Pieces {
+    /// `¬E ∧ range invariant` in a system state with `u = τ`.
+    safe_system: Vec<Formula>,
+    /// The same in an environment state with `u = σ`.
+    safe_environment: Vec<Formula>,
+    /// `guards[τ][σ]`: σ is allowed in a system state with `u = τ`.
+    guards: Vec<Vec<Formula>>,
+    /// T₂ with `u = u' = σ`, over current and next inputs, with the next state's ranges.
+    moves: Vec<Formula>,
+    /// `init` in a system (environment) state with `u = τ`, with the ranges.
+    init_system: Vec<Formula>,
+    init_environment: Vec<Formula>,
+    /// `E` in a system (environment) state with `u = τ`.
+    unsafe_system: Vec<Formula>,
+    unsafe_environment: Vec<Formula>,
+}
+
+impl Pieces {
+    fn new(game: &Game) -> Self {
+        let letters = &game.alphabet;
+        let invariant = game.invariant(Time::Current);
+        let unsafe_states = game.unsafe_states();
+        let fixed = |formula: &Formula, turn: Player, letter: &Letter| specialise(game, formula, turn, letter);
+        let unsafe_system: Vec<Formula> =
+            letters.iter().map(|letter| fixed(&unsafe_states, Player::System, letter)).collect();
+        let unsafe_environment: Vec<Formula> =
+            letters.iter().map(|letter| fixed(&unsafe_states, Player::Environment, letter)).collect();
+        let safe = |unsafe_states: &Formula| Formula::and([unsafe_states.clone().negate(), invariant.clone()]);
+        let branches = Formula::or(
+            game.environment.iter().map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
+        );
+        let next_invariant = game.invariant(Time::Next);
+        Pieces {
+            safe_system: unsafe_system.iter().map(safe).collect(),
+            safe_environment: unsafe_environment.iter().map(safe).collect(),
+            guards: letters
+                .iter()
+                .map(|from| {
+                    game.system_guards.iter().map(|guard| fixed(guard, Player::System, from)).collect()
+                })
+                .collect(),
+            moves: letters
+                .iter()
+                .map(|letter| {
+                    Formula::and([fixed(&branches, Player::Environment, letter), next_invariant.clone()])
+                })
+                .collect(),
+            init_system: letters
+                .iter()
+                .map(|letter| Formula::and([fixed(&game.init, Player::System, letter), invariant.clone()]))
+                .collect(),
+            init_environment: letters
+                .iter()
+                .map(|letter| Formula::and([fixed(&game.init, Player::Environment, letter), invariant.clone()]))
+                .collect(),
+            unsafe_system,
+            unsafe_environment,
+        }
+    }
+}
+
+/// The regions of one round.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regions {
+    /// `S_k[τ]`, per letter.
+    pub system: Vec<Formula>,
+    /// `N_k[σ]`, per letter (empty for round 0, which has only `S_0`).
+    pub environment: Vec<Formula>,
+}
+
+/// The fixpoint computation of one game, one round at a time.
+pub struct Fixpoint {
+    pieces: Pieces,
+    /// `S_0, S_1, …`: the system regions of every round so far.
+    pub system: Vec<Vec<Formula>>,
+    /// `N_0, N_1, …`: `environment[k]` is computed from `system[k]`.
+    pub environment: Vec<Vec<Formula>>,
+    /// Where an initial state lost: the player whose state it is, its letter and the
+    /// round whose region it is outside.
+    pub lost_at: Option<(Player, usize, usize)>,
+    pub finished: bool,
+}
+
+impl Fixpoint {
+    /// The fixpoint of `game`, before its first round. Panics never; call [`applies`]
+    /// first to know whether its verdicts are the game's.
+    pub fn new(game: &Game) -> Self {
+        let pieces = Pieces::new(game);
+        let first = pieces.safe_system.clone();
+        Fixpoint { pieces, system: vec![first], environment: Vec::new(), lost_at: None, finished: false }
+    }
+
+    /// The number of rounds computed.
+    pub fn rounds(&self) -> usize {
+        self.environment.len()
+    }
+
+    /// The winning region of the last round, per letter, for reports: `(S[τ], N[σ])`.
+    pub fn last(&self) -> Regions {
+        Regions {
+            system: self.system.last().cloned().unwrap_or_default(),
+            environment: self.environment.last().cloned().unwrap_or_default(),
+        }
+    }
+
+    /// Computes `N_k` from `S_k` and `S_{k+1}` from `N_k`, in a fresh z3 context.
+    /// Round 0 also checks that the initial states are safe.
+    pub fn round(&mut self, game: &Game, deadline: Option<Instant>) -> Result<RoundResult, Failure> {
+        if self.finished {
+            return Ok(if self.lost_at.is_some() { RoundResult::Unrealizable } else { RoundResult::Realizable });
+        }
+        let pieces = &self.pieces;
+        let current = self.system.last().cloned().unwrap_or_default();
+        let k = self.environment.len();
+        let computed = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
+            let mut encoder = Encoder::new(game);
+            let left = || time_left(deadline);
+            if k == 0 {
+                if let Some(letter) = outside(&mut encoder, &pieces.init_system, &current, left())? {
+                    return Ok(Err((Player::System, letter)));
+                }
+            }
+            // N_k[σ] = safe ∧ ¬∃x'. T₂ ∧ ¬S_k[σ](x').
+            let mut environment = Vec::new();
+            for (letter, safe) in pieces.safe_environment.iter().enumerate() {
+                let escape = Formula::and([
+                    safe.clone(),
+                    pieces.moves[letter].clone(),
+                    shift_to_next(&current[letter]).negate(),
+                ]);
+                let body = crate::smt::SmtFormula::and(&[
+                    encoder.formula(&escape, 0, 1),
+                    encoder.domain(0),
+                    encoder.domain(1),
+                ]);
+                // Every next-state variable, the outputs' too (their domain is asserted).
+                let next = encoder.variables(1);
+                let escaping = project(&next, &body, PHASE, left(), PROJECTION_LIMIT)
+                    .ok_or_else(|| unknown_or_timeout(deadline, "eliminating the environment's move"))?;
+                let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
+                let region = Formula::and([safe.clone(), escaping.negate()]);
+                environment.push(simplified(&mut encoder, &region, deadline)?);
+            }
+            if let Some(letter) = outside(&mut encoder, &pieces.init_environment, &environment, left())? {
+                return Ok(Ok((environment, None, Some(letter))));
+            }
+            // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ].
+            let mut system = Vec::new();
+            for (from, safe) in pieces.safe_system.iter().enumerate() {
+                let choices = Formula::or(
+                    environment
+                        .iter()
+                        .enumerate()
+                        .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
+                );
+                system.push(simplified(&mut encoder, &Formula::and([safe.clone(), choices]), deadline)?);
+            }
+            let lost = outside(&mut encoder, &pieces.init_system, &system, left())?;
+            let mut stable = true;
+            if lost.is_none() {
+                for (old, new) in current.iter().zip(&system) {
+                    let solver = SmtSolver::new(PHASE, left());
+                    solver.assert(&encoder.domain(0));
+                    solver.assert(&encoder.formula(&Formula::and([old.clone(), new.clone().negate()]), 0, 0));
+                    match solver.check() {
+                        Answer::Unsat => {}
+                        Answer::Sat => {
+                            stable = false;
+                            break;
+                        }
+                        Answer::Unknown(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
+                    }
+                }
+            }
+            Ok(Ok((environment, Some((system, stable)), lost)))
+        })?;
+        match computed {
+            Err((player, letter)) => {
+                self.lost_at = Some((player, letter, 0));
+                self.finished = true;
+                self.environment.push(Vec::new());
+                Ok(RoundResult::Unrealizable)
+            }
+            Ok((environment, system, lost)) => {
+                self.environment.push(environment);
+                let Some((system, stable)) = system else {
+                    self.lost_at = Some((Player::Environment, lost.unwrap_or(0), k));
+                    self.finished = true;
+                    return Ok(RoundResult::Unrealizable);
+                };
+                self.system.push(system);
+                if let Some(letter) = lost {
+                    self.lost_at = Some((Player::System, letter, k + 1));
+                    self.finished = true;
+                    return Ok(RoundResult::Unrealizable);
+                }
+                if stable {
+                    self.finished = true;
+                    return Ok(RoundResult::Realizable);
+                }
+                Ok(RoundResult::Continue)
+            }
+        }
+    }
+
+    /// The controller of a realizable fixpoint (see the module comment), with only the
+    /// memory states its initial keys reach.
+    pub fn controller(&self, game: &Game, timeout: Option<Duration>) -> Result<Controller<Formula>, Failure> {
+        let pieces = &self.pieces;
+        let system = self.system.last().cloned().unwrap_or_default();
+        let environment = self.environment.last().cloned().unwrap_or_default();
+        let letters = game.alphabet.len();
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(game);
+            let mut satisfiable = |formula: &Formula| -> Result<bool, Failure> {
+                let solver = SmtSolver::new(PHASE, timeout);
+                solver.assert(&encoder.domain(0));
+                solver.assert(&encoder.formula(formula, 0, 0));
+                match solver.check() {
+                    Answer::Sat => Ok(true),
+                    Answer::Unsat => Ok(false),
+                    Answer::Unknown(reason) => Err(Failure::SolverUnknown(reason)),
+                }
+            };
+            // choice[τ][σ]: σ allowed and its environment region holds.
+            let choice: Vec<Vec<Formula>> = (0..letters)
+                .map(|from| {
+                    (0..letters)
+                        .map(|to| Formula::and([pieces.guards[from][to].clone(), environment[to].clone()]))
+                        .collect()
+                })
+                .collect();
+            // The key that selects σ: the earlier letters' choices fail, σ's holds.
+            let mut selections: Vec<Vec<Option<(Vec<Fact<Formula>>, Formula)>>> = Vec::new();
+            for from in 0..letters {
+                let mut row = Vec::new();
+                let mut facts: Vec<Fact<Formula>> = Vec::new();
+                for to in 0..letters {
+                    let region = Formula::and(
+                        std::iter::once(system[from].clone())
+                            .chain(facts.iter().map(|fact| fact.formula.clone().negate()))
+                            .chain([choice[from][to].clone()]),
+                    );
+                    if satisfiable(&region)? {
+                        let mut selecting = facts.clone();
+                        selecting.push(Fact { formula: choice[from][to].clone(), value: true });
+                        row.push(Some((selecting, region)));
+                        facts.push(Fact { formula: choice[from][to].clone(), value: false });
+                    } else {
+                        row.push(None);
+                    }
+                }
+                selections.push(row);
+            }
+            let observed: BTreeMap<String, bool> = game.inputs().map(|var| (game.var(var).name.clone(), true)).collect();
+            let key = |facts: Vec<Fact<Formula>>| ObservationKey {
+                observed: observed.clone(),
+                reporting: BTreeMap::new(),
+                readings: BTreeMap::new(),
+                facts,
+            };
+            let state_of = |turn: Player, letter: usize| {
+                Formula::and([Formula::Turn(turn), game.letter_formula(&game.alphabet[letter], Time::Current)])
+            };
+            // Memory states: environment σ is index σ; system (τ, σ) after them.
+            let mut states: Vec<MemoryState<Formula>> = Vec::new();
+            let mut system_index: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+            for (letter, region) in environment.iter().enumerate() {
+                states.push(MemoryState {
+                    id: letter,
+                    turn: Turn::Environment,
+                    formula: Formula::and([state_of(Player::Environment, letter), region.clone()]),
+                    letter: None,
+                    successors: Vec::new(),
+                });
+            }
+            for (from, row) in selections.iter().enumerate() {
+                for (to, selection) in row.iter().enumerate() {
+                    if let Some((_, region)) = selection {
+                        system_index.insert((from, to), states.len());
+                        states.push(MemoryState {
+                            id: states.len(),
+                            turn: Turn::System,
+                            formula: Formula::and([state_of(Player::System, from), region.clone()]),
+                            letter: Some(game.letter_name(&game.alphabet[to])),
+                            successors: vec![Edge { observation: key(Vec::new()), state: to }],
+                        });
+                    }
+                }
+            }
+            for (letter, state) in states.iter_mut().enumerate().take(letters) {
+                for (to, selection) in selections[letter].iter().enumerate() {
+                    if let Some((facts, _)) = selection {
+                        state.successors.push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
+                    }
+                }
+            }
+            let mut initial = Vec::new();
+            for letter in 0..letters {
+                if satisfiable(&pieces.init_environment[letter])? {
+                    let at = Fact { formula: state_of(Player::Environment, letter), value: true };
+                    initial.push(Edge { observation: key(vec![at]), state: letter });
+                }
+                for (to, selection) in selections[letter].iter().enumerate() {
+                    let Some((facts, region)) = selection else { continue };
+                    if satisfiable(&Formula::and([pieces.init_system[letter].clone(), region.clone()]))? {
+                        let at = Fact { formula: state_of(Player::System, letter), value: true };
+                        let facts = std::iter::once(at).chain(facts.iter().cloned()).collect();
+                        initial.push(Edge { observation: key(facts), state: system_index[&(letter, to)] });
+                    }
+                }
+            }
+            Ok(reachable_part(Controller { initial, states }))
+        })
+    }
+
+    /// The environment's winning strategy from an initial state outside the regions,
+    /// unrolled into a tree of concrete states: at a system node every allowed letter,
+    /// at an environment node one move (the solver's) into the lowest layer it can
+    /// reach. Only for an unrealizable fixpoint.
+    pub fn losing_tree(&self, game: &Game, timeout: Option<Duration>) -> Result<LosingTree, Failure> {
+        let Some((player, letter, round)) = self.lost_at else {
+            return Err(Failure::Unreadable("the fixpoint is not unrealizable".to_string()));
+        };
+        let pieces = &self.pieces;
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(game);
+            let (init, region) = match player {
+                Player::System => (&pieces.init_system[letter], &self.system[round][letter]),
+                Player::Environment => (&pieces.init_environment[letter], &self.environment[round][letter]),
+            };
+            let start = Formula::and([init.clone(), region.clone().negate()]);
+            let values = model_state(&mut encoder, &start, game, letter, timeout)?
+                .ok_or_else(|| Failure::SolverUnknown("the losing initial state has vanished".to_string()))?;
+            let mut tree = LosingTree { nodes: Vec::new() };
+            let mut queue: VecDeque<usize> = VecDeque::new();
+            tree.nodes.push(LosingNode { turn: player, letter, values, children: Vec::new(), lost: false });
+            queue.push_back(0);
+            while let Some(index) = queue.pop_front() {
+                if tree.nodes.len() > MAX_TREE_NODES {
+                    return Err(Failure::TreeTooLarge(MAX_TREE_NODES));
+                }
+                let node = tree.nodes[index].clone();
+                let valuation = Valuation::current(&node.values, node.turn);
+                match node.turn {
+                    Player::System => {
+                        if eval_formula(&pieces.unsafe_system[node.letter], &valuation) {
+                            tree.nodes[index].lost = true;
+                            continue;
+                        }
+                        let allowed: Vec<usize> = (0..game.alphabet.len())
+                            .filter(|&to| eval_formula(&pieces.guards[node.letter][to], &valuation))
+                            .collect();
+                        if allowed.is_empty() {
+                            tree.nodes[index].lost = true;
+                        }
+                        for to in allowed {
+                            let values = with_letter(game, &node.values, to);
+                            let child = tree.nodes.len();
+                            tree.nodes.push(LosingNode {
+                                turn: Player::Environment,
+                                letter: to,
+                                values,
+                                children: Vec::new(),
+                                lost: false,
+                            });
+                            tree.nodes[index].children.push((Some(to), child));
+                            queue.push_back(child);
+                        }
+                    }
+                    Player::Environment => {
+                        if eval_formula(&pieces.unsafe_environment[node.letter], &valuation) {
+                            tree.nodes[index].lost = true;
+                            continue;
+                        }
+                        // The lowest layer this state is outside of, then the lowest
+                        // system layer a move reaches.
+                        let layer = self
+                            .environment
+                            .iter()
+                            .position(|round| round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation)))
+                            .ok_or_else(|| Failure::Unreadable("a losing state lies in every environment region".to_string()))?;
+                        let mut found = None;
+                        for target in 0..=layer {
+                            let escape = Formula::and([
+                                pin(game, &node.values),
+                                self.pieces.moves[node.letter].clone(),
+                                shift_to_next(&self.system[target][node.letter]).negate(),
+                            ]);
+                            if let Some(next) = model_next(&mut encoder, &escape, game, node.letter, timeout)? {
+                                found = Some(next);
+                                break;
+                            }
+                        }
+                        let next = found.ok_or_else(|| {
+                            Failure::Unreadable("no environment move leaves the winning region".to_string())
+                        })?;
+                        let child = tree.nodes.len();
+                        tree.nodes.push(LosingNode {
+                            turn: Player::System,
+                            letter: node.letter,
+                            values: next,
+                            children: Vec::new(),
+                            lost: false,
+                        });
+                        tree.nodes[index].children.push((None, child));
+                        queue.push_back(child);
+                    }
+                }
+            }
+            Ok(tree)
+        })
+    }
+}
+
+/// A tree of concrete states in which the environment wins: what the engine writes as
+/// a counter-strategy.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LosingTree {
+    /// Node 0 is the root; children come after their parent.
+    pub nodes: Vec<LosingNode>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LosingNode {
+    pub turn: Player,
+    /// The output's current value, as an index of Σ.
+    pub letter: usize,
+    /// Every variable's value, in declaration order (outputs included).
+    pub values: Vec<Value>,
+    /// `(letter chosen, child)`: a letter on a system node's edges.
+    pub children: Vec<(Option<usize>, usize)>,
+    /// An unsafe state, or a system state with no allowed letter.
+    pub lost: bool,
+}
+
+impl LosingTree {
+    /// Every root-to-leaf path, as node indices.
+    pub fn paths(&self) -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        let mut stack = vec![vec![0usize]];
+        while let Some(path) = stack.pop() {
+            let last = *path.last().unwrap_or(&0);
+            let children = &self.nodes[last].children;
+            if children.is_empty() {
+                out.push(path);
+                continue;
+            }
+            for (_, child) in children.iter().rev() {
+                let mut longer = path.clone();
+                longer.push(*child);
+                stack.push(longer);
+            }
+        }
+        out
+    }
+}
+
+/// The memory states the initial keys reach, renumbered in breadth-first order.
+fn reachable_part(controller: Controller<Formula>) -> Controller<Formula> {
+    let mut order: Vec<usize> = Vec::new();
+    let mut seen: BTreeSet<usize> = BTreeSet::new();
+    let mut queue: VecDeque<usize> = controller.initial.iter().map(|edge| edge.state).collect();
+    while let Some(state) = queue.pop_front() {
+        if !seen.insert(state) {
+            continue;
+        }
+        order.push(state);
+        queue.extend(controller.states[state].successors.iter().map(|edge| edge.state));
+    }
+    let renumber: BTreeMap<usize, usize> = order.iter().enumerate().map(|(new, old)| (*old, new)).collect();
+    let edges = |edges: &[Edge<Formula>]| -> Vec<Edge<Formula>> {
+        edges.iter().map(|edge| Edge { observation: edge.observation.clone(), state: renumber[&edge.state] }).collect()
+    };
+    Controller {
+        initial: edges(&controller.initial),
+        states: order
+            .iter()
+            .enumerate()
+            .map(|(new, old)| {
+                let state = &controller.states[*old];
+                MemoryState {
+                    id: new,
+                    turn: state.turn,
+                    formula: state.formula.clone(),
+                    letter: state.letter.clone(),
+                    successors: edges(&state.successors),
+                }
+            })
+            .collect(),
+    }
+}
+
+fn time_left(deadline: Option<Instant>) -> Option<Duration> {
+    deadline.map(|deadline| deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1)))
+}
+
+fn past(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|deadline| Instant::now() >= deadline)
+}
+
+fn unknown(deadline: Option<Instant>, reason: String, during: &'static str) -> Failure {
+    if past(deadline) {
+        Failure::TimeLimit(during)
+    } else {
+        Failure::SolverUnknown(reason)
+    }
+}
+
+fn unknown_or_timeout(deadline: Option<Instant>, during: &'static str) -> Failure {
+    unknown(deadline, format!("while {during}, or more than {PROJECTION_LIMIT} cubes"), during)
+}
+
+/// `formula`, simplified in context by z3 and read back.
+fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant>) -> Result<Formula, Failure> {
+    let encoded = encoder.formula(formula, 0, 0);
+    let simple = simplify_in_context(&encoded, time_left(deadline))
+        .ok_or(Failure::TimeLimit("simplifying the winning region"))?;
+    encoder.decode(&simple, 0).map_err(Failure::Unreadable)
+}
+
+/// The first letter whose initial states are not all inside its region.
+fn outside(
+    encoder: &mut Encoder,
+    init: &[Formula],
+    regions: &[Formula],
+    timeout: Option<Duration>,
+) -> Result<Option<usize>, Failure> {
+    for (letter, (init, region)) in init.iter().zip(regions).enumerate() {
+        let solver = SmtSolver::new(PHASE, timeout);
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.formula(&Formula::and([init.clone(), region.clone().negate()]), 0, 0));
+        match solver.check() {
+            Answer::Sat => return Ok(Some(letter)),
+            Answer::Unsat => {}
+            Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
+        }
+    }
+    Ok(None)
+}
+
+/// A state satisfying `formula` (over current inputs), with the output set to `letter`.
+fn model_state(
+    encoder: &mut Encoder,
+    formula: &Formula,
+    game: &Game,
+    letter: usize,
+    timeout: Option<Duration>,
+) -> Result<Option<Vec<Value>>, Failure> {
+    let solver = SmtSolver::new(PHASE, timeout);
+    solver.assert(&encoder.domain(0));
+    solver.assert(&encoder.formula(formula, 0, 0));
+    match solver.check() {
+        Answer::Sat => {}
+        Answer::Unsat => return Ok(None),
+        Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
+    }
+    let model = solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+    Ok(Some(with_letter(game, &encoder.state(&model, 0), letter)))
+}
+
+/// The next state of a satisfiable move formula (over current and next copies).
+fn model_next(
+    encoder: &mut Encoder,
+    formula: &Formula,
+    game: &Game,
+    letter: usize,
+    timeout: Option<Duration>,
+) -> Result<Option<Vec<Value>>, Failure> {
+    let solver = SmtSolver::new(PHASE, timeout);
+    solver.assert(&encoder.domain(0));
+    solver.assert(&encoder.domain(1));
+    solver.assert(&encoder.formula(formula, 0, 1));
+    match solver.check() {
+        Answer::Sat => {}
+        Answer::Unsat => return Ok(None),
+        Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
+    }
+    let model = solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+    Ok(Some(with_letter(game, &encoder.state(&model, 1), letter)))
+}
+
+/// `values` with the outputs set to `letter`'s.
+fn with_letter(game: &Game, values: &[Value], letter: usize) -> Vec<Value> {
+    let mut out = values.to_vec();
+    for &(var, value) in &game.alphabet[letter].values {
+        if let Some(slot) = out.get_mut(var.0) {
+            *slot = Value::Enum(value);
+        }
+    }
+    out
+}
+
+/// The current inputs pinned to `values`.
+fn pin(game: &Game, values: &[Value]) -> Formula {
+    Formula::and(game.inputs().map(|var| {
+        let value = &values[var.0];
+        match (value, game.var(var).sort) {
+            (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
+            (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
+            (Value::Num(number), _) => Formula::Compare(
+                crate::ir::Comparison::Eq,
+                Term::Var(var, Time::Current),
+                Term::Const(number.clone()),
+            ),
+            (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
+            (Value::Enum(_), _) => Formula::Const(false),
+        }
+    }))
+}
+
+/// `formula` over current inputs, read over the next copy instead.
+fn shift_to_next(formula: &Formula) -> Formula {
+    map_formula(formula, &|var, _| Some((var, Time::Next)), &|_| None)
+}
+
+/// `formula` with the turn and every output fixed: `turn == player` becomes a constant,
+/// each output (current or next) the letter's value; constants are folded.
+pub fn specialise(game: &Game, formula: &Formula, turn: Player, letter: &Letter) -> Formula {
+    let values: BTreeMap<VarId, (EnumId, usize)> = letter
+        .values
+        .iter()
+        .filter_map(|&(var, value)| match game.var(var).sort {
+            Sort::Enum(id) => Some((var, (id, value))),
+            _ => None,
+        })
+        .collect();
+    let fixed = map_formula(formula, &|var, time| Some((var, time)), &|var| values.get(&var).copied());
+    fold_turn(&fixed, turn)
+}
+
+/// Rebuilds `formula`: variables renamed by `rename`, enum variables for which `value`
+/// says so replaced by that value; enum comparisons between values folded.
+fn map_formula(
+    formula: &Formula,
+    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
+    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
+) -> Formula {
+    let recurse = |inner: &Formula| map_formula(inner, rename, value);
+    match formula {
+        Formula::Const(_) | Formula::Turn(_) => formula.clone(),
+        Formula::BoolVar(var, time) => {
+            let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
+            Formula::BoolVar(var, time)
+        }
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Compare(op, a, b) => {
+            Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value))
+        }
+        Formula::EnumEq(a, b) => {
+            let a = map_enum(a, rename, value);
+            let b = map_enum(b, rename, value);
+            match (&a, &b) {
+                (EnumTerm::Value(_, x), EnumTerm::Value(_, y)) => Formula::Const(x == y),
+                _ => Formula::EnumEq(a, b),
+            }
+        }
+    }
+}
+
+fn map_term(
+    term: &Term,
+    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
+    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
+) -> Term {
+    match term {
+        Term::Const(_) => term.clone(),
+        Term::Var(var, time) => {
+            let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
+            Term::Var(var, time)
+        }
+        Term::Add(parts) => Term::Add(parts.iter().map(|part| map_term(part, rename, value)).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(map_term(inner, rename, value))),
+        Term::Ite(c, a, b) => Term::Ite(
+            Box::new(map_formula(c, rename, value)),
+            Box::new(map_term(a, rename, value)),
+            Box::new(map_term(b, rename, value)),
+        ),
+    }
+}
+
+fn map_enum(
+    term: &EnumTerm,
+    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
+    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
+) -> EnumTerm {
+    match term {
+        EnumTerm::Value(..) => term.clone(),
+        EnumTerm::Var(var, time) => match value(*var) {
+            // An output: the letter gives its value.
+            Some((id, index)) => EnumTerm::Value(id, index),
+            None => {
+                let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
+                EnumTerm::Var(var, time)
+            }
+        },
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(map_formula(c, rename, value)),
+            Box::new(map_enum(a, rename, value)),
+            Box::new(map_enum(b, rename, value)),
+        ),
+    }
+}
+
+/// `turn == p` replaced by whether `p` is `turn`, constants folded.
+fn fold_turn(formula: &Formula, turn: Player) -> Formula {
+    let recurse = |inner: &Formula| fold_turn(inner, turn);
+    match formula {
+        Formula::Turn(player) => Formula::Const(*player == turn),
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Compare(..) | Formula::EnumEq(..) => formula.clone(),
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => match (recurse(a), recurse(b)) {
+            (Formula::Const(false), _) | (_, Formula::Const(true)) => Formula::Const(true),
+            (Formula::Const(true), b) => b,
+            (a, Formula::Const(false)) => a.negate(),
+            (a, b) => Formula::Implies(Box::new(a), Box::new(b)),
+        },
+        Formula::Iff(a, b) => match (recurse(a), recurse(b)) {
+            (Formula::Const(x), Formula::Const(y)) => Formula::Const(x == y),
+            (Formula::Const(true), other) | (other, Formula::Const(true)) => other,
+            (Formula::Const(false), other) | (other, Formula::Const(false)) => other.negate(),
+            (a, b) => Formula::Iff(Box::new(a), Box::new(b)),
+        },
+        Formula::Ite(c, a, b) => match recurse(c) {
+            Formula::Const(true) => recurse(a),
+            Formula::Const(false) => recurse(b),
+            c => Formula::Ite(Box::new(c), Box::new(recurse(a)), Box::new(recurse(b))),
+        },
+    }
+}
