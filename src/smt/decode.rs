@@ -124,40 +124,79 @@ impl Reader<'_, '_> {
             .filter(|var| matches!(self.encoder.game.var(*var).sort, Sort::Enum(_)))
             .collect();
         if !enums.is_empty() {
-            // Only `c·e + k ⋈ 0` over one enum: the values that satisfy it.
-            if coefficients.len() != 1 {
-                return None;
-            }
-            let var = enums[0];
-            let Sort::Enum(id) = self.encoder.game.var(var).sort else { return None };
-            let factor = &coefficients[&var];
-            let zero = Rational::zero();
-            let values = (0..self.encoder.game.enums[id.0].values.len()).filter(|&value| {
-                let at = factor.mul(&Rational::from_i64(value as i64)).add(&constant);
-                holds(comparison, &at, &zero)
-            });
-            return Some(Formula::or(
-                values.map(|value| EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, value))),
-            ));
+            return self.over_enums(comparison, coefficients, constant, &enums);
         }
-        let lhs = Term::Add(
-            coefficients
-                .into_iter()
-                .map(|(var, factor)| Term::Scale(factor, Box::new(Term::Var(var, Time::Current))))
-                .collect(),
-        );
-        let rhs = Term::Const(constant.neg());
-        Some(match normalise(comparison, &lhs, &rhs) {
-            Some((atom, negated)) => {
-                let formula = atom.to_formula();
-                if negated {
-                    formula.negate()
-                } else {
-                    formula
-                }
+        Some(numeric_atom(comparison, coefficients, constant))
+    }
+
+    /// An atom over enum variables (integers to z3), perhaps with numbers: the
+    /// disjunction, over the enum values that can satisfy it, of those values and what
+    /// the atom says of the numbers then. z3's simplifier writes `e₁ - e₂ <= -1` for
+    /// enum variables; psg's IR compares enums only for equality.
+    fn over_enums(
+        &self,
+        comparison: Comparison,
+        coefficients: BTreeMap<VarId, Rational>,
+        constant: Rational,
+        enums: &[VarId],
+    ) -> Option<Formula> {
+        const MAX_COMBINATIONS: usize = 4096;
+        let game = self.encoder.game;
+        let domains: Vec<(VarId, crate::ir::EnumId, usize)> = enums
+            .iter()
+            .map(|&var| match game.var(var).sort {
+                Sort::Enum(id) => Some((var, id, game.enums[id.0].values.len())),
+                _ => None,
+            })
+            .collect::<Option<_>>()?;
+        let combinations = domains.iter().try_fold(1usize, |acc, (_, _, size)| acc.checked_mul(*size))?;
+        if combinations > MAX_COMBINATIONS {
+            return None;
+        }
+        let numbers: BTreeMap<VarId, Rational> =
+            coefficients.iter().filter(|(var, _)| !enums.contains(var)).map(|(v, c)| (*v, c.clone())).collect();
+        let mut disjuncts = Vec::new();
+        for mut index in 0..combinations {
+            let mut shifted = constant.clone();
+            let mut values = Vec::new();
+            for (var, id, size) in &domains {
+                let value = index % size;
+                index /= size;
+                shifted = shifted.add(&coefficients[var].mul(&Rational::from_i64(value as i64)));
+                values.push(EnumTerm::Var(*var, Time::Current).eq(EnumTerm::Value(*id, value)));
             }
-            None => Formula::Compare(comparison, lhs, rhs),
-        })
+            let rest = if numbers.is_empty() {
+                Formula::Const(holds(comparison, &shifted, &Rational::zero()))
+            } else {
+                numeric_atom(comparison, numbers.clone(), shifted)
+            };
+            if rest != Formula::Const(false) {
+                disjuncts.push(Formula::and(values.into_iter().chain([rest])));
+            }
+        }
+        Some(Formula::or(disjuncts))
+    }
+}
+
+/// `Σ c·x + k ⋈ 0` over numeric variables, normalised.
+fn numeric_atom(comparison: Comparison, coefficients: BTreeMap<VarId, Rational>, constant: Rational) -> Formula {
+    let lhs = Term::Add(
+        coefficients
+            .into_iter()
+            .map(|(var, factor)| Term::Scale(factor, Box::new(Term::Var(var, Time::Current))))
+            .collect(),
+    );
+    let rhs = Term::Const(constant.neg());
+    match normalise(comparison, &lhs, &rhs) {
+        Some((atom, negated)) => {
+            let formula = atom.to_formula();
+            if negated {
+                formula.negate()
+            } else {
+                formula
+            }
+        }
+        None => Formula::Compare(comparison, lhs, rhs),
     }
 }
 

@@ -138,6 +138,11 @@ struct Pieces {
     /// `E` in a system (environment) state with `u = τ`.
     unsafe_system: Vec<Formula>,
     unsafe_environment: Vec<Formula>,
+    /// `same_system[τ] = Some(τ₀)` when an earlier letter τ₀ has the same safe states
+    /// and guards, so that its region is τ's too (the output often matters to neither);
+    /// the same for environment regions (same safe states and moves).
+    same_system: Vec<Option<usize>>,
+    same_environment: Vec<Option<usize>>,
 }
 
 impl Pieces {
@@ -155,7 +160,7 @@ impl Pieces {
             game.environment.iter().map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
         );
         let next_invariant = game.invariant(Time::Next);
-        Pieces {
+        let mut pieces = Pieces {
             safe_system: unsafe_system.iter().map(safe).collect(),
             safe_environment: unsafe_environment.iter().map(safe).collect(),
             guards: letters
@@ -180,7 +185,28 @@ impl Pieces {
                 .collect(),
             unsafe_system,
             unsafe_environment,
-        }
+            same_system: Vec::new(),
+            same_environment: Vec::new(),
+        };
+        pieces.same_system = (0..letters.len())
+            .map(|letter| {
+                (0..letter).find(|&earlier| {
+                    pieces.safe_system[earlier] == pieces.safe_system[letter]
+                        && pieces.guards[earlier] == pieces.guards[letter]
+                })
+            })
+            .collect();
+        pieces.same_environment = (0..letters.len())
+            .map(|letter| {
+                (0..letter).find(|&earlier| {
+                    pieces.safe_environment[earlier] == pieces.safe_environment[letter]
+                        && pieces.moves[earlier] == pieces.moves[letter]
+                        && pieces.same_system[earlier].unwrap_or(earlier)
+                            == pieces.same_system[letter].unwrap_or(letter)
+                })
+            })
+            .collect();
+        pieces
     }
 }
 
@@ -246,23 +272,24 @@ impl Fixpoint {
                 }
             }
             // N_k[σ] = safe ∧ ¬∃x'. T₂ ∧ ¬S_k[σ](x').
-            let mut environment = Vec::new();
+            let mut environment: Vec<Formula> = Vec::new();
             for (letter, safe) in pieces.safe_environment.iter().enumerate() {
-                let escape = Formula::and([
-                    safe.clone(),
-                    pieces.moves[letter].clone(),
-                    shift_to_next(&current[letter]).negate(),
-                ]);
-                let body = crate::smt::SmtFormula::and(&[
-                    encoder.formula(&escape, 0, 1),
-                    encoder.domain(0),
-                    encoder.domain(1),
-                ]);
+                if let Some(same) = pieces.same_environment[letter] {
+                    let region = environment[same].clone();
+                    environment.push(region);
+                    continue;
+                }
+                // The current state's safety and domain are left out of the body: the
+                // region conjoins the first, and every check asserts the second, so
+                // the cubes stay free of both.
+                let escape = Formula::and([pieces.moves[letter].clone(), shift_to_next(&current[letter]).negate()]);
+                let body = crate::smt::SmtFormula::and(&[encoder.formula(&escape, 0, 1), encoder.domain(1)]);
                 // Every next-state variable, the outputs' too (their domain is asserted).
                 let next = encoder.variables(1);
                 let escaping = project(&next, &body, PHASE, left(), PROJECTION_LIMIT)
                     .ok_or_else(|| unknown_or_timeout(deadline, "eliminating the environment's move"))?;
                 let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
+                let escaping = without_redundant_disjuncts(&mut encoder, escaping, Some(safe), deadline)?;
                 let region = Formula::and([safe.clone(), escaping.negate()]);
                 environment.push(simplified(&mut encoder, &region, deadline)?);
             }
@@ -270,14 +297,20 @@ impl Fixpoint {
                 return Ok(Ok((environment, None, Some(letter))));
             }
             // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ].
-            let mut system = Vec::new();
+            let mut system: Vec<Formula> = Vec::new();
             for (from, safe) in pieces.safe_system.iter().enumerate() {
+                if let Some(same) = pieces.same_system[from] {
+                    let region = system[same].clone();
+                    system.push(region);
+                    continue;
+                }
                 let choices = Formula::or(
                     environment
                         .iter()
                         .enumerate()
                         .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
                 );
+                let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
                 system.push(simplified(&mut encoder, &Formula::and([safe.clone(), choices]), deadline)?);
             }
             let lost = outside(&mut encoder, &pieces.init_system, &system, left())?;
@@ -458,6 +491,7 @@ impl Fixpoint {
             let values = model_state(&mut encoder, &start, game, letter, timeout)?
                 .ok_or_else(|| Failure::SolverUnknown("the losing initial state has vanished".to_string()))?;
             let mut tree = LosingTree { nodes: Vec::new() };
+            let mut escapes: BTreeMap<(usize, usize), SmtSolver> = BTreeMap::new();
             let mut queue: VecDeque<usize> = VecDeque::new();
             tree.nodes.push(LosingNode { turn: player, letter, values, children: Vec::new(), lost: false });
             queue.push_back(0);
@@ -506,16 +540,37 @@ impl Fixpoint {
                             .position(|round| round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation)))
                             .ok_or_else(|| Failure::Unreadable("a losing state lies in every environment region".to_string()))?;
                         let mut found = None;
-                        for target in 0..=layer {
-                            let escape = Formula::and([
-                                pin(game, &node.values),
-                                self.pieces.moves[node.letter].clone(),
-                                shift_to_next(&self.system[target][node.letter]).negate(),
-                            ]);
-                            if let Some(next) = model_next(&mut encoder, &escape, game, node.letter, timeout)? {
-                                found = Some(next);
-                                break;
+                        // Straight into the unsafe states if a move gets there, else
+                        // one layer down (trying every layer in between costs a solver
+                        // call each and saves little).
+                        let targets: Vec<usize> = if layer == 0 { vec![0] } else { vec![0, layer] };
+                        for target in targets {
+                            // One solver per letter and layer, the move and the layer
+                            // asserted once; each node only assumes its own state.
+                            let solver = match escapes.entry((node.letter, target)) {
+                                std::collections::btree_map::Entry::Occupied(entry) => entry.into_mut(),
+                                std::collections::btree_map::Entry::Vacant(entry) => {
+                                    let escape = Formula::and([
+                                        self.pieces.moves[node.letter].clone(),
+                                        shift_to_next(&self.system[target][node.letter]).negate(),
+                                    ]);
+                                    let solver = SmtSolver::new(PHASE, timeout);
+                                    solver.assert(&encoder.domain(0));
+                                    solver.assert(&encoder.domain(1));
+                                    solver.assert(&encoder.formula(&escape, 0, 1));
+                                    entry.insert(solver)
+                                }
+                            };
+                            let here = encoder.formula(&pin(game, &node.values), 0, 1);
+                            match solver.check_assuming(&[here]) {
+                                Answer::Sat => {}
+                                Answer::Unsat => continue,
+                                Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
                             }
+                            let model =
+                                solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+                            found = Some(with_letter(game, &encoder.state(&model, 1), node.letter));
+                            break;
                         }
                         let next = found.ok_or_else(|| {
                             Failure::Unreadable("no environment move leaves the winning region".to_string())
@@ -636,6 +691,33 @@ fn unknown_or_timeout(deadline: Option<Instant>, during: &'static str) -> Failur
     unknown(deadline, format!("while {during}, or more than {PROJECTION_LIMIT} cubes"), during)
 }
 
+/// A disjunction without the disjuncts the others cover (within `context`): the
+/// projection's cubes overlap, and a region's choices often repeat one another.
+fn without_redundant_disjuncts(
+    encoder: &mut Encoder,
+    formula: Formula,
+    context: Option<&Formula>,
+    deadline: Option<Instant>,
+) -> Result<Formula, Failure> {
+    let Formula::Or(mut parts) = formula else { return Ok(formula) };
+    let mut index = 0;
+    while index < parts.len() && parts.len() > 1 {
+        let others = Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part.clone()));
+        let covered = Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
+        let solver = SmtSolver::new(PHASE, time_left(deadline));
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.formula(&covered, 0, 0));
+        match solver.check() {
+            Answer::Unsat => {
+                parts.remove(index);
+            }
+            Answer::Sat => index += 1,
+            Answer::Unknown(reason) => return Err(unknown(deadline, reason, "simplifying the winning region")),
+        }
+    }
+    Ok(Formula::or(parts))
+}
+
 /// `formula`, simplified in context by z3 and read back.
 fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant>) -> Result<Formula, Failure> {
     let encoded = encoder.formula(formula, 0, 0);
@@ -682,27 +764,6 @@ fn model_state(
     }
     let model = solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
     Ok(Some(with_letter(game, &encoder.state(&model, 0), letter)))
-}
-
-/// The next state of a satisfiable move formula (over current and next copies).
-fn model_next(
-    encoder: &mut Encoder,
-    formula: &Formula,
-    game: &Game,
-    letter: usize,
-    timeout: Option<Duration>,
-) -> Result<Option<Vec<Value>>, Failure> {
-    let solver = SmtSolver::new(PHASE, timeout);
-    solver.assert(&encoder.domain(0));
-    solver.assert(&encoder.domain(1));
-    solver.assert(&encoder.formula(formula, 0, 1));
-    match solver.check() {
-        Answer::Sat => {}
-        Answer::Unsat => return Ok(None),
-        Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
-    }
-    let model = solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
-    Ok(Some(with_letter(game, &encoder.state(&model, 1), letter)))
 }
 
 /// `values` with the outputs set to `letter`'s.

@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use psg::check::check_source;
-use psg::engine::{Engine, Limits, Verdict};
+use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
 use psg::explicit::generate::{random_game_variant, Features, Variant};
 use psg::explicit::{self, Verdict as Explicit};
 use psg::ir::Game;
@@ -36,6 +36,8 @@ struct Family {
     /// Inconclusive engine runs tolerated. Each is reported with its reason; a
     /// non-zero allowance must say in a comment why it cannot be 0.
     inconclusive_allowance: usize,
+    /// Which engine decides the family's games.
+    engine: EngineChoice,
 }
 
 /// Games per family, unless a family says otherwise.
@@ -58,68 +60,94 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 12] = [
-    Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0 },
+const FAMILIES: [Family; 14] = [
+    Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: NONE },
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "extra_sensor",
         variant: Variant { all_observed: false, extra_sensor: true, features: NONE },
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "turn_in_init",
         variant: with(Features { turn_in_init: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "more_outputs",
         variant: with(Features { more_outputs: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "enum_atoms",
         variant: with(Features { enum_atoms: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "defines",
         variant: with(Features { defines: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "plain_environment",
         variant: with(Features { plain_environment: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "several_allows",
         variant: with(Features { several_allows: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
     Family {
         name: "wide_ranges",
         variant: with(Features { wide_ranges: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
     },
-    Family { name: "all_features", variant: with(Features::ALL), seeds: SEEDS, inconclusive_allowance: 0 },
+    Family { name: "all_features", variant: with(Features::ALL), seeds: SEEDS, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_features_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
         seeds: SEEDS,
         inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
+    // The symbolic engine on the fully observed games: it must agree with the explicit
+    // solver as the abstraction does, certificates included.
+    Family {
+        name: "all_observed_symbolic",
+        variant: Variant { all_observed: true, extra_sensor: false, features: NONE },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
+    },
+    Family {
+        name: "all_features_observed_symbolic",
+        variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
     },
 ];
 
@@ -233,10 +261,14 @@ fn check_outcome(source: &str, game: &Game, engine: &Engine, verdict: &Verdict) 
 
 /// Both verdicts for a checked game, or `None` when the explicit solver cannot
 /// handle it (it never should for generated games).
-fn outcome(source: &str, game: &Game) -> Option<Outcome> {
+fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
     let solved = explicit::solve(game, explicit::Limits::default()).ok()?;
     let (explicit, dead_ends) = (solved.verdict, solved.dead_ends);
     let mut engine = Engine::new(game.clone(), engine_limits());
+    let method = engine.choose(choice).expect("the family's engine applies to its games");
+    if choice == EngineChoice::Symbolic {
+        assert_eq!(method, Method::Symbolic);
+    }
     let verdict = engine.run().clone();
     let rejected = check_outcome(source, game, &engine, &verdict).err();
     let (engine, reason) = match verdict {
@@ -250,8 +282,8 @@ fn outcome(source: &str, game: &Game) -> Option<Outcome> {
 }
 
 /// The outcome of a source text that checks without errors.
-fn outcome_of(source: &str) -> Option<Outcome> {
-    outcome(source, &game_of(source)?)
+fn outcome_of(source: &str, choice: EngineChoice) -> Option<Outcome> {
+    outcome(source, &game_of(source)?, choice)
 }
 
 /// Deletes single lines of `source` as long as `keep` holds for the result, until
@@ -298,6 +330,7 @@ fn blind(source: &str, keep: Keep) -> String {
 /// One generated game.
 struct Case {
     family: &'static str,
+    engine: EngineChoice,
     seed: u64,
     source: String,
 }
@@ -322,6 +355,7 @@ fn cases() -> Vec<Case> {
         .flat_map(|family| {
             (0..family.seeds).map(|seed| Case {
                 family: family.name,
+                engine: family.engine,
                 seed,
                 source: random_game_variant(seed, family.variant),
             })
@@ -345,7 +379,7 @@ fn solve_case(case: &Case) -> Solved<'_> {
     let label = case.label();
     let source = &case.source;
     let game = game_of(source).unwrap_or_else(|| panic!("{label} does not check:\n{source}"));
-    let outcome = outcome(source, &game).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
+    let outcome = outcome(source, &game, case.engine).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
     let blind = match outcome.explicit {
         Explicit::Realizable => game_of(&blind(source, Keep::Nothing))
             .or_else(|| game_of(&blind(source, Keep::AlwaysObserved)))
@@ -516,8 +550,8 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         solved.iter().filter(|s| s.case.known_bad() && !s.outcome.disagrees()).map(|s| s.case.label()).collect();
     assert!(stale.is_empty(), "listed in KNOWN_DISAGREEMENTS but no longer disagreeing: {stale:?}");
     if let Some(first) = solved.iter().find(|s| s.outcome.disagrees() && !s.case.known_bad()) {
-        let shrunk = shrink(&first.case.source, |text| outcome_of(text).is_some_and(|o| o.disagrees()));
-        let after = outcome_of(&shrunk).expect("the shrunk source still checks");
+        let shrunk = shrink(&first.case.source, |text| outcome_of(text, first.case.engine).is_some_and(|o| o.disagrees()));
+        let after = outcome_of(&shrunk, first.case.engine).expect("the shrunk source still checks");
         let all: Vec<String> =
             solved.iter().filter(|s| s.outcome.disagrees() && !s.case.known_bad()).map(|s| s.case.label()).collect();
         panic!(
@@ -599,7 +633,7 @@ fn games_that_stopped_z3_get_verdicts_that_agree() {
     let shrunk = "tests/models/environment_first_projection.psg";
     sources.push((shrunk.to_string(), std::fs::read_to_string(super::root().join(shrunk)).expect("the model")));
     for (label, source) in sources {
-        let outcome = outcome_of(&source).unwrap_or_else(|| panic!("{label} does not check or solve:\n{source}"));
+        let outcome = outcome_of(&source, EngineChoice::Cegar).unwrap_or_else(|| panic!("{label} does not check or solve:\n{source}"));
         assert!(
             outcome.agrees(),
             "{label}: explicit {:?}, engine {:?} ({})",
