@@ -136,15 +136,28 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     // A system win may rest on states where the environment cannot move; the abstract
     // dead-end count above sees only sets with no move at all.
-    if let (Verdict::Realizable, Some(abstract_game)) = (&verdict, &engine.last_game) {
+    if matches!(verdict, Verdict::Realizable) {
         // A warning is worth little time: at most DEAD_END_SECONDS, and never past
         // --timeout (z3 4.8's quantifier elimination can take long and then fail).
         let budget = Duration::from_secs(DEAD_END_SECONDS);
         let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
-        let found = if budget.is_zero() {
-            None
-        } else {
-            psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget))
+        let controller = match &engine.certificate {
+            Some(psg::certify::Certificate { evidence: psg::certify::Evidence::Realizable { controller }, .. }) => {
+                Some(controller)
+            }
+            _ => None,
+        };
+        let (found, where_) = match (&engine.last_game, controller) {
+            _ if budget.is_zero() => (None, ""),
+            (Some(abstract_game), _) => (
+                psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
+                "some states of a reachable knowledge set",
+            ),
+            (None, Some(controller)) => (
+                psg::engine::dead_ends::find_in_controller(&engine.game, controller, Some(budget)),
+                "some states the controller reaches",
+            ),
+            (None, None) => (None, ""),
         };
         if let Some(state) = found {
             let values: Vec<String> = state
@@ -155,7 +168,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 })
                 .collect();
             warnings.push(format!(
-                "the environment has no move from some states of a reachable knowledge set, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
+                "the environment has no move from {where_}, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
                 values.join(", ")
             ));
         }

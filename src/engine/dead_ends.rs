@@ -30,7 +30,29 @@ pub fn find(
             .flat_map(|set| &set.vectors)
             .map(|bits| crate::abstraction::vector_formula(predicates, bits)),
     );
-    if reachable == Formula::Const(false) {
+    find_in(game, &reachable, timeout)
+}
+
+/// The same for a controller (the symbolic engine's): a state of one of its
+/// environment memory states with no environment move.
+pub fn find_in_controller(
+    game: &Game,
+    controller: &crate::certify::Controller<Formula>,
+    timeout: Option<Duration>,
+) -> Option<Vec<Value>> {
+    let reachable = Formula::or(
+        controller
+            .states
+            .iter()
+            .filter(|state| state.turn == crate::certify::Turn::Environment)
+            .map(|state| state.formula.clone()),
+    );
+    find_in(game, &reachable, timeout)
+}
+
+/// An environment state in `reachable` with no move.
+fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Option<Vec<Value>> {
+    if *reachable == Formula::Const(false) {
         return None;
     }
     smt::in_fresh_context(|| {
@@ -40,7 +62,7 @@ pub fn find(
         let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
         let can_move = smt::eliminate(&encoder.variables(next), &moves, timeout)?;
         let solver = SmtSolver::new(Phase::Verification, timeout);
-        solver.assert(&encoder.formula(&reachable, current, current));
+        solver.assert(&encoder.formula(reachable, current, current));
         solver.assert(&encoder.formula(&game.invariant(Time::Current), current, current));
         solver.assert(&encoder.domain(current));
         solver.assert(&can_move.not());

@@ -273,7 +273,9 @@ fn an_input_that_no_formula_reads_gets_no_predicates() {
          output u: M\nobserve x always\nobserve w always\ninit x == 0 && u == a\n\
          environment {\n  when u == a: x' == x + 1\n  when u == b: x' == x - 1\n}\nalways not x >= 3 || x <= -3\n",
     );
-    let output = run(&["solve", "--json"], &path);
+    // A property of the abstraction: the symbolic engine, which `auto` picks for this
+    // fully observed model, has no predicates.
+    let output = run(&["solve", "--json", "--engine", "cegar"], &path);
     assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
     let document: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap_or_default();
     let predicates = document["predicates"].as_array().cloned().unwrap_or_default();
@@ -365,15 +367,18 @@ fn a_concrete_dead_end_is_warned_about_with_an_example_state() {
         "game range\nenum A { go }\ninput x: int[0..3]\noutput a: A\nobserve x always\ninit x == 0\n\
          environment {\n  when a == go: x' == x + 1\n}\nalways not x <= -1\n",
     );
-    for (path, example) in [(&guard, "a = go"), (&range, "x = 3")] {
-        let output = run(&["solve"], path);
-        assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
-        let stderr = text(&output.stderr);
-        assert!(
-            stderr.contains("the environment has no move from some states of a reachable knowledge set, e.g."),
-            "{stderr}"
-        );
-        assert!(stderr.contains(example), "{stderr}");
+    // Both engines warn: the abstraction of a reachable knowledge set, the symbolic
+    // engine of a state its controller reaches.
+    for (engine, place) in
+        [("cegar", "some states of a reachable knowledge set"), ("symbolic", "some states the controller reaches")]
+    {
+        for (path, example) in [(&guard, "a = go"), (&range, "x = 3")] {
+            let output = run(&["solve", "--engine", engine], path);
+            assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+            let stderr = text(&output.stderr);
+            assert!(stderr.contains(&format!("the environment has no move from {place}, e.g.")), "{engine}: {stderr}");
+            assert!(stderr.contains(example), "{engine}: {stderr}");
+        }
     }
     // A model whose environment can always move gets no such warning.
     let output = psg(&["solve", "examples/paper/example2.psg"]);
