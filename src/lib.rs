@@ -11,6 +11,7 @@ pub mod engine;
 pub mod explicit;
 pub mod game;
 pub mod ir;
+pub mod lsp;
 pub mod memory;
 pub mod output;
 pub mod refine;

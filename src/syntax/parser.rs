@@ -149,8 +149,9 @@ fn too_deep(span: Span) -> Diagnostic {
 
 /// Whether the token at `index` begins a declaration. `always`, `system` and
 /// `environment` also occur inside declarations (`observe x always`,
-/// `turn == system`), so their position decides.
-fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
+/// `turn == system`), so their position decides. Public for the language server's
+/// completion, which needs the declaration the cursor is in.
+pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
     let previous = index.checked_sub(1).map(|i| tokens[i].0);
     match tokens[index].0 {
         Token::Game
