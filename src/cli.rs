@@ -139,6 +139,8 @@ enum Command {
         #[arg(long)]
         write: bool,
     },
+    /// Run the language server (diagnostics, hover, rename, formatting, ...) on stdin and stdout.
+    Lsp,
     /// Sensor design: which new sensors make an unrealizable model realizable (verified, minimal).
     #[command(after_help = crate::sensors_cmd::EXIT_CODES)]
     Sensors {
@@ -232,6 +234,13 @@ pub fn main() -> ExitCode {
         }
         Command::Simulate(args) => crate::simulate_cmd::simulate(&args),
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
+        Command::Lsp => match psg::lsp::run_stdio() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(error) => {
+                errln!("psg lsp: {error}");
+                ExitCode::from(EXIT_FAILURE)
+            }
+        },
     }
 }
 
