@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs what psg needs to build on Debian or Ubuntu: the system packages (Z3's library
 # and headers, libclang for the Z3 bindings generator, pkg-config, a C compiler, and
-# Node.js/npm, only for the editor-grammar tests), and, when the system's Z3 is older than
+# Node.js/npm, only for the editor-grammar tests, and Neovim, whose headless LSP client
+# tests `psg lsp`), and, when the system's Z3 is older than
 # psg needs, Z3 4.15 from PyPI into .z3/. Safe to run again: it installs only what is
 # missing. On other systems install the same packages with your package manager
 # (macOS: `brew install z3 llvm pkg-config node`).
 set -euo pipefail
 
-packages=(libz3-dev libclang-dev pkg-config build-essential tmux nodejs npm)
+packages=(libz3-dev libclang-dev pkg-config build-essential tmux nodejs npm neovim)
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
