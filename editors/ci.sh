@@ -5,9 +5,10 @@
 #     snapshots (editors/test/snapshots), invariants and scope assertions;
 #   * the tree-sitter grammar: generate, corpus + highlight tests, and a parse of
 #     every examples/**/*.psg and editors/test/fixtures/*.psg without ERROR/MISSING;
-#   * the Vim syntax (Vim and, when installed, Neovim), headless.
+#   * the Vim syntax (Vim and, when installed, Neovim), headless;
+#   * the VS Code extension's language client (editors/test/client.mjs).
 # Installs what is missing: npm packages into editors/test/node_modules (npm ci),
-# tree-sitter-cli from crates.io (cargo install, takes minutes once), Vim (apt-get).
+# editors/vscode/node_modules (npm ci: vscode-languageclient), tree-sitter-cli from crates.io (cargo install, takes minutes once), Vim (apt-get).
 # Works from any directory. Ends with `editors: N passed, M failed`; exits non-zero
 # when anything failed.
 #   UPDATE_SNAPSHOTS=1 bash editors/ci.sh   rewrites the token snapshots
@@ -77,6 +78,14 @@ if command -v npm >/dev/null; then
   else
     echo "npm ci in editors/test"
     (cd editors/test && npm ci --no-audit --no-fund --loglevel=error) || echo "npm ci failed"
+  fi
+  if [[ -f editors/vscode/node_modules/vscode-languageclient/package.json ]] &&
+    [[ $(node -p 'require("./editors/vscode/node_modules/vscode-languageclient/package.json").version') == \
+      $(node -p 'require("./editors/vscode/package.json").dependencies["vscode-languageclient"]') ]]; then
+    echo "editors/vscode/node_modules is up to date"
+  else
+    echo "npm ci in editors/vscode"
+    (cd editors/vscode && npm ci --no-audit --no-fund --loglevel=error) || echo "npm ci failed"
   fi
 fi
 
@@ -197,6 +206,13 @@ for v in "${vims[@]}"; do
   fi
   add_counts "$log/$v.res" "$v" "$code"
 done
+
+# ---------------------------------------------------------------------- VS Code client
+section "VS Code language client"
+code=0
+node editors/test/client.mjs >"$log/client" 2>&1 || code=$?
+cat "$log/client"
+add_counts "$log/client" client "$code"
 
 # ---------------------------------------------------------------------- summary
 echo
