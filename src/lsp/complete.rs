@@ -200,6 +200,21 @@ fn keyword(label: &str, rank: u8) -> Candidate {
     Candidate { label: label.to_string(), kind: CandidateKind::Keyword, detail: "keyword".to_string(), rank }
 }
 
+/// Whether a declaration starts at token `index`: as the parser splits declarations,
+/// and also at `system {` or `environment {` at the start of a line, which the parser
+/// takes as a value after an unfinished `u ==` on the line before (the user is
+/// typing that line).
+fn starts_here(text: &str, tokens: &[(Token<'_>, crate::syntax::Span)], index: usize) -> bool {
+    if starts_declaration(tokens, index) {
+        return true;
+    }
+    let (token, span) = tokens[index];
+    let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+    matches!(token, Token::System | Token::Environment)
+        && text[line_start..span.start].trim().is_empty()
+        && tokens.get(index + 1).is_some_and(|(next, _)| *next == Token::LBrace)
+}
+
 /// Completions at byte `offset` of a whole document.
 pub fn document(analysis: &Analysis, offset: usize) -> Completions {
     let text = analysis.text.as_str();
@@ -222,7 +237,7 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
     let vocabulary = Vocabulary::from_analysis(analysis);
     let line_start = before.rfind('\n').map_or(0, |index| index + 1);
     let at_line_start = before[line_start..].trim().is_empty();
-    let declaration = (0..lexed.tokens.len()).rev().find(|&index| starts_declaration(&lexed.tokens, index));
+    let declaration = (0..lexed.tokens.len()).rev().find(|&index| starts_here(before, &lexed.tokens, index));
     let in_declaration = declaration.map_or(&tokens[..0], |index| &tokens[index..]);
     let open_braces = in_declaration.iter().filter(|t| **t == Token::LBrace).count()
         > in_declaration.iter().filter(|t| **t == Token::RBrace).count();
