@@ -180,11 +180,17 @@ impl Place {
     pub const ANYWHERE: Place = Place { inputs: true, outputs: true, primes: true, turn: true, constants_only: false };
     /// The current state (`init`, `always not`).
     pub const STATE: Place = Place { primes: false, ..Place::ANYWHERE };
-    const UPDATE: Place = Place { turn: false, ..Place::ANYWHERE };
-    const GUARD: Place = Place { primes: false, turn: false, ..Place::ANYWHERE };
-    const SENSOR: Place = Place { outputs: false, ..Place::GUARD };
-    const CHOICE: Place = Place { inputs: false, ..Place::GUARD };
-    const CONSTANT: Place = Place { inputs: false, outputs: false, primes: false, turn: false, constants_only: true };
+    /// An environment update: primes allowed, no `turn`.
+    pub const UPDATE: Place = Place { turn: false, ..Place::ANYWHERE };
+    /// A guard: the current state, no `turn`.
+    pub const GUARD: Place = Place { primes: false, turn: false, ..Place::ANYWHERE };
+    /// A sensor formula: current inputs only.
+    pub const SENSOR: Place = Place { outputs: false, ..Place::GUARD };
+    /// The output formula of an `allow` clause: outputs only.
+    pub const CHOICE: Place = Place { inputs: false, ..Place::GUARD };
+    /// A constant expression.
+    pub const CONSTANT: Place =
+        Place { inputs: false, outputs: false, primes: false, turn: false, constants_only: true };
 }
 
 /// The declaration keywords offered at the start of a line.

@@ -20,7 +20,8 @@ use rustyline::{Context, Editor, Helper};
 use super::command::{formula_start, lookup, COMMANDS};
 use super::formula::is_unfinished;
 use super::{Options, Session, Status, Timings};
-use crate::ir::{Game, Sort};
+use crate::ir::Game;
+use crate::lsp::complete::{self, NameKind, Place, Vocabulary};
 use crate::{err, errln, out, outln};
 
 /// Set by the SIGINT handler while a command runs. The session's watcher thread sees it
@@ -54,62 +55,82 @@ pub fn history_path() -> Option<PathBuf> {
     Some(cache.join("psg").join("history"))
 }
 
-/// Every name completion offers after a command: variables, enum values, keywords.
-fn game_words(game: Option<&Game>) -> Vec<String> {
-    let mut words: Vec<String> = crate::syntax::KEYWORDS.iter().map(|k| k.to_string()).collect();
-    if let Some(game) = game {
-        words.extend(game.variables.iter().map(|v| v.name.clone()));
-        for var in &game.variables {
-            if let Sort::Enum(id) = var.sort {
-                words.extend(game.enums[id.0].values.iter().cloned());
-            }
-        }
-    }
-    words.sort();
-    words.dedup();
-    words
-}
-
 /// Completion, hints, highlighting and validation for the prompt.
 pub struct ReplHelper {
-    words: Vec<String>,
+    /// The loaded game's names, for the completion engine the language server uses
+    /// ([`crate::lsp::complete`]).
+    vocabulary: Vocabulary,
     files: FilenameCompleter,
     history: HistoryHinter,
 }
 
 impl ReplHelper {
     pub fn new(game: Option<&Game>) -> Self {
-        ReplHelper { words: game_words(game), files: FilenameCompleter::new(), history: HistoryHinter::new() }
+        let vocabulary = game.map(Vocabulary::from_game).unwrap_or_default();
+        ReplHelper { vocabulary, files: FilenameCompleter::new(), history: HistoryHinter::new() }
     }
 
-    /// Completions of `line[..pos]`: command names at the start, file paths after
-    /// `:load`/`:export KIND`, otherwise names of the game.
+    /// Completions of `line[..pos]`: command names at the start and after `:help`, the
+    /// kinds after `:export`, input names after `:observe`, then `always`, `never`,
+    /// `when`; in a formula (`:sat`, `:pred`, `:observe x when`) what the language
+    /// server offers there (after `u ==` the values of `u`'s enum first); otherwise
+    /// names of the game and keywords.
     pub fn candidates(&self, line: &str, pos: usize) -> (usize, Vec<String>) {
         let before = &line[..pos];
         let start = before.rfind(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':')).map_or(0, |i| i + 1);
         let word = &before[start..];
-        if start == 0 && word.starts_with(':') {
+        let command_names = |prefix: &str, colon: &str| {
             let mut names: Vec<String> = COMMANDS
                 .iter()
                 .flat_map(|info| std::iter::once(info.name).chain(info.aliases.iter().copied()))
-                .map(|name| format!(":{name}"))
-                .filter(|name| name.starts_with(word))
+                .map(|name| format!("{colon}{name}"))
+                .filter(|name| name.starts_with(prefix))
                 .collect();
             names.sort();
             names.dedup();
-            return (0, names);
+            names
+        };
+        if start == 0 && word.starts_with(':') {
+            return (0, command_names(word, ":"));
         }
-        let command = before.split_whitespace().next().and_then(lookup).map(|info| info.name);
-        match command {
-            Some("export")
-                if before.split_whitespace().count() == 1
-                    || (before.split_whitespace().count() == 2 && !before.ends_with(' ')) =>
-            {
-                let kinds = ["tree", "game", "strategy"].iter().filter(|k| k.starts_with(word)).map(|k| k.to_string());
-                (start, kinds.collect())
+        let words: Vec<&str> = before.split_whitespace().collect();
+        // Which word the cursor is in (0 is the command).
+        let index = if before.ends_with(char::is_whitespace) { words.len() } else { words.len().saturating_sub(1) };
+        let command = words.first().and_then(|first| lookup(first)).map(|info| info.name);
+        let inputs = || {
+            self.vocabulary
+                .entries
+                .iter()
+                .filter(|entry| entry.kind == NameKind::Input && entry.name.starts_with(word))
+                .map(|entry| entry.name.clone())
+                .collect()
+        };
+        let fixed = |options: &[&str]| options.iter().filter(|o| o.starts_with(word)).map(|o| o.to_string()).collect();
+        match (command, index) {
+            (Some("help"), 1) => {
+                let prefix = word.trim_start_matches(':');
+                return (pos - prefix.len(), command_names(prefix, ""));
             }
-            _ => (start, self.words.iter().filter(|w| w.starts_with(word) && !word.is_empty()).cloned().collect()),
+            (Some("export"), 1) => return (start, fixed(&["tree", "game", "strategy", "certificate"])),
+            (Some("observe"), 1) => return (start, inputs()),
+            (Some("observe"), 2) => return (start, fixed(&["always", "never", "when"])),
+            _ => {}
         }
+        if let Some(from) = formula_start(line).filter(|&from| from <= pos) {
+            let place = if command == Some("observe") { Place::SENSOR } else { Place::STATE };
+            let completions = complete::formula(&self.vocabulary, &line[from..pos], place);
+            let names = completions.matching().iter().map(|candidate| candidate.label.clone()).collect();
+            return (from + completions.start, names);
+        }
+        if word.is_empty() {
+            return (start, Vec::new());
+        }
+        let mut names: Vec<String> = crate::syntax::KEYWORDS.iter().map(|k| k.to_string()).collect();
+        names.extend(self.vocabulary.entries.iter().map(|entry| entry.name.clone()));
+        names.retain(|name| name.starts_with(word));
+        names.sort();
+        names.dedup();
+        (start, names)
     }
 }
 
@@ -383,6 +404,26 @@ mod tests {
         let (start, names) = helper.candidates(":st", 3);
         assert_eq!(start, 0);
         assert_eq!(names, vec![":state", ":step", ":strategy"]);
+        assert_eq!(helper.candidates(":help st", 8), (6, vec!["state".into(), "step".into(), "strategy".into()]));
+    }
+
+    #[test]
+    fn completion_knows_the_command_and_the_formula() {
+        let source =
+            "enum Move { right, left }\nenum Lamp { off, on }\ninput x: real\ninput lamp: Lamp\noutput u: Move\n\
+                      observe x always\ninit x == 0\nenvironment { when u == right: x' == x + 1 }\nalways not x >= 9\n";
+        let (_, checked) = crate::check::check_source(source);
+        let helper = ReplHelper::new(checked.game.as_ref());
+        assert_eq!(helper.candidates(":observe ", 9), (9, vec!["x".into(), "lamp".into()]));
+        assert_eq!(helper.candidates(":observe x ", 11).1, ["always", "never", "when"]);
+        let line = ":sat u == r";
+        assert_eq!(helper.candidates(line, line.len()), (10, vec!["right".into()]));
+        let line = ":sat lamp == ";
+        assert_eq!(helper.candidates(line, line.len()).1[..2], ["off".to_string(), "on".to_string()]);
+        let line = ":observe x when u";
+        assert!(helper.candidates(line, line.len()).1.is_empty(), "outputs are not sensor formulas");
+        let line = ":sat x";
+        assert!(!helper.candidates(line, line.len()).1.contains(&"x'".to_string()), "no primes at the prompt");
     }
 
     #[test]
