@@ -83,7 +83,11 @@ pub fn serve(connection: &Connection) -> Result<(), Error> {
                 if notification.method == Exit::METHOD {
                     return Ok(());
                 }
-                server.notification(notification)?;
+                let method = notification.method.clone();
+                match catch_unwind(AssertUnwindSafe(|| server.notification(notification))) {
+                    Ok(result) => result?,
+                    Err(_) => crate::errln!("psg lsp: internal error while handling {method}"),
+                }
             }
             Message::Response(_) => {}
         }

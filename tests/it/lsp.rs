@@ -562,3 +562,67 @@ fn neovim_headless_shows_the_diagnostics_psg_sends() {
     assert!(lines[0].starts_with(&line("rigt")), "{written}");
     assert!(lines[1].starts_with(&line("velocity")), "{written}");
 }
+
+/// On every example, without the server: every name has a hover and a definition,
+/// and renaming each declaration to a fresh name leaves a model with the same
+/// diagnostics (no occurrence was missed) whose lowered game is the original's with
+/// the name replaced; semantic tokens and the outline are produced too.
+#[test]
+fn lsp_features_hold_on_every_example() {
+    use psg::lsp::features::{self, Document};
+    let uri: lsp_types::Uri = URI.parse().unwrap_or_else(|e| panic!("{e:?}"));
+    let mut examples = super::files_under("examples", "psg");
+    examples.extend(super::files_under("tests/ui", "psg"));
+    assert!(examples.len() > 20, "{examples:?}");
+    for path in examples {
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let document = Document::new(&text, 1);
+        let name = super::relative(&path);
+        let codes = |d: &Document| d.analysis.diagnostics.iter().map(|d| d.code).collect::<Vec<_>>();
+        let _ = features::semantic_tokens(&document);
+        let _ = features::document_symbols(&document);
+        let _ = features::completion(&document, text.len());
+        for occurrence in &document.analysis.occurrences {
+            let at = occurrence.span.start;
+            assert!(features::hover(&document, at).is_some(), "{name}: no hover at {at}");
+            assert!(features::definition(&document, &uri, at).is_some(), "{name}: no definition at {at}");
+        }
+        if document.analysis.diagnostics.iter().any(|d| d.is_error()) {
+            continue;
+        }
+        for decl in &document.analysis.decls {
+            // Two enums' shared value names: the IR comparison below cannot tell them apart.
+            if document.analysis.decls.iter().filter(|other| other.name == decl.name).count() > 1 {
+                continue;
+            }
+            let fresh = format!("{}_renamed", decl.name);
+            let edit = features::rename(&document, &uri, decl.span.start, &fresh)
+                .unwrap_or_else(|e| panic!("{name}: cannot rename {}: {e}", decl.name));
+            let edits: Vec<Value> = edit
+                .changes
+                .as_ref()
+                .and_then(|c| c.get(&uri))
+                .into_iter()
+                .flatten()
+                .map(|e| serde_json::to_value(e).unwrap_or(Value::Null))
+                .collect();
+            let renamed = apply(&text, &edits);
+            let after = Document::new(&renamed, 2);
+            assert_eq!(codes(&after), codes(&document), "{name}: renaming {} to {fresh}", decl.name);
+            let ir = |source: &str| {
+                let (_, checked) = psg::check::check_source(source);
+                checked.game.map(|game| psg::ir::print_game(&game)).unwrap_or_default()
+            };
+            let expected = ir(&text)
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .map(|w| if w == decl.name { fresh.clone() } else { w.to_string() })
+                .collect::<Vec<_>>();
+            let got = ir(&renamed)
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .map(str::to_string)
+                .collect::<Vec<_>>();
+            // A definition or constant is inlined, so its name is not in the IR at all.
+            assert_eq!(got, expected, "{name}: the IR after renaming {} differs", decl.name);
+        }
+    }
+}
