@@ -1,11 +1,6 @@
 //! The `psg` command-line program: a thin layer over the library.
 
-mod certify_cmd;
 mod cli;
-mod emit_cmd;
-mod sensors_cmd;
-mod simulate_cmd;
-mod solve;
 
 /// The stack of the thread that runs the command, and of every thread it spawns.
 const STACK_BYTES: usize = 64 << 20;

@@ -257,14 +257,14 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                     failed |= !write(file, &written.to_json());
                 }
                 if let Some(dir) = &options.certificate_smt {
-                    failed |= !crate::certify_cmd::write_smt(&engine.game, certificate, dir);
+                    failed |= !super::certify::write_smt(&engine.game, certificate, dir);
                 }
             }
             None => errln!("note: the model is {}; there is no certificate to write", verdict.name()),
         }
     }
     if let Some((language, file)) = &options.emit_controller {
-        failed |= !crate::emit_cmd::emit(&engine, *language, file);
+        failed |= !super::emit::emit(&engine, *language, file);
     }
     if failed {
         return ExitCode::from(EXIT_FAILURE);

@@ -1,6 +1,12 @@
 //! Command-line interface: `psg check`, `psg solve`, `psg ir`, `psg fmt`. It reads files, calls
 //! the library, prints, and chooses the exit code; it holds no logic of its own.
 
+mod certify;
+mod emit;
+mod sensors;
+mod simulate;
+mod solve;
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -111,10 +117,10 @@ enum Command {
         engine: EngineArg,
     },
     /// Run the synthesized controller against the game, with environment moves from z3.
-    #[command(after_help = crate::simulate_cmd::EXIT_CODES)]
-    Simulate(crate::simulate_cmd::Args),
+    #[command(after_help = simulate::EXIT_CODES)]
+    Simulate(simulate::Args),
     /// Check a saved certificate against a model, from the model alone; say which obligation fails.
-    #[command(after_help = crate::certify_cmd::EXIT_CODES)]
+    #[command(after_help = certify::EXIT_CODES)]
     Certify {
         model: PathBuf,
         certificate: PathBuf,
@@ -147,7 +153,7 @@ enum Command {
     /// Run the language server (diagnostics, hover, rename, formatting, ...) on stdin and stdout.
     Lsp,
     /// Sensor design: which new sensors make an unrealizable model realizable (verified, minimal).
-    #[command(after_help = crate::sensors_cmd::EXIT_CODES)]
+    #[command(after_help = sensors::EXIT_CODES)]
     Sensors {
         file: PathBuf,
         /// Stop each solve after this many iterations (inconclusive).
@@ -222,14 +228,14 @@ pub fn main() -> ExitCode {
             engine,
         } => {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
-            let emit_controller = match crate::emit_cmd::parse(&emit_controller) {
+            let emit_controller = match emit::parse(&emit_controller) {
                 Ok(emit) => emit,
                 Err(message) => {
                     errln!("error: {message}");
                     return ExitCode::from(EXIT_FAILURE);
                 }
             };
-            let options = crate::solve::Options {
+            let options = solve::Options {
                 json,
                 verbose,
                 strategy,
@@ -242,7 +248,7 @@ pub fn main() -> ExitCode {
                 max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
                 engine: engine.into(),
             };
-            crate::solve::solve(&file, limits, &options)
+            solve::solve(&file, limits, &options)
         }
         Command::Fmt { file, check, write } => fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
@@ -252,12 +258,12 @@ pub fn main() -> ExitCode {
                 max_necessity_inputs: necessity_inputs,
                 ..psg::sensors::DesignOptions::default()
             };
-            crate::sensors_cmd::sensors(&file, &design, &crate::sensors_cmd::Options { json, emit_model })
+            sensors::sensors(&file, &design, &sensors::Options { json, emit_model })
         }
         Command::Certify { model, certificate, timeout, smt } => {
-            crate::certify_cmd::certify(&model, &certificate, timeout, smt.as_deref())
+            certify::certify(&model, &certificate, timeout, smt.as_deref())
         }
-        Command::Simulate(args) => crate::simulate_cmd::simulate(&args),
+        Command::Simulate(args) => simulate::simulate(&args),
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
         Command::Lsp => match psg::lsp::run_stdio() {
             Ok(()) => ExitCode::SUCCESS,
