@@ -8,9 +8,10 @@ use std::time::Duration;
 
 use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
 use psg::check::check_source;
-use psg::diagnostic::{render, Colour};
 use psg::ir::{Formula, Game};
-use psg::{err, errln, outln};
+use psg::{errln, outln};
+
+use super::common::{print_diagnostics, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// The exit codes of `psg certify`, shown by `psg certify --help`.
 pub const EXIT_CODES: &str = "\
@@ -21,28 +22,20 @@ Exit codes:
    1  the model has errors
    2  a file cannot be read, or the certificate is not one psg can read";
 
-const EXIT_ERROR: u8 = 1;
-const EXIT_FAILURE: u8 = 2;
 const EXIT_REJECTED: u8 = 3;
 const EXIT_UNDECIDED: u8 = 20;
 
 pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option<&Path>) -> ExitCode {
-    let read = |path: &Path| {
-        std::fs::read_to_string(path).map_err(|error| {
-            errln!("error: cannot read {}: {error}", path.display());
-            ExitCode::from(EXIT_FAILURE)
-        })
-    };
     let (source, text) = match (read(model), read(file)) {
         (Ok(source), Ok(text)) => (source, text),
         (Err(code), _) | (_, Err(code)) => return code,
     };
     let (_, checked) = check_source(&source);
     if checked.has_errors() {
-        err!("{}", render(&checked.diagnostics, &model.display().to_string(), &source, Colour::Plain));
-        return ExitCode::from(EXIT_ERROR);
+        print_diagnostics(&checked.diagnostics, model, &source);
+        return ExitCode::from(EXIT_DIAGNOSTICS);
     }
-    let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
+    let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
     let certificate = match Certificate::from_json(&text) {
         Ok(certificate) => certificate,
         Err(error) => {

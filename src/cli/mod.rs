@@ -1,29 +1,29 @@
-//! Command-line interface: `psg check`, `psg solve`, `psg ir`, `psg fmt`. It reads files, calls
-//! the library, prints, and chooses the exit code; it holds no logic of its own.
+//! Command-line interface: the arguments of every command (clap) and one module per
+//! command (`check`, `solve`, `sensors`, `certify`, `simulate`, `ir`, `fmt`, `lsp`;
+//! `repl` is `psg::repl::terminal`), sharing `common`'s file reading, exit codes and
+//! diagnostics printing. It reads files, calls the library, prints, and chooses the
+//! exit code; it holds no logic of its own.
 
 mod certify;
+mod check;
+mod common;
 mod emit;
+mod fmt;
+mod ir;
+mod lsp;
 mod sensors;
 mod simulate;
 mod solve;
 
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use psg::check::check_source;
-use psg::diagnostic::{render, render_json, Colour, Diagnostic, Severity};
-use psg::ir::{print_game, Game};
-use psg::syntax::format::format_source;
-use psg::{err, errln, out, outln};
+use psg::errln;
 
-/// Exit code when the input had errors.
-const EXIT_DIAGNOSTICS: u8 = 1;
-/// Exit code when psg could not do its job (unreadable file, bad usage).
-const EXIT_FAILURE: u8 = 2;
+use common::EXIT_FAILURE;
 
 /// The exit codes of `psg solve`, shown by `psg solve --help`.
 const SOLVE_EXIT_CODES: &str = "\
@@ -208,8 +208,8 @@ impl From<EngineArg> for psg::engine::EngineChoice {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { files, format } => check(&files, format),
-        Command::Ir { file } => ir(&file),
+        Command::Check { files, format } => check::check(&files, format),
+        Command::Ir { file } => ir::ir(&file),
         Command::Solve {
             file,
             max_iterations,
@@ -250,7 +250,7 @@ pub fn main() -> ExitCode {
             };
             solve::solve(&file, limits, &options)
         }
-        Command::Fmt { file, check, write } => fmt(&file, check, write),
+        Command::Fmt { file, check, write } => fmt::fmt(&file, check, write),
         Command::Sensors { file, max_iterations, timeout, budget, max_states, necessity_inputs, json, emit_model } => {
             let design = psg::sensors::DesignOptions {
                 limits: psg::engine::Limits { max_iterations, timeout, max_states },
@@ -265,13 +265,7 @@ pub fn main() -> ExitCode {
         }
         Command::Simulate(args) => simulate::simulate(&args),
         Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
-        Command::Lsp => match psg::lsp::run_stdio() {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(error) => {
-                errln!("psg lsp: {error}");
-                ExitCode::from(EXIT_FAILURE)
-            }
-        },
+        Command::Lsp => lsp::lsp(),
     }
 }
 
@@ -289,132 +283,4 @@ fn parse_seconds(text: &str) -> Result<Duration, String> {
         return Err(format!("`{text}` seconds is more than a year ({MAX_SECONDS} s), the longest limit accepted"));
     }
     Duration::try_from_secs_f64(value).map_err(|error| format!("`{text}`: {error}"))
-}
-
-fn colour() -> Colour {
-    if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
-        Colour::Terminal
-    } else {
-        Colour::Plain
-    }
-}
-
-fn read(path: &Path) -> Result<String, ExitCode> {
-    std::fs::read_to_string(path).map_err(|error| {
-        errln!("error: cannot read {}: {error}", path.display());
-        ExitCode::from(EXIT_FAILURE)
-    })
-}
-
-fn report(diagnostics: &[Diagnostic], path: &Path, source: &str, format: Format) {
-    let name = path.display().to_string();
-    match format {
-        Format::Human => err!("{}", render(diagnostics, &name, source, colour())),
-        Format::Json => out!("{}", render_json(diagnostics, &name, source)),
-    }
-}
-
-fn summary(game: &Game) -> String {
-    let inputs = game.inputs().count();
-    let outputs = game.outputs().count();
-    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
-    format!(
-        "game {}: {}, {}, {}, {}, {}",
-        game.name,
-        plural(inputs, "input"),
-        plural(outputs, "output"),
-        plural(game.alphabet.len(), "letter"),
-        plural(game.environment.len(), "environment branch").replace("branchs", "branches"),
-        plural(game.specs.len(), "spec"),
-    )
-}
-
-fn check(files: &[PathBuf], format: Format) -> ExitCode {
-    let mut worst = 0u8;
-    for path in files {
-        let source = match read(path) {
-            Ok(source) => source,
-            Err(_) => {
-                worst = EXIT_FAILURE;
-                continue;
-            }
-        };
-        let started = Instant::now();
-        let (parsed, mut checked) = check_source(&source);
-        if let (Some(game), false) = (&checked.game, checked.has_errors()) {
-            checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
-        }
-        let elapsed = started.elapsed();
-        report(&checked.diagnostics, path, &source, format);
-        let warnings = checked.diagnostics.iter().filter(|d| d.severity == Severity::Warning).count();
-        let errors = checked.diagnostics.len() - warnings;
-        match &checked.game {
-            Some(game) if errors == 0 => {
-                if format == Format::Human {
-                    let warned = match warnings {
-                        0 => String::new(),
-                        1 => " with 1 warning".to_string(),
-                        n => format!(" with {n} warnings"),
-                    };
-                    outln!("{}: ok{warned} ({}; {:.1} ms)", path.display(), summary(game), elapsed.as_secs_f64() * 1e3);
-                }
-            }
-            _ => {
-                if format == Format::Human {
-                    errln!("{}: {errors} error{}", path.display(), if errors == 1 { "" } else { "s" });
-                }
-                worst = worst.max(EXIT_DIAGNOSTICS);
-            }
-        }
-    }
-    ExitCode::from(worst)
-}
-
-fn ir(path: &Path) -> ExitCode {
-    let source = match read(path) {
-        Ok(source) => source,
-        Err(code) => return code,
-    };
-    let (_, checked) = check_source(&source);
-    report(&checked.diagnostics, path, &source, Format::Human);
-    match checked.game {
-        Some(game) => {
-            out!("{}", print_game(&game));
-            ExitCode::SUCCESS
-        }
-        None => ExitCode::from(EXIT_DIAGNOSTICS),
-    }
-}
-
-fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
-    let source = match read(path) {
-        Ok(source) => source,
-        Err(code) => return code,
-    };
-    let formatted = match format_source(&source) {
-        Ok(formatted) => formatted,
-        Err(diagnostics) => {
-            report(&diagnostics, path, &source, Format::Human);
-            return ExitCode::from(EXIT_DIAGNOSTICS);
-        }
-    };
-    if check {
-        if formatted == source {
-            return ExitCode::SUCCESS;
-        }
-        errln!("{} is not formatted; run `psg fmt --write {}`", path.display(), path.display());
-        return ExitCode::from(EXIT_DIAGNOSTICS);
-    }
-    if write {
-        if formatted != source {
-            // Atomically: on a full disk the user's model stays as it was.
-            if let Err(error) = psg::output::write_atomically(path, formatted.as_bytes()) {
-                errln!("error: cannot write {}: {error}", path.display());
-                return ExitCode::from(EXIT_FAILURE);
-            }
-        }
-        return ExitCode::SUCCESS;
-    }
-    out!("{formatted}");
-    ExitCode::SUCCESS
 }

@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use psg::diagnostic::{render, Colour};
 use psg::sensors::{design, DesignError, DesignOptions, DesignVerdict};
-use psg::{err, errln, out, outln};
+use psg::{errln, out, outln};
+
+use super::common::{print_diagnostics, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// The exit codes of `psg sensors`, shown by `psg sensors --help`.
 pub const EXIT_CODES: &str = "\
@@ -25,8 +26,6 @@ Exit codes:
 
 const EXIT_IMPOSSIBLE: u8 = 10;
 const EXIT_INCONCLUSIVE: u8 = 20;
-const EXIT_ERROR: u8 = 1;
-const EXIT_FAILURE: u8 = 2;
 
 /// What `psg sensors` prints and writes.
 #[derive(Debug, Clone, Default)]
@@ -36,24 +35,18 @@ pub struct Options {
 }
 
 pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -> ExitCode {
-    let source = match std::fs::read_to_string(path) {
+    let source = match read(path) {
         Ok(source) => source,
-        Err(error) => {
-            errln!("error: cannot read {}: {error}", path.display());
-            return ExitCode::from(EXIT_FAILURE);
-        }
+        Err(code) => return code,
     };
-    if let Some(out) = &options.emit_model {
-        if let Err(message) = psg::output::refuse_input_as_output(out, &[path]) {
-            errln!("error: {message}");
-            return ExitCode::from(EXIT_FAILURE);
-        }
+    if let Err(code) = refuse_inputs_as_outputs(&options.emit_model, &[path]) {
+        return code;
     }
     let report = match design(&source, design_options) {
         Ok(report) => report,
         Err(DesignError::Model(diagnostics)) => {
-            err!("{}", render(&diagnostics, &path.display().to_string(), &source, Colour::Plain));
-            return ExitCode::from(EXIT_ERROR);
+            print_diagnostics(&diagnostics, path, &source);
+            return ExitCode::from(EXIT_DIAGNOSTICS);
         }
     };
     if options.json {

@@ -11,11 +11,12 @@ use serde_json::json;
 
 use psg::check::check_source;
 use psg::codegen::Output;
-use psg::diagnostic::{render, Colour};
 use psg::engine::{Engine, Limits, Verdict};
 use psg::ir::{Game, Player, VarId};
 use psg::simulate::{show_interval, show_value, EnvironmentPolicy, Options, Outcome, Run};
-use psg::{err, errln, out, outln};
+use psg::{errln, out, outln};
+
+use super::common::{print_diagnostics, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 pub const EXIT_CODES: &str = "\
 Exit codes:
@@ -66,18 +67,13 @@ pub struct Args {
 }
 
 pub fn simulate(args: &Args) -> ExitCode {
-    let source = match std::fs::read_to_string(&args.file) {
+    let source = match read(&args.file) {
         Ok(source) => source,
-        Err(error) => {
-            errln!("error: cannot read {}: {error}", args.file.display());
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let (_, checked) = check_source(&source);
-    if !checked.diagnostics.is_empty() {
-        err!("{}", render(&checked.diagnostics, &args.file.display().to_string(), &source, Colour::Plain));
-    }
-    let Some(game) = checked.game else { return ExitCode::from(1) };
+    print_diagnostics(&checked.diagnostics, &args.file, &source);
+    let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
     let timeout = args.timeout.and_then(|seconds| std::time::Duration::try_from_secs_f64(seconds).ok());
     let limits = Limits { max_iterations: args.max_iterations, timeout, ..Limits::default() };
     let mut engine = Engine::new(game, limits);
@@ -108,7 +104,7 @@ pub fn simulate(args: &Args) -> ExitCode {
     if let Some(out) = &args.svg {
         if let Err(message) = picture(&engine.game, &run, args, out) {
             errln!("error: {message}");
-            return ExitCode::from(2);
+            return ExitCode::from(EXIT_FAILURE);
         }
     }
     ExitCode::from(match run.outcome {

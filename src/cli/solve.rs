@@ -12,21 +12,21 @@ use serde_json::json;
 
 use psg::abstraction::Origin;
 use psg::check::check_source;
-use psg::diagnostic::{render, Colour};
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
 use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
-use psg::{err, errln, outln};
+use psg::{errln, outln};
+
+use super::common::{print_diagnostics, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
 const EXIT_UNREALIZABLE: u8 = 10;
 const EXIT_INCONCLUSIVE: u8 = 20;
-const EXIT_ERROR: u8 = 1;
-/// An unreadable model or an unwritable output file.
-const EXIT_FAILURE: u8 = 2;
+/// The model has errors.
+const EXIT_ERROR: u8 = EXIT_DIAGNOSTICS;
 
 /// What `psg solve` prints and writes besides the verdict.
 #[derive(Debug, Clone, Default)]
@@ -57,12 +57,9 @@ pub struct Options {
 const DEAD_END_SECONDS: u64 = 2;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
-    let source = match std::fs::read_to_string(path) {
+    let source = match read(path) {
         Ok(source) => source,
-        Err(error) => {
-            errln!("error: cannot read {}: {error}", path.display());
-            return ExitCode::from(EXIT_FAILURE);
-        }
+        Err(code) => return code,
     };
     // Refused before the (possibly long) solve, so that nothing is overwritten later.
     let outputs = options
@@ -72,19 +69,14 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         .chain(options.dot.iter().flat_map(|dir| [dir.join("game.dot"), dir.join("tree.dot")]))
         .chain(options.certificate.iter().cloned())
         .chain(options.emit_controller.iter().map(|(_, out)| out.clone()));
-    for output in outputs {
-        if let Err(message) = psg::output::refuse_input_as_output(&output, &[path]) {
-            errln!("error: {message}");
-            return ExitCode::from(EXIT_FAILURE);
-        }
+    if let Err(code) = refuse_inputs_as_outputs(outputs, &[path]) {
+        return code;
     }
     let (parsed, mut checked) = check_source(&source);
     if let (Some(game), false) = (&checked.game, checked.has_errors()) {
         checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
     }
-    if !checked.diagnostics.is_empty() {
-        err!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
-    }
+    print_diagnostics(&checked.diagnostics, path, &source);
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
     let time_limit = limits.timeout;

@@ -1,0 +1,53 @@
+//! What every command shares: the exit codes common to all of them, reading the input
+//! file, and printing diagnostics (in colour when stderr is a terminal and `NO_COLOR`
+//! is unset).
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::process::ExitCode;
+
+use psg::diagnostic::{render, Colour, Diagnostic};
+use psg::{err, errln};
+
+/// Exit code when the input had errors (diagnostics were printed).
+pub const EXIT_DIAGNOSTICS: u8 = 1;
+/// Exit code when psg could not do its job (unreadable file, unwritable output, bad usage).
+pub const EXIT_FAILURE: u8 = 2;
+
+/// Whether rendered diagnostics may use colour.
+pub fn colour() -> Colour {
+    if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
+        Colour::Terminal
+    } else {
+        Colour::Plain
+    }
+}
+
+/// Reads an input file; when it cannot be read, says so and gives the exit code.
+pub fn read(path: &Path) -> Result<String, ExitCode> {
+    std::fs::read_to_string(path).map_err(|error| {
+        errln!("error: cannot read {}: {error}", path.display());
+        ExitCode::from(EXIT_FAILURE)
+    })
+}
+
+/// Prints diagnostics of `source` (read from `path`) on stderr, if there are any.
+pub fn print_diagnostics(diagnostics: &[Diagnostic], path: &Path, source: &str) {
+    if !diagnostics.is_empty() {
+        err!("{}", render(diagnostics, &path.display().to_string(), source, colour()));
+    }
+}
+
+/// Refuses output files that would overwrite an input (before any long work starts).
+pub fn refuse_inputs_as_outputs<P: AsRef<Path>>(
+    outputs: impl IntoIterator<Item = P>,
+    inputs: &[&Path],
+) -> Result<(), ExitCode> {
+    for output in outputs {
+        if let Err(message) = psg::output::refuse_input_as_output(output.as_ref(), inputs) {
+            errln!("error: {message}");
+            return Err(ExitCode::from(EXIT_FAILURE));
+        }
+    }
+    Ok(())
+}
