@@ -1,6 +1,15 @@
 //! Renderer-neutral diagnostics shared by every stage, and their two renderings: the
 //! human one (ariadne, with the offending span underlined) and JSON lines for editors.
 //!
+//! [`Diagnostic`] also implements [`miette::Diagnostic`], the common trait of psg's
+//! errors (see [`crate::failure`] for those without a source location), so that an
+//! embedder gets codes, labels, severity and help in one standard form;
+//! [`Diagnostic::with_source`] attaches the text for miette's report handlers.
+//!
+//! `psg check` keeps ariadne: compared on UI cases (`tests/it/miette.rs` prints both),
+//! it puts the code on the message's line and keeps notes and help apart, where
+//! miette has one help slot for both; miette shows a line of context either side.
+//!
 //! Codes are stable and grouped by stage: `E00xx` syntax, `E01xx` names and types,
 //! `W01xx` checker warnings. Every code has a UI test in `tests/ui/`.
 
@@ -79,6 +88,99 @@ impl Diagnostic {
     /// The primary span.
     pub fn span(&self) -> Span {
         self.labels.first().map(|label| label.span).unwrap_or_default()
+    }
+}
+
+impl std::fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Diagnostic {}
+
+impl Diagnostic {
+    /// The help and the notes as one text, for renderers with a single help slot.
+    fn help_text(&self) -> Option<String> {
+        let mut lines: Vec<String> = self.help.iter().cloned().collect();
+        lines.extend(self.notes.iter().map(|note| format!("note: {note}")));
+        (!lines.is_empty()).then(|| lines.join("\n"))
+    }
+
+    /// This diagnostic with the source text it points into, named `name`: what
+    /// miette's report handlers need to show the spans.
+    pub fn with_source(self, name: impl AsRef<str>, source: impl Into<String>) -> SourceDiagnostic {
+        SourceDiagnostic { diagnostic: self, source: miette::NamedSource::new(name, source.into()) }
+    }
+}
+
+fn miette_labels(diagnostic: &Diagnostic) -> Box<dyn Iterator<Item = miette::LabeledSpan> + '_> {
+    Box::new(diagnostic.labels.iter().enumerate().map(|(index, label)| {
+        let span = (label.span.start, label.span.end.saturating_sub(label.span.start));
+        let text = (!label.message.is_empty()).then(|| label.message.clone());
+        if index == 0 {
+            miette::LabeledSpan::new_primary_with_span(text, span)
+        } else {
+            miette::LabeledSpan::new_with_span(text, span)
+        }
+    }))
+}
+
+impl miette::Diagnostic for Diagnostic {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        Some(Box::new(self.code))
+    }
+
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(match self.severity {
+            Severity::Error => miette::Severity::Error,
+            Severity::Warning => miette::Severity::Warning,
+        })
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        self.help_text().map(|text| Box::new(text) as Box<dyn std::fmt::Display>)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        Some(miette_labels(self))
+    }
+}
+
+/// A [`Diagnostic`] with its source text (see [`Diagnostic::with_source`]).
+#[derive(Debug)]
+pub struct SourceDiagnostic {
+    pub diagnostic: Diagnostic,
+    source: miette::NamedSource<String>,
+}
+
+impl std::fmt::Display for SourceDiagnostic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.diagnostic.fmt(f)
+    }
+}
+
+impl std::error::Error for SourceDiagnostic {}
+
+impl miette::Diagnostic for SourceDiagnostic {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        miette::Diagnostic::code(&self.diagnostic)
+    }
+
+    fn severity(&self) -> Option<miette::Severity> {
+        miette::Diagnostic::severity(&self.diagnostic)
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        miette::Diagnostic::help(&self.diagnostic)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        miette::Diagnostic::labels(&self.diagnostic)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(&self.source)
     }
 }
 
@@ -229,6 +331,28 @@ mod tests {
         let source = "ab\nçd x";
         assert_eq!(line_column(source, 0), Position { line: 1, column: 1 });
         assert_eq!(line_column(source, source.find('x').unwrap_or(0)), Position { line: 2, column: 4 });
+    }
+
+    #[test]
+    fn diagnostics_are_miette_diagnostics() {
+        use miette::Diagnostic as _;
+        let source = "init x == 1";
+        let diagnostic = Diagnostic::error("E0102", "`x` is not declared", Span::new(5, 6), "expected a variable")
+            .with_label(Span::new(0, 4), "in this declaration")
+            .with_note("no inputs are declared")
+            .with_help("did you mean `y`?")
+            .with_source("m.psg", source);
+        assert_eq!(diagnostic.code().map(|code| code.to_string()).as_deref(), Some("E0102"));
+        assert_eq!(diagnostic.severity(), Some(miette::Severity::Error));
+        let help = diagnostic.help().map(|help| help.to_string()).unwrap_or_default();
+        assert_eq!(help, "did you mean `y`?\nnote: no inputs are declared");
+        let labels: Vec<_> = diagnostic.labels().into_iter().flatten().collect();
+        assert_eq!(labels.len(), 2);
+        assert!(labels[0].primary());
+        assert_eq!((labels[0].offset(), labels[0].len()), (5, 1));
+        assert_eq!(labels[1].label(), Some("in this declaration"));
+        assert!(diagnostic.source_code().is_some());
+        assert_eq!(diagnostic.to_string(), "`x` is not declared");
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod codegen;
 pub mod diagnostic;
 pub mod engine;
 pub mod explicit;
+pub mod failure;
 pub mod game;
 pub mod ir;
 pub mod lsp;

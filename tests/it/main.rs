@@ -11,6 +11,7 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod lsp;
+mod miette;
 mod repl;
 mod repl_terminal;
 mod robustness;
