@@ -11,7 +11,9 @@ use psg::check::check_source;
 use psg::ir::{Formula, Game};
 use psg::{errln, outln};
 
-use super::common::{print_diagnostics, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use psg::failure::Failure;
+
+use super::common::{fail, print_diagnostics, print_failure, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// The exit codes of `psg certify`, shown by `psg certify --help`.
 pub const EXIT_CODES: &str = "\
@@ -39,8 +41,7 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
     let certificate = match Certificate::from_json(&text) {
         Ok(certificate) => certificate,
         Err(error) => {
-            errln!("error: {} is not a psg certificate: {error}", file.display());
-            return ExitCode::from(EXIT_FAILURE);
+            return fail(&Failure::NotACertificate { path: file.to_path_buf(), error });
         }
     };
     let lowered = match lower_certificate(&source, &certificate) {
@@ -88,7 +89,7 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
         }
     };
     if let Err(error) = std::fs::create_dir_all(dir) {
-        errln!("error: cannot create {}: {error}", dir.display());
+        print_failure(&Failure::unwritable(dir, error));
         return false;
     }
     let mut expected = String::new();
@@ -99,12 +100,12 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
         };
         expected.push_str(&format!("{} {answer}\n", file.name));
         if let Err(error) = psg::output::write_atomically(&dir.join(&file.name), file.text.as_bytes()) {
-            errln!("error: cannot write {}: {error}", dir.join(&file.name).display());
+            print_failure(&Failure::unwritable(dir.join(&file.name), error));
             return false;
         }
     }
     if let Err(error) = psg::output::write_atomically(&dir.join("expected.txt"), expected.as_bytes()) {
-        errln!("error: cannot write {}: {error}", dir.join("expected.txt").display());
+        print_failure(&Failure::unwritable(dir.join("expected.txt"), error));
         return false;
     }
     true

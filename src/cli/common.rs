@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use psg::diagnostic::{render, Colour, Diagnostic};
+use psg::failure::Failure;
 use psg::{err, errln};
 
 /// Exit code when the input had errors (diagnostics were printed).
@@ -23,12 +24,23 @@ pub fn colour() -> Colour {
     }
 }
 
+/// Prints a failure with its code and hint.
+pub fn print_failure(failure: &Failure) {
+    errln!("error[{}]: {failure}", failure.code());
+    if let Some(hint) = failure.hint() {
+        errln!("  = help: {hint}");
+    }
+}
+
+/// Prints a failure; the exit code is [`EXIT_FAILURE`].
+pub fn fail(failure: &Failure) -> ExitCode {
+    print_failure(failure);
+    ExitCode::from(EXIT_FAILURE)
+}
+
 /// Reads an input file; when it cannot be read, says so and gives the exit code.
 pub fn read(path: &Path) -> Result<String, ExitCode> {
-    std::fs::read_to_string(path).map_err(|error| {
-        errln!("error: cannot read {}: {error}", path.display());
-        ExitCode::from(EXIT_FAILURE)
-    })
+    std::fs::read_to_string(path).map_err(|error| fail(&Failure::unreadable(path, error)))
 }
 
 /// Prints diagnostics of `source` (read from `path`) on stderr, if there are any.
@@ -45,8 +57,7 @@ pub fn refuse_inputs_as_outputs<P: AsRef<Path>>(
 ) -> Result<(), ExitCode> {
     for output in outputs {
         if let Err(message) = psg::output::refuse_input_as_output(output.as_ref(), inputs) {
-            errln!("error: {message}");
-            return Err(ExitCode::from(EXIT_FAILURE));
+            return Err(fail(&Failure::InputAsOutput(message)));
         }
     }
     Ok(())

@@ -37,7 +37,7 @@ pub fn emit(engine: &Engine, language: Language, file: &Path) -> bool {
         Ok(code) => match psg::output::write_atomically(file, code.as_bytes()) {
             Ok(()) => true,
             Err(error) => {
-                errln!("error: cannot write {}: {error}", file.display());
+                super::common::print_failure(&psg::failure::Failure::unwritable(file, error));
                 false
             }
         },

@@ -8,7 +8,9 @@ use psg::syntax::format::format_source;
 use psg::{errln, out};
 
 use super::check::report;
-use super::common::{read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use psg::failure::Failure;
+
+use super::common::{print_failure, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 use super::Format;
 
 pub fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
@@ -34,7 +36,7 @@ pub fn fmt(path: &Path, check: bool, write: bool) -> ExitCode {
         if formatted != source {
             // Atomically: on a full disk the user's model stays as it was.
             if let Err(error) = psg::output::write_atomically(path, formatted.as_bytes()) {
-                errln!("error: cannot write {}: {error}", path.display());
+                print_failure(&Failure::unwritable(path, error));
                 return ExitCode::from(EXIT_FAILURE);
             }
         }

@@ -21,10 +21,6 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use psg::errln;
-
-use common::EXIT_FAILURE;
-
 /// The exit codes of `psg solve`, shown by `psg solve --help`.
 const SOLVE_EXIT_CODES: &str = "\
 Exit codes:
@@ -230,10 +226,7 @@ pub fn main() -> ExitCode {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             let emit_controller = match emit::parse(&emit_controller) {
                 Ok(emit) => emit,
-                Err(message) => {
-                    errln!("error: {message}");
-                    return ExitCode::from(EXIT_FAILURE);
-                }
+                Err(message) => return common::fail(&psg::failure::Failure::Usage(message)),
             };
             let options = solve::Options {
                 json,

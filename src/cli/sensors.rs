@@ -7,7 +7,9 @@ use std::process::ExitCode;
 use psg::sensors::{design, DesignError, DesignOptions, DesignVerdict};
 use psg::{errln, out, outln};
 
-use super::common::{print_diagnostics, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use psg::failure::Failure;
+
+use super::common::{print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// The exit codes of `psg sensors`, shown by `psg sensors --help`.
 pub const EXIT_CODES: &str = "\
@@ -62,7 +64,7 @@ pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -
         match &report.model {
             Some(model) => {
                 if let Err(error) = psg::output::write_atomically(out, model.as_bytes()) {
-                    errln!("error: cannot write {}: {error}", out.display());
+                    print_failure(&Failure::unwritable(out, error));
                     return ExitCode::from(EXIT_FAILURE);
                 }
                 if !options.json {

@@ -19,7 +19,9 @@ use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
 use psg::{errln, outln};
 
-use super::common::{print_diagnostics, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use psg::failure::Failure;
+
+use super::common::{print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -281,7 +283,7 @@ fn write(path: &Path, text: &str) -> bool {
     match psg::output::write_atomically(path, text.as_bytes()) {
         Ok(()) => true,
         Err(error) => {
-            errln!("error: cannot write {}: {error}", path.display());
+            print_failure(&Failure::unwritable(path, error));
             false
         }
     }
@@ -458,7 +460,7 @@ fn loss_reason(engine: &Engine, last: &psg::refine::WitnessState) -> String {
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
 fn write_dots(engine: &Engine, dir: &Path) -> bool {
     if let Err(error) = std::fs::create_dir_all(dir) {
-        errln!("error: cannot create {}: {error}", dir.display());
+        print_failure(&Failure::unwritable(dir, error));
         return false;
     }
     let Some(abstract_game) = &engine.last_game else {
