@@ -6,7 +6,8 @@
 //! It also answers hover (a name's declaration and type, a definition's formula, an
 //! input's sensor lines), go to definition, references, rename, the outline, `psg
 //! fmt` as formatting, semantic tokens and completion ([`complete`], which the REPL
-//! uses too).
+//! uses too). A "solve" code lens runs the engine on a background thread, cancelled
+//! by an edit ([`solve`]); nothing else waits for the solver.
 //!
 //! The protocol layer is `lsp-server` with `lsp-types`, the crates rust-analyzer is
 //! built on: a synchronous loop over a channel of messages, with no async runtime.
@@ -22,6 +23,7 @@ pub mod analysis;
 pub mod complete;
 pub mod features;
 pub mod server;
+pub mod solve;
 pub mod text;
 
 /// Serves the protocol on standard input and output until the client shuts the

@@ -10,19 +10,21 @@ use lsp_types::notification::{
     DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument, Exit, Notification as _, PublishDiagnostics,
 };
 use lsp_types::request::{
-    CodeActionRequest, Completion, DocumentSymbolRequest, Formatting, GotoDefinition, HoverRequest,
-    PrepareRenameRequest, References, Rename, Request as _, SemanticTokensFullRequest,
+    CodeActionRequest, CodeLensRequest, Completion, DocumentSymbolRequest, ExecuteCommand, Formatting, GotoDefinition,
+    HoverRequest, PrepareRenameRequest, References, Rename, Request as _, SemanticTokensFullRequest,
 };
 use lsp_types::{
-    CodeActionProviderCapability, CompletionOptions, DocumentSymbolResponse, GotoDefinitionResponse, InitializeResult,
-    OneOf, PrepareRenameResponse, PublishDiagnosticsParams, RenameOptions, SemanticTokens, SemanticTokensFullOptions,
-    SemanticTokensOptions, SemanticTokensResult, SemanticTokensServerCapabilities, ServerCapabilities, ServerInfo,
-    TextDocumentPositionParams, TextDocumentSyncCapability, TextDocumentSyncKind, Uri,
+    CodeActionProviderCapability, CodeLensOptions, CompletionOptions, DocumentSymbolResponse, ExecuteCommandOptions,
+    GotoDefinitionResponse, InitializeResult, OneOf, PrepareRenameResponse, PublishDiagnosticsParams, RenameOptions,
+    SemanticTokens, SemanticTokensFullOptions, SemanticTokensOptions, SemanticTokensResult,
+    SemanticTokensServerCapabilities, ServerCapabilities, ServerInfo, TextDocumentPositionParams,
+    TextDocumentSyncCapability, TextDocumentSyncKind, Uri,
 };
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
 use super::features::{self, Document};
+use super::solve::{self, Solves};
 
 type Error = Box<dyn std::error::Error + Send + Sync>;
 
@@ -52,6 +54,11 @@ pub fn capabilities() -> ServerCapabilities {
                 work_done_progress_options: Default::default(),
             },
         )),
+        code_lens_provider: Some(CodeLensOptions { resolve_provider: Some(false) }),
+        execute_command_provider: Some(ExecuteCommandOptions {
+            commands: vec![solve::COMMAND.to_string()],
+            work_done_progress_options: Default::default(),
+        }),
         ..ServerCapabilities::default()
     }
 }
@@ -65,7 +72,14 @@ pub fn serve(connection: &Connection) -> Result<(), Error> {
     };
     let (id, _params) = connection.initialize_start()?;
     connection.initialize_finish(id, serde_json::to_value(result)?)?;
-    let mut server = Server { documents: HashMap::new(), connection };
+    let mut server = Server { documents: HashMap::new(), connection, solves: Solves::default() };
+    let result = main_loop(connection, &mut server);
+    // No solve may outlive the session (it holds a sender, which keeps the writer open).
+    server.solves.cancel_all();
+    result
+}
+
+fn main_loop(connection: &Connection, server: &mut Server<'_>) -> Result<(), Error> {
     for message in &connection.receiver {
         match message {
             Message::Request(request) => {
@@ -98,6 +112,8 @@ pub fn serve(connection: &Connection) -> Result<(), Error> {
 struct Server<'a> {
     documents: HashMap<Uri, Document>,
     connection: &'a Connection,
+    /// The solves started from the code lens, in the background.
+    solves: Solves,
 }
 
 fn params<P: DeserializeOwned>(value: Value) -> Result<P, Response> {
@@ -130,6 +146,7 @@ impl Server<'_> {
                 // Full synchronisation: the last change is the whole text.
                 if let Some(change) = params.content_changes.into_iter().last() {
                     let uri = params.text_document.uri;
+                    self.solves.cancel(&uri);
                     self.documents.insert(uri.clone(), Document::new(&change.text, params.text_document.version));
                     self.publish(&uri)?;
                 }
@@ -138,6 +155,7 @@ impl Server<'_> {
             DidCloseTextDocument::METHOD => {
                 let params: lsp_types::DidCloseTextDocumentParams = serde_json::from_value(notification.params)?;
                 self.documents.remove(&params.text_document.uri);
+                self.solves.cancel(&params.text_document.uri);
                 self.publish(&params.text_document.uri)
             }
             _ => Ok(()),
@@ -246,6 +264,30 @@ impl Server<'_> {
                 let p: lsp_types::CompletionParams = params(request.params)?;
                 let (document, offset) = self.at(&p.text_document_position)?;
                 to_value(serde_json::to_value(features::completion(document, offset)))
+            }
+            CodeLensRequest::METHOD => {
+                let p: lsp_types::CodeLensParams = params(request.params)?;
+                let document = self.document(&p.text_document.uri)?;
+                to_value(serde_json::to_value(self.solves.lenses(document, &p.text_document.uri)))
+            }
+            ExecuteCommand::METHOD => {
+                let p: lsp_types::ExecuteCommandParams = params(request.params)?;
+                let uri = p
+                    .arguments
+                    .first()
+                    .and_then(|argument| argument.as_str())
+                    .and_then(|text| text.parse::<Uri>().ok());
+                let (true, Some(uri)) = (p.command == solve::COMMAND, uri) else {
+                    return Err(Response::new_err(
+                        RequestId::from(0),
+                        ErrorCode::InvalidParams as i32,
+                        format!("`{}` takes the document's URI", solve::COMMAND),
+                    ));
+                };
+                let text = self.document(&uri)?.text().to_string();
+                // Answered at once: the verdict comes later as a message.
+                self.solves.start(&uri, text, self.connection.sender.clone());
+                Ok(Value::Null)
             }
             method => Err(Response::new_err(
                 RequestId::from(0),

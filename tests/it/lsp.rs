@@ -626,3 +626,36 @@ fn lsp_features_hold_on_every_example() {
         }
     }
 }
+
+/// The "solve" code lens: the command answers at once, the verdict arrives later as a
+/// message (the engine runs in the background), and the lens then shows it; a model
+/// with errors has no lens.
+#[test]
+fn lsp_solve_code_lens_runs_in_the_background() {
+    let (mut client, capabilities) = Client::start();
+    assert_eq!(capabilities["executeCommandProvider"]["commands"], json!(["psg.solve"]));
+    client.open(BAD);
+    let lenses = client.request("textDocument/codeLens", json!({ "textDocument": { "uri": URI } }));
+    assert_eq!(lenses, json!([]), "a model with errors cannot be solved");
+    client.change(2, super::BLIND);
+    let lenses = client.request("textDocument/codeLens", json!({ "textDocument": { "uri": URI } }));
+    let command = lenses[0]["command"].clone();
+    assert_eq!(command["command"], "psg.solve", "{lenses}");
+    assert_eq!(lenses[0]["range"]["start"], json!({ "line": 0, "character": 0 }));
+    let answer = client
+        .request("workspace/executeCommand", json!({ "command": "psg.solve", "arguments": command["arguments"] }));
+    assert_eq!(answer, Value::Null);
+    // The server answers other requests while it solves.
+    let symbols = client.request("textDocument/documentSymbol", json!({ "textDocument": { "uri": URI } }));
+    assert!(symbols.as_array().is_some_and(|all| !all.is_empty()));
+    let shown = client.notification("window/showMessage");
+    let message = shown["message"].as_str().unwrap_or("");
+    assert!(message.starts_with("blind: unrealizable with these sensors"), "{shown}");
+    let lenses = client.request("textDocument/codeLens", json!({ "textDocument": { "uri": URI } }));
+    let title = lenses[0]["command"]["title"].as_str().unwrap_or("");
+    assert!(title.contains("unrealizable"), "{lenses}");
+    // A solve that an edit overtakes is cancelled, and shutdown does not wait for it.
+    client.request("workspace/executeCommand", json!({ "command": "psg.solve", "arguments": command["arguments"] }));
+    client.change(3, super::BLIND);
+    client.finish();
+}

@@ -1,0 +1,134 @@
+//! Solving from the editor: a "solve" code lens on the first declaration of a model
+//! without errors runs the engine on a background thread, so the server keeps
+//! answering; the verdict comes back as a `window/showMessage` and in the lens's
+//! title. A new solve of the same document, an edit of it, closing it or shutting the
+//! server down cancels the run in progress (the engine's z3 calls are interrupted, as
+//! Ctrl-C does in the REPL) and its result is dropped.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::Sender;
+use lsp_server::{Message, Notification};
+use lsp_types::notification::{Notification as _, ShowMessage};
+use lsp_types::{CodeLens, Command, MessageType, ShowMessageParams, Uri};
+use serde_json::json;
+
+use crate::engine::{Engine, Limits, Verdict};
+
+use super::features::Document;
+
+/// The command the lens runs.
+pub const COMMAND: &str = "psg.solve";
+
+/// How long one solve from the editor may take.
+const TIME_LIMIT: Duration = Duration::from_secs(60);
+
+struct Job {
+    stop: Arc<AtomicBool>,
+    /// Set once the verdict is recorded (before it is sent).
+    done: Arc<AtomicBool>,
+    thread: JoinHandle<()>,
+}
+
+/// The background solves, one per document at most, and the last verdict of each.
+#[derive(Default)]
+pub struct Solves {
+    jobs: HashMap<Uri, Job>,
+    verdicts: Arc<Mutex<HashMap<Uri, String>>>,
+}
+
+impl Solves {
+    /// The lens: "solve" (with the last verdict) on the first declaration.
+    pub fn lenses(&self, document: &Document, uri: &Uri) -> Vec<CodeLens> {
+        let analysis = &document.analysis;
+        if analysis.diagnostics.iter().any(|d| d.is_error()) {
+            return Vec::new();
+        }
+        let Some(first) = analysis.items().first() else { return Vec::new() };
+        let range = document.range(crate::syntax::Span::new(first.span.start, first.span.start));
+        let last = self.verdicts.lock().ok().and_then(|verdicts| verdicts.get(uri).cloned());
+        let running = self.jobs.get(uri).is_some_and(|job| !job.done.load(Ordering::SeqCst));
+        let title = match (running, last) {
+            (true, _) => "psg: solving… (click to restart)".to_string(),
+            (false, Some(verdict)) => format!("psg: {verdict} — solve again"),
+            (false, None) => "▶ psg solve".to_string(),
+        };
+        vec![CodeLens {
+            range,
+            command: Some(Command { title, command: COMMAND.to_string(), arguments: Some(vec![json!(uri.as_str())]) }),
+            data: None,
+        }]
+    }
+
+    /// Cancels the solve of `uri`, if one runs; its result will not be reported.
+    pub fn cancel(&mut self, uri: &Uri) {
+        if let Some(job) = self.jobs.remove(uri) {
+            job.stop.store(true, Ordering::SeqCst);
+        }
+        self.jobs.retain(|_, job| !job.thread.is_finished());
+    }
+
+    /// Cancels every solve and waits for them to stop.
+    pub fn cancel_all(&mut self) {
+        for (_, job) in self.jobs.drain() {
+            job.stop.store(true, Ordering::SeqCst);
+            let _ = job.thread.join();
+        }
+    }
+
+    /// Starts solving `text` (the document's) in the background; the verdict is sent
+    /// to the client through `sender`.
+    pub fn start(&mut self, uri: &Uri, text: String, sender: Sender<Message>) {
+        self.cancel(uri);
+        let stop = Arc::new(AtomicBool::new(false));
+        let verdicts = Arc::clone(&self.verdicts);
+        let done = Arc::new(AtomicBool::new(false));
+        let (job_stop, job_done, job_uri) = (Arc::clone(&stop), Arc::clone(&done), uri.clone());
+        // The engine recurses over formulas: it gets the stack the command line gives it.
+        let spawned =
+            std::thread::Builder::new().name("psg-lsp-solve".to_string()).stack_size(64 << 20).spawn(move || {
+                let message = solve(&text, &job_stop);
+                let finished = || job_done.store(true, Ordering::SeqCst);
+                let Some((summary, message)) = message.filter(|_| !job_stop.load(Ordering::SeqCst)) else {
+                    return finished();
+                };
+                if let Ok(mut verdicts) = verdicts.lock() {
+                    verdicts.insert(job_uri, summary);
+                }
+                finished();
+                let params = ShowMessageParams { typ: MessageType::INFO, message };
+                let _ = sender.send(Message::Notification(Notification::new(ShowMessage::METHOD.to_string(), params)));
+            });
+        if let Ok(thread) = spawned {
+            self.jobs.insert(uri.clone(), Job { stop, done, thread });
+        }
+    }
+}
+
+/// Solves a model's text: the verdict in a few words, and the message to show.
+fn solve(text: &str, stop: &AtomicBool) -> Option<(String, String)> {
+    let (_, checked) = crate::check::check_source(text);
+    let game = checked.game?;
+    let name = game.name.clone();
+    let started = Instant::now();
+    let limits = Limits { timeout: Some(TIME_LIMIT), ..Limits::default() };
+    let mut engine = Engine::new(game, limits);
+    let (verdict, _) = crate::smt::interruptible(stop, || engine.run());
+    let iterations = engine.iterations.len();
+    let seconds = started.elapsed().as_secs_f64();
+    let summary = match &verdict {
+        Verdict::Realizable => "realizable".to_string(),
+        Verdict::Unrealizable(_) => "unrealizable with these sensors".to_string(),
+        Verdict::Inconclusive(reason) => format!("inconclusive: {reason}"),
+        Verdict::Interrupted => return None,
+    };
+    let message = format!(
+        "{name}: {summary} ({iterations} iteration{}, {seconds:.1} s; `psg solve` gives the certificate and the details)",
+        if iterations == 1 { "" } else { "s" }
+    );
+    Some((summary, message))
+}
