@@ -10,6 +10,8 @@ mod editors;
 mod examples;
 mod fuzz;
 mod hostile;
+mod lsp;
+mod miette;
 mod repl;
 mod repl_terminal;
 mod robustness;

@@ -8,9 +8,12 @@ use std::time::Duration;
 
 use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
 use psg::check::check_source;
-use psg::diagnostic::{render, Colour};
 use psg::ir::{Formula, Game};
-use psg::{err, errln, outln};
+use psg::{errln, outln};
+
+use psg::failure::Failure;
+
+use super::common::{fail, print_diagnostics, print_failure, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// The exit codes of `psg certify`, shown by `psg certify --help`.
 pub const EXIT_CODES: &str = "\
@@ -21,33 +24,24 @@ Exit codes:
    1  the model has errors
    2  a file cannot be read, or the certificate is not one psg can read";
 
-const EXIT_ERROR: u8 = 1;
-const EXIT_FAILURE: u8 = 2;
 const EXIT_REJECTED: u8 = 3;
 const EXIT_UNDECIDED: u8 = 20;
 
 pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option<&Path>) -> ExitCode {
-    let read = |path: &Path| {
-        std::fs::read_to_string(path).map_err(|error| {
-            errln!("error: cannot read {}: {error}", path.display());
-            ExitCode::from(EXIT_FAILURE)
-        })
-    };
     let (source, text) = match (read(model), read(file)) {
         (Ok(source), Ok(text)) => (source, text),
         (Err(code), _) | (_, Err(code)) => return code,
     };
     let (_, checked) = check_source(&source);
     if checked.has_errors() {
-        err!("{}", render(&checked.diagnostics, &model.display().to_string(), &source, Colour::Plain));
-        return ExitCode::from(EXIT_ERROR);
+        print_diagnostics(&checked.diagnostics, model, &source);
+        return ExitCode::from(EXIT_DIAGNOSTICS);
     }
-    let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
+    let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
     let certificate = match Certificate::from_json(&text) {
         Ok(certificate) => certificate,
         Err(error) => {
-            errln!("error: {} is not a psg certificate: {error}", file.display());
-            return ExitCode::from(EXIT_FAILURE);
+            return fail(&Failure::NotACertificate { path: file.to_path_buf(), error });
         }
     };
     let lowered = match lower_certificate(&source, &certificate) {
@@ -95,7 +89,7 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
         }
     };
     if let Err(error) = std::fs::create_dir_all(dir) {
-        errln!("error: cannot create {}: {error}", dir.display());
+        print_failure(&Failure::unwritable(dir, error));
         return false;
     }
     let mut expected = String::new();
@@ -106,12 +100,12 @@ pub fn write_smt(game: &Game, certificate: &Certificate<Formula>, dir: &Path) ->
         };
         expected.push_str(&format!("{} {answer}\n", file.name));
         if let Err(error) = psg::output::write_atomically(&dir.join(&file.name), file.text.as_bytes()) {
-            errln!("error: cannot write {}: {error}", dir.join(&file.name).display());
+            print_failure(&Failure::unwritable(dir.join(&file.name), error));
             return false;
         }
     }
     if let Err(error) = psg::output::write_atomically(&dir.join("expected.txt"), expected.as_bytes()) {
-        errln!("error: cannot write {}: {error}", dir.join("expected.txt").display());
+        print_failure(&Failure::unwritable(dir.join("expected.txt"), error));
         return false;
     }
     true
