@@ -42,15 +42,17 @@ S=$PEERS_DIR/src
 export PATH="$PEERS_DIR/bin:$PATH"   # the z3 4.15.4 the Haskell tools call
 
 # psg file | expected | rpg file for rpgsolve and Issy | GenSys script and arguments
-# (paths relative to $S; GenSys scripts relative to $S/gensys/benchmarks; "-": none)
+# (paths relative to $S; GenSys scripts relative to $S/gensys/benchmarks; "-": none;
+# "~" before a GenSys script: GenSys's file is a variant of the game, not the same game
+# (see README.md), so its cell shows its verdict as it is and it is left out of the ratio)
 GAMES="
-neider-box.psg|realizable|sweap/benchmarks/rpgsolve/neider-box.rpg|dtsynth/box.py
-neider-box-limited.psg|realizable|sweap/benchmarks/rpgsolve/neider-box-limited.rpg|dtsynth/box_limited.py
-neider-diagonal.psg|realizable|sweap/benchmarks/rpgsolve/neider-diagonal.rpg|dtsynth/diagonal.py
-neider-evasion.psg|realizable|sweap/benchmarks/rpgsolve/neider-evasion.rpg|dtsynth/evasion.py
-neider-follow.psg|realizable|sweap/benchmarks/rpgsolve/neider-follow.rpg|dtsynth/follow.py
-neider-solitary.psg|realizable|sweap/benchmarks/rpgsolve/neider-solitary.rpg|dtsynth/box_solitary.py
-neider-square-5x5.psg|realizable|sweap/benchmarks/rpgsolve/neider-square-5x5.rpg|dtsynth/square.py
+neider-box.psg|realizable|sweap/benchmarks/rpgsolve/neider-box.rpg|~dtsynth/box.py
+neider-box-limited.psg|realizable|sweap/benchmarks/rpgsolve/neider-box-limited.rpg|~dtsynth/box_limited.py
+neider-diagonal.psg|realizable|sweap/benchmarks/rpgsolve/neider-diagonal.rpg|~dtsynth/diagonal.py
+neider-evasion.psg|realizable|sweap/benchmarks/rpgsolve/neider-evasion.rpg|~dtsynth/evasion.py
+neider-follow.psg|realizable|sweap/benchmarks/rpgsolve/neider-follow.rpg|~dtsynth/follow.py
+neider-solitary.psg|realizable|sweap/benchmarks/rpgsolve/neider-solitary.rpg|~dtsynth/box_solitary.py
+neider-square-5x5.psg|realizable|sweap/benchmarks/rpgsolve/neider-square-5x5.rpg|~dtsynth/square.py
 watertank.psg|realizable|isrs-benchmarks/rpg-format/bm22-watertank-double-safety.rpg|-
 repair-lock.psg|realizable|-|repairLock.py
 cinderella-1.4.psg|unrealizable|GEN:cinderella-1.4.rpg|cinderella.py 1.4 0
@@ -161,9 +163,12 @@ echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
   case $rpg in GEN:*) rpgpath="$PEERS_DIR/gen/${rpg#GEN:}" ;; -) rpgpath= ;; *) rpgpath="$S/$rpg" ;; esac
   for tool in rpgsolve issy gensys; do
     t= v=
+    variant=0
     if [ $tool = gensys ]; then
-      if [ "$gensys" != - ] && have gensys-run; then
-        read -r t v < <(run_tool gensys "$S/gensys/benchmarks" gensys-run $gensys)
+      script=$gensys
+      case $script in "~"*) variant=1; script=${script#"~"} ;; esac
+      if [ "$script" != - ] && have gensys-run; then
+        read -r t v < <(run_tool gensys "$S/gensys/benchmarks" gensys-run $script)
       fi
     elif [ -n "$rpgpath" ] && have $tool; then
       if [ $tool = rpgsolve ]; then
@@ -176,6 +181,7 @@ echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
       if [ $tool = gensys ] || [ -z "$rpgpath" ]; then cells+=("n/a"); else cells+=("not built"); fi
       continue
     fi
+    if [ $variant = 1 ]; then cells+=("($t s, $v; a variant)"); continue; fi
     cells+=("$(cell "$t" "$v" "$expected")")
     if [ "$v" = "$expected" ] && { [ -z "$best" ] || [ "$(echo "$t < $best" | bc)" = 1 ]; }; then best=$t; fi
   done

@@ -139,10 +139,8 @@ fn benchmarks_get_the_verdicts_their_files_expect() {
         if !ok {
             failed += 1;
         }
-        let line = format!(
-            "{} {name}: expected {expect}, psg says {said}, {seconds:.2} s",
-            if ok { "ok  " } else { "FAIL" }
-        );
+        let line =
+            format!("{} {name}: expected {expect}, psg says {said}, {seconds:.2} s", if ok { "ok  " } else { "FAIL" });
         eprintln!("benchmarks: {line}");
         report.push(line);
     }
