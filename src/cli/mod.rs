@@ -135,6 +135,10 @@ enum Command {
         /// Build the whole reachable abstract game when the environment wins (see `psg solve --whole-game`).
         #[arg(long)]
         whole_game: bool,
+        /// The engine that :step runs (`:engine` changes it): abstraction refinement by
+        /// default, since the REPL is for stepping through it.
+        #[arg(long, value_enum, default_value_t = EngineArg::Cegar)]
+        engine: EngineArg,
     },
     /// Print a model in canonical layout (comments kept).
     Fmt {
@@ -257,7 +261,9 @@ pub fn main() -> ExitCode {
             certify::certify(&model, &certificate, timeout, smt.as_deref())
         }
         Command::Simulate(args) => simulate::simulate(&args),
-        Command::Repl { file, whole_game } => psg::repl::terminal::main(file.as_deref(), whole_game),
+        Command::Repl { file, whole_game, engine } => {
+            psg::repl::terminal::main(file.as_deref(), whole_game, engine.into())
+        }
         Command::Lsp => lsp::lsp(),
     }
 }

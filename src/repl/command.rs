@@ -66,6 +66,8 @@ pub enum Command {
         kind: ExportKind,
         file: String,
     },
+    /// `:engine [auto|cegar|symbolic]`: show or choose the engine.
+    Engine(Option<crate::engine::EngineChoice>),
     Help(Option<String>),
     Quit,
 }
@@ -94,6 +96,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":reload [fresh]",
         summary: "read the file again and restart; keeps the :observe edits unless `fresh` is given",
         example: ":reload",
+    },
+    CommandInfo {
+        name: "engine",
+        aliases: &[],
+        usage: ":engine [auto|cegar|symbolic]",
+        summary: "show which engine steps, or choose one and restart: cegar (abstraction refinement, the default here), symbolic (the greatest fixpoint over concrete states, only where every input is observed always; each step is one round), auto (symbolic where it applies)",
+        example: ":engine symbolic",
     },
     CommandInfo {
         name: "reset",
@@ -321,6 +330,13 @@ impl FromStr for Command {
                 other => Err(usage(&format!("`{other}` is not `fresh`"))),
             },
             "reset" => no_argument(Command::Reset),
+            "engine" => match argument {
+                "" => Ok(Command::Engine(None)),
+                text => match crate::engine::EngineChoice::parse(text) {
+                    Some(choice) => Ok(Command::Engine(Some(choice))),
+                    None => Err(usage(&format!("`{text}` is not `auto`, `cegar` or `symbolic`"))),
+                },
+            },
             "step" => match argument {
                 "" => Ok(Command::Step(1)),
                 text => match number(info, text, "number of iterations")? {
@@ -436,6 +452,11 @@ mod tests {
         assert_eq!(":step 3".parse::<Command>(), Ok(Command::Step(3)));
         assert_eq!(":b".parse::<Command>(), Ok(Command::Back));
         assert_eq!(":t 2".parse::<Command>(), Ok(Command::Tree(Some(2))));
+        assert_eq!(":engine".parse::<Command>(), Ok(Command::Engine(None)));
+        assert_eq!(
+            ":engine symbolic".parse::<Command>(),
+            Ok(Command::Engine(Some(crate::engine::EngineChoice::Symbolic)))
+        );
         assert_eq!(
             ":observe y when y >= 2".parse::<Command>(),
             Ok(Command::Observe { var: "y".to_string(), edit: ObserveEdit::When("y >= 2".to_string()) })
@@ -447,6 +468,7 @@ mod tests {
         assert_eq!("step".parse::<Command>(), Err(CommandError::NotACommand));
         assert!(matches!(":stp".parse::<Command>(), Err(CommandError::Unknown { suggestion: Some("step"), .. })));
         assert!(matches!(":step x".parse::<Command>(), Err(CommandError::Usage { .. })));
+        assert!(matches!(":engine fast".parse::<Command>(), Err(CommandError::Usage { .. })));
     }
 
     #[test]

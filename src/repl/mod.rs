@@ -22,7 +22,7 @@ use std::time::Duration;
 use crate::abstraction::{AbstractGame, Origin, Predicates};
 use crate::check::check_source;
 use crate::diagnostic::{render, Colour};
-use crate::engine::{Engine, Iteration, Limits, Verdict};
+use crate::engine::{Engine, EngineChoice, Iteration, Limits, Method, Verdict};
 use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
 use crate::ir::{Game, Player, Role, Time};
 use crate::refine::{Source, TraceFormulas, TracePart};
@@ -75,19 +75,43 @@ pub struct Options {
     pub limits: Limits,
     /// See `Engine::whole_game`.
     pub whole_game: bool,
+    /// The engine `:step` runs; `:engine` changes it.
+    pub engine: EngineChoice,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { base: PathBuf::from("."), timings: Timings::Show, limits: Limits::default(), whole_game: false }
+        // Abstraction refinement by default: the REPL is for stepping through it.
+        Options {
+            base: PathBuf::from("."),
+            timings: Timings::Show,
+            limits: Limits::default(),
+            whole_game: false,
+            engine: EngineChoice::Cegar,
+        }
     }
 }
 
-/// A fresh engine with the session's options.
-fn new_engine(options: &Options, game: crate::ir::Game) -> Engine {
+/// A fresh engine with the session's options, and a note when the engine asked for
+/// does not apply to the game (it then refines abstractions, as `auto` would).
+fn new_engine(options: &Options, game: crate::ir::Game) -> (Engine, Option<String>) {
     let mut engine = Engine::new(game, options.limits);
     engine.whole_game = options.whole_game;
-    engine
+    let note = engine
+        .choose(options.engine)
+        .err()
+        .map(|not_applicable| format!("note: {not_applicable}; :step refines abstractions instead\n"));
+    (engine, note)
+}
+
+/// What the engine of a session is, for `:load` and `:engine`.
+fn engine_text(engine: &Engine) -> &'static str {
+    match engine.method {
+        Method::Cegar => "engine cegar: each :step is one abstraction-refinement iteration",
+        Method::Symbolic => {
+            "engine symbolic: each :step is one round of the greatest fixpoint over concrete states (:game shows its regions)"
+        }
+    }
 }
 
 /// The engine state `:back` returns to.
@@ -99,6 +123,8 @@ struct Snapshot {
     last_solution: Option<Solution>,
     last_tree: Option<CounterexampleTree>,
     verdict: Option<Verdict>,
+    certificate: Option<crate::certify::Certificate<crate::ir::Formula>>,
+    fixpoint: Option<crate::symbolic::Fixpoint>,
 }
 
 impl Snapshot {
@@ -110,6 +136,8 @@ impl Snapshot {
             last_solution: engine.last_solution.clone(),
             last_tree: engine.last_tree.clone(),
             verdict: engine.verdict.clone(),
+            certificate: engine.certificate.clone(),
+            fixpoint: engine.fixpoint.clone(),
         }
     }
 
@@ -120,6 +148,8 @@ impl Snapshot {
         engine.last_solution = self.last_solution;
         engine.last_tree = self.last_tree;
         engine.verdict = self.verdict;
+        engine.certificate = self.certificate;
+        engine.fixpoint = self.fixpoint;
     }
 }
 
@@ -134,6 +164,8 @@ struct Loaded {
     /// The file's text with the edits applied: what the engine runs on.
     source: String,
     engine: Engine,
+    /// Why the engine asked for is not the one that runs, if it is not.
+    engine_note: Option<String>,
     history: Vec<Snapshot>,
 }
 
@@ -250,6 +282,7 @@ impl Session {
             Command::Help(topic) => help(topic.as_deref()),
             Command::Quit => Output { text: String::new(), status: Status::Quit },
             Command::Design => self.design(),
+            Command::Engine(choice) => self.engine(choice),
             other => match self.loaded.as_mut() {
                 None => Output::error("error: no model loaded; use :load FILE"),
                 Some(_) => self.with_model(other),
@@ -261,6 +294,7 @@ impl Session {
         match command {
             Command::Reload(edits) => self.reload(edits),
             Command::Reset => self.reset(),
+            Command::Engine(choice) => self.engine(choice),
             Command::Step(count) => self.step(Some(count)),
             Command::Run => self.step(None),
             Command::Back => self.back(),
@@ -293,8 +327,8 @@ impl Session {
         let Some(game) = checked.game else {
             return Err(render(&checked.diagnostics, path, &source, Colour::Plain) + &format!("{path}: not loaded\n"));
         };
-        let engine = new_engine(&self.options, game);
-        Ok(Loaded { path: path.to_string(), file_source, edits, source, engine, history: Vec::new() })
+        let (engine, engine_note) = new_engine(&self.options, game);
+        Ok(Loaded { path: path.to_string(), file_source, edits, source, engine, engine_note, history: Vec::new() })
     }
 
     fn loaded_text(loaded: &Loaded) -> String {
@@ -307,7 +341,18 @@ impl Session {
             plural(game.outputs().count(), "output"),
             plural(game.alphabet.len(), "letter"),
             plural(loaded.engine.predicates.len(), "initial predicate"),
-        )
+        ) + &Self::engine_lines(loaded)
+    }
+
+    /// Which engine runs, when it is not abstraction refinement or not the one asked
+    /// for (a session that never asks for another engine sees no such line).
+    fn engine_lines(loaded: &Loaded) -> String {
+        let mut text = loaded.engine_note.clone().unwrap_or_default();
+        if loaded.engine.method == Method::Symbolic {
+            text.push_str(engine_text(&loaded.engine));
+            text.push('\n');
+        }
+        text
     }
 
     fn load(&mut self, file: &str) -> Output {
@@ -350,9 +395,60 @@ impl Session {
     fn reset(&mut self) -> Output {
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         let game = loaded.engine.game.clone();
-        loaded.engine = new_engine(&self.options, game);
+        (loaded.engine, loaded.engine_note) = new_engine(&self.options, game);
         loaded.history.clear();
-        Output::ok(format!("restarted from {}\n", plural(loaded.engine.predicates.len(), "initial predicate")))
+        let text = if loaded.engine.method == Method::Symbolic {
+            "restarted: the fixpoint from the safe states\n".to_string()
+        } else {
+            format!("restarted from {}\n", plural(loaded.engine.predicates.len(), "initial predicate"))
+        };
+        Output::ok(text + loaded.engine_note.as_deref().unwrap_or_default())
+    }
+
+    /// `:engine`: which engine steps, or another one chosen (a restart, as `:reset`).
+    fn engine(&mut self, choice: Option<EngineChoice>) -> Output {
+        let Some(choice) = choice else {
+            let asked = match self.options.engine {
+                EngineChoice::Auto => "auto",
+                EngineChoice::Cegar => "cegar",
+                EngineChoice::Symbolic => "symbolic",
+            };
+            let Some(loaded) = self.loaded.as_ref() else {
+                return Output::ok(format!("engine {asked} (no model loaded)\n"));
+            };
+            let applies = match crate::symbolic::applies(&loaded.engine.game) {
+                Ok(()) => "the symbolic engine applies to this game (every input is observed always)".to_string(),
+                Err(reason) => reason.to_string(),
+            };
+            return Output::ok(format!("asked for {asked}; {}\n{applies}\n", engine_text(&loaded.engine)));
+        };
+        if let Some(loaded) = self.loaded.as_ref() {
+            if choice == EngineChoice::Symbolic {
+                if let Err(reason) = crate::symbolic::applies(&loaded.engine.game) {
+                    return Output::error(format!(
+                        "error: {reason}\nhelp: :engine cegar or :engine auto decides any game\n"
+                    ));
+                }
+            }
+        }
+        self.options.engine = choice;
+        let Some(loaded) = self.loaded.as_ref() else {
+            return Output::ok("the next :load uses it\n");
+        };
+        // Only a change of the engine that runs starts the run over: `auto` on a game
+        // where symbolic does not apply is the cegar engine already running.
+        let applies = crate::symbolic::applies(&loaded.engine.game).is_ok();
+        let method = match choice {
+            EngineChoice::Symbolic => Method::Symbolic,
+            EngineChoice::Auto if applies => Method::Symbolic,
+            _ => Method::Cegar,
+        };
+        if method == loaded.engine.method {
+            return Output::ok(format!("{} (unchanged, the run goes on)\n", engine_text(&loaded.engine)));
+        }
+        let restarted = self.reset();
+        let Some(loaded) = self.loaded.as_ref() else { return restarted };
+        Output::ok(format!("{}\n{}", engine_text(&loaded.engine), restarted.text))
     }
 
     /// Runs sensor design (`psg sensors`) on the loaded model with its `:observe` edits.
@@ -422,6 +518,13 @@ impl Session {
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         let Some(snapshot) = loaded.history.pop() else { return Output::error("error: nothing to undo") };
         snapshot.restore(&mut loaded.engine);
+        if loaded.engine.method == Method::Symbolic {
+            let rounds = loaded.engine.fixpoint.as_ref().map_or(0, |fixpoint| fixpoint.rounds());
+            return Output::ok(match rounds {
+                0 => "back to the start: the safe states\n".to_string(),
+                n => format!("back to after round {n} of the fixpoint\n"),
+            });
+        }
         Output::ok(format!(
             "back to {} with {}\n",
             match loaded.engine.iterations.len() {
@@ -435,6 +538,11 @@ impl Session {
     fn preds(&self) -> Output {
         let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
         let engine = &loaded.engine;
+        if engine.method == Method::Symbolic {
+            return Output::ok(
+                "the symbolic engine uses no predicates; :game shows its regions (:engine cegar for abstraction refinement)\n",
+            );
+        }
         let mut text = String::new();
         let width = engine
             .predicates
@@ -460,11 +568,45 @@ impl Session {
         let loaded = self.loaded()?;
         match &loaded.engine.last_game {
             Some(game) => Ok((&loaded.engine, game)),
+            None if loaded.engine.method == Method::Symbolic => Err(Output::error(
+                "error: the symbolic engine builds no abstract game; :game shows its regions, :simulate and :export certificate its verdict (:engine cegar for abstraction refinement)",
+            )),
             None => Err(Output::error("error: no abstract game yet; use :step")),
         }
     }
 
+    /// The symbolic engine's regions of its last round, per letter.
+    fn regions(engine: &Engine, fixpoint: &crate::symbolic::Fixpoint) -> Output {
+        let regions = fixpoint.last();
+        let mut text = format!(
+            "fixpoint after {}{}\n",
+            plural(fixpoint.rounds(), "round"),
+            if fixpoint.finished { " (finished)" } else { "" }
+        );
+        let mut section = |title: &str, formulas: &[crate::ir::Formula]| {
+            for (letter, formula) in formulas.iter().enumerate() {
+                let _ = writeln!(
+                    text,
+                    "  {title} where the last output was {}: {}",
+                    view::letter_text(&engine.game, Some(letter)),
+                    engine.game.show(formula)
+                );
+            }
+        };
+        section("winning system states", &regions.system);
+        section("winning environment states", &regions.environment);
+        Output::ok(text)
+    }
+
     fn game_summary(&self) -> Output {
+        if let Some(loaded) = self.loaded.as_ref() {
+            if loaded.engine.method == Method::Symbolic {
+                return match &loaded.engine.fixpoint {
+                    Some(fixpoint) => Self::regions(&loaded.engine, fixpoint),
+                    None => Output::error("error: no round yet; use :step"),
+                };
+            }
+        }
         let (engine, abstract_game) = match self.last_game() {
             Ok(found) => found,
             Err(output) => return output,
@@ -852,16 +994,19 @@ impl Session {
             let start = offset + line.len() - typed.len();
             return Output::error(formula::render_inserted(&checked.diagnostics, &source, start, &typed));
         };
-        let engine = new_engine(&self.options, new_game);
+        let (engine, engine_note) = new_engine(&self.options, new_game);
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         loaded.edits = edits;
         loaded.source = source;
         loaded.engine = engine;
+        loaded.engine_note = engine_note;
         loaded.history.clear();
+        // A new sensor model may change which engine `auto` (or `symbolic`) gets.
         Output::ok(format!(
-            "sensor model: {}; restarted from {}\n",
+            "sensor model: {}; restarted from {}\n{}",
             observe_text(var, &edit),
-            plural(loaded.engine.predicates.len(), "initial predicate")
+            plural(loaded.engine.predicates.len(), "initial predicate"),
+            Self::engine_lines(loaded)
         ))
     }
 

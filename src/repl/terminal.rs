@@ -112,6 +112,7 @@ impl ReplHelper {
                 return (pos - prefix.len(), command_names(prefix, ""));
             }
             (Some("export"), 1) => return (start, fixed(&["tree", "game", "strategy", "certificate"])),
+            (Some("engine"), 1) => return (start, fixed(&["auto", "cegar", "symbolic"])),
             (Some("observe"), 1) => return (start, inputs()),
             (Some("observe"), 2) => return (start, fixed(&["always", "never", "when"])),
             _ => {}
@@ -257,12 +258,13 @@ impl Validator for ReplHelper {
 impl Helper for ReplHelper {}
 
 /// `psg repl [FILE]`.
-pub fn main(file: Option<&Path>, whole_game: bool) -> ExitCode {
+pub fn main(file: Option<&Path>, whole_game: bool, engine: crate::engine::EngineChoice) -> ExitCode {
     let interactive = std::io::stdin().is_terminal();
     let options = Options {
         base: PathBuf::from("."),
         timings: if interactive { Timings::Show } else { Timings::Hide },
         whole_game,
+        engine,
         ..Options::default()
     };
     let mut session = Session::new(options);

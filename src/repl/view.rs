@@ -133,14 +133,20 @@ pub fn values_text(game: &Game, values: &[Value]) -> String {
 
 /// The report of one iteration, as `:step` prints it.
 pub fn iteration_text(engine: &Engine, iteration: &Iteration, timings: Timings) -> String {
-    let mut out = format!(
-        "iteration {}: {} predicates, {} abstract states, {} edges, winner {}",
-        iteration.index,
-        iteration.predicate_count,
-        iteration.abstract_states,
-        iteration.abstract_edges,
-        iteration.winner.map_or("-", winner_name),
-    );
+    let mut out = if engine.method == crate::engine::Method::Symbolic {
+        // A round of the fixpoint has no predicates or abstract game; its size is the
+        // atoms of its regions.
+        format!("round {}: regions of {} atoms", iteration.index, iteration.predicate_count)
+    } else {
+        format!(
+            "iteration {}: {} predicates, {} abstract states, {} edges, winner {}",
+            iteration.index,
+            iteration.predicate_count,
+            iteration.abstract_states,
+            iteration.abstract_edges,
+            iteration.winner.map_or("-", winner_name),
+        )
+    };
     if let Some(size) = iteration.tree_size {
         let _ = write!(out, ", counterexample tree of {size} node{}", if size == 1 { "" } else { "s" });
     }
