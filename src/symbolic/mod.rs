@@ -37,6 +37,8 @@ use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::{EnumId, EnumTerm, Formula, Game, Letter, Player, Sort, Term, Time, VarId};
 use crate::smt::{project, simplify_in_context, Answer, Encoder, Phase, SmtSolver};
 
+mod simplify;
+
 #[cfg(test)]
 mod tests;
 
@@ -123,6 +125,7 @@ pub enum RoundResult {
 
 /// The game's formulas with the turn and the output fixed to each letter, over the
 /// inputs only.
+#[derive(Debug, Clone)]
 struct Pieces {
     /// `¬E ∧ range invariant` in a system state with `u = τ`.
     safe_system: Vec<Formula>,
@@ -165,15 +168,11 @@ impl Pieces {
             safe_environment: unsafe_environment.iter().map(safe).collect(),
             guards: letters
                 .iter()
-                .map(|from| {
-                    game.system_guards.iter().map(|guard| fixed(guard, Player::System, from)).collect()
-                })
+                .map(|from| game.system_guards.iter().map(|guard| fixed(guard, Player::System, from)).collect())
                 .collect(),
             moves: letters
                 .iter()
-                .map(|letter| {
-                    Formula::and([fixed(&branches, Player::Environment, letter), next_invariant.clone()])
-                })
+                .map(|letter| Formula::and([fixed(&branches, Player::Environment, letter), next_invariant.clone()]))
                 .collect(),
             init_system: letters
                 .iter()
@@ -210,6 +209,10 @@ impl Pieces {
     }
 }
 
+/// How the controller selects a letter in a system state: the facts of its key (the
+/// earlier letters' choices fail, this one's holds) and the states where it does.
+type Selection = (Vec<Fact<Formula>>, Formula);
+
 /// The regions of one round.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Regions {
@@ -220,6 +223,7 @@ pub struct Regions {
 }
 
 /// The fixpoint computation of one game, one round at a time.
+#[derive(Debug, Clone)]
 pub struct Fixpoint {
     pieces: Pieces,
     /// `S_0, S_1, …`: the system regions of every round so far.
@@ -389,28 +393,29 @@ impl Fixpoint {
                 })
                 .collect();
             // The key that selects σ: the earlier letters' choices fail, σ's holds.
-            let mut selections: Vec<Vec<Option<(Vec<Fact<Formula>>, Formula)>>> = Vec::new();
-            for from in 0..letters {
+            let mut selections: Vec<Vec<Option<Selection>>> = Vec::new();
+            for (from, choices) in choice.iter().enumerate() {
                 let mut row = Vec::new();
                 let mut facts: Vec<Fact<Formula>> = Vec::new();
-                for to in 0..letters {
+                for allowed in choices {
                     let region = Formula::and(
                         std::iter::once(system[from].clone())
                             .chain(facts.iter().map(|fact| fact.formula.clone().negate()))
-                            .chain([choice[from][to].clone()]),
+                            .chain([allowed.clone()]),
                     );
                     if satisfiable(&region)? {
                         let mut selecting = facts.clone();
-                        selecting.push(Fact { formula: choice[from][to].clone(), value: true });
+                        selecting.push(Fact { formula: allowed.clone(), value: true });
                         row.push(Some((selecting, region)));
-                        facts.push(Fact { formula: choice[from][to].clone(), value: false });
+                        facts.push(Fact { formula: allowed.clone(), value: false });
                     } else {
                         row.push(None);
                     }
                 }
                 selections.push(row);
             }
-            let observed: BTreeMap<String, bool> = game.inputs().map(|var| (game.var(var).name.clone(), true)).collect();
+            let observed: BTreeMap<String, bool> =
+                game.inputs().map(|var| (game.var(var).name.clone(), true)).collect();
             let key = |facts: Vec<Fact<Formula>>| ObservationKey {
                 observed: observed.clone(),
                 reporting: BTreeMap::new(),
@@ -449,7 +454,9 @@ impl Fixpoint {
             for (letter, state) in states.iter_mut().enumerate().take(letters) {
                 for (to, selection) in selections[letter].iter().enumerate() {
                     if let Some((facts, _)) = selection {
-                        state.successors.push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
+                        state
+                            .successors
+                            .push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
                     }
                 }
             }
@@ -537,8 +544,12 @@ impl Fixpoint {
                         let layer = self
                             .environment
                             .iter()
-                            .position(|round| round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation)))
-                            .ok_or_else(|| Failure::Unreadable("a losing state lies in every environment region".to_string()))?;
+                            .position(|round| {
+                                round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation))
+                            })
+                            .ok_or_else(|| {
+                                Failure::Unreadable("a losing state lies in every environment region".to_string())
+                            })?;
                         let mut found = None;
                         // Straight into the unsafe states if a move gets there, else
                         // one layer down (trying every layer in between costs a solver
@@ -567,8 +578,9 @@ impl Fixpoint {
                                 Answer::Unsat => continue,
                                 Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
                             }
-                            let model =
-                                solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+                            let model = solver
+                                .model()
+                                .ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
                             found = Some(with_letter(game, &encoder.state(&model, 1), node.letter));
                             break;
                         }
@@ -703,7 +715,8 @@ fn without_redundant_disjuncts(
     let mut index = 0;
     while index < parts.len() && parts.len() > 1 {
         let others = Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part.clone()));
-        let covered = Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
+        let covered =
+            Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
         let solver = SmtSolver::new(PHASE, time_left(deadline));
         solver.assert(&encoder.domain(0));
         solver.assert(&encoder.formula(&covered, 0, 0));
@@ -723,7 +736,8 @@ fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant
     let encoded = encoder.formula(formula, 0, 0);
     let simple = simplify_in_context(&encoded, time_left(deadline))
         .ok_or(Failure::TimeLimit("simplifying the winning region"))?;
-    encoder.decode(&simple, 0).map_err(Failure::Unreadable)
+    let simple = encoder.decode(&simple, 0).map_err(Failure::Unreadable)?;
+    Ok(simplify::without_implied_literals(encoder, simple, deadline))
 }
 
 /// The first letter whose initial states are not all inside its region.
@@ -784,11 +798,9 @@ fn pin(game: &Game, values: &[Value]) -> Formula {
         match (value, game.var(var).sort) {
             (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
             (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
-            (Value::Num(number), _) => Formula::Compare(
-                crate::ir::Comparison::Eq,
-                Term::Var(var, Time::Current),
-                Term::Const(number.clone()),
-            ),
+            (Value::Num(number), _) => {
+                Formula::Compare(crate::ir::Comparison::Eq, Term::Var(var, Time::Current), Term::Const(number.clone()))
+            }
             (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
             (Value::Enum(_), _) => Formula::Const(false),
         }
@@ -835,9 +847,7 @@ fn map_formula(
         Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
         Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
         Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Compare(op, a, b) => {
-            Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value))
-        }
+        Formula::Compare(op, a, b) => Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value)),
         Formula::EnumEq(a, b) => {
             let a = map_enum(a, rename, value);
             let b = map_enum(b, rename, value);

@@ -1,0 +1,247 @@
+//! Keeps the fixpoint's regions small and readable after z3's contextual simplifier:
+//! z3 leaves conjuncts that an enclosing conjunction already states (a region's
+//! disjuncts repeat the safe states it is conjoined with) and literals that the
+//! variables' domains or the other literals of their cube imply (`t <= 2` for
+//! `t: int[0..2]`, `t < 2` beside `t == 1`). Both are removed here, exactly: a literal
+//! goes only when a solver proves it implied where it stands, so the result is
+//! equivalent to the input on every state of the domain.
+
+use std::time::Instant;
+
+use crate::ir::Formula;
+use crate::smt::{Answer, Encoder, SmtSolver};
+
+use super::{time_left, PHASE};
+
+/// Formulas with more literal occurrences than this keep z3's form only: each one costs
+/// a satisfiability check.
+const LITERAL_LIMIT: usize = 400;
+
+/// `formula` without literals its context implies; see the module. A check that does not
+/// answer leaves the literal in place.
+pub(super) fn without_implied_literals(encoder: &mut Encoder, formula: Formula, deadline: Option<Instant>) -> Formula {
+    let formula = pruned(negation_normal(formula, false), &[]);
+    if literal_count(&formula) > LITERAL_LIMIT {
+        return formula;
+    }
+    let solver = SmtSolver::new(PHASE, time_left(deadline));
+    solver.assert(&encoder.domain(0));
+    let mut context = Vec::new();
+    implied_removed(encoder, &solver, formula, &mut context)
+}
+
+/// `formula` (negated when `negated`) with negations pushed down to the literals and a
+/// negated comparison turned around (`!(x < 1)` is `x >= 1`: the sorts are numbers, no
+/// NaN), so that every literal stands in a cube where the others can imply it.
+fn negation_normal(formula: Formula, negated: bool) -> Formula {
+    use crate::ir::Comparison;
+    match (formula, negated) {
+        (Formula::Not(inner), _) => negation_normal(*inner, !negated),
+        (Formula::And(parts), false) => Formula::and(parts.into_iter().map(|part| negation_normal(part, false))),
+        (Formula::And(parts), true) => Formula::or(parts.into_iter().map(|part| negation_normal(part, true))),
+        (Formula::Or(parts), false) => Formula::or(parts.into_iter().map(|part| negation_normal(part, false))),
+        (Formula::Or(parts), true) => Formula::and(parts.into_iter().map(|part| negation_normal(part, true))),
+        (Formula::Compare(op, a, b), true) => {
+            let flipped = match op {
+                Comparison::Eq => Comparison::Ne,
+                Comparison::Ne => Comparison::Eq,
+                Comparison::Lt => Comparison::Ge,
+                Comparison::Le => Comparison::Gt,
+                Comparison::Gt => Comparison::Le,
+                Comparison::Ge => Comparison::Lt,
+            };
+            Formula::Compare(flipped, a, b)
+        }
+        (Formula::Const(value), true) => Formula::Const(!value),
+        (literal, true) => literal.negate(),
+        (literal, false) => literal,
+    }
+}
+
+/// Whether `formula` is a literal here: neither a conjunction nor a disjunction.
+fn is_literal(formula: &Formula) -> bool {
+    !matches!(formula, Formula::And(_) | Formula::Or(_))
+}
+
+fn literal_count(formula: &Formula) -> usize {
+    match formula {
+        Formula::And(parts) | Formula::Or(parts) => parts.iter().map(literal_count).sum(),
+        _ => 1,
+    }
+}
+
+/// Syntactic: a part of a conjunction that an enclosing conjunction (or a sibling)
+/// states is true there, its negation false. `known` holds the parts of the enclosing
+/// conjunctions.
+fn pruned(formula: Formula, known: &[Formula]) -> Formula {
+    match formula {
+        Formula::And(parts) => {
+            let mut kept: Vec<Formula> = Vec::new();
+            for part in parts {
+                let part = pruned_part(part, known);
+                if !kept.contains(&part) {
+                    kept.push(part);
+                }
+            }
+            if kept.iter().any(|part| kept.contains(&part.clone().negate())) {
+                return Formula::Const(false);
+            }
+            let pruned_parts: Vec<Formula> = (0..kept.len())
+                .map(|index| {
+                    let inner: Vec<Formula> = known
+                        .iter()
+                        .chain(kept.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part))
+                        .cloned()
+                        .collect();
+                    pruned(kept[index].clone(), &inner)
+                })
+                .collect();
+            Formula::and(pruned_parts)
+        }
+        Formula::Or(parts) => Formula::or(parts.into_iter().map(|part| pruned(part, known))),
+        literal => pruned_part(literal, known),
+    }
+}
+
+fn pruned_part(formula: Formula, known: &[Formula]) -> Formula {
+    if known.contains(&formula) {
+        Formula::Const(true)
+    } else if known.contains(&formula.clone().negate()) {
+        Formula::Const(false)
+    } else {
+        formula
+    }
+}
+
+/// Drops each literal of a conjunction that the domain, `context` (the literals of the
+/// enclosing conjunctions) and its sibling literals imply; a literal whose negation
+/// they imply makes the conjunction false. In a disjunction each part is treated in the
+/// same context.
+fn implied_removed(encoder: &mut Encoder, solver: &SmtSolver, formula: Formula, context: &mut Vec<Formula>) -> Formula {
+    match formula {
+        Formula::And(parts) => {
+            let (mut literals, compound): (Vec<Formula>, Vec<Formula>) = parts.into_iter().partition(is_literal);
+            let mut index = 0;
+            while index < literals.len() {
+                let others =
+                    context.iter().chain(literals.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, l)| l));
+                let premise = Formula::and(others.cloned());
+                match holds(encoder, solver, &premise, &literals[index]) {
+                    Some(true) => {
+                        literals.remove(index);
+                    }
+                    _ => match holds(encoder, solver, &premise, &literals[index].clone().negate()) {
+                        Some(true) => return Formula::Const(false),
+                        _ => index += 1,
+                    },
+                }
+            }
+            let depth = context.len();
+            context.extend(literals.iter().cloned());
+            let compound: Vec<Formula> =
+                compound.into_iter().map(|part| implied_removed(encoder, solver, part, context)).collect();
+            context.truncate(depth);
+            Formula::and(literals.into_iter().chain(compound))
+        }
+        Formula::Or(parts) => {
+            let mut parts: Vec<Formula> =
+                parts.into_iter().map(|part| implied_removed(encoder, solver, part, context)).collect();
+            // A disjunct the others cover (where the context holds) goes.
+            let mut index = 0;
+            while index < parts.len() && parts.len() > 1 {
+                let others =
+                    Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, p)| p.clone()));
+                let premise = Formula::and(context.iter().cloned().chain([parts[index].clone()]));
+                if holds(encoder, solver, &premise, &others) == Some(true) {
+                    parts.remove(index);
+                } else {
+                    index += 1;
+                }
+            }
+            Formula::or(parts)
+        }
+        literal => {
+            let premise = Formula::and(context.iter().cloned());
+            if holds(encoder, solver, &premise, &literal) == Some(true) {
+                Formula::Const(true)
+            } else if holds(encoder, solver, &premise, &literal.clone().negate()) == Some(true) {
+                Formula::Const(false)
+            } else {
+                literal
+            }
+        }
+    }
+}
+
+/// Whether `premise` implies `conclusion` on the domain (asserted in `solver`); `None`
+/// when the solver does not answer.
+fn holds(encoder: &mut Encoder, solver: &SmtSolver, premise: &Formula, conclusion: &Formula) -> Option<bool> {
+    solver.push();
+    solver.assert(&encoder.formula(&Formula::and([premise.clone(), conclusion.clone().negate()]), 0, 0));
+    let answer = solver.check();
+    solver.pop();
+    match answer {
+        Answer::Unsat => Some(true),
+        Answer::Sat => Some(false),
+        Answer::Unknown(_) => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::check_source;
+    use crate::ir::Game;
+
+    const MODEL: &str = "game g\nenum M { a, b }\ninput x: real\ninput t: int[0..2]\noutput u: M\nobserve x always\nobserve t always\ninit x == 0 && t == 0\nenvironment { when true: t' == t }\n";
+
+    fn game() -> Game {
+        parsed("x > 5").0
+    }
+
+    /// The game, and `text` read as its specification's formula.
+    fn parsed(text: &str) -> (Game, Formula) {
+        let source = format!("{MODEL}always not ({text})\n");
+        let game = check_source(&source).1.game.unwrap_or_else(|| panic!("{text} does not check"));
+        let formula = game.unsafe_states();
+        (game, formula)
+    }
+
+    fn parse(_game: &Game, text: &str) -> Formula {
+        parsed(text).1
+    }
+
+    #[test]
+    fn repeated_conjuncts_the_domain_and_implied_siblings_go() {
+        let game = game();
+        let cases = [
+            ("x < 3 && (x < 3 && t == 1 || x < 3 && x > 1)", "x < 3 && (t == 1 || x > 1)"),
+            ("t <= 2 && !(t < 0) && x < 1", "x < 1"),
+            ("x < 3 && !(t < 2 && x < 4 && t == 1)", "x < 3 && t != 1"),
+            ("t < 2 && !(t < -1) && t <= 1 && t == 1", "t == 1"),
+            ("x < 1 && (x > 2 || t == 0)", "x < 1 && t == 0"),
+            ("x < 1 && x > 2", "false"),
+        ];
+        for (input, expected) in cases {
+            let simple = crate::smt::in_fresh_context(|| {
+                let mut encoder = Encoder::new(&game);
+                without_implied_literals(&mut encoder, parse(&game, input), None)
+            });
+            assert_eq!(game.show(&simple).to_string(), expected, "{input}");
+        }
+    }
+
+    #[test]
+    fn the_result_is_equivalent_to_the_input() {
+        let game = game();
+        let input = parse(&game, "x < 3 && (x < 3 && t == 1 || x < 3 && x > 1) && t <= 2 || t == 0 && t < 2");
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(&game);
+            let simple = without_implied_literals(&mut encoder, input.clone(), None);
+            let solver = SmtSolver::new(PHASE, None);
+            solver.assert(&encoder.domain(0));
+            solver.assert(&encoder.formula(&Formula::Iff(Box::new(input), Box::new(simple)).negate(), 0, 0));
+            assert_eq!(solver.check(), Answer::Unsat);
+        });
+    }
+}
