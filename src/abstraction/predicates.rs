@@ -30,6 +30,9 @@ pub enum Origin {
     Interpolant { iteration: usize, node: usize },
     /// Added by hand (the REPL).
     User,
+    /// An atom of the winning region of the symbolic engine's fixpoint with every input
+    /// observed, after `rounds` rounds (sensor design's candidates).
+    WinningRegion { rounds: usize },
 }
 
 /// One predicate.

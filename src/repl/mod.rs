@@ -918,7 +918,9 @@ impl Session {
                     let source = match &predicate.origin {
                         Origin::Precondition { node, .. } => format!("the node formula (precondition) of node {node}"),
                         Origin::Interpolant { node, .. } => format!("the interpolant at node {node}"),
-                        Origin::Initial | Origin::User => view::origin_text(&predicate.origin),
+                        Origin::Initial | Origin::User | Origin::WinningRegion { .. } => {
+                            view::origin_text(&predicate.origin)
+                        }
                     };
                     let _ = writeln!(text, "  {source} gave predicate {}: {}", index + 1, engine.game.show(&predicate.formula));
                 }

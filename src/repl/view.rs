@@ -31,6 +31,7 @@ pub fn origin_text(origin: &Origin) -> String {
         Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
         Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
         Origin::User => "added by hand".to_string(),
+        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
     }
 }
 

@@ -45,7 +45,7 @@ use serde::Serialize;
 
 use crate::check::check_source;
 use crate::diagnostic::Diagnostic;
-use crate::engine::{Engine, Limits, Verdict};
+use crate::engine::{Engine, EngineChoice, Limits, Method, Verdict};
 use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Rational, Sort, Term, VarId};
 use crate::syntax::format::format_source;
@@ -115,6 +115,8 @@ pub struct RunSummary {
     pub reason: Option<String>,
     /// The kind of the reason (`Inconclusive::kind`, e.g. `time-limit`).
     pub reason_kind: Option<&'static str>,
+    /// The engine that ran: `cegar` or `symbolic` (whose iterations are fixpoint rounds).
+    pub engine: &'static str,
     pub iterations: usize,
     pub predicates: usize,
     pub seconds: f64,
@@ -319,14 +321,22 @@ impl Designer {
         Some(limits)
     }
 
-    /// Solves a game; the engine is returned for its predicates and counterexample.
+    /// Solves a game with the CEGAR engine; the engine is returned for its predicates and
+    /// counterexample.
     fn solve(&self, game: Game) -> (RunSummary, Option<Engine>) {
+        self.solve_with(game, EngineChoice::Cegar)
+    }
+
+    /// Solves a game with the engine `choice` picks (the CEGAR engine where the symbolic
+    /// one does not apply).
+    fn solve_with(&self, game: Game, choice: EngineChoice) -> (RunSummary, Option<Engine>) {
         let Some(limits) = self.limits() else {
             return (
                 RunSummary {
                     verdict: "inconclusive".to_string(),
                     reason: Some("the design's time budget was spent".to_string()),
                     reason_kind: Some("time-limit"),
+                    engine: "cegar",
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,
@@ -336,6 +346,8 @@ impl Designer {
         };
         let started = Instant::now();
         let mut engine = Engine::new(game, limits);
+        // Not applicable leaves the CEGAR engine in place, which decides every game.
+        let _ = engine.choose(choice);
         let verdict = engine.run().clone();
         let summary = RunSummary {
             verdict: verdict.name().to_string(),
@@ -347,11 +359,33 @@ impl Designer {
                 Verdict::Inconclusive(reason) => Some(reason.kind()),
                 _ => None,
             },
+            engine: match engine.method {
+                Method::Cegar => "cegar",
+                Method::Symbolic => "symbolic",
+            },
             iterations: engine.iterations.len(),
             predicates: engine.predicates.len(),
             seconds: started.elapsed().as_secs_f64(),
         };
         (summary, Some(engine))
+    }
+}
+
+/// Where the candidate sensors come from: the atoms of the winning region when the
+/// symbolic engine answered (in order of occurrence, one per predicate key), else the
+/// CEGAR run's final predicates.
+fn candidate_predicates(engine: &Engine) -> crate::abstraction::Predicates {
+    match (&engine.method, &engine.fixpoint) {
+        (Method::Symbolic, Some(fixpoint)) => {
+            let mut predicates = crate::abstraction::Predicates::default();
+            let origin = crate::abstraction::Origin::WinningRegion { rounds: fixpoint.rounds() };
+            let regions = fixpoint.last();
+            for region in regions.system.iter().chain(&regions.environment) {
+                predicates.add_atoms_of(region, origin.clone());
+            }
+            predicates
+        }
+        _ => engine.predicates.clone(),
     }
 }
 
@@ -412,6 +446,7 @@ fn origin_text(origin: &crate::abstraction::Origin) -> String {
         Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
         Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
         Origin::User => "added by hand".to_string(),
+        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
     }
 }
 
@@ -628,7 +663,10 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     for sensor in &mut full.sensors {
         sensor.condition = Formula::Const(true);
     }
-    let (full_run, full_engine) = designer.solve(full);
+    // Every input observed, the symbolic engine applies unless a predicate sensor or the
+    // game rules it out; its winning region's atoms are exact where CEGAR's predicates
+    // are whatever refinement happened to need.
+    let (full_run, full_engine) = designer.solve_with(full, EngineChoice::Auto);
     report.full_observation = Some(full_run.clone());
     match outcome_of(&full_run) {
         Outcome::Inconclusive(reason) => {
@@ -668,7 +706,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         }
     };
     let mut seen = BTreeSet::new();
-    for predicate in &full_engine.predicates.list {
+    for predicate in &candidate_predicates(&full_engine).list {
         let hidden: Vec<VarId> = predicate.vars.iter().copied().filter(|var| not_always.contains(var)).collect();
         if hidden.is_empty() {
             continue;
@@ -850,6 +888,7 @@ impl SetSolver<'_> {
                     verdict: "inconclusive".to_string(),
                     reason: Some(reason.clone()),
                     reason_kind: Some("model-errors"),
+                    engine: "cegar",
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,

@@ -8,14 +8,23 @@ use super::{DesignVerdict, MinimumStatus, RunSummary, SensorReport};
 const TRACES: usize = 2;
 
 fn run_line(run: &RunSummary) -> String {
-    let mut line = format!(
-        "{} ({} iteration{}, {} predicates, {:.3} s)",
-        run.verdict,
-        run.iterations,
-        if run.iterations == 1 { "" } else { "s" },
-        run.predicates,
-        run.seconds
-    );
+    let mut line = match run.engine {
+        "symbolic" => format!(
+            "{} (symbolic engine, {} round{} of the fixpoint, {:.3} s)",
+            run.verdict,
+            run.iterations,
+            if run.iterations == 1 { "" } else { "s" },
+            run.seconds
+        ),
+        _ => format!(
+            "{} ({} iteration{}, {} predicates, {:.3} s)",
+            run.verdict,
+            run.iterations,
+            if run.iterations == 1 { "" } else { "s" },
+            run.predicates,
+            run.seconds
+        ),
+    };
     if let Some(reason) = &run.reason {
         let _ = write!(line, ": {reason}");
     }
@@ -84,10 +93,11 @@ impl SensorReport {
             }
         }
         if !self.candidates.is_empty() {
-            let _ = writeln!(
-                out,
-                "\ncandidate sensors (predicates of the full-observation run over inputs not always observed):"
-            );
+            let source = match self.full_observation.as_ref().map(|run| run.engine) {
+                Some("symbolic") => "atoms of the winning region with every input observed",
+                _ => "predicates of the full-observation run",
+            };
+            let _ = writeln!(out, "\ncandidate sensors ({source}, over inputs not always observed):");
             for group in &self.groups {
                 let _ = writeln!(out, "  {}: precision {}", group.variable, group.precision.describe());
                 for index in &group.candidates {
