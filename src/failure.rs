@@ -27,6 +27,8 @@ pub enum Failure {
     NotACertificate { path: PathBuf, error: String },
     /// A command-line argument that makes no sense.
     Usage(String),
+    /// `--engine symbolic` on a game it does not decide (an input not always observed).
+    EngineNotApplicable { path: PathBuf, reason: String },
 }
 
 impl Failure {
@@ -46,6 +48,7 @@ impl Failure {
             Failure::InputAsOutput(_) => "psg::input-as-output",
             Failure::NotACertificate { .. } => "psg::not-a-certificate",
             Failure::Usage(_) => "psg::usage",
+            Failure::EngineNotApplicable { .. } => "psg::engine-not-applicable",
         }
     }
 
@@ -59,6 +62,9 @@ impl Failure {
             Failure::InputAsOutput(_) => Some("choose another output path"),
             Failure::NotACertificate { .. } => Some("certificates are written by `psg solve --certificate FILE`"),
             Failure::Usage(_) => None,
+            Failure::EngineNotApplicable { .. } => {
+                Some("use `--engine cegar` (or `auto`), which decides games with hidden inputs")
+            }
         }
     }
 }
@@ -71,6 +77,9 @@ impl fmt::Display for Failure {
             Failure::InputAsOutput(message) | Failure::Usage(message) => f.write_str(message),
             Failure::NotACertificate { path, error } => {
                 write!(f, "{} is not a psg certificate: {error}", path.display())
+            }
+            Failure::EngineNotApplicable { path, reason } => {
+                write!(f, "`--engine symbolic` does not apply to {}: {reason}", path.display())
             }
         }
     }

@@ -21,7 +21,9 @@ use psg::{errln, outln};
 
 use psg::failure::Failure;
 
-use super::common::{print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use super::common::{
+    fail, print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE,
+};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
@@ -85,10 +87,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
     if let Err(not_applicable) = engine.choose(options.engine) {
-        errln!("error: `--engine symbolic` does not apply to {}", path.display());
-        errln!("  = note: {not_applicable}");
-        errln!("  = help: use `--engine cegar` (or `auto`), which decides games with hidden inputs");
-        return ExitCode::from(EXIT_ERROR);
+        return fail(&Failure::EngineNotApplicable { path: path.to_path_buf(), reason: not_applicable.to_string() });
     }
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
     // progress stops and the step ends as interrupted.
@@ -309,6 +308,7 @@ fn origin_text(origin: &Origin) -> String {
         Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
         Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
         Origin::User => "added by hand".to_string(),
+        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
     }
 }
 

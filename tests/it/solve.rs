@@ -304,3 +304,28 @@ fn a_game_whose_projections_stopped_z3_gets_its_verdict() {
     assert_eq!(output.status.code(), Some(0), "{stdout}\n{}", text(&output.stderr));
     assert!(stdout.starts_with("tests/models/five_reals_hidden.psg: realizable"), "{stdout}");
 }
+
+/// `--engine`: `auto` picks the symbolic engine for a fully observed model and says so in
+/// the JSON; `cegar` on the same model agrees; `symbolic` on a model with a hidden input
+/// is refused with its own code and a hint (exit 2), and `auto` falls back to cegar.
+#[test]
+fn engine_choice_is_reported_and_symbolic_refuses_hidden_inputs() {
+    let mut verdicts = Vec::new();
+    for (engine, expected) in [("auto", "symbolic"), ("symbolic", "symbolic"), ("cegar", "cegar")] {
+        let output = psg(&["solve", "--json", "--engine", engine, "examples/deadline.psg"]);
+        assert_eq!(output.status.code(), Some(0), "{engine}: {}", text(&output.stderr));
+        let report = json_of(&output);
+        assert_eq!(report["engine"], expected, "{engine}");
+        verdicts.push(report["verdict"].clone());
+    }
+    assert!(verdicts.iter().all(|verdict| verdict == "realizable"), "{verdicts:?}");
+
+    let output = psg(&["solve", "--engine", "symbolic", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(2));
+    let said = text(&output.stderr);
+    assert!(said.contains("psg::engine-not-applicable"), "{said}");
+    assert!(said.contains("`y` is not"), "{said}");
+    assert!(said.contains("--engine cegar"), "{said}");
+    let output = psg(&["solve", "--json", "examples/paper/example2.psg"]);
+    assert_eq!(json_of(&output)["engine"], "cegar");
+}
