@@ -549,6 +549,28 @@ mod tests {
         assert!(matches!(engine.run(), Verdict::Realizable));
     }
 
+    /// The symbolic engine's certificates go through the same checker, and the checker
+    /// is not taking the fixpoint's word: with a memory state widened to every state,
+    /// the controller's invariant no longer excludes the unsafe states.
+    #[test]
+    fn the_symbolic_engines_controller_is_checked_and_a_widened_one_rejected() {
+        let source = include_str!("../../examples/deadline.psg");
+        let game = crate::check::check_source(source).1.game.expect("deadline checks");
+        let mut engine = Engine::new(game, Limits::default());
+        assert_eq!(engine.choose(EngineChoice::Symbolic), Ok(Method::Symbolic));
+        assert!(matches!(engine.run(), Verdict::Realizable));
+        let certificate = engine.certificate.clone().expect("a certificate");
+        assert!(crate::certify::check(&engine.game, &certificate, None).is_ok());
+        let mut widened = certificate.clone();
+        let crate::certify::Evidence::Realizable { controller } = &mut widened.evidence else {
+            panic!("a realizable certificate holds a controller")
+        };
+        for state in &mut controller.states {
+            state.formula = Formula::Const(true);
+        }
+        assert!(crate::certify::check(&engine.game, &widened, None).is_err());
+    }
+
     /// `run` returns what a step concluded; no verdict is taken for granted, and the
     /// certificate the checker accepted is kept with it.
     #[test]

@@ -113,7 +113,7 @@ impl std::fmt::Display for Failure {
 }
 
 /// What one round concluded.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum RoundResult {
     /// Not yet a fixpoint, and every initial state is still inside.
     Continue,

@@ -1,2 +1,132 @@
 //! The fixpoint on small games: verdicts, certificates accepted, and the formulas it
 //! keeps.
+
+use super::*;
+use crate::check::check_source;
+
+fn game(source: &str) -> Game {
+    let (_, checked) = check_source(source);
+    checked.game.unwrap_or_else(|| panic!("does not check:\n{source}"))
+}
+
+/// Buckets that start empty; the environment pours at most 1 in all; a bucket above
+/// 0.9 is unsafe. The environment wins with its first pour (issue 17's minimal case,
+/// with `n` buckets).
+fn pour(n: usize) -> String {
+    let names: Vec<String> = (1..=n).map(|i| format!("c{i}")).collect();
+    let mut source = String::from("game pour\nenum E { go }\n");
+    for name in &names {
+        source.push_str(&format!("input {name}: real\n"));
+    }
+    source.push_str("output e: E\n");
+    for name in &names {
+        source.push_str(&format!("observe {name} always\n"));
+    }
+    let init: Vec<String> = names.iter().map(|name| format!("{name} == 0")).collect();
+    let grow: Vec<String> = names.iter().map(|name| format!("{name}' >= {name}")).collect();
+    let poured: Vec<String> = names.iter().map(|name| format!("({name}' - {name})")).collect();
+    let unsafe_: Vec<String> = names.iter().map(|name| format!("{name} > 0.9")).collect();
+    source.push_str(&format!("init {}\n", init.join(" && ")));
+    source.push_str(&format!(
+        "environment {{\n  when e == go: {} && {} <= 1\n}}\n",
+        grow.join(" && "),
+        poured.join(" + ")
+    ));
+    source.push_str(&format!("always not ({})\n", unsafe_.join(" || ")));
+    source
+}
+
+/// A counter the environment raises by 1 or 2 and the system can reset; it must stay
+/// below 5. Realizable: reset whenever the counter is 2 or more.
+const COUNTER: &str = "game counter
+enum M { wait, reset }
+input x: int[0..9]
+output u: M
+observe x always
+init x == 0 && u == wait
+environment {
+  when u == wait: x' >= x + 1 && x' <= x + 2
+  when u == reset: x' == 0
+}
+always not (x >= 5)
+";
+
+/// Runs rounds to the end; the results of every round.
+fn rounds(game: &Game) -> (Fixpoint, Vec<RoundResult>) {
+    let mut fixpoint = Fixpoint::new(game);
+    let mut results = Vec::new();
+    loop {
+        let result = fixpoint.round(game, None).unwrap_or_else(|failure| panic!("round failed: {failure:?}"));
+        results.push(result.clone());
+        if result != RoundResult::Continue || results.len() > 20 {
+            return (fixpoint, results);
+        }
+    }
+}
+
+#[test]
+fn pour_models_are_lost_in_the_first_round_and_the_losing_tree_ends_unsafe() {
+    for n in [2, 4, 6] {
+        let game = game(&pour(n));
+        assert_eq!(applies(&game), Ok(()));
+        let (fixpoint, results) = rounds(&game);
+        assert_eq!(results.last(), Some(&RoundResult::Unrealizable), "{n} buckets: {results:?}");
+        assert!(results.len() <= 2, "{n} buckets: {results:?}");
+        let tree = fixpoint.losing_tree(&game, None).expect("a losing tree");
+        // Every path ends in a lost node, and the root is an initial state.
+        for path in tree.paths() {
+            let leaf = &tree.nodes[*path.last().expect("a path has nodes")];
+            assert!(leaf.lost, "{n} buckets: a path does not end lost");
+        }
+        let root = &tree.nodes[0];
+        assert!(root.values.iter().take(n).all(|value| *value == Value::Num(crate::ir::Rational::zero())));
+    }
+}
+
+#[test]
+fn the_counter_is_realizable_and_its_region_says_where_reset_is_needed() {
+    let game = game(COUNTER);
+    let (fixpoint, results) = rounds(&game);
+    assert_eq!(results.last(), Some(&RoundResult::Realizable), "{results:?}");
+    assert!(fixpoint.finished);
+    let regions = fixpoint.last();
+    // The environment states with u == wait that stay safe whatever it adds: x <= 2.
+    let wait = &regions.environment[0];
+    let inside: Vec<i64> = (0..=9)
+        .filter(|x| {
+            let state = [Value::Num(crate::ir::Rational::from_i64(*x)), Value::Enum(0)];
+            eval_formula(wait, &Valuation::current(&state, Player::Environment))
+        })
+        .collect();
+    assert_eq!(inside, vec![0, 1, 2], "{}", game.show(wait));
+    // The controller's memory states are the regions; it has states for both turns.
+    let controller = fixpoint.controller(&game, None).expect("a controller");
+    assert!(!controller.states.is_empty());
+}
+
+#[test]
+fn a_hidden_input_rules_the_engine_out_and_the_message_names_it() {
+    let source = COUNTER.replace("observe x always", "observe x when x >= 3");
+    let game = game(&source);
+    let refused = applies(&game).expect_err("x is not always observed");
+    assert_eq!(refused.hidden, vec!["x".to_string()]);
+    assert_eq!(
+        refused.to_string(),
+        "the symbolic engine needs every input observed always, and `x` is not (`observe x always` would make it so)"
+    );
+}
+
+#[test]
+fn an_initial_state_that_is_unsafe_is_lost_at_once() {
+    let game = game(&COUNTER.replace("init x == 0", "init x == 6"));
+    let (_, results) = rounds(&game);
+    assert_eq!(results, vec![RoundResult::Unrealizable]);
+}
+
+#[test]
+fn the_same_game_gives_the_same_regions() {
+    let game = game(COUNTER);
+    let (first, _) = rounds(&game);
+    let (second, _) = rounds(&game);
+    assert_eq!(first.last(), second.last());
+}
