@@ -169,6 +169,24 @@ impl CounterexampleTree {
     /// the smallest id); at an environment node the single child is the successor of
     /// least rank.
     pub fn build(game: &AbstractGame, solution: &Solution, root: usize) -> CounterexampleTree {
+        Self::build_with(game, solution, root, |_, _, _, _| 0)
+    }
+
+    /// Unfolds a rank-decreasing environment strategy from `root`, with `choose`
+    /// picking a node's child where there is a choice. The candidates for the child on
+    /// one move are the move's successors of lower rank than the node, least rank
+    /// first, then by id; where there are two or more, `choose(tree, parent, letter,
+    /// candidates)` is called with the tree built so far, the parent's node id and the
+    /// move's letter, and returns the index of its pick in `candidates` (an index out
+    /// of range counts as 0). Every such choice decreases the rank, so it is a winning
+    /// strategy of the environment in the abstract game and the tree is a
+    /// counterexample tree; `build` always takes the first candidate.
+    pub fn build_with(
+        game: &AbstractGame,
+        solution: &Solution,
+        root: usize,
+        mut choose: impl FnMut(&CounterexampleTree, usize, Option<usize>, &[usize]) -> usize,
+    ) -> CounterexampleTree {
         let mut tree = CounterexampleTree { nodes: Vec::new() };
         tree.nodes.push(TreeNode { set: root, parent: None, letter: None, children: Vec::new(), leaf: None });
         let mut stack = vec![0usize];
@@ -183,17 +201,31 @@ impl CounterexampleTree {
                 tree.nodes[node].leaf = Some(LeafKind::NoMove);
                 continue;
             }
-            let best = |successors: &[usize]| {
-                successors
+            // Every set in the tree is in the attractor (the root is, and each child has
+            // a lower rank than its parent), and by the definition of the rank every
+            // letter of a system set, and the move of an environment set, has a
+            // successor of lower rank; the least of them is what `build` takes.
+            let rank = solution.rank[set];
+            let lower = |successors: &[usize]| {
+                let mut lower: Vec<usize> = successors
                     .iter()
                     .copied()
-                    .filter(|s| solution.rank[*s].is_some())
-                    .min_by_key(|s| (solution.rank[*s], *s))
+                    .filter(|s| solution.rank[*s].is_some_and(|r| rank.is_none_or(|own| r < own)))
+                    .collect();
+                lower.sort_by_key(|s| (solution.rank[*s], *s));
+                lower.dedup();
+                lower
             };
             let mut children = Vec::new();
             for abstract_move in &game.moves[set] {
-                if let Some(child) = best(&abstract_move.successors) {
-                    children.push((abstract_move.letter, child));
+                let candidates = lower(&abstract_move.successors);
+                let pick = match candidates.len() {
+                    0 => None,
+                    1 => Some(0),
+                    _ => Some(choose(&tree, node, abstract_move.letter, &candidates)),
+                };
+                if let Some(pick) = pick {
+                    children.push((abstract_move.letter, candidates.get(pick).copied().unwrap_or(candidates[0])));
                 }
                 if player == Player::Environment {
                     break;
@@ -294,6 +326,51 @@ mod tests {
         assert_eq!(tree.len(), 5);
         assert_eq!(tree.paths().len(), 2);
         assert!(tree.nodes.iter().filter(|n| n.children.is_empty()).all(|n| n.leaf == Some(LeafKind::Unsafe)));
+    }
+
+    /// 0 (system) -a-> 1 (env) -> 2, 3 (unsafe) or 4 (system) -a-> 1.
+    fn game_with_a_choice() -> AbstractGame {
+        AbstractGame {
+            sets: vec![
+                set(Player::System),
+                set(Player::Environment),
+                set(Player::System),
+                set(Player::System),
+                set(Player::System),
+            ],
+            moves: vec![
+                vec![AbstractMove { letter: Some(0), successors: vec![1] }],
+                vec![AbstractMove { letter: None, successors: vec![4, 3, 2] }],
+                vec![],
+                vec![],
+                vec![AbstractMove { letter: Some(0), successors: vec![1] }],
+            ],
+            unsafe_sets: vec![false, false, true, true, false],
+            explored: vec![true; 5],
+            initial: vec![0],
+            dead_ends: 0,
+        }
+    }
+
+    #[test]
+    fn build_with_offers_the_successors_of_lower_rank_and_takes_the_pick() {
+        let game = game_with_a_choice();
+        let solution = solve(&game);
+        assert_eq!(solution.rank, vec![Some(2), Some(1), Some(0), Some(0), Some(2)]);
+        let leaf = |tree: &CounterexampleTree| tree.nodes.last().map(|node| node.set);
+        // Only where there are two candidates is the chooser asked, and set 4 (rank 2)
+        // is never one: it would not decrease the rank.
+        let mut asked = Vec::new();
+        let tree = CounterexampleTree::build_with(&game, &solution, 0, |tree, parent, letter, candidates| {
+            asked.push((tree.nodes[parent].set, letter, candidates.to_vec()));
+            1
+        });
+        assert_eq!(asked, vec![(1, None, vec![2, 3])]);
+        assert_eq!((tree.len(), leaf(&tree)), (3, Some(3)));
+        assert_eq!(tree.nodes[2].leaf, Some(LeafKind::Unsafe));
+        // `build` takes the first, and so does a pick out of range.
+        assert_eq!(leaf(&CounterexampleTree::build(&game, &solution, 0)), Some(2));
+        assert_eq!(leaf(&CounterexampleTree::build_with(&game, &solution, 0, |_, _, _, _| 7)), Some(2));
     }
 
     #[test]
