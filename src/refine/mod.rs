@@ -10,6 +10,7 @@
 //! An interrupt (see `smt::interruptible`) makes every later z3 check answer unknown;
 //! the analysis then reports [`Analysis::Interrupted`], whatever it was doing.
 
+pub mod select;
 pub mod traces;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -24,6 +25,7 @@ use crate::smt::{
     project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, SmtFormula, SmtModel, SmtSolver,
 };
 
+pub use select::FeasibleChoice;
 pub use traces::{Conjunct, Source, TraceFormulas, TracePart};
 
 /// The concrete state of one tree node on one trace.
@@ -115,6 +117,8 @@ pub struct Analyser<'a> {
     /// The predicate literals that alone imply the unsafe states: the literals among
     /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
     unsafe_literals: Vec<(usize, bool)>,
+    /// The trace formulas and the solver of the tree formula, once checked.
+    tree_check: Option<(Vec<SmtFormula>, SmtSolver)>,
 }
 
 /// At most this many cubes per projection (precondition or interpolant).
@@ -159,6 +163,7 @@ impl<'a> Analyser<'a> {
                 disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
                 literals
             },
+            tree_check: None,
         }
     }
 
@@ -229,22 +234,58 @@ impl<'a> Analyser<'a> {
         }
     }
 
-    fn analyse_tree(&mut self) -> Analysis {
+    /// Whether the counterexample is genuine: the tree formula F(0) decides. `None`
+    /// when it is spurious (then [`Analyser::refine`] may follow); otherwise the
+    /// witness, or why z3 could not tell.
+    pub fn genuine(&mut self) -> Option<Analysis> {
         let traces: Vec<SmtFormula> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
         let tree_solver = SmtSolver::new(Phase::Analysis, self.time_left());
         for trace in &traces {
             tree_solver.assert(trace);
         }
-        match tree_solver.check() {
-            Answer::Sat => {
-                let Some(model) = tree_solver.model() else {
-                    return Analysis::Unknown("z3 said sat but gave no model".to_string());
-                };
-                return Analysis::Genuine(self.witness(&model));
-            }
-            Answer::Unknown(reason) => return Analysis::Unknown(format!("tree formula: {reason}")),
-            Answer::Unsat => {}
+        let answer = tree_solver.check();
+        let model = if answer == Answer::Sat { tree_solver.model() } else { None };
+        // The refinement reads the same trace formulas, and both stay alive until it is
+        // done, as when it ran in the same function: z3's models, so the predicates
+        // found, depend on which terms are alive.
+        self.tree_check = Some((traces, tree_solver));
+        let analysis = match answer {
+            Answer::Sat => match model {
+                Some(model) => Analysis::Genuine(self.witness(&model)),
+                None => Analysis::Unknown("z3 said sat but gave no model".to_string()),
+            },
+            Answer::Unknown(reason) => Analysis::Unknown(format!("tree formula: {reason}")),
+            Answer::Unsat => return None,
+        };
+        if crate::smt::interrupted() {
+            return Some(Analysis::Interrupted);
         }
+        Some(analysis)
+    }
+
+    /// The refinement of a spurious counterexample (one [`Analyser::genuine`] found
+    /// spurious): new predicates from node formulas or an interpolant.
+    pub fn refine(&mut self) -> Analysis {
+        let analysis = self.refine_tree();
+        if crate::smt::interrupted() {
+            Analysis::Interrupted
+        } else {
+            analysis
+        }
+    }
+
+    fn analyse_tree(&mut self) -> Analysis {
+        match self.genuine() {
+            Some(analysis) => analysis,
+            None => self.refine_tree(),
+        }
+    }
+
+    fn refine_tree(&mut self) -> Analysis {
+        let traces: Vec<SmtFormula> = match &self.tree_check {
+            Some((traces, _)) => traces.clone(),
+            None => (0..self.paths.len()).map(|index| self.trace(index)).collect(),
+        };
         // Some trace infeasible on its own: refine the transitions with node formulas.
         let mut found = Vec::new();
         let mut explanation = Vec::new();
