@@ -19,7 +19,7 @@ use crate::certify::{Certificate, Evidence};
 use crate::game::{solve, CounterexampleTree, Solution, Winner};
 use crate::ir::Formula;
 use crate::ir::Game;
-use crate::refine::{Analyser, Analysis, RefinementKind, Witness};
+use crate::refine::{Analyser, Analysis, FeasibleChoice, RefinementKind, Witness};
 use crate::smt::{interrupted, solver_calls, Phase};
 
 /// Limits of a run.
@@ -390,11 +390,39 @@ impl Engine {
             crate::smt::in_fresh_context(|| {
                 let mut analyser =
                     Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
-                let analysis = analyser.analyse();
-                (analysis, analyser.refinement_seconds)
+                if let Some(analysis) = analyser.genuine() {
+                    return (analysis, 0.0, None);
+                }
+                // Spurious. A tree whose environment choices the initial states can
+                // reach may be genuine where this one is not (`refine::select`); if it
+                // is, it is the verdict, and its witness and tree make the certificate.
+                let selected = Self::selected_tree(game, predicates, &abstract_game, &solution, root, &tree, timeout);
+                if let Some(selected) = selected {
+                    let genuine = crate::smt::in_fresh_context(|| {
+                        Analyser::new(game, predicates, &abstract_game, &interpretation, &selected, index, timeout)
+                            .genuine()
+                    });
+                    if let Some(Analysis::Genuine(witness)) = genuine {
+                        return (Analysis::Genuine(witness), 0.0, Some(selected));
+                    }
+                }
+                if interrupted() {
+                    return (Analysis::Interrupted, 0.0, None);
+                }
+                // Otherwise the tree of least ranks is refined, as without the selection:
+                // the predicates found do not depend on it.
+                let analysis = analyser.refine();
+                (analysis, analyser.refinement_seconds, None)
             })
         });
-        let (analysis, refinement_seconds) = analysis;
+        let (analysis, refinement_seconds, selected) = analysis;
+        let tree = match selected {
+            Some(selected) => {
+                iteration.tree_size = Some(selected.len());
+                selected
+            }
+            None => tree,
+        };
         let elapsed = started.elapsed().as_secs_f64() - refinement_seconds;
         let refinement_share = solver_calls(Phase::Refinement) - refinement_calls;
         iteration.costs.analysis =
@@ -456,6 +484,34 @@ impl Engine {
                 iteration
             }
         }
+    }
+
+    /// The counterexample tree that prefers, where the environment's strategy may pick
+    /// among several successors of lower rank, one the initial states reach along the
+    /// path (`refine::FeasibleChoice`), when it differs from `tree`, the tree of least
+    /// ranks. In a fresh z3 context; its checks count as analysis.
+    fn selected_tree(
+        game: &Game,
+        predicates: &Predicates,
+        abstract_game: &AbstractGame,
+        solution: &Solution,
+        root: usize,
+        tree: &CounterexampleTree,
+        timeout: Option<Duration>,
+    ) -> Option<CounterexampleTree> {
+        let selected = crate::smt::in_fresh_context(|| {
+            let mut choice = FeasibleChoice::new(game, predicates, abstract_game, timeout);
+            CounterexampleTree::build_with(abstract_game, solution, root, |tree, parent, letter, candidates| {
+                choice.choose(tree, parent, letter, candidates)
+            })
+        });
+        let shape = |tree: &CounterexampleTree| {
+            tree.nodes.iter().map(|node| (node.set, node.parent, node.letter)).collect::<Vec<_>>()
+        };
+        if shape(&selected) == shape(tree) || interrupted() {
+            return None;
+        }
+        Some(selected)
     }
 
     /// Steps until a verdict, or until an iteration is interrupted. No verdict is

@@ -10,6 +10,7 @@ mod editors;
 mod examples;
 mod fuzz;
 mod hostile;
+mod lean;
 mod repl;
 mod repl_terminal;
 mod robustness;
