@@ -1,6 +1,7 @@
 //! The integration tests: one binary, driven by the files in `examples/` and
 //! `tests/ui/`.
 
+mod benchmarks;
 mod certify;
 mod cli;
 mod codegen;
@@ -11,6 +12,8 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod lean;
+mod lsp;
+mod miette;
 mod repl;
 mod repl_terminal;
 mod robustness;

@@ -12,21 +12,23 @@ use serde_json::json;
 
 use psg::abstraction::Origin;
 use psg::check::check_source;
-use psg::diagnostic::{render, Colour};
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
 use psg::game::Winner;
 use psg::ir::eval::Value;
 use psg::refine::RefinementKind;
-use psg::{err, errln, outln};
+use psg::{errln, outln};
+
+use psg::failure::Failure;
+
+use super::common::{print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 /// Exit codes: distinct for each verdict.
 const EXIT_REALIZABLE: u8 = 0;
 const EXIT_UNREALIZABLE: u8 = 10;
 const EXIT_INCONCLUSIVE: u8 = 20;
-const EXIT_ERROR: u8 = 1;
-/// An unreadable model or an unwritable output file.
-const EXIT_FAILURE: u8 = 2;
+/// The model has errors.
+const EXIT_ERROR: u8 = EXIT_DIAGNOSTICS;
 
 /// What `psg solve` prints and writes besides the verdict.
 #[derive(Debug, Clone, Default)]
@@ -49,18 +51,17 @@ pub struct Options {
     pub all_traces: bool,
     /// The memory cap in bytes (see `psg::memory`).
     pub max_memory: u64,
+    /// Which engine to run (`--engine`).
+    pub engine: psg::engine::EngineChoice,
 }
 
 /// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
 const DEAD_END_SECONDS: u64 = 2;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
-    let source = match std::fs::read_to_string(path) {
+    let source = match read(path) {
         Ok(source) => source,
-        Err(error) => {
-            errln!("error: cannot read {}: {error}", path.display());
-            return ExitCode::from(EXIT_FAILURE);
-        }
+        Err(code) => return code,
     };
     // Refused before the (possibly long) solve, so that nothing is overwritten later.
     let outputs = options
@@ -70,24 +71,25 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         .chain(options.dot.iter().flat_map(|dir| [dir.join("game.dot"), dir.join("tree.dot")]))
         .chain(options.certificate.iter().cloned())
         .chain(options.emit_controller.iter().map(|(_, out)| out.clone()));
-    for output in outputs {
-        if let Err(message) = psg::output::refuse_input_as_output(&output, &[path]) {
-            errln!("error: {message}");
-            return ExitCode::from(EXIT_FAILURE);
-        }
+    if let Err(code) = refuse_inputs_as_outputs(outputs, &[path]) {
+        return code;
     }
     let (parsed, mut checked) = check_source(&source);
     if let (Some(game), false) = (&checked.game, checked.has_errors()) {
         checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));
     }
-    if !checked.diagnostics.is_empty() {
-        err!("{}", render(&checked.diagnostics, &path.display().to_string(), &source, Colour::Plain));
-    }
+    print_diagnostics(&checked.diagnostics, path, &source);
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
     let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
+    if let Err(not_applicable) = engine.choose(options.engine) {
+        errln!("error: `--engine symbolic` does not apply to {}", path.display());
+        errln!("  = note: {not_applicable}");
+        errln!("  = help: use `--engine cegar` (or `auto`), which decides games with hidden inputs");
+        return ExitCode::from(EXIT_ERROR);
+    }
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
     // progress stops and the step ends as interrupted.
     static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
@@ -128,15 +130,28 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     // A system win may rest on states where the environment cannot move; the abstract
     // dead-end count above sees only sets with no move at all.
-    if let (Verdict::Realizable, Some(abstract_game)) = (&verdict, &engine.last_game) {
+    if matches!(verdict, Verdict::Realizable) {
         // A warning is worth little time: at most DEAD_END_SECONDS, and never past
         // --timeout (z3 4.8's quantifier elimination can take long and then fail).
         let budget = Duration::from_secs(DEAD_END_SECONDS);
         let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
-        let found = if budget.is_zero() {
-            None
-        } else {
-            psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget))
+        let controller = match &engine.certificate {
+            Some(psg::certify::Certificate { evidence: psg::certify::Evidence::Realizable { controller }, .. }) => {
+                Some(controller)
+            }
+            _ => None,
+        };
+        let (found, where_) = match (&engine.last_game, controller) {
+            _ if budget.is_zero() => (None, ""),
+            (Some(abstract_game), _) => (
+                psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
+                "some states of a reachable knowledge set",
+            ),
+            (None, Some(controller)) => (
+                psg::engine::dead_ends::find_in_controller(&engine.game, controller, Some(budget)),
+                "some states the controller reaches",
+            ),
+            (None, None) => (None, ""),
         };
         if let Some(state) = found {
             let values: Vec<String> = state
@@ -147,7 +162,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 })
                 .collect();
             warnings.push(format!(
-                "the environment has no move from some states of a reachable knowledge set, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
+                "the environment has no move from {where_}, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
                 values.join(", ")
             ));
         }
@@ -165,6 +180,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         let document = json!({
             "file": path.display().to_string(),
             "verdict": verdict.name(),
+            "engine": engine.method.name(),
             "vacuous": engine.vacuous,
             "reason": reason,
             "reason_kind": reason_kind,
@@ -193,18 +209,31 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
             Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
-        outln!(
-            "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
-            engine.iterations.len(),
-            if engine.iterations.len() == 1 { "" } else { "s" },
-            predicates.len(),
-            states,
-            elapsed
-        );
+        if engine.method == psg::engine::Method::Symbolic {
+            let atoms = engine.iterations.last().map_or(0, |i| i.predicate_count);
+            outln!(
+                "  symbolic engine (every input observed): {} round{} of the fixpoint, {atoms} atoms in the last regions, {:.3} s",
+                engine.iterations.len(),
+                if engine.iterations.len() == 1 { "" } else { "s" },
+                elapsed
+            );
+        } else {
+            outln!(
+                "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
+                engine.iterations.len(),
+                if engine.iterations.len() == 1 { "" } else { "s" },
+                predicates.len(),
+                states,
+                elapsed
+            );
+        }
         print_costs(&costs);
-        outln!("  predicates:");
-        for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
-            outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+        // The symbolic engine uses no predicates; its certificate holds its regions.
+        if engine.method == psg::engine::Method::Cegar {
+            outln!("  predicates:");
+            for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
+                outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+            }
         }
         if let Verdict::Unrealizable(witness) = &verdict {
             print_witness(&engine, witness, options.all_traces);
@@ -235,14 +264,14 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                     failed |= !write(file, &written.to_json());
                 }
                 if let Some(dir) = &options.certificate_smt {
-                    failed |= !crate::certify_cmd::write_smt(&engine.game, certificate, dir);
+                    failed |= !super::certify::write_smt(&engine.game, certificate, dir);
                 }
             }
             None => errln!("note: the model is {}; there is no certificate to write", verdict.name()),
         }
     }
     if let Some((language, file)) = &options.emit_controller {
-        failed |= !crate::emit_cmd::emit(&engine, *language, file);
+        failed |= !super::emit::emit(&engine, *language, file);
     }
     if failed {
         return ExitCode::from(EXIT_FAILURE);
@@ -267,7 +296,7 @@ fn write(path: &Path, text: &str) -> bool {
     match psg::output::write_atomically(path, text.as_bytes()) {
         Ok(()) => true,
         Err(error) => {
-            errln!("error: cannot write {}: {error}", path.display());
+            print_failure(&Failure::unwritable(path, error));
             false
         }
     }
@@ -444,7 +473,7 @@ fn loss_reason(engine: &Engine, last: &psg::refine::WitnessState) -> String {
 /// Writes `game.dot` and, when there is a counterexample tree, `tree.dot` into `dir`.
 fn write_dots(engine: &Engine, dir: &Path) -> bool {
     if let Err(error) = std::fs::create_dir_all(dir) {
-        errln!("error: cannot create {}: {error}", dir.display());
+        print_failure(&Failure::unwritable(dir, error));
         return false;
     }
     let Some(abstract_game) = &engine.last_game else {
