@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use psg::abstraction::{AbstractionLimits, Abstractor, Predicates};
 use psg::check::check_source;
-use psg::engine::{Engine, Limits, Verdict};
+use psg::engine::{Engine, Limits, Method, Verdict};
 use psg::game::{solve, CounterexampleTree, Winner};
 use psg::ir::Game;
 use psg::refine::{Analyser, Analysis, FeasibleChoice};
@@ -44,6 +44,7 @@ fn limits() -> Limits {
 fn the_engine_finds_the_pour_models_unrealizable_in_one_iteration_with_a_checked_certificate() {
     for name in POUR {
         let mut engine = Engine::new(game(name), limits());
+        assert_eq!(engine.method, Method::Cegar, "Engine::new runs abstraction refinement");
         let verdict = engine.run();
         assert!(matches!(verdict, Verdict::Unrealizable(_)), "{name}: {verdict:?}");
         assert_eq!(engine.iterations.len(), 1, "{name}");
@@ -63,7 +64,9 @@ fn psg_certify_accepts_the_counter_strategies_of_pour4_and_pour5() {
     for name in ["tests/models/pour4.psg", "tests/models/pour5.psg", "tests/models/pour4_hidden.psg"] {
         let certificate: PathBuf = dir.join(name.replace('/', "_") + ".json");
         let certificate = certificate.display().to_string();
-        let output = psg(&["solve", name, "--timeout", "60", "--certificate", &certificate]);
+        // `--engine auto` would solve the fully observed models with the symbolic
+        // engine; the selection is abstraction refinement's.
+        let output = psg(&["solve", name, "--engine", "cegar", "--timeout", "60", "--certificate", &certificate]);
         assert_eq!(output.status.code(), Some(10), "{name}: {}{}", text(&output.stdout), text(&output.stderr));
         let output = psg(&["certify", name, &certificate]);
         let said = text(&output.stdout);
