@@ -134,7 +134,9 @@ impl Engine {
                 }
             }
             Ok(RoundResult::Unrealizable) => {
-                iteration.explanation.push("an initial state lies outside the region: the environment wins".to_string());
+                iteration
+                    .explanation
+                    .push("an initial state lies outside the region: the environment wins".to_string());
                 let started = Instant::now();
                 let calls = solver_calls(crate::smt::Phase::Verification);
                 let tree = self.fixpoint.as_ref().map(|fixpoint| fixpoint.losing_tree(&self.game, timeout));

@@ -74,12 +74,7 @@ impl Reader<'_, '_> {
             DeclKind::DISTINCT if args.len() == 2 && args[0].as_bool().is_some() => {
                 Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?)).negate()
             }
-            kind @ (DeclKind::EQ
-            | DeclKind::DISTINCT
-            | DeclKind::LE
-            | DeclKind::GE
-            | DeclKind::LT
-            | DeclKind::GT)
+            kind @ (DeclKind::EQ | DeclKind::DISTINCT | DeclKind::LE | DeclKind::GE | DeclKind::LT | DeclKind::GT)
                 if args.len() == 2 =>
             {
                 let comparison = match kind {
@@ -210,4 +205,3 @@ fn holds(comparison: Comparison, a: &Rational, b: &Rational) -> bool {
         Comparison::Ge => a >= b,
     }
 }
-

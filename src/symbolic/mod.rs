@@ -165,15 +165,11 @@ impl Pieces {
             safe_environment: unsafe_environment.iter().map(safe).collect(),
             guards: letters
                 .iter()
-                .map(|from| {
-                    game.system_guards.iter().map(|guard| fixed(guard, Player::System, from)).collect()
-                })
+                .map(|from| game.system_guards.iter().map(|guard| fixed(guard, Player::System, from)).collect())
                 .collect(),
             moves: letters
                 .iter()
-                .map(|letter| {
-                    Formula::and([fixed(&branches, Player::Environment, letter), next_invariant.clone()])
-                })
+                .map(|letter| Formula::and([fixed(&branches, Player::Environment, letter), next_invariant.clone()]))
                 .collect(),
             init_system: letters
                 .iter()
@@ -410,7 +406,8 @@ impl Fixpoint {
                 }
                 selections.push(row);
             }
-            let observed: BTreeMap<String, bool> = game.inputs().map(|var| (game.var(var).name.clone(), true)).collect();
+            let observed: BTreeMap<String, bool> =
+                game.inputs().map(|var| (game.var(var).name.clone(), true)).collect();
             let key = |facts: Vec<Fact<Formula>>| ObservationKey {
                 observed: observed.clone(),
                 reporting: BTreeMap::new(),
@@ -449,7 +446,9 @@ impl Fixpoint {
             for (letter, state) in states.iter_mut().enumerate().take(letters) {
                 for (to, selection) in selections[letter].iter().enumerate() {
                     if let Some((facts, _)) = selection {
-                        state.successors.push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
+                        state
+                            .successors
+                            .push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
                     }
                 }
             }
@@ -537,8 +536,12 @@ impl Fixpoint {
                         let layer = self
                             .environment
                             .iter()
-                            .position(|round| round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation)))
-                            .ok_or_else(|| Failure::Unreadable("a losing state lies in every environment region".to_string()))?;
+                            .position(|round| {
+                                round.get(node.letter).is_some_and(|region| !eval_formula(region, &valuation))
+                            })
+                            .ok_or_else(|| {
+                                Failure::Unreadable("a losing state lies in every environment region".to_string())
+                            })?;
                         let mut found = None;
                         // Straight into the unsafe states if a move gets there, else
                         // one layer down (trying every layer in between costs a solver
@@ -567,8 +570,9 @@ impl Fixpoint {
                                 Answer::Unsat => continue,
                                 Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
                             }
-                            let model =
-                                solver.model().ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+                            let model = solver
+                                .model()
+                                .ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
                             found = Some(with_letter(game, &encoder.state(&model, 1), node.letter));
                             break;
                         }
@@ -703,7 +707,8 @@ fn without_redundant_disjuncts(
     let mut index = 0;
     while index < parts.len() && parts.len() > 1 {
         let others = Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part.clone()));
-        let covered = Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
+        let covered =
+            Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
         let solver = SmtSolver::new(PHASE, time_left(deadline));
         solver.assert(&encoder.domain(0));
         solver.assert(&encoder.formula(&covered, 0, 0));
@@ -784,11 +789,9 @@ fn pin(game: &Game, values: &[Value]) -> Formula {
         match (value, game.var(var).sort) {
             (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
             (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
-            (Value::Num(number), _) => Formula::Compare(
-                crate::ir::Comparison::Eq,
-                Term::Var(var, Time::Current),
-                Term::Const(number.clone()),
-            ),
+            (Value::Num(number), _) => {
+                Formula::Compare(crate::ir::Comparison::Eq, Term::Var(var, Time::Current), Term::Const(number.clone()))
+            }
             (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
             (Value::Enum(_), _) => Formula::Const(false),
         }
@@ -835,9 +838,7 @@ fn map_formula(
         Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
         Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
         Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Compare(op, a, b) => {
-            Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value))
-        }
+        Formula::Compare(op, a, b) => Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value)),
         Formula::EnumEq(a, b) => {
             let a = map_enum(a, rename, value);
             let b = map_enum(b, rename, value);

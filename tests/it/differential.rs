@@ -125,7 +125,13 @@ const FAMILIES: [Family; 14] = [
         inconclusive_allowance: 0,
         engine: EngineChoice::Cegar,
     },
-    Family { name: "all_features", variant: with(Features::ALL), seeds: SEEDS, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
+    Family {
+        name: "all_features",
+        variant: with(Features::ALL),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
     Family {
         name: "all_features_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
@@ -379,7 +385,8 @@ fn solve_case(case: &Case) -> Solved<'_> {
     let label = case.label();
     let source = &case.source;
     let game = game_of(source).unwrap_or_else(|| panic!("{label} does not check:\n{source}"));
-    let outcome = outcome(source, &game, case.engine).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
+    let outcome =
+        outcome(source, &game, case.engine).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
     let blind = match outcome.explicit {
         Explicit::Realizable => game_of(&blind(source, Keep::Nothing))
             .or_else(|| game_of(&blind(source, Keep::AlwaysObserved)))
@@ -550,7 +557,8 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         solved.iter().filter(|s| s.case.known_bad() && !s.outcome.disagrees()).map(|s| s.case.label()).collect();
     assert!(stale.is_empty(), "listed in KNOWN_DISAGREEMENTS but no longer disagreeing: {stale:?}");
     if let Some(first) = solved.iter().find(|s| s.outcome.disagrees() && !s.case.known_bad()) {
-        let shrunk = shrink(&first.case.source, |text| outcome_of(text, first.case.engine).is_some_and(|o| o.disagrees()));
+        let shrunk =
+            shrink(&first.case.source, |text| outcome_of(text, first.case.engine).is_some_and(|o| o.disagrees()));
         let after = outcome_of(&shrunk, first.case.engine).expect("the shrunk source still checks");
         let all: Vec<String> =
             solved.iter().filter(|s| s.outcome.disagrees() && !s.case.known_bad()).map(|s| s.case.label()).collect();
@@ -633,7 +641,8 @@ fn games_that_stopped_z3_get_verdicts_that_agree() {
     let shrunk = "tests/models/environment_first_projection.psg";
     sources.push((shrunk.to_string(), std::fs::read_to_string(super::root().join(shrunk)).expect("the model")));
     for (label, source) in sources {
-        let outcome = outcome_of(&source, EngineChoice::Cegar).unwrap_or_else(|| panic!("{label} does not check or solve:\n{source}"));
+        let outcome = outcome_of(&source, EngineChoice::Cegar)
+            .unwrap_or_else(|| panic!("{label} does not check or solve:\n{source}"));
         assert!(
             outcome.agrees(),
             "{label}: explicit {:?}, engine {:?} ({})",
