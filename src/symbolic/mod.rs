@@ -228,6 +228,9 @@ pub struct Fixpoint {
     pub finished: bool,
 }
 
+/// The facts that select one letter's successor choice, and the region it holds in.
+type Selection = (Vec<Fact<Formula>>, Formula);
+
 impl Fixpoint {
     /// The fixpoint of `game`, before its first round. Panics never; call [`applies`]
     /// first to know whether its verdicts are the game's.
@@ -385,21 +388,21 @@ impl Fixpoint {
                 })
                 .collect();
             // The key that selects σ: the earlier letters' choices fail, σ's holds.
-            let mut selections: Vec<Vec<Option<(Vec<Fact<Formula>>, Formula)>>> = Vec::new();
+            let mut selections: Vec<Vec<Option<Selection>>> = Vec::new();
             for from in 0..letters {
                 let mut row = Vec::new();
                 let mut facts: Vec<Fact<Formula>> = Vec::new();
-                for to in 0..letters {
+                for chosen in &choice[from] {
                     let region = Formula::and(
                         std::iter::once(system[from].clone())
                             .chain(facts.iter().map(|fact| fact.formula.clone().negate()))
-                            .chain([choice[from][to].clone()]),
+                            .chain([chosen.clone()]),
                     );
                     if satisfiable(&region)? {
                         let mut selecting = facts.clone();
-                        selecting.push(Fact { formula: choice[from][to].clone(), value: true });
+                        selecting.push(Fact { formula: chosen.clone(), value: true });
                         row.push(Some((selecting, region)));
-                        facts.push(Fact { formula: choice[from][to].clone(), value: false });
+                        facts.push(Fact { formula: chosen.clone(), value: false });
                     } else {
                         row.push(None);
                     }
