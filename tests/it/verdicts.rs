@@ -61,7 +61,9 @@ fn expected_verdict(name: &str, source: &str) -> &'static str {
 fn verdicts_of_the_examples_match_their_headers() {
     let mut files: Vec<String> = files_under("examples", "psg").iter().map(|path| relative(path)).collect();
     assert!(files.iter().any(|name| name == "examples/paper/example2.psg"), "example 2 is missing: {files:?}");
-    files.retain(|name| !SKIPPED.contains(&name.as_str()));
+    // The benchmarks say what they expect on a `// expect:` line, which
+    // tests/it/benchmarks.rs checks.
+    files.retain(|name| !SKIPPED.contains(&name.as_str()) && !name.starts_with("examples/benchmarks/"));
     assert!(files.len() >= 8, "expected at least eight examples besides the case studies: {files:?}");
     let mut wrong = Vec::new();
     for name in &files {
