@@ -11,6 +11,7 @@ mod editors;
 mod examples;
 mod fuzz;
 mod hostile;
+mod lean;
 mod lsp;
 mod miette;
 mod repl;
