@@ -12,6 +12,9 @@ use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Time};
 use crate::smt::{self, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
+/// Cubes the projection of the environment's move may have before z3's `qe` is asked.
+const PROJECTION_CUBES: usize = 2_000;
+
 /// One concrete environment state with no move, in some environment knowledge set of
 /// `abstract_game` (an unsafe set counts by its unsafe vectors only, as it is kept);
 /// `None` when there is none, or when z3 cannot tell within `timeout` (a warning is
@@ -60,7 +63,12 @@ fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Optio
         let (current, next) = (0, 1);
         let transition = encoder.formula(&game.environment_transition(), current, next);
         let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
-        let can_move = smt::eliminate(&encoder.variables(next), &moves, timeout)?;
+        // psg's own model-based projection first (exact, and fast on linear real
+        // arithmetic: Cinderella's move took z3's `qe` past the 2 s budget), z3's
+        // quantifier elimination where it gives up.
+        let next_vars = encoder.variables(next);
+        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, PROJECTION_CUBES)
+            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))?;
         let solver = SmtSolver::new(Phase::Verification, timeout);
         solver.assert(&encoder.formula(reachable, current, current));
         solver.assert(&encoder.formula(&game.invariant(Time::Current), current, current));

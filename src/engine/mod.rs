@@ -225,7 +225,16 @@ pub struct Engine {
     pub method: Method,
     /// The symbolic engine's rounds so far.
     pub fixpoint: Option<crate::symbolic::Fixpoint>,
+    /// `auto` on a game the symbolic engine decides: the first step is abstraction
+    /// refinement's first iteration, on an abstract game of at most [`PROBE_STATES`]
+    /// knowledge sets; if it reaches a verdict, that stands, otherwise the symbolic
+    /// engine takes over (see [`Engine::choose`]).
+    pub probe: bool,
 }
+
+/// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
+/// not time, so that which engine answers depends only on the game.
+pub const PROBE_STATES: usize = 2_000;
 
 fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
     PhaseCost { seconds: started.elapsed().as_secs_f64(), solver_calls: solver_calls(phase) - calls_before }
@@ -249,6 +258,7 @@ impl Engine {
             whole_game: false,
             method: Method::Cegar,
             fixpoint: None,
+            probe: false,
         }
     }
 
@@ -279,7 +289,42 @@ impl Engine {
     /// anything it computed is kept: after an interrupt z3 answers unknown, and a phase
     /// may have carried on without the answers.
     pub fn step(&mut self) -> Iteration {
-        crate::smt::in_fresh_context(|| self.step_in_context())
+        if !self.probe || self.verdict.is_some() {
+            return crate::smt::in_fresh_context(|| self.step_in_context());
+        }
+        let max_states = self.limits.max_states;
+        self.limits.max_states = max_states.min(PROBE_STATES);
+        let mut iteration = crate::smt::in_fresh_context(|| self.step_in_context());
+        self.limits.max_states = max_states;
+        let hand_over = match &iteration.verdict {
+            // Taken again next time.
+            Some(Verdict::Interrupted) => return iteration,
+            Some(Verdict::Realizable | Verdict::Unrealizable(_)) => false,
+            // Out of time, memory or iterations: the run is over whichever engine runs.
+            Some(Verdict::Inconclusive(
+                Inconclusive::TimeLimit { .. } | Inconclusive::MemoryLimit { .. } | Inconclusive::IterationLimit(_),
+            )) => false,
+            Some(Verdict::Inconclusive(_)) | None => true,
+        };
+        self.probe = false;
+        if hand_over {
+            let note = "auto: the first abstraction did not decide the game; the symbolic engine takes over";
+            iteration.verdict = None;
+            iteration.explanation.push(note.to_string());
+            if let Some(recorded) = self.iterations.last_mut() {
+                recorded.verdict = None;
+                recorded.explanation.push(note.to_string());
+            }
+            self.verdict = None;
+            self.certificate = None;
+            self.method = Method::Symbolic;
+            self.fixpoint = None;
+            // The probe's abstract game and tree say nothing about the symbolic run.
+            self.last_game = None;
+            self.last_solution = None;
+            self.last_tree = None;
+        }
+        iteration
     }
 
     fn step_in_context(&mut self) -> Iteration {

@@ -315,6 +315,9 @@ fn a_session_can_build_the_whole_game() {
     let (whole, whole_game) = run(true);
     assert!(part.contains("iteration 4: 27 predicates, 163 abstract states"), "{part}");
     assert!(part_game.contains("not built"), "{part_game}");
-    assert!(whole.contains("iteration 4: 27 predicates, 649 abstract states"), "{whole}");
+    // In the whole game, iteration 3's counterexample selection (refine::select) already
+    // finds a genuine tree, one iteration before the part of the game does.
+    assert!(whole.contains("iteration 3: 21 predicates, 379 abstract states"), "{whole}");
+    assert!(whole.contains("verdict: unrealizable"), "{whole}");
     assert!(!whole_game.contains("not built"), "{whole_game}");
 }

@@ -292,9 +292,18 @@ fn whole_game_builds_the_rest_of_a_game_the_environment_wins() {
     let (part, part_predicates) = states(&["solve", "--json", "examples/sensors/local.psg"]);
     let (whole, whole_predicates) = states(&["solve", "--json", "--whole-game", "examples/sensors/local.psg"]);
     // The part of the game that shows the environment's win is smaller, and here it
-    // leads to the same refinements.
+    // leads to the same refinements; in the whole game the counterexample selection
+    // (refine::select) finds a genuine tree one iteration sooner, so its predicates are
+    // the first of the part's.
     assert!(0 < part && part < whole, "{part} {whole}");
-    assert_eq!(part_predicates, whole_predicates);
+    let (part_predicates, whole_predicates) = (
+        part_predicates.as_array().cloned().unwrap_or_default(),
+        whole_predicates.as_array().cloned().unwrap_or_default(),
+    );
+    assert!(
+        !whole_predicates.is_empty() && part_predicates.starts_with(&whole_predicates),
+        "{part_predicates:?} {whole_predicates:?}"
+    );
 }
 
 #[test]
