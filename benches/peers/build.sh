@@ -77,10 +77,12 @@ export PYTHONPATH="$PEERS_DIR/src/gensys\${PYTHONPATH:+:\$PYTHONPATH}"
 exec "$PEERS_DIR/venv/bin/python" "\$@"
 EOS
   chmod +x "$PEERS_DIR/bin/gensys-run"
-  if (cd "$PEERS_DIR/src/gensys/benchmarks" && timeout 120 "$PEERS_DIR/bin/gensys-run" repairLock.py | grep -q REALIZABLE); then
+  (cd "$PEERS_DIR/src/gensys/benchmarks" && timeout 120 "$PEERS_DIR/bin/gensys-run" repairLock.py) \
+    >"$PEERS_DIR/build/gensys-check.log" 2>&1
+  if grep -q '^REALIZABLE' "$PEERS_DIR/build/gensys-check.log"; then
     echo "gensys ok" >>"$STATUS"
   else
-    echo "gensys FAILED: repairLock.py did not print REALIZABLE" >>"$STATUS"
+    echo "gensys FAILED: repairLock.py did not print REALIZABLE (see build/gensys-check.log)" >>"$STATUS"
   fi
 else
   echo "gensys FAILED: no source" >>"$STATUS"

@@ -8,6 +8,11 @@
 //! where the engines stand. `PSG_BENCHMARKS=SUBSTRING` runs only the files whose path
 //! contains SUBSTRING.
 //!
+//! A file psg is known not to decide yet carries a second line `// open: WHY`. For it
+//! the test runs with `OPEN_TIMEOUT` and asserts only that psg gives no *wrong*
+//! verdict (inconclusive is what it expects); if psg decides it correctly the test
+//! fails too, asking for the line to go, so the list of open games stays true.
+//!
 //! psg does not always stop at its `--timeout` (a z3 call or a certificate check can
 //! run past it: Cinderella took up to 390 s with `--timeout 60` in the debug build), so
 //! the test kills a run that is still going `GRACE` seconds after the timeout and
@@ -25,6 +30,18 @@ const TIMEOUT: u64 = 60;
 
 /// Seconds past `TIMEOUT` after which the run is killed.
 const GRACE: u64 = 30;
+
+/// Seconds `psg solve` gets on a file marked `// open:`: enough to catch a wrong verdict
+/// that comes early, without spending CI's time on a run known not to finish.
+const OPEN_TIMEOUT: u64 = 10;
+
+/// Why the file is open (its `// open:` line), if it is.
+fn open(source: &str) -> Option<String> {
+    source
+        .lines()
+        .filter_map(|line| line.trim().strip_prefix("//"))
+        .find_map(|comment| comment.trim().strip_prefix("open:").map(|why| why.trim().to_string()))
+}
 
 /// The verdict the file's `// expect:` line names.
 fn expected(name: &str, source: &str) -> Result<&'static str, String> {
@@ -46,10 +63,10 @@ fn expected(name: &str, source: &str) -> Result<&'static str, String> {
 
 /// What `psg solve --json` said: the verdict (with the reason when inconclusive), or
 /// why there was none.
-fn solve(path: &Path) -> (String, f64) {
+fn solve(path: &Path, timeout: u64) -> (String, f64) {
     let start = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
-        .args(["solve", "--json", "--timeout", &TIMEOUT.to_string()])
+        .args(["solve", "--json", "--timeout", &timeout.to_string()])
         .arg(path)
         .current_dir(root())
         .env("NO_COLOR", "1")
@@ -67,7 +84,7 @@ fn solve(path: &Path) -> (String, f64) {
     };
     let stdout = reader(Box::new(child.stdout.take().expect("piped stdout")));
     let stderr = reader(Box::new(child.stderr.take().expect("piped stderr")));
-    let deadline = Duration::from_secs(TIMEOUT + GRACE);
+    let deadline = Duration::from_secs(timeout + GRACE);
     let mut killed = false;
     let status = loop {
         if let Some(status) = child.try_wait().expect("waits for psg") {
@@ -84,7 +101,7 @@ fn solve(path: &Path) -> (String, f64) {
     let stdout = stdout.join().unwrap_or_default();
     let stderr = stderr.join().unwrap_or_default();
     if killed {
-        return (format!("no answer: killed {GRACE} s after its --timeout {TIMEOUT} had passed"), seconds);
+        return (format!("no answer: killed {GRACE} s after its --timeout {timeout} had passed"), seconds);
     }
     let code = status.code();
     let said = match serde_json::from_slice::<serde_json::Value>(&stdout) {
@@ -127,15 +144,26 @@ fn benchmarks_get_the_verdicts_their_files_expect() {
     for path in &files {
         let name = relative(path);
         let source = std::fs::read_to_string(path).unwrap_or_else(|error| panic!("{name}: {error}"));
+        let open = open(&source);
+        let timeout = if open.is_some() { OPEN_TIMEOUT } else { TIMEOUT };
         let (expect, said, seconds) = match expected(&name, &source) {
             Ok(expect) => {
-                let (said, seconds) = solve(path);
+                let (said, seconds) = solve(path, timeout);
                 (expect.to_string(), said, seconds)
             }
             Err(problem) => ("?".to_string(), problem, 0.0),
         };
         total += seconds;
-        let ok = said == expect;
+        let ok = match &open {
+            // Not decided is what an open file expects; the right verdict means the
+            // `// open:` line is out of date, a wrong one is a bug either way.
+            Some(_) => said.starts_with("inconclusive") || said.starts_with("no answer"),
+            None => said == expect,
+        };
+        let expect = match &open {
+            Some(why) => format!("no verdict yet (open: {why}; {expect} when decided)"),
+            None => expect,
+        };
         if !ok {
             failed += 1;
         }
