@@ -238,7 +238,16 @@ impl<'a> Analyser<'a> {
     /// when it is spurious (then [`Analyser::refine`] may follow); otherwise the
     /// witness, or why z3 could not tell.
     pub fn genuine(&mut self) -> Option<Analysis> {
-        let traces: Vec<SmtFormula> = (0..self.paths.len()).map(|index| self.trace(index)).collect();
+        let past = |deadline: Option<Instant>| deadline.is_some_and(|deadline| Instant::now() >= deadline);
+        let mut traces: Vec<SmtFormula> = Vec::with_capacity(self.paths.len());
+        for index in 0..self.paths.len() {
+            // Encoding a tree of thousands of nodes takes seconds in itself: the time
+            // limit is looked at between its traces, as z3's at its check.
+            if past(self.deadline) {
+                return Some(Analysis::Unknown("tree formula: timeout".to_string()));
+            }
+            traces.push(self.trace(index));
+        }
         let tree_solver = SmtSolver::new(Phase::Analysis, self.time_left());
         for trace in &traces {
             tree_solver.assert(trace);

@@ -98,6 +98,11 @@ impl<'a> FeasibleChoice<'a> {
             path.push(up);
         }
         path.reverse();
+        // Past the time limit no check is started: the choice only orders the trees
+        // tried, and the caller finds the time limit at its next check.
+        if self.deadline.is_some_and(|deadline| Instant::now() >= deadline) || crate::smt::interrupted() {
+            return 0;
+        }
         let infeasible_above = path.iter().any(|node| {
             let edge = tree.nodes[*node].parent.map(|up| (up, tree.nodes[*node].letter));
             edge.is_some_and(|edge| self.feasible.get(&edge) == Some(&false))
