@@ -363,7 +363,11 @@ impl Designer {
                 Method::Cegar => "cegar",
                 Method::Symbolic => "symbolic",
             },
-            iterations: engine.iterations.len(),
+            // A symbolic run counts its fixpoint rounds (not `auto`'s probe before them).
+            iterations: match (&engine.method, &engine.fixpoint) {
+                (Method::Symbolic, Some(fixpoint)) => fixpoint.rounds(),
+                _ => engine.iterations.len(),
+            },
             predicates: engine.predicates.len(),
             seconds: started.elapsed().as_secs_f64(),
         };
