@@ -35,6 +35,19 @@ pub enum Origin {
     WinningRegion { rounds: usize },
 }
 
+/// Where a predicate came from, in words (the reports and the REPL print this).
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Origin::Initial => write!(f, "initial"),
+            Origin::Precondition { iteration, node } => write!(f, "precondition at iteration {iteration} node {node}"),
+            Origin::Interpolant { iteration, node } => write!(f, "interpolant at iteration {iteration} node {node}"),
+            Origin::User => write!(f, "added by hand"),
+            Origin::WinningRegion { rounds } => write!(f, "winning region with every input observed, {rounds} rounds"),
+        }
+    }
+}
+
 /// One predicate.
 #[derive(Debug, Clone)]
 pub struct Predicate {

@@ -305,13 +305,7 @@ fn write(path: &Path, text: &str) -> bool {
 
 /// Where a predicate came from, in words.
 fn origin_text(origin: &Origin) -> String {
-    match origin {
-        Origin::Initial => "initial".to_string(),
-        Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
-        Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
-        Origin::User => "added by hand".to_string(),
-        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
-    }
+    origin.to_string()
 }
 
 fn winner_name(winner: Winner) -> &'static str {

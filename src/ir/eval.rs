@@ -3,7 +3,7 @@
 //! solver (`crate::explicit`) and tests use it to ask "does this formula hold here?"
 //! with exact rational arithmetic, so the brute-force oracle never rounds.
 
-use super::{Comparison, EnumTerm, Formula, Player, Rational, Term, Time, VarId};
+use super::{EnumTerm, Formula, Player, Rational, Term, Time, VarId};
 
 /// The value of one variable in one state.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -70,14 +70,7 @@ pub fn eval_formula(formula: &Formula, valuation: &Valuation) -> bool {
         Formula::Iff(a, b) => eval_formula(a, valuation) == eval_formula(b, valuation),
         Formula::Compare(op, a, b) => {
             let (a, b) = (eval_term(a, valuation), eval_term(b, valuation));
-            match op {
-                Comparison::Eq => a == b,
-                Comparison::Ne => a != b,
-                Comparison::Lt => a < b,
-                Comparison::Le => a <= b,
-                Comparison::Gt => a > b,
-                Comparison::Ge => a >= b,
-            }
+            op.holds(&a, &b)
         }
         // The checker rejects comparisons across enums (E0130), so equal indices mean
         // equal values.
@@ -139,7 +132,7 @@ pub fn eval_enum_term(term: &EnumTerm, valuation: &Valuation) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::EnumId;
+    use crate::ir::{Comparison, EnumId};
 
     fn num(n: i64) -> Value {
         Value::Num(Rational::from_i64(n))

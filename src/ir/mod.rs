@@ -83,6 +83,18 @@ pub enum Comparison {
 }
 
 impl Comparison {
+    /// Whether `a op b` holds, for any ordered values (rationals, enum indices).
+    pub fn holds<T: PartialOrd>(self, a: &T, b: &T) -> bool {
+        match self {
+            Comparison::Eq => a == b,
+            Comparison::Ne => a != b,
+            Comparison::Lt => a < b,
+            Comparison::Le => a <= b,
+            Comparison::Gt => a > b,
+            Comparison::Ge => a >= b,
+        }
+    }
+
     pub fn symbol(self) -> &'static str {
         match self {
             Comparison::Eq => "==",

@@ -26,13 +26,7 @@ const LINE_FORMULA: usize = 120;
 const LINE_CONJUNCTS: usize = 20;
 
 pub fn origin_text(origin: &Origin) -> String {
-    match origin {
-        Origin::Initial => "initial".to_string(),
-        Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
-        Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
-        Origin::User => "added by hand".to_string(),
-        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
-    }
+    origin.to_string()
 }
 
 pub fn winner_name(winner: Winner) -> &'static str {

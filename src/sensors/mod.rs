@@ -444,14 +444,7 @@ fn counterexample_text(engine: &Engine) -> Vec<Vec<String>> {
 }
 
 fn origin_text(origin: &crate::abstraction::Origin) -> String {
-    use crate::abstraction::Origin;
-    match origin {
-        Origin::Initial => "initial".to_string(),
-        Origin::Precondition { iteration, node } => format!("precondition at iteration {iteration} node {node}"),
-        Origin::Interpolant { iteration, node } => format!("interpolant at iteration {iteration} node {node}"),
-        Origin::User => "added by hand".to_string(),
-        Origin::WinningRegion { rounds } => format!("winning region with every input observed, {rounds} rounds"),
-    }
+    origin.to_string()
 }
 
 fn term_constants(term: &Term, out: &mut Vec<Rational>) {

@@ -111,7 +111,7 @@ impl Reader<'_, '_> {
         let constant = a_constant.sub(&b_constant);
         if coefficients.is_empty() {
             let zero = Rational::zero();
-            return Some(Formula::Const(holds(comparison, &constant, &zero)));
+            return Some(Formula::Const(comparison.holds(&constant, &zero)));
         }
         let enums: Vec<VarId> = coefficients
             .keys()
@@ -161,7 +161,7 @@ impl Reader<'_, '_> {
                 values.push(EnumTerm::Var(*var, Time::Current).eq(EnumTerm::Value(*id, value)));
             }
             let rest = if numbers.is_empty() {
-                Formula::Const(holds(comparison, &shifted, &Rational::zero()))
+                Formula::Const(comparison.holds(&shifted, &Rational::zero()))
             } else {
                 numeric_atom(comparison, numbers.clone(), shifted)
             };
@@ -192,16 +192,5 @@ fn numeric_atom(comparison: Comparison, coefficients: BTreeMap<VarId, Rational>,
             }
         }
         None => Formula::Compare(comparison, lhs, rhs),
-    }
-}
-
-fn holds(comparison: Comparison, a: &Rational, b: &Rational) -> bool {
-    match comparison {
-        Comparison::Eq => a == b,
-        Comparison::Ne => a != b,
-        Comparison::Lt => a < b,
-        Comparison::Le => a <= b,
-        Comparison::Gt => a > b,
-        Comparison::Ge => a >= b,
     }
 }
