@@ -2,7 +2,8 @@
 //! folder): the public games of infinite-state synthesis, written as psg models. Each
 //! file has one line `// expect: realizable` or `// expect: unrealizable`; this test
 //! runs the built `psg solve --json --timeout 60 FILE` on every file, one after the
-//! other, and asserts the verdict. Nothing is skipped: a file psg does not decide
+//! other, asserts the verdict, and has `psg certify` accept the verdict's certificate
+//! again from the model alone. Nothing is skipped: a file psg does not decide
 //! within the time (inconclusive) counts as a failure, and the failure lists every
 //! file with what it expected, what it got and how long it took, so one run shows
 //! where the engines stand. `PSG_BENCHMARKS=SUBSTRING` runs only the files whose path
@@ -63,10 +64,12 @@ fn expected(name: &str, source: &str) -> Result<&'static str, String> {
 
 /// What `psg solve --json` said: the verdict (with the reason when inconclusive), or
 /// why there was none.
-fn solve(path: &Path, timeout: u64) -> (String, f64) {
+fn solve(path: &Path, timeout: u64, certificate: &Path) -> (String, f64) {
     let start = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_psg"))
         .args(["solve", "--json", "--timeout", &timeout.to_string()])
+        .arg("--certificate")
+        .arg(certificate)
         .arg(path)
         .current_dir(root())
         .env("NO_COLOR", "1")
@@ -148,7 +151,26 @@ fn benchmarks_get_the_verdicts_their_files_expect() {
         let timeout = if open.is_some() { OPEN_TIMEOUT } else { TIMEOUT };
         let (expect, said, seconds) = match expected(&name, &source) {
             Ok(expect) => {
-                let (said, seconds) = solve(path, timeout);
+                let certificate = std::env::temp_dir().join(format!(
+                    "psg-benchmark-{}-{}.json",
+                    std::process::id(),
+                    name.replace('/', "_")
+                ));
+                let (mut said, seconds) = solve(path, timeout, &certificate);
+                // A verdict's certificate, checked again from the model alone by `psg certify`.
+                if said == "realizable" || said == "unrealizable" {
+                    let output = Command::new(env!("CARGO_BIN_EXE_psg"))
+                        .arg("certify")
+                        .arg(path)
+                        .arg(&certificate)
+                        .current_dir(root())
+                        .output()
+                        .unwrap_or_else(|error| panic!("cannot run psg certify: {error}"));
+                    if !text(&output.stdout).contains(&format!("certificate accepted: {said}")) {
+                        said = format!("{said}, but psg certify says: {}", text(&output.stdout).trim());
+                    }
+                }
+                let _ = std::fs::remove_file(&certificate);
                 (expect.to_string(), said, seconds)
             }
             Err(problem) => ("?".to_string(), problem, 0.0),

@@ -40,7 +40,9 @@ fn every_example_gets_a_certificate_that_psg_certify_accepts() {
     let dir = scratch("examples");
     for path in files_under("examples", "psg") {
         let name = relative(&path);
-        if SLOW.contains(&name.as_str()) {
+        // The benchmarks have their own test, which certifies every verdict it gets
+        // with a time limit (tests/it/benchmarks.rs); some of them psg does not decide.
+        if SLOW.contains(&name.as_str()) || name.starts_with("examples/benchmarks/") {
             continue;
         }
         let certificate = dir.join(name.replace('/', "_") + ".json");
