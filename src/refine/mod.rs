@@ -224,13 +224,9 @@ impl<'a> Analyser<'a> {
 
     /// Decides whether the counterexample is genuine, and refines if it is not.
     pub fn analyse(&mut self) -> Analysis {
-        let analysis = self.analyse_tree();
-        // After an interrupt every check answered unknown, and the refinement may have
-        // gone on without the answers it needed (a node formula left out, say).
-        if crate::smt::interrupted() {
-            Analysis::Interrupted
-        } else {
-            analysis
+        match self.genuine() {
+            Some(analysis) => analysis,
+            None => self.refine(),
         }
     }
 
@@ -276,17 +272,12 @@ impl<'a> Analyser<'a> {
     /// spurious): new predicates from node formulas or an interpolant.
     pub fn refine(&mut self) -> Analysis {
         let analysis = self.refine_tree();
+        // After an interrupt every check answered unknown, and the refinement may have
+        // gone on without the answers it needed (a node formula left out, say).
         if crate::smt::interrupted() {
             Analysis::Interrupted
         } else {
             analysis
-        }
-    }
-
-    fn analyse_tree(&mut self) -> Analysis {
-        match self.genuine() {
-            Some(analysis) => analysis,
-            None => self.refine_tree(),
         }
     }
 
