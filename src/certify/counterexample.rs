@@ -12,7 +12,7 @@
 //! trace; along it the controller picks exactly the path's letters, so the trace is a
 //! run of the controller against some environment, and it is lost.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::{Formula, Game, Player, Rational, Sort, Time};
@@ -24,7 +24,10 @@ use super::{letter_index, ConcreteState, CounterStrategy, Obligation, Rejection,
 pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection> {
     let letters = tree_shape(game, strategy)?;
     let mut discharged = 1;
-    let paths = paths(strategy);
+    // Sets, not lists: a tree of a few thousand leaves would make the two inclusions
+    // below quadratic (seconds on Cinderella's losing trees).
+    let paths: BTreeSet<Vec<usize>> = paths(strategy).into_iter().collect();
+    let traced: BTreeSet<&[usize]> = strategy.traces.iter().map(|trace| trace.nodes.as_slice()).collect();
     for (index, trace) in strategy.traces.iter().enumerate() {
         if !paths.contains(&trace.nodes) {
             return Err(Rejection::failed(
@@ -34,7 +37,7 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
         }
     }
     for path in &paths {
-        if !strategy.traces.iter().any(|trace| trace.nodes == *path) {
+        if !traced.contains(path.as_slice()) {
             return Err(Rejection::failed(
                 Obligation::PathsCovered,
                 format!("the path {} has no trace", path.iter().map(usize::to_string).collect::<Vec<_>>().join(" → ")),
@@ -75,6 +78,9 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
 
     let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
     let unsafe_states = game.unsafe_states();
+    let system_transitions: Vec<Formula> =
+        (0..game.alphabet.len()).map(|letter| game.system_transition(letter)).collect();
+    let environment_transition = game.environment_transition();
     for (index, (trace, run)) in strategy.traces.iter().zip(&runs).enumerate() {
         let (first, turn) = &run[0];
         if !eval_formula(&init, &Valuation::current(first, *turn)) {
@@ -85,14 +91,14 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
             let (to, to_turn) = &run[step + 1];
             let obligation = Obligation::TraceStep { trace: index, step };
             let transition = match (from_turn, letters.get(&(trace.nodes[step], trace.nodes[step + 1]))) {
-                (Player::System, Some(Some(letter))) => game.system_transition(*letter),
-                (Player::Environment, Some(None)) => game.environment_transition(),
+                (Player::System, Some(Some(letter))) => &system_transitions[*letter],
+                (Player::Environment, Some(None)) => &environment_transition,
                 _ => return Err(Rejection::failed(obligation, "the edge's letter does not fit the node's turn")),
             };
             if from_turn == to_turn {
                 return Err(Rejection::failed(obligation, "the turn does not pass to the other player"));
             }
-            if !eval_formula(&transition, &Valuation::new(from, to, *from_turn)) {
+            if !eval_formula(transition, &Valuation::new(from, to, *from_turn)) {
                 return Err(Rejection::failed(
                     obligation,
                     format!(
