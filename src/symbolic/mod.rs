@@ -35,7 +35,7 @@ use std::time::{Duration, Instant};
 use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::{EnumId, EnumTerm, Formula, Game, Letter, Player, Sort, Term, Time, VarId};
-use crate::smt::{project, simplify_in_context, Answer, Encoder, Phase, SmtSolver};
+use crate::smt::{project, simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 mod simplify;
 
@@ -499,6 +499,7 @@ impl Fixpoint {
                 .ok_or_else(|| Failure::SolverUnknown("the losing initial state has vanished".to_string()))?;
             let mut tree = LosingTree { nodes: Vec::new() };
             let mut escapes: BTreeMap<(usize, usize), SmtSolver> = BTreeMap::new();
+            let mut moves_made: BTreeMap<(usize, Vec<Value>), Vec<Value>> = BTreeMap::new();
             let mut queue: VecDeque<usize> = VecDeque::new();
             tree.nodes.push(LosingNode { turn: player, letter, values, children: Vec::new(), lost: false });
             queue.push_back(0);
@@ -550,12 +551,17 @@ impl Fixpoint {
                             .ok_or_else(|| {
                                 Failure::Unreadable("a losing state lies in every environment region".to_string())
                             })?;
-                        let mut found = None;
-                        // Straight into the unsafe states if a move gets there, else
-                        // one layer down (trying every layer in between costs a solver
-                        // call each and saves little).
-                        let targets: Vec<usize> = if layer == 0 { vec![0] } else { vec![0, layer] };
-                        for target in targets {
+                        // The same state (and letter) often recurs in the tree: the
+                        // system's choices differ but leave the state alike (emptying
+                        // buckets that are empty). Its move is looked up, not solved again.
+                        let key = (node.letter, node.values.clone());
+                        let mut found = moves_made.get(&key).cloned();
+                        // A move out of S_layer, the system region of the same round:
+                        // the state is inside every earlier environment region, so no
+                        // move leaves an earlier (larger) system region, the unsafe
+                        // states S_0 among them, and asking for one would be a wasted
+                        // unsatisfiable call.
+                        for target in std::iter::once(layer).filter(|_| found.is_none()) {
                             // One solver per letter and layer, the move and the layer
                             // asserted once; each node only assumes its own state.
                             let solver = match escapes.entry((node.letter, target)) {
@@ -587,6 +593,7 @@ impl Fixpoint {
                         let next = found.ok_or_else(|| {
                             Failure::Unreadable("no environment move leaves the winning region".to_string())
                         })?;
+                        moves_made.entry(key).or_insert_with(|| next.clone());
                         let child = tree.nodes.len();
                         tree.nodes.push(LosingNode {
                             turn: Player::System,
@@ -705,30 +712,53 @@ fn unknown_or_timeout(deadline: Option<Instant>, during: &'static str) -> Failur
 
 /// A disjunction without the disjuncts the others cover (within `context`): the
 /// projection's cubes overlap, and a region's choices often repeat one another.
+///
+/// One solver for all the checks: each disjunct is encoded once, behind two
+/// indicator constants (`on ⇒ part`, `off ⇒ ¬part`), and each check assumes one
+/// disjunct on and every other kept one off. A fresh solver per check encoded the
+/// whole disjunction again every time (a fifth of Cinderella 1.9's time).
 fn without_redundant_disjuncts(
     encoder: &mut Encoder,
     formula: Formula,
     context: Option<&Formula>,
     deadline: Option<Instant>,
 ) -> Result<Formula, Failure> {
-    let Formula::Or(mut parts) = formula else { return Ok(formula) };
-    let mut index = 0;
-    while index < parts.len() && parts.len() > 1 {
-        let others = Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part.clone()));
-        let covered =
-            Formula::and([context.cloned().unwrap_or(Formula::Const(true)), parts[index].clone(), others.negate()]);
-        let solver = SmtSolver::new(PHASE, time_left(deadline));
-        solver.assert(&encoder.domain(0));
-        solver.assert(&encoder.formula(&covered, 0, 0));
-        match solver.check() {
+    let Formula::Or(parts) = formula else { return Ok(formula) };
+    let solver = SmtSolver::new(PHASE, time_left(deadline));
+    solver.assert(&encoder.domain(0));
+    if let Some(context) = context {
+        solver.assert(&encoder.formula(context, 0, 0));
+    }
+    let mut on = Vec::with_capacity(parts.len());
+    let mut off = Vec::with_capacity(parts.len());
+    for (index, part) in parts.iter().enumerate() {
+        let encoded = encoder.formula(part, 0, 0);
+        let (yes, no) =
+            (SmtFormula::named(&format!("part!{index}!on")), SmtFormula::named(&format!("part!{index}!off")));
+        solver.assert(&SmtFormula::or(&[yes.not(), encoded.clone()]));
+        solver.assert(&SmtFormula::or(&[no.not(), encoded.not()]));
+        on.push(yes);
+        off.push(no);
+    }
+    let mut kept: Vec<bool> = vec![true; parts.len()];
+    let mut left = parts.len();
+    for index in 0..parts.len() {
+        if left <= 1 {
+            break;
+        }
+        let assumptions: Vec<SmtFormula> = std::iter::once(on[index].clone())
+            .chain((0..parts.len()).filter(|&other| other != index && kept[other]).map(|other| off[other].clone()))
+            .collect();
+        match solver.check_assuming(&assumptions) {
             Answer::Unsat => {
-                parts.remove(index);
+                kept[index] = false;
+                left -= 1;
             }
-            Answer::Sat => index += 1,
+            Answer::Sat => {}
             Answer::Unknown(reason) => return Err(unknown(deadline, reason, "simplifying the winning region")),
         }
     }
-    Ok(Formula::or(parts))
+    Ok(Formula::or(parts.into_iter().zip(kept).filter(|(_, keep)| *keep).map(|(part, _)| part)))
 }
 
 /// `formula`, simplified in context by z3 and read back.
