@@ -212,7 +212,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             let atoms = engine.iterations.last().map_or(0, |i| i.predicate_count);
             let rounds = engine.fixpoint.as_ref().map_or(0, |fixpoint| fixpoint.rounds());
             let probed = engine.iterations.first().is_some_and(|first| first.winner.is_some());
-            let probe = if probed { " (after one abstraction-refinement iteration)" } else { "" };
+            let probe = if probed { " (after a first abstraction that did not decide it)" } else { "" };
             outln!(
                 "  symbolic engine (every input observed): {rounds} round{} of the fixpoint{probe}, {atoms} atoms in the last regions, {:.3} s",
                 if rounds == 1 { "" } else { "s" },

@@ -442,6 +442,16 @@ impl Engine {
             };
         }
 
+        // The probe ends where the environment wins the abstract game: the symbolic
+        // engine decides such a game in a round or two, and analysing and refining the
+        // tree first cost Cinderella a fifth of its time for nothing.
+        if self.probe {
+            self.last_game = Some(abstract_game);
+            self.last_solution = Some(solution);
+            self.iterations.push(iteration.clone());
+            return iteration;
+        }
+
         // 3. Analysis of the counterexample tree.
         let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).unwrap_or(0);
         let tree = CounterexampleTree::build(&abstract_game, &solution, root);
