@@ -384,8 +384,20 @@ fn candidate_predicates(engine: &Engine) -> crate::abstraction::Predicates {
             let mut predicates = crate::abstraction::Predicates::default();
             let origin = crate::abstraction::Origin::WinningRegion { rounds: fixpoint.rounds() };
             let regions = fixpoint.last();
-            for region in regions.system.iter().chain(&regions.environment) {
-                predicates.add_atoms_of(region, origin.clone());
+            // In the order of their keys (variables, coefficients, bound), not the order
+            // the regions happen to mention them: the regions are simplified by z3,
+            // whose output order follows its term table, and the minimal set found
+            // depends on the candidates' order.
+            let mut atoms: Vec<(crate::abstraction::PredicateKey, crate::ir::Formula)> = regions
+                .system
+                .iter()
+                .chain(&regions.environment)
+                .flat_map(crate::abstraction::predicates::atoms_of)
+                .filter_map(|atom| crate::abstraction::predicates::atom_key(&atom).map(|(key, _)| (key, atom)))
+                .collect();
+            atoms.sort_by(|a, b| a.0.cmp(&b.0));
+            for (_, atom) in atoms {
+                predicates.add_atom(&atom, origin.clone());
             }
             predicates
         }
