@@ -322,6 +322,7 @@ impl<'a> Analyser<'a> {
                     // ... for a robot that moves by 2).
                     let order = chain_order(chain.len(), suffix_infeasible);
                     let mut atoms = Vec::new();
+                    let mut selected = None;
                     for depth in order {
                         let formula = &chain[depth];
                         let candidates = self.decode(formula);
@@ -339,17 +340,29 @@ impl<'a> Analyser<'a> {
                                 ));
                             }
                             atoms = candidates;
+                            // Only the new atoms the formula needs (see `sufficient_atoms`).
+                            let context = if depth == 0 { self.knowledge(node) } else { Formula::Const(true) };
+                            selected = self.sufficient_atoms(formula, &context, &atoms);
                             break;
                         }
                     }
                     let new = self.count_informative(&atoms);
                     let unsafe_only = self.count_unsafe_only(&atoms);
-                    explanation.push(format!(
+                    let mut line = format!(
                         "trace {} is infeasible from node {node}; its node formula gives {} atom(s), {new} new{}",
                         self.trace_name(index),
                         atoms.len(),
                         left_out(unsafe_only)
-                    ));
+                    );
+                    if let Some(kept) = selected.take().filter(|kept| kept.len() < new) {
+                        line.push_str(&format!(
+                            "; {} of them {}: with the predicates there they tell the states that can follow the trace from those that cannot",
+                            kept.len(),
+                            if kept.len() == 1 { "suffices" } else { "suffice" }
+                        ));
+                        atoms = kept;
+                    }
+                    explanation.push(line);
                     for atom in atoms {
                         if !self.is_informative(&atom) {
                             continue;
@@ -527,6 +540,108 @@ impl<'a> Analyser<'a> {
                 _ => false,
             }
         })
+    }
+
+    /// The new atoms among `atoms` that a refinement needs to tell apart, within
+    /// `context`, the states that satisfy `formula` (over copy 0) from those that do
+    /// not: with them and the predicates there, no two states of `context` that agree
+    /// on every one of them differ on `formula` (the formula is a Boolean function of
+    /// them there, so the abstraction splits the node exactly as with every atom).
+    /// Found as an unsat core of that statement, then made minimal by dropping atoms
+    /// one at a time; informative atoms only. `None` where that cannot be shown (an
+    /// atom or the formula psg cannot read back, z3 unknown, no atom new): the caller
+    /// keeps every atom, as without the selection.
+    fn sufficient_atoms(&mut self, formula: &SmtFormula, context: &Formula, atoms: &[Formula]) -> Option<Vec<Formula>> {
+        /// The second state's copy: beyond any copy a trace uses.
+        const OTHER: CopyId = CopyId::MAX - 1;
+        /// Up to this many new atoms, all are kept.
+        const KEEP_ALL: usize = 3;
+        /// Beyond this many atoms in the core, it is kept as z3 gave it.
+        const MINIMISE_LIMIT: usize = 64;
+        let mut seen = BTreeSet::new();
+        let candidates: Vec<Formula> = atoms
+            .iter()
+            .filter(|atom| self.is_informative(atom))
+            .filter(|atom| crate::abstraction::predicates::atom_key(atom).is_some_and(|(key, _)| seen.insert(key)))
+            .cloned()
+            .collect();
+        // A few new atoms are added as they are: choosing among them saves little in
+        // the abstraction and may cost an iteration (band.psg: 3 iterations with its
+        // first 3 atoms, 4 with the one atom that suffices).
+        if candidates.len() <= KEEP_ALL {
+            return None;
+        }
+        let decoded = self.encoder.decode(formula, 0).ok()?;
+        let solver = SmtSolver::new(Phase::Refinement, self.time_left());
+        solver.assert(&self.encoder.domain(0));
+        solver.assert(&self.encoder.domain(OTHER));
+        solver.assert(&self.encoder.formula(context, 0, 0));
+        solver.assert(formula);
+        solver.assert(&self.encoder.formula(&decoded, OTHER, OTHER).not());
+        // Atoms that only split unsafe states are not added, but may be what the
+        // formula needs there: they stay equal on both states, as the predicates do.
+        let unsafe_only: Vec<Formula> =
+            atoms.iter().filter(|atom| self.is_new(atom) && !self.is_informative(atom)).cloned().collect();
+        let fixed: Vec<Formula> =
+            self.predicates.list.iter().map(|predicate| predicate.formula.clone()).chain(unsafe_only).collect();
+        for atom in &fixed {
+            let (here, there) = (self.encoder.formula(atom, 0, 0), self.encoder.formula(atom, OTHER, OTHER));
+            solver.assert(&here.iff(&there));
+        }
+        let mut switches = Vec::with_capacity(candidates.len());
+        for (index, atom) in candidates.iter().enumerate() {
+            let switch = SmtFormula::named(&format!("psg_same_atom_{index}"));
+            let (here, there) = (self.encoder.formula(atom, 0, 0), self.encoder.formula(atom, OTHER, OTHER));
+            solver.assert(&SmtFormula::or(&[switch.not(), here.iff(&there)]));
+            switches.push(switch);
+        }
+        if solver.check_assuming(&switches) != Answer::Unsat {
+            return None;
+        }
+        let core: BTreeSet<String> = solver.unsat_core().into_iter().collect();
+        let mut kept: Vec<usize> =
+            (0..candidates.len()).filter(|&index| core.contains(&switches[index].to_string())).collect();
+        if kept.is_empty() {
+            return None;
+        }
+        // Only atoms over hidden inputs are worth dropping: each one can double the
+        // bit vectors a knowledge set holds, while an atom over observed variables
+        // only splits the observations (and the core's extra ones often save the
+        // next iterations: the paper's second case study takes 2 iterations with
+        // them, 5 without).
+        let hidden = |atom: &Formula| {
+            atom.variables().iter().any(|(var, _)| {
+                self.game.var(*var).role == crate::ir::Role::Input
+                    && !self
+                        .game
+                        .sensors
+                        .iter()
+                        .any(|sensor| sensor.var == *var && sensor.condition == Formula::Const(true))
+            })
+        };
+        if kept.len() <= MINIMISE_LIMIT {
+            let mut at = 0;
+            while at < kept.len() && kept.len() > 1 {
+                if !hidden(&candidates[kept[at]]) {
+                    at += 1;
+                    continue;
+                }
+                let without: Vec<SmtFormula> = kept
+                    .iter()
+                    .enumerate()
+                    .filter(|(other, _)| *other != at)
+                    .map(|(_, &index)| switches[index].clone())
+                    .collect();
+                match solver.check_assuming(&without) {
+                    Answer::Unsat => {
+                        kept.remove(at);
+                    }
+                    Answer::Sat => at += 1,
+                    Answer::Unknown(_) => return None,
+                }
+            }
+        }
+        Some(kept.into_iter().map(|index| candidates[index].clone()).collect())
     }
 
     /// Whether an IR atom is not yet a predicate.

@@ -446,6 +446,12 @@ impl SmtSolver {
     pub fn model(&self) -> Option<SmtModel> {
         self.solver.get_model().map(SmtModel)
     }
+
+    /// After an unsatisfiable [`SmtSolver::check_assuming`]: the assumptions z3 used to
+    /// show it (a subset, not necessarily a smallest one), as printed terms.
+    pub fn unsat_core(&self) -> Vec<String> {
+        self.solver.get_unsat_core().iter().map(|term| term.to_string()).collect()
+    }
 }
 
 /// A value read from a model.

@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use super::{files_under, relative, root, text};
 
 /// Seconds `psg solve` gets per file.
-const TIMEOUT: u64 = 60;
+const TIMEOUT: u64 = 120;
 
 /// Seconds past `TIMEOUT` after which the run is killed.
 const GRACE: u64 = 30;

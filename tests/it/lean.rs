@@ -115,3 +115,32 @@ fn feasible_choice_replaces_an_unreachable_unsafe_successor_by_a_reachable_one()
     assert!(analyse(&least).is_none(), "the least-rank tree is spurious");
     assert!(matches!(analyse(&selected), Some(Analysis::Genuine(_))), "the selected tree is genuine");
 }
+
+/// Refinement adds the atoms a node formula needs, not all of them (issue 17): on the
+/// blind Cinderella game (C = 2.5, no bucket observed) each of the first refinements
+/// keeps a few of the hundreds of atoms its node formula has, and each one cuts a
+/// different spurious trace. Adding every atom made 134 predicates after four
+/// iterations, and the abstraction never finished.
+#[test]
+fn refinement_keeps_only_the_atoms_that_suffice() {
+    let mut engine = Engine::new(
+        game("examples/benchmarks/partial/cinderella-2.5-blind.psg"),
+        Limits { max_iterations: 4, ..limits() },
+    );
+    let mut refined = Vec::new();
+    for _ in 0..4 {
+        let iteration = engine.step();
+        assert!(iteration.verdict.is_none(), "{:?}", iteration.verdict);
+        let line = iteration
+            .explanation
+            .iter()
+            .find(|line| line.contains("is infeasible from node"))
+            .unwrap_or_else(|| panic!("no precondition refinement: {:?}", iteration.explanation))
+            .clone();
+        assert!(line.contains("suffice"), "{line}");
+        let trace = line.split(';').next().unwrap_or_default().to_string();
+        assert!(!refined.contains(&trace), "the same spurious trace twice: {trace}");
+        refined.push(trace);
+    }
+    assert!(engine.predicates.len() <= 20, "{} predicates after 4 refinements", engine.predicates.len());
+}

@@ -313,11 +313,10 @@ fn a_session_can_build_the_whole_game() {
     };
     let (part, part_game) = run(false);
     let (whole, whole_game) = run(true);
-    assert!(part.contains("iteration 4: 27 predicates, 163 abstract states"), "{part}");
+    assert!(part.contains("iteration 6: 20 predicates, 65 abstract states"), "{part}");
     assert!(part_game.contains("not built"), "{part_game}");
-    // In the whole game, iteration 3's counterexample selection (refine::select) already
-    // finds a genuine tree, one iteration before the part of the game does.
-    assert!(whole.contains("iteration 3: 21 predicates, 379 abstract states"), "{whole}");
+    // The whole game has more knowledge sets for the same predicates.
+    assert!(whole.contains("iteration 6: 20 predicates, 175 abstract states"), "{whole}");
     assert!(whole.contains("verdict: unrealizable"), "{whole}");
     assert!(!whole_game.contains("not built"), "{whole_game}");
 }
