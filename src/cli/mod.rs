@@ -89,6 +89,11 @@ enum Command {
         /// counterexample tree the paper describes, rather than the part that shows the win.
         #[arg(long)]
         whole_game: bool,
+        /// Start abstraction refinement from the atoms of the winning region with every input
+        /// observed (the symbolic engine's fixpoint) as well as the initial predicates: fewer
+        /// iterations on some games (the paper's case 1), slower on others.
+        #[arg(long)]
+        seed_full_observation: bool,
         /// Write the verdict's certificate (controller or counter-strategy, JSON) to FILE; check it
         /// again with `psg certify`.
         #[arg(long, value_name = "FILE")]
@@ -220,6 +225,7 @@ pub fn main() -> ExitCode {
             strategy,
             dot,
             whole_game,
+            seed_full_observation,
             certificate,
             certificate_smt,
             emit_controller,
@@ -238,6 +244,7 @@ pub fn main() -> ExitCode {
                 strategy,
                 dot,
                 whole_game,
+                seed_full_observation,
                 certificate,
                 certificate_smt,
                 emit_controller,

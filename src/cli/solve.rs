@@ -43,6 +43,8 @@ pub struct Options {
     pub dot: Option<PathBuf>,
     /// See `Engine::whole_game`.
     pub whole_game: bool,
+    /// See `Engine::seed_from_full_observation`.
+    pub seed_full_observation: bool,
     /// Where to write the verdict's certificate (JSON).
     pub certificate: Option<PathBuf>,
     /// The directory for the certificate's SMT-LIB obligations.
@@ -86,8 +88,29 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
     engine.whole_game = options.whole_game;
-    if let Err(not_applicable) = engine.choose(options.engine) {
-        return fail(&Failure::EngineNotApplicable { path: path.to_path_buf(), reason: not_applicable.to_string() });
+    let method = match engine.choose(options.engine) {
+        Ok(method) => method,
+        Err(not_applicable) => {
+            return fail(&Failure::EngineNotApplicable { path: path.to_path_buf(), reason: not_applicable.to_string() })
+        }
+    };
+    let mut warnings = Vec::new();
+    if options.seed_full_observation {
+        if method == psg::engine::Method::Symbolic {
+            warnings.push(
+                "--seed-full-observation does nothing here: every input is observed, and the symbolic engine needs no predicates"
+                    .to_string(),
+            );
+        } else {
+            match engine.seed_from_full_observation() {
+                Ok(added) if options.verbose && !options.json => outln!(
+                    "seeded with {added} atom{} of the winning region with every input observed",
+                    if added == 1 { "" } else { "s" }
+                ),
+                Ok(_) => {}
+                Err(reason) => warnings.push(format!("no seed from full observation: {reason}")),
+            }
+        }
     }
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
     // progress stops and the step ends as interrupted.
@@ -123,7 +146,6 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let states = engine.iterations.iter().rev().map(|i| i.abstract_states).find(|states| *states > 0).unwrap_or(0);
     let costs = engine.total_costs();
     let dead_ends = engine.last_game.as_ref().map_or(0, |game| game.dead_ends);
-    let mut warnings = Vec::new();
     if dead_ends > 0 {
         warnings.push(dead_end_warning(dead_ends));
     }

@@ -177,6 +177,42 @@ impl Engine {
     }
 }
 
+impl Engine {
+    /// Seeds abstraction refinement with the atoms of the winning region of the same
+    /// game with every input observed (the symbolic engine's fixpoint): the predicates
+    /// a controller with full information needs, as a start for the one with the
+    /// sensors there. Call before the first step; returns how many predicates were
+    /// added, or why none were (the fixpoint does not apply, runs out of time, or z3
+    /// gives up). Its time counts against the run's time limit.
+    ///
+    /// Off by default, because it does not pay everywhere (issue 17's measurements):
+    /// the paper's case 1 takes 1 iteration instead of 2 and a third of the time, the
+    /// blind Cinderella games three times as long.
+    pub fn seed_from_full_observation(&mut self) -> Result<usize, String> {
+        let mut full = self.game.clone();
+        for sensor in &mut full.sensors {
+            sensor.condition = crate::ir::Formula::Const(true);
+        }
+        symbolic::applies(&full).map_err(|not| not.to_string())?;
+        let deadline = self.remaining().map(|left| Instant::now() + left);
+        let mut fixpoint = Fixpoint::new(&full);
+        loop {
+            match fixpoint.round(&full, deadline) {
+                Ok(RoundResult::Continue) => {}
+                Ok(_) => break,
+                Err(failure) => return Err(inconclusive(failure).to_string()),
+            }
+        }
+        let origin = crate::abstraction::Origin::WinningRegion { rounds: fixpoint.rounds() };
+        let regions = fixpoint.last();
+        let before = self.predicates.len();
+        for region in regions.system.iter().chain(&regions.environment) {
+            self.predicates.add_atoms_of(region, origin.clone());
+        }
+        Ok(self.predicates.len() - before)
+    }
+}
+
 fn inconclusive(failure: Failure) -> Inconclusive {
     match failure {
         Failure::TimeLimit(during) => Inconclusive::TimeLimit { during: Some(during), solver: None },

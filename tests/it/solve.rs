@@ -338,3 +338,27 @@ fn engine_choice_is_reported_and_symbolic_refuses_hidden_inputs() {
     let output = psg(&["solve", "--json", "examples/paper/example2.psg"]);
     assert_eq!(json_of(&output)["engine"], "cegar");
 }
+
+/// `--seed-full-observation` starts abstraction refinement from the atoms of the winning
+/// region with every input observed: band.psg is then refuted in the first iteration
+/// (3 without), the verdict is the same and its certificate is checked as always; on a
+/// game whose inputs are all observed it does nothing, and says so.
+#[test]
+fn seeding_from_full_observation_saves_iterations_and_keeps_the_verdict() {
+    let plain = json_of(&psg(&["solve", "--json", "examples/sensors/band.psg"]));
+    let output = psg(&["solve", "--json", "--seed-full-observation", "examples/sensors/band.psg"]);
+    assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+    let seeded = json_of(&output);
+    assert_eq!(seeded["verdict"], plain["verdict"]);
+    assert_eq!(plain["iterations"], 3, "{plain}");
+    assert_eq!(seeded["iterations"], 1, "{seeded}");
+    let origins: Vec<String> = seeded["predicate_origins"]
+        .as_array()
+        .map(|origins| origins.iter().map(|origin| origin.as_str().unwrap_or_default().to_string()).collect())
+        .unwrap_or_default();
+    assert!(origins.iter().any(|origin| origin.starts_with("winning region with every input observed")), "{origins:?}");
+
+    let output = psg(&["solve", "--seed-full-observation", "examples/deadline.psg"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(text(&output.stderr).contains("--seed-full-observation does nothing here"), "{}", text(&output.stderr));
+}
