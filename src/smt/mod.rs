@@ -374,6 +374,8 @@ pub struct SmtModel(z3::Model);
 pub struct SmtSolver {
     solver: Solver,
     phase: Phase,
+    /// Whether it was given a time limit.
+    has_time_limit: bool,
 }
 
 impl SmtSolver {
@@ -388,7 +390,7 @@ impl SmtSolver {
             params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
         }
         solver.set_params(&params);
-        SmtSolver { solver, phase }
+        SmtSolver { solver, phase, has_time_limit: timeout.is_some() }
     }
 
     pub fn assert(&self, formula: &SmtFormula) {
@@ -433,6 +435,14 @@ impl SmtSolver {
             Some(SatResult::Unknown) if interrupted() => Answer::Unknown(INTERRUPTED.to_string()),
             Some(SatResult::Unknown) => {
                 let reason = self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string());
+                // z3 also says "canceled" when a check's own time limit runs out (seen
+                // with assumptions, under a CI machine's load): with `ctrl_c` off that
+                // is the only way this solver's check is canceled, since psg's
+                // interrupts set the run's flag before they reach z3 (`interrupted`
+                // above). A timeout, then, not a Ctrl-C that would end the run.
+                if reason == "canceled" && self.has_time_limit {
+                    return Answer::Unknown("timeout".to_string());
+                }
                 if reason == "canceled" && RUN.with(|run| run.borrow().is_some()) {
                     note_canceled();
                     return Answer::Unknown(INTERRUPTED.to_string());
