@@ -555,45 +555,45 @@ impl Fixpoint {
                         // system's choices differ but leave the state alike (emptying
                         // buckets that are empty). Its move is looked up, not solved again.
                         let key = (node.letter, node.values.clone());
-                        let mut found = moves_made.get(&key).cloned();
-                        // A move out of S_layer, the system region of the same round:
-                        // the state is inside every earlier environment region, so no
-                        // move leaves an earlier (larger) system region, the unsafe
-                        // states S_0 among them, and asking for one would be a wasted
-                        // unsatisfiable call.
-                        for target in std::iter::once(layer).filter(|_| found.is_none()) {
-                            // One solver per letter and layer, the move and the layer
-                            // asserted once; each node only assumes its own state.
-                            let solver = match escapes.entry((node.letter, target)) {
-                                std::collections::btree_map::Entry::Occupied(entry) => entry.into_mut(),
-                                std::collections::btree_map::Entry::Vacant(entry) => {
+                        let next = match moves_made.get(&key) {
+                            Some(next) => next.clone(),
+                            None => {
+                                // A move out of S_layer, the system region of the same
+                                // round: the state is inside every earlier environment
+                                // region, so no move leaves an earlier (larger) system
+                                // region, the unsafe states S_0 among them, and asking
+                                // for one would be a wasted unsatisfiable call. One
+                                // solver per letter and layer, the move and the layer
+                                // asserted once; each node only assumes its own state.
+                                let solver = escapes.entry((node.letter, layer)).or_insert_with(|| {
                                     let escape = Formula::and([
                                         self.pieces.moves[node.letter].clone(),
-                                        shift_to_next(&self.system[target][node.letter]).negate(),
+                                        shift_to_next(&self.system[layer][node.letter]).negate(),
                                     ]);
                                     let solver = SmtSolver::new(PHASE, timeout);
                                     solver.assert(&encoder.domain(0));
                                     solver.assert(&encoder.domain(1));
                                     solver.assert(&encoder.formula(&escape, 0, 1));
-                                    entry.insert(solver)
+                                    solver
+                                });
+                                let here = encoder.formula(&pin(game, &node.values), 0, 1);
+                                match solver.check_assuming(&[here]) {
+                                    Answer::Sat => {}
+                                    Answer::Unsat => {
+                                        return Err(Failure::Unreadable(
+                                            "no environment move leaves the winning region".to_string(),
+                                        ))
+                                    }
+                                    Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
                                 }
-                            };
-                            let here = encoder.formula(&pin(game, &node.values), 0, 1);
-                            match solver.check_assuming(&[here]) {
-                                Answer::Sat => {}
-                                Answer::Unsat => continue,
-                                Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
+                                let model = solver
+                                    .model()
+                                    .ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
+                                let next = with_letter(game, &encoder.state(&model, 1), node.letter);
+                                moves_made.insert(key, next.clone());
+                                next
                             }
-                            let model = solver
-                                .model()
-                                .ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
-                            found = Some(with_letter(game, &encoder.state(&model, 1), node.letter));
-                            break;
-                        }
-                        let next = found.ok_or_else(|| {
-                            Failure::Unreadable("no environment move leaves the winning region".to_string())
-                        })?;
-                        moves_made.entry(key).or_insert_with(|| next.clone());
+                        };
                         let child = tree.nodes.len();
                         tree.nodes.push(LosingNode {
                             turn: Player::System,
