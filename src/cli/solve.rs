@@ -10,7 +10,6 @@ use std::time::{Duration, Instant};
 
 use serde_json::json;
 
-use psg::abstraction::Origin;
 use psg::check::check_source;
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
@@ -197,7 +196,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Inconclusive(reason) => (json!(reason.to_string()), json!(reason.kind())),
             _ => (serde_json::Value::Null, serde_json::Value::Null),
         };
-        let origins: Vec<String> = engine.predicates.list.iter().map(|p| origin_text(&p.origin)).collect();
+        let origins: Vec<String> = engine.predicates.list.iter().map(|p| p.origin.to_string()).collect();
         let document = json!({
             "file": path.display().to_string(),
             "verdict": verdict.name(),
@@ -255,7 +254,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         if engine.method == psg::engine::Method::Cegar {
             outln!("  predicates:");
             for (index, (text, predicate)) in predicates.iter().zip(&engine.predicates.list).enumerate() {
-                outln!("  {:>4}. {text}   ({})", index + 1, origin_text(&predicate.origin));
+                outln!("  {:>4}. {text}   ({})", index + 1, predicate.origin);
             }
         }
         if let Verdict::Unrealizable(witness) = &verdict {
@@ -323,11 +322,6 @@ fn write(path: &Path, text: &str) -> bool {
             false
         }
     }
-}
-
-/// Where a predicate came from, in words.
-fn origin_text(origin: &Origin) -> String {
-    origin.to_string()
 }
 
 fn winner_name(winner: Winner) -> &'static str {
@@ -403,7 +397,7 @@ fn print_iteration(engine: &Engine, iteration: &Iteration) {
     }
     for index in &iteration.added {
         let predicate = &engine.predicates.list[*index];
-        outln!("  + {}   ({})", engine.game.show(&predicate.formula), origin_text(&predicate.origin));
+        outln!("  + {}   ({})", engine.game.show(&predicate.formula), predicate.origin);
     }
 }
 
@@ -508,11 +502,12 @@ fn write_dots(engine: &Engine, dir: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use psg::abstraction::Origin;
 
     #[test]
     fn origins_read_as_words() {
-        assert_eq!(origin_text(&Origin::Precondition { iteration: 2, node: 3 }), "precondition at iteration 2 node 3");
-        assert_eq!(origin_text(&Origin::Initial), "initial");
+        assert_eq!(Origin::Precondition { iteration: 2, node: 3 }.to_string(), "precondition at iteration 2 node 3");
+        assert_eq!(Origin::Initial.to_string(), "initial");
     }
 
     #[test]

@@ -558,7 +558,7 @@ impl Session {
                 "{:>4}. {formula:<width$}   {:<10}   {}",
                 index + 1,
                 view::predicate_visibility(&engine.game, &predicate.vars),
-                view::origin_text(&predicate.origin),
+                predicate.origin,
             );
         }
         Output::ok(text)
@@ -919,7 +919,7 @@ impl Session {
                         Origin::Precondition { node, .. } => format!("the node formula (precondition) of node {node}"),
                         Origin::Interpolant { node, .. } => format!("the interpolant at node {node}"),
                         Origin::Initial | Origin::User | Origin::WinningRegion { .. } => {
-                            view::origin_text(&predicate.origin)
+                            predicate.origin.to_string()
                         }
                     };
                     let _ = writeln!(text, "  {source} gave predicate {}: {}", index + 1, engine.game.show(&predicate.formula));
@@ -956,7 +956,7 @@ impl Session {
                 index + 1,
                 game.show(&predicate.formula),
                 reads.join(", "),
-                view::origin_text(&predicate.origin)
+                predicate.origin
             );
         }
         if text.is_empty() {

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use crate::abstraction::{AbstractGame, KnowledgeSet, Origin, Predicates};
+use crate::abstraction::{AbstractGame, KnowledgeSet, Predicates};
 use crate::engine::{Engine, Iteration, Verdict};
 use crate::game::{CounterexampleTree, LeafKind, Winner};
 use crate::ir::eval::Value;
@@ -24,10 +24,6 @@ pub enum Timings {
 const LINE_FORMULA: usize = 120;
 /// A line of a trace formula shows this many conjuncts and counts the rest.
 const LINE_CONJUNCTS: usize = 20;
-
-pub fn origin_text(origin: &Origin) -> String {
-    origin.to_string()
-}
 
 pub fn winner_name(winner: Winner) -> &'static str {
     match winner {
@@ -167,13 +163,8 @@ pub fn iteration_text(engine: &Engine, iteration: &Iteration, timings: Timings) 
     }
     for index in &iteration.added {
         if let Some(predicate) = engine.predicates.list.get(*index) {
-            let _ = writeln!(
-                out,
-                "  + {}. {}   ({})",
-                index + 1,
-                engine.game.show(&predicate.formula),
-                origin_text(&predicate.origin)
-            );
+            let _ =
+                writeln!(out, "  + {}. {}   ({})", index + 1, engine.game.show(&predicate.formula), predicate.origin);
         }
     }
     if let Some(verdict) = &iteration.verdict {

@@ -455,10 +455,6 @@ fn counterexample_text(engine: &Engine) -> Vec<Vec<String>> {
         .collect()
 }
 
-fn origin_text(origin: &crate::abstraction::Origin) -> String {
-    origin.to_string()
-}
-
 fn term_constants(term: &Term, out: &mut Vec<Rational>) {
     match term {
         Term::Const(value) => out.push(value.clone()),
@@ -747,7 +743,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
             relational: variables.len() > 1,
             variables,
             precision: precision_of(&constants),
-            origin: origin_text(&predicate.origin),
+            origin: predicate.origin.to_string(),
         });
     }
     for var in &not_always {
