@@ -189,10 +189,7 @@ impl Engine {
     /// the paper's case 1 takes 1 iteration instead of 2 and a third of the time, the
     /// blind Cinderella games three times as long.
     pub fn seed_from_full_observation(&mut self) -> Result<usize, String> {
-        let mut full = self.game.clone();
-        for sensor in &mut full.sensors {
-            sensor.condition = crate::ir::Formula::Const(true);
-        }
+        let full = self.game.with_every_input_observed();
         symbolic::applies(&full).map_err(|not| not.to_string())?;
         let deadline = self.remaining().map(|left| Instant::now() + left);
         let mut fixpoint = Fixpoint::new(&full);

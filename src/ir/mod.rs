@@ -360,6 +360,21 @@ impl Game {
         self.variables.iter().enumerate().filter(|(_, var)| var.role == Role::Output).map(|(index, _)| VarId(index))
     }
 
+    /// Whether `var` is an input that every state shows the system (`observe … always`).
+    pub fn always_observed(&self, var: VarId) -> bool {
+        self.sensors.iter().any(|sensor| sensor.var == var && sensor.condition == Formula::Const(true))
+    }
+
+    /// The same game with every input's sensor `always` (sensor design's full-observation
+    /// run, and the fixpoint that seeds abstraction refinement).
+    pub fn with_every_input_observed(&self) -> Game {
+        let mut full = self.clone();
+        for sensor in &mut full.sensors {
+            sensor.condition = Formula::Const(true);
+        }
+        full
+    }
+
     /// E: the unsafe states, the union of the specs.
     pub fn unsafe_states(&self) -> Formula {
         Formula::or(self.specs.iter().cloned())

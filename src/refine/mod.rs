@@ -610,14 +610,9 @@ impl<'a> Analyser<'a> {
         // next iterations: the paper's second case study takes 2 iterations with
         // them, 5 without).
         let hidden = |atom: &Formula| {
-            atom.variables().iter().any(|(var, _)| {
-                self.game.var(*var).role == crate::ir::Role::Input
-                    && !self
-                        .game
-                        .sensors
-                        .iter()
-                        .any(|sensor| sensor.var == *var && sensor.condition == Formula::Const(true))
-            })
+            atom.variables()
+                .iter()
+                .any(|(var, _)| self.game.var(*var).role == crate::ir::Role::Input && !self.game.always_observed(*var))
         };
         if kept.len() <= MINIMISE_LIMIT {
             let mut at = 0;

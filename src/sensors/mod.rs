@@ -664,10 +664,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     }
 
     // Full observation.
-    let mut full = game.clone();
-    for sensor in &mut full.sensors {
-        sensor.condition = Formula::Const(true);
-    }
+    let full = game.with_every_input_observed();
     // Every input observed, the symbolic engine applies unless a predicate sensor or the
     // game rules it out; its winning region's atoms are exact where CEGAR's predicates
     // are whatever refinement happened to need.
