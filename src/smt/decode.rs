@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use z3::ast::{Ast, Dynamic};
 use z3::DeclKind;
 
-use super::{linear, CopyId, Encoder, NameRef, SmtFormula};
+use super::{constant_name, linear, CopyId, Encoder, NameRef, SmtFormula};
 use crate::ir::linear::normalise;
 use crate::ir::{Comparison, EnumTerm, Formula, Player, Rational, Sort, Term, Time, VarId};
 
@@ -63,11 +63,13 @@ impl Reader<'_, '_> {
                 Box::new(self.formula(&args[1])?),
                 Box::new(self.formula(&args[2])?),
             ),
-            DeclKind::UNINTERPRETED if args.is_empty() => match self.names.get(&ast.to_string()) {
-                Some(NameRef::Var(var, copy)) if *copy == self.copy => Formula::BoolVar(*var, Time::Current),
-                Some(NameRef::Turn(copy)) if *copy == self.copy => Formula::Turn(Player::System),
-                _ => return Err(unreadable()),
-            },
+            DeclKind::UNINTERPRETED if args.is_empty() => {
+                match constant_name(ast).and_then(|name| self.names.get(&name)) {
+                    Some(NameRef::Var(var, copy)) if *copy == self.copy => Formula::BoolVar(*var, Time::Current),
+                    Some(NameRef::Turn(copy)) if *copy == self.copy => Formula::Turn(Player::System),
+                    _ => return Err(unreadable()),
+                }
+            }
             DeclKind::EQ if args.len() == 2 && args[0].as_bool().is_some() => {
                 Formula::Iff(Box::new(self.formula(&args[0])?), Box::new(self.formula(&args[1])?))
             }

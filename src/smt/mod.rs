@@ -766,14 +766,14 @@ impl<'g> Encoder<'g> {
                 value
                     .as_int()
                     .and_then(|i| model.eval(&i, true))
-                    .and_then(|i| parse_numeral(&i.to_string()))
+                    .and_then(|i| numeral_value(&Dynamic::from(i)))
                     .unwrap_or_else(Rational::zero),
             ),
             Sort::Real => ModelValue::Num(
                 value
                     .as_real()
                     .and_then(|r| model.eval(&r, true))
-                    .and_then(|r| parse_numeral(&r.to_string()))
+                    .and_then(|r| numeral_value(&Dynamic::from(r)))
                     .unwrap_or_else(Rational::zero),
             ),
         }
@@ -809,10 +809,10 @@ impl<'g> Encoder<'g> {
     fn name_table(&self) -> BTreeMap<String, NameRef> {
         let mut names = BTreeMap::new();
         for ((var, copy), value) in &self.vars {
-            names.insert(value.to_string(), NameRef::Var(*var, *copy));
+            names.insert(constant_name(value).unwrap_or_default(), NameRef::Var(*var, *copy));
         }
         for (copy, turn) in &self.turns {
-            names.insert(turn.to_string(), NameRef::Turn(*copy));
+            names.insert(constant_name(&Dynamic::from(turn.clone())).unwrap_or_default(), NameRef::Turn(*copy));
         }
         names
     }
@@ -847,6 +847,30 @@ fn real_constant(value: &Rational) -> Real {
 }
 
 /// Parses z3's printing of a numeral: `3`, `(- 3)`, `(/ 3.0 2.0)`, `(- (/ 3.0 2.0))`, `1.5`.
+/// The declared name of an uninterpreted constant (`x#0`); `None` for any other term.
+/// Read from the declaration, not printed: z3 builds a pretty-printer for every
+/// `to_string`, which was a fifth of a fixpoint round's time.
+pub(crate) fn constant_name(ast: &Dynamic) -> Option<String> {
+    let decl = ast.safe_decl().ok()?;
+    (decl.kind() == DeclKind::UNINTERPRETED && decl.arity() == 0).then(|| decl.name())
+}
+
+/// The value of a numeral (an integer or rational constant, as z3's models give them);
+/// `None` for any other term. Numerals that fit 64 bits are read directly, larger ones
+/// from their text.
+pub(crate) fn numeral_value(ast: &Dynamic) -> Option<Rational> {
+    let small = match ast.sort_kind() {
+        z3::SortKind::Real => ast.as_real().and_then(|real| real.as_rational()),
+        z3::SortKind::Int => ast.as_int().and_then(|int| int.as_i64()).map(|value| (value, 1)),
+        _ => return None,
+    };
+    match small {
+        Some((numerator, denominator)) => Rational::from_i64(numerator).div(&Rational::from_i64(denominator)),
+        None if ast.is_const() => parse_numeral(&ast.to_string()),
+        None => None,
+    }
+}
+
 pub fn parse_numeral(text: &str) -> Option<Rational> {
     let text = text.trim();
     if let Some(inner) = text.strip_prefix("(-").and_then(|rest| rest.strip_suffix(')')) {
@@ -907,7 +931,7 @@ fn collect_atoms(ast: &Dynamic, names: &BTreeMap<String, NameRef>, out: &mut Dec
                 out.unsupported.push(ast.to_string());
             }
         }
-        DeclKind::UNINTERPRETED => match names.get(&ast.to_string()) {
+        DeclKind::UNINTERPRETED => match constant_name(ast).and_then(|name| names.get(&name)) {
             Some(NameRef::Var(var, copy)) => out.atoms.push(CopiedAtom::BoolVar(*var, *copy)),
             Some(NameRef::Turn(copy)) => out.atoms.push(CopiedAtom::Turn(*copy)),
             None => out.unsupported.push(ast.to_string()),
@@ -957,8 +981,8 @@ fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
     let decl = ast.safe_decl().ok()?;
     let args = children(ast);
     match decl.kind() {
-        DeclKind::ANUM => Some((BTreeMap::new(), parse_numeral(&ast.to_string())?)),
-        DeclKind::UNINTERPRETED if args.is_empty() => match names.get(&ast.to_string())? {
+        DeclKind::ANUM => Some((BTreeMap::new(), numeral_value(ast)?)),
+        DeclKind::UNINTERPRETED if args.is_empty() => match names.get(&constant_name(ast)?)? {
             NameRef::Var(var, copy) => Some((BTreeMap::from([((*var, *copy), Rational::one())]), Rational::zero())),
             NameRef::Turn(_) => None,
         },
@@ -1106,6 +1130,20 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
     }
 }
 
+/// Whether a quantifier occurs in `formula` (each shared subterm looked at once).
+fn has_quantifier(formula: &Bool) -> bool {
+    let mut seen = std::collections::HashSet::new();
+    let mut pending = vec![Dynamic::from(formula.clone())];
+    while let Some(term) = pending.pop() {
+        match term.kind() {
+            z3::AstKind::Quantifier => return true,
+            z3::AstKind::App if seen.insert(term.clone()) => pending.extend(term.children()),
+            _ => {}
+        }
+    }
+    false
+}
+
 /// `∃ vars. body` by z3's `qe` tactic (not its model-based projection), simplified;
 /// `None` when the tactic fails or leaves a quantifier.
 fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
@@ -1117,7 +1155,7 @@ fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
     let result = stoppable(|| tactic.apply(&goal, None))?.ok()?;
     let disjuncts: Vec<Bool> = result.list_subgoals().map(|subgoal| Bool::and(&subgoal.get_formulas())).collect();
     let eliminated = Bool::or(&disjuncts).simplify();
-    (!eliminated.to_string().contains("exists")).then_some(eliminated)
+    (!has_quantifier(&eliminated)).then_some(eliminated)
 }
 
 /// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result
@@ -1143,7 +1181,7 @@ pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Durati
     }
     let eliminated = Bool::or(&disjuncts).simplify();
     // The qe tactic leaves a quantifier in place when it cannot eliminate it.
-    if eliminated.to_string().contains("exists") {
+    if has_quantifier(&eliminated) {
         return None;
     }
     Some(SmtFormula(eliminated))
@@ -1405,7 +1443,7 @@ pub fn extremes(
                 return None;
             }
             let model = optimize.get_model()?;
-            let candidate = parse_numeral(&model.eval(&value, true)?.to_string())?;
+            let candidate = numeral_value(&Dynamic::from(model.eval(&value, true)?))?;
             let beyond = compare(if maximise { Gt } else { Lt }, &candidate);
             Some(if has(&mut encoder, beyond)? { Extreme::Unbounded } else { Extreme::Attained(candidate) })
         };

@@ -23,7 +23,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use z3::ast::{Ast, Bool, Dynamic, Int, Real};
 use z3::{DeclKind, Model, SortKind};
 
-use super::{parse_numeral, real_constant};
+use super::{constant_name, numeral_value, real_constant};
 use crate::ir::Rational;
 
 /// Whether `PSG_PROJECTION=z3` asks for z3's projection throughout, as psg did before
@@ -115,7 +115,7 @@ struct Projection<'m> {
 pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> Option<Bool> {
     let mut projection = Projection {
         model,
-        eliminated: eliminate.iter().map(|var| var.to_string()).collect(),
+        eliminated: eliminate.iter().filter_map(|var| constant_name(var)).collect(),
         constants: BTreeMap::new(),
         values: BTreeMap::new(),
         mentions: HashMap::new(),
@@ -125,7 +125,10 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
     projection.implicant(&Dynamic::from(body.clone()), true, &mut literals);
     let mut left: Vec<&Dynamic> = Vec::new();
     for var in eliminate {
-        let name = var.to_string();
+        let Some(name) = constant_name(var) else {
+            left.push(var);
+            continue;
+        };
         let mentioned_elsewhere = literals.iter().any(|literal| match literal {
             Literal::Other(other) => mentions(&Dynamic::from(other.clone()), &name),
             Literal::Linear(..) => false,
@@ -173,7 +176,7 @@ impl Projection<'_> {
         }
         let args = term.children();
         let answer = if args.is_empty() {
-            self.eliminated.contains(&term.to_string())
+            constant_name(term).is_some_and(|name| self.eliminated.contains(&name))
         } else {
             args.iter().any(|arg| self.mentions_eliminated(arg))
         };
@@ -280,15 +283,13 @@ impl Projection<'_> {
         let decl = term.safe_decl().ok()?;
         let args = term.children();
         match decl.kind() {
-            DeclKind::ANUM => {
-                Some(Linear { coefficients: BTreeMap::new(), constant: parse_numeral(&term.to_string())? })
-            }
+            DeclKind::ANUM => Some(Linear { coefficients: BTreeMap::new(), constant: numeral_value(term)? }),
             DeclKind::UNINTERPRETED if args.is_empty() => {
                 let kind = term.sort_kind();
                 if kind != SortKind::Real && kind != SortKind::Int {
                     return None;
                 }
-                let name = term.to_string();
+                let name = constant_name(term)?;
                 self.constants.entry(name.clone()).or_insert_with(|| term.clone());
                 Some(Linear { coefficients: BTreeMap::from([(name, Rational::one())]), constant: Rational::zero() })
             }
@@ -350,7 +351,7 @@ impl Projection<'_> {
         for (name, coefficient) in &linear.coefficients {
             if !self.values.contains_key(name) {
                 let constant = self.constants.get(name)?;
-                let value = self.model.eval(constant, true).and_then(|value| parse_numeral(&value.to_string()));
+                let value = self.model.eval(constant, true).and_then(|value| numeral_value(&value));
                 self.values.insert(name.clone(), value);
             }
             sum = sum.add(&coefficient.mul(self.values.get(name)?.as_ref()?));
@@ -549,7 +550,7 @@ fn integral(linear: &Linear) -> Linear {
 fn mentions(term: &Dynamic, name: &str) -> bool {
     let args = term.children();
     if args.is_empty() {
-        return term.to_string() == name;
+        return constant_name(term).is_some_and(|constant| constant == name);
     }
     args.iter().any(|arg| mentions(arg, name))
 }
