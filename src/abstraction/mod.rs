@@ -1070,24 +1070,29 @@ impl PostPool {
             requests.push(request_to);
             let reply_to = reply_to.clone();
             let abandoned = Arc::clone(&abandoned);
+            // A fresh z3 context (on a new thread, the thread's own), so that its
+            // answers (and the successors it finds) do not depend on what ran before.
+            // (A receiver is not `Sync`, which the context's closure must be.)
+            let incoming = std::sync::Mutex::new(incoming);
             scope.spawn(move || {
-                // A new thread has a fresh z3 context, so its answers (and the
-                // successors it finds) do not depend on what ran before.
-                let Ok(mut abstractor) = Abstractor::new(game, predicates, timeout) else { return };
-                abstractor.set_neighbour_search(search);
-                for share in incoming {
-                    for (index, vectors) in share {
-                        if abandoned.load(Ordering::Relaxed) {
-                            break;
-                        }
-                        let before = crate::smt::solver_calls(Phase::Abstraction);
-                        let post = abstractor.environment_post_of(&vectors);
-                        let calls = crate::smt::solver_calls(Phase::Abstraction) - before;
-                        if reply_to.send(PostReply { index, post, calls }).is_err() {
-                            return;
+                crate::smt::in_fresh_context(move || {
+                    let Ok(mut abstractor) = Abstractor::new(game, predicates, timeout) else { return };
+                    abstractor.set_neighbour_search(search);
+                    let incoming = incoming.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    for share in incoming {
+                        for (index, vectors) in share {
+                            if abandoned.load(Ordering::Relaxed) {
+                                break;
+                            }
+                            let before = crate::smt::solver_calls(Phase::Abstraction);
+                            let post = abstractor.environment_post_of(&vectors);
+                            let calls = crate::smt::solver_calls(Phase::Abstraction) - before;
+                            if reply_to.send(PostReply { index, post, calls }).is_err() {
+                                return;
+                            }
                         }
                     }
-                }
+                })
             });
         }
         PostPool { requests, replies, abandoned }

@@ -15,12 +15,14 @@ fn game(source: &str) -> Game {
 }
 
 fn build(game: &Game, predicates: &Predicates, neighbours: bool, helpers: usize) -> (AbstractGame, u64) {
-    let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
-    abstractor.set_neighbour_search(neighbours);
-    abstractor.set_helpers(helpers);
-    let before = crate::smt::solver_calls(Phase::Abstraction);
-    let built = abstractor.build(AbstractionLimits { max_states: 20_000, deadline: None }).expect("abstraction");
-    (built, crate::smt::solver_calls(Phase::Abstraction) - before)
+    crate::smt::in_fresh_context(|| {
+        let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
+        abstractor.set_neighbour_search(neighbours);
+        abstractor.set_helpers(helpers);
+        let before = crate::smt::solver_calls(Phase::Abstraction);
+        let built = abstractor.build(AbstractionLimits { max_states: 20_000, deadline: None }).expect("abstraction");
+        (built, crate::smt::solver_calls(Phase::Abstraction) - before)
+    })
 }
 
 /// Builds both ways, compares, and returns the solver calls (without, with).
@@ -92,21 +94,23 @@ fn case_study_1_initial_predicates_give_the_same_game() {
 /// A demand that asks for a few unbuilt sets at a time (`rounds` times), then for
 /// everything: the completed game must be the one built in one go, numbered alike.
 fn built_in_rounds(game: &Game, predicates: &Predicates, rounds: usize, helpers: usize) -> AbstractGame {
-    let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
-    abstractor.set_helpers(helpers);
-    let mut asked = 0;
-    abstractor
-        .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |partial| {
-            asked += 1;
-            let unbuilt: Vec<usize> = (0..partial.sets.len()).filter(|id| !partial.explored[*id]).collect();
-            if asked > rounds || unbuilt.is_empty() {
-                return Demand::Everything;
-            }
-            // The last unbuilt sets first: the order of building differs from the
-            // breadth-first one as much as it can.
-            Demand::Sets(unbuilt.into_iter().rev().take(asked).collect())
-        })
-        .expect("abstraction")
+    crate::smt::in_fresh_context(|| {
+        let mut abstractor = Abstractor::new(game, predicates, None).expect("predicates cover the game");
+        abstractor.set_helpers(helpers);
+        let mut asked = 0;
+        abstractor
+            .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |partial| {
+                asked += 1;
+                let unbuilt: Vec<usize> = (0..partial.sets.len()).filter(|id| !partial.explored[*id]).collect();
+                if asked > rounds || unbuilt.is_empty() {
+                    return Demand::Everything;
+                }
+                // The last unbuilt sets first: the order of building differs from the
+                // breadth-first one as much as it can.
+                Demand::Sets(unbuilt.into_iter().rev().take(asked).collect())
+            })
+            .expect("abstraction")
+    })
 }
 
 #[test]
@@ -134,21 +138,23 @@ fn a_game_built_on_demand_and_completed_is_the_whole_game() {
 
 #[test]
 fn a_demand_that_asks_for_nothing_builds_only_system_sets() {
-    let g = game(&example("paper/example2.psg"));
-    let predicates = Predicates::initial(&g);
-    let mut abstractor = Abstractor::new(&g, &predicates, None).expect("predicates cover the game");
-    let partial = abstractor
-        .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |_| Demand::Done)
-        .expect("abstraction");
-    assert!(!partial.is_complete());
-    for (id, set) in partial.sets.iter().enumerate() {
-        // The initial sets and the environment sets their letters lead to.
-        assert_eq!(partial.explored[id], set.player == Player::System || partial.unsafe_sets[id], "set {id}");
-        if set.player == Player::Environment {
-            assert!(partial.moves[id].is_empty());
+    crate::smt::in_fresh_context(|| {
+        let g = game(&example("paper/example2.psg"));
+        let predicates = Predicates::initial(&g);
+        let mut abstractor = Abstractor::new(&g, &predicates, None).expect("predicates cover the game");
+        let partial = abstractor
+            .build_on_demand(AbstractionLimits { max_states: 20_000, deadline: None }, |_| Demand::Done)
+            .expect("abstraction");
+        assert!(!partial.is_complete());
+        for (id, set) in partial.sets.iter().enumerate() {
+            // The initial sets and the environment sets their letters lead to.
+            assert_eq!(partial.explored[id], set.player == Player::System || partial.unsafe_sets[id], "set {id}");
+            if set.player == Player::Environment {
+                assert!(partial.moves[id].is_empty());
+            }
         }
-    }
-    assert_eq!(partial.dead_ends, 0);
+        assert_eq!(partial.dead_ends, 0);
+    })
 }
 
 /// A `sat` answer without a model is an unknown, never the end of an enumeration

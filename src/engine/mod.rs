@@ -280,21 +280,23 @@ impl Engine {
     }
 
     /// Runs one iteration. Once a verdict is reached, further calls return it again
-    /// without work. Each iteration gets a fresh z3 context, so that what z3 answers
-    /// (its models, hence the predicates found) depends only on the game and the
-    /// predicates, not on what this process asked z3 before: a second run, a `:back`
-    /// and `:step` again in the REPL, or a benchmark's fifth run finds the same.
+    /// without work. Each phase of an iteration gets a fresh z3 context, so that what
+    /// z3 answers (its models, hence the predicates found) depends only on the game and
+    /// the predicates, not on what this process asked z3 before: a second run, a
+    /// `:back` and `:step` again in the REPL, or a benchmark's fifth run finds the same.
+    /// The iteration itself has none: an enclosing context would only be set aside by
+    /// the phases' own, and each context z3 makes while another lives costs new memory.
     ///
     /// Every phase that calls z3 is followed by a look at [`interrupted`] before
     /// anything it computed is kept: after an interrupt z3 answers unknown, and a phase
     /// may have carried on without the answers.
     pub fn step(&mut self) -> Iteration {
         if !self.probe || self.verdict.is_some() {
-            return crate::smt::in_fresh_context(|| self.step_in_context());
+            return self.step_in_context();
         }
         let max_states = self.limits.max_states;
         self.limits.max_states = max_states.min(PROBE_STATES);
-        let mut iteration = crate::smt::in_fresh_context(|| self.step_in_context());
+        let mut iteration = self.step_in_context();
         self.limits.max_states = max_states;
         let hand_over = match &iteration.verdict {
             // Taken again next time.

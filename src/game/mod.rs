@@ -420,60 +420,65 @@ mod tests {
 
     #[test]
     fn a_game_built_on_demand_has_the_whole_games_winner_and_is_part_of_it() {
-        let mut sources: Vec<String> =
-            ["paper/example2.psg", "grid.psg", "lights.psg", "threshold_when.psg", "sensors/local.psg"]
-                .iter()
-                .map(|path| {
-                    std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR"))).expect("example")
-                })
-                .collect();
-        sources.extend((0..40).map(crate::explicit::generate::random_game));
-        let (mut partial_wins, mut partial_losses) = (0, 0);
-        for source in &sources {
-            let (whole, partial, completed) = built_three_ways(source);
-            let (whole_solution, partial_solution) = (solve(&whole), solve(&partial));
-            assert_eq!(whole_solution.winner, partial_solution.winner, "{source}");
-            assert_eq!(demand(&partial, false), crate::abstraction::Demand::Done);
-            // Every built set is a set of the whole game with the same successors.
-            let id_in_whole = |id: usize| whole.sets.iter().position(|set| *set == partial.sets[id]).expect("a set");
-            for id in (0..partial.sets.len()).filter(|id| partial.explored[*id]) {
-                let successors = |game: &AbstractGame, moves: &[AbstractMove]| {
-                    moves
-                        .iter()
-                        .map(|m| (m.letter, m.successors.iter().map(|s| game.sets[*s].clone()).collect::<Vec<_>>()))
-                        .collect::<Vec<_>>()
-                };
-                assert_eq!(
-                    successors(&partial, &partial.moves[id]),
-                    successors(&whole, &whole.moves[id_in_whole(id)]),
-                    "set {id}"
-                );
-            }
-            if whole_solution.winner == Winner::Environment {
-                partial_losses += usize::from(!partial.is_complete());
-                // Asked for, the whole game is built, and numbered as in one go.
-                assert_eq!(whole.sets, completed.sets);
-                assert_eq!(whole.moves, completed.moves);
-                // The partial game's counterexample tree is one of the whole game: its
-                // sets are built, and losing there too.
-                let root = partial.initial.iter().copied().find(|id| partial_solution.rank[*id].is_some());
-                let tree = CounterexampleTree::build(&partial, &partial_solution, root.expect("a losing initial set"));
-                for node in &tree.nodes {
-                    assert!(partial.explored[node.set], "{source}");
-                    assert!(!whole_solution.winning_for_system(id_in_whole(node.set)), "{source}");
+        crate::smt::in_fresh_context(|| {
+            let mut sources: Vec<String> =
+                ["paper/example2.psg", "grid.psg", "lights.psg", "threshold_when.psg", "sensors/local.psg"]
+                    .iter()
+                    .map(|path| {
+                        std::fs::read_to_string(format!("{}/examples/{path}", env!("CARGO_MANIFEST_DIR")))
+                            .expect("example")
+                    })
+                    .collect();
+            sources.extend((0..40).map(crate::explicit::generate::random_game));
+            let (mut partial_wins, mut partial_losses) = (0, 0);
+            for source in &sources {
+                let (whole, partial, completed) = built_three_ways(source);
+                let (whole_solution, partial_solution) = (solve(&whole), solve(&partial));
+                assert_eq!(whole_solution.winner, partial_solution.winner, "{source}");
+                assert_eq!(demand(&partial, false), crate::abstraction::Demand::Done);
+                // Every built set is a set of the whole game with the same successors.
+                let id_in_whole =
+                    |id: usize| whole.sets.iter().position(|set| *set == partial.sets[id]).expect("a set");
+                for id in (0..partial.sets.len()).filter(|id| partial.explored[*id]) {
+                    let successors = |game: &AbstractGame, moves: &[AbstractMove]| {
+                        moves
+                            .iter()
+                            .map(|m| (m.letter, m.successors.iter().map(|s| game.sets[*s].clone()).collect::<Vec<_>>()))
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(
+                        successors(&partial, &partial.moves[id]),
+                        successors(&whole, &whole.moves[id_in_whole(id)]),
+                        "set {id}"
+                    );
                 }
-                continue;
+                if whole_solution.winner == Winner::Environment {
+                    partial_losses += usize::from(!partial.is_complete());
+                    // Asked for, the whole game is built, and numbered as in one go.
+                    assert_eq!(whole.sets, completed.sets);
+                    assert_eq!(whole.moves, completed.moves);
+                    // The partial game's counterexample tree is one of the whole game: its
+                    // sets are built, and losing there too.
+                    let root = partial.initial.iter().copied().find(|id| partial_solution.rank[*id].is_some());
+                    let tree =
+                        CounterexampleTree::build(&partial, &partial_solution, root.expect("a losing initial set"));
+                    for node in &tree.nodes {
+                        assert!(partial.explored[node.set], "{source}");
+                        assert!(!whole_solution.winning_for_system(id_in_whole(node.set)), "{source}");
+                    }
+                    continue;
+                }
+                partial_wins += usize::from(!partial.is_complete());
+                // The controller reaches built sets only, and they win in the whole game.
+                for id in controller_region(&partial, &partial_solution) {
+                    assert!(partial.explored[id]);
+                    assert!(whole_solution.winning_for_system(id_in_whole(id)));
+                }
             }
-            partial_wins += usize::from(!partial.is_complete());
-            // The controller reaches built sets only, and they win in the whole game.
-            for id in controller_region(&partial, &partial_solution) {
-                assert!(partial.explored[id]);
-                assert!(whole_solution.winning_for_system(id_in_whole(id)));
-            }
-        }
-        assert!(
-            partial_wins > 0 && partial_losses > 0,
-            "some games are left partly unbuilt: {partial_wins} {partial_losses}"
-        );
+            assert!(
+                partial_wins > 0 && partial_losses > 0,
+                "some games are left partly unbuilt: {partial_wins} {partial_losses}"
+            );
+        })
     }
 }

@@ -854,21 +854,23 @@ mod tests {
 
     #[test]
     fn an_interrupted_analysis_says_so() {
-        static STOP: AtomicBool = AtomicBool::new(true);
-        let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
-        let game = checked.game.expect("example 2 checks");
-        let predicates = Predicates::initial(&game);
-        let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
-        let abstract_game =
-            abstractor.build(AbstractionLimits { max_states: 1000, deadline: None }).expect("the abstract game");
-        let solution = solve(&abstract_game);
-        let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
-        let mut analyser =
-            Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
-        let (analysis, interrupted) = interruptible(&STOP, || analyser.analyse());
-        assert!(interrupted);
-        assert!(matches!(analysis, Analysis::Interrupted), "{analysis:?}");
-        // Without the interrupt the same analysis refines.
-        assert!(matches!(analyser.analyse(), Analysis::Spurious { .. }));
+        crate::smt::in_fresh_context(|| {
+            static STOP: AtomicBool = AtomicBool::new(true);
+            let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
+            let game = checked.game.expect("example 2 checks");
+            let predicates = Predicates::initial(&game);
+            let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
+            let abstract_game =
+                abstractor.build(AbstractionLimits { max_states: 1000, deadline: None }).expect("the abstract game");
+            let solution = solve(&abstract_game);
+            let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
+            let mut analyser =
+                Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
+            let (analysis, interrupted) = interruptible(&STOP, || analyser.analyse());
+            assert!(interrupted);
+            assert!(matches!(analysis, Analysis::Interrupted), "{analysis:?}");
+            // Without the interrupt the same analysis refines.
+            assert!(matches!(analyser.analyse(), Analysis::Spurious { .. }));
+        })
     }
 }

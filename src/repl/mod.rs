@@ -291,6 +291,13 @@ impl Session {
     }
 
     fn with_model(&mut self, command: Command) -> Output {
+        // `:sat`, `:node` and the others that ask z3 directly get a context of their
+        // own (the engine's phases make theirs), so that none of them runs in the
+        // thread's default one.
+        crate::smt::in_fresh_context(|| self.dispatch(command))
+    }
+
+    fn dispatch(&mut self, command: Command) -> Output {
         match command {
             Command::Reload(edits) => self.reload(edits),
             Command::Reset => self.reset(),

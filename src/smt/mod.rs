@@ -69,12 +69,48 @@ fn count(phase: Phase) {
     });
 }
 
+thread_local! {
+    /// How many [`in_fresh_context`] calls this thread is inside.
+    static FRESH_DEPTH: Cell<usize> = const { Cell::new(0) };
+    /// Whether this thread's default z3 context is still unused (see [`in_fresh_context`]).
+    static DEFAULT_UNUSED: Cell<bool> = const { Cell::new(true) };
+}
+
 /// Runs `work` with a z3 context of its own (the default configuration), dropped when
 /// `work` ends. z3's answers depend on the history of its context (term ids decide the
 /// order of its search), so work that must be reproducible starts from a fresh one.
 /// z3 objects must not leave `work` (its bounds make them hard to smuggle out).
+///
+/// Every z3 object psg makes is made inside this (debug builds check it in
+/// [`Encoder::new`], [`SmtSolver::new`] and [`SmtFormula`]'s constructors), so the
+/// default context the z3 crate gives each thread on its first z3 call is untouched
+/// until the thread's first outermost call here, which runs in it: it is as fresh as a
+/// new one. A z3 4.15 context costs 10–15 ms and 16 MB of new memory to make (its term
+/// table), and the default one was made, and kept, only to be set aside.
 pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) -> R {
+    /// Leaves the depth as it was, also when `work` panics.
+    struct Inside;
+    impl Drop for Inside {
+        fn drop(&mut self) {
+            FRESH_DEPTH.with(|depth| depth.set(depth.get() - 1));
+        }
+    }
+    let outermost = FRESH_DEPTH.with(|depth| depth.replace(depth.get() + 1)) == 0;
+    let _inside = Inside;
+    if outermost && DEFAULT_UNUSED.with(|unused| unused.replace(false)) {
+        return work();
+    }
     z3::with_z3_config(&z3::Config::new(), work)
+}
+
+/// Debug builds: z3 work outside [`in_fresh_context`] would run in the thread's default
+/// context, whose history then depends on what ran before (and which
+/// [`in_fresh_context`] would take for fresh).
+fn debug_assert_in_fresh_context() {
+    debug_assert!(
+        FRESH_DEPTH.with(Cell::get) > 0,
+        "z3 work outside smt::in_fresh_context: its answers would depend on what ran before on this thread"
+    );
 }
 
 /// The answer of one satisfiability check.
@@ -315,12 +351,14 @@ pub struct SmtFormula(Bool);
 impl SmtFormula {
     /// `true` or `false`.
     pub fn constant(value: bool) -> Self {
+        debug_assert_in_fresh_context();
         SmtFormula(Bool::from_bool(value))
     }
 
     /// The Boolean constant called `name`: the same term for the same name, so that a
     /// name defined once in a solver (`name ⇔ formula`) stands for its definition there.
     pub fn named(name: &str) -> Self {
+        debug_assert_in_fresh_context();
         SmtFormula(Bool::new_const(name))
     }
 
@@ -380,6 +418,7 @@ pub struct SmtSolver {
 
 impl SmtSolver {
     pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
+        debug_assert_in_fresh_context();
         let solver = Solver::new();
         let mut params = Params::new();
         // z3 would otherwise install its own SIGINT handler during each check and take
@@ -481,6 +520,7 @@ pub struct Encoder<'g> {
 
 impl<'g> Encoder<'g> {
     pub fn new(game: &'g Game) -> Self {
+        debug_assert_in_fresh_context();
         Encoder { game, vars: BTreeMap::new(), turns: BTreeMap::new() }
     }
 
@@ -1201,19 +1241,21 @@ mod tests {
 
     #[test]
     fn quantifier_elimination_gives_the_precondition() {
-        let x = Real::new_const("x#0");
-        let y = Real::new_const("x#1");
-        // ∃ x'. x' = x + 2 ∧ x' >= 9  ≡  x >= 7
-        let body = Bool::and(&[
-            y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])),
-            y.ge(real_constant(&Rational::from_i64(9))),
-        ]);
-        let eliminated =
-            eliminate(&[SmtVariable(Dynamic::from(y))], &SmtFormula(body), None).unwrap_or_else(|| panic!("qe failed"));
-        let solver = SmtSolver::new(Phase::Refinement, None);
-        let expected = x.ge(real_constant(&Rational::from_i64(7)));
-        solver.assert(&SmtFormula(eliminated.0.eq(expected).not()));
-        assert_eq!(solver.check(), Answer::Unsat, "{eliminated}");
+        crate::smt::in_fresh_context(|| {
+            let x = Real::new_const("x#0");
+            let y = Real::new_const("x#1");
+            // ∃ x'. x' = x + 2 ∧ x' >= 9  ≡  x >= 7
+            let body = Bool::and(&[
+                y.eq(Real::add(&[x.clone(), real_constant(&Rational::from_i64(2))])),
+                y.ge(real_constant(&Rational::from_i64(9))),
+            ]);
+            let eliminated = eliminate(&[SmtVariable(Dynamic::from(y))], &SmtFormula(body), None)
+                .unwrap_or_else(|| panic!("qe failed"));
+            let solver = SmtSolver::new(Phase::Refinement, None);
+            let expected = x.ge(real_constant(&Rational::from_i64(7)));
+            solver.assert(&SmtFormula(eliminated.0.eq(expected).not()));
+            assert_eq!(solver.check(), Answer::Unsat, "{eliminated}");
+        })
     }
 
     /// The pigeonhole formula for `holes + 1` pigeons: unsatisfiable, and z3 needs
@@ -1252,27 +1294,29 @@ mod tests {
 
     #[test]
     fn an_interrupt_stops_a_long_check_and_every_later_one() {
-        static STOP: AtomicBool = AtomicBool::new(false);
-        let hard = SmtSolver::new(Phase::Analysis, None);
-        pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
-        let easy = SmtSolver::new(Phase::Analysis, None);
-        easy.assert(&simple());
-        let setter = set_later(&STOP, Duration::from_millis(200));
-        let started = std::time::Instant::now();
-        let ((first, second, inside), interrupted) =
-            interruptible(&STOP, || (hard.check(), easy.check(), super::interrupted()));
-        let _ = setter.join();
-        assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
-        assert_eq!(first, Answer::Unknown(INTERRUPTED.to_string()));
-        assert_eq!(second, Answer::Unknown(INTERRUPTED.to_string()));
-        assert!(inside && interrupted);
-        // Afterwards z3 works as before: checks, tactics and simplification.
-        assert!(!super::interrupted());
-        assert_eq!(easy.check(), Answer::Sat);
-        assert_eq!(simplify_in_context(&simple(), None).expect("no time limit").to_string(), SHORTENED);
-        STOP.store(false, Ordering::SeqCst);
-        let (answer, interrupted) = interruptible(&STOP, || easy.check());
-        assert_eq!((answer, interrupted), (Answer::Sat, false));
+        crate::smt::in_fresh_context(|| {
+            static STOP: AtomicBool = AtomicBool::new(false);
+            let hard = SmtSolver::new(Phase::Analysis, None);
+            pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+            let easy = SmtSolver::new(Phase::Analysis, None);
+            easy.assert(&simple());
+            let setter = set_later(&STOP, Duration::from_millis(200));
+            let started = std::time::Instant::now();
+            let ((first, second, inside), interrupted) =
+                interruptible(&STOP, || (hard.check(), easy.check(), super::interrupted()));
+            let _ = setter.join();
+            assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+            assert_eq!(first, Answer::Unknown(INTERRUPTED.to_string()));
+            assert_eq!(second, Answer::Unknown(INTERRUPTED.to_string()));
+            assert!(inside && interrupted);
+            // Afterwards z3 works as before: checks, tactics and simplification.
+            assert!(!super::interrupted());
+            assert_eq!(easy.check(), Answer::Sat);
+            assert_eq!(simplify_in_context(&simple(), None).expect("no time limit").to_string(), SHORTENED);
+            STOP.store(false, Ordering::SeqCst);
+            let (answer, interrupted) = interruptible(&STOP, || easy.check());
+            assert_eq!((answer, interrupted), (Answer::Sat, false));
+        })
     }
 
     /// The same in a fresh context, as the engine's steps run: the watcher stops the
@@ -1309,43 +1353,47 @@ mod tests {
 
     #[test]
     fn a_time_limit_stops_a_long_tactic_and_says_so() {
-        static NEVER: AtomicBool = AtomicBool::new(false);
-        let hard = SmtFormula::and(&pigeonhole(10));
-        let started = std::time::Instant::now();
-        let (stopped, interrupted) =
-            interruptible(&NEVER, || simplify_in_context(&hard, Some(Duration::from_millis(200))));
-        assert!(stopped.is_none());
-        assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
-        // The deadline stops that call, not the run: later calls work, and with time to
-        // spare the answer is the one without a limit.
-        assert!(!interrupted);
-        let (limited, _) = interruptible(&NEVER, || {
-            simplify_in_context(&simple(), Some(Duration::from_secs(60))).map(|f| f.to_string())
-        });
-        assert_eq!(limited.as_deref(), Some(SHORTENED));
-        let solver = SmtSolver::new(Phase::Analysis, None);
-        assert_eq!(interruptible(&NEVER, || solver.check()).0, Answer::Sat);
+        crate::smt::in_fresh_context(|| {
+            static NEVER: AtomicBool = AtomicBool::new(false);
+            let hard = SmtFormula::and(&pigeonhole(10));
+            let started = std::time::Instant::now();
+            let (stopped, interrupted) =
+                interruptible(&NEVER, || simplify_in_context(&hard, Some(Duration::from_millis(200))));
+            assert!(stopped.is_none());
+            assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+            // The deadline stops that call, not the run: later calls work, and with time to
+            // spare the answer is the one without a limit.
+            assert!(!interrupted);
+            let (limited, _) = interruptible(&NEVER, || {
+                simplify_in_context(&simple(), Some(Duration::from_secs(60))).map(|f| f.to_string())
+            });
+            assert_eq!(limited.as_deref(), Some(SHORTENED));
+            let solver = SmtSolver::new(Phase::Analysis, None);
+            assert_eq!(interruptible(&NEVER, || solver.check()).0, Answer::Sat);
+        })
     }
 
     #[test]
     fn a_handle_stops_the_work_from_another_thread() {
-        static NEVER: AtomicBool = AtomicBool::new(false);
-        assert!(interrupt_handle().is_none());
-        let hard = SmtSolver::new(Phase::Analysis, None);
-        pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
-        let (answer, interrupted) = interruptible(&NEVER, || {
-            let handle = interrupt_handle().expect("the run's handle");
-            let stopper = std::thread::spawn(move || {
-                std::thread::sleep(Duration::from_millis(200));
-                handle.interrupt();
+        crate::smt::in_fresh_context(|| {
+            static NEVER: AtomicBool = AtomicBool::new(false);
+            assert!(interrupt_handle().is_none());
+            let hard = SmtSolver::new(Phase::Analysis, None);
+            pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+            let (answer, interrupted) = interruptible(&NEVER, || {
+                let handle = interrupt_handle().expect("the run's handle");
+                let stopper = std::thread::spawn(move || {
+                    std::thread::sleep(Duration::from_millis(200));
+                    handle.interrupt();
+                });
+                // One interrupt may come too early for z3; every later check is stopped.
+                let answers = [hard.check(), hard.check()];
+                let _ = stopper.join();
+                answers
             });
-            // One interrupt may come too early for z3; every later check is stopped.
-            let answers = [hard.check(), hard.check()];
-            let _ = stopper.join();
-            answers
-        });
-        assert!(interrupted);
-        assert_eq!(answer[1], Answer::Unknown(INTERRUPTED.to_string()));
+            assert!(interrupted);
+            assert_eq!(answer[1], Answer::Unknown(INTERRUPTED.to_string()));
+        })
     }
 
     /// An interrupt while no z3 call runs is not passed to z3, where it would stay

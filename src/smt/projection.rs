@@ -577,56 +577,60 @@ mod tests {
 
     #[test]
     fn projection_of_a_disjunction_is_the_quantified_formula() {
-        let (x, y, z) = (Real::new_const("x"), Real::new_const("y"), Real::new_const("z"));
-        // ∃y. (x <= y < z) ∨ (y = 2x ∧ y >= 3) ∨ (y != x ∧ y > 5 ∧ y < 4)  ≡  x < z ∨ x >= 1.5
-        let body = Bool::or(&[
-            Bool::and(&[x.le(&y), y.lt(&z)]),
-            Bool::and(&[y.eq(Real::mul(&[number(2), x.clone()])), y.ge(number(3))]),
-            Bool::and(&[y.eq(&x).not(), y.gt(number(5)), y.lt(number(4))]),
-        ]);
-        let projected = project(&variables(&[&y]), &SmtFormula(body), Phase::Refinement, None, 100)
-            .unwrap_or_else(|| panic!("projection failed"));
-        let expected = Bool::or(&[x.lt(&z), Real::mul(&[number(2), x.clone()]).ge(number(3))]);
-        assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
+        crate::smt::in_fresh_context(|| {
+            let (x, y, z) = (Real::new_const("x"), Real::new_const("y"), Real::new_const("z"));
+            // ∃y. (x <= y < z) ∨ (y = 2x ∧ y >= 3) ∨ (y != x ∧ y > 5 ∧ y < 4)  ≡  x < z ∨ x >= 1.5
+            let body = Bool::or(&[
+                Bool::and(&[x.le(&y), y.lt(&z)]),
+                Bool::and(&[y.eq(Real::mul(&[number(2), x.clone()])), y.ge(number(3))]),
+                Bool::and(&[y.eq(&x).not(), y.gt(number(5)), y.lt(number(4))]),
+            ]);
+            let projected = project(&variables(&[&y]), &SmtFormula(body), Phase::Refinement, None, 100)
+                .unwrap_or_else(|| panic!("projection failed"));
+            let expected = Bool::or(&[x.lt(&z), Real::mul(&[number(2), x.clone()]).ge(number(3))]);
+            assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
+        })
     }
 
     /// Random linear formulas over four reals, two of them eliminated: the projection
     /// agrees with z3's `qe` tactic.
     #[test]
     fn projection_agrees_with_quantifier_elimination() {
-        let vars: Vec<Real> = ["a", "b", "c", "d"].iter().map(|name| Real::new_const(*name)).collect();
-        let mut seed: u64 = 14;
-        let mut next = |bound: u64| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) % bound
-        };
-        for _ in 0..40 {
-            let mut disjuncts = Vec::new();
-            for _ in 0..(1 + next(3)) {
-                let mut conjuncts = Vec::new();
-                for _ in 0..(1 + next(4)) {
-                    let mut terms: Vec<Real> = Vec::new();
-                    for var in &vars {
-                        terms.push(Real::mul(&[number(next(5) as i64 - 2), var.clone()]));
+        crate::smt::in_fresh_context(|| {
+            let vars: Vec<Real> = ["a", "b", "c", "d"].iter().map(|name| Real::new_const(*name)).collect();
+            let mut seed: u64 = 14;
+            let mut next = |bound: u64| {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 33) % bound
+            };
+            for _ in 0..40 {
+                let mut disjuncts = Vec::new();
+                for _ in 0..(1 + next(3)) {
+                    let mut conjuncts = Vec::new();
+                    for _ in 0..(1 + next(4)) {
+                        let mut terms: Vec<Real> = Vec::new();
+                        for var in &vars {
+                            terms.push(Real::mul(&[number(next(5) as i64 - 2), var.clone()]));
+                        }
+                        terms.push(number(next(9) as i64 - 4));
+                        let sum = Real::add(&terms);
+                        conjuncts.push(match next(4) {
+                            0 => sum.le(number(0)),
+                            1 => sum.lt(number(0)),
+                            2 => sum.eq(number(0)),
+                            _ => sum.eq(number(0)).not(),
+                        });
                     }
-                    terms.push(number(next(9) as i64 - 4));
-                    let sum = Real::add(&terms);
-                    conjuncts.push(match next(4) {
-                        0 => sum.le(number(0)),
-                        1 => sum.lt(number(0)),
-                        2 => sum.eq(number(0)),
-                        _ => sum.eq(number(0)).not(),
-                    });
+                    disjuncts.push(Bool::and(&conjuncts));
                 }
-                disjuncts.push(Bool::and(&conjuncts));
+                let body = SmtFormula(Bool::or(&disjuncts));
+                let bound = variables(&[&vars[0], &vars[1]]);
+                let projected = project(&bound, &body, Phase::Refinement, None, 1000)
+                    .unwrap_or_else(|| panic!("projection failed on {body}"));
+                let eliminated = eliminate(&bound, &body, None).unwrap_or_else(|| panic!("qe failed on {body}"));
+                assert!(equivalent(&projected, &eliminated), "{body}\nprojected: {projected}\nqe: {eliminated}");
             }
-            let body = SmtFormula(Bool::or(&disjuncts));
-            let bound = variables(&[&vars[0], &vars[1]]);
-            let projected = project(&bound, &body, Phase::Refinement, None, 1000)
-                .unwrap_or_else(|| panic!("projection failed on {body}"));
-            let eliminated = eliminate(&bound, &body, None).unwrap_or_else(|| panic!("qe failed on {body}"));
-            assert!(equivalent(&projected, &eliminated), "{body}\nprojected: {projected}\nqe: {eliminated}");
-        }
+        })
     }
 
     /// An integer in a literal psg does not read (inside `to_real`) is eliminated by
@@ -634,35 +638,39 @@ mod tests {
     /// model-based projection.
     #[test]
     fn integer_variables_psg_cannot_read_are_eliminated_by_qe_or_by_the_model() {
-        let (x, y) = (Real::new_const("x"), Real::new_const("y"));
-        let n = Int::new_const("n");
-        // ∃y, n. y = x + n ∧ 0 <= n <= 2 ∧ y >= 10  ≡  x >= 8
-        let body = Bool::and(&[
-            y.eq(Real::add(&[x.clone(), n.to_real()])),
-            n.ge(Int::from_i64(0)),
-            n.le(Int::from_i64(2)),
-            y.ge(number(10)),
-        ]);
-        let bound = vec![SmtVariable(Dynamic::from(y)), SmtVariable(Dynamic::from(n))];
-        let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
-            .unwrap_or_else(|| panic!("projection failed"));
-        assert!(equivalent(&projected, &SmtFormula(x.ge(number(8)))), "{projected}");
+        crate::smt::in_fresh_context(|| {
+            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
+            let n = Int::new_const("n");
+            // ∃y, n. y = x + n ∧ 0 <= n <= 2 ∧ y >= 10  ≡  x >= 8
+            let body = Bool::and(&[
+                y.eq(Real::add(&[x.clone(), n.to_real()])),
+                n.ge(Int::from_i64(0)),
+                n.le(Int::from_i64(2)),
+                y.ge(number(10)),
+            ]);
+            let bound = vec![SmtVariable(Dynamic::from(y)), SmtVariable(Dynamic::from(n))];
+            let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
+                .unwrap_or_else(|| panic!("projection failed"));
+            assert!(equivalent(&projected, &SmtFormula(x.ge(number(8)))), "{projected}");
+        })
     }
 
     /// An integer with coefficient 2 is not psg's to eliminate: ∃n. 2n = x ∧ 0 <= n <= 3
     /// over an integer x is x ∈ {0, 2, 4, 6}.
     #[test]
     fn an_integer_with_another_coefficient_is_eliminated_without_z3_projection() {
-        let (x, n) = (Int::new_const("x"), Int::new_const("n"));
-        let body = Bool::and(&[
-            Int::mul(&[Int::from_i64(2), n.clone()]).eq(&x),
-            n.ge(Int::from_i64(0)),
-            n.le(Int::from_i64(3)),
-        ]);
-        let bound = vec![SmtVariable(Dynamic::from(n))];
-        let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
-            .unwrap_or_else(|| panic!("projection failed"));
-        let expected = Bool::or(&[0, 2, 4, 6].map(|value| x.eq(Int::from_i64(value))));
-        assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
+        crate::smt::in_fresh_context(|| {
+            let (x, n) = (Int::new_const("x"), Int::new_const("n"));
+            let body = Bool::and(&[
+                Int::mul(&[Int::from_i64(2), n.clone()]).eq(&x),
+                n.ge(Int::from_i64(0)),
+                n.le(Int::from_i64(3)),
+            ]);
+            let bound = vec![SmtVariable(Dynamic::from(n))];
+            let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
+                .unwrap_or_else(|| panic!("projection failed"));
+            let expected = Bool::or(&[0, 2, 4, 6].map(|value| x.eq(Int::from_i64(value))));
+            assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
+        })
     }
 }

@@ -81,39 +81,42 @@ fn psg_certify_accepts_the_counter_strategies_of_pour4_and_pour5() {
 /// and is genuine.
 #[test]
 fn feasible_choice_replaces_an_unreachable_unsafe_successor_by_a_reachable_one() {
-    let game = game("tests/models/pour4.psg");
-    let predicates = Predicates::initial(&game);
-    let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
-    let limits = AbstractionLimits { max_states: 20_000, deadline: None };
-    let abstract_game = abstractor.build(limits).expect("the abstract game");
-    let interpretation = abstractor.interpretation().clone();
-    let solution = solve(&abstract_game);
-    assert_eq!(solution.winner, Winner::Environment);
-    let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).expect("a losing root");
+    psg::smt::in_fresh_context(|| {
+        let game = game("tests/models/pour4.psg");
+        let predicates = Predicates::initial(&game);
+        let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
+        let limits = AbstractionLimits { max_states: 20_000, deadline: None };
+        let abstract_game = abstractor.build(limits).expect("the abstract game");
+        let interpretation = abstractor.interpretation().clone();
+        let solution = solve(&abstract_game);
+        assert_eq!(solution.winner, Winner::Environment);
+        let root =
+            abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).expect("a losing root");
 
-    let least = CounterexampleTree::build(&abstract_game, &solution, root);
-    let mut choice = FeasibleChoice::new(&game, &predicates, &abstract_game, None);
-    let selected =
-        CounterexampleTree::build_with(&abstract_game, &solution, root, |tree, parent, letter, candidates| {
-            choice.choose(tree, parent, letter, candidates)
-        });
-    assert!(choice.checks > 0);
-    assert_eq!(least.len(), selected.len());
-    let sets = |tree: &CounterexampleTree| tree.nodes.iter().map(|node| node.set).collect::<Vec<_>>();
-    assert_ne!(sets(&least), sets(&selected));
-    for (a, b) in least.nodes.iter().zip(&selected.nodes) {
-        assert_eq!((a.parent, a.letter, a.leaf), (b.parent, b.letter, b.leaf));
-        // Both are rank-decreasing strategies.
-        if let Some(parent) = b.parent {
-            assert!(solution.rank[b.set] < solution.rank[selected.nodes[parent].set]);
+        let least = CounterexampleTree::build(&abstract_game, &solution, root);
+        let mut choice = FeasibleChoice::new(&game, &predicates, &abstract_game, None);
+        let selected =
+            CounterexampleTree::build_with(&abstract_game, &solution, root, |tree, parent, letter, candidates| {
+                choice.choose(tree, parent, letter, candidates)
+            });
+        assert!(choice.checks > 0);
+        assert_eq!(least.len(), selected.len());
+        let sets = |tree: &CounterexampleTree| tree.nodes.iter().map(|node| node.set).collect::<Vec<_>>();
+        assert_ne!(sets(&least), sets(&selected));
+        for (a, b) in least.nodes.iter().zip(&selected.nodes) {
+            assert_eq!((a.parent, a.letter, a.leaf), (b.parent, b.letter, b.leaf));
+            // Both are rank-decreasing strategies.
+            if let Some(parent) = b.parent {
+                assert!(solution.rank[b.set] < solution.rank[selected.nodes[parent].set]);
+            }
         }
-    }
 
-    let analyse = |tree: &CounterexampleTree| {
-        Analyser::new(&game, &predicates, &abstract_game, &interpretation, tree, 1, None).genuine()
-    };
-    assert!(analyse(&least).is_none(), "the least-rank tree is spurious");
-    assert!(matches!(analyse(&selected), Some(Analysis::Genuine(_))), "the selected tree is genuine");
+        let analyse = |tree: &CounterexampleTree| {
+            Analyser::new(&game, &predicates, &abstract_game, &interpretation, tree, 1, None).genuine()
+        };
+        assert!(analyse(&least).is_none(), "the least-rank tree is spurious");
+        assert!(matches!(analyse(&selected), Some(Analysis::Genuine(_))), "the selected tree is genuine");
+    })
 }
 
 /// Refinement adds the atoms a node formula needs, not all of them (issue 17): on the

@@ -98,31 +98,33 @@ fn a_controller_that_does_not_win_is_caught_with_its_trace() {
 
 #[test]
 fn knowledge_intervals_are_exact_bounds_of_the_memory_state() {
-    let (game, _, _) = solved("examples/threshold_when.psg");
-    let y = game.var_named("y").expect("y");
-    let x = game.var_named("x").expect("x");
-    let term = |var| psg::ir::Term::Var(var, psg::ir::Time::Current);
-    let constant = |text: &str| psg::ir::Term::Const(text.parse().expect("a number"));
-    let compare = |op, var, value: &str| Formula::Compare(op, term(var), constant(value));
-    use psg::ir::Comparison::{Ge, Le, Lt};
-    let band = Formula::and([compare(Ge, y, "2.5"), compare(Lt, y, "4")]);
-    let (low, high) = psg::smt::extremes(&game, &band, Player::System, y, None).expect("bounded");
-    assert_eq!(
-        (low, high),
-        (Extreme::Attained("2.5".parse().expect("n")), Extreme::Approached("4".parse().expect("n")))
-    );
-    // Through another variable: y <= x && x <= 3 bounds y above by 3, attained.
-    let linked = Formula::and([Formula::Compare(Le, term(y), term(x)), compare(Le, x, "3")]);
-    let (low, high) = psg::smt::extremes(&game, &linked, Player::System, y, None).expect("has states");
-    assert_eq!((low, high), (Extreme::Unbounded, Extreme::Attained("3".parse().expect("n"))));
-    let empty = Formula::and([compare(Ge, y, "5"), compare(Le, y, "4")]);
-    assert_eq!(psg::smt::extremes(&game, &empty, Player::System, y, None), None);
-    let knowledge = psg::simulate::Knowledge {
-        var: y,
-        low: Extreme::Approached("-4".parse().expect("n")),
-        high: Extreme::Attained("2.5".parse().expect("n")),
-    };
-    assert_eq!(show_interval(&knowledge), "(-4, 2.5]");
+    psg::smt::in_fresh_context(|| {
+        let (game, _, _) = solved("examples/threshold_when.psg");
+        let y = game.var_named("y").expect("y");
+        let x = game.var_named("x").expect("x");
+        let term = |var| psg::ir::Term::Var(var, psg::ir::Time::Current);
+        let constant = |text: &str| psg::ir::Term::Const(text.parse().expect("a number"));
+        let compare = |op, var, value: &str| Formula::Compare(op, term(var), constant(value));
+        use psg::ir::Comparison::{Ge, Le, Lt};
+        let band = Formula::and([compare(Ge, y, "2.5"), compare(Lt, y, "4")]);
+        let (low, high) = psg::smt::extremes(&game, &band, Player::System, y, None).expect("bounded");
+        assert_eq!(
+            (low, high),
+            (Extreme::Attained("2.5".parse().expect("n")), Extreme::Approached("4".parse().expect("n")))
+        );
+        // Through another variable: y <= x && x <= 3 bounds y above by 3, attained.
+        let linked = Formula::and([Formula::Compare(Le, term(y), term(x)), compare(Le, x, "3")]);
+        let (low, high) = psg::smt::extremes(&game, &linked, Player::System, y, None).expect("has states");
+        assert_eq!((low, high), (Extreme::Unbounded, Extreme::Attained("3".parse().expect("n"))));
+        let empty = Formula::and([compare(Ge, y, "5"), compare(Le, y, "4")]);
+        assert_eq!(psg::smt::extremes(&game, &empty, Player::System, y, None), None);
+        let knowledge = psg::simulate::Knowledge {
+            var: y,
+            low: Extreme::Approached("-4".parse().expect("n")),
+            high: Extreme::Attained("2.5".parse().expect("n")),
+        };
+        assert_eq!(show_interval(&knowledge), "(-4, 2.5]");
+    })
 }
 
 #[test]
