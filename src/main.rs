@@ -14,6 +14,16 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Every z3 context (one per phase of an iteration) allocates a 16 MB term table.
+    // glibc serves blocks that large with a fresh mmap, and returns them when freed, so
+    // each context paid again for zeroed pages (10-15 ms, a tenth of a small game's
+    // run). Served from the heap and kept there, a context reuses the last one's pages.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator thresholds, before any thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+    }
     // Checking, lowering and the engine recurse over formulas as deep as the input
     // limits allow (docs/language.md#limits: 256 levels of nesting, definitions up to
     // 512): an unoptimised build needs more than the 2 MiB std gives a spawned thread
