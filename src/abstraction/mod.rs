@@ -1017,8 +1017,11 @@ fn predicate_formula_over(formula: &PredicateFormula, names: &[SmtFormula]) -> S
 const MIN_SHARED_BATCH: usize = 8;
 
 /// The number of knowledge sets met that starts the helper threads however small the
-/// batch: a game built on demand asks for few sets at a time.
-const MIN_SHARED_GAME: usize = 32;
+/// batch: a game built on demand asks for few sets at a time. A helper needs 15-20 ms
+/// before its first post-image (a z3 context on a new thread, the encoding), more than
+/// a game of a few dozen sets takes to build: at 32 the helpers cost Neider's box 14 %
+/// and Cinderella 1.4 8 %; at 128 the paper's case 1 lost 15 %.
+const MIN_SHARED_GAME: usize = 64;
 
 /// The largest batch: the deadline is checked between batches.
 const MAX_SHARED_BATCH: usize = 64;
