@@ -6,10 +6,11 @@
 //! goes only when a solver proves it implied where it stands, so the result is
 //! equivalent to the input on every state of the domain.
 
+use std::collections::HashMap;
 use std::time::Instant;
 
 use crate::ir::Formula;
-use crate::smt::{Answer, Encoder, SmtSolver};
+use crate::smt::{Answer, Encoder, SmtFormula, SmtSolver};
 
 use super::{time_left, PHASE};
 
@@ -24,10 +25,53 @@ pub(super) fn without_implied_literals(encoder: &mut Encoder, formula: Formula, 
     if literal_count(&formula) > LITERAL_LIMIT {
         return formula;
     }
-    let solver = SmtSolver::new(PHASE, time_left(deadline));
-    solver.assert(&encoder.domain(0));
+    let mut checks = Implications::new(encoder, deadline);
     let mut context = Vec::new();
-    implied_removed(encoder, &solver, formula, &mut context)
+    implied_removed(&mut checks, formula, &mut context)
+}
+
+/// One solver for all of a formula's implication checks. Each formula that occurs in
+/// one is encoded once, behind two indicator constants (`on ⇒ formula`,
+/// `off ⇒ ¬formula`), and a check assumes the premises on and the conclusion off: a
+/// push, an encoding of the whole premise and a pop per check were most of the time.
+struct Implications<'e, 'g> {
+    encoder: &'e mut Encoder<'g>,
+    solver: SmtSolver,
+    indicators: HashMap<Formula, (SmtFormula, SmtFormula)>,
+}
+
+impl<'e, 'g> Implications<'e, 'g> {
+    fn new(encoder: &'e mut Encoder<'g>, deadline: Option<Instant>) -> Self {
+        let solver = SmtSolver::new(PHASE, time_left(deadline));
+        solver.assert(&encoder.domain(0));
+        Implications { encoder, solver, indicators: HashMap::new() }
+    }
+
+    fn indicators(&mut self, formula: &Formula) -> (SmtFormula, SmtFormula) {
+        if let Some(known) = self.indicators.get(formula) {
+            return known.clone();
+        }
+        let index = self.indicators.len();
+        let encoded = self.encoder.formula(formula, 0, 0);
+        let on = SmtFormula::named(&format!("implied!{index}!on"));
+        let off = SmtFormula::named(&format!("implied!{index}!off"));
+        self.solver.assert(&SmtFormula::or(&[on.not(), encoded.clone()]));
+        self.solver.assert(&SmtFormula::or(&[off.not(), encoded.not()]));
+        self.indicators.insert(formula.clone(), (on.clone(), off.clone()));
+        (on, off)
+    }
+
+    /// Whether the conjunction of `premises` implies `conclusion` on the domain; `None`
+    /// when the solver does not answer.
+    fn holds<'f>(&mut self, premises: impl IntoIterator<Item = &'f Formula>, conclusion: &Formula) -> Option<bool> {
+        let mut assumptions: Vec<SmtFormula> = premises.into_iter().map(|premise| self.indicators(premise).0).collect();
+        assumptions.push(self.indicators(conclusion).1);
+        match self.solver.check_assuming(&assumptions) {
+            Answer::Unsat => Some(true),
+            Answer::Sat => Some(false),
+            Answer::Unknown(_) => None,
+        }
+    }
 }
 
 /// `formula` (negated when `negated`) with negations pushed down to the literals and a
@@ -117,20 +161,22 @@ fn pruned_part(formula: Formula, known: &[Formula]) -> Formula {
 /// enclosing conjunctions) and its sibling literals imply; a literal whose negation
 /// they imply makes the conjunction false. In a disjunction each part is treated in the
 /// same context.
-fn implied_removed(encoder: &mut Encoder, solver: &SmtSolver, formula: Formula, context: &mut Vec<Formula>) -> Formula {
+fn implied_removed(checks: &mut Implications, formula: Formula, context: &mut Vec<Formula>) -> Formula {
     match formula {
         Formula::And(parts) => {
             let (mut literals, compound): (Vec<Formula>, Vec<Formula>) = parts.into_iter().partition(is_literal);
             let mut index = 0;
             while index < literals.len() {
-                let others =
-                    context.iter().chain(literals.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, l)| l));
-                let premise = Formula::and(others.cloned());
-                match holds(encoder, solver, &premise, &literals[index]) {
+                let premises: Vec<Formula> = context
+                    .iter()
+                    .chain(literals.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, l)| l))
+                    .cloned()
+                    .collect();
+                match checks.holds(&premises, &literals[index]) {
                     Some(true) => {
                         literals.remove(index);
                     }
-                    _ => match holds(encoder, solver, &premise, &literals[index].clone().negate()) {
+                    _ => match checks.holds(&premises, &literals[index].clone().negate()) {
                         Some(true) => return Formula::Const(false),
                         _ => index += 1,
                     },
@@ -139,20 +185,20 @@ fn implied_removed(encoder: &mut Encoder, solver: &SmtSolver, formula: Formula, 
             let depth = context.len();
             context.extend(literals.iter().cloned());
             let compound: Vec<Formula> =
-                compound.into_iter().map(|part| implied_removed(encoder, solver, part, context)).collect();
+                compound.into_iter().map(|part| implied_removed(checks, part, context)).collect();
             context.truncate(depth);
             Formula::and(literals.into_iter().chain(compound))
         }
         Formula::Or(parts) => {
             let mut parts: Vec<Formula> =
-                parts.into_iter().map(|part| implied_removed(encoder, solver, part, context)).collect();
+                parts.into_iter().map(|part| implied_removed(checks, part, context)).collect();
             // A disjunct the others cover (where the context holds) goes.
             let mut index = 0;
             while index < parts.len() && parts.len() > 1 {
                 let others =
                     Formula::or(parts.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, p)| p.clone()));
-                let premise = Formula::and(context.iter().cloned().chain([parts[index].clone()]));
-                if holds(encoder, solver, &premise, &others) == Some(true) {
+                let premises: Vec<Formula> = context.iter().chain([&parts[index]]).cloned().collect();
+                if checks.holds(&premises, &others) == Some(true) {
                     parts.remove(index);
                 } else {
                     index += 1;
@@ -161,29 +207,15 @@ fn implied_removed(encoder: &mut Encoder, solver: &SmtSolver, formula: Formula, 
             Formula::or(parts)
         }
         literal => {
-            let premise = Formula::and(context.iter().cloned());
-            if holds(encoder, solver, &premise, &literal) == Some(true) {
+            let premises = context.clone();
+            if checks.holds(&premises, &literal) == Some(true) {
                 Formula::Const(true)
-            } else if holds(encoder, solver, &premise, &literal.clone().negate()) == Some(true) {
+            } else if checks.holds(&premises, &literal.clone().negate()) == Some(true) {
                 Formula::Const(false)
             } else {
                 literal
             }
         }
-    }
-}
-
-/// Whether `premise` implies `conclusion` on the domain (asserted in `solver`); `None`
-/// when the solver does not answer.
-fn holds(encoder: &mut Encoder, solver: &SmtSolver, premise: &Formula, conclusion: &Formula) -> Option<bool> {
-    solver.push();
-    solver.assert(&encoder.formula(&Formula::and([premise.clone(), conclusion.clone().negate()]), 0, 0));
-    let answer = solver.check();
-    solver.pop();
-    match answer {
-        Answer::Unsat => Some(true),
-        Answer::Sat => Some(false),
-        Answer::Unknown(_) => None,
     }
 }
 
