@@ -1491,7 +1491,7 @@ pub fn extremes(
                 return None;
             }
             let model = optimize.get_model()?;
-            let candidate = numeral_value(&Dynamic::from(model.eval(&value, true)?))?;
+            let candidate = numeral_value(&model.eval(&value, true)?)?;
             let beyond = compare(if maximise { Gt } else { Lt }, &candidate);
             Some(if has(&mut encoder, beyond)? { Extreme::Unbounded } else { Extreme::Attained(candidate) })
         };
