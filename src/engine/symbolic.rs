@@ -96,8 +96,15 @@ impl Engine {
         }
         let regions = fixpoint.last();
         iteration.predicate_count = regions.system.iter().chain(&regions.environment).map(atom_count).sum();
+        // A round in which an initial state falls outside keeps its regions as the
+        // fixpoint computed them (see `Fixpoint::round`): more atoms, the same states.
+        let unsimplified = if matches!(result, Ok(RoundResult::Unrealizable)) {
+            ", not simplified: the round decides the game"
+        } else {
+            ""
+        };
         iteration.explanation.push(format!(
-            "round {}: the environment's safe region and the system's next region computed ({} atoms in all)",
+            "round {}: the environment's safe region and the system's next region computed ({} atoms in all{unsimplified})",
             before + 1,
             iteration.predicate_count
         ));

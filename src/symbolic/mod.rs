@@ -294,12 +294,16 @@ impl Fixpoint {
                     .ok_or_else(|| unknown_or_timeout(deadline, "eliminating the environment's move"))?;
                 let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
                 let escaping = without_redundant_disjuncts(&mut encoder, escaping, Some(safe), deadline)?;
-                let region = Formula::and([safe.clone(), escaping.negate()]);
-                environment.push(simplified(&mut encoder, &region, deadline)?);
+                environment.push(Formula::and([safe.clone(), escaping.negate()]));
             }
+            // Whether an initial state lies outside is asked before the regions are
+            // simplified: a round that ends the game keeps them as they are (the same
+            // states), and simplifying them, a third of an unrealizable game's last
+            // round, would be for nothing.
             if let Some(letter) = outside(&mut encoder, &pieces.init_environment, &environment, left())? {
                 return Ok(Ok((environment, None, Some(letter))));
             }
+            let environment = simplified_all(&mut encoder, environment, &pieces.same_environment, deadline)?;
             // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ].
             let mut system: Vec<Formula> = Vec::new();
             for (from, safe) in pieces.safe_system.iter().enumerate() {
@@ -315,26 +319,28 @@ impl Fixpoint {
                         .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
                 );
                 let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
-                system.push(simplified(&mut encoder, &Formula::and([safe.clone(), choices]), deadline)?);
+                system.push(Formula::and([safe.clone(), choices]));
             }
             let lost = outside(&mut encoder, &pieces.init_system, &system, left())?;
+            if lost.is_some() {
+                return Ok(Ok((environment, Some((system, false)), lost)));
+            }
+            let system = simplified_all(&mut encoder, system, &pieces.same_system, deadline)?;
             let mut stable = true;
-            if lost.is_none() {
-                for (old, new) in current.iter().zip(&system) {
-                    let solver = SmtSolver::new(PHASE, left());
-                    solver.assert(&encoder.domain(0));
-                    solver.assert(&encoder.formula(&Formula::and([old.clone(), new.clone().negate()]), 0, 0));
-                    match solver.check() {
-                        Answer::Unsat => {}
-                        Answer::Sat => {
-                            stable = false;
-                            break;
-                        }
-                        Answer::Unknown(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
+            for (old, new) in current.iter().zip(&system) {
+                let solver = SmtSolver::new(PHASE, left());
+                solver.assert(&encoder.domain(0));
+                solver.assert(&encoder.formula(&Formula::and([old.clone(), new.clone().negate()]), 0, 0));
+                match solver.check() {
+                    Answer::Unsat => {}
+                    Answer::Sat => {
+                        stable = false;
+                        break;
                     }
+                    Answer::Unknown(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
                 }
             }
-            Ok(Ok((environment, Some((system, stable)), lost)))
+            Ok(Ok((environment, Some((system, stable)), None)))
         })?;
         match computed {
             Err((player, letter)) => {
@@ -759,6 +765,25 @@ fn without_redundant_disjuncts(
         }
     }
     Ok(Formula::or(parts.into_iter().zip(kept).filter(|(_, keep)| *keep).map(|(part, _)| part)))
+}
+
+/// Each region simplified, once per distinct letter (`same[letter]` names an earlier
+/// letter with the same region).
+fn simplified_all(
+    encoder: &mut Encoder,
+    regions: Vec<Formula>,
+    same: &[Option<usize>],
+    deadline: Option<Instant>,
+) -> Result<Vec<Formula>, Failure> {
+    let mut simple: Vec<Formula> = Vec::with_capacity(regions.len());
+    for (letter, region) in regions.into_iter().enumerate() {
+        let region = match same[letter] {
+            Some(earlier) => simple[earlier].clone(),
+            None => simplified(encoder, &region, deadline)?,
+        };
+        simple.push(region);
+    }
+    Ok(simple)
 }
 
 /// `formula`, simplified in context by z3 and read back.
