@@ -34,22 +34,29 @@ pub(super) fn without_implied_literals(encoder: &mut Encoder, formula: Formula, 
 /// one is encoded once, behind two indicator constants (`on ⇒ formula`,
 /// `off ⇒ ¬formula`), and a check assumes the premises on and the conclusion off: a
 /// push, an encoding of the whole premise and a pop per check were most of the time.
+///
+/// The indicators are kept in a vector, in the order they were made, and only their
+/// positions in the map: a map's drop order is random, and z3 gives the ids of the
+/// terms it frees to the next terms it makes, whose order decides how z3 orders a
+/// simplified formula's arguments. Freed from a map, the same input printed its
+/// regions differently from run to run.
 struct Implications<'e, 'g> {
     encoder: &'e mut Encoder<'g>,
     solver: SmtSolver,
-    indicators: HashMap<Formula, (SmtFormula, SmtFormula)>,
+    indicators: Vec<(SmtFormula, SmtFormula)>,
+    positions: HashMap<Formula, usize>,
 }
 
 impl<'e, 'g> Implications<'e, 'g> {
     fn new(encoder: &'e mut Encoder<'g>, deadline: Option<Instant>) -> Self {
         let solver = SmtSolver::new(PHASE, time_left(deadline));
         solver.assert(&encoder.domain(0));
-        Implications { encoder, solver, indicators: HashMap::new() }
+        Implications { encoder, solver, indicators: Vec::new(), positions: HashMap::new() }
     }
 
     fn indicators(&mut self, formula: &Formula) -> (SmtFormula, SmtFormula) {
-        if let Some(known) = self.indicators.get(formula) {
-            return known.clone();
+        if let Some(&known) = self.positions.get(formula) {
+            return self.indicators[known].clone();
         }
         let index = self.indicators.len();
         let encoded = self.encoder.formula(formula, 0, 0);
@@ -57,7 +64,8 @@ impl<'e, 'g> Implications<'e, 'g> {
         let off = SmtFormula::named(&format!("implied!{index}!off"));
         self.solver.assert(&SmtFormula::or(&[on.not(), encoded.clone()]));
         self.solver.assert(&SmtFormula::or(&[off.not(), encoded.not()]));
-        self.indicators.insert(formula.clone(), (on.clone(), off.clone()));
+        self.positions.insert(formula.clone(), index);
+        self.indicators.push((on.clone(), off.clone()));
         (on, off)
     }
 

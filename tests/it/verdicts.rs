@@ -223,6 +223,31 @@ fn verdicts_are_deterministic_on_example2() {
     assert_eq!(run(name), first, "{name}: a run after other runs differs");
 }
 
+/// The symbolic engine's regions, as printed, are the same on every run: z3 orders a
+/// simplified formula's arguments by term ids, which it recycles from the terms freed
+/// before, so freeing z3 terms in a hash map's (random) order made the same game print
+/// its regions differently from run to run.
+#[test]
+fn symbolic_regions_are_the_same_on_every_run() {
+    let run = |name: &str| {
+        let source = read(name);
+        let mut engine = engine_for(name, &source);
+        engine.choose(psg::engine::EngineChoice::Symbolic).expect("every input observed");
+        let verdict = engine.run().name();
+        let fixpoint = engine.fixpoint.as_ref().expect("the symbolic engine ran");
+        let regions = fixpoint.last();
+        let shown: Vec<String> =
+            regions.system.iter().chain(&regions.environment).map(|r| engine.game.show(r).to_string()).collect();
+        (verdict, shown)
+    };
+    for name in ["examples/deadline.psg", "examples/benchmarks/watertank.psg"] {
+        let first = run(name);
+        for _ in 0..4 {
+            assert_eq!(run(name), first, "{name}: two runs print other regions");
+        }
+    }
+}
+
 /// The environment moves first (`turn == environment` in `init`), `u` keeps the value
 /// `a`, and the system's first state is unsafe: unrealizable. psg used to label every
 /// initial observation class a system set, so every check of it was vacuous and this
