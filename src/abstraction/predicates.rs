@@ -43,7 +43,11 @@ impl std::fmt::Display for Origin {
             Origin::Precondition { iteration, node } => write!(f, "precondition at iteration {iteration} node {node}"),
             Origin::Interpolant { iteration, node } => write!(f, "interpolant at iteration {iteration} node {node}"),
             Origin::User => write!(f, "added by hand"),
-            Origin::WinningRegion { rounds } => write!(f, "winning region with every input observed, {rounds} rounds"),
+            Origin::WinningRegion { rounds } => write!(
+                f,
+                "winning region with every input observed, {rounds} round{}",
+                if *rounds == 1 { "" } else { "s" }
+            ),
         }
     }
 }

@@ -61,6 +61,8 @@ pub enum Command {
         edit: ObserveEdit,
     },
     Pred(String),
+    /// `:seed`: the atoms of the full-observation winning region as predicates.
+    Seed,
     Sat(String),
     Export {
         kind: ExportKind,
@@ -222,6 +224,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":pred FORMULA",
         summary: "add the atoms of a formula over the current state as predicates",
         example: ":pred x < 7",
+    },
+    CommandInfo {
+        name: "seed",
+        aliases: &[],
+        usage: ":seed",
+        summary: "add the atoms of the winning region with every input observed (the symbolic engine's fixpoint) as predicates, as psg solve --seed-full-observation does",
+        example: ":seed",
     },
     CommandInfo {
         name: "sat",
@@ -397,6 +406,7 @@ impl FromStr for Command {
                 Ok(Command::Observe { var: var.to_string(), edit })
             }
             "pred" => Ok(Command::Pred(required("a formula")?)),
+            "seed" => no_argument(Command::Seed),
             "sat" => Ok(Command::Sat(required("a formula")?)),
             "export" => {
                 let text = required("what to export and a file")?;

@@ -317,6 +317,7 @@ impl Session {
             Command::Sensors => self.sensors(),
             Command::Observe { var, edit } => self.observe(&var, edit),
             Command::Pred(text) => self.pred(&text),
+            Command::Seed => self.seed(),
             Command::Sat(text) => self.sat(&text),
             Command::Export { kind, file } => self.export(kind, &file),
             Command::Load(_) | Command::Help(_) | Command::Quit | Command::Design => Output::ok(""),
@@ -1040,6 +1041,43 @@ impl Session {
             let predicate = &loaded.engine.predicates.list[index];
             let _ =
                 writeln!(text, "  + {}. {}   (added by hand)", index + 1, loaded.engine.game.show(&predicate.formula));
+        }
+        Output::ok(text)
+    }
+
+    /// `:seed`: the predicates `psg solve --seed-full-observation` starts from, added
+    /// now, like `:pred` (`:back` takes them away).
+    fn seed(&mut self) -> Output {
+        let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
+        // As `psg solve --seed-full-observation`: where the symbolic engine answers
+        // (auto's first abstraction hands over to it), predicates change nothing.
+        if loaded.engine.method == Method::Symbolic || loaded.engine.probe {
+            return Output::error(
+                "error: every input is observed, and the symbolic engine needs no predicates (:engine cegar and :load again to refine from a seed)",
+            );
+        }
+        let snapshot = Snapshot::of(&loaded.engine);
+        let before = loaded.engine.predicates.len();
+        let added = match loaded.engine.seed_from_full_observation() {
+            Ok(added) => added,
+            Err(_) if interrupted() => return Output::ok("interrupted: no predicate added\n"),
+            Err(reason) => return Output::error(format!("error: no seed from full observation: {reason}")),
+        };
+        if added == 0 {
+            return Output::ok("no new predicate: every atom of the winning region is already one\n");
+        }
+        loaded.history.push(snapshot);
+        loaded.engine.verdict = None;
+        let mut text = String::new();
+        for index in before..loaded.engine.predicates.len() {
+            let predicate = &loaded.engine.predicates.list[index];
+            let _ = writeln!(
+                text,
+                "  + {}. {}   ({})",
+                index + 1,
+                loaded.engine.game.show(&predicate.formula),
+                predicate.origin
+            );
         }
         Output::ok(text)
     }
