@@ -225,6 +225,15 @@ fn apply_edits(source: &str, edits: &[(String, ObserveEdit)]) -> (String, Vec<us
     (out, offsets)
 }
 
+/// The predicates from number `before` on, one a line with where they came from.
+fn added_since(engine: &Engine, before: usize) -> String {
+    let mut text = String::new();
+    for (index, predicate) in engine.predicates.list.iter().enumerate().skip(before) {
+        let _ = writeln!(text, "  + {}. {}   ({})", index + 1, engine.game.show(&predicate.formula), predicate.origin);
+    }
+    text
+}
+
 fn plural(n: usize, word: &str) -> String {
     format!("{n} {word}{}", if n == 1 { "" } else { "s" })
 }
@@ -1036,13 +1045,7 @@ impl Session {
         loaded.history.push(snapshot);
         // A verdict was for the old predicates; the next :step decides again.
         loaded.engine.verdict = None;
-        let mut text = String::new();
-        for index in before..loaded.engine.predicates.len() {
-            let predicate = &loaded.engine.predicates.list[index];
-            let _ =
-                writeln!(text, "  + {}. {}   (added by hand)", index + 1, loaded.engine.game.show(&predicate.formula));
-        }
-        Output::ok(text)
+        Output::ok(added_since(&loaded.engine, before))
     }
 
     /// `:seed`: the predicates `psg solve --seed-full-observation` starts from, added
@@ -1068,18 +1071,7 @@ impl Session {
         }
         loaded.history.push(snapshot);
         loaded.engine.verdict = None;
-        let mut text = String::new();
-        for index in before..loaded.engine.predicates.len() {
-            let predicate = &loaded.engine.predicates.list[index];
-            let _ = writeln!(
-                text,
-                "  + {}. {}   ({})",
-                index + 1,
-                loaded.engine.game.show(&predicate.formula),
-                predicate.origin
-            );
-        }
-        Output::ok(text)
+        Output::ok(added_since(&loaded.engine, before))
     }
 
     fn sat(&self, typed: &str) -> Output {
