@@ -117,8 +117,8 @@ fn integer(value: &num_bigint::BigInt) -> String {
 fn real(value: &Rational) -> String {
     let numer = value.numer();
     let denom = value.denom();
-    let magnitude = if numer.sign() == num_bigint::Sign::Minus { -numer } else { numer.clone() };
-    let body = if denom == &num_bigint::BigInt::from(1) {
+    let magnitude = if numer.sign() == num_bigint::Sign::Minus { -numer.clone() } else { numer.clone() };
+    let body = if denom == num_bigint::BigInt::from(1) {
         format!("{magnitude}.0")
     } else {
         format!("(/ {magnitude}.0 {denom}.0)")

@@ -452,8 +452,8 @@ impl Checker {
                 let (lo_value, hi_value) = (lo_value?, hi_value?);
                 let (Some(lo_int), Some(hi_int)) = (lo_value.to_integer(), hi_value.to_integer()) else {
                     // The integers inside the range: round the lower bound up, the upper down.
-                    let lo_fixed = lo_value.to_integer().unwrap_or_else(|| lo_value.0.ceil().to_integer());
-                    let hi_fixed = hi_value.to_integer().unwrap_or_else(|| hi_value.0.floor().to_integer());
+                    let lo_fixed = lo_value.ceil();
+                    let hi_fixed = hi_value.floor();
                     let mut diagnostic: Option<Diagnostic> = None;
                     for (bound, value, fixed, rounded) in
                         [(lo, &lo_value, &lo_fixed, "up"), (hi, &hi_value, &hi_fixed, "down")]

@@ -255,7 +255,7 @@ pub fn normalise(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAt
 
 fn scale_to_coprime_integers(expr: &LinearExpr) -> LinearExpr {
     let values = expr.coefficients.values().chain(std::iter::once(&expr.constant));
-    let lcm = values.clone().fold(BigInt::one(), |acc, value| acc.lcm(value.denom()));
+    let lcm = values.clone().fold(BigInt::one(), |acc, value| acc.lcm(&value.denom()));
     let integers: Vec<BigInt> = values.map(|value| (value.numer() * &lcm) / value.denom()).collect();
     let gcd = integers.iter().fold(BigInt::zero(), |acc, value| acc.gcd(value));
     let divisor = if gcd.is_zero() { BigInt::one() } else { gcd.abs() };

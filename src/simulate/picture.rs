@@ -4,7 +4,6 @@
 //! trajectory in their plane. Values are drawn as doubles: a picture is for eyes, the
 //! run itself was computed exactly.
 
-use num_traits::ToPrimitive;
 use plotters::prelude::*;
 
 use crate::ir::eval::Value;
@@ -28,7 +27,7 @@ pub fn colour(index: usize) -> RGBColor {
 }
 
 fn number(value: &Rational) -> f64 {
-    value.0.to_f64().unwrap_or(0.0)
+    value.to_f64().unwrap_or(0.0)
 }
 
 fn numeric(game: &Game, values: &[Value], var: VarId) -> Option<f64> {

@@ -495,7 +495,7 @@ impl Projection<'_> {
             return Bool::from_bool(truth);
         }
         if constants.iter().all(|(constant, _)| constant.sort_kind() == SortKind::Int) {
-            let number = |value: &Rational| Int::from_big_int(value.numer());
+            let number = |value: &Rational| Int::from_big_int(&value.numer());
             let parts: Vec<Int> = constants
                 .iter()
                 .filter_map(|(constant, value)| {
@@ -535,8 +535,8 @@ fn integral(linear: &Linear) -> Linear {
     let mut denominators = num_bigint::BigInt::from(1);
     let mut numerators = num_bigint::BigInt::from(0);
     for value in linear.coefficients.values().chain(std::iter::once(&linear.constant)) {
-        denominators = denominators.lcm(value.denom());
-        numerators = numerators.gcd(value.numer());
+        denominators = denominators.lcm(&value.denom());
+        numerators = numerators.gcd(&value.numer());
     }
     if num_traits::Zero::is_zero(&numerators) {
         return linear.clone();
