@@ -1141,8 +1141,10 @@ pub fn project(
     None
 }
 
-/// Formulas larger than this (in printed characters) get the cheaper `ctx-simplify`.
-const SOLVER_SIMPLIFY_LIMIT: usize = 100_000;
+/// Formulas with more distinct terms than this get the cheaper `ctx-simplify`. (About
+/// 100,000 printed characters; counted, not printed, because printing every formula to
+/// measure it was 3% of a fixpoint's time.)
+const SOLVER_SIMPLIFY_LIMIT: usize = 10_000;
 
 /// Simplifies a formula in context: literals that the rest of the formula already
 /// implies are dropped, so a precondition conjoined with its knowledge set keeps only
@@ -1156,7 +1158,7 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
     let goal = Goal::new(false, false, false);
     goal.assert(formula);
     let contextual =
-        if formula.to_string().len() <= SOLVER_SIMPLIFY_LIMIT { "ctx-solver-simplify" } else { "ctx-simplify" };
+        if term_count_at_most(formula, SOLVER_SIMPLIFY_LIMIT) { "ctx-solver-simplify" } else { "ctx-simplify" };
     let tactic = Tactic::new("simplify").and_then(&Tactic::new(contextual)).and_then(&Tactic::new("simplify"));
     let deadline = time_left.map(|left| Instant::now() + left);
     // After an interrupt the caller throws the result away: any equivalent will do.
@@ -1168,6 +1170,23 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
         }
         Some((Err(_), false)) | None => Some(SmtFormula(formula.simplify())),
     }
+}
+
+/// Whether `formula` has at most `limit` distinct subterms (the walk stops past it).
+fn term_count_at_most(formula: &Bool, limit: usize) -> bool {
+    let mut seen = std::collections::HashSet::new();
+    let mut pending = vec![Dynamic::from(formula.clone())];
+    while let Some(term) = pending.pop() {
+        if seen.insert(term.clone()) {
+            if seen.len() > limit {
+                return false;
+            }
+            if term.kind() == z3::AstKind::App {
+                pending.extend(term.children());
+            }
+        }
+    }
+    true
 }
 
 /// Whether a quantifier occurs in `formula` (each shared subterm looked at once).
@@ -1237,6 +1256,20 @@ mod tests {
         assert_eq!(parse_numeral("(- 3)"), Some(Rational::from_i64(-3)));
         assert_eq!(parse_numeral("(/ 3.0 2.0)"), "1.5".parse().ok());
         assert_eq!(parse_numeral("(- (/ 1.0 3.0))"), Rational::from_i64(-1).div(&Rational::from_i64(3)));
+    }
+
+    #[test]
+    fn terms_are_counted_once_however_often_they_are_shared() {
+        crate::smt::in_fresh_context(|| {
+            // (x <= 1 ∧ y <= 1) ∨ ¬(x <= 1 ∧ y <= 1): or, and, not, two comparisons,
+            // x, y and 1 — eight distinct terms, the conjunction counted once.
+            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
+            let one = real_constant(&Rational::from_i64(1));
+            let both = Bool::and(&[x.le(&one), y.le(&one)]);
+            let formula = Bool::or(&[both.clone(), both.not()]);
+            assert!(term_count_at_most(&formula, 8));
+            assert!(!term_count_at_most(&formula, 7));
+        })
     }
 
     #[test]
