@@ -594,7 +594,10 @@ impl Session {
 
     /// The symbolic engine's regions of its last round, per letter.
     fn regions(engine: &Engine, fixpoint: &crate::symbolic::Fixpoint) -> Output {
-        let regions = fixpoint.last();
+        let regions = match fixpoint.readable_last(&engine.game, None) {
+            Ok(regions) => regions,
+            Err(failure) => return Output::error(format!("error: the regions could not be simplified: {failure}")),
+        };
         let mut text = format!(
             "fixpoint after {}{}\n",
             plural(fixpoint.rounds(), "round"),
@@ -612,6 +615,12 @@ impl Session {
         };
         section("winning system states", &regions.system);
         section("winning environment states", &regions.environment);
+        let letters = engine.game.alphabet.len();
+        if regions.system.len() < letters || (fixpoint.rounds() > 0 && regions.environment.len() < letters) {
+            text.push_str(
+                "  (the other outputs' regions were not computed: the round stopped at the first whose initial states lie outside)\n",
+            );
+        }
         Output::ok(text)
     }
 

@@ -213,7 +213,9 @@ impl Pieces {
 /// earlier letters' choices fail, this one's holds) and the states where it does.
 type Selection = (Vec<Fact<Formula>>, Formula);
 
-/// The regions of one round.
+/// The regions of one round. Either list may be shorter than Σ after the round that
+/// decides an unrealizable game: it stopped at the letter that decided (see
+/// `Fixpoint::environment`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Regions {
     /// `S_k[τ]`, per letter.
@@ -229,6 +231,10 @@ pub struct Fixpoint {
     /// `S_0, S_1, …`: the system regions of every round so far.
     pub system: Vec<Vec<Formula>>,
     /// `N_0, N_1, …`: `environment[k]` is computed from `system[k]`.
+    ///
+    /// The round that decides an unrealizable game stops at the first letter whose
+    /// initial states lie outside its region: its last regions may hold fewer letters
+    /// than Σ has (only the root of the losing tree is in that round).
     pub environment: Vec<Vec<Formula>>,
     /// Where an initial state lost: the player whose state it is, its letter and the
     /// round whose region it is outside.
@@ -258,6 +264,21 @@ impl Fixpoint {
         }
     }
 
+    /// The last round's regions simplified as the fixpoint simplifies the system's
+    /// (the environment's are kept as the projection gave them until the fixpoint is
+    /// reached, see `round`), in a fresh z3 context: for people to read.
+    pub fn readable_last(&self, game: &Game, deadline: Option<Instant>) -> Result<Regions, Failure> {
+        let last = self.last();
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(game);
+            // A list shorter than Σ (the round that decided) is simplified as far as it goes.
+            Ok(Regions {
+                system: simplified_all(&mut encoder, last.system, &self.pieces.same_system, deadline)?,
+                environment: simplified_all(&mut encoder, last.environment, &self.pieces.same_environment, deadline)?,
+            })
+        })
+    }
+
     /// Computes `N_k` from `S_k` and `S_{k+1}` from `N_k`, in a fresh z3 context.
     /// Round 0 also checks that the initial states are safe.
     pub fn round(&mut self, game: &Game, deadline: Option<Instant>) -> Result<RoundResult, Failure> {
@@ -271,8 +292,10 @@ impl Fixpoint {
             let mut encoder = Encoder::new(game);
             let left = || time_left(deadline);
             if k == 0 {
-                if let Some(letter) = outside(&mut encoder, &pieces.init_system, &current, left())? {
-                    return Ok(Err((Player::System, letter)));
+                for (letter, (init, region)) in pieces.init_system.iter().zip(&current).enumerate() {
+                    if outside(&mut encoder, init, region, left())? {
+                        return Ok(Err((Player::System, letter)));
+                    }
                 }
             }
             // N_k[σ] = safe ∧ ¬∃x'. T₂ ∧ ¬S_k[σ](x').
@@ -281,6 +304,9 @@ impl Fixpoint {
                 if let Some(same) = pieces.same_environment[letter] {
                     let region = environment[same].clone();
                     environment.push(region);
+                    if outside(&mut encoder, &pieces.init_environment[letter], &environment[letter], left())? {
+                        return Ok(Ok((environment, None, Some(letter))));
+                    }
                     continue;
                 }
                 // The current state's safety and domain are left out of the body: the
@@ -295,35 +321,40 @@ impl Fixpoint {
                 let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
                 let escaping = without_redundant_disjuncts(&mut encoder, escaping, Some(safe), deadline)?;
                 environment.push(Formula::and([safe.clone(), escaping.negate()]));
+                // Whether an initial state lies outside is asked as soon as the
+                // letter's region is known, before the other letters' projections and
+                // before any simplification: a round that ends the game stops there
+                // and keeps its regions as they are (the same states), because the
+                // rest, two thirds of an unrealizable game's last round, would be for
+                // nothing.
+                if outside(&mut encoder, &pieces.init_environment[letter], &environment[letter], left())? {
+                    return Ok(Ok((environment, None, Some(letter))));
+                }
             }
-            // Whether an initial state lies outside is asked before the regions are
-            // simplified: a round that ends the game keeps them as they are (the same
-            // states), and simplifying them, a third of an unrealizable game's last
-            // round, would be for nothing.
-            if let Some(letter) = outside(&mut encoder, &pieces.init_environment, &environment, left())? {
-                return Ok(Ok((environment, None, Some(letter))));
-            }
-            let environment = simplified_all(&mut encoder, environment, &pieces.same_environment, deadline)?;
+            // The environment's regions are not simplified here: the next projection
+            // reads only the system's, which are built from these and simplified as a
+            // whole, so simplifying both did the work twice (a quarter of Cinderella
+            // 1.4's time). They are simplified once, for the controller and the
+            // reports, when the fixpoint is reached.
             // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ].
             let mut system: Vec<Formula> = Vec::new();
             for (from, safe) in pieces.safe_system.iter().enumerate() {
                 if let Some(same) = pieces.same_system[from] {
                     let region = system[same].clone();
                     system.push(region);
-                    continue;
+                } else {
+                    let choices = Formula::or(
+                        environment
+                            .iter()
+                            .enumerate()
+                            .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
+                    );
+                    let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
+                    system.push(Formula::and([safe.clone(), choices]));
                 }
-                let choices = Formula::or(
-                    environment
-                        .iter()
-                        .enumerate()
-                        .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
-                );
-                let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
-                system.push(Formula::and([safe.clone(), choices]));
-            }
-            let lost = outside(&mut encoder, &pieces.init_system, &system, left())?;
-            if lost.is_some() {
-                return Ok(Ok((environment, Some((system, false)), lost)));
+                if outside(&mut encoder, &pieces.init_system[from], &system[from], left())? {
+                    return Ok(Ok((environment, Some((system, false)), Some(from))));
+                }
             }
             let system = simplified_all(&mut encoder, system, &pieces.same_system, deadline)?;
             let mut stable = true;
@@ -340,6 +371,11 @@ impl Fixpoint {
                     Answer::Unknown(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
                 }
             }
+            let environment = if stable {
+                simplified_all(&mut encoder, environment, &pieces.same_environment, deadline)?
+            } else {
+                environment
+            };
             Ok(Ok((environment, Some((system, stable)), None)))
         })?;
         match computed {
@@ -795,24 +831,21 @@ fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant
     Ok(simplify::without_implied_literals(encoder, simple, deadline))
 }
 
-/// The first letter whose initial states are not all inside its region.
+/// Whether some initial state (of one letter) lies outside its region.
 fn outside(
     encoder: &mut Encoder,
-    init: &[Formula],
-    regions: &[Formula],
+    init: &Formula,
+    region: &Formula,
     timeout: Option<Duration>,
-) -> Result<Option<usize>, Failure> {
-    for (letter, (init, region)) in init.iter().zip(regions).enumerate() {
-        let solver = SmtSolver::new(PHASE, timeout);
-        solver.assert(&encoder.domain(0));
-        solver.assert(&encoder.formula(&Formula::and([init.clone(), region.clone().negate()]), 0, 0));
-        match solver.check() {
-            Answer::Sat => return Ok(Some(letter)),
-            Answer::Unsat => {}
-            Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
-        }
+) -> Result<bool, Failure> {
+    let solver = SmtSolver::new(PHASE, timeout);
+    solver.assert(&encoder.domain(0));
+    solver.assert(&encoder.formula(&Formula::and([init.clone(), region.clone().negate()]), 0, 0));
+    match solver.check() {
+        Answer::Sat => Ok(true),
+        Answer::Unsat => Ok(false),
+        Answer::Unknown(reason) => Err(Failure::SolverUnknown(reason)),
     }
-    Ok(None)
 }
 
 /// A state satisfying `formula` (over current inputs), with the output set to `letter`.
