@@ -359,16 +359,13 @@ impl Fixpoint {
             let system = simplified_all(&mut encoder, system, &pieces.same_system, deadline)?;
             let mut stable = true;
             for (old, new) in current.iter().zip(&system) {
-                let solver = SmtSolver::new(PHASE, left());
-                solver.assert(&encoder.domain(0));
-                solver.assert(&encoder.formula(&Formula::and([old.clone(), new.clone().negate()]), 0, 0));
-                match solver.check() {
-                    Answer::Unsat => {}
-                    Answer::Sat => {
+                match escapes(&mut encoder, old, new, left()) {
+                    Ok(false) => {}
+                    Ok(true) => {
                         stable = false;
                         break;
                     }
-                    Answer::Unknown(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
+                    Err(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
                 }
             }
             let environment = if stable {
@@ -838,13 +835,19 @@ fn outside(
     region: &Formula,
     timeout: Option<Duration>,
 ) -> Result<bool, Failure> {
+    escapes(encoder, init, region, timeout).map_err(Failure::SolverUnknown)
+}
+
+/// Whether some state of the domain is in `inner` and not in `outer`; the solver's
+/// reason when it does not answer.
+fn escapes(encoder: &mut Encoder, inner: &Formula, outer: &Formula, timeout: Option<Duration>) -> Result<bool, String> {
     let solver = SmtSolver::new(PHASE, timeout);
     solver.assert(&encoder.domain(0));
-    solver.assert(&encoder.formula(&Formula::and([init.clone(), region.clone().negate()]), 0, 0));
+    solver.assert(&encoder.formula(&Formula::and([inner.clone(), outer.clone().negate()]), 0, 0));
     match solver.check() {
         Answer::Sat => Ok(true),
         Answer::Unsat => Ok(false),
-        Answer::Unknown(reason) => Err(Failure::SolverUnknown(reason)),
+        Answer::Unknown(reason) => Err(reason),
     }
 }
 
