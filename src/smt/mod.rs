@@ -1174,30 +1174,27 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
 
 /// Whether `formula` has at most `limit` distinct subterms (the walk stops past it).
 fn term_count_at_most(formula: &Bool, limit: usize) -> bool {
+    !some_term(formula, |_, seen| seen > limit)
+}
+
+/// Whether a quantifier occurs in `formula`.
+fn has_quantifier(formula: &Bool) -> bool {
+    some_term(formula, |term, _| term.kind() == z3::AstKind::Quantifier)
+}
+
+/// Whether `found` holds of some distinct subterm of `formula` (each shared subterm
+/// looked at once, with the number looked at so far; quantifier bodies are not entered).
+fn some_term(formula: &Bool, mut found: impl FnMut(&Dynamic, usize) -> bool) -> bool {
     let mut seen = std::collections::HashSet::new();
     let mut pending = vec![Dynamic::from(formula.clone())];
     while let Some(term) = pending.pop() {
         if seen.insert(term.clone()) {
-            if seen.len() > limit {
-                return false;
+            if found(&term, seen.len()) {
+                return true;
             }
             if term.kind() == z3::AstKind::App {
                 pending.extend(term.children());
             }
-        }
-    }
-    true
-}
-
-/// Whether a quantifier occurs in `formula` (each shared subterm looked at once).
-fn has_quantifier(formula: &Bool) -> bool {
-    let mut seen = std::collections::HashSet::new();
-    let mut pending = vec![Dynamic::from(formula.clone())];
-    while let Some(term) = pending.pop() {
-        match term.kind() {
-            z3::AstKind::Quantifier => return true,
-            z3::AstKind::App if seen.insert(term.clone()) => pending.extend(term.children()),
-            _ => {}
         }
     }
     false
