@@ -5,6 +5,7 @@
 //! guard holds in all of it); environment moves are *may* moves (every observation
 //! class of the post-image is a successor).
 
+pub mod factor;
 pub mod neighbours;
 pub mod predicates;
 #[cfg(test)]
@@ -1211,9 +1212,10 @@ impl Frontier {
     }
 }
 
-/// `[s]`: the conjunction of predicate literals of a bit vector, as an IR formula.
+/// `[s]`: the conjunction of predicate literals of a bit vector, as an IR formula (over
+/// the predicates it has bits for: the list may have grown since it was built).
 pub fn vector_formula(predicates: &Predicates, bits: &BitVector) -> crate::ir::Formula {
-    crate::ir::Formula::and(predicates.list.iter().enumerate().map(|(index, predicate)| {
+    crate::ir::Formula::and(predicates.list.iter().take(bits.len()).enumerate().map(|(index, predicate)| {
         if bits.get(index) {
             predicate.formula.clone()
         } else {
@@ -1222,7 +1224,7 @@ pub fn vector_formula(predicates: &Predicates, bits: &BitVector) -> crate::ir::F
     }))
 }
 
-/// `[s^a]`: the disjunction of its bit vectors' formulas.
+/// `[s^a]`: the disjunction of its bit vectors' formulas, factored (see [`factor`]).
 pub fn knowledge_formula(predicates: &Predicates, set: &KnowledgeSet) -> crate::ir::Formula {
-    crate::ir::Formula::or(set.vectors.iter().map(|bits| vector_formula(predicates, bits)))
+    factor::vectors_formula(predicates, &set.vectors)
 }

@@ -56,7 +56,7 @@ pub fn controller(
             MemoryState {
                 id: index,
                 turn: Turn::from(set.player),
-                formula: super::export::set_formula(predicates, set),
+                formula: crate::abstraction::knowledge_formula(predicates, set),
                 letter,
                 successors: successors.into_iter().filter_map(edge).collect(),
             }

@@ -8,7 +8,7 @@ use serde_json::json;
 
 use crate::abstraction::{AbstractGame, BitVector, Interpretation, KnowledgeSet, Predicates};
 use crate::game::{CounterexampleTree, LeafKind, Solution};
-use crate::ir::{Formula, Game, Player};
+use crate::ir::{Game, Player};
 
 /// A knowledge-set formula longer than this is left out of the controller's JSON.
 const SMALL_FORMULA: usize = 240;
@@ -22,30 +22,6 @@ pub fn player_name(player: Player) -> &'static str {
         Player::System => "system",
         Player::Environment => "environment",
     }
-}
-
-/// A knowledge set as a formula: the literals all its bit vectors share, and the
-/// disjunction of what remains of each vector (exactly the set, but shorter than the
-/// disjunction of full vectors).
-pub fn set_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
-    let literal = |index: usize, value: bool| {
-        let formula = predicates.list[index].formula.clone();
-        if value {
-            formula
-        } else {
-            formula.negate()
-        }
-    };
-    let Some(first) = set.vectors.first() else { return Formula::Const(false) };
-    let common: Vec<usize> =
-        (0..first.len()).filter(|index| set.vectors.iter().all(|bits| bits.get(*index) == first.get(*index))).collect();
-    let shared = Formula::and(common.iter().map(|index| literal(*index, first.get(*index))));
-    let rest = Formula::or(set.vectors.iter().map(|bits| {
-        Formula::and(
-            (0..bits.len()).filter(|index| !common.contains(index)).map(|index| literal(index, bits.get(index))),
-        )
-    }));
-    Formula::and([shared, rest])
 }
 
 /// A string as a double-quoted DOT identifier.
@@ -187,7 +163,7 @@ pub fn controller_json(
         .into_iter()
         .map(|id| {
             let set = &abstract_game.sets[id];
-            let formula = game.show(&set_formula(predicates, set)).to_string();
+            let formula = game.show(&crate::abstraction::knowledge_formula(predicates, set)).to_string();
             let mut entry = serde_json::Map::new();
             entry.insert("id".to_string(), json!(id));
             entry.insert("player".to_string(), json!(player_name(set.player)));

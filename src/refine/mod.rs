@@ -121,6 +121,16 @@ pub struct Analyser<'a> {
     tree_check: Option<(Vec<SmtFormula>, SmtSolver)>,
 }
 
+/// Trees whose knowledge sets, written out vector by vector, have more literals than
+/// this are analysed with the sets' formulas factored (`abstraction::factor`): the
+/// blind Cinderella game's last tree has 680,000 and its formula took z3 3.4 s to
+/// decide written out, 1.3 s factored. Below, z3 decides the tree formula in
+/// milliseconds either way, and the written-out form is kept: the predicates a
+/// refinement finds depend on z3's models, and so on the shape of the formulas it was
+/// given (the paper's second case study needs 26 abstract states with the predicates
+/// the written-out form gives, 171 with those of the factored one).
+const FACTOR_KNOWLEDGE_ABOVE: usize = 50_000;
+
 /// At most this many cubes per projection (precondition or interpolant).
 const PROJECTION_LIMIT: usize = 500;
 
@@ -143,7 +153,8 @@ impl<'a> Analyser<'a> {
         iteration: usize,
         timeout: Option<Duration>,
     ) -> Self {
-        let traces = TraceFormulas::new(game, predicates, abstract_game, tree);
+        let mut traces = TraceFormulas::new(game, predicates, abstract_game, tree);
+        traces.factor_knowledge(traces.knowledge_literals() > FACTOR_KNOWLEDGE_ABOVE);
         let paths = traces.paths().to_vec();
         Analyser {
             game,
@@ -488,8 +499,15 @@ impl<'a> Analyser<'a> {
         atoms.iter().any(|atom| self.is_informative(atom))
     }
 
+    /// How many distinct new predicates the atoms would add (an atom and its negation,
+    /// or the same atom read back twice, are one).
     fn count_informative(&mut self, atoms: &[Formula]) -> usize {
-        atoms.iter().filter(|atom| self.is_informative(atom)).count()
+        let keys: BTreeSet<PredicateKey> = atoms
+            .iter()
+            .filter(|atom| self.is_informative(atom))
+            .filter_map(|atom| crate::abstraction::predicates::atom_key(atom).map(|(key, _)| key))
+            .collect();
+        keys.len()
     }
 
     /// How many distinct new atoms are left out because they only split unsafe states.

@@ -9,7 +9,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::abstraction::{AbstractGame, Predicates};
+use crate::abstraction::{AbstractGame, BitVector, Predicates};
 use crate::game::{CounterexampleTree, LeafKind};
 use crate::ir::{Formula, Game, Player, Time};
 use crate::smt::CopyId;
@@ -67,6 +67,8 @@ pub struct TraceFormulas<'a> {
     copies: BTreeMap<(usize, usize), CopyId>,
     /// The shared copy of the observable variables at a node.
     shared: BTreeMap<usize, CopyId>,
+    /// Whether knowledge sets are written factored (see [`TraceFormulas::factor_knowledge`]).
+    factored: bool,
 }
 
 impl<'a> TraceFormulas<'a> {
@@ -93,7 +95,7 @@ impl<'a> TraceFormulas<'a> {
             shared.insert(node, next);
             next += 1;
         }
-        TraceFormulas { game, predicates, abstract_game, tree, paths, copies, shared }
+        TraceFormulas { game, predicates, abstract_game, tree, paths, copies, shared, factored: false }
     }
 
     /// Every path from the root to a leaf: one trace per sequence of system choices.
@@ -125,18 +127,35 @@ impl<'a> TraceFormulas<'a> {
         }
     }
 
-    /// `[s^a]` of a node's knowledge set: the disjunction of its bit vectors.
+    /// Whether `[s^a]` is written factored (`abstraction::knowledge_formula`) rather
+    /// than as the disjunction of its bit vectors' conjunctions. Both are the same
+    /// set; the factored one is smaller.
+    pub fn factor_knowledge(&mut self, on: bool) {
+        self.factored = on;
+    }
+
+    /// How many literals the knowledge sets of every node on every path have, written
+    /// out vector by vector: the size of the tree formula's knowledge conjuncts.
+    pub fn knowledge_literals(&self) -> usize {
+        self.paths
+            .iter()
+            .flatten()
+            .map(|node| {
+                let set = &self.abstract_game.sets[self.tree.nodes[*node].set];
+                set.vectors.iter().map(BitVector::len).sum::<usize>()
+            })
+            .sum()
+    }
+
+    /// `[s^a]` of a node's knowledge set: the disjunction of its bit vectors, factored
+    /// or not (see [`TraceFormulas::factor_knowledge`]).
     pub fn knowledge(&self, node: usize) -> Formula {
         let set = &self.abstract_game.sets[self.tree.nodes[node].set];
-        Formula::or(set.vectors.iter().map(|bits| {
-            Formula::and(self.predicates.list.iter().take(bits.len()).enumerate().map(|(index, predicate)| {
-                if bits.get(index) {
-                    predicate.formula.clone()
-                } else {
-                    predicate.formula.clone().negate()
-                }
-            }))
-        }))
+        if self.factored {
+            crate::abstraction::knowledge_formula(self.predicates, set)
+        } else {
+            Formula::or(set.vectors.iter().map(|bits| crate::abstraction::vector_formula(self.predicates, bits)))
+        }
     }
 
     pub fn player(&self, node: usize) -> Player {

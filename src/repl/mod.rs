@@ -708,7 +708,7 @@ impl Session {
             view::player_name(set.player),
             if abstract_game.initial.contains(&id) { ", initial" } else { "" },
             if abstract_game.unsafe_sets[id] { ", unsafe" } else { "" },
-            game.show(&view::set_formula(&engine.predicates, set)),
+            game.show(&view::knowledge_formula(&engine.predicates, set)),
             set.vectors.first().map_or(0, |bits| bits.len()),
         );
         for bits in &set.vectors {
@@ -750,7 +750,7 @@ impl Session {
                 "  in set {id:>3} play {:<8} → {}   [{}]",
                 view::letter_text(&engine.game, chosen.letter),
                 to.join(", "),
-                view::short(engine.game.show(&view::set_formula(&engine.predicates, set)).to_string()),
+                view::short(engine.game.show(&view::knowledge_formula(&engine.predicates, set)).to_string()),
             );
         }
         Output::ok(text)
@@ -798,7 +798,7 @@ impl Session {
                 let _ = write!(text, ", children {}", children.join(", "));
             }
         }
-        let _ = writeln!(text, "\n  knowledge set: {}", game.show(&view::set_formula(&engine.predicates, set)));
+        let _ = writeln!(text, "\n  knowledge set: {}", game.show(&view::knowledge_formula(&engine.predicates, set)));
         for bits in &set.vectors {
             let _ = writeln!(text, "    {}", bits.to_text());
         }

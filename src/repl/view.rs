@@ -4,14 +4,15 @@
 
 use std::fmt::Write as _;
 
-use crate::abstraction::{AbstractGame, KnowledgeSet, Predicates};
+use crate::abstraction::{AbstractGame, Predicates};
 use crate::engine::{Engine, Iteration, Verdict};
 use crate::game::{CounterexampleTree, LeafKind, Winner};
 use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Role, VarId};
 use crate::refine::{Conjunct, RefinementKind, Source, TracePart, Witness};
 
-pub use crate::engine::export::{game_dot, player_name, set_formula, tree_dot};
+pub use crate::abstraction::knowledge_formula;
+pub use crate::engine::export::{game_dot, player_name, tree_dot};
 
 /// Whether reports include times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,20 +83,6 @@ pub fn predicate_visibility(game: &Game, vars: &[VarId]) -> String {
         })
         .collect();
     format!("observable when {}", conditions.join(" and "))
-}
-
-/// `[s^a]` over the predicates the set was built with (the first `bits.len()`; later
-/// iterations append predicates, so the engine's list may be longer).
-pub fn knowledge_formula(predicates: &Predicates, set: &KnowledgeSet) -> Formula {
-    Formula::or(set.vectors.iter().map(|bits| {
-        Formula::and(predicates.list.iter().take(bits.len()).enumerate().map(|(index, predicate)| {
-            if bits.get(index) {
-                predicate.formula.clone()
-            } else {
-                predicate.formula.clone().negate()
-            }
-        }))
-    }))
 }
 
 pub fn letter_text(game: &Game, letter: Option<usize>) -> String {
@@ -238,7 +225,7 @@ pub fn tree_text(
             "  ".repeat(level),
             player_name(set.player),
             tree_node.set,
-            short(game.show(&set_formula(predicates, set)).to_string()),
+            short(game.show(&knowledge_formula(predicates, set)).to_string()),
         );
         stack.extend(tree_node.children.iter().rev().map(|child| (*child, level + 1)));
     }
@@ -291,7 +278,7 @@ pub fn trace_part_text(game: &Game, predicates: &Predicates, abstract_game: &Abs
         match conjunct {
             Conjunct::Formula { formula, current, next } => push(formula, *current, *next),
             Conjunct::Knowledge { set, formula, copy } => match abstract_game.sets.get(*set) {
-                Some(set) => push(&set_formula(predicates, set), *copy, *copy),
+                Some(set) => push(&knowledge_formula(predicates, set), *copy, *copy),
                 None => push(formula, *copy, *copy),
             },
             Conjunct::Domain(_) => {}
