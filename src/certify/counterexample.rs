@@ -153,8 +153,8 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
                         Obligation::ObservationsAgree { node: *node },
                         format!(
                             "trace {other} shows {} and trace {index} shows {}",
-                            previous.describe(),
-                            observation.describe()
+                            previous.describe(game),
+                            observation.describe(game)
                         ),
                     ));
                 }
@@ -358,42 +358,64 @@ pub fn parse_number(text: &str) -> Option<Rational> {
 }
 
 /// What the system observes of a concrete state: the turn, the outputs, which sensors
-/// report and what they read (predicate sensors by name).
+/// report and what they read (predicate sensors by name). Compared as values, printed
+/// only for a rejection.
 #[derive(Debug, Clone, PartialEq, Eq)]
-struct Observation {
-    entries: Vec<(String, String)>,
+struct Observation<'g> {
+    turn: Player,
+    entries: Vec<(&'g crate::ir::Variable, Reading)>,
+    predicate_sensors: Vec<(&'g str, Option<bool>)>,
 }
 
-impl Observation {
-    fn describe(&self) -> String {
-        self.entries.iter().map(|(name, value)| format!("{name} = {value}")).collect::<Vec<_>>().join(", ")
+/// What one input's sensor, or one output, shows.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Reading {
+    Value(Value),
+    NotObserved,
+}
+
+impl Observation<'_> {
+    fn describe(&self, game: &Game) -> String {
+        let mut parts = vec![format!("turn = {}", Turn::from(self.turn))];
+        for (variable, reading) in &self.entries {
+            let shown = match reading {
+                Reading::Value(value) => super::controller::show(game, variable, value),
+                Reading::NotObserved => "(not observed)".to_string(),
+            };
+            parts.push(format!("{} = {shown}", variable.name));
+        }
+        for (name, reading) in &self.predicate_sensors {
+            let shown = reading.map_or_else(|| "(no reading)".to_string(), |value| value.to_string());
+            parts.push(format!("sensor {name} = {shown}"));
+        }
+        parts.join(", ")
     }
 }
 
-fn observe(game: &Game, values: &[Value], turn: Player) -> Observation {
+fn observe<'g>(game: &'g Game, values: &[Value], turn: Player) -> Observation<'g> {
     let valuation = Valuation::current(values, turn);
-    let mut entries = vec![("turn".to_string(), Turn::from(turn).to_string())];
+    let mut entries = Vec::new();
     for var in game.outputs() {
-        entries.push((game.var(var).name.clone(), super::controller::show(game, game.var(var), &values[var.0])));
+        entries.push((game.var(var), Reading::Value(values[var.0].clone())));
     }
     for sensor in &game.sensors {
-        let variable = game.var(sensor.var);
         let reading = if eval_formula(&sensor.condition, &valuation) {
-            super::controller::show(game, variable, &values[sensor.var.0])
+            Reading::Value(values[sensor.var.0].clone())
         } else {
-            "(not observed)".to_string()
+            Reading::NotObserved
         };
-        entries.push((variable.name.clone(), reading));
+        entries.push((game.var(sensor.var), reading));
     }
-    for sensor in &game.predicate_sensors {
-        let reading = if eval_formula(&sensor.condition, &valuation) {
-            eval_formula(&sensor.predicate, &valuation).to_string()
-        } else {
-            "(no reading)".to_string()
-        };
-        entries.push((format!("sensor {}", sensor.name), reading));
-    }
-    Observation { entries }
+    let predicate_sensors = game
+        .predicate_sensors
+        .iter()
+        .map(|sensor| {
+            let reading =
+                eval_formula(&sensor.condition, &valuation).then(|| eval_formula(&sensor.predicate, &valuation));
+            (sensor.name.as_str(), reading)
+        })
+        .collect();
+    Observation { turn, entries, predicate_sensors }
 }
 
 fn describe(game: &Game, values: &[Value], turn: Player) -> String {

@@ -132,6 +132,15 @@ impl Rational {
         }
     }
 
+    /// Numerator and denominator in lowest terms when both fit 64 bits (without
+    /// allocating, unlike [`Rational::numer`] and [`Rational::denom`]).
+    pub fn small_parts(&self) -> Option<(i64, i64)> {
+        match &self.0 {
+            Repr::Small(n, d) => Some((*n, *d)),
+            Repr::Big(_) => None,
+        }
+    }
+
     /// The numerator in lowest terms (negative for a negative value).
     pub fn numer(&self) -> BigInt {
         match &self.0 {

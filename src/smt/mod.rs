@@ -723,7 +723,7 @@ impl<'g> Encoder<'g> {
 
     fn int_term(&mut self, term: &Term, current: CopyId, next: CopyId) -> Int {
         match term {
-            Term::Const(value) => Int::from_big_int(&value.to_integer().unwrap_or_default()),
+            Term::Const(value) => int_constant(value),
             Term::Var(var, time) => {
                 self.var(*var, pick(*time, current, next)).as_int().unwrap_or_else(|| Int::from_i64(0))
             }
@@ -732,7 +732,7 @@ impl<'g> Encoder<'g> {
                 Int::add(&parts)
             }
             Term::Scale(factor, inner) => {
-                let factor = Int::from_big_int(&factor.to_integer().unwrap_or_default());
+                let factor = int_constant(factor);
                 Int::mul(&[factor, self.int_term(inner, current, next)])
             }
             Term::Ite(c, a, b) => {
@@ -880,10 +880,26 @@ where
     }
 }
 
-/// A rational constant built from strings, since `Real::from_rational` truncates to i32.
+/// A rational constant: from machine integers where both parts fit 32 bits (z3's
+/// `Z3_mk_real` takes C ints, and `Real::from_rational` truncates to them), from
+/// strings beyond. Printing every constant was 4% of a fixpoint's instructions.
 fn real_constant(value: &Rational) -> Real {
+    if let Some((numer, denom)) = value.small_parts() {
+        if i32::try_from(numer).is_ok() && i32::try_from(denom).is_ok() {
+            return Real::from_rational(numer, denom);
+        }
+    }
     Real::from_rational_str(&value.numer().to_string(), &value.denom().to_string())
         .unwrap_or_else(|| Real::from_rational(0, 1))
+}
+
+/// An integer constant (a rational that is an integer): from a machine integer where
+/// it fits 64 bits, from its digits beyond.
+fn int_constant(value: &Rational) -> Int {
+    match value.small_parts() {
+        Some((numer, 1)) => Int::from_i64(numer),
+        _ => Int::from_big_int(&value.to_integer().unwrap_or_default()),
+    }
 }
 
 /// Parses z3's printing of a numeral: `3`, `(- 3)`, `(/ 3.0 2.0)`, `(- (/ 3.0 2.0))`, `1.5`.
