@@ -257,6 +257,11 @@ impl<'a> Analyser<'a> {
         }
         let tree_solver = SmtSolver::new(Phase::Analysis, self.time_left());
         for trace in &traces {
+            // z3 rewrites what is asserted, and its time limit covers only the check:
+            // asserting a tree of ten thousand nodes took longer than the check.
+            if past(self.deadline) {
+                return Some(Analysis::Unknown("tree formula: timeout".to_string()));
+            }
             tree_solver.assert(trace);
         }
         let answer = tree_solver.check();
