@@ -436,6 +436,19 @@ impl SmtSolver {
         self.solver.assert(&formula.0);
     }
 
+    /// A new time limit for the checks from now on (`None`: none), for a solver
+    /// reused across checks made at different times.
+    pub fn limit(&mut self, timeout: Option<Duration>) {
+        let mut params = Params::new();
+        params.set_bool("ctrl_c", false);
+        params.set_u32(
+            "timeout",
+            timeout.map_or(u32::MAX, |timeout| u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1)),
+        );
+        self.solver.set_params(&params);
+        self.has_time_limit = timeout.is_some();
+    }
+
     pub fn push(&self) {
         self.solver.push();
     }

@@ -146,6 +146,11 @@ struct Pieces {
     /// the same for environment regions (same safe states and moves).
     same_system: Vec<Option<usize>>,
     same_environment: Vec<Option<usize>>,
+    /// Whether τ's initial states and regions are an earlier letter's (`same_system`
+    /// with equal `init_system`): the initial-state check of that letter answered for
+    /// τ too, so τ's is not asked (four of Cinderella's five letters, every round).
+    repeats_system: Vec<bool>,
+    repeats_environment: Vec<bool>,
 }
 
 impl Pieces {
@@ -186,6 +191,8 @@ impl Pieces {
             unsafe_environment,
             same_system: Vec::new(),
             same_environment: Vec::new(),
+            repeats_system: Vec::new(),
+            repeats_environment: Vec::new(),
         };
         pieces.same_system = (0..letters.len())
             .map(|letter| {
@@ -203,6 +210,17 @@ impl Pieces {
                         && pieces.same_system[earlier].unwrap_or(earlier)
                             == pieces.same_system[letter].unwrap_or(letter)
                 })
+            })
+            .collect();
+        pieces.repeats_system = (0..letters.len())
+            .map(|letter| {
+                pieces.same_system[letter].is_some_and(|same| pieces.init_system[same] == pieces.init_system[letter])
+            })
+            .collect();
+        pieces.repeats_environment = (0..letters.len())
+            .map(|letter| {
+                pieces.same_environment[letter]
+                    .is_some_and(|same| pieces.init_environment[same] == pieces.init_environment[letter])
             })
             .collect();
         pieces
@@ -290,10 +308,12 @@ impl Fixpoint {
         let k = self.environment.len();
         let computed = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
             let mut encoder = Encoder::new(game);
+            let mut containment = Containment::new(&mut encoder);
             let left = || time_left(deadline);
             if k == 0 {
                 for (letter, (init, region)) in pieces.init_system.iter().zip(&current).enumerate() {
-                    if outside(&mut encoder, init, region, left())? {
+                    if !pieces.repeats_system[letter] && outside(&mut containment, &mut encoder, init, region, left())?
+                    {
                         return Ok(Err((Player::System, letter)));
                     }
                 }
@@ -304,7 +324,15 @@ impl Fixpoint {
                 if let Some(same) = pieces.same_environment[letter] {
                     let region = environment[same].clone();
                     environment.push(region);
-                    if outside(&mut encoder, &pieces.init_environment[letter], &environment[letter], left())? {
+                    if !pieces.repeats_environment[letter]
+                        && outside(
+                            &mut containment,
+                            &mut encoder,
+                            &pieces.init_environment[letter],
+                            &environment[letter],
+                            left(),
+                        )?
+                    {
                         return Ok(Ok((environment, None, Some(letter))));
                     }
                     continue;
@@ -327,7 +355,13 @@ impl Fixpoint {
                 // and keeps its regions as they are (the same states), because the
                 // rest, two thirds of an unrealizable game's last round, would be for
                 // nothing.
-                if outside(&mut encoder, &pieces.init_environment[letter], &environment[letter], left())? {
+                if outside(
+                    &mut containment,
+                    &mut encoder,
+                    &pieces.init_environment[letter],
+                    &environment[letter],
+                    left(),
+                )? {
                     return Ok(Ok((environment, None, Some(letter))));
                 }
             }
@@ -352,14 +386,16 @@ impl Fixpoint {
                     let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
                     system.push(Formula::and([safe.clone(), choices]));
                 }
-                if outside(&mut encoder, &pieces.init_system[from], &system[from], left())? {
+                if !pieces.repeats_system[from]
+                    && outside(&mut containment, &mut encoder, &pieces.init_system[from], &system[from], left())?
+                {
                     return Ok(Ok((environment, Some((system, false)), Some(from))));
                 }
             }
             let system = simplified_all(&mut encoder, system, &pieces.same_system, deadline)?;
             let mut stable = true;
             for (old, new) in current.iter().zip(&system) {
-                match escapes(&mut encoder, old, new, left()) {
+                match containment.escapes(&mut encoder, old, new, left()) {
                     Ok(false) => {}
                     Ok(true) => {
                         stable = false;
@@ -830,24 +866,48 @@ fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant
 
 /// Whether some initial state (of one letter) lies outside its region.
 fn outside(
+    containment: &mut Containment,
     encoder: &mut Encoder,
     init: &Formula,
     region: &Formula,
     timeout: Option<Duration>,
 ) -> Result<bool, Failure> {
-    escapes(encoder, init, region, timeout).map_err(Failure::SolverUnknown)
+    containment.escapes(encoder, init, region, timeout).map_err(Failure::SolverUnknown)
 }
 
-/// Whether some state of the domain is in `inner` and not in `outer`; the solver's
-/// reason when it does not answer.
-fn escapes(encoder: &mut Encoder, inner: &Formula, outer: &Formula, timeout: Option<Duration>) -> Result<bool, String> {
-    let solver = SmtSolver::new(PHASE, timeout);
-    solver.assert(&encoder.domain(0));
-    solver.assert(&encoder.formula(&Formula::and([inner.clone(), outer.clone().negate()]), 0, 0));
-    match solver.check() {
-        Answer::Sat => Ok(true),
-        Answer::Unsat => Ok(false),
-        Answer::Unknown(reason) => Err(reason),
+/// One solver for a round's containment checks (initial states in their regions, a
+/// round's regions in the last one's), each in a scope of its own: making a solver
+/// costs z3 more than most of these checks.
+struct Containment {
+    solver: SmtSolver,
+}
+
+impl Containment {
+    fn new(encoder: &mut Encoder) -> Self {
+        let solver = SmtSolver::new(PHASE, None);
+        solver.assert(&encoder.domain(0));
+        Containment { solver }
+    }
+
+    /// Whether some state of the domain is in `inner` and not in `outer`; the solver's
+    /// reason when it does not answer.
+    fn escapes(
+        &mut self,
+        encoder: &mut Encoder,
+        inner: &Formula,
+        outer: &Formula,
+        timeout: Option<Duration>,
+    ) -> Result<bool, String> {
+        self.solver.limit(timeout);
+        self.solver.push();
+        self.solver.assert(&encoder.formula(&Formula::and([inner.clone(), outer.clone().negate()]), 0, 0));
+        let answer = self.solver.check();
+        self.solver.pop();
+        match answer {
+            Answer::Sat => Ok(true),
+            Answer::Unsat => Ok(false),
+            Answer::Unknown(reason) => Err(reason),
+        }
     }
 }
 
