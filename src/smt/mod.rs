@@ -1134,6 +1134,20 @@ pub fn project(
     limit: usize,
 ) -> Option<SmtFormula> {
     let solver = SmtSolver::new(phase, timeout);
+    project_with(&solver, vars, body, limit)
+}
+
+/// [`project`] in a scope of `solver` (with its time limit), which is as it was
+/// afterwards: for callers that project many times, since making a solver costs z3
+/// more than many of the checks in it.
+pub fn project_with(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
+    solver.push();
+    let projected = project_in_scope(solver, vars, body, limit);
+    solver.pop();
+    projected
+}
+
+fn project_in_scope(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
     solver.assert(body);
     let body = &body.0;
     let mut cubes: Vec<Bool> = Vec::new();

@@ -35,7 +35,7 @@ use std::time::{Duration, Instant};
 use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
 use crate::ir::eval::{eval_formula, Valuation, Value};
 use crate::ir::{EnumId, EnumTerm, Formula, Game, Letter, Player, Sort, Term, Time, VarId};
-use crate::smt::{project, simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
+use crate::smt::{simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 mod simplify;
 
@@ -308,12 +308,11 @@ impl Fixpoint {
         let k = self.environment.len();
         let computed = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
             let mut encoder = Encoder::new(game);
-            let mut containment = Containment::new(&mut encoder);
+            let mut round = RoundSolver::new();
             let left = || time_left(deadline);
             if k == 0 {
                 for (letter, (init, region)) in pieces.init_system.iter().zip(&current).enumerate() {
-                    if !pieces.repeats_system[letter] && outside(&mut containment, &mut encoder, init, region, left())?
-                    {
+                    if !pieces.repeats_system[letter] && outside(&mut round, &mut encoder, init, region, left())? {
                         return Ok(Err((Player::System, letter)));
                     }
                 }
@@ -326,7 +325,7 @@ impl Fixpoint {
                     environment.push(region);
                     if !pieces.repeats_environment[letter]
                         && outside(
-                            &mut containment,
+                            &mut round,
                             &mut encoder,
                             &pieces.init_environment[letter],
                             &environment[letter],
@@ -344,10 +343,11 @@ impl Fixpoint {
                 let body = crate::smt::SmtFormula::and(&[encoder.formula(&escape, 0, 1), encoder.domain(1)]);
                 // Every next-state variable, the outputs' too (their domain is asserted).
                 let next = encoder.variables(1);
-                let escaping = project(&next, &body, PHASE, left(), PROJECTION_LIMIT)
+                let escaping = round
+                    .project(&next, &body, left())
                     .ok_or_else(|| unknown_or_timeout(deadline, "eliminating the environment's move"))?;
                 let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
-                let escaping = without_redundant_disjuncts(&mut encoder, escaping, Some(safe), deadline)?;
+                let escaping = without_redundant_disjuncts(&mut round, &mut encoder, escaping, Some(safe), deadline)?;
                 environment.push(Formula::and([safe.clone(), escaping.negate()]));
                 // Whether an initial state lies outside is asked as soon as the
                 // letter's region is known, before the other letters' projections and
@@ -355,13 +355,7 @@ impl Fixpoint {
                 // and keeps its regions as they are (the same states), because the
                 // rest, two thirds of an unrealizable game's last round, would be for
                 // nothing.
-                if outside(
-                    &mut containment,
-                    &mut encoder,
-                    &pieces.init_environment[letter],
-                    &environment[letter],
-                    left(),
-                )? {
+                if outside(&mut round, &mut encoder, &pieces.init_environment[letter], &environment[letter], left())? {
                     return Ok(Ok((environment, None, Some(letter))));
                 }
             }
@@ -383,11 +377,11 @@ impl Fixpoint {
                             .enumerate()
                             .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
                     );
-                    let choices = without_redundant_disjuncts(&mut encoder, choices, Some(safe), deadline)?;
+                    let choices = without_redundant_disjuncts(&mut round, &mut encoder, choices, Some(safe), deadline)?;
                     system.push(Formula::and([safe.clone(), choices]));
                 }
                 if !pieces.repeats_system[from]
-                    && outside(&mut containment, &mut encoder, &pieces.init_system[from], &system[from], left())?
+                    && outside(&mut round, &mut encoder, &pieces.init_system[from], &system[from], left())?
                 {
                     return Ok(Ok((environment, Some((system, false)), Some(from))));
                 }
@@ -395,7 +389,7 @@ impl Fixpoint {
             let system = simplified_all(&mut encoder, system, &pieces.same_system, deadline)?;
             let mut stable = true;
             for (old, new) in current.iter().zip(&system) {
-                match containment.escapes(&mut encoder, old, new, left()) {
+                match round.escapes(&mut encoder, old, new, left()) {
                     Ok(false) => {}
                     Ok(true) => {
                         stable = false;
@@ -640,6 +634,9 @@ impl Fixpoint {
                                 // for one would be a wasted unsatisfiable call. One
                                 // solver per letter and layer, the move and the layer
                                 // asserted once; each node only assumes its own state.
+                                // (One solver for all, each behind an indicator, gave
+                                // other models and a losing tree a third larger on
+                                // Cinderella 1.9.)
                                 let solver = escapes.entry((node.letter, layer)).or_insert_with(|| {
                                     let escape = Formula::and([
                                         self.pieces.moves[node.letter].clone(),
@@ -793,13 +790,30 @@ fn unknown_or_timeout(deadline: Option<Instant>, during: &'static str) -> Failur
 /// disjunct on and every other kept one off. A fresh solver per check encoded the
 /// whole disjunction again every time (a fifth of Cinderella 1.9's time).
 fn without_redundant_disjuncts(
+    round: &mut RoundSolver,
     encoder: &mut Encoder,
     formula: Formula,
     context: Option<&Formula>,
     deadline: Option<Instant>,
 ) -> Result<Formula, Failure> {
     let Formula::Or(parts) = formula else { return Ok(formula) };
-    let solver = SmtSolver::new(PHASE, time_left(deadline));
+    round.solver.limit(time_left(deadline));
+    round.solver.push();
+    let kept = redundant_disjuncts_in_scope(&round.solver, encoder, &parts, context, deadline);
+    round.solver.pop();
+    let kept = kept?;
+    Ok(Formula::or(parts.into_iter().zip(kept).filter(|(_, keep)| *keep).map(|(part, _)| part)))
+}
+
+/// Which disjuncts [`without_redundant_disjuncts`] keeps, decided in the current scope
+/// of `solver`.
+fn redundant_disjuncts_in_scope(
+    solver: &SmtSolver,
+    encoder: &mut Encoder,
+    parts: &[Formula],
+    context: Option<&Formula>,
+    deadline: Option<Instant>,
+) -> Result<Vec<bool>, Failure> {
     solver.assert(&encoder.domain(0));
     if let Some(context) = context {
         solver.assert(&encoder.formula(context, 0, 0));
@@ -833,7 +847,7 @@ fn without_redundant_disjuncts(
             Answer::Unknown(reason) => return Err(unknown(deadline, reason, "simplifying the winning region")),
         }
     }
-    Ok(Formula::or(parts.into_iter().zip(kept).filter(|(_, keep)| *keep).map(|(part, _)| part)))
+    Ok(kept)
 }
 
 /// Each region simplified, once per distinct letter (`same[letter]` names an earlier
@@ -866,27 +880,38 @@ fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant
 
 /// Whether some initial state (of one letter) lies outside its region.
 fn outside(
-    containment: &mut Containment,
+    round: &mut RoundSolver,
     encoder: &mut Encoder,
     init: &Formula,
     region: &Formula,
     timeout: Option<Duration>,
 ) -> Result<bool, Failure> {
-    containment.escapes(encoder, init, region, timeout).map_err(Failure::SolverUnknown)
+    round.escapes(encoder, init, region, timeout).map_err(Failure::SolverUnknown)
 }
 
-/// One solver for a round's containment checks (initial states in their regions, a
-/// round's regions in the last one's), each in a scope of its own: making a solver
-/// costs z3 more than most of these checks.
-struct Containment {
+/// One solver for a round's projections, redundancy checks and containment checks
+/// (initial states in their regions, a round's regions in the last one's), each in a
+/// scope of its own: making a z3 solver and dropping it again cost more than most of
+/// the checks in it (a tactic-based solver with its parameter tables; 13% of
+/// Cinderella 1.5's instructions with a solver per use).
+struct RoundSolver {
     solver: SmtSolver,
 }
 
-impl Containment {
-    fn new(encoder: &mut Encoder) -> Self {
-        let solver = SmtSolver::new(PHASE, None);
-        solver.assert(&encoder.domain(0));
-        Containment { solver }
+impl RoundSolver {
+    fn new() -> Self {
+        RoundSolver { solver: SmtSolver::new(PHASE, None) }
+    }
+
+    /// `∃vars. body` as a disjunction of cubes ([`crate::smt::project_with`]).
+    fn project(
+        &mut self,
+        vars: &[crate::smt::SmtVariable],
+        body: &crate::smt::SmtFormula,
+        timeout: Option<Duration>,
+    ) -> Option<crate::smt::SmtFormula> {
+        self.solver.limit(timeout);
+        crate::smt::project_with(&self.solver, vars, body, PROJECTION_LIMIT)
     }
 
     /// Whether some state of the domain is in `inner` and not in `outer`; the solver's
@@ -900,6 +925,7 @@ impl Containment {
     ) -> Result<bool, String> {
         self.solver.limit(timeout);
         self.solver.push();
+        self.solver.assert(&encoder.domain(0));
         self.solver.assert(&encoder.formula(&Formula::and([inner.clone(), outer.clone().negate()]), 0, 0));
         let answer = self.solver.check();
         self.solver.pop();
