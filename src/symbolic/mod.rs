@@ -569,6 +569,8 @@ impl Fixpoint {
             let mut tree = LosingTree { nodes: Vec::new() };
             let mut escapes: BTreeMap<(usize, usize), SmtSolver> = BTreeMap::new();
             let mut moves_made: BTreeMap<(usize, Vec<Value>), Vec<Value>> = BTreeMap::new();
+            // The moves the solver found, per letter and layer, to try on other states.
+            let mut found: BTreeMap<(usize, usize), Vec<Vec<Value>>> = BTreeMap::new();
             let mut queue: VecDeque<usize> = VecDeque::new();
             tree.nodes.push(LosingNode { turn: player, letter, values, children: Vec::new(), lost: false });
             queue.push_back(0);
@@ -624,8 +626,28 @@ impl Fixpoint {
                         // system's choices differ but leave the state alike (emptying
                         // buckets that are empty). Its move is looked up, not solved again.
                         let key = (node.letter, node.values.clone());
-                        let next = match moves_made.get(&key) {
-                            Some(next) => next.clone(),
+                        let reused = || {
+                            // A move found for another state often serves this one too
+                            // (the stepmother pours into the same bucket); it is taken
+                            // when exact evaluation shows it is a move from here that
+                            // leaves the layer, as the solver's answer would be.
+                            found.get(&(node.letter, layer)).and_then(|candidates: &Vec<Vec<Value>>| {
+                                candidates
+                                    .iter()
+                                    .find(|next| {
+                                        eval_formula(
+                                            &self.pieces.moves[node.letter],
+                                            &Valuation::new(&node.values, next, Player::Environment),
+                                        ) && !eval_formula(
+                                            &self.system[layer][node.letter],
+                                            &Valuation::current(next, Player::System),
+                                        )
+                                    })
+                                    .cloned()
+                            })
+                        };
+                        let next = match moves_made.get(&key).cloned().or_else(reused) {
+                            Some(next) => next,
                             None => {
                                 // A move out of S_layer, the system region of the same
                                 // round: the state is inside every earlier environment
@@ -662,10 +684,11 @@ impl Fixpoint {
                                     .model()
                                     .ok_or_else(|| Failure::SolverUnknown("sat without a model".to_string()))?;
                                 let next = with_letter(game, &encoder.state(&model, 1), node.letter);
-                                moves_made.insert(key, next.clone());
+                                found.entry((node.letter, layer)).or_default().push(next.clone());
                                 next
                             }
                         };
+                        moves_made.insert(key, next.clone());
                         let child = tree.nodes.len();
                         tree.nodes.push(LosingNode {
                             turn: Player::System,
