@@ -416,19 +416,24 @@ pub struct SmtSolver {
     has_time_limit: bool,
 }
 
+/// The parameters of every solver psg makes: its time limit, and no SIGINT handler of
+/// z3's own (z3 would otherwise install one during each check and take a Ctrl-C meant
+/// for psg: the check would stop as "canceled" while psg's flag, and so
+/// `interrupted`, never learnt of it).
+fn solver_params(timeout: Option<Duration>) -> Params {
+    let mut params = Params::new();
+    params.set_bool("ctrl_c", false);
+    if let Some(timeout) = timeout {
+        params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
+    }
+    params
+}
+
 impl SmtSolver {
     pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
         debug_assert_in_fresh_context();
         let solver = Solver::new();
-        let mut params = Params::new();
-        // z3 would otherwise install its own SIGINT handler during each check and take
-        // a Ctrl-C meant for psg: the check would stop as "canceled" while psg's flag,
-        // and so `interrupted`, never learnt of it.
-        params.set_bool("ctrl_c", false);
-        if let Some(timeout) = timeout {
-            params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
-        }
-        solver.set_params(&params);
+        solver.set_params(&solver_params(timeout));
         SmtSolver { solver, phase, has_time_limit: timeout.is_some() }
     }
 
@@ -439,12 +444,11 @@ impl SmtSolver {
     /// A new time limit for the checks from now on (`None`: none), for a solver
     /// reused across checks made at different times.
     pub fn limit(&mut self, timeout: Option<Duration>) {
-        let mut params = Params::new();
-        params.set_bool("ctrl_c", false);
-        params.set_u32(
-            "timeout",
-            timeout.map_or(u32::MAX, |timeout| u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1)),
-        );
+        let mut params = solver_params(timeout);
+        if timeout.is_none() {
+            // No limit has to be said, to undo an earlier one (z3's default is this).
+            params.set_u32("timeout", u32::MAX);
+        }
         self.solver.set_params(&params);
         self.has_time_limit = timeout.is_some();
     }

@@ -212,19 +212,15 @@ impl Pieces {
                 })
             })
             .collect();
-        pieces.repeats_system = (0..letters.len())
-            .map(|letter| {
-                pieces.same_system[letter].is_some_and(|same| pieces.init_system[same] == pieces.init_system[letter])
-            })
-            .collect();
-        pieces.repeats_environment = (0..letters.len())
-            .map(|letter| {
-                pieces.same_environment[letter]
-                    .is_some_and(|same| pieces.init_environment[same] == pieces.init_environment[letter])
-            })
-            .collect();
+        pieces.repeats_system = repeats(&pieces.same_system, &pieces.init_system);
+        pieces.repeats_environment = repeats(&pieces.same_environment, &pieces.init_environment);
         pieces
     }
+}
+
+/// Per letter, whether it has an earlier letter's region (`same`) and initial states.
+fn repeats(same: &[Option<usize>], init: &[Formula]) -> Vec<bool> {
+    same.iter().enumerate().map(|(letter, same)| same.is_some_and(|same| init[same] == init[letter])).collect()
 }
 
 /// How the controller selects a letter in a system state: the facts of its key (the
@@ -688,7 +684,7 @@ impl Fixpoint {
                                 next
                             }
                         };
-                        moves_made.insert(key, next.clone());
+                        moves_made.entry(key).or_insert_with(|| next.clone());
                         let child = tree.nodes.len();
                         tree.nodes.push(LosingNode {
                             turn: Player::System,
