@@ -487,10 +487,20 @@ impl Engine {
                 if interrupted() {
                     return (Analysis::Interrupted, 0.0, None);
                 }
-                // Otherwise the tree of least ranks is refined, as without the selection:
-                // the predicates found do not depend on it.
-                let analysis = analyser.refine();
-                (analysis, analyser.refinement_seconds, None)
+                // Otherwise the tree of least ranks is refined, as without the selection,
+                // in a z3 context of its own: the node formulas follow z3's models, and
+                // those depend on everything the context (and z3's memory) went through.
+                // Refining where the tree check and the selection ran made the predicates
+                // depend on how those were written: the paper's second case study took
+                // 26 or 171 abstract states with the same code of refinement. Now they
+                // depend on the game, the predicates and the tree alone.
+                drop(analyser);
+                crate::smt::in_fresh_context(|| {
+                    let mut analyser =
+                        Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
+                    let analysis = analyser.refine();
+                    (analysis, analyser.refinement_seconds, None)
+                })
             })
         });
         let (analysis, refinement_seconds, selected) = analysis;

@@ -117,8 +117,6 @@ pub struct Analyser<'a> {
     /// The predicate literals that alone imply the unsafe states: the literals among
     /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
     unsafe_literals: Vec<(usize, bool)>,
-    /// The trace formulas and the solver of the tree formula, once checked.
-    tree_check: Option<(Vec<SmtFormula>, SmtSolver)>,
 }
 
 /// Trees whose knowledge sets, written out vector by vector, have more literals than
@@ -174,7 +172,6 @@ impl<'a> Analyser<'a> {
                 disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
                 literals
             },
-            tree_check: None,
         }
     }
 
@@ -266,10 +263,6 @@ impl<'a> Analyser<'a> {
         }
         let answer = tree_solver.check();
         let model = if answer == Answer::Sat { tree_solver.model() } else { None };
-        // The refinement reads the same trace formulas, and both stay alive until it is
-        // done, as when it ran in the same function: z3's models, so the predicates
-        // found, depend on which terms are alive.
-        self.tree_check = Some((traces, tree_solver));
         let analysis = match answer {
             Answer::Sat => match model {
                 Some(model) => Analysis::Genuine(self.witness(&model)),
@@ -298,17 +291,19 @@ impl<'a> Analyser<'a> {
     }
 
     fn refine_tree(&mut self) -> Analysis {
-        let traces: Vec<SmtFormula> = match &self.tree_check {
-            Some((traces, _)) => traces.clone(),
-            None => (0..self.paths.len()).map(|index| self.trace(index)).collect(),
-        };
+        // Each trace is encoded when it is first looked at: a refinement by node
+        // formulas usually stops at the first infeasible trace, and the tree's other
+        // traces (thousands, on the blind Cinderella game) are not needed then.
+        let mut traces: Vec<SmtFormula> = Vec::with_capacity(self.paths.len());
         // Some trace infeasible on its own: refine the transitions with node formulas.
         let mut found = Vec::new();
         let mut explanation = Vec::new();
         let mut infeasible = 0;
-        for (index, trace) in traces.iter().enumerate() {
+        for index in 0..self.paths.len() {
+            let trace = self.trace(index);
+            traces.push(trace.clone());
             let solver = SmtSolver::new(Phase::Analysis, self.time_left());
-            solver.assert(trace);
+            solver.assert(&trace);
             match solver.check() {
                 Answer::Sat => continue,
                 Answer::Unknown(reason) => return Analysis::Unknown(format!("trace formula: {reason}")),

@@ -117,10 +117,12 @@ fn completion_and_ctrl_c_in_the_real_terminal() {
     let prompts_before = screen.matches("psg>").count();
     tmux.keys(&[":preds", "Enter"]);
     let screen = tmux.wait_for("the predicates of case 1", |screen| {
-        screen.matches("psg>").count() > prompts_before && screen.contains("28. ")
+        screen.matches("psg>").count() > prompts_before
+            && screen.rsplit("psg> :preds").next().is_some_and(|listed| listed.contains("psg>"))
     });
+    // The first refinement's predicates are there, and nothing of the interrupted one.
     let listed = screen.rsplit("psg> :preds").next().unwrap_or_default();
-    assert!(listed.contains("precondition at iteration 1") && !listed.contains("29. "), "{screen}");
+    assert!(listed.contains("precondition at iteration 1") && !listed.contains("at iteration 2"), "{screen}");
     // Ctrl-D quits: the tmux session ends with the program.
     tmux.keys(&["C-d"]);
     let started = Instant::now();
