@@ -86,7 +86,10 @@ thread_local! {
 /// default context the z3 crate gives each thread on its first z3 call is untouched
 /// until the thread's first outermost call here, which runs in it: it is as fresh as a
 /// new one. A z3 4.15 context costs 10–15 ms and 16 MB of new memory to make (its term
-/// table), and the default one was made, and kept, only to be set aside.
+/// table), and the default one was made, and kept, only to be set aside. Later calls
+/// take a context made ahead on a thread of its own ([`ReadyContexts`]): the symbolic
+/// engine's run on Cinderella 1.5 makes six, and making them beside the work rather
+/// than in its way takes 5–10% off its 0.2 s.
 pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) -> R {
     /// Leaves the depth as it was, also when `work` panics.
     struct Inside;
@@ -100,7 +103,75 @@ pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) 
     if outermost && DEFAULT_UNUSED.with(|unused| unused.replace(false)) {
         return work();
     }
-    z3::with_z3_config(&z3::Config::new(), work)
+    match ReadyContexts::take() {
+        Some(context) => z3::with_z3_context(&context, work),
+        None => z3::with_z3_config(&z3::Config::new(), work),
+    }
+}
+
+/// Fresh z3 contexts, made one ahead of need on a thread of their own, so that
+/// [`in_fresh_context`] does not wait while z3 makes one (its term tables and theory
+/// plugins: milliseconds, most of them page faults on new memory). A context made
+/// there is as fresh as one made where it is used: nothing has touched it, and z3 may
+/// use a context on any thread, one at a time. When none is ready (the first call, or
+/// calls faster than the maker) the caller makes its own, as before, and the answers
+/// are the same either way (`contexts_made_ahead_answer_as_new_ones`).
+struct ReadyContexts;
+
+/// A context nobody else holds, on its way from the maker to its user.
+struct MadeContext(z3_sys::Z3_context);
+
+// Safety: the context is used by one thread at a time: made on the maker's thread,
+// then handed over, never touched there again.
+unsafe impl Send for MadeContext {}
+
+impl ReadyContexts {
+    /// The channel from the maker, started on first use; `None` when no thread could
+    /// be started.
+    fn channel() -> Option<&'static Mutex<std::sync::mpsc::Receiver<MadeContext>>> {
+        static READY: std::sync::OnceLock<Option<Mutex<std::sync::mpsc::Receiver<MadeContext>>>> =
+            std::sync::OnceLock::new();
+        READY
+            .get_or_init(|| {
+                // One context waits; the maker makes the next as soon as it is taken.
+                let (sender, receiver) = std::sync::mpsc::sync_channel::<MadeContext>(1);
+                std::thread::Builder::new()
+                    .name("psg-z3-contexts".to_string())
+                    .spawn(move || loop {
+                        let Some(context) = make_context() else { return };
+                        if let Err(unsent) = sender.send(context) {
+                            // Nobody will take it: the process is ending.
+                            unsafe { z3_sys::Z3_del_context(unsent.0 .0) };
+                            return;
+                        }
+                    })
+                    .ok()
+                    .map(|_| Mutex::new(receiver))
+            })
+            .as_ref()
+    }
+
+    /// A fresh context if one is ready now.
+    fn take() -> Option<z3::Context> {
+        let receiver = Self::channel()?.lock().unwrap_or_else(PoisonError::into_inner);
+        let made = receiver.try_recv().ok()?;
+        // Safety: the maker made it with `Z3_mk_context_rc` and let go of it; the
+        // `Context` now owns it and deletes it when its last term is dropped.
+        Some(unsafe { z3::Context::from_raw(made.0) })
+    }
+}
+
+/// A context as the z3 crate makes one (`Context::new`): reference-counted, the default
+/// configuration, no error handler (errors are read where they happen).
+fn make_context() -> Option<MadeContext> {
+    unsafe {
+        let config = z3_sys::Z3_mk_config()?;
+        let context = z3_sys::Z3_mk_context_rc(config);
+        z3_sys::Z3_del_config(config);
+        let context = context?;
+        z3_sys::Z3_set_error_handler(context, None);
+        Some(MadeContext(context))
+    }
 }
 
 /// Debug builds: z3 work outside [`in_fresh_context`] would run in the thread's default
@@ -1300,6 +1371,42 @@ mod tests {
         assert_eq!(parse_numeral("(- 3)"), Some(Rational::from_i64(-3)));
         assert_eq!(parse_numeral("(/ 3.0 2.0)"), "1.5".parse().ok());
         assert_eq!(parse_numeral("(- (/ 1.0 3.0))"), Rational::from_i64(-1).div(&Rational::from_i64(3)));
+    }
+
+    /// A projection follows z3's models, so it shows any difference between a context
+    /// made ahead on the maker's thread and one made where it is used: there is none.
+    /// (It does show history: run after one unrelated check with z, y, x in that
+    /// context, the same projection gave four cubes instead of three.)
+    #[test]
+    fn contexts_made_ahead_answer_as_new_ones() {
+        fn projection() -> String {
+            // ∃ y z. x < y ∧ y < z ∧ (z < 3 ∨ z > 7) ∧ (x > 1 ∨ x < -1 ∨ y == 2 z): the
+            // cubes found, and their order, depend on the models z3 picks.
+            let (x, y, z) = (Real::new_const("x"), Real::new_const("y"), Real::new_const("z"));
+            let n = |value: i64| real_constant(&Rational::from_i64(value));
+            let body = Bool::and(&[
+                x.lt(&y),
+                y.lt(&z),
+                Bool::or(&[z.lt(n(3)), z.gt(n(7))]),
+                Bool::or(&[x.gt(n(1)), x.lt(n(-1)), y.eq(Real::mul(&[n(2), z.clone()]))]),
+            ]);
+            let vars = [SmtVariable(Dynamic::from(y)), SmtVariable(Dynamic::from(z))];
+            let projected = project(&vars, &SmtFormula(body), Phase::Analysis, None, 100);
+            projected.map(|formula| formula.0.to_string()).unwrap_or_default()
+        }
+        let made_ahead = loop {
+            // The maker starts on first use and has a context ready within milliseconds.
+            if let Some(context) = ReadyContexts::take() {
+                break context;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        let depth = FRESH_DEPTH.with(|depth| depth.replace(1));
+        let ahead = z3::with_z3_context(&made_ahead, projection);
+        let here = z3::with_z3_config(&z3::Config::new(), projection);
+        FRESH_DEPTH.with(|level| level.set(depth));
+        assert!(!ahead.is_empty(), "the projection failed");
+        assert_eq!(ahead, here);
     }
 
     #[test]
