@@ -85,8 +85,9 @@ thread_local! {
 /// [`Encoder::new`], [`SmtSolver::new`] and [`SmtFormula`]'s constructors), so the
 /// default context the z3 crate gives each thread on its first z3 call is untouched
 /// until the thread's first outermost call here, which runs in it: it is as fresh as a
-/// new one. A z3 4.15 context costs 10–15 ms and 16 MB of new memory to make (its term
-/// table), and the default one was made, and kept, only to be set aside. Later calls
+/// new one. A z3 4.15 context costs milliseconds and 16 MB of new memory to make (its
+/// term table; a process's first one 10–15 ms), and the default one was made, and
+/// kept, only to be set aside. Later calls
 /// take a context made ahead on a thread of its own ([`ReadyContexts`]): the symbolic
 /// engine's run on Cinderella 1.5 makes six, and making them beside the work rather
 /// than in its way takes 5–10% off its 0.2 s.
