@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Time};
-use crate::smt::{Answer, Encoder, Phase, SmtModel, SmtSolver};
+use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtModel, SmtSolver};
 
 use super::observation::{key_formula, key_is_observable, keys_clash};
 use super::{letter_index, Controller, Edge, Obligation, ObservationKey, Rejection, Turn};
@@ -36,9 +36,7 @@ pub fn check(game: &Game, controller: &Controller<Formula>, timeout: Option<Dura
     let plan = queries(game, controller)?;
     crate::smt::in_fresh_context(|| {
         let mut solver = Obligations::new(game, timeout);
-        for query in &plan.queries {
-            solver.discharge(query)?;
-        }
+        solver.discharge_all(&plan.queries)?;
         Ok(plan.discharged + plan.queries.len())
     })
 }
@@ -222,6 +220,10 @@ fn place(at: Option<usize>) -> String {
     }
 }
 
+/// At most this many unsatisfiable-expected queries in one disjunction
+/// ([`Obligations::discharge_all`]).
+const TOGETHER: usize = 32;
+
 /// One solver for all obligations, with the domains and range invariants of copies 0
 /// (a state) and 1 (its successor) asserted once.
 struct Obligations<'g> {
@@ -239,6 +241,50 @@ impl<'g> Obligations<'g> {
             solver.assert(&encoder.formula(&game.invariant(Time::Current), copy, copy));
         }
         Obligations { game, encoder, solver }
+    }
+
+    /// Asks the queries; the first one, in order, answered other than expected rejects
+    /// the certificate. The unsatisfiable-expected queries are asked together first, up
+    /// to [`TOGETHER`] at a time, as their disjunction (unsatisfiable exactly when each
+    /// one is), and the satisfiable-expected ones alone: a check costs z3 more than the
+    /// formulas in it, and the Neider "follow" game's controller has 352 of the former
+    /// among 442. Only where that finds a failure are the queries asked again one by
+    /// one, in order, so a rejection names the first failing query and its state as
+    /// without the batches.
+    fn discharge_all(&mut self, queries: &[Query]) -> Result<(), Rejection> {
+        let (unsat, sat): (Vec<&Query>, Vec<&Query>) = queries.iter().partition(|query| query.expect == Expect::Unsat);
+        let mut passed = unsat.chunks(TOGETHER).all(|batch| self.none_satisfiable(batch));
+        passed = passed && sat.iter().all(|query| self.discharge(query).is_ok());
+        if passed {
+            return Ok(());
+        }
+        for query in queries {
+            self.discharge(query)?;
+        }
+        // Every query held alone (a batch z3 could not decide in the time left, say):
+        // the certificate stands.
+        Ok(())
+    }
+
+    /// Whether no query of `batch` is satisfiable: `false` also when z3 could not
+    /// tell (the queries alone then say why).
+    fn none_satisfiable(&mut self, batch: &[&Query]) -> bool {
+        let disjuncts: Vec<SmtFormula> = batch
+            .iter()
+            .map(|query| {
+                let parts: Vec<SmtFormula> = query
+                    .parts
+                    .iter()
+                    .map(|(formula, current, next)| self.encoder.formula(formula, *current, *next))
+                    .collect();
+                SmtFormula::and(&parts)
+            })
+            .collect();
+        self.solver.push();
+        self.solver.assert(&SmtFormula::or(&disjuncts));
+        let answer = self.solver.check();
+        self.solver.pop();
+        answer == Answer::Unsat
     }
 
     /// Asks one query; an answer other than the expected one rejects the certificate,

@@ -171,6 +171,45 @@ fn memory_state_formulas_must_be_satisfiable_of_their_turn_and_safe() {
     assert_eq!(rejected(&game, &certificate), Obligation::StateSafe { state });
 }
 
+/// The unsatisfiable-expected queries are asked in batches before the others
+/// (`controller::Obligations::discharge_all`); a rejection still names the first
+/// failing query in order: here a memory state that is unsafe (an unsatisfiable-
+/// expected query, batched) and a later one with no state at all (a satisfiable-
+/// expected one), then the same with the order of the two states swapped.
+#[test]
+fn the_first_failing_obligation_is_named_whatever_the_batches() {
+    let (game, certificate) = certified(EXAMPLE2);
+    let mut certificate = certificate;
+    let count = controller_of(&mut certificate).states.len();
+    assert!(count >= 3, "example 2's controller has {count} memory states");
+    let unsafe_state = |controller: &mut Controller<Formula>, state: usize| {
+        let widened = Formula::or([
+            controller.states[state].formula.clone(),
+            formula(
+                EXAMPLE2,
+                if controller.states[state].turn == Turn::System {
+                    "turn == system && x >= 9"
+                } else {
+                    "turn == environment && x >= 9"
+                },
+            ),
+        ]);
+        controller.states[state].formula = widened;
+    };
+    let (first, last) = (0, count - 1);
+    let mut corrupted = certificate.clone();
+    let controller = controller_of(&mut corrupted);
+    unsafe_state(controller, first);
+    controller.states[last].formula = Formula::Const(false);
+    assert_eq!(rejected(&game, &corrupted), Obligation::StateSafe { state: first });
+
+    let mut corrupted = certificate.clone();
+    let controller = controller_of(&mut corrupted);
+    controller.states[first].formula = Formula::Const(false);
+    unsafe_state(controller, last);
+    assert_eq!(rejected(&game, &corrupted), Obligation::StateSatisfiable { state: first });
+}
+
 #[test]
 fn a_changed_observation_is_caught() {
     // A fact of a key with its value flipped: the real successors match no key.
