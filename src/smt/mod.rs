@@ -486,6 +486,18 @@ pub struct SmtSolver {
     phase: Phase,
     /// Whether it was given a time limit.
     has_time_limit: bool,
+    /// The time limit of each check when the watcher of the [`interruptible`] run
+    /// keeps it rather than z3 (see [`SmtSolver::new`]).
+    watched_limit: Option<Duration>,
+}
+
+/// Whether a time limit can be left to the watcher of an [`interruptible`] run on this
+/// thread: z3 keeps its own `timeout` with a timer thread it wakes and stops at every
+/// check, which cost Cinderella 1.5 a tenth of its time under `--timeout` (about 700
+/// checks of tens of microseconds each); the watcher is there anyway, and stops a call
+/// that runs past its deadline at its next poll ([`WATCH_INTERVAL`]).
+fn watcher_keeps_time() -> bool {
+    RUN.with(|run| run.borrow().is_some())
 }
 
 /// The parameters of every solver psg makes: its time limit, and no SIGINT handler of
@@ -505,8 +517,9 @@ impl SmtSolver {
     pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
         debug_assert_in_fresh_context();
         let solver = Solver::new();
-        solver.set_params(&solver_params(timeout));
-        SmtSolver { solver, phase, has_time_limit: timeout.is_some() }
+        let watched_limit = timeout.filter(|_| watcher_keeps_time());
+        solver.set_params(&solver_params(if watched_limit.is_some() { None } else { timeout }));
+        SmtSolver { solver, phase, has_time_limit: timeout.is_some(), watched_limit }
     }
 
     pub fn assert(&self, formula: &SmtFormula) {
@@ -516,8 +529,10 @@ impl SmtSolver {
     /// A new time limit for the checks from now on (`None`: none), for a solver
     /// reused across checks made at different times.
     pub fn limit(&mut self, timeout: Option<Duration>) {
-        let mut params = solver_params(timeout);
-        if timeout.is_none() {
+        self.watched_limit = timeout.filter(|_| watcher_keeps_time());
+        let z3_limit = if self.watched_limit.is_some() { None } else { timeout };
+        let mut params = solver_params(z3_limit);
+        if z3_limit.is_none() {
             // No limit has to be said, to undo an earlier one (z3's default is this).
             params.set_u32("timeout", u32::MAX);
         }
@@ -534,18 +549,37 @@ impl SmtSolver {
     }
 
     pub fn check(&self) -> Answer {
-        self.answer(stoppable(|| {
+        self.timed(|| {
             count(self.phase);
             self.solver.check()
-        }))
+        })
     }
 
     pub fn check_assuming(&self, assumptions: &[SmtFormula]) -> Answer {
         let assumptions = raw(assumptions);
-        self.answer(stoppable(|| {
+        self.timed(|| {
             count(self.phase);
             self.solver.check_assumptions(&assumptions)
-        }))
+        })
+    }
+
+    /// A check, stoppable, with its time limit kept by z3 or by the watcher.
+    fn timed(&self, check: impl FnOnce() -> SatResult) -> Answer {
+        let Some(limit) = self.watched_limit else { return self.answer(stoppable(check)) };
+        // Outside the run the solver was made in there is no watcher: z3 keeps it.
+        if !watcher_keeps_time() {
+            self.solver.set_params(&solver_params(Some(limit)));
+            let answer = self.answer(stoppable(check));
+            let mut unlimited = solver_params(None);
+            unlimited.set_u32("timeout", u32::MAX);
+            self.solver.set_params(&unlimited);
+            return answer;
+        }
+        match stoppable_until(Some(Instant::now() + limit), check) {
+            Some((_, true)) if !interrupted() => Answer::Unknown("timeout".to_string()),
+            Some((result, _)) => self.answer(Some(result)),
+            None => self.answer(None),
+        }
     }
 
     /// The answer of a check, `None` when it was not made because of an interrupt.
@@ -1555,6 +1589,37 @@ mod tests {
             assert_eq!(limited.as_deref(), Some(SHORTENED));
             let solver = SmtSolver::new(Phase::Analysis, None);
             assert_eq!(interruptible(&NEVER, || solver.check()).0, Answer::Sat);
+        })
+    }
+
+    /// Inside an interruptible run a check's time limit is kept by the watcher, not by
+    /// z3 (`watcher_keeps_time`): the check stops, says timeout (not interrupted), and
+    /// the solver's next check has its own limit again; outside a run z3 keeps it.
+    #[test]
+    fn a_check_past_its_time_limit_says_timeout_and_later_checks_work() {
+        crate::smt::in_fresh_context(|| {
+            static NEVER: AtomicBool = AtomicBool::new(false);
+            let limit = Some(Duration::from_millis(200));
+            let (answers, interrupted) = interruptible(&NEVER, || {
+                let hard = SmtSolver::new(Phase::Analysis, limit);
+                assert!(hard.watched_limit.is_some(), "the watcher keeps the limit");
+                pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+                let started = std::time::Instant::now();
+                let stopped = hard.check();
+                let took = started.elapsed();
+                let easy = SmtSolver::new(Phase::Analysis, limit);
+                (stopped, took, easy.check())
+            });
+            let (stopped, took, easy) = answers;
+            assert!(!interrupted);
+            assert_eq!(stopped, Answer::Unknown("timeout".to_string()));
+            assert!(took < Duration::from_secs(5), "{took:?}");
+            assert_eq!(easy, Answer::Sat);
+            // Outside a run, z3's own limit.
+            let hard = SmtSolver::new(Phase::Analysis, limit);
+            assert!(hard.watched_limit.is_none());
+            pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+            assert_eq!(hard.check(), Answer::Unknown("timeout".to_string()));
         })
     }
 
