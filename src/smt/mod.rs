@@ -487,7 +487,7 @@ pub struct SmtSolver {
     /// Whether it was given a time limit.
     has_time_limit: bool,
     /// The time limit of each check when the watcher of the [`interruptible`] run
-    /// keeps it rather than z3 (see [`SmtSolver::new`]).
+    /// keeps it rather than z3 (see [`watcher_keeps_time`]).
     watched_limit: Option<Duration>,
 }
 
