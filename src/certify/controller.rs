@@ -266,20 +266,15 @@ impl<'g> Obligations<'g> {
         Ok(())
     }
 
+    /// The query's parts, encoded.
+    fn encoded(&mut self, query: &Query) -> Vec<SmtFormula> {
+        query.parts.iter().map(|(formula, current, next)| self.encoder.formula(formula, *current, *next)).collect()
+    }
+
     /// Whether no query of `batch` is satisfiable: `false` also when z3 could not
     /// tell (the queries alone then say why).
     fn none_satisfiable(&mut self, batch: &[&Query]) -> bool {
-        let disjuncts: Vec<SmtFormula> = batch
-            .iter()
-            .map(|query| {
-                let parts: Vec<SmtFormula> = query
-                    .parts
-                    .iter()
-                    .map(|(formula, current, next)| self.encoder.formula(formula, *current, *next))
-                    .collect();
-                SmtFormula::and(&parts)
-            })
-            .collect();
+        let disjuncts: Vec<SmtFormula> = batch.iter().map(|query| SmtFormula::and(&self.encoded(query))).collect();
         self.solver.push();
         self.solver.assert(&SmtFormula::or(&disjuncts));
         let answer = self.solver.check();
@@ -291,8 +286,8 @@ impl<'g> Obligations<'g> {
     /// with a state that breaks the obligation where there is one.
     fn discharge(&mut self, query: &Query) -> Result<(), Rejection> {
         self.solver.push();
-        for (formula, current, next) in &query.parts {
-            self.solver.assert(&self.encoder.formula(formula, *current, *next));
+        for part in self.encoded(query) {
+            self.solver.assert(&part);
         }
         let answer = self.solver.check();
         let outcome = match (answer, query.expect) {

@@ -85,12 +85,11 @@ thread_local! {
 /// [`Encoder::new`], [`SmtSolver::new`] and [`SmtFormula`]'s constructors), so the
 /// default context the z3 crate gives each thread on its first z3 call is untouched
 /// until the thread's first outermost call here, which runs in it: it is as fresh as a
-/// new one. A z3 4.15 context costs milliseconds and 16 MB of new memory to make (its
-/// term table; a process's first one 10–15 ms), and the default one was made, and
-/// kept, only to be set aside. Later calls
-/// take a context made ahead on a thread of its own ([`ReadyContexts`]): the symbolic
-/// engine's run on Cinderella 1.5 makes six, and making them beside the work rather
-/// than in its way takes 5–10% off its 0.2 s.
+/// new one. A z3 4.15 context costs about 12 ms and 16 MB of new memory to make (its
+/// term tables), and the default one was made, and kept, only to be set aside. Later
+/// calls take a context made ahead on a thread of its own ([`ReadyContexts`]): the
+/// symbolic engine's run on Cinderella 1.5 makes six, and making them beside the work
+/// rather than in its way takes 5–10% off its 0.2 s.
 pub fn in_fresh_context<R: Send + Sync>(work: impl FnOnce() -> R + Send + Sync) -> R {
     /// Leaves the depth as it was, also when `work` panics.
     struct Inside;
@@ -500,6 +499,14 @@ fn watcher_keeps_time() -> bool {
     RUN.with(|run| run.borrow().is_some())
 }
 
+/// Who keeps a time limit: the watcher's share and z3's share, one of them `None`.
+fn split_limit(timeout: Option<Duration>) -> (Option<Duration>, Option<Duration>) {
+    match timeout {
+        Some(limit) if watcher_keeps_time() => (Some(limit), None),
+        _ => (None, timeout),
+    }
+}
+
 /// The parameters of every solver psg makes: its time limit, and no SIGINT handler of
 /// z3's own (z3 would otherwise install one during each check and take a Ctrl-C meant
 /// for psg: the check would stop as "canceled" while psg's flag, and so
@@ -513,12 +520,22 @@ fn solver_params(timeout: Option<Duration>) -> Params {
     params
 }
 
+/// [`solver_params`] for a solver that may have had another limit before: no limit is
+/// said as z3's default, which undoes an earlier one.
+fn replacing_params(timeout: Option<Duration>) -> Params {
+    let mut params = solver_params(timeout);
+    if timeout.is_none() {
+        params.set_u32("timeout", u32::MAX);
+    }
+    params
+}
+
 impl SmtSolver {
     pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
         debug_assert_in_fresh_context();
         let solver = Solver::new();
-        let watched_limit = timeout.filter(|_| watcher_keeps_time());
-        solver.set_params(&solver_params(if watched_limit.is_some() { None } else { timeout }));
+        let (watched_limit, z3_limit) = split_limit(timeout);
+        solver.set_params(&solver_params(z3_limit));
         SmtSolver { solver, phase, has_time_limit: timeout.is_some(), watched_limit }
     }
 
@@ -529,14 +546,9 @@ impl SmtSolver {
     /// A new time limit for the checks from now on (`None`: none), for a solver
     /// reused across checks made at different times.
     pub fn limit(&mut self, timeout: Option<Duration>) {
-        self.watched_limit = timeout.filter(|_| watcher_keeps_time());
-        let z3_limit = if self.watched_limit.is_some() { None } else { timeout };
-        let mut params = solver_params(z3_limit);
-        if z3_limit.is_none() {
-            // No limit has to be said, to undo an earlier one (z3's default is this).
-            params.set_u32("timeout", u32::MAX);
-        }
-        self.solver.set_params(&params);
+        let (watched_limit, z3_limit) = split_limit(timeout);
+        self.watched_limit = watched_limit;
+        self.solver.set_params(&replacing_params(z3_limit));
         self.has_time_limit = timeout.is_some();
     }
 
@@ -570,9 +582,7 @@ impl SmtSolver {
         if !watcher_keeps_time() {
             self.solver.set_params(&solver_params(Some(limit)));
             let answer = self.answer(stoppable(check));
-            let mut unlimited = solver_params(None);
-            unlimited.set_u32("timeout", u32::MAX);
-            self.solver.set_params(&unlimited);
+            self.solver.set_params(&replacing_params(None));
             return answer;
         }
         match stoppable_until(Some(Instant::now() + limit), check) {
