@@ -21,6 +21,7 @@ pub const MAX_CONSTANT_BITS: u64 = 1024;
 pub const MAX_DEFINITION_DEPTH: usize = 512;
 use crate::syntax::Span;
 
+use super::mentions::Mentions;
 use super::scope::{Definition, Scope, Symbol};
 
 /// Where an expression stands; decides which variables, primes and `turn` it may use.
@@ -192,11 +193,29 @@ pub struct Lowerer<'a> {
     direct: Vec<(Span, VarId, Time)>,
     /// IR nodes copied in from definitions so far, limited by [`MAX_EXPANSION`].
     inlined: usize,
+    /// Whether `turn` was named, directly or through a definition, as written (see
+    /// [`super::mentions`]).
+    turn: bool,
 }
 
 impl<'a> Lowerer<'a> {
     pub fn new(scope: &'a Scope, place: Place, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
-        Lowerer { scope, place, diagnostics, uses: Vec::new(), expected_enum: None, direct: Vec::new(), inlined: 0 }
+        Lowerer {
+            scope,
+            place,
+            diagnostics,
+            uses: Vec::new(),
+            expected_enum: None,
+            direct: Vec::new(),
+            inlined: 0,
+            turn: false,
+        }
+    }
+
+    /// What the expressions lowered so far mention as written, before folding: the rules
+    /// that depend on mentions (frame rule, turn in `init`) read only this.
+    pub fn take_mentions(&mut self) -> Mentions {
+        Mentions { reads: std::mem::take(&mut self.uses), turn: std::mem::take(&mut self.turn) }
     }
 
     /// The variables read so far (with their spans), in order.
@@ -376,6 +395,7 @@ impl<'a> Lowerer<'a> {
             ExprKind::Qualified { ty, value } => self.qualified(ty, value),
             ExprKind::Turn => {
                 if self.place.allows_turn() {
+                    self.turn = true;
                     Some(Typed::Turn)
                 } else {
                     self.error(
@@ -682,10 +702,10 @@ impl<'a> Lowerer<'a> {
                     .with_help(format!("`{}` already describes the next state; write it without `'`", ident.name)),
                 );
             }
-            if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) {
+            if definition.mentions_turn {
                 return self.error(cannot_prime(ident, "a definition that mentions `turn`", span));
             }
-        } else if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) && !self.place.allows_turn() {
+        } else if definition.mentions_turn && !self.place.allows_turn() {
             return self.error(
                 Diagnostic::error(
                     "E0121",
@@ -722,6 +742,7 @@ impl<'a> Lowerer<'a> {
             self.check_use(read, Some((ident, definition)))?;
             self.uses.push(Use { span: ident.span, ..read });
         }
+        self.turn |= definition.mentions_turn;
         let value = definition.value.clone();
         Some(if primed { value.shift_to_next() } else { value })
     }

@@ -7,6 +7,7 @@
 //! and never panics on any input.
 
 mod expr;
+mod mentions;
 mod scope;
 
 use std::collections::BTreeMap;
@@ -556,7 +557,9 @@ impl Checker {
             };
             let mut lowerer = self.lowerer(Place::Definition);
             let lowered = lowerer.lower(body);
-            let uses = dedup_uses(lowerer.take_uses());
+            let mentions = lowerer.take_mentions();
+            let mentions_turn = mentions.turn;
+            let uses = dedup_uses(mentions.reads);
             if let Some(value) = lowered {
                 if let Some(value) = self.lowerer(Place::Definition).settle(value, body.span) {
                     let measure = value.measure(MAX_EXPANSION);
@@ -572,7 +575,8 @@ impl Checker {
                             .with_help("flatten the definitions: use a chain of `&&` or `||` over smaller definitions rather than definitions nested in each other"),
                         );
                     } else {
-                        let definition = scope::Definition { value, uses, span: body.span, size: measure.size };
+                        let definition =
+                            scope::Definition { value, uses, mentions_turn, span: body.span, size: measure.size };
                         self.declare(name, Symbol::Define(std::sync::Arc::new(definition)));
                         continue;
                     }
@@ -729,6 +733,9 @@ impl Checker {
 
     fn init(&mut self, model: &Model) -> Option<Formula> {
         let mut parts = Vec::new();
+        // Decided on `init` as written (docs/semantics.md): `turn == environment || true`
+        // mentions the turn although it folds to `true`.
+        let mut mentions_turn = false;
         let mut ok = true;
         let mut any = false;
         for item in &model.items {
@@ -736,7 +743,10 @@ impl Checker {
                 continue;
             };
             any = true;
-            match self.formula(formula, Place::Init) {
+            let mut lowerer = self.lowerer(Place::Init);
+            let lowered = lowerer.lower(formula).and_then(|typed| lowerer.expect_formula(typed, formula.span));
+            mentions_turn |= lowerer.take_mentions().turn;
+            match lowered {
                 Some(lowered) => parts.push(lowered),
                 None => ok = false,
             }
@@ -762,8 +772,7 @@ impl Checker {
             return None;
         }
         let init = Formula::and(parts);
-        let init =
-            if init.mentions_turn() { init } else { Formula::and([init, Formula::Turn(crate::ir::Player::System)]) };
+        let init = if mentions_turn { init } else { Formula::and([init, Formula::Turn(crate::ir::Player::System)]) };
         ok.then_some(init)
     }
 
@@ -940,11 +949,12 @@ impl Checker {
                         let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
                         let update =
                             lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
+                        // The frame rule reads the branch as written, not as folded.
+                        let primed = lowerer.take_mentions().primed();
                         let (Some(guard), Some(update)) = (guard, update) else {
                             ok = false;
                             continue;
                         };
-                        let primed = primed_inputs(&update);
                         if primed.is_empty() {
                             let suggestion = first_unprimed_input(&branch.update, &self.scope);
                             let mut diagnostic = Diagnostic::warning(
@@ -972,12 +982,12 @@ impl Checker {
                 EnvironmentBody::Formula(formula) => {
                     let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
                     let update = lowerer.lower(formula).and_then(|t| lowerer.expect_formula(t, formula.span));
+                    let primed = lowerer.take_mentions().primed();
                     let Some(update) = update else {
                         ok = false;
                         found = Some((Vec::new(), item.span));
                         continue;
                     };
-                    let primed = primed_inputs(&update);
                     for (index, var) in self.scope.variables.iter().enumerate() {
                         if var.role == Role::Input && !primed.contains(&VarId(index)) {
                             self.diagnostics.push(
@@ -1230,10 +1240,6 @@ fn keep(var: VarId, sort: Sort) -> Formula {
             Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
         }
     }
-}
-
-fn primed_inputs(formula: &Formula) -> Vec<VarId> {
-    formula.variables().into_iter().filter(|(_, time)| *time == Time::Next).map(|(var, _)| var).collect()
 }
 
 /// The first input named (unprimed) on the left of a comparison, for "did you mean

@@ -16,6 +16,9 @@ pub struct Definition {
     pub value: Typed,
     /// Every variable the body reads, for checking the places it is used in.
     pub uses: Vec<Use>,
+    /// Whether the body names `turn` as written (before folding: `turn == system || true`
+    /// mentions it), so that a use of the definition does too.
+    pub mentions_turn: bool,
     pub span: Span,
     /// The number of IR nodes of `value`: each use adds this much to the expression
     /// it is used in, which is limited (E0132).

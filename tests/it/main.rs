@@ -1,6 +1,7 @@
 //! The integration tests: one binary, driven by the files in `examples/` and
 //! `tests/ui/`.
 
+mod as_written;
 mod benchmarks;
 mod certify;
 mod cli;
