@@ -24,6 +24,7 @@
 pub mod controller;
 pub mod counterexample;
 mod lower;
+mod lowering;
 mod observation;
 pub mod smtlib;
 
@@ -36,6 +37,7 @@ use serde::{Deserialize, Serialize};
 use crate::ir::{Formula, Game, Player};
 
 pub use lower::{lower_certificate, LoweringError};
+pub use lowering::compare_lowerings;
 pub use observation::key_formula;
 
 /// The format's name and version, written into every certificate.
@@ -283,6 +285,10 @@ pub enum Obligation {
     AllLettersBranched { node: usize },
     /// Unrealizable: all traces through a node show the system the same observation.
     ObservationsAgree { node: usize },
+    /// Either verdict: the game the certificate was found for is the model as written:
+    /// this part of it is the same in the checker's lowering and in the reference
+    /// lowering ([`compare_lowerings`]).
+    LoweringAgrees { part: String },
 }
 
 impl fmt::Display for Obligation {
@@ -315,6 +321,7 @@ impl fmt::Display for Obligation {
             Obligation::TraceLost { trace } => write!(f, "trace {trace} ends lost"),
             Obligation::AllLettersBranched { node } => write!(f, "every allowed letter branched at node {node}"),
             Obligation::ObservationsAgree { node } => write!(f, "observations agree at node {node}"),
+            Obligation::LoweringAgrees { part } => write!(f, "the lowered {part} agrees with the model as written"),
         }
     }
 }

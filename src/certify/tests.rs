@@ -425,3 +425,125 @@ fn a_trace_that_ends_safe_is_not_lost() {
     }
     assert_eq!(rejected(&game, &certificate), Obligation::TraceLost { trace: index });
 }
+
+/// Two inputs, one branch updating `x` only (so the frame rule keeps `y`), a guard on
+/// the letter `b`, a predicate sensor: every part the lowering comparison looks at.
+const TWO_INPUTS: &str = "\
+game two_inputs
+enum Pick { a, b }
+input x: int[0..3]
+input y: int[0..3]
+output u: Pick
+observe x always
+observe y when x >= 1
+sensor high: y >= 2 when x <= 2
+init x == 0 && y == 0
+system { allow u == b when x >= 1 }
+environment {
+  when u == a: x' == x + 1
+  when u == b: x' == x || y' == x
+}
+always not y >= 3
+";
+
+/// The checker's game and the reference lowering's, of a model that checks.
+fn lowerings(source: &str) -> (Game, Game) {
+    let (parsed, checked) = check_source(source);
+    let game = checked.game.expect("the model checks");
+    let reference = crate::check::reference::lower_as_written(&parsed.model).expect("the reference lowers it");
+    (game, reference)
+}
+
+/// The part and the detail of a rejected comparison.
+fn lowering_rejected(lowered: &Game, reference: &Game) -> (String, String) {
+    match compare_lowerings(lowered, reference, None) {
+        Ok(parts) => panic!("the corrupted lowering was accepted ({parts} parts)"),
+        Err(Rejection::Failed { obligation: Obligation::LoweringAgrees { part }, detail }) => (part, detail),
+        Err(other) => panic!("rejected for another reason: {other}"),
+    }
+}
+
+fn keep_y(game: &Game) -> Formula {
+    let y = game.var_named("y").expect("y is declared");
+    Formula::Compare(
+        crate::ir::Comparison::Eq,
+        crate::ir::Term::Var(y, crate::ir::Time::Next),
+        crate::ir::Term::Var(y, crate::ir::Time::Current),
+    )
+}
+
+#[test]
+fn the_lowerings_of_a_model_agree() {
+    let (game, reference) = lowerings(TWO_INPUTS);
+    let parts = compare_lowerings(&game, &reference, None).expect("the lowerings agree");
+    // init, 2 × (guard, update), T₂, 2 letters, 2 sensors, 2 for the predicate sensor,
+    // 1 spec and the unsafe states.
+    assert_eq!(parts, 14);
+}
+
+#[test]
+fn a_frame_conjunct_added_by_the_lowering_is_rejected() {
+    let (mut game, reference) = lowerings(TWO_INPUTS);
+    // Branch 2 mentions `y'`, so `y` is free there; a lowering that keeps it anyway
+    // (as one that folds before deciding would) is caught.
+    let keep = keep_y(&game);
+    let update = &mut game.environment[1].update;
+    *update = Formula::and([update.clone(), keep]);
+    let (part, detail) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "environment branch 2");
+    assert!(detail.contains("frames `y`"), "{detail}");
+}
+
+#[test]
+fn a_frame_conjunct_dropped_by_the_lowering_is_rejected() {
+    let (mut game, reference) = lowerings(TWO_INPUTS);
+    // Branch 1 does not mention `y'`: the frame rule keeps `y`. Drop that conjunct.
+    let keep = keep_y(&game);
+    let Formula::And(parts) = &mut game.environment[0].update else { panic!("a framed update is a conjunction") };
+    let before = parts.len();
+    parts.retain(|part| *part != keep);
+    assert_eq!(parts.len() + 1, before, "the frame conjunct is there");
+    let (part, detail) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "environment branch 1");
+    assert!(detail.contains("lets `y` change"), "{detail}");
+}
+
+#[test]
+fn a_turn_added_to_init_by_the_lowering_is_rejected() {
+    let source =
+        TWO_INPUTS.replace("init x == 0 && y == 0", "init x == 0 && y == 0 && (turn == environment || u == a)");
+    let (mut game, reference) = lowerings(&source);
+    game.init = Formula::and([game.init.clone(), Formula::Turn(Player::System)]);
+    let (part, detail) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "initial condition");
+    assert!(detail.contains("turn = environment"), "{detail}");
+}
+
+#[test]
+fn every_other_part_of_a_corrupted_lowering_is_named() {
+    let (game, reference) = lowerings(TWO_INPUTS);
+    fn not(formula: &Formula) -> Formula {
+        Formula::Not(Box::new(formula.clone()))
+    }
+    type Corruption = fn(&mut Game);
+    let corruptions: [(&str, Corruption); 6] = [
+        ("guard of environment branch 1", |game| game.environment[0].guard = not(&game.environment[0].guard)),
+        ("system guard of letter b", |game| game.system_guards[1] = not(&game.system_guards[1])),
+        ("sensor condition of `y`", |game| game.sensors[1].condition = not(&game.sensors[1].condition)),
+        ("predicate of sensor `high`", |game| {
+            game.predicate_sensors[0].predicate = not(&game.predicate_sensors[0].predicate)
+        }),
+        ("condition of sensor `high`", |game| {
+            game.predicate_sensors[0].condition = not(&game.predicate_sensors[0].condition)
+        }),
+        ("spec 1", |game| game.specs[0] = not(&game.specs[0])),
+    ];
+    for (expected, corrupt) in corruptions {
+        let mut corrupted = game.clone();
+        corrupt(&mut corrupted);
+        assert_eq!(lowering_rejected(&corrupted, &reference).0, expected);
+    }
+    let mut renamed = game.clone();
+    renamed.variables[1].range = None;
+    assert_eq!(lowering_rejected(&renamed, &reference).0, "declarations");
+}

@@ -7,6 +7,7 @@
 //! and never panics on any input.
 
 mod expr;
+pub mod reference;
 mod scope;
 
 use std::collections::BTreeMap;
@@ -74,6 +75,18 @@ pub fn check_with(model: &Model, failed: &[FailedDeclaration]) -> Checked {
     diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
     let has_errors = diagnostics.iter().any(Diagnostic::is_error);
     Checked { game: if has_errors { None } else { game }, diagnostics }
+}
+
+/// The symbol table of a model (its enums, constants, variables and definitions) as
+/// the checker declares them: all that the reference lowering ([`reference`]) shares
+/// with the checker. Diagnostics are dropped: it is only asked about accepted models.
+fn declarations(model: &Model) -> Scope {
+    let mut checker = Checker::default();
+    checker.declare_enums(model);
+    checker.declare_consts(model);
+    checker.declare_variables(model);
+    checker.declare_defines(model);
+    checker.scope
 }
 
 #[derive(Default)]

@@ -6,8 +6,9 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
+use psg::certify::{check, compare_lowerings, lower_certificate, queries, smtlib, Certificate, Obligation, Rejection};
 use psg::check::check_source;
+use psg::check::reference::lower_as_written;
 use psg::ir::{Formula, Game};
 use psg::{errln, outln};
 
@@ -32,7 +33,7 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
         (Ok(source), Ok(text)) => (source, text),
         (Err(code), _) | (_, Err(code)) => return code,
     };
-    let (_, checked) = check_source(&source);
+    let (parsed, checked) = check_source(&source);
     if checked.has_errors() {
         print_diagnostics(&checked.diagnostics, model, &source);
         return ExitCode::from(EXIT_DIAGNOSTICS);
@@ -56,7 +57,16 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
             return ExitCode::from(EXIT_FAILURE);
         }
     }
-    match check(&game, &lowered, timeout) {
+    // The game the certificate is checked against must be the model as written: a
+    // second, independent lowering of it, proved equivalent part by part.
+    let as_written = lower_as_written(&parsed.model).map_err(|error| {
+        Rejection::failed(
+            Obligation::LoweringAgrees { part: "model".to_string() },
+            format!("the model as written could not be lowered a second time: {error}"),
+        )
+    });
+    let compared = as_written.and_then(|reference| compare_lowerings(&game, &reference, timeout));
+    match compared.and_then(|_| check(&game, &lowered, timeout)) {
         Ok(accepted) => {
             let vacuous = if accepted.vacuous { ", vacuously: the model has no initial state" } else { "" };
             outln!(
@@ -67,7 +77,7 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
             );
             ExitCode::SUCCESS
         }
-        Err(rejection @ psg::certify::Rejection::Unknown { .. }) => {
+        Err(rejection @ Rejection::Unknown { .. }) => {
             outln!("{}: certificate undecided: {rejection}", file.display());
             ExitCode::from(EXIT_UNDECIDED)
         }

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use serde_json::json;
 
 use psg::check::check_source;
+use psg::check::reference::lower_as_written;
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
 use psg::game::Winner;
@@ -86,6 +87,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let started = Instant::now();
     let time_limit = limits.timeout;
     let mut engine = Engine::new(game, limits);
+    // The verdict's certificate is checked against the model as written too, lowered
+    // a second time, so that a lowering mistake cannot vouch for itself.
+    engine.as_written = Some(lower_as_written(&parsed.model).map_err(|error| error.to_string()));
     engine.whole_game = options.whole_game;
     let method = match engine.choose(options.engine) {
         Ok(method) => method,

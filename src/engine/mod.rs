@@ -230,6 +230,14 @@ pub struct Engine {
     /// knowledge sets; if it reaches a verdict, that stands, otherwise the symbolic
     /// engine takes over (see [`Engine::choose`]).
     pub probe: bool,
+    /// The model as written, lowered a second time (`check::reference`), or why that
+    /// failed. When set, a verdict stands only once `certify::compare_lowerings` has
+    /// proved `game` to be this game: a lowering mistake is then a rejected
+    /// certificate, not a wrong verdict. The caller sets it (the engine has no source);
+    /// games the engine is given after changing them (sensor design's) have none.
+    pub as_written: Option<Result<Game, String>>,
+    /// The outcome of that comparison, made once: neither game changes.
+    lowering_checked: Option<Result<usize, crate::certify::Rejection>>,
 }
 
 /// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
@@ -259,6 +267,8 @@ impl Engine {
             method: Method::Cegar,
             fixpoint: None,
             probe: false,
+            as_written: None,
+            lowering_checked: None,
         }
     }
 
@@ -273,10 +283,45 @@ impl Engine {
     }
 
     fn finish(&mut self, mut iteration: Iteration, verdict: Verdict) -> Iteration {
+        let verdict = self.compared_with_model_as_written(verdict, &mut iteration);
         iteration.verdict = Some(verdict.clone());
         self.verdict = Some(verdict);
         self.iterations.push(iteration.clone());
         iteration
+    }
+
+    /// A verdict, unless [`Engine::as_written`] is set and differs from the game the
+    /// verdict was found for: then the verdict's certificate is rejected. Every verdict
+    /// of both engines passes here (through [`Engine::finish`]).
+    fn compared_with_model_as_written(&mut self, verdict: Verdict, iteration: &mut Iteration) -> Verdict {
+        let name = match verdict {
+            Verdict::Realizable => "realizable",
+            Verdict::Unrealizable(_) => "unrealizable",
+            _ => return verdict,
+        };
+        let Some(as_written) = &self.as_written else { return verdict };
+        if self.lowering_checked.is_none() {
+            let started = Instant::now();
+            let calls = solver_calls(Phase::Verification);
+            let compared = match as_written {
+                Ok(reference) => crate::certify::compare_lowerings(&self.game, reference, self.remaining()),
+                Err(error) => Err(crate::certify::Rejection::failed(
+                    crate::certify::Obligation::LoweringAgrees { part: "model".to_string() },
+                    format!("the model as written could not be lowered a second time: {error}"),
+                )),
+            };
+            let spent = cost(started, Phase::Verification, calls);
+            iteration.costs.verification.seconds += spent.seconds;
+            iteration.costs.verification.solver_calls += spent.solver_calls;
+            self.lowering_checked = Some(compared);
+        }
+        match &self.lowering_checked {
+            Some(Err(rejection)) => {
+                self.certificate = None;
+                Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: name, rejection: rejection.clone() })
+            }
+            _ => verdict,
+        }
     }
 
     /// Runs one iteration. Once a verdict is reached, further calls return it again

@@ -12,6 +12,7 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod lean;
+mod lowering;
 mod lsp;
 mod miette;
 mod repl;

@@ -1,0 +1,587 @@
+//! The reference lowering: a second, independent way from a checked model's syntax tree
+//! to its game, which the certificate checker compares with the checker's lowering
+//! (`certify::compare_lowerings`). It exists because the lowering makes semantic
+//! choices (the frame rule, `turn == system` in `init`, definitions, enum values,
+//! the guards per letter) that the engine and the checker would otherwise both take
+//! from one `Game`, so that a lowering mistake could never be seen.
+//!
+//! It is written to be obviously right rather than small or fast: it builds IR with
+//! the raw constructors (no constant folding, no flattening beyond one chain), expands
+//! each definition from its body as written, and decides what a formula mentions by a
+//! walk over the text as written (names resolved, definitions expanded), never over a
+//! lowered formula. It shares only the symbol table with the checker (which enums,
+//! values, constants and variables exist, and the constants' values). It runs only on
+//! models the checker accepted, so it reports nothing to the user: something it does
+//! not expect is a [`ReferenceError`], never a panic.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use crate::ir::eval::{eval_formula, eval_term, Valuation, Value};
+use crate::ir::{
+    Comparison, EnumId, EnumTerm, EnvironmentBranch, Formula, Game, InputSensor, Letter, Player, PredicateSensor,
+    Rational, Role, Sort, Term, Time, VarId,
+};
+use crate::syntax::ast::{
+    BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, PlayerName, UnaryOp,
+};
+
+use super::scope::{Scope, Symbol};
+
+/// Why the reference lowering could not lower a model the checker accepted: a
+/// construct it did not expect, in words.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReferenceError(pub String);
+
+impl std::fmt::Display for ReferenceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+fn unexpected<T>(what: impl Into<String>) -> Result<T, ReferenceError> {
+    Err(ReferenceError(what.into()))
+}
+
+/// The game of a model as written, lowered by this module's own code. `model` must be
+/// one that [`super::check`] accepts.
+pub fn lower_as_written(model: &Model) -> Result<Game, ReferenceError> {
+    let scope = super::declarations(model);
+    let definitions: BTreeMap<&str, &Expr> = model
+        .items
+        .iter()
+        .filter_map(|item| match &item.kind {
+            ItemKind::Define { name, body } => Some((name.name.as_str(), body)),
+            _ => None,
+        })
+        .collect();
+    let lowering = Reference { scope: &scope, definitions };
+    lowering.game(model)
+}
+
+/// The lowered value of an expression, with its type.
+enum Lowered {
+    Formula(Formula),
+    Num(Term),
+    Enum(EnumTerm, EnumId),
+    /// A bare enum value (`left`), resolved against the other side of a comparison.
+    Bare(String),
+    Turn,
+    Player(Player),
+}
+
+struct Reference<'s> {
+    scope: &'s Scope,
+    definitions: BTreeMap<&'s str, &'s Expr>,
+}
+
+/// What an expression mentions as written: variables with their time, and `turn`.
+#[derive(Default)]
+struct Mentions {
+    variables: BTreeSet<(VarId, Time)>,
+    turn: bool,
+}
+
+impl Reference<'_> {
+    fn game(&self, model: &Model) -> Result<Game, ReferenceError> {
+        let scope = self.scope;
+        let name = model
+            .items
+            .iter()
+            .find_map(|item| match &item.kind {
+                ItemKind::Game { name } => Some(name.name.clone()),
+                _ => None,
+            })
+            .unwrap_or_else(|| "game".to_string());
+        let alphabet = self.alphabet();
+        let mut inits = Vec::new();
+        let mut init_mentions_turn = false;
+        let mut system_clauses = Vec::new();
+        let mut environment = None;
+        let mut observations: BTreeMap<VarId, Formula> = BTreeMap::new();
+        let mut predicate_sensors = Vec::new();
+        let mut specs = Vec::new();
+        for item in &model.items {
+            match &item.kind {
+                ItemKind::Init { formula } => {
+                    init_mentions_turn |= self.mentions(formula)?.turn;
+                    inits.push(self.formula(formula)?);
+                }
+                ItemKind::System { clauses } => {
+                    for clause in clauses {
+                        system_clauses.push((self.formula(&clause.choice)?, self.formula(&clause.guard)?));
+                    }
+                }
+                ItemKind::Environment { body } => environment = Some(self.environment(body)?),
+                ItemKind::Observe { var, observation } => {
+                    let condition = match observation {
+                        Observation::Always(_) => Formula::Const(true),
+                        Observation::Never(_) => Formula::Const(false),
+                        Observation::When(formula) => self.formula(formula)?,
+                    };
+                    observations.insert(self.variable(var)?, condition);
+                }
+                ItemKind::Sensor { name, predicate, condition } => predicate_sensors.push(PredicateSensor {
+                    name: name.name.clone(),
+                    predicate: self.formula(predicate)?,
+                    condition: match condition {
+                        Some(condition) => self.formula(condition)?,
+                        None => Formula::Const(true),
+                    },
+                }),
+                ItemKind::Spec { formula } => specs.push(self.formula(formula)?),
+                _ => {}
+            }
+        }
+        // semantics.md: "When no `init` mentions `turn`, `turn == system` is added."
+        if !init_mentions_turn {
+            inits.push(Formula::Turn(Player::System));
+        }
+        // semantics.md: a letter is allowed unless `allow` clauses restrict it; the
+        // clauses whose output formula holds for the letter all apply.
+        let mut system_guards = Vec::new();
+        for letter in &alphabet {
+            let mut guards = Vec::new();
+            for (choice, guard) in &system_clauses {
+                if self.holds_on_letter(choice, letter) {
+                    guards.push(guard.clone());
+                }
+            }
+            system_guards.push(Formula::And(guards));
+        }
+        // semantics.md: an input with no `observe` line is never observed.
+        let sensors = (0..scope.variables.len())
+            .map(VarId)
+            .filter(|var| scope.variables[var.0].role == Role::Input)
+            .map(|var| InputSensor { var, condition: observations.remove(&var).unwrap_or(Formula::Const(false)) })
+            .collect();
+        let Some(environment) = environment else {
+            return unexpected("the model has no `environment`");
+        };
+        Ok(Game {
+            name,
+            enums: scope.enums.clone(),
+            variables: scope.variables.clone(),
+            alphabet,
+            init: Formula::And(inits),
+            system_guards,
+            environment,
+            sensors,
+            predicate_sensors,
+            specs,
+        })
+    }
+
+    /// Σ: every combination of output values, the first output varying slowest.
+    fn alphabet(&self) -> Vec<Letter> {
+        let mut letters = vec![Letter { values: Vec::new() }];
+        for (index, variable) in self.scope.variables.iter().enumerate() {
+            let (Role::Output, Sort::Enum(id)) = (variable.role, variable.sort) else { continue };
+            let count = self.scope.enums[id.0].values.len();
+            let mut longer = Vec::new();
+            for letter in &letters {
+                for value in 0..count {
+                    let mut values = letter.values.clone();
+                    values.push((VarId(index), value));
+                    longer.push(Letter { values });
+                }
+            }
+            letters = longer;
+        }
+        letters
+    }
+
+    /// Whether an `allow` clause's output formula holds for a letter (it reads only
+    /// outputs, so the inputs' values here are never read).
+    fn holds_on_letter(&self, choice: &Formula, letter: &Letter) -> bool {
+        let mut state: Vec<Value> = self
+            .scope
+            .variables
+            .iter()
+            .map(|variable| match variable.sort {
+                Sort::Bool => Value::Bool(false),
+                Sort::Int | Sort::Real => Value::Num(Rational::zero()),
+                Sort::Enum(_) => Value::Enum(0),
+            })
+            .collect();
+        for &(var, value) in &letter.values {
+            state[var.0] = Value::Enum(value);
+        }
+        eval_formula(choice, &Valuation::current(&state, Player::System))
+    }
+
+    /// The environment's branches. semantics.md: in a guarded branch an input whose
+    /// primed name the branch does not mention (directly or through a `define`)
+    /// keeps its value; the plain form has no frame rule.
+    fn environment(&self, body: &EnvironmentBody) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
+        match body {
+            EnvironmentBody::Formula(formula) => {
+                Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: self.formula(formula)? }])
+            }
+            EnvironmentBody::Branches(branches) => {
+                let mut lowered = Vec::new();
+                for branch in branches {
+                    let mentioned = self.mentions(&branch.update)?.variables;
+                    let mut update = vec![self.formula(&branch.update)?];
+                    for (index, variable) in self.scope.variables.iter().enumerate() {
+                        let var = VarId(index);
+                        if variable.role == Role::Input && !mentioned.contains(&(var, Time::Next)) {
+                            update.push(keep(var, variable.sort));
+                        }
+                    }
+                    lowered
+                        .push(EnvironmentBranch { guard: self.formula(&branch.guard)?, update: Formula::And(update) });
+                }
+                Ok(lowered)
+            }
+        }
+    }
+
+    fn variable(&self, ident: &Ident) -> Result<VarId, ReferenceError> {
+        match self.scope.lookup(&ident.name) {
+            Some(Symbol::Var(var)) => Ok(var),
+            _ => unexpected(format!("`{}` is not a variable", ident.name)),
+        }
+    }
+
+    /// What `expr` mentions as written: every name resolved, every definition
+    /// expanded (primed as a whole when written `d'`). An explicit stack, so chains of
+    /// any length are walked without recursion.
+    fn mentions(&self, expr: &Expr) -> Result<Mentions, ReferenceError> {
+        let mut found = Mentions::default();
+        let mut pending: Vec<(&Expr, bool)> = vec![(expr, false)];
+        while let Some((expr, next)) = pending.pop() {
+            match &expr.kind {
+                ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Qualified { .. } | ExprKind::Player(_) => {}
+                ExprKind::Turn => found.turn = true,
+                ExprKind::Name { name, primed } => match self.scope.lookup(&name.name) {
+                    Some(Symbol::Var(var)) => {
+                        let time = if next || *primed { Time::Next } else { Time::Current };
+                        found.variables.insert((var, time));
+                    }
+                    Some(Symbol::Define(_)) => pending.push((self.definition(name)?, next || *primed)),
+                    _ => {}
+                },
+                ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push((inner, next)),
+                ExprKind::Binary { lhs, rhs, .. } => {
+                    pending.push((lhs, next));
+                    pending.push((rhs, next));
+                }
+                ExprKind::Ite { cond, then, els } => {
+                    pending.push((cond, next));
+                    pending.push((then, next));
+                    pending.push((els, next));
+                }
+            }
+        }
+        Ok(found)
+    }
+
+    fn definition(&self, name: &Ident) -> Result<&Expr, ReferenceError> {
+        match self.definitions.get(name.name.as_str()) {
+            Some(body) => Ok(body),
+            None => unexpected(format!("the definition `{}` has no body", name.name)),
+        }
+    }
+
+    fn formula(&self, expr: &Expr) -> Result<Formula, ReferenceError> {
+        match self.lower(expr, false, None)? {
+            Lowered::Formula(formula) => Ok(formula),
+            _ => unexpected(format!("`{}` is not a formula", crate::syntax::format::expr(expr))),
+        }
+    }
+
+    fn num(&self, expr: &Expr, next: bool) -> Result<Term, ReferenceError> {
+        match self.lower(expr, next, None)? {
+            Lowered::Num(term) => Ok(term),
+            _ => unexpected(format!("`{}` is not a number", crate::syntax::format::expr(expr))),
+        }
+    }
+
+    /// Lowers an expression; `next` reads every variable's next value (inside `d'`),
+    /// `expected` is the enum a bare value belongs to if the context says so.
+    fn lower(&self, expr: &Expr, next: bool, expected: Option<EnumId>) -> Result<Lowered, ReferenceError> {
+        match &expr.kind {
+            ExprKind::Number(text) => match text.parse::<Rational>() {
+                Ok(value) => Ok(Lowered::Num(Term::Const(value))),
+                Err(error) => unexpected(error),
+            },
+            ExprKind::Bool(value) => Ok(Lowered::Formula(Formula::Const(*value))),
+            ExprKind::Name { name, primed } => self.name(name, next || *primed),
+            ExprKind::Qualified { ty, value } => {
+                let Some(Symbol::Enum(id)) = self.scope.lookup(&ty.name) else {
+                    return unexpected(format!("`{}` is not an enum", ty.name));
+                };
+                match self.scope.enums[id.0].values.iter().position(|v| *v == value.name) {
+                    Some(index) => Ok(Lowered::Enum(EnumTerm::Value(id, index), id)),
+                    None => unexpected(format!("`{}` is not a value of `{}`", value.name, ty.name)),
+                }
+            }
+            ExprKind::Turn => Ok(Lowered::Turn),
+            ExprKind::Player(PlayerName::System) => Ok(Lowered::Player(Player::System)),
+            ExprKind::Player(PlayerName::Environment) => Ok(Lowered::Player(Player::Environment)),
+            ExprKind::Paren(inner) => self.lower(inner, next, expected),
+            ExprKind::Unary { op: UnaryOp::Not, operand } => match self.lower(operand, next, None)? {
+                Lowered::Formula(formula) => Ok(Lowered::Formula(Formula::Not(Box::new(formula)))),
+                _ => unexpected("`!` of something that is not a formula"),
+            },
+            ExprKind::Unary { op: UnaryOp::Neg, operand } => {
+                Ok(Lowered::Num(Term::Scale(Rational::one().neg(), Box::new(self.num(operand, next)?))))
+            }
+            ExprKind::Ite { cond, then, els } => {
+                let Lowered::Formula(condition) = self.lower(cond, next, None)? else {
+                    return unexpected("an `if` whose condition is not a formula");
+                };
+                let condition = Box::new(condition);
+                match (self.lower(then, next, expected)?, self.lower(els, next, expected)?) {
+                    (Lowered::Formula(a), Lowered::Formula(b)) => {
+                        Ok(Lowered::Formula(Formula::Ite(condition, Box::new(a), Box::new(b))))
+                    }
+                    (Lowered::Num(a), Lowered::Num(b)) => {
+                        Ok(Lowered::Num(Term::Ite(condition, Box::new(a), Box::new(b))))
+                    }
+                    (a, b) => {
+                        let (a, b, id) = self.enum_pair(a, b, expected)?;
+                        Ok(Lowered::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)), id))
+                    }
+                }
+            }
+            ExprKind::Binary { op, lhs, rhs } => match op.chain_level() {
+                Some(_) => self.chain(expr, next),
+                None => self.binary(*op, lhs, rhs, next),
+            },
+        }
+    }
+
+    fn name(&self, name: &Ident, next: bool) -> Result<Lowered, ReferenceError> {
+        let time = if next { Time::Next } else { Time::Current };
+        match self.scope.lookup(&name.name) {
+            Some(Symbol::Var(var)) => Ok(match self.scope.variables[var.0].sort {
+                Sort::Bool => Lowered::Formula(Formula::BoolVar(var, time)),
+                Sort::Int | Sort::Real => Lowered::Num(Term::Var(var, time)),
+                Sort::Enum(id) => Lowered::Enum(EnumTerm::Var(var, time), id),
+            }),
+            Some(Symbol::Const(value)) => Ok(Lowered::Num(Term::Const(value))),
+            Some(Symbol::Define(_)) => self.lower(self.definition(name)?, next, None),
+            None if self.scope.enum_value(&name.name).is_some() => Ok(Lowered::Bare(name.name.clone())),
+            _ => unexpected(format!("`{}` is not a value", name.name)),
+        }
+    }
+
+    /// The enum value called `name`, of enum `wanted` if it has one, else the only one.
+    fn bare(&self, name: &str, wanted: Option<EnumId>) -> Result<(EnumTerm, EnumId), ReferenceError> {
+        let candidates = self.scope.enum_value(name).unwrap_or_default();
+        let found = match wanted {
+            Some(wanted) => candidates.iter().find(|(id, _)| *id == wanted).copied(),
+            None if candidates.len() == 1 => Some(candidates[0]),
+            None => None,
+        };
+        match found {
+            Some((id, index)) => Ok((EnumTerm::Value(id, index), id)),
+            None => unexpected(format!("which enum's `{name}` is meant is not clear")),
+        }
+    }
+
+    /// Two enum operands of one enum, bare values resolved against the other side.
+    fn enum_pair(
+        &self,
+        a: Lowered,
+        b: Lowered,
+        expected: Option<EnumId>,
+    ) -> Result<(EnumTerm, EnumTerm, EnumId), ReferenceError> {
+        match (a, b) {
+            (Lowered::Enum(a, ida), Lowered::Enum(b, idb)) if ida == idb => Ok((a, b, ida)),
+            (Lowered::Enum(a, id), Lowered::Bare(b)) => Ok((a, self.bare(&b, Some(id))?.0, id)),
+            (Lowered::Bare(a), Lowered::Enum(b, id)) => Ok((self.bare(&a, Some(id))?.0, b, id)),
+            (Lowered::Bare(a), Lowered::Bare(b)) => {
+                let (a, id) = self.bare(&a, expected)?;
+                Ok((a, self.bare(&b, Some(id))?.0, id))
+            }
+            _ => unexpected("operands of different types"),
+        }
+    }
+
+    /// A left-deep chain of one level (`a && b && c`, `a - b + c`, `a * 2 / 3`), as one
+    /// node over all its operands, in a loop (chains are as deep as they are long).
+    fn chain(&self, expr: &Expr, next: bool) -> Result<Lowered, ReferenceError> {
+        let (first, rest) = expr.chain();
+        let Some(&(op, _)) = rest.first() else {
+            return unexpected("an empty chain");
+        };
+        match op {
+            BinaryOp::And | BinaryOp::Or => {
+                let mut parts = vec![self.formula_in(first, next)?];
+                for (_, operand) in rest {
+                    parts.push(self.formula_in(operand, next)?);
+                }
+                Ok(Lowered::Formula(if op == BinaryOp::And { Formula::And(parts) } else { Formula::Or(parts) }))
+            }
+            BinaryOp::Add | BinaryOp::Sub => {
+                let mut parts = vec![self.num(first, next)?];
+                for (op, operand) in rest {
+                    let term = self.num(operand, next)?;
+                    parts.push(if op == BinaryOp::Sub {
+                        Term::Scale(Rational::one().neg(), Box::new(term))
+                    } else {
+                        term
+                    });
+                }
+                Ok(Lowered::Num(Term::Add(parts)))
+            }
+            _ => {
+                let mut product = self.num(first, next)?;
+                for (op, operand) in rest {
+                    let term = self.num(operand, next)?;
+                    product = match (op, constant(&product), constant(&term)) {
+                        (BinaryOp::Mul, Some(factor), _) => Term::Scale(factor, Box::new(term)),
+                        (BinaryOp::Mul, None, Some(factor)) => Term::Scale(factor, Box::new(product)),
+                        (BinaryOp::Div, _, Some(divisor)) => match Rational::one().div(&divisor) {
+                            Some(reciprocal) => Term::Scale(reciprocal, Box::new(product)),
+                            None => return unexpected("a division by zero"),
+                        },
+                        _ => return unexpected("a product of two variables"),
+                    };
+                }
+                Ok(Lowered::Num(product))
+            }
+        }
+    }
+
+    fn formula_in(&self, expr: &Expr, next: bool) -> Result<Formula, ReferenceError> {
+        match self.lower(expr, next, None)? {
+            Lowered::Formula(formula) => Ok(formula),
+            _ => unexpected(format!("`{}` is not a formula", crate::syntax::format::expr(expr))),
+        }
+    }
+
+    /// `=>`, `<=>` and the comparisons.
+    fn binary(&self, op: BinaryOp, lhs: &Expr, rhs: &Expr, next: bool) -> Result<Lowered, ReferenceError> {
+        let left = self.lower(lhs, next, None)?;
+        let expected = match &left {
+            Lowered::Enum(_, id) => Some(*id),
+            _ => None,
+        };
+        let right = self.lower(rhs, next, expected)?;
+        let comparison = match op {
+            BinaryOp::Eq => Comparison::Eq,
+            BinaryOp::Ne => Comparison::Ne,
+            BinaryOp::Lt => Comparison::Lt,
+            BinaryOp::Le => Comparison::Le,
+            BinaryOp::Gt => Comparison::Gt,
+            BinaryOp::Ge => Comparison::Ge,
+            BinaryOp::Implies | BinaryOp::Iff => {
+                let (Lowered::Formula(a), Lowered::Formula(b)) = (left, right) else {
+                    return unexpected("`=>` or `<=>` of something that is not a formula");
+                };
+                let (a, b) = (Box::new(a), Box::new(b));
+                return Ok(Lowered::Formula(if op == BinaryOp::Implies {
+                    Formula::Implies(a, b)
+                } else {
+                    Formula::Iff(a, b)
+                }));
+            }
+            _ => return unexpected("a chain operator outside a chain"),
+        };
+        let negated = comparison == Comparison::Ne;
+        let equality = matches!(comparison, Comparison::Eq | Comparison::Ne);
+        let not = |formula: Formula| if negated { Formula::Not(Box::new(formula)) } else { formula };
+        Ok(Lowered::Formula(match (left, right) {
+            (Lowered::Num(a), Lowered::Num(b)) => Formula::Compare(comparison, a, b),
+            (Lowered::Formula(a), Lowered::Formula(b)) if equality => not(Formula::Iff(Box::new(a), Box::new(b))),
+            (Lowered::Turn, Lowered::Player(player)) | (Lowered::Player(player), Lowered::Turn) if equality => {
+                not(Formula::Turn(player))
+            }
+            (a, b) if equality => {
+                let (a, b, _) = self.enum_pair(a, b, None)?;
+                not(Formula::EnumEq(a, b))
+            }
+            _ => return unexpected("a comparison of operands of different types"),
+        }))
+    }
+}
+
+/// The value of a term without variables, evaluated exactly.
+fn constant(term: &Term) -> Option<Rational> {
+    let mut has_variable = false;
+    term.for_each_var(&mut |_, _| has_variable = true);
+    (!has_variable).then(|| eval_term(term, &Valuation::current(&[], Player::System)))
+}
+
+/// `x' == x` (`<=>` for bools).
+fn keep(var: VarId, sort: Sort) -> Formula {
+    match sort {
+        Sort::Bool => {
+            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Next)), Box::new(Formula::BoolVar(var, Time::Current)))
+        }
+        Sort::Enum(_) => Formula::EnumEq(EnumTerm::Var(var, Time::Next), EnumTerm::Var(var, Time::Current)),
+        Sort::Int | Sort::Real => {
+            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn both(source: &str) -> (Game, Game) {
+        let (parsed, checked) = super::super::check_source(source);
+        let game = checked.game.expect("the model checks");
+        (game, lower_as_written(&parsed.model).expect("the reference lowers it"))
+    }
+
+    const FRAME: &str = "\
+game frame
+const k = 0
+enum Move { stay }
+input x: int[0..3]
+input y: int[0..3]
+output u: Move
+observe x always
+observe y always
+init x == 0 && y == 0
+environment { when true: x' == x + k * (y' - y) }
+always not y >= 2
+";
+
+    #[test]
+    fn a_cancelled_prime_still_counts_as_mentioned() {
+        let (_, reference) = both(FRAME);
+        // Only the update as written: `k * (y' - y)` mentions `y'`, so nothing is kept.
+        let Formula::And(parts) = &reference.environment[0].update else { panic!("an update is a conjunction") };
+        assert_eq!(parts.len(), 1, "{parts:?}");
+    }
+
+    #[test]
+    fn turn_in_a_disjunction_counts_as_mentioned() {
+        let source = FRAME.replace("init x == 0 && y == 0", "init x == 0 && (turn == environment || true)");
+        let (_, reference) = both(&source);
+        let Formula::And(parts) = &reference.init else { panic!("init is a conjunction") };
+        assert!(!parts.contains(&Formula::Turn(Player::System)), "{parts:?}");
+        let plain = FRAME.replace("init x == 0 && y == 0", "init x == 0");
+        let (_, reference) = both(&plain);
+        let Formula::And(parts) = &reference.init else { panic!("init is a conjunction") };
+        assert!(parts.contains(&Formula::Turn(Player::System)), "{parts:?}");
+    }
+
+    #[test]
+    fn a_primed_definition_mentions_what_its_body_mentions() {
+        let source = FRAME
+            .replace("const k = 0\n", "define moved = y > x\n")
+            .replace("x' == x + k * (y' - y)", "x' == x || moved'");
+        let (_, reference) = both(&source);
+        let Formula::And(parts) = &reference.environment[0].update else { panic!("an update is a conjunction") };
+        assert_eq!(parts.len(), 1, "x and y are primed through `moved'`: {parts:?}");
+        let unprimed = source.replace("moved'", "moved");
+        let (_, reference) = both(&unprimed);
+        let Formula::And(parts) = &reference.environment[0].update else { panic!("an update is a conjunction") };
+        assert_eq!(parts.len(), 2, "y is kept: {parts:?}");
+    }
+
+    #[test]
+    fn the_alphabet_and_guards_follow_the_checker_on_an_example() {
+        let (game, reference) = both(include_str!("../../examples/multi_output.psg"));
+        assert_eq!(game.alphabet, reference.alphabet);
+        assert_eq!(game.system_guards.len(), reference.system_guards.len());
+        assert_eq!(game.variables, reference.variables);
+    }
+}
