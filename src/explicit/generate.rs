@@ -69,6 +69,13 @@ pub struct Features {
     /// `int` ranges of five to eight values, some with a negative lower bound, instead
     /// of `int[0..3]`.
     pub wide_ranges: bool,
+    /// Formulas whose meaning depends on deciding what they mention before folding
+    /// constants (issue 25): environment updates with a conjunct that is true but
+    /// mentions another input primed (`(UPDATE || true)`, `!(UPDATE && false)`,
+    /// `k * (x' - x) == 0` with `const k = 1 - 1`, `0 * (x' + x) <= 0`), which the
+    /// frame rule must then not keep, and `(turn == environment || true)` in `init`,
+    /// which mentions the turn, so `turn == system` must not be added.
+    pub folding: bool,
 }
 
 impl Features {
@@ -81,6 +88,9 @@ impl Features {
         plain_environment: true,
         several_allows: true,
         wide_ranges: true,
+        // Left out so that the `all_features` games stay the games their families'
+        // allowances were measured on: a feature that is on draws more numbers.
+        folding: false,
     };
 }
 
@@ -158,6 +168,10 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     }
     if inputs.iter().any(|input| input.kind == Kind::Colour) {
         out += &format!("enum Colour {{ {} }}\n", COLOURS.join(", "));
+    }
+    if features.folding {
+        // Zero, but only once evaluated: the factor of a product that cancels.
+        out += "const k = 1 - 1\n";
     }
     for (i, input) in inputs.iter().enumerate() {
         if let Kind::Enum(n) = input.kind {
@@ -246,6 +260,12 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
             _ => format!("(turn == system || {})", value_atom(&mut rng, first)),
         });
     }
+    if features.folding && rng.chance(40) {
+        // Mentions the turn, so either player may move first.
+        init.push(
+            if rng.chance(50) { "(turn == environment || true)" } else { "!(turn == system && false)" }.to_string(),
+        );
+    }
     out += &format!("init {}\n\n", init.join(" && "));
 
     if features.several_allows {
@@ -298,6 +318,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
                 updates.push(update(&mut rng, input, &inputs));
                 updated[index] = true;
             }
+        }
+        if features.folding && rng.chance(40) {
+            updates.push(folding_conjunct(&mut rng, &inputs));
         }
         if let Some(name) = &define {
             // Through the definition, the branch primes the inputs it mentions.
@@ -561,5 +584,18 @@ fn update(rng: &mut SplitMix64, input: &Input, inputs: &[Input]) -> String {
             3 => format!("{x}' <= {}", lo + 1 + rng.below(width(lo, hi) - 1) as i64),
             _ => format!("{x}' == {} - {x}", lo + hi),
         },
+    }
+}
+
+/// A conjunct that is true in every move but mentions an input primed, so that the
+/// frame rule does not keep that input: the environment may set it to any value.
+fn folding_conjunct(rng: &mut SplitMix64, inputs: &[Input]) -> String {
+    let input = &inputs[rng.below(inputs.len())];
+    let x = &input.name;
+    match (rng.below(4), input.kind) {
+        (2, Kind::Int { .. }) => format!("k * ({x}' - {x}) == 0"),
+        (3, Kind::Int { .. }) => format!("0 * ({x}' + {x}) <= 0"),
+        (0 | 2, _) => format!("({} || true)", update(rng, input, inputs)),
+        _ => format!("!({} && false)", update(rng, input, inputs)),
     }
 }

@@ -21,7 +21,9 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
+use psg::certify::compare_lowerings;
 use psg::check::check_source;
+use psg::check::reference::lower_as_written;
 use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
 use psg::explicit::generate::{random_game_variant, Features, Variant};
 use psg::explicit::{self, Verdict as Explicit};
@@ -55,12 +57,13 @@ const NONE: Features = Features {
     plain_environment: false,
     several_allows: false,
     wide_ranges: false,
+    folding: false,
 };
 
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 14] = [
+const FAMILIES: [Family; 15] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -135,6 +138,17 @@ const FAMILIES: [Family; 14] = [
     Family {
         name: "all_features_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
+    // Updates and inits whose meaning depends on deciding what they mention before
+    // folding (issue 25). The explicit solver reads the same lowered game as the
+    // engine, so only the engine's comparison with the model as written (a rejected
+    // certificate, hence an inconclusive game) shows a lowering that folds first.
+    Family {
+        name: "folding",
+        variant: with(Features { folding: true, ..NONE }),
         seeds: SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Cegar,
@@ -271,6 +285,8 @@ fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
     let solved = explicit::solve(game, explicit::Limits::default()).ok()?;
     let (explicit, dead_ends) = (solved.verdict, solved.dead_ends);
     let mut engine = Engine::new(game.clone(), engine_limits());
+    // As `psg solve` does: the verdict stands only if the game is the model as written.
+    engine.as_written = Some(lower_as_written(&check_source(source).0.model).map_err(|error| error.to_string()));
     let method = engine.choose(choice).expect("the family's engine applies to its games");
     if choice == EngineChoice::Symbolic {
         assert_eq!(method, Method::Symbolic);
@@ -596,6 +612,48 @@ fn differential_engine_agrees_with_the_explicit_solver() {
     assert!(total >= 1000, "only {total} games");
     assert!(explicit_unrealizable * 5 >= total, "fewer than 20% unrealizable games: {explicit_unrealizable}");
     assert!(sensor_essential > 0, "no game is realizable only because of a sensor");
+}
+
+/// The lowering of every generated game, against the model as written, lowered a
+/// second time (`check::reference`); `folding` says whether the folding family's games
+/// are the ones compared, or every other family's.
+fn lowering_differences(folding: bool) -> Vec<String> {
+    let mut differences = Vec::new();
+    for case in cases().iter().filter(|case| (case.family == "folding") == folding) {
+        let (parsed, checked) = check_source(&case.source);
+        let game = checked.game.unwrap_or_else(|| panic!("{} does not check:\n{}", case.label(), case.source));
+        let compared = lower_as_written(&parsed.model)
+            .map_err(|error| error.to_string())
+            .and_then(|reference| compare_lowerings(&game, &reference, None).map_err(|error| error.to_string()));
+        if let Err(error) = compared {
+            differences.push(format!("{}: {error}", case.label()));
+        }
+    }
+    differences
+}
+
+#[test]
+fn generated_games_are_lowered_as_written() {
+    let differences = lowering_differences(false);
+    assert!(differences.is_empty(), "{} games lowered differently: {differences:#?}", differences.len());
+}
+
+/// Fails until the checker decides the frame rule and the turn in `init` on the text as
+/// written (issue 25, items 1 and 2).
+#[test]
+fn folding_sensitive_generated_games_are_lowered_as_written() {
+    let differences = lowering_differences(true);
+    assert!(differences.is_empty(), "{} games lowered differently: {differences:#?}", differences.len());
+}
+
+/// The folding family's games do contain what makes them folding-sensitive.
+#[test]
+fn the_folding_family_has_folding_sensitive_formulas() {
+    let folding: Vec<String> =
+        cases().into_iter().filter(|case| case.family == "folding").map(|case| case.source).collect();
+    for needle in ["|| true)", "&& false)", "k * (", "0 * (", "(turn == environment || true)"] {
+        assert!(folding.iter().any(|source| source.contains(needle)), "no folding game has `{needle}`");
+    }
 }
 
 /// The shrinker ends in a text that keeps the property and from which no single
