@@ -71,12 +71,14 @@ pub fn simulate(args: &Args) -> ExitCode {
         Ok(source) => source,
         Err(code) => return code,
     };
-    let (_, checked) = check_source(&source);
+    let (parsed, checked) = check_source(&source);
     print_diagnostics(&checked.diagnostics, &args.file, &source);
     let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
     let timeout = args.timeout.and_then(|seconds| std::time::Duration::try_from_secs_f64(seconds).ok());
     let limits = Limits { max_iterations: args.max_iterations, timeout, ..Limits::default() };
     let mut engine = Engine::new(game, limits);
+    // The certificate simulated is one checked against the model as written too.
+    engine.as_written = Some(psg::check::reference::lower_as_written(&parsed.model).map_err(|error| error.to_string()));
     let verdict = engine.run();
     let Some(certificate) = &engine.certificate else {
         let reason = match &verdict {

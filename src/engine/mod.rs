@@ -284,6 +284,10 @@ impl Engine {
 
     fn finish(&mut self, mut iteration: Iteration, verdict: Verdict) -> Iteration {
         let verdict = self.compared_with_model_as_written(verdict, &mut iteration);
+        if matches!(verdict, Verdict::Interrupted) {
+            self.certificate = None;
+            return Self::interrupted(iteration);
+        }
         iteration.verdict = Some(verdict.clone());
         self.verdict = Some(verdict);
         self.iterations.push(iteration.clone());
@@ -313,6 +317,11 @@ impl Engine {
             let spent = cost(started, Phase::Verification, calls);
             iteration.costs.verification.seconds += spent.seconds;
             iteration.costs.verification.solver_calls += spent.solver_calls;
+            // After an interrupt z3 answers unknown: that says nothing about the game,
+            // and the same step is taken again.
+            if interrupted() {
+                return Verdict::Interrupted;
+            }
             self.lowering_checked = Some(compared);
         }
         match &self.lowering_checked {

@@ -111,12 +111,15 @@ impl Solves {
 
 /// Solves a model's text: the verdict in a few words, and the message to show.
 fn solve(text: &str, stop: &AtomicBool) -> Option<(String, String)> {
-    let (_, checked) = crate::check::check_source(text);
+    let (parsed, checked) = crate::check::check_source(text);
     let game = checked.game?;
     let name = game.name.clone();
     let started = Instant::now();
     let limits = Limits { timeout: Some(TIME_LIMIT), ..Limits::default() };
     let mut engine = Engine::new(game, limits);
+    // As `psg solve` does: the verdict stands only if the game is the model as written.
+    engine.as_written =
+        Some(crate::check::reference::lower_as_written(&parsed.model).map_err(|error| error.to_string()));
     let (verdict, _) = crate::smt::interruptible(stop, || engine.run());
     let iterations = engine.iterations.len();
     let seconds = started.elapsed().as_secs_f64();

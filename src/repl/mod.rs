@@ -94,8 +94,12 @@ impl Default for Options {
 
 /// A fresh engine with the session's options, and a note when the engine asked for
 /// does not apply to the game (it then refines abstractions, as `auto` would).
-fn new_engine(options: &Options, game: crate::ir::Game) -> (Engine, Option<String>) {
+/// `source` is the model the game was checked from: verdicts are checked against it as
+/// written, lowered a second time, as `psg solve` checks them.
+fn new_engine(options: &Options, game: crate::ir::Game, source: &str) -> (Engine, Option<String>) {
     let mut engine = Engine::new(game, options.limits);
+    let model = crate::syntax::parse(source).model;
+    engine.as_written = Some(crate::check::reference::lower_as_written(&model).map_err(|error| error.to_string()));
     engine.whole_game = options.whole_game;
     let note = engine
         .choose(options.engine)
@@ -344,7 +348,7 @@ impl Session {
         let Some(game) = checked.game else {
             return Err(render(&checked.diagnostics, path, &source, Colour::Plain) + &format!("{path}: not loaded\n"));
         };
-        let (engine, engine_note) = new_engine(&self.options, game);
+        let (engine, engine_note) = new_engine(&self.options, game, &source);
         Ok(Loaded { path: path.to_string(), file_source, edits, source, engine, engine_note, history: Vec::new() })
     }
 
@@ -412,7 +416,7 @@ impl Session {
     fn reset(&mut self) -> Output {
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         let game = loaded.engine.game.clone();
-        (loaded.engine, loaded.engine_note) = new_engine(&self.options, game);
+        (loaded.engine, loaded.engine_note) = new_engine(&self.options, game, &loaded.source);
         loaded.history.clear();
         let text = if loaded.engine.method == Method::Symbolic {
             "restarted: the fixpoint from the safe states\n".to_string()
@@ -1022,7 +1026,7 @@ impl Session {
             let start = offset + line.len() - typed.len();
             return Output::error(formula::render_inserted(&checked.diagnostics, &source, start, &typed));
         };
-        let (engine, engine_note) = new_engine(&self.options, new_game);
+        let (engine, engine_note) = new_engine(&self.options, new_game, &source);
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
         loaded.edits = edits;
         loaded.source = source;

@@ -72,3 +72,51 @@ fn solve_does_not_report_the_folded_games_verdict() {
         assert!(rejected || stdout.contains(": unrealizable"), "{name}:\n{stdout}{}", text(&output.stderr));
     }
 }
+
+/// A certificate found for the game as the checker lowers it (the engine told nothing
+/// of the model as written): `psg certify` accepts it only if that game is the model
+/// as written. Both models are unrealizable as written, so a realizable certificate is
+/// the folded game's, and must be rejected.
+#[test]
+fn certify_rejects_a_certificate_of_a_game_that_is_not_the_model_as_written() {
+    let dir = std::env::temp_dir().join(format!("psg-lowering-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("cannot create {}: {error}", dir.display()));
+    for name in FOLDING_SENSITIVE {
+        let source = std::fs::read_to_string(super::root().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let game = check_source(&source).1.game.expect("the model checks");
+        let mut engine = psg::engine::Engine::new(game.clone(), psg::engine::Limits::default());
+        let verdict = engine.run().name();
+        let certificate =
+            engine.certificate.as_ref().unwrap_or_else(|| panic!("{name}: {verdict} without a certificate"));
+        let file = dir.join(format!("{}.json", verdict));
+        std::fs::write(&file, psg::engine::certificate::written(&game, certificate).to_json())
+            .unwrap_or_else(|error| panic!("cannot write {}: {error}", file.display()));
+        let output = psg(&["certify", name, &file.display().to_string()]);
+        let stdout = text(&output.stdout);
+        if verdict == "realizable" {
+            assert_eq!(output.status.code(), Some(3), "{name}: the folded game's certificate:\n{stdout}");
+            assert!(stdout.contains("agrees with the model as written\" fails"), "{name}:\n{stdout}");
+        } else {
+            assert_eq!(output.status.code(), Some(0), "{name}: the model's own certificate:\n{stdout}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The REPL and `psg simulate` run the engine as `psg solve` does, so they too refuse
+/// the folded game's verdict.
+#[test]
+fn the_repl_and_simulate_do_not_report_the_folded_games_verdict() {
+    use psg::repl::{Options, Session, Timings};
+    for name in FOLDING_SENSITIVE {
+        let mut session = Session::new(Options { base: super::root(), timings: Timings::Hide, ..Options::default() });
+        session.execute(&format!(":load {name}"));
+        let run = session.execute(":run").text;
+        let rejected = run.contains("agrees with the model as written\" fails");
+        assert!(rejected || run.contains("verdict: unrealizable"), "{name}:\n{run}");
+        let output = psg(&["simulate", name]);
+        let stdout = text(&output.stdout);
+        let simulated_unrealizable = output.status.code() == Some(0) && stdout.contains("unrealizable");
+        assert!(output.status.code() == Some(20) || simulated_unrealizable, "{name}:\n{stdout}");
+    }
+}
