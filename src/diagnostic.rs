@@ -197,6 +197,10 @@ pub fn render(diagnostics: &[Diagnostic], file_name: &str, source: &str, colour:
     use ariadne::{Config, IndexType, Label as AriadneLabel, Report, ReportKind, Source};
 
     let mut out = Vec::new();
+    // One index of the source's lines for all the reports: building it is linear in the
+    // source, and once per report made 10,000 warnings on a 180 kB model quadratic
+    // (over a minute).
+    let indexed = Source::from(source);
     for diagnostic in diagnostics {
         let kind = match diagnostic.severity {
             Severity::Error => ReportKind::Error,
@@ -221,7 +225,7 @@ pub fn render(diagnostics: &[Diagnostic], file_name: &str, source: &str, colour:
             report = report.with_help(help);
         }
         // Writing into a Vec cannot fail.
-        let _ = report.finish().write((file_name, Source::from(source)), &mut out);
+        let _ = report.finish().write((file_name, &indexed), &mut out);
     }
     String::from_utf8_lossy(&out).into_owned()
 }
@@ -247,14 +251,16 @@ pub fn render_json(diagnostics: &[Diagnostic], file_name: &str, source: &str) ->
         notes: &'a [String],
         help: Option<&'a str>,
     }
+    // Line starts found once: a scan from the start per label was quadratic.
+    let lines = LineStarts::new(source);
     let mut out = String::new();
     for diagnostic in diagnostics {
         let labels = diagnostic
             .labels
             .iter()
             .map(|label| JsonLabel {
-                start: position(source, label.span.start),
-                end: position(source, label.span.end),
+                start: lines.position(source, label.span.start),
+                end: lines.position(source, label.span.end),
                 byte_start: label.span.start,
                 byte_end: label.span.end,
                 message: &label.message,
@@ -275,13 +281,29 @@ pub fn render_json(diagnostics: &[Diagnostic], file_name: &str, source: &str) ->
     out
 }
 
+/// Where each line of a source starts, for positions of many spans.
+struct LineStarts(Vec<usize>);
+
+impl LineStarts {
+    fn new(source: &str) -> Self {
+        LineStarts(std::iter::once(0).chain(source.match_indices('\n').map(|(index, _)| index + 1)).collect())
+    }
+
+    /// The 1-based line and character column of `byte`, by binary search over the
+    /// line starts.
+    fn position(&self, source: &str, byte: usize) -> Position {
+        let mut byte = byte.min(source.len());
+        while !source.is_char_boundary(byte) {
+            byte -= 1;
+        }
+        let line = self.0.partition_point(|start| *start <= byte);
+        let line_start = self.0[line - 1];
+        Position { line, column: source[line_start..byte].chars().count() + 1 }
+    }
+}
+
 fn position(source: &str, byte: usize) -> Position {
-    let byte = byte.min(source.len());
-    let before = source.get(..byte).unwrap_or(source);
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |index| index + 1);
-    let column = before[line_start..].chars().count() + 1;
-    Position { line, column }
+    LineStarts::new(source).position(source, byte)
 }
 
 /// A 1-based line and character column.

@@ -1078,24 +1078,28 @@ impl PostPool {
             // answers (and the successors it finds) do not depend on what ran before.
             // (A receiver is not `Sync`, which the context's closure must be.)
             let incoming = std::sync::Mutex::new(incoming);
+            // The run's deadline holds on the helpers too (a thread-local of the caller's).
+            let deadline = crate::smt::deadline();
             scope.spawn(move || {
-                crate::smt::in_fresh_context(move || {
-                    let Ok(mut abstractor) = Abstractor::new(game, predicates, timeout) else { return };
-                    abstractor.set_neighbour_search(search);
-                    let incoming = incoming.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
-                    for share in incoming {
-                        for (index, vectors) in share {
-                            if abandoned.load(Ordering::Relaxed) {
-                                break;
-                            }
-                            let before = crate::smt::solver_calls(Phase::Abstraction);
-                            let post = abstractor.environment_post_of(&vectors);
-                            let calls = crate::smt::solver_calls(Phase::Abstraction) - before;
-                            if reply_to.send(PostReply { index, post, calls }).is_err() {
-                                return;
+                crate::smt::until(deadline, || {
+                    crate::smt::in_fresh_context(move || {
+                        let Ok(mut abstractor) = Abstractor::new(game, predicates, timeout) else { return };
+                        abstractor.set_neighbour_search(search);
+                        let incoming = incoming.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+                        for share in incoming {
+                            for (index, vectors) in share {
+                                if abandoned.load(Ordering::Relaxed) {
+                                    break;
+                                }
+                                let before = crate::smt::solver_calls(Phase::Abstraction);
+                                let post = abstractor.environment_post_of(&vectors);
+                                let calls = crate::smt::solver_calls(Phase::Abstraction) - before;
+                                if reply_to.send(PostReply { index, post, calls }).is_err() {
+                                    return;
+                                }
                             }
                         }
-                    }
+                    })
                 })
             });
         }

@@ -116,6 +116,10 @@ enum Command {
         /// (symbolic where it applies).
         #[arg(long, value_enum, default_value_t = EngineArg::Auto)]
         engine: EngineArg,
+        /// When realizable, do not look for a concrete state where the environment has no move (the
+        /// warning's search takes at most 2 s, never past --timeout): for batch runs.
+        #[arg(long)]
+        no_dead_end_search: bool,
     },
     /// Run the synthesized controller against the game, with environment moves from z3.
     #[command(after_help = simulate::EXIT_CODES)]
@@ -232,6 +236,7 @@ pub fn main() -> ExitCode {
             all_traces,
             max_memory,
             engine,
+            no_dead_end_search,
         } => {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             let emit_controller = match emit::parse(&emit_controller) {
@@ -251,6 +256,7 @@ pub fn main() -> ExitCode {
                 all_traces,
                 max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
                 engine: engine.into(),
+                dead_end_search: !no_dead_end_search,
             };
             solve::solve(&file, limits, &options)
         }

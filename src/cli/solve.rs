@@ -56,6 +56,9 @@ pub struct Options {
     pub max_memory: u64,
     /// Which engine to run (`--engine`).
     pub engine: psg::engine::EngineChoice,
+    /// Look for a concrete dead end after a realizable verdict (off with
+    /// `--no-dead-end-search`).
+    pub dead_end_search: bool,
 }
 
 /// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
@@ -150,29 +153,36 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     // A system win may rest on states where the environment cannot move; the abstract
     // dead-end count above sees only sets with no move at all.
-    if matches!(verdict, Verdict::Realizable) {
+    if matches!(verdict, Verdict::Realizable) && options.dead_end_search {
         // A warning is worth little time: at most DEAD_END_SECONDS, and never past
-        // --timeout (z3 4.8's quantifier elimination can take long and then fail).
+        // --timeout (z3 4.8's quantifier elimination can take long and then fail). A
+        // deadline for the whole search, not a limit per call: its projection makes up
+        // to 2,000 checks, and each with the whole budget took a run decided in 0.2 s
+        // to 28.6 s.
         let budget = Duration::from_secs(DEAD_END_SECONDS);
         let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
+        let deadline = Instant::now() + budget;
         let controller = match &engine.certificate {
             Some(psg::certify::Certificate { evidence: psg::certify::Evidence::Realizable { controller }, .. }) => {
                 Some(controller)
             }
             _ => None,
         };
-        let (found, where_) = match (&engine.last_game, controller) {
-            _ if budget.is_zero() => (None, ""),
-            (Some(abstract_game), _) => (
-                psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
-                "some states of a reachable knowledge set",
-            ),
-            (None, Some(controller)) => (
-                psg::engine::dead_ends::find_in_controller(&engine.game, controller, Some(budget)),
-                "some states the controller reaches",
-            ),
-            (None, None) => (None, ""),
-        };
+        // Inside an interruptible run, whose watcher stops the call at the deadline.
+        let ((found, where_), _) = psg::smt::interruptible(&OVER_MEMORY, || {
+            psg::smt::until(Some(deadline), || match (&engine.last_game, controller) {
+                _ if budget.is_zero() => (None, ""),
+                (Some(abstract_game), _) => (
+                    psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
+                    "some states of a reachable knowledge set",
+                ),
+                (None, Some(controller)) => (
+                    psg::engine::dead_ends::find_in_controller(&engine.game, controller, Some(budget)),
+                    "some states the controller reaches",
+                ),
+                (None, None) => (None, ""),
+            })
+        });
         if let Some(state) = found {
             let values: Vec<String> = state
                 .iter()

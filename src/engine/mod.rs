@@ -273,10 +273,33 @@ impl Engine {
     }
 
     fn finish(&mut self, mut iteration: Iteration, verdict: Verdict) -> Iteration {
+        let verdict = self.time_limit_as_such(verdict);
         iteration.verdict = Some(verdict.clone());
         self.verdict = Some(verdict);
         self.iterations.push(iteration.clone());
         iteration
+    }
+
+    /// A solver that gave up, or a certificate left undecided, once the time limit has
+    /// passed is the time limit (z3 says `timeout` or `canceled` for it, from wherever
+    /// the deadline stopped it), never an answer about the model.
+    fn time_limit_as_such(&self, verdict: Verdict) -> Verdict {
+        if !self.remaining().is_some_and(|left| left.is_zero()) {
+            return verdict;
+        }
+        match verdict {
+            Verdict::Inconclusive(Inconclusive::SolverUnknown(reason)) => {
+                Verdict::Inconclusive(Inconclusive::TimeLimit { during: None, solver: Some(reason) })
+            }
+            Verdict::Inconclusive(Inconclusive::CertificateRejected {
+                rejection: crate::certify::Rejection::Unknown { reason, .. },
+                ..
+            }) => Verdict::Inconclusive(Inconclusive::TimeLimit {
+                during: Some("checking the certificate"),
+                solver: Some(reason),
+            }),
+            verdict => verdict,
+        }
     }
 
     /// Runs one iteration. Once a verdict is reached, further calls return it again
@@ -358,6 +381,19 @@ impl Engine {
         }
         let timeout = self.remaining();
         let deadline = timeout.map(|left| Instant::now() + left);
+        // The deadline holds for every z3 call of the step, however many a loop makes
+        // (`smt::until`); `timeout` only bounds each call besides.
+        crate::smt::until(deadline, || self.step_until(iteration, timeout, deadline))
+    }
+
+    /// The work of one step, under the run's deadline.
+    fn step_until(
+        &mut self,
+        mut iteration: Iteration,
+        timeout: Option<Duration>,
+        deadline: Option<Instant>,
+    ) -> Iteration {
+        let index = iteration.index;
         if self.method == Method::Symbolic {
             return self.symbolic_step(iteration, deadline);
         }

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use crate::certify::{Certificate, Child, ConcreteState, CounterStrategy, Evidence, Trace, TreeNode, Turn};
+use crate::certify::{Certificate, Child, ConcreteState, Controller, CounterStrategy, Evidence, Trace, TreeNode, Turn};
 use crate::ir::Game;
 use crate::refine::{Witness, WitnessState};
 use crate::smt::{interrupted, solver_calls};
@@ -84,6 +84,11 @@ impl Engine {
 
     /// One round of the fixpoint.
     pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
+        if self.fixpoint.is_none() {
+            if let Some(iteration) = self.vacuous_step(&mut iteration) {
+                return iteration;
+            }
+        }
         let started = Instant::now();
         let calls = solver_calls(symbolic::PHASE);
         let game = &self.game;
@@ -185,6 +190,41 @@ impl Engine {
 }
 
 impl Engine {
+    /// Vacuity first, as abstraction refinement finds it (no initial knowledge set): a
+    /// model with no initial state is won by the controller with no memory state, which
+    /// the checker accepts as vacuous. The fixpoint would not see it: its rounds look
+    /// for initial states outside the regions, and with none it went on to the
+    /// iteration limit (an unsatisfiable `init` over an enum or an int range). `None`
+    /// when the model has an initial state (or z3 cannot tell): the rounds decide.
+    fn vacuous_step(&mut self, iteration: &mut Iteration) -> Option<Iteration> {
+        let started = Instant::now();
+        let calls = solver_calls(crate::smt::Phase::Verification);
+        if crate::certify::initial_states_exist(&self.game, self.remaining()) != Some(false) {
+            return None;
+        }
+        let controller = Controller { initial: Vec::new(), states: Vec::new() };
+        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller });
+        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+        if interrupted() {
+            return Some(Self::interrupted(iteration.clone()));
+        }
+        iteration
+            .explanation
+            .push("the model has no initial state: the controller with no memory state wins".to_string());
+        Some(match checked {
+            Ok(accepted) => {
+                self.certificate = Some(certificate);
+                self.vacuous = accepted.vacuous;
+                self.finish(iteration.clone(), Verdict::Realizable)
+            }
+            Err(rejection) => self.finish(
+                iteration.clone(),
+                Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "realizable", rejection }),
+            ),
+        })
+    }
+
     /// Seeds abstraction refinement with the atoms of the winning region of the same
     /// game with every input observed (the symbolic engine's fixpoint): the predicates
     /// a controller with full information needs, as a start for the one with the

@@ -16,6 +16,11 @@
 //! flag (set by a Ctrl-C handler, which itself may not call z3) and then stops the z3
 //! call in progress on the working thread. From then on every check of that work
 //! answers unknown ([`INTERRUPTED`]) at once, so callers see one consistent reason.
+//!
+//! Deadlines: [`until`] gives the work on this thread a deadline for all of it (the
+//! run's `--timeout`), not a limit per call: no check or tactic runs past it, and every
+//! one asked after it answers unknown (`timeout`) at once, so a loop of z3 calls (a
+//! projection's cubes, an enumeration) ends at the deadline whatever its own bound.
 
 use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet};
@@ -358,6 +363,62 @@ pub fn interrupted() -> bool {
     RUN.with(|run| run.borrow().as_ref().is_some_and(|shared| lock(shared).requested))
 }
 
+thread_local! {
+    /// The deadline of the work on this thread ([`until`]), if any.
+    static DEADLINE: Cell<Option<Instant>> = const { Cell::new(None) };
+}
+
+/// Runs `work` with `deadline` (or an enclosing [`until`]'s, if earlier) for every z3
+/// call it makes on this thread: a check is stopped there (by the watcher of the
+/// [`interruptible`] run, or by z3's own limit outside one), and answers unknown with
+/// reason `timeout`, without a call, once it has passed. A per-call limit ("each check
+/// gets the time left") let a loop of calls run one limit per call: a projection of
+/// 20,000 cubes ran 87 s under `--timeout 2`.
+pub fn until<T>(deadline: Option<Instant>, work: impl FnOnce() -> T) -> T {
+    /// Puts back the enclosing deadline, also when the work panics.
+    struct Restore(Option<Instant>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            DEADLINE.with(|cell| cell.set(self.0));
+        }
+    }
+    let outer = DEADLINE.with(Cell::get);
+    let _restore = Restore(outer);
+    DEADLINE.with(|cell| cell.set(earlier(outer, deadline)));
+    work()
+}
+
+/// The deadline of the work on this thread ([`until`]), for work that hands part of
+/// itself to other threads (which then call [`until`] with it).
+pub fn deadline() -> Option<Instant> {
+    DEADLINE.with(Cell::get)
+}
+
+/// Whether the deadline of the work on this thread ([`until`]) has passed.
+pub fn past_deadline() -> bool {
+    deadline().is_some_and(|deadline| Instant::now() >= deadline)
+}
+
+/// The earlier of two optional instants (`None` is never).
+fn earlier(a: Option<Instant>, b: Option<Instant>) -> Option<Instant> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, None) => a,
+        (None, b) => b,
+    }
+}
+
+/// The time left until the deadline of [`until`] and a call's own limit, whichever
+/// comes first (`None`: no limit).
+fn limit_with_deadline(limit: Option<Duration>) -> Option<Duration> {
+    let left = deadline().map(|deadline| deadline.saturating_duration_since(Instant::now()));
+    match (limit, left) {
+        (Some(limit), Some(left)) => Some(limit.min(left)),
+        (limit, None) => limit,
+        (None, left) => left,
+    }
+}
+
 /// Runs one z3 call that an interrupt may stop; `None`, without the call, when the
 /// work was interrupted already.
 fn stoppable<T>(call: impl FnOnce() -> T) -> Option<T> {
@@ -488,6 +549,8 @@ pub struct SmtSolver {
     /// The time limit of each check when the watcher of the [`interruptible`] run
     /// keeps it rather than z3 (see [`watcher_keeps_time`]).
     watched_limit: Option<Duration>,
+    /// The time limit z3 keeps for each check (set in the solver's parameters).
+    z3_limit: Option<Duration>,
 }
 
 /// Whether a time limit can be left to the watcher of an [`interruptible`] run on this
@@ -536,7 +599,7 @@ impl SmtSolver {
         let solver = Solver::new();
         let (watched_limit, z3_limit) = split_limit(timeout);
         solver.set_params(&solver_params(z3_limit));
-        SmtSolver { solver, phase, has_time_limit: timeout.is_some(), watched_limit }
+        SmtSolver { solver, phase, has_time_limit: timeout.is_some(), watched_limit, z3_limit }
     }
 
     pub fn assert(&self, formula: &SmtFormula) {
@@ -548,6 +611,7 @@ impl SmtSolver {
     pub fn limit(&mut self, timeout: Option<Duration>) {
         let (watched_limit, z3_limit) = split_limit(timeout);
         self.watched_limit = watched_limit;
+        self.z3_limit = z3_limit;
         self.solver.set_params(&replacing_params(z3_limit));
         self.has_time_limit = timeout.is_some();
     }
@@ -575,21 +639,41 @@ impl SmtSolver {
         })
     }
 
-    /// A check, stoppable, with its time limit kept by z3 or by the watcher.
+    /// A check, stoppable, with its time limit kept by z3 or by the watcher, and never
+    /// past the deadline of [`until`]: once that has passed, `timeout` without a call.
     fn timed(&self, check: impl FnOnce() -> SatResult) -> Answer {
-        let Some(limit) = self.watched_limit else { return self.answer(stoppable(check)) };
-        // Outside the run the solver was made in there is no watcher: z3 keeps it.
-        if !watcher_keeps_time() {
-            self.solver.set_params(&solver_params(Some(limit)));
-            let answer = self.answer(stoppable(check));
-            self.solver.set_params(&replacing_params(None));
-            return answer;
+        let run_deadline = deadline();
+        if run_deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+            return self.answer_timeout();
         }
-        match stoppable_until(Some(Instant::now() + limit), check) {
-            Some((_, true)) if !interrupted() => Answer::Unknown("timeout".to_string()),
-            Some((result, _)) => self.answer(Some(result)),
-            None => self.answer(None),
+        if watcher_keeps_time() {
+            let own = self.watched_limit.map(|limit| Instant::now() + limit);
+            return match stoppable_until(earlier(own, run_deadline), check) {
+                Some((_, true)) => self.answer_timeout(),
+                Some((result, _)) => self.answer(Some(result)),
+                None => self.answer(None),
+            };
         }
+        // No watcher (outside a run, or outside the run the solver was made in): z3
+        // keeps the limit, for this check the earlier of the solver's and the deadline.
+        let own = self.watched_limit.or(self.z3_limit);
+        let limit = limit_with_deadline(own);
+        if limit == self.z3_limit {
+            return self.answer(stoppable(check));
+        }
+        self.solver.set_params(&solver_params(limit));
+        let answer = self.answer(stoppable(check));
+        self.solver.set_params(&replacing_params(self.z3_limit));
+        answer
+    }
+
+    /// The answer of a check stopped at its limit or the deadline (or not made, past
+    /// the deadline): `timeout`, unless the run was interrupted.
+    fn answer_timeout(&self) -> Answer {
+        if interrupted() {
+            return Answer::Unknown(INTERRUPTED.to_string());
+        }
+        Answer::Unknown("timeout".to_string())
     }
 
     /// The answer of a check, `None` when it was not made because of an interrupt.
@@ -612,7 +696,7 @@ impl SmtSolver {
                 // is the only way this solver's check is canceled, since psg's
                 // interrupts set the run's flag before they reach z3 (`interrupted`
                 // above). A timeout, then, not a Ctrl-C that would end the run.
-                if reason == "canceled" && self.has_time_limit {
+                if reason == "canceled" && (self.has_time_limit || deadline().is_some()) {
                     return Answer::Unknown("timeout".to_string());
                 }
                 if reason == "canceled" && RUN.with(|run| run.borrow().is_some()) {
@@ -1323,7 +1407,10 @@ pub fn simplify_in_context(formula: &SmtFormula, time_left: Option<Duration>) ->
     let contextual =
         if term_count_at_most(formula, SOLVER_SIMPLIFY_LIMIT) { "ctx-solver-simplify" } else { "ctx-simplify" };
     let tactic = Tactic::new("simplify").and_then(&Tactic::new(contextual)).and_then(&Tactic::new("simplify"));
-    let deadline = time_left.map(|left| Instant::now() + left);
+    let deadline = earlier(time_left.map(|left| Instant::now() + left), deadline());
+    if deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+        return None;
+    }
     // After an interrupt the caller throws the result away: any equivalent will do.
     match stoppable_until(deadline, || tactic.apply(&goal, None)) {
         Some((_, true)) => None,
@@ -1363,6 +1450,20 @@ fn some_term(formula: &Bool, mut found: impl FnMut(&Dynamic, usize) -> bool) -> 
     false
 }
 
+/// `tactic` applied to `goal`, stopped at the deadline of [`until`] (by the watcher of
+/// the [`interruptible`] run); `None` when it fails, is interrupted or the deadline
+/// passes first.
+fn tactic_until_deadline(tactic: &Tactic, goal: &Goal) -> Option<z3::ApplyResult> {
+    let deadline = deadline();
+    if deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+        return None;
+    }
+    match stoppable_until(deadline, || tactic.apply(goal, None))? {
+        (_, true) => None,
+        (result, false) => result.ok(),
+    }
+}
+
 /// `∃ vars. body` by z3's `qe` tactic (not its model-based projection), simplified;
 /// `None` when the tactic fails or leaves a quantifier.
 fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
@@ -1371,7 +1472,7 @@ fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
     let goal = Goal::new(false, false, false);
     goal.assert(&quantified);
     let tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
-    let result = stoppable(|| tactic.apply(&goal, None))?.ok()?;
+    let result = tactic_until_deadline(&tactic, &goal)?;
     let disjuncts: Vec<Bool> = result.list_subgoals().map(|subgoal| Bool::and(&subgoal.get_formulas())).collect();
     let eliminated = Bool::or(&disjuncts).simplify();
     (!has_quantifier(&eliminated)).then_some(eliminated)
@@ -1389,10 +1490,10 @@ pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Durati
     let goal = Goal::new(false, false, false);
     goal.assert(&quantified);
     let mut tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
-    if let Some(timeout) = timeout {
+    if let Some(timeout) = limit_with_deadline(timeout) {
         tactic = tactic.try_for(timeout);
     }
-    let result = stoppable(|| tactic.apply(&goal, None))?.ok()?;
+    let result = tactic_until_deadline(&tactic, &goal)?;
     let mut disjuncts = Vec::new();
     for subgoal in result.list_subgoals() {
         let formulas = subgoal.get_formulas();

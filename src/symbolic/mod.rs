@@ -164,9 +164,7 @@ impl Pieces {
         let unsafe_environment: Vec<Formula> =
             letters.iter().map(|letter| fixed(&unsafe_states, Player::Environment, letter)).collect();
         let safe = |unsafe_states: &Formula| Formula::and([unsafe_states.clone().negate(), invariant.clone()]);
-        let branches = Formula::or(
-            game.environment.iter().map(|branch| Formula::and([branch.guard.clone(), branch.update.clone()])),
-        );
+        let branches = game.environment_branches();
         let next_invariant = game.invariant(Time::Next);
         let mut pieces = Pieces {
             safe_system: unsafe_system.iter().map(safe).collect(),
