@@ -172,6 +172,8 @@ pub struct NeighbourSearch {
     links: Vec<(usize, usize, Screen)>,
     /// Numeric slots, and whether each must stay an integer.
     numeric: Vec<(usize, bool)>,
+    /// For each slot, whether it is an integer variable's.
+    integer: Vec<bool>,
     /// For each variable, the predicates that read it.
     readers: Vec<Vec<usize>>,
     /// For each slot, the boundaries whose linear form reads it.
@@ -230,6 +232,10 @@ impl NeighbourSearch {
             numeric.push((slot(VarId(index), Time::Current), integer));
             numeric.push((slot(VarId(index), Time::Next), integer));
         }
+        let mut integer = vec![false; 2 * game.variables.len()];
+        for (slot, is_integer) in &numeric {
+            integer[*slot] = *is_integer;
+        }
         let mut readers = vec![Vec::new(); game.variables.len()];
         for (index, predicate) in predicates.list.iter().enumerate() {
             for var in &predicate.vars {
@@ -243,6 +249,7 @@ impl NeighbourSearch {
             }
         }
         Some(NeighbourSearch {
+            integer,
             readers,
             crossing,
             transition,
@@ -391,11 +398,13 @@ impl NeighbourSearch {
         let mut moved_current = BitVector::new(0);
         while let Some((transition, mut point, current_bits, next_bits)) = queue.pop_front() {
             for group in self.groups(&point) {
-                // Only next-state variables decide the successor's bit vector.
-                if group.iter().all(|slot| slot % 2 == 0) {
+                // Only next-state variables decide the successor's bit vector, and only
+                // those some predicate reads: moving an input nothing reads changes no
+                // bit (10,000 of them made each search quadratic).
+                if group.iter().all(|slot| slot % 2 == 0 || self.readers[slot / 2].is_empty()) {
                     continue;
                 }
-                let integer = group.iter().any(|slot| self.numeric.iter().any(|(s, int)| s == slot && *int));
+                let integer = group.iter().any(|slot| self.integer[*slot]);
                 let moves_current = group.iter().any(|slot| slot % 2 == 0);
                 for shift in self.shifts(&point, &group, integer) {
                     if exact_checks >= budget {

@@ -124,15 +124,40 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
     let mut literals = Vec::new();
     projection.implicant(&Dynamic::from(body.clone()), true, &mut literals);
     let mut left: Vec<&Dynamic> = Vec::new();
+    // Which literals mention each variable: a variable in none is eliminated as it is
+    // (nothing changes), one in a single literal by dropping that literal (what the
+    // elimination below gives then: one bound, or an equality to substitute nowhere),
+    // both without a pass over all the literals. A model with 10,000 inputs nothing
+    // reads has 10,000 frame equalities `x' == x`, and a pass per variable was
+    // quadratic. (`None` marks a literal dropped since the index was made.)
+    let mut index = LiteralIndex::new(std::mem::take(&mut literals));
     for var in eliminate {
         let Some(name) = constant_name(var) else {
             left.push(var);
             continue;
         };
-        let mentioned_elsewhere = literals.iter().any(|literal| match literal {
-            Literal::Other(other) => mentions(&Dynamic::from(other.clone()), &name),
-            Literal::Linear(..) => false,
-        });
+        let mentioned_elsewhere = index.others.iter().any(|other| mentions(&Dynamic::from(other.clone()), &name));
+        if !mentioned_elsewhere {
+            match index.mentioning(&name) {
+                [] => continue,
+                [single] => {
+                    let single = *single;
+                    let droppable = match (var.sort_kind(), &index.literals[single]) {
+                        (SortKind::Real, Some(_)) => true,
+                        (SortKind::Int, Some(literal)) => {
+                            projection.integer_literals(&name, std::slice::from_ref(literal)).is_some()
+                        }
+                        _ => false,
+                    };
+                    if droppable {
+                        index.drop_literal(single);
+                        continue;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let literals = index.literals();
         let eliminated = match var.sort_kind() {
             _ if mentioned_elsewhere => None,
             SortKind::Real => projection.eliminate(&name, &literals),
@@ -142,10 +167,11 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
             _ => None,
         };
         match eliminated {
-            Some(eliminated) => literals = eliminated,
+            Some(eliminated) => index = LiteralIndex::new(eliminated),
             None => left.push(var),
         }
     }
+    let literals = index.literals();
     let cube = Bool::and(&literals.iter().map(|literal| projection.term(literal)).collect::<Vec<_>>());
     if left.is_empty() {
         return Some(cube);
@@ -161,6 +187,53 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
         let pairs: Vec<(&Dynamic, &Dynamic)> = values.iter().map(|(a, b)| (a, b)).collect();
         Dynamic::from(cube.clone()).substitute(&pairs).as_bool()
     })
+}
+
+/// The literals of a projection in their order, with the linear ones that mention each
+/// variable (see [`project_at`]).
+struct LiteralIndex {
+    literals: Vec<Option<Literal>>,
+    /// The literals that are not linear (each is kept as it is).
+    others: Vec<Bool>,
+    mentioning: HashMap<String, Vec<usize>>,
+}
+
+impl LiteralIndex {
+    fn new(literals: Vec<Literal>) -> Self {
+        let mut others = Vec::new();
+        let mut mentioning: HashMap<String, Vec<usize>> = HashMap::new();
+        for (position, literal) in literals.iter().enumerate() {
+            match literal {
+                Literal::Linear(term, _) => {
+                    for name in term.coefficients.keys() {
+                        mentioning.entry(name.clone()).or_default().push(position);
+                    }
+                }
+                Literal::Other(other) => others.push(other.clone()),
+            }
+        }
+        LiteralIndex { literals: literals.into_iter().map(Some).collect(), others, mentioning }
+    }
+
+    /// The literals still there that mention `name` linearly, by position.
+    fn mentioning(&self, name: &str) -> &[usize] {
+        self.mentioning.get(name).map_or(&[], Vec::as_slice)
+    }
+
+    fn drop_literal(&mut self, position: usize) {
+        if let Some(Literal::Linear(term, _)) = self.literals[position].take() {
+            for name in term.coefficients.keys() {
+                if let Some(positions) = self.mentioning.get_mut(name) {
+                    positions.retain(|other| *other != position);
+                }
+            }
+        }
+    }
+
+    /// The literals still there, in their order.
+    fn literals(&self) -> Vec<Literal> {
+        self.literals.iter().flatten().cloned().collect()
+    }
 }
 
 impl Projection<'_> {
