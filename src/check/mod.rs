@@ -1111,7 +1111,8 @@ impl Checker {
                 continue;
             };
             match self.formula(formula, Place::Spec) {
-                Some(lowered) => specs.push(lowered),
+                // Bounds another one implies say nothing (see `without_redundant_bounds`).
+                Some(lowered) => specs.push(crate::ir::linear::without_redundant_bounds(lowered)),
                 None => ok = false,
             }
         }

@@ -265,6 +265,84 @@ fn scale_to_coprime_integers(expr: &LinearExpr) -> LinearExpr {
     out
 }
 
+/// A bound `e + c ⋈ 0` (⋈ `<` or `<=`) as the linear part `e`, with coprime integer
+/// coefficients, the constant `c` and whether it is strict; `None` for any other
+/// formula.
+fn bound(formula: &Formula) -> Option<(BTreeMap<(VarId, Time), Rational>, Rational, bool)> {
+    let Formula::Compare(comparison, a, b) = formula else { return None };
+    let (a, b) = (LinearExpr::of_term(a)?, LinearExpr::of_term(b)?);
+    let (expr, strict) = match comparison {
+        Comparison::Lt => (LinearExpr::difference(&a, &b), true),
+        Comparison::Le => (LinearExpr::difference(&a, &b), false),
+        Comparison::Gt => (LinearExpr::difference(&b, &a), true),
+        Comparison::Ge => (LinearExpr::difference(&b, &a), false),
+        Comparison::Eq | Comparison::Ne => return None,
+    };
+    if expr.coefficients.is_empty() {
+        return None;
+    }
+    // Integer coefficients, then divided by their (positive) gcd: `2x <= 4` and
+    // `x <= 3` bound the same term.
+    let expr = scale_to_coprime_integers(&expr);
+    let gcd = expr.coefficients.values().fold(BigInt::zero(), |acc, value| acc.gcd(&value.numer()));
+    let divisor = Rational::from_integer(if gcd.is_zero() { BigInt::one() } else { gcd.abs() });
+    let coefficients: Option<BTreeMap<(VarId, Time), Rational>> =
+        expr.coefficients.iter().map(|(key, value)| Some((*key, value.div(&divisor)?))).collect();
+    Some((coefficients?, expr.constant.div(&divisor)?, strict))
+}
+
+/// `formula` with each conjunction's bounds on one linear term reduced to the
+/// strongest (`x >= 0 && x >= 1 && … && x >= 99999` is `x >= 99999`) and each
+/// disjunction's to the weakest: the same states, in time linear in the formula. A
+/// spec written as one conjunction of 10^5 such atoms gave 10^5 initial predicates, and
+/// the first abstraction alone took half a minute and 2 GB; every kept atom is written
+/// as it was, where it was.
+pub fn without_redundant_bounds(formula: Formula) -> Formula {
+    match formula {
+        Formula::And(parts) => Formula::and(strongest_bounds(parts, true)),
+        Formula::Or(parts) => Formula::or(strongest_bounds(parts, false)),
+        Formula::Not(inner) => Formula::Not(Box::new(without_redundant_bounds(*inner))),
+        other => other,
+    }
+}
+
+/// The parts of a conjunction (`conjunction`) or disjunction, each reduced by
+/// [`without_redundant_bounds`], with only the strongest (weakest) bound on each term.
+fn strongest_bounds(parts: Vec<Formula>, conjunction: bool) -> Vec<Formula> {
+    type Key = BTreeMap<(VarId, Time), Rational>;
+    let parts: Vec<Formula> = parts.into_iter().map(without_redundant_bounds).collect();
+    // For each term, the position of the bound kept so far with its constant and
+    // strictness. `e + c ⋈ 0` is stronger the larger `c`, and strict at an equal `c`.
+    let mut kept: BTreeMap<Key, (usize, Rational, bool)> = BTreeMap::new();
+    let mut is_bound = vec![false; parts.len()];
+    for (position, part) in parts.iter().enumerate() {
+        let Some((key, constant, strict)) = bound(part) else { continue };
+        is_bound[position] = true;
+        let replace = match kept.get(&key) {
+            None => true,
+            Some((_, best, best_strict)) => {
+                let stronger = constant > *best || (constant == *best && strict && !best_strict);
+                let weaker = constant < *best || (constant == *best && !strict && *best_strict);
+                if conjunction {
+                    stronger
+                } else {
+                    weaker
+                }
+            }
+        };
+        if replace {
+            kept.insert(key, (position, constant, strict));
+        }
+    }
+    let keep: std::collections::BTreeSet<usize> = kept.values().map(|(position, _, _)| *position).collect();
+    parts
+        .into_iter()
+        .enumerate()
+        .filter(|(position, _)| !is_bound[*position] || keep.contains(position))
+        .map(|(_, part)| part)
+        .collect()
+}
+
 /// Replaces every `if-then-else` inside terms and formulas by Boolean structure, so
 /// that every comparison compares ite-free terms.
 pub fn lift_ite(formula: &Formula) -> Formula {
