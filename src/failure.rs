@@ -25,6 +25,9 @@ pub enum Failure {
     InputAsOutput(String),
     /// A file given as a certificate that is not one.
     NotACertificate { path: PathBuf, error: String },
+    /// A certificate over a limit of the reader (`certify::read`): its size, a
+    /// formula's size or nesting, a value's length.
+    CertificateLimit { path: PathBuf, error: String },
     /// A command-line argument that makes no sense.
     Usage(String),
     /// `--engine symbolic` on a game it does not decide (an input not always observed).
@@ -47,6 +50,7 @@ impl Failure {
             Failure::Unwritable { .. } => "psg::unwritable-output",
             Failure::InputAsOutput(_) => "psg::input-as-output",
             Failure::NotACertificate { .. } => "psg::not-a-certificate",
+            Failure::CertificateLimit { .. } => "psg::certificate-limit",
             Failure::Usage(_) => "psg::usage",
             Failure::EngineNotApplicable { .. } => "psg::engine-not-applicable",
         }
@@ -61,6 +65,9 @@ impl Failure {
             }
             Failure::InputAsOutput(_) => Some("choose another output path"),
             Failure::NotACertificate { .. } => Some("certificates are written by `psg solve --certificate FILE`"),
+            Failure::CertificateLimit { .. } => Some(
+                "the limits keep reading a certificate fast and psg's own certificates stay far inside them (docs/certificates.md)",
+            ),
             Failure::Usage(_) => None,
             Failure::EngineNotApplicable { .. } => {
                 Some("use `--engine cegar` (or `auto`), which decides games with hidden inputs")
@@ -77,6 +84,9 @@ impl fmt::Display for Failure {
             Failure::InputAsOutput(message) | Failure::Usage(message) => f.write_str(message),
             Failure::NotACertificate { path, error } => {
                 write!(f, "{} is not a psg certificate: {error}", path.display())
+            }
+            Failure::CertificateLimit { path, error } => {
+                write!(f, "{} is not read as a certificate: {error}", path.display())
             }
             Failure::EngineNotApplicable { path, reason } => {
                 write!(f, "`--engine symbolic` does not apply to {}: {reason}", path.display())

@@ -1,31 +1,47 @@
-//! Reading a certificate's formulas (psg syntax) against the model: every formula is
-//! appended to the model's source as one more specification, the whole is checked
-//! once, and the lowered specifications are read back in order. So a certificate's
-//! formulas mean exactly what the same text means in the model, names, definitions and
-//! constants included.
+//! Reading a certificate's formulas (psg syntax) against the model: each formula is
+//! parsed on its own as one expression and lowered against the model's scope
+//! ([`crate::check::ModelScope`]), as a specification's formula would be. So a
+//! certificate's formulas mean what the same text means in the model (names,
+//! definitions and constants included), and a formula can only be a formula: text
+//! that would declare something, or close the expression and go on, does not parse.
+//! (Formulas used to be pasted into the model's source, and a pasted declaration of
+//! an input made the checker index past the game's variables.)
 
-use crate::check::check_source;
-use crate::diagnostic::{render, Colour, Severity};
+use crate::check::ModelScope;
+use crate::diagnostic::{render, Colour};
 use crate::ir::Formula;
 
+use super::read::{formula_too_deep, formula_too_large};
 use super::{Certificate, Controller, Edge, Evidence, Fact, MemoryState, ObservationKey};
 
 /// A certificate formula that does not check against the model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LoweringError {
-    /// Where the formula is, e.g. "memory state 3".
+    /// Where the formula is in the certificate, as a JSON path:
+    /// `controller.states[3].successors[0].observation.facts[1].formula`.
     pub place: String,
     pub formula: String,
-    /// The checker's diagnostics, rendered without colour.
+    /// The checker's diagnostics, rendered without colour against the formula's text
+    /// (named by `place`, so positions are line:column in the formula); for a limit,
+    /// which one.
     pub diagnostics: String,
+    /// Whether the formula is over a limit of the reader (its size or nesting)
+    /// rather than wrong.
+    pub limit: bool,
 }
 
 impl std::fmt::Display for LoweringError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.formula.is_empty() {
+            return write!(f, "{}: {}", self.place, self.diagnostics);
+        }
+        // A formula near the size limit is not printed whole.
+        let shown: String = self.formula.chars().take(200).collect();
+        let cut = if shown.len() < self.formula.len() { "…" } else { "" };
         write!(
             f,
-            "the formula of {} does not check against the model: {}\n{}",
-            self.place, self.formula, self.diagnostics
+            "the formula at {} does not check against the model: {shown:?}{cut}\n{}",
+            self.place, self.diagnostics
         )
     }
 }
@@ -33,34 +49,49 @@ impl std::fmt::Display for LoweringError {
 /// The certificate with its formulas lowered against the model whose source is
 /// `source` (which must check without errors).
 pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Certificate<Formula>, LoweringError> {
-    let mut texts: Vec<(String, &str)> = Vec::new();
-    if let Evidence::Realizable { controller } = &certificate.evidence {
-        collect_keys(&controller.initial, "the initial choice", &mut texts);
-        for state in &controller.states {
-            texts.push((format!("memory state {}", state.id), &state.formula));
-            collect_keys(&state.successors, &format!("memory state {}", state.id), &mut texts);
+    let Some(scope) = ModelScope::new(source) else {
+        return Err(LoweringError {
+            place: "the model".to_string(),
+            formula: String::new(),
+            diagnostics: "the model has errors".to_string(),
+            limit: false,
+        });
+    };
+    let lower = |place: String, text: &str| -> Result<Formula, LoweringError> {
+        if let Some(reason) = formula_too_large(text) {
+            return Err(LoweringError { place, formula: String::new(), diagnostics: reason, limit: true });
         }
-    }
-    let lowered = lower_all(source, &texts)?;
-    let mut lowered = lowered.into_iter();
-    let mut next = || lowered.next().unwrap_or(Formula::Const(false));
+        scope.formula(text).map_err(|diagnostics| {
+            if diagnostics.iter().any(|diagnostic| diagnostic.code == "E0006") {
+                return LoweringError {
+                    place: place.clone(),
+                    formula: String::new(),
+                    diagnostics: formula_too_deep(),
+                    limit: true,
+                };
+            }
+            LoweringError {
+                diagnostics: render(&diagnostics[..diagnostics.len().min(1)], &place, text, Colour::Plain),
+                place,
+                formula: text.to_string(),
+                limit: false,
+            }
+        })
+    };
     let evidence = match &certificate.evidence {
         Evidence::Realizable { controller } => {
-            let initial = lower_edges(&controller.initial, &mut next);
-            let states = controller
-                .states
-                .iter()
-                .map(|state| {
-                    let formula = next();
-                    MemoryState {
-                        id: state.id,
-                        turn: state.turn,
-                        formula,
-                        letter: state.letter.clone(),
-                        successors: lower_edges(&state.successors, &mut next),
-                    }
-                })
-                .collect();
+            let initial = lower_edges(&controller.initial, "controller.initial", &lower)?;
+            let mut states = Vec::with_capacity(controller.states.len());
+            for (index, state) in controller.states.iter().enumerate() {
+                let at = format!("controller.states[{index}]");
+                states.push(MemoryState {
+                    id: state.id,
+                    turn: state.turn,
+                    formula: lower(format!("{at}.formula"), &state.formula)?,
+                    letter: state.letter.clone(),
+                    successors: lower_edges(&state.successors, &format!("{at}.successors"), &lower)?,
+                });
+            }
             Evidence::Realizable { controller: Controller { initial, states } }
         }
         Evidence::Unrealizable { counter_strategy } => {
@@ -75,74 +106,27 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
     })
 }
 
-fn collect_keys<'c>(edges: &'c [Edge], place: &str, texts: &mut Vec<(String, &'c str)>) {
+fn lower_edges(
+    edges: &[Edge],
+    at: &str,
+    lower: &impl Fn(String, &str) -> Result<Formula, LoweringError>,
+) -> Result<Vec<Edge<Formula>>, LoweringError> {
+    let mut lowered = Vec::with_capacity(edges.len());
     for (index, edge) in edges.iter().enumerate() {
-        for fact in &edge.observation.facts {
-            texts.push((format!("a fact of key {index} of {place}"), &fact.formula));
+        let mut facts = Vec::with_capacity(edge.observation.facts.len());
+        for (number, fact) in edge.observation.facts.iter().enumerate() {
+            let place = format!("{at}[{index}].observation.facts[{number}].formula");
+            facts.push(Fact { formula: lower(place, &fact.formula)?, value: fact.value });
         }
-    }
-}
-
-fn lower_edges(edges: &[Edge], next: &mut impl FnMut() -> Formula) -> Vec<Edge<Formula>> {
-    edges
-        .iter()
-        .map(|edge| Edge {
+        lowered.push(Edge {
             observation: ObservationKey {
                 observed: edge.observation.observed.clone(),
                 reporting: edge.observation.reporting.clone(),
                 readings: edge.observation.readings.clone(),
-                facts: edge.observation.facts.iter().map(|fact| Fact { formula: next(), value: fact.value }).collect(),
+                facts,
             },
             state: edge.state,
-        })
-        .collect()
-}
-
-/// Lowers every text, in order, in one check of the model with the texts appended.
-fn lower_all(source: &str, texts: &[(String, &str)]) -> Result<Vec<Formula>, LoweringError> {
-    let (_, original) = check_source(source);
-    let Some(game) = original.game else {
-        return Err(LoweringError {
-            place: "the model".to_string(),
-            formula: String::new(),
-            diagnostics: "the model has errors".to_string(),
-        });
-    };
-    if texts.is_empty() {
-        return Ok(Vec::new());
-    }
-    let before = game.specs.len();
-    let mut augmented = String::with_capacity(source.len() + texts.iter().map(|(_, t)| t.len() + 16).sum::<usize>());
-    augmented.push_str(source);
-    let mut starts = Vec::with_capacity(texts.len());
-    for (_, text) in texts {
-        augmented.push_str("\nalways not (");
-        starts.push(augmented.len());
-        augmented.push_str(text);
-        augmented.push_str("\n)");
-    }
-    augmented.push('\n');
-    let (_, checked) = check_source(&augmented);
-    let errors: Vec<_> = checked.diagnostics.iter().filter(|d| d.severity == Severity::Error).cloned().collect();
-    if let Some(first) = errors.first() {
-        // Name the formula the first error points into.
-        let at = first.span().start;
-        let index = starts.iter().rposition(|start| *start <= at).unwrap_or(0);
-        let (place, text) = &texts[index];
-        return Err(LoweringError {
-            place: place.clone(),
-            formula: text.to_string(),
-            diagnostics: render(&errors[..1], "<certificate>", &augmented, Colour::Plain),
         });
     }
-    match checked.game {
-        Some(augmented_game) if augmented_game.specs.len() == before + texts.len() => {
-            Ok(augmented_game.specs[before..].to_vec())
-        }
-        _ => Err(LoweringError {
-            place: "the certificate".to_string(),
-            formula: String::new(),
-            diagnostics: "its formulas could not be lowered".to_string(),
-        }),
-    }
+    Ok(lowered)
 }

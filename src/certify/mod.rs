@@ -25,6 +25,7 @@ pub mod controller;
 pub mod counterexample;
 mod lower;
 mod observation;
+pub mod read;
 pub mod smtlib;
 
 use std::collections::BTreeMap;
@@ -37,6 +38,7 @@ use crate::ir::{Formula, Game, Player};
 
 pub use lower::{lower_certificate, LoweringError};
 pub use observation::key_formula;
+pub use read::{read, ReadError};
 
 /// The format's name and version, written into every certificate.
 pub const FORMAT: &str = "psg-certificate";
@@ -219,22 +221,10 @@ impl Certificate<String> {
         text
     }
 
-    /// Reads a certificate file's text; the error says what is wrong with it.
+    /// Reads a certificate file's text, within the reader's limits ([`read::parse`]);
+    /// the error says what is wrong with it.
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let certificate: Certificate = serde_json::from_str(text).map_err(|error| error.to_string())?;
-        if certificate.format != FORMAT {
-            return Err(format!(
-                "this is not a psg certificate (format {:?}, expected {FORMAT:?})",
-                certificate.format
-            ));
-        }
-        if certificate.version != VERSION {
-            return Err(format!(
-                "certificate version {} is not supported (this psg reads {VERSION})",
-                certificate.version
-            ));
-        }
-        Ok(certificate)
+        read::parse(text).map_err(|error| error.to_string())
     }
 }
 

@@ -385,7 +385,7 @@ fn a_formula_that_does_not_check_is_reported_with_its_place() {
     let Evidence::Realizable { controller } = &mut written.evidence else { panic!("a controller") };
     controller.states[2].formula = "x >= nowhere".to_string();
     let error = lower_certificate(EXAMPLE2, &written).expect_err("does not lower");
-    assert_eq!(error.place, "memory state 2");
+    assert_eq!(error.place, "controller.states[2].formula");
     assert!(error.diagnostics.contains("nowhere"), "{}", error.diagnostics);
 }
 
@@ -424,4 +424,77 @@ fn a_trace_that_ends_safe_is_not_lost() {
         state.values.insert("x".to_string(), "1".to_string());
     }
     assert_eq!(rejected(&game, &certificate), Obligation::TraceLost { trace: index });
+}
+
+#[test]
+fn the_reader_refuses_formulas_and_files_over_its_limits() {
+    use super::read::{read, ReadError, MAX_CERTIFICATE_BYTES, MAX_FORMULA_BYTES};
+    let (game, certificate) = certified(EXAMPLE2);
+    let written = crate::engine::certificate::written(&game, &certificate);
+    let with_formula = |formula: String| {
+        let mut changed = written.clone();
+        let Evidence::Realizable { controller } = &mut changed.evidence else { panic!("a controller") };
+        controller.states[1].formula = formula;
+        changed.to_json()
+    };
+    let limit = |text: &str| match read(EXAMPLE2, text) {
+        Err(ReadError::Limit(message)) => message,
+        other => panic!("not refused by a limit: {other:?}"),
+    };
+    let long = vec!["x >= 0"; MAX_FORMULA_BYTES / 8].join(" && ");
+    assert!(long.len() > MAX_FORMULA_BYTES);
+    let message = limit(&with_formula(long));
+    assert!(message.contains("controller.states[1].formula") && message.contains("bytes"), "{message}");
+    let deep = format!("{}x >= 0{}", "!(".repeat(300), ")".repeat(300));
+    let message = limit(&with_formula(deep));
+    assert!(message.contains("controller.states[1].formula") && message.contains("nested"), "{message}");
+    // Inside the limits (`!(` is two levels) such formulas read.
+    let nested = format!("{}x >= 0{}", "!(".repeat(120), ")".repeat(120));
+    assert!(read(EXAMPLE2, &with_formula(nested)).is_ok());
+    let text = written.to_json();
+    let padded = format!("{text}{}", " ".repeat(MAX_CERTIFICATE_BYTES + 1 - text.len()));
+    assert!(limit(&padded).contains("bytes"));
+    assert!(read(EXAMPLE2, &padded[..MAX_CERTIFICATE_BYTES]).is_ok());
+}
+
+#[test]
+fn the_reader_refuses_a_value_longer_than_its_limit() {
+    use super::read::{read, ReadError, MAX_VALUE_CHARS};
+    let (game, certificate) = certified(GUESS);
+    let written = crate::engine::certificate::written(&game, &certificate);
+    let with_value = |value: String| {
+        let mut changed = written.clone();
+        let Evidence::Unrealizable { counter_strategy } = &mut changed.evidence else { panic!("a counter-strategy") };
+        counter_strategy.traces[0].states[0].values.insert("x".to_string(), value);
+        changed.to_json()
+    };
+    match read(GUESS, &with_value("1".repeat(MAX_VALUE_CHARS + 1))) {
+        Err(ReadError::Limit(message)) => {
+            assert!(message.contains("counter_strategy.traces[0].states[0].values.x"), "{message}")
+        }
+        other => panic!("not refused by a limit: {other:?}"),
+    }
+    // At the limit the value is read, and the checker finds it outside x's range.
+    let (_, lowered) = read(GUESS, &with_value("1".repeat(MAX_VALUE_CHARS))).expect("read");
+    assert_eq!(
+        check(&game, &lowered, None).expect_err("out of range").obligation(),
+        &Obligation::TraceStates { trace: 0 }
+    );
+}
+
+#[test]
+fn a_formula_that_would_declare_an_input_is_not_well_formed_where_it_is() {
+    use super::read::{read, ReadError};
+    let (game, certificate) = certified(EXAMPLE2);
+    let mut written = crate::engine::certificate::written(&game, &certificate);
+    let Evidence::Realizable { controller } = &mut written.evidence else { panic!("a controller") };
+    controller.states[0].formula = "x >= 0\n)\ninput zz: real\nobserve zz always\nalways not (zz > 0 || /*".to_string();
+    controller.states[0].successors[0].observation.facts[0].formula = "*/ zz > 1".to_string();
+    match read(EXAMPLE2, &written.to_json()) {
+        Err(ReadError::Formula(error)) => {
+            assert_eq!(error.place, "controller.states[0].formula");
+            assert!(error.diagnostics.contains("controller.states[0].formula:5:23"), "{}", error.diagnostics);
+        }
+        other => panic!("not a formula error: {other:?}"),
+    }
 }

@@ -7,7 +7,10 @@
 //! and never panics on any input.
 
 mod expr;
+mod formula;
 mod scope;
+
+pub use formula::ModelScope;
 
 use std::collections::BTreeMap;
 

@@ -6,7 +6,8 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use psg::certify::{check, lower_certificate, queries, smtlib, Certificate};
+use psg::certify::read::{file_too_large, MAX_CERTIFICATE_BYTES};
+use psg::certify::{check, queries, read as read_certificate, smtlib, Certificate, ReadError};
 use psg::check::check_source;
 use psg::ir::{Formula, Game};
 use psg::{errln, outln};
@@ -22,13 +23,14 @@ Exit codes:
    3  the certificate is rejected (the failing obligation is printed)
   20  undecided: z3 answered unknown on an obligation
    1  the model has errors
-   2  a file cannot be read, or the certificate is not one psg can read";
+   2  a file cannot be read, or the certificate is not one psg can read
+      (not JSON, not a psg certificate, or over a size limit)";
 
 const EXIT_REJECTED: u8 = 3;
 const EXIT_UNDECIDED: u8 = 20;
 
 pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option<&Path>) -> ExitCode {
-    let (source, text) = match (read(model), read(file)) {
+    let (source, text) = match (read(model), read_limited(file)) {
         (Ok(source), Ok(text)) => (source, text),
         (Err(code), _) | (_, Err(code)) => return code,
     };
@@ -38,15 +40,13 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
         return ExitCode::from(EXIT_DIAGNOSTICS);
     }
     let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
-    let certificate = match Certificate::from_json(&text) {
-        Ok(certificate) => certificate,
-        Err(error) => {
+    let (certificate, lowered) = match read_certificate(&source, &text) {
+        Ok(read) => read,
+        Err(ReadError::NotACertificate(error)) => {
             return fail(&Failure::NotACertificate { path: file.to_path_buf(), error });
         }
-    };
-    let lowered = match lower_certificate(&source, &certificate) {
-        Ok(lowered) => lowered,
-        Err(error) => {
+        Err(ReadError::Limit(error)) => return fail(&Failure::CertificateLimit { path: file.to_path_buf(), error }),
+        Err(ReadError::Formula(error)) => {
             outln!("{}: certificate rejected: obligation \"well-formed\" fails: {error}", file.display());
             return ExitCode::from(EXIT_REJECTED);
         }
@@ -76,6 +76,27 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
             ExitCode::from(EXIT_REJECTED)
         }
     }
+}
+
+/// Reads a certificate file, refusing one over [`MAX_CERTIFICATE_BYTES`] without
+/// reading more than that (a file of gigabytes is not read into memory first).
+fn read_limited(path: &Path) -> Result<String, ExitCode> {
+    use std::io::Read;
+    let over = |bytes: u64| fail(&Failure::CertificateLimit { path: path.to_path_buf(), error: file_too_large(bytes) });
+    let file = std::fs::File::open(path).map_err(|error| fail(&Failure::unreadable(path, error)))?;
+    let limit = MAX_CERTIFICATE_BYTES as u64;
+    if let Ok(metadata) = file.metadata() {
+        if metadata.is_file() && metadata.len() > limit {
+            return Err(over(metadata.len()));
+        }
+    }
+    let mut bytes = Vec::new();
+    // One byte more than the limit tells a file over it (a pipe has no length).
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(|error| fail(&Failure::unreadable(path, error)))?;
+    if bytes.len() as u64 > limit {
+        return Err(over(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|error| fail(&Failure::unreadable(path, error)))
 }
 
 /// Writes the certificate's solver queries as SMT-LIB 2 files into `dir`, with an

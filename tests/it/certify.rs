@@ -195,3 +195,127 @@ fn an_unsatisfiable_init_is_reported_as_vacuous() {
     let output = psg(&["check", &path]);
     assert!(text(&output.stderr).contains("W0107"), "{}", text(&output.stderr));
 }
+
+/// `psg certify MODEL FILE` with a bound on how long it may take (a hang fails the
+/// test instead of stalling it): the exit code, stdout, stderr.
+fn certify_within(model: &str, file: &Path, bound: std::time::Duration) -> (Option<i32>, String, String) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["certify", model, &file.display().to_string()])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let started = std::time::Instant::now();
+    while child.try_wait().expect("waits").is_none() {
+        if started.elapsed() > bound {
+            let _ = child.kill();
+            panic!("psg certify {model} {} ran longer than {bound:?}", file.display());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let output = child.wait_with_output().expect("output");
+    (output.status.code(), text(&output.stdout), text(&output.stderr))
+}
+
+/// Issue 25, item 9: certificate formulas used to be pasted into the model's source,
+/// so a formula could close its expression and declare an input; the checker then
+/// lowered a formula over a variable the game does not have, and `psg certify`
+/// panicked (exit 101). Each formula is now parsed as one expression: a declaration
+/// is a syntax error in that formula, named by its place in the file.
+#[test]
+fn a_certificate_formula_cannot_declare_an_input() {
+    let dir = scratch("injection");
+    let certificate = dir.join("example2.json");
+    assert_eq!(solve_with_certificate("examples/paper/example2.psg", &certificate, None), 0);
+    let original: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&certificate).expect("written")).expect("JSON");
+    // The second pair kept the number of pasted specifications (a block comment
+    // swallows the seam between two formulas), which is what made the old checker
+    // accept the declaration and panic.
+    let attempts = [
+        ("x >= 0\ninput y : real", None),
+        ("x >= 0\n)\ninput zz: real\nobserve zz always\nalways not (zz > 0 || /*", Some("*/ zz > 1")),
+    ];
+    for (index, (formula, fact)) in attempts.into_iter().enumerate() {
+        let mut document = original.clone();
+        document["controller"]["states"][0]["formula"] = serde_json::json!(formula);
+        if let Some(fact) = fact {
+            document["controller"]["states"][0]["successors"][0]["observation"]["facts"][0]["formula"] =
+                serde_json::json!(fact);
+        }
+        let injected = dir.join(format!("injected-{index}.json"));
+        std::fs::write(&injected, serde_json::to_string_pretty(&document).expect("JSON")).expect("written");
+        let (code, said, errors) =
+            certify_within("examples/paper/example2.psg", &injected, std::time::Duration::from_secs(120));
+        assert_eq!(code, Some(3), "{formula:?}: {said}{errors}");
+        assert!(said.contains("obligation \"well-formed\" fails"), "{said}");
+        assert!(said.contains("controller.states[0].formula"), "the formula's place is named: {said}");
+        assert!(!said.contains("declaration"), "the error is worded for a formula: {said}");
+        assert!(!errors.contains("panicked"), "{errors}");
+    }
+}
+
+/// Issue 25, item 7: a trace value of a million digits took minutes to reject (its
+/// exact rational was built and computed with first). The reader refuses it by its
+/// length, as a file psg does not read (exit 2), naming where it is.
+#[test]
+fn a_value_of_a_million_digits_is_refused_by_its_length() {
+    let dir = scratch("million");
+    let certificate = dir.join("hopeless.json");
+    assert_eq!(solve_with_certificate("examples/sensors/hopeless.psg", &certificate, None), 10);
+    let mut document: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&certificate).expect("written")).expect("JSON");
+    let values = document["counter_strategy"]["traces"][0]["states"][0]["values"].as_object_mut().expect("values");
+    let (name, value) = values
+        .iter_mut()
+        .find(|(_, value)| value.as_str().is_some_and(|text| text.parse::<i64>().is_ok()))
+        .expect("a numeric value");
+    *value = serde_json::json!("7".repeat(1_000_000));
+    let name = name.clone();
+    let huge = dir.join("huge.json");
+    std::fs::write(&huge, serde_json::to_string(&document).expect("JSON")).expect("written");
+    let (code, said, errors) =
+        certify_within("examples/sensors/hopeless.psg", &huge, std::time::Duration::from_secs(60));
+    assert_eq!(code, Some(2), "{said}{errors}");
+    assert!(errors.contains("psg::certificate-limit"), "{errors}");
+    assert!(
+        errors.contains(&format!("counter_strategy.traces[0].states[0].values.{name} has 1000000 characters")),
+        "{errors}"
+    );
+}
+
+/// The other limits of the reader, end to end: a file over the size limit is refused
+/// before it is read (a sparse file of 65 MiB), and a formula nested past the limit
+/// or over the size limit is refused by its place, all as exit 2.
+#[test]
+fn files_and_formulas_over_the_readers_limits_are_refused() {
+    let dir = scratch("limits");
+    let large = dir.join("large.json");
+    let file = std::fs::File::create(&large).expect("created");
+    file.set_len(65 << 20).expect("sized");
+    let (code, _, errors) = certify_within("examples/paper/example2.psg", &large, std::time::Duration::from_secs(60));
+    assert_eq!(code, Some(2), "{errors}");
+    assert!(
+        errors.contains("psg::certificate-limit") && errors.contains("more than the limit of 67108864"),
+        "{errors}"
+    );
+
+    let certificate = dir.join("example2.json");
+    assert_eq!(solve_with_certificate("examples/paper/example2.psg", &certificate, None), 0);
+    let original: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&certificate).expect("written")).expect("JSON");
+    let deep = format!("{}x >= 0{}", "(".repeat(300), ")".repeat(300));
+    let long = vec!["x >= 0"; 200_000].join(" && ");
+    for (formula, says) in [(deep, "nested more than 256 levels"), (long, "more than the limit of 1048576")] {
+        let mut document = original.clone();
+        document["controller"]["states"][1]["formula"] = serde_json::json!(formula);
+        let over = dir.join("over.json");
+        std::fs::write(&over, serde_json::to_string(&document).expect("JSON")).expect("written");
+        let (code, _, errors) =
+            certify_within("examples/paper/example2.psg", &over, std::time::Duration::from_secs(60));
+        assert_eq!(code, Some(2), "{errors}");
+        assert!(errors.contains("controller.states[1].formula") && errors.contains(says), "{errors}");
+    }
+}

@@ -2,10 +2,13 @@
 //! seconds: property tests over a corpus of every file in `examples/` and `tests/ui/`
 //! (mutated, and with CRLF, tabs and a byte-order mark), over generated expressions that
 //! are deep or long (near and past the nesting limit, chains of thousands of operands),
-//! and over small generated games, mutated, through the whole engine. Raise the case
-//! counts to fuzz longer locally: `PSG_FUZZ_CASES=N` for the front end (200 by
-//! default), `PSG_FUZZ_GAMES=N` for the engine (12).
+//! and over small generated games, mutated, through the whole engine, and over
+//! certificate files psg wrote, damaged as text and as JSON (hostile formulas, values
+//! and ids), through `psg certify`'s reading path and checker. Raise the case counts
+//! to fuzz longer locally: `PSG_FUZZ_CASES=N` for the front end and the certificates
+//! (200 by default), `PSG_FUZZ_GAMES=N` for the engine (12).
 
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use proptest::prelude::*;
@@ -157,5 +160,167 @@ proptest! {
                 prop_assert!(!witness.traces.is_empty());
             }
         }
+    }
+}
+
+/// Certificates psg wrote, with their models: a controller (example 2) and a
+/// counter-strategy (a hopeless sensor design), made once per test run.
+fn certificate_corpus() -> &'static [(String, String)] {
+    static CORPUS: OnceLock<Vec<(String, String)>> = OnceLock::new();
+    CORPUS.get_or_init(|| {
+        ["examples/paper/example2.psg", "examples/sensors/hopeless.psg"]
+            .iter()
+            .map(|path| {
+                let source = std::fs::read_to_string(super::root().join(path)).expect("the example");
+                let game = check_source(&source).1.game.expect("the example checks");
+                let mut engine = Engine::new(game.clone(), Limits::default());
+                engine.run();
+                let certificate = engine.certificate.expect("a verdict with a certificate");
+                let text = psg::engine::certificate::written(&game, &certificate).to_json();
+                (source, text)
+            })
+            .collect()
+    })
+}
+
+/// What a hostile certificate puts where a string or number was: pasted-source
+/// tricks, syntax fragments, names of the wrong kind, numbers past every limit.
+fn hostile_value() -> impl Strategy<Value = serde_json::Value> {
+    let strings = prop::sample::select(vec![
+        "x >= 0\ninput y : real".to_string(),
+        "x >= 0\n)\ninput zz: real\nalways not (zz > 0".to_string(),
+        "x >= 0 /*".to_string(),
+        "*/ x >= 0".to_string(),
+        "x >= 0 // )".to_string(),
+        String::new(),
+        "(((".to_string(),
+        "x' >= 0".to_string(),
+        "turn".to_string(),
+        "right".to_string(),
+        "(right, left)".to_string(),
+        "1/0".to_string(),
+        "-0".to_string(),
+        "0.5".to_string(),
+        "1e9".to_string(),
+        "\u{0}é≥".to_string(),
+        "9".repeat(400),
+        "9".repeat(20_000),
+        format!("{}x >= 0{}", "(".repeat(300), ")".repeat(300)),
+        format!("x >= {}", "1".repeat(2000)),
+        "system".to_string(),
+        "environment".to_string(),
+    ])
+    .prop_map(serde_json::Value::from);
+    prop_oneof![
+        strings,
+        prop::sample::select(vec![0u64, 1, 2, 7, u64::from(u32::MAX), u64::MAX]).prop_map(serde_json::Value::from),
+        Just(serde_json::Value::from(-1)),
+        Just(serde_json::Value::from(1.5)),
+        Just(serde_json::Value::Null),
+        Just(serde_json::Value::from(true)),
+        Just(serde_json::json!([])),
+        Just(serde_json::json!({})),
+    ]
+}
+
+/// A change to the JSON document: a leaf replaced, an entry removed, or an array's
+/// element repeated.
+#[derive(Debug, Clone)]
+enum JsonDamage {
+    Replace(usize, serde_json::Value),
+    Remove(usize),
+    Duplicate(usize),
+}
+
+fn json_damage() -> impl Strategy<Value = JsonDamage> {
+    prop_oneof![
+        (any::<usize>(), hostile_value()).prop_map(|(at, value)| JsonDamage::Replace(at, value)),
+        any::<usize>().prop_map(JsonDamage::Remove),
+        any::<usize>().prop_map(JsonDamage::Duplicate),
+    ]
+}
+
+/// Every position of a document as a JSON pointer, in document order.
+fn pointers(value: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Object(map) => {
+            map.iter().for_each(|(key, inner)| pointers(inner, format!("{at}/{key}"), out))
+        }
+        serde_json::Value::Array(items) => {
+            items.iter().enumerate().for_each(|(index, inner)| pointers(inner, format!("{at}/{index}"), out))
+        }
+        _ => {}
+    }
+    out.push(at);
+}
+
+fn apply_json(document: &mut serde_json::Value, damage: &JsonDamage) {
+    let mut all = Vec::new();
+    pointers(document, String::new(), &mut all);
+    let pick = |at: usize| all[at % all.len()].clone();
+    match damage {
+        JsonDamage::Replace(at, value) => {
+            if let Some(slot) = document.pointer_mut(&pick(*at)) {
+                *slot = value.clone();
+            }
+        }
+        JsonDamage::Remove(at) | JsonDamage::Duplicate(at) => {
+            let pointer = pick(*at);
+            let Some((parent, key)) = pointer.rsplit_once('/') else { return };
+            match document.pointer_mut(parent) {
+                Some(serde_json::Value::Object(map)) if matches!(damage, JsonDamage::Remove(_)) => {
+                    map.remove(key);
+                }
+                Some(serde_json::Value::Array(items)) => {
+                    if let Ok(index) = key.parse::<usize>() {
+                        if matches!(damage, JsonDamage::Remove(_)) {
+                            items.remove(index);
+                        } else {
+                            let copy = items[index].clone();
+                            items.insert(index, copy);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// `psg certify`'s reading path and checker on a certificate text: whatever it is,
+/// an answer, never a panic. The controller's check asks z3, with a short limit.
+fn read_and_check(source: &str, text: &str) {
+    let game = check_source(source).1.game.expect("the model checks");
+    if let Ok((_, lowered)) = psg::certify::read(source, text) {
+        let _ = psg::certify::check(&game, &lowered, Some(Duration::from_secs(2)));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases("PSG_FUZZ_CASES", 200), ..ProptestConfig::default() })]
+
+    /// Certificates damaged as JSON: hostile formulas, values, ids and letters, entries
+    /// dropped or repeated.
+    #[test]
+    fn damaged_certificates_are_read_without_panic(index in any::<usize>(), damages in prop::collection::vec(json_damage(), 1..4)) {
+        let corpus = certificate_corpus();
+        let (source, text) = &corpus[index % corpus.len()];
+        let mut document: serde_json::Value = serde_json::from_str(text).expect("psg writes JSON");
+        for damage in &damages {
+            apply_json(&mut document, damage);
+        }
+        read_and_check(source, &serde_json::to_string(&document).expect("JSON"));
+    }
+
+    /// Certificates damaged as text: cut, repeated, with stray characters.
+    #[test]
+    fn certificates_damaged_as_text_are_read_without_panic(index in any::<usize>(), damages in prop::collection::vec(damage(), 1..4)) {
+        let corpus = certificate_corpus();
+        let (source, text) = &corpus[index % corpus.len()];
+        let mut text = text.clone();
+        for damage in &damages {
+            text = apply(&text, damage);
+        }
+        read_and_check(source, &text);
     }
 }
