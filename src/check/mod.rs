@@ -9,7 +9,10 @@
 mod expr;
 mod mentions;
 pub mod reference;
+mod formula;
 mod scope;
+
+pub use formula::ModelScope;
 
 use std::collections::BTreeMap;
 
