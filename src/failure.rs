@@ -52,6 +52,16 @@ impl Failure {
         }
     }
 
+    /// The failure as psg prints it: `error[CODE]: message`, then the hint on a
+    /// `  = help:` line (the command line on stderr, the REPL as a command's output).
+    pub fn report(&self) -> String {
+        let mut text = format!("error[{}]: {self}\n", self.code());
+        if let Some(hint) = self.hint() {
+            text.push_str(&format!("  = help: {hint}\n"));
+        }
+        text
+    }
+
     /// What to do about it, where something can be said.
     pub fn hint(&self) -> Option<&'static str> {
         match self {

@@ -1,12 +1,17 @@
-//! Output that never loses a file and never panics: files are written to a temporary
-//! file in the same directory and renamed over the target, so a failed write (a full
-//! disk, an interrupted run) leaves the old file intact; an output path that names an
-//! input is refused; and writes to stdout and stderr report failure instead of
-//! panicking (the `out!`, `outln!`, `err!` and `errln!` macros).
+//! Output that never loses a file and never panics: a regular file (or a new one) is
+//! written to a temporary file in the same directory and renamed over the target, so a
+//! failed write (a full disk, an interrupted run) leaves the old file intact; anything
+//! else (a FIFO, a device such as `/dev/null`) is written in place, since renaming over
+//! it would replace the node itself; an output path that names an input is refused;
+//! writes to stdout and stderr report failure instead of panicking (the `out!`,
+//! `outln!`, `err!` and `errln!` macros); and a command that still has files to write
+//! can have a closed or full stdout remembered instead of ending the program
+//! ([`keep_going_when_stdout_fails`]).
 
 use std::fmt;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 /// The exit status after a failed write to standard output (a full disk): psg could
 /// not do its job.
@@ -17,10 +22,15 @@ pub const EXIT_WRITE_FAILED: i32 = 2;
 /// ignored by the parent, or no signals).
 pub const EXIT_BROKEN_PIPE: i32 = 141;
 
-/// Writes `bytes` to `path` so that either the whole new content or the old file is
-/// there afterwards: a temporary file in the same directory (so the rename stays on
-/// one file system) is written, flushed to disk and renamed over `path`. On failure
-/// the temporary file is removed and `path` is untouched.
+/// Writes `bytes` to `path`, the one way every output file of psg is written. When
+/// `path` is a regular file (through symbolic links) or does not exist, either the
+/// whole new content or the old file is there afterwards: a temporary file in the same
+/// directory (so the rename stays on one file system) is written, flushed to disk and
+/// renamed over `path`; on failure the temporary file is removed and `path` is
+/// untouched. Anything else that exists (a FIFO, a character device, a socket) has no
+/// content to keep and must stay what it is, so the bytes are written to it in place,
+/// as the shell's `>` would: `/dev/null` swallows them, a FIFO's reader gets them, and
+/// `/dev/full` gives the error of a full disk. A directory is an error either way.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomically_with(path, bytes, |file, bytes| file.write_all(bytes))
 }
@@ -31,6 +41,11 @@ fn write_atomically_with(
     bytes: &[u8],
     write: impl FnOnce(&mut std::fs::File, &[u8]) -> io::Result<()>,
 ) -> io::Result<()> {
+    if let Ok(metadata) = std::fs::metadata(path) {
+        if !metadata.is_file() {
+            return write_in_place(path, bytes, write);
+        }
+    }
     // Through a symbolic link to the file it names, so that the link stays a link.
     let resolved = std::fs::canonicalize(path).ok();
     let path = resolved.as_deref().unwrap_or(path);
@@ -52,9 +67,21 @@ fn write_atomically_with(
     result
 }
 
+/// Writes to an existing target that is not a regular file, where it is (no temporary
+/// file, no rename, no `fsync`, which a pipe or a device refuses).
+fn write_in_place(
+    path: &Path,
+    bytes: &[u8],
+    write: impl FnOnce(&mut std::fs::File, &[u8]) -> io::Result<()>,
+) -> io::Result<()> {
+    let mut file = std::fs::OpenOptions::new().write(true).truncate(true).open(path)?;
+    write(&mut file, bytes)?;
+    file.flush()
+}
+
 /// `.NAME.psg-tmp-PID-N` next to `path`.
 fn temporary_path(path: &Path) -> io::Result<PathBuf> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::atomic::AtomicUsize;
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let name =
         path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the output path names no file"))?;
@@ -98,29 +125,77 @@ fn canonical(path: &Path) -> PathBuf {
     }
 }
 
+/// Whether a failed write to standard output is remembered rather than the end of the
+/// program (see [`keep_going_when_stdout_fails`]).
+static KEEP_GOING: AtomicBool = AtomicBool::new(false);
+/// The exit status a failed write to standard output left for the end of the program
+/// (0: none failed); later output is dropped.
+static STDOUT_FAILED: AtomicI32 = AtomicI32::new(0);
+
+/// From here on, a write to standard output that fails (the reader went away, a full
+/// disk) no longer ends the program at once: the failure is reported as it would be,
+/// later output is dropped, and [`flush_stdout`] ends the program with the failure's
+/// status once the command is done. For commands with files still to write
+/// (`--certificate`, `--emit-controller`, `--svg`, …): `psg solve … | true` must
+/// not lose them. SIGPIPE is ignored so that a closed pipe is an error to remember
+/// rather than a signal that kills the process.
+pub fn keep_going_when_stdout_fails() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_IGN installs no handler; it is
+    // process-wide and safe to do with other threads running.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+    }
+    KEEP_GOING.store(true, Ordering::SeqCst);
+}
+
+/// Whether a write to standard output has failed (only ever true after
+/// [`keep_going_when_stdout_fails`]): a command may stop work whose only product
+/// was that output.
+pub fn stdout_failed() -> bool {
+    STDOUT_FAILED.load(Ordering::SeqCst) != 0
+}
+
 /// Writes to standard output; on failure ends the program: quietly with
 /// [`EXIT_BROKEN_PIPE`] when the reader went away, with a message and
-/// [`EXIT_WRITE_FAILED`] otherwise (a full disk).
+/// [`EXIT_WRITE_FAILED`] otherwise (a full disk), unless
+/// [`keep_going_when_stdout_fails`] said to remember it.
 pub fn print(args: fmt::Arguments<'_>) {
+    if stdout_failed() {
+        return;
+    }
     if let Err(error) = io::stdout().lock().write_fmt(args) {
-        stdout_failed(&error);
+        failed_on_stdout(&error);
     }
 }
 
 /// Flushes standard output (the last line may still be buffered), ending the program
-/// as [`print`] does on failure. Called before the program exits.
+/// as [`print`] does on failure, or with the status of a failure remembered earlier.
+/// Called before the program exits.
 pub fn flush_stdout() {
-    if let Err(error) = io::stdout().lock().flush() {
-        stdout_failed(&error);
+    if !stdout_failed() {
+        if let Err(error) = io::stdout().lock().flush() {
+            failed_on_stdout(&error);
+        }
+    }
+    let status = STDOUT_FAILED.load(Ordering::SeqCst);
+    if status != 0 {
+        std::process::exit(status);
     }
 }
 
-fn stdout_failed(error: &io::Error) -> ! {
-    if error.kind() == io::ErrorKind::BrokenPipe {
-        std::process::exit(EXIT_BROKEN_PIPE);
+fn failed_on_stdout(error: &io::Error) {
+    let status = if error.kind() == io::ErrorKind::BrokenPipe {
+        EXIT_BROKEN_PIPE
+    } else {
+        let _ = writeln!(io::stderr(), "error: cannot write to standard output: {error}");
+        EXIT_WRITE_FAILED
+    };
+    if KEEP_GOING.load(Ordering::SeqCst) {
+        STDOUT_FAILED.store(status, Ordering::SeqCst);
+    } else {
+        std::process::exit(status);
     }
-    let _ = writeln!(io::stderr(), "error: cannot write to standard output: {error}");
-    std::process::exit(EXIT_WRITE_FAILED);
 }
 
 /// Writes to standard error; when even that fails there is nowhere to report it, so
@@ -212,6 +287,33 @@ mod tests {
         write_atomically(&link, b"new").unwrap_or_else(|error| panic!("{error}"));
         assert!(std::fs::symlink_metadata(&link).map(|m| m.file_type().is_symlink()).unwrap_or(false));
         assert_eq!(std::fs::read_to_string(&target).unwrap_or_default(), "new");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_is_written_through_and_stays_a_fifo() {
+        use std::os::unix::fs::FileTypeExt;
+        let dir = scratch("fifo");
+        let fifo = dir.join("fifo");
+        let name = std::ffi::CString::new(fifo.to_string_lossy().into_owned()).unwrap_or_default();
+        // SAFETY: a valid C string; mkfifo only creates the node.
+        assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o600) }, 0);
+        let reader_path = fifo.clone();
+        let reader = std::thread::spawn(move || std::fs::read_to_string(reader_path).unwrap_or_default());
+        write_atomically(&fifo, b"through the pipe").unwrap_or_else(|error| panic!("{error}"));
+        assert!(std::fs::symlink_metadata(&fifo).is_ok_and(|m| m.file_type().is_fifo()));
+        assert_eq!(reader.join().unwrap_or_default(), "through the pipe");
+        assert_eq!(listing(&dir), ["fifo"], "no temporary file");
+    }
+
+    #[test]
+    fn a_directory_is_an_error_and_stays() {
+        let dir = scratch("directory");
+        let target = dir.join("out");
+        std::fs::create_dir(&target).unwrap_or_else(|error| panic!("{error}"));
+        assert!(write_atomically(&target, b"x").is_err());
+        assert!(target.is_dir());
+        assert_eq!(listing(&dir), ["out"]);
     }
 
     #[test]

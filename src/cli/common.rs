@@ -7,8 +7,8 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use psg::diagnostic::{render, Colour, Diagnostic};
+use psg::err;
 use psg::failure::Failure;
-use psg::{err, errln};
 
 /// Exit code when the input had errors (diagnostics were printed).
 pub const EXIT_DIAGNOSTICS: u8 = 1;
@@ -26,10 +26,7 @@ pub fn colour() -> Colour {
 
 /// Prints a failure with its code and hint.
 pub fn print_failure(failure: &Failure) {
-    errln!("error[{}]: {failure}", failure.code());
-    if let Some(hint) = failure.hint() {
-        errln!("  = help: {hint}");
-    }
+    err!("{}", failure.report());
 }
 
 /// Prints a failure; the exit code is [`EXIT_FAILURE`].

@@ -44,6 +44,10 @@ pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -
     if let Err(code) = refuse_inputs_as_outputs(&options.emit_model, &[path]) {
         return code;
     }
+    // The model asked for is written even when nobody reads stdout (`| true`).
+    if options.emit_model.is_some() {
+        psg::output::keep_going_when_stdout_fails();
+    }
     let report = match design(&source, design_options) {
         Ok(report) => report,
         Err(DesignError::Model(diagnostics)) => {

@@ -1,10 +1,12 @@
 //! `psg simulate`: solves a model, then runs the certificate's controller against the
-//! concrete game (or replays the counterexample) and prints each step: the state, the
-//! observation, the memory state and what the controller knows of the inputs it does
-//! not see (see `psg::simulate`).
+//! concrete game (or replays the counterexample) and prints each step as soon as it is
+//! computed: the state, the observation, the memory state and what the controller
+//! knows of the inputs it does not see (see `psg::simulate`). `--timeout` bounds
+//! solving and the run together.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
 use clap::ValueEnum;
 use serde_json::json;
@@ -13,10 +15,12 @@ use psg::check::check_source;
 use psg::codegen::Output;
 use psg::engine::{Engine, Limits, Verdict};
 use psg::ir::{Game, Player, VarId};
-use psg::simulate::{show_interval, show_value, EnvironmentPolicy, Options, Outcome, Run};
+use psg::simulate::{show_interval, show_value, EnvironmentPolicy, Options, Outcome, Run, Step};
 use psg::{errln, out, outln};
 
-use super::common::{print_diagnostics, read, EXIT_DIAGNOSTICS, EXIT_FAILURE};
+use psg::failure::Failure;
+
+use super::common::{print_diagnostics, print_failure, read, refuse_inputs_as_outputs, EXIT_DIAGNOSTICS, EXIT_FAILURE};
 
 pub const EXIT_CODES: &str = "\
 Exit codes:
@@ -24,9 +28,10 @@ Exit codes:
       counterexample ends lost
    3  the run contradicts the verdict: an unsafe state (or a controller error) while the
       controller claims to win, or a counterexample that does not end lost
-  20  no verdict to simulate (inconclusive), or z3 answered unknown during the run
+  20  no verdict to simulate (inconclusive), z3 answered unknown during the run, or the
+      time limit (--timeout) ended the run
    1  the model has errors
-   2  the file cannot be read";
+   2  the file cannot be read, the --svg file cannot be written or is the model";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Environment {
@@ -61,20 +66,29 @@ pub struct Args {
     /// Stop solving after this many iterations (inconclusive).
     #[arg(long, default_value_t = 100)]
     max_iterations: usize,
-    /// Stop solving after this many seconds (inconclusive).
-    #[arg(long)]
-    timeout: Option<f64>,
+    /// Stop after this many seconds, solving and simulating together: an inconclusive
+    /// verdict, or a run ended by the time limit after the steps it printed.
+    #[arg(long, value_parser = super::parse_seconds)]
+    timeout: Option<std::time::Duration>,
 }
 
 pub fn simulate(args: &Args) -> ExitCode {
+    let started = Instant::now();
     let source = match read(&args.file) {
         Ok(source) => source,
         Err(code) => return code,
     };
+    if let Err(code) = refuse_inputs_as_outputs(&args.svg, &[&args.file]) {
+        return code;
+    }
+    // The picture asked for is drawn even when nobody reads stdout (`| true`).
+    if args.svg.is_some() {
+        psg::output::keep_going_when_stdout_fails();
+    }
     let (_, checked) = check_source(&source);
     print_diagnostics(&checked.diagnostics, &args.file, &source);
     let Some(game) = checked.game else { return ExitCode::from(EXIT_DIAGNOSTICS) };
-    let timeout = args.timeout.and_then(|seconds| std::time::Duration::try_from_secs_f64(seconds).ok());
+    let timeout = args.timeout;
     let limits = Limits { max_iterations: args.max_iterations, timeout, ..Limits::default() };
     let mut engine = Engine::new(game, limits);
     let verdict = engine.run();
@@ -93,23 +107,72 @@ pub fn simulate(args: &Args) -> ExitCode {
             Environment::Random => EnvironmentPolicy::Random,
             Environment::Adversarial => EnvironmentPolicy::Adversarial,
         },
+        deadline: timeout.and_then(|timeout| started.checked_add(timeout)),
         ..Options::default()
     };
-    let run = psg::simulate::simulate(&engine.game, certificate, &options);
+    let game = &engine.game;
+    let trace = psg::simulate::replayed_trace(certificate, &options);
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&run_json(&engine.game, &run)).unwrap_or_default());
+        // One document, written as the steps come: the head, each step, the ending.
+        outln!("{{");
+        outln!("  \"verdict\": {},", json!(if trace.is_some() { "unrealizable" } else { "realizable" }));
+        outln!("  \"trace\": {},", json!(trace));
+        out!("  \"steps\": [");
     } else {
-        print_run(&engine.game, &run, &args.file.display().to_string());
+        match trace {
+            Some(trace) => outln!("{}: unrealizable; replaying run {trace} of the counterexample", args.file.display()),
+            None => outln!("{}: realizable; the certificate's controller against the game", args.file.display()),
+        }
     }
+    // The picture needs every step; the printout none once it is printed.
+    let mut kept = Vec::new();
+    let mut index = 0;
+    let ending = psg::simulate::simulate_each(game, certificate, &options, &mut |step| {
+        if args.json {
+            let text = serde_json::to_string_pretty(&step_json(game, &step)).unwrap_or_default();
+            out!("{}\n    {}", if index == 0 { "" } else { "," }, text.replace('\n', "\n    "));
+        } else {
+            out!("{}", psg::simulate::step_text(game, index, &step));
+        }
+        index += 1;
+        if args.svg.is_some() {
+            kept.push(step);
+        }
+    });
+    let outcome = match ending.outcome {
+        Outcome::TimeLimit => format!(
+            "the time limit ({} s, --timeout) ended the run after {} step{}",
+            timeout.map_or(0.0, |timeout| timeout.as_secs_f64()),
+            ending.steps,
+            if ending.steps == 1 { "" } else { "s" }
+        ),
+        ref other => psg::simulate::outcome_text(other),
+    };
+    if args.json {
+        outln!("{}],", if index == 0 { "" } else { "\n  " });
+        outln!("  \"outcome\": {},", json!(outcome));
+        outln!("  \"agrees_with_verdict\": {}", json!(ending.outcome.agrees_with_verdict()));
+        outln!("}}");
+    } else {
+        outln!("{outcome}");
+    }
+    let run = Run { realizable: ending.realizable, steps: kept, outcome: ending.outcome, trace: ending.trace };
     if let Some(out) = &args.svg {
-        if let Err(message) = picture(&engine.game, &run, args, out) {
-            errln!("error: {message}");
+        let svg = match picture(game, &run, args) {
+            Ok(svg) => svg,
+            Err(message) => {
+                errln!("error: {message}");
+                return ExitCode::from(EXIT_FAILURE);
+            }
+        };
+        if let Err(error) = psg::output::write_atomically(out, svg.as_bytes()) {
+            print_failure(&Failure::unwritable(out, error));
             return ExitCode::from(EXIT_FAILURE);
         }
     }
     ExitCode::from(match run.outcome {
         _ if run.outcome.agrees_with_verdict() => 0,
-        Outcome::Unknown(_) => 20,
+        Outcome::Unknown(_) | Outcome::TimeLimit => 20,
         _ => 3,
     })
 }
@@ -121,58 +184,33 @@ fn turn_name(turn: Player) -> &'static str {
     }
 }
 
-fn print_run(game: &Game, run: &Run, file: &str) {
-    match run.trace {
-        Some(trace) => outln!("{file}: unrealizable; replaying run {trace} of the counterexample"),
-        None => outln!("{file}: realizable; the certificate's controller against the game"),
-    }
-    out!("{}", psg::simulate::run_text(game, run));
-}
-
-fn run_json(game: &Game, run: &Run) -> serde_json::Value {
-    let steps: Vec<serde_json::Value> = run
-        .steps
+/// One step as the JSON document's `steps` have it.
+fn step_json(game: &Game, step: &Step) -> serde_json::Value {
+    let values: serde_json::Map<String, serde_json::Value> = step
+        .values
         .iter()
-        .map(|step| {
-            let values: serde_json::Map<String, serde_json::Value> = step
-                .values
-                .iter()
-                .enumerate()
-                .map(|(index, value)| {
-                    (game.variables[index].name.clone(), json!(show_value(game, VarId(index), value)))
-                })
-                .collect();
-            let knowledge: Vec<serde_json::Value> = step
-                .knowledge
-                .iter()
-                .map(|k| json!({ "input": game.var(k.var).name, "interval": show_interval(k) }))
-                .collect();
-            json!({
-                "turn": turn_name(step.turn),
-                "values": values,
-                "observation": step.observation,
-                "memory_state": step.memory,
-                "output": match &step.output {
-                    Some(Output::Move(letter)) => json!(letter),
-                    Some(Output::Wait) => json!("wait"),
-                    None => serde_json::Value::Null,
-                },
-                "knowledge": knowledge,
-                "unsafe": step.unsafe_state,
-            })
-        })
+        .enumerate()
+        .map(|(index, value)| (game.variables[index].name.clone(), json!(show_value(game, VarId(index), value))))
         .collect();
+    let knowledge: Vec<serde_json::Value> =
+        step.knowledge.iter().map(|k| json!({ "input": game.var(k.var).name, "interval": show_interval(k) })).collect();
     json!({
-        "verdict": if run.realizable { "realizable" } else { "unrealizable" },
-        "trace": run.trace,
-        "outcome": psg::simulate::outcome_text(&run.outcome),
-        "agrees_with_verdict": run.outcome.agrees_with_verdict(),
-        "steps": steps,
+        "turn": turn_name(step.turn),
+        "values": values,
+        "observation": step.observation,
+        "memory_state": step.memory,
+        "output": match &step.output {
+            Some(Output::Move(letter)) => json!(letter),
+            Some(Output::Wait) => json!("wait"),
+            None => serde_json::Value::Null,
+        },
+        "knowledge": knowledge,
+        "unsafe": step.unsafe_state,
     })
 }
 
-/// Writes the run's picture (`--svg`, `--plot`).
-fn picture(game: &Game, run: &Run, args: &Args, out: &std::path::Path) -> Result<(), String> {
+/// The run's picture (`--svg`, `--plot`).
+fn picture(game: &Game, run: &Run, args: &Args) -> Result<String, String> {
     let title = format!("{}: {}", game.name, psg::simulate::outcome_text(&run.outcome));
     let svg = match &args.plot {
         Some(pair) => {
@@ -187,6 +225,5 @@ fn picture(game: &Game, run: &Run, args: &Args, out: &std::path::Path) -> Result
         }
         None => psg::simulate::picture::time_series(game, run, &[], &title)?,
     };
-    psg::output::write_atomically(out, svg.as_bytes())
-        .map_err(|error| format!("cannot write {}: {error}", out.display()))
+    Ok(svg)
 }

@@ -77,6 +77,15 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     if let Err(code) = refuse_inputs_as_outputs(outputs, &[path]) {
         return code;
     }
+    // The files asked for are written even when nobody reads stdout (`| true`).
+    if options.strategy.is_some()
+        || options.dot.is_some()
+        || options.certificate.is_some()
+        || options.certificate_smt.is_some()
+        || options.emit_controller.is_some()
+    {
+        psg::output::keep_going_when_stdout_fails();
+    }
     let (parsed, mut checked) = check_source(&source);
     if let (Some(game), false) = (&checked.game, checked.has_errors()) {
         checked.diagnostics.extend(psg::certify::model_warnings(&parsed, game));

@@ -23,6 +23,7 @@ use crate::abstraction::{AbstractGame, Origin, Predicates};
 use crate::check::check_source;
 use crate::diagnostic::{render, Colour};
 use crate::engine::{Engine, EngineChoice, Iteration, Limits, Method, Verdict};
+use crate::failure::Failure;
 use crate::game::{CounterexampleTree, LeafKind, Solution, Winner};
 use crate::ir::{Game, Player, Role, Time};
 use crate::refine::{Source, TraceFormulas, TracePart};
@@ -174,6 +175,9 @@ pub struct Session {
     options: Options,
     loaded: Option<Loaded>,
     interrupt: Option<&'static AtomicBool>,
+    /// Every file the session has read a model from (resolved): no export may
+    /// overwrite one, as `psg solve` refuses its model as an output.
+    inputs: Vec<PathBuf>,
 }
 
 fn observe_text(var: &str, edit: &ObserveEdit) -> String {
@@ -240,7 +244,7 @@ fn plural(n: usize, word: &str) -> String {
 
 impl Session {
     pub fn new(options: Options) -> Session {
-        Session { options, loaded: None, interrupt: None }
+        Session { options, loaded: None, interrupt: None, inputs: Vec::new() }
     }
 
     /// A flag that, once set (by a Ctrl-C handler, or any other thread), stops the
@@ -373,10 +377,14 @@ impl Session {
     }
 
     fn load(&mut self, file: &str) -> Output {
-        let text = match std::fs::read_to_string(self.resolve(file)) {
+        let path = self.resolve(file);
+        let text = match std::fs::read_to_string(&path) {
             Ok(text) => text,
             Err(error) => return Output::error(format!("error: cannot read {file}: {error}")),
         };
+        if !self.inputs.contains(&path) {
+            self.inputs.push(path);
+        }
         match self.build(file, text, Vec::new()) {
             Ok(loaded) => {
                 let text = Self::loaded_text(&loaded);
@@ -883,6 +891,9 @@ impl Session {
 
     fn plot(&self, file: &str, plane: Option<&(String, String)>) -> Output {
         let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
+        if let Err(output) = self.output_path(file) {
+            return output;
+        }
         let engine = &loaded.engine;
         let Some(certificate) = &engine.certificate else {
             return Output::error("error: no verdict with a certificate yet; use :run");
@@ -901,14 +912,13 @@ impl Session {
             Ok(svg) => svg,
             Err(message) => return Output::error(format!("error: {message}")),
         };
-        let path = self.resolve(file);
-        match crate::output::write_atomically(&path, svg.as_bytes()) {
+        match self.write_output(file, &svg) {
             Ok(()) => Output::ok(format!(
                 "wrote {file} ({} steps, {})\n",
                 run.steps.len(),
                 crate::simulate::outcome_text(&run.outcome)
             )),
-            Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
+            Err(output) => output,
         }
     }
 
@@ -1131,6 +1141,9 @@ impl Session {
     }
 
     fn export(&self, kind: ExportKind, file: &str) -> Output {
+        if let Err(output) = self.output_path(file) {
+            return output;
+        }
         let (engine, abstract_game) = match self.last_game() {
             Ok(found) => found,
             Err(output) => return output,
@@ -1166,16 +1179,36 @@ impl Session {
                 }
             },
         };
+        match self.write_output(file, &text) {
+            Ok(()) => Output::ok(format!("wrote {file} ({} lines)\n", text.lines().count())),
+            Err(output) => output,
+        }
+    }
+
+    /// Where an export to `file` goes: refused, with the failure `psg solve` gives,
+    /// when it is a file the session read a model from (`:export tree m.psg` would
+    /// replace the model) or when its directory does not exist (a typo should not make
+    /// directories).
+    fn output_path(&self, file: &str) -> Result<PathBuf, Output> {
         let path = self.resolve(file);
-        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            if let Err(error) = std::fs::create_dir_all(parent) {
-                return Output::error(format!("error: cannot create {}: {error}", parent.display()));
+        let inputs: Vec<&Path> = self.inputs.iter().map(PathBuf::as_path).collect();
+        if let Err(message) = crate::output::refuse_input_as_output(&path, &inputs) {
+            return Err(Output::error(Failure::InputAsOutput(message).report()));
+        }
+        if let Some(parent) = path.parent().filter(|parent| !parent.as_os_str().is_empty()) {
+            if !parent.is_dir() {
+                let error = format!("the directory {} does not exist", parent.display());
+                return Err(Output::error(Failure::unwritable(file, error).report()));
             }
         }
-        match crate::output::write_atomically(&path, text.as_bytes()) {
-            Ok(()) => Output::ok(format!("wrote {file} ({} lines)\n", text.lines().count())),
-            Err(error) => Output::error(format!("error: cannot write {file}: {error}")),
-        }
+        Ok(path)
+    }
+
+    /// Writes an export (see [`Session::output_path`]) as `psg solve` writes its files.
+    fn write_output(&self, file: &str, text: &str) -> Result<(), Output> {
+        let path = self.output_path(file)?;
+        crate::output::write_atomically(&path, text.as_bytes())
+            .map_err(|error| Output::error(Failure::unwritable(file, error).report()))
     }
 }
 

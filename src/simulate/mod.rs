@@ -7,6 +7,10 @@
 //! For an unrealizable model it replays a run of the certificate's counter-strategy,
 //! which ends in the unsafe set (or with the system stuck).
 //!
+//! Steps are handed out as they are computed ([`simulate_each`]), so a long run shows
+//! its progress and need not be kept; an optional deadline ends the run between steps
+//! (and cuts the solver calls of the step in progress), reported as its own outcome.
+//!
 //! Environment moves: `Random` takes the branches in a seeded random order and asks
 //! for a successor near a seeded random target for every numeric input (`x' >= t` or
 //! `x' <= t`, dropped when no successor meets them), so runs vary with the seed and
@@ -15,7 +19,7 @@
 
 pub mod picture;
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::certify::{Certificate, Evidence};
 use crate::codegen::{observation_line, Output, Stepper};
@@ -39,11 +43,46 @@ pub struct Options {
     pub environment: EnvironmentPolicy,
     /// For each solver call.
     pub timeout: Option<Duration>,
+    /// When the whole run must end (`psg simulate --timeout`): no step starts after it,
+    /// and solver calls get at most the time left.
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { steps: 20, seed: 0, environment: EnvironmentPolicy::Random, timeout: Some(Duration::from_secs(10)) }
+        Options {
+            steps: 20,
+            seed: 0,
+            environment: EnvironmentPolicy::Random,
+            timeout: Some(Duration::from_secs(10)),
+            deadline: None,
+        }
+    }
+}
+
+impl Options {
+    /// The time limit of the next solver call: the per-call one, cut to what is left
+    /// before the deadline.
+    fn call_timeout(&self) -> Option<Duration> {
+        let left = self.deadline.map(|deadline| deadline.saturating_duration_since(Instant::now()));
+        match (self.timeout, left) {
+            (Some(timeout), Some(left)) => Some(timeout.min(left)),
+            (timeout, left) => timeout.or(left),
+        }
+    }
+
+    fn past_deadline(&self) -> bool {
+        self.deadline.is_some_and(|deadline| Instant::now() >= deadline)
+    }
+
+    /// z3's unknown, or the time limit when the deadline has passed (which is what cut
+    /// the call short).
+    fn unknown(&self, reason: String) -> Outcome {
+        if self.past_deadline() {
+            Outcome::TimeLimit
+        } else {
+            Outcome::Unknown(reason)
+        }
     }
 }
 
@@ -91,6 +130,9 @@ pub enum Outcome {
     NoInitialState,
     /// z3 could not answer.
     Unknown(String),
+    /// The deadline ([`Options::deadline`]) ended the run before its last step: every
+    /// step before it is as reported, nothing is known of the rest.
+    TimeLimit,
 }
 
 impl Outcome {
@@ -113,17 +155,64 @@ pub struct Run {
     pub trace: Option<usize>,
 }
 
+/// How a run ended, without its steps (which [`simulate_each`] handed out).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ending {
+    pub realizable: bool,
+    pub outcome: Outcome,
+    /// For an unrealizable model: which of the counter-strategy's traces was replayed.
+    pub trace: Option<usize>,
+    /// How many steps there were.
+    pub steps: usize,
+}
+
 /// Simulates a checked certificate's verdict on its game.
 pub fn simulate(game: &Game, certificate: &Certificate<Formula>, options: &Options) -> Run {
+    let mut steps = Vec::new();
+    let ending = simulate_each(game, certificate, options, &mut |step| steps.push(step));
+    Run { realizable: ending.realizable, steps, outcome: ending.outcome, trace: ending.trace }
+}
+
+/// [`simulate`], handing each step to `on_step` as soon as it is computed and keeping
+/// none: what `psg simulate` streams, for runs of any length.
+pub fn simulate_each(
+    game: &Game,
+    certificate: &Certificate<Formula>,
+    options: &Options,
+    on_step: &mut (dyn FnMut(Step) + Send),
+) -> Ending {
     match &certificate.evidence {
         Evidence::Realizable { controller } => {
             let Ok(stepper) = Stepper::new(game, controller) else {
                 let outcome = Outcome::ControllerFailed("the controller's keys do not resolve".to_string());
-                return Run { realizable: true, steps: Vec::new(), outcome, trace: None };
+                return Ending { realizable: true, outcome, trace: None, steps: 0 };
             };
-            smt::in_fresh_context(|| closed_loop(game, controller, stepper, options))
+            // The z3 context may run the work elsewhere, which a plain `&mut` cannot
+            // be shared with; the lock is only ever taken here.
+            let on_step = std::sync::Mutex::new(on_step);
+            smt::in_fresh_context(|| {
+                let mut on_step = on_step.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                closed_loop(game, controller, stepper, options, &mut **on_step)
+            })
         }
-        Evidence::Unrealizable { counter_strategy } => replay(game, counter_strategy, options),
+        Evidence::Unrealizable { counter_strategy } => replay(game, counter_strategy, options, on_step),
+    }
+}
+
+/// Which trace of the certificate's counter-strategy a run replays (picked by the
+/// seed); `None` for a controller. Known before the run, for a header.
+pub fn replayed_trace(certificate: &Certificate<Formula>, options: &Options) -> Option<usize> {
+    match &certificate.evidence {
+        Evidence::Realizable { .. } => None,
+        Evidence::Unrealizable { counter_strategy } => Some(trace_index(counter_strategy, options)),
+    }
+}
+
+fn trace_index(strategy: &crate::certify::CounterStrategy, options: &Options) -> usize {
+    if strategy.traces.is_empty() {
+        0
+    } else {
+        usize::try_from(options.seed % strategy.traces.len() as u64).unwrap_or(0)
     }
 }
 
@@ -151,27 +240,40 @@ fn closed_loop(
     controller: &crate::certify::Controller<Formula>,
     mut stepper: Stepper,
     options: &Options,
-) -> Run {
+    on_step: &mut dyn FnMut(Step),
+) -> Ending {
     let mut random = Random(options.seed);
-    let mut steps = Vec::new();
-    let run = |steps, outcome| Run { realizable: true, steps, outcome, trace: None };
+    let mut steps = 0;
+    let run = |steps, outcome| Ending { realizable: true, outcome, trace: None, steps };
+    if options.past_deadline() {
+        return run(steps, Outcome::TimeLimit);
+    }
     let (mut values, mut turn) = match initial_state(game, &mut random, options) {
         Ok(Some(state)) => state,
         Ok(None) => return run(steps, Outcome::NoInitialState),
-        Err(reason) => return run(steps, Outcome::Unknown(reason)),
+        Err(reason) => return run(steps, options.unknown(reason)),
     };
     let unsafe_states = game.unsafe_states();
     for _ in 0..options.steps {
+        if options.past_deadline() {
+            return run(steps, Outcome::TimeLimit);
+        }
         let valuation = Valuation::current(&values, turn);
         let unsafe_state = eval_formula(&unsafe_states, &valuation);
         let observation = observation_line(game, &values, turn);
         let output = stepper.step(&values, turn);
         let memory = stepper.state;
         let knowledge = match memory {
-            Some(memory) => knowledge(game, &controller.states[memory].formula, &values, turn, options.timeout),
+            Some(memory) => knowledge(game, &controller.states[memory].formula, &values, turn, options),
             None => Vec::new(),
         };
-        steps.push(Step {
+        // An interval whose optimisation the deadline cut would be missing from the
+        // step: such a step is not reported.
+        if options.past_deadline() {
+            return run(steps, Outcome::TimeLimit);
+        }
+        steps += 1;
+        on_step(Step {
             turn,
             values: values.clone(),
             observation,
@@ -206,7 +308,7 @@ fn closed_loop(
                     turn = Player::System;
                 }
                 Ok(None) => return run(steps, Outcome::EnvironmentStuck),
-                Err(reason) => return run(steps, Outcome::Unknown(reason)),
+                Err(reason) => return run(steps, options.unknown(reason)),
             },
             (Player::System, Output::Wait) => {
                 return run(steps, Outcome::ControllerFailed("the controller waits on the system's turn".to_string()))
@@ -218,20 +320,14 @@ fn closed_loop(
 
 /// The inputs not visible in this state, with the range the memory state's formula
 /// allows each.
-fn knowledge(
-    game: &Game,
-    formula: &Formula,
-    values: &[Value],
-    turn: Player,
-    timeout: Option<Duration>,
-) -> Vec<Knowledge> {
+fn knowledge(game: &Game, formula: &Formula, values: &[Value], turn: Player, options: &Options) -> Vec<Knowledge> {
     let valuation = Valuation::current(values, turn);
     game.sensors
         .iter()
         .filter(|sensor| !eval_formula(&sensor.condition, &valuation))
         .filter(|sensor| matches!(game.var(sensor.var).sort, Sort::Int | Sort::Real))
         .filter_map(|sensor| {
-            let (low, high) = smt::extremes(game, formula, turn, sensor.var, timeout)?;
+            let (low, high) = smt::extremes(game, formula, turn, sensor.var, options.call_timeout())?;
             Some(Knowledge { var: sensor.var, low, high })
         })
         .collect()
@@ -253,7 +349,7 @@ fn targets(game: &Game, values: &[Value], random: &mut Random, spread: u64, time
 
 fn initial_state(game: &Game, random: &mut Random, options: &Options) -> Result<Option<(Vec<Value>, Player)>, String> {
     let mut encoder = Encoder::new(game);
-    let solver = SmtSolver::new(Phase::Verification, options.timeout);
+    let solver = SmtSolver::new(Phase::Verification, options.call_timeout());
     solver.assert(&encoder.domain(0));
     solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
     solver.assert(&encoder.formula(&game.init, 0, 0));
@@ -301,7 +397,7 @@ fn environment_move(
     options: &Options,
 ) -> Result<Option<Vec<Value>>, String> {
     let mut encoder = Encoder::new(game);
-    let solver = SmtSolver::new(Phase::Verification, options.timeout);
+    let solver = SmtSolver::new(Phase::Verification, options.call_timeout());
     solver.assert(&encoder.domain(0));
     solver.assert(&encoder.domain(1));
     solver.assert(&encoder.formula(&pinned(game, values), 0, 0));
@@ -352,24 +448,35 @@ fn environment_move(
 }
 
 /// Replays one trace of a counter-strategy (picked by the seed).
-fn replay(game: &Game, strategy: &crate::certify::CounterStrategy, options: &Options) -> Run {
-    let index = if strategy.traces.is_empty() {
-        0
-    } else {
-        usize::try_from(options.seed % strategy.traces.len() as u64).unwrap_or(0)
-    };
-    let mut steps = Vec::new();
+fn replay(
+    game: &Game,
+    strategy: &crate::certify::CounterStrategy,
+    options: &Options,
+    on_step: &mut dyn FnMut(Step),
+) -> Ending {
+    let index = trace_index(strategy, options);
+    let run = |steps, outcome| Ending { realizable: false, outcome, trace: Some(index), steps };
     let Some(trace) = strategy.traces.get(index) else {
-        return Run { realizable: false, steps, outcome: Outcome::CounterexampleNotLost, trace: None };
+        return Ending { realizable: false, outcome: Outcome::CounterexampleNotLost, trace: None, steps: 0 };
     };
     let unsafe_states = game.unsafe_states();
+    let mut steps = 0;
+    let mut lost = false;
     for state in &trace.states {
+        if options.past_deadline() {
+            return run(steps, Outcome::TimeLimit);
+        }
         let Some(values) = values_of(game, state) else {
-            return Run { realizable: false, steps, outcome: Outcome::CounterexampleNotLost, trace: Some(index) };
+            return run(steps, Outcome::CounterexampleNotLost);
         };
         let turn = Player::from(state.turn);
-        let unsafe_state = eval_formula(&unsafe_states, &Valuation::current(&values, turn));
-        steps.push(Step {
+        let valuation = Valuation::current(&values, turn);
+        let unsafe_state = eval_formula(&unsafe_states, &valuation);
+        // Whether this state, if it is the last, ends the run lost.
+        lost = unsafe_state
+            || (turn == Player::System && game.system_guards.iter().all(|guard| !eval_formula(guard, &valuation)));
+        steps += 1;
+        on_step(Step {
             turn,
             observation: observation_line(game, &values, turn),
             values,
@@ -379,13 +486,7 @@ fn replay(game: &Game, strategy: &crate::certify::CounterStrategy, options: &Opt
             unsafe_state,
         });
     }
-    let lost = steps.last().is_some_and(|last| {
-        let valuation = Valuation::current(&last.values, last.turn);
-        last.unsafe_state
-            || (last.turn == Player::System && game.system_guards.iter().all(|guard| !eval_formula(guard, &valuation)))
-    });
-    let outcome = if lost { Outcome::CounterexampleLost } else { Outcome::CounterexampleNotLost };
-    Run { realizable: false, steps, outcome, trace: Some(index) }
+    run(steps, if lost { Outcome::CounterexampleLost } else { Outcome::CounterexampleNotLost })
 }
 
 /// A written state's values in variable order; `None` when one does not parse.
@@ -444,6 +545,7 @@ pub fn outcome_text(outcome: &Outcome) -> String {
         Outcome::CounterexampleNotLost => "FAILURE: the counterexample's run does not end lost".to_string(),
         Outcome::NoInitialState => "the model has no initial state".to_string(),
         Outcome::Unknown(reason) => format!("z3 answered unknown: {reason}"),
+        Outcome::TimeLimit => "the time limit ended the run".to_string(),
     }
 }
 
@@ -453,33 +555,42 @@ pub fn run_text(game: &Game, run: &Run) -> String {
     use std::fmt::Write;
     let mut text = String::new();
     for (index, step) in run.steps.iter().enumerate() {
-        let turn = match step.turn {
-            Player::System => "system",
-            Player::Environment => "environment",
-        };
-        let values: Vec<String> = step
-            .values
-            .iter()
-            .enumerate()
-            .map(|(var, value)| format!("{}={}", game.variables[var].name, show_value(game, VarId(var), value)))
-            .collect();
-        let _ = writeln!(text, "step {index} ({turn}): {}", values.join(" "));
-        let _ = writeln!(text, "  observed: {}", step.observation);
-        if let Some(memory) = step.memory {
-            let plays = match &step.output {
-                Some(Output::Move(letter)) => format!(", plays {letter}"),
-                Some(Output::Wait) => ", waits".to_string(),
-                None => String::new(),
-            };
-            let _ = writeln!(text, "  memory state {memory}{plays}");
-        }
-        for knowledge in &step.knowledge {
-            let _ = writeln!(text, "  knows {} in {}", game.var(knowledge.var).name, show_interval(knowledge));
-        }
-        if step.unsafe_state {
-            text.push_str("  UNSAFE\n");
-        }
+        text.push_str(&step_text(game, index, step));
     }
     let _ = writeln!(text, "{}", outcome_text(&run.outcome));
+    text
+}
+
+/// One step of a run as text (the state, then indented lines for the observation, the
+/// memory state and the knowledge), as [`run_text`] prints it.
+pub fn step_text(game: &Game, index: usize, step: &Step) -> String {
+    use std::fmt::Write;
+    let mut text = String::new();
+    let turn = match step.turn {
+        Player::System => "system",
+        Player::Environment => "environment",
+    };
+    let values: Vec<String> = step
+        .values
+        .iter()
+        .enumerate()
+        .map(|(var, value)| format!("{}={}", game.variables[var].name, show_value(game, VarId(var), value)))
+        .collect();
+    let _ = writeln!(text, "step {index} ({turn}): {}", values.join(" "));
+    let _ = writeln!(text, "  observed: {}", step.observation);
+    if let Some(memory) = step.memory {
+        let plays = match &step.output {
+            Some(Output::Move(letter)) => format!(", plays {letter}"),
+            Some(Output::Wait) => ", waits".to_string(),
+            None => String::new(),
+        };
+        let _ = writeln!(text, "  memory state {memory}{plays}");
+    }
+    for knowledge in &step.knowledge {
+        let _ = writeln!(text, "  knows {} in {}", game.var(knowledge.var).name, show_interval(knowledge));
+    }
+    if step.unsafe_state {
+        text.push_str("  UNSAFE\n");
+    }
     text
 }

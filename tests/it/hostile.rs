@@ -384,3 +384,175 @@ fn a_concrete_dead_end_is_warned_about_with_an_example_state() {
     let output = psg(&["solve", "examples/paper/example2.psg"]);
     assert!(!text(&output.stderr).contains("no move from some states"), "{}", text(&output.stderr));
 }
+
+/// A fresh directory for output targets that are not regular files.
+#[cfg(unix)]
+fn special_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("psg-special-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
+    dir
+}
+
+/// Every command-line flag that writes a file, with the file `out`: each run on
+/// example 2 (realizable), so that each writes.
+fn writers(out: &str) -> Vec<Vec<String>> {
+    let model = "examples/paper/example2.psg";
+    [
+        vec!["solve", "--certificate", out, model],
+        vec!["solve", "--strategy", out, model],
+        vec!["solve", "--emit-controller", "c", out, model],
+        vec!["simulate", "--steps", "4", "--svg", out, model],
+        vec!["sensors", "--emit-model", out, model],
+    ]
+    .into_iter()
+    .map(|args| args.into_iter().map(str::to_string).collect())
+    .collect()
+}
+
+#[cfg(unix)]
+fn is_character_device(path: &std::path::Path, device: (u32, u32)) -> bool {
+    use std::os::unix::fs::{FileTypeExt, MetadataExt};
+    std::fs::symlink_metadata(path).is_ok_and(|metadata| {
+        let rdev = metadata.rdev();
+        metadata.file_type().is_char_device() && (libc::major(rdev), libc::minor(rdev)) == device
+    })
+}
+
+/// Issue 25, item 10: an output that is a device is written to, never replaced (as
+/// root, the old rename replaced `/dev/null` itself). The devices are made here, in a
+/// scratch directory, never the system's.
+#[cfg(target_os = "linux")]
+#[test]
+fn outputs_onto_devices_write_to_them_and_leave_the_node() {
+    // SAFETY: geteuid has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        eprintln!("skipped: making device nodes needs root");
+        return;
+    }
+    let dir = special_dir("devices");
+    let null = dir.join("null");
+    let full = dir.join("full");
+    for (path, minor) in [(&null, 3), (&full, 7)] {
+        let name = std::ffi::CString::new(path.to_string_lossy().into_owned()).unwrap_or_default();
+        // SAFETY: a valid C string; mknod only creates the node.
+        let made = unsafe { libc::mknod(name.as_ptr(), libc::S_IFCHR | 0o666, libc::makedev(1, minor)) };
+        assert_eq!(made, 0, "mknod {}: {}", path.display(), std::io::Error::last_os_error());
+    }
+    for args in writers(&null.to_string_lossy()) {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = psg(&args);
+        assert_eq!(output.status.code(), Some(0), "{args:?}: {}", text(&output.stderr));
+        assert!(is_character_device(&null, (1, 3)), "{args:?} replaced the null device");
+    }
+    for args in writers(&full.to_string_lossy()) {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = psg(&args);
+        let stderr = text(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("error[psg::unwritable-output]: cannot write"), "{args:?}: {stderr}");
+        assert!(is_character_device(&full, (1, 7)), "{args:?} replaced the full device");
+    }
+    let leftovers: Vec<String> = std::fs::read_dir(&dir)
+        .map(|entries| entries.flatten().map(|entry| entry.file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    assert_eq!(leftovers.len(), 2, "no temporary file is left: {leftovers:?}");
+}
+
+/// Issue 25, item 10: an output that is a FIFO stays one, and its reader gets the
+/// whole file (the old rename left a regular file where the FIFO was).
+#[cfg(unix)]
+#[test]
+fn outputs_onto_a_fifo_reach_its_reader() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = special_dir("fifo");
+    let fifo = dir.join("fifo");
+    let name = std::ffi::CString::new(fifo.to_string_lossy().into_owned()).unwrap_or_default();
+    // SAFETY: a valid C string; mkfifo only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o600) }, 0, "{}", std::io::Error::last_os_error());
+    for args in writers(&fifo.to_string_lossy()) {
+        let (sender, received) = std::sync::mpsc::channel();
+        let reader_path = fifo.clone();
+        // Opening a FIFO to read waits for a writer; a psg that never opens it leaves
+        // this thread waiting, and the test fails on the file type below instead.
+        std::thread::spawn(move || {
+            let _ = sender.send(std::fs::read_to_string(&reader_path).unwrap_or_default());
+        });
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = psg(&args);
+        assert_eq!(output.status.code(), Some(0), "{args:?}: {}", text(&output.stderr));
+        let still_fifo = std::fs::symlink_metadata(&fifo).is_ok_and(|m| m.file_type().is_fifo());
+        assert!(still_fifo, "{args:?} replaced the FIFO");
+        let content = received.recv_timeout(std::time::Duration::from_secs(60)).unwrap_or_default();
+        let complete = match args[0] {
+            "simulate" => content.trim_end().ends_with("</svg>"),
+            "sensors" => content.contains("observe x"),
+            _ if args[1] == "--emit-controller" => content.contains("psg_step"),
+            _ => content.starts_with('{') && content.trim_end().ends_with('}'),
+        };
+        assert!(complete, "{args:?}: the reader got {content:?}");
+    }
+}
+
+/// Runs psg in `dir` with stdout a pipe whose reader is gone before psg writes.
+#[cfg(unix)]
+fn with_stdout_closed(args: &[&str], dir: &std::path::Path) -> std::process::Output {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|error| panic!("cannot run psg: {error}"));
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap_or_else(|error| panic!("{error}"))
+}
+
+/// Issue 25, item 13: the files asked for are written whatever happens to stdout
+/// (`psg solve … | true` exited 141 and wrote neither): a closed pipe, and a full
+/// disk, still give the files a run with a reader gives, byte for byte.
+#[cfg(target_os = "linux")]
+#[test]
+fn requested_files_are_written_when_stdout_is_closed_or_full() {
+    use std::os::unix::process::ExitStatusExt;
+    let model = super::root().join("examples/paper/example2.psg");
+    let model = model.to_string_lossy().into_owned();
+    let runs: [(&[&str], &[&str]); 4] = [
+        (&["solve", "--certificate", "c.json", "--emit-controller", "c", "c.c"], &["c.json", "c.c"]),
+        (&["solve", "--verbose", "--strategy", "s.json", "--certificate", "c.json"], &["s.json", "c.json"]),
+        (&["sensors", "--emit-model", "m.psg"], &["m.psg"]),
+        (&["simulate", "--steps", "6", "--svg", "run.svg"], &["run.svg"]),
+    ];
+    for (index, (flags, files)) in runs.iter().enumerate() {
+        let mut args = flags.to_vec();
+        args.push(&model);
+        let expected_dir = special_dir(&format!("stdout-read-{index}"));
+        let read = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+            .args(&args)
+            .current_dir(&expected_dir)
+            .output()
+            .unwrap_or_else(|error| panic!("{error}"));
+        assert_eq!(read.status.code(), Some(0), "{args:?}: {}", text(&read.stderr));
+        let closed_dir = special_dir(&format!("stdout-closed-{index}"));
+        let closed = with_stdout_closed(&args, &closed_dir);
+        let quiet = closed.status.signal() == Some(libc::SIGPIPE) || closed.status.code() == Some(141);
+        assert!(quiet, "{args:?}: status {:?}: {}", closed.status, text(&closed.stderr));
+        let full_dir = special_dir(&format!("stdout-full-{index}"));
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap_or_else(|error| panic!("{error}"));
+        let on_full = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+            .args(&args)
+            .current_dir(&full_dir)
+            .stdout(full)
+            .output()
+            .unwrap_or_else(|error| panic!("{error}"));
+        assert_eq!(on_full.status.code(), Some(2), "{args:?}: {}", text(&on_full.stderr));
+        assert!(text(&on_full.stderr).contains("cannot write to standard output"), "{}", text(&on_full.stderr));
+        for file in *files {
+            let expected = std::fs::read(expected_dir.join(file)).unwrap_or_else(|error| panic!("{file}: {error}"));
+            for dir in [&closed_dir, &full_dir] {
+                let written = std::fs::read(dir.join(file)).unwrap_or_default();
+                assert!(written == expected, "{args:?}: {file} in {} is missing or incomplete", dir.display());
+            }
+        }
+    }
+}

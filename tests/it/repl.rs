@@ -52,6 +52,8 @@ fn compare(expected_path: &Path, actual: &str) {
 
 #[test]
 fn transcripts_match() {
+    // The scripts export into this directory, and `:export` makes no directories.
+    std::fs::create_dir_all(root().join("target/repl-transcripts")).expect("the transcripts' output directory");
     let scripts = files_under("tests/repl", "psgr");
     assert!(scripts.len() >= 3, "{scripts:?}");
     for script in scripts {
@@ -319,4 +321,65 @@ fn a_session_can_build_the_whole_game() {
     assert!(whole.contains("iteration 6: 20 predicates, 175 abstract states"), "{whole}");
     assert!(whole.contains("verdict: unrealizable"), "{whole}");
     assert!(!whole_game.contains("not built"), "{whole_game}");
+}
+
+/// Issue 25, item 11: no export overwrites a file the session read a model from
+/// (`:export tree m.psg` turned the model into a DOT file), with the failure `psg solve`
+/// gives, and none makes a missing directory.
+#[test]
+fn exports_refuse_the_sessions_models_and_make_no_directories() {
+    let dir = std::env::temp_dir().join(format!("psg-repl-exports-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let model = dir.join("m.psg");
+    let original = std::fs::read_to_string(root().join("examples/paper/example2.psg")).expect("example 2");
+    std::fs::write(&model, &original).expect("the model");
+    let other = dir.join("other.psg");
+    std::fs::write(&other, crate::BLIND).expect("another model");
+    let session_dir = dir.clone();
+    std::thread::spawn(move || {
+        let mut session = Session::new(Options { base: session_dir, timings: Timings::Hide, ..Options::default() });
+        assert!(session.execute(":load other.psg").text.contains("loaded game blind"));
+        assert!(session.execute(":load m.psg").text.contains("loaded game"));
+        assert!(session.execute(":step").text.contains("iteration"));
+        let run = session.execute(":run");
+        assert!(run.text.contains("realizable"), "{}", run.text);
+        let spelled_otherwise = format!("{}/./m.psg", dir.display());
+        for command in [
+            ":export tree m.psg",
+            ":export game m.psg",
+            ":export certificate m.psg",
+            ":export strategy ./m.psg",
+            ":plot m.psg",
+            &format!(":export game {spelled_otherwise}"),
+            // A model loaded earlier in the session is an input too.
+            ":export certificate other.psg",
+        ] {
+            let output = session.execute(command);
+            assert_eq!(output.status, psg::repl::Status::Error, "{command}: {}", output.text);
+            assert!(
+                output.text.starts_with("error[psg::input-as-output]: the output file "),
+                "{command}: {}",
+                output.text
+            );
+            assert!(output.text.contains("  = help: choose another output path"), "{command}: {}", output.text);
+        }
+        for command in [":export game no-such-dir/game.dot", ":plot no-such-dir/run.svg"] {
+            let output = session.execute(command);
+            assert_eq!(output.status, psg::repl::Status::Error, "{command}: {}", output.text);
+            assert!(
+                output.text.starts_with("error[psg::unwritable-output]: cannot write no-such-dir/"),
+                "{}",
+                output.text
+            );
+            assert!(output.text.contains("does not exist"), "{command}: {}", output.text);
+        }
+        assert!(!dir.join("no-such-dir").exists(), "no directory is made");
+        let output = session.execute(":export certificate c.json");
+        assert_eq!(output.status, psg::repl::Status::Ok, "{}", output.text);
+        assert_eq!(std::fs::read_to_string(&model).unwrap_or_default(), original, "the model is intact");
+        assert_eq!(std::fs::read_to_string(&other).unwrap_or_default(), crate::BLIND, "the other model too");
+    })
+    .join()
+    .expect("the session thread panicked");
 }

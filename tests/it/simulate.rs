@@ -253,3 +253,127 @@ fn the_repl_plots_a_simulated_run() {
     let drawn = pixels.chunks(4).filter(|p| p[0] < 250 || p[1] < 250 || p[2] < 250).count();
     assert!(drawn > (width * height / 100) as usize, "the trajectory picture is nearly empty ({drawn} pixels)");
 }
+
+/// A running `psg simulate` whose stdout arrives line by line on a channel.
+struct Streaming {
+    child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+}
+
+impl Streaming {
+    fn start(args: &[&str]) -> Streaming {
+        use std::io::BufRead;
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_psg"))
+            .args(args)
+            .current_dir(super::root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap_or_else(|error| panic!("cannot run psg: {error}"));
+        let stdout = child.stdout.take().unwrap_or_else(|| panic!("no stdout"));
+        let (sender, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+                if sender.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Streaming { child, lines }
+    }
+
+    /// The lines printed until `line` starts with `wanted`; `None` if it never
+    /// comes within the generous `bound` (then the program is killed).
+    fn until(&mut self, wanted: &str, bound: std::time::Duration) -> Option<Vec<String>> {
+        let deadline = std::time::Instant::now() + bound;
+        let mut seen = Vec::new();
+        while let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) {
+            match self.lines.recv_timeout(left) {
+                Ok(line) if line.starts_with(wanted) => {
+                    seen.push(line);
+                    return Some(seen);
+                }
+                Ok(line) => seen.push(line),
+                Err(_) => break,
+            }
+        }
+        let _ = self.child.kill();
+        None
+    }
+
+    /// The exit status, waiting at most `bound` (then the program is killed: `None`).
+    fn status(&mut self, bound: std::time::Duration) -> Option<std::process::ExitStatus> {
+        let deadline = std::time::Instant::now() + bound;
+        while std::time::Instant::now() < deadline {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return Some(status);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        None
+    }
+}
+
+impl Drop for Streaming {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Issue 25, item 15: a run of 10^12 steps prints its steps as they are computed
+/// (it printed nothing until the end, which never came).
+#[test]
+fn psg_simulate_streams_its_steps() {
+    let bound = std::time::Duration::from_secs(120);
+    let mut run = Streaming::start(&["simulate", "examples/paper/example2.psg", "--steps", "1000000000000"]);
+    let lines = run.until("step 3 ", bound).unwrap_or_else(|| panic!("no fourth step within {bound:?}"));
+    assert!(lines[0].contains("realizable; the certificate's controller"), "{lines:?}");
+    assert!(lines.iter().any(|line| line.starts_with("step 2 (system)")), "{lines:?}");
+    assert_eq!(run.child.try_wait().ok().flatten(), None, "the run goes on after printing its first steps");
+}
+
+/// Issue 25, item 15: `--timeout` bounds the simulation too, and the output says the
+/// time limit ended the run (exit 20), after the steps it printed; in JSON as well.
+#[test]
+fn psg_simulate_ends_at_its_time_limit_and_says_so() {
+    let bound = std::time::Duration::from_secs(120);
+    let args = ["simulate", "examples/paper/example2.psg", "--steps", "1000000000000", "--timeout", "2"];
+    let mut run = Streaming::start(&args);
+    let lines = run.until("the time limit", bound).unwrap_or_else(|| panic!("the run did not end within {bound:?}"));
+    let last = lines.last().cloned().unwrap_or_default();
+    assert!(last.starts_with("the time limit (2 s, --timeout) ended the run after "), "{last}");
+    let steps = lines.iter().filter(|line| line.starts_with("step ")).count();
+    assert!(steps > 0 && last.ends_with(&format!("after {steps} steps")), "{steps} steps printed; {last}");
+    assert_eq!(run.status(bound).and_then(|status| status.code()), Some(20));
+
+    let mut json_args = args.to_vec();
+    json_args.push("--json");
+    let mut run = Streaming::start(&json_args);
+    let status = run.status(bound).unwrap_or_else(|| panic!("the JSON run did not end within {bound:?}"));
+    assert_eq!(status.code(), Some(20));
+    let document: String = run.lines.try_iter().collect::<Vec<_>>().join("\n");
+    let document: serde_json::Value = serde_json::from_str(&document).expect("one JSON document");
+    let steps = document["steps"].as_array().map_or(0, Vec::len);
+    assert!(steps > 0, "{document}");
+    let outcome = document["outcome"].as_str().unwrap_or_default();
+    assert!(outcome.starts_with("the time limit") && outcome.ends_with(&format!("after {steps} steps")), "{outcome}");
+    assert_eq!(document["agrees_with_verdict"], false);
+}
+
+/// A deadline that has passed ends a run before its first step, for a controller and
+/// for a replayed counterexample alike, as the time limit (not as z3's unknown, not
+/// as a run that agrees with the verdict).
+#[test]
+fn a_passed_deadline_ends_the_run_as_the_time_limit() {
+    for model in ["examples/paper/example2.psg", "examples/sensors/hopeless.psg"] {
+        let (game, certificate, _) = solved(model);
+        let options = Options { deadline: Some(std::time::Instant::now()), ..Options::default() };
+        let run = simulate(&game, &certificate, &options);
+        assert_eq!(run.outcome, Outcome::TimeLimit, "{model}");
+        assert!(run.steps.is_empty(), "{model}");
+        assert!(!run.outcome.agrees_with_verdict(), "{model}");
+    }
+}
