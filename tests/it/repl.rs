@@ -341,28 +341,31 @@ fn exports_refuse_the_sessions_models_and_make_no_directories() {
         let mut session = Session::new(Options { base: session_dir, timings: Timings::Hide, ..Options::default() });
         assert!(session.execute(":load other.psg").text.contains("loaded game blind"));
         assert!(session.execute(":load m.psg").text.contains("loaded game"));
+        let refused = |session: &mut Session, command: &str| {
+            let output = session.execute(command);
+            assert_eq!(output.status, psg::repl::Status::Error, "{command}: {}", output.text);
+            let said = &output.text;
+            assert!(said.starts_with("error[psg::input-as-output]: the output file "), "{command}: {said}");
+            assert!(said.contains("  = help: choose another output path"), "{command}: {said}");
+            assert_eq!(std::fs::read_to_string(&model).unwrap_or_default(), original, "{command}: the model is intact");
+        };
+        // After the first iteration there is a counterexample tree (the case).
         assert!(session.execute(":step").text.contains("iteration"));
+        assert_eq!(session.execute(":export tree tree.dot").status, psg::repl::Status::Ok, "a tree to export");
+        refused(&mut session, ":export tree m.psg");
+        refused(&mut session, ":export game m.psg");
         let run = session.execute(":run");
         assert!(run.text.contains("realizable"), "{}", run.text);
-        let spelled_otherwise = format!("{}/./m.psg", dir.display());
+        let spelled_otherwise = format!(":export game {}/./m.psg", dir.display());
         for command in [
-            ":export tree m.psg",
-            ":export game m.psg",
             ":export certificate m.psg",
             ":export strategy ./m.psg",
             ":plot m.psg",
-            &format!(":export game {spelled_otherwise}"),
+            &spelled_otherwise,
             // A model loaded earlier in the session is an input too.
             ":export certificate other.psg",
         ] {
-            let output = session.execute(command);
-            assert_eq!(output.status, psg::repl::Status::Error, "{command}: {}", output.text);
-            assert!(
-                output.text.starts_with("error[psg::input-as-output]: the output file "),
-                "{command}: {}",
-                output.text
-            );
-            assert!(output.text.contains("  = help: choose another output path"), "{command}: {}", output.text);
+            refused(&mut session, command);
         }
         for command in [":export game no-such-dir/game.dot", ":plot no-such-dir/run.svg"] {
             let output = session.execute(command);
