@@ -197,9 +197,14 @@ impl Place {
 const DECLARATIONS: &[&str] =
     &["game", "enum", "const", "input", "output", "observe", "sensor", "define", "init", "system", "environment"];
 
-/// The word under the cursor: where it starts.
+/// The word under the cursor: where it starts (just after the last character before
+/// `offset` that cannot be in a name, which may be several bytes long: `café`).
 fn word_start(text: &str, offset: usize) -> usize {
-    text[..offset].rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).map_or(0, |index| index + 1)
+    text[..offset]
+        .char_indices()
+        .rev()
+        .find(|(_, c)| !(c.is_ascii_alphanumeric() || *c == '_'))
+        .map_or(0, |(index, c)| index + c.len_utf8())
 }
 
 fn keyword(label: &str, rank: u8) -> Candidate {
@@ -516,6 +521,18 @@ mod tests {
         assert!(labels.contains(&"real".to_string()) && labels.contains(&"Move".to_string()), "{labels:?}");
         let labels = labels_at(MODEL, "\n");
         assert!(labels.contains(&"observe".to_string()), "{labels:?}");
+    }
+
+    #[test]
+    fn a_word_after_a_character_of_several_bytes_starts_after_all_of_it() {
+        let text = "game g // café 😀 note\ninput x: real\n";
+        let analysis = Analysis::new(text);
+        for offset in 0..=text.len() {
+            let completions = document(&analysis, offset);
+            assert!(text.is_char_boundary(completions.start), "offset {offset}");
+        }
+        assert_eq!(word_start("é1", 3), 2);
+        assert_eq!(word_start("a😀bc", 7), 5);
     }
 
     #[test]

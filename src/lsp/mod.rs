@@ -25,13 +25,40 @@ pub mod features;
 pub mod server;
 pub mod solve;
 pub mod text;
+pub mod transport;
 
 /// Serves the protocol on standard input and output until the client shuts the
-/// server down.
+/// server down. The framing is psg's own ([`transport`]: a capped message size);
+/// `lsp-server` provides the message types and the handshake.
 pub fn run_stdio() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-    let (connection, io_threads) = lsp_server::Connection::stdio();
-    server::serve(&connection)?;
+    use std::sync::{Arc, Mutex};
+    let (to_server, from_client) = crossbeam_channel::unbounded();
+    let (to_client, from_server) = crossbeam_channel::unbounded();
+    let (errors, error_answers) = crossbeam_channel::unbounded();
+    let failure: Arc<Mutex<Option<transport::FrameError>>> = Arc::default();
+    let reader_failure = Arc::clone(&failure);
+    // The reader is never joined: after `shutdown` it may be waiting on stdin, and
+    // the process ends without it.
+    std::thread::Builder::new().name("psg-lsp-reader".to_string()).spawn(move || {
+        let mut stdin = std::io::stdin().lock();
+        let result = transport::read_messages(&mut stdin, transport::MAX_MESSAGE_BYTES, &to_server, &errors);
+        if let (Err(error), Ok(mut slot)) = (result, reader_failure.lock()) {
+            *slot = Some(error);
+        }
+        // Dropping the senders (after the failure is recorded) ends the server's loop.
+    })?;
+    let writer = std::thread::Builder::new().name("psg-lsp-writer".to_string()).spawn(move || {
+        let mut stdout = std::io::stdout().lock();
+        transport::write_messages(&mut stdout, &from_server, &error_answers)
+    })?;
+    let connection = lsp_server::Connection { sender: to_client, receiver: from_client };
+    let served = server::serve(&connection);
     drop(connection);
-    io_threads.join()?;
+    let written = writer.join().map_err(|_| "the writer thread panicked")?;
+    served?;
+    if let Some(error) = failure.lock().ok().and_then(|mut slot| slot.take()) {
+        return Err(Box::new(error));
+    }
+    written?;
     Ok(())
 }

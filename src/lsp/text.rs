@@ -41,13 +41,19 @@ impl LineIndex {
         Range::new(self.position(text, span.start), self.position(text, span.end))
     }
 
-    /// The byte offset of a position: a column past the end of its line is the end of
-    /// the line, a line past the end is the end of the text.
+    /// The byte offset of a position, always on a character boundary: the one place
+    /// the server turns a client's position into an offset. A column past the end of
+    /// its line is the end of the line (before its `\r\n` or `\n`), a column inside a
+    /// character (the second unit of a surrogate pair) is the character's end, a line
+    /// past the end is the end of the text.
     pub fn offset(&self, text: &str, position: Position) -> usize {
         let Some(&start) = self.starts.get(position.line as usize) else {
             return self.len;
         };
-        let end = self.starts.get(position.line as usize + 1).map_or(self.len, |next| next - 1);
+        let mut end = self.starts.get(position.line as usize + 1).map_or(self.len, |next| next - 1);
+        if end > start && text.as_bytes().get(end - 1) == Some(&b'\r') && end < self.len {
+            end -= 1;
+        }
         let line = text.get(start..end).unwrap_or("");
         let mut units = 0;
         for (index, c) in line.char_indices() {
@@ -75,5 +81,17 @@ mod tests {
         assert_eq!(index.offset(text, Position::new(0, 99)), 2);
         assert_eq!(index.offset(text, Position::new(9, 0)), text.len());
         assert_eq!(index.position(text, text.len()), Position::new(2, 0));
+    }
+
+    #[test]
+    fn offsets_stop_before_crlf_and_inside_surrogate_pairs_at_the_character_end() {
+        let text = "a😀b\r\nc";
+        let index = LineIndex::new(text);
+        // 'a' is one unit, the emoji two (a surrogate pair), 'b' one.
+        assert_eq!(index.offset(text, Position::new(0, 2)), 5);
+        assert_eq!(index.offset(text, Position::new(0, 3)), 5);
+        assert_eq!(index.offset(text, Position::new(0, 4)), 6);
+        assert_eq!(index.offset(text, Position::new(0, 9)), 6, "past the end is before the \\r");
+        assert_eq!(index.offset(text, Position::new(1, 0)), 8);
     }
 }

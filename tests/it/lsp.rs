@@ -105,6 +105,13 @@ impl Client {
         stdin.flush().unwrap_or_else(|e| panic!("flush: {e}"));
     }
 
+    /// Bytes as they are, framing included.
+    fn send_raw(&mut self, bytes: &[u8]) {
+        let stdin = self.stdin.as_mut().unwrap_or_else(|| panic!("stdin closed"));
+        stdin.write_all(bytes).unwrap_or_else(|e| panic!("write: {e}"));
+        stdin.flush().unwrap_or_else(|e| panic!("flush: {e}"));
+    }
+
     fn notify(&mut self, method: &str, params: Value) {
         self.send(&json!({ "jsonrpc": "2.0", "method": method, "params": params }));
     }
@@ -658,4 +665,112 @@ fn lsp_solve_code_lens_runs_in_the_background() {
     client.request("workspace/executeCommand", json!({ "command": "psg.solve", "arguments": command["arguments"] }));
     client.change(3, super::BLIND);
     client.finish();
+}
+
+/// A model with accents and emoji in its comments and a stray `é` in a formula, with
+/// CRLF line ends: every position of it is asked every request that takes one.
+const UNICODE_CRLF: &str = "game g // café 😀 note\r\n\r\nenum Move { right, left } // ünïcode\r\ninput x: real // 😀😀\r\noutput u: Move\r\nobserve x always\r\ndefine far = x >= 9 // é\r\ninit x == 0 && u == right\r\nenvironment {\r\n  when u == right: x' == x + 1 // 𝑥'\r\n  when u == left: x' == x - é1\r\n}\r\nalways not far\r\n";
+
+#[test]
+fn lsp_every_request_at_every_position_of_a_document_with_accents_emoji_and_crlf() {
+    let (mut client, _) = Client::start();
+    client.open(UNICODE_CRLF);
+    let document = json!({ "uri": URI });
+    let mut asked = 0;
+    let mut check = |client: &mut Client, method: &str, params: Value| {
+        let response = client.call(method, params.clone());
+        if let Some(error) = response.get("error") {
+            // A rename may be refused (there is no name here); nothing may break.
+            assert_ne!(error["code"], -32603, "{method} {params}: {response}");
+            assert_eq!(method, "textDocument/rename", "{method} {params}: {response}");
+        }
+        asked += 1;
+        response
+    };
+    for method in [
+        "textDocument/documentSymbol",
+        "textDocument/semanticTokens/full",
+        "textDocument/formatting",
+        "textDocument/codeLens",
+    ] {
+        check(
+            &mut client,
+            method,
+            json!({ "textDocument": document, "options": { "tabSize": 2, "insertSpaces": true } }),
+        );
+    }
+    for (line, text) in UNICODE_CRLF.split('\n').enumerate() {
+        // One past the line's end (the `\r` counted) too: clients send such columns.
+        let units = text.encode_utf16().count() + 1;
+        for character in 0..=units {
+            let position = json!({ "line": line, "character": character });
+            let at = json!({ "textDocument": document, "position": position });
+            for method in ["textDocument/hover", "textDocument/definition", "textDocument/prepareRename"] {
+                check(&mut client, method, at.clone());
+            }
+            let references =
+                json!({ "textDocument": document, "position": position, "context": { "includeDeclaration": true } });
+            check(&mut client, "textDocument/references", references);
+            let rename = json!({ "textDocument": document, "position": position, "newName": "renamed" });
+            check(&mut client, "textDocument/rename", rename);
+            let completion = check(&mut client, "textDocument/completion", at.clone());
+            // Every edit a completion offers starts on the line asked and not after it.
+            for item in completion["result"].as_array().into_iter().flatten() {
+                let range = &item["textEdit"]["range"];
+                if range.is_object() {
+                    assert_eq!(range["start"]["line"], line, "{item}");
+                    assert!(range["start"]["character"].as_u64() <= range["end"]["character"].as_u64(), "{item}");
+                }
+            }
+            let range = json!({ "start": position, "end": position });
+            let actions = json!({ "textDocument": document, "range": range, "context": { "diagnostics": [] } });
+            check(&mut client, "textDocument/codeAction", actions);
+        }
+    }
+    assert!(asked > 1500, "{asked} requests");
+    client.finish();
+}
+
+/// A message over the size limit is skipped and answered with an error (its id is
+/// null: it was never read); the server goes on serving.
+#[test]
+fn lsp_an_oversized_message_is_answered_with_an_error_and_the_server_goes_on() {
+    let (mut client, _) = Client::start();
+    let length = psg::lsp::transport::MAX_MESSAGE_BYTES + 1;
+    {
+        let stdin = client.stdin.as_mut().unwrap_or_else(|| panic!("stdin closed"));
+        write!(stdin, "Content-Length: {length}\r\n\r\n").unwrap_or_else(|e| panic!("write: {e}"));
+        let chunk = vec![b' '; 1 << 20];
+        let mut left = length;
+        while left > 0 {
+            let n = left.min(chunk.len());
+            stdin.write_all(&chunk[..n]).unwrap_or_else(|e| panic!("write: {e}"));
+            left -= n;
+        }
+        stdin.flush().unwrap_or_else(|e| panic!("flush: {e}"));
+    }
+    let answer = client.next();
+    assert_eq!(answer["id"], Value::Null, "{answer}");
+    assert_eq!(answer["error"]["code"], -32600, "{answer}");
+    let message = answer["error"]["message"].as_str().unwrap_or("");
+    assert!(message.contains("over the limit"), "{answer}");
+    // Not JSON: a parse error, and the session goes on.
+    client.send_raw(b"Content-Length: 5\r\n\r\n{oops");
+    assert_eq!(client.next()["error"]["code"], -32700);
+    client.open(BAD);
+    client.finish();
+}
+
+/// A header announcing a huge length followed by a short body and the end of the
+/// input: psg reads what comes, never allocates what is announced, and ends with the
+/// protocol error's exit code 2 (it aborted with SIGABRT trying to allocate it).
+#[test]
+fn lsp_a_huge_announced_length_ends_with_exit_2_not_an_abort() {
+    for length in ["99999999999999", "18446744073709551615", "60000000"] {
+        let (mut client, _) = Client::start();
+        client.send_raw(format!("Content-Length: {length}\r\n\r\n{{}}").as_bytes());
+        drop(client.stdin.take());
+        let status = client.child.wait().unwrap_or_else(|e| panic!("wait: {e}"));
+        assert_eq!(status.code(), Some(2), "Content-Length {length}: {status}");
+    }
 }
