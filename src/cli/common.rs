@@ -38,9 +38,10 @@ pub fn fail(failure: &Failure) -> ExitCode {
     ExitCode::from(EXIT_FAILURE)
 }
 
-/// Reads an input file; when it cannot be read, says so and gives the exit code.
+/// Reads an input file (at most [`psg::input::MAX_INPUT_BYTES`]); when it cannot be
+/// read, says so and gives the exit code.
 pub fn read(path: &Path) -> Result<String, ExitCode> {
-    std::fs::read_to_string(path).map_err(|error| fail(&Failure::unreadable(path, error)))
+    psg::input::read_text(path).map_err(|error| fail(&Failure::unreadable(path, error)))
 }
 
 /// Prints diagnostics of `source` (read from `path`) on stderr, if there are any.

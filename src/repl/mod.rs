@@ -373,7 +373,7 @@ impl Session {
     }
 
     fn load(&mut self, file: &str) -> Output {
-        let text = match std::fs::read_to_string(self.resolve(file)) {
+        let text = match crate::input::read_text(&self.resolve(file)) {
             Ok(text) => text,
             Err(error) => return Output::error(format!("error: cannot read {file}: {error}")),
         };
@@ -391,7 +391,7 @@ impl Session {
         let Ok(loaded) = self.loaded() else { return Output::error("error: no model loaded") };
         let path = loaded.path.clone();
         let edits = if keep == Edits::Keep { loaded.edits.clone() } else { Vec::new() };
-        let text = match std::fs::read_to_string(self.resolve(&path)) {
+        let text = match crate::input::read_text(&self.resolve(&path)) {
             Ok(text) => text,
             Err(error) => return Output::error(format!("error: cannot read {path}: {error}")),
         };

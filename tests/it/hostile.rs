@@ -384,3 +384,32 @@ fn a_concrete_dead_end_is_warned_about_with_an_example_state() {
     let output = psg(&["solve", "examples/paper/example2.psg"]);
     assert!(!text(&output.stderr).contains("no move from some states"), "{}", text(&output.stderr));
 }
+
+/// An input larger than psg reads (a sparse file, so the test writes nothing much) is
+/// refused with the unreadable-input failure before it is read: it was read whole.
+#[test]
+fn an_input_larger_than_the_read_bound_is_refused() {
+    let path = write_model("huge.psg", "game g\n");
+    let file = std::fs::OpenOptions::new().write(true).open(&path).unwrap_or_else(|error| panic!("{error}"));
+    file.set_len(psg::input::MAX_INPUT_BYTES + 1).unwrap_or_else(|error| panic!("{error}"));
+    drop(file);
+    for command in ["check", "fmt", "solve"] {
+        let output = run(&[command], &path);
+        assert_eq!(output.status.code(), Some(2), "{command}: {}", text(&output.stderr));
+        let stderr = text(&output.stderr);
+        assert!(
+            stderr.contains("error[psg::unreadable-input]") && stderr.contains("larger than 64 MiB"),
+            "{command}: {stderr}"
+        );
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
+/// A device with no end (read only; nothing is written to it) is refused the same way.
+#[cfg(target_os = "linux")]
+#[test]
+fn reading_dev_zero_stops_at_the_read_bound() {
+    let output = psg(&["check", "/dev/zero"]);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output.stderr));
+    assert!(text(&output.stderr).contains("larger than 64 MiB"), "{}", text(&output.stderr));
+}
