@@ -54,7 +54,9 @@ pub struct Watch {
 
 impl Watch {
     /// Starts watching: `exceeded` is set once resident memory passes `limit` bytes.
-    pub fn start(limit: u64, exceeded: &'static AtomicBool) -> Watch {
+    /// Shared, so that a run of its own (a solve from the language server's lens) can
+    /// have a flag of its own.
+    pub fn start(limit: u64, exceeded: std::sync::Arc<AtomicBool>) -> Watch {
         let stop = std::sync::Arc::new(AtomicBool::new(false));
         let stopped = stop.clone();
         let thread = std::thread::Builder::new()
@@ -113,13 +115,13 @@ mod tests {
     #[cfg(target_os = "linux")]
     #[test]
     fn a_cap_below_the_current_size_sets_the_flag() {
-        static EXCEEDED: AtomicBool = AtomicBool::new(false);
-        let watch = Watch::start(1, &EXCEEDED);
+        let exceeded = std::sync::Arc::new(AtomicBool::new(false));
+        let watch = Watch::start(1, exceeded.clone());
         let started = std::time::Instant::now();
-        while !EXCEEDED.load(Ordering::SeqCst) && started.elapsed() < Duration::from_secs(5) {
+        while !exceeded.load(Ordering::SeqCst) && started.elapsed() < Duration::from_secs(5) {
             std::thread::sleep(Duration::from_millis(5));
         }
         assert!(watch.finish() > 0);
-        assert!(EXCEEDED.load(Ordering::SeqCst));
+        assert!(exceeded.load(Ordering::SeqCst));
     }
 }

@@ -62,6 +62,8 @@ pub struct Options {
 const DEAD_END_SECONDS: u64 = 2;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
+    // Before any z3 context is made: z3's own cap backs up the watcher's below.
+    psg::smt::limit_memory(options.max_memory);
     let source = match read(path) {
         Ok(source) => source,
         Err(code) => return code,
@@ -113,9 +115,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     }
     // The memory cap interrupts the run (as Ctrl-C does in the REPL): the z3 call in
     // progress stops and the step ends as interrupted.
-    static OVER_MEMORY: AtomicBool = AtomicBool::new(false);
-    let watch = psg::memory::Watch::start(options.max_memory, &OVER_MEMORY);
-    psg::smt::interruptible(&OVER_MEMORY, || {
+    let over_memory = std::sync::Arc::new(AtomicBool::new(false));
+    let watch = psg::memory::Watch::start(options.max_memory, over_memory.clone());
+    psg::smt::interruptible(&over_memory, || {
         while engine.verdict.is_none() {
             let iteration = engine.step();
             // A step that was interrupted would be taken again forever.
@@ -131,7 +133,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let elapsed = started.elapsed().as_secs_f64();
     let verdict = match engine.verdict.clone() {
         Some(verdict) => verdict,
-        None if OVER_MEMORY.load(Ordering::SeqCst) => Verdict::Inconclusive(Inconclusive::MemoryLimit {
+        None if over_memory.load(Ordering::SeqCst) => Verdict::Inconclusive(Inconclusive::MemoryLimit {
             limit_mb: options.max_memory >> 20,
             resident_mb: peak >> 20,
             iterations: engine.iterations.len(),

@@ -507,6 +507,20 @@ fn split_limit(timeout: Option<Duration>) -> (Option<Duration>, Option<Duration>
     }
 }
 
+/// The headroom z3's own memory limit leaves above the process's cap: the cap's
+/// watcher ([`crate::memory`]) interrupts z3 first; the limit is for z3 work that does
+/// not stop when interrupted. z3 fails an allocation past its limit, and a term it then
+/// cannot make would stop psg, so the limit must not be met in ordinary work.
+const Z3_MEMORY_HEADROOM_MB: u64 = 256;
+
+/// Caps z3's own allocations (z3's global `memory_max_size`) for a process whose
+/// memory cap is `cap_bytes`: checks past it answer unknown. Set before any context is
+/// made, as z3 reads it when it makes one.
+pub fn limit_memory(cap_bytes: u64) {
+    let megabytes = (cap_bytes >> 20).saturating_add(Z3_MEMORY_HEADROOM_MB);
+    z3::set_global_param("memory_max_size", &megabytes.to_string());
+}
+
 /// The parameters of every solver psg makes: its time limit, and no SIGINT handler of
 /// z3's own (z3 would otherwise install one during each check and take a Ctrl-C meant
 /// for psg: the check would stop as "canceled" while psg's flag, and so
@@ -1409,6 +1423,13 @@ pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Durati
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_memory_cap_sets_z3s_own_limit_above_it() {
+        // A cap far above what any test uses: the parameter is global to the process.
+        limit_memory(64 << 30);
+        assert_eq!(z3::get_global_param("memory_max_size").as_deref(), Some("65792"));
+    }
 
     #[test]
     fn numerals_parse_exactly() {

@@ -774,3 +774,35 @@ fn lsp_a_huge_announced_length_ends_with_exit_2_not_an_abort() {
         assert_eq!(status.code(), Some(2), "Content-Length {length}: {status}");
     }
 }
+
+/// A solve from the code lens that an edit overtakes, or that still runs at
+/// `shutdown`, stops at once: the server exits soon after `exit` (it took 75 s while
+/// the solve ran on), and an edit is answered while the old solve stops.
+#[test]
+fn lsp_shutdown_stops_a_running_lens_solve_promptly() {
+    let slow = std::fs::read_to_string(root().join("examples/benchmarks/partial/cinderella-2.5-blind.psg"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (mut client, _) = Client::start();
+    client.open(&slow);
+    let solve = json!({ "command": "psg.solve", "arguments": [URI] });
+    client.request("workspace/executeCommand", solve.clone());
+    std::thread::sleep(Duration::from_secs(2));
+    // An edit cancels it; the next solve runs until shutdown.
+    client.change(2, &slow);
+    client.request("workspace/executeCommand", solve);
+    std::thread::sleep(Duration::from_secs(2));
+    let started = std::time::Instant::now();
+    let result = client.request("shutdown", Value::Null);
+    assert_eq!(result, Value::Null);
+    client.notify("exit", Value::Null);
+    drop(client.stdin.take());
+    let status = client.child.wait().unwrap_or_else(|e| panic!("wait: {e}"));
+    let took = started.elapsed();
+    assert!(status.success(), "psg lsp ended with {status}");
+    assert!(took < Duration::from_secs(15), "psg lsp took {took:?} to exit after shutdown");
+    assert!(
+        !client.pending.iter().any(|message| message["method"] == "window/showMessage"),
+        "a cancelled solve reported: {:?}",
+        client.pending
+    );
+}
