@@ -7,9 +7,9 @@
 //! and never panics on any input.
 
 mod expr;
+mod formula;
 mod mentions;
 pub mod reference;
-mod formula;
 mod scope;
 
 pub use formula::ModelScope;

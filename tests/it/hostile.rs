@@ -555,6 +555,8 @@ fn requested_files_are_written_when_stdout_is_closed_or_full() {
             }
         }
     }
+}
+
 /// An input larger than psg reads (a sparse file, so the test writes nothing much) is
 /// refused with the unreadable-input failure before it is read: it was read whole.
 #[test]
