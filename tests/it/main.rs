@@ -12,6 +12,7 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod lean;
+mod limits;
 mod lsp;
 mod miette;
 mod repl;
