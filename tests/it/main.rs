@@ -13,6 +13,7 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod lean;
+mod limits;
 mod lowering;
 mod lsp;
 mod miette;
