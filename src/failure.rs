@@ -128,6 +128,16 @@ impl miette::Diagnostic for Inconclusive {
                 "z3 could not decide a query; non-linear or very large formulas are the usual cause"
             }
             Inconclusive::NoNewPredicate => "a predicate sensor or a simpler specification may help the refinement",
+            Inconclusive::RefinementGaveUp(give_up) => match give_up.cause {
+                crate::refine::GiveUpCause::ProjectionLimit(_) => {
+                    "the precondition is too large to compute: a predicate sensor, or fewer hidden inputs, keeps it small"
+                }
+                crate::refine::GiveUpCause::SolverUnknown(_) => {
+                    "z3 could not decide a refinement query; non-linear or very large formulas are the usual cause"
+                }
+                crate::refine::GiveUpCause::TimeLimit => "allow more time with `--timeout SECONDS`",
+                crate::refine::GiveUpCause::Failed(_) => "a limitation of psg's refinement: please report it with the model",
+            },
             Inconclusive::CertificateRejected { .. } => {
                 "psg found a verdict its own checker rejects: a bug in psg, please report it with the model"
             }

@@ -22,7 +22,7 @@ use crate::certify::{Certificate, Evidence};
 use crate::game::{solve, CounterexampleTree, Solution, Winner};
 use crate::ir::Formula;
 use crate::ir::Game;
-use crate::refine::{Analyser, Analysis, FeasibleChoice, RefinementKind, Witness};
+use crate::refine::{Analyser, Analysis, FeasibleChoice, GiveUpCause, RefinementKind, Witness};
 use crate::smt::{interrupted, solver_calls, Phase};
 
 /// Limits of a run.
@@ -113,8 +113,13 @@ pub enum Inconclusive {
     MemoryLimit { limit_mb: u64, resident_mb: u64, iterations: usize },
     /// z3 answered unknown, with its reason.
     SolverUnknown(String),
-    /// The counterexample was spurious but its analysis found no new predicate.
+    /// The counterexample was spurious, its refinement ran to the end, and every atom
+    /// it found is a predicate already.
     NoNewPredicate,
+    /// The counterexample was spurious, but a step of its refinement gave up (a
+    /// projection at its limit, z3 unknown, the time limit) and nothing new was found:
+    /// the method did not finish, which says nothing of the game.
+    RefinementGaveUp(crate::refine::GiveUp),
     /// The certificate of the verdict the engine reached was rejected: the verdict is
     /// not reported.
     CertificateRejected { verdict: &'static str, rejection: crate::certify::Rejection },
@@ -135,6 +140,12 @@ impl Inconclusive {
             Inconclusive::MemoryLimit { .. } => "memory-limit",
             Inconclusive::SolverUnknown(_) => "solver-unknown",
             Inconclusive::NoNewPredicate => "no-new-predicate",
+            Inconclusive::RefinementGaveUp(give_up) => match give_up.cause {
+                GiveUpCause::ProjectionLimit(_) => "projection-limit",
+                GiveUpCause::SolverUnknown(_) => "solver-unknown",
+                GiveUpCause::TimeLimit => "time-limit",
+                GiveUpCause::Failed(_) => "refinement-failed",
+            },
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
             Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
             Inconclusive::Internal(_) => "internal-error",
@@ -144,7 +155,11 @@ impl Inconclusive {
     /// Whether the reason is the time limit: then it says nothing about the model, and
     /// more time may give a verdict.
     pub fn is_time_limit(&self) -> bool {
-        matches!(self, Inconclusive::TimeLimit { .. })
+        matches!(
+            self,
+            Inconclusive::TimeLimit { .. }
+                | Inconclusive::RefinementGaveUp(crate::refine::GiveUp { cause: GiveUpCause::TimeLimit, .. })
+        )
     }
 }
 
@@ -168,6 +183,7 @@ impl std::fmt::Display for Inconclusive {
             ),
             Inconclusive::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
             Inconclusive::NoNewPredicate => write!(f, "refinement found no new predicate"),
+            Inconclusive::RefinementGaveUp(give_up) => write!(f, "refinement gave up {give_up}"),
             Inconclusive::CertificateRejected { verdict, rejection } => {
                 write!(f, "the certificate of the {verdict} verdict was rejected: {rejection}")
             }
@@ -557,6 +573,10 @@ impl Engine {
                 self.finish(iteration, Verdict::Inconclusive(Inconclusive::SolverUnknown(reason)))
             }
             Analysis::Interrupted => Self::interrupted(iteration),
+            Analysis::GaveUp { give_up, explanation } => {
+                iteration.explanation = explanation;
+                self.finish(iteration, Verdict::Inconclusive(Inconclusive::RefinementGaveUp(give_up)))
+            }
             Analysis::Spurious { kind, found, explanation } => {
                 iteration.refinement = Some(kind);
                 iteration.explanation = explanation;
@@ -640,6 +660,25 @@ mod tests {
     fn example2() -> Game {
         let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
         checked.game.expect("example 2 checks")
+    }
+
+    /// A refinement that gave up is reported by its cause, with the step and node:
+    /// never as "no new predicate", and a time limit counts as one.
+    #[test]
+    fn a_refinement_give_up_has_a_reason_kind_of_its_own() {
+        use crate::refine::GiveUp;
+        let give_up = |cause| Inconclusive::RefinementGaveUp(GiveUp { step: "the node formula", node: 4, cause });
+        let limit = give_up(GiveUpCause::ProjectionLimit(500));
+        assert_eq!(limit.kind(), "projection-limit");
+        assert_eq!(
+            limit.to_string(),
+            "refinement gave up computing the node formula at node 4: the projection that eliminates the quantifier needed more than 500 cubes"
+        );
+        assert_eq!(give_up(GiveUpCause::SolverUnknown("incomplete".to_string())).kind(), "solver-unknown");
+        assert_eq!(give_up(GiveUpCause::Failed("no model".to_string())).kind(), "refinement-failed");
+        let timed_out = give_up(GiveUpCause::TimeLimit);
+        assert_eq!(timed_out.kind(), "time-limit");
+        assert!(timed_out.is_time_limit() && !limit.is_time_limit());
     }
 
     fn formulas(engine: &Engine) -> Vec<String> {

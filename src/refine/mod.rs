@@ -22,7 +22,8 @@ use crate::ir::eval::Value;
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 use crate::smt::{
-    project, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, SmtFormula, SmtModel, SmtSolver,
+    project_explained, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, ProjectionFailure, SmtFormula,
+    SmtModel, SmtSolver,
 };
 
 pub use select::FeasibleChoice;
@@ -70,8 +71,64 @@ pub enum Analysis {
     },
     /// z3 could not decide, or could not eliminate a quantifier.
     Unknown(String),
+    /// The counterexample is spurious, but a step of the refinement gave up (a
+    /// projection at its limit, z3 unknown, the time limit) and no other step found a
+    /// new predicate: the refinement did not finish, which says nothing of the game.
+    GaveUp {
+        give_up: GiveUp,
+        explanation: Vec<String>,
+    },
     /// z3 was interrupted (Ctrl-C in the REPL): the analysis is incomplete.
     Interrupted,
+}
+
+/// A step of the refinement that could not be carried out, where, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GiveUp {
+    /// What was being computed: "the node formula", "the interpolant".
+    pub step: &'static str,
+    /// The tree node it was computed at.
+    pub node: usize,
+    pub cause: GiveUpCause,
+}
+
+/// Why a refinement step gave up: the solver or a limit, never the game.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum GiveUpCause {
+    /// A projection (a precondition's ∃X', an interpolant's ∃) needed more cubes than
+    /// its limit.
+    ProjectionLimit(usize),
+    /// z3 answered unknown, with its reason.
+    SolverUnknown(String),
+    /// The time limit ran out.
+    TimeLimit,
+    /// z3 or psg could not compute or read a result (the words say which).
+    Failed(String),
+}
+
+impl GiveUpCause {
+    fn of_projection(failure: ProjectionFailure, deadline_passed: bool) -> GiveUpCause {
+        match failure {
+            ProjectionFailure::Unknown(_) if deadline_passed => GiveUpCause::TimeLimit,
+            ProjectionFailure::Unknown(reason) => GiveUpCause::SolverUnknown(reason),
+            ProjectionFailure::CubeLimit(limit) => GiveUpCause::ProjectionLimit(limit),
+            ProjectionFailure::GaveUp(what) => GiveUpCause::Failed(what.to_string()),
+        }
+    }
+}
+
+impl std::fmt::Display for GiveUp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "computing {} at node {}: ", self.step, self.node)?;
+        match &self.cause {
+            GiveUpCause::ProjectionLimit(limit) => {
+                write!(f, "the projection that eliminates the quantifier needed more than {limit} cubes")
+            }
+            GiveUpCause::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
+            GiveUpCause::TimeLimit => write!(f, "the time limit was reached"),
+            GiveUpCause::Failed(what) => f.write_str(what),
+        }
+    }
 }
 
 impl Conjunct {
@@ -117,6 +174,9 @@ pub struct Analyser<'a> {
     /// The predicate literals that alone imply the unsafe states: the literals among
     /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
     unsafe_literals: Vec<(usize, bool)>,
+    /// At most this many cubes per projection: [`PROJECTION_LIMIT`] (a test lowers it
+    /// to make a projection give up).
+    projection_limit: usize,
 }
 
 /// Trees whose knowledge sets, written out vector by vector, have more literals than
@@ -132,13 +192,15 @@ const FACTOR_KNOWLEDGE_ABOVE: usize = 50_000;
 /// At most this many cubes per projection (precondition or interpolant).
 const PROJECTION_LIMIT: usize = 500;
 
-/// Why a refinement stopped when the time limit ran out in the middle of it.
-const TIME_LIMIT_REACHED: &str = "the time limit was reached while computing a node formula";
-
 impl<'a> Analyser<'a> {
     /// What is left of the time limit (at least a millisecond: z3 reads 0 as no limit).
     fn time_left(&self) -> Option<Duration> {
         self.deadline.map(|deadline| deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1)))
+    }
+
+    /// Whether the time limit has run out (then an unknown answer is the limit's).
+    fn deadline_passed(&self) -> bool {
+        self.deadline.is_some_and(|deadline| Instant::now() >= deadline)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -172,6 +234,7 @@ impl<'a> Analyser<'a> {
                 disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
                 literals
             },
+            projection_limit: PROJECTION_LIMIT,
         }
     }
 
@@ -299,6 +362,8 @@ impl<'a> Analyser<'a> {
         let mut found = Vec::new();
         let mut explanation = Vec::new();
         let mut infeasible = 0;
+        // The first step that gave up: the verdict's reason when nothing new is found.
+        let mut gave_up: Option<GiveUp> = None;
         for index in 0..self.paths.len() {
             let trace = self.trace(index);
             traces.push(trace.clone());
@@ -389,13 +454,21 @@ impl<'a> Analyser<'a> {
                         break;
                     }
                 }
-                Err(reason) => explanation.push(format!("node formula at node {node}: {reason}")),
+                Err(cause) => {
+                    let give_up = GiveUp { step: "the node formula", node, cause };
+                    explanation.push(format!("gave up {give_up}"));
+                    gave_up.get_or_insert(give_up);
+                }
             }
         }
         if infeasible > 0 {
             // Interpolation needs every trace to be feasible; an infeasible trace whose
-            // preconditions say nothing new leaves the refinement with nothing.
-            return Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation };
+            // preconditions say nothing new leaves the refinement with nothing, unless
+            // a node formula could not be computed: then that is the reason.
+            return match gave_up {
+                Some(give_up) if found.is_empty() => Analysis::GaveUp { give_up, explanation },
+                _ => Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation },
+            };
         }
         // Every trace is feasible alone: the observation equivalence is too coarse.
         let started = std::time::Instant::now();
@@ -415,13 +488,11 @@ impl<'a> Analyser<'a> {
                     .collect();
                 Analysis::Spurious { kind: RefinementKind::Interpolant, found, explanation }
             }
-            Err(reason) => {
-                explanation.push(reason);
-                if found.is_empty() {
-                    Analysis::Spurious { kind: RefinementKind::Interpolant, found: Vec::new(), explanation }
-                } else {
-                    Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation }
-                }
+            Err((node, cause)) => {
+                let give_up = GiveUp { step: "the interpolant", node, cause };
+                explanation.push(format!("gave up {give_up}"));
+                // `found` is empty here: every trace was feasible, so no node formula ran.
+                Analysis::GaveUp { give_up, explanation }
             }
         }
     }
@@ -463,9 +534,9 @@ impl<'a> Analyser<'a> {
     /// that node, then the node formula and precondition of the child, and so on down
     /// to the leaf. When F̃ itself is false (no state of the knowledge set can follow
     /// the trace), the predicates that cut the spurious edge are in those.
-    fn node_formula(&mut self, index: usize, position: usize) -> Result<Vec<SmtFormula>, String> {
+    fn node_formula(&mut self, index: usize, position: usize) -> Result<Vec<SmtFormula>, GiveUpCause> {
         let path = self.paths[index].clone();
-        let leaf = *path.last().ok_or("empty path")?;
+        let leaf = *path.last().ok_or_else(|| GiveUpCause::Failed("an empty path".to_string()))?;
         let set = &self.abstract_game.sets[self.tree.nodes[leaf].set];
         let leaf_formula = match self.tree.nodes[leaf].leaf {
             Some(LeafKind::Unsafe) => Formula::or(
@@ -488,7 +559,7 @@ impl<'a> Analyser<'a> {
             };
             chain.push(pre.simplify());
             current = simplify_in_context(&SmtFormula::and(&[knowledge, pre]), self.time_left())
-                .ok_or_else(|| TIME_LIMIT_REACHED.to_string())?;
+                .ok_or(GiveUpCause::TimeLimit)?;
             chain.push(current.clone());
         }
         chain.reverse();
@@ -671,9 +742,12 @@ impl<'a> Analyser<'a> {
     }
 
     /// Pre₂(φ) = ∃X'. T₂(X, X') ∧ φ(X'), by quantifier elimination.
-    fn pre_environment(&mut self, formula: &SmtFormula) -> Result<SmtFormula, String> {
+    fn pre_environment(&mut self, formula: &SmtFormula) -> Result<SmtFormula, GiveUpCause> {
         let transition = self.encoder.formula(&self.game.environment_transition(), 0, 1);
-        let next = self.encoder.after_environment_move(formula, 0, 1).ok_or("not a formula")?;
+        let next = self
+            .encoder
+            .after_environment_move(formula, 0, 1)
+            .ok_or_else(|| GiveUpCause::Failed("the successor of the formula is not a formula".to_string()))?;
         let body = SmtFormula::and(&[
             transition,
             next,
@@ -681,8 +755,8 @@ impl<'a> Analyser<'a> {
             self.encoder.formula(&self.game.invariant(Time::Current), 1, 1),
         ]);
         let bound = self.encoder.variables(1);
-        let eliminated = project(&bound, &body, Phase::Refinement, self.time_left(), PROJECTION_LIMIT)
-            .ok_or("z3 could not eliminate the quantifier")?;
+        let eliminated = project_explained(&bound, &body, Phase::Refinement, self.time_left(), self.projection_limit)
+            .map_err(|failure| GiveUpCause::of_projection(failure, self.deadline_passed()))?;
         Ok(SmtFormula::and(&[eliminated, self.encoder.turn(0).not()]))
     }
 
@@ -744,7 +818,7 @@ impl<'a> Analyser<'a> {
     /// Craig interpolation between a satisfiable set Ψ of traces and a trace φ that
     /// contradicts it, over the shared (observable) copies: θ = ∃(non-shared). ψ,
     /// checked with two solver calls.
-    fn interpolate(&mut self, traces: &[SmtFormula]) -> Result<(usize, Vec<Formula>, String), String> {
+    fn interpolate(&mut self, traces: &[SmtFormula]) -> Result<(usize, Vec<Formula>, String), (usize, GiveUpCause)> {
         let solver = SmtSolver::new(Phase::Refinement, self.time_left());
         let mut psi: Vec<usize> = Vec::new();
         let mut conflict = None;
@@ -758,12 +832,21 @@ impl<'a> Analyser<'a> {
                     conflict = Some(index);
                     break;
                 }
-                Answer::Unknown(reason) => return Err(format!("interpolation: {reason}")),
+                Answer::Unknown(_) if self.deadline_passed() => return Err((0, GiveUpCause::TimeLimit)),
+                Answer::Unknown(reason) => return Err((0, GiveUpCause::SolverUnknown(reason))),
             }
         }
+        // The tree formula was unsatisfiable, so some traces contradict each other;
+        // z3 finding them all satisfiable together is z3's inconsistency, not the game's.
         let Some(phi_index) = conflict else {
-            return Err("every trace is feasible and so are all together; nothing to interpolate".to_string());
+            return Err((
+                0,
+                GiveUpCause::Failed(
+                    "every trace is feasible and so are all together, though the tree formula was not".to_string(),
+                ),
+            ));
         };
+        let node = self.paths[phi_index].iter().copied().find(|node| node > &0).unwrap_or(0);
         let psi_formula = SmtFormula::and(&psi.iter().map(|index| traces[*index].clone()).collect::<Vec<_>>());
         let phi_formula = traces[phi_index].clone();
         // Shared variables: the shared copies of the nodes on φ's path.
@@ -776,8 +859,8 @@ impl<'a> Analyser<'a> {
             .chain((0..self.tree.len()).map(|node| self.traces.shared(node)).filter(|copy| !keep.contains(copy)))
             .collect();
         let bound = self.encoder.copies_of(&all_copies);
-        let theta = project(&bound, &psi_formula, Phase::Refinement, self.time_left(), PROJECTION_LIMIT)
-            .ok_or("z3 could not compute the interpolant")?;
+        let theta = project_explained(&bound, &psi_formula, Phase::Refinement, self.time_left(), self.projection_limit)
+            .map_err(|failure| (node, GiveUpCause::of_projection(failure, self.deadline_passed())))?;
         // Check: ψ ⇒ θ, and θ ∧ φ is unsatisfiable.
         let implied = SmtSolver::new(Phase::Refinement, self.time_left());
         implied.assert(&psi_formula);
@@ -785,11 +868,17 @@ impl<'a> Analyser<'a> {
         let contradicts = SmtSolver::new(Phase::Refinement, self.time_left());
         contradicts.assert(&theta);
         contradicts.assert(&phi_formula);
-        if implied.check() != Answer::Unsat || contradicts.check() != Answer::Unsat {
-            return Err("the interpolant failed its check".to_string());
+        for check in [implied.check(), contradicts.check()] {
+            match check {
+                Answer::Unsat => {}
+                Answer::Unknown(_) if self.deadline_passed() => return Err((node, GiveUpCause::TimeLimit)),
+                Answer::Unknown(reason) => return Err((node, GiveUpCause::SolverUnknown(reason))),
+                Answer::Sat => {
+                    return Err((node, GiveUpCause::Failed("the interpolant failed its check".to_string())));
+                }
+            }
         }
         let atoms = self.decode(&theta);
-        let node = self.paths[phi_index].iter().copied().find(|node| node > &0).unwrap_or(0);
         let text = format!(
             "traces {} are feasible together but not with trace {}; an interpolant over the observable variables gives {} atom(s)",
             psi.iter().map(|index| self.trace_name(*index)).collect::<Vec<_>>().join(", "),
@@ -868,6 +957,41 @@ mod tests {
         assert_eq!(chain_order(5, true), vec![2, 4, 0, 1, 3]);
         assert_eq!(chain_order(5, false), vec![0, 1, 2, 3, 4]);
         assert_eq!(chain_order(1, true), vec![0]);
+    }
+
+    /// Issue 25, item 8: a node formula whose projection gives up used to leave the
+    /// refinement with nothing found, reported as "refinement found no new predicate"
+    /// (the method stuck on the game). It is the give-up, with the step and the node.
+    /// A projection limit of 0 cubes makes every projection give up, as 500 does on a
+    /// precondition with more cubes.
+    #[test]
+    fn a_projection_that_gives_up_is_the_reason_not_no_new_predicate() {
+        crate::smt::in_fresh_context(|| {
+            let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
+            let game = checked.game.expect("example 2 checks");
+            let predicates = Predicates::initial(&game);
+            let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
+            let abstract_game =
+                abstractor.build(AbstractionLimits { max_states: 1000, deadline: None }).expect("the abstract game");
+            let solution = solve(&abstract_game);
+            let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
+            let mut analyser =
+                Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
+            assert!(analyser.genuine().is_none(), "example 2's first tree is spurious");
+            analyser.projection_limit = 0;
+            match analyser.refine() {
+                Analysis::GaveUp { give_up, explanation } => {
+                    assert_eq!(give_up.step, "the node formula");
+                    assert_eq!(give_up.cause, GiveUpCause::ProjectionLimit(0));
+                    assert!(give_up.node < tree.len());
+                    let said = give_up.to_string();
+                    assert!(said.contains(&format!("at node {}", give_up.node)), "{said}");
+                    assert!(said.contains("more than 0 cubes"), "{said}");
+                    assert!(explanation.iter().any(|line| line.starts_with("gave up computing the node formula")));
+                }
+                other => panic!("not a give-up: {other:?}"),
+            }
+        })
     }
 
     #[test]

@@ -1253,8 +1253,45 @@ pub fn project(
     timeout: Option<Duration>,
     limit: usize,
 ) -> Option<SmtFormula> {
+    project_explained(vars, body, phase, timeout, limit).ok()
+}
+
+/// Why a [`project`] gave up: never a property of the formula, only of the solver or
+/// of the limit, so that callers report it as what it is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ProjectionFailure {
+    /// z3 answered unknown (its reason: a timeout, an interrupt, incompleteness).
+    Unknown(String),
+    /// The projection needed more cubes than its limit.
+    CubeLimit(usize),
+    /// A model or a term psg cannot use (no model after sat), or z3's `qe` tactic
+    /// failed on what psg's own projection left.
+    GaveUp(&'static str),
+}
+
+impl std::fmt::Display for ProjectionFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ProjectionFailure::Unknown(reason) => write!(f, "z3 answered unknown ({reason})"),
+            ProjectionFailure::CubeLimit(limit) => write!(f, "the projection needed more than {limit} cubes"),
+            ProjectionFailure::GaveUp(what) => f.write_str(what),
+        }
+    }
+}
+
+/// [`project`], saying why it gave up.
+pub fn project_explained(
+    vars: &[SmtVariable],
+    body: &SmtFormula,
+    phase: Phase,
+    timeout: Option<Duration>,
+    limit: usize,
+) -> Result<SmtFormula, ProjectionFailure> {
     let solver = SmtSolver::new(phase, timeout);
-    project_with(&solver, vars, body, limit)
+    solver.push();
+    let projected = project_in_scope(&solver, vars, body, limit);
+    solver.pop();
+    projected
 }
 
 /// [`project`] in a scope of `solver` (with its time limit), which is as it was
@@ -1264,10 +1301,15 @@ pub fn project_with(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula,
     solver.push();
     let projected = project_in_scope(solver, vars, body, limit);
     solver.pop();
-    projected
+    projected.ok()
 }
 
-fn project_in_scope(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
+fn project_in_scope(
+    solver: &SmtSolver,
+    vars: &[SmtVariable],
+    body: &SmtFormula,
+    limit: usize,
+) -> Result<SmtFormula, ProjectionFailure> {
     solver.assert(body);
     let body = &body.0;
     let mut cubes: Vec<Bool> = Vec::new();
@@ -1275,11 +1317,11 @@ fn project_in_scope(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula,
         vars.iter().map(|var| &var.0).partition(|var| var.as_bool().is_some());
     for _ in 0..limit {
         match solver.check() {
-            Answer::Unsat => return Some(SmtFormula(Bool::or(&cubes).simplify())),
-            Answer::Unknown(_) => return None,
+            Answer::Unsat => return Ok(SmtFormula(Bool::or(&cubes).simplify())),
+            Answer::Unknown(reason) => return Err(ProjectionFailure::Unknown(reason)),
             Answer::Sat => {}
         }
-        let SmtModel(model) = solver.model()?;
+        let SmtModel(model) = solver.model().ok_or(ProjectionFailure::GaveUp("z3 answered sat but gave no model"))?;
         let fixed: Vec<(Dynamic, Dynamic)> = booleans
             .iter()
             .map(|var| {
@@ -1288,20 +1330,24 @@ fn project_in_scope(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula,
             })
             .collect();
         let pairs: Vec<(&Dynamic, &Dynamic)> = fixed.iter().map(|(a, b)| (a, b)).collect();
-        let instantiated = Dynamic::from(body.clone()).substitute(&pairs).as_bool()?;
+        let instantiated = Dynamic::from(body.clone())
+            .substitute(&pairs)
+            .as_bool()
+            .ok_or(ProjectionFailure::GaveUp("the formula to project is not a Boolean term"))?;
         let cube = if numbers.is_empty() {
             instantiated
         } else if projection::z3_only() {
             let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
             z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
         } else {
-            projection::project_at(&model, &numbers, &instantiated)?
+            projection::project_at(&model, &numbers, &instantiated)
+                .ok_or(ProjectionFailure::GaveUp("z3's qe tactic could not eliminate what psg's projection left"))?
         }
         .simplify();
         solver.assert(&SmtFormula(cube.not()));
         cubes.push(cube);
     }
-    None
+    Err(ProjectionFailure::CubeLimit(limit))
 }
 
 /// Formulas with more distinct terms than this get the cheaper `ctx-simplify`. (About

@@ -217,7 +217,8 @@ impl Outcome {
 
 /// The reason of an inconclusive run, as a short kind for the table.
 fn reason_kind(reason: &str) -> &'static str {
-    const KINDS: [(&str, &str); 9] = [
+    const KINDS: [(&str, &str); 10] = [
+        ("refinement gave up", "refinement gave up"),
         ("iteration limit", "iteration limit"),
         ("time limit", "time limit"),
         ("state limit", "state limit"),
