@@ -138,6 +138,9 @@ impl miette::Diagnostic for Inconclusive {
                 crate::refine::GiveUpCause::TimeLimit => "allow more time with `--timeout SECONDS`",
                 crate::refine::GiveUpCause::Failed(_) => "a limitation of psg's refinement: please report it with the model",
             },
+            Inconclusive::ProjectionLimit { .. } => {
+                "the winning region's step is too large to compute; `--engine cegar` abstracts instead"
+            },
             Inconclusive::CertificateRejected { .. } => {
                 "psg found a verdict its own checker rejects: a bug in psg, please report it with the model"
             }

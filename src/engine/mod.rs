@@ -120,6 +120,9 @@ pub enum Inconclusive {
     /// projection at its limit, z3 unknown, the time limit) and nothing new was found:
     /// the method did not finish, which says nothing of the game.
     RefinementGaveUp(crate::refine::GiveUp),
+    /// The symbolic engine's projection (∃ of the environment's move) needed more
+    /// cubes than its limit: a limit of psg's, not a property of the game.
+    ProjectionLimit { limit: usize, during: &'static str },
     /// The certificate of the verdict the engine reached was rejected: the verdict is
     /// not reported.
     CertificateRejected { verdict: &'static str, rejection: crate::certify::Rejection },
@@ -146,6 +149,7 @@ impl Inconclusive {
                 GiveUpCause::TimeLimit => "time-limit",
                 GiveUpCause::Failed(_) => "refinement-failed",
             },
+            Inconclusive::ProjectionLimit { .. } => "projection-limit",
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
             Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
             Inconclusive::Internal(_) => "internal-error",
@@ -184,6 +188,9 @@ impl std::fmt::Display for Inconclusive {
             Inconclusive::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
             Inconclusive::NoNewPredicate => write!(f, "refinement found no new predicate"),
             Inconclusive::RefinementGaveUp(give_up) => write!(f, "refinement gave up {give_up}"),
+            Inconclusive::ProjectionLimit { limit, during } => {
+                write!(f, "the projection needed more than {limit} cubes while {during}")
+            }
             Inconclusive::CertificateRejected { verdict, rejection } => {
                 write!(f, "the certificate of the {verdict} verdict was rejected: {rejection}")
             }
@@ -679,6 +686,8 @@ mod tests {
         let timed_out = give_up(GiveUpCause::TimeLimit);
         assert_eq!(timed_out.kind(), "time-limit");
         assert!(timed_out.is_time_limit() && !limit.is_time_limit());
+        let symbolic = Inconclusive::ProjectionLimit { limit: 20_000, during: "eliminating the environment's move" };
+        assert_eq!(symbolic.kind(), "projection-limit");
     }
 
     fn formulas(engine: &Engine) -> Vec<String> {

@@ -1298,10 +1298,20 @@ pub fn project_explained(
 /// afterwards: for callers that project many times, since making a solver costs z3
 /// more than many of the checks in it.
 pub fn project_with(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
+    project_with_explained(solver, vars, body, limit).ok()
+}
+
+/// [`project_with`], saying why it gave up.
+pub fn project_with_explained(
+    solver: &SmtSolver,
+    vars: &[SmtVariable],
+    body: &SmtFormula,
+    limit: usize,
+) -> Result<SmtFormula, ProjectionFailure> {
     solver.push();
     let projected = project_in_scope(solver, vars, body, limit);
     solver.pop();
-    projected.ok()
+    projected
 }
 
 fn project_in_scope(

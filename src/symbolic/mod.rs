@@ -91,8 +91,10 @@ pub fn applies(game: &Game) -> Result<(), NotApplicable> {
 pub enum Failure {
     /// The time limit ran out, while doing what is said.
     TimeLimit(&'static str),
-    /// z3 answered unknown (or a projection produced too many cubes).
+    /// z3 answered unknown.
     SolverUnknown(String),
+    /// A projection needed more cubes than its limit, while doing what is said.
+    ProjectionLimit { limit: usize, during: &'static str },
     /// z3 gave back a formula psg cannot read as IR.
     Unreadable(String),
     /// The losing tree has more than [`MAX_TREE_NODES`] nodes.
@@ -104,6 +106,9 @@ impl std::fmt::Display for Failure {
         match self {
             Failure::TimeLimit(during) => write!(f, "the time limit was reached while {during}"),
             Failure::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
+            Failure::ProjectionLimit { limit, during } => {
+                write!(f, "the projection needed more than {limit} cubes while {during}")
+            }
             Failure::Unreadable(what) => write!(f, "{what}"),
             Failure::TreeTooLarge(nodes) => {
                 write!(f, "the environment's winning strategy unrolls into more than {nodes} nodes")
@@ -341,7 +346,7 @@ impl Fixpoint {
                 let next = encoder.variables(1);
                 let escaping = round
                     .project(&next, &body, left())
-                    .ok_or_else(|| unknown_or_timeout(deadline, "eliminating the environment's move"))?;
+                    .map_err(|failure| projection_failure(deadline, failure, "eliminating the environment's move"))?;
                 let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
                 let escaping = without_redundant_disjuncts(&mut round, &mut encoder, escaping, Some(safe), deadline)?;
                 environment.push(Formula::and([safe.clone(), escaping.negate()]));
@@ -797,8 +802,20 @@ fn unknown(deadline: Option<Instant>, reason: String, during: &'static str) -> F
     }
 }
 
-fn unknown_or_timeout(deadline: Option<Instant>, during: &'static str) -> Failure {
-    unknown(deadline, format!("while {during}, or more than {PROJECTION_LIMIT} cubes"), during)
+/// A projection that gave up, as what it is: the time limit, z3's unknown, or the
+/// projection's own cube limit (a limit of psg's, not a property of the game).
+fn projection_failure(
+    deadline: Option<Instant>,
+    failure: crate::smt::ProjectionFailure,
+    during: &'static str,
+) -> Failure {
+    match failure {
+        crate::smt::ProjectionFailure::Unknown(reason) => {
+            unknown(deadline, format!("{reason}, while {during}"), during)
+        }
+        crate::smt::ProjectionFailure::CubeLimit(limit) => Failure::ProjectionLimit { limit, during },
+        crate::smt::ProjectionFailure::GaveUp(what) => Failure::SolverUnknown(format!("{what}, while {during}")),
+    }
 }
 
 /// A disjunction without the disjuncts the others cover (within `context`): the
@@ -928,9 +945,9 @@ impl RoundSolver {
         vars: &[crate::smt::SmtVariable],
         body: &crate::smt::SmtFormula,
         timeout: Option<Duration>,
-    ) -> Option<crate::smt::SmtFormula> {
+    ) -> Result<crate::smt::SmtFormula, crate::smt::ProjectionFailure> {
         self.solver.limit(timeout);
-        crate::smt::project_with(&self.solver, vars, body, PROJECTION_LIMIT)
+        crate::smt::project_with_explained(&self.solver, vars, body, PROJECTION_LIMIT)
     }
 
     /// Whether some state of the domain is in `inner` and not in `outer`; the solver's

@@ -130,3 +130,27 @@ fn the_same_game_gives_the_same_regions() {
     let (second, _) = rounds(&game);
     assert_eq!(first.last(), second.last());
 }
+
+/// Issue 25, item 8: a projection at its cube limit was reported as "z3 answered
+/// unknown" (solver-unknown); it is the limit, named as such, and z3's own reason is
+/// kept when it is z3 that answered unknown.
+#[test]
+fn a_projection_at_its_cube_limit_is_not_reported_as_z3_unknown() {
+    use crate::smt::ProjectionFailure;
+    let during = "eliminating the environment's move";
+    let limit = projection_failure(None, ProjectionFailure::CubeLimit(20_000), during);
+    assert_eq!(limit, Failure::ProjectionLimit { limit: 20_000, during });
+    assert_eq!(
+        limit.to_string(),
+        "the projection needed more than 20000 cubes while eliminating the environment's move"
+    );
+    assert_eq!(
+        projection_failure(None, ProjectionFailure::Unknown("canceled".to_string()), during),
+        Failure::SolverUnknown("canceled, while eliminating the environment's move".to_string())
+    );
+    let past = Some(std::time::Instant::now() - std::time::Duration::from_secs(1));
+    assert_eq!(
+        projection_failure(past, ProjectionFailure::Unknown("timeout".to_string()), during),
+        Failure::TimeLimit(during)
+    );
+}
