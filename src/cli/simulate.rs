@@ -112,15 +112,19 @@ pub fn simulate(args: &Args) -> ExitCode {
     };
     let game = &engine.game;
     let trace = psg::simulate::replayed_trace(certificate, &options);
+    let realizable = matches!(certificate.evidence, psg::certify::Evidence::Realizable { .. });
     if args.json {
         // One document, written as the steps come: the head, each step, the ending.
         outln!("{{");
-        outln!("  \"verdict\": {},", json!(if trace.is_some() { "unrealizable" } else { "realizable" }));
+        outln!("  \"verdict\": {},", json!(if realizable { "realizable" } else { "unrealizable" }));
         outln!("  \"trace\": {},", json!(trace));
         out!("  \"steps\": [");
     } else {
         match trace {
             Some(trace) => outln!("{}: unrealizable; replaying run {trace} of the counterexample", args.file.display()),
+            None if !realizable => {
+                outln!("{}: unrealizable; the counterexample has no run to replay", args.file.display())
+            }
             None => outln!("{}: realizable; the certificate's controller against the game", args.file.display()),
         }
     }

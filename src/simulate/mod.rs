@@ -200,11 +200,15 @@ pub fn simulate_each(
 }
 
 /// Which trace of the certificate's counter-strategy a run replays (picked by the
-/// seed); `None` for a controller. Known before the run, for a header.
+/// seed), as [`Run::trace`] will say; `None` for a controller, or a counter-strategy
+/// without traces. Known before the run, for a header.
 pub fn replayed_trace(certificate: &Certificate<Formula>, options: &Options) -> Option<usize> {
     match &certificate.evidence {
         Evidence::Realizable { .. } => None,
-        Evidence::Unrealizable { counter_strategy } => Some(trace_index(counter_strategy, options)),
+        Evidence::Unrealizable { counter_strategy } => {
+            let index = trace_index(counter_strategy, options);
+            counter_strategy.traces.get(index).map(|_| index)
+        }
     }
 }
 

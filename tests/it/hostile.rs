@@ -188,7 +188,9 @@ fn a_closed_stdout_ends_quietly() {
 
 #[test]
 fn bad_time_limits_are_refused_with_a_message() {
-    for (flag, command) in [("--timeout", "solve"), ("--timeout", "sensors"), ("--budget", "sensors")] {
+    for (flag, command) in
+        [("--timeout", "solve"), ("--timeout", "sensors"), ("--budget", "sensors"), ("--timeout", "simulate")]
+    {
         for value in ["1e19", "NaN", "-1", "inf", "soon"] {
             let argument = format!("{flag}={value}");
             let output = psg(&[command, &argument, "examples/paper/example2.psg"]);
