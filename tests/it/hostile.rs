@@ -398,6 +398,7 @@ fn special_dir(name: &str) -> PathBuf {
 
 /// Every command-line flag that writes a file, with the file `out`: each run on
 /// example 2 (realizable), so that each writes.
+#[cfg(unix)]
 fn writers(out: &str) -> Vec<Vec<String>> {
     let model = "examples/paper/example2.psg";
     [
@@ -412,7 +413,7 @@ fn writers(out: &str) -> Vec<Vec<String>> {
     .collect()
 }
 
-#[cfg(unix)]
+#[cfg(target_os = "linux")]
 fn is_character_device(path: &std::path::Path, device: (u32, u32)) -> bool {
     use std::os::unix::fs::{FileTypeExt, MetadataExt};
     std::fs::symlink_metadata(path).is_ok_and(|metadata| {
