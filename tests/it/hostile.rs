@@ -188,7 +188,9 @@ fn a_closed_stdout_ends_quietly() {
 
 #[test]
 fn bad_time_limits_are_refused_with_a_message() {
-    for (flag, command) in [("--timeout", "solve"), ("--timeout", "sensors"), ("--budget", "sensors")] {
+    for (flag, command) in
+        [("--timeout", "solve"), ("--timeout", "sensors"), ("--budget", "sensors"), ("--timeout", "simulate")]
+    {
         for value in ["1e19", "NaN", "-1", "inf", "soon"] {
             let argument = format!("{flag}={value}");
             let output = psg(&[command, &argument, "examples/paper/example2.psg"]);
@@ -396,6 +398,7 @@ fn special_dir(name: &str) -> PathBuf {
 
 /// Every command-line flag that writes a file, with the file `out`: each run on
 /// example 2 (realizable), so that each writes.
+#[cfg(unix)]
 fn writers(out: &str) -> Vec<Vec<String>> {
     let model = "examples/paper/example2.psg";
     [
@@ -410,7 +413,7 @@ fn writers(out: &str) -> Vec<Vec<String>> {
     .collect()
 }
 
-#[cfg(unix)]
+#[cfg(target_os = "linux")]
 fn is_character_device(path: &std::path::Path, device: (u32, u32)) -> bool {
     use std::os::unix::fs::{FileTypeExt, MetadataExt};
     std::fs::symlink_metadata(path).is_ok_and(|metadata| {
