@@ -184,7 +184,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             _ => None,
         };
         // Inside an interruptible run, whose watcher stops the call at the deadline.
-        let ((found, where_), _) = psg::smt::interruptible(&OVER_MEMORY, || {
+        let ((found, where_), _) = psg::smt::interruptible(&over_memory, || {
             psg::smt::until(Some(deadline), || match (&engine.last_game, controller) {
                 _ if budget.is_zero() => (None, ""),
                 (Some(abstract_game), _) => (
