@@ -231,7 +231,8 @@ impl Outcome {
 
 /// The reason of an inconclusive run, as a short kind for the table.
 fn reason_kind(reason: &str) -> &'static str {
-    const KINDS: [(&str, &str); 9] = [
+    const KINDS: [(&str, &str); 10] = [
+        ("agrees with the model as written", "lowering differs"),
         ("iteration limit", "iteration limit"),
         ("time limit", "time limit"),
         ("state limit", "state limit"),
