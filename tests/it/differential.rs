@@ -231,8 +231,9 @@ impl Outcome {
 
 /// The reason of an inconclusive run, as a short kind for the table.
 fn reason_kind(reason: &str) -> &'static str {
-    const KINDS: [(&str, &str); 10] = [
+    const KINDS: [(&str, &str); 11] = [
         ("refinement gave up", "refinement gave up"),
+        ("agrees with the model as written", "lowering differs"),
         ("iteration limit", "iteration limit"),
         ("time limit", "time limit"),
         ("state limit", "state limit"),
