@@ -223,13 +223,17 @@ fn hostile_value() -> impl Strategy<Value = serde_json::Value> {
     ]
 }
 
-/// A change to the JSON document: a leaf replaced, an entry removed, or an array's
-/// element repeated.
+/// A change to the JSON document: a leaf replaced, an entry removed, an array's
+/// element repeated, or two consecutive formulas made into the seam of a pasted
+/// declaration (the first opens a block comment that the second closes: pasted into
+/// the model's source, as formulas once were, they declared an input and kept the
+/// number of specifications, and `psg certify` panicked).
 #[derive(Debug, Clone)]
 enum JsonDamage {
     Replace(usize, serde_json::Value),
     Remove(usize),
     Duplicate(usize),
+    Splice(usize),
 }
 
 fn json_damage() -> impl Strategy<Value = JsonDamage> {
@@ -237,6 +241,7 @@ fn json_damage() -> impl Strategy<Value = JsonDamage> {
         (any::<usize>(), hostile_value()).prop_map(|(at, value)| JsonDamage::Replace(at, value)),
         any::<usize>().prop_map(JsonDamage::Remove),
         any::<usize>().prop_map(JsonDamage::Duplicate),
+        any::<usize>().prop_map(JsonDamage::Splice),
     ]
 }
 
@@ -259,6 +264,21 @@ fn apply_json(document: &mut serde_json::Value, damage: &JsonDamage) {
     pointers(document, String::new(), &mut all);
     let pick = |at: usize| all[at % all.len()].clone();
     match damage {
+        JsonDamage::Splice(at) => {
+            // Document order (keys sorted) is the order the formulas were pasted in.
+            let formulas: Vec<&String> = all.iter().filter(|pointer| pointer.ends_with("/formula")).collect();
+            if formulas.len() < 2 {
+                return;
+            }
+            let first = at % (formulas.len() - 1);
+            let (opener, closer) = (formulas[first].clone(), formulas[first + 1].clone());
+            if let Some(slot) = document.pointer_mut(&opener) {
+                *slot = "x >= 0\n)\ninput zz: real\nobserve zz always\nalways not (zz > 0 || /*".into();
+            }
+            if let Some(slot) = document.pointer_mut(&closer) {
+                *slot = "*/ zz > 1".into();
+            }
+        }
         JsonDamage::Replace(at, value) => {
             if let Some(slot) = document.pointer_mut(&pick(*at)) {
                 *slot = value.clone();
@@ -287,11 +307,13 @@ fn apply_json(document: &mut serde_json::Value, damage: &JsonDamage) {
     }
 }
 
-/// `psg certify`'s reading path and checker on a certificate text: whatever it is,
-/// an answer, never a panic. The controller's check asks z3, with a short limit.
+/// `psg certify`'s reading path (`certify::read` is these two steps) and checker on a
+/// certificate text: whatever it is, an answer, never a panic. The controller's check
+/// asks z3, with a short limit.
 fn read_and_check(source: &str, text: &str) {
     let game = check_source(source).1.game.expect("the model checks");
-    if let Ok((_, lowered)) = psg::certify::read(source, text) {
+    let Ok(certificate) = psg::certify::Certificate::from_json(text) else { return };
+    if let Ok(lowered) = psg::certify::lower_certificate(source, &certificate) {
         let _ = psg::certify::check(&game, &lowered, Some(Duration::from_secs(2)));
     }
 }
