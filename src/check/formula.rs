@@ -5,7 +5,7 @@
 //! model's names, definitions and constants. Its diagnostics point into its own text.
 
 use crate::diagnostic::Diagnostic;
-use crate::ir::{Formula, Game};
+use crate::ir::Formula;
 use crate::syntax::{parse, parse_expr};
 
 use super::expr::{Lowerer, Place};
@@ -13,8 +13,8 @@ use super::Checker;
 
 /// The names of a model that checks without errors, for lowering formulas against it.
 pub struct ModelScope {
+    /// The checker after checking the model: its scope has every declaration.
     checker: Checker,
-    game: Game,
 }
 
 impl ModelScope {
@@ -26,17 +26,12 @@ impl ModelScope {
             return None;
         }
         let mut checker = Checker { failed: parsed.failed.clone(), ..Checker::default() };
-        let game = checker.run(&parsed.model)?;
+        checker.run(&parsed.model)?;
         if checker.diagnostics.iter().any(Diagnostic::is_error) {
             return None;
         }
         checker.diagnostics.clear();
-        Some(ModelScope { checker, game })
-    }
-
-    /// The model's game.
-    pub fn game(&self) -> &Game {
-        &self.game
+        Some(ModelScope { checker })
     }
 
     /// Parses `text` as one expression and lowers it as a formula over the current
@@ -52,7 +47,7 @@ impl ModelScope {
         match lowered {
             Some(formula) if diagnostics.is_empty() => Ok(formula),
             _ if !diagnostics.is_empty() => Err(diagnostics),
-            // A lowering that fails says why; this is a guard, never reached in tests.
+            // A lowering that fails says why; should one not, the formula is still refused.
             _ => Err(vec![Diagnostic::error(
                 "E0103",
                 "this is not a formula over the model",
