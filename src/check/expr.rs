@@ -682,10 +682,10 @@ impl<'a> Lowerer<'a> {
                     .with_help(format!("`{}` already describes the next state; write it without `'`", ident.name)),
                 );
             }
-            if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) {
+            if definition.mentions_turn {
                 return self.error(cannot_prime(ident, "a definition that mentions `turn`", span));
             }
-        } else if matches!(definition.value, Typed::Formula(ref f) if f.mentions_turn()) && !self.place.allows_turn() {
+        } else if definition.mentions_turn && !self.place.allows_turn() {
             return self.error(
                 Diagnostic::error(
                     "E0121",
@@ -722,7 +722,18 @@ impl<'a> Lowerer<'a> {
             self.check_use(read, Some((ident, definition)))?;
             self.uses.push(Use { span: ident.span, ..read });
         }
-        let value = definition.value.clone();
+        // In a definition's body the last use of the file takes the value (see
+        // `scope::Definition`).
+        let Some(value) = definition.expand(self.place == Place::Definition) else {
+            // Only if the count of uses were wrong: an error, never a formula missing
+            // from the game.
+            return self.error(Diagnostic::error(
+                "E0132",
+                format!("`{}` cannot be expanded here: psg lost count of its uses (please report this)", ident.name),
+                span,
+                "used here",
+            ));
+        };
         Some(if primed { value.shift_to_next() } else { value })
     }
 

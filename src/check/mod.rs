@@ -550,6 +550,7 @@ impl Checker {
     }
 
     fn declare_defines(&mut self, model: &Model) {
+        let references = scope::name_references(model);
         for item in &model.items {
             let ItemKind::Define { name, body } = &item.kind else {
                 continue;
@@ -572,7 +573,8 @@ impl Checker {
                             .with_help("flatten the definitions: use a chain of `&&` or `||` over smaller definitions rather than definitions nested in each other"),
                         );
                     } else {
-                        let definition = scope::Definition { value, uses, span: body.span, size: measure.size };
+                        let count = references.get(&name.name).copied().unwrap_or(0);
+                        let definition = scope::Definition::new(value, uses, body.span, measure.size, count);
                         self.declare(name, Symbol::Define(std::sync::Arc::new(definition)));
                         continue;
                     }
