@@ -743,7 +743,18 @@ impl<'a> Lowerer<'a> {
             self.uses.push(Use { span: ident.span, ..read });
         }
         self.turn |= definition.mentions_turn;
-        let value = definition.value.clone();
+        // In a definition's body the last use of the file takes the value (see
+        // `scope::Definition`).
+        let Some(value) = definition.expand(self.place == Place::Definition) else {
+            // Only if the count of uses were wrong: an error, never a formula missing
+            // from the game.
+            return self.error(Diagnostic::error(
+                "E0132",
+                format!("`{}` cannot be expanded here: psg lost count of its uses (please report this)", ident.name),
+                span,
+                "used here",
+            ));
+        };
         Some(if primed { value.shift_to_next() } else { value })
     }
 

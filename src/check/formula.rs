@@ -25,7 +25,7 @@ impl ModelScope {
         if parsed.diagnostics.iter().any(Diagnostic::is_error) {
             return None;
         }
-        let mut checker = Checker { failed: parsed.failed.clone(), ..Checker::default() };
+        let mut checker = Checker { failed: parsed.failed.clone(), keep_definitions: true, ..Checker::default() };
         checker.run(&parsed.model)?;
         if checker.diagnostics.iter().any(Diagnostic::is_error) {
             return None;
@@ -120,6 +120,15 @@ mod tests {
     #[test]
     fn a_comment_in_a_formula_is_only_a_comment() {
         assert!(scope().formula("x >= 0 // )").is_ok());
+    }
+
+    #[test]
+    fn a_definition_whose_last_use_is_in_a_later_definition_is_still_there() {
+        // The model check lets that last use take the value (linear chains); a scope
+        // that lowers formulas afterwards must keep it.
+        let model = MODEL.replace("define far = x >= k\n", "define far = x >= k\ndefine farther = far && x >= 5\n");
+        let scope = ModelScope::new(&model).expect("the model checks");
+        assert!(scope.formula("far || farther").is_ok());
     }
 
     #[test]

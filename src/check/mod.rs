@@ -100,6 +100,10 @@ struct Checker {
     scope: Scope,
     diagnostics: Vec<Diagnostic>,
     failed: Vec<FailedDeclaration>,
+    /// Keep every definition's value after checking (a scope that lowers more formulas
+    /// later, `ModelScope`); otherwise the last use of a definition in a later
+    /// definition's body takes its value (see `scope::Definition`).
+    keep_definitions: bool,
 }
 
 /// A system guard's use of an input, checked once every `observe` line is known.
@@ -567,6 +571,7 @@ impl Checker {
     }
 
     fn declare_defines(&mut self, model: &Model) {
+        let references = scope::name_references(model);
         for item in &model.items {
             let ItemKind::Define { name, body } = &item.kind else {
                 continue;
@@ -591,8 +596,15 @@ impl Checker {
                             .with_help("flatten the definitions: use a chain of `&&` or `||` over smaller definitions rather than definitions nested in each other"),
                         );
                     } else {
+                        // A scope kept for lowering formulas later (certificates) keeps
+                        // every definition's value: a later use must find it.
+                        let count = if self.keep_definitions {
+                            usize::MAX
+                        } else {
+                            references.get(&name.name).copied().unwrap_or(0)
+                        };
                         let definition =
-                            scope::Definition { value, uses, mentions_turn, span: body.span, size: measure.size };
+                            scope::Definition::new(value, uses, mentions_turn, body.span, measure.size, count);
                         self.declare(name, Symbol::Define(std::sync::Arc::new(definition)));
                         continue;
                     }
