@@ -265,10 +265,13 @@ fn scale_to_coprime_integers(expr: &LinearExpr) -> LinearExpr {
     out
 }
 
+/// The variables and coefficients of a linear expression, without its constant.
+type LinearPart = BTreeMap<(VarId, Time), Rational>;
+
 /// A bound `e + c ⋈ 0` (⋈ `<` or `<=`) as the linear part `e`, with coprime integer
 /// coefficients, the constant `c` and whether it is strict; `None` for any other
 /// formula.
-fn bound(formula: &Formula) -> Option<(BTreeMap<(VarId, Time), Rational>, Rational, bool)> {
+fn bound(formula: &Formula) -> Option<(LinearPart, Rational, bool)> {
     let Formula::Compare(comparison, a, b) = formula else { return None };
     let (a, b) = (LinearExpr::of_term(a)?, LinearExpr::of_term(b)?);
     let (expr, strict) = match comparison {
@@ -286,7 +289,7 @@ fn bound(formula: &Formula) -> Option<(BTreeMap<(VarId, Time), Rational>, Ration
     let expr = scale_to_coprime_integers(&expr);
     let gcd = expr.coefficients.values().fold(BigInt::zero(), |acc, value| acc.gcd(&value.numer()));
     let divisor = Rational::from_integer(if gcd.is_zero() { BigInt::one() } else { gcd.abs() });
-    let coefficients: Option<BTreeMap<(VarId, Time), Rational>> =
+    let coefficients: Option<LinearPart> =
         expr.coefficients.iter().map(|(key, value)| Some((*key, value.div(&divisor)?))).collect();
     Some((coefficients?, expr.constant.div(&divisor)?, strict))
 }
@@ -309,11 +312,10 @@ pub fn without_redundant_bounds(formula: Formula) -> Formula {
 /// The parts of a conjunction (`conjunction`) or disjunction, each reduced by
 /// [`without_redundant_bounds`], with only the strongest (weakest) bound on each term.
 fn strongest_bounds(parts: Vec<Formula>, conjunction: bool) -> Vec<Formula> {
-    type Key = BTreeMap<(VarId, Time), Rational>;
     let parts: Vec<Formula> = parts.into_iter().map(without_redundant_bounds).collect();
     // For each term, the position of the bound kept so far with its constant and
     // strictness. `e + c ⋈ 0` is stronger the larger `c`, and strict at an equal `c`.
-    let mut kept: BTreeMap<Key, (usize, Rational, bool)> = BTreeMap::new();
+    let mut kept: BTreeMap<LinearPart, (usize, Rational, bool)> = BTreeMap::new();
     let mut is_bound = vec![false; parts.len()];
     for (position, part) in parts.iter().enumerate() {
         let Some((key, constant, strict)) = bound(part) else { continue };
@@ -423,6 +425,34 @@ fn replace_first_ite(term: &Term, replacement: &Term) -> Term {
 
 #[cfg(test)]
 mod tests {
+    /// A conjunction keeps its strongest bound on each term, a disjunction its weakest,
+    /// written as they were; other atoms, and bounds on other terms, stay in place.
+    #[test]
+    fn redundant_bounds_leave_conjunctions_and_disjunctions() {
+        use crate::ir::{Comparison, Formula, Term, VarId};
+        let x = || Term::Var(VarId(0), Time::Current);
+        let y = || Term::Var(VarId(1), Time::Current);
+        let c = |n: i64| Term::Const(Rational::from_i64(n));
+        let twice = |term: Term| Term::Scale(Rational::from_i64(2), Box::new(term));
+        let cmp = |comparison, a: Term, b: Term| Formula::Compare(comparison, a, b);
+        let parts = vec![
+            cmp(Comparison::Ge, x(), c(0)),
+            cmp(Comparison::Le, y(), c(1)),
+            cmp(Comparison::Gt, twice(x()), c(6)),
+            cmp(Comparison::Ge, x(), c(3)),
+            cmp(Comparison::Eq, x(), c(7)),
+            cmp(Comparison::Le, x(), c(9)),
+        ];
+        // x >= 0, 2x > 6 (x > 3) and x >= 3: x > 3 is the strongest lower bound.
+        let kept = without_redundant_bounds(Formula::And(parts.clone()));
+        let expected = [1, 2, 4, 5].map(|index| parts[index].clone());
+        assert_eq!(kept, Formula::And(expected.to_vec()));
+        // In a disjunction x >= 0 is the weakest.
+        let kept = without_redundant_bounds(Formula::Or(parts.clone()));
+        let expected = [0, 1, 4, 5].map(|index| parts[index].clone());
+        assert_eq!(kept, Formula::Or(expected.to_vec()));
+    }
+
     #[test]
     fn literal_implication_compares_bounds_on_the_same_linear_part() {
         use crate::ir::{Comparison, Term, VarId};

@@ -1734,6 +1734,40 @@ mod tests {
         })
     }
 
+    /// A deadline (`until`) holds for all the checks of the work, whatever limit each
+    /// has: a check is stopped at it, and one asked after it answers timeout without a
+    /// call (a loop of them ends there). Inside a run the watcher keeps it, outside z3.
+    #[test]
+    fn a_deadline_stops_every_check_after_it_whatever_their_own_limits() {
+        crate::smt::in_fresh_context(|| {
+            static NEVER: AtomicBool = AtomicBool::new(false);
+            let own = Some(Duration::from_secs(600));
+            let work = || {
+                until(Some(Instant::now() + Duration::from_millis(300)), || {
+                    let hard = SmtSolver::new(Phase::Analysis, own);
+                    pigeonhole(10).iter().for_each(|clause| hard.assert(clause));
+                    let started = Instant::now();
+                    let first = hard.check();
+                    let took = started.elapsed();
+                    let calls = solver_calls(Phase::Analysis);
+                    let later: Vec<Answer> = (0..1000).map(|_| hard.check()).collect();
+                    (first, took, later, solver_calls(Phase::Analysis) - calls, past_deadline())
+                })
+            };
+            for inside in [true, false] {
+                let (first, took, later, calls, past) = if inside { interruptible(&NEVER, work).0 } else { work() };
+                assert_eq!(first, Answer::Unknown("timeout".to_string()), "inside a run: {inside}");
+                assert!(took < Duration::from_secs(30), "{took:?}");
+                assert!(later.iter().all(|answer| *answer == Answer::Unknown("timeout".to_string())));
+                assert_eq!((calls, past), (0, true), "no check is made past the deadline");
+            }
+            // Afterwards the deadline is gone.
+            assert!(deadline().is_none());
+            let easy = SmtSolver::new(Phase::Analysis, None);
+            assert_eq!(easy.check(), Answer::Sat);
+        })
+    }
+
     #[test]
     fn a_handle_stops_the_work_from_another_thread() {
         crate::smt::in_fresh_context(|| {
