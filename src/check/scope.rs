@@ -293,8 +293,10 @@ mod tests {
         let game = checked.game.unwrap_or_else(|| panic!("no game"));
         // Only the spec's use copies (about 3n nodes); copying at every level was n²/... .
         assert!(copied <= 4 * n, "{copied} nodes copied for a chain of {n}");
+        // The chain means `x >= 0 && x <= 1` (the spec keeps the strongest bound of a
+        // conjunction on one term).
         let printed = crate::ir::print_game(&game);
-        assert!(printed.contains(&format!("x <= {n}")) && printed.contains("x <= 1 "), "{printed}");
+        assert!(printed.contains("!(x >= 0 && x <= 1)"), "{printed}");
     }
 
     #[test]
