@@ -274,6 +274,11 @@ impl<'g> Obligations<'g> {
     /// Whether no query of `batch` is satisfiable: `false` also when z3 could not
     /// tell (the queries alone then say why).
     fn none_satisfiable(&mut self, batch: &[&Query]) -> bool {
+        // Past the run's deadline every check answers timeout: the queries are not
+        // encoded for nothing (a second, over 10,000 unread inputs).
+        if crate::smt::past_deadline() {
+            return false;
+        }
         let disjuncts: Vec<SmtFormula> = batch.iter().map(|query| SmtFormula::and(&self.encoded(query))).collect();
         self.solver.push();
         self.solver.assert(&SmtFormula::or(&disjuncts));
@@ -285,6 +290,9 @@ impl<'g> Obligations<'g> {
     /// Asks one query; an answer other than the expected one rejects the certificate,
     /// with a state that breaks the obligation where there is one.
     fn discharge(&mut self, query: &Query) -> Result<(), Rejection> {
+        if crate::smt::past_deadline() {
+            return Err(Rejection::Unknown { obligation: query.obligation.clone(), reason: "timeout".to_string() });
+        }
         self.solver.push();
         for part in self.encoded(query) {
             self.solver.assert(&part);
