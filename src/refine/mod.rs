@@ -959,13 +959,9 @@ mod tests {
         assert_eq!(chain_order(1, true), vec![0]);
     }
 
-    /// Issue 25, item 8: a node formula whose projection gives up used to leave the
-    /// refinement with nothing found, reported as "refinement found no new predicate"
-    /// (the method stuck on the game). It is the give-up, with the step and the node.
-    /// A projection limit of 0 cubes makes every projection give up, as 500 does on a
-    /// precondition with more cubes.
-    #[test]
-    fn a_projection_that_gives_up_is_the_reason_not_no_new_predicate() {
+    /// Runs `test` on the analyser of example 2's first counterexample tree (in a fresh
+    /// z3 context), with the tree's size.
+    fn with_example2_first_tree(test: impl FnOnce(&mut Analyser, usize) + Send + Sync) {
         crate::smt::in_fresh_context(|| {
             let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
             let game = checked.game.expect("example 2 checks");
@@ -977,13 +973,25 @@ mod tests {
             let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
             let mut analyser =
                 Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
+            test(&mut analyser, tree.len());
+        })
+    }
+
+    /// Issue 25, item 8: a node formula whose projection gives up used to leave the
+    /// refinement with nothing found, reported as "refinement found no new predicate"
+    /// (the method stuck on the game). It is the give-up, with the step and the node.
+    /// A projection limit of 0 cubes makes every projection give up, as 500 does on a
+    /// precondition with more cubes.
+    #[test]
+    fn a_projection_that_gives_up_is_the_reason_not_no_new_predicate() {
+        with_example2_first_tree(|analyser, nodes| {
             assert!(analyser.genuine().is_none(), "example 2's first tree is spurious");
             analyser.projection_limit = 0;
             match analyser.refine() {
                 Analysis::GaveUp { give_up, explanation } => {
                     assert_eq!(give_up.step, "the node formula");
                     assert_eq!(give_up.cause, GiveUpCause::ProjectionLimit(0));
-                    assert!(give_up.node < tree.len());
+                    assert!(give_up.node < nodes);
                     let said = give_up.to_string();
                     assert!(said.contains(&format!("at node {}", give_up.node)), "{said}");
                     assert!(said.contains("more than 0 cubes"), "{said}");
@@ -996,18 +1004,8 @@ mod tests {
 
     #[test]
     fn an_interrupted_analysis_says_so() {
-        crate::smt::in_fresh_context(|| {
+        with_example2_first_tree(|analyser, _| {
             static STOP: AtomicBool = AtomicBool::new(true);
-            let (_, checked) = crate::check::check_source(include_str!("../../examples/paper/example2.psg"));
-            let game = checked.game.expect("example 2 checks");
-            let predicates = Predicates::initial(&game);
-            let mut abstractor = Abstractor::new(&game, &predicates, None).expect("an abstractor");
-            let abstract_game =
-                abstractor.build(AbstractionLimits { max_states: 1000, deadline: None }).expect("the abstract game");
-            let solution = solve(&abstract_game);
-            let tree = CounterexampleTree::build(&abstract_game, &solution, abstract_game.initial[0]);
-            let mut analyser =
-                Analyser::new(&game, &predicates, &abstract_game, abstractor.interpretation(), &tree, 1, None);
             let (analysis, interrupted) = interruptible(&STOP, || analyser.analyse());
             assert!(interrupted);
             assert!(matches!(analysis, Analysis::Interrupted), "{analysis:?}");
