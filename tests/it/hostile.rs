@@ -18,11 +18,7 @@ fn model_with_spec(name: &str, spec: &str) -> PathBuf {
 }
 
 fn write_model(name: &str, source: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("psg-hostile-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
-    let path = dir.join(name);
-    std::fs::write(&path, source).unwrap_or_else(|error| panic!("{error}"));
-    path
+    super::write_temp_model("hostile", name, source)
 }
 
 fn run(args: &[&str], path: &std::path::Path) -> std::process::Output {

@@ -21,11 +21,7 @@ fn counter(extra: &str, spec: &str) -> String {
 }
 
 fn write_model(name: &str, source: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("psg-limits-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
-    let path = dir.join(name);
-    std::fs::write(&path, source).unwrap_or_else(|error| panic!("{error}"));
-    path
+    super::write_temp_model("limits", name, source)
 }
 
 /// Runs psg on `path` after `args`, killed at `bound` (the test then fails: a hang).

@@ -87,6 +87,16 @@ pub fn relative(path: &Path) -> String {
     path.strip_prefix(root()).unwrap_or(path).to_string_lossy().replace('\\', "/")
 }
 
+/// Writes `source` as `name` in a temporary directory of this test process, named
+/// after `suite`, and returns its path.
+pub fn write_temp_model(suite: &str, name: &str, source: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("psg-{suite}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
+    let path = dir.join(name);
+    std::fs::write(&path, source).unwrap_or_else(|error| panic!("{error}"));
+    path
+}
+
 /// Runs the `psg` program from the repository root, without colours.
 pub fn psg(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_psg"))
