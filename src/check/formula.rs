@@ -60,8 +60,8 @@ impl ModelScope {
 
 /// A syntax diagnostic worded for a formula: the parser words its errors for
 /// declarations ("unexpected `)` in this `x` declaration"), and here the formula is
-/// the whole text. (The REPL rewords what is typed at its prompt the same way.)
-fn as_formula(mut diagnostic: Diagnostic) -> Diagnostic {
+/// the whole text (a certificate's, or one typed at the REPL's prompt).
+pub fn as_formula(mut diagnostic: Diagnostic) -> Diagnostic {
     let reword = |text: &str| match text.find("this `").and_then(|start| {
         text[start + 6..].find("` declaration").map(|end| (start, start + 6 + end + "` declaration".len()))
     }) {

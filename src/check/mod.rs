@@ -12,7 +12,7 @@ mod mentions;
 pub mod reference;
 mod scope;
 
-pub use formula::ModelScope;
+pub use formula::{as_formula, ModelScope};
 
 use std::collections::BTreeMap;
 

@@ -1,9 +1,9 @@
-//! Formulas typed at the prompt: parsed on their own (so syntax errors point into what
-//! was typed), then checked and lowered against the loaded model by appending them to
-//! its source as a specification and reading the lowered spec back. Diagnostics in the
-//! appended part are moved back onto the typed text.
+//! Formulas typed at the prompt: parsed on their own and lowered against the loaded
+//! model's scope (`check::ModelScope`, as a certificate's formulas are), so errors point
+//! into what was typed; and the errors of an edited model (`:observe`) moved back onto
+//! the typed part.
 
-use crate::check::check_source;
+use crate::check::{as_formula, ModelScope};
 use crate::diagnostic::{render, Colour, Diagnostic, Severity};
 use crate::ir::Formula;
 use crate::syntax::{parse_expr, Span};
@@ -35,47 +35,21 @@ pub(crate) fn render_inserted(diagnostics: &[Diagnostic], source: &str, offset: 
     out
 }
 
-/// Renders syntax errors of a typed formula. The parser words them for declarations
-/// ("this `x` declaration ends too early"); at the prompt the formula is the whole.
+/// Renders syntax errors of a typed formula, worded for a formula (the parser words
+/// them for declarations).
 pub fn render_typed(diagnostics: &[Diagnostic], typed: &str) -> String {
-    let reword = |text: &str| {
-        let Some(start) = text.find("this `") else { return text.replace("the declaration", "the formula") };
-        match text[start + 6..].find("` declaration") {
-            Some(end) => format!("{}this formula{}", &text[..start], &text[start + 6 + end + 13..]),
-            None => text.to_string(),
-        }
-    };
-    let reworded: Vec<Diagnostic> = diagnostics
-        .iter()
-        .map(|d| {
-            let mut d = d.clone();
-            d.message = reword(&d.message);
-            for label in &mut d.labels {
-                label.message = reword(&label.message);
-            }
-            d
-        })
-        .collect();
+    let reworded: Vec<Diagnostic> = diagnostics.iter().cloned().map(as_formula).collect();
     render(&reworded, INPUT_NAME, typed, Colour::Plain)
 }
 
-/// Lowers a formula over the current state of the model whose source is `source`.
-/// On error, the rendered diagnostics.
+/// Lowers a formula over the current state of the model whose source is `source`,
+/// parsed on its own and lowered against the model's scope (as a certificate's
+/// formulas are). On error, the rendered diagnostics.
 pub fn lower(source: &str, typed: &str) -> Result<Formula, String> {
-    if let Err(diagnostics) = parse_expr(typed) {
-        return Err(render_typed(&diagnostics, typed));
-    }
-    let prefix = format!("{source}\nalways not (");
-    let offset = prefix.len();
-    let wrapped = format!("{prefix}{typed}\n)\n");
-    let (_, checked) = check_source(&wrapped);
-    if checked.has_errors() {
-        return Err(render_inserted(&checked.diagnostics, &wrapped, offset, typed));
-    }
-    match checked.game.and_then(|game| game.specs.last().cloned()) {
-        Some(formula) => Ok(formula),
-        None => Err("error: the formula could not be lowered\n".to_string()),
-    }
+    let Some(scope) = ModelScope::new(source) else {
+        return Err("error: the loaded model does not check, so no formula can be lowered over it\n".to_string());
+    };
+    scope.formula(typed).map_err(|diagnostics| render(&diagnostics, INPUT_NAME, typed, Colour::Plain))
 }
 
 /// Whether a formula is unfinished: it fails to parse only because the input ended
