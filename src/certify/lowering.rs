@@ -37,6 +37,22 @@ fn obligation(part: &str) -> Obligation {
     Obligation::LoweringAgrees { part: part.to_string() }
 }
 
+/// [`compare_lowerings`] against the reference lowering of the model, or, when the
+/// model could not be lowered a second time (`Err` with why), the rejection that says so.
+pub fn compare_with_reference(
+    lowered: &Game,
+    as_written: Result<&Game, &str>,
+    timeout: Option<Duration>,
+) -> Result<usize, Rejection> {
+    match as_written {
+        Ok(reference) => compare_lowerings(lowered, reference, timeout),
+        Err(error) => Err(Rejection::failed(
+            obligation("model"),
+            format!("the model as written could not be lowered a second time: {error}"),
+        )),
+    }
+}
+
 /// Proves that `lowered` (the game the engine solves and the certificate is checked
 /// against) and `as_written` (the reference lowering of the same model) are the same
 /// game. Returns how many parts were compared. `timeout` bounds each solver call.

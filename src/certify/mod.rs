@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::ir::{Formula, Game, Player};
 
 pub use lower::{lower_certificate, LoweringError};
-pub use lowering::compare_lowerings;
+pub use lowering::{compare_lowerings, compare_with_reference};
 pub use observation::key_formula;
 pub use read::{read, ReadError};
 

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use psg::certify::read::{file_too_large, MAX_CERTIFICATE_BYTES};
 use psg::certify::{
-    check, compare_lowerings, queries, read as read_certificate, smtlib, Certificate, Obligation, ReadError, Rejection,
+    check, compare_with_reference, queries, read as read_certificate, smtlib, Certificate, ReadError, Rejection,
 };
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
@@ -61,13 +61,8 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
     }
     // The game the certificate is checked against must be the model as written: a
     // second, independent lowering of it, proved equivalent part by part.
-    let as_written = lower_as_written(&parsed.model).map_err(|error| {
-        Rejection::failed(
-            Obligation::LoweringAgrees { part: "model".to_string() },
-            format!("the model as written could not be lowered a second time: {error}"),
-        )
-    });
-    let compared = as_written.and_then(|reference| compare_lowerings(&game, &reference, timeout));
+    let as_written = lower_as_written(&parsed.model).map_err(|error| error.to_string());
+    let compared = compare_with_reference(&game, as_written.as_ref().map_err(String::as_str), timeout);
     match compared.and_then(|_| check(&game, &lowered, timeout)) {
         Ok(accepted) => {
             let vacuous = if accepted.vacuous { ", vacuously: the model has no initial state" } else { "" };

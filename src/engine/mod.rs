@@ -331,13 +331,8 @@ impl Engine {
         if self.lowering_checked.is_none() {
             let started = Instant::now();
             let calls = solver_calls(Phase::Verification);
-            let compared = match as_written {
-                Ok(reference) => crate::certify::compare_lowerings(&self.game, reference, self.remaining()),
-                Err(error) => Err(crate::certify::Rejection::failed(
-                    crate::certify::Obligation::LoweringAgrees { part: "model".to_string() },
-                    format!("the model as written could not be lowered a second time: {error}"),
-                )),
-            };
+            let reference = as_written.as_ref().map_err(String::as_str);
+            let compared = crate::certify::compare_with_reference(&self.game, reference, self.remaining());
             let spent = cost(started, Phase::Verification, calls);
             iteration.costs.verification.seconds += spent.seconds;
             iteration.costs.verification.solver_calls += spent.solver_calls;
