@@ -1385,11 +1385,7 @@ pub fn project_explained(
     timeout: Option<Duration>,
     limit: usize,
 ) -> Result<SmtFormula, ProjectionFailure> {
-    let solver = SmtSolver::new(phase, timeout);
-    solver.push();
-    let projected = project_in_scope(&solver, vars, body, limit);
-    solver.pop();
-    projected
+    project_with_explained(&SmtSolver::new(phase, timeout), vars, body, limit)
 }
 
 /// [`project`] in a scope of `solver` (with its time limit), which is as it was
