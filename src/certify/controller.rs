@@ -226,14 +226,14 @@ const TOGETHER: usize = 32;
 
 /// One solver for all obligations, with the domains and range invariants of copies 0
 /// (a state) and 1 (its successor) asserted once.
-struct Obligations<'g> {
+pub(super) struct Obligations<'g> {
     game: &'g Game,
     encoder: Encoder<'g>,
     solver: SmtSolver,
 }
 
 impl<'g> Obligations<'g> {
-    fn new(game: &'g Game, timeout: Option<Duration>) -> Self {
+    pub(super) fn new(game: &'g Game, timeout: Option<Duration>) -> Self {
         let mut encoder = Encoder::new(game);
         let solver = SmtSolver::new(Phase::Verification, timeout);
         for copy in [0, 1] {
@@ -251,7 +251,7 @@ impl<'g> Obligations<'g> {
     /// among 442. Only where that finds a failure are the queries asked again one by
     /// one, in order, so a rejection names the first failing query and its state as
     /// without the batches.
-    fn discharge_all(&mut self, queries: &[Query]) -> Result<(), Rejection> {
+    pub(super) fn discharge_all(&mut self, queries: &[Query]) -> Result<(), Rejection> {
         let (unsat, sat): (Vec<&Query>, Vec<&Query>) = queries.iter().partition(|query| query.expect == Expect::Unsat);
         let mut passed = unsat.chunks(TOGETHER).all(|batch| self.none_satisfiable(batch));
         passed = passed && sat.iter().all(|query| self.discharge(query).is_ok());
@@ -341,7 +341,7 @@ impl<'g> Obligations<'g> {
 }
 
 /// A state of a model, as `x = 4, u = right, turn = system`.
-fn describe(game: &Game, encoder: &mut Encoder, model: &SmtModel, copy: u32) -> String {
+pub(super) fn describe(game: &Game, encoder: &mut Encoder, model: &SmtModel, copy: u32) -> String {
     let values = encoder.state(model, copy);
     let turn = if Encoder::truth(model, &encoder.turn(copy)) { "system" } else { "environment" };
     let mut parts: Vec<String> = game

@@ -206,7 +206,7 @@ pub fn queries(game: &Game, strategy: &CounterStrategy) -> Result<Vec<Query>, Re
 }
 
 /// The formula that holds exactly in the state with these values.
-fn pinned(game: &Game, values: &[Value]) -> Formula {
+pub(super) fn pinned(game: &Game, values: &[Value]) -> Formula {
     Formula::and(game.variables.iter().enumerate().zip(values).map(|((index, var), value)| {
         let var_id = crate::ir::VarId(index);
         match (value, var.sort) {

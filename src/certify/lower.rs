@@ -12,7 +12,9 @@ use crate::diagnostic::{render, Colour};
 use crate::ir::Formula;
 
 use super::read::{formula_too_deep, formula_too_large};
-use super::{Certificate, Controller, Edge, Evidence, Fact, MemoryState, ObservationKey};
+use super::{
+    Certificate, Controller, Edge, Evidence, Fact, KnowledgeNode, KnowledgeStrategy, MemoryState, ObservationKey,
+};
 
 /// A certificate formula that does not check against the model.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -94,8 +96,24 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
             }
             Evidence::Realizable { controller: Controller { initial, states } }
         }
-        Evidence::Unrealizable { counter_strategy } => {
-            Evidence::Unrealizable { counter_strategy: counter_strategy.clone() }
+        Evidence::Unrealizable { counter_strategy, knowledge_strategy } => {
+            let knowledge_strategy = match knowledge_strategy {
+                None => None,
+                Some(strategy) => {
+                    let mut sets = Vec::with_capacity(strategy.sets.len());
+                    for (index, set) in strategy.sets.iter().enumerate() {
+                        sets.push(KnowledgeNode {
+                            id: set.id,
+                            turn: set.turn,
+                            formula: lower(format!("knowledge_strategy.sets[{index}].formula"), &set.formula)?,
+                            rank: set.rank,
+                            successors: set.successors.clone(),
+                        });
+                    }
+                    Some(KnowledgeStrategy { initial: strategy.initial, sets })
+                }
+            };
+            Evidence::Unrealizable { counter_strategy: counter_strategy.clone(), knowledge_strategy }
         }
     };
     Ok(Certificate {

@@ -23,6 +23,7 @@
 
 pub mod controller;
 pub mod counterexample;
+pub mod knowledge;
 mod lower;
 mod lowering;
 mod observation;
@@ -37,6 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ir::{Formula, Game, Player};
 
+pub use knowledge::{KnowledgeNode, KnowledgeStrategy};
 pub use lower::{lower_certificate, LoweringError};
 pub use lowering::{compare_lowerings, compare_with_reference};
 pub use observation::key_formula;
@@ -60,10 +62,19 @@ pub struct Certificate<F = String> {
 
 /// The evidence for one of the two verdicts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "verdict", rename_all = "lowercase")]
+#[serde(tag = "verdict", rename_all = "lowercase", bound(deserialize = "F: Deserialize<'de>"))]
 pub enum Evidence<F = String> {
-    Realizable { controller: Controller<F> },
-    Unrealizable { counter_strategy: CounterStrategy },
+    Realizable {
+        controller: Controller<F>,
+    },
+    /// One of the two refutations: a tree with concrete runs, or (for games where that
+    /// tree would be too large) the environment's strategy over the system's knowledge.
+    Unrealizable {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        counter_strategy: Option<CounterStrategy>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        knowledge_strategy: Option<KnowledgeStrategy<F>>,
+    },
 }
 
 /// Whose turn it is, as the format writes it.
@@ -275,6 +286,24 @@ pub enum Obligation {
     AllLettersBranched { node: usize },
     /// Unrealizable: all traces through a node show the system the same observation.
     ObservationsAgree { node: usize },
+    /// Unrealizable (knowledge strategy): ids, references, turns, letters and ranks are
+    /// well-formed and ranks fall along every successor.
+    KnowledgeShape,
+    /// Unrealizable (knowledge strategy): the initial set's states are initial.
+    KnowledgeInitial,
+    /// Unrealizable (knowledge strategy): a set has a state of its turn.
+    KnowledgeSatisfiable { set: usize },
+    /// Unrealizable (knowledge strategy): all states of a set look the same to the system.
+    KnowledgeOneObservation { set: usize },
+    /// Unrealizable (knowledge strategy): a set of rank 0 meets the unsafe states (or
+    /// the states without an allowed letter).
+    KnowledgeLost { set: usize },
+    /// Unrealizable (knowledge strategy): a letter without a successor is allowed in no
+    /// state of the system set.
+    KnowledgeLetters { set: usize, letter: String },
+    /// Unrealizable (knowledge strategy): every state of successor `edge` of a set is a
+    /// move from one of the set's states.
+    KnowledgeSuccessor { set: usize, edge: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -311,6 +340,15 @@ impl fmt::Display for Obligation {
             Obligation::TraceLost { trace } => write!(f, "trace {trace} ends lost"),
             Obligation::AllLettersBranched { node } => write!(f, "every allowed letter branched at node {node}"),
             Obligation::ObservationsAgree { node } => write!(f, "observations agree at node {node}"),
+            Obligation::KnowledgeShape => write!(f, "knowledge strategy's shape"),
+            Obligation::KnowledgeInitial => write!(f, "initial set's states initial"),
+            Obligation::KnowledgeSatisfiable { set } => write!(f, "set {set} satisfiable"),
+            Obligation::KnowledgeOneObservation { set } => write!(f, "set {set} shows one observation"),
+            Obligation::KnowledgeLost { set } => write!(f, "set {set} of rank 0 lost"),
+            Obligation::KnowledgeLetters { set, letter } => write!(f, "letter {letter} not allowed in set {set}"),
+            Obligation::KnowledgeSuccessor { set, edge } => {
+                write!(f, "successor {edge} of set {set} made of moves from it")
+            }
             Obligation::LoweringAgrees { part } => write!(f, "the lowered {part} agrees with the model as written"),
         }
     }
@@ -371,7 +409,12 @@ pub fn check(
     }
     let obligations = match &certificate.evidence {
         Evidence::Realizable { controller } => controller::check(game, controller, timeout)?,
-        Evidence::Unrealizable { counter_strategy } => counterexample::check(game, counter_strategy)?,
+        Evidence::Unrealizable { counter_strategy, knowledge_strategy } => match (counter_strategy, knowledge_strategy)
+        {
+            (Some(counter_strategy), None) => counterexample::check(game, counter_strategy)?,
+            (None, Some(knowledge_strategy)) => knowledge::check(game, knowledge_strategy, timeout)?,
+            _ => return Err(Rejection::failed(Obligation::WellFormed, ONE_REFUTATION)),
+        },
     };
     let vacuous = match initial_states_exist(game, timeout) {
         Some(exist) => !exist,
@@ -404,9 +447,20 @@ pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bo
 pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
     match &certificate.evidence {
         Evidence::Realizable { controller } => Ok(controller::queries(game, controller)?.queries),
-        Evidence::Unrealizable { counter_strategy } => counterexample::queries(game, counter_strategy),
+        Evidence::Unrealizable { counter_strategy, knowledge_strategy } => match (counter_strategy, knowledge_strategy) {
+            (Some(counter_strategy), None) => counterexample::queries(game, counter_strategy),
+            (None, Some(_)) => Err(Rejection::failed(
+                Obligation::WellFormed,
+                "a knowledge strategy's obligations quantify over states; they are not written as SMT-LIB files (`psg certify` checks them with z3)",
+            )),
+            _ => Err(Rejection::failed(Obligation::WellFormed, ONE_REFUTATION)),
+        },
     }
 }
+
+/// Why an unrealizable certificate with neither or both refutations is rejected.
+const ONE_REFUTATION: &str =
+    "an unrealizable certificate has either a `counter_strategy` or a `knowledge_strategy`, one of them";
 
 /// Warnings about a checked model that need the solver: an `init` with no state
 /// (W0107), which makes every verdict vacuous. `None` from z3 gives no warning.

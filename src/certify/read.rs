@@ -63,7 +63,7 @@ pub fn parse(text: &str) -> Result<Certificate, ReadError> {
             certificate.version
         )));
     }
-    if let Evidence::Unrealizable { counter_strategy } = &certificate.evidence {
+    if let Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } = &certificate.evidence {
         for (trace, run) in counter_strategy.traces.iter().enumerate() {
             for (position, state) in run.states.iter().enumerate() {
                 for (name, value) in &state.values {

@@ -49,8 +49,8 @@ fn controller_of(certificate: &mut Certificate<Formula>) -> &mut Controller<Form
 
 fn counter_strategy(certificate: &mut Certificate<Formula>) -> &mut CounterStrategy {
     match &mut certificate.evidence {
-        Evidence::Unrealizable { counter_strategy } => counter_strategy,
-        Evidence::Realizable { .. } => panic!("expected a counter-strategy"),
+        Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } => counter_strategy,
+        _ => panic!("expected a counter-strategy"),
     }
 }
 
@@ -585,7 +585,9 @@ fn the_reader_refuses_a_value_longer_than_its_limit() {
     let written = crate::engine::certificate::written(&game, &certificate);
     let with_value = |value: String| {
         let mut changed = written.clone();
-        let Evidence::Unrealizable { counter_strategy } = &mut changed.evidence else { panic!("a counter-strategy") };
+        let Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } = &mut changed.evidence else {
+            panic!("a counter-strategy")
+        };
         counter_strategy.traces[0].states[0].values.insert("x".to_string(), value);
         changed.to_json()
     };
@@ -618,4 +620,142 @@ fn a_formula_that_would_declare_an_input_is_not_well_formed_where_it_is() {
         }
         other => panic!("not a formula error: {other:?}"),
     }
+}
+
+/// A blind walk: the environment moves x by at most 1 a round, the system sees only y
+/// (which nobody changes) and must keep x below 2. Lost in two rounds.
+const BLIND_WALK: &str = "\
+game blind_walk
+enum Step { stay, back }
+input x: int
+input y: int
+output u: Step
+observe x never
+observe y always
+init x == 0 && u == stay
+environment { when true: x' - x >= -1 && x' - x <= 1 }
+always not x >= 2
+";
+
+/// The engine's certificate for an unrealizable model with every counterexample
+/// followed on the system's knowledge: a knowledge strategy, which the checker accepted.
+fn certified_by_knowledge(source: &str) -> (Game, Certificate<Formula>) {
+    let game = game(source);
+    let mut engine = Engine::new(game.clone(), Limits::default());
+    engine.knowledge_search_above = 0;
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Unrealizable(_)), "{verdict:?}");
+    let certificate = engine.certificate.expect("a verdict has a certificate");
+    assert!(matches!(&certificate.evidence, Evidence::Unrealizable { knowledge_strategy: Some(_), .. }));
+    assert!(check(&game, &certificate, None).is_ok());
+    (game, certificate)
+}
+
+fn knowledge_of(certificate: &mut Certificate<Formula>) -> &mut KnowledgeStrategy<Formula> {
+    match &mut certificate.evidence {
+        Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => strategy,
+        _ => panic!("expected a knowledge strategy"),
+    }
+}
+
+#[test]
+fn the_engines_knowledge_strategies_are_accepted_and_written_and_read_back() {
+    for source in [GUESS, BLIND_WALK] {
+        let (game, certificate) = certified_by_knowledge(source);
+        let written = crate::engine::certificate::written(&game, &certificate);
+        let (_, lowered) = read(source, &written.to_json()).expect("the written certificate reads back");
+        assert!(check(&game, &lowered, None).is_ok(), "{}", written.to_json());
+    }
+}
+
+#[test]
+fn a_knowledge_strategy_missing_a_letter_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(GUESS);
+    let strategy = knowledge_of(&mut certificate);
+    let set = strategy
+        .sets
+        .iter()
+        .position(|set| set.turn == Turn::System && set.successors.len() > 1)
+        .expect("a system set");
+    let dropped = strategy.sets[set].successors.remove(0);
+    let letter = dropped.letter.expect("a letter");
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeLetters { set, letter });
+}
+
+#[test]
+fn a_knowledge_set_of_rank_zero_that_is_safe_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(GUESS);
+    let strategy = knowledge_of(&mut certificate);
+    let set = strategy.sets.iter().position(|set| set.rank == 0).expect("a set of rank 0");
+    // Only the states whose x matches the letter: none of them is unsafe.
+    let letter_a = strategy.sets[set].formula.clone();
+    let safe = formula(GUESS, "u == a && x == 1 || u == b && x == 0");
+    strategy.sets[set].formula = Formula::and([letter_a, safe]);
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeLost { set });
+}
+
+#[test]
+fn a_knowledge_strategy_that_does_not_start_initial_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(GUESS);
+    let strategy = knowledge_of(&mut certificate);
+    let initial = strategy.initial;
+    strategy.sets[initial].formula = formula(GUESS, "u == b");
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeInitial);
+}
+
+#[test]
+fn a_knowledge_strategy_whose_ranks_do_not_fall_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(GUESS);
+    let strategy = knowledge_of(&mut certificate);
+    let child = strategy.sets[strategy.initial].successors[0].node;
+    strategy.sets[child].rank = strategy.sets[strategy.initial].rank;
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeShape);
+}
+
+#[test]
+fn a_knowledge_set_with_states_no_move_reaches_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(BLIND_WALK);
+    let strategy = knowledge_of(&mut certificate);
+    // The successor of an environment set, widened by states far away from it.
+    let (set, edge) = strategy
+        .sets
+        .iter()
+        .enumerate()
+        .find_map(|(index, set)| (set.turn == Turn::Environment && !set.successors.is_empty()).then_some((index, 0)))
+        .expect("an environment set with a successor");
+    let child = strategy.sets[set].successors[edge].node;
+    let far = Formula::and([formula(BLIND_WALK, "x == 40 && y == 0"), formula(BLIND_WALK, "u == stay")]);
+    let widened = Formula::or([strategy.sets[child].formula.clone(), far]);
+    // The widened set must still be about one observation for the right obligation
+    // to fail: its other states pin y and u as well.
+    strategy.sets[child].formula = widened;
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeSuccessor { set, edge });
+}
+
+#[test]
+fn a_knowledge_set_over_two_observations_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(BLIND_WALK);
+    let strategy = knowledge_of(&mut certificate);
+    let set = strategy.sets.iter().position(|set| set.rank > 0 && set.turn == Turn::System).expect("a system set");
+    let other_y = formula(BLIND_WALK, "x == 0 && y == 7 && u == stay");
+    strategy.sets[set].formula = Formula::or([strategy.sets[set].formula.clone(), other_y]);
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeOneObservation { set });
+}
+
+#[test]
+fn an_empty_knowledge_set_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(BLIND_WALK);
+    let strategy = knowledge_of(&mut certificate);
+    let set = strategy.sets.len() - 1;
+    strategy.sets[set].formula = Formula::Const(false);
+    assert_eq!(rejected(&game, &certificate), Obligation::KnowledgeSatisfiable { set });
+}
+
+#[test]
+fn an_unrealizable_certificate_with_both_or_neither_refutation_is_rejected() {
+    let (game, mut certificate) = certified_by_knowledge(GUESS);
+    if let Evidence::Unrealizable { knowledge_strategy, .. } = &mut certificate.evidence {
+        *knowledge_strategy = None;
+    }
+    assert_eq!(rejected(&game, &certificate), Obligation::WellFormed);
 }

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 
 use crate::abstraction::{Interpretation, KnowledgeSet, Predicates};
 use crate::certify::{
-    Certificate, Child, ConcreteState, Controller, CounterStrategy, Edge, Evidence, Fact, MemoryState, ObservationKey,
-    Trace, TreeNode, Turn,
+    Certificate, Child, ConcreteState, Controller, CounterStrategy, Edge, Evidence, Fact, KnowledgeNode,
+    KnowledgeStrategy, MemoryState, ObservationKey, Trace, TreeNode, Turn,
 };
 use crate::game::{controller_region, CounterexampleTree, Solution};
 use crate::ir::eval::Value;
@@ -197,14 +197,58 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
                     .collect(),
             },
         },
-        Evidence::Unrealizable { counter_strategy } => {
-            Evidence::Unrealizable { counter_strategy: counter_strategy.clone() }
-        }
+        Evidence::Unrealizable { counter_strategy, knowledge_strategy } => Evidence::Unrealizable {
+            counter_strategy: counter_strategy.clone(),
+            knowledge_strategy: knowledge_strategy.as_ref().map(|strategy| KnowledgeStrategy {
+                initial: strategy.initial,
+                sets: strategy
+                    .sets
+                    .iter()
+                    .map(|set| KnowledgeNode {
+                        id: set.id,
+                        turn: set.turn,
+                        formula: show(&set.formula),
+                        rank: set.rank,
+                        successors: set.successors.clone(),
+                    })
+                    .collect(),
+            }),
+        },
     };
     Certificate {
         format: certificate.format.clone(),
         version: certificate.version,
         model: certificate.model.clone(),
         evidence,
+    }
+}
+
+/// The knowledge search's refutation (`refine::knowledge`) as a certificate's
+/// knowledge strategy: the same sets, letters written as the model writes them.
+pub fn knowledge_strategy(
+    game: &Game,
+    refutation: &crate::refine::knowledge::KnowledgeRefutation,
+) -> KnowledgeStrategy<Formula> {
+    KnowledgeStrategy {
+        initial: refutation.initial,
+        sets: refutation
+            .sets
+            .iter()
+            .enumerate()
+            .map(|(id, set)| KnowledgeNode {
+                id,
+                turn: set.player.into(),
+                formula: set.formula.clone(),
+                rank: set.rank,
+                successors: set
+                    .successors
+                    .iter()
+                    .map(|(letter, node)| Child {
+                        letter: letter.map(|letter| game.letter_name(&game.alphabet[letter])),
+                        node: *node,
+                    })
+                    .collect(),
+            })
+            .collect(),
     }
 }

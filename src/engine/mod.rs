@@ -98,6 +98,16 @@ impl Verdict {
     }
 }
 
+/// Counterexample trees with more nodes than this are first followed on the system's
+/// knowledge (`refine::knowledge`): below it, the tree formula decides in milliseconds.
+pub const KNOWLEDGE_SEARCH_ABOVE: usize = 2_000;
+
+/// At most this many knowledge sets in that search.
+const MAX_KNOWLEDGE_SETS: usize = 50_000;
+
+/// Counterexample trees with more nodes than this are not built: one path is refined.
+const TREE_LIMIT: usize = 20_000;
+
 /// Why a run ended without a verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Inconclusive {
@@ -243,6 +253,10 @@ pub struct Engine {
     /// Build the whole reachable abstract game when the environment wins, as the paper
     /// does, rather than only the part that shows it (see `game::demand`).
     pub whole_game: bool,
+    /// Counterexample trees with more nodes than this are first followed on the
+    /// system's knowledge ([`KNOWLEDGE_SEARCH_ABOVE`]; tests lower it to make every
+    /// counterexample go that way).
+    pub knowledge_search_above: usize,
     /// Which engine the steps run ([`Engine::choose`]); abstraction refinement unless
     /// chosen otherwise.
     pub method: Method,
@@ -287,6 +301,7 @@ impl Engine {
             certificate: None,
             vacuous: false,
             whole_game: false,
+            knowledge_search_above: KNOWLEDGE_SEARCH_ABOVE,
             method: Method::Cegar,
             fixpoint: None,
             probe: false,
@@ -564,7 +579,43 @@ impl Engine {
 
         // 3. Analysis of the counterexample tree.
         let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).unwrap_or(0);
-        let tree = CounterexampleTree::build(&abstract_game, &solution, root);
+        let size = CounterexampleTree::size_of(&abstract_game, &solution, root);
+        let mut search_cost = PhaseCost::default();
+        let knowledge_search_above = self.knowledge_search_above;
+        if size > knowledge_search_above {
+            // A tree this large is checked on the system's knowledge instead, where it
+            // is a DAG of what the system can know (`refine::knowledge`).
+            let started = Instant::now();
+            let calls = solver_calls(Phase::Analysis);
+            let found = crate::smt::in_fresh_context(|| {
+                crate::refine::knowledge::search(
+                    game,
+                    predicates,
+                    &abstract_game,
+                    &solution,
+                    root,
+                    MAX_KNOWLEDGE_SETS,
+                    deadline,
+                )
+            });
+            search_cost = cost(started, Phase::Analysis, calls);
+            iteration.costs.analysis = search_cost;
+            if interrupted() {
+                return Self::interrupted(iteration);
+            }
+            if let Some(refutation) = found {
+                iteration.tree_size = Some(refutation.sets.len());
+                return self.knowledge_verdict(iteration, abstract_game, solution, &refutation);
+            }
+        }
+        // Above the limit only one path is built and refined: the whole tree would not
+        // fit in memory (the box game with x hidden: 7 GB at width 9).
+        let partial_tree = size > TREE_LIMIT;
+        let tree = if partial_tree {
+            CounterexampleTree::first_path(&abstract_game, &solution, root)
+        } else {
+            CounterexampleTree::build(&abstract_game, &solution, root)
+        };
         iteration.tree_size = Some(tree.len());
         let started = Instant::now();
         let analysis_calls = solver_calls(Phase::Analysis);
@@ -576,6 +627,17 @@ impl Engine {
             crate::smt::in_fresh_context(|| {
                 let mut analyser =
                     Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
+                if partial_tree {
+                    let analysis = analyser.refine();
+                    return (analysis, analyser.refinement_seconds, None);
+                }
+                // A large tree the knowledge search did not find genuine: an infeasible
+                // trace first (one trace formula), the whole tree formula only if none.
+                if size > knowledge_search_above {
+                    if let Some(analysis) = analyser.refine_infeasible() {
+                        return (analysis, analyser.refinement_seconds, None);
+                    }
+                }
                 if let Some(analysis) = analyser.genuine() {
                     return (analysis, 0.0, None);
                 }
@@ -621,8 +683,10 @@ impl Engine {
         };
         let elapsed = started.elapsed().as_secs_f64() - refinement_seconds;
         let refinement_share = solver_calls(Phase::Refinement) - refinement_calls;
-        iteration.costs.analysis =
-            PhaseCost { seconds: elapsed, solver_calls: solver_calls(Phase::Analysis) - analysis_calls };
+        iteration.costs.analysis = PhaseCost {
+            seconds: elapsed + search_cost.seconds,
+            solver_calls: solver_calls(Phase::Analysis) - analysis_calls + search_cost.solver_calls,
+        };
         iteration.costs.refinement = PhaseCost { seconds: refinement_seconds, solver_calls: refinement_share };
         if interrupted() || matches!(analysis, Analysis::Interrupted) {
             return Self::interrupted(iteration);
@@ -640,7 +704,10 @@ impl Engine {
                     &tree_for_certificate,
                     &witness,
                 );
-                let certificate = Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy });
+                let certificate = Certificate::new(
+                    &self.game,
+                    Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
+                );
                 let checked = crate::certify::check(&self.game, &certificate, self.remaining());
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
                 match checked {
@@ -677,12 +744,60 @@ impl Engine {
                         iteration.added.push(self.predicates.len() - 1);
                     }
                 }
+                if iteration.added.is_empty() && partial_tree {
+                    return self
+                        .finish(iteration, Verdict::Inconclusive(Inconclusive::CounterexampleTooLarge(TREE_LIMIT)));
+                }
                 if iteration.added.is_empty() {
                     return self.finish(iteration, Verdict::Inconclusive(Inconclusive::NoNewPredicate));
                 }
                 self.iterations.push(iteration.clone());
                 iteration
             }
+        }
+    }
+
+    /// The verdict of a counterexample found genuine on the system's knowledge: its
+    /// certificate checked, and one losing run as the witness printed.
+    fn knowledge_verdict(
+        &mut self,
+        mut iteration: Iteration,
+        abstract_game: AbstractGame,
+        solution: Solution,
+        refutation: &crate::refine::knowledge::KnowledgeRefutation,
+    ) -> Iteration {
+        let started = Instant::now();
+        let calls = solver_calls(Phase::Verification);
+        let strategy = certificate::knowledge_strategy(&self.game, refutation);
+        let run = crate::certify::knowledge::losing_run(&self.game, &strategy, |_| 0, self.remaining());
+        let certificate = Certificate::new(
+            &self.game,
+            Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: Some(strategy) },
+        );
+        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        iteration.costs.verification = cost(started, Phase::Verification, calls);
+        if interrupted() {
+            return Self::interrupted(iteration);
+        }
+        self.last_game = Some(abstract_game);
+        self.last_solution = Some(solution);
+        self.last_tree = None;
+        let witness = Witness {
+            traces: vec![run
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(node, values, turn)| crate::refine::WitnessState { node, values, turn })
+                .collect()],
+        };
+        match checked {
+            Ok(_) => {
+                self.certificate = Some(certificate);
+                self.finish(iteration, Verdict::Unrealizable(witness))
+            }
+            Err(rejection) => self.finish(
+                iteration,
+                Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "unrealizable", rejection }),
+            ),
         }
     }
 

@@ -162,7 +162,13 @@ impl Engine {
                     Some(Ok(tree)) => {
                         iteration.tree_size = Some(tree.nodes.len());
                         let (counter_strategy, witness) = counter_strategy(&self.game, &tree);
-                        let certificate = Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy });
+                        let certificate = Certificate::new(
+                            &self.game,
+                            Evidence::Unrealizable {
+                                counter_strategy: Some(counter_strategy),
+                                knowledge_strategy: None,
+                            },
+                        );
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, witness, checked))
                     }

@@ -248,6 +248,76 @@ impl CounterexampleTree {
         tree
     }
 
+    /// How many nodes [`CounterexampleTree::build`] would make from `root`, without
+    /// making them (saturating): the tree of a system that sees little branches on
+    /// every letter at every round, and is built only when it is small enough.
+    pub fn size_of(game: &AbstractGame, solution: &Solution, root: usize) -> usize {
+        // A set's subtree is the same wherever it occurs (`build` picks children by the
+        // set alone), and children have lower ranks: sizes by increasing rank.
+        let mut order: Vec<usize> = (0..game.sets.len()).filter(|id| solution.rank[*id].is_some()).collect();
+        order.sort_by_key(|id| solution.rank[*id]);
+        let mut size = vec![1usize; game.sets.len()];
+        for &set in &order {
+            if game.unsafe_sets[set] || (game.sets[set].player == Player::System && game.moves[set].is_empty()) {
+                continue;
+            }
+            let mut total = 1usize;
+            for (_, child) in Self::children(game, solution, set) {
+                total = total.saturating_add(size[child]);
+            }
+            size[set] = total;
+        }
+        size.get(root).copied().unwrap_or(1)
+    }
+
+    /// The children `build` gives a node of set `set`: (letter, child set).
+    fn children(game: &AbstractGame, solution: &Solution, set: usize) -> Vec<(Option<usize>, usize)> {
+        let rank = solution.rank[set];
+        let mut out = Vec::new();
+        for abstract_move in &game.moves[set] {
+            let least = abstract_move
+                .successors
+                .iter()
+                .copied()
+                .filter(|s| solution.rank[*s].is_some_and(|r| rank.is_none_or(|own| r < own)))
+                .min_by_key(|s| (solution.rank[*s], *s));
+            if let Some(child) = least {
+                out.push((abstract_move.letter, child));
+            }
+            if game.sets[set].player == Player::Environment {
+                break;
+            }
+        }
+        out
+    }
+
+    /// One root-to-leaf path of the tree `build` would make (at system nodes the first
+    /// letter's child), as a tree of its own: what refinement looks at when the whole
+    /// tree is too large to build. It is not a counterexample tree (system nodes lack
+    /// letters), so it can only be refined, never found genuine.
+    pub fn first_path(game: &AbstractGame, solution: &Solution, root: usize) -> CounterexampleTree {
+        let mut tree = CounterexampleTree { nodes: Vec::new() };
+        tree.nodes.push(TreeNode { set: root, parent: None, letter: None, children: Vec::new(), leaf: None });
+        let mut node = 0;
+        loop {
+            let set = tree.nodes[node].set;
+            if game.unsafe_sets[set] {
+                tree.nodes[node].leaf = Some(LeafKind::Unsafe);
+                break;
+            }
+            if game.sets[set].player == Player::System && game.moves[set].is_empty() {
+                tree.nodes[node].leaf = Some(LeafKind::NoMove);
+                break;
+            }
+            let Some((letter, child)) = Self::children(game, solution, set).into_iter().next() else { break };
+            let id = tree.nodes.len();
+            tree.nodes.push(TreeNode { set: child, parent: Some(node), letter, children: Vec::new(), leaf: None });
+            tree.nodes[node].children.push(id);
+            node = id;
+        }
+        tree
+    }
+
     /// The root-to-leaf paths (the traces of the root), each as a list of node ids.
     pub fn paths(&self) -> Vec<Vec<usize>> {
         let mut out = Vec::new();

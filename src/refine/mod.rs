@@ -10,6 +10,7 @@
 //! An interrupt (see `smt::interruptible`) makes every later z3 check answer unknown;
 //! the analysis then reports [`Analysis::Interrupted`], whatever it was doing.
 
+pub mod knowledge;
 pub mod select;
 pub mod traces;
 
@@ -177,6 +178,10 @@ pub struct Analyser<'a> {
     /// At most this many cubes per projection: [`PROJECTION_LIMIT`] (a test lowers it
     /// to make a projection give up).
     projection_limit: usize,
+    /// Set by [`Analyser::refine_infeasible`]: refine only by an infeasible trace.
+    preconditions_only: bool,
+    /// Whether the last refinement found every trace feasible on its own.
+    every_trace_feasible: bool,
 }
 
 /// Trees whose knowledge sets, written out vector by vector, have more literals than
@@ -235,6 +240,8 @@ impl<'a> Analyser<'a> {
                 literals
             },
             projection_limit: PROJECTION_LIMIT,
+            preconditions_only: false,
+            every_trace_feasible: false,
         }
     }
 
@@ -353,7 +360,23 @@ impl<'a> Analyser<'a> {
         }
     }
 
+    /// The refinement by node formulas of the first infeasible trace, without asking
+    /// first whether the whole tree is genuine: for trees whose tree formula is too
+    /// large to decide quickly. `None` when every trace is feasible on its own (then
+    /// only the tree formula can tell whether the tree is genuine).
+    pub fn refine_infeasible(&mut self) -> Option<Analysis> {
+        self.preconditions_only = true;
+        let analysis = self.refine();
+        self.preconditions_only = false;
+        if self.every_trace_feasible {
+            None
+        } else {
+            Some(analysis)
+        }
+    }
+
     fn refine_tree(&mut self) -> Analysis {
+        self.every_trace_feasible = false;
         // Each trace is encoded when it is first looked at: a refinement by node
         // formulas usually stops at the first infeasible trace, and the tree's other
         // traces (thousands, on the blind Cinderella game) are not needed then.
@@ -469,6 +492,10 @@ impl<'a> Analyser<'a> {
                 Some(give_up) if found.is_empty() => Analysis::GaveUp { give_up, explanation },
                 _ => Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation },
             };
+        }
+        self.every_trace_feasible = true;
+        if self.preconditions_only {
+            return Analysis::Spurious { kind: RefinementKind::Precondition, found, explanation };
         }
         // Every trace is feasible alone: the observation equivalence is too coarse.
         let started = std::time::Instant::now();

@@ -195,7 +195,36 @@ pub fn simulate_each(
                 closed_loop(game, controller, stepper, options, &mut **on_step)
             })
         }
-        Evidence::Unrealizable { counter_strategy } => replay(game, counter_strategy, options, on_step),
+        Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } => {
+            replay(game, counter_strategy, options, on_step)
+        }
+        Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => {
+            // One run the strategy shows lost, along letters the seed picks.
+            let mut random = Random(options.seed);
+            let pick = |count: usize| usize::try_from(random.next() % count.max(1) as u64).unwrap_or(0);
+            let run = crate::certify::knowledge::losing_run(game, strategy, pick, options.timeout);
+            let states: Vec<crate::certify::ConcreteState> = run
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(_, values, turn)| crate::certify::ConcreteState {
+                    turn: turn.into(),
+                    values: game
+                        .variables
+                        .iter()
+                        .enumerate()
+                        .zip(&values)
+                        .map(|((index, var), value)| (var.name.clone(), show_value(game, VarId(index), value)))
+                        .collect(),
+                })
+                .collect();
+            let nodes: Vec<usize> = (0..states.len()).collect();
+            let traces = if states.is_empty() { Vec::new() } else { vec![crate::certify::Trace { nodes, states }] };
+            let single = crate::certify::CounterStrategy { nodes: Vec::new(), traces };
+            replay(game, &single, &Options { seed: 0, ..options.clone() }, on_step)
+        }
+        Evidence::Unrealizable { .. } => {
+            Ending { realizable: false, outcome: Outcome::CounterexampleNotLost, trace: None, steps: 0 }
+        }
     }
 }
 
@@ -205,7 +234,8 @@ pub fn simulate_each(
 pub fn replayed_trace(certificate: &Certificate<Formula>, options: &Options) -> Option<usize> {
     match &certificate.evidence {
         Evidence::Realizable { .. } => None,
-        Evidence::Unrealizable { counter_strategy } => {
+        Evidence::Unrealizable { counter_strategy: None, .. } => None,
+        Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } => {
             let index = trace_index(counter_strategy, options);
             counter_strategy.traces.get(index).map(|_| index)
         }

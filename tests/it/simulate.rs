@@ -55,7 +55,7 @@ fn unrealizable_examples_replay_their_counterexample_into_the_unsafe_set() {
     models.push(blind.display().to_string());
     for model in &models {
         let (game, certificate, _) = solved(model);
-        let Evidence::Unrealizable { counter_strategy } = &certificate.evidence else {
+        let Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } = &certificate.evidence else {
             panic!("{model} is realizable")
         };
         for seed in 0..counter_strategy.traces.len() as u64 {
