@@ -74,9 +74,16 @@ pub fn check(
         let mut obligations = super::controller::Obligations::new(game, timeout);
         obligations.discharge_all(&queries)?;
         let mut discharged = 1 + queries.len();
+        // One solver for the successor obligations, each in a scope of its own: making
+        // a solver costs z3 more than one of these checks.
+        let mut encoder = Encoder::new(game);
+        let solver = SmtSolver::new(Phase::Verification, timeout);
+        solver.assert(&encoder.domain(1));
+        solver.assert(&encoder.formula(&game.invariant(Time::Current), 1, 1));
         for (index, set) in strategy.sets.iter().enumerate() {
             for (edge, child) in set.successors.iter().enumerate() {
-                successor_lands(game, strategy, index, edge, child, letters[index][edge], timeout)?;
+                let successor = Successor { set: index, edge, child: child.node, letter: letters[index][edge] };
+                successor_lands(game, strategy, &successor, &mut encoder, &solver)?;
                 discharged += 1;
             }
         }
@@ -280,31 +287,35 @@ fn at_next(formula: &Formula) -> Formula {
     }
 }
 
-/// Every state of successor `child` of set `index` is a move (by `letter` from a
-/// system set) from some state of the set: `K(child)(s') ∧ ¬∃s. K(index)(s) ∧ T(s, s')`
-/// has no model. A solver of its own: the quantifier makes z3 use other procedures
-/// than for the rest.
+/// Successor `edge` of set `set`: the set `child`, by `letter` from a system set.
+struct Successor {
+    set: usize,
+    edge: usize,
+    child: usize,
+    letter: Option<usize>,
+}
+
+/// Every state of the successor is a move (by its letter from a system set) from some
+/// state of the set: `K(child)(s') ∧ ¬∃s. K(set)(s) ∧ T(s, s')` has no model. Asked in
+/// a scope of `solver`, which has copy 1's domains and ranges.
 fn successor_lands(
     game: &Game,
     strategy: &KnowledgeStrategy<Formula>,
-    index: usize,
-    edge: usize,
-    child: &Child,
-    letter: Option<usize>,
-    timeout: Option<Duration>,
+    successor: &Successor,
+    encoder: &mut Encoder,
+    solver: &SmtSolver,
 ) -> Result<(), Rejection> {
-    let obligation = Obligation::KnowledgeSuccessor { set: index, edge };
+    let obligation = Obligation::KnowledgeSuccessor { set: successor.set, edge: successor.edge };
     if crate::smt::past_deadline() {
         return Err(Rejection::Unknown { obligation, reason: "timeout".to_string() });
     }
-    let set = &strategy.sets[index];
-    let target = &strategy.sets[child.node];
+    let set = &strategy.sets[successor.set];
+    let target = &strategy.sets[successor.child];
     let player = Player::from(set.turn);
-    let transition = match letter {
+    let transition = match successor.letter {
         Some(letter) => game.system_transition(letter),
         None => game.environment_transition(),
     };
-    let mut encoder = Encoder::new(game);
     let mut before = encoder.variables(0);
     before.push(encoder.turn_variable(0));
     let source = SmtFormula::and(&[
@@ -314,26 +325,30 @@ fn successor_lands(
         encoder.formula(&Formula::Turn(player), 0, 0),
         encoder.formula(&transition, 0, 1),
     ]);
-    let solver = SmtSolver::new(Phase::Verification, timeout);
-    solver.assert(&encoder.domain(1));
-    solver.assert(&encoder.formula(&game.invariant(Time::Current), 1, 1));
+    solver.push();
     solver.assert(&encoder.formula(&target.formula, 1, 1));
     solver.assert(&encoder.formula(&Formula::Turn(player).negate(), 1, 1));
     solver.assert(&SmtFormula::exists(&before, &source).not());
-    match solver.check() {
+    let answer = solver.check();
+    let outcome = match answer {
         Answer::Unsat => Ok(()),
         Answer::Unknown(reason) => Err(Rejection::Unknown { obligation, reason }),
         Answer::Sat => {
             let state = solver
                 .model()
-                .map(|model| super::controller::describe(game, &mut encoder, &model, 1))
+                .map(|model| super::controller::describe(game, encoder, &model, 1))
                 .unwrap_or_else(|| "z3 gave no model".to_string());
             Err(Rejection::failed(
                 obligation,
-                format!("the state {state} of set {} is no move from a state of set {index}", child.node),
+                format!(
+                    "the state {state} of set {} is no move from a state of set {}",
+                    successor.child, successor.set
+                ),
             ))
         }
-    }
+    };
+    solver.pop();
+    outcome
 }
 
 /// One concrete run that the strategy shows lost, as (set, state, turn) from the start:

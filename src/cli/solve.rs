@@ -248,6 +248,10 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 path.display()
             ),
             Verdict::Realizable => outln!("{}: realizable (controller checked independently)", path.display()),
+            Verdict::Unrealizable(_) if knowledge_sets(&engine).is_some() => outln!(
+                "{}: unrealizable with these sensors (the environment's strategy over the system's knowledge checked independently)",
+                path.display()
+            ),
             Verdict::Unrealizable(_) => {
                 outln!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
             }
@@ -462,9 +466,22 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
     json!({ "traces": traces })
 }
 
+/// How many sets the verdict's knowledge strategy has, when its certificate is one.
+fn knowledge_sets(engine: &Engine) -> Option<usize> {
+    match &engine.certificate.as_ref()?.evidence {
+        psg::certify::Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => Some(strategy.sets.len()),
+        _ => None,
+    }
+}
+
 fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bool) {
     let shown = if all_traces { witness.traces.len() } else { witness.traces.len().min(1) };
-    outln!("  counterexample ({} trace(s), one per sequence of system choices):", witness.traces.len());
+    match knowledge_sets(engine) {
+        Some(sets) => outln!(
+            "  counterexample: the environment's strategy over what the system can know ({sets} knowledge sets, in the certificate); one run it wins:"
+        ),
+        None => outln!("  counterexample ({} trace(s), one per sequence of system choices):", witness.traces.len()),
+    }
     for (index, trace) in witness.traces.iter().take(shown).enumerate() {
         outln!("  trace {}:", index + 1);
         for state in trace {

@@ -62,12 +62,17 @@ pub fn search(
     max_sets: usize,
     deadline: Option<Instant>,
 ) -> Option<KnowledgeRefutation> {
+    let mut encoder = Encoder::new(game);
+    let solver = SmtSolver::new(Phase::Analysis, None);
+    solver.assert(&encoder.domain(0));
+    solver.assert(&encoder.formula(&game.invariant(Time::Current), 0, 0));
     let mut search = Search {
+        solver,
         game,
         predicates,
         abstract_game,
         solution,
-        encoder: Encoder::new(game),
+        encoder,
         sets: Vec::new(),
         memo: HashMap::new(),
         buckets: HashMap::new(),
@@ -89,6 +94,8 @@ pub fn search(
 }
 
 struct Search<'a> {
+    /// Copy 0's domains and ranges asserted; each check in a scope of its own.
+    solver: SmtSolver,
     game: &'a Game,
     predicates: &'a Predicates,
     abstract_game: &'a AbstractGame,
@@ -112,16 +119,18 @@ impl Search<'_> {
 
     /// A model (copy 0) of the conjunction with the domains and ranges, or `None`.
     fn model(&mut self, parts: &[&Formula]) -> Option<Vec<Value>> {
-        let solver = SmtSolver::new(Phase::Analysis, None);
-        solver.assert(&self.encoder.domain(0));
-        solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 0, 0));
+        // One solver for all these checks (making one costs z3 more than a check).
+        self.solver.push();
         for part in parts {
-            solver.assert(&self.encoder.formula(part, 0, 0));
+            let encoded = self.encoder.formula(part, 0, 0);
+            self.solver.assert(&encoded);
         }
-        match solver.check() {
-            Answer::Sat => solver.model().map(|model| self.encoder.state(&model, 0)),
+        let found = match self.solver.check() {
+            Answer::Sat => self.solver.model().map(|model| self.encoder.state(&model, 0)),
             _ => None,
-        }
+        };
+        self.solver.pop();
+        found
     }
 
     /// The observation of a state as a formula: outputs, and every sensor's report and

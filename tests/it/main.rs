@@ -12,6 +12,7 @@ mod editors;
 mod examples;
 mod fuzz;
 mod hostile;
+mod knowledge;
 mod lean;
 mod limits;
 mod lowering;
