@@ -264,8 +264,9 @@ pub struct Interpretation {
     pub unsafe_states: PredicateFormula,
     /// One per input, in input order: when it is observed.
     pub sensors: Vec<(crate::ir::VarId, PredicateFormula)>,
-    /// Predicate sensors: the observed predicate's index and its condition.
-    pub predicate_sensors: Vec<(usize, PredicateFormula)>,
+    /// Predicate sensors: the observed predicate's index (none when the predicate is
+    /// constant over the variables' sorts) and its condition.
+    pub predicate_sensors: Vec<(Option<usize>, PredicateFormula)>,
     /// Per letter: its guard.
     pub guards: Vec<PredicateFormula>,
     /// Per letter: the output predicate values it sets (index, value), and the turn
@@ -299,10 +300,17 @@ impl Interpretation {
                     crate::ir::Formula::Not(inner) => inner.as_ref(),
                     other => other,
                 };
-                let key =
-                    predicates::atom_key(atom).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?.0;
-                let index =
-                    predicates.index_of(&key).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?;
+                // A predicate that is constant over the sorts (`2*x == 3` over an
+                // integer `x`) is no bit: its reading tells nothing.
+                let index = match predicates.key_of(atom) {
+                    Some((key, _)) => Some(
+                        predicates.index_of(&key).ok_or(AbstractionError::NotOverPredicates("a predicate sensor"))?,
+                    ),
+                    None => match over(atom, "a predicate sensor")? {
+                        PredicateFormula::Const(_) => None,
+                        _ => return Err(AbstractionError::NotOverPredicates("a predicate sensor")),
+                    },
+                };
                 Ok((index, over(&sensor.condition, "a predicate sensor's condition")?))
             })
             .collect::<Result<_, AbstractionError>>()?;
@@ -350,8 +358,8 @@ impl Interpretation {
             }
         }
         for (index, condition) in &self.predicate_sensors {
-            if condition.eval(bits) {
-                visible.set(*index, true);
+            if let Some(index) = index.filter(|_| condition.eval(bits)) {
+                visible.set(index, true);
             }
         }
         let mut values = BitVector::new(bits.len());

@@ -1,10 +1,11 @@
-//! The predicate set 𝒫: atoms over the current state, normalised so that no predicate
-//! occurs twice, each with where it came from.
+//! The predicate set 𝒫: atoms over the current state, normalised over the variables'
+//! sorts so that no meaning occurs twice (`x < 1` and `x <= 0` over `int` are one
+//! predicate), each printed in its normal form, with where it came from.
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::ir::linear::{lift_ite, normalise, NormalAtom};
-use crate::ir::{EnumTerm, Formula, Game, Player, Role, Term, Time, VarId};
+use crate::ir::linear::{lift_ite, normalise, NormalAtom, Normalised};
+use crate::ir::{EnumTerm, Formula, Game, Player, Role, Sort, Term, Time, VarId};
 
 /// The identity of a predicate: equal keys are the same predicate.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -56,8 +57,9 @@ impl std::fmt::Display for Origin {
 #[derive(Debug, Clone)]
 pub struct Predicate {
     pub key: PredicateKey,
-    /// The predicate as a formula over the current state (in the orientation it was
-    /// first written).
+    /// The predicate as a formula over the current state: a numeric one in its normal
+    /// form ([`NormalAtom::to_formula`]), whichever equal-meaning atom added it, so
+    /// that what psg prints does not depend on how a model or z3 wrote it.
     pub formula: Formula,
     pub origin: Origin,
     /// The variables it reads.
@@ -73,6 +75,10 @@ pub struct Predicates {
     /// them are not added, since no guard, update, sensor or spec can depend on them,
     /// and each would double the abstract game.
     unread: BTreeSet<VarId>,
+    /// The `int` variables: atoms over them alone are keyed by the integer rules of
+    /// [`normalise`]. Empty in a set made without a game, whose atoms are keyed as
+    /// over the reals (exact for every sort, merging fewer atoms).
+    integers: BTreeSet<VarId>,
 }
 
 /// A formula whose atoms have been replaced by predicate literals.
@@ -104,20 +110,30 @@ impl PredicateFormula {
     }
 }
 
-/// The key of an atom and whether the atom is the negation of the keyed predicate.
-/// `None` for constant atoms (`1 < 2`).
-pub fn atom_key(atom: &Formula) -> Option<(PredicateKey, bool)> {
+/// What an atom is to the predicate set, over the sorts `integer` describes.
+enum AtomMeaning {
+    /// The predicate's key and whether the atom is its negation.
+    Predicate(PredicateKey, bool),
+    /// A constant: `1 < 2`, or `2*x == 3` over an integer `x`.
+    Constant(bool),
+}
+
+fn meaning(atom: &Formula, integer: &dyn Fn(VarId) -> bool) -> Option<AtomMeaning> {
+    let predicate = |key, negated| Some(AtomMeaning::Predicate(key, negated));
     match atom {
-        Formula::BoolVar(var, Time::Current) => Some((PredicateKey::Bool(*var), false)),
-        Formula::Turn(Player::System) => Some((PredicateKey::Turn, false)),
-        Formula::Turn(Player::Environment) => Some((PredicateKey::Turn, true)),
-        Formula::Compare(op, a, b) => normalise(*op, a, b).map(|(atom, negated)| (PredicateKey::Linear(atom), negated)),
+        Formula::BoolVar(var, Time::Current) => predicate(PredicateKey::Bool(*var), false),
+        Formula::Turn(Player::System) => predicate(PredicateKey::Turn, false),
+        Formula::Turn(Player::Environment) => predicate(PredicateKey::Turn, true),
+        Formula::Compare(op, a, b) => match normalise(*op, a, b, integer)? {
+            Normalised::Atom { atom, negated } => predicate(PredicateKey::Linear(atom), negated),
+            Normalised::Constant(value) => Some(AtomMeaning::Constant(value)),
+        },
         Formula::EnumEq(a, b) => match (a, b) {
             (EnumTerm::Var(var, _), EnumTerm::Value(_, value)) | (EnumTerm::Value(_, value), EnumTerm::Var(var, _)) => {
-                Some((PredicateKey::EnumValue(*var, *value), false))
+                predicate(PredicateKey::EnumValue(*var, *value), false)
             }
             (EnumTerm::Var(x, _), EnumTerm::Var(y, _)) if x != y => {
-                Some((PredicateKey::EnumVars((*x).min(*y), (*x).max(*y)), false))
+                predicate(PredicateKey::EnumVars((*x).min(*y), (*x).max(*y)), false)
             }
             _ => None,
         },
@@ -213,23 +229,39 @@ impl Predicates {
         self.index.get(key).copied()
     }
 
+    /// An empty set that keys atoms over `game`'s sorts.
+    pub fn over(game: &Game) -> Predicates {
+        let integers = (0..game.variables.len()).map(VarId).filter(|var| game.var(*var).sort == Sort::Int).collect();
+        Predicates { integers, ..Predicates::default() }
+    }
+
+    /// The key of an atom and whether the atom is the negation of the keyed predicate,
+    /// over this set's sorts: atoms with one meaning have one key. `None` for constant
+    /// atoms (`1 < 2`, `2*x == 3` over an integer `x`) and for what is not an atom.
+    /// Every atom reaches the set through here, so there is one normalisation.
+    pub fn key_of(&self, atom: &Formula) -> Option<(PredicateKey, bool)> {
+        match meaning(atom, &|var| self.integers.contains(&var))? {
+            AtomMeaning::Predicate(key, negated) => Some((key, negated)),
+            AtomMeaning::Constant(_) => None,
+        }
+    }
+
     /// Adds an atom unless an equal one is present; returns whether it was new.
     pub fn add_atom(&mut self, atom: &Formula, origin: Origin) -> bool {
-        let Some((key, negated)) = atom_key(atom) else { return false };
+        let Some((key, negated)) = self.key_of(atom) else { return false };
         if self.index.contains_key(&key) {
             return false;
         }
         if !self.unread.is_empty() && atom.variables().iter().any(|(var, _)| self.unread.contains(var)) {
             return false;
         }
-        // An enum equality between a variable and a value is kept as `var == value`,
-        // and a negated comparison as its positive form, so lists read naturally.
+        // A numeric predicate is its normal form, whoever wrote it how (issue 29: one
+        // canonical form in everything psg prints); an enum equality between a variable
+        // and a value is kept as `var == value`.
         let formula = match (&key, negated) {
             (PredicateKey::Turn, _) => Formula::Turn(Player::System),
-            // Predicates found by refinement are shown in normal form.
-            (PredicateKey::Linear(normal), _) if origin != Origin::Initial => normal.to_formula(),
+            (PredicateKey::Linear(normal), _) => normal.to_formula(),
             (_, false) => atom.clone(),
-            (PredicateKey::Linear(normal), true) => normal.to_formula(),
             (_, true) => atom.clone().negate(),
         };
         let formula = match formula {
@@ -251,7 +283,7 @@ impl Predicates {
     /// sensors and predicate sensors), of the system guards, `u == σ` for each value
     /// of each output, and the turn.
     pub fn initial(game: &Game) -> Predicates {
-        let mut predicates = Predicates { unread: unread_inputs(game), ..Predicates::default() };
+        let mut predicates = Predicates { unread: unread_inputs(game), ..Predicates::over(game) };
         for spec in &game.specs {
             predicates.add_atoms_of(spec, Origin::Initial);
         }
@@ -305,7 +337,8 @@ impl Predicates {
                 PredicateFormula::Iff(Box::new(self.translate_lifted(a)?), Box::new(self.translate_lifted(b)?))
             }
             Formula::Ite(..) => return None,
-            atom => match atom_key(atom) {
+            atom => match meaning(atom, &|var| self.integers.contains(&var)) {
+                Some(AtomMeaning::Constant(value)) => PredicateFormula::Const(value),
                 None if !atom.variables().is_empty() => return None,
                 None => {
                     // A constant comparison such as `1 < 2`.
@@ -313,9 +346,91 @@ impl Predicates {
                         crate::ir::eval::eval_formula(atom, &crate::ir::eval::Valuation::current(&[], Player::System));
                     PredicateFormula::Const(value)
                 }
-                Some((PredicateKey::EnumVars(..), _)) if !self.index.contains_key(&atom_key(atom)?.0) => return None,
-                Some((key, negated)) => PredicateFormula::Literal { index: self.index_of(&key)?, positive: !negated },
+                Some(AtomMeaning::Predicate(key, negated)) => {
+                    PredicateFormula::Literal { index: self.index_of(&key)?, positive: !negated }
+                }
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn game(source: &str) -> Game {
+        let (_, checked) = crate::check::check_source(source);
+        assert!(!checked.has_errors(), "model does not check:\n{source}");
+        checked.game.expect("a checked game")
+    }
+
+    /// An atom written in psg syntax over `source`'s variables (lowered as the last
+    /// spec of a copy with `always not ATOM` appended).
+    fn atom(source: &str, atom: &str) -> Formula {
+        game(&format!("{source}\nalways not {atom}\n")).specs.last().expect("the appended spec").clone()
+    }
+
+    const MODEL: &str = "game g\nenum Move { stay, go }\ninput x: int\ninput y: int\ninput r: real\noutput u: Move\n\
+        observe x always\nobserve y never\nobserve r always\ninit x == 0 && y == 0 && r == 0\n\
+        environment { when true: x' == x && y' == y && r' == r }\n\
+        always not (x < 1 && 3 > y && 2 * x - 2 * y < 1 && r > 2)\n";
+
+    fn printed(game: &Game, predicates: &Predicates) -> Vec<String> {
+        predicates.list.iter().map(|predicate| game.show(&predicate.formula).to_string()).collect()
+    }
+
+    #[test]
+    fn atoms_with_one_meaning_over_integers_are_one_predicate() {
+        let g = game(MODEL);
+        let mut predicates = Predicates::initial(&g);
+        let before = predicates.len();
+        // Over `int` each is an initial predicate written another way (issue 26's
+        // `mx <= 0` and `mx < 1`); over `real` strictness is a meaning.
+        for same in ["x <= 0", "x >= 1", "0 >= x", "y <= 2", "y >= 3", "4 * x - 4 * y <= 3", "y - x >= 0"] {
+            assert!(!predicates.add_atom(&atom(MODEL, same), Origin::User), "{same} is a predicate already");
+            let (key, _) = predicates.key_of(&atom(MODEL, same)).expect("an atom");
+            assert!(predicates.index_of(&key).is_some(), "{same}");
+        }
+        assert_eq!(predicates.len(), before);
+        assert!(predicates.add_atom(&atom(MODEL, "r >= 2"), Origin::User), "r >= 2 is not r > 2 over the reals");
+        // The literal of `x >= 1` is the negation of the literal of `x < 1`.
+        let literal = |text: &str| predicates.translate(&atom(MODEL, text)).expect("over the predicates");
+        let PredicateFormula::Literal { index, positive: true } = literal("x < 1") else { panic!("a literal") };
+        assert_eq!(literal("x >= 1"), PredicateFormula::Literal { index, positive: false });
+    }
+
+    #[test]
+    fn predicates_print_in_their_normal_form_whoever_wrote_them() {
+        let g = game(MODEL);
+        let mut predicates = Predicates::initial(&g);
+        // The spec wrote `x < 1`, `3 > y`, `2 * x - 2 * y < 1` and `r > 2`.
+        let shown = printed(&g, &predicates);
+        for expected in ["x <= 0", "y <= 2", "x - y <= 0", "r <= 2"] {
+            assert!(shown.contains(&expected.to_string()), "{expected} in {shown:?}");
+        }
+        for written in ["x < 1", "3 > y", "2 * x - 2 * y < 1", "r > 2", "y < 3"] {
+            assert!(!shown.contains(&written.to_string()), "{written} in {shown:?}");
+        }
+        // One added as `y - x >= -4` prints as its normal form too.
+        assert!(predicates.add_atom(&atom(MODEL, "y - x >= -4"), Origin::User));
+        assert_eq!(printed(&g, &predicates).last().map(String::as_str), Some("x - y <= 4"));
+    }
+
+    #[test]
+    fn an_integer_equality_the_gcd_does_not_divide_is_false_not_a_predicate() {
+        let source = format!("{MODEL}always not (2 * x == 2 * y + 1 && x == 5)\n");
+        let g = game(&source);
+        let predicates = Predicates::initial(&g);
+        assert!(predicates.key_of(&atom(&source, "2 * x == 2 * y + 1")).is_none());
+        assert_eq!(predicates.translate(&atom(&source, "2 * x == 2 * y + 1")), Some(PredicateFormula::Const(false)));
+        let different = predicates.translate(&atom(&source, "2 * x != 2 * y + 1")).expect("over the predicates");
+        assert!(different.eval(&crate::abstraction::BitVector::new(predicates.len())), "{different:?}");
+        // The spec is still over the predicates, and a predicate sensor on such an
+        // atom observes nothing.
+        let sensor = format!("{source}sensor odd: 2 * x == 2 * y + 1\n");
+        let g = game(&sensor);
+        let predicates = Predicates::initial(&g);
+        let interpretation = crate::abstraction::Interpretation::new(&g, &predicates).expect("over the predicates");
+        assert_eq!(interpretation.predicate_sensors.first().map(|(index, _)| *index), Some(None));
     }
 }

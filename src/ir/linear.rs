@@ -222,9 +222,28 @@ impl NormalAtom {
     }
 }
 
-/// Normalises `a ⋈ b`: returns the atom and whether the comparison is its negation.
+/// What a comparison means once normalised: an atom (and whether the comparison is
+/// its negation), or a constant truth value (`2*x == 3` over integers is false).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Normalised {
+    Atom { atom: NormalAtom, negated: bool },
+    Constant(bool),
+}
+
+/// Normalises `a ⋈ b` over the variables' sorts (`integer` says which variables are
+/// `int`): one normal atom per meaning, and whether the comparison is its negation.
 /// `None` when the comparison has no variables (it is constant) or contains an ite.
-pub fn normalise(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAtom, bool)> {
+///
+/// Over the reals (or where any variable is not an integer) the atom is the
+/// comparison scaled to coprime integer coefficients with a positive first
+/// coefficient, strictness kept. Where every variable is an integer, more atoms mean
+/// the same thing, and they are made one (issue 26: `mx <= 0` and `mx < 1` were two
+/// predicates, each doubling the abstract states): `e < 0` is `e + 1 <= 0`, the
+/// coefficients are divided by their gcd with the bound rounded down (an equality
+/// whose constant the gcd does not divide is false), and `e <= 0` with a negative
+/// first coefficient is the negation of `-e + 1 <= 0`. So over integers every atom is
+/// `e <= 0` or `e == 0`.
+pub fn normalise(comparison: Comparison, a: &Term, b: &Term, integer: &dyn Fn(VarId) -> bool) -> Option<Normalised> {
     let a = LinearExpr::of_term(a)?;
     let b = LinearExpr::of_term(b)?;
     // Every comparison becomes `e ⋈ 0` with ⋈ ∈ {=, <, <=}, possibly negated.
@@ -240,17 +259,73 @@ pub fn normalise(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAt
         return None;
     }
     let expr = scale_to_coprime_integers(&expr);
+    if expr.coefficients.keys().all(|(var, _)| integer(*var)) {
+        return Some(normalise_integer(expr, relation, negated));
+    }
     let leading_negative = expr.coefficients.values().next().is_some_and(Rational::is_negative);
     if !leading_negative {
-        return Some((NormalAtom { expr, relation }, negated));
+        return Some(Normalised::Atom { atom: NormalAtom { expr, relation }, negated });
     }
     // -e < 0 is e > 0, the negation of e <= 0; -e <= 0 is the negation of e < 0.
     let flipped = expr.negated();
-    Some(match relation {
-        Relation::Eq => (NormalAtom { expr: flipped, relation: Relation::Eq }, negated),
-        Relation::Lt => (NormalAtom { expr: flipped, relation: Relation::Le }, !negated),
-        Relation::Le => (NormalAtom { expr: flipped, relation: Relation::Lt }, !negated),
-    })
+    let (relation, negated) = match relation {
+        Relation::Eq => (Relation::Eq, negated),
+        Relation::Lt => (Relation::Le, !negated),
+        Relation::Le => (Relation::Lt, !negated),
+    };
+    Some(Normalised::Atom { atom: NormalAtom { expr: flipped, relation }, negated })
+}
+
+/// The integer rules of [`normalise`] on `expr ⋈ 0`, whose coefficients and constant
+/// are integers and whose variables are all `int`.
+fn normalise_integer(expr: LinearExpr, relation: Relation, negated: bool) -> Normalised {
+    let one = Rational::one();
+    // `e < 0` holds exactly when `e + 1 <= 0`, e being an integer.
+    let (mut expr, relation) = match relation {
+        Relation::Lt => {
+            let mut tightened = expr;
+            tightened.constant = tightened.constant.add(&one);
+            (tightened, Relation::Le)
+        }
+        other => (expr, other),
+    };
+    let gcd = expr.coefficients.values().fold(BigInt::zero(), |acc, value| acc.gcd(&value.numer()));
+    let gcd = Rational::from_integer(if gcd.is_zero() { BigInt::one() } else { gcd.abs() });
+    if !gcd.is_one() {
+        // `g·t + k ⋈ 0` with t integral: `t + k/g = 0` needs g to divide k, and
+        // `t <= -k/g` is `t <= floor(-k/g)`, i.e. `t + ceil(k/g) <= 0`.
+        let quotient = expr.constant.div(&gcd).unwrap_or_else(Rational::zero);
+        let constant = match relation {
+            Relation::Eq if !quotient.is_integer() => return Normalised::Constant(negated),
+            _ => Rational::from_integer(quotient.ceil()),
+        };
+        for value in expr.coefficients.values_mut() {
+            *value = value.div(&gcd).unwrap_or_else(Rational::zero);
+        }
+        expr.constant = constant;
+    }
+    let leading_negative = expr.coefficients.values().next().is_some_and(Rational::is_negative);
+    if !leading_negative {
+        return Normalised::Atom { atom: NormalAtom { expr, relation }, negated };
+    }
+    let mut flipped = expr.negated();
+    match relation {
+        Relation::Eq => Normalised::Atom { atom: NormalAtom { expr: flipped, relation }, negated },
+        // `e <= 0` is not `e >= 1`, that is not `-e + 1 <= 0`.
+        _ => {
+            flipped.constant = flipped.constant.add(&one);
+            Normalised::Atom { atom: NormalAtom { expr: flipped, relation: Relation::Le }, negated: !negated }
+        }
+    }
+}
+
+/// Normalises `a ⋈ b` treating every variable as real: exact over any sort (the
+/// integer rules only merge more atoms), for callers that do not know the sorts.
+pub fn normalise_as_real(comparison: Comparison, a: &Term, b: &Term) -> Option<(NormalAtom, bool)> {
+    match normalise(comparison, a, b, &|_| false)? {
+        Normalised::Atom { atom, negated } => Some((atom, negated)),
+        Normalised::Constant(_) => None,
+    }
 }
 
 fn scale_to_coprime_integers(expr: &LinearExpr) -> LinearExpr {
@@ -460,7 +535,7 @@ mod tests {
         let y = || Term::Var(VarId(1), Time::Current);
         let c = |n: i64, d: i64| Term::Const(Rational::from_i64(n).div(&Rational::from_i64(d)).unwrap());
         let atom = |comparison, lhs: Term, rhs: Term| {
-            let (atom, negated) = normalise(comparison, &lhs, &rhs).unwrap();
+            let (atom, negated) = normalise_as_real(comparison, &lhs, &rhs).unwrap();
             (atom, !negated)
         };
         let implies = |a: &(NormalAtom, bool), b: &(NormalAtom, bool)| a.0.implies(a.1, &b.0, b.1);
@@ -506,8 +581,8 @@ mod tests {
 
     #[test]
     fn complementary_comparisons_share_one_atom() {
-        let (lt, lt_negated) = normalise(Comparison::Lt, &x(), &c(3)).unwrap_or_else(|| panic!());
-        let (ge, ge_negated) = normalise(Comparison::Ge, &x(), &c(3)).unwrap_or_else(|| panic!());
+        let (lt, lt_negated) = normalise_as_real(Comparison::Lt, &x(), &c(3)).unwrap_or_else(|| panic!());
+        let (ge, ge_negated) = normalise_as_real(Comparison::Ge, &x(), &c(3)).unwrap_or_else(|| panic!());
         assert_eq!(lt, ge);
         assert_ne!(lt_negated, ge_negated);
     }
@@ -516,17 +591,162 @@ mod tests {
     fn coefficients_become_coprime_integers() {
         // 2x <= 3 and x <= 1.5 are the same predicate.
         let twice = Term::Scale(Rational::from_i64(2), Box::new(x()));
-        let a = normalise(Comparison::Le, &twice, &c(3));
-        let b = normalise(Comparison::Le, &x(), &Term::Const("1.5".parse().unwrap_or_else(|_| Rational::zero())));
+        let a = normalise_as_real(Comparison::Le, &twice, &c(3));
+        let b =
+            normalise_as_real(Comparison::Le, &x(), &Term::Const("1.5".parse().unwrap_or_else(|_| Rational::zero())));
         assert_eq!(a, b);
         let (atom, _) = a.unwrap_or_else(|| panic!());
         assert_eq!(atom.expr.coefficients.values().next(), Some(&Rational::from_i64(2)));
         assert_eq!(atom.expr.constant, Rational::from_i64(-3));
     }
 
+    fn y() -> Term {
+        Term::Var(VarId(1), Time::Current)
+    }
+
+    fn scaled(factor: i64, term: Term) -> Term {
+        Term::Scale(Rational::from_i64(factor), Box::new(term))
+    }
+
+    fn q(numer: i64, denom: i64) -> Term {
+        Term::Const(Rational::from_i64(numer).div(&Rational::from_i64(denom)).unwrap_or_else(Rational::zero))
+    }
+
+    /// Both variables are `int`.
+    fn all_int(_: VarId) -> bool {
+        true
+    }
+
+    /// `x` (variable 0) is `int`, `y` (variable 1) is `real`.
+    fn x_int(var: VarId) -> bool {
+        var == VarId(0)
+    }
+
+    fn over(integer: &dyn Fn(VarId) -> bool, comparison: Comparison, a: Term, b: Term) -> Normalised {
+        normalise(comparison, &a, &b, integer).unwrap_or_else(|| panic!("{comparison:?} has variables"))
+    }
+
+    /// The atom's normal form in psg syntax, `not ` before it when the comparison is
+    /// its negation (variables 0 and 1 print as `x` and `y`).
+    fn printed(normalised: &Normalised) -> String {
+        let variable = |name: &str| crate::ir::Variable {
+            name: name.to_string(),
+            sort: crate::ir::Sort::Int,
+            role: crate::ir::Role::Input,
+            range: None,
+        };
+        let game = crate::ir::Game {
+            name: "printing".to_string(),
+            enums: Vec::new(),
+            variables: vec![variable("x"), variable("y")],
+            alphabet: Vec::new(),
+            init: Formula::Const(true),
+            system_guards: Vec::new(),
+            environment: Vec::new(),
+            sensors: Vec::new(),
+            predicate_sensors: Vec::new(),
+            specs: Vec::new(),
+        };
+        match normalised {
+            Normalised::Atom { atom, negated } => {
+                format!("{}{}", if *negated { "not " } else { "" }, game.show(&atom.to_formula()))
+            }
+            Normalised::Constant(value) => value.to_string(),
+        }
+    }
+
+    #[test]
+    fn over_integers_a_strict_bound_is_the_next_weak_one() {
+        // x < 1 is x <= 0, and x > -1 is x >= 0, the negation of x <= -1.
+        assert_eq!(over(&all_int, Comparison::Lt, x(), c(1)), over(&all_int, Comparison::Le, x(), c(0)));
+        assert_eq!(printed(&over(&all_int, Comparison::Lt, x(), c(1))), "x <= 0");
+        assert_eq!(over(&all_int, Comparison::Gt, x(), c(-1)), over(&all_int, Comparison::Ge, x(), c(0)));
+        assert_eq!(printed(&over(&all_int, Comparison::Gt, x(), c(-1))), "not x <= -1");
+        // A fractional bound: x < 1.5 is x <= 1.
+        assert_eq!(over(&all_int, Comparison::Lt, x(), q(3, 2)), over(&all_int, Comparison::Le, x(), c(1)));
+    }
+
+    #[test]
+    fn over_integers_the_gcd_is_divided_out_and_the_bound_rounded_down() {
+        // The issue's example: 2*x - 2*y < 1 is x - y <= 0.
+        let two_x_minus_two_y = Term::Add(vec![scaled(2, x()), scaled(-2, y())]);
+        let strict = over(&all_int, Comparison::Lt, two_x_minus_two_y.clone(), c(1));
+        assert_eq!(printed(&strict), "x - y <= 0");
+        assert_eq!(strict, over(&all_int, Comparison::Le, Term::Add(vec![x(), scaled(-1, y())]), c(0)));
+        // 2*x - 2*y <= 3 is x - y <= 1 (floor of 3/2), and 3*x <= -4 is x <= -2.
+        assert_eq!(printed(&over(&all_int, Comparison::Le, two_x_minus_two_y.clone(), c(3))), "x - y <= 1");
+        assert_eq!(printed(&over(&all_int, Comparison::Le, scaled(3, x()), c(-4))), "x <= -2");
+        // An equality the gcd divides is divided; one it does not divide is false,
+        // and its negation true.
+        assert_eq!(printed(&over(&all_int, Comparison::Eq, two_x_minus_two_y.clone(), c(4))), "x - y == 2");
+        assert_eq!(over(&all_int, Comparison::Eq, two_x_minus_two_y.clone(), c(3)), Normalised::Constant(false));
+        assert_eq!(over(&all_int, Comparison::Ne, scaled(2, x()), c(3)), Normalised::Constant(true));
+        // With rational coefficients, denominators are cleared first: x/2 < 1 is x <= 1.
+        let half_x =
+            Term::Scale(Rational::one().div(&Rational::from_i64(2)).unwrap_or_else(Rational::one), Box::new(x()));
+        assert_eq!(printed(&over(&all_int, Comparison::Lt, half_x, c(1))), "x <= 1");
+    }
+
+    #[test]
+    fn over_integers_a_negative_first_coefficient_gives_the_negated_complement() {
+        // x >= 3 is not (x <= 2), the same predicate as x < 3; 3 <= x too.
+        let at_least = over(&all_int, Comparison::Ge, x(), c(3));
+        assert_eq!(printed(&at_least), "not x <= 2");
+        let Normalised::Atom { atom: below, negated: false } = over(&all_int, Comparison::Lt, x(), c(3)) else {
+            panic!("x < 3 is an atom")
+        };
+        assert_eq!(at_least, Normalised::Atom { atom: below, negated: true });
+        assert_eq!(over(&all_int, Comparison::Le, c(3), x()), at_least);
+        // y - x <= 2 is not (x - y <= -3); the equality -x + y == 1 is x - y == -1.
+        let y_minus_x = Term::Add(vec![y(), scaled(-1, x())]);
+        assert_eq!(printed(&over(&all_int, Comparison::Le, y_minus_x.clone(), c(2))), "not x - y <= -3");
+        assert_eq!(printed(&over(&all_int, Comparison::Eq, y_minus_x, c(1))), "x - y == -1");
+    }
+
+    #[test]
+    fn over_the_reals_strictness_is_kept() {
+        // x < 1 and x <= 0 differ over the reals; 2*x < 1 is x < 0.5, scaled to 2*x - 1 < 0.
+        let real = |_: VarId| false;
+        assert_ne!(over(&real, Comparison::Lt, x(), c(1)), over(&real, Comparison::Le, x(), c(0)));
+        assert_eq!(printed(&over(&real, Comparison::Lt, scaled(2, x()), c(1))), "x < 0.5");
+        assert_eq!(printed(&over(&real, Comparison::Ge, x(), c(3))), "not x < 3");
+        assert_eq!(
+            printed(&over(&real, Comparison::Lt, Term::Add(vec![scaled(2, x()), scaled(-2, y())]), c(1))),
+            "2 * x - 2 * y < 1"
+        );
+        // An equality with any constant is an atom.
+        assert!(matches!(over(&real, Comparison::Eq, scaled(2, x()), c(3)), Normalised::Atom { .. }));
+    }
+
+    #[test]
+    fn mixed_integer_and_real_atoms_are_normalised_as_over_the_reals() {
+        // x int, y real: x - y < 1 is not x - y <= 0 (x = 0, y = -0.5), so it stays
+        // strict, as it does over the reals; over x alone the integer rules apply.
+        let mixed = Term::Add(vec![x(), scaled(-1, y())]);
+        let real = |_: VarId| false;
+        assert_eq!(over(&x_int, Comparison::Lt, mixed.clone(), c(1)), over(&real, Comparison::Lt, mixed.clone(), c(1)));
+        assert_ne!(over(&x_int, Comparison::Lt, mixed.clone(), c(1)), over(&x_int, Comparison::Le, mixed, c(0)));
+        assert_eq!(over(&x_int, Comparison::Lt, x(), c(1)), over(&x_int, Comparison::Le, x(), c(0)));
+        assert_ne!(over(&x_int, Comparison::Lt, y(), c(1)), over(&x_int, Comparison::Le, y(), c(0)));
+    }
+
+    #[test]
+    fn a_normal_form_printed_and_normalised_again_is_itself() {
+        let two_x_minus_two_y = Term::Add(vec![scaled(2, x()), scaled(-2, y())]);
+        for integer in [&all_int as &dyn Fn(VarId) -> bool, &x_int, &|_| false] {
+            for comparison in [Comparison::Lt, Comparison::Le, Comparison::Ge, Comparison::Eq] {
+                for (lhs, rhs) in [(x(), q(3, 2)), (two_x_minus_two_y.clone(), c(3)), (scaled(-3, x()), c(7))] {
+                    let Normalised::Atom { atom, .. } = over(integer, comparison, lhs, rhs) else { continue };
+                    let Formula::Compare(again, a, b) = atom.to_formula() else { panic!("a comparison") };
+                    assert_eq!(over(integer, again, a, b), Normalised::Atom { atom, negated: false });
+                }
+            }
+        }
+    }
+
     #[test]
     fn constant_comparisons_are_not_atoms() {
-        assert!(normalise(Comparison::Le, &c(1), &c(2)).is_none());
+        assert!(normalise_as_real(Comparison::Le, &c(1), &c(2)).is_none());
     }
 
     #[test]

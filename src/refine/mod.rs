@@ -573,20 +573,22 @@ impl<'a> Analyser<'a> {
     /// How many distinct new predicates the atoms would add (an atom and its negation,
     /// or the same atom read back twice, are one).
     fn count_informative(&mut self, atoms: &[Formula]) -> usize {
+        let predicates = self.predicates;
         let keys: BTreeSet<PredicateKey> = atoms
             .iter()
             .filter(|atom| self.is_informative(atom))
-            .filter_map(|atom| crate::abstraction::predicates::atom_key(atom).map(|(key, _)| key))
+            .filter_map(|atom| predicates.key_of(atom).map(|(key, _)| key))
             .collect();
         keys.len()
     }
 
     /// How many distinct new atoms are left out because they only split unsafe states.
     fn count_unsafe_only(&mut self, atoms: &[Formula]) -> usize {
+        let predicates = self.predicates;
         let keys: BTreeSet<PredicateKey> = atoms
             .iter()
             .filter(|atom| self.is_new(atom) && !self.is_informative(atom))
-            .filter_map(|atom| crate::abstraction::predicates::atom_key(atom).map(|(key, _)| key))
+            .filter_map(|atom| predicates.key_of(atom).map(|(key, _)| key))
             .collect();
         keys.len()
     }
@@ -597,7 +599,7 @@ impl<'a> Analyser<'a> {
         if !self.is_new(atom) {
             return false;
         }
-        let Some((key, _)) = crate::abstraction::predicates::atom_key(atom) else { return false };
+        let Some((key, _)) = self.predicates.key_of(atom) else { return false };
         if let Some(&known) = self.informative.get(&key) {
             return known;
         }
@@ -615,13 +617,13 @@ impl<'a> Analyser<'a> {
     /// compared bounds), so it reads the same variables as L: where p is observable L
     /// is too, and p cannot split an observation class that L leaves whole.
     fn splits_only_unsafe(&self, atom: &Formula) -> bool {
-        let Some((PredicateKey::Linear(normal), _)) = crate::abstraction::predicates::atom_key(atom) else {
+        let Some((PredicateKey::Linear(normal), _)) = self.predicates.key_of(atom) else {
             return false;
         };
         self.unsafe_literals.iter().any(|&(index, positive)| {
-            // A literal's sign is that of the predicate as written; its key may be the
-            // written atom's negation.
-            match crate::abstraction::predicates::atom_key(&self.predicates.list[index].formula) {
+            // A literal's sign is that of the predicate's formula, which is its key's
+            // normal form (so `negated` is false there, read anyway).
+            match self.predicates.key_of(&self.predicates.list[index].formula) {
                 Some((PredicateKey::Linear(unsafe_atom), negated)) => {
                     let sign = positive != negated;
                     normal.implies(true, &unsafe_atom, sign) || normal.implies(false, &unsafe_atom, sign)
@@ -648,10 +650,11 @@ impl<'a> Analyser<'a> {
         /// Beyond this many atoms in the core, it is kept as z3 gave it.
         const MINIMISE_LIMIT: usize = 64;
         let mut seen = BTreeSet::new();
+        let predicates = self.predicates;
         let candidates: Vec<Formula> = atoms
             .iter()
             .filter(|atom| self.is_informative(atom))
-            .filter(|atom| crate::abstraction::predicates::atom_key(atom).is_some_and(|(key, _)| seen.insert(key)))
+            .filter(|atom| predicates.key_of(atom).is_some_and(|(key, _)| seen.insert(key)))
             .cloned()
             .collect();
         // A few new atoms are added as they are: choosing among them saves little in
@@ -730,7 +733,7 @@ impl<'a> Analyser<'a> {
 
     /// Whether an IR atom is not yet a predicate.
     fn is_new(&self, atom: &Formula) -> bool {
-        crate::abstraction::predicates::atom_key(atom).is_some_and(|(key, _)| self.predicates.index_of(&key).is_none())
+        self.predicates.key_of(atom).is_some_and(|(key, _)| self.predicates.index_of(&key).is_none())
     }
 
     /// Pre₁(σ, φ): the guard of σ, and φ with the outputs set to σ and the turn to the

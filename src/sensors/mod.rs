@@ -381,7 +381,7 @@ impl Designer {
 fn candidate_predicates(engine: &Engine) -> crate::abstraction::Predicates {
     match (&engine.method, &engine.fixpoint) {
         (Method::Symbolic, Some(fixpoint)) => {
-            let mut predicates = crate::abstraction::Predicates::default();
+            let mut predicates = crate::abstraction::Predicates::over(&engine.game);
             let origin = crate::abstraction::Origin::WinningRegion { rounds: fixpoint.rounds() };
             let regions = fixpoint.last();
             // In the order of their keys (variables, coefficients, bound), not the order
@@ -393,7 +393,7 @@ fn candidate_predicates(engine: &Engine) -> crate::abstraction::Predicates {
                 .iter()
                 .chain(&regions.environment)
                 .flat_map(crate::abstraction::predicates::atoms_of)
-                .filter_map(|atom| crate::abstraction::predicates::atom_key(&atom).map(|(key, _)| (key, atom)))
+                .filter_map(|atom| predicates.key_of(&atom).map(|(key, _)| (key, atom)))
                 .collect();
             atoms.sort_by(|a, b| a.0.cmp(&b.0));
             for (_, atom) in atoms {

@@ -4,10 +4,12 @@
 //! rounds (each round runs in a fresh z3 context) and writes them into certificates, so
 //! every formula z3 gives back must become IR again, exactly.
 //!
-//! Numeric atoms are normalised ([`crate::ir::linear::normalise`]); an atom over one
-//! enum variable (enums are integers to z3) becomes the disjunction of the values that
-//! satisfy it. What psg cannot represent (`mod`, `div`, non-linear terms, another copy)
-//! makes the whole reading fail with the offending term, never a guess.
+//! Numeric atoms are normalised as over the reals
+//! ([`crate::ir::linear::normalise_as_real`]: exact for every sort; an atom that becomes
+//! a predicate is keyed again with the integer rules); an atom over one enum variable
+//! (enums are integers to z3) becomes the disjunction of the values that satisfy it.
+//! What psg cannot represent (`mod`, `div`, non-linear terms, another copy) makes the
+//! whole reading fail with the offending term, never a guess.
 //!
 //! z3 hands back formulas whose nesting follows the formulas psg gave it (and its
 //! simplifier flattens `and`/`or`), so the walk is recursive over a bounded depth.
@@ -18,7 +20,7 @@ use z3::ast::{Ast, Dynamic};
 use z3::DeclKind;
 
 use super::{constant_name, linear, CopyId, Encoder, NameRef, SmtFormula};
-use crate::ir::linear::normalise;
+use crate::ir::linear::normalise_as_real;
 use crate::ir::{Comparison, EnumTerm, Formula, Player, Rational, Sort, Term, Time, VarId};
 
 impl Encoder<'_> {
@@ -184,7 +186,7 @@ fn numeric_atom(comparison: Comparison, coefficients: BTreeMap<VarId, Rational>,
             .collect(),
     );
     let rhs = Term::Const(constant.neg());
-    match normalise(comparison, &lhs, &rhs) {
+    match normalise_as_real(comparison, &lhs, &rhs) {
         Some((atom, negated)) => {
             let formula = atom.to_formula();
             if negated {

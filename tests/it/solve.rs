@@ -73,6 +73,32 @@ fn example2_is_realizable_and_starts_from_the_nine_initial_predicates() {
     assert_eq!(iterations.last().map(|i| i["verdict"].clone()), Some(Value::from("realizable")));
 }
 
+/// Issue 26: over `int`, the gap after the system's move (`x1 - (x0 + 1) < 2`) and the
+/// sensor range (`x1 - x0 <= 2`) are one predicate, printed in one normal form; the
+/// four such pairs of the evasion model were eight predicates.
+#[test]
+fn atoms_with_one_meaning_over_integers_are_one_predicate_in_normal_form() {
+    let output = psg(&["solve", "--json", "examples/benchmarks/partial/neider-evasion-gap.psg"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "realizable");
+    let predicates: Vec<&str> =
+        report["predicates"].as_array().map(|a| a.iter().filter_map(Value::as_str).collect()).unwrap_or_default();
+    for difference in ["x0 - x1", "y0 - y1"] {
+        for bound in ["-3", "-2", "-1", "0", "1", "2"] {
+            let normal = format!("{difference} <= {bound}");
+            let count = predicates.iter().filter(|p| **p == normal).count();
+            assert_eq!(count, 1, "{normal} in {predicates:?}");
+        }
+    }
+    // Every variable is an integer: no strict bound is left, and each predicate over
+    // the positions reads as `x0 - x1 ⋈ c` (first coefficient positive, constant right).
+    assert!(predicates.iter().all(|p| !p.contains(" < ") && !p.contains(" > ")), "{predicates:?}");
+    let positions: Vec<&&str> = predicates.iter().filter(|p| p.contains('0')).collect();
+    assert!(positions.iter().all(|p| p.starts_with("x0 - x1 <= ") || p.starts_with("y0 - y1 <= ")), "{positions:?}");
+    assert_eq!(predicates.len(), 19, "{predicates:?}");
+}
+
 #[test]
 fn example2_text_lists_the_predicates_with_their_origins() {
     let output = psg(&["solve", "-v", "examples/paper/example2.psg"]);
