@@ -36,7 +36,7 @@ use crate::ir::{EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, Var
 
 mod decode;
 mod projection;
-mod quantifier;
+mod exists;
 
 /// A copy number of the state variables.
 pub type CopyId = u32;
