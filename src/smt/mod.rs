@@ -4,6 +4,10 @@
 //! model-based projection, or z3's `qe` tactic), simplifies, and reads z3 formulas back
 //! as IR atoms.
 //!
+//! The solver session ([`SmtSolver`], [`Answer`]) is `solver.rs`; quantifier
+//! elimination (the projection's loop, [`project`], and z3's `qe`) is `quantifier.rs`,
+//! psg's projection at one model `projection.rs`; all are re-exported here.
+//!
 //! Other modules hold z3's terms and models only as the opaque [`SmtFormula`],
 //! [`SmtVariable`] and [`SmtModel`], so that what psg asks of z3, and in which order, is
 //! decided here alone.
@@ -36,6 +40,11 @@ use crate::ir::{EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, Var
 
 mod decode;
 mod projection;
+mod quantifier;
+mod solver;
+
+pub use quantifier::{eliminate, project, project_explained, project_with, project_with_explained, ProjectionFailure};
+pub use solver::{limit_memory, Answer, SmtSolver};
 
 /// A copy number of the state variables.
 pub type CopyId = u32;
@@ -187,16 +196,6 @@ fn debug_assert_in_fresh_context() {
         FRESH_DEPTH.with(Cell::get) > 0,
         "z3 work outside smt::in_fresh_context: its answers would depend on what ran before on this thread"
     );
-}
-
-/// The answer of one satisfiability check.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Answer {
-    Sat,
-    Unsat,
-    /// z3 gave up (timeout, resource limit, incompleteness, [`INTERRUPTED`]), with its
-    /// reason.
-    Unknown(String),
 }
 
 /// The reason of every unknown answer after an interrupt.
@@ -539,200 +538,6 @@ pub struct SmtVariable(Dynamic);
 /// [`Encoder::value`], [`Encoder::state`] and [`Encoder::truth`].
 #[derive(Debug)]
 pub struct SmtModel(z3::Model);
-
-/// A z3 solver with the phase its calls count towards.
-pub struct SmtSolver {
-    solver: Solver,
-    phase: Phase,
-    /// Whether it was given a time limit.
-    has_time_limit: bool,
-    /// The time limit of each check when the watcher of the [`interruptible`] run
-    /// keeps it rather than z3 (see [`watcher_keeps_time`]).
-    watched_limit: Option<Duration>,
-    /// The time limit z3 keeps for each check (set in the solver's parameters).
-    z3_limit: Option<Duration>,
-}
-
-/// Whether a time limit can be left to the watcher of an [`interruptible`] run on this
-/// thread: z3 keeps its own `timeout` with a timer thread it wakes and stops at every
-/// check, which cost Cinderella 1.5 a tenth of its time under `--timeout` (about 700
-/// checks of tens of microseconds each); the watcher is there anyway, and stops a call
-/// that runs past its deadline at its next poll ([`WATCH_INTERVAL`]).
-fn watcher_keeps_time() -> bool {
-    RUN.with(|run| run.borrow().is_some())
-}
-
-/// Who keeps a time limit: the watcher's share and z3's share, one of them `None`.
-fn split_limit(timeout: Option<Duration>) -> (Option<Duration>, Option<Duration>) {
-    match timeout {
-        Some(limit) if watcher_keeps_time() => (Some(limit), None),
-        _ => (None, timeout),
-    }
-}
-
-/// The headroom z3's own memory limit leaves above the process's cap: the cap's
-/// watcher ([`crate::memory`]) interrupts z3 first; the limit is for z3 work that does
-/// not stop when interrupted. z3 fails an allocation past its limit, and a term it then
-/// cannot make would stop psg, so the limit must not be met in ordinary work.
-const Z3_MEMORY_HEADROOM_MB: u64 = 256;
-
-/// Caps z3's own allocations (z3's global `memory_max_size`) for a process whose
-/// memory cap is `cap_bytes`: checks past it answer unknown. Set before any context is
-/// made, as z3 reads it when it makes one.
-pub fn limit_memory(cap_bytes: u64) {
-    let megabytes = (cap_bytes >> 20).saturating_add(Z3_MEMORY_HEADROOM_MB);
-    z3::set_global_param("memory_max_size", &megabytes.to_string());
-}
-
-/// The parameters of every solver psg makes: its time limit, and no SIGINT handler of
-/// z3's own (z3 would otherwise install one during each check and take a Ctrl-C meant
-/// for psg: the check would stop as "canceled" while psg's flag, and so
-/// `interrupted`, never learnt of it).
-fn solver_params(timeout: Option<Duration>) -> Params {
-    let mut params = Params::new();
-    params.set_bool("ctrl_c", false);
-    if let Some(timeout) = timeout {
-        params.set_u32("timeout", u32::try_from(timeout.as_millis()).unwrap_or(u32::MAX).max(1));
-    }
-    params
-}
-
-/// [`solver_params`] for a solver that may have had another limit before: no limit is
-/// said as z3's default, which undoes an earlier one.
-fn replacing_params(timeout: Option<Duration>) -> Params {
-    let mut params = solver_params(timeout);
-    if timeout.is_none() {
-        params.set_u32("timeout", u32::MAX);
-    }
-    params
-}
-
-impl SmtSolver {
-    pub fn new(phase: Phase, timeout: Option<Duration>) -> Self {
-        debug_assert_in_fresh_context();
-        let solver = Solver::new();
-        let (watched_limit, z3_limit) = split_limit(timeout);
-        solver.set_params(&solver_params(z3_limit));
-        SmtSolver { solver, phase, has_time_limit: timeout.is_some(), watched_limit, z3_limit }
-    }
-
-    pub fn assert(&self, formula: &SmtFormula) {
-        self.solver.assert(&formula.0);
-    }
-
-    /// A new time limit for the checks from now on (`None`: none), for a solver
-    /// reused across checks made at different times.
-    pub fn limit(&mut self, timeout: Option<Duration>) {
-        let (watched_limit, z3_limit) = split_limit(timeout);
-        self.watched_limit = watched_limit;
-        self.z3_limit = z3_limit;
-        self.solver.set_params(&replacing_params(z3_limit));
-        self.has_time_limit = timeout.is_some();
-    }
-
-    pub fn push(&self) {
-        self.solver.push();
-    }
-
-    pub fn pop(&self) {
-        self.solver.pop(1);
-    }
-
-    pub fn check(&self) -> Answer {
-        self.timed(|| {
-            count(self.phase);
-            self.solver.check()
-        })
-    }
-
-    pub fn check_assuming(&self, assumptions: &[SmtFormula]) -> Answer {
-        let assumptions = raw(assumptions);
-        self.timed(|| {
-            count(self.phase);
-            self.solver.check_assumptions(&assumptions)
-        })
-    }
-
-    /// A check, stoppable, with its time limit kept by z3 or by the watcher, and never
-    /// past the deadline of [`until`]: once that has passed, `timeout` without a call.
-    fn timed(&self, check: impl FnOnce() -> SatResult) -> Answer {
-        let run_deadline = deadline();
-        if run_deadline.is_some_and(|deadline| Instant::now() >= deadline) {
-            return self.answer_timeout();
-        }
-        if watcher_keeps_time() {
-            let own = self.watched_limit.map(|limit| Instant::now() + limit);
-            return match stoppable_until(earlier(own, run_deadline), check) {
-                Some((_, true)) => self.answer_timeout(),
-                Some((result, _)) => self.answer(Some(result)),
-                None => self.answer(None),
-            };
-        }
-        // No watcher (outside a run, or outside the run the solver was made in): z3
-        // keeps the limit, for this check the earlier of the solver's and the deadline.
-        let own = self.watched_limit.or(self.z3_limit);
-        let limit = limit_with_deadline(own);
-        if limit == self.z3_limit {
-            return self.answer(stoppable(check));
-        }
-        self.solver.set_params(&solver_params(limit));
-        let answer = self.answer(stoppable(check));
-        self.solver.set_params(&replacing_params(self.z3_limit));
-        answer
-    }
-
-    /// The answer of a check stopped at its limit or the deadline (or not made, past
-    /// the deadline): `timeout`, unless the run was interrupted.
-    fn answer_timeout(&self) -> Answer {
-        if interrupted() {
-            return Answer::Unknown(INTERRUPTED.to_string());
-        }
-        Answer::Unknown("timeout".to_string())
-    }
-
-    /// The answer of a check, `None` when it was not made because of an interrupt.
-    fn answer(&self, result: Option<SatResult>) -> Answer {
-        // Nothing decided during an interrupt is trusted: z3 4.8.12 answered `sat` for
-        // an unsatisfiable problem when an interrupt had reached its context between
-        // calls (which `stoppable` now avoids), and interrupted work is thrown away.
-        if interrupted() {
-            return Answer::Unknown(INTERRUPTED.to_string());
-        }
-        match result {
-            Some(SatResult::Sat) => Answer::Sat,
-            Some(SatResult::Unsat) => Answer::Unsat,
-            // z3 says "interrupted" or "canceled" depending on where it was stopped.
-            Some(SatResult::Unknown) if interrupted() => Answer::Unknown(INTERRUPTED.to_string()),
-            Some(SatResult::Unknown) => {
-                let reason = self.solver.get_reason_unknown().unwrap_or_else(|| "unknown".to_string());
-                // z3 also says "canceled" when a check's own time limit runs out (seen
-                // with assumptions, under a CI machine's load): with `ctrl_c` off that
-                // is the only way this solver's check is canceled, since psg's
-                // interrupts set the run's flag before they reach z3 (`interrupted`
-                // above). A timeout, then, not a Ctrl-C that would end the run.
-                if reason == "canceled" && (self.has_time_limit || deadline().is_some()) {
-                    return Answer::Unknown("timeout".to_string());
-                }
-                if reason == "canceled" && RUN.with(|run| run.borrow().is_some()) {
-                    note_canceled();
-                    return Answer::Unknown(INTERRUPTED.to_string());
-                }
-                Answer::Unknown(reason)
-            }
-            None => Answer::Unknown(INTERRUPTED.to_string()),
-        }
-    }
-
-    pub fn model(&self) -> Option<SmtModel> {
-        self.solver.get_model().map(SmtModel)
-    }
-
-    /// After an unsatisfiable [`SmtSolver::check_assuming`]: the assumptions z3 used to
-    /// show it (a subset, not necessarily a smallest one), as printed terms.
-    pub fn unsat_core(&self) -> Vec<String> {
-        self.solver.get_unsat_core().iter().map(|term| term.to_string()).collect()
-    }
-}
 
 /// A value read from a model.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -1336,124 +1141,6 @@ fn linear(ast: &Dynamic, names: &BTreeMap<String, NameRef>) -> Option<Linear> {
     }
 }
 
-/// `∃ vars. body` as a disjunction of cubes, by model-based projection: while some
-/// state satisfies the body but no cube found so far, project the body at that model
-/// onto the remaining variables and add the projection. Each projection implies the
-/// quantified formula and contains the model, so the loop ends with an equivalent
-/// formula (for linear real arithmetic it ends after finitely many cubes; `limit`
-/// bounds it anyway). Boolean variables are fixed to their model values before the
-/// projection, which is psg's own for real variables ([`projection`]). `None` when z3
-/// answers unknown or the limit is reached.
-pub fn project(
-    vars: &[SmtVariable],
-    body: &SmtFormula,
-    phase: Phase,
-    timeout: Option<Duration>,
-    limit: usize,
-) -> Option<SmtFormula> {
-    project_explained(vars, body, phase, timeout, limit).ok()
-}
-
-/// Why a [`project`] gave up: never a property of the formula, only of the solver or
-/// of the limit, so that callers report it as what it is.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum ProjectionFailure {
-    /// z3 answered unknown (its reason: a timeout, an interrupt, incompleteness).
-    Unknown(String),
-    /// The projection needed more cubes than its limit.
-    CubeLimit(usize),
-    /// A model or a term psg cannot use (no model after sat), or z3's `qe` tactic
-    /// failed on what psg's own projection left.
-    GaveUp(&'static str),
-}
-
-impl std::fmt::Display for ProjectionFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ProjectionFailure::Unknown(reason) => write!(f, "z3 answered unknown ({reason})"),
-            ProjectionFailure::CubeLimit(limit) => write!(f, "the projection needed more than {limit} cubes"),
-            ProjectionFailure::GaveUp(what) => f.write_str(what),
-        }
-    }
-}
-
-/// [`project`], saying why it gave up.
-pub fn project_explained(
-    vars: &[SmtVariable],
-    body: &SmtFormula,
-    phase: Phase,
-    timeout: Option<Duration>,
-    limit: usize,
-) -> Result<SmtFormula, ProjectionFailure> {
-    project_with_explained(&SmtSolver::new(phase, timeout), vars, body, limit)
-}
-
-/// [`project`] in a scope of `solver` (with its time limit), which is as it was
-/// afterwards: for callers that project many times, since making a solver costs z3
-/// more than many of the checks in it.
-pub fn project_with(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
-    project_with_explained(solver, vars, body, limit).ok()
-}
-
-/// [`project_with`], saying why it gave up.
-pub fn project_with_explained(
-    solver: &SmtSolver,
-    vars: &[SmtVariable],
-    body: &SmtFormula,
-    limit: usize,
-) -> Result<SmtFormula, ProjectionFailure> {
-    solver.push();
-    let projected = project_in_scope(solver, vars, body, limit);
-    solver.pop();
-    projected
-}
-
-fn project_in_scope(
-    solver: &SmtSolver,
-    vars: &[SmtVariable],
-    body: &SmtFormula,
-    limit: usize,
-) -> Result<SmtFormula, ProjectionFailure> {
-    solver.assert(body);
-    let body = &body.0;
-    let mut cubes: Vec<Bool> = Vec::new();
-    let (booleans, numbers): (Vec<&Dynamic>, Vec<&Dynamic>) =
-        vars.iter().map(|var| &var.0).partition(|var| var.as_bool().is_some());
-    for _ in 0..limit {
-        match solver.check() {
-            Answer::Unsat => return Ok(SmtFormula(Bool::or(&cubes).simplify())),
-            Answer::Unknown(reason) => return Err(ProjectionFailure::Unknown(reason)),
-            Answer::Sat => {}
-        }
-        let SmtModel(model) = solver.model().ok_or(ProjectionFailure::GaveUp("z3 answered sat but gave no model"))?;
-        let fixed: Vec<(Dynamic, Dynamic)> = booleans
-            .iter()
-            .map(|var| {
-                let value = var.as_bool().and_then(|b| model.eval(&b, true)).unwrap_or_else(|| Bool::from_bool(false));
-                ((*var).clone(), Dynamic::from(value))
-            })
-            .collect();
-        let pairs: Vec<(&Dynamic, &Dynamic)> = fixed.iter().map(|(a, b)| (a, b)).collect();
-        let instantiated = Dynamic::from(body.clone())
-            .substitute(&pairs)
-            .as_bool()
-            .ok_or(ProjectionFailure::GaveUp("the formula to project is not a Boolean term"))?;
-        let cube = if numbers.is_empty() {
-            instantiated
-        } else if projection::z3_only() {
-            let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
-            z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
-        } else {
-            projection::project_at(&model, &numbers, &instantiated)
-                .ok_or(ProjectionFailure::GaveUp("z3's qe tactic could not eliminate what psg's projection left"))?
-        }
-        .simplify();
-        solver.assert(&SmtFormula(cube.not()));
-        cubes.push(cube);
-    }
-    Err(ProjectionFailure::CubeLimit(limit))
-}
-
 /// Formulas with more distinct terms than this get the cheaper `ctx-simplify`. (About
 /// 100,000 printed characters; counted, not printed, because printing every formula to
 /// measure it was 3% of a fixpoint's time.)
@@ -1514,63 +1201,6 @@ fn some_term(formula: &Bool, mut found: impl FnMut(&Dynamic, usize) -> bool) -> 
         }
     }
     false
-}
-
-/// `tactic` applied to `goal`, stopped at the deadline of [`until`] (by the watcher of
-/// the [`interruptible`] run); `None` when it fails, is interrupted or the deadline
-/// passes first.
-fn tactic_until_deadline(tactic: &Tactic, goal: &Goal) -> Option<z3::ApplyResult> {
-    let deadline = deadline();
-    if deadline.is_some_and(|deadline| Instant::now() >= deadline) {
-        return None;
-    }
-    match stoppable_until(deadline, || tactic.apply(goal, None))? {
-        (_, true) => None,
-        (result, false) => result.ok(),
-    }
-}
-
-/// `∃ vars. body` by z3's `qe` tactic (not its model-based projection), simplified;
-/// `None` when the tactic fails or leaves a quantifier.
-fn eliminate_quantifier(vars: &[&Dynamic], body: &Bool) -> Option<Bool> {
-    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| *var as &dyn Ast).collect();
-    let quantified = z3::ast::exists_const(&bounds, &[], body);
-    let goal = Goal::new(false, false, false);
-    goal.assert(&quantified);
-    let tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
-    let result = tactic_until_deadline(&tactic, &goal)?;
-    let disjuncts: Vec<Bool> = result.list_subgoals().map(|subgoal| Bool::and(&subgoal.get_formulas())).collect();
-    let eliminated = Bool::or(&disjuncts).simplify();
-    (!has_quantifier(&eliminated)).then_some(eliminated)
-}
-
-/// `∃ vars. body`, with the quantifier eliminated by z3's `qe` tactic and the result
-/// simplified. `None` when z3 fails (the caller reports it).
-pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Duration>) -> Option<SmtFormula> {
-    let body = &body.0;
-    if vars.is_empty() {
-        return Some(SmtFormula(body.simplify()));
-    }
-    let bounds: Vec<&dyn Ast> = vars.iter().map(|var| &var.0 as &dyn Ast).collect();
-    let quantified = z3::ast::exists_const(&bounds, &[], body);
-    let goal = Goal::new(false, false, false);
-    goal.assert(&quantified);
-    let mut tactic = Tactic::new("simplify").and_then(&Tactic::new("qe")).and_then(&Tactic::new("simplify"));
-    if let Some(timeout) = limit_with_deadline(timeout) {
-        tactic = tactic.try_for(timeout);
-    }
-    let result = tactic_until_deadline(&tactic, &goal)?;
-    let mut disjuncts = Vec::new();
-    for subgoal in result.list_subgoals() {
-        let formulas = subgoal.get_formulas();
-        disjuncts.push(Bool::and(&formulas));
-    }
-    let eliminated = Bool::or(&disjuncts).simplify();
-    // The qe tactic leaves a quantifier in place when it cannot eliminate it.
-    if has_quantifier(&eliminated) {
-        return None;
-    }
-    Some(SmtFormula(eliminated))
 }
 
 #[cfg(test)]

@@ -181,7 +181,7 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
     // tactic cannot (mixed integer and real arithmetic), the model's values of what is
     // left: weaker, but it too implies the quantified body and holds in the model, and
     // `project`'s loop covers the other values (bounded by its limit).
-    super::eliminate_quantifier(&left, &cube).or_else(|| {
+    super::quantifier::eliminate_quantifier(&left, &cube).or_else(|| {
         let values: Vec<(Dynamic, Dynamic)> =
             left.iter().map(|var| Some(((*var).clone(), model.eval(*var, true)?))).collect::<Option<_>>()?;
         let pairs: Vec<(&Dynamic, &Dynamic)> = values.iter().map(|(a, b)| (a, b)).collect();
