@@ -139,8 +139,8 @@ impl miette::Diagnostic for Inconclusive {
             }
             Inconclusive::NoNewPredicate => "a predicate sensor or a simpler specification may help the refinement",
             Inconclusive::RefinementGaveUp(give_up) => match give_up.cause {
-                crate::refine::GiveUpCause::ProjectionLimit(_) => {
-                    "the precondition is too large to compute: a predicate sensor, or fewer hidden inputs, keeps it small"
+                crate::refine::GiveUpCause::ProjectionLimit { .. } => {
+                    "an integer next to real variables (or with a coefficient other than 1 or -1) could not be eliminated exactly: a predicate sensor, or fewer hidden inputs, avoids the projection"
                 }
                 crate::refine::GiveUpCause::SolverUnknown(_) => {
                     "z3 could not decide a refinement query; non-linear or very large formulas are the usual cause"
@@ -149,7 +149,7 @@ impl miette::Diagnostic for Inconclusive {
                 crate::refine::GiveUpCause::Failed(_) => "a limitation of psg's refinement: please report it with the model",
             },
             Inconclusive::ProjectionLimit { .. } => {
-                "the winning region's step is too large to compute; `--engine cegar` abstracts instead"
+                "an integer next to real variables (or with a coefficient other than 1 or -1) could not be eliminated exactly; `--engine cegar` abstracts instead"
             },
             Inconclusive::CertificateRejected { .. } => {
                 "psg found a verdict its own checker rejects: a bug in psg, please report it with the model"

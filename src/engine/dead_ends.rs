@@ -12,8 +12,9 @@ use crate::ir::eval::Value;
 use crate::ir::{Formula, Game, Player, Time};
 use crate::smt::{self, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
-/// Cubes the projection of the environment's move may have before z3's `qe` is asked.
-const PROJECTION_CUBES: usize = 2_000;
+/// Cubes of the projection of the environment's move that may fix variables psg cannot
+/// eliminate exactly to their model values before z3's `qe` is asked instead.
+const MODEL_VALUE_CUBES: usize = 2_000;
 
 /// One concrete environment state with no move, in some environment knowledge set of
 /// `abstract_game` (an unsafe set counts by its unsafe vectors only, as it is kept);
@@ -67,7 +68,7 @@ fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Optio
         // arithmetic: Cinderella's move took z3's `qe` past the 2 s budget), z3's
         // quantifier elimination where it gives up.
         let next_vars = encoder.variables(next);
-        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, PROJECTION_CUBES)
+        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
             .or_else(|| smt::eliminate(&next_vars, &moves, timeout))?;
         let solver = SmtSolver::new(Phase::Verification, timeout);
         solver.assert(&encoder.formula(reachable, current, current));

@@ -120,9 +120,10 @@ pub enum Inconclusive {
     /// projection at its limit, z3 unknown, the time limit) and nothing new was found:
     /// the method did not finish, which says nothing of the game.
     RefinementGaveUp(crate::refine::GiveUp),
-    /// The symbolic engine's projection (∃ of the environment's move) needed more
-    /// cubes than its limit: a limit of psg's, not a property of the game.
-    ProjectionLimit { limit: usize, during: &'static str },
+    /// The symbolic engine's projection (∃ of the environment's move) could not
+    /// eliminate `variables` exactly, and more than `limit` cubes took their model
+    /// values: a limit of psg's, not a property of the game.
+    ProjectionLimit { limit: usize, variables: Vec<String>, during: &'static str },
     /// The certificate of the verdict the engine reached was rejected: the verdict is
     /// not reported.
     CertificateRejected { verdict: &'static str, rejection: crate::certify::Rejection },
@@ -144,7 +145,7 @@ impl Inconclusive {
             Inconclusive::SolverUnknown(_) => "solver-unknown",
             Inconclusive::NoNewPredicate => "no-new-predicate",
             Inconclusive::RefinementGaveUp(give_up) => match give_up.cause {
-                GiveUpCause::ProjectionLimit(_) => "projection-limit",
+                GiveUpCause::ProjectionLimit { .. } => "projection-limit",
                 GiveUpCause::SolverUnknown(_) => "solver-unknown",
                 GiveUpCause::TimeLimit => "time-limit",
                 GiveUpCause::Failed(_) => "refinement-failed",
@@ -188,9 +189,11 @@ impl std::fmt::Display for Inconclusive {
             Inconclusive::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
             Inconclusive::NoNewPredicate => write!(f, "refinement found no new predicate"),
             Inconclusive::RefinementGaveUp(give_up) => write!(f, "refinement gave up {give_up}"),
-            Inconclusive::ProjectionLimit { limit, during } => {
-                write!(f, "the projection needed more than {limit} cubes while {during}")
-            }
+            Inconclusive::ProjectionLimit { limit, variables, during } => write!(
+                f,
+                "the projection could not eliminate {} exactly, and more than {limit} cubes took its values one by one, while {during}",
+                variables.join(", ")
+            ),
             Inconclusive::CertificateRejected { verdict, rejection } => {
                 write!(f, "the certificate of the {verdict} verdict was rejected: {rejection}")
             }
@@ -760,18 +763,22 @@ mod tests {
     fn a_refinement_give_up_has_a_reason_kind_of_its_own() {
         use crate::refine::GiveUp;
         let give_up = |cause| Inconclusive::RefinementGaveUp(GiveUp { step: "the node formula", node: 4, cause });
-        let limit = give_up(GiveUpCause::ProjectionLimit(500));
+        let limit = give_up(GiveUpCause::ProjectionLimit { limit: 500, variables: vec!["n#1".to_string()] });
         assert_eq!(limit.kind(), "projection-limit");
         assert_eq!(
             limit.to_string(),
-            "refinement gave up computing the node formula at node 4: the projection that eliminates the quantifier needed more than 500 cubes"
+            "refinement gave up computing the node formula at node 4: the projection that eliminates the quantifier could not eliminate n#1 exactly, and more than 500 cubes took its values one by one"
         );
         assert_eq!(give_up(GiveUpCause::SolverUnknown("incomplete".to_string())).kind(), "solver-unknown");
         assert_eq!(give_up(GiveUpCause::Failed("no model".to_string())).kind(), "refinement-failed");
         let timed_out = give_up(GiveUpCause::TimeLimit);
         assert_eq!(timed_out.kind(), "time-limit");
         assert!(timed_out.is_time_limit() && !limit.is_time_limit());
-        let symbolic = Inconclusive::ProjectionLimit { limit: 20_000, during: "eliminating the environment's move" };
+        let symbolic = Inconclusive::ProjectionLimit {
+            limit: 20_000,
+            variables: vec!["n#1".to_string()],
+            during: "eliminating the environment's move",
+        };
         assert_eq!(symbolic.kind(), "projection-limit");
     }
 

@@ -261,7 +261,9 @@ fn inconclusive(failure: Failure) -> Inconclusive {
     match failure {
         Failure::TimeLimit(during) => Inconclusive::TimeLimit { during: Some(during), solver: None },
         Failure::SolverUnknown(reason) => Inconclusive::SolverUnknown(reason),
-        Failure::ProjectionLimit { limit, during } => Inconclusive::ProjectionLimit { limit, during },
+        Failure::ProjectionLimit { limit, variables, during } => {
+            Inconclusive::ProjectionLimit { limit, variables, during }
+        }
         Failure::Unreadable(what) => Inconclusive::Internal(what),
         Failure::TreeTooLarge(nodes) => Inconclusive::CounterexampleTooLarge(nodes),
     }

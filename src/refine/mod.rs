@@ -22,8 +22,8 @@ use crate::ir::eval::Value;
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 use crate::smt::{
-    project_explained, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, ProjectionFailure, SmtFormula,
-    SmtModel, SmtSolver,
+    simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, ProjectionCache, ProjectionFailure, SmtFormula,
+    SmtModel, SmtSolver, SmtVariable,
 };
 
 pub use select::FeasibleChoice;
@@ -95,9 +95,10 @@ pub struct GiveUp {
 /// Why a refinement step gave up: the solver or a limit, never the game.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum GiveUpCause {
-    /// A projection (a precondition's ∃X', an interpolant's ∃) needed more cubes than
-    /// its limit.
-    ProjectionLimit(usize),
+    /// A projection (a precondition's ∃X', an interpolant's ∃) could not eliminate
+    /// `variables` exactly, and more than `limit` of its cubes took their model values
+    /// (`smt::ProjectionFailure::ModelValues`); exact projections have no cube limit.
+    ProjectionLimit { limit: usize, variables: Vec<String> },
     /// z3 answered unknown, with its reason.
     SolverUnknown(String),
     /// The time limit ran out.
@@ -111,7 +112,7 @@ impl GiveUpCause {
         match failure {
             ProjectionFailure::Unknown(_) if deadline_passed => GiveUpCause::TimeLimit,
             ProjectionFailure::Unknown(reason) => GiveUpCause::SolverUnknown(reason),
-            ProjectionFailure::CubeLimit(limit) => GiveUpCause::ProjectionLimit(limit),
+            ProjectionFailure::ModelValues { limit, variables } => GiveUpCause::ProjectionLimit { limit, variables },
             ProjectionFailure::GaveUp(what) => GiveUpCause::Failed(what.to_string()),
         }
     }
@@ -121,9 +122,11 @@ impl std::fmt::Display for GiveUp {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "computing {} at node {}: ", self.step, self.node)?;
         match &self.cause {
-            GiveUpCause::ProjectionLimit(limit) => {
-                write!(f, "the projection that eliminates the quantifier needed more than {limit} cubes")
-            }
+            GiveUpCause::ProjectionLimit { limit, variables } => write!(
+                f,
+                "the projection that eliminates the quantifier could not eliminate {} exactly, and more than {limit} cubes took its values one by one",
+                variables.join(", ")
+            ),
             GiveUpCause::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
             GiveUpCause::TimeLimit => write!(f, "the time limit was reached"),
             GiveUpCause::Failed(what) => f.write_str(what),
@@ -174,9 +177,13 @@ pub struct Analyser<'a> {
     /// The predicate literals that alone imply the unsafe states: the literals among
     /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
     unsafe_literals: Vec<(usize, bool)>,
-    /// At most this many cubes per projection: [`PROJECTION_LIMIT`] (a test lowers it
-    /// to make a projection give up).
-    projection_limit: usize,
+    /// The projections computed so far, by what was projected: a node formula asked
+    /// for at several nodes is computed once.
+    projections: ProjectionCache,
+    /// Makes every projection give up with this failure (a test's way to reach a
+    /// give-up, which exact projections no longer have).
+    #[cfg(test)]
+    failing_projection: Option<ProjectionFailure>,
 }
 
 /// Trees whose knowledge sets, written out vector by vector, have more literals than
@@ -189,8 +196,10 @@ pub struct Analyser<'a> {
 /// the written-out form gives, 171 with those of the factored one).
 const FACTOR_KNOWLEDGE_ABOVE: usize = 50_000;
 
-/// At most this many cubes per projection (precondition or interpolant).
-const PROJECTION_LIMIT: usize = 500;
+/// At most this many cubes of one projection (precondition or interpolant) may fix
+/// variables that cannot be eliminated exactly to their model values
+/// (`smt::ProjectionFailure::ModelValues`); exact cubes have no limit but the deadline.
+const MODEL_VALUE_CUBES: usize = 500;
 
 impl<'a> Analyser<'a> {
     /// What is left of the time limit (at least a millisecond: z3 reads 0 as no limit).
@@ -234,8 +243,22 @@ impl<'a> Analyser<'a> {
                 disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
                 literals
             },
-            projection_limit: PROJECTION_LIMIT,
+            projections: ProjectionCache::default(),
+            #[cfg(test)]
+            failing_projection: None,
         }
+    }
+
+    /// `∃ bound. body` ([`project_explained`], through the analysis's cache), or why it
+    /// gave up.
+    fn project(&self, bound: &[SmtVariable], body: &SmtFormula) -> Result<SmtFormula, GiveUpCause> {
+        #[cfg(test)]
+        if let Some(failure) = &self.failing_projection {
+            return Err(GiveUpCause::of_projection(failure.clone(), self.deadline_passed()));
+        }
+        self.projections
+            .project_explained(bound, body, Phase::Refinement, self.time_left(), MODEL_VALUE_CUBES)
+            .map_err(|failure| GiveUpCause::of_projection(failure, self.deadline_passed()))
     }
 
     fn knowledge(&self, node: usize) -> Formula {
@@ -755,8 +778,7 @@ impl<'a> Analyser<'a> {
             self.encoder.formula(&self.game.invariant(Time::Current), 1, 1),
         ]);
         let bound = self.encoder.variables(1);
-        let eliminated = project_explained(&bound, &body, Phase::Refinement, self.time_left(), self.projection_limit)
-            .map_err(|failure| GiveUpCause::of_projection(failure, self.deadline_passed()))?;
+        let eliminated = self.project(&bound, &body)?;
         Ok(SmtFormula::and(&[eliminated, self.encoder.turn(0).not()]))
     }
 
@@ -859,8 +881,7 @@ impl<'a> Analyser<'a> {
             .chain((0..self.tree.len()).map(|node| self.traces.shared(node)).filter(|copy| !keep.contains(copy)))
             .collect();
         let bound = self.encoder.copies_of(&all_copies);
-        let theta = project_explained(&bound, &psi_formula, Phase::Refinement, self.time_left(), self.projection_limit)
-            .map_err(|failure| (node, GiveUpCause::of_projection(failure, self.deadline_passed())))?;
+        let theta = self.project(&bound, &psi_formula).map_err(|cause| (node, cause))?;
         // Check: ψ ⇒ θ, and θ ∧ φ is unsatisfiable.
         let implied = SmtSolver::new(Phase::Refinement, self.time_left());
         implied.assert(&psi_formula);
@@ -980,21 +1001,24 @@ mod tests {
     /// Issue 25, item 8: a node formula whose projection gives up used to leave the
     /// refinement with nothing found, reported as "refinement found no new predicate"
     /// (the method stuck on the game). It is the give-up, with the step and the node.
-    /// A projection limit of 0 cubes makes every projection give up, as 500 does on a
-    /// precondition with more cubes.
+    /// Example 2's projections are exact and have no cube limit, so the test makes
+    /// every projection give up as one that fixes an integer to its model values too
+    /// often does.
     #[test]
     fn a_projection_that_gives_up_is_the_reason_not_no_new_predicate() {
         with_example2_first_tree(|analyser, nodes| {
             assert!(analyser.genuine().is_none(), "example 2's first tree is spurious");
-            analyser.projection_limit = 0;
+            let variables = vec!["n#1".to_string()];
+            analyser.failing_projection =
+                Some(ProjectionFailure::ModelValues { limit: 0, variables: variables.clone() });
             match analyser.refine() {
                 Analysis::GaveUp { give_up, explanation } => {
                     assert_eq!(give_up.step, "the node formula");
-                    assert_eq!(give_up.cause, GiveUpCause::ProjectionLimit(0));
+                    assert_eq!(give_up.cause, GiveUpCause::ProjectionLimit { limit: 0, variables });
                     assert!(give_up.node < nodes);
                     let said = give_up.to_string();
                     assert!(said.contains(&format!("at node {}", give_up.node)), "{said}");
-                    assert!(said.contains("more than 0 cubes"), "{said}");
+                    assert!(said.contains("could not eliminate n#1 exactly"), "{said}");
                     assert!(explanation.iter().any(|line| line.starts_with("gave up computing the node formula")));
                 }
                 other => panic!("not a give-up: {other:?}"),

@@ -110,9 +110,13 @@ struct Projection<'m> {
 /// `model`. Real variables are eliminated here, and integers with coefficient ±1; any
 /// other variable (an integer with another coefficient, or in a literal psg cannot
 /// read) by z3's `qe` tactic on the conjunction that is left, never by z3's model-based
-/// projection, whose failed assertions exit the process. `None` when that tactic
-/// fails: the caller reports an unknown answer, and psg lives on.
-pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> Option<Bool> {
+/// projection, whose failed assertions exit the process. Where that tactic fails, the
+/// variables it was given take their values in the model: the result still implies
+/// `∃ eliminate. body` and holds in the model, but it is not one of finitely many
+/// results (an unbounded integer has infinitely many values), so [`AtModel::by_value`]
+/// names them and the caller bounds how often that happens. `None` when a value cannot
+/// be read either: the caller reports it, and psg lives on.
+pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> Option<AtModel> {
     let mut projection = Projection {
         model,
         eliminated: eliminate.iter().filter_map(|var| constant_name(var)).collect(),
@@ -174,19 +178,31 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
     let literals = index.literals();
     let cube = Bool::and(&literals.iter().map(|literal| projection.term(literal)).collect::<Vec<_>>());
     if left.is_empty() {
-        return Some(cube);
+        return Some(AtModel { cube, by_value: Vec::new() });
     }
     // `∃ left. cube` exactly: it implies the quantified body and holds in the model,
-    // which is all a projection needs (it may be a disjunction, not a cube). Where the
-    // tactic cannot (mixed integer and real arithmetic), the model's values of what is
-    // left: weaker, but it too implies the quantified body and holds in the model, and
-    // `project`'s loop covers the other values (bounded by its limit).
-    super::quantifier::eliminate_quantifier(&left, &cube).or_else(|| {
-        let values: Vec<(Dynamic, Dynamic)> =
-            left.iter().map(|var| Some(((*var).clone(), model.eval(*var, true)?))).collect::<Option<_>>()?;
-        let pairs: Vec<(&Dynamic, &Dynamic)> = values.iter().map(|(a, b)| (a, b)).collect();
-        Dynamic::from(cube.clone()).substitute(&pairs).as_bool()
-    })
+    // which is all a projection needs (it may be a disjunction, not a cube).
+    if let Some(cube) = super::quantifier::eliminate_quantifier(&left, &cube) {
+        return Some(AtModel { cube, by_value: Vec::new() });
+    }
+    // Where the tactic cannot (mixed integer and real arithmetic), the model's values
+    // of what is left: weaker, but it too implies the quantified body and holds in the
+    // model; `project`'s loop covers the other values, and bounds how many it takes.
+    let values: Vec<(Dynamic, Dynamic)> =
+        left.iter().map(|var| Some(((*var).clone(), model.eval(*var, true)?))).collect::<Option<_>>()?;
+    let pairs: Vec<(&Dynamic, &Dynamic)> = values.iter().map(|(a, b)| (a, b)).collect();
+    let cube = Dynamic::from(cube.clone()).substitute(&pairs).as_bool()?;
+    Some(AtModel { cube, by_value: left.iter().map(|var| var.to_string()).collect() })
+}
+
+/// A projection at a model: a formula that implies the quantified body and holds in
+/// the model.
+pub(super) struct AtModel {
+    pub(super) cube: Bool,
+    /// The variables neither psg nor z3's `qe` tactic could eliminate, which took their
+    /// values in the model instead (printed as z3 prints them, `n#1`); empty when the
+    /// projection is exact, one of finitely many results.
+    pub(super) by_value: Vec<String>,
 }
 
 /// The literals of a projection in their order, with the linear ones that mention each

@@ -3,10 +3,12 @@
 //! [`super::projection`]), why one gives up ([`ProjectionFailure`]), and z3's `qe`
 //! tactic ([`eliminate`]) under the run's deadline.
 
+use std::cell::{Cell, RefCell};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::time::{Duration, Instant};
 
 use z3::ast::{Ast, Bool, Dynamic};
-use z3::{Goal, Tactic};
+use z3::{DeclKind, Goal, Tactic};
 
 use super::{
     deadline, has_quantifier, limit_with_deadline, projection, stoppable_until, Answer, Phase, SmtFormula, SmtModel,
@@ -17,18 +19,28 @@ use super::{
 /// state satisfies the body but no cube found so far, project the body at that model
 /// onto the remaining variables and add the projection. Each projection implies the
 /// quantified formula and contains the model, so the loop ends with an equivalent
-/// formula (for linear real arithmetic it ends after finitely many cubes; `limit`
-/// bounds it anyway). Boolean variables are fixed to their model values before the
-/// projection, which is psg's own for real variables ([`projection`]). `None` when z3
-/// answers unknown or the limit is reached.
+/// formula as soon as no state is left.
+///
+/// There is no cap on the cubes: psg's projection of real variables and of integers
+/// with coefficient ±1 ([`projection`]), and z3's `qe` tactic on what it leaves, have
+/// finitely many results, so the loop ends, and only the run's deadline ([`until`],
+/// which every check obeys) or the memory cap stops it sooner. The one projection that
+/// is not exact, variables fixed to their values in the model where the `qe` tactic
+/// failed, may have infinitely many results (an unbounded integer): at most
+/// `model_value_limit` cubes may take it, past that the projection gives up
+/// ([`ProjectionFailure::ModelValues`], naming the variables). Boolean variables are
+/// fixed to their model values before the projection (finitely many). `None` when z3
+/// answers unknown or the projection gives up.
+///
+/// [`until`]: super::until
 pub fn project(
     vars: &[SmtVariable],
     body: &SmtFormula,
     phase: Phase,
     timeout: Option<Duration>,
-    limit: usize,
+    model_value_limit: usize,
 ) -> Option<SmtFormula> {
-    project_explained(vars, body, phase, timeout, limit).ok()
+    project_explained(vars, body, phase, timeout, model_value_limit).ok()
 }
 
 /// Why a [`project`] gave up: never a property of the formula, only of the solver or
@@ -37,10 +49,11 @@ pub fn project(
 pub enum ProjectionFailure {
     /// z3 answered unknown (its reason: a timeout, an interrupt, incompleteness).
     Unknown(String),
-    /// The projection needed more cubes than its limit.
-    CubeLimit(usize),
-    /// A model or a term psg cannot use (no model after sat), or z3's `qe` tactic
-    /// failed on what psg's own projection left.
+    /// More cubes than the limit fixed `variables` (as z3 prints them, `n#1`) to their
+    /// values in the model, because neither psg nor z3's `qe` tactic could eliminate
+    /// them (an integer with another coefficient than ±1 next to real variables, say).
+    ModelValues { limit: usize, variables: Vec<String> },
+    /// A model or a term psg cannot use (no model after sat, a value it cannot read).
     GaveUp(&'static str),
 }
 
@@ -48,7 +61,11 @@ impl std::fmt::Display for ProjectionFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ProjectionFailure::Unknown(reason) => write!(f, "z3 answered unknown ({reason})"),
-            ProjectionFailure::CubeLimit(limit) => write!(f, "the projection needed more than {limit} cubes"),
+            ProjectionFailure::ModelValues { limit, variables } => write!(
+                f,
+                "the projection could not eliminate {} exactly, and more than {limit} cubes took its values one by one",
+                variables.join(", ")
+            ),
             ProjectionFailure::GaveUp(what) => f.write_str(what),
         }
     }
@@ -60,16 +77,58 @@ pub fn project_explained(
     body: &SmtFormula,
     phase: Phase,
     timeout: Option<Duration>,
-    limit: usize,
+    model_value_limit: usize,
 ) -> Result<SmtFormula, ProjectionFailure> {
-    project_with_explained(&SmtSolver::new(phase, timeout), vars, body, limit)
+    project_with_explained(&SmtSolver::new(phase, timeout), vars, body, model_value_limit)
+}
+
+/// Projections remembered by what was projected (the variables and the body, as z3
+/// terms, which z3 shares): within one analysis the same node formula is often asked
+/// for at several nodes of a tree, and is computed once. Only results are kept; a
+/// projection that gave up is asked again. Lookups only, never iterated, so the
+/// results are those of the first computation, in the order asked.
+#[derive(Default)]
+pub struct ProjectionCache {
+    results: RefCell<HashMap<(Vec<Dynamic>, Bool), Bool>>,
+    hits: Cell<usize>,
+}
+
+impl ProjectionCache {
+    /// [`project_explained`], or the result it gave for the same variables and body.
+    pub fn project_explained(
+        &self,
+        vars: &[SmtVariable],
+        body: &SmtFormula,
+        phase: Phase,
+        timeout: Option<Duration>,
+        model_value_limit: usize,
+    ) -> Result<SmtFormula, ProjectionFailure> {
+        let key = (vars.iter().map(|var| var.0.clone()).collect::<Vec<_>>(), body.0.clone());
+        if let Some(known) = self.results.borrow().get(&key) {
+            self.hits.set(self.hits.get() + 1);
+            return Ok(SmtFormula(known.clone()));
+        }
+        let projected = project_explained(vars, body, phase, timeout, model_value_limit)?;
+        self.results.borrow_mut().insert(key, projected.0.clone());
+        Ok(projected)
+    }
+
+    /// How many projections were answered from the cache.
+    pub fn hits(&self) -> usize {
+        self.hits.get()
+    }
 }
 
 /// [`project`] in a scope of `solver` (with its time limit), which is as it was
 /// afterwards: for callers that project many times, since making a solver costs z3
 /// more than many of the checks in it.
-pub fn project_with(solver: &SmtSolver, vars: &[SmtVariable], body: &SmtFormula, limit: usize) -> Option<SmtFormula> {
-    project_with_explained(solver, vars, body, limit).ok()
+pub fn project_with(
+    solver: &SmtSolver,
+    vars: &[SmtVariable],
+    body: &SmtFormula,
+    model_value_limit: usize,
+) -> Option<SmtFormula> {
+    project_with_explained(solver, vars, body, model_value_limit).ok()
 }
 
 /// [`project_with`], saying why it gave up.
@@ -77,10 +136,10 @@ pub fn project_with_explained(
     solver: &SmtSolver,
     vars: &[SmtVariable],
     body: &SmtFormula,
-    limit: usize,
+    model_value_limit: usize,
 ) -> Result<SmtFormula, ProjectionFailure> {
     solver.push();
-    let projected = project_in_scope(solver, vars, body, limit);
+    let projected = project_in_scope(solver, vars, body, model_value_limit);
     solver.pop();
     projected
 }
@@ -89,16 +148,19 @@ fn project_in_scope(
     solver: &SmtSolver,
     vars: &[SmtVariable],
     body: &SmtFormula,
-    limit: usize,
+    model_value_limit: usize,
 ) -> Result<SmtFormula, ProjectionFailure> {
     solver.assert(body);
     let body = &body.0;
     let mut cubes: Vec<Bool> = Vec::new();
     let (booleans, numbers): (Vec<&Dynamic>, Vec<&Dynamic>) =
         vars.iter().map(|var| &var.0).partition(|var| var.as_bool().is_some());
-    for _ in 0..limit {
+    // The cubes that fixed variables to model values so far, and those variables.
+    let mut by_value = 0;
+    let mut fixed_by_value: BTreeSet<String> = BTreeSet::new();
+    loop {
         match solver.check() {
-            Answer::Unsat => return Ok(SmtFormula(Bool::or(&cubes).simplify())),
+            Answer::Unsat => return Ok(SmtFormula(Bool::or(&without_subsumed(cubes)).simplify())),
             Answer::Unknown(reason) => return Err(ProjectionFailure::Unknown(reason)),
             Answer::Sat => {}
         }
@@ -121,14 +183,51 @@ fn project_in_scope(
             let bounds: Vec<&dyn Ast> = numbers.iter().map(|var| *var as &dyn Ast).collect();
             z3::quantifier_elimination::QuantifierElimination::model_project(&model, &bounds, &instantiated)
         } else {
-            projection::project_at(&model, &numbers, &instantiated)
-                .ok_or(ProjectionFailure::GaveUp("z3's qe tactic could not eliminate what psg's projection left"))?
+            let at_model = projection::project_at(&model, &numbers, &instantiated)
+                .ok_or(ProjectionFailure::GaveUp("the projection could not read a value of the model"))?;
+            if !at_model.by_value.is_empty() {
+                by_value += 1;
+                fixed_by_value.extend(at_model.by_value);
+                if by_value > model_value_limit {
+                    return Err(ProjectionFailure::ModelValues {
+                        limit: model_value_limit,
+                        variables: fixed_by_value.into_iter().collect(),
+                    });
+                }
+            }
+            at_model.cube
         }
         .simplify();
         solver.assert(&SmtFormula(cube.not()));
         cubes.push(cube);
     }
-    Err(ProjectionFailure::CubeLimit(limit))
+}
+
+/// The cubes without those another subsumes, in their order: a cube whose literals
+/// include all of another's implies it (of two with the same literals the first is
+/// kept). In the projection's loop only a later cube can subsume an earlier one (the
+/// later one holds in a model outside it), as after a wider implicant at a later
+/// model. Syntactic, so it costs no solver call; literals are compared as z3 terms,
+/// which z3 shares.
+fn without_subsumed(cubes: Vec<Bool>) -> Vec<Bool> {
+    let literal_sets: Vec<HashSet<Bool>> = cubes.iter().map(literals_of).collect();
+    let subsumed = |index: usize| {
+        let literals = &literal_sets[index];
+        literal_sets.iter().enumerate().any(|(other, others)| {
+            other != index && others.is_subset(literals) && (others.len() < literals.len() || other < index)
+        })
+    };
+    cubes.into_iter().enumerate().filter(|(index, _)| !subsumed(*index)).map(|(_, cube)| cube).collect()
+}
+
+/// The conjuncts of a cube (the cube itself when it is not a conjunction).
+fn literals_of(cube: &Bool) -> HashSet<Bool> {
+    let is_and = cube.safe_decl().is_ok_and(|decl| decl.kind() == DeclKind::AND);
+    if is_and {
+        cube.children().iter().filter_map(Dynamic::as_bool).collect()
+    } else {
+        HashSet::from([cube.clone()])
+    }
 }
 
 /// `tactic` applied to `goal`, stopped at the deadline of [`until`] (by the watcher of
@@ -186,4 +285,100 @@ pub fn eliminate(vars: &[SmtVariable], body: &SmtFormula, timeout: Option<Durati
         return None;
     }
     Some(SmtFormula(eliminated))
+}
+
+#[cfg(test)]
+mod tests {
+    use z3::ast::{Int, Real};
+
+    use super::*;
+
+    fn real(numerator: i64, denominator: i64) -> Real {
+        Real::from_rational(numerator, denominator)
+    }
+
+    /// Whether `projected ⇔ ∃ vars. body` is valid, by z3 (with the quantifier).
+    fn equivalent_to_quantified(projected: &SmtFormula, vars: &[SmtVariable], body: &SmtFormula) -> Answer {
+        let bounds: Vec<&dyn Ast> = vars.iter().map(|var| &var.0 as &dyn Ast).collect();
+        let quantified = z3::ast::exists_const(&bounds, &[], &body.0);
+        let solver = SmtSolver::new(Phase::Refinement, None);
+        solver.assert(&SmtFormula(projected.0.iff(&quantified).not()));
+        solver.check()
+    }
+
+    fn disjuncts(formula: &SmtFormula) -> usize {
+        let is_or = formula.0.safe_decl().is_ok_and(|decl| decl.kind() == DeclKind::OR);
+        if is_or {
+            formula.0.children().len()
+        } else {
+            1
+        }
+    }
+
+    /// Issue 26: the projection stopped at 500 cubes (refinement's limit) although it
+    /// is exact and ends. ∃y. ⋁ᵢ (i ≤ y ≤ i + ½ ∧ x = y + i) for i < 600 is x in one of
+    /// 600 disjoint intervals [2i, 2i + ½], so it needs at least 600 cubes (each is
+    /// convex); with no model value allowed (a limit of 0) it is computed exactly.
+    #[test]
+    fn an_exact_projection_has_no_cube_limit() {
+        crate::smt::in_fresh_context(|| {
+            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
+            let cases: Vec<Bool> = (0..600)
+                .map(|i| {
+                    Bool::and(&[
+                        real(2 * i, 2).le(&y),
+                        y.le(real(2 * i + 1, 2)),
+                        x.eq(Real::add(&[y.clone(), real(i, 1)])),
+                    ])
+                })
+                .collect();
+            let body = SmtFormula(Bool::or(&cases));
+            let vars = vec![SmtVariable(Dynamic::from(y))];
+            let projected = project_explained(&vars, &body, Phase::Refinement, None, 0)
+                .unwrap_or_else(|failure| panic!("the projection gave up: {failure}"));
+            assert!(disjuncts(&projected) >= 600, "{} cubes", disjuncts(&projected));
+            assert_eq!(equivalent_to_quantified(&projected, &vars, &body), Answer::Unsat, "not equivalent");
+        })
+    }
+
+    /// What is still bounded, and typed: ∃n. x = 2n over a real x and an integer n is
+    /// "x is an even integer", which neither psg's projection (a real next to the
+    /// integer) nor z3's `qe` tactic eliminates, so each cube fixes n to its value in
+    /// the model (x = 2k for one k at a time, without end). Past the limit the
+    /// projection gives up naming n, never as z3's unknown and never with a result.
+    #[test]
+    fn a_variable_fixed_to_model_values_is_bounded_and_named() {
+        crate::smt::in_fresh_context(|| {
+            let x = Real::new_const("x");
+            let n = Int::new_const("n");
+            let body = SmtFormula(x.eq(Real::mul(&[real(2, 1), n.to_real()])));
+            let vars = vec![SmtVariable(Dynamic::from(n))];
+            let failure = project_explained(&vars, &body, Phase::Refinement, None, 5);
+            assert_eq!(
+                failure.as_ref().err(),
+                Some(&ProjectionFailure::ModelValues { limit: 5, variables: vec!["n".to_string()] })
+            );
+            let said = failure.err().map(|failure| failure.to_string()).unwrap_or_default();
+            assert!(said.contains("could not eliminate n exactly") && said.contains("more than 5 cubes"), "{said}");
+        })
+    }
+
+    /// A cube whose literals include all of another's implies it and goes; cubes that
+    /// do not are kept, in their order.
+    #[test]
+    fn cubes_a_later_one_subsumes_are_dropped() {
+        crate::smt::in_fresh_context(|| {
+            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
+            let (a, b, c) = (x.ge(real(0, 1)), y.ge(real(0, 1)), x.le(&y));
+            let cubes = vec![
+                Bool::and(&[a.clone(), b.clone(), c.clone()]),
+                Bool::and(&[b.clone(), c.clone()]),
+                a.clone(),
+                Bool::and(&[a.clone(), c.clone()]),
+            ];
+            let kept: Vec<String> = without_subsumed(cubes).iter().map(ToString::to_string).collect();
+            let expected: Vec<String> = [Bool::and(&[b, c]), a].iter().map(ToString::to_string).collect();
+            assert_eq!(kept, expected);
+        })
+    }
 }

@@ -45,8 +45,10 @@ mod tests;
 /// The phase the fixpoint's solver calls count towards.
 pub const PHASE: Phase = Phase::Abstraction;
 
-/// Cubes one projection may produce before the round gives up.
-const PROJECTION_LIMIT: usize = 20_000;
+/// Cubes of one projection that may fix variables psg cannot eliminate exactly to their
+/// model values before the round gives up (`smt::ProjectionFailure::ModelValues`);
+/// exact cubes have no limit but the deadline.
+const MODEL_VALUE_CUBES: usize = 20_000;
 
 /// Nodes the losing tree may have before psg gives up writing it.
 pub const MAX_TREE_NODES: usize = 100_000;
@@ -93,8 +95,9 @@ pub enum Failure {
     TimeLimit(&'static str),
     /// z3 answered unknown.
     SolverUnknown(String),
-    /// A projection needed more cubes than its limit, while doing what is said.
-    ProjectionLimit { limit: usize, during: &'static str },
+    /// A projection could not eliminate `variables` exactly, and more than `limit` of
+    /// its cubes took their model values, while doing what is said.
+    ProjectionLimit { limit: usize, variables: Vec<String>, during: &'static str },
     /// z3 gave back a formula psg cannot read as IR.
     Unreadable(String),
     /// The losing tree has more than [`MAX_TREE_NODES`] nodes.
@@ -106,9 +109,11 @@ impl std::fmt::Display for Failure {
         match self {
             Failure::TimeLimit(during) => write!(f, "the time limit was reached while {during}"),
             Failure::SolverUnknown(reason) => write!(f, "z3 answered unknown ({reason})"),
-            Failure::ProjectionLimit { limit, during } => {
-                write!(f, "the projection needed more than {limit} cubes while {during}")
-            }
+            Failure::ProjectionLimit { limit, variables, during } => write!(
+                f,
+                "the projection could not eliminate {} exactly, and more than {limit} cubes took its values one by one, while {during}",
+                variables.join(", ")
+            ),
             Failure::Unreadable(what) => write!(f, "{what}"),
             Failure::TreeTooLarge(nodes) => {
                 write!(f, "the environment's winning strategy unrolls into more than {nodes} nodes")
@@ -801,7 +806,8 @@ fn unknown(deadline: Option<Instant>, reason: String, during: &'static str) -> F
 }
 
 /// A projection that gave up, as what it is: the time limit, z3's unknown, or the
-/// projection's own cube limit (a limit of psg's, not a property of the game).
+/// projection's own limit on cubes of model values (a limit of psg's, not a property
+/// of the game).
 fn projection_failure(
     deadline: Option<Instant>,
     failure: crate::smt::ProjectionFailure,
@@ -811,7 +817,9 @@ fn projection_failure(
         crate::smt::ProjectionFailure::Unknown(reason) => {
             unknown(deadline, format!("{reason}, while {during}"), during)
         }
-        crate::smt::ProjectionFailure::CubeLimit(limit) => Failure::ProjectionLimit { limit, during },
+        crate::smt::ProjectionFailure::ModelValues { limit, variables } => {
+            Failure::ProjectionLimit { limit, variables, during }
+        }
         crate::smt::ProjectionFailure::GaveUp(what) => Failure::SolverUnknown(format!("{what}, while {during}")),
     }
 }
@@ -945,7 +953,7 @@ impl RoundSolver {
         timeout: Option<Duration>,
     ) -> Result<crate::smt::SmtFormula, crate::smt::ProjectionFailure> {
         self.solver.limit(timeout);
-        crate::smt::project_with_explained(&self.solver, vars, body, PROJECTION_LIMIT)
+        crate::smt::project_with_explained(&self.solver, vars, body, MODEL_VALUE_CUBES)
     }
 
     /// Whether some state of the domain is in `inner` and not in `outer`; the solver's

@@ -138,11 +138,16 @@ fn the_same_game_gives_the_same_regions() {
 fn a_projection_at_its_cube_limit_is_not_reported_as_z3_unknown() {
     use crate::smt::ProjectionFailure;
     let during = "eliminating the environment's move";
-    let limit = projection_failure(None, ProjectionFailure::CubeLimit(20_000), during);
-    assert_eq!(limit, Failure::ProjectionLimit { limit: 20_000, during });
+    let variables = vec!["n#1".to_string()];
+    let limit = projection_failure(
+        None,
+        ProjectionFailure::ModelValues { limit: 20_000, variables: variables.clone() },
+        during,
+    );
+    assert_eq!(limit, Failure::ProjectionLimit { limit: 20_000, variables, during });
     assert_eq!(
         limit.to_string(),
-        "the projection needed more than 20000 cubes while eliminating the environment's move"
+        "the projection could not eliminate n#1 exactly, and more than 20000 cubes took its values one by one, while eliminating the environment's move"
     );
     assert_eq!(
         projection_failure(None, ProjectionFailure::Unknown("canceled".to_string()), during),
