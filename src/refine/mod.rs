@@ -22,7 +22,7 @@ use crate::ir::eval::Value;
 use crate::ir::linear::Relation;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
 use crate::smt::{
-    simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, ProjectionCache, ProjectionFailure, SmtFormula,
+    project_explained, simplify_in_context, Answer, CopiedAtom, CopyId, Encoder, Phase, ProjectionFailure, SmtFormula,
     SmtModel, SmtSolver, SmtVariable,
 };
 
@@ -177,9 +177,6 @@ pub struct Analyser<'a> {
     /// The predicate literals that alone imply the unsafe states: the literals among
     /// the top-level disjuncts of the specification's E (`x <= -1` in `x <= -1 || ...`).
     unsafe_literals: Vec<(usize, bool)>,
-    /// The projections computed so far, by what was projected: a node formula asked
-    /// for at several nodes is computed once.
-    projections: ProjectionCache,
     /// Makes every projection give up with this failure (a test's way to reach a
     /// give-up, which exact projections no longer have).
     #[cfg(test)]
@@ -243,21 +240,21 @@ impl<'a> Analyser<'a> {
                 disjunct_literals(&interpretation.unsafe_states, true, &mut literals);
                 literals
             },
-            projections: ProjectionCache::default(),
             #[cfg(test)]
             failing_projection: None,
         }
     }
 
-    /// `∃ bound. body` ([`project_explained`], through the analysis's cache), or why it
-    /// gave up.
+    /// `∃ bound. body` ([`project_explained`]), or why it gave up. (Not cached: on the
+    /// examples, the benchmarks and the notes' Cinderella, box and follow games no
+    /// analysis asked for the same projection twice, since the node formulas of one
+    /// path differ and the refinement stops at the first infeasible trace.)
     fn project(&self, bound: &[SmtVariable], body: &SmtFormula) -> Result<SmtFormula, GiveUpCause> {
         #[cfg(test)]
         if let Some(failure) = &self.failing_projection {
             return Err(GiveUpCause::of_projection(failure.clone(), self.deadline_passed()));
         }
-        self.projections
-            .project_explained(bound, body, Phase::Refinement, self.time_left(), MODEL_VALUE_CUBES)
+        project_explained(bound, body, Phase::Refinement, self.time_left(), MODEL_VALUE_CUBES)
             .map_err(|failure| GiveUpCause::of_projection(failure, self.deadline_passed()))
     }
 

@@ -43,9 +43,7 @@ mod projection;
 mod quantifier;
 mod solver;
 
-pub use quantifier::{
-    eliminate, project, project_explained, project_with, project_with_explained, ProjectionCache, ProjectionFailure,
-};
+pub use quantifier::{eliminate, project, project_explained, project_with, project_with_explained, ProjectionFailure};
 pub use solver::{limit_memory, Answer, SmtSolver};
 
 /// A copy number of the state variables.

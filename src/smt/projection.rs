@@ -6,7 +6,8 @@
 //! on exact rationals, and so are integers with coefficient ±1; the variables left
 //! (other integers, and atoms psg cannot read, such as `mod`, when they mention an
 //! eliminated variable) go to z3's `qe` tactic or, where it fails, take the model's
-//! values, never to z3's model-based projection.
+//! values (not one of finitely many results, so the loop bounds how often), never to
+//! z3's model-based projection.
 //!
 //! At a model M of a formula φ the projection takes the literals of φ that M makes true
 //! (an implicant of φ containing M) and eliminates each real variable x from them: with

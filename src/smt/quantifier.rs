@@ -3,8 +3,7 @@
 //! [`super::projection`]), why one gives up ([`ProjectionFailure`]), and z3's `qe`
 //! tactic ([`eliminate`]) under the run's deadline.
 
-use std::cell::{Cell, RefCell};
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeSet, HashSet};
 use std::time::{Duration, Instant};
 
 use z3::ast::{Ast, Bool, Dynamic};
@@ -80,43 +79,6 @@ pub fn project_explained(
     model_value_limit: usize,
 ) -> Result<SmtFormula, ProjectionFailure> {
     project_with_explained(&SmtSolver::new(phase, timeout), vars, body, model_value_limit)
-}
-
-/// Projections remembered by what was projected (the variables and the body, as z3
-/// terms, which z3 shares): within one analysis the same node formula is often asked
-/// for at several nodes of a tree, and is computed once. Only results are kept; a
-/// projection that gave up is asked again. Lookups only, never iterated, so the
-/// results are those of the first computation, in the order asked.
-#[derive(Default)]
-pub struct ProjectionCache {
-    results: RefCell<HashMap<(Vec<Dynamic>, Bool), Bool>>,
-    hits: Cell<usize>,
-}
-
-impl ProjectionCache {
-    /// [`project_explained`], or the result it gave for the same variables and body.
-    pub fn project_explained(
-        &self,
-        vars: &[SmtVariable],
-        body: &SmtFormula,
-        phase: Phase,
-        timeout: Option<Duration>,
-        model_value_limit: usize,
-    ) -> Result<SmtFormula, ProjectionFailure> {
-        let key = (vars.iter().map(|var| var.0.clone()).collect::<Vec<_>>(), body.0.clone());
-        if let Some(known) = self.results.borrow().get(&key) {
-            self.hits.set(self.hits.get() + 1);
-            return Ok(SmtFormula(known.clone()));
-        }
-        let projected = project_explained(vars, body, phase, timeout, model_value_limit)?;
-        self.results.borrow_mut().insert(key, projected.0.clone());
-        Ok(projected)
-    }
-
-    /// How many projections were answered from the cache.
-    pub fn hits(&self) -> usize {
-        self.hits.get()
-    }
 }
 
 /// [`project`] in a scope of `solver` (with its time limit), which is as it was
