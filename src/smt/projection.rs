@@ -172,11 +172,11 @@ pub(super) fn project_at(model: &Model, eliminate: &[&Dynamic], body: &Bool) -> 
             _ => None,
         };
         match eliminated {
-            Some(eliminated) => index = LiteralIndex::new(without_dominated_bounds(eliminated)),
+            Some(eliminated) => index = LiteralIndex::new(eliminated),
             None => left.push(var),
         }
     }
-    let literals = without_dominated_bounds(index.literals());
+    let literals = index.literals();
     let cube = Bool::and(&literals.iter().map(|literal| projection.term(literal)).collect::<Vec<_>>());
     if left.is_empty() {
         return Some(AtModel { cube, by_value: Vec::new() });
@@ -636,51 +636,6 @@ fn integral(linear: &Linear) -> Linear {
     )
 }
 
-/// The literals without bounds another literal implies: of the inequalities over the
-/// same linear term (`t + c ⋈ 0`, scaled to coprime integers), only the tightest (the
-/// greatest c, strict on a tie), at the place of the first; and each equality once.
-/// Eliminating a variable pairs its glb with every other bound, so a cube collects
-/// many bounds on the same term (`y - 2 ≤ 0`, `y - 5 ≤ 0`) and the next elimination
-/// would pair them all again. The conjunction is the same, so the projection is.
-fn without_dominated_bounds(literals: Vec<Literal>) -> Vec<Literal> {
-    // The place in `out` of the kept literal for each term and relation kind.
-    let mut kept: HashMap<(Vec<(String, Rational)>, bool), usize> = HashMap::new();
-    let mut out: Vec<Option<Literal>> = Vec::with_capacity(literals.len());
-    for literal in literals {
-        let Literal::Linear(term, relation) = &literal else {
-            out.push(Some(literal));
-            continue;
-        };
-        let term = integral(term);
-        let key: Vec<(String, Rational)> =
-            term.coefficients.iter().map(|(name, value)| (name.clone(), value.clone())).collect();
-        let is_equality = *relation == Relation::Eq;
-        match kept.get(&(key.clone(), is_equality)) {
-            None => {
-                kept.insert((key, is_equality), out.len());
-                out.push(Some(Literal::Linear(term, *relation)));
-            }
-            Some(&place) => {
-                let Some(Literal::Linear(old, old_relation)) = &out[place] else { continue };
-                let tighter = !is_equality
-                    && (term.constant > old.constant
-                        || (term.constant == old.constant
-                            && *relation == Relation::Lt
-                            && *old_relation == Relation::Le));
-                let same_equality = is_equality && term.constant == old.constant;
-                if tighter {
-                    out[place] = Some(Literal::Linear(term, *relation));
-                } else if !is_equality || same_equality {
-                    // Implied by the one kept (or the same equality again).
-                } else {
-                    out.push(Some(Literal::Linear(term, *relation)));
-                }
-            }
-        }
-    }
-    out.into_iter().flatten().collect()
-}
-
 /// Whether the constant printed `name` occurs in `term`.
 fn mentions(term: &Dynamic, name: &str) -> bool {
     let args = term.children();
@@ -787,21 +742,6 @@ mod tests {
             let projected = project(&bound, &SmtFormula(body), Phase::Refinement, None, 100)
                 .unwrap_or_else(|| panic!("projection failed"));
             assert!(equivalent(&projected, &SmtFormula(x.ge(number(8)))), "{projected}");
-        })
-    }
-
-    /// Eliminating y pairs its lower bound with each upper bound: x ≤ 2 and x ≤ 5, and
-    /// a cube keeps only the first, which implies the second.
-    #[test]
-    fn a_cube_keeps_only_the_tightest_bound_on_a_term() {
-        crate::smt::in_fresh_context(|| {
-            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
-            let body = Bool::and(&[x.le(&y), y.le(number(2)), y.le(number(5)), x.ge(number(-7))]);
-            let projected = project(&variables(&[&y]), &SmtFormula(body), Phase::Refinement, None, 0)
-                .unwrap_or_else(|| panic!("projection failed"));
-            let expected = Bool::and(&[x.le(number(2)), x.ge(number(-7))]);
-            assert!(equivalent(&projected, &SmtFormula(expected)), "{projected}");
-            assert!(!projected.to_string().contains('5'), "{projected}");
         })
     }
 
