@@ -1,7 +1,9 @@
 //! Quantifier elimination: the driver of model-based projection ([`project`] and its
 //! variants: the loop of cubes, each psg's own projection at a model,
-//! [`super::projection`]), why one gives up ([`ProjectionFailure`]), and z3's `qe`
-//! tactic ([`eliminate`]) under the run's deadline.
+//! [`super::projection`], with no cap on exact cubes and a bound on those that fix a
+//! variable to its model values; cubes another subsumes dropped), why one gives up
+//! ([`ProjectionFailure`]), and z3's `qe` tactic ([`eliminate`]) under the run's
+//! deadline.
 
 use std::collections::{BTreeSet, HashSet};
 use std::time::{Duration, Instant};
