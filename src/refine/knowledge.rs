@@ -48,8 +48,9 @@ pub struct RefutingSet {
 /// A set's rank and successors (letter at system sets, successor).
 type Ranked = (usize, Vec<(Option<usize>, usize)>);
 
-/// Cubes a post-image projection may take (it is exact below that).
-const PROJECTION_CUBES: usize = 10_000;
+/// Cubes of a post-image projection that may fix a variable it cannot eliminate exactly
+/// to its model values (`smt::ProjectionFailure::ModelValues`); exact ones are unbounded.
+const MODEL_VALUE_CUBES: usize = 500;
 
 /// Follows the abstract strategy from `root`; `None` when it does not reach lost
 /// knowledge everywhere, meets more than `max_sets` sets, or runs out of time.
@@ -292,7 +293,7 @@ impl Search<'_> {
             self.encoder.formula(&game.environment_transition(), 0, 1),
         ]);
         let before = self.encoder.variables(0);
-        let projected = project_explained(&before, &body, Phase::Analysis, None, PROJECTION_CUBES).ok()?;
+        let projected = project_explained(&before, &body, Phase::Analysis, None, MODEL_VALUE_CUBES).ok()?;
         self.encoder.decode(&projected, 1).ok().map(crate::ir::linear::without_redundant_bounds)
     }
 }
