@@ -584,6 +584,7 @@ impl Engine {
         let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).unwrap_or(0);
         let size = CounterexampleTree::size_of(&abstract_game, &solution, root);
         let mut search_cost = PhaseCost::default();
+        let mut failed_path = vec![root];
         let knowledge_search_above = self.knowledge_search_above;
         if size > knowledge_search_above {
             // A tree this large is checked on the system's knowledge instead, where it
@@ -606,16 +607,20 @@ impl Engine {
             if interrupted() {
                 return Self::interrupted(iteration);
             }
-            if let Some(refutation) = found {
-                iteration.tree_size = Some(refutation.sets.len());
-                return self.knowledge_verdict(iteration, abstract_game, solution, &refutation);
+            match found {
+                Ok(refutation) => {
+                    iteration.tree_size = Some(refutation.sets.len());
+                    return self.knowledge_verdict(iteration, abstract_game, solution, &refutation);
+                }
+                Err(path) => failed_path = path,
             }
         }
         // Above the limit only one path is built and refined: the whole tree would not
         // fit in memory (the box game with x hidden: 7 GB at width 9).
         let partial_tree = size > TREE_LIMIT;
         let tree = if partial_tree {
-            CounterexampleTree::first_path(&abstract_game, &solution, root)
+            // Where following the strategy on knowledge failed: likely a spurious step.
+            CounterexampleTree::along(&abstract_game, &solution, &failed_path)
         } else {
             CounterexampleTree::build(&abstract_game, &solution, root)
         };
@@ -631,7 +636,14 @@ impl Engine {
                 let mut analyser =
                     Analyser::new(game, predicates, &abstract_game, &interpretation, &tree, index, timeout);
                 if partial_tree {
-                    let analysis = analyser.refine();
+                    // One path only: it can be cut if infeasible, never shown genuine.
+                    let analysis = analyser.refine_infeasible().unwrap_or(Analysis::Spurious {
+                        kind: RefinementKind::Precondition,
+                        found: Vec::new(),
+                        explanation: vec![format!(
+                            "the path where the strategy on knowledge failed is feasible; the whole tree has {size} nodes"
+                        )],
+                    });
                     return (analysis, analyser.refinement_seconds, None);
                 }
                 // A large tree the knowledge search did not find genuine: an infeasible
@@ -748,8 +760,7 @@ impl Engine {
                     }
                 }
                 if iteration.added.is_empty() && partial_tree {
-                    return self
-                        .finish(iteration, Verdict::Inconclusive(Inconclusive::CounterexampleTooLarge(TREE_LIMIT)));
+                    return self.finish(iteration, Verdict::Inconclusive(Inconclusive::CounterexampleTooLarge(size)));
                 }
                 if iteration.added.is_empty() {
                     return self.finish(iteration, Verdict::Inconclusive(Inconclusive::NoNewPredicate));

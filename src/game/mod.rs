@@ -291,14 +291,18 @@ impl CounterexampleTree {
         out
     }
 
-    /// One root-to-leaf path of the tree `build` would make (at system nodes the first
-    /// letter's child), as a tree of its own: what refinement looks at when the whole
-    /// tree is too large to build. It is not a counterexample tree (system nodes lack
-    /// letters), so it can only be refined, never found genuine.
-    pub fn first_path(game: &AbstractGame, solution: &Solution, root: usize) -> CounterexampleTree {
+    /// One root-to-leaf path of the tree `build` would make, as a tree of its own: the
+    /// one through the sets `sets` (from the root, each a child of the one before), and
+    /// on from the last of them (or from where one is not a child of the one before)
+    /// along the first letter's child. What refinement looks at when the whole tree is
+    /// too large to build. It is not a counterexample tree (system nodes lack letters),
+    /// so it can only be refined, never found genuine.
+    pub fn along(game: &AbstractGame, solution: &Solution, sets: &[usize]) -> CounterexampleTree {
+        let root = sets.first().copied().unwrap_or(0);
         let mut tree = CounterexampleTree { nodes: Vec::new() };
         tree.nodes.push(TreeNode { set: root, parent: None, letter: None, children: Vec::new(), leaf: None });
         let mut node = 0;
+        let mut position = 1;
         loop {
             let set = tree.nodes[node].set;
             if game.unsafe_sets[set] {
@@ -309,7 +313,10 @@ impl CounterexampleTree {
                 tree.nodes[node].leaf = Some(LeafKind::NoMove);
                 break;
             }
-            let Some((letter, child)) = Self::children(game, solution, set).into_iter().next() else { break };
+            let children = Self::children(game, solution, set);
+            let wanted = sets.get(position).and_then(|next| children.iter().find(|(_, child)| child == next));
+            position += 1;
+            let Some(&(letter, child)) = wanted.or(children.first()) else { break };
             let id = tree.nodes.len();
             tree.nodes.push(TreeNode { set: child, parent: Some(node), letter, children: Vec::new(), leaf: None });
             tree.nodes[node].children.push(id);

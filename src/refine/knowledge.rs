@@ -52,8 +52,9 @@ type Ranked = (usize, Vec<(Option<usize>, usize)>);
 /// to its model values (`smt::ProjectionFailure::ModelValues`); exact ones are unbounded.
 const MODEL_VALUE_CUBES: usize = 500;
 
-/// Follows the abstract strategy from `root`; `None` when it does not reach lost
-/// knowledge everywhere, meets more than `max_sets` sets, or runs out of time.
+/// Follows the abstract strategy from `root`. When it does not reach lost knowledge
+/// everywhere (or meets more than `max_sets` sets, or runs out of time), the abstract
+/// sets from the root to where it first failed: the path refinement should look at.
 pub fn search(
     game: &Game,
     predicates: &Predicates,
@@ -62,7 +63,7 @@ pub fn search(
     root: usize,
     max_sets: usize,
     deadline: Option<Instant>,
-) -> Option<KnowledgeRefutation> {
+) -> Result<KnowledgeRefutation, Vec<usize>> {
     let mut encoder = Encoder::new(game);
     let solver = SmtSolver::new(Phase::Analysis, None);
     solver.assert(&encoder.domain(0));
@@ -77,6 +78,8 @@ pub fn search(
         sets: Vec::new(),
         memo: HashMap::new(),
         buckets: HashMap::new(),
+        path: Vec::new(),
+        failure: None,
         max_sets,
         deadline,
         lost: Formula::or([
@@ -87,11 +90,13 @@ pub fn search(
     let player = abstract_game.sets[root].player;
     let start = Formula::and([game.init.clone(), Formula::Turn(player)]);
     let abstract_root = knowledge_formula(predicates, &abstract_game.sets[root]);
-    let model = search.model(&[&start, &abstract_root])?;
+    let Some(model) = search.model(&[&start, &abstract_root]) else { return Err(vec![root]) };
     let observation = search.observation(&model, &[]);
     let knowledge = Formula::and([game.init.clone(), observation]);
-    let initial = search.visit(root, knowledge)?;
-    Some(KnowledgeRefutation { initial, sets: search.sets })
+    match search.visit(root, knowledge) {
+        Some(initial) => Ok(KnowledgeRefutation { initial, sets: search.sets }),
+        None => Err(search.failure.unwrap_or_else(|| vec![root])),
+    }
 }
 
 struct Search<'a> {
@@ -107,6 +112,11 @@ struct Search<'a> {
     memo: HashMap<(usize, String), usize>,
     /// Finished sets by abstract set.
     buckets: HashMap<usize, Vec<usize>>,
+    /// The abstract sets from the root to the one being visited.
+    path: Vec<usize>,
+    /// The path to the deepest set of the first failure: where the abstract strategy
+    /// met knowledge that does not go on to a loss.
+    failure: Option<Vec<usize>>,
     max_sets: usize,
     deadline: Option<Instant>,
     /// Unsafe, or no letter allowed (the latter matters at system sets only).
@@ -172,6 +182,16 @@ impl Search<'_> {
     /// The node for abstract set `at` with concrete knowledge `knowledge` (over current
     /// variables, its turn `at`'s player).
     fn visit(&mut self, at: usize, knowledge: Formula) -> Option<usize> {
+        self.path.push(at);
+        let found = self.visit_here(at, knowledge);
+        if found.is_none() && self.failure.is_none() {
+            self.failure = Some(self.path.clone());
+        }
+        self.path.pop();
+        found
+    }
+
+    fn visit_here(&mut self, at: usize, knowledge: Formula) -> Option<usize> {
         if self.past_deadline() || self.sets.len() >= self.max_sets {
             return None;
         }
