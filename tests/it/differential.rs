@@ -211,6 +211,8 @@ struct Outcome {
     reason: String,
     /// What [`check_outcome`] found wrong with the engine's verdict, if anything.
     rejected: Option<String>,
+    /// Whether the verdict's certificate is a knowledge strategy.
+    by_knowledge: bool,
 }
 
 impl Outcome {
@@ -284,9 +286,16 @@ fn check_outcome(source: &str, game: &Game, engine: &Engine, verdict: &Verdict) 
 /// Both verdicts for a checked game, or `None` when the explicit solver cannot
 /// handle it (it never should for generated games).
 fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
+    outcome_with(source, game, choice, psg::engine::KNOWLEDGE_SEARCH_ABOVE)
+}
+
+/// [`outcome`], with counterexample trees of more than `knowledge_search_above` nodes
+/// followed on the system's knowledge first.
+fn outcome_with(source: &str, game: &Game, choice: EngineChoice, knowledge_search_above: usize) -> Option<Outcome> {
     let solved = explicit::solve(game, explicit::Limits::default()).ok()?;
     let (explicit, dead_ends) = (solved.verdict, solved.dead_ends);
     let mut engine = Engine::new(game.clone(), engine_limits());
+    engine.knowledge_search_above = knowledge_search_above;
     // As `psg solve` does: the verdict stands only if the game is the model as written.
     engine.as_written = Some(lower_as_written(&check_source(source).0.model).map_err(|error| error.to_string()));
     let method = engine.choose(choice).expect("the family's engine applies to its games");
@@ -295,6 +304,10 @@ fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
     }
     let verdict = engine.run().clone();
     let rejected = check_outcome(source, game, &engine, &verdict).err();
+    let by_knowledge = matches!(
+        engine.certificate.as_ref().map(|certificate| &certificate.evidence),
+        Some(psg::certify::Evidence::Unrealizable { knowledge_strategy: Some(_), .. })
+    );
     let (engine, reason) = match verdict {
         Verdict::Realizable => (Said::Realizable, String::new()),
         Verdict::Unrealizable(_) => (Said::Unrealizable, String::new()),
@@ -302,7 +315,7 @@ fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
         // Nothing interrupts these runs.
         Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };
-    Some(Outcome { explicit, dead_ends, engine, reason, rejected })
+    Some(Outcome { explicit, dead_ends, engine, reason, rejected, by_knowledge })
 }
 
 /// The outcome of a source text that checks without errors.
@@ -712,4 +725,60 @@ fn games_that_stopped_z3_get_verdicts_that_agree() {
         );
         assert!(outcome.rejected.is_none(), "{label}: {:?}", outcome.rejected);
     }
+}
+
+/// Every counterexample of the generated games followed on the system's knowledge
+/// (`refine::knowledge`, trees of any size): the verdicts agree with the explicit
+/// solver's, and the certificates (knowledge strategies where the search found one)
+/// pass the checker as `psg certify` reads them. The games are the first seeds of the
+/// abstraction-refinement families with every sensor removed (or all but the always
+/// observed ones, where guards read them): hidden inputs, mostly unrealizable.
+#[test]
+fn knowledge_strategies_agree_with_the_explicit_solver() {
+    let cases: Vec<Case> = cases()
+        .into_iter()
+        .filter(|case| case.engine == EngineChoice::Cegar && case.seed < 25 && !case.known_abort())
+        .collect();
+    let workers = 2;
+    let outcomes: Vec<(String, String, Outcome)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|worker| {
+                let cases = &cases;
+                scope.spawn(move || {
+                    let mut out = Vec::new();
+                    for case in cases.iter().skip(worker).step_by(workers) {
+                        let source = [Keep::Nothing, Keep::AlwaysObserved]
+                            .into_iter()
+                            .map(|keep| blind(&case.source, keep))
+                            .find(|source| game_of(source).is_some());
+                        let Some(source) = source else { continue };
+                        let Some(game) = game_of(&source) else { continue };
+                        let outcome = outcome_with(&source, &game, EngineChoice::Cegar, 0)
+                            .unwrap_or_else(|| panic!("{}: the explicit solver failed", case.label()));
+                        out.push((case.label(), source, outcome));
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|handle| handle.join().expect("a worker panicked")).collect()
+    });
+    let by_knowledge = outcomes.iter().filter(|(_, _, outcome)| outcome.by_knowledge).count();
+    let unrealizable = outcomes.iter().filter(|(_, _, outcome)| outcome.explicit == Explicit::Unrealizable).count();
+    let agree = outcomes.iter().filter(|(_, _, outcome)| outcome.agrees()).count();
+    println!(
+        "knowledge: {} games, {unrealizable} unrealizable, {agree} agree, {by_knowledge} refuted by a knowledge strategy",
+        outcomes.len()
+    );
+    for (label, source, outcome) in &outcomes {
+        assert!(
+            !outcome.disagrees(),
+            "{label}: explicit {:?}, engine {:?}\n{source}",
+            outcome.explicit,
+            outcome.engine
+        );
+        assert!(outcome.rejected.is_none(), "{label}: {:?}\n{source}", outcome.rejected);
+    }
+    assert!(agree * 10 >= outcomes.len() * 9, "only {agree} of {} games decided", outcomes.len());
+    assert!(by_knowledge * 2 >= unrealizable, "only {by_knowledge} of {unrealizable} unrealizable games by knowledge");
 }
