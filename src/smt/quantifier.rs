@@ -1,15 +1,15 @@
 //! Quantifier elimination: the driver of model-based projection ([`project`] and its
 //! variants: the loop of cubes, each psg's own projection at a model,
 //! [`super::projection`], with no cap on exact cubes and a bound on those that fix a
-//! variable to its model values; cubes another subsumes dropped), why one gives up
+//! variable to its model values), why one gives up
 //! ([`ProjectionFailure`]), and z3's `qe` tactic ([`eliminate`]) under the run's
 //! deadline.
 
-use std::collections::{BTreeSet, HashSet};
+use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
 use z3::ast::{Ast, Bool, Dynamic};
-use z3::{DeclKind, Goal, Tactic};
+use z3::{Goal, Tactic};
 
 use super::{
     deadline, has_quantifier, limit_with_deadline, projection, stoppable_until, Answer, Phase, SmtFormula, SmtModel,
@@ -124,7 +124,7 @@ fn project_in_scope(
     let mut fixed_by_value: BTreeSet<String> = BTreeSet::new();
     loop {
         match solver.check() {
-            Answer::Unsat => return Ok(SmtFormula(Bool::or(&without_subsumed(cubes)).simplify())),
+            Answer::Unsat => return Ok(SmtFormula(Bool::or(&cubes).simplify())),
             Answer::Unknown(reason) => return Err(ProjectionFailure::Unknown(reason)),
             Answer::Sat => {}
         }
@@ -164,33 +164,6 @@ fn project_in_scope(
         .simplify();
         solver.assert(&SmtFormula(cube.not()));
         cubes.push(cube);
-    }
-}
-
-/// The cubes without those another subsumes, in their order: a cube whose literals
-/// include all of another's implies it (of two with the same literals the first is
-/// kept). In the projection's loop only a later cube can subsume an earlier one (the
-/// later one holds in a model outside it), as after a wider implicant at a later
-/// model. Syntactic, so it costs no solver call; literals are compared as z3 terms,
-/// which z3 shares.
-fn without_subsumed(cubes: Vec<Bool>) -> Vec<Bool> {
-    let literal_sets: Vec<HashSet<Bool>> = cubes.iter().map(literals_of).collect();
-    let subsumed = |index: usize| {
-        let literals = &literal_sets[index];
-        literal_sets.iter().enumerate().any(|(other, others)| {
-            other != index && others.is_subset(literals) && (others.len() < literals.len() || other < index)
-        })
-    };
-    cubes.into_iter().enumerate().filter(|(index, _)| !subsumed(*index)).map(|(_, cube)| cube).collect()
-}
-
-/// The conjuncts of a cube (the cube itself when it is not a conjunction).
-fn literals_of(cube: &Bool) -> HashSet<Bool> {
-    let is_and = cube.safe_decl().is_ok_and(|decl| decl.kind() == DeclKind::AND);
-    if is_and {
-        cube.children().iter().filter_map(Dynamic::as_bool).collect()
-    } else {
-        HashSet::from([cube.clone()])
     }
 }
 
@@ -271,7 +244,7 @@ mod tests {
     }
 
     fn disjuncts(formula: &SmtFormula) -> usize {
-        let is_or = formula.0.safe_decl().is_ok_and(|decl| decl.kind() == DeclKind::OR);
+        let is_or = formula.0.safe_decl().is_ok_and(|decl| decl.kind() == z3::DeclKind::OR);
         if is_or {
             formula.0.children().len()
         } else {
@@ -324,25 +297,6 @@ mod tests {
             );
             let said = failure.err().map(|failure| failure.to_string()).unwrap_or_default();
             assert!(said.contains("could not eliminate n exactly") && said.contains("more than 5 cubes"), "{said}");
-        })
-    }
-
-    /// A cube whose literals include all of another's implies it and goes; cubes that
-    /// do not are kept, in their order.
-    #[test]
-    fn cubes_a_later_one_subsumes_are_dropped() {
-        crate::smt::in_fresh_context(|| {
-            let (x, y) = (Real::new_const("x"), Real::new_const("y"));
-            let (a, b, c) = (x.ge(real(0, 1)), y.ge(real(0, 1)), x.le(&y));
-            let cubes = vec![
-                Bool::and(&[a.clone(), b.clone(), c.clone()]),
-                Bool::and(&[b.clone(), c.clone()]),
-                a.clone(),
-                Bool::and(&[a.clone(), c.clone()]),
-            ];
-            let kept: Vec<String> = without_subsumed(cubes).iter().map(ToString::to_string).collect();
-            let expected: Vec<String> = [Bool::and(&[b, c]), a].iter().map(ToString::to_string).collect();
-            assert_eq!(kept, expected);
         })
     }
 }
