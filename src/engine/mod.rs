@@ -725,16 +725,7 @@ impl Engine {
                 );
                 let checked = crate::certify::check(&self.game, &certificate, self.remaining());
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
-                match checked {
-                    Ok(_) => {
-                        self.certificate = Some(certificate);
-                        self.finish(iteration, Verdict::Unrealizable(witness))
-                    }
-                    Err(rejection) => self.finish(
-                        iteration,
-                        Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "unrealizable", rejection }),
-                    ),
-                }
+                self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
             }
             Analysis::Unknown(reason) if self.remaining().is_some_and(|left| left.is_zero()) => self.finish(
                 iteration,
@@ -803,8 +794,20 @@ impl Engine {
                 .map(|(node, values, turn)| crate::refine::WitnessState { node, values, turn })
                 .collect()],
         };
+        self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
+    }
+
+    /// The unrealizable verdict with its certificate, once the checker accepted it;
+    /// inconclusive, naming the obligation, when it did not.
+    fn unrealizable(
+        &mut self,
+        iteration: Iteration,
+        certificate: Certificate<Formula>,
+        checked: Result<(), crate::certify::Rejection>,
+        witness: Witness,
+    ) -> Iteration {
         match checked {
-            Ok(_) => {
+            Ok(()) => {
                 self.certificate = Some(certificate);
                 self.finish(iteration, Verdict::Unrealizable(witness))
             }
