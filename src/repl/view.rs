@@ -155,17 +155,28 @@ pub fn iteration_text(engine: &Engine, iteration: &Iteration, timings: Timings) 
         }
     }
     if let Some(verdict) = &iteration.verdict {
-        out.push_str(&verdict_text(&engine.game, verdict));
+        out.push_str(&verdict_text(engine, verdict));
     }
     out
 }
 
-pub fn verdict_text(game: &Game, verdict: &Verdict) -> String {
+pub fn verdict_text(engine: &Engine, verdict: &Verdict) -> String {
     match verdict {
         Verdict::Realizable => "verdict: realizable (controller checked independently)\n".to_string(),
         Verdict::Unrealizable(witness) => {
-            let mut out = "verdict: unrealizable with these sensors (counterexample replayed)\n".to_string();
-            out.push_str(&witness_text(game, witness));
+            let knowledge = engine.certificate.as_ref().and_then(|certificate| match &certificate.evidence {
+                crate::certify::Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => {
+                    Some(strategy.sets.len())
+                }
+                _ => None,
+            });
+            let mut out = match knowledge {
+                Some(sets) => format!(
+                    "verdict: unrealizable with these sensors (the environment's strategy over {sets} sets of what the system can know, checked independently); one run it wins:\n"
+                ),
+                None => "verdict: unrealizable with these sensors (counterexample replayed)\n".to_string(),
+            };
+            out.push_str(&witness_text(&engine.game, witness));
             out
         }
         Verdict::Inconclusive(reason) => format!("verdict: inconclusive: {reason}\n"),
