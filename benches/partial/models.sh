@@ -1,6 +1,7 @@
 #!/bin/bash
 # Writes the partial-information benchmark families of issue 26 into DIR (default
-# benches/partial/out): Neider's box game with the robot's column hidden, width W;
+# benches/partial/out): Neider's box game with the robot's column hidden, width W
+# (fused and phase-encoded);
 # the phase-encoded Cinderella–Stepmother game, blind or with bucket 5 hidden; the
 # phase-encoded follow game with the follower's own y0 hidden. The argued verdicts
 # are in the files kept in examples/benchmarks/partial/, of which these are the
@@ -42,6 +43,43 @@ environment {
 
 always not (x < 0 || x > width - 1)
 always not (turn == environment && (x + dx < 0 || x + dx > width - 1))  // after the system's move
+EOT
+}
+
+box_phase() {  # box_phase WIDTH: the same game in the phase encoding
+  local w=$1 start=$(( ($1 - 1) / 2 ))
+  cat <<EOT
+// Neider's box game, width $w, the robot's column x hidden, in the phase encoding
+// of the reactive-program-game files: the system's move and the environment's are
+// separate steps, told apart by the input env_turn.
+// expect: unrealizable
+game neider_box_phase_hidden_x_$w
+
+enum Step { stay, inc, dec }
+
+const width = $w
+
+input env_turn: bool
+input x: int
+input y: int
+output mx: Step
+output my: Step
+
+observe env_turn always
+observe x never
+observe y always
+
+define dx = (if mx == inc then 1 else (if mx == dec then -1 else 0))
+define dy = (if my == inc then 1 else (if my == dec then -1 else 0))
+
+init !env_turn && x == $start && y == 0
+
+environment {
+  when !env_turn: env_turn' && x' == x + dx && y' == y + dy
+  when env_turn: !env_turn' && x' - x >= -1 && x' - x <= 1 && y' - y >= -1 && y' - y <= 1
+}
+
+always not (x < 0 || x > width - 1)
 EOT
 }
 
@@ -104,6 +142,7 @@ EOT
 }
 
 for w in 3 5 7 9 11 13 15 17 19 21; do box "$w" > "$dir/box-hidden-x-$w.psg"; done
+for w in 5 9 13 17 21; do box_phase "$w" > "$dir/box-phase-hidden-x-$w.psg"; done
 for c in 2.0 2.2 2.5 2.8 3.0; do cinderella "$c" blind > "$dir/cinderella-phase-$c-blind.psg"; done
 cinderella 2.5 c5 > "$dir/cinderella-phase-2.5-c5.psg"
 cp examples/benchmarks/partial/neider-follow-phase-hidden-y0.psg "$dir/"
