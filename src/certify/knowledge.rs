@@ -325,11 +325,26 @@ fn successor_lands(
         encoder.formula(&Formula::Turn(player), 0, 0),
         encoder.formula(&transition, 0, 1),
     ]);
+    let target_formula = encoder.formula(&target.formula, 1, 1);
+    let target_turn = encoder.formula(&Formula::Turn(player).negate(), 1, 1);
     solver.push();
-    solver.assert(&encoder.formula(&target.formula, 1, 1));
-    solver.assert(&encoder.formula(&Formula::Turn(player).negate(), 1, 1));
+    solver.assert(&target_formula);
+    solver.assert(&target_turn);
     solver.assert(&SmtFormula::exists(&before, &source).not());
-    let answer = solver.check();
+    let mut answer = solver.check();
+    // z3's quantifier instantiation gives up on some mixed formulas (reals with enum
+    // outputs and Booleans: "incomplete quantifiers"); then z3's `qe` tactic removes
+    // the quantifier, still z3's own procedure and not psg's projection.
+    if matches!(&answer, Answer::Unknown(reason) if reason.contains("incomplete")) {
+        if let Some(post) = crate::smt::eliminate(&before, &source, None) {
+            solver.pop();
+            solver.push();
+            solver.assert(&target_formula);
+            solver.assert(&target_turn);
+            solver.assert(&post.not());
+            answer = solver.check();
+        }
+    }
     let outcome = match answer {
         Answer::Unsat => Ok(()),
         Answer::Unknown(reason) => Err(Rejection::Unknown { obligation, reason }),

@@ -52,6 +52,16 @@ fn blind_examples_get_the_same_verdicts_on_knowledge_and_the_strategies_check_an
                 "{name} made blind: {trees:?} with trees, {knowledge:?} on knowledge"
             );
         }
+        let kind = match engine.certificate.as_ref().map(|certificate| &certificate.evidence) {
+            Some(Evidence::Unrealizable { knowledge_strategy: Some(_), .. }) => "knowledge strategy",
+            Some(Evidence::Unrealizable { .. }) => "tree",
+            Some(Evidence::Realizable { .. }) => "controller",
+            None => "none",
+        };
+        println!("{name} made blind: {} ({kind}), with trees {}", knowledge.name(), trees.name());
+        if let Verdict::Inconclusive(reason) = &knowledge {
+            println!("  {reason}");
+        }
         let Some(certificate) = &engine.certificate else { continue };
         if let Evidence::Unrealizable { knowledge_strategy: Some(_), .. } = &certificate.evidence {
             by_knowledge += 1;
