@@ -1453,6 +1453,11 @@ mod tests {
                     let started = Instant::now();
                     let first = hard.check();
                     let took = started.elapsed();
+                    // z3's timer may fire a little before the deadline: what is tested
+                    // is that no check is made once it has passed.
+                    while !past_deadline() {
+                        std::thread::sleep(Duration::from_millis(1));
+                    }
                     let calls = solver_calls(Phase::Analysis);
                     let later: Vec<Answer> = (0..1000).map(|_| hard.check()).collect();
                     (first, took, later, solver_calls(Phase::Analysis) - calls, past_deadline())
