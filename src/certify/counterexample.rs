@@ -181,7 +181,7 @@ pub fn queries(game: &Game, strategy: &CounterStrategy) -> Result<Vec<Query>, Re
             let values = values_of(game, state).map_err(|detail| {
                 Rejection::failed(Obligation::TraceStates { trace: index }, format!("position {position}: {detail}"))
             })?;
-            parts.push((pinned(game, &values), copy, copy));
+            parts.push((crate::ir::rewrite::pin_state(game, &values), copy, copy));
             parts.push((Formula::Turn(Player::from(state.turn)), copy, copy));
             if position == 0 {
                 parts.push((game.init.clone(), copy, copy));
@@ -203,26 +203,6 @@ pub fn queries(game: &Game, strategy: &CounterStrategy) -> Result<Vec<Query>, Re
         out.push(Query { obligation: Obligation::TraceLost { trace: index }, parts, expect: Expect::Sat, keys: None });
     }
     Ok(out)
-}
-
-/// The formula that holds exactly in the state with these values.
-pub(super) fn pinned(game: &Game, values: &[Value]) -> Formula {
-    Formula::and(game.variables.iter().enumerate().zip(values).map(|((index, var), value)| {
-        let var_id = crate::ir::VarId(index);
-        match (value, var.sort) {
-            (Value::Bool(true), _) => Formula::BoolVar(var_id, Time::Current),
-            (Value::Bool(false), _) => Formula::BoolVar(var_id, Time::Current).negate(),
-            (Value::Num(number), _) => Formula::Compare(
-                crate::ir::Comparison::Eq,
-                crate::ir::Term::Var(var_id, Time::Current),
-                crate::ir::Term::Const(number.clone()),
-            ),
-            (Value::Enum(index), Sort::Enum(id)) => {
-                crate::ir::EnumTerm::Var(var_id, Time::Current).eq(crate::ir::EnumTerm::Value(id, *index))
-            }
-            (Value::Enum(_), _) => Formula::Const(false),
-        }
-    }))
 }
 
 /// Checks that the nodes form a tree rooted at 0, with one child at environment nodes

@@ -33,6 +33,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use crate::ir::rewrite::shift_to_next;
 use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Sort, Term, Time, VarId};
 use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
@@ -229,7 +230,7 @@ fn same_observation(game: &Game) -> Formula {
         }
     };
     let mut parts: Vec<Formula> = game.outputs().map(equal).collect();
-    let same_truth = |formula: &Formula| Formula::Iff(Box::new(formula.clone()), Box::new(at_next(formula)));
+    let same_truth = |formula: &Formula| Formula::Iff(Box::new(formula.clone()), Box::new(shift_to_next(formula)));
     for sensor in &game.sensors {
         match &sensor.condition {
             Formula::Const(false) => {}
@@ -245,46 +246,6 @@ fn same_observation(game: &Game) -> Formula {
         parts.push(Formula::Implies(Box::new(sensor.condition.clone()), Box::new(same_truth(&sensor.predicate))));
     }
     Formula::and(parts)
-}
-
-/// A formula over current variables read from the next copy instead.
-fn at_next(formula: &Formula) -> Formula {
-    fn term(value: &Term) -> Term {
-        match value {
-            Term::Const(constant) => Term::Const(constant.clone()),
-            Term::Var(var, _) => Term::Var(*var, Time::Next),
-            Term::Add(parts) => Term::Add(parts.iter().map(term).collect()),
-            Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(term(inner))),
-            Term::Ite(condition, then, otherwise) => {
-                Term::Ite(Box::new(at_next(condition)), Box::new(term(then)), Box::new(term(otherwise)))
-            }
-        }
-    }
-    fn enum_term(value: &EnumTerm) -> EnumTerm {
-        match value {
-            EnumTerm::Value(id, index) => EnumTerm::Value(*id, *index),
-            EnumTerm::Var(var, _) => EnumTerm::Var(*var, Time::Next),
-            EnumTerm::Ite(condition, then, otherwise) => {
-                EnumTerm::Ite(Box::new(at_next(condition)), Box::new(enum_term(then)), Box::new(enum_term(otherwise)))
-            }
-        }
-    }
-    match formula {
-        Formula::Const(value) => Formula::Const(*value),
-        Formula::BoolVar(var, _) => Formula::BoolVar(*var, Time::Next),
-        // Sensor formulas do not read the turn (the checker types them so).
-        Formula::Turn(player) => Formula::Turn(*player),
-        Formula::Not(inner) => Formula::Not(Box::new(at_next(inner))),
-        Formula::And(parts) => Formula::And(parts.iter().map(at_next).collect()),
-        Formula::Or(parts) => Formula::Or(parts.iter().map(at_next).collect()),
-        Formula::Implies(a, b) => Formula::Implies(Box::new(at_next(a)), Box::new(at_next(b))),
-        Formula::Iff(a, b) => Formula::Iff(Box::new(at_next(a)), Box::new(at_next(b))),
-        Formula::Compare(comparison, a, b) => Formula::Compare(*comparison, term(a), term(b)),
-        Formula::EnumEq(a, b) => Formula::EnumEq(enum_term(a), enum_term(b)),
-        Formula::Ite(condition, then, otherwise) => {
-            Formula::Ite(Box::new(at_next(condition)), Box::new(at_next(then)), Box::new(at_next(otherwise)))
-        }
-    }
 }
 
 /// Successor `edge` of set `set`: the set `child`, by `letter` from a system set.
@@ -428,7 +389,7 @@ pub fn losing_run(
                 Some(letter) => game.system_transition(letter),
                 None => game.environment_transition(),
             };
-            let after = super::counterexample::pinned(game, &state);
+            let after = crate::ir::rewrite::pin_state(game, &state);
             let mut extra = vec![(transition, 0, 1), (after, 1, 1)];
             if position == 0 {
                 extra.push((game.init.clone(), 0, 0));

@@ -8,6 +8,7 @@ pub mod linear;
 pub mod measure;
 mod print;
 pub mod rational;
+pub mod rewrite;
 
 pub use print::{print_game, FormulaDisplay, TermDisplay};
 pub use rational::Rational;

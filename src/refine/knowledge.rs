@@ -24,7 +24,8 @@ use std::time::Instant;
 use crate::abstraction::{knowledge_formula, AbstractGame, Predicates};
 use crate::game::Solution;
 use crate::ir::eval::Value;
-use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Sort, Term, Time, VarId};
+use crate::ir::rewrite::{fold_turn, map_formula, value_formula, Rewrite};
+use crate::ir::{Comparison, EnumId, Formula, Game, Player, Sort, Term, Time, VarId};
 use crate::smt::{project_explained, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 /// The environment's strategy over knowledge, as the search found it.
@@ -152,7 +153,7 @@ impl Search<'_> {
         let game = self.game;
         let valuation = crate::ir::eval::Valuation::current(state, Player::System);
         let truth = |formula: &Formula| crate::ir::eval::eval_formula(formula, &valuation);
-        let mut parts: Vec<Formula> = game.outputs().map(|var| equals(game, var, &state[var.0])).collect();
+        let mut parts: Vec<Formula> = game.outputs().map(|var| value_formula(game, var, &state[var.0])).collect();
         for sensor in &game.sensors {
             let reports = truth(&sensor.condition);
             if !matches!(sensor.condition, Formula::Const(_)) {
@@ -160,7 +161,7 @@ impl Search<'_> {
             }
             if reports {
                 let value = keep.iter().find(|(var, _)| *var == sensor.var).map_or(&state[sensor.var.0], |(_, v)| v);
-                parts.push(equals(game, sensor.var, value));
+                parts.push(value_formula(game, sensor.var, value));
             }
         }
         for sensor in &game.predicate_sensors {
@@ -198,7 +199,7 @@ impl Search<'_> {
         let player = self.abstract_game.sets[at].player;
         // The set's turn is its player's: the formula need not say it (it is written
         // without `turn`, as the certificate's sets are over states of one turn).
-        let knowledge = with_turn(&knowledge, player);
+        let knowledge = fold_turn(&knowledge, player);
         let key = (at, written(self.game, &knowledge));
         if let Some(existing) = self.memo.get(&key) {
             return Some(*existing);
@@ -295,7 +296,7 @@ impl Search<'_> {
             } else {
                 self.observation(&state, &[])
             };
-            let successor = pinned(self.game, &post, &observation);
+            let successor = pinned(&post, &observation);
             if let Some(child) = self.visit(next, successor) {
                 return Some((self.sets[child].rank + 1, vec![(None, child)]));
             }
@@ -318,34 +319,25 @@ impl Search<'_> {
     }
 }
 
-/// `var == value` as a formula over current variables.
-fn equals(game: &Game, var: VarId, value: &Value) -> Formula {
-    match (value, game.var(var).sort) {
-        (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
-        (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
-        (Value::Num(number), _) => {
-            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Current), Term::Const(number.clone()))
-        }
-        (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
-        (Value::Enum(_), _) => Formula::Const(false),
-    }
-}
-
 /// The knowledge with its outputs replaced by their (one) value: a formula over inputs.
 fn without_outputs(game: &Game, knowledge: &Formula, state: &[Value]) -> Formula {
-    let values: HashMap<VarId, usize> = game
+    let values: HashMap<VarId, (EnumId, usize)> = game
         .outputs()
-        .filter_map(|var| match state[var.0] {
-            Value::Enum(index) => Some((var, index)),
+        .filter_map(|var| match (&state[var.0], game.var(var).sort) {
+            (Value::Enum(index), Sort::Enum(id)) => Some((var, (id, *index))),
             _ => None,
         })
         .collect();
-    substitute(game, knowledge, &|var| values.get(&var).copied(), &HashMap::new())
+    let enum_value = |var| values.get(&var).copied();
+    map_formula(
+        knowledge,
+        &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &enum_value, number: &|_, _| None },
+    )
 }
 
 /// The post-image with the readings the observation pins substituted (so that bounds
 /// the pinned values make redundant fold away), and the observation conjoined.
-fn pinned(game: &Game, post: &Formula, observation: &Formula) -> Formula {
+fn pinned(post: &Formula, observation: &Formula) -> Formula {
     let mut numbers = HashMap::new();
     if let Formula::And(parts) = observation {
         for part in parts {
@@ -356,111 +348,10 @@ fn pinned(game: &Game, post: &Formula, observation: &Formula) -> Formula {
     } else if let Formula::Compare(Comparison::Eq, Term::Var(var, Time::Current), Term::Const(value)) = observation {
         numbers.insert(*var, value.clone());
     }
-    let substituted = substitute(game, post, &|_| None, &numbers);
+    let number = |var, time| if time == Time::Current { numbers.get(&var).cloned() } else { None };
+    let substituted =
+        map_formula(post, &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &|_| None, number: &number });
     Formula::and([crate::ir::linear::without_redundant_bounds(substituted), observation.clone()])
-}
-
-/// `formula` with enum variables `enums` gives a value for and numeric variables in
-/// `numbers` replaced by constants (current time only), folded by the IR's constructors.
-fn substitute(
-    game: &Game,
-    formula: &Formula,
-    enums: &dyn Fn(VarId) -> Option<usize>,
-    numbers: &HashMap<VarId, crate::ir::Rational>,
-) -> Formula {
-    let term = |value: &Term| substitute_term(game, value, enums, numbers);
-    let enum_term = |value: &EnumTerm| substitute_enum(game, value, enums, numbers);
-    let again = |inner: &Formula| substitute(game, inner, enums, numbers);
-    match formula {
-        Formula::Const(_) | Formula::BoolVar(..) | Formula::Turn(_) => formula.clone(),
-        Formula::Not(inner) => again(inner).negate(),
-        Formula::And(parts) => Formula::and(parts.iter().map(again)),
-        Formula::Or(parts) => Formula::or(parts.iter().map(again)),
-        Formula::Implies(a, b) => Formula::Implies(Box::new(again(a)), Box::new(again(b))),
-        Formula::Iff(a, b) => Formula::Iff(Box::new(again(a)), Box::new(again(b))),
-        Formula::Compare(comparison, a, b) => fold_compare(*comparison, term(a), term(b)),
-        Formula::EnumEq(a, b) => match (enum_term(a), enum_term(b)) {
-            (EnumTerm::Value(_, x), EnumTerm::Value(_, y)) => Formula::Const(x == y),
-            (a, b) => Formula::EnumEq(a, b),
-        },
-        Formula::Ite(condition, then, otherwise) => {
-            Formula::Ite(Box::new(again(condition)), Box::new(again(then)), Box::new(again(otherwise)))
-        }
-    }
-}
-
-fn substitute_term(
-    game: &Game,
-    term: &Term,
-    enums: &dyn Fn(VarId) -> Option<usize>,
-    numbers: &HashMap<VarId, crate::ir::Rational>,
-) -> Term {
-    match term {
-        Term::Var(var, Time::Current) => {
-            numbers.get(var).map_or_else(|| term.clone(), |value| Term::Const(value.clone()))
-        }
-        Term::Const(_) | Term::Var(..) => term.clone(),
-        Term::Add(parts) => Term::Add(parts.iter().map(|part| substitute_term(game, part, enums, numbers)).collect()),
-        Term::Scale(factor, inner) => {
-            Term::Scale(factor.clone(), Box::new(substitute_term(game, inner, enums, numbers)))
-        }
-        Term::Ite(condition, then, otherwise) => Term::Ite(
-            Box::new(substitute(game, condition, enums, numbers)),
-            Box::new(substitute_term(game, then, enums, numbers)),
-            Box::new(substitute_term(game, otherwise, enums, numbers)),
-        ),
-    }
-}
-
-fn substitute_enum(
-    game: &Game,
-    term: &EnumTerm,
-    enums: &dyn Fn(VarId) -> Option<usize>,
-    numbers: &HashMap<VarId, crate::ir::Rational>,
-) -> EnumTerm {
-    match term {
-        EnumTerm::Var(var, Time::Current) => match (enums(*var), game.var(*var).sort) {
-            (Some(index), Sort::Enum(id)) => EnumTerm::Value(id, index),
-            _ => term.clone(),
-        },
-        EnumTerm::Value(..) | EnumTerm::Var(..) => term.clone(),
-        EnumTerm::Ite(condition, then, otherwise) => EnumTerm::Ite(
-            Box::new(substitute(game, condition, enums, numbers)),
-            Box::new(substitute_enum(game, then, enums, numbers)),
-            Box::new(substitute_enum(game, otherwise, enums, numbers)),
-        ),
-    }
-}
-
-/// `formula` with `turn == p` decided for states of `player`'s turn.
-fn with_turn(formula: &Formula, player: Player) -> Formula {
-    match formula {
-        Formula::Turn(p) => Formula::Const(*p == player),
-        Formula::Const(_) | Formula::BoolVar(..) | Formula::Compare(..) | Formula::EnumEq(..) => formula.clone(),
-        Formula::Not(inner) => with_turn(inner, player).negate(),
-        Formula::And(parts) => Formula::and(parts.iter().map(|part| with_turn(part, player))),
-        Formula::Or(parts) => Formula::or(parts.iter().map(|part| with_turn(part, player))),
-        Formula::Implies(a, b) => Formula::Implies(Box::new(with_turn(a, player)), Box::new(with_turn(b, player))),
-        Formula::Iff(a, b) => Formula::Iff(Box::new(with_turn(a, player)), Box::new(with_turn(b, player))),
-        Formula::Ite(condition, then, otherwise) => Formula::Ite(
-            Box::new(with_turn(condition, player)),
-            Box::new(with_turn(then, player)),
-            Box::new(with_turn(otherwise, player)),
-        ),
-    }
-}
-
-/// A comparison of two terms, decided when both are constants.
-fn fold_compare(comparison: Comparison, a: Term, b: Term) -> Formula {
-    let constant = |term: &Term| {
-        crate::ir::linear::LinearExpr::of_term(term)
-            .filter(|linear| linear.coefficients.is_empty())
-            .map(|linear| linear.constant)
-    };
-    match (constant(&a), constant(&b)) {
-        (Some(x), Some(y)) => Formula::Const(comparison.holds(&x, &y)),
-        _ => Formula::Compare(comparison, a, b),
-    }
 }
 
 /// The knowledge's written form: its conjuncts printed, sorted and without repeats, so

@@ -34,7 +34,8 @@ use std::time::{Duration, Instant};
 
 use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
 use crate::ir::eval::{eval_formula, Valuation, Value};
-use crate::ir::{EnumId, EnumTerm, Formula, Game, Letter, Player, Sort, Term, Time, VarId};
+use crate::ir::rewrite::{fold_turn, map_formula, pin_inputs, shift_to_next, Rewrite};
+use crate::ir::{EnumId, Formula, Game, Letter, Player, Sort, Time, VarId};
 use crate::smt::{simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 mod simplify;
@@ -674,7 +675,7 @@ impl Fixpoint {
                                     solver.assert(&encoder.formula(&escape, 0, 1));
                                     solver
                                 });
-                                let here = encoder.formula(&pin(game, &node.values), 0, 1);
+                                let here = encoder.formula(&pin_inputs(game, &node.values), 0, 1);
                                 match solver.check_assuming(&[here]) {
                                     Answer::Sat => {}
                                     Answer::Unsat => {
@@ -1010,27 +1011,6 @@ fn with_letter(game: &Game, values: &[Value], letter: usize) -> Vec<Value> {
     out
 }
 
-/// The current inputs pinned to `values`.
-fn pin(game: &Game, values: &[Value]) -> Formula {
-    Formula::and(game.inputs().map(|var| {
-        let value = &values[var.0];
-        match (value, game.var(var).sort) {
-            (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
-            (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
-            (Value::Num(number), _) => {
-                Formula::Compare(crate::ir::Comparison::Eq, Term::Var(var, Time::Current), Term::Const(number.clone()))
-            }
-            (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
-            (Value::Enum(_), _) => Formula::Const(false),
-        }
-    }))
-}
-
-/// `formula` over current inputs, read over the next copy instead.
-fn shift_to_next(formula: &Formula) -> Formula {
-    map_formula(formula, &|var, _| Some((var, Time::Next)), &|_| None)
-}
-
 /// `formula` with the turn and every output fixed: `turn == player` becomes a constant,
 /// each output (current or next) the letter's value; constants are folded.
 pub fn specialise(game: &Game, formula: &Formula, turn: Player, letter: &Letter) -> Formula {
@@ -1042,111 +1022,10 @@ pub fn specialise(game: &Game, formula: &Formula, turn: Player, letter: &Letter)
             _ => None,
         })
         .collect();
-    let fixed = map_formula(formula, &|var, time| Some((var, time)), &|var| values.get(&var).copied());
+    let enum_value = |var| values.get(&var).copied();
+    let fixed = map_formula(
+        formula,
+        &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &enum_value, number: &|_, _| None },
+    );
     fold_turn(&fixed, turn)
-}
-
-/// Rebuilds `formula`: variables renamed by `rename`, enum variables for which `value`
-/// says so replaced by that value; enum comparisons between values folded.
-fn map_formula(
-    formula: &Formula,
-    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
-    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
-) -> Formula {
-    let recurse = |inner: &Formula| map_formula(inner, rename, value);
-    match formula {
-        Formula::Const(_) | Formula::Turn(_) => formula.clone(),
-        Formula::BoolVar(var, time) => {
-            let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
-            Formula::BoolVar(var, time)
-        }
-        Formula::Not(inner) => recurse(inner).negate(),
-        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
-        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
-        Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Compare(op, a, b) => Formula::Compare(*op, map_term(a, rename, value), map_term(b, rename, value)),
-        Formula::EnumEq(a, b) => {
-            let a = map_enum(a, rename, value);
-            let b = map_enum(b, rename, value);
-            match (&a, &b) {
-                (EnumTerm::Value(_, x), EnumTerm::Value(_, y)) => Formula::Const(x == y),
-                _ => Formula::EnumEq(a, b),
-            }
-        }
-    }
-}
-
-fn map_term(
-    term: &Term,
-    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
-    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
-) -> Term {
-    match term {
-        Term::Const(_) => term.clone(),
-        Term::Var(var, time) => {
-            let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
-            Term::Var(var, time)
-        }
-        Term::Add(parts) => Term::Add(parts.iter().map(|part| map_term(part, rename, value)).collect()),
-        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(map_term(inner, rename, value))),
-        Term::Ite(c, a, b) => Term::Ite(
-            Box::new(map_formula(c, rename, value)),
-            Box::new(map_term(a, rename, value)),
-            Box::new(map_term(b, rename, value)),
-        ),
-    }
-}
-
-fn map_enum(
-    term: &EnumTerm,
-    rename: &dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
-    value: &dyn Fn(VarId) -> Option<(EnumId, usize)>,
-) -> EnumTerm {
-    match term {
-        EnumTerm::Value(..) => term.clone(),
-        EnumTerm::Var(var, time) => match value(*var) {
-            // An output: the letter gives its value.
-            Some((id, index)) => EnumTerm::Value(id, index),
-            None => {
-                let (var, time) = rename(*var, *time).unwrap_or((*var, *time));
-                EnumTerm::Var(var, time)
-            }
-        },
-        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
-            Box::new(map_formula(c, rename, value)),
-            Box::new(map_enum(a, rename, value)),
-            Box::new(map_enum(b, rename, value)),
-        ),
-    }
-}
-
-/// `turn == p` replaced by whether `p` is `turn`, constants folded.
-fn fold_turn(formula: &Formula, turn: Player) -> Formula {
-    let recurse = |inner: &Formula| fold_turn(inner, turn);
-    match formula {
-        Formula::Turn(player) => Formula::Const(*player == turn),
-        Formula::Const(_) | Formula::BoolVar(..) | Formula::Compare(..) | Formula::EnumEq(..) => formula.clone(),
-        Formula::Not(inner) => recurse(inner).negate(),
-        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
-        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
-        Formula::Implies(a, b) => match (recurse(a), recurse(b)) {
-            (Formula::Const(false), _) | (_, Formula::Const(true)) => Formula::Const(true),
-            (Formula::Const(true), b) => b,
-            (a, Formula::Const(false)) => a.negate(),
-            (a, b) => Formula::Implies(Box::new(a), Box::new(b)),
-        },
-        Formula::Iff(a, b) => match (recurse(a), recurse(b)) {
-            (Formula::Const(x), Formula::Const(y)) => Formula::Const(x == y),
-            (Formula::Const(true), other) | (other, Formula::Const(true)) => other,
-            (Formula::Const(false), other) | (other, Formula::Const(false)) => other.negate(),
-            (a, b) => Formula::Iff(Box::new(a), Box::new(b)),
-        },
-        Formula::Ite(c, a, b) => match recurse(c) {
-            Formula::Const(true) => recurse(a),
-            Formula::Const(false) => recurse(b),
-            c => Formula::Ite(Box::new(c), Box::new(recurse(a)), Box::new(recurse(b))),
-        },
-    }
 }

@@ -4,7 +4,7 @@
 //! strategy it reports passes the checker again and replays as a lost run.
 //!
 //! The models are the examples of `examples/` (without the benchmarks and the slow case
-//! studies) made blind: every `observe … always` turned into `observe … never`, which
+//! studies, which `verdicts` tests on their own) made blind: every `observe … always` turned into `observe … never`, which
 //! makes most of them unrealizable, with counterexamples of every shape.
 
 use std::time::Duration;
@@ -16,13 +16,6 @@ use psg::simulate::{simulate, Options, Outcome};
 
 use super::{files_under, relative, text};
 
-const SLOW: [&str; 4] = [
-    "examples/paper/case1.psg",
-    "examples/paper/case2.psg",
-    "examples/sensors/case1_no_y.psg",
-    "examples/sensors/case1_deadline.psg",
-];
-
 fn limits() -> Limits {
     Limits { max_iterations: 100, timeout: Some(Duration::from_secs(60)), max_states: 200_000 }
 }
@@ -33,7 +26,7 @@ fn blind_examples_get_the_same_verdicts_on_knowledge_and_the_strategies_check_an
     let mut compared = 0;
     for path in files_under("examples", "psg") {
         let name = relative(&path);
-        if name.starts_with("examples/benchmarks") || SLOW.contains(&name.as_str()) {
+        if name.starts_with("examples/benchmarks") || super::verdicts::SKIPPED.contains(&name.as_str()) {
             continue;
         }
         let source = text(&std::fs::read(&path).expect("reads the example"));

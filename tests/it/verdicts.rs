@@ -17,7 +17,7 @@ use psg::engine::{Engine, Limits, Verdict};
 use super::{files_under, relative, root};
 
 /// Slow in the debug profile: each has its own test (see the module comment).
-const SKIPPED: [&str; 4] = [
+pub(super) const SKIPPED: [&str; 4] = [
     "examples/paper/case1.psg",
     "examples/paper/case2.psg",
     "examples/sensors/case1_no_y.psg",

@@ -1,0 +1,156 @@
+//! Rewriting IR formulas: variables renamed or replaced by values (the symbolic
+//! engine's specialisation to a letter, the knowledge search's pinned readings), the
+//! turn decided, a state pinned as a formula. One implementation for the stages that
+//! rebuild formulas, so that each folds constants the same way.
+
+use super::eval::Value;
+use super::linear::LinearExpr;
+use super::{EnumId, EnumTerm, Formula, Game, Player, Rational, Sort, Term, Time, VarId};
+
+/// `var == value` over current variables.
+pub fn value_formula(game: &Game, var: VarId, value: &Value) -> Formula {
+    match (value, game.var(var).sort) {
+        (Value::Bool(true), _) => Formula::BoolVar(var, Time::Current),
+        (Value::Bool(false), _) => Formula::BoolVar(var, Time::Current).negate(),
+        (Value::Num(number), _) => {
+            Formula::Compare(super::Comparison::Eq, Term::Var(var, Time::Current), Term::Const(number.clone()))
+        }
+        (Value::Enum(index), Sort::Enum(id)) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Value(id, *index)),
+        (Value::Enum(_), _) => Formula::Const(false),
+    }
+}
+
+/// The current inputs pinned to `values` (one value per variable, in order).
+pub fn pin_inputs(game: &Game, values: &[Value]) -> Formula {
+    Formula::and(game.inputs().map(|var| value_formula(game, var, &values[var.0])))
+}
+
+/// Every current variable pinned to `values`.
+pub fn pin_state(game: &Game, values: &[Value]) -> Formula {
+    Formula::and(
+        game.variables
+            .iter()
+            .enumerate()
+            .zip(values)
+            .map(|((index, _), value)| value_formula(game, VarId(index), value)),
+    )
+}
+
+/// `formula` over current variables, read over the next copy instead.
+pub fn shift_to_next(formula: &Formula) -> Formula {
+    map_formula(
+        formula,
+        &Rewrite { rename: &|var, _| Some((var, Time::Next)), enum_value: &|_| None, number: &|_, _| None },
+    )
+}
+
+/// How [`map_formula`] rewrites variables: `rename` gives a variable (and time) its
+/// new name, `enum_value` the value an enum variable is replaced by, `number` the
+/// constant a numeric variable is replaced by (`None`: kept).
+pub struct Rewrite<'a> {
+    pub rename: &'a dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
+    pub enum_value: &'a dyn Fn(VarId) -> Option<(EnumId, usize)>,
+    pub number: &'a dyn Fn(VarId, Time) -> Option<Rational>,
+}
+
+/// Rebuilds `formula` with its variables rewritten; enum comparisons between values,
+/// and comparisons between constants, folded.
+pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
+    let recurse = |inner: &Formula| map_formula(inner, rewrite);
+    match formula {
+        Formula::Const(_) | Formula::Turn(_) => formula.clone(),
+        Formula::BoolVar(var, time) => {
+            let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
+            Formula::BoolVar(var, time)
+        }
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Compare(op, a, b) => {
+            let (a, b) = (map_term(a, rewrite), map_term(b, rewrite));
+            let constant = |term: &Term| {
+                LinearExpr::of_term(term).filter(|linear| linear.coefficients.is_empty()).map(|linear| linear.constant)
+            };
+            match (constant(&a), constant(&b)) {
+                (Some(x), Some(y)) => Formula::Const(op.holds(&x, &y)),
+                _ => Formula::Compare(*op, a, b),
+            }
+        }
+        Formula::EnumEq(a, b) => {
+            let a = map_enum(a, rewrite);
+            let b = map_enum(b, rewrite);
+            match (&a, &b) {
+                (EnumTerm::Value(_, x), EnumTerm::Value(_, y)) => Formula::Const(x == y),
+                _ => Formula::EnumEq(a, b),
+            }
+        }
+    }
+}
+
+fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
+    match term {
+        Term::Const(_) => term.clone(),
+        Term::Var(var, time) => match (rewrite.number)(*var, *time) {
+            Some(value) => Term::Const(value),
+            None => {
+                let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
+                Term::Var(var, time)
+            }
+        },
+        Term::Add(parts) => Term::Add(parts.iter().map(|part| map_term(part, rewrite)).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(map_term(inner, rewrite))),
+        Term::Ite(c, a, b) => {
+            Term::Ite(Box::new(map_formula(c, rewrite)), Box::new(map_term(a, rewrite)), Box::new(map_term(b, rewrite)))
+        }
+    }
+}
+
+fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
+    match term {
+        EnumTerm::Value(..) => term.clone(),
+        EnumTerm::Var(var, time) => match (rewrite.enum_value)(*var) {
+            Some((id, index)) => EnumTerm::Value(id, index),
+            None => {
+                let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
+                EnumTerm::Var(var, time)
+            }
+        },
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(map_formula(c, rewrite)),
+            Box::new(map_enum(a, rewrite)),
+            Box::new(map_enum(b, rewrite)),
+        ),
+    }
+}
+
+/// `turn == p` replaced by whether `p` is `turn`, constants folded.
+pub fn fold_turn(formula: &Formula, turn: Player) -> Formula {
+    let recurse = |inner: &Formula| fold_turn(inner, turn);
+    match formula {
+        Formula::Turn(player) => Formula::Const(*player == turn),
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Compare(..) | Formula::EnumEq(..) => formula.clone(),
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => match (recurse(a), recurse(b)) {
+            (Formula::Const(false), _) | (_, Formula::Const(true)) => Formula::Const(true),
+            (Formula::Const(true), b) => b,
+            (a, Formula::Const(false)) => a.negate(),
+            (a, b) => Formula::Implies(Box::new(a), Box::new(b)),
+        },
+        Formula::Iff(a, b) => match (recurse(a), recurse(b)) {
+            (Formula::Const(x), Formula::Const(y)) => Formula::Const(x == y),
+            (Formula::Const(true), other) | (other, Formula::Const(true)) => other,
+            (Formula::Const(false), other) | (other, Formula::Const(false)) => other.negate(),
+            (a, b) => Formula::Iff(Box::new(a), Box::new(b)),
+        },
+        Formula::Ite(c, a, b) => match recurse(c) {
+            Formula::Const(true) => recurse(a),
+            Formula::Const(false) => recurse(b),
+            c => Formula::Ite(Box::new(c), Box::new(recurse(a)), Box::new(recurse(b))),
+        },
+    }
+}
