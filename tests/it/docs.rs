@@ -85,3 +85,57 @@ fn the_docs_point_nowhere_outside_the_repository() {
     }
     assert!(root().join("docs/semantics.md").is_file());
 }
+
+/// Every REPL command the docs name (`:name` in backquotes, or at the start of a
+/// quoted `psg>` line) is one the REPL knows: a tutorial that mentions a command the
+/// program does not have sends a new user nowhere.
+#[test]
+fn every_repl_command_the_docs_name_exists() {
+    let mut named = 0;
+    for (name, doc) in documents() {
+        let mut mentions: Vec<String> = Vec::new();
+        for quoted in doc.split('`').skip(1).step_by(2) {
+            if let Some(rest) = quoted.strip_prefix(':') {
+                mentions.push(rest.to_string());
+            }
+        }
+        for line in doc.lines() {
+            if let Some(rest) = line.trim_start().strip_prefix("psg> :") {
+                mentions.push(rest.to_string());
+            }
+        }
+        for mention in mentions {
+            let command: String = mention.chars().take_while(|c| c.is_ascii_alphabetic()).collect();
+            // `:` alone, or `:=`-like punctuation in prose, names no command.
+            if command.is_empty() {
+                continue;
+            }
+            named += 1;
+            assert!(
+                psg::repl::command::lookup(&command).is_some(),
+                "{name}: the docs name the REPL command `:{command}`, which the REPL does not have"
+            );
+        }
+    }
+    assert!(named >= 10, "only {named} REPL commands named in the docs: is the scan broken?");
+}
+
+/// The diagnostics table of docs/language.md lists every code that has a UI test
+/// (every code has one, `ui::every_diagnostic_code_has_a_ui_test`), so a user who
+/// meets a code can look it up.
+#[test]
+fn the_diagnostics_table_lists_every_code() {
+    let language = std::fs::read_to_string(root().join("docs/language.md")).unwrap_or_default();
+    let table = language.split("## Diagnostics").nth(1).unwrap_or_default();
+    let mut codes: Vec<String> = files_under("tests/ui", "psg")
+        .iter()
+        .filter_map(|path| path.file_name()?.to_str()?.get(..5).map(str::to_string))
+        .filter(|code| code.starts_with('E') || code.starts_with('W'))
+        .collect();
+    codes.sort();
+    codes.dedup();
+    assert!(codes.len() > 30, "found only {} codes under tests/ui", codes.len());
+    for code in codes {
+        assert!(table.contains(&format!("| {code} |")), "docs/language.md's diagnostics table has no row for {code}");
+    }
+}
