@@ -139,3 +139,32 @@ fn the_diagnostics_table_lists_every_code() {
         assert!(table.contains(&format!("| {code} |")), "docs/language.md's diagnostics table has no row for {code}");
     }
 }
+
+/// A paragraph that names a `psg simulate FILE` run and quotes what it `knows …`
+/// (a knowledge interval) quotes intervals that run prints: the tutorial once said
+/// `(-3, 2.5)` where the program prints `(-4, 2.5)`.
+#[test]
+fn quoted_knowledge_intervals_are_printed_by_the_run_they_name() {
+    let mut checked = 0;
+    for (name, doc) in documents() {
+        for paragraph in doc.split("\n\n") {
+            let quoted: Vec<&str> = paragraph.split('`').skip(1).step_by(2).collect();
+            let Some(run) = quoted.iter().find_map(|q| q.strip_prefix("psg simulate ")) else { continue };
+            let intervals: Vec<&&str> = quoted.iter().filter(|q| q.starts_with("knows ")).collect();
+            if intervals.is_empty() {
+                continue;
+            }
+            let args: Vec<&str> = std::iter::once("simulate").chain(run.split_whitespace()).collect();
+            let output = text(&psg(&args).stdout);
+            for interval in intervals {
+                checked += 1;
+                assert!(
+                    output.lines().any(|line| line.trim() == *interval),
+                    "{name}: the docs say `psg {}` shows `{interval}`, but it does not:\n{output}",
+                    args.join(" ")
+                );
+            }
+        }
+    }
+    assert!(checked >= 2, "only {checked} quoted intervals found: is the scan broken?");
+}
