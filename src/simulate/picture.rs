@@ -13,17 +13,63 @@ use crate::smt::Extreme;
 use super::Run;
 
 /// The colour of variable number `index` in a picture (its knowledge band is the same
-/// colour, translucent).
+/// colour, translucent). Red is not among them: it marks unsafe states and the unsafe
+/// region, and a red band would read as one. Twelve colours; a picture with more
+/// numeric variables draws the later ones dashed (`dashed`), so no two look alike.
 pub fn colour(index: usize) -> RGBColor {
-    const PALETTE: [RGBColor; 6] = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-    ];
     PALETTE[index % PALETTE.len()]
+}
+
+const PALETTE: [RGBColor; 12] = [
+    RGBColor(31, 119, 180),  // blue
+    RGBColor(255, 127, 14),  // orange
+    RGBColor(44, 160, 44),   // green
+    RGBColor(148, 103, 189), // purple
+    RGBColor(140, 86, 75),   // brown
+    RGBColor(227, 119, 194), // pink
+    RGBColor(127, 127, 127), // grey
+    RGBColor(188, 189, 34),  // olive
+    RGBColor(23, 190, 207),  // cyan
+    RGBColor(0, 0, 128),     // navy
+    RGBColor(0, 128, 128),   // teal
+    RGBColor(200, 150, 0),   // gold
+];
+
+/// Whether variable number `index` is drawn dashed (the palette's second round).
+pub fn dashed(index: usize) -> bool {
+    (index / PALETTE.len()) % 2 == 1
+}
+
+/// The width of the legend column, right of the plot, so that it never covers data.
+const LEGEND_WIDTH: u32 = 300;
+
+/// One row of a legend: what it samples, and its text.
+enum Sample {
+    Line(RGBColor, bool),
+    Band(RGBColor),
+    Region,
+    Cross,
+}
+
+/// Draws a legend as a column of rows in its own area, beside the plot.
+fn legend(area: &DrawingArea<SVGBackend, plotters::coord::Shift>, rows: &[(Sample, String)]) -> Result<(), String> {
+    let style = ("sans-serif", 14).into_font().color(&BLACK);
+    for (row, (sample, label)) in rows.iter().enumerate() {
+        let y = 48 + 22 * row as i32;
+        let (x0, x1) = (8, 36);
+        match sample {
+            Sample::Line(colour, false) => area.draw(&PathElement::new(vec![(x0, y), (x1, y)], colour.stroke_width(2))),
+            Sample::Line(colour, true) => area
+                .draw(&PathElement::new(vec![(x0, y), (x0 + 10, y)], colour.stroke_width(2)))
+                .and_then(|()| area.draw(&PathElement::new(vec![(x0 + 18, y), (x1, y)], colour.stroke_width(2)))),
+            Sample::Band(colour) => area.draw(&Rectangle::new([(x0, y - 6), (x1, y + 6)], colour.mix(0.2).filled())),
+            Sample::Region => area.draw(&Rectangle::new([(x0, y - 6), (x1, y + 6)], RED.mix(0.15).filled())),
+            Sample::Cross => area.draw(&Cross::new((x0 + 14, y), 6, RED.stroke_width(2))),
+        }
+        .map_err(|e| e.to_string())?;
+        area.draw(&Text::new(label.clone(), (x1 + 8, y - 8), style.clone())).map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 fn number(value: &Rational) -> f64 {
@@ -74,9 +120,11 @@ pub fn time_series(game: &Game, run: &Run, vars: &[VarId], title: &str) -> Resul
     let last = (run.steps.len() - 1).max(1) as f64;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (900 + LEGEND_WIDTH, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut chart = ChartBuilder::on(&root)
+        let (plot, key) = root.split_horizontally(900);
+        let mut rows: Vec<(Sample, String)> = Vec::new();
+        let mut chart = ChartBuilder::on(&plot)
             .caption(title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(36)
@@ -114,12 +162,16 @@ pub fn time_series(game: &Game, run: &Run, vars: &[VarId], title: &str) -> Resul
                 .filter_map(|(position, step)| Some((position as f64, numeric(game, &step.values, *var)?)))
                 .collect();
             let name = game.var(*var).name.clone();
-            let hidden = if band.is_empty() { String::new() } else { " (band: what the controller knows)".to_string() };
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                .map_err(|e| e.to_string())?
-                .label(format!("{name}{hidden}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            let style = colour.stroke_width(2);
+            if dashed(index) {
+                chart.draw_series(DashedLineSeries::new(points, 6, 4, style)).map_err(|e| e.to_string())?;
+            } else {
+                chart.draw_series(LineSeries::new(points, style)).map_err(|e| e.to_string())?;
+            }
+            rows.push((Sample::Line(colour, dashed(index)), name.clone()));
+            if !band.is_empty() {
+                rows.push((Sample::Band(colour), format!("{name}: what the controller knows")));
+            }
         }
         let unsafe_steps: Vec<(f64, f64)> = run
             .steps
@@ -131,12 +183,10 @@ pub fn time_series(game: &Game, run: &Run, vars: &[VarId], title: &str) -> Resul
         chart
             .draw_series(unsafe_steps.into_iter().map(|point| Cross::new(point, 6, RED.stroke_width(2))))
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        if run.steps.iter().any(|step| step.unsafe_state) {
+            rows.push((Sample::Cross, "an unsafe state (at the top)".to_string()));
+        }
+        legend(&key, &rows)?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
@@ -218,9 +268,10 @@ pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Re
     let (x_range, y_range) = ((xs.start, xs.end), (ys.start, ys.end));
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (640, 640)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (640 + LEGEND_WIDTH, 640)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut chart = ChartBuilder::on(&root)
+        let (plot, key) = root.split_horizontally(640);
+        let mut chart = ChartBuilder::on(&plot)
             .caption(title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(36)
@@ -254,7 +305,33 @@ pub fn trajectory(game: &Game, run: &Run, x: VarId, y: VarId, title: &str) -> Re
         chart
             .draw_series(points.iter().filter(|p| p.2).map(|p| Cross::new((p.0, p.1), 6, RED.stroke_width(2))))
             .map_err(|e| e.to_string())?;
+        let mut rows =
+            vec![(Sample::Line(colour, false), format!("the run in ({}, {})", game.var(x).name, game.var(y).name))];
+        if !region.is_empty() {
+            rows.push((Sample::Region, "unsafe states (the specification)".to_string()));
+        }
+        if points.iter().any(|p| p.2) {
+            rows.push((Sample::Cross, "an unsafe state of the run".to_string()));
+        }
+        legend(&key, &rows)?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// No two variables of a picture look alike (up to two rounds of the palette,
+    /// the second dashed), and none is red, the colour of unsafe states.
+    #[test]
+    fn variables_are_told_apart_and_none_is_red() {
+        let looks: Vec<(RGBColor, bool)> = (0..2 * PALETTE.len()).map(|index| (colour(index), dashed(index))).collect();
+        for (index, look) in looks.iter().enumerate() {
+            assert!(!looks[..index].contains(look), "variable {index} looks like an earlier one");
+            let RGBColor(r, g, b) = look.0;
+            assert!(!(r > 180 && g < 90 && b < 90), "variable {index} is drawn red");
+        }
+    }
 }

@@ -167,6 +167,17 @@ fn count(pixels: &[u8], colour: (u8, u8, u8)) -> usize {
         .count()
 }
 
+/// Whether the SVG text element whose content is `label` starts right of `plot_width`
+/// (the legend has a column of its own, so it never covers the data).
+fn legend_right_of(svg: &str, label: &str, plot_width: u32) -> bool {
+    let Some(at) = svg.find(&format!(">\n{label}\n<")).or_else(|| svg.find(&format!(">{label}<"))) else {
+        return false;
+    };
+    let element = &svg[svg[..at].rfind("<text").unwrap_or(0)..at];
+    let x = element.split("x=\"").nth(1).and_then(|rest| rest.split('"').next()).and_then(|x| x.parse::<f64>().ok());
+    x.is_some_and(|x| x > f64::from(plot_width))
+}
+
 /// The colour of a band of palette colour `index` over white (20% opaque).
 fn band(index: usize) -> (u8, u8, u8) {
     let colour = psg::simulate::picture::colour(index);
@@ -211,6 +222,12 @@ fn psg_simulate_draws_the_run_with_the_knowledge_band_of_the_hidden_input() {
     // over white; darker where two half-planes overlap).
     let shaded = count(&pixels, (255, 217, 217));
     assert!(shaded > 5_000, "no unsafe region drawn ({shaded} pixels)");
+    let svg = std::fs::read_to_string(&plane).unwrap_or_default();
+    assert!(svg.contains("unsafe states (the specification)"), "the shaded region is not named in a legend");
+    assert!(legend_right_of(&svg, "the run in (x, y)", 640), "the plane's legend is not beside the plot");
+    let svg = std::fs::read_to_string(&picture).unwrap_or_default();
+    assert!(svg.contains("y: what the controller knows"), "the band is not named in the legend");
+    assert!(legend_right_of(&svg, "y: what the controller knows", 900), "the legend covers the plot");
     let output = psg(&["simulate", "examples/paper/example2.psg", "--svg", "x.svg", "--plot", "x,nope"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output.stderr).contains("`nope` is not a variable"));
