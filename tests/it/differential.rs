@@ -782,3 +782,14 @@ fn knowledge_strategies_agree_with_the_explicit_solver() {
     assert!(agree * 10 >= outcomes.len() * 9, "only {agree} of {} games decided", outcomes.len());
     assert!(by_knowledge * 2 >= unrealizable, "only {by_knowledge} of {unrealizable} unrealizable games by knowledge");
 }
+
+/// The README says how many games the differential test compares; the count is the
+/// families' (a stale count told a new user of a smaller test than the one that runs).
+#[test]
+fn the_readme_states_the_differential_test_as_it_is() {
+    let games = cases().len();
+    let thousands = if games >= 1000 { format!("{},{:03}", games / 1000, games % 1000) } else { games.to_string() };
+    let readme = std::fs::read_to_string(super::root().join("README.md")).unwrap_or_default().replace('\n', " ");
+    let stated = format!("on {thousands} generated finite games in {} families", FAMILIES.len());
+    assert!(readme.contains(&stated), "README.md should say `{stated}`");
+}
