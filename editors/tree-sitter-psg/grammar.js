@@ -13,7 +13,7 @@
 
 // BEGIN KEYWORDS -- must equal psg::syntax::KEYWORDS (checked by tests/it/editors.rs)
 const KEYWORDS = [
-  'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'define',
+  'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'hint', 'define',
   'init', 'system', 'environment', 'allow', 'when', 'always', 'never', 'not',
   'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else',
 ];
@@ -75,6 +75,7 @@ module.exports = grammar({
       $.output_declaration,
       $.observe_declaration,
       $.sensor_declaration,
+      $.hint_declaration,
       $.define_declaration,
       $.init_declaration,
       $.system_declaration,
@@ -153,6 +154,9 @@ module.exports = grammar({
       field('predicate', $._expression),
       optional(seq(kw('when'), field('condition', $._expression))),
     ),
+
+    // hint FORMULA
+    hint_declaration: $ => seq(kw('hint'), field('formula', $._expression)),
 
     // define NAME = FORMULA
     define_declaration: $ => seq(

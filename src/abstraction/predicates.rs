@@ -29,8 +29,13 @@ pub enum Origin {
     Precondition { iteration: usize, node: usize },
     /// An interpolant between traces of a counterexample tree.
     Interpolant { iteration: usize, node: usize },
+    /// What the always-observed inputs say of a precondition over hidden inputs after
+    /// any environment move (`refine::observable`).
+    ObservableBound { iteration: usize, node: usize },
     /// Added by hand (the REPL).
     User,
+    /// A `hint` line of the model.
+    Hint,
     /// An atom of the winning region of the symbolic engine's fixpoint with every input
     /// observed, after `rounds` rounds (sensor design's candidates).
     WinningRegion { rounds: usize },
@@ -43,7 +48,11 @@ impl std::fmt::Display for Origin {
             Origin::Initial => write!(f, "initial"),
             Origin::Precondition { iteration, node } => write!(f, "precondition at iteration {iteration} node {node}"),
             Origin::Interpolant { iteration, node } => write!(f, "interpolant at iteration {iteration} node {node}"),
+            Origin::ObservableBound { iteration, node } => {
+                write!(f, "observable bound of a precondition at iteration {iteration} node {node}")
+            }
             Origin::User => write!(f, "added by hand"),
+            Origin::Hint => write!(f, "hint"),
             Origin::WinningRegion { rounds } => write!(
                 f,
                 "winning region with every input observed, {rounds} round{}",
@@ -281,7 +290,7 @@ impl Predicates {
 
     /// The initial predicates: the atoms of the specs, of the sensor model (input
     /// sensors and predicate sensors), of the system guards, `u == σ` for each value
-    /// of each output, and the turn.
+    /// of each output, the turn, and then the atoms of the model's `hint` lines.
     pub fn initial(game: &Game) -> Predicates {
         let mut predicates = Predicates { unread: unread_inputs(game), ..Predicates::over(game) };
         for spec in &game.specs {
@@ -309,6 +318,9 @@ impl Predicates {
             }
         }
         predicates.add_atom(&Formula::Turn(Player::System), Origin::Initial);
+        for hint in &game.hints {
+            predicates.add_atoms_of(hint, Origin::Hint);
+        }
         predicates
     }
 

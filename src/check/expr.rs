@@ -45,6 +45,8 @@ pub enum Place {
     EnvironmentUpdate,
     /// `always not`: current inputs, outputs, `turn`.
     Spec,
+    /// `hint`: current inputs, outputs, `turn`, as a specification.
+    Hint,
 }
 
 impl Place {
@@ -59,11 +61,12 @@ impl Place {
             Place::EnvironmentGuard => "an environment guard",
             Place::EnvironmentUpdate => "an environment update",
             Place::Spec => "a specification",
+            Place::Hint => "a hint",
         }
     }
 
     fn allows_turn(self) -> bool {
-        matches!(self, Place::Definition | Place::Init | Place::Spec)
+        matches!(self, Place::Definition | Place::Init | Place::Spec | Place::Hint)
     }
 
     /// Why a variable may not be read here, if it may not.

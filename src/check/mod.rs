@@ -222,6 +222,7 @@ impl Checker {
         self.check_guard_observability(&guard_uses, &sensors);
         let environment = self.environment(model);
         let specs = self.specs(model);
+        let hints = self.hints(model);
 
         let alphabet = alphabet?;
         Some(Game {
@@ -235,6 +236,7 @@ impl Checker {
             sensors,
             predicate_sensors,
             specs: specs?,
+            hints,
         })
     }
 
@@ -1139,6 +1141,19 @@ impl Checker {
                 );
             }
         }
+    }
+
+    /// The `hint` lines: state formulas, like specifications (a hint that does not
+    /// check is reported and left out; the game does not depend on it).
+    fn hints(&mut self, model: &Model) -> Vec<Formula> {
+        let mut hints = Vec::new();
+        for item in &model.items {
+            let ItemKind::Hint { formula } = &item.kind else {
+                continue;
+            };
+            hints.extend(self.formula(formula, Place::Hint));
+        }
+        hints
     }
 
     fn specs(&mut self, model: &Model) -> Option<Vec<Formula>> {

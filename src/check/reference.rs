@@ -168,6 +168,8 @@ impl Reference<'_> {
             sensors,
             predicate_sensors,
             specs,
+            // Hints are advice to the abstraction, not part of the game (see `Game::hints`).
+            hints: Vec::new(),
         })
     }
 

@@ -646,6 +646,7 @@ mod tests {
             sensors: Vec::new(),
             predicate_sensors: Vec::new(),
             specs: Vec::new(),
+            hints: Vec::new(),
         };
         match normalised {
             Normalised::Atom { atom, negated } => {

@@ -342,6 +342,10 @@ pub struct Game {
     pub predicate_sensors: Vec<PredicateSensor>,
     /// Each `always not φ`, as φ.
     pub specs: Vec<Formula>,
+    /// Each `hint φ`: formulas whose atoms abstraction refinement starts with as
+    /// predicates. No part of the game's meaning (verdicts and certificates do not
+    /// depend on them), so the second lowering does not compare them.
+    pub hints: Vec<Formula>,
 }
 
 /// The variable `v` of a frame conjunct `v' == v` (`<=>` for Booleans).

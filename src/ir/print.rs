@@ -382,5 +382,11 @@ pub fn print_game(game: &Game) -> String {
     for spec in &game.specs {
         let _ = writeln!(out, "  {}", game.show(spec));
     }
+    if !game.hints.is_empty() {
+        let _ = writeln!(out, "hints:");
+        for hint in &game.hints {
+            let _ = writeln!(out, "  {}", game.show(hint));
+        }
+    }
     out
 }

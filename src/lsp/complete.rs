@@ -197,8 +197,20 @@ impl Place {
 }
 
 /// The declaration keywords offered at the start of a line.
-const DECLARATIONS: &[&str] =
-    &["game", "enum", "const", "input", "output", "observe", "sensor", "define", "init", "system", "environment"];
+const DECLARATIONS: &[&str] = &[
+    "game",
+    "enum",
+    "const",
+    "input",
+    "output",
+    "observe",
+    "sensor",
+    "hint",
+    "define",
+    "init",
+    "system",
+    "environment",
+];
 
 /// The word under the cursor: where it starts (just after the last character before
 /// `offset` that cannot be in a name, which may be several bytes long: `café`).
@@ -328,7 +340,7 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
         },
         Some(Token::Sensor) => Place::SENSOR,
         Some(Token::Define) => Place::ANYWHERE,
-        Some(Token::Init) | Some(Token::Always) => Place::STATE,
+        Some(Token::Init) | Some(Token::Always) | Some(Token::Hint) => Place::STATE,
         Some(Token::System) => {
             if at_line_start || previous == Some(Token::LBrace) {
                 completions.candidates.push(keyword("allow", 0));

@@ -413,6 +413,15 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 item.span,
                 vec![],
             ),
+            ItemKind::Hint { formula } => symbol(
+                document,
+                "hint".into(),
+                Some(text(formula.span)),
+                SymbolKind::PROPERTY,
+                item.span,
+                item.span,
+                vec![],
+            ),
             ItemKind::Spec { formula } => symbol(
                 document,
                 "always not".into(),

@@ -11,6 +11,7 @@
 //! the analysis then reports [`Analysis::Interrupted`], whatever it was doing.
 
 pub mod knowledge;
+mod observable;
 pub mod select;
 pub mod traces;
 
@@ -482,14 +483,45 @@ impl<'a> Analyser<'a> {
                         atoms = kept;
                     }
                     explanation.push(line);
+                    let mut bounds: Vec<Formula> = Vec::new();
                     for atom in atoms {
                         if !self.is_informative(&atom) {
                             continue;
+                        }
+                        // What the observed inputs say of it (`observable.rs`): an
+                        // optional precision, so a bound that cannot be computed is
+                        // said and skipped, never the run's reason.
+                        match self.observable_bounds(&atom) {
+                            Ok(more) => {
+                                for bound in more {
+                                    if !bounds.contains(&bound) {
+                                        bounds.push(bound);
+                                    }
+                                }
+                            }
+                            Err(cause) => {
+                                let step = GiveUp { step: "an observable bound", node, cause };
+                                explanation.push(format!("skipped {}: {step}", self.game.show(&atom)));
+                            }
                         }
                         found.push(FoundPredicate {
                             formula: atom,
                             origin: Origin::Precondition { iteration: self.iteration, node },
                         });
+                    }
+                    if !bounds.is_empty() {
+                        explanation.push(format!(
+                            "{} observable bound(s) of the new predicates over hidden inputs",
+                            bounds.len()
+                        ));
+                    }
+                    for bound in bounds {
+                        if found.iter().all(|known| known.formula != bound) {
+                            found.push(FoundPredicate {
+                                formula: bound,
+                                origin: Origin::ObservableBound { iteration: self.iteration, node },
+                            });
+                        }
                     }
                     // One trace's new predicates per iteration keep the abstraction
                     // small; the next iteration's tree shows what is still missing.

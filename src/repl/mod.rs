@@ -958,7 +958,10 @@ impl Session {
                     let source = match &predicate.origin {
                         Origin::Precondition { node, .. } => format!("the node formula (precondition) of node {node}"),
                         Origin::Interpolant { node, .. } => format!("the interpolant at node {node}"),
-                        Origin::Initial | Origin::User | Origin::WinningRegion { .. } => {
+                        Origin::ObservableBound { node, .. } => {
+                            format!("what the observed inputs say of node {node}'s node formula")
+                        }
+                        Origin::Initial | Origin::User | Origin::Hint | Origin::WinningRegion { .. } => {
                             predicate.origin.to_string()
                         }
                     };

@@ -40,6 +40,8 @@ pub enum ItemKind {
     Observe { var: Ident, observation: Observation },
     /// `sensor NAME: FORMULA [when FORMULA]`
     Sensor { name: Ident, predicate: Expr, condition: Option<Expr> },
+    /// `hint FORMULA`: predicates for abstraction refinement to start with
+    Hint { formula: Expr },
     /// `define NAME = FORMULA`
     Define { name: Ident, body: Expr },
     /// `init FORMULA`
@@ -63,6 +65,7 @@ impl ItemKind {
             ItemKind::Output { .. } => "output",
             ItemKind::Observe { .. } => "observe",
             ItemKind::Sensor { .. } => "sensor",
+            ItemKind::Hint { .. } => "hint",
             ItemKind::Define { .. } => "define",
             ItemKind::Init { .. } => "init",
             ItemKind::System { .. } => "system",
@@ -375,6 +378,7 @@ impl Item {
             | ItemKind::Define { body: expr, .. }
             | ItemKind::Init { formula: expr }
             | ItemKind::Spec { formula: expr }
+            | ItemKind::Hint { formula: expr }
             | ItemKind::Observe { observation: Observation::When(expr), .. }
             | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],
             ItemKind::Observe { .. } => Vec::new(),

@@ -232,6 +232,7 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
         },
         ItemKind::Define { name, body } => (format!("define {} = ", name.name), Some(body)),
         ItemKind::Init { formula } => ("init ".to_string(), Some(formula)),
+        ItemKind::Hint { formula } => ("hint ".to_string(), Some(formula)),
         ItemKind::Environment { body: EnvironmentBody::Formula(formula) } => {
             ("environment ".to_string(), Some(formula))
         }

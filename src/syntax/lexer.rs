@@ -17,6 +17,7 @@ pub const KEYWORDS: &[&str] = &[
     "output",
     "observe",
     "sensor",
+    "hint",
     "define",
     "init",
     "system",
@@ -60,6 +61,8 @@ pub enum Token<'src> {
     Observe,
     #[token("sensor")]
     Sensor,
+    #[token("hint")]
+    Hint,
     #[token("define")]
     Define,
     #[token("init")]
@@ -188,6 +191,7 @@ impl Token<'_> {
             Token::Output => "output",
             Token::Observe => "observe",
             Token::Sensor => "sensor",
+            Token::Hint => "hint",
             Token::Define => "define",
             Token::Init => "init",
             Token::System => "system",

@@ -161,6 +161,7 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
         | Token::Output
         | Token::Observe
         | Token::Sensor
+        | Token::Hint
         | Token::Define
         | Token::Init => true,
         Token::Always => !(index >= 2 && tokens[index - 2].0 == Token::Observe),
@@ -171,7 +172,7 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
 
 fn declaration_help() -> &'static str {
     "a declaration starts with one of `game`, `enum`, `const`, `input`, `output`, `observe`, \
-     `sensor`, `define`, `init`, `system`, `environment` or `always not`"
+     `sensor`, `hint`, `define`, `init`, `system`, `environment` or `always not`"
 }
 
 fn lex_diagnostic(error: &super::lexer::LexError) -> Diagnostic {

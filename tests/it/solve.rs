@@ -388,3 +388,38 @@ fn seeding_from_full_observation_saves_iterations_and_keeps_the_verdict() {
     assert_eq!(output.status.code(), Some(0));
     assert!(text(&output.stderr).contains("--seed-full-observation does nothing here"), "{}", text(&output.stderr));
 }
+
+/// A hidden temperature read by an observed thermometer: refinement's thresholds of
+/// the hidden `t` come with what the reading says of them (`refine::observable`),
+/// and those make the model realizable in a few iterations. Without them,
+/// refinement added thresholds of `t` alone and was still going after 120 s.
+#[test]
+fn a_hidden_value_with_an_observed_reading_is_refined_over_the_reading() {
+    let output = psg(&["solve", "examples/thermostat.psg", "--max-iterations", "6", "-v"]);
+    let stdout = text(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{stdout}{}", text(&output.stderr));
+    assert!(stdout.contains("realizable"), "{stdout}");
+    assert!(
+        stdout.lines().any(|line| line.contains("tm ") && line.contains("(observable bound of a precondition")),
+        "no predicate over the reading:\n{stdout}"
+    );
+}
+
+/// `hint φ` starts refinement with φ's atoms, listed with origin `hint`.
+#[test]
+fn a_hint_line_gives_initial_predicates() {
+    let source = std::fs::read_to_string(super::root().join("examples/thermostat.psg")).unwrap_or_default();
+    let hinted = source.replace("always not", "hint tm <= 21 && h == on\n\nalways not");
+    let dir = std::env::temp_dir().join(format!("psg-hint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
+    let file = dir.join("hinted.psg");
+    std::fs::write(&file, hinted).unwrap_or_else(|error| panic!("{error}"));
+    let output = psg(&["solve", &file.display().to_string(), "-v"]);
+    let stdout = text(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{stdout}{}", text(&output.stderr));
+    assert!(stdout.lines().any(|line| line.trim_end().ends_with("tm <= 21   (hint)")), "{stdout}");
+    // `h == on` is an initial predicate already: a hint adds each meaning once.
+    assert!(!stdout.lines().any(|line| line.contains("h == on   (hint)")), "{stdout}");
+    let ir = text(&psg(&["ir", &file.display().to_string()]).stdout);
+    assert!(ir.contains("hints:"), "psg ir does not show the hints:\n{ir}");
+}

@@ -20,6 +20,7 @@
   "output"
   "observe"
   "sensor"
+  "hint"
   "define"
   "init"
 ] @keyword

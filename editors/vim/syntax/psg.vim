@@ -29,7 +29,7 @@ syn keyword psgDeclaration  input output nextgroup=psgVarName     skipwhite skip
 syn keyword psgDeclaration  observe     nextgroup=psgObservedName skipwhite skipnl skipempty
 syn keyword psgDeclaration  sensor      nextgroup=psgSensorName   skipwhite skipnl skipempty
 syn keyword psgDeclaration  define      nextgroup=psgDefineName   skipwhite skipnl skipempty
-syn keyword psgDeclaration  init
+syn keyword psgDeclaration  init hint
 syn keyword psgDeclaration  system environment
 syn keyword psgControl      allow when
 syn keyword psgConditional  if then else
