@@ -15,7 +15,7 @@
 const KEYWORDS = [
   'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'hint', 'define',
   'init', 'system', 'environment', 'allow', 'when', 'always', 'never', 'not',
-  'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else',
+  'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else', 'within',
 ];
 // END KEYWORDS
 
@@ -140,11 +140,13 @@ module.exports = grammar({
         $.observe_always,
         $.observe_never,
         $.observe_when,
+        $.observe_within,
       )),
     ),
     observe_always: _ => kw('always'),
     observe_never: _ => kw('never'),
     observe_when: $ => seq(kw('when'), field('condition', $._expression)),
+    observe_within: $ => seq(kw('within'), field('bound', $._expression)),
 
     // sensor NAME: FORMULA [when FORMULA]
     sensor_declaration: $ => seq(

@@ -224,6 +224,7 @@ impl Checker {
         let specs = self.specs(model);
         let hints = self.hints(model);
 
+        let (init, environment) = self.noise(model, init, environment);
         let alphabet = alphabet?;
         Some(Game {
             name,
@@ -437,6 +438,7 @@ impl Checker {
                 self.scope.variables.push(Variable { name: name.name.clone(), sort, role, range });
             }
         }
+        self.declare_readings(model);
         if !self.scope.variables.iter().any(|var| var.role == Role::Output)
             && !self.failed("output")
             && !model.items.iter().any(|item| matches!(item.kind, ItemKind::Output { .. }))
@@ -461,6 +463,58 @@ impl Checker {
                 Diagnostic::error("E0110", "the model declares no output", span, "the system has nothing to choose")
                     .with_help(help),
             );
+        }
+    }
+
+    /// The reading of each noisy sensor, `observe x within δ`: a real input named
+    /// `x_reading`, declared after the model's own variables in the order of the
+    /// `observe` lines (the reference lowering shares these declarations). Only a
+    /// numeric input can be read (E0161), and the reading's name must be free (E0160).
+    fn declare_readings(&mut self, model: &Model) {
+        for item in &model.items {
+            let ItemKind::Observe { var, observation: Observation::Within(_) } = &item.kind else {
+                continue;
+            };
+            let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
+            let value = &self.scope.variables[id.0];
+            if value.role != Role::Input || self.scope.readings.contains_key(&id) {
+                continue;
+            }
+            if !matches!(value.sort, Sort::Real | Sort::Int) {
+                let sort = match value.sort {
+                    Sort::Bool => "a bool".to_string(),
+                    _ => "an enum".to_string(),
+                };
+                self.error(
+                    Diagnostic::error(
+                        "E0161",
+                        format!("`{}` is {sort}; only a number can be read within a bound", var.name),
+                        item.span,
+                        "a noisy sensor of a value that is not a number",
+                    )
+                    .with_help(format!("write `observe {0} always`, `never` or `when ...` for `{0}`", var.name)),
+                );
+                continue;
+            }
+            let reading = format!("{}_reading", var.name);
+            if let Some(taken) = self.scope.declared_at(&reading) {
+                self.error(
+                    Diagnostic::error(
+                        "E0160",
+                        format!("the reading of `{}` would be named `{reading}`, which is declared already", var.name),
+                        item.span,
+                        format!("this sensor's reading is the input `{reading}`"),
+                    )
+                    .with_label(taken, "declared here")
+                    .with_help(format!("rename `{reading}`, or model the reading yourself: an input `observe ... always` that every environment move keeps within the bound of `{}`", var.name)),
+                );
+                continue;
+            }
+            let reading_id = VarId(self.scope.variables.len());
+            self.scope.insert(&Ident { name: reading.clone(), span: item.span }, Symbol::Var(reading_id));
+            self.scope.variable_names.insert(reading.clone());
+            self.scope.variables.push(Variable { name: reading, sort: Sort::Real, role: Role::Input, range: None });
+            self.scope.readings.insert(id, reading_id);
         }
     }
 
@@ -658,6 +712,30 @@ impl Checker {
                 Observation::Always(_) => Some(Formula::Const(true)),
                 Observation::Never(_) => Some(Formula::Const(false)),
                 Observation::When(formula) => self.formula(formula, Place::SensorCondition),
+                // The value itself is not seen; its reading is, always (`noise`).
+                Observation::Within(delta) => {
+                    if let Some(bound) = self.constant(delta) {
+                        if bound.is_negative() {
+                            self.error(
+                                Diagnostic::error(
+                                    "E0162",
+                                    format!("a sensor's error bound must not be negative, found {bound}"),
+                                    delta.span,
+                                    "a negative bound",
+                                )
+                                .with_help(format!(
+                                    "write `observe {} within {}`",
+                                    var.name,
+                                    bound.neg()
+                                )),
+                            );
+                        }
+                    }
+                    if let Some(&reading) = self.scope.readings.get(&id) {
+                        conditions.insert(reading, (Formula::Const(true), item.span));
+                    }
+                    Some(Formula::Const(false))
+                }
             };
             if let Some((_, first)) = conditions.get(&id) {
                 let first = *first;
@@ -1019,7 +1097,8 @@ impl Checker {
                         continue;
                     };
                     for (index, var) in self.scope.variables.iter().enumerate() {
-                        if var.role == Role::Input && !primed.contains(&VarId(index)) {
+                        let reading = self.scope.readings.values().any(|reading| reading.0 == index);
+                        if var.role == Role::Input && !primed.contains(&VarId(index)) && !reading {
                             self.diagnostics.push(
                                 Diagnostic::warning(
                                     "W0102",
@@ -1087,6 +1166,8 @@ impl Checker {
             .iter()
             .enumerate()
             .filter(|(index, var)| var.role == Role::Input && !primed.contains(&VarId(*index)))
+            // A reading is set by its sensor's bound in every move (`noise`), not kept.
+            .filter(|(index, _)| !self.scope.readings.values().any(|reading| reading.0 == *index))
             .map(|(index, var)| keep(VarId(index), var.sort))
             .collect()
     }
@@ -1141,6 +1222,59 @@ impl Checker {
                 );
             }
         }
+    }
+
+    /// The bounds of the noisy sensors (`observe x within δ`): every initial state and
+    /// every environment move's successor has each reading within δ of its value,
+    /// `x_reading - x <= δ && x - x_reading <= δ`; the environment picks the error.
+    fn noise(
+        &mut self,
+        model: &Model,
+        init: Option<Formula>,
+        environment: Option<Vec<EnvironmentBranch>>,
+    ) -> (Option<Formula>, Option<Vec<EnvironmentBranch>>) {
+        let mut bounds: Vec<(VarId, VarId, Rational)> = Vec::new();
+        for item in &model.items {
+            let ItemKind::Observe { var, observation: Observation::Within(delta) } = &item.kind else {
+                continue;
+            };
+            let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
+            let Some(&reading) = self.scope.readings.get(&id) else { continue };
+            // Reported by `sensor_model` when it is not a constant.
+            let mut quiet = Vec::new();
+            let mut lowerer = Lowerer::new(&self.scope, Place::Constant, &mut quiet);
+            if let Some(Typed::Num(Term::Const(bound))) = lowerer.lower(delta) {
+                bounds.push((id, reading, bound));
+            }
+        }
+        if bounds.is_empty() {
+            return (init, environment);
+        }
+        let within = |time: Time| {
+            Formula::and(bounds.iter().flat_map(|(value, reading, bound)| {
+                let difference = |a: VarId, b: VarId| {
+                    Term::Add(vec![
+                        Term::Var(a, time),
+                        Term::Scale(Rational::from_integer(BigInt::from(-1)), Box::new(Term::Var(b, time))),
+                    ])
+                };
+                [
+                    Formula::Compare(Comparison::Le, difference(*reading, *value), Term::Const(bound.clone())),
+                    Formula::Compare(Comparison::Le, difference(*value, *reading), Term::Const(bound.clone())),
+                ]
+            }))
+        };
+        let init = init.map(|init| Formula::and([init, within(Time::Current)]));
+        let environment = environment.map(|branches| {
+            branches
+                .into_iter()
+                .map(|branch| EnvironmentBranch {
+                    guard: branch.guard,
+                    update: Formula::and([branch.update, within(Time::Next)]),
+                })
+                .collect()
+        });
+        (init, environment)
     }
 
     /// The `hint` lines: state formulas, like specifications (a hint that does not

@@ -100,6 +100,34 @@ impl Reference<'_> {
         let mut observations: BTreeMap<VarId, Formula> = BTreeMap::new();
         let mut predicate_sensors = Vec::new();
         let mut specs = Vec::new();
+        // docs/language.md: `observe x within δ` means the system sees `x_reading`,
+        // never `x`, and `x_reading` is within δ of `x` in every initial state and after
+        // every environment move (no frame rule for it). Written here as
+        // `x_reading <= x + δ && x <= x_reading + δ`.
+        let mut noisy: Vec<(VarId, VarId, Term)> = Vec::new();
+        for item in &model.items {
+            if let ItemKind::Observe { var, observation: Observation::Within(delta) } = &item.kind {
+                let value = self.variable(var)?;
+                let reading = self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
+                let Lowered::Num(delta) = self.lower(delta, false, None)? else {
+                    return unexpected("a sensor's bound that is not a number");
+                };
+                noisy.push((value, reading, delta));
+            }
+        }
+        let within = |time: Time| -> Vec<Formula> {
+            noisy
+                .iter()
+                .flat_map(|(value, reading, delta)| {
+                    let plus = |a: VarId| Term::Add(vec![Term::Var(a, time), delta.clone()]);
+                    [
+                        Formula::Compare(Comparison::Le, Term::Var(*reading, time), plus(*value)),
+                        Formula::Compare(Comparison::Le, Term::Var(*value, time), plus(*reading)),
+                    ]
+                })
+                .collect()
+        };
+        let readings: BTreeSet<VarId> = noisy.iter().map(|(_, reading, _)| *reading).collect();
         for item in &model.items {
             match &item.kind {
                 ItemKind::Init { formula } => {
@@ -111,12 +139,29 @@ impl Reference<'_> {
                         system_clauses.push((self.formula(&clause.choice)?, self.formula(&clause.guard)?));
                     }
                 }
-                ItemKind::Environment { body } => environment = Some(self.environment(body)?),
+                ItemKind::Environment { body } => {
+                    let branches = self.environment(body, &readings)?;
+                    let bounded = branches
+                        .into_iter()
+                        .map(|branch| {
+                            let mut update = vec![branch.update];
+                            update.extend(within(Time::Next));
+                            EnvironmentBranch { guard: branch.guard, update: Formula::And(update) }
+                        })
+                        .collect();
+                    environment = Some(bounded);
+                }
                 ItemKind::Observe { var, observation } => {
                     let condition = match observation {
                         Observation::Always(_) => Formula::Const(true),
                         Observation::Never(_) => Formula::Const(false),
                         Observation::When(formula) => self.formula(formula)?,
+                        Observation::Within(_) => {
+                            let reading =
+                                self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
+                            observations.insert(reading, Formula::Const(true));
+                            Formula::Const(false)
+                        }
                     };
                     observations.insert(self.variable(var)?, condition);
                 }
@@ -136,6 +181,7 @@ impl Reference<'_> {
         if !init_mentions_turn {
             inits.push(Formula::Turn(Player::System));
         }
+        inits.extend(within(Time::Current));
         // semantics.md: a letter is allowed unless `allow` clauses restrict it; the
         // clauses whose output formula holds for the letter all apply.
         let mut system_guards = Vec::new();
@@ -214,7 +260,13 @@ impl Reference<'_> {
     /// The environment's branches. semantics.md: in a guarded branch an input whose
     /// primed name the branch does not mention (directly or through a `define`)
     /// keeps its value; the plain form has no frame rule.
-    fn environment(&self, body: &EnvironmentBody) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
+    /// The environment's branches with the frame rule, which keeps every unmentioned
+    /// input except the noisy sensors' `readings` (their bound is added by the caller).
+    fn environment(
+        &self,
+        body: &EnvironmentBody,
+        readings: &BTreeSet<VarId>,
+    ) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
         match body {
             EnvironmentBody::Formula(formula) => {
                 Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: self.formula(formula)? }])
@@ -226,7 +278,10 @@ impl Reference<'_> {
                     let mut update = vec![self.formula(&branch.update)?];
                     for (index, variable) in self.scope.variables.iter().enumerate() {
                         let var = VarId(index);
-                        if variable.role == Role::Input && !mentioned.contains(&(var, Time::Next)) {
+                        if variable.role == Role::Input
+                            && !mentioned.contains(&(var, Time::Next))
+                            && !readings.contains(&var)
+                        {
                             update.push(keep(var, variable.sort));
                         }
                     }
@@ -544,6 +599,52 @@ init x == 0 && y == 0
 environment { when true: x' == x + k * (y' - y) }
 always not y >= 2
 ";
+
+    /// `observe t within 1/2`: both lowerings see only the reading, bound it in `init`
+    /// and after every move, and do not keep it by the frame rule.
+    #[test]
+    fn a_noisy_sensor_is_a_reading_within_its_bound() {
+        let source = "\
+game noisy
+enum Heat { off, on }
+input t: real
+output h: Heat
+observe t within 1/2
+init t == 20 && h == off
+environment { when h == on: t' == t + 1 when h == off: t' == t - 1 }
+always not t > 24
+";
+        let (game, reference) = both(source);
+        for lowered in [&game, &reference] {
+            let t = lowered.var_named("t").expect("t");
+            let reading = lowered.var_named("t_reading").expect("the reading is a variable");
+            assert_eq!(lowered.var(reading).role, Role::Input);
+            let seen =
+                |var: VarId| lowered.sensors.iter().find(|sensor| sensor.var == var).map(|s| s.condition.clone());
+            assert_eq!(seen(t), Some(Formula::Const(false)), "t itself is not seen");
+            assert_eq!(seen(reading), Some(Formula::Const(true)), "its reading is");
+            let state = |value: i64, read: &str| {
+                let mut values = vec![Value::Num(Rational::zero()); lowered.variables.len()];
+                values[t.0] = Value::Num(Rational::from_integer(value.into()));
+                values[reading.0] = Value::Num(read.parse::<Rational>().expect("a number"));
+                values[lowered.var_named("h").expect("h").0] = Value::Enum(0);
+                values
+            };
+            let initial =
+                |values: &[Value]| eval_formula(&lowered.init, &Valuation::new(values, values, Player::System));
+            assert!(initial(&state(20, "20.5")), "a reading 0.5 off is possible initially");
+            assert!(!initial(&state(20, "20.6")), "a reading 0.6 off is not");
+            let moves = |from: &[Value], to: &[Value]| {
+                lowered.environment.iter().any(|branch| {
+                    let valuation = Valuation::new(from, to, Player::Environment);
+                    eval_formula(&branch.guard, &valuation) && eval_formula(&branch.update, &valuation)
+                })
+            };
+            // With the heater off t falls to 19; the reading is new (not kept at 20).
+            assert!(moves(&state(20, "20"), &state(19, "18.5")), "a new reading within the bound");
+            assert!(!moves(&state(20, "20"), &state(19, "20")), "the old reading is not kept when it is 1 off");
+        }
+    }
 
     #[test]
     fn a_cancelled_prime_still_counts_as_mentioned() {

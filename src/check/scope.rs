@@ -101,7 +101,7 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
             ItemKind::Const { value, .. } => stack.push(value),
             ItemKind::Input { ty, .. } | ItemKind::Output { ty, .. } => stack.extend(range(ty)),
             ItemKind::Observe { observation, .. } => match observation {
-                Observation::When(formula) => stack.push(formula),
+                Observation::When(formula) | Observation::Within(formula) => stack.push(formula),
                 Observation::Always(_) | Observation::Never(_) => {}
             },
             ItemKind::Sensor { predicate, condition, .. } => {
@@ -179,6 +179,9 @@ pub struct Scope {
     pub variables: Vec<Variable>,
     /// Variables whose type had errors.
     pub broken: BTreeSet<VarId>,
+    /// The readings of noisy sensors (`observe x within δ`): each value's reading,
+    /// an input `x_reading` declared after the model's own variables.
+    pub readings: BTreeMap<VarId, VarId>,
 }
 
 impl Scope {

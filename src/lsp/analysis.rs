@@ -30,6 +30,12 @@ pub enum DeclKind {
     Output,
     Define,
     Sensor,
+    /// The reading `x_reading` of a noisy sensor, `observe x within δ`, declared by
+    /// that line (it has no name of its own in the text: the declaration's span is
+    /// the `x` of the line, and renaming `x` renames it).
+    Reading {
+        value: usize,
+    },
 }
 
 impl DeclKind {
@@ -43,6 +49,7 @@ impl DeclKind {
             DeclKind::Output => "output",
             DeclKind::Define => "definition",
             DeclKind::Sensor => "predicate sensor",
+            DeclKind::Reading { .. } => "noisy sensor's reading",
         }
     }
 }
@@ -198,6 +205,25 @@ impl Resolver {
                 _ => {}
             }
         }
+        // Readings after every declaration, as the checker declares them.
+        for (index, item) in items.iter().enumerate() {
+            if let ItemKind::Observe { var, observation: Observation::Within(_) } = &item.kind {
+                let reading = format!("{}_reading", var.name);
+                let Some(&value) = self.names.get(&var.name) else { continue };
+                if self.decls[value].kind != DeclKind::Input || self.names.contains_key(&reading) {
+                    continue;
+                }
+                // No declaring occurrence: the text has no `x_reading` to rename.
+                let decl = self.decls.len();
+                self.decls.push(Decl {
+                    name: reading.clone(),
+                    kind: DeclKind::Reading { value },
+                    span: var.span,
+                    item: index,
+                });
+                self.names.insert(reading, decl);
+            }
+        }
         for item in items {
             if let ItemKind::Input { name, ty: TypeExpr::Named(ty) }
             | ItemKind::Output { name, ty: TypeExpr::Named(ty) } = &item.kind
@@ -237,7 +263,7 @@ impl Resolver {
                     if let Some(&decl) = self.names.get(&var.name) {
                         self.use_name(var, decl, false);
                     }
-                    if let Observation::When(expr) = observation {
+                    if let Observation::When(expr) | Observation::Within(expr) = observation {
                         self.expr(expr);
                     }
                 }

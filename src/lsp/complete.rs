@@ -114,6 +114,9 @@ impl Vocabulary {
                 }
                 DeclKind::Define => (NameKind::Define, None, "definition".to_string()),
                 DeclKind::Sensor => (NameKind::Sensor, None, "predicate sensor".to_string()),
+                DeclKind::Reading { .. } => {
+                    (NameKind::Input, None, "input: real (a noisy sensor's reading)".to_string())
+                }
             };
             if !seen.insert((decl.name.clone(), kind, enum_type.clone())) {
                 continue;
@@ -331,7 +334,7 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
                 return completions;
             }
             2 => {
-                for word in ["always", "never", "when"] {
+                for word in ["always", "never", "when", "within"] {
                     completions.candidates.push(keyword(word, 0));
                 }
                 return completions;

@@ -308,10 +308,31 @@ pub fn rename(document: &Document, uri: &Uri, offset: usize, new_name: &str) -> 
     if let Some(other) = clash {
         return Err(format!("`{new_name}` is already declared (a {})", other.kind.describe()));
     }
-    let edits = analysis
+    if let DeclKind::Reading { value } = decl.kind {
+        let value = &analysis.decls[value].name;
+        return Err(format!(
+            "`{}` is the reading of `{value}`'s noisy sensor, named after it: rename `{value}`",
+            decl.name
+        ));
+    }
+    let mut edits: Vec<TextEdit> = analysis
         .occurrences_of(occurrence.decl)
         .map(|o| TextEdit::new(document.range(o.span), new_name.to_string()))
         .collect();
+    // A noisy sensor's reading is named after its value: its uses follow the rename.
+    let reading = format!("{new_name}_reading");
+    for (index, other) in analysis.decls.iter().enumerate() {
+        if other.kind == (DeclKind::Reading { value: occurrence.decl }) {
+            if let Some(taken) = analysis.decls.iter().find(|d| d.name == reading) {
+                return Err(format!(
+                    "the reading of `{new_name}` would be `{reading}`, already declared (a {})",
+                    taken.kind.describe()
+                ));
+            }
+            edits
+                .extend(analysis.occurrences_of(index).map(|o| TextEdit::new(document.range(o.span), reading.clone())));
+        }
+    }
     Ok(WorkspaceEdit::new(HashMap::from([(uri.clone(), edits)])))
 }
 
@@ -385,6 +406,7 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                     Observation::Always(_) => "always".to_string(),
                     Observation::Never(_) => "never".to_string(),
                     Observation::When(expr) => format!("when {}", text(expr.span)),
+                    Observation::Within(expr) => format!("within {} (reading {}_reading)", text(expr.span), var.name),
                 });
                 symbol(
                     document,
@@ -536,6 +558,7 @@ pub fn semantic_tokens(document: &Document) -> Vec<SemanticToken> {
                         DeclKind::Output => SemanticTokenType::PROPERTY,
                         DeclKind::Define => SemanticTokenType::FUNCTION,
                         DeclKind::Sensor => SemanticTokenType::EVENT,
+                        DeclKind::Reading { .. } => SemanticTokenType::VARIABLE,
                     };
                     let modifiers = u32::from(o.declaration) | (u32::from(kind == DeclKind::Const) << 1);
                     (token_type, modifiers)

@@ -107,6 +107,9 @@ pub enum Observation {
     Always(Span),
     Never(Span),
     When(Expr),
+    /// `within DELTA`: a noisy numeric sensor; the system sees a reading, an input
+    /// named `NAME_reading`, within `DELTA` (a constant) of the value.
+    Within(Expr),
 }
 
 /// `allow FORMULA when GUARD` in the `system` block.
@@ -379,7 +382,7 @@ impl Item {
             | ItemKind::Init { formula: expr }
             | ItemKind::Spec { formula: expr }
             | ItemKind::Hint { formula: expr }
-            | ItemKind::Observe { observation: Observation::When(expr), .. }
+            | ItemKind::Observe { observation: Observation::When(expr) | Observation::Within(expr), .. }
             | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],
             ItemKind::Observe { .. } => Vec::new(),
             ItemKind::Input { ty, .. } | ItemKind::Output { ty, .. } => match ty {

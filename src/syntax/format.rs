@@ -225,6 +225,7 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
             Observation::Always(_) => (format!("observe {} always", var.name), None),
             Observation::Never(_) => (format!("observe {} never", var.name), None),
             Observation::When(formula) => (format!("observe {} when ", var.name), Some(formula)),
+            Observation::Within(delta) => (format!("observe {} within {}", var.name, expr(delta)), None),
         },
         ItemKind::Sensor { name, predicate, condition } => match condition {
             Some(condition) => (format!("sensor {}: {} when {}", name.name, expr(predicate), expr(condition)), None),

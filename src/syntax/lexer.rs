@@ -26,6 +26,7 @@ pub const KEYWORDS: &[&str] = &[
     "when",
     "always",
     "never",
+    "within",
     "not",
     "turn",
     "true",
@@ -79,6 +80,8 @@ pub enum Token<'src> {
     Always,
     #[token("never")]
     Never,
+    #[token("within")]
+    Within,
     #[token("not")]
     Not,
     #[token("turn")]
@@ -200,6 +203,7 @@ impl Token<'_> {
             Token::When => "when",
             Token::Always => "always",
             Token::Never => "never",
+            Token::Within => "within",
             Token::Not => "not",
             Token::Turn => "turn",
             Token::True => "true",

@@ -602,6 +602,10 @@ fn lsp_features_hold_on_every_example() {
             if document.analysis.decls.iter().filter(|other| other.name == decl.name).count() > 1 {
                 continue;
             }
+            // A noisy sensor's reading has no name in the text; it follows its value's.
+            if matches!(decl.kind, psg::lsp::analysis::DeclKind::Reading { .. }) {
+                continue;
+            }
             let fresh = format!("{}_renamed", decl.name);
             let edit = features::rename(&document, &uri, decl.span.start, &fresh)
                 .unwrap_or_else(|e| panic!("{name}: cannot rename {}: {e}", decl.name));
@@ -622,7 +626,16 @@ fn lsp_features_hold_on_every_example() {
             };
             let expected = ir(&text)
                 .split(|c: char| !(c.is_alphanumeric() || c == '_'))
-                .map(|w| if w == decl.name { fresh.clone() } else { w.to_string() })
+                // A noisy sensor's reading is named after its value, and follows it.
+                .map(|w| {
+                    if w == decl.name {
+                        fresh.clone()
+                    } else if w == format!("{}_reading", decl.name) {
+                        format!("{fresh}_reading")
+                    } else {
+                        w.to_string()
+                    }
+                })
                 .collect::<Vec<_>>();
             let got = ir(&renamed)
                 .split(|c: char| !(c.is_alphanumeric() || c == '_'))
@@ -805,4 +818,26 @@ fn lsp_shutdown_stops_a_running_lens_solve_promptly() {
         "a cancelled solve reported: {:?}",
         client.pending
     );
+}
+
+/// A noisy sensor's reading (`observe t within δ` declares `t_reading`): its uses
+/// have a hover and a definition (the `observe` line), renaming `t` renames them to
+/// the new name's reading, and the reading itself cannot be renamed on its own.
+#[test]
+fn a_noisy_sensors_reading_follows_its_value() {
+    use psg::lsp::features::{self, Document};
+    let uri: lsp_types::Uri = URI.parse().unwrap_or_else(|e| panic!("{e:?}"));
+    let text = std::fs::read_to_string(super::root().join("examples/noisy_thermostat.psg")).unwrap_or_default();
+    let document = Document::new(&text, 1);
+    let use_at = text.find("hint t_reading").map(|at| at + 5).expect("the example's hint reads the reading");
+    let hover = features::hover(&document, use_at).expect("a hover on the reading");
+    let hover = serde_json::to_string(&hover).unwrap_or_default();
+    assert!(hover.contains("within 0.5"), "{hover}");
+    assert!(features::definition(&document, &uri, use_at).is_some(), "no definition for the reading");
+    let value_at = text.find("observe t within").map(|at| at + 8).expect("the observe line");
+    let edit = features::rename(&document, &uri, value_at, "temp").unwrap_or_else(|e| panic!("{e}"));
+    let edits = serde_json::to_string(&edit).unwrap_or_default();
+    assert!(edits.contains("\"temp_reading\""), "the reading's use is not renamed: {edits}");
+    let refused = features::rename(&document, &uri, use_at, "other").expect_err("a reading has no name of its own");
+    assert!(refused.contains("rename `t`"), "{refused}");
 }

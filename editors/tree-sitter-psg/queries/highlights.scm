@@ -32,6 +32,7 @@
 [
   "allow"
   "when"
+  "within"
 ] @keyword
 
 [
