@@ -32,6 +32,11 @@
 //!    exact minimum; a subset of a set with a genuine counterexample is skipped, since
 //!    fewer sensors cannot help the system.
 //!
+//! 7. Noisy alternatives: for each numeric input the chosen sensors read that the model
+//!    never observes, `observe x within δ` (with the chosen sensors over other inputs)
+//!    for δ down a short ladder of the group's precision; the first δ that verifies is
+//!    reported beside the design ([`NoisyAlternative`]).
+//!
 //! Every solve has the per-run [`Limits`] and the whole design an optional budget. A
 //! limit in steps 1–5 makes the verdict [`DesignVerdict::Inconclusive`] with the
 //! reason; psg never claims a design it has not verified.
@@ -261,6 +266,22 @@ pub struct SensorReport {
     /// The original model with the chosen sensors added, formatted (also the formatted
     /// original when the sensors suffice); `None` otherwise.
     pub model: Option<String>,
+    /// For each numeric input the chosen sensors read that the model never observes:
+    /// the largest error bound δ (of a short ladder) for which a noisy sensor
+    /// `observe x within δ`, with the chosen sensors over other inputs, also makes the
+    /// model realizable (verified by a solve like every design).
+    pub noisy: Vec<NoisyAlternative>,
+}
+
+/// A noisy sensor that would do instead of the chosen predicate sensors over one input.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NoisyAlternative {
+    pub input: String,
+    /// `observe x within δ` with the largest δ that verified; `None` when none did.
+    pub line: Option<String>,
+    /// Each bound tried, largest first, with the verdict (`realizable`, `unrealizable`
+    /// or `inconclusive`).
+    pub tried: Vec<(String, String)>,
 }
 
 /// Why a design could not start.
@@ -618,6 +639,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         solves: 0,
         seconds: 0.0,
         model: None,
+        noisy: Vec::new(),
     };
     let finish = |mut report: SensorReport| {
         report.seconds = started.elapsed().as_secs_f64();
@@ -856,7 +878,95 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let text = with_sensors(source, &lines);
     report.model = Some(format_source(&text).unwrap_or(text));
     report.verdict = DesignVerdict::Designed;
+    let chosen: Vec<usize> = chosen.clone();
+    report.noisy = noisy_alternatives(&designer, source, &game, &report, &chosen);
     finish(report)
+}
+
+/// The error bounds tried for a noisy sensor, as multiples of the group's precision
+/// (whole units: 2, 1, 0.5, 0.25, 0.1; one decimal place: a tenth of those; ...).
+const NOISE_LADDER: [(i64, i64); 5] = [(2, 1), (1, 1), (1, 2), (1, 4), (1, 10)];
+
+/// For each input that the chosen sensors read, that is numeric and that the model
+/// never observes through a line of its own (`observe x never`, or no line): the
+/// largest bound of [`NOISE_LADDER`] for which `observe x within δ`, with the chosen
+/// sensors that do not read `x`, verifies. Stops at the first bound that verifies
+/// (a smaller error can only help the system) and at the design's deadline.
+fn noisy_alternatives(
+    designer: &Designer,
+    source: &str,
+    game: &Game,
+    report: &SensorReport,
+    chosen: &[usize],
+) -> Vec<NoisyAlternative> {
+    let mut out = Vec::new();
+    for group in &report.groups {
+        let Some(var) = game.var_named(&group.variable) else { continue };
+        if !matches!(game.var(var).sort, Sort::Real | Sort::Int) {
+            continue;
+        }
+        if !chosen.iter().any(|index| report.candidates[*index].hidden.contains(&group.variable)) {
+            continue;
+        }
+        let never = game.sensors.iter().any(|sensor| sensor.var == var && is_false(&sensor.condition));
+        let Some(without_line) = never.then(|| without_observe_line(source, &group.variable)).flatten() else {
+            continue;
+        };
+        let others: Vec<&str> = chosen
+            .iter()
+            .map(|index| &report.candidates[*index])
+            .filter(|candidate| !candidate.hidden.contains(&group.variable))
+            .map(|candidate| candidate.line.as_str())
+            .collect();
+        // One unit of the group's precision: 1, 0.1, 0.01, ...
+        let places = group.precision.decimal_places.unwrap_or(0).min(12);
+        let scale = Rational::from_parts(1.into(), num_bigint::BigInt::from(10).pow(places as u32))
+            .unwrap_or_else(Rational::one);
+        let mut alternative = NoisyAlternative { input: group.variable.clone(), line: None, tried: Vec::new() };
+        for (numerator, denominator) in NOISE_LADDER {
+            if designer.deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+                break;
+            }
+            let bound =
+                Rational::from_parts(numerator.into(), denominator.into()).unwrap_or_else(Rational::one).mul(&scale);
+            let line = format!("observe {} within {bound}", group.variable);
+            let mut lines = others.clone();
+            lines.push(&line);
+            let (_, checked) = check_source(&with_sensors(&without_line, &lines));
+            let verdict = match checked.game {
+                Some(game) => outcome_of(&designer.solve(game).0),
+                None => Outcome::Inconclusive("the model with the noisy sensor has errors".to_string()),
+            };
+            alternative.tried.push((bound.to_string(), verdict.name().to_string()));
+            if verdict == Outcome::Realizable {
+                alternative.line = Some(line);
+                break;
+            }
+        }
+        out.push(alternative);
+    }
+    out
+}
+
+/// The source without the line `observe NAME never` (with or without a trailing
+/// comment), or the source itself when `NAME` has no `observe` line; `None` when its
+/// line is another one (a list, `when`), which a noisy sensor does not replace here.
+fn without_observe_line(source: &str, name: &str) -> Option<String> {
+    let mut found = false;
+    let mut kept = Vec::new();
+    for line in source.lines() {
+        let code = line.split("//").next().unwrap_or("");
+        let words: Vec<&str> = code.split_whitespace().collect();
+        if words.first() == Some(&"observe") && words.get(1).map(|w| w.trim_end_matches(',')) == Some(name) {
+            if words.len() == 3 && words[2] == "never" && !found {
+                found = true;
+                continue;
+            }
+            return None;
+        }
+        kept.push(line);
+    }
+    Some(kept.join("\n") + "\n")
 }
 
 /// Solves the original model with subsets of the candidates added, with a cache.

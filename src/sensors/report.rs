@@ -161,6 +161,29 @@ impl SensorReport {
             for line in &self.sensors {
                 let _ = writeln!(out, "  {line}");
             }
+            if !self.noisy.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "\nor a noisy sensor instead (a reading within the bound, with the chosen sensors over other inputs):"
+                );
+                for alternative in &self.noisy {
+                    let tried: Vec<String> =
+                        alternative.tried.iter().map(|(bound, verdict)| format!("within {bound}: {verdict}")).collect();
+                    match &alternative.line {
+                        Some(line) => {
+                            let _ = writeln!(out, "  {line}   ({})", tried.join(", "));
+                        }
+                        None => {
+                            let _ = writeln!(
+                                out,
+                                "  {}: no bound tried suffices ({})",
+                                alternative.input,
+                                tried.join(", ")
+                            );
+                        }
+                    }
+                }
+            }
         }
         let _ = writeln!(out, "\n{:.3} s in all", self.seconds);
         out

@@ -104,6 +104,17 @@ fn band_design_is_found_verified_and_minimal() {
     assert_eq!(json["verdict"], "designed");
     assert_eq!(json["sensors"].as_array().map(Vec::len), Some(1));
     assert_eq!(json["minimum_status"], "minimal_is_minimum");
+
+    // A noisy sensor of y would do instead: the largest bound of the ladder that
+    // verifies is 0.5 (a reading within 1 leaves the band too wide), checked here
+    // independently in both directions.
+    assert_eq!(report.noisy.len(), 1, "{}", report.text("band.psg"));
+    assert_eq!(report.noisy[0].line.as_deref(), Some("observe y within 0.5"), "{:?}", report.noisy);
+    let noisy = |bound: &str| source.replace("observe y never", &format!("observe y within {bound}"));
+    assert!(matches!(solve(&noisy("0.5")), Verdict::Realizable));
+    assert!(matches!(solve(&noisy("1")), Verdict::Unrealizable(_)));
+    assert_eq!(json["noisy"][0]["line"], "observe y within 0.5");
+    assert!(report.text("band.psg").contains("or a noisy sensor instead"));
 }
 
 #[test]
