@@ -274,8 +274,10 @@ pub struct Interpretation {
     pub letter_bits: Vec<Vec<(usize, bool)>>,
     pub turn: usize,
     /// Whether each predicate reads only outputs (then a system move sets it from the
-    /// letter) or only inputs (then a system move keeps it).
+    /// letter) or only inputs (then a system move keeps it, unless it updates one).
     pub output_only: Vec<bool>,
+    /// Whether some predicate reads outputs and inputs, or an input a system move
+    /// updates: then system post-images are computed by the solver.
     pub mixed: bool,
 }
 
@@ -320,9 +322,11 @@ impl Interpretation {
             .iter()
             .map(|p| !p.vars.is_empty() && p.vars.iter().all(|var| game.var(*var).role == crate::ir::Role::Output))
             .collect();
+        // A predicate over an input some letter updates changes in a system move too:
+        // such a post-image is computed by the solver, like one of a mixed predicate.
         let mixed = predicates.list.iter().any(|p| {
             let outputs = p.vars.iter().filter(|var| game.var(**var).role == crate::ir::Role::Output).count();
-            outputs > 0 && outputs < p.vars.len()
+            (outputs > 0 && outputs < p.vars.len()) || p.vars.iter().any(|var| game.system_updates_var(*var))
         });
         let turn = predicates.index_of(&PredicateKey::Turn).ok_or(AbstractionError::NotOverPredicates("the turn"))?;
         let letter_bits = game
@@ -701,7 +705,8 @@ impl<'g> Abstractor<'g> {
     }
 
     /// The system's post-image of one bit vector under a letter (the inputs keep their
-    /// values, the output predicates take the letter's values, the turn passes).
+    /// values unless the letter updates them, the output predicates take the letter's
+    /// values, the turn passes).
     fn system_post(&mut self, bits: &BitVector, letter: usize) -> Result<Vec<BitVector>, AbstractionError> {
         if self.interpretation.mixed {
             let solver = SmtSolver::new(Phase::Abstraction, self.timeout);

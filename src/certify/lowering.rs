@@ -187,6 +187,19 @@ fn parts(lowered: &Game, as_written: &Game) -> Vec<Part> {
         let letter = lowered.letter_name(&lowered.alphabet[index]);
         parts.push(part(format!("system guard of letter {letter}"), a, b, false));
     }
+    // The system's moves with their updates (docs/semantics.md, "System updates"):
+    // the frame of the inputs and the new values of the updated ones.
+    if lowered.has_system_updates() || as_written.has_system_updates() {
+        for index in 0..lowered.alphabet.len().min(as_written.alphabet.len()) {
+            let letter = lowered.letter_name(&lowered.alphabet[index]);
+            parts.push(part(
+                format!("system move of letter {letter}"),
+                &lowered.system_transition(index),
+                &as_written.system_transition(index),
+                true,
+            ));
+        }
+    }
     for (a, b) in lowered.sensors.iter().zip(&as_written.sensors) {
         let name = &lowered.var(a.var).name;
         parts.push(part(format!("sensor condition of `{name}`"), &a.condition, &b.condition, false));

@@ -759,3 +759,65 @@ fn an_unrealizable_certificate_with_both_or_neither_refutation_is_rejected() {
     }
     assert_eq!(rejected(&game, &certificate), Obligation::WellFormed);
 }
+
+/// A counter the system steps in its own move (docs/semantics.md, "System updates").
+const SYSTEM_UPDATES: &str = "\
+game counter
+enum Cmd { inc, dec, hold }
+input n: int[0..3]
+input d: int[0..1]
+output u: Cmd
+observe n always
+observe d always
+init n == 0 && d == 0 && u == hold
+system {
+  allow u == dec when n >= 1
+  when u == inc: n' == n + 1
+  when u == dec || u == hold: n' == (if d == 1 then 0 else n - 1)
+}
+environment d' == 0 || d' == 1
+always not n == 3 && d == 1
+";
+
+#[test]
+fn the_lowerings_of_a_model_with_system_updates_agree() {
+    let (game, reference) = lowerings(SYSTEM_UPDATES);
+    let parts = compare_lowerings(&game, &reference, None).expect("the lowerings agree");
+    // init, (guard, update) of the one branch, T₂, 3 guards, 3 system moves, 2
+    // sensors, 1 spec and the unsafe states.
+    assert_eq!(parts, 14);
+}
+
+#[test]
+fn a_system_update_changed_by_the_lowering_is_rejected() {
+    let (mut game, reference) = lowerings(SYSTEM_UPDATES);
+    let inc = letter_index(&game, "inc").expect("a letter");
+    let n = game.var_named("n").expect("n is declared");
+    game.system_updates[inc] = vec![crate::ir::SystemUpdate {
+        var: n,
+        value: crate::ir::UpdateValue::Num(crate::ir::Term::Add(vec![
+            crate::ir::Term::Var(n, crate::ir::Time::Current),
+            crate::ir::Term::Const(Rational::from_integer(2.into())),
+        ])),
+    }];
+    let (part, _) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "system move of letter inc");
+}
+
+#[test]
+fn a_system_update_dropped_by_the_lowering_is_rejected() {
+    let (mut game, reference) = lowerings(SYSTEM_UPDATES);
+    let hold = letter_index(&game, "hold").expect("a letter");
+    game.system_updates[hold].clear();
+    let (part, _) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "system move of letter hold");
+}
+
+#[test]
+fn a_range_guard_dropped_by_the_lowering_is_rejected() {
+    let (mut game, reference) = lowerings(SYSTEM_UPDATES);
+    let inc = letter_index(&game, "inc").expect("a letter");
+    game.system_guards[inc] = Formula::Const(true);
+    let (part, _) = lowering_rejected(&game, &reference);
+    assert_eq!(part, "system guard of letter inc");
+}

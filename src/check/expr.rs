@@ -39,6 +39,9 @@ pub enum Place {
     SystemChoice,
     /// The `when` of an `allow` clause: outputs and always-observed inputs.
     SystemGuard,
+    /// The condition and the values of a system update (`when u == inc: n' == n + 1`):
+    /// the outputs (the letter being chosen) and current inputs, no primes.
+    SystemUpdate,
     /// The guard of an environment branch: current inputs and outputs.
     EnvironmentGuard,
     /// The body of an environment branch: current and primed inputs, current outputs.
@@ -56,6 +59,7 @@ impl Place {
             Place::Init => "the initial condition",
             Place::SystemChoice => "the output formula of an `allow` clause",
             Place::SystemGuard => "a system guard",
+            Place::SystemUpdate => "a system update's condition or value",
             Place::EnvironmentGuard => "an environment guard",
             Place::EnvironmentUpdate => "an environment update",
             Place::Spec => "a specification",
@@ -650,6 +654,9 @@ impl<'a> Lowerer<'a> {
             .with_help(match self.place {
                 Place::EnvironmentGuard => format!(
                     "the guard is about the current state: write `{name}`; put conditions on `{name}'` after the `:`"
+                ),
+                Place::SystemUpdate => format!(
+                    "a system update computes the new value from the current state: write `{name}`, and prime only the updated input on the left of `==`"
                 ),
                 _ => format!("primes are only allowed in the body of an environment branch; write `{name}`"),
             }),

@@ -21,7 +21,7 @@ use num_bigint::BigInt;
 use crate::diagnostic::Diagnostic;
 use crate::ir::{
     Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter, PredicateSensor,
-    Rational, Role, Sort, Term, Time, VarId, Variable,
+    Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId, Variable,
 };
 use crate::syntax::ast::{
     AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, TypeExpr,
@@ -104,6 +104,23 @@ struct Checker {
     /// later, `ModelScope`); otherwise the last use of a definition in a later
     /// definition's body takes its value (see `scope::Definition`).
     keep_definitions: bool,
+}
+
+/// The system updates of a model, lowered per letter.
+struct LoweredUpdates {
+    /// Per letter: the inputs its move changes, with their new values.
+    per_letter: Vec<Vec<SystemUpdate>>,
+    /// Per letter: that the new values of bounded ints are in range.
+    in_range: Vec<Formula>,
+    /// Every input some update clause assigns, as written (the environment keeps them).
+    targets: Vec<VarId>,
+}
+
+/// An update clause lowered but not yet specialised to a letter: its condition and its
+/// assignments, whose outputs still stand for the letter being chosen.
+struct UpdateClause {
+    condition: Formula,
+    assignments: Vec<(VarId, UpdateValue)>,
 }
 
 /// A system guard's use of an input, checked once every `observe` line is known.
@@ -220,7 +237,14 @@ impl Checker {
         let alphabet = self.alphabet(model);
         let (system_guards, guard_uses) = self.system_guards(model, alphabet.as_deref().unwrap_or(&[]));
         self.check_guard_observability(&guard_uses, &sensors);
-        let environment = self.environment(model);
+        let updates = self.system_updates(model, alphabet.as_deref().unwrap_or(&[]), &sensors);
+        // A letter whose update leaves a range is not allowed where it would.
+        let system_guards = system_guards
+            .into_iter()
+            .zip(&updates.in_range)
+            .map(|(guard, in_range)| Formula::and([guard, in_range.clone()]))
+            .collect();
+        let environment = self.environment(model, &updates.targets);
         let specs = self.specs(model);
 
         let alphabet = alphabet?;
@@ -231,6 +255,7 @@ impl Checker {
             alphabet,
             init: init?,
             system_guards,
+            system_updates: updates.per_letter,
             environment: environment?,
             sensors,
             predicate_sensors,
@@ -861,7 +886,7 @@ impl Checker {
         let mut uses = Vec::new();
         let mut seen: Option<Span> = None;
         for item in &model.items {
-            let ItemKind::System { clauses } = &item.kind else {
+            let ItemKind::System { clauses, .. } = &item.kind else {
                 continue;
             };
             if let Some(first) = seen {
@@ -948,7 +973,256 @@ impl Checker {
         }
     }
 
-    fn environment(&mut self, model: &Model) -> Option<Vec<EnvironmentBranch>> {
+    /// The `when COND: x' == TERM` clauses of the system block (docs/semantics.md,
+    /// "System updates"): each conjunct assigns one always-observed input a value over
+    /// the outputs (the letter being chosen) and always-observed current inputs. Per
+    /// letter, a variable takes the value of the first clause whose condition holds,
+    /// and keeps its value when none does.
+    fn system_updates(&mut self, model: &Model, alphabet: &[Letter], sensors: &[InputSensor]) -> LoweredUpdates {
+        let always =
+            |var: VarId| sensors.iter().any(|sensor| sensor.var == var && sensor.condition == Formula::Const(true));
+        let mut clauses = Vec::new();
+        let mut targets: Vec<VarId> = Vec::new();
+        // A second `system` block is an error (E0127, see `system_guards`): only the first counts.
+        let first = model.items.iter().find_map(|item| match &item.kind {
+            ItemKind::System { updates, .. } => Some(updates),
+            _ => None,
+        });
+        for branch in first.into_iter().flatten() {
+            let mut lowerer = self.lowerer(Place::SystemUpdate);
+            let condition = lowerer.lower(&branch.guard).and_then(|t| lowerer.expect_formula(t, branch.guard.span));
+            let mut reads = lowerer.take_uses();
+            let mut assignments: Vec<(VarId, UpdateValue)> = Vec::new();
+            let mut unobserved_targets = Vec::new();
+            let mut ok = condition.is_some();
+            for conjunct in conjuncts(&branch.update) {
+                let Some((target, value)) = assignment(conjunct) else {
+                    self.error(
+                        Diagnostic::error(
+                            "E0150",
+                            "a system update must assign inputs: `x' == TERM`, joined by `&&`",
+                            conjunct.span,
+                            "not an assignment",
+                        )
+                        .with_note("a system move is deterministic: each updated input gets one value computed from the current state and the letter chosen")
+                        .with_help("write `n' == n + 1`; conditions go before the `:`, alternatives into separate `when` clauses"),
+                    );
+                    ok = false;
+                    continue;
+                };
+                let Some(var) = self.update_target(target) else {
+                    ok = false;
+                    continue;
+                };
+                if !always(var) {
+                    unobserved_targets.push(var);
+                    let name = &self.scope.variables[var.0].name;
+                    self.error(
+                        Diagnostic::error(
+                            "E0152",
+                            format!("the system updates `{name}`, which is not always observed"),
+                            target.span,
+                            "not always observed",
+                        )
+                        .with_note("a variable the system's move sets is part of what the system knows; psg requires it observed in every state")
+                        .with_help(format!("add `observe {name} always`")),
+                    );
+                    ok = false;
+                }
+                if assignments.iter().any(|(other, _)| *other == var) {
+                    let name = &self.scope.variables[var.0].name;
+                    self.error(
+                        Diagnostic::error(
+                            "E0154",
+                            format!("this update assigns `{name}` twice"),
+                            conjunct.span,
+                            "second assignment",
+                        )
+                        .with_help("a system update gives each input one value; use `if ... then ... else` or separate `when` clauses"),
+                    );
+                    ok = false;
+                    continue;
+                }
+                let mut lowerer = self.lowerer(Place::SystemUpdate);
+                let typed = lowerer.lower(value);
+                reads.extend(lowerer.take_uses());
+                match typed.and_then(|typed| self.update_value(var, typed, value.span)) {
+                    Some(lowered) => assignments.push((var, lowered)),
+                    None => ok = false,
+                }
+                if !targets.contains(&var) {
+                    targets.push(var);
+                }
+            }
+            // An unobserved target is reported once, where it is assigned.
+            let mut reported = unobserved_targets;
+            for read in reads {
+                let variable = &self.scope.variables[read.var.0];
+                if variable.role != Role::Input || always(read.var) || reported.contains(&read.var) {
+                    continue;
+                }
+                reported.push(read.var);
+                let name = variable.name.clone();
+                self.error(
+                    Diagnostic::error(
+                        "E0152",
+                        format!("a system update may only read inputs that are always observed, and `{name}` is not"),
+                        read.span,
+                        "not always observable",
+                    )
+                    .with_note("the system's move must set a value the system itself knows")
+                    .with_help(format!("add `observe {name} always`, or compute the value from observed inputs")),
+                );
+                ok = false;
+            }
+            if let (true, Some(condition)) = (ok, condition) {
+                clauses.push(UpdateClause { condition, assignments });
+            }
+        }
+        targets.sort();
+        let mut per_letter = Vec::new();
+        let mut in_range = Vec::new();
+        for letter in alphabet {
+            let (updates, range) = self.updates_for_letter(&clauses, &targets, letter);
+            per_letter.push(updates);
+            in_range.push(range);
+        }
+        LoweredUpdates { per_letter, in_range, targets }
+    }
+
+    /// The variable on the left of `x' == ...`: an input, named directly.
+    fn update_target(&mut self, target: &Ident) -> Option<VarId> {
+        let symbol = self.scope.lookup(&target.name);
+        match symbol {
+            Some(Symbol::Var(var)) if self.scope.variables[var.0].role == Role::Input => Some(var),
+            Some(Symbol::Broken) => None,
+            None => {
+                let diagnostic = self.scope.undeclared(target, "an input");
+                self.error(diagnostic);
+                None
+            }
+            Some(other) => {
+                let what = match other {
+                    Symbol::Var(_) => "an output: the letter itself, which `allow` clauses restrict",
+                    Symbol::Define(_) => "a definition",
+                    Symbol::Const(_) => "a constant",
+                    _ => "not a variable",
+                };
+                self.error(
+                    Diagnostic::error(
+                        "E0151",
+                        format!("a system update can only assign inputs, and `{}` is {what}", target.name),
+                        target.span,
+                        "not an input",
+                    )
+                    .with_help(
+                        "declare the variable the system's move changes as an `input` with `observe NAME always`",
+                    ),
+                );
+                None
+            }
+        }
+    }
+
+    /// The lowered value assigned to `var`, if it has `var`'s sort.
+    fn update_value(&mut self, var: VarId, typed: Typed, span: Span) -> Option<UpdateValue> {
+        let variable = self.scope.variables[var.0].clone();
+        let value = match (variable.sort, typed) {
+            (Sort::Bool, Typed::Formula(formula)) => Some(UpdateValue::Bool(formula)),
+            (Sort::Int | Sort::Real, Typed::Num(term)) => Some(UpdateValue::Num(term)),
+            (Sort::Enum(id), Typed::Enum(term, other)) if other == id => Some(UpdateValue::Enum(term)),
+            (Sort::Enum(id), Typed::Value(candidates, _)) => candidates
+                .iter()
+                .find(|(other, _)| *other == id)
+                .map(|&(_, index)| UpdateValue::Enum(EnumTerm::Value(id, index))),
+            _ => None,
+        };
+        let Some(value) = value else {
+            let sort = match variable.sort {
+                Sort::Bool => "a formula".to_string(),
+                Sort::Int | Sort::Real => "a number".to_string(),
+                Sort::Enum(id) => format!("a value of `{}`", self.scope.enums[id.0].name),
+            };
+            self.error(
+                Diagnostic::error(
+                    "E0103",
+                    format!("`{}` is assigned a value that is not {sort}", variable.name),
+                    span,
+                    "wrong type",
+                )
+                .with_note(format!("`{}'` must be {sort}", variable.name)),
+            );
+            return None;
+        };
+        if let (Sort::Int, UpdateValue::Num(term)) = (variable.sort, &value) {
+            if !integral(term, &self.scope.variables) {
+                self.error(
+                    Diagnostic::error(
+                        "E0155",
+                        format!("`{}` is an int, and this value may not be an integer", variable.name),
+                        span,
+                        "may be fractional",
+                    )
+                    .with_note("an int input's new value is computed from int variables, integer constants and integer factors")
+                    .with_help(format!("declare `{}` as `real`, or keep the value integral", variable.name)),
+                );
+                return None;
+            }
+        }
+        Some(value)
+    }
+
+    /// One letter's updates: each target's value is the first clause's whose condition
+    /// holds (the letter's outputs substituted), else its current value; and that the
+    /// new values of bounded ints are in range.
+    fn updates_for_letter(
+        &self,
+        clauses: &[UpdateClause],
+        targets: &[VarId],
+        letter: &Letter,
+    ) -> (Vec<SystemUpdate>, Formula) {
+        let fixed = LetterValues::new(&self.scope, letter);
+        let mut updates = Vec::new();
+        let mut in_range = Vec::new();
+        for &var in targets {
+            // The chain of (condition, value) for this letter, last clause innermost.
+            let mut chain: Vec<(Formula, UpdateValue)> = Vec::new();
+            for clause in clauses {
+                let Some((_, value)) = clause.assignments.iter().find(|(target, _)| *target == var) else { continue };
+                let condition = fixed.formula(&clause.condition);
+                if condition == Formula::Const(false) {
+                    continue;
+                }
+                let done = condition == Formula::Const(true);
+                chain.push((condition, fixed.value(value)));
+                if done {
+                    break;
+                }
+            }
+            if chain.is_empty() {
+                continue;
+            }
+            let sort = self.scope.variables[var.0].sort;
+            let mut value = match chain.last() {
+                Some((Formula::Const(true), _)) => chain.pop().map(|(_, value)| value),
+                _ => None,
+            }
+            .unwrap_or_else(|| current_value(var, sort));
+            for (condition, then) in chain.into_iter().rev() {
+                value = ite_value(condition, then, value);
+            }
+            if let (Some((lo, hi)), UpdateValue::Num(term)) = (&self.scope.variables[var.0].range, &value) {
+                in_range.push(Formula::and([
+                    Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::from_integer(lo.clone()))),
+                    Formula::Compare(Comparison::Le, term.clone(), Term::Const(Rational::from_integer(hi.clone()))),
+                ]));
+            }
+            updates.push(SystemUpdate { var, value });
+        }
+        (updates, Formula::and(in_range))
+    }
+
+    fn environment(&mut self, model: &Model, system_targets: &[VarId]) -> Option<Vec<EnvironmentBranch>> {
         let mut found: Option<(Vec<EnvironmentBranch>, Span)> = None;
         let mut ok = true;
         for item in &model.items {
@@ -978,7 +1252,11 @@ impl Checker {
                         let update =
                             lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
                         // The frame rule reads the branch as written, not as folded.
-                        let primed = lowerer.take_mentions().primed();
+                        let mentions = lowerer.take_mentions();
+                        let primed = mentions.primed();
+                        if !self.environment_keeps(&mentions.reads, system_targets) {
+                            ok = false;
+                        }
                         let (Some(guard), Some(update)) = (guard, update) else {
                             ok = false;
                             continue;
@@ -1010,14 +1288,25 @@ impl Checker {
                 EnvironmentBody::Formula(formula) => {
                     let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
                     let update = lowerer.lower(formula).and_then(|t| lowerer.expect_formula(t, formula.span));
-                    let primed = lowerer.take_mentions().primed();
-                    let Some(update) = update else {
+                    let mentions = lowerer.take_mentions();
+                    let primed = mentions.primed();
+                    let keeps = self.environment_keeps(&mentions.reads, system_targets);
+                    let Some(update) = update.filter(|_| keeps) else {
                         ok = false;
                         found = Some((Vec::new(), item.span));
                         continue;
                     };
+                    // The inputs the system updates keep their value in the environment's move.
+                    let update = Formula::and(
+                        [update]
+                            .into_iter()
+                            .chain(system_targets.iter().map(|&var| keep(var, self.scope.variables[var.0].sort))),
+                    );
                     for (index, var) in self.scope.variables.iter().enumerate() {
-                        if var.role == Role::Input && !primed.contains(&VarId(index)) {
+                        if var.role == Role::Input
+                            && !primed.contains(&VarId(index))
+                            && !system_targets.contains(&VarId(index))
+                        {
                             self.diagnostics.push(
                                 Diagnostic::warning(
                                     "W0102",
@@ -1059,6 +1348,30 @@ impl Checker {
                 ok.then_some(branches)
             }
         }
+    }
+
+    /// Reports each primed read of an input the system updates (E0153); whether there
+    /// was none.
+    fn environment_keeps(&mut self, reads: &[expr::Use], system_targets: &[VarId]) -> bool {
+        let mut reported = Vec::new();
+        for read in reads {
+            if read.time != Time::Next || !system_targets.contains(&read.var) || reported.contains(&read.var) {
+                continue;
+            }
+            reported.push(read.var);
+            let name = &self.scope.variables[read.var.0].name;
+            self.error(
+                Diagnostic::error(
+                    "E0153",
+                    format!("the environment cannot change `{name}`, which the system's move updates"),
+                    read.span,
+                    "updated by the system",
+                )
+                .with_note(format!("an input assigned in the `system` block belongs to the system: the environment's move keeps `{name}`"))
+                .with_help(format!("remove `{name}'` here, or make `{name}` an input the environment alone updates")),
+            );
+        }
+        reported.is_empty()
     }
 
     /// "describe the environment's moves: `environment { when u == left: x' == x - 1 }`",
@@ -1268,6 +1581,117 @@ fn keep(var: VarId, sort: Sort) -> Formula {
         Sort::Int | Sort::Real => {
             Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
         }
+    }
+}
+
+/// The conjuncts of `a && (b && c)` as written, parentheses dropped; iterative, so
+/// a chain is as deep as it is long.
+fn conjuncts(expr: &Expr) -> Vec<&Expr> {
+    let mut out = Vec::new();
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Paren(inner) => pending.push(inner),
+            ExprKind::Binary { op: BinaryOp::And, lhs, rhs } => {
+                pending.push(rhs);
+                pending.push(lhs);
+            }
+            _ => out.push(expr),
+        }
+    }
+    out
+}
+
+/// `x' == TERM` (or `x' <=> F`): the name on the left and the value.
+fn assignment(expr: &Expr) -> Option<(&Ident, &Expr)> {
+    let ExprKind::Binary { op: BinaryOp::Eq | BinaryOp::Iff, lhs, rhs } = &expr.kind else {
+        return None;
+    };
+    let mut lhs = lhs.as_ref();
+    while let ExprKind::Paren(inner) = &lhs.kind {
+        lhs = inner;
+    }
+    match &lhs.kind {
+        ExprKind::Name { name, primed: true } => Some((name, rhs)),
+        _ => None,
+    }
+}
+
+/// Whether a term's value is an integer whenever its variables' values are: int
+/// variables, integer constants and factors.
+fn integral(term: &Term, variables: &[Variable]) -> bool {
+    match term {
+        Term::Const(value) => value.is_integer(),
+        Term::Var(var, _) => variables[var.0].sort == Sort::Int,
+        Term::Add(parts) => parts.iter().all(|part| integral(part, variables)),
+        Term::Scale(factor, inner) => factor.is_integer() && integral(inner, variables),
+        Term::Ite(_, a, b) => integral(a, variables) && integral(b, variables),
+    }
+}
+
+/// A letter's output values, substituted into an update's condition and value.
+struct LetterValues {
+    values: BTreeMap<VarId, (EnumId, usize)>,
+}
+
+impl LetterValues {
+    fn new(scope: &Scope, letter: &Letter) -> Self {
+        let values = letter
+            .values
+            .iter()
+            .filter_map(|&(var, value)| match scope.variables[var.0].sort {
+                Sort::Enum(id) => Some((var, (id, value))),
+                _ => None,
+            })
+            .collect();
+        LetterValues { values }
+    }
+
+    fn rewrite<T>(&self, apply: impl FnOnce(&crate::ir::rewrite::Rewrite) -> T) -> T {
+        let enum_value = |var: VarId| self.values.get(&var).copied();
+        apply(&crate::ir::rewrite::Rewrite {
+            rename: &|var, time| Some((var, time)),
+            enum_value: &enum_value,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        })
+    }
+
+    fn formula(&self, formula: &Formula) -> Formula {
+        self.rewrite(|rewrite| crate::ir::rewrite::map_formula(formula, rewrite))
+    }
+
+    fn value(&self, value: &UpdateValue) -> UpdateValue {
+        self.rewrite(|rewrite| match value {
+            UpdateValue::Bool(formula) => UpdateValue::Bool(crate::ir::rewrite::map_formula(formula, rewrite)),
+            UpdateValue::Num(term) => UpdateValue::Num(crate::ir::rewrite::map_term(term, rewrite)),
+            UpdateValue::Enum(term) => UpdateValue::Enum(crate::ir::rewrite::map_enum(term, rewrite)),
+        })
+    }
+}
+
+/// The value that keeps `var` as it is.
+fn current_value(var: VarId, sort: Sort) -> UpdateValue {
+    match sort {
+        Sort::Bool => UpdateValue::Bool(Formula::BoolVar(var, Time::Current)),
+        Sort::Int | Sort::Real => UpdateValue::Num(Term::Var(var, Time::Current)),
+        Sort::Enum(_) => UpdateValue::Enum(EnumTerm::Var(var, Time::Current)),
+    }
+}
+
+/// `if condition then then else otherwise`, for values of one sort.
+fn ite_value(condition: Formula, then: UpdateValue, otherwise: UpdateValue) -> UpdateValue {
+    let condition = Box::new(condition);
+    match (then, otherwise) {
+        (UpdateValue::Bool(a), UpdateValue::Bool(b)) => {
+            UpdateValue::Bool(Formula::Ite(condition, Box::new(a), Box::new(b)))
+        }
+        (UpdateValue::Num(a), UpdateValue::Num(b)) => UpdateValue::Num(Term::Ite(condition, Box::new(a), Box::new(b))),
+        (UpdateValue::Enum(a), UpdateValue::Enum(b)) => {
+            UpdateValue::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)))
+        }
+        // The values of one variable have its sort (`update_value`).
+        (then, _) => then,
     }
 }
 

@@ -19,7 +19,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use crate::ir::eval::{eval_formula, eval_term, Valuation, Value};
 use crate::ir::{
     Comparison, EnumId, EnumTerm, EnvironmentBranch, Formula, Game, InputSensor, Letter, Player, PredicateSensor,
-    Rational, Role, Sort, Term, Time, VarId,
+    Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId,
 };
 use crate::syntax::ast::{
     BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, PlayerName, UnaryOp,
@@ -96,7 +96,8 @@ impl Reference<'_> {
         let mut inits = Vec::new();
         let mut init_mentions_turn = false;
         let mut system_clauses = Vec::new();
-        let mut environment = None;
+        let mut update_clauses: Vec<(Formula, Vec<(VarId, UpdateValue)>)> = Vec::new();
+        let mut environment_body = None;
         let mut observations: BTreeMap<VarId, Formula> = BTreeMap::new();
         let mut predicate_sensors = Vec::new();
         let mut specs = Vec::new();
@@ -106,12 +107,15 @@ impl Reference<'_> {
                     init_mentions_turn |= self.mentions(formula)?.turn;
                     inits.push(self.formula(formula)?);
                 }
-                ItemKind::System { clauses } => {
+                ItemKind::System { clauses, updates } => {
                     for clause in clauses {
                         system_clauses.push((self.formula(&clause.choice)?, self.formula(&clause.guard)?));
                     }
+                    for update in updates {
+                        update_clauses.push((self.formula(&update.guard)?, self.assignments(&update.update)?));
+                    }
                 }
-                ItemKind::Environment { body } => environment = Some(self.environment(body)?),
+                ItemKind::Environment { body } => environment_body = Some(body),
                 ItemKind::Observe { var, observation } => {
                     let condition = match observation {
                         Observation::Always(_) => Formula::Const(true),
@@ -148,15 +152,81 @@ impl Reference<'_> {
             }
             system_guards.push(Formula::And(guards));
         }
+        // semantics.md, "System updates": in a letter's move an assigned input takes the
+        // value of the first clause whose condition holds (the outputs read as the
+        // letter), else keeps its value; a letter whose new value leaves a range is not
+        // allowed there.
+        let mut targets: Vec<VarId> = Vec::new();
+        for (_, assignments) in &update_clauses {
+            for (var, _) in assignments {
+                if !targets.contains(var) {
+                    targets.push(*var);
+                }
+            }
+        }
+        targets.sort();
+        let mut system_updates = Vec::new();
+        for (letter, guard) in alphabet.iter().zip(system_guards.iter_mut()) {
+            let fixed: Vec<(VarId, EnumId, usize)> = letter
+                .values
+                .iter()
+                .filter_map(|&(var, value)| match scope.variables[var.0].sort {
+                    Sort::Enum(id) => Some((var, id, value)),
+                    _ => None,
+                })
+                .collect();
+            let mut updates = Vec::new();
+            let mut ranges = vec![guard.clone()];
+            for &var in &targets {
+                let variable = &scope.variables[var.0];
+                let mut value = match variable.sort {
+                    Sort::Bool => UpdateValue::Bool(Formula::BoolVar(var, Time::Current)),
+                    Sort::Int | Sort::Real => UpdateValue::Num(Term::Var(var, Time::Current)),
+                    Sort::Enum(_) => UpdateValue::Enum(EnumTerm::Var(var, Time::Current)),
+                };
+                for (condition, assignments) in update_clauses.iter().rev() {
+                    let Some((_, then)) = assignments.iter().find(|(target, _)| *target == var) else { continue };
+                    let condition = Box::new(at_letter(condition, &fixed));
+                    value = match (at_letter_value(then, &fixed), value) {
+                        (UpdateValue::Bool(a), UpdateValue::Bool(b)) => {
+                            UpdateValue::Bool(Formula::Ite(condition, Box::new(a), Box::new(b)))
+                        }
+                        (UpdateValue::Num(a), UpdateValue::Num(b)) => {
+                            UpdateValue::Num(Term::Ite(condition, Box::new(a), Box::new(b)))
+                        }
+                        (UpdateValue::Enum(a), UpdateValue::Enum(b)) => {
+                            UpdateValue::Enum(EnumTerm::Ite(condition, Box::new(a), Box::new(b)))
+                        }
+                        _ => return unexpected(format!("values of `{}` of different sorts", variable.name)),
+                    };
+                }
+                if let (Some((lo, hi)), UpdateValue::Num(term)) = (&variable.range, &value) {
+                    ranges.push(Formula::Compare(
+                        Comparison::Le,
+                        Term::Const(Rational::from_integer(lo.clone())),
+                        term.clone(),
+                    ));
+                    ranges.push(Formula::Compare(
+                        Comparison::Le,
+                        term.clone(),
+                        Term::Const(Rational::from_integer(hi.clone())),
+                    ));
+                }
+                updates.push(SystemUpdate { var, value });
+            }
+            *guard = Formula::And(ranges);
+            system_updates.push(updates);
+        }
+        let Some(body) = environment_body else {
+            return unexpected("the model has no `environment`");
+        };
+        let environment = self.environment(body, &targets)?;
         // semantics.md: an input with no `observe` line is never observed.
         let sensors = (0..scope.variables.len())
             .map(VarId)
             .filter(|var| scope.variables[var.0].role == Role::Input)
             .map(|var| InputSensor { var, condition: observations.remove(&var).unwrap_or(Formula::Const(false)) })
             .collect();
-        let Some(environment) = environment else {
-            return unexpected("the model has no `environment`");
-        };
         Ok(Game {
             name,
             enums: scope.enums.clone(),
@@ -164,6 +234,7 @@ impl Reference<'_> {
             alphabet,
             init: Formula::And(inits),
             system_guards,
+            system_updates,
             environment,
             sensors,
             predicate_sensors,
@@ -212,10 +283,20 @@ impl Reference<'_> {
     /// The environment's branches. semantics.md: in a guarded branch an input whose
     /// primed name the branch does not mention (directly or through a `define`)
     /// keeps its value; the plain form has no frame rule.
-    fn environment(&self, body: &EnvironmentBody) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
+    /// semantics.md: the plain form keeps the inputs the system updates and nothing
+    /// else (the branches never mention them primed, so the frame rule keeps them).
+    fn environment(
+        &self,
+        body: &EnvironmentBody,
+        system_targets: &[VarId],
+    ) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
         match body {
             EnvironmentBody::Formula(formula) => {
-                Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: self.formula(formula)? }])
+                let mut update = vec![self.formula(formula)?];
+                for &var in system_targets {
+                    update.push(keep(var, self.scope.variables[var.0].sort));
+                }
+                Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: Formula::And(update) }])
             }
             EnvironmentBody::Branches(branches) => {
                 let mut lowered = Vec::new();
@@ -234,6 +315,50 @@ impl Reference<'_> {
                 Ok(lowered)
             }
         }
+    }
+
+    /// The assignments `x' == TERM && ...` of a system update, each value lowered over
+    /// the current state (the outputs are replaced by the letter later).
+    fn assignments(&self, expr: &Expr) -> Result<Vec<(VarId, UpdateValue)>, ReferenceError> {
+        let mut out = Vec::new();
+        let mut pending = vec![expr];
+        while let Some(expr) = pending.pop() {
+            let ExprKind::Binary { op, lhs, rhs } = &expr.kind else {
+                match &expr.kind {
+                    ExprKind::Paren(inner) => pending.push(inner),
+                    _ => return unexpected("a system update that is not an assignment"),
+                }
+                continue;
+            };
+            match op {
+                BinaryOp::And => {
+                    pending.push(rhs);
+                    pending.push(lhs);
+                }
+                BinaryOp::Eq | BinaryOp::Iff => {
+                    let mut target = lhs.as_ref();
+                    while let ExprKind::Paren(inner) = &target.kind {
+                        target = inner;
+                    }
+                    let ExprKind::Name { name, primed: true } = &target.kind else {
+                        return unexpected("a system update whose left side is not a primed input");
+                    };
+                    let var = self.variable(name)?;
+                    let value = match self.scope.variables[var.0].sort {
+                        Sort::Bool => UpdateValue::Bool(self.formula(rhs)?),
+                        Sort::Int | Sort::Real => UpdateValue::Num(self.num(rhs, false)?),
+                        Sort::Enum(id) => match self.lower(rhs, false, Some(id))? {
+                            Lowered::Enum(term, _) => UpdateValue::Enum(term),
+                            Lowered::Bare(value) => UpdateValue::Enum(self.bare(&value, Some(id))?.0),
+                            _ => return unexpected("an enum input assigned something else"),
+                        },
+                    };
+                    out.push((var, value));
+                }
+                _ => return unexpected("a system update that is not an assignment"),
+            }
+        }
+        Ok(out)
     }
 
     fn variable(&self, ident: &Ident) -> Result<VarId, ReferenceError> {
@@ -504,6 +629,59 @@ fn constant(term: &Term) -> Option<Rational> {
     let mut has_variable = false;
     term.for_each_var(&mut |_, _| has_variable = true);
     (!has_variable).then(|| eval_term(term, &Valuation::current(&[], Player::System)))
+}
+
+/// `formula` with every current output replaced by the letter's value (output, its
+/// enum, the value's index), nothing folded.
+fn at_letter(formula: &Formula, letter: &[(VarId, EnumId, usize)]) -> Formula {
+    let recurse = |inner: &Formula| Box::new(at_letter(inner, letter));
+    match formula {
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Turn(_) => formula.clone(),
+        Formula::Not(inner) => Formula::Not(recurse(inner)),
+        Formula::And(parts) => Formula::And(parts.iter().map(|part| at_letter(part, letter)).collect()),
+        Formula::Or(parts) => Formula::Or(parts.iter().map(|part| at_letter(part, letter)).collect()),
+        Formula::Implies(a, b) => Formula::Implies(recurse(a), recurse(b)),
+        Formula::Iff(a, b) => Formula::Iff(recurse(a), recurse(b)),
+        Formula::Ite(c, a, b) => Formula::Ite(recurse(c), recurse(a), recurse(b)),
+        Formula::Compare(op, a, b) => Formula::Compare(*op, term_at_letter(a, letter), term_at_letter(b, letter)),
+        Formula::EnumEq(a, b) => Formula::EnumEq(enum_at_letter(a, letter), enum_at_letter(b, letter)),
+    }
+}
+
+fn term_at_letter(term: &Term, letter: &[(VarId, EnumId, usize)]) -> Term {
+    match term {
+        Term::Const(_) | Term::Var(..) => term.clone(),
+        Term::Add(parts) => Term::Add(parts.iter().map(|part| term_at_letter(part, letter)).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(term_at_letter(inner, letter))),
+        Term::Ite(c, a, b) => Term::Ite(
+            Box::new(at_letter(c, letter)),
+            Box::new(term_at_letter(a, letter)),
+            Box::new(term_at_letter(b, letter)),
+        ),
+    }
+}
+
+fn enum_at_letter(term: &EnumTerm, letter: &[(VarId, EnumId, usize)]) -> EnumTerm {
+    match term {
+        EnumTerm::Var(var, Time::Current) => match letter.iter().find(|(output, ..)| output == var) {
+            Some(&(_, id, value)) => EnumTerm::Value(id, value),
+            None => term.clone(),
+        },
+        EnumTerm::Value(..) | EnumTerm::Var(..) => term.clone(),
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(at_letter(c, letter)),
+            Box::new(enum_at_letter(a, letter)),
+            Box::new(enum_at_letter(b, letter)),
+        ),
+    }
+}
+
+fn at_letter_value(value: &UpdateValue, letter: &[(VarId, EnumId, usize)]) -> UpdateValue {
+    match value {
+        UpdateValue::Bool(formula) => UpdateValue::Bool(at_letter(formula, letter)),
+        UpdateValue::Num(term) => UpdateValue::Num(term_at_letter(term, letter)),
+        UpdateValue::Enum(term) => UpdateValue::Enum(enum_at_letter(term, letter)),
+    }
 }
 
 /// `x' == x` (`<=>` for bools).

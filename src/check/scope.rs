@@ -110,10 +110,14 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
             }
             ItemKind::Define { body, .. } => stack.push(body),
             ItemKind::Init { formula } | ItemKind::Spec { formula } => stack.push(formula),
-            ItemKind::System { clauses } => {
+            ItemKind::System { clauses, updates } => {
                 for clause in clauses {
                     stack.push(&clause.choice);
                     stack.push(&clause.guard);
+                }
+                for update in updates {
+                    stack.push(&update.guard);
+                    stack.push(&update.update);
                 }
             }
             ItemKind::Environment { body } => match body {

@@ -1,1 +1,122 @@
 //! tests
+
+use super::check_source;
+use crate::ir::eval::{after_system_move, eval_formula, Valuation, Value};
+use crate::ir::{Game, Player, Rational};
+
+/// A counter the system steps in its own move: `inc` adds one, `dec` is allowed from 1
+/// on, every other letter resets it (the second clause, which `inc` and `dec` never
+/// reach because the first clause that holds decides), and `d` is the environment's.
+const COUNTER: &str = "\
+game counter
+enum Cmd { inc, dec, hold }
+input n: int[0..3]
+input d: int[0..1]
+output u: Cmd
+observe n always
+observe d always
+init n == 0 && d == 0 && u == hold
+system {
+  allow u == dec when n >= 1
+  when u == inc: n' == n + 1
+  when u == dec: n' == n - 1
+  when true: n' == 0
+}
+environment d' == 0 || d' == 1
+always not n == 3 && d == 1
+";
+
+fn game(source: &str) -> Game {
+    let (_, checked) = check_source(source);
+    checked.game.unwrap_or_else(|| panic!("the model checks: {:?}", checked.diagnostics))
+}
+
+fn letter(game: &Game, name: &str) -> usize {
+    (0..game.alphabet.len()).find(|&index| game.letter_name(&game.alphabet[index]) == name).expect("a letter")
+}
+
+/// `n = value, d = 0, u = hold`, in variable order.
+fn state(n: i64) -> Vec<Value> {
+    vec![
+        Value::Num(Rational::from_integer(num_bigint::BigInt::from(n))),
+        Value::Num(Rational::from_integer(num_bigint::BigInt::from(0))),
+        Value::Enum(2),
+    ]
+}
+
+#[test]
+fn a_letter_takes_the_value_of_the_first_update_whose_condition_holds() {
+    let game = game(COUNTER);
+    let after = |name: &str, n: i64| after_system_move(&game, &state(n), letter(&game, name))[0].clone();
+    assert_eq!(after("inc", 1), Value::Num(Rational::from_integer(num_bigint::BigInt::from(2))));
+    assert_eq!(after("dec", 2), Value::Num(Rational::from_integer(num_bigint::BigInt::from(1))));
+    assert_eq!(after("hold", 2), Value::Num(Rational::from_integer(num_bigint::BigInt::from(0))));
+    // The outputs of the state after the move are the letter's.
+    assert_eq!(after_system_move(&game, &state(1), letter(&game, "inc"))[2], Value::Enum(0));
+}
+
+#[test]
+fn a_letter_whose_update_leaves_the_range_is_not_allowed_there() {
+    let game = game(COUNTER);
+    let allowed = |name: &str, n: i64| {
+        eval_formula(&game.system_guards[letter(&game, name)], &Valuation::current(&state(n), Player::System))
+    };
+    assert!(allowed("inc", 2));
+    assert!(!allowed("inc", 3), "n' == 4 leaves int[0..3]");
+    assert!(!allowed("dec", 0), "the allow clause");
+    assert!(allowed("hold", 3));
+}
+
+#[test]
+fn the_system_transition_applies_the_update_and_keeps_the_other_inputs() {
+    let game = game(COUNTER);
+    let transition = game.system_transition(letter(&game, "inc"));
+    let holds = |n: i64, next_n: i64, next_d: i64| {
+        let next = vec![
+            Value::Num(Rational::from_integer(num_bigint::BigInt::from(next_n))),
+            Value::Num(Rational::from_integer(num_bigint::BigInt::from(next_d))),
+            Value::Enum(0),
+        ];
+        eval_formula(&transition, &Valuation::new(&state(n), &next, Player::System))
+    };
+    assert!(holds(1, 2, 0));
+    assert!(!holds(1, 1, 0), "n is updated, not kept");
+    assert!(!holds(1, 2, 1), "d is kept");
+}
+
+#[test]
+fn the_plain_environment_form_keeps_the_inputs_the_system_updates() {
+    let game = game(COUNTER);
+    let transition = game.environment_transition();
+    let moves = |next_n: i64| {
+        let next = vec![
+            Value::Num(Rational::from_integer(num_bigint::BigInt::from(next_n))),
+            Value::Num(Rational::from_integer(num_bigint::BigInt::from(1))),
+            Value::Enum(2),
+        ];
+        eval_formula(&transition, &Valuation::new(&state(1), &next, Player::Environment))
+    };
+    assert!(moves(1));
+    assert!(!moves(2), "the environment's formula does not mention n', yet n is kept");
+}
+
+#[test]
+fn outputs_in_an_update_are_the_letter_being_chosen() {
+    // `u == inc` is the letter of this move, not the previous one: from a state whose
+    // output is `hold`, playing `inc` increments.
+    let game = game(COUNTER);
+    let from_hold = state(0);
+    assert_eq!(
+        after_system_move(&game, &from_hold, letter(&game, "inc"))[0],
+        Value::Num(Rational::from_integer(num_bigint::BigInt::from(1)))
+    );
+}
+
+#[test]
+fn a_model_without_system_updates_has_none() {
+    let game = game(
+        &COUNTER.replace("  when u == inc: n' == n + 1\n  when u == dec: n' == n - 1\n  when true: n' == 0\n", ""),
+    );
+    assert!(!game.has_system_updates());
+    assert!(game.system_updates.iter().all(Vec::is_empty));
+}

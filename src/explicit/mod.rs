@@ -282,13 +282,29 @@ impl Solver<'_> {
         self.env_succ[index].as_deref().unwrap_or(&[])
     }
 
-    fn system_successor(&self, state: StateId, letter: usize) -> StateId {
+    /// The state a system move with `letter` leads to: the outputs set to the letter
+    /// and the inputs it updates to their values (evaluated here); `None` when a new
+    /// value is outside its variable's domain.
+    fn system_successor(&self, state: StateId, letter: usize) -> Option<StateId> {
         let mut combo = state as usize / 2;
+        let updates = self.game.updates_of(letter);
+        if !updates.is_empty() {
+            let valuation = Valuation::current(self.values(state), Player::System);
+            let values: Vec<(usize, Value)> = updates
+                .iter()
+                .map(|update| (update.var.0, crate::ir::eval::eval_update(&update.value, &valuation)))
+                .collect();
+            for (var, value) in values {
+                let index = self.space.domains[var].iter().position(|known| *known == value)?;
+                combo -= self.space.digit(combo, var) * self.space.strides[var];
+                combo += index * self.space.strides[var];
+            }
+        }
         for &(var, value) in &self.game.alphabet[letter].values {
             combo -= self.space.digit(combo, var.0) * self.space.strides[var.0];
             combo += value * self.space.strides[var.0];
         }
-        state_id(combo, Player::Environment)
+        Some(state_id(combo, Player::Environment))
     }
 
     /// Splits a set of states into observation classes, each sorted.
@@ -390,7 +406,11 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
                         mixed |= holds != 0;
                         continue;
                     }
-                    let post = set.iter().map(|&s| solver.system_successor(s, letter));
+                    let Some(post) =
+                        set.iter().map(|&s| solver.system_successor(s, letter)).collect::<Option<Vec<StateId>>>()
+                    else {
+                        continue;
+                    };
                     let mut targets = Vec::new();
                     for class in solver.split(post) {
                         targets.push(intern(class, &mut sets, &mut queue)?);

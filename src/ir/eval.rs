@@ -129,6 +129,29 @@ pub fn eval_enum_term(term: &EnumTerm, valuation: &Valuation) -> usize {
     }
 }
 
+/// The value a system update gives its variable in `valuation`'s current state.
+pub fn eval_update(value: &super::UpdateValue, valuation: &Valuation) -> Value {
+    match value {
+        super::UpdateValue::Bool(formula) => Value::Bool(eval_formula(formula, valuation)),
+        super::UpdateValue::Num(term) => Value::Num(eval_term(term, valuation)),
+        super::UpdateValue::Enum(term) => Value::Enum(eval_enum_term(term, valuation)),
+    }
+}
+
+/// The state a system move with `letter` leads to from `current`: the outputs set to
+/// the letter, the inputs it updates to their new values, the rest kept.
+pub fn after_system_move(game: &super::Game, current: &[Value], letter: usize) -> Vec<Value> {
+    let valuation = Valuation::current(current, super::Player::System);
+    let mut next = current.to_vec();
+    for update in game.updates_of(letter) {
+        next[update.var.0] = eval_update(&update.value, &valuation);
+    }
+    for &(var, value) in &game.alphabet[letter].values {
+        next[var.0] = Value::Enum(value);
+    }
+    next
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -642,6 +642,7 @@ mod tests {
             alphabet: Vec::new(),
             init: Formula::Const(true),
             system_guards: Vec::new(),
+            system_updates: Vec::new(),
             environment: Vec::new(),
             sensors: Vec::new(),
             predicate_sensors: Vec::new(),

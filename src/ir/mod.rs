@@ -1,5 +1,6 @@
 //! The typed first-order IR of a game: variables with sorts, the alphabet Σ, the
-//! initial condition, the two transition relations, the sensor model and the unsafe
+//! initial condition, the two transition relations (the system's: a letter and the
+//! deterministic updates it makes), the sensor model and the unsafe
 //! states. The checker produces it; the engine consumes it. It does not know the
 //! solver, and it prints itself as valid psg syntax (see [`print`]).
 
@@ -320,6 +321,36 @@ pub struct EnvironmentBranch {
     pub update: Formula,
 }
 
+/// The value a system move gives a variable: a term over the current inputs (the
+/// letter's outputs are already substituted), of the variable's sort.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum UpdateValue {
+    Bool(Formula),
+    Num(Term),
+    Enum(EnumTerm),
+}
+
+/// `var' == value` in a system move (docs/semantics.md, "System updates"): `var` is an
+/// always-observed input that only the system changes.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct SystemUpdate {
+    pub var: VarId,
+    pub value: UpdateValue,
+}
+
+impl SystemUpdate {
+    /// `var' == value` as a formula over current and next variables.
+    pub fn formula(&self) -> Formula {
+        match &self.value {
+            UpdateValue::Bool(value) => {
+                Formula::Iff(Box::new(Formula::BoolVar(self.var, Time::Next)), Box::new(value.clone()))
+            }
+            UpdateValue::Num(value) => Formula::Compare(Comparison::Eq, Term::Var(self.var, Time::Next), value.clone()),
+            UpdateValue::Enum(value) => EnumTerm::Var(self.var, Time::Next).eq(value.clone()),
+        }
+    }
+}
+
 /// A whole game, ready for the engine.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Game {
@@ -335,6 +366,11 @@ pub struct Game {
     /// For each letter of the alphabet (same index), when the system may choose it:
     /// a formula over outputs and always-observable inputs.
     pub system_guards: Vec<Formula>,
+    /// For each letter (same index): the inputs its move changes, each at most once, in
+    /// declaration order; every other input keeps its value. The guard of the letter
+    /// already says that the new values are in range. Empty lists when the model has no
+    /// system updates.
+    pub system_updates: Vec<Vec<SystemUpdate>>,
     /// The alternatives of the environment's move (at least one).
     pub environment: Vec<EnvironmentBranch>,
     /// One sensor per input, in the order of the inputs.
@@ -483,24 +519,35 @@ impl Game {
     }
 
     /// The system's transition relation T₁ for one letter: the letter is allowed, the
-    /// next outputs are the letter, and the inputs keep their values.
+    /// next outputs are the letter, the inputs the letter updates take their new values
+    /// and the other inputs keep theirs.
     pub fn system_transition(&self, letter_index: usize) -> Formula {
         let letter = &self.alphabet[letter_index];
-        let keep_inputs = self.inputs().map(|var| match self.var(var).sort {
-            Sort::Bool => Formula::Iff(
-                Box::new(Formula::BoolVar(var, Time::Next)),
-                Box::new(Formula::BoolVar(var, Time::Current)),
-            ),
-            Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
-            Sort::Int | Sort::Real => {
-                Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
-            }
+        let updates = self.updates_of(letter_index);
+        let inputs = self.inputs().map(|var| match updates.iter().find(|update| update.var == var) {
+            Some(update) => update.formula(),
+            None => keep(var, self.var(var).sort),
         });
         Formula::and(
             [self.system_guards[letter_index].clone(), self.letter_formula(letter, Time::Next)]
                 .into_iter()
-                .chain(keep_inputs),
+                .chain(inputs),
         )
+    }
+
+    /// The updates of a letter's move (none for a game built without them).
+    pub fn updates_of(&self, letter_index: usize) -> &[SystemUpdate] {
+        self.system_updates.get(letter_index).map_or(&[], Vec::as_slice)
+    }
+
+    /// Whether some letter's move changes an input.
+    pub fn has_system_updates(&self) -> bool {
+        self.system_updates.iter().any(|updates| !updates.is_empty())
+    }
+
+    /// Whether some letter's move may change `var`.
+    pub fn system_updates_var(&self, var: VarId) -> bool {
+        self.system_updates.iter().flatten().any(|update| update.var == var)
     }
 
     /// How a letter is written: `right`, or `(right, on)` with several outputs.
@@ -517,6 +564,19 @@ impl Game {
             names[0].to_string()
         } else {
             format!("({})", names.join(", "))
+        }
+    }
+}
+
+/// `var' == var` for a variable of `sort` (`<=>` for Booleans).
+pub fn keep(var: VarId, sort: Sort) -> Formula {
+    match sort {
+        Sort::Bool => {
+            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Next)), Box::new(Formula::BoolVar(var, Time::Current)))
+        }
+        Sort::Enum(_) => EnumTerm::Var(var, Time::Next).eq(EnumTerm::Var(var, Time::Current)),
+        Sort::Int | Sort::Real => {
+            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Next), Term::Var(var, Time::Current))
         }
     }
 }

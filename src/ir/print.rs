@@ -371,8 +371,13 @@ pub fn print_game(game: &Game) -> String {
         let _ = writeln!(out, "invariant: {}", game.show(&invariant));
     }
     let _ = writeln!(out, "system:");
-    for (letter, guard) in letters.iter().zip(&game.system_guards) {
+    for (index, (letter, guard)) in letters.iter().zip(&game.system_guards).enumerate() {
         let _ = writeln!(out, "  {letter} allowed when {}", game.show(guard));
+        let updates = game.updates_of(index);
+        if !updates.is_empty() {
+            let sets = Formula::and(updates.iter().map(crate::ir::SystemUpdate::formula));
+            let _ = writeln!(out, "  {letter} sets {}", game.show(&sets));
+        }
     }
     let _ = writeln!(out, "environment:");
     for branch in &game.environment {

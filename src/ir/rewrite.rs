@@ -40,17 +40,24 @@ pub fn pin_state(game: &Game, values: &[Value]) -> Formula {
 pub fn shift_to_next(formula: &Formula) -> Formula {
     map_formula(
         formula,
-        &Rewrite { rename: &|var, _| Some((var, Time::Next)), enum_value: &|_| None, number: &|_, _| None },
+        &Rewrite {
+            rename: &|var, _| Some((var, Time::Next)),
+            enum_value: &|_| None,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        },
     )
 }
 
 /// How [`map_formula`] rewrites variables: `rename` gives a variable (and time) its
 /// new name, `enum_value` the value an enum variable is replaced by, `number` the
-/// constant a numeric variable is replaced by (`None`: kept).
+/// constant a numeric variable is replaced by, `truth` the one a Boolean variable is
+/// replaced by (`None`: kept).
 pub struct Rewrite<'a> {
     pub rename: &'a dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
     pub enum_value: &'a dyn Fn(VarId) -> Option<(EnumId, usize)>,
     pub number: &'a dyn Fn(VarId, Time) -> Option<Rational>,
+    pub truth: &'a dyn Fn(VarId, Time) -> Option<bool>,
 }
 
 /// Rebuilds `formula` with its variables rewritten; enum comparisons between values,
@@ -59,10 +66,13 @@ pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
     let recurse = |inner: &Formula| map_formula(inner, rewrite);
     match formula {
         Formula::Const(_) | Formula::Turn(_) => formula.clone(),
-        Formula::BoolVar(var, time) => {
-            let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
-            Formula::BoolVar(var, time)
-        }
+        Formula::BoolVar(var, time) => match (rewrite.truth)(*var, *time) {
+            Some(value) => Formula::Const(value),
+            None => {
+                let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
+                Formula::BoolVar(var, time)
+            }
+        },
         Formula::Not(inner) => recurse(inner).negate(),
         Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
         Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
@@ -90,7 +100,8 @@ pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
     }
 }
 
-fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
+/// [`map_formula`] for a numeric term.
+pub fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
     match term {
         Term::Const(_) => term.clone(),
         Term::Var(var, time) => match (rewrite.number)(*var, *time) {
@@ -108,7 +119,8 @@ fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
     }
 }
 
-fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
+/// [`map_formula`] for an enum term.
+pub fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
     match term {
         EnumTerm::Value(..) => term.clone(),
         EnumTerm::Var(var, time) => match (rewrite.enum_value)(*var) {

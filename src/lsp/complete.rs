@@ -332,11 +332,21 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
         Some(Token::System) => {
             if at_line_start || previous == Some(Token::LBrace) {
                 completions.candidates.push(keyword("allow", 0));
+                completions.candidates.push(keyword("when", 1));
                 return completions;
             }
             let allow = in_declaration.iter().rposition(|t| *t == Token::Allow);
             let when = in_declaration.iter().rposition(|t| *t == Token::When);
+            let colon = in_declaration.iter().rposition(|t| *t == Token::Colon);
+            // An `allow` clause has one `when`; a later `when` starts an update of the
+            // system's move (`when u == inc: n' == n + 1`).
+            let allows_when =
+                allow.and_then(|a| in_declaration[a..].iter().position(|t| *t == Token::When).map(|w| a + w));
             match (allow, when) {
+                (_, Some(w)) if Some(w) != allows_when && allow.is_none_or(|a| w > a) => match colon {
+                    Some(c) if c > w => Place::UPDATE,
+                    _ => Place::GUARD,
+                },
                 (Some(a), Some(w)) if w > a => Place::GUARD,
                 (Some(_), _) => {
                     completions.candidates.push(keyword("when", 2));

@@ -422,8 +422,8 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 item.span,
                 vec![],
             ),
-            ItemKind::System { clauses } => {
-                let children = clauses
+            ItemKind::System { clauses, updates } => {
+                let mut children: Vec<_> = clauses
                     .iter()
                     .map(|c| {
                         let name = format!("allow {}", text(c.choice.span));
@@ -438,6 +438,11 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                         )
                     })
                     .collect();
+                children.extend(updates.iter().map(|b| {
+                    let name = format!("when {}", text(b.guard.span));
+                    symbol(document, name, Some(text(b.update.span)), SymbolKind::KEY, b.span, b.span, vec![])
+                }));
+                children.sort_by_key(|child| (child.range.start.line, child.range.start.character));
                 symbol(document, "system".into(), None, SymbolKind::MODULE, item.span, item.span, children)
             }
             ItemKind::Environment { body } => {

@@ -251,7 +251,9 @@ impl Search<'_> {
 
     fn system(&mut self, at: usize, knowledge: &Formula) -> Option<Ranked> {
         // The system's outputs are observed, so all states of the set have the same
-        // ones: the knowledge after letter σ is the set with σ's outputs.
+        // ones: the knowledge after letter σ is the set with σ's outputs (and the
+        // inputs σ updates, always observed and so one value in all of it, at their
+        // new values).
         let state = self.model(&[knowledge, &Formula::Turn(Player::System)])?;
         let inputs_only = without_outputs(self.game, knowledge, &state);
         let mut successors = Vec::new();
@@ -263,7 +265,7 @@ impl Search<'_> {
                 continue;
             }
             let after = Formula::and([
-                inputs_only.clone(),
+                after_updates(self.game, &inputs_only, &state, letter),
                 self.game.letter_formula(&self.game.alphabet[letter], Time::Current),
             ]);
             let child = self
@@ -331,7 +333,43 @@ fn without_outputs(game: &Game, knowledge: &Formula, state: &[Value]) -> Formula
     let enum_value = |var| values.get(&var).copied();
     map_formula(
         knowledge,
-        &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &enum_value, number: &|_, _| None },
+        &Rewrite {
+            rename: &|var, time| Some((var, time)),
+            enum_value: &enum_value,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        },
+    )
+}
+
+/// `knowledge` after a system move with `letter` that updates inputs: each updated
+/// input's old value (the same in every state of the set, since it is always observed)
+/// substituted, and its new value, computed from `state`, conjoined.
+fn after_updates(game: &Game, knowledge: &Formula, state: &[Value], letter: usize) -> Formula {
+    let updates = game.updates_of(letter);
+    if updates.is_empty() {
+        return knowledge.clone();
+    }
+    let old = |var: VarId| updates.iter().any(|update| update.var == var).then(|| &state[var.0]);
+    let enum_value = |var: VarId| match (old(var), game.var(var).sort) {
+        (Some(Value::Enum(index)), Sort::Enum(id)) => Some((id, *index)),
+        _ => None,
+    };
+    let number = |var: VarId, time| match (old(var), time) {
+        (Some(Value::Num(value)), Time::Current) => Some(value.clone()),
+        _ => None,
+    };
+    let truth = |var: VarId, time| match (old(var), time) {
+        (Some(Value::Bool(value)), Time::Current) => Some(*value),
+        _ => None,
+    };
+    let rest = map_formula(
+        knowledge,
+        &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &enum_value, number: &number, truth: &truth },
+    );
+    let next = crate::ir::eval::after_system_move(game, state, letter);
+    Formula::and(
+        std::iter::once(rest).chain(updates.iter().map(|update| value_formula(game, update.var, &next[update.var.0]))),
     )
 }
 
@@ -349,8 +387,15 @@ fn pinned(post: &Formula, observation: &Formula) -> Formula {
         numbers.insert(*var, value.clone());
     }
     let number = |var, time| if time == Time::Current { numbers.get(&var).cloned() } else { None };
-    let substituted =
-        map_formula(post, &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &|_| None, number: &number });
+    let substituted = map_formula(
+        post,
+        &Rewrite {
+            rename: &|var, time| Some((var, time)),
+            enum_value: &|_| None,
+            number: &number,
+            truth: &|_, _| None,
+        },
+    );
     Formula::and([crate::ir::linear::without_redundant_bounds(substituted), observation.clone()])
 }
 

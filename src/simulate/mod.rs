@@ -331,9 +331,7 @@ fn closed_loop(
                 if !eval_formula(&game.system_guards[index], &valuation) {
                     return run(steps, Outcome::ControllerFailed(format!("`{letter}` is not allowed here")));
                 }
-                for &(var, value) in &game.alphabet[index].values {
-                    values[var.0] = Value::Enum(value);
-                }
+                values = crate::ir::eval::after_system_move(game, &values, index);
                 turn = Player::Environment;
             }
             (Player::Environment, _) => match environment_move(game, &values, &mut random, options) {

@@ -612,13 +612,24 @@ impl<'g> Encoder<'g> {
     }
 
     /// What `formula` (over copy `copy`) says of the state a system move with `letter`
-    /// leads to from copy `copy`: the letter's outputs replaced by its values, the turn
-    /// by the environment's. The inputs keep their values in a system move, so the
-    /// precondition Pre₁ needs this substitution (and the guard), no quantifier
-    /// elimination. `None` when z3 gives back no formula.
+    /// leads to from copy `copy`: the letter's outputs replaced by its values, the
+    /// inputs it updates by their new values (terms over copy `copy`), the turn by the
+    /// environment's. A system move is deterministic, so the precondition Pre₁ needs
+    /// this substitution (and the guard), no quantifier elimination. `None` when z3
+    /// gives back no formula.
     pub fn after_system_move(&mut self, formula: &SmtFormula, letter: usize, copy: CopyId) -> Option<SmtFormula> {
         let mut from: Vec<Dynamic> = Vec::new();
         let mut to: Vec<Dynamic> = Vec::new();
+        let game = self.game;
+        for update in game.updates_of(letter) {
+            from.push(self.var(update.var, copy));
+            to.push(match (&update.value, game.var(update.var).sort) {
+                (crate::ir::UpdateValue::Bool(value), _) => self.encode(value, copy, copy).into(),
+                (crate::ir::UpdateValue::Num(value), Sort::Int) => self.int_term(value, copy, copy).into(),
+                (crate::ir::UpdateValue::Num(value), _) => self.real_term(value, copy, copy).into(),
+                (crate::ir::UpdateValue::Enum(value), _) => self.enum_term(value, copy, copy).into(),
+            });
+        }
         for &(var, value) in &self.game.alphabet[letter].values {
             from.push(self.var(var, copy));
             to.push(Int::from_u64(value as u64).into());

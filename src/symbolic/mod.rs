@@ -59,22 +59,34 @@ pub const MAX_TREE_NODES: usize = 100_000;
 pub struct NotApplicable {
     /// The inputs whose sensor is not `always`.
     pub hidden: Vec<String>,
+    /// The inputs the system's moves update (docs/semantics.md, "System updates"),
+    /// which this engine does not support yet.
+    pub updated: Vec<String>,
 }
 
 impl std::fmt::Display for NotApplicable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let names: Vec<String> = self.hidden.iter().map(|name| format!("`{name}`")).collect();
+        if !self.hidden.is_empty() {
+            let names: Vec<String> = self.hidden.iter().map(|name| format!("`{name}`")).collect();
+            return write!(
+                f,
+                "the symbolic engine needs every input observed always, and {} {} not (`observe {} always` would make it so)",
+                names.join(", "),
+                if names.len() == 1 { "is" } else { "are" },
+                self.hidden.first().map_or("x", String::as_str)
+            );
+        }
+        let names: Vec<String> = self.updated.iter().map(|name| format!("`{name}`")).collect();
         write!(
             f,
-            "the symbolic engine needs every input observed always, and {} {} not (`observe {} always` would make it so)",
-            names.join(", "),
-            if names.len() == 1 { "is" } else { "are" },
-            self.hidden.first().map_or("x", String::as_str)
+            "the symbolic engine does not support system updates yet, and the system's moves update {}; use `--engine cegar`",
+            names.join(", ")
         )
     }
 }
 
-/// Whether the symbolic engine decides `game`: every input's sensor is `always`.
+/// Whether the symbolic engine decides `game`: every input's sensor is `always`, and
+/// no system move updates an input.
 pub fn applies(game: &Game) -> Result<(), NotApplicable> {
     let hidden: Vec<String> = game
         .sensors
@@ -82,10 +94,12 @@ pub fn applies(game: &Game) -> Result<(), NotApplicable> {
         .filter(|sensor| sensor.condition != Formula::Const(true))
         .map(|sensor| game.var(sensor.var).name.clone())
         .collect();
-    if hidden.is_empty() {
+    let updated: Vec<String> =
+        game.inputs().filter(|var| game.system_updates_var(*var)).map(|var| game.var(var).name.clone()).collect();
+    if hidden.is_empty() && updated.is_empty() {
         Ok(())
     } else {
-        Err(NotApplicable { hidden })
+        Err(NotApplicable { hidden, updated })
     }
 }
 
@@ -1025,7 +1039,12 @@ pub fn specialise(game: &Game, formula: &Formula, turn: Player, letter: &Letter)
     let enum_value = |var| values.get(&var).copied();
     let fixed = map_formula(
         formula,
-        &Rewrite { rename: &|var, time| Some((var, time)), enum_value: &enum_value, number: &|_, _| None },
+        &Rewrite {
+            rename: &|var, time| Some((var, time)),
+            enum_value: &enum_value,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        },
     );
     fold_turn(&fixed, turn)
 }

@@ -44,8 +44,10 @@ pub enum ItemKind {
     Define { name: Ident, body: Expr },
     /// `init FORMULA`
     Init { formula: Expr },
-    /// `system { allow FORMULA when FORMULA ... }`
-    System { clauses: Vec<AllowClause> },
+    /// `system { allow FORMULA when FORMULA ... when FORMULA: UPDATE ... }`: the
+    /// `allow` clauses and the updates of the system's move, each in source order (the
+    /// formatter interleaves them again by position).
+    System { clauses: Vec<AllowClause>, updates: Vec<Branch> },
     /// `environment { when G: F ... }` or `environment FORMULA`
     Environment { body: EnvironmentBody },
     /// `always not FORMULA`
@@ -114,6 +116,13 @@ pub struct AllowClause {
     pub span: Span,
 }
 
+/// One clause of the `system` block, as the grammar meets it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SystemPart {
+    Allow(AllowClause),
+    Update(Branch),
+}
+
 /// The two forms of the `environment` declaration.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EnvironmentBody {
@@ -123,7 +132,8 @@ pub enum EnvironmentBody {
     Formula(Expr),
 }
 
-/// `when GUARD: UPDATE` in the `environment` block.
+/// `when GUARD: UPDATE` in the `environment` block, and in the `system` block (a
+/// deterministic update of the system's move, see docs/semantics.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Branch {
     pub guard: Expr,
@@ -383,7 +393,11 @@ impl Item {
                 _ => Vec::new(),
             },
             ItemKind::Sensor { predicate, condition, .. } => std::iter::once(predicate).chain(condition).collect(),
-            ItemKind::System { clauses } => clauses.iter().flat_map(|clause| [&clause.choice, &clause.guard]).collect(),
+            ItemKind::System { clauses, updates } => {
+                let mut exprs: Vec<&Expr> = clauses.iter().flat_map(|clause| [&clause.choice, &clause.guard]).collect();
+                exprs.extend(updates.iter().flat_map(|update| [&update.guard, &update.update]));
+                exprs
+            }
             ItemKind::Environment { body: EnvironmentBody::Branches(branches) } => {
                 branches.iter().flat_map(|branch| [&branch.guard, &branch.update]).collect()
             }

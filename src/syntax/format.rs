@@ -125,7 +125,7 @@ impl Printer<'_> {
         self.remaining_comments("", item.span.start);
         self.gap(item.span.start);
         match &item.kind {
-            ItemKind::System { clauses } => self.system(item, clauses),
+            ItemKind::System { clauses, updates } => self.system(item, clauses, updates),
             ItemKind::Environment { body: EnvironmentBody::Branches(branches) } => self.environment(item, branches),
             _ => {
                 self.inner_comments("", item.span);
@@ -152,16 +152,49 @@ impl Printer<'_> {
         self.finish_line(item.span.end);
     }
 
-    fn system(&mut self, item: &Item, clauses: &[AllowClause]) {
+    /// The `allow` clauses and the updates in source order, so that comments stay
+    /// where they were; updates are aligned like environment branches.
+    fn system(&mut self, item: &Item, clauses: &[AllowClause], updates: &[Branch]) {
         self.block_header(item, "system");
-        for clause in clauses {
-            self.remaining_comments("  ", clause.span.start);
-            self.gap(clause.span.start);
-            self.inner_comments("  ", clause.span);
-            self.out.push_str(&format!("  allow {} when {}", expr(&clause.choice), expr(&clause.guard)));
-            self.finish_line(clause.span.end);
+        let guards: Vec<String> = updates.iter().map(|update| expr(&update.guard)).collect();
+        let widest = guards.iter().map(|guard| guard.chars().count()).max().unwrap_or(0);
+        let align = widest <= ALIGN_LIMIT;
+        let mut parts: Vec<SystemLine> =
+            clauses.iter().map(|clause| SystemLine { span: clause.span, allow: Some(clause), update: None }).collect();
+        parts.extend(updates.iter().zip(&guards).map(|(update, guard)| SystemLine {
+            span: update.span,
+            allow: None,
+            update: Some((update, guard)),
+        }));
+        parts.sort_by_key(|line| line.span.start);
+        for SystemLine { span, allow: clause, update } in parts {
+            self.remaining_comments("  ", span.start);
+            self.gap(span.start);
+            self.inner_comments("  ", span);
+            if let Some(clause) = clause {
+                self.out.push_str(&format!("  allow {} when {}", expr(&clause.choice), expr(&clause.guard)));
+            }
+            if let Some((update, guard)) = update {
+                let padding = if align { widest - guard.chars().count() } else { 0 };
+                self.branch_line(update, guard, padding);
+            }
+            self.finish_line(span.end);
         }
         self.block_footer(item);
+    }
+
+    /// `  when GUARD: UPDATE`, the update wrapped when the line is too long.
+    fn branch_line(&mut self, branch: &Branch, guard: &str, padding: usize) {
+        let head = format!("  when {guard}:{} ", " ".repeat(padding));
+        let update = expr(&branch.update);
+        let line = format!("{head}{update}");
+        if line.chars().count() > WIDTH {
+            let continuation = " ".repeat(head.chars().count());
+            self.out.push_str(&head);
+            self.out.push_str(&wrap(&branch.update, &continuation).unwrap_or(update));
+        } else {
+            self.out.push_str(&line);
+        }
     }
 
     fn environment(&mut self, item: &Item, branches: &[Branch]) {
@@ -174,20 +207,18 @@ impl Printer<'_> {
             self.gap(branch.span.start);
             self.inner_comments("  ", branch.span);
             let padding = if align { widest - guard.chars().count() } else { 0 };
-            let head = format!("  when {guard}:{} ", " ".repeat(padding));
-            let update = expr(&branch.update);
-            let line = format!("{head}{update}");
-            if line.chars().count() > WIDTH {
-                let continuation = " ".repeat(head.chars().count());
-                self.out.push_str(&head);
-                self.out.push_str(&wrap(&branch.update, &continuation).unwrap_or(update));
-            } else {
-                self.out.push_str(&line);
-            }
+            self.branch_line(branch, guard, padding);
             self.finish_line(branch.span.end);
         }
         self.block_footer(item);
     }
+}
+
+/// One line of the `system` block: an `allow` clause or an update with its guard's text.
+struct SystemLine<'a> {
+    span: Span,
+    allow: Option<&'a AllowClause>,
+    update: Option<(&'a Branch, &'a String)>,
 }
 
 fn single_line_item(kind: &ItemKind) -> String {
@@ -350,6 +381,18 @@ mod tests {
         assert_eq!(
             formatted,
             "// header\n\ngame g  // the name\n\n/* block */\ninput x: real\nenvironment {\n  // first\n  when true: x' == x  // stay\n  // closing\n}\n"
+        );
+        assert_eq!(fmt(&formatted), formatted);
+    }
+
+    #[test]
+    fn system_updates_stay_where_they_are_among_allow_clauses() {
+        let source =
+            "system {\n// first\nwhen u==inc:n'==n+1 // step\nallow u==dec when n>=1\n  when u == reset: n' == 0\n}\n";
+        let formatted = fmt(source);
+        assert_eq!(
+            formatted,
+            "system {\n  // first\n  when u == inc:   n' == n + 1  // step\n  allow u == dec when n >= 1\n  when u == reset: n' == 0\n}\n"
         );
         assert_eq!(fmt(&formatted), formatted);
     }
