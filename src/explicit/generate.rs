@@ -76,6 +76,11 @@ pub struct Features {
     /// frame rule must then not keep, and `(turn == environment || true)` in `init`,
     /// which mentions the turn, so `turn == system` must not be added.
     pub folding: bool,
+    /// System updates (docs/semantics.md, "System updates"): a counter `c: int[0..2]`,
+    /// always observed, that `when` clauses of the system block step, reset or set from
+    /// the letter chosen (a step past 2 makes the letter unavailable), and that the
+    /// environment keeps; guards and the spec read it.
+    pub system_updates: bool,
 }
 
 impl Features {
@@ -91,6 +96,7 @@ impl Features {
         // Left out so that the `all_features` games stay the games their families'
         // allowances were measured on: a feature that is on draws more numbers.
         folding: false,
+        system_updates: false,
     };
 }
 
@@ -190,6 +196,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         };
         out += &format!("input {}: {ty}\n", input.name);
     }
+    if features.system_updates {
+        out += "input c: int[0..2]\n";
+    }
     out += "output u: Out\n";
     for other in &others {
         out += &format!("output {}: {}\n", other.name, enum_name(other));
@@ -225,6 +234,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         let sensor = if variant.all_observed { "always".to_string() } else { sensor };
         out += &format!("observe {} {sensor}\n", input.name);
     }
+    if features.system_updates {
+        out += "observe c always\n";
+    }
     if rng.chance(30) {
         out += &predicate_sensor(&mut rng, &inputs, "s0");
     }
@@ -244,6 +256,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         }
     }
     init.push(format!("u == o{}", rng.below(outputs)));
+    if features.system_updates {
+        init.push(format!("c == {}", rng.below(2)));
+    }
     for other in &others {
         // Sometimes free: then the initial states differ in an observed output.
         if rng.chance(70) {
@@ -268,8 +283,9 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     }
     out += &format!("init {}\n\n", init.join(" && "));
 
+    let mut system_block = String::new();
     if features.several_allows {
-        out += &several_allows(&mut rng, outputs, &others, &always);
+        system_block = several_allows(&mut rng, outputs, &others, &always);
     } else if rng.chance(30) {
         let letter = rng.below(outputs);
         // Guards may read outputs and always-observed inputs only (E0108). Which
@@ -281,8 +297,17 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         let output_guard = format!("u != o{}", rng.below(outputs));
         let guard =
             if want_input && mentions_only(&input_guard, &always, &inputs) { input_guard } else { output_guard };
-        out += &format!("system {{\n  allow u == o{letter} when {guard}\n}}\n\n");
+        system_block = format!("system {{\n  allow u == o{letter} when {guard}\n}}\n\n");
     }
+    if features.system_updates {
+        let mut lines = system_block
+            .strip_prefix("system {\n")
+            .and_then(|rest| rest.strip_suffix("}\n\n"))
+            .map_or_else(String::new, str::to_string);
+        lines += &system_updates(&mut rng, outputs, &always, &inputs);
+        system_block = format!("system {{\n{lines}}}\n\n");
+    }
+    out += &system_block;
 
     let mut branches_text = Vec::new();
     let branches = 1 + rng.below(3);
@@ -382,12 +407,55 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         // output the system chose before (or at the start) where an atom holds.
         bad.push(format!("turn == system && u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)));
     }
+    if features.system_updates {
+        // Where the counter ends up must matter: bad after some letter at some count.
+        for _ in 0..1 + rng.below(2) {
+            bad.push(format!("turn == environment && u == o{} && c == {}", rng.below(outputs), rng.below(3)));
+        }
+    }
     if bad.is_empty() || rng.chance(20) {
         bad.push(atom(&mut rng, &inputs));
     }
     let spec = bad.join(" || ");
     out += &format!("always not ({spec})\n");
     out
+}
+
+/// The system block's lines for [`Features::system_updates`]: an allow clause on the
+/// counter sometimes, and one to three updates of `c` by the letter chosen, the
+/// counter itself and always-observed inputs (the only inputs an update may read).
+fn system_updates(rng: &mut SplitMix64, outputs: usize, always: &[Input], inputs: &[Input]) -> String {
+    let mut lines = String::new();
+    if rng.chance(40) {
+        lines += &format!("  allow u == o{} when c <= {}\n", rng.below(outputs), rng.below(2));
+    }
+    for _ in 0..1 + rng.below(3) {
+        let condition = match rng.below(4) {
+            0 | 1 => format!("u == o{}", rng.below(outputs)),
+            2 => format!("u != o{} && c >= 1", rng.below(outputs)),
+            _ => {
+                // An always-observed input of the base game, if there is one.
+                match always.first() {
+                    Some(input) => {
+                        let read = atom_for(rng, input, inputs);
+                        if mentions_only(&read, always, inputs) {
+                            format!("u == o{} && {read}", rng.below(outputs))
+                        } else {
+                            "true".to_string()
+                        }
+                    }
+                    None => "true".to_string(),
+                }
+            }
+        };
+        let value = match rng.below(4) {
+            0 | 1 => "c + 1".to_string(),
+            2 => rng.below(3).to_string(),
+            _ => format!("(if u == o{} then 2 - c else 0)", rng.below(outputs)),
+        };
+        lines += &format!("  when {condition}: c' == {value}\n");
+    }
+    lines
 }
 
 fn enum_name(output: &Output) -> &'static str {

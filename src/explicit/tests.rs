@@ -554,3 +554,60 @@ fn explicit_metamorphic_with_every_feature() {
     }
     assert!(realizable > 15 && realizable < 135, "{realizable} of 150 realizable");
 }
+
+/// The counter of docs/semantics.md, "System updates": `inc` steps it in the system's
+/// own move, and the environment's `d` makes `n == 3` unsafe. The system must stop
+/// below 3; with `hold` gone it cannot (a step past 3 is not allowed, so at 3 it has
+/// only `dec`, which it must reach 3 to need).
+const COUNTER: &str = "\
+game counter
+enum Cmd { inc, dec, hold }
+input n: int[0..3]
+input d: int[0..1]
+output u: Cmd
+observe n always
+observe d always
+init n == 0 && d == 0 && u == hold
+system {
+  allow u == dec when n >= 1
+  when u == inc: n' == n + 1
+  when u == dec: n' == n - 1
+}
+environment d' == 0 || d' == 1
+always not n == 2 && d == 1
+";
+
+#[test]
+fn explicit_system_updates_step_the_counter_in_the_system_move() {
+    assert_eq!(verdict(COUNTER), Verdict::Realizable, "hold or dec keep n below 2");
+    // Only `inc`: from 0 the counter reaches 2 on the second move, where `d` may be 1.
+    let only_inc = COUNTER
+        .replace("enum Cmd { inc, dec, hold }", "enum Cmd { inc, dec }")
+        .replace("allow u == dec when n >= 1", "allow u == dec when n >= 5");
+    let only_inc = only_inc.replace("u == hold", "u == inc");
+    assert_eq!(verdict(&only_inc), Verdict::Unrealizable);
+    // Without the update the counter never moves: the same model is realizable.
+    let no_update = only_inc.replace("  when u == inc: n' == n + 1\n", "");
+    assert_eq!(verdict(&no_update), Verdict::Realizable);
+}
+
+#[test]
+fn explicit_system_update_strategies_pass_the_formula_driven_check() {
+    let result = run(COUNTER);
+    check_strategy(&game(COUNTER), &result).expect("the strategy is winning by T₁ and T₂ evaluated");
+}
+
+#[test]
+fn generated_games_with_system_updates_check_and_have_both_verdicts() {
+    let variant = Variant { features: Features { system_updates: true, ..Features::default() }, ..Variant::default() };
+    let mut realizable = 0;
+    for seed in 0..40 {
+        let source = random_game_variant(seed, variant);
+        assert!(source.contains("c' =="), "seed {seed} has no update:\n{source}");
+        let game = game(&source);
+        assert!(game.has_system_updates(), "seed {seed}");
+        let result = solve(&game, Limits::default()).expect("small");
+        realizable += usize::from(result.verdict == Verdict::Realizable);
+    }
+    assert!(realizable > 0 && realizable < 40, "{realizable} of 40 realizable");
+}

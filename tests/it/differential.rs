@@ -58,12 +58,13 @@ const NONE: Features = Features {
     several_allows: false,
     wide_ranges: false,
     folding: false,
+    system_updates: false,
 };
 
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 15] = [
+const FAMILIES: [Family; 17] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -152,6 +153,27 @@ const FAMILIES: [Family; 15] = [
         seeds: SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Cegar,
+    },
+    // System updates (issue 29): a counter the system's own move steps, resets or sets,
+    // with partial information (cegar) and with every input observed (auto, which
+    // picks cegar while the symbolic engine refuses system updates).
+    Family {
+        name: "system_updates",
+        variant: with(Features { system_updates: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
+    Family {
+        name: "system_updates_observed",
+        variant: Variant {
+            all_observed: true,
+            extra_sensor: false,
+            features: Features { system_updates: true, ..NONE },
+        },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Auto,
     },
     // The symbolic engine on the fully observed games: it must agree with the explicit
     // solver as the abstraction does, certificates included.
@@ -386,9 +408,18 @@ impl Case {
     }
 }
 
+/// The families to run: all of them, or those `PSG_DIFFERENTIAL_FAMILIES` names
+/// (comma-separated), for a quick run of one; the assertions over all families are
+/// then left out.
+fn selected_families() -> Option<Vec<String>> {
+    std::env::var("PSG_DIFFERENTIAL_FAMILIES").ok().map(|names| names.split(',').map(str::to_string).collect())
+}
+
 fn cases() -> Vec<Case> {
+    let selected = selected_families();
     FAMILIES
         .iter()
+        .filter(|family| selected.as_ref().is_none_or(|names| names.iter().any(|name| name == family.name)))
         .flat_map(|family| {
             (0..family.seeds).map(|seed| Case {
                 family: family.name,
@@ -605,7 +636,11 @@ fn differential_engine_agrees_with_the_explicit_solver() {
             first.case.source
         );
     }
+    let selected = selected_families();
     for family in &FAMILIES {
+        if selected.as_ref().is_some_and(|names| !names.iter().any(|name| name == family.name)) {
+            continue;
+        }
         let t = &tallies[family.name];
         assert!(
             t.inconclusive() <= family.inconclusive_allowance,
@@ -623,6 +658,9 @@ fn differential_engine_agrees_with_the_explicit_solver() {
             t.explicit_realizable,
             t.games
         );
+    }
+    if selected.is_some() {
+        return;
     }
     assert!(total >= 1000, "only {total} games");
     assert!(explicit_unrealizable * 5 >= total, "fewer than 20% unrealizable games: {explicit_unrealizable}");
