@@ -138,6 +138,75 @@ pub fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
     }
 }
 
+/// `formula` over the state a system move with `updates` leads to, read over the
+/// state before it: each updated variable's current occurrence replaced by its new
+/// value (a term over the current state). Pre-images of system moves are this
+/// substitution, as a system move is deterministic.
+pub fn after_updates(formula: &Formula, updates: &[super::SystemUpdate]) -> Formula {
+    if updates.is_empty() {
+        return formula.clone();
+    }
+    substitute(formula, updates)
+}
+
+fn value_of(updates: &[super::SystemUpdate], var: VarId) -> Option<&super::UpdateValue> {
+    updates.iter().find(|update| update.var == var).map(|update| &update.value)
+}
+
+fn substitute(formula: &Formula, updates: &[super::SystemUpdate]) -> Formula {
+    let recurse = |inner: &Formula| substitute(inner, updates);
+    match formula {
+        Formula::Const(_) | Formula::Turn(_) => formula.clone(),
+        Formula::BoolVar(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Bool(value)) => value.clone(),
+            _ => formula.clone(),
+        },
+        Formula::BoolVar(..) => formula.clone(),
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Compare(op, a, b) => Formula::Compare(*op, substitute_term(a, updates), substitute_term(b, updates)),
+        Formula::EnumEq(a, b) => Formula::EnumEq(substitute_enum(a, updates), substitute_enum(b, updates)),
+    }
+}
+
+fn substitute_term(term: &Term, updates: &[super::SystemUpdate]) -> Term {
+    match term {
+        Term::Const(_) => term.clone(),
+        Term::Var(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Num(value)) => value.clone(),
+            _ => term.clone(),
+        },
+        Term::Var(..) => term.clone(),
+        Term::Add(parts) => Term::Add(parts.iter().map(|part| substitute_term(part, updates)).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(substitute_term(inner, updates))),
+        Term::Ite(c, a, b) => Term::Ite(
+            Box::new(substitute(c, updates)),
+            Box::new(substitute_term(a, updates)),
+            Box::new(substitute_term(b, updates)),
+        ),
+    }
+}
+
+fn substitute_enum(term: &EnumTerm, updates: &[super::SystemUpdate]) -> EnumTerm {
+    match term {
+        EnumTerm::Value(..) => term.clone(),
+        EnumTerm::Var(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Enum(value)) => value.clone(),
+            _ => term.clone(),
+        },
+        EnumTerm::Var(..) => term.clone(),
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(substitute(c, updates)),
+            Box::new(substitute_enum(a, updates)),
+            Box::new(substitute_enum(b, updates)),
+        ),
+    }
+}
+
 /// `turn == p` replaced by whether `p` is `turn`, constants folded.
 pub fn fold_turn(formula: &Formula, turn: Player) -> Formula {
     let recurse = |inner: &Formula| fold_turn(inner, turn);

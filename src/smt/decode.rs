@@ -95,8 +95,25 @@ impl Reader<'_, '_> {
         })
     }
 
-    /// `a ⋈ b` over numbers (ints, reals, enums as integers).
+    /// `a ⋈ b` over numbers (ints, reals, enums as integers). An `ite` inside a term
+    /// (a system update's value, `c' == ite(c >= 1, 0, c)`, substituted into a region)
+    /// is lifted out: `(g ∧ a[t] ⋈ b[t]) ∨ (¬g ∧ a[e] ⋈ b[e])`, exactly.
     fn comparison(&self, comparison: Comparison, a: &Dynamic, b: &Dynamic) -> Option<Formula> {
+        if let Some(ite) = first_numeric_ite(a).or_else(|| first_numeric_ite(b)) {
+            let children = ite.children();
+            let [condition, then, els] = children.as_slice() else { return None };
+            let condition = self.formula(condition).ok()?;
+            let branch = |value: &Dynamic| {
+                let a = a.substitute(&[(&ite, value)]);
+                let b = b.substitute(&[(&ite, value)]);
+                self.comparison(comparison, &a, &b)
+            };
+            let (then, els) = (branch(then)?, branch(els)?);
+            return Some(Formula::or([
+                Formula::and([condition.clone(), then]),
+                Formula::and([condition.negate(), els]),
+            ]));
+        }
         let (a_coefficients, a_constant) = linear(a, self.names)?;
         let (b_coefficients, b_constant) = linear(b, self.names)?;
         let mut coefficients: BTreeMap<VarId, Rational> = BTreeMap::new();
@@ -196,5 +213,53 @@ fn numeric_atom(comparison: Comparison, coefficients: BTreeMap<VarId, Rational>,
             }
         }
         None => Formula::Compare(comparison, lhs, rhs),
+    }
+}
+
+/// The first numeric `ite` in a numeric term (outside Boolean subterms), depth first.
+fn first_numeric_ite(ast: &Dynamic) -> Option<Dynamic> {
+    if ast.as_bool().is_some() {
+        return None;
+    }
+    let kind = ast.safe_decl().ok()?.kind();
+    if kind == DeclKind::ITE {
+        return Some(ast.clone());
+    }
+    ast.children().iter().find_map(first_numeric_ite)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::check::check_source;
+    use crate::ir::eval::{eval_formula, Valuation, Value};
+    use crate::ir::{Comparison, Formula, Player, Rational, Term, Time, VarId};
+    use crate::smt::{in_fresh_context, Encoder};
+
+    /// A system update's value substituted into a region puts an `ite` inside a
+    /// comparison; z3 keeps it there, and the reading lifts it out, exactly.
+    #[test]
+    fn an_ite_inside_a_comparison_is_read_back_lifted() {
+        let source = "game g\nenum E { go }\ninput c: int[0..3]\noutput u: E\nobserve c always\ninit c == 0\n\
+                      environment { when true: c' == c }\nalways not c == 3\n";
+        let game = check_source(source).1.game.expect("checks");
+        let c = Term::Var(VarId(0), Time::Current);
+        let one = Term::Const(Rational::from_i64(1));
+        let value = Term::Ite(
+            Box::new(Formula::Compare(Comparison::Ge, c.clone(), one.clone())),
+            Box::new(Term::Add(vec![c.clone(), one.clone()])),
+            Box::new(c.clone()),
+        );
+        let formula = Formula::Compare(Comparison::Le, Term::Const(Rational::from_i64(2)), value);
+        let decoded = in_fresh_context(|| {
+            let mut encoder = Encoder::new(&game);
+            let encoded = encoder.formula(&formula, 0, 0);
+            encoder.decode(&encoded, 0)
+        })
+        .expect("read back");
+        for n in 0..=3 {
+            let state = [Value::Num(Rational::from_i64(n)), Value::Enum(0)];
+            let valuation = Valuation::current(&state, Player::System);
+            assert_eq!(eval_formula(&decoded, &valuation), eval_formula(&formula, &valuation), "c = {n}");
+        }
     }
 }

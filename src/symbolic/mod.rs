@@ -11,7 +11,10 @@
 //!   rounds; `S_0[τ]` is the safe ones.
 //! - `N_k[σ] = safe ∧ ∀x'. T₂(x, σ, x') → S_k[σ](x')`: environment states with `u = σ`
 //!   all of whose moves stay in `S_k`; computed as `safe ∧ ¬∃x'. T₂ ∧ ¬S_k[σ](x')`.
-//! - `S_{k+1}[τ] = safe ∧ ⋁_σ guard_σ(τ, x) ∧ N_k[σ](x)`.
+//! - `S_{k+1}[τ] = safe ∧ ⋁_σ guard_σ(τ, x) ∧ N_k[σ](x[σ])`, where `x[σ]` is `x`
+//!   with the inputs σ's move updates at their new values (docs/semantics.md, "System
+//!   updates"): the system's move is deterministic, so its pre-image is a
+//!   substitution.
 //!
 //! Each round is one call of [`Fixpoint::round`], in a fresh z3 context (so the
 //! formulas found depend only on the game), and is simplified in context so formulas
@@ -33,8 +36,8 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::time::{Duration, Instant};
 
 use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
-use crate::ir::eval::{eval_formula, Valuation, Value};
-use crate::ir::rewrite::{fold_turn, map_formula, pin_inputs, shift_to_next, Rewrite};
+use crate::ir::eval::{after_system_move, eval_formula, Valuation, Value};
+use crate::ir::rewrite::{after_updates, fold_turn, map_formula, pin_inputs, shift_to_next, Rewrite};
 use crate::ir::{EnumId, Formula, Game, Letter, Player, Sort, Time, VarId};
 use crate::smt::{simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
@@ -59,34 +62,22 @@ pub const MAX_TREE_NODES: usize = 100_000;
 pub struct NotApplicable {
     /// The inputs whose sensor is not `always`.
     pub hidden: Vec<String>,
-    /// The inputs the system's moves update (docs/semantics.md, "System updates"),
-    /// which this engine does not support yet.
-    pub updated: Vec<String>,
 }
 
 impl std::fmt::Display for NotApplicable {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if !self.hidden.is_empty() {
-            let names: Vec<String> = self.hidden.iter().map(|name| format!("`{name}`")).collect();
-            return write!(
-                f,
-                "the symbolic engine needs every input observed always, and {} {} not (`observe {} always` would make it so)",
-                names.join(", "),
-                if names.len() == 1 { "is" } else { "are" },
-                self.hidden.first().map_or("x", String::as_str)
-            );
-        }
-        let names: Vec<String> = self.updated.iter().map(|name| format!("`{name}`")).collect();
+        let names: Vec<String> = self.hidden.iter().map(|name| format!("`{name}`")).collect();
         write!(
             f,
-            "the symbolic engine does not support system updates yet, and the system's moves update {}; use `--engine cegar`",
-            names.join(", ")
+            "the symbolic engine needs every input observed always, and {} {} not (`observe {} always` would make it so)",
+            names.join(", "),
+            if names.len() == 1 { "is" } else { "are" },
+            self.hidden.first().map_or("x", String::as_str)
         )
     }
 }
 
-/// Whether the symbolic engine decides `game`: every input's sensor is `always`, and
-/// no system move updates an input.
+/// Whether the symbolic engine decides `game`: every input's sensor is `always`.
 pub fn applies(game: &Game) -> Result<(), NotApplicable> {
     let hidden: Vec<String> = game
         .sensors
@@ -94,12 +85,10 @@ pub fn applies(game: &Game) -> Result<(), NotApplicable> {
         .filter(|sensor| sensor.condition != Formula::Const(true))
         .map(|sensor| game.var(sensor.var).name.clone())
         .collect();
-    let updated: Vec<String> =
-        game.inputs().filter(|var| game.system_updates_var(*var)).map(|var| game.var(var).name.clone()).collect();
-    if hidden.is_empty() && updated.is_empty() {
+    if hidden.is_empty() {
         Ok(())
     } else {
-        Err(NotApplicable { hidden, updated })
+        Err(NotApplicable { hidden })
     }
 }
 
@@ -383,19 +372,16 @@ impl Fixpoint {
             // whole, so simplifying both did the work twice (a quarter of Cinderella
             // 1.4's time). They are simplified once, for the controller and the
             // reports, when the fixpoint is reached.
-            // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ].
+            // S_{k+1}[τ] = safe ∧ ⋁_σ guard ∧ N_k[σ] after σ's updates.
             let mut system: Vec<Formula> = Vec::new();
             for (from, safe) in pieces.safe_system.iter().enumerate() {
                 if let Some(same) = pieces.same_system[from] {
                     let region = system[same].clone();
                     system.push(region);
                 } else {
-                    let choices = Formula::or(
-                        environment
-                            .iter()
-                            .enumerate()
-                            .map(|(to, region)| Formula::and([pieces.guards[from][to].clone(), region.clone()])),
-                    );
+                    let choices = Formula::or(environment.iter().enumerate().map(|(to, region)| {
+                        Formula::and([pieces.guards[from][to].clone(), after_updates(region, game.updates_of(to))])
+                    }));
                     let choices = without_redundant_disjuncts(&mut round, &mut encoder, choices, Some(safe), deadline)?;
                     system.push(Formula::and([safe.clone(), choices]));
                 }
@@ -472,11 +458,14 @@ impl Fixpoint {
                     Answer::Unknown(reason) => Err(Failure::SolverUnknown(reason)),
                 }
             };
-            // choice[τ][σ]: σ allowed and its environment region holds.
+            // choice[τ][σ]: σ allowed and its environment region holds after σ's move.
             let choice: Vec<Vec<Formula>> = (0..letters)
                 .map(|from| {
                     (0..letters)
-                        .map(|to| Formula::and([pieces.guards[from][to].clone(), environment[to].clone()]))
+                        .map(|to| {
+                            let after = after_updates(&environment[to], game.updates_of(to));
+                            Formula::and([pieces.guards[from][to].clone(), after])
+                        })
                         .collect()
                 })
                 .collect();
@@ -612,7 +601,7 @@ impl Fixpoint {
                             tree.nodes[index].lost = true;
                         }
                         for to in allowed {
-                            let values = with_letter(game, &node.values, to);
+                            let values = after_system_move(game, &node.values, to);
                             let child = tree.nodes.len();
                             tree.nodes.push(LosingNode {
                                 turn: Player::Environment,

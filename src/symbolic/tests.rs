@@ -159,3 +159,49 @@ fn a_projection_at_its_cube_limit_is_not_reported_as_z3_unknown() {
         Failure::TimeLimit(during)
     );
 }
+
+/// A counter the system steps in its own move (docs/semantics.md, "System updates")
+/// while the environment raises and lowers an alarm `d`; `n == 2` with the alarm is
+/// unsafe. With `hold` the system stays below 2; with `inc` alone it must climb.
+const STEPPED: &str = "game stepped
+enum Cmd { inc, hold }
+input n: int[0..3]
+input d: int[0..1]
+output u: Cmd
+observe n always
+observe d always
+init n == 0 && d == 0 && u == hold
+system {
+  when u == inc: n' == n + 1
+}
+environment d' == 0 || d' == 1
+always not n == 2 && d == 1
+";
+
+#[test]
+fn a_system_update_is_applied_in_the_pre_image_of_the_system_move() {
+    let stepped = game(STEPPED);
+    let (fixpoint, results) = rounds(&stepped);
+    assert_eq!(results.last(), Some(&RoundResult::Realizable), "{results:?}");
+    // From n = 1 the system must not play `inc` (n' = 2 with d free): the system region
+    // with u == hold holds there, and the controller's choice there is `hold`.
+    let regions = fixpoint.last();
+    let at = |n: i64| {
+        [Value::Num(crate::ir::Rational::from_i64(n)), Value::Num(crate::ir::Rational::zero()), Value::Enum(1)]
+    };
+    assert!(eval_formula(&regions.system[1], &Valuation::current(&at(1), Player::System)));
+    let controller = fixpoint.controller(&stepped, None).expect("a controller");
+    assert!(!controller.states.is_empty());
+
+    let climbing = STEPPED.replace("enum Cmd { inc, hold }", "enum Cmd { inc }").replace("u == hold", "u == inc");
+    let climbing = game(&climbing);
+    let (fixpoint, results) = rounds(&climbing);
+    assert_eq!(results.last(), Some(&RoundResult::Unrealizable), "{results:?}");
+    let tree = fixpoint.losing_tree(&climbing, None).expect("a losing tree");
+    // The tree's system moves step the counter: some node has n == 2.
+    let two = Value::Num(crate::ir::Rational::from_i64(2));
+    assert!(tree.nodes.iter().any(|node| node.values[0] == two), "{tree:?}");
+    for path in tree.paths() {
+        assert!(tree.nodes[*path.last().expect("a path has nodes")].lost);
+    }
+}

@@ -64,7 +64,7 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 17] = [
+const FAMILIES: [Family; 18] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -155,8 +155,8 @@ const FAMILIES: [Family; 17] = [
         engine: EngineChoice::Cegar,
     },
     // System updates (issue 29): a counter the system's own move steps, resets or sets,
-    // with partial information (cegar) and with every input observed (auto, which
-    // picks cegar while the symbolic engine refuses system updates).
+    // with partial information (cegar) and with every input observed (auto, and the
+    // symbolic engine alone).
     Family {
         name: "system_updates",
         variant: with(Features { system_updates: true, ..NONE }),
@@ -174,6 +174,17 @@ const FAMILIES: [Family; 17] = [
         seeds: SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Auto,
+    },
+    Family {
+        name: "system_updates_symbolic",
+        variant: Variant {
+            all_observed: true,
+            extra_sensor: false,
+            features: Features { system_updates: true, ..NONE },
+        },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
     },
     // The symbolic engine on the fully observed games: it must agree with the explicit
     // solver as the abstraction does, certificates included.
