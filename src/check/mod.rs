@@ -112,8 +112,6 @@ struct LoweredUpdates {
     per_letter: Vec<Vec<SystemUpdate>>,
     /// Per letter: that the new values of bounded ints are in range.
     in_range: Vec<Formula>,
-    /// Every input some update clause assigns, as written (the environment keeps them).
-    targets: Vec<VarId>,
 }
 
 /// An update clause lowered but not yet specialised to a letter: its condition and its
@@ -244,7 +242,7 @@ impl Checker {
             .zip(&updates.in_range)
             .map(|(guard, in_range)| Formula::and([guard, in_range.clone()]))
             .collect();
-        let environment = self.environment(model, &updates.targets);
+        let environment = self.environment(model);
         let specs = self.specs(model);
 
         let alphabet = alphabet?;
@@ -991,9 +989,12 @@ impl Checker {
         for branch in first.into_iter().flatten() {
             let mut lowerer = self.lowerer(Place::SystemUpdate);
             let condition = lowerer.lower(&branch.guard).and_then(|t| lowerer.expect_formula(t, branch.guard.span));
-            let mut reads = lowerer.take_uses();
+            let condition_reads = lowerer.take_uses();
             let mut assignments: Vec<(VarId, UpdateValue)> = Vec::new();
-            let mut unobserved_targets = Vec::new();
+            // The reads that the letter's guard will make: a bounded int's new value is
+            // checked against its range there, so its target, value and the condition
+            // are guard material, which must be always observed (as for E0108).
+            let mut guard_reads: Vec<(Use, Ident)> = Vec::new();
             let mut ok = condition.is_some();
             for conjunct in conjuncts(&branch.update) {
                 let Some((target, value)) = assignment(conjunct) else {
@@ -1014,21 +1015,6 @@ impl Checker {
                     ok = false;
                     continue;
                 };
-                if !always(var) {
-                    unobserved_targets.push(var);
-                    let name = &self.scope.variables[var.0].name;
-                    self.error(
-                        Diagnostic::error(
-                            "E0152",
-                            format!("the system updates `{name}`, which is not always observed"),
-                            target.span,
-                            "not always observed",
-                        )
-                        .with_note("a variable the system's move sets is part of what the system knows; psg requires it observed in every state")
-                        .with_help(format!("add `observe {name} always`")),
-                    );
-                    ok = false;
-                }
                 if assignments.iter().any(|(other, _)| *other == var) {
                     let name = &self.scope.variables[var.0].name;
                     self.error(
@@ -1045,7 +1031,13 @@ impl Checker {
                 }
                 let mut lowerer = self.lowerer(Place::SystemUpdate);
                 let typed = lowerer.lower(value);
-                reads.extend(lowerer.take_uses());
+                let value_reads = lowerer.take_uses();
+                if self.scope.variables[var.0].range.is_some() {
+                    let target_use = Use { var, time: Time::Current, span: target.span };
+                    for read in std::iter::once(target_use).chain(value_reads).chain(condition_reads.iter().copied()) {
+                        guard_reads.push((read, target.clone()));
+                    }
+                }
                 match typed.and_then(|typed| self.update_value(var, typed, value.span)) {
                     Some(lowered) => assignments.push((var, lowered)),
                     None => ok = false,
@@ -1054,24 +1046,32 @@ impl Checker {
                     targets.push(var);
                 }
             }
-            // An unobserved target is reported once, where it is assigned.
-            let mut reported = unobserved_targets;
-            for read in reads {
+            let mut reported = Vec::new();
+            for (read, target) in guard_reads {
                 let variable = &self.scope.variables[read.var.0];
                 if variable.role != Role::Input || always(read.var) || reported.contains(&read.var) {
                     continue;
                 }
                 reported.push(read.var);
                 let name = variable.name.clone();
-                self.error(
-                    Diagnostic::error(
-                        "E0152",
-                        format!("a system update may only read inputs that are always observed, and `{name}` is not"),
-                        read.span,
-                        "not always observable",
+                let message = if name == target.name {
+                    format!("the system updates the bounded `{name}`, which is not always observed")
+                } else {
+                    format!(
+                        "the new value of the bounded `{}` reads `{name}`, which is not always observed",
+                        target.name
                     )
-                    .with_note("the system's move must set a value the system itself knows")
-                    .with_help(format!("add `observe {name} always`, or compute the value from observed inputs")),
+                };
+                self.error(
+                    Diagnostic::error("E0152", message, read.span, "not always observable")
+                        .with_note(format!(
+                            "a letter is allowed only where the new value of `{}` stays in its range, and the system must always know which letters it may choose (as for guards, E0108)",
+                            target.name
+                        ))
+                        .with_help(format!(
+                            "add `observe {name} always`, or declare `{}` without a range (`int`, `real`)",
+                            target.name
+                        )),
                 );
                 ok = false;
             }
@@ -1087,7 +1087,7 @@ impl Checker {
             per_letter.push(updates);
             in_range.push(range);
         }
-        LoweredUpdates { per_letter, in_range, targets }
+        LoweredUpdates { per_letter, in_range }
     }
 
     /// The variable on the left of `x' == ...`: an input, named directly.
@@ -1222,7 +1222,7 @@ impl Checker {
         (updates, Formula::and(in_range))
     }
 
-    fn environment(&mut self, model: &Model, system_targets: &[VarId]) -> Option<Vec<EnvironmentBranch>> {
+    fn environment(&mut self, model: &Model) -> Option<Vec<EnvironmentBranch>> {
         let mut found: Option<(Vec<EnvironmentBranch>, Span)> = None;
         let mut ok = true;
         for item in &model.items {
@@ -1252,11 +1252,7 @@ impl Checker {
                         let update =
                             lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
                         // The frame rule reads the branch as written, not as folded.
-                        let mentions = lowerer.take_mentions();
-                        let primed = mentions.primed();
-                        if !self.environment_keeps(&mentions.reads, system_targets) {
-                            ok = false;
-                        }
+                        let primed = lowerer.take_mentions().primed();
                         let (Some(guard), Some(update)) = (guard, update) else {
                             ok = false;
                             continue;
@@ -1288,25 +1284,14 @@ impl Checker {
                 EnvironmentBody::Formula(formula) => {
                     let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
                     let update = lowerer.lower(formula).and_then(|t| lowerer.expect_formula(t, formula.span));
-                    let mentions = lowerer.take_mentions();
-                    let primed = mentions.primed();
-                    let keeps = self.environment_keeps(&mentions.reads, system_targets);
-                    let Some(update) = update.filter(|_| keeps) else {
+                    let primed = lowerer.take_mentions().primed();
+                    let Some(update) = update else {
                         ok = false;
                         found = Some((Vec::new(), item.span));
                         continue;
                     };
-                    // The inputs the system updates keep their value in the environment's move.
-                    let update = Formula::and(
-                        [update]
-                            .into_iter()
-                            .chain(system_targets.iter().map(|&var| keep(var, self.scope.variables[var.0].sort))),
-                    );
                     for (index, var) in self.scope.variables.iter().enumerate() {
-                        if var.role == Role::Input
-                            && !primed.contains(&VarId(index))
-                            && !system_targets.contains(&VarId(index))
-                        {
+                        if var.role == Role::Input && !primed.contains(&VarId(index)) {
                             self.diagnostics.push(
                                 Diagnostic::warning(
                                     "W0102",
@@ -1348,30 +1333,6 @@ impl Checker {
                 ok.then_some(branches)
             }
         }
-    }
-
-    /// Reports each primed read of an input the system updates (E0153); whether there
-    /// was none.
-    fn environment_keeps(&mut self, reads: &[expr::Use], system_targets: &[VarId]) -> bool {
-        let mut reported = Vec::new();
-        for read in reads {
-            if read.time != Time::Next || !system_targets.contains(&read.var) || reported.contains(&read.var) {
-                continue;
-            }
-            reported.push(read.var);
-            let name = &self.scope.variables[read.var.0].name;
-            self.error(
-                Diagnostic::error(
-                    "E0153",
-                    format!("the environment cannot change `{name}`, which the system's move updates"),
-                    read.span,
-                    "updated by the system",
-                )
-                .with_note(format!("an input assigned in the `system` block belongs to the system: the environment's move keeps `{name}`"))
-                .with_help(format!("remove `{name}'` here, or make `{name}` an input the environment alone updates")),
-            );
-        }
-        reported.is_empty()
     }
 
     /// "describe the environment's moves: `environment { when u == left: x' == x - 1 }`",

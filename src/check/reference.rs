@@ -220,7 +220,7 @@ impl Reference<'_> {
         let Some(body) = environment_body else {
             return unexpected("the model has no `environment`");
         };
-        let environment = self.environment(body, &targets)?;
+        let environment = self.environment(body)?;
         // semantics.md: an input with no `observe` line is never observed.
         let sensors = (0..scope.variables.len())
             .map(VarId)
@@ -283,20 +283,10 @@ impl Reference<'_> {
     /// The environment's branches. semantics.md: in a guarded branch an input whose
     /// primed name the branch does not mention (directly or through a `define`)
     /// keeps its value; the plain form has no frame rule.
-    /// semantics.md: the plain form keeps the inputs the system updates and nothing
-    /// else (the branches never mention them primed, so the frame rule keeps them).
-    fn environment(
-        &self,
-        body: &EnvironmentBody,
-        system_targets: &[VarId],
-    ) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
+    fn environment(&self, body: &EnvironmentBody) -> Result<Vec<EnvironmentBranch>, ReferenceError> {
         match body {
             EnvironmentBody::Formula(formula) => {
-                let mut update = vec![self.formula(formula)?];
-                for &var in system_targets {
-                    update.push(keep(var, self.scope.variables[var.0].sort));
-                }
-                Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: Formula::And(update) }])
+                Ok(vec![EnvironmentBranch { guard: Formula::Const(true), update: self.formula(formula)? }])
             }
             EnvironmentBody::Branches(branches) => {
                 let mut lowered = Vec::new();

@@ -26,6 +26,10 @@ environment d' == 0 || d' == 1
 always not n == 3 && d == 1
 ";
 
+fn int(value: i64) -> Rational {
+    Rational::from_i64(value)
+}
+
 fn game(source: &str) -> Game {
     let (_, checked) = check_source(source);
     checked.game.unwrap_or_else(|| panic!("the model checks: {:?}", checked.diagnostics))
@@ -85,19 +89,35 @@ fn the_system_transition_applies_the_update_and_keeps_the_other_inputs() {
 }
 
 #[test]
-fn the_plain_environment_form_keeps_the_inputs_the_system_updates() {
+fn the_environment_may_change_an_input_the_system_updates_too() {
+    // The plain form has no frame rule, for updated inputs as for the others: `n'` is
+    // free there; a branch that does not mention `n'` keeps it.
     let game = game(COUNTER);
-    let transition = game.environment_transition();
-    let moves = |next_n: i64| {
-        let next = vec![
-            Value::Num(Rational::from_integer(num_bigint::BigInt::from(next_n))),
-            Value::Num(Rational::from_integer(num_bigint::BigInt::from(1))),
-            Value::Enum(2),
-        ];
-        eval_formula(&transition, &Valuation::new(&state(1), &next, Player::Environment))
+    let moves = |game: &Game, next_n: i64| {
+        let next = vec![Value::Num(int(next_n)), Value::Num(int(1)), Value::Enum(2)];
+        eval_formula(&game.environment_transition(), &Valuation::new(&state(1), &next, Player::Environment))
     };
-    assert!(moves(1));
-    assert!(!moves(2), "the environment's formula does not mention n', yet n is kept");
+    assert!(moves(&game, 1) && moves(&game, 2));
+    let branches = COUNTER.replace(
+        "environment d' == 0 || d' == 1",
+        "environment {\n  when true: d' == 0 || d' == 1\n  when d == 1: n' == 0\n}",
+    );
+    let branches = super::check_source(&branches).1.game.expect("checks");
+    assert!(moves(&branches, 1) && !moves(&branches, 2), "the first branch keeps n");
+    let reset = vec![Value::Num(int(0)), Value::Num(int(1)), Value::Enum(2)];
+    let from = vec![Value::Num(int(1)), Value::Num(int(1)), Value::Enum(2)];
+    assert!(eval_formula(&branches.environment_transition(), &Valuation::new(&from, &reset, Player::Environment)));
+}
+
+#[test]
+fn an_unbounded_input_the_system_updates_may_be_hidden() {
+    let source = COUNTER
+        .replace("input n: int[0..3]", "input n: int")
+        .replace("observe n always", "observe n never")
+        .replace("  allow u == dec when n >= 1\n", "");
+    let game = game(&source);
+    assert!(game.has_system_updates());
+    assert!(!game.always_observed(game.var_named("n").expect("n")));
 }
 
 #[test]

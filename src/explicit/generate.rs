@@ -79,7 +79,8 @@ pub struct Features {
     /// System updates (docs/semantics.md, "System updates"): a counter `c: int[0..2]`,
     /// always observed, that `when` clauses of the system block step, reset or set from
     /// the letter chosen (a step past 2 makes the letter unavailable), and that the
-    /// environment keeps; guards and the spec read it.
+    /// environment keeps; guards and the spec read it. And a flag `h`, mostly hidden,
+    /// that the system's moves set and the environment sometimes clears.
     pub system_updates: bool,
 }
 
@@ -197,7 +198,7 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         out += &format!("input {}: {ty}\n", input.name);
     }
     if features.system_updates {
-        out += "input c: int[0..2]\n";
+        out += "input c: int[0..2]\ninput h: bool\n";
     }
     out += "output u: Out\n";
     for other in &others {
@@ -235,7 +236,13 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         out += &format!("observe {} {sensor}\n", input.name);
     }
     if features.system_updates {
-        out += "observe c always\n";
+        let flag = match rng.below(3) {
+            0 => "always",
+            1 => "never",
+            _ => "when c >= 1",
+        };
+        let flag = if variant.all_observed { "always" } else { flag };
+        out += &format!("observe c always\nobserve h {flag}\n");
     }
     if rng.chance(30) {
         out += &predicate_sensor(&mut rng, &inputs, "s0");
@@ -258,6 +265,7 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     init.push(format!("u == o{}", rng.below(outputs)));
     if features.system_updates {
         init.push(format!("c == {}", rng.below(2)));
+        init.push("!h".to_string());
     }
     for other in &others {
         // Sometimes free: then the initial states differ in an observed output.
@@ -353,6 +361,15 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
                 updates.push(if rng.chance(50) { format!("{name}'") } else { format!("!{name}'") });
             }
         }
+        if features.system_updates {
+            // The environment may clear the flag the system sets; the plain form has
+            // no frame rule, so it keeps the flag explicitly otherwise.
+            if rng.chance(30) {
+                updates.push("!h'".to_string());
+            } else if features.plain_environment {
+                updates.push("(h' <=> h)".to_string());
+            }
+        }
         if features.plain_environment {
             // No frame rule: an input is kept only if the formula says so.
             for (input, _) in inputs.iter().zip(&updated).filter(|(_, &updated)| !updated) {
@@ -408,9 +425,13 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         bad.push(format!("turn == system && u == o{} && {}", rng.below(outputs), atom(&mut rng, &inputs)));
     }
     if features.system_updates {
-        // Where the counter ends up must matter: bad after some letter at some count.
+        // Where the counter ends up must matter: bad after some letter at some count,
+        // and sometimes with the flag up.
         for _ in 0..1 + rng.below(2) {
             bad.push(format!("turn == environment && u == o{} && c == {}", rng.below(outputs), rng.below(3)));
+        }
+        if rng.chance(50) {
+            bad.push(format!("turn == environment && h && u == o{}", rng.below(outputs)));
         }
     }
     if bad.is_empty() || rng.chance(20) {
@@ -455,6 +476,14 @@ fn system_updates(rng: &mut SplitMix64, outputs: usize, always: &[Input], inputs
         };
         lines += &format!("  when {condition}: c' == {value}\n");
     }
+    // The flag, set from the letter and the counter (an unbounded-by-range Boolean may
+    // be hidden and read anything).
+    let flag = match rng.below(3) {
+        0 => "!h".to_string(),
+        1 => format!("c == {}", rng.below(3)),
+        _ => "true".to_string(),
+    };
+    lines += &format!("  when u == o{}: h' <=> {flag}\n", rng.below(outputs));
     lines
 }
 

@@ -573,7 +573,7 @@ system {
   when u == inc: n' == n + 1
   when u == dec: n' == n - 1
 }
-environment d' == 0 || d' == 1
+environment { when true: d' == 0 || d' == 1 }
 always not n == 2 && d == 1
 ";
 

@@ -264,6 +264,11 @@ impl Search<'_> {
             if !matches!(guard, Formula::Const(true)) && self.model(&[knowledge, guard]).is_none() {
                 continue;
             }
+            if !updates_known(self.game, letter) {
+                // The knowledge after the move would need a projection; the search
+                // concludes nothing here and the tree is analysed as before.
+                return None;
+            }
             let after = Formula::and([
                 after_updates(self.game, &inputs_only, &state, letter),
                 self.game.letter_formula(&self.game.alphabet[letter], Time::Current),
@@ -340,6 +345,19 @@ fn without_outputs(game: &Game, knowledge: &Formula, state: &[Value]) -> Formula
             truth: &|_, _| None,
         },
     )
+}
+
+/// Whether every input `letter` updates is always observed and gets a value from
+/// always-observed inputs: then it has one value in a knowledge set, before and after.
+fn updates_known(game: &Game, letter: usize) -> bool {
+    game.updates_of(letter).iter().all(|update| {
+        let mut known = game.always_observed(update.var);
+        let formula = update.formula();
+        formula.for_each_var(&mut |var, time| {
+            known &= time == Time::Next || game.var(var).role == crate::ir::Role::Output || game.always_observed(var);
+        });
+        known
+    })
 }
 
 /// `knowledge` after a system move with `letter` that updates inputs: each updated

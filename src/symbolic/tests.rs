@@ -174,7 +174,7 @@ init n == 0 && d == 0 && u == hold
 system {
   when u == inc: n' == n + 1
 }
-environment d' == 0 || d' == 1
+environment { when true: d' == 0 || d' == 1 }
 always not n == 2 && d == 1
 ";
 
