@@ -165,12 +165,19 @@ module.exports = grammar({
     // init FORMULA
     init_declaration: $ => seq(kw('init'), field('condition', $._expression)),
 
-    // system { allow FORMULA when GUARD ... }
+    // system { allow FORMULA when GUARD ... when COND: UPDATE ... }
     system_declaration: $ => seq(
       kw('system'),
       '{',
-      repeat($.allow_clause),
+      repeat(choice($.allow_clause, $.system_update)),
       '}',
+    ),
+    // An update of the system's move (docs/semantics.md, "System updates").
+    system_update: $ => seq(
+      kw('when'),
+      field('condition', $._expression),
+      ':',
+      field('body', $._expression),
     ),
     allow_clause: $ => seq(
       kw('allow'),

@@ -526,6 +526,19 @@ mod tests {
     }
 
     #[test]
+    fn system_updates_complete_like_branches() {
+        let text = MODEL.replace("init x == 0\n", "init x == 0\nsystem {\n  allow u == left when x >= 1\n  \n}\n");
+        let start = labels_at(&text, "x >= 1\n  ");
+        assert!(start.contains(&"allow".to_string()) && start.contains(&"when".to_string()), "{start:?}");
+        let body = text.replace("x >= 1\n  \n", "x >= 1\n  when u == right: ");
+        let labels = labels_at(&body, "when u == right: ");
+        assert!(labels.contains(&"x'".to_string()), "{labels:?}");
+        let condition = text.replace("x >= 1\n  \n", "x >= 1\n  when ");
+        let labels = labels_at(&condition, "x >= 1\n  when ");
+        assert!(!labels.contains(&"x'".to_string()) && labels.contains(&"u".to_string()), "{labels:?}");
+    }
+
+    #[test]
     fn observe_offers_inputs_and_types_after_colon() {
         let text = MODEL.replace("observe x always", "observe ");
         assert_eq!(labels_at(&text, "observe "), ["x", "door"]);

@@ -197,6 +197,9 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
         (ItemKind::Input { .. }, _) => {
             parts.push(code_block(declaration));
             parts.push(sensor_lines(analysis, &decl.name));
+            if let Some(updates) = system_update_lines(analysis, &decl.name) {
+                parts.push(updates);
+            }
         }
         (ItemKind::Output { .. }, _) => {
             parts.push(code_block(declaration));
@@ -243,6 +246,43 @@ fn sensor_lines(analysis: &Analysis, name: &str) -> String {
         text.push_str(&code_block(&lines.join("\n")));
     }
     text
+}
+
+/// The `when` clauses of the system block that assign `name` (`name' == ...`), if any:
+/// the system's own move changes that input (docs/semantics.md, "System updates").
+fn system_update_lines(analysis: &Analysis, name: &str) -> Option<String> {
+    let mut lines = Vec::new();
+    for item in analysis.items() {
+        let ItemKind::System { updates, .. } = &item.kind else { continue };
+        for update in updates {
+            if assigns(&update.update, name) {
+                lines.push(analysis.slice(update.span).trim().to_string());
+            }
+        }
+    }
+    (!lines.is_empty()).then(|| format!("Set by the system's move:\n{}", code_block(&lines.join("\n"))))
+}
+
+/// Whether an update `a' == t && ...` assigns `name` (iteratively over the `&&` chain).
+fn assigns(expr: &crate::syntax::ast::Expr, name: &str) -> bool {
+    use crate::syntax::ast::{BinaryOp, ExprKind};
+    let mut pending = vec![expr];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Paren(inner) => pending.push(inner),
+            ExprKind::Binary { op: BinaryOp::And, lhs, rhs } => {
+                pending.push(lhs);
+                pending.push(rhs);
+            }
+            ExprKind::Binary { op: BinaryOp::Eq | BinaryOp::Iff, lhs, .. } => {
+                if matches!(&lhs.kind, ExprKind::Name { name: target, primed: true } if target.name == name) {
+                    return true;
+                }
+            }
+            _ => {}
+        }
+    }
+    false
 }
 
 /// Whether `expr` names `name` (iteratively).
@@ -591,4 +631,41 @@ pub fn completion(document: &Document, offset: usize) -> Vec<CompletionItem> {
             ..CompletionItem::default()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const COUNTER: &str = "game counter\nenum Cmd { inc, hold }\ninput n: int[0..3]\noutput u: Cmd\nobserve n always\ninit n == 0\nsystem {\n  when u == inc: n' == n + 1\n}\nenvironment { when true: n' == n }\nalways not n == 3\n";
+
+    fn hover_text(text: &str, marker: &str) -> String {
+        let document = Document::new(text, 1);
+        let offset = text.find(marker).expect("the marker is in the text");
+        let hover = hover(&document, offset).expect("a hover");
+        match hover.contents {
+            HoverContents::Markup(markup) => markup.value,
+            other => panic!("not markup: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn hover_on_an_input_shows_the_system_updates_that_set_it() {
+        let text = hover_text(COUNTER, "n == 0");
+        assert!(text.contains("Set by the system's move"), "{text}");
+        assert!(text.contains("when u == inc: n' == n + 1"), "{text}");
+        let plain = COUNTER.replace("  when u == inc: n' == n + 1\n", "");
+        assert!(!hover_text(&plain, "n == 0").contains("Set by the system's move"));
+    }
+
+    #[test]
+    fn the_outline_lists_system_updates_beside_allow_clauses() {
+        let text = COUNTER.replace("system {\n", "system {\n  allow u == inc when n <= 1\n");
+        let document = Document::new(&text, 1);
+        let symbols = document_symbols(&document);
+        let system = symbols.iter().find(|symbol| symbol.name == "system").expect("the system block");
+        let children: Vec<&str> =
+            system.children.as_ref().expect("children").iter().map(|child| child.name.as_str()).collect();
+        assert_eq!(children, ["allow u == inc", "when u == inc"]);
+    }
 }
