@@ -279,6 +279,13 @@ pub struct Interpretation {
     /// Whether some predicate reads outputs and inputs, or an input a system move
     /// updates: then system post-images are computed by the solver.
     pub mixed: bool,
+    /// In a game with system updates, per letter: every predicate's value after the
+    /// letter's move as a formula over the predicates before it, when each one is such
+    /// a formula (`b1 <= 1.5` after `b1' == 0` is true; `x <= 2` after `x' == x + 1` is
+    /// `x <= 1`, if that is a predicate). The move is deterministic, so such a letter's
+    /// post-image of a bit vector is one bit vector, found by evaluation; a letter
+    /// with a predicate that is none needs the solver.
+    pub update_posts: Vec<Option<Vec<PredicateFormula>>>,
 }
 
 impl Interpretation {
@@ -342,7 +349,22 @@ impl Interpretation {
                     .collect()
             })
             .collect();
-        Ok(Interpretation { unsafe_states, sensors, predicate_sensors, guards, letter_bits, turn, output_only, mixed })
+        let update_posts = if game.has_system_updates() {
+            (0..game.alphabet.len()).map(|letter| update_posts(game, predicates, letter)).collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Interpretation {
+            unsafe_states,
+            sensors,
+            predicate_sensors,
+            guards,
+            letter_bits,
+            turn,
+            output_only,
+            mixed,
+            update_posts,
+        })
     }
 
     /// What the system sees of a bit vector: a predicate is visible when every input
@@ -398,6 +420,41 @@ impl Interpretation {
     pub fn observed_inputs(&self, bits: &BitVector) -> Vec<crate::ir::VarId> {
         self.sensors.iter().filter(|(_, condition)| condition.eval(bits)).map(|(var, _)| *var).collect()
     }
+}
+
+/// Every predicate after `letter`'s move, over the predicates before it (see
+/// `Interpretation::update_posts`): the predicate with the letter's outputs and the new
+/// values of the inputs it updates substituted, translated back; `None` when one is
+/// not a Boolean combination of predicates.
+fn update_posts(game: &Game, predicates: &Predicates, letter: usize) -> Option<Vec<PredicateFormula>> {
+    let values: BTreeMap<crate::ir::VarId, (crate::ir::EnumId, usize)> = game.alphabet[letter]
+        .values
+        .iter()
+        .filter_map(|&(var, value)| match game.var(var).sort {
+            crate::ir::Sort::Enum(id) => Some((var, (id, value))),
+            _ => None,
+        })
+        .collect();
+    let enum_value = |var| values.get(&var).copied();
+    let rewrite = crate::ir::rewrite::Rewrite {
+        rename: &|var, time| Some((var, time)),
+        enum_value: &enum_value,
+        number: &|_, _| None,
+        truth: &|_, _| None,
+    };
+    let updates = game.updates_of(letter);
+    predicates
+        .list
+        .iter()
+        .map(|predicate| {
+            if matches!(predicate.formula, crate::ir::Formula::Turn(_)) {
+                // The turn passes to the environment.
+                return Some(PredicateFormula::Const(false));
+            }
+            let moved = crate::ir::rewrite::after_updates(&predicate.formula, updates);
+            predicates.translate(&crate::ir::rewrite::map_formula(&moved, &rewrite))
+        })
+        .collect()
 }
 
 /// Whether a formula over outputs holds when the outputs take the letter's values.
@@ -708,6 +765,10 @@ impl<'g> Abstractor<'g> {
     /// values unless the letter updates them, the output predicates take the letter's
     /// values, the turn passes).
     fn system_post(&mut self, bits: &BitVector, letter: usize) -> Result<Vec<BitVector>, AbstractionError> {
+        if let Some(Some(posts)) = self.interpretation.update_posts.get(letter) {
+            let values: Vec<bool> = posts.iter().map(|post| post.eval(bits)).collect();
+            return Ok(vec![BitVector::from_bits(&values)]);
+        }
         if self.interpretation.mixed {
             let solver = SmtSolver::new(Phase::Abstraction, self.timeout);
             solver.assert(&self.encoder.formula(&self.game.system_transition(letter), 0, 1));

@@ -164,3 +164,38 @@ fn sat_without_a_model_is_unknown() {
     let error = model_of_sat(None).expect_err("no model");
     assert!(matches!(&error, AbstractionError::SolverUnknown(reason) if reason.contains("no model")), "{error:?}");
 }
+
+/// A system move's post-image found by evaluating the predicates after the update
+/// (`Interpretation::update_posts`) is the one the solver enumerates: the same game,
+/// with fewer solver calls. Cinderella's blind update model, at 1 and 2 predicates past
+/// the initial ones, and the counter-free follow game, whose `x0 + 1`-style atoms are
+/// not predicates (solver) for some letters.
+#[test]
+fn system_posts_by_evaluation_are_the_solvers() {
+    let cinderella = example("benchmarks/partial/cinderella-update-2.5-blind.psg");
+    let follow = example("benchmarks/neider-follow-update.psg");
+    for (source, atoms) in [
+        (cinderella.as_str(), vec!["b1 <= 1.5"]),
+        (cinderella.as_str(), vec!["b1 <= 1.5", "b2 + b3 <= 1"]),
+        (follow.as_str(), vec!["x0 - x1 <= 1", "y0 <= y1"]),
+    ] {
+        let (game, predicates) = with_atoms(source, &atoms);
+        let evaluated = build(&game, &predicates, false, 0);
+        let solved = crate::smt::in_fresh_context(|| {
+            let mut abstractor = Abstractor::new(&game, &predicates, None).expect("predicates cover the game");
+            abstractor.interpretation.update_posts.clear();
+            abstractor.set_neighbour_search(false);
+            abstractor.set_helpers(0);
+            let before = crate::smt::solver_calls(Phase::Abstraction);
+            let built = abstractor.build(AbstractionLimits { max_states: 20_000, deadline: None }).expect("built");
+            (built, crate::smt::solver_calls(Phase::Abstraction) - before)
+        });
+        assert_eq!(evaluated.0.sets, solved.0.sets, "{atoms:?}");
+        assert_eq!(evaluated.0.moves, solved.0.moves, "{atoms:?}");
+        assert_eq!(evaluated.0.initial, solved.0.initial, "{atoms:?}");
+        assert!(evaluated.1 <= solved.1, "{atoms:?}: {} solver calls, {} without evaluation", evaluated.1, solved.1);
+    }
+    let (game, predicates) = with_atoms(&cinderella, &["b1 <= 1.5"]);
+    let interpretation = Interpretation::new(&game, &predicates).expect("covers");
+    assert!(interpretation.update_posts.iter().all(Option::is_some), "every pair empties to 0: all by evaluation");
+}
