@@ -15,8 +15,9 @@ use psg::simulate::{simulate, EnvironmentPolicy, Options};
 use super::{psg, root, text};
 
 /// The realizable examples that solve in about a second in the debug profile.
-pub const REALIZABLE: [&str; 9] = [
+pub const REALIZABLE: [&str; 10] = [
     "examples/paper/example2.psg",
+    "examples/setpoint.psg",
     "examples/guarded.psg",
     "examples/threshold.psg",
     "examples/threshold_when.psg",

@@ -121,7 +121,13 @@ struct Variant {
     to: &'static str,
 }
 
-const UNREALIZABLE_VARIANTS: [Variant; 5] = [
+const UNREALIZABLE_VARIANTS: [Variant; 6] = [
+    // "With `init sp == 0 && t == 0 && !w && c == keep` it is UNREALIZABLE."
+    Variant {
+        file: "examples/setpoint.psg",
+        from: "init sp == 2 && t == 2 && !w && c == keep",
+        to: "init sp == 0 && t == 0 && !w && c == keep",
+    },
     // "With `observe t never` it is UNREALIZABLE."
     Variant { file: "examples/grid.psg", from: "observe t when y >= 1", to: "observe t never" },
     // "Variant: change the first guard to `allow h == on when temp <= 13`. ... UNREALIZABLE."
