@@ -132,6 +132,8 @@ fn a_second_solver_confirms_the_smt_lib_obligations() {
         ("examples/paper/example2.psg", 0),
         ("examples/guarded.psg", 0),
         ("examples/threshold_when.psg", 0),
+        // System updates: the successor obligations say `sp@1 = sp@0 + 1`.
+        ("examples/setpoint.psg", 0),
         ("examples/sensors/band.psg", 10),
         ("examples/sensors/local.psg", 10),
     ] {
