@@ -1,7 +1,8 @@
 //! The checker: resolves names, infers and checks types, enforces where each kind of
-//! variable may appear (primes only in environment updates, sensor formulas over
-//! inputs only, system guards over always-observable inputs only, linear arithmetic
-//! only), and lowers the AST into the IR ([`crate::ir::Game`]).
+//! variable may appear (primes only in environment updates and on the left of system
+//! updates, sensor formulas over inputs only, system guards over always-observable
+//! inputs only, linear arithmetic only), and lowers the AST into the IR
+//! ([`crate::ir::Game`]), system updates per letter.
 //!
 //! Every problem is a [`Diagnostic`]; the checker reports as many as it can in one run
 //! and never panics on any input.
