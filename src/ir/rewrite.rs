@@ -40,17 +40,24 @@ pub fn pin_state(game: &Game, values: &[Value]) -> Formula {
 pub fn shift_to_next(formula: &Formula) -> Formula {
     map_formula(
         formula,
-        &Rewrite { rename: &|var, _| Some((var, Time::Next)), enum_value: &|_| None, number: &|_, _| None },
+        &Rewrite {
+            rename: &|var, _| Some((var, Time::Next)),
+            enum_value: &|_| None,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        },
     )
 }
 
 /// How [`map_formula`] rewrites variables: `rename` gives a variable (and time) its
 /// new name, `enum_value` the value an enum variable is replaced by, `number` the
-/// constant a numeric variable is replaced by (`None`: kept).
+/// constant a numeric variable is replaced by, `truth` the one a Boolean variable is
+/// replaced by (`None`: kept).
 pub struct Rewrite<'a> {
     pub rename: &'a dyn Fn(VarId, Time) -> Option<(VarId, Time)>,
     pub enum_value: &'a dyn Fn(VarId) -> Option<(EnumId, usize)>,
     pub number: &'a dyn Fn(VarId, Time) -> Option<Rational>,
+    pub truth: &'a dyn Fn(VarId, Time) -> Option<bool>,
 }
 
 /// Rebuilds `formula` with its variables rewritten; enum comparisons between values,
@@ -59,10 +66,13 @@ pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
     let recurse = |inner: &Formula| map_formula(inner, rewrite);
     match formula {
         Formula::Const(_) | Formula::Turn(_) => formula.clone(),
-        Formula::BoolVar(var, time) => {
-            let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
-            Formula::BoolVar(var, time)
-        }
+        Formula::BoolVar(var, time) => match (rewrite.truth)(*var, *time) {
+            Some(value) => Formula::Const(value),
+            None => {
+                let (var, time) = (rewrite.rename)(*var, *time).unwrap_or((*var, *time));
+                Formula::BoolVar(var, time)
+            }
+        },
         Formula::Not(inner) => recurse(inner).negate(),
         Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
         Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
@@ -90,7 +100,8 @@ pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
     }
 }
 
-fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
+/// [`map_formula`] for a numeric term.
+pub fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
     match term {
         Term::Const(_) => term.clone(),
         Term::Var(var, time) => match (rewrite.number)(*var, *time) {
@@ -108,7 +119,8 @@ fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
     }
 }
 
-fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
+/// [`map_formula`] for an enum term.
+pub fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
     match term {
         EnumTerm::Value(..) => term.clone(),
         EnumTerm::Var(var, time) => match (rewrite.enum_value)(*var) {
@@ -122,6 +134,75 @@ fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
             Box::new(map_formula(c, rewrite)),
             Box::new(map_enum(a, rewrite)),
             Box::new(map_enum(b, rewrite)),
+        ),
+    }
+}
+
+/// `formula` over the state a system move with `updates` leads to, read over the
+/// state before it: each updated variable's current occurrence replaced by its new
+/// value (a term over the current state). Pre-images of system moves are this
+/// substitution, as a system move is deterministic.
+pub fn after_updates(formula: &Formula, updates: &[super::SystemUpdate]) -> Formula {
+    if updates.is_empty() {
+        return formula.clone();
+    }
+    substitute(formula, updates)
+}
+
+fn value_of(updates: &[super::SystemUpdate], var: VarId) -> Option<&super::UpdateValue> {
+    updates.iter().find(|update| update.var == var).map(|update| &update.value)
+}
+
+fn substitute(formula: &Formula, updates: &[super::SystemUpdate]) -> Formula {
+    let recurse = |inner: &Formula| substitute(inner, updates);
+    match formula {
+        Formula::Const(_) | Formula::Turn(_) => formula.clone(),
+        Formula::BoolVar(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Bool(value)) => value.clone(),
+            _ => formula.clone(),
+        },
+        Formula::BoolVar(..) => formula.clone(),
+        Formula::Not(inner) => recurse(inner).negate(),
+        Formula::And(parts) => Formula::and(parts.iter().map(recurse)),
+        Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
+        Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
+        Formula::Compare(op, a, b) => Formula::Compare(*op, substitute_term(a, updates), substitute_term(b, updates)),
+        Formula::EnumEq(a, b) => Formula::EnumEq(substitute_enum(a, updates), substitute_enum(b, updates)),
+    }
+}
+
+fn substitute_term(term: &Term, updates: &[super::SystemUpdate]) -> Term {
+    match term {
+        Term::Const(_) => term.clone(),
+        Term::Var(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Num(value)) => value.clone(),
+            _ => term.clone(),
+        },
+        Term::Var(..) => term.clone(),
+        Term::Add(parts) => Term::Add(parts.iter().map(|part| substitute_term(part, updates)).collect()),
+        Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(substitute_term(inner, updates))),
+        Term::Ite(c, a, b) => Term::Ite(
+            Box::new(substitute(c, updates)),
+            Box::new(substitute_term(a, updates)),
+            Box::new(substitute_term(b, updates)),
+        ),
+    }
+}
+
+fn substitute_enum(term: &EnumTerm, updates: &[super::SystemUpdate]) -> EnumTerm {
+    match term {
+        EnumTerm::Value(..) => term.clone(),
+        EnumTerm::Var(var, Time::Current) => match value_of(updates, *var) {
+            Some(super::UpdateValue::Enum(value)) => value.clone(),
+            _ => term.clone(),
+        },
+        EnumTerm::Var(..) => term.clone(),
+        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
+            Box::new(substitute(c, updates)),
+            Box::new(substitute_enum(a, updates)),
+            Box::new(substitute_enum(b, updates)),
         ),
     }
 }

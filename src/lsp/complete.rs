@@ -347,11 +347,21 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
         Some(Token::System) => {
             if at_line_start || previous == Some(Token::LBrace) {
                 completions.candidates.push(keyword("allow", 0));
+                completions.candidates.push(keyword("when", 1));
                 return completions;
             }
             let allow = in_declaration.iter().rposition(|t| *t == Token::Allow);
             let when = in_declaration.iter().rposition(|t| *t == Token::When);
+            let colon = in_declaration.iter().rposition(|t| *t == Token::Colon);
+            // An `allow` clause has one `when`; a later `when` starts an update of the
+            // system's move (`when u == inc: n' == n + 1`).
+            let allows_when =
+                allow.and_then(|a| in_declaration[a..].iter().position(|t| *t == Token::When).map(|w| a + w));
             match (allow, when) {
+                (_, Some(w)) if Some(w) != allows_when && allow.is_none_or(|a| w > a) => match colon {
+                    Some(c) if c > w => Place::UPDATE,
+                    _ => Place::GUARD,
+                },
                 (Some(a), Some(w)) if w > a => Place::GUARD,
                 (Some(_), _) => {
                     completions.candidates.push(keyword("when", 2));
@@ -528,6 +538,19 @@ mod tests {
         let guard = labels_at(MODEL, "when ");
         assert!(!guard.contains(&"x'".to_string()), "{guard:?}");
         assert!(guard.contains(&"u".to_string()));
+    }
+
+    #[test]
+    fn system_updates_complete_like_branches() {
+        let text = MODEL.replace("init x == 0\n", "init x == 0\nsystem {\n  allow u == left when x >= 1\n  \n}\n");
+        let start = labels_at(&text, "x >= 1\n  ");
+        assert!(start.contains(&"allow".to_string()) && start.contains(&"when".to_string()), "{start:?}");
+        let body = text.replace("x >= 1\n  \n", "x >= 1\n  when u == right: ");
+        let labels = labels_at(&body, "when u == right: ");
+        assert!(labels.contains(&"x'".to_string()), "{labels:?}");
+        let condition = text.replace("x >= 1\n  \n", "x >= 1\n  when ");
+        let labels = labels_at(&condition, "x >= 1\n  when ");
+        assert!(!labels.contains(&"x'".to_string()) && labels.contains(&"u".to_string()), "{labels:?}");
     }
 
     #[test]
