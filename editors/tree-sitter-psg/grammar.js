@@ -131,10 +131,11 @@ module.exports = grammar({
     ),
     type_identifier: $ => $.identifier,
 
-    // observe NAME always | never | when FORMULA
+    // observe NAME, ... always | never | when FORMULA
     observe_declaration: $ => seq(
       kw('observe'),
       field('name', $.identifier),
+      repeat(seq(',', field('name', $.identifier))),
       field('visibility', choice(
         $.observe_always,
         $.observe_never,

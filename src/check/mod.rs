@@ -622,70 +622,90 @@ impl Checker {
             .failed
             .iter()
             .filter(|failure| failure.keyword == "observe")
-            .filter_map(|failure| failure.name.clone())
+            // `observe x, y when ...` lists more names than the first.
+            .flat_map(|failure| failure.name.iter().chain(&failure.names).cloned())
             .collect();
-        for item in &model.items {
-            let ItemKind::Observe { var, observation } = &item.kind else {
-                continue;
-            };
-            has_line.push(var.name.clone());
-            let id = match self.scope.lookup(&var.name) {
-                Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => id,
-                Some(Symbol::Var(id)) => {
-                    let name = &self.scope.variables[id.0].name;
-                    self.error(
-                        Diagnostic::error(
-                            "E0115",
-                            format!("`{name}` is an output; only inputs have sensors"),
-                            var.span,
-                            "an output",
-                        )
-                        .with_note("outputs and the turn are always observable")
-                        .with_help("remove this line"),
-                    );
-                    continue;
-                }
-                Some(Symbol::Broken) => continue,
-                _ => {
-                    let diagnostic = self.scope.undeclared_input(var);
-                    self.error(diagnostic);
-                    continue;
-                }
-            };
+        // One line may list several inputs; each gets the line's observation (its
+        // condition lowered once, for one set of diagnostics).
+        let lines = model.items.iter().filter_map(|item| match &item.kind {
+            ItemKind::Observe { vars, observation } => Some((item, vars, observation)),
+            _ => None,
+        });
+        for (item, vars, observation) in lines {
             let condition = match observation {
                 Observation::Always(_) => Some(Formula::Const(true)),
                 Observation::Never(_) => Some(Formula::Const(false)),
                 Observation::When(formula) => self.formula(formula, Place::SensorCondition),
             };
-            if let Some((_, first)) = conditions.get(&id) {
-                let first = *first;
-                let name = &var.name;
-                let help = match (first_lines.get(&id), observation) {
-                    (Some(Observation::When(a)), Observation::When(b)) => format!(
-                        "combine the conditions into one line: `observe {name} when {} || {}`",
-                        disjunct(a),
-                        disjunct(b)
-                    ),
-                    (Some(Observation::Always(_)), _) | (_, Observation::Always(_)) => {
-                        format!("keep one line: `observe {name} always` already covers every state")
+            let mut listed: BTreeMap<&str, Span> = BTreeMap::new();
+            for var in vars {
+                if let Some(first) = listed.insert(&var.name, var.span) {
+                    self.error(
+                        Diagnostic::error(
+                            "E0114",
+                            format!("`{}` is listed twice in one `observe` line", var.name),
+                            var.span,
+                            "listed again",
+                        )
+                        .with_label(first, "first listed here")
+                        .with_help("list each input once"),
+                    );
+                    continue;
+                }
+                has_line.push(var.name.clone());
+                let id = match self.scope.lookup(&var.name) {
+                    Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => id,
+                    Some(Symbol::Var(id)) => {
+                        let name = &self.scope.variables[id.0].name;
+                        self.error(
+                            Diagnostic::error(
+                                "E0115",
+                                format!("`{name}` is an output; only inputs have sensors"),
+                                var.span,
+                                "an output",
+                            )
+                            .with_note("outputs and the turn are always observable")
+                            .with_help("remove this line"),
+                        );
+                        continue;
                     }
-                    _ => format!("keep one `observe {name} ...` line, with every condition joined by `||`"),
+                    Some(Symbol::Broken) => continue,
+                    _ => {
+                        let diagnostic = self.scope.undeclared_input(var);
+                        self.error(diagnostic);
+                        continue;
+                    }
                 };
-                self.error(
-                    Diagnostic::error(
-                        "E0114",
-                        format!("`{name}` has two `observe` lines"),
-                        item.span,
-                        "second sensor for this input",
-                    )
-                    .with_label(first, "first here")
-                    .with_help(help),
-                );
-                continue;
-            }
-            first_lines.entry(id).or_insert(observation);
-            if let Some(condition) = condition {
-                conditions.insert(id, (condition, item.span));
+                if let Some((_, first)) = conditions.get(&id) {
+                    let first = *first;
+                    let name = &var.name;
+                    let help = match (first_lines.get(&id), observation) {
+                        (Some(Observation::When(a)), Observation::When(b)) => format!(
+                            "combine the conditions into one line: `observe {name} when {} || {}`",
+                            disjunct(a),
+                            disjunct(b)
+                        ),
+                        (Some(Observation::Always(_)), _) | (_, Observation::Always(_)) => {
+                            format!("keep one line: `observe {name} always` already covers every state")
+                        }
+                        _ => format!("keep one `observe {name} ...` line, with every condition joined by `||`"),
+                    };
+                    self.error(
+                        Diagnostic::error(
+                            "E0114",
+                            format!("`{name}` has two `observe` lines"),
+                            item.span,
+                            "second sensor for this input",
+                        )
+                        .with_label(first, "first here")
+                        .with_help(help),
+                    );
+                    continue;
+                }
+                first_lines.entry(id).or_insert(observation);
+                if let Some(condition) = condition.clone() {
+                    conditions.insert(id, (condition, item.span));
+                }
             }
         }
         let mut sensors = Vec::new();

@@ -112,13 +112,16 @@ impl Reference<'_> {
                     }
                 }
                 ItemKind::Environment { body } => environment = Some(self.environment(body)?),
-                ItemKind::Observe { var, observation } => {
-                    let condition = match observation {
-                        Observation::Always(_) => Formula::Const(true),
-                        Observation::Never(_) => Formula::Const(false),
-                        Observation::When(formula) => self.formula(formula)?,
-                    };
-                    observations.insert(self.variable(var)?, condition);
+                // semantics.md: `observe x, y C` is `observe x C` and `observe y C`.
+                ItemKind::Observe { vars, observation } => {
+                    for var in vars {
+                        let condition = match observation {
+                            Observation::Always(_) => Formula::Const(true),
+                            Observation::Never(_) => Formula::Const(false),
+                            Observation::When(formula) => self.formula(formula)?,
+                        };
+                        observations.insert(self.variable(var)?, condition);
+                    }
                 }
                 ItemKind::Sensor { name, predicate, condition } => predicate_sensors.push(PredicateSensor {
                     name: name.name.clone(),

@@ -233,9 +233,11 @@ impl Resolver {
                     }
                     _ => {}
                 },
-                ItemKind::Observe { var, observation } => {
-                    if let Some(&decl) = self.names.get(&var.name) {
-                        self.use_name(var, decl, false);
+                ItemKind::Observe { vars, observation } => {
+                    for var in vars {
+                        if let Some(&decl) = self.names.get(&var.name) {
+                            self.use_name(var, decl, false);
+                        }
                     }
                     if let Observation::When(expr) = observation {
                         self.expr(expr);

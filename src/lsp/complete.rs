@@ -313,19 +313,24 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
             }
         }
         Some(Token::Const) => Place::CONSTANT,
-        Some(Token::Observe) => match in_declaration.len() {
-            1 => {
-                push_names(&mut completions, &vocabulary, |entry| entry.kind == NameKind::Input, 0);
-                return completions;
-            }
-            2 => {
-                for word in ["always", "never", "when"] {
-                    completions.candidates.push(keyword(word, 0));
+        Some(Token::Observe) => {
+            // `observe a, b, ...`: still in the list of inputs while every token after
+            // `observe` is a name or a comma.
+            let in_list = in_declaration[1..].iter().all(|token| matches!(token, Token::Ident(_) | Token::Comma));
+            match previous {
+                Some(Token::Observe | Token::Comma) if in_list => {
+                    push_names(&mut completions, &vocabulary, |entry| entry.kind == NameKind::Input, 0);
+                    return completions;
                 }
-                return completions;
+                Some(Token::Ident(_)) if in_list => {
+                    for word in ["always", "never", "when"] {
+                        completions.candidates.push(keyword(word, 0));
+                    }
+                    return completions;
+                }
+                _ => Place::SENSOR,
             }
-            _ => Place::SENSOR,
-        },
+        }
         Some(Token::Sensor) => Place::SENSOR,
         Some(Token::Define) => Place::ANYWHERE,
         Some(Token::Init) | Some(Token::Always) => Place::STATE,
@@ -524,6 +529,16 @@ mod tests {
         assert!(labels.contains(&"real".to_string()) && labels.contains(&"Move".to_string()), "{labels:?}");
         let labels = labels_at(MODEL, "\n");
         assert!(labels.contains(&"observe".to_string()), "{labels:?}");
+    }
+
+    #[test]
+    fn an_observe_list_offers_inputs_after_a_comma_and_the_observation_after_a_name() {
+        let text = MODEL.replace("observe x always", "observe x, ");
+        assert_eq!(labels_at(&text, "observe x, "), ["x", "door"]);
+        let text = MODEL.replace("observe x always", "observe x, door ");
+        assert_eq!(labels_at(&text, "observe x, door "), ["always", "never", "when"]);
+        let text = MODEL.replace("observe x always", "observe x, door when ");
+        assert!(labels_at(&text, "observe x, door when ").contains(&"x".to_string()));
     }
 
     #[test]

@@ -224,7 +224,9 @@ fn sensor_lines(analysis: &Analysis, name: &str) -> String {
     let mut lines = Vec::new();
     for item in analysis.items() {
         match &item.kind {
-            ItemKind::Observe { var, .. } if var.name == name => lines.push(analysis.slice(item.span).to_string()),
+            ItemKind::Observe { vars, .. } if vars.iter().any(|var| var.name == name) => {
+                lines.push(analysis.slice(item.span).to_string())
+            }
             ItemKind::Sensor { predicate, condition, .. }
                 if mentions(predicate, name) || condition.as_ref().is_some_and(|c| mentions(c, name)) =>
             {
@@ -233,8 +235,10 @@ fn sensor_lines(analysis: &Analysis, name: &str) -> String {
             _ => {}
         }
     }
-    let observed =
-        analysis.items().iter().any(|item| matches!(&item.kind, ItemKind::Observe { var, .. } if var.name == name));
+    let observed = analysis
+        .items()
+        .iter()
+        .any(|item| matches!(&item.kind, ItemKind::Observe { vars, .. } if vars.iter().any(|var| var.name == name)));
     let mut text = String::from("Sensors:\n");
     if !observed {
         text.push_str(&format!("\n`{name}` has no `observe` line, so it is never observed (W0101)\n"));
@@ -380,21 +384,18 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 let detail = Some(format!("{} {}", item.kind.keyword(), text(ty.span())));
                 symbol(document, name.name.clone(), detail, SymbolKind::VARIABLE, item.span, name.span, vec![])
             }
-            ItemKind::Observe { var, observation } => {
+            ItemKind::Observe { vars, observation } => {
                 let detail = Some(match observation {
                     Observation::Always(_) => "always".to_string(),
                     Observation::Never(_) => "never".to_string(),
                     Observation::When(expr) => format!("when {}", text(expr.span)),
                 });
-                symbol(
-                    document,
-                    format!("observe {}", var.name),
-                    detail,
-                    SymbolKind::EVENT,
-                    item.span,
-                    var.span,
-                    vec![],
-                )
+                let names = vars.iter().map(|var| var.name.as_str()).collect::<Vec<_>>().join(", ");
+                let selection = match (vars.first(), vars.last()) {
+                    (Some(first), Some(last)) => crate::syntax::Span::new(first.span.start, last.span.end),
+                    _ => item.span,
+                };
+                symbol(document, format!("observe {names}"), detail, SymbolKind::EVENT, item.span, selection, vec![])
             }
             ItemKind::Sensor { name, predicate, .. } => {
                 let detail = Some(text(predicate.span));

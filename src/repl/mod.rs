@@ -193,31 +193,57 @@ fn observe_text(var: &str, edit: &ObserveEdit) -> String {
 }
 
 /// The source with the `observe` lines of `edits` replaced (or appended), and for each
-/// edit the offset of its `observe` text in the result.
+/// edit the offset of its `observe` text in the result. A line that lists several
+/// inputs (`observe x, y always`) is split: the edited inputs get lines of their own,
+/// and the others keep the line's observation.
 fn apply_edits(source: &str, edits: &[(String, ObserveEdit)]) -> (String, Vec<usize>) {
     let parsed = crate::syntax::parse(source);
-    let mut replacements: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, edit)
+    // For each `observe` line that an edit names: its item and the edits, in order.
+    let mut touched: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
     let mut appended = Vec::new();
     for (index, (var, _)) in edits.iter().enumerate() {
-        let item = parsed
-            .model
-            .items
-            .iter()
-            .find(|item| matches!(&item.kind, ItemKind::Observe { var: v, .. } if v.name == *var));
+        let item = parsed.model.items.iter().position(
+            |item| matches!(&item.kind, ItemKind::Observe { vars, .. } if vars.iter().any(|v| v.name == *var)),
+        );
         match item {
-            Some(item) => replacements.push((item.span.start, item.span.end, index)),
+            Some(item) => touched.entry(item).or_default().push(index),
             None => appended.push(index),
         }
     }
-    replacements.sort();
+    let mut replacements: Vec<(usize, usize, Vec<usize>, String)> = Vec::new(); // (start, end, edits, rest)
+    for (item, indices) in touched {
+        let item = &parsed.model.items[item];
+        let ItemKind::Observe { vars, .. } = &item.kind else { continue };
+        let kept: Vec<&str> = vars
+            .iter()
+            .map(|var| var.name.as_str())
+            .filter(|name| !indices.iter().any(|&index| edits[index].0 == *name))
+            .collect();
+        let observation_start = vars.last().map_or(item.span.end, |var| var.span.end);
+        let rest = if kept.is_empty() {
+            String::new()
+        } else {
+            format!("observe {} {}", kept.join(", "), source[observation_start..item.span.end].trim_start())
+        };
+        replacements.push((item.span.start, item.span.end, indices, rest));
+    }
     let mut out = String::new();
     let mut offsets = vec![0; edits.len()];
     let mut at = 0;
-    for (start, end, index) in replacements {
+    for (start, end, indices, rest) in replacements {
         out.push_str(&source[at..start]);
-        offsets[index] = out.len();
-        let (var, edit) = &edits[index];
-        out.push_str(&observe_text(var, edit));
+        for (position, &index) in indices.iter().enumerate() {
+            if position > 0 {
+                out.push('\n');
+            }
+            offsets[index] = out.len();
+            let (var, edit) = &edits[index];
+            out.push_str(&observe_text(var, edit));
+        }
+        if !rest.is_empty() {
+            out.push('\n');
+            out.push_str(&rest);
+        }
         at = end;
     }
     out.push_str(&source[at..]);
@@ -1269,4 +1295,28 @@ fn without_seconds(text: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_edit_splits_an_observe_line_that_lists_several_inputs() {
+        let source = "input a: real\ninput b: real\ninput c: real\nobserve a, b, c when a >= 1\ninit a == 0\n";
+        let edits = vec![("b".to_string(), ObserveEdit::Never)];
+        let (edited, offsets) = apply_edits(source, &edits);
+        assert_eq!(
+            edited,
+            "input a: real\ninput b: real\ninput c: real\nobserve b never\nobserve a, c when a >= 1\ninit a == 0\n"
+        );
+        assert!(edited[offsets[0]..].starts_with("observe b never"));
+        let edits = vec![("c".to_string(), ObserveEdit::Always), ("a".to_string(), ObserveEdit::Always)];
+        let (edited, offsets) = apply_edits(source, &edits);
+        assert_eq!(
+            edited,
+            "input a: real\ninput b: real\ninput c: real\nobserve c always\nobserve a always\nobserve b when a >= 1\ninit a == 0\n"
+        );
+        assert!(edited[offsets[1]..].starts_with("observe a always"));
+    }
 }

@@ -36,8 +36,9 @@ pub enum ItemKind {
     Input { name: Ident, ty: TypeExpr },
     /// `output NAME: TYPE`
     Output { name: Ident, ty: TypeExpr },
-    /// `observe NAME always | never | when FORMULA`
-    Observe { var: Ident, observation: Observation },
+    /// `observe NAME, ... always | never | when FORMULA`: one sensor line for each
+    /// input listed (at least one), all with the same observation.
+    Observe { vars: Vec<Ident>, observation: Observation },
     /// `sensor NAME: FORMULA [when FORMULA]`
     Sensor { name: Ident, predicate: Expr, condition: Option<Expr> },
     /// `define NAME = FORMULA`

@@ -221,11 +221,14 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
         ItemKind::Const { name, value } => (format!("const {} = ", name.name), Some(value)),
         ItemKind::Input { name, ty } => (format!("input {}: {}", name.name, type_expr(ty)), None),
         ItemKind::Output { name, ty } => (format!("output {}: {}", name.name, type_expr(ty)), None),
-        ItemKind::Observe { var, observation } => match observation {
-            Observation::Always(_) => (format!("observe {} always", var.name), None),
-            Observation::Never(_) => (format!("observe {} never", var.name), None),
-            Observation::When(formula) => (format!("observe {} when ", var.name), Some(formula)),
-        },
+        ItemKind::Observe { vars, observation } => {
+            let vars = vars.iter().map(|var| var.name.as_str()).collect::<Vec<_>>().join(", ");
+            match observation {
+                Observation::Always(_) => (format!("observe {vars} always"), None),
+                Observation::Never(_) => (format!("observe {vars} never"), None),
+                Observation::When(formula) => (format!("observe {vars} when "), Some(formula)),
+            }
+        }
         ItemKind::Sensor { name, predicate, condition } => match condition {
             Some(condition) => (format!("sensor {}: {} when {}", name.name, expr(predicate), expr(condition)), None),
             None => (format!("sensor {}: ", name.name), Some(predicate)),

@@ -163,10 +163,24 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
         | Token::Sensor
         | Token::Define
         | Token::Init => true,
-        Token::Always => !(index >= 2 && tokens[index - 2].0 == Token::Observe),
+        Token::Always => !after_observed_names(tokens, index),
         Token::System | Token::Environment => !matches!(previous, Some(Token::EqEq | Token::NotEq)),
         _ => false,
     }
+}
+
+/// Whether the token at `index` follows `observe NAME, NAME, ...` (the `always` of
+/// an `observe` line). The walk back covers one list of names, and the lists that end
+/// at different `always` tokens do not overlap, so the whole split stays linear.
+fn after_observed_names(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
+    let mut name = match index.checked_sub(1) {
+        Some(previous) if matches!(tokens[previous].0, Token::Ident(_)) => previous,
+        _ => return false,
+    };
+    while name >= 2 && tokens[name - 1].0 == Token::Comma && matches!(tokens[name - 2].0, Token::Ident(_)) {
+        name -= 2;
+    }
+    name >= 1 && tokens[name - 1].0 == Token::Observe
 }
 
 fn declaration_help() -> &'static str {

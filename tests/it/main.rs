@@ -13,6 +13,7 @@ mod examples;
 mod fuzz;
 mod hostile;
 mod knowledge;
+mod language;
 mod lean;
 mod limits;
 mod lowering;

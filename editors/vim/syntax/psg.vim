@@ -51,7 +51,9 @@ syn match   psgVarName      "\h\w*" contained nextgroup=psgTypeColon skipwhite s
 syn match   psgTypeColon    ":" contained nextgroup=psgTypeName skipwhite skipnl skipempty
 " an enum type name; real, int and bool fall through to psgType
 syn match   psgTypeName     "\<\%(\%(real\|int\|bool\)\>\)\@!\h\w*" contained
-syn match   psgObservedName "\h\w*" contained nextgroup=psgObserveMode skipwhite skipnl skipempty
+syn match   psgObservedName "\h\w*" contained nextgroup=psgObserveComma,psgObserveMode skipwhite skipnl skipempty
+" observe a, b always: a comma goes on to the next name
+syn match   psgObserveComma "," contained nextgroup=psgObservedName skipwhite skipnl skipempty
 " `always` / `never` in `observe x always` are values, not the `always not` spec
 syn keyword psgObserveMode  always never contained
 syn match   psgSensorName   "\h\w*" contained
@@ -100,6 +102,7 @@ hi def link psgTypeColon    Delimiter
 hi def link psgTypeName     Type
 hi def link psgObservedName Identifier
 hi def link psgObserveMode  Constant
+hi def link psgObserveComma Delimiter
 hi def link psgSensorName   Identifier
 hi def link psgDefineName   Function
 hi def link psgNumber       Number

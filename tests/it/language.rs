@@ -1,0 +1,72 @@
+//! The language ergonomics of issue 29: each construct checked against the longer
+//! form it abbreviates (the same game), against the reference lowering (z3 proves the
+//! two lowerings equivalent), and through `psg fmt` (round-trip stable).
+
+use psg::certify::compare_lowerings;
+use psg::check::check_source;
+use psg::check::reference::lower_as_written;
+use psg::ir::Game;
+use psg::syntax::format::format_source;
+
+/// The checker's game of a model that must check, after proving it equal to the
+/// reference lowering's and checking that `psg fmt` is stable on it.
+fn game(source: &str) -> Game {
+    let (parsed, checked) = check_source(source);
+    let errors: Vec<String> = checked.diagnostics.iter().map(|d| format!("{}: {}", d.code, d.message)).collect();
+    let game = checked.game.unwrap_or_else(|| panic!("the model does not check: {errors:?}\n{source}"));
+    let reference = lower_as_written(&parsed.model).unwrap_or_else(|error| panic!("the reference lowering: {error}"));
+    if let Err(rejection) = compare_lowerings(&game, &reference, None) {
+        panic!("the lowerings differ: {rejection}\n{source}");
+    }
+    let formatted = format_source(source).unwrap_or_else(|errors| panic!("psg fmt: {errors:?}"));
+    assert_eq!(format_source(&formatted).ok().as_deref(), Some(formatted.as_str()), "fmt is not stable");
+    let reformatted = check_source(&formatted).1.game.unwrap_or_else(|| panic!("the formatted model: {formatted}"));
+    assert_eq!(reformatted, game, "psg fmt changed the game:\n{formatted}");
+    game
+}
+
+/// The diagnostic codes of a model.
+fn codes(source: &str) -> Vec<&'static str> {
+    check_source(source).1.diagnostics.iter().map(|d| d.code).collect()
+}
+
+const BASE: &str = "\
+game g
+enum Move { stay, go }
+input a: int[0..5]
+input b: int[0..5]
+input c: real
+output u: Move
+SENSORS
+init a == 0 && b == 0 && c == 0
+environment {
+  when u == go: a' == a + 1
+  when u == stay: a' == a
+}
+always not SPEC
+";
+
+fn model(sensors: &str, spec: &str) -> String {
+    BASE.replace("SENSORS", sensors).replace("SPEC", spec)
+}
+
+#[test]
+fn an_observe_line_may_list_several_inputs() {
+    let listed = game(&model("observe a, b always\nobserve c when a >= 2", "a >= 5"));
+    let separate = game(&model("observe a always\nobserve b always\nobserve c when a >= 2", "a >= 5"));
+    assert_eq!(listed, separate);
+    let when = game(&model("observe a, c when b >= 1\nobserve b never", "a >= 5"));
+    let separate = game(&model("observe a when b >= 1\nobserve c when b >= 1\nobserve b never", "a >= 5"));
+    assert_eq!(when, separate);
+    // `always` after the list is part of the line, and the next `always not` starts
+    // a declaration.
+    let source = model("observe a, b, c always", "a >= 5");
+    assert!(check_source(&source).1.diagnostics.is_empty(), "{:?}", codes(&source));
+}
+
+#[test]
+fn an_input_listed_twice_or_in_two_lines_is_an_error() {
+    assert_eq!(codes(&model("observe a, b, a always\nobserve c never", "a >= 5")), ["E0114"]);
+    assert_eq!(codes(&model("observe a, b always\nobserve b, c never", "a >= 5")), ["E0114"]);
+    assert_eq!(codes(&model("observe a, u always\nobserve b, c never", "a >= 5")), ["E0115"]);
+}
