@@ -4,8 +4,8 @@
  *
  * The language is specified in docs/language.md. This grammar is for editors
  * (highlighting, folding, text objects); it is deliberately a little more
- * lenient than the psg parser (e.g. it does not reject chained comparisons or
- * type errors), but it accepts every valid model without ERROR nodes.
+ * lenient than the psg parser (e.g. it does not reject type errors), but it
+ * accepts every valid model without ERROR nodes.
  */
 
 /// <reference types="tree-sitter-cli/dsl" />

@@ -762,6 +762,9 @@ impl<'a> Lowerer<'a> {
         if op.chain_level().is_some() {
             return self.chain(lhs, op, rhs, span);
         }
+        if op.is_comparison() && matches!(&lhs.kind, ExprKind::Binary { op: inner, .. } if inner.is_comparison()) {
+            return self.comparison_chain(lhs, op, rhs);
+        }
         let left = self.lower(lhs);
         // In `lamp == (if dark then off else dim)` the left side fixes the enum of
         // the bare values on the right.
@@ -772,6 +775,59 @@ impl<'a> Lowerer<'a> {
         let right = self.lower(rhs);
         self.expected_enum = saved;
         self.combine(op, left, right, (lhs.span, rhs.span, span))
+    }
+
+    /// A chained comparison `a <= b < c`, a comparison whose left side is a comparison
+    /// written without parentheses (`(a <= b) == p` compares a formula): the
+    /// conjunction of each comparison of neighbours, `a <= b && b < c`. Each operand
+    /// is lowered once (a definition's uses are counted as written) and the inner ones
+    /// are used twice.
+    #[inline(never)]
+    fn comparison_chain(&mut self, lhs: &Expr, op: BinaryOp, rhs: &Expr) -> Option<Typed> {
+        let mut rest = vec![(op, rhs)];
+        let mut first = lhs;
+        while let ExprKind::Binary { op: inner, lhs: left, rhs: right } = &first.kind {
+            if !inner.is_comparison() {
+                break;
+            }
+            rest.push((*inner, right.as_ref()));
+            first = left;
+        }
+        rest.reverse();
+        let reported = self.diagnostics.len();
+        let mut left = (self.lower(first), first.span);
+        let mut parts = Vec::new();
+        let mut failed = false;
+        for (op, operand) in rest {
+            let saved = self.expected_enum;
+            if let Some(Typed::Enum(_, id)) = &left.0 {
+                self.expected_enum = Some(*id);
+            }
+            let right = (self.lower(operand), operand.span);
+            self.expected_enum = saved;
+            let whole = Span::new(left.1.start, right.1.end);
+            match self.combine(op, left.0.clone(), right.0.clone(), (left.1, right.1, whole)) {
+                Some(Typed::Formula(formula)) => parts.push(formula),
+                _ => failed = true,
+            }
+            left = right;
+        }
+        // An inner operand of the wrong type is compared twice; say so once, with a
+        // note on what the chain means.
+        let mut seen: Vec<Diagnostic> = Vec::new();
+        for diagnostic in self.diagnostics.drain(reported..).collect::<Vec<_>>() {
+            if !seen.contains(&diagnostic) {
+                seen.push(diagnostic);
+            }
+        }
+        for diagnostic in seen {
+            self.diagnostics.push(if diagnostic.code == "E0103" {
+                diagnostic.with_note("a chained comparison `a <= b <= c` means `a <= b && b <= c`")
+            } else {
+                diagnostic
+            });
+        }
+        (!failed).then(|| Typed::Formula(Formula::and(parts)))
     }
 
     /// A left-deep chain of one level (`a && b && c`, `a - b + c`), folded from the

@@ -458,6 +458,19 @@ impl Reference<'_> {
 
     /// `=>`, `<=>` and the comparisons.
     fn binary(&self, op: BinaryOp, lhs: &Expr, rhs: &Expr, next: bool) -> Result<Lowered, ReferenceError> {
+        // language.md: `a <= b < c` (no parentheses around `a <= b`) is
+        // `a <= b && b < c`: the left comparison, and its right side compared on.
+        if let ExprKind::Binary { op: inner, rhs: middle, .. } = &lhs.kind {
+            if op.is_comparison() && inner.is_comparison() {
+                let Lowered::Formula(left) = self.lower(lhs, next, None)? else {
+                    return unexpected("a chained comparison that is not a formula");
+                };
+                let Lowered::Formula(right) = self.binary(op, middle, rhs, next)? else {
+                    return unexpected("a chained comparison that is not a formula");
+                };
+                return Ok(Lowered::Formula(Formula::And(vec![left, right])));
+            }
+        }
         let left = self.lower(lhs, next, None)?;
         let expected = match &left {
             Lowered::Enum(_, id) => Some(*id),

@@ -70,3 +70,19 @@ fn an_input_listed_twice_or_in_two_lines_is_an_error() {
     assert_eq!(codes(&model("observe a, b always\nobserve b, c never", "a >= 5")), ["E0114"]);
     assert_eq!(codes(&model("observe a, u always\nobserve b, c never", "a >= 5")), ["E0115"]);
 }
+
+#[test]
+fn a_chained_comparison_is_the_conjunction_of_its_neighbours() {
+    let chained = game(&model("observe a, b, c always", "0 < a <= b < 5 || c == a == b"));
+    let spelled = game(&model("observe a, b, c always", "(0 < a && a <= b && b < 5) || (c == a && a == b)"));
+    assert_eq!(chained, spelled);
+    // Parenthesised, the left comparison is a formula compared with a formula.
+    let compared = game(&model("observe a, b, c always", "(a < b) == (b < c)"));
+    let iff = game(&model("observe a, b, c always", "(a < b) <=> (b < c)"));
+    assert_eq!(compared, iff);
+    // A chain over a formula is a type error, as the conjunction would be.
+    let source =
+        BASE.replace("input c: real", "input c: real\ninput p: bool").replace("SENSORS", "observe a, b, c, p always");
+    assert_eq!(codes(&source.replace("SPEC", "0 <= p <= 1")), ["E0103"], "reported once");
+    assert_eq!(codes(&source.replace("SPEC", "(0 <= a) <= 1")), ["E0103"]);
+}
