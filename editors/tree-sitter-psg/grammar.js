@@ -45,6 +45,7 @@ const PREC = {
   neg: 10,
   prime: 11,
   qualified: 12,
+  call: 13,
 };
 
 /**
@@ -217,7 +218,16 @@ module.exports = grammar({
       $.unary_expression,
       $.binary_expression,
       $.if_expression,
+      $.call_expression,
     ),
+
+    // abs(x - y), min(a, b), max(a, b, c): the checker knows the functions
+    call_expression: $ => prec(PREC.call, seq(
+      field('function', $.identifier),
+      '(',
+      optional(commaSep1(field('argument', $._expression))),
+      ')',
+    )),
 
     // Move.right
     qualified_value: $ => prec(PREC.qualified, seq(

@@ -334,6 +334,7 @@ impl<'a> Lowerer<'a> {
             ExprKind::Unary { op, operand } => self.unary(*op, operand),
             ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, expr.span),
             ExprKind::Ite { cond, then, els } => self.ite(cond, then, els),
+            ExprKind::Call { function, args } => self.call(function, args, expr.span),
             _ => self.leaf(expr),
         }
     }
@@ -376,6 +377,68 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// `abs(t)`, `min(a, b, ...)` and `max(a, b, ...)` over numbers, lowered to
+    /// `if ... then ... else ...` terms (folded when every argument is a constant, so
+    /// that they may stand in `const` and range bounds).
+    #[inline(never)]
+    fn call(&mut self, function: &Ident, args: &[Expr], span: Span) -> Option<Typed> {
+        let Some(builtin) = Builtin::named(&function.name) else {
+            let mut diagnostic = Diagnostic::error(
+                "E0141",
+                format!("`{}` is not a function", function.name),
+                function.span,
+                "unknown function",
+            )
+            .with_note("the functions are `abs(t)`, `min(a, b, ...)` and `max(a, b, ...)`, over numbers");
+            if let Some(best) = crate::diagnostic::closest(&function.name, BUILTINS.iter().map(|(name, _)| *name)) {
+                diagnostic = diagnostic.with_help(format!("did you mean `{best}`?"));
+            }
+            return self.error(diagnostic);
+        };
+        if !builtin.takes(args.len()) {
+            return self.error(
+                Diagnostic::error(
+                    "E0142",
+                    format!("`{}` takes {}, not {}", function.name, builtin.arity(), args.len()),
+                    span,
+                    "wrong number of arguments",
+                )
+                .with_help(builtin.example()),
+            );
+        }
+        let mut terms = Vec::new();
+        for arg in args {
+            let term = self.lower(arg).and_then(|typed| self.expect_num(typed, arg.span));
+            terms.push(term);
+        }
+        let mut terms: Vec<Term> = terms.into_iter().collect::<Option<_>>()?;
+        let constants: Option<Vec<&Rational>> = terms
+            .iter()
+            .map(|term| match term {
+                Term::Const(value) => Some(value),
+                _ => None,
+            })
+            .collect();
+        if let Some(values) = constants {
+            let value = match builtin {
+                Builtin::Abs => values[0].abs(),
+                Builtin::Min => values.iter().copied().min().cloned().unwrap_or_else(Rational::zero),
+                Builtin::Max => values.iter().copied().max().cloned().unwrap_or_else(Rational::zero),
+            };
+            return Some(Typed::Num(Term::Const(value)));
+        }
+        Some(Typed::Num(match builtin {
+            Builtin::Abs => {
+                let term = terms.swap_remove(0);
+                let negative = scale(Rational::one().neg(), term.clone());
+                let positive = Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::zero()));
+                Term::Ite(Box::new(positive), Box::new(term), Box::new(negative))
+            }
+            Builtin::Min => extremum(terms, Comparison::Le),
+            Builtin::Max => extremum(terms, Comparison::Ge),
+        }))
+    }
+
     /// The expressions without sub-expressions.
     #[inline(never)]
     fn leaf(&mut self, expr: &Expr) -> Option<Typed> {
@@ -414,9 +477,11 @@ impl<'a> Lowerer<'a> {
                 PlayerName::System => Player::System,
                 PlayerName::Environment => Player::Environment,
             })),
-            ExprKind::Paren(_) | ExprKind::Unary { .. } | ExprKind::Binary { .. } | ExprKind::Ite { .. } => {
-                self.lower(expr)
-            }
+            ExprKind::Paren(_)
+            | ExprKind::Unary { .. }
+            | ExprKind::Binary { .. }
+            | ExprKind::Ite { .. }
+            | ExprKind::Call { .. } => self.lower(expr),
         }
     }
 
@@ -1069,6 +1134,72 @@ impl<'a> Lowerer<'a> {
             }
         }
     }
+}
+
+/// The built-in functions of formulas (language.md, "Formulas and terms").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Builtin {
+    Abs,
+    Min,
+    Max,
+}
+
+/// The functions by name, for E0141's suggestion.
+const BUILTINS: [(&str, Builtin); 3] = [("abs", Builtin::Abs), ("min", Builtin::Min), ("max", Builtin::Max)];
+
+/// The built-in functions with what each means, for the language server's hover and
+/// completion.
+pub const FUNCTIONS: [(&str, &str); 3] = [
+    ("abs", "`abs(t)`: the absolute value of a number, `if t >= 0 then t else -t`"),
+    ("min", "`min(a, b, ...)`: the least of two or more numbers"),
+    ("max", "`max(a, b, ...)`: the greatest of two or more numbers"),
+];
+
+impl Builtin {
+    fn named(name: &str) -> Option<Builtin> {
+        BUILTINS.iter().find(|(known, _)| *known == name).map(|(_, builtin)| *builtin)
+    }
+
+    fn takes(self, count: usize) -> bool {
+        match self {
+            Builtin::Abs => count == 1,
+            Builtin::Min | Builtin::Max => count >= 2,
+        }
+    }
+
+    fn arity(self) -> &'static str {
+        match self {
+            Builtin::Abs => "one argument",
+            Builtin::Min | Builtin::Max => "two or more arguments",
+        }
+    }
+
+    fn example(self) -> &'static str {
+        match self {
+            Builtin::Abs => "write `abs(x - y)` for the distance of `x` and `y`",
+            Builtin::Min => "write `min(x, y)` or `min(x, y, z)`",
+            Builtin::Max => "write `max(x, y)` or `max(x, y, z)`",
+        }
+    }
+}
+
+/// The least (`Le`) or greatest (`Ge`) of `terms`: the first term that is `<=` (or
+/// `>=`) every later one. That term's value is the extremum: the last term with the
+/// extreme value qualifies, and an earlier one qualifies only with the same value.
+/// Each term is compared with the later ones only, so the size is quadratic in the
+/// number of arguments, not exponential as a fold of two-argument `if`s would be.
+fn extremum(terms: Vec<Term>, order: Comparison) -> Term {
+    let mut result = match terms.last() {
+        Some(last) => last.clone(),
+        None => return Term::Const(Rational::zero()),
+    };
+    for (index, candidate) in terms.iter().enumerate().rev().skip(1) {
+        let beats_later = Formula::and(
+            terms[index + 1..].iter().map(|later| Formula::Compare(order, candidate.clone(), later.clone())),
+        );
+        result = Term::Ite(Box::new(beats_later), Box::new(candidate.clone()), Box::new(result));
+    }
+    result
 }
 
 /// "a real input", "a bool input", "an input of type `Move`".

@@ -12,6 +12,7 @@ mod mentions;
 pub mod reference;
 mod scope;
 
+pub use expr::FUNCTIONS;
 pub use formula::{as_formula, ModelScope};
 
 use std::collections::BTreeMap;

@@ -274,6 +274,7 @@ impl Reference<'_> {
                     pending.push((then, next));
                     pending.push((els, next));
                 }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().map(|arg| (arg, next))),
             }
         }
         Ok(found)
@@ -352,7 +353,43 @@ impl Reference<'_> {
                 Some(_) => self.chain(expr, next),
                 None => self.binary(*op, lhs, rhs, next),
             },
+            ExprKind::Call { function, args } => self.call(&function.name, args, next),
         }
+    }
+
+    /// language.md: `abs(t)` is `-t` where `t < 0` and `t` elsewhere; `min` (`max`)
+    /// is the argument that is `<=` (`>=`) every other one, the first such if several
+    /// are (they are then equal).
+    fn call(&self, function: &str, args: &[Expr], next: bool) -> Result<Lowered, ReferenceError> {
+        let mut terms = Vec::new();
+        for arg in args {
+            terms.push(self.num(arg, next)?);
+        }
+        let order = match (function, terms.len()) {
+            ("abs", 1) => {
+                let term = terms.remove(0);
+                let negative = Formula::Compare(Comparison::Lt, term.clone(), Term::Const(Rational::zero()));
+                let negated = Term::Scale(Rational::one().neg(), Box::new(term.clone()));
+                return Ok(Lowered::Num(Term::Ite(Box::new(negative), Box::new(negated), Box::new(term))));
+            }
+            ("min", 2..) => Comparison::Le,
+            ("max", 2..) => Comparison::Ge,
+            _ => return unexpected(format!("`{function}` of {} arguments", terms.len())),
+        };
+        let Some(last) = terms.last() else {
+            return unexpected("a function of no arguments");
+        };
+        let mut value = last.clone();
+        for index in (0..terms.len() - 1).rev() {
+            let mut beats_others = Vec::new();
+            for (other, term) in terms.iter().enumerate() {
+                if other != index {
+                    beats_others.push(Formula::Compare(order, terms[index].clone(), term.clone()));
+                }
+            }
+            value = Term::Ite(Box::new(Formula::And(beats_others)), Box::new(terms[index].clone()), Box::new(value));
+        }
+        Ok(Lowered::Num(value))
     }
 
     fn name(&self, name: &Ident, next: bool) -> Result<Lowered, ReferenceError> {

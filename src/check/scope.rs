@@ -146,6 +146,7 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
                 stack.push(then);
                 stack.push(els);
             }
+            ExprKind::Call { args, .. } => stack.extend(args),
         }
     }
     counts

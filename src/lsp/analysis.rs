@@ -289,6 +289,7 @@ impl Resolver {
                     pending.push((then, expected));
                     pending.push((cond, None));
                 }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().rev().map(|arg| (arg, None))),
                 ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Turn | ExprKind::Player(_) => {}
             }
         }

@@ -28,6 +28,8 @@ pub enum CandidateKind {
     Type,
     /// A REPL command.
     Command,
+    /// A built-in function (`abs`, `min`, `max`).
+    Function,
 }
 
 /// One completion.
@@ -480,6 +482,14 @@ fn formula_candidates(completions: &mut Completions, vocabulary: &Vocabulary, to
             completions.candidates.push(primed);
         }
     }
+    for (function, meaning) in crate::check::FUNCTIONS {
+        completions.candidates.push(Candidate {
+            label: function.to_string(),
+            kind: CandidateKind::Function,
+            detail: meaning.to_string(),
+            rank: 2,
+        });
+    }
     if !place.constants_only {
         for word in ["true", "false", "if", "then", "else"] {
             completions.candidates.push(keyword(word, 3));
@@ -579,6 +589,15 @@ mod tests {
         let text = MODEL.replace("always not x >= 9", "always not door == Lamp.");
         assert_eq!(labels_at(&text, "Lamp."), ["off", "on"]);
         let text = MODEL.replace("const c = 2", "const c = 2\nconst d = ");
-        assert_eq!(labels_at(&text, "const d = "), ["c"]);
+        assert_eq!(labels_at(&text, "const d = "), ["c", "abs", "min", "max"]);
+    }
+
+    #[test]
+    fn formulas_offer_the_built_in_functions() {
+        let text = MODEL.replace("always not x >= 9", "always not ");
+        let labels = labels_at(&text, "always not ");
+        for function in ["abs", "min", "max"] {
+            assert!(labels.contains(&function.to_string()), "{labels:?}");
+        }
     }
 }

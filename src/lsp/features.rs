@@ -176,7 +176,9 @@ fn code_block(text: &str) -> String {
 /// input the sensor lines that make it visible.
 pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     let analysis = &document.analysis;
-    let occurrence = analysis.occurrence_at(offset)?;
+    let Some(occurrence) = analysis.occurrence_at(offset) else {
+        return function_hover(document, offset);
+    };
     let decl = analysis.decls.get(occurrence.decl)?;
     let item = analysis.items().get(decl.item)?;
     let declaration = analysis.slice(item.span);
@@ -219,6 +221,31 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     })
 }
 
+/// What a built-in function (`abs`, `min`, `max`) called at `offset` computes.
+fn function_hover(document: &Document, offset: usize) -> Option<Hover> {
+    let mut pending: Vec<&Expr> = document.analysis.items().iter().flat_map(|item| item.expressions()).collect();
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Call { function, .. } if function.span.contains(offset) || function.span.end == offset => {
+                let (_, meaning) = crate::check::FUNCTIONS.iter().find(|(name, _)| *name == function.name)?;
+                return Some(Hover {
+                    contents: HoverContents::Markup(MarkupContent {
+                        kind: MarkupKind::Markdown,
+                        value: format!("{meaning}\n\nA built-in function, lowered to `if ... then ... else ...`."),
+                    }),
+                    range: Some(document.range(function.span)),
+                });
+            }
+            ExprKind::Call { args, .. } => pending.extend(args),
+            ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
+            ExprKind::Binary { lhs, rhs, .. } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
+            ExprKind::Ite { cond, then, els } => pending.extend([cond.as_ref(), then.as_ref(), els.as_ref()]),
+            _ => {}
+        }
+    }
+    None
+}
+
 /// The `observe` line of an input and the predicate sensors that mention it.
 fn sensor_lines(analysis: &Analysis, name: &str) -> String {
     let mut lines = Vec::new();
@@ -258,6 +285,7 @@ fn mentions(expr: &Expr, name: &str) -> bool {
             ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
             ExprKind::Binary { lhs, rhs, .. } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
             ExprKind::Ite { cond, then, els } => pending.extend([cond.as_ref(), then.as_ref(), els.as_ref()]),
+            ExprKind::Call { args, .. } => pending.extend(args),
             _ => {}
         }
     }
@@ -579,6 +607,7 @@ pub fn completion(document: &Document, offset: usize) -> Vec<CompletionItem> {
                 CandidateKind::Define => CompletionItemKind::FUNCTION,
                 CandidateKind::Sensor => CompletionItemKind::EVENT,
                 CandidateKind::Type => CompletionItemKind::TYPE_PARAMETER,
+                CandidateKind::Function => CompletionItemKind::FUNCTION,
             }),
             detail: Some(candidate.detail.clone()),
             sort_text: Some(format!("{}{index:05}", candidate.rank)),

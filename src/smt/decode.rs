@@ -8,6 +8,8 @@
 //! ([`crate::ir::linear::normalise_as_real`]: exact for every sort; an atom that becomes
 //! a predicate is keyed again with the integer rules); an atom over one enum variable
 //! (enums are integers to z3) becomes the disjunction of the values that satisfy it.
+//! An atom with a numeric `if` inside its arithmetic (from `abs`, `min`, `max`) is read
+//! as the `if` of the atom on each branch.
 //! What psg cannot represent (`mod`, `div`, non-linear terms, another copy) makes the
 //! whole reading fail with the offending term, never a guess.
 //!
@@ -37,6 +39,19 @@ struct Reader<'a, 'g> {
     encoder: &'a Encoder<'g>,
     names: &'a BTreeMap<String, NameRef>,
     copy: CopyId,
+}
+
+/// The first numeric `if` in an arithmetic term (not inside a condition), outermost
+/// first.
+fn numeric_ite(term: &Dynamic) -> Option<Dynamic> {
+    if term.as_bool().is_some() {
+        return None;
+    }
+    let decl = term.safe_decl().ok()?;
+    if decl.kind() == DeclKind::ITE && term.children().len() == 3 {
+        return Some(term.clone());
+    }
+    term.children().iter().find_map(numeric_ite)
 }
 
 impl Reader<'_, '_> {
@@ -81,6 +96,17 @@ impl Reader<'_, '_> {
             kind @ (DeclKind::EQ | DeclKind::DISTINCT | DeclKind::LE | DeclKind::GE | DeclKind::LT | DeclKind::GT)
                 if args.len() == 2 =>
             {
+                // z3 keeps an `if` inside arithmetic (`abs`, `min`, `max` are such
+                // terms): the atom is the `if` of the atom on each branch.
+                if let Some(choice) = args.iter().find_map(numeric_ite) {
+                    let branches = choice.children();
+                    let on = |branch: &Dynamic| self.formula(&ast.substitute(&[(&choice, branch)]));
+                    return Ok(Formula::Ite(
+                        Box::new(self.formula(&branches[0])?),
+                        Box::new(on(&branches[1])?),
+                        Box::new(on(&branches[2])?),
+                    ));
+                }
                 let comparison = match kind {
                     DeclKind::EQ => Comparison::Eq,
                     DeclKind::DISTINCT => Comparison::Ne,

@@ -240,6 +240,12 @@ pub enum ExprKind {
     },
     /// `( E )`, kept so that `psg fmt` prints what the user wrote.
     Paren(Box<Expr>),
+    /// `abs(t)`, `min(a, b, ...)`, `max(a, b, ...)`: a built-in function applied to
+    /// its arguments (the checker knows the functions; any name parses).
+    Call {
+        function: Ident,
+        args: Vec<Expr>,
+    },
 }
 
 /// How deeply an expression may nest (see [`Expr::too_deep`]): deeper input is
@@ -299,6 +305,7 @@ fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
             out.push(*then);
             out.push(*els);
         }
+        ExprKind::Call { args, .. } => out.extend(args),
         _ => {}
     }
 }
@@ -330,6 +337,7 @@ impl Expr {
                     pending.push((then, depth + 1));
                     pending.push((cond, depth + 1));
                 }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().rev().map(|arg| (arg, depth + 1))),
                 _ => {}
             }
         }

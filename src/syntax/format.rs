@@ -326,6 +326,9 @@ pub fn expr(e: &Expr) -> String {
             format!("if {} then {} else {}", expr(cond), expr(then), expr(els))
         }
         ExprKind::Paren(inner) => format!("({})", expr(inner)),
+        ExprKind::Call { function, args } => {
+            format!("{}({})", function.name, args.iter().map(expr).collect::<Vec<_>>().join(", "))
+        }
     }
 }
 

@@ -86,3 +86,67 @@ fn a_chained_comparison_is_the_conjunction_of_its_neighbours() {
     assert_eq!(codes(&source.replace("SPEC", "0 <= p <= 1")), ["E0103"], "reported once");
     assert_eq!(codes(&source.replace("SPEC", "(0 <= a) <= 1")), ["E0103"]);
 }
+
+#[test]
+fn abs_min_and_max_are_if_then_else_terms() {
+    let sensors = "observe a, b, c always";
+    let abs = game(&model(sensors, "abs(a - b) < 1"));
+    let spelled = game(&model(sensors, "(if a - b >= 0 then a - b else -(a - b)) < 1"));
+    assert_eq!(abs, spelled);
+    let min = game(&model(sensors, "min(a, c) >= 3"));
+    let spelled = game(&model(sensors, "(if a <= c then a else c) >= 3"));
+    assert_eq!(min, spelled);
+    let max = game(&model(sensors, "max(a, b, c) <= 2 * c"));
+    let spelled = game(&model(sensors, "(if a >= b && a >= c then a else (if b >= c then b else c)) <= 2 * c"));
+    assert_eq!(max, spelled);
+    // Constant arguments fold, so the functions may stand in constants and ranges.
+    let folded = game(&model(sensors, "a >= K").replace("game g", "game g\nconst K = max(1, abs(-4), min(3, 2))"));
+    let plain = game(&model(sensors, "a >= 4").replace("game g", "game g\nconst K = 4"));
+    assert_eq!(folded.specs, plain.specs);
+}
+
+#[test]
+fn a_function_that_does_not_exist_or_takes_other_arguments_is_an_error() {
+    let sensors = "observe a, b, c always";
+    assert_eq!(codes(&model(sensors, "mni(a, b) < 1")), ["E0141"]);
+    assert_eq!(codes(&model(sensors, "a(b) < 1")), ["E0141"]);
+    assert_eq!(codes(&model(sensors, "abs(a, b) < 1")), ["E0142"]);
+    assert_eq!(codes(&model(sensors, "max(a) < 1")), ["E0142"]);
+    assert_eq!(codes(&model(sensors, "min() < 1")), ["E0142"]);
+    assert_eq!(codes(&model(sensors, "abs(u) < 1")), ["E0103"]);
+    assert_eq!(codes(&model(sensors, "max(a, b >= 1) < 1")), ["E0103"]);
+}
+
+/// Two robots on a rail, both seen: the system moves them apart or together by 1 each
+/// (the distance changes by 2), and they must keep a distance above 1 and at most 8.
+/// From 4 the system alternates, so it is realizable. The symbolic engine runs (every
+/// input is observed), and its regions come back from z3 with the `if` of `abs` inside
+/// the arithmetic, which psg now reads back.
+const DISTANCE: &str = "\
+game distance
+enum Move { apart, together }
+input x1: real
+input x2: real
+output u: Move
+observe x1, x2 always
+init x1 == 0 && x2 == 4 && u == apart
+environment {
+  when u == apart:    x1' == x1 - 1 && x2' == x2 + 1
+  when u == together: x1' == x1 + 1 && x2' == x2 - 1
+}
+always not abs(x1 - x2) < 1 || abs(x1 - x2) > 8
+";
+
+#[test]
+fn a_model_with_abs_is_solved_by_the_symbolic_engine() {
+    let path = super::write_temp_model("language", "distance.psg", DISTANCE);
+    let path = path.to_string_lossy().to_string();
+    let output = super::psg(&["solve", &path]);
+    let stdout = super::text(&output.stdout);
+    assert!(
+        stdout.contains("realizable (controller checked independently)"),
+        "{stdout}{}",
+        super::text(&output.stderr)
+    );
+    assert!(stdout.contains("symbolic engine"), "{stdout}");
+}

@@ -806,3 +806,24 @@ fn lsp_shutdown_stops_a_running_lens_solve_promptly() {
         client.pending
     );
 }
+
+#[test]
+fn lsp_hover_explains_the_built_in_functions() {
+    use psg::lsp::features::{self, Document};
+    let text = BAD.replace("always not far", "always not abs(x - 4) >= max(1, min(x, 2))");
+    assert!(text.contains("abs("), "the model changed: {text}");
+    let document = Document::new(&text, 1);
+    let hover_at = |needle: &str| {
+        let at = text.find(needle).unwrap_or_else(|| panic!("{needle}")) + 1;
+        let hover = features::hover(&document, at).unwrap_or_else(|| panic!("no hover on {needle}"));
+        match hover.contents {
+            lsp_types::HoverContents::Markup(markup) => markup.value,
+            other => panic!("{other:?}"),
+        }
+    };
+    assert!(hover_at("abs(").contains("absolute value"));
+    assert!(hover_at("max(").contains("greatest"));
+    assert!(hover_at("min(").contains("least"));
+    // The argument `x` is still a name with its declaration.
+    assert!(hover_at("x - 4").contains("input x: real"));
+}

@@ -131,3 +131,6 @@
   ","
   "."
 ] @punctuation.delimiter
+
+; Built-in functions: abs(t), min(a, b), max(a, b)
+(call_expression function: (identifier) @function.builtin)

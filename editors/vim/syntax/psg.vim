@@ -66,6 +66,8 @@ syn match   psgFloat        "\<\d\+\.\d\+\>"
 syn match   psgQualifier    "\<\h\w*\ze\.\h"
 syn match   psgDot          "\.\ze\h"
 syn match   psgQualified    "\%(\<\h\w*\.\)\@<=\h\w*"
+" abs(t), min(a, b), max(a, b): the built-in functions, where they are called
+syn match   psgFunction     "\<\%(abs\|min\|max\)\ze\s*("
 " x' : the next-state value
 syn match   psgPrimed       "\<\h\w*'"
 syn match   psgOperator     "<=>\|=>\|&&\|||\|==\|!=\|<=\|>=\|\.\.\|[<>!+*=-]"
@@ -110,6 +112,7 @@ hi def link psgFloat        Float
 hi def link psgQualifier    Type
 hi def link psgDot          Delimiter
 hi def link psgQualified    Constant
+hi def link psgFunction     Function
 hi def link psgPrimed       Special
 hi def link psgOperator     Operator
 hi def link psgDelimiter    Delimiter
