@@ -122,8 +122,9 @@ module.exports = grammar({
 
     _type: $ => choice($.primitive_type, $.range_type, $.type_identifier),
     primitive_type: _ => choice(kw('real'), kw('int'), kw('bool')),
+    // int[LO..HI], real[LO..HI]
     range_type: $ => seq(
-      kw('int'),
+      choice(kw('int'), kw('real')),
       '[',
       field('low', $._expression),
       '..',

@@ -307,8 +307,7 @@ fn values_of(game: &Game, state: &ConcreteState) -> Result<Vec<Value>, String> {
                         return Err(format!("`{}` is an int, not `{text}`", var.name));
                     }
                     if let Some((lo, hi)) = &var.range {
-                        let (lo, hi) = (Rational::from_integer(lo.clone()), Rational::from_integer(hi.clone()));
-                        if number < lo || number > hi {
+                        if number < *lo || number > *hi {
                             return Err(format!("`{}` = {text} is outside its range", var.name));
                         }
                     }

@@ -79,7 +79,8 @@ pub fn file(game: &Game, query: &Query) -> String {
         for (index, variable) in game.variables.iter().enumerate() {
             let bounds = match (&variable.sort, &variable.range) {
                 (Sort::Enum(id), _) => Some((0.to_string(), (game.enums[id.0].values.len().max(1) - 1).to_string())),
-                (_, Some((lo, hi))) => Some((integer(lo), integer(hi))),
+                (Sort::Int, Some((lo, hi))) => Some((integer(&lo.ceil()), integer(&hi.floor()))),
+                (_, Some((lo, hi))) => Some((real(lo), real(hi))),
                 _ => None,
             };
             if let Some((lo, hi)) = bounds {

@@ -17,8 +17,6 @@ pub use formula::{as_formula, ModelScope};
 
 use std::collections::BTreeMap;
 
-use num_bigint::BigInt;
-
 use crate::diagnostic::Diagnostic;
 use crate::ir::{
     Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter, PredicateSensor,
@@ -463,7 +461,12 @@ impl Checker {
         }
     }
 
-    fn resolve_type(&mut self, ty: &TypeExpr, role: Role, name: &Ident) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
+    fn resolve_type(
+        &mut self,
+        ty: &TypeExpr,
+        role: Role,
+        name: &Ident,
+    ) -> Option<(Sort, Option<(Rational, Rational)>)> {
         let resolved = match ty {
             TypeExpr::Real(_) => (Sort::Real, None),
             TypeExpr::Int(_) => (Sort::Int, None),
@@ -521,7 +524,25 @@ impl Checker {
                     );
                     return None;
                 }
-                (Sort::Int, Some((lo_int, hi_int)))
+                (Sort::Int, Some((Rational::from_integer(lo_int), Rational::from_integer(hi_int))))
+            }
+            TypeExpr::RealRange { lo, hi, span } => {
+                let lo_value = self.constant(lo);
+                let hi_value = self.constant(hi);
+                let (lo_value, hi_value) = (lo_value?, hi_value?);
+                if lo_value > hi_value {
+                    self.error(
+                        Diagnostic::error(
+                            "E0116",
+                            format!("the range real[{lo_value}..{hi_value}] is empty"),
+                            *span,
+                            "lower bound above upper bound",
+                        )
+                        .with_help(format!("write `real[{hi_value}..{lo_value}]`")),
+                    );
+                    return None;
+                }
+                (Sort::Real, Some((lo_value, hi_value)))
             }
             TypeExpr::Named(name) => match self.scope.lookup(&name.name) {
                 Some(Symbol::Enum(id)) => (Sort::Enum(id), None),

@@ -91,7 +91,7 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
     let mut stack: Vec<&Expr> = Vec::new();
     fn range(ty: &TypeExpr) -> Vec<&Expr> {
         match ty {
-            TypeExpr::Range { lo, hi, .. } => vec![lo, hi],
+            TypeExpr::Range { lo, hi, .. } | TypeExpr::RealRange { lo, hi, .. } => vec![lo, hi],
             TypeExpr::Real(_) | TypeExpr::Int(_) | TypeExpr::Bool(_) | TypeExpr::Named(_) => Vec::new(),
         }
     }

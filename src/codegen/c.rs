@@ -244,10 +244,7 @@ impl Writer<'_, '_> {
             Sort::Real => Some(format!("psg_valid_number({access}, false, false, 0, 0)")),
             Sort::Int => Some(match &game.var(var).range {
                 Some((lo, hi)) => {
-                    let (lo, hi) = (
-                        small_rational(&crate::ir::Rational::from_integer(lo.clone()))?.0,
-                        small_rational(&crate::ir::Rational::from_integer(hi.clone()))?.0,
-                    );
+                    let (lo, hi) = (small_rational(lo)?.0, small_rational(hi)?.0);
                     format!("psg_valid_number({access}, true, true, {lo}LL, {hi}LL)")
                 }
                 None => format!("psg_valid_number({access}, true, false, 0, 0)"),

@@ -271,8 +271,8 @@ impl Writer<'_, '_> {
             Sort::Real => Some(format!("valid_number({access}, false, None)")),
             Sort::Int => Some(match &game.var(var).range {
                 Some((lo, hi)) => {
-                    let lo = small_rational(&crate::ir::Rational::from_integer(lo.clone()))?.0;
-                    let hi = small_rational(&crate::ir::Rational::from_integer(hi.clone()))?.0;
+                    let lo = small_rational(lo)?.0;
+                    let hi = small_rational(hi)?.0;
                     format!("valid_number({access}, true, Some(({lo}, {hi})))")
                 }
                 None => format!("valid_number({access}, true, None)"),

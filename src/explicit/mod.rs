@@ -130,13 +130,14 @@ impl Space {
                     (0..size).map(Value::Enum).collect()
                 }
                 (Sort::Int, Some((lo, hi))) => {
-                    let size = hi - lo + BigInt::from(1);
+                    let (lo, hi) = (lo.ceil(), hi.floor());
+                    let size = &hi - &lo + BigInt::from(1);
                     // Check before materialising: a range may be astronomically large.
                     if size > BigInt::from(limits.max_states) {
                         return Err(ExplicitError::TooManyStates { states: size * 2, limit: limits.max_states });
                     }
                     let size = size.to_usize().unwrap_or(0);
-                    (0..size).map(|k| Value::Num(Rational::from_integer(lo + BigInt::from(k)))).collect()
+                    (0..size).map(|k| Value::Num(Rational::from_integer(&lo + BigInt::from(k)))).collect()
                 }
                 (Sort::Int, None) => return Err(ExplicitError::NotFinite { variable: var.name.clone(), sort: "int" }),
                 (Sort::Real, _) => return Err(ExplicitError::NotFinite { variable: var.name.clone(), sort: "real" }),

@@ -13,8 +13,6 @@ pub mod rewrite;
 pub use print::{print_game, FormulaDisplay, TermDisplay};
 pub use rational::Rational;
 
-use num_bigint::BigInt;
-
 /// An index into [`Game::variables`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VarId(pub usize);
@@ -68,8 +66,9 @@ pub struct Variable {
     pub name: String,
     pub sort: Sort,
     pub role: Role,
-    /// For `int[lo..hi]`: the inclusive bounds, an invariant of every state.
-    pub range: Option<(BigInt, BigInt)>,
+    /// For `int[lo..hi]` (integer bounds) and `real[lo..hi]`: the inclusive bounds,
+    /// an invariant of every state.
+    pub range: Option<(Rational, Rational)>,
 }
 
 /// Comparison operators on numeric terms.
@@ -394,14 +393,14 @@ impl Game {
         Formula::or(self.specs.iter().cloned())
     }
 
-    /// The range invariants of bounded-int variables at `time`.
+    /// The range invariants of bounded int and real variables at `time`.
     pub fn invariant(&self, time: Time) -> Formula {
         Formula::and(self.variables.iter().enumerate().filter_map(|(index, var)| {
             let (lo, hi) = var.range.as_ref()?;
             let term = Term::Var(VarId(index), time);
             Some(Formula::and([
-                Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::from_integer(lo.clone()))),
-                Formula::Compare(Comparison::Le, term, Term::Const(Rational::from_integer(hi.clone()))),
+                Formula::Compare(Comparison::Ge, term.clone(), Term::Const(lo.clone())),
+                Formula::Compare(Comparison::Le, term, Term::Const(hi.clone())),
             ]))
         }))
     }

@@ -335,7 +335,7 @@ pub fn print_game(game: &Game) -> String {
         };
         let mut sort = sort_name(game, var.sort);
         if let Some((lo, hi)) = &var.range {
-            sort = format!("int[{lo}..{hi}]");
+            sort = format!("{sort}[{lo}..{hi}]");
         }
         let observed = match var.role {
             Role::Output => "always (outputs are observable)".to_string(),

@@ -227,7 +227,7 @@ impl Resolver {
                             self.use_name(ty, decl, false);
                         }
                     }
-                    TypeExpr::Range { lo, hi, .. } => {
+                    TypeExpr::Range { lo, hi, .. } | TypeExpr::RealRange { lo, hi, .. } => {
                         self.expr(lo);
                         self.expr(hi);
                     }

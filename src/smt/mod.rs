@@ -652,8 +652,8 @@ impl<'g> Encoder<'g> {
         Dynamic::from(formula.0.clone()).substitute(&pairs).as_bool().map(SmtFormula)
     }
 
-    /// The domain of every enum variable and the range of every bounded int, for one
-    /// copy: true in every state.
+    /// The domain of every enum variable and the range of every bounded int and real,
+    /// for one copy: true in every state.
     pub fn domain(&mut self, copy: CopyId) -> SmtFormula {
         let mut parts = Vec::new();
         for (index, variable) in self.game.variables.iter().enumerate() {
@@ -662,7 +662,14 @@ impl<'g> Encoder<'g> {
                 (Sort::Enum(id), _) => {
                     Some((BigInt::from(0), BigInt::from(self.game.enums[id.0].values.len().saturating_sub(1))))
                 }
-                (_, Some((lo, hi))) => Some((lo.clone(), hi.clone())),
+                (Sort::Real, Some((lo, hi))) => {
+                    if let Some(value) = self.var(var, copy).as_real() {
+                        parts.push(value.ge(real_constant(lo)));
+                        parts.push(value.le(real_constant(hi)));
+                    }
+                    None
+                }
+                (_, Some((lo, hi))) => Some((lo.ceil(), hi.floor())),
                 _ => None,
             };
             if let Some((lo, hi)) = bounds {

@@ -85,6 +85,12 @@ pub enum TypeExpr {
         hi: Expr,
         span: Span,
     },
+    /// `real[LO..HI]`: a real with inclusive bounds.
+    RealRange {
+        lo: Expr,
+        hi: Expr,
+        span: Span,
+    },
     /// An enum's name.
     Named(Ident),
 }
@@ -93,7 +99,7 @@ impl TypeExpr {
     pub fn span(&self) -> Span {
         match self {
             TypeExpr::Real(span) | TypeExpr::Int(span) | TypeExpr::Bool(span) => *span,
-            TypeExpr::Range { span, .. } => *span,
+            TypeExpr::Range { span, .. } | TypeExpr::RealRange { span, .. } => *span,
             TypeExpr::Named(ident) => ident.span,
         }
     }
@@ -388,7 +394,7 @@ impl Item {
             | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],
             ItemKind::Observe { .. } => Vec::new(),
             ItemKind::Input { ty, .. } | ItemKind::Output { ty, .. } => match ty {
-                TypeExpr::Range { lo, hi, .. } => vec![lo, hi],
+                TypeExpr::Range { lo, hi, .. } | TypeExpr::RealRange { lo, hi, .. } => vec![lo, hi],
                 _ => Vec::new(),
             },
             ItemKind::Sensor { predicate, condition, .. } => std::iter::once(predicate).chain(condition).collect(),

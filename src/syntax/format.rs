@@ -285,6 +285,7 @@ fn type_expr(ty: &TypeExpr) -> String {
         TypeExpr::Int(_) => "int".to_string(),
         TypeExpr::Bool(_) => "bool".to_string(),
         TypeExpr::Range { lo, hi, .. } => format!("int[{}..{}]", expr(lo), expr(hi)),
+        TypeExpr::RealRange { lo, hi, .. } => format!("real[{}..{}]", expr(lo), expr(hi)),
         TypeExpr::Named(name) => name.name.clone(),
     }
 }

@@ -150,3 +150,46 @@ fn a_model_with_abs_is_solved_by_the_symbolic_engine() {
     );
     assert!(stdout.contains("symbolic engine"), "{stdout}");
 }
+
+#[test]
+fn a_bounded_real_has_its_range_as_an_invariant() {
+    use psg::ir::{Rational, Time};
+    let source = model("observe a, b, c always", "c >= 9").replace("input c: real", "input c: real[-1/2..10]");
+    let bounded = game(&source);
+    let c = bounded.variables.iter().find(|var| var.name == "c").unwrap_or_else(|| panic!("no c"));
+    assert_eq!(c.sort, psg::ir::Sort::Real);
+    let half: Rational = "0.5".parse().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.range, Some((half.neg(), Rational::from_integer(10.into()))));
+    let invariant = bounded.show(&bounded.invariant(Time::Next)).to_string();
+    assert!(invariant.contains("c' >= -0.5") && invariant.contains("c' <= 10"), "{invariant}");
+    let printed = psg::ir::print_game(&bounded);
+    assert!(printed.contains("real[-0.5..10]"), "{printed}");
+    // An empty range is refused, as for ints.
+    assert_eq!(codes(&source.replace("real[-1/2..10]", "real[3..2.5]")), ["E0116"]);
+    assert_eq!(codes(&source.replace("real[-1/2..10]", "real[0..a]")), ["E0126"]);
+}
+
+/// A hidden temperature that drifts by at most 1 a step; only its declared range keeps
+/// it below 10.5, so the model is realizable with `real[0..10]` (the range is an
+/// invariant of every state, the environment's moves included) and unrealizable with
+/// `real`, where the drift reaches 10.5 after six steps.
+const DRIFT: &str = "\
+game drift
+enum Heat { off }
+input t: TYPE
+output h: Heat
+observe t never
+init t == 5
+environment { when true: t' >= t - 1 && t' <= t + 1 }
+always not t >= 10.5
+";
+
+#[test]
+fn the_range_of_a_bounded_real_decides_the_verdict() {
+    for (ty, verdict) in [("real[0..10]", "realizable"), ("real", "unrealizable")] {
+        let path = super::write_temp_model("language", "drift.psg", &DRIFT.replace("TYPE", ty));
+        let output = super::psg(&["solve", &path.to_string_lossy()]);
+        let stdout = super::text(&output.stdout);
+        assert!(stdout.contains(&format!(": {verdict} ")), "{ty}: {stdout}{}", super::text(&output.stderr));
+    }
+}
