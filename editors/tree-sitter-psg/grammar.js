@@ -16,6 +16,7 @@ const KEYWORDS = [
   'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'define',
   'init', 'system', 'environment', 'allow', 'when', 'always', 'never', 'not',
   'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else',
+  'free',
 ];
 // END KEYWORDS
 
@@ -220,7 +221,11 @@ module.exports = grammar({
       $.binary_expression,
       $.if_expression,
       $.call_expression,
+      $.free_expression,
     ),
+
+    // free x: a conjunct of an environment branch (the checker says where it may stand)
+    free_expression: $ => seq(kw('free'), field('input', $.identifier)),
 
     // abs(x - y), min(a, b), max(a, b, c): the checker knows the functions
     call_expression: $ => prec(PREC.call, seq(

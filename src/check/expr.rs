@@ -196,6 +196,8 @@ pub struct Lowerer<'a> {
     /// Whether `turn` was named, directly or through a definition, as written (see
     /// [`super::mentions`]).
     turn: bool,
+    /// Where `free x` may stand: the conjuncts of the environment branch being lowered.
+    free_allowed: Vec<Span>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -209,7 +211,14 @@ impl<'a> Lowerer<'a> {
             direct: Vec::new(),
             inlined: 0,
             turn: false,
+            free_allowed: Vec::new(),
         }
+    }
+
+    /// Lets `free x` stand at these spans (the top-level conjuncts of an environment
+    /// branch's update).
+    pub fn allow_free(&mut self, spans: Vec<Span>) {
+        self.free_allowed = spans;
     }
 
     /// What the expressions lowered so far mention as written, before folding: the rules
@@ -456,6 +465,7 @@ impl<'a> Lowerer<'a> {
             ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
             ExprKind::Name { name, primed } => self.name(name, *primed),
             ExprKind::Qualified { ty, value } => self.qualified(ty, value),
+            ExprKind::Free { var } => self.free(var, span),
             ExprKind::Turn => {
                 if self.place.allows_turn() {
                     self.turn = true;
@@ -482,6 +492,58 @@ impl<'a> Lowerer<'a> {
             | ExprKind::Binary { .. }
             | ExprKind::Ite { .. }
             | ExprKind::Call { .. } => self.lower(expr),
+        }
+    }
+
+    /// `free x` in an environment branch: true, and `x'` counts as mentioned, so the
+    /// frame rule does not keep `x` (semantics.md): `x` takes any value its type and
+    /// range allow.
+    #[inline(never)]
+    fn free(&mut self, var: &Ident, span: Span) -> Option<Typed> {
+        if !self.free_allowed.contains(&span) {
+            let diagnostic = Diagnostic::error(
+                "E0143",
+                format!("`free {}` can only be a conjunct of an environment branch", var.name),
+                span,
+                format!("not allowed in {}", self.place.description()),
+            )
+            .with_help(format!(
+                "write it after the `:` of a `when` branch, joined by `&&`: `when G: ... && free {}`",
+                var.name
+            ));
+            return self.error(if self.place == Place::EnvironmentUpdate {
+                diagnostic.with_note(
+                    "a `free` under `!`, `||`, `=>` or `if` would not say which moves keep the input; \
+                     the plain `environment FORMULA` form has no frame rule, so an input it does not prime is free already",
+                )
+            } else {
+                diagnostic
+            });
+        }
+        match self.scope.lookup(&var.name) {
+            Some(Symbol::Var(id)) if self.scope.broken.contains(&id) => None,
+            Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => {
+                self.uses.push(Use { var: id, time: Time::Next, span });
+                Some(Typed::Formula(Formula::Const(true)))
+            }
+            Some(Symbol::Var(_)) => self.error(
+                Diagnostic::error(
+                    "E0106",
+                    format!("the environment cannot change the output `{}`", var.name),
+                    var.span,
+                    "outputs are written by the system",
+                )
+                .with_note("outputs keep their value during the environment's move; only inputs can be `free`"),
+            ),
+            Some(Symbol::Broken) => None,
+            None if self.scope.enum_value(&var.name).is_none() => {
+                let diagnostic = self.scope.undeclared_input(var);
+                self.error(diagnostic)
+            }
+            _ => self.error(
+                Diagnostic::error("E0143", format!("`{}` is not an input", var.name), var.span, "not an input")
+                    .with_help("`free` names an input whose next value the branch leaves open"),
+            ),
         }
     }
 

@@ -1017,6 +1017,7 @@ impl Checker {
                     for branch in branches {
                         let guard = self.formula(&branch.guard, Place::EnvironmentGuard);
                         let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
+                        lowerer.allow_free(free_conjuncts(&branch.update));
                         let update =
                             lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
                         // The frame rule reads the branch as written, not as folded.
@@ -1293,6 +1294,22 @@ fn describe_product(outputs: &[(VarId, usize)]) -> String {
 fn dedup_uses(uses: Vec<Use>) -> Vec<Use> {
     let mut seen = std::collections::HashSet::new();
     uses.into_iter().filter(|read| seen.insert(*read)).collect()
+}
+
+/// The spans of the `free x` among the top-level conjuncts of a branch's update (the
+/// `&&` chain, through parentheses): where `free` may stand.
+fn free_conjuncts(update: &Expr) -> Vec<Span> {
+    let mut spans = Vec::new();
+    let mut pending = vec![update];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Paren(inner) => pending.push(inner),
+            ExprKind::Binary { op: BinaryOp::And, lhs, rhs } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
+            ExprKind::Free { .. } => spans.push(expr.span),
+            _ => {}
+        }
+    }
+    spans
 }
 
 /// The span of the keyword that starts a declaration.

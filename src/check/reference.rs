@@ -275,6 +275,10 @@ impl Reference<'_> {
                     pending.push((els, next));
                 }
                 ExprKind::Call { args, .. } => pending.extend(args.iter().map(|arg| (arg, next))),
+                // semantics.md: `free x` mentions `x'`, so the frame rule leaves it.
+                ExprKind::Free { var } => {
+                    found.variables.insert((self.variable(var)?, Time::Next));
+                }
             }
         }
         Ok(found)
@@ -354,6 +358,8 @@ impl Reference<'_> {
                 None => self.binary(*op, lhs, rhs, next),
             },
             ExprKind::Call { function, args } => self.call(&function.name, args, next),
+            // A conjunct that constrains nothing (its effect is on the frame rule).
+            ExprKind::Free { .. } => Ok(Lowered::Formula(Formula::Const(true))),
         }
     }
 

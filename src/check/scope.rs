@@ -135,6 +135,7 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
             | ExprKind::Bool(_)
             | ExprKind::Qualified { .. }
             | ExprKind::Turn
+            | ExprKind::Free { .. }
             | ExprKind::Player(_) => {}
             ExprKind::Unary { operand, .. } | ExprKind::Paren(operand) => stack.push(operand),
             ExprKind::Binary { lhs, rhs, .. } => {

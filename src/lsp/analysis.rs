@@ -290,6 +290,11 @@ impl Resolver {
                     pending.push((cond, None));
                 }
                 ExprKind::Call { args, .. } => pending.extend(args.iter().rev().map(|arg| (arg, None))),
+                ExprKind::Free { var } => {
+                    if let Some(&decl) = self.names.get(&var.name) {
+                        self.use_name(var, decl, true);
+                    }
+                }
                 ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Turn | ExprKind::Player(_) => {}
             }
         }

@@ -361,7 +361,11 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
                 let when = in_declaration.iter().rposition(|t| *t == Token::When);
                 let colon = in_declaration.iter().rposition(|t| *t == Token::Colon);
                 match (when, colon) {
-                    (Some(w), Some(c)) if c > w => Place::UPDATE,
+                    (Some(w), Some(c)) if c > w => {
+                        // `free x`: a conjunct of a branch body only.
+                        completions.candidates.push(keyword("free", 3));
+                        Place::UPDATE
+                    }
                     (Some(_), _) => Place::GUARD,
                     _ => return completions,
                 }
@@ -590,6 +594,15 @@ mod tests {
         assert_eq!(labels_at(&text, "Lamp."), ["off", "on"]);
         let text = MODEL.replace("const c = 2", "const c = 2\nconst d = ");
         assert_eq!(labels_at(&text, "const d = "), ["c", "abs", "min", "max"]);
+    }
+
+    #[test]
+    fn a_branch_body_offers_free() {
+        let text = MODEL.replace("x' == x + 1", "x' == x + 1 && ");
+        let labels = labels_at(&text, "x + 1 && ");
+        assert!(labels.contains(&"free".to_string()), "{labels:?}");
+        let guard = labels_at(MODEL, "when ");
+        assert!(!guard.contains(&"free".to_string()), "{guard:?}");
     }
 
     #[test]

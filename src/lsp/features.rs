@@ -281,7 +281,7 @@ fn mentions(expr: &Expr, name: &str) -> bool {
     let mut pending = vec![expr];
     while let Some(expr) = pending.pop() {
         match &expr.kind {
-            ExprKind::Name { name: ident, .. } if ident.name == name => return true,
+            ExprKind::Name { name: ident, .. } | ExprKind::Free { var: ident } if ident.name == name => return true,
             ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
             ExprKind::Binary { lhs, rhs, .. } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
             ExprKind::Ite { cond, then, els } => pending.extend([cond.as_ref(), then.as_ref(), els.as_ref()]),

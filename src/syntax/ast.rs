@@ -252,6 +252,11 @@ pub enum ExprKind {
         function: Ident,
         args: Vec<Expr>,
     },
+    /// `free x`: a conjunct of an environment branch that lets the input `x` take any
+    /// next value (the frame rule does not keep it).
+    Free {
+        var: Ident,
+    },
 }
 
 /// How deeply an expression may nest (see [`Expr::too_deep`]): deeper input is
@@ -297,6 +302,7 @@ fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
             | ExprKind::Qualified { .. }
             | ExprKind::Turn
             | ExprKind::Player(_)
+            | ExprKind::Free { .. }
     ) {
         return;
     }

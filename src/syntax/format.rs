@@ -327,6 +327,7 @@ pub fn expr(e: &Expr) -> String {
             format!("if {} then {} else {}", expr(cond), expr(then), expr(els))
         }
         ExprKind::Paren(inner) => format!("({})", expr(inner)),
+        ExprKind::Free { var } => format!("free {}", var.name),
         ExprKind::Call { function, args } => {
             format!("{}({})", function.name, args.iter().map(expr).collect::<Vec<_>>().join(", "))
         }

@@ -35,6 +35,7 @@ pub const KEYWORDS: &[&str] = &[
     "if",
     "then",
     "else",
+    "free",
 ];
 
 /// The error logos reports for a character that starts no token.
@@ -96,6 +97,8 @@ pub enum Token<'src> {
     Then,
     #[token("else")]
     Else,
+    #[token("free")]
+    Free,
 
     #[regex(r"[A-Za-z_][A-Za-z0-9_]*", |lex| lex.slice())]
     Ident(&'src str),
@@ -206,6 +209,7 @@ impl Token<'_> {
             Token::If => "if",
             Token::Then => "then",
             Token::Else => "else",
+            Token::Free => "free",
             Token::Ident(text)
             | Token::Number(text)
             | Token::LineComment(text)

@@ -193,3 +193,32 @@ fn the_range_of_a_bounded_real_decides_the_verdict() {
         assert!(stdout.contains(&format!(": {verdict} ")), "{ty}: {stdout}{}", super::text(&output.stderr));
     }
 }
+
+#[test]
+fn free_leaves_an_input_out_of_the_frame_rule_in_one_branch() {
+    let source = model("observe a, b, c always", "a >= 5")
+        .replace("when u == go: a' == a + 1", "when u == go: (a' == a + 1 && free b) && free c");
+    let free = game(&source);
+    let go = free.show(&free.environment[0].update).to_string();
+    let stay = free.show(&free.environment[1].update).to_string();
+    assert!(!go.contains("b'") && !go.contains("c'"), "b and c are free when going: {go}");
+    assert!(stay.contains("b' == b") && stay.contains("c' == c"), "kept when staying: {stay}");
+}
+
+#[test]
+fn free_of_an_output_or_outside_a_branch_conjunct_is_an_error() {
+    let with = |update: &str| model("observe a, b, c always", "a >= 5").replace("a' == a + 1", update);
+    assert_eq!(codes(&with("a' == a + 1 && free u")), ["E0106"]);
+    assert_eq!(codes(&with("a' == a + 1 || free b")), ["E0143"]);
+    assert_eq!(codes(&with("a' == a + 1 && !free b")), ["E0143"]);
+    assert_eq!(codes(&with("a' == a + 1 && free K").replace("game g", "game g\nconst K = 1")), ["E0143"]);
+    assert_eq!(codes(&with("a' == a + 1 && free zz")), ["E0102"]);
+    assert_eq!(codes(&model("observe a, b, c always", "free a")), ["E0143"]);
+    let plain = model("observe a, b, c always", "a >= 5").replace(
+        "environment {\n  when u == go: a' == a + 1\n  when u == stay: a' == a\n}",
+        "environment a' == a && free b",
+    );
+    assert_eq!(codes(&plain), ["E0143"]);
+    let defined = with("a' == a + 1 && d").replace("game g", "game g\ndefine d = free b");
+    assert_eq!(codes(&defined), ["E0143"]);
+}

@@ -31,6 +31,7 @@
 [
   "allow"
   "when"
+  "free"
 ] @keyword
 
 [

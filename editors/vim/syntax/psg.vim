@@ -31,7 +31,7 @@ syn keyword psgDeclaration  sensor      nextgroup=psgSensorName   skipwhite skip
 syn keyword psgDeclaration  define      nextgroup=psgDefineName   skipwhite skipnl skipempty
 syn keyword psgDeclaration  init
 syn keyword psgDeclaration  system environment
-syn keyword psgControl      allow when
+syn keyword psgControl      allow when free
 syn keyword psgConditional  if then else
 syn keyword psgSpec         always not
 syn keyword psgType         real int bool
