@@ -121,7 +121,7 @@ struct Variant {
     to: &'static str,
 }
 
-const UNREALIZABLE_VARIANTS: [Variant; 5] = [
+const UNREALIZABLE_VARIANTS: [Variant; 6] = [
     // "With `observe t never` it is UNREALIZABLE."
     Variant { file: "examples/grid.psg", from: "observe t when y >= 1", to: "observe t never" },
     // "Variant: change the first guard to `allow h == on when temp <= 13`. ... UNREALIZABLE."
@@ -144,6 +144,8 @@ const UNREALIZABLE_VARIANTS: [Variant; 5] = [
         from: "observe xo when xo - x <= 2 && x - xo <= 2",
         to: "observe xo never",
     },
+    // "With `input gust: real[0..3]` it is UNREALIZABLE."
+    Variant { file: "examples/convoy.psg", from: "input gust: real[0..1]", to: "input gust: real[0..3]" },
 ];
 
 /// The file with its one line that is `from` (after indentation) changed to `to`.
