@@ -278,6 +278,7 @@ module.exports = grammar({
         ['-', PREC.add, 'left'],
         ['*', PREC.mul, 'left'],
         ['/', PREC.mul, 'left'],
+        ['%', PREC.mul, 'left'],
       ];
       return choice(...table.map(([op, p, assoc]) => {
         const rule = seq(

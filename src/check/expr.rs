@@ -1068,6 +1068,12 @@ impl<'a> Lowerer<'a> {
                     ),
                 }
             }
+            BinaryOp::Mod => {
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
+                let (a, b) = (a?, b?);
+                self.modulo(a, b, lspan, rspan)
+            }
             BinaryOp::Div => {
                 let a = self.expect_num(left, lspan);
                 let b = self.expect_num(right, rspan);
@@ -1084,6 +1090,67 @@ impl<'a> Lowerer<'a> {
                 }
             }
         }
+    }
+
+    /// `a % k` for an integer term `a` with known bounds and a positive integer
+    /// constant `k`: `a - k·q` with the quotient `q` chosen by comparisons of `a` with
+    /// the multiples of `k` in `a`'s range (the IR has no `mod`, and this keeps the
+    /// term linear for every engine). Exact in every state, where ranges are
+    /// invariants.
+    fn modulo(&mut self, a: Term, b: Term, lspan: Span, rspan: Span) -> Option<Typed> {
+        let divisor = match &b {
+            Term::Const(value) => value.to_integer().filter(|k| k.sign() == num_bigint::Sign::Plus),
+            _ => None,
+        };
+        let Some(divisor) = divisor else {
+            let label = match &b {
+                Term::Const(value) => format!("this is {value}"),
+                _ => "not a constant".to_string(),
+            };
+            return self.error(
+                Diagnostic::error("E0144", "the divisor of `%` must be a positive integer constant", rspan, label)
+                    .with_note("`a % k` is the remainder of the integer `a` by `k`, between 0 and k - 1"),
+            );
+        };
+        let (lo, hi) = match integer_bounds(self.scope, &a) {
+            Ok(bounds) => bounds,
+            Err(why) => {
+                return self.error(
+                    Diagnostic::error("E0145", "`%` needs an integer with a bounded range on its left", lspan, why)
+                        .with_note("psg writes `a % k` as `a - k * q` with the quotient q found among the multiples of k in the range of `a`")
+                        .with_help("declare the variables `int[LO..HI]`"),
+                );
+            }
+        };
+        let k = Rational::from_integer(divisor.clone());
+        let quotient = |value: &num_bigint::BigInt| {
+            Rational::from_integer(value.clone()).div(&k).map_or_else(num_bigint::BigInt::default, |q| q.floor())
+        };
+        let (first, last) = (quotient(&lo), quotient(&hi));
+        let count = &last - &first + 1;
+        if count > num_bigint::BigInt::from(MAX_MOD_QUOTIENTS) {
+            return self.error(
+                Diagnostic::error(
+                    "E0145",
+                    format!("the left side of `%` spans {count} multiples of {divisor}, more than {MAX_MOD_QUOTIENTS}"),
+                    lspan,
+                    format!("between {lo} and {hi}"),
+                )
+                .with_note("psg writes `a % k` as `a - k * q`, with one comparison for each possible quotient q")
+                .with_help("narrow the ranges of the variables, or use a larger divisor"),
+            );
+        }
+        let minus_multiple =
+            |q: &num_bigint::BigInt| add(a.clone(), Term::Const(k.mul(&Rational::from_integer(q.clone())).neg()));
+        let mut result = minus_multiple(&last);
+        let mut q = last.clone();
+        while q > first {
+            q -= 1;
+            let below_next =
+                Formula::Compare(Comparison::Lt, a.clone(), Term::Const(k.mul(&Rational::from_integer(q.clone() + 1))));
+            result = Term::Ite(Box::new(below_next), Box::new(minus_multiple(&q)), Box::new(result));
+        }
+        Some(Typed::Num(result))
     }
 
     fn equality(&mut self, left: Typed, right: Typed, lspan: Span, rspan: Span, span: Span) -> Option<Formula> {
@@ -1194,6 +1261,49 @@ impl<'a> Lowerer<'a> {
                 self.error(diagnostic);
                 None
             }
+        }
+    }
+}
+
+/// The most quotients one `a % k` may choose among (E0145): the term has one
+/// comparison for each.
+pub const MAX_MOD_QUOTIENTS: usize = 1024;
+
+/// The least and greatest value of an integer term, from the ranges of its variables;
+/// `Err` says why it has none (a real, a fraction, an unbounded int).
+fn integer_bounds(scope: &Scope, term: &Term) -> Result<(num_bigint::BigInt, num_bigint::BigInt), String> {
+    match term {
+        Term::Const(value) => match value.to_integer() {
+            Some(value) => Ok((value.clone(), value)),
+            None => Err(format!("{value} is not an integer")),
+        },
+        Term::Var(var, _) => {
+            let variable = &scope.variables[var.0];
+            match (variable.sort, &variable.range) {
+                (Sort::Int, Some((lo, hi))) => Ok((lo.ceil(), hi.floor())),
+                (Sort::Int, None) => Err(format!("`{}` is an int without a range", variable.name)),
+                _ => Err(format!("`{}` is not an int", variable.name)),
+            }
+        }
+        Term::Add(parts) => {
+            let mut total = (num_bigint::BigInt::default(), num_bigint::BigInt::default());
+            for part in parts {
+                let (lo, hi) = integer_bounds(scope, part)?;
+                total = (total.0 + lo, total.1 + hi);
+            }
+            Ok(total)
+        }
+        Term::Scale(factor, inner) => {
+            let Some(factor) = factor.to_integer() else {
+                return Err(format!("a multiple by {factor}, not an integer"));
+            };
+            let (lo, hi) = integer_bounds(scope, inner)?;
+            let (a, b) = (&factor * &lo, &factor * &hi);
+            Ok(if a <= b { (a, b) } else { (b, a) })
+        }
+        Term::Ite(_, then, els) => {
+            let (a, b) = (integer_bounds(scope, then)?, integer_bounds(scope, els)?);
+            Ok((a.0.min(b.0), a.1.max(b.1)))
         }
     }
 }

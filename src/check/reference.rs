@@ -484,10 +484,64 @@ impl Reference<'_> {
                             Some(reciprocal) => Term::Scale(reciprocal, Box::new(product)),
                             None => return unexpected("a division by zero"),
                         },
+                        (BinaryOp::Mod, _, Some(divisor)) => self.remainder(product, &divisor)?,
                         _ => return unexpected("a product of two variables"),
                     };
                 }
                 Ok(Lowered::Num(product))
+            }
+        }
+    }
+
+    /// language.md: `a % k` is the `r` in `0 <= r < k` with `a == k·q + r` for an
+    /// integer q. Over the values `a` can take (its variables' ranges), that is
+    /// `a - k·q` for the greatest q with `k·q <= a`, tried from the greatest multiple
+    /// down.
+    fn remainder(&self, dividend: Term, divisor: &Rational) -> Result<Term, ReferenceError> {
+        let Some((least, greatest)) = self.values(&dividend) else {
+            return unexpected("a `%` of a term without integer bounds");
+        };
+        let quotients = |value: &Rational| value.div(divisor).map(|q| q.floor());
+        let (Some(low), Some(high)) = (quotients(&least), quotients(&greatest)) else {
+            return unexpected("a `%` by zero");
+        };
+        let minus = |q: &num_bigint::BigInt| {
+            let multiple = divisor.mul(&Rational::from_integer(q.clone()));
+            Term::Add(vec![dividend.clone(), Term::Scale(Rational::one().neg(), Box::new(Term::Const(multiple)))])
+        };
+        let mut value = minus(&low);
+        let mut q = low.clone();
+        while q < high {
+            q += 1;
+            let multiple = Term::Const(divisor.mul(&Rational::from_integer(q.clone())));
+            let reaches = Formula::Compare(Comparison::Ge, dividend.clone(), multiple);
+            value = Term::Ite(Box::new(reaches), Box::new(minus(&q)), Box::new(value));
+        }
+        Ok(value)
+    }
+
+    /// The least and greatest value a term can take in the variables' ranges, if
+    /// every variable in it has one (an interval walk, exact for each piece).
+    fn values(&self, term: &Term) -> Option<(Rational, Rational)> {
+        match term {
+            Term::Const(value) => Some((value.clone(), value.clone())),
+            Term::Var(var, _) => self.scope.variables[var.0].range.clone(),
+            Term::Add(parts) => {
+                let mut sum = (Rational::zero(), Rational::zero());
+                for part in parts {
+                    let (low, high) = self.values(part)?;
+                    sum = (sum.0.add(&low), sum.1.add(&high));
+                }
+                Some(sum)
+            }
+            Term::Scale(factor, inner) => {
+                let (low, high) = self.values(inner)?;
+                let (a, b) = (factor.mul(&low), factor.mul(&high));
+                Some(if a <= b { (a, b) } else { (b, a) })
+            }
+            Term::Ite(_, then, els) => {
+                let (a, b) = (self.values(then)?, self.values(els)?);
+                Some((a.0.min(b.0), a.1.max(b.1)))
             }
         }
     }

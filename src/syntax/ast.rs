@@ -181,6 +181,8 @@ pub enum BinaryOp {
     Sub,
     Mul,
     Div,
+    /// `%`: the remainder of an integer by a positive integer constant.
+    Mod,
 }
 
 impl BinaryOp {
@@ -200,6 +202,7 @@ impl BinaryOp {
             BinaryOp::Sub => "-",
             BinaryOp::Mul => "*",
             BinaryOp::Div => "/",
+            BinaryOp::Mod => "%",
         }
     }
 
@@ -273,7 +276,7 @@ impl BinaryOp {
             BinaryOp::And => Some(0),
             BinaryOp::Or => Some(1),
             BinaryOp::Add | BinaryOp::Sub => Some(2),
-            BinaryOp::Mul | BinaryOp::Div => Some(3),
+            BinaryOp::Mul | BinaryOp::Div | BinaryOp::Mod => Some(3),
             _ => None,
         }
     }

@@ -135,6 +135,8 @@ pub enum Token<'src> {
     Star,
     #[token("/")]
     Slash,
+    #[token("%")]
+    Percent,
     #[token("'")]
     Prime,
     #[token("(")]
@@ -230,6 +232,7 @@ impl Token<'_> {
             Token::Minus => "-",
             Token::Star => "*",
             Token::Slash => "/",
+            Token::Percent => "%",
             Token::Prime => "'",
             Token::LParen => "(",
             Token::RParen => ")",
@@ -301,7 +304,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
             Ok(token) => out.tokens.push((token, span)),
             Err(InvalidCharacter) => {
                 let found = source[range.clone()].to_string();
-                let suggestion = suggest_for(&found, &source[range.end..]);
+                let suggestion = suggest_for(&found);
                 out.errors.push(LexError { span, kind: LexErrorKind::InvalidCharacter { found, suggestion } });
             }
         }
@@ -309,7 +312,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
     out
 }
 
-fn suggest_for(found: &str, rest: &str) -> Option<&'static str> {
+fn suggest_for(found: &str) -> Option<&'static str> {
     match found {
         "&" => Some("&&"),
         "|" => Some("||"),
@@ -323,7 +326,6 @@ fn suggest_for(found: &str, rest: &str) -> Option<&'static str> {
         "↔" | "⇔" => Some("<=>"),
         "’" | "′" => Some("'"),
         "~" => Some("!"),
-        "%" if rest.starts_with(' ') || rest.is_empty() => None,
         "#" => Some("//"),
         ";" => Some("nothing: remove the `;`, declarations need no separator"),
         _ => None,

@@ -203,7 +203,7 @@ fn lex_diagnostic(error: &super::lexer::LexError) -> Diagnostic {
                 }
                 Some(replacement) => diagnostic.with_help(format!("write {} instead", quote_suggestion(replacement))),
                 None => diagnostic.with_note(
-                    "tokens are names, numbers, and the operators && || ! => <=> == != < <= > >= + - * / ' ( ) { } [ ] .. . : , =",
+                    "tokens are names, numbers, and the operators && || ! => <=> == != < <= > >= + - * / % ' ( ) { } [ ] .. . : , =",
                 ),
             }
         }

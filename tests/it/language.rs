@@ -222,3 +222,72 @@ fn free_of_an_output_or_outside_a_branch_conjunct_is_an_error() {
     let defined = with("a' == a + 1 && d").replace("game g", "game g\ndefine d = free b");
     assert_eq!(codes(&defined), ["E0143"]);
 }
+
+#[test]
+fn remainder_by_a_constant_is_exact_on_the_whole_range() {
+    use psg::ir::eval::{eval_formula, Valuation, Value};
+    use psg::ir::{Player, Rational};
+    for (lo, hi, divisor) in [(0i64, 5i64, 2i64), (-7, 8, 3), (-4, -1, 5)] {
+        let source = model("observe a, b, c always", &format!("a % {divisor} == 1 && (b + 2 * a) % 4 == 3"))
+            .replace("input a: int[0..5]", &format!("input a: int[{lo}..{hi}]"));
+        game(&source);
+        // `a % k == r` read by the checker against the model, evaluated exactly.
+        let scope = psg::check::ModelScope::new(&source).unwrap_or_else(|| panic!("a scope"));
+        for value in lo..=hi {
+            let state = vec![
+                Value::Num(Rational::from_integer(value.into())),
+                Value::Num(Rational::zero()),
+                Value::Num(Rational::zero()),
+                Value::Enum(0),
+            ];
+            for remainder in 0..divisor {
+                let formula =
+                    scope.formula(&format!("a % {divisor} == {remainder}")).unwrap_or_else(|e| panic!("{e:?}"));
+                let holds = eval_formula(&formula, &Valuation::current(&state, Player::System));
+                assert_eq!(holds, value.rem_euclid(divisor) == remainder, "{value} % {divisor} == {remainder}");
+            }
+        }
+    }
+}
+
+#[test]
+fn remainder_of_a_real_an_unbounded_int_or_by_a_variable_is_an_error() {
+    let sensors = "observe a, b, c always";
+    assert_eq!(codes(&model(sensors, "a % b == 0")), ["E0144"]);
+    assert_eq!(codes(&model(sensors, "a % 0 == 0")), ["E0144"]);
+    assert_eq!(codes(&model(sensors, "a % 1.5 == 0")), ["E0144"]);
+    assert_eq!(codes(&model(sensors, "a % -2 == 0")), ["E0144"]);
+    assert_eq!(codes(&model(sensors, "c % 2 == 0")), ["E0145"]);
+    assert_eq!(codes(&model(sensors, "a / 2 % 2 == 0")), ["E0145"]);
+    assert_eq!(codes(&model(sensors, "a % 2 == 0").replace("input a: int[0..5]", "input a: int")), ["E0145"]);
+    let wide = model(sensors, "a % 2 == 0").replace("input a: int[0..5]", "input a: int[0..100000]");
+    assert_eq!(codes(&wide), ["E0145"]);
+}
+
+/// A counter that wraps at 8 and a lamp that must be on exactly at the multiples of
+/// 3: the counter runs the same way whatever the system does, so even blind the
+/// system wins by playing the sequence on, off, off, on, ... (realizable either way).
+const BEAT: &str = "\
+game beat
+enum Lamp { on, off }
+input n: int[0..8]
+output lamp: Lamp
+observe n SENSOR
+init n == 0 && lamp == on
+environment {
+  when n < 8:  n' == n + 1
+  when n == 8: n' == 0
+}
+always not turn == system && (n % 3 == 0) != (lamp == on)
+";
+
+#[test]
+fn a_model_with_a_remainder_is_solved_by_both_engines() {
+    for (sensor, engine) in [("always", "symbolic engine"), ("never", "iteration")] {
+        let path = super::write_temp_model("language", "beat.psg", &BEAT.replace("SENSOR", sensor));
+        let output = super::psg(&["solve", &path.to_string_lossy()]);
+        let stdout = super::text(&output.stdout);
+        assert!(stdout.contains(": realizable (controller checked independently)"), "{sensor}: {stdout}");
+        assert!(stdout.contains(engine), "{sensor}: {stdout}");
+    }
+}

@@ -70,7 +70,7 @@ syn match   psgQualified    "\%(\<\h\w*\.\)\@<=\h\w*"
 syn match   psgFunction     "\<\%(abs\|min\|max\)\ze\s*("
 " x' : the next-state value
 syn match   psgPrimed       "\<\h\w*'"
-syn match   psgOperator     "<=>\|=>\|&&\|||\|==\|!=\|<=\|>=\|\.\.\|[<>!+*=-]"
+syn match   psgOperator     "<=>\|=>\|&&\|||\|==\|!=\|<=\|>=\|\.\.\|[<>!+*=%-]"
 syn match   psgOperator     "/\@<!/[/*]\@!"
 syn match   psgDelimiter    "[()[\]{}:,]"
 " turn == system, turn != environment: values of turn, not declarations
