@@ -301,8 +301,9 @@ fn describe_expected(expected: &[String]) -> String {
     let names: Vec<&str> = expected.iter().map(|e| e.trim_matches('"')).collect();
     let has = |name: &str| names.contains(&name);
     let mut parts: Vec<String> = Vec::new();
-    let expression_start = ["name", "number", "(", "!", "-", "true", "false", "turn", "if"];
-    let operators = ["&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "'", "."];
+    // `free x` starts an expression too (the checker says where it may stand).
+    let expression_start = ["name", "number", "(", "!", "-", "true", "false", "turn", "if", "free"];
+    let operators = ["&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "%", "'", "."];
     let is_expression = has("name") && has("number") && has("(");
     if is_expression {
         parts.push("an expression".to_string());
