@@ -48,7 +48,7 @@ fn a_primed_input_multiplied_by_a_zero_constant_is_mentioned() {
 fn a_primed_input_in_a_disjunction_with_true_is_mentioned() {
     let model = |branch: &str| {
         format!(
-            "game free\nenum Move {{ stay }}\noutput u: Move\ninput x: int\nobserve x always\ninit x == 0\n\
+            "game unconstrained\nenum Move {{ stay }}\noutput u: Move\ninput x: int\nobserve x always\ninit x == 0\n\
              environment {{\n  when true: {branch}\n}}\nalways not x < 0\n"
         )
     };
