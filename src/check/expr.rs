@@ -421,6 +421,15 @@ impl<'a> Lowerer<'a> {
             terms.push(term);
         }
         let mut terms: Vec<Term> = terms.into_iter().collect::<Option<_>>()?;
+        // `abs` copies its argument three times and `min`/`max` each argument once
+        // per other one: refuse a result past the limit before building it (nested
+        // `abs(abs(...))` would grow by a factor of three a level).
+        let sizes: usize =
+            terms.iter().map(|term| measure(Node::Term(term), MAX_EXPANSION).size).fold(0, usize::saturating_add);
+        let copies = if builtin == Builtin::Abs { 3 } else { terms.len() };
+        if sizes.saturating_mul(copies) > MAX_EXPANSION {
+            return self.error(too_large_to_write_out(span, &function.name));
+        }
         let constants: Option<Vec<&Rational>> = terms
             .iter()
             .map(|term| match term {
@@ -1127,7 +1136,7 @@ impl<'a> Lowerer<'a> {
             Rational::from_integer(value.clone()).div(&k).map_or_else(num_bigint::BigInt::default, |q| q.floor())
         };
         let (first, last) = (quotient(&lo), quotient(&hi));
-        let count = &last - &first + 1;
+        let count: num_bigint::BigInt = &last - &first + 1;
         if count > num_bigint::BigInt::from(MAX_MOD_QUOTIENTS) {
             return self.error(
                 Diagnostic::error(
@@ -1139,6 +1148,12 @@ impl<'a> Lowerer<'a> {
                 .with_note("psg writes `a % k` as `a - k * q`, with one comparison for each possible quotient q")
                 .with_help("narrow the ranges of the variables, or use a larger divisor"),
             );
+        }
+        // Each quotient copies `a` twice; refuse a result past the limit before
+        // building it.
+        let copies = num_traits::ToPrimitive::to_usize(&count).unwrap_or(usize::MAX).saturating_mul(2);
+        if measure(Node::Term(&a), MAX_EXPANSION).size.saturating_mul(copies) > MAX_EXPANSION {
+            return self.error(too_large_to_write_out(Span::new(lspan.start, rspan.end), "%"));
         }
         let minus_multiple =
             |q: &num_bigint::BigInt| add(a.clone(), Term::Const(k.mul(&Rational::from_integer(q.clone())).neg()));
@@ -1263,6 +1278,18 @@ impl<'a> Lowerer<'a> {
             }
         }
     }
+}
+
+/// E0146: `abs`, `min`, `max` or `%` written out as `if`s past [`MAX_EXPANSION`] nodes.
+fn too_large_to_write_out(span: Span, what: &str) -> Diagnostic {
+    Diagnostic::error(
+        "E0146",
+        format!("`{what}` here would be more than {MAX_EXPANSION} IR nodes once written out"),
+        span,
+        "too large",
+    )
+    .with_note("`abs(t)` copies `t` three times, `min`/`max` each argument once per other argument, `a % k` the term `a` twice per possible quotient")
+    .with_help("introduce an input for the inner part, or bound it with linear constraints")
 }
 
 /// The most quotients one `a % k` may choose among (E0145): the term has one

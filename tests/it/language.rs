@@ -291,3 +291,17 @@ fn a_model_with_a_remainder_is_solved_by_both_engines() {
         assert!(stdout.contains(engine), "{sensor}: {stdout}");
     }
 }
+
+#[test]
+fn functions_and_remainders_that_would_write_out_too_large_a_term_are_refused() {
+    let sensors = "observe a, b, c always";
+    // Each `abs` copies its argument three times: 3^20 nodes if built.
+    let nested = (0..20).fold("a".to_string(), |inner, _| format!("abs({inner} - 1)"));
+    assert_eq!(codes(&model(sensors, &format!("{nested} > 1"))), ["E0146"]);
+    // `min` of n arguments compares each with the others.
+    let many = (0..2000).map(|k| format!("a + {k}")).collect::<Vec<_>>().join(", ");
+    assert_eq!(codes(&model(sensors, &format!("min({many}) > 1"))), ["E0146"]);
+    // A short nesting is fine.
+    let short = (0..3).fold("a".to_string(), |inner, _| format!("abs({inner} - 1)"));
+    game(&model(sensors, &format!("{short} > 1")));
+}
