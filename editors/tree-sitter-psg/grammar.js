@@ -4,8 +4,8 @@
  *
  * The language is specified in docs/language.md. This grammar is for editors
  * (highlighting, folding, text objects); it is deliberately a little more
- * lenient than the psg parser (e.g. it does not reject chained comparisons or
- * type errors), but it accepts every valid model without ERROR nodes.
+ * lenient than the psg parser (e.g. it does not reject type errors), but it
+ * accepts every valid model without ERROR nodes.
  */
 
 /// <reference types="tree-sitter-cli/dsl" />
@@ -16,6 +16,7 @@ const KEYWORDS = [
   'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'hint', 'define',
   'init', 'system', 'environment', 'allow', 'when', 'always', 'never', 'not',
   'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else', 'within',
+  'free',
 ];
 // END KEYWORDS
 
@@ -45,6 +46,7 @@ const PREC = {
   neg: 10,
   prime: 11,
   qualified: 12,
+  call: 13,
 };
 
 /**
@@ -122,8 +124,9 @@ module.exports = grammar({
 
     _type: $ => choice($.primitive_type, $.range_type, $.type_identifier),
     primitive_type: _ => choice(kw('real'), kw('int'), kw('bool')),
+    // int[LO..HI], real[LO..HI]
     range_type: $ => seq(
-      kw('int'),
+      choice(kw('int'), kw('real')),
       '[',
       field('low', $._expression),
       '..',
@@ -132,10 +135,11 @@ module.exports = grammar({
     ),
     type_identifier: $ => $.identifier,
 
-    // observe NAME always | never | when FORMULA
+    // observe NAME, ... always | never | when FORMULA
     observe_declaration: $ => seq(
       kw('observe'),
       field('name', $.identifier),
+      repeat(seq(',', field('name', $.identifier))),
       field('visibility', choice(
         $.observe_always,
         $.observe_never,
@@ -229,7 +233,20 @@ module.exports = grammar({
       $.unary_expression,
       $.binary_expression,
       $.if_expression,
+      $.call_expression,
+      $.free_expression,
     ),
+
+    // free x: a conjunct of an environment branch (the checker says where it may stand)
+    free_expression: $ => seq(kw('free'), field('input', $.identifier)),
+
+    // abs(x - y), min(a, b), max(a, b, c): the checker knows the functions
+    call_expression: $ => prec(PREC.call, seq(
+      field('function', $.identifier),
+      '(',
+      optional(commaSep1(field('argument', $._expression))),
+      ')',
+    )),
 
     // Move.right
     qualified_value: $ => prec(PREC.qualified, seq(
@@ -274,6 +291,7 @@ module.exports = grammar({
         ['-', PREC.add, 'left'],
         ['*', PREC.mul, 'left'],
         ['/', PREC.mul, 'left'],
+        ['%', PREC.mul, 'left'],
       ];
       return choice(...table.map(([op, p, assoc]) => {
         const rule = seq(

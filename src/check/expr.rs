@@ -203,6 +203,8 @@ pub struct Lowerer<'a> {
     /// Whether `turn` was named, directly or through a definition, as written (see
     /// [`super::mentions`]).
     turn: bool,
+    /// Where `free x` may stand: the conjuncts of the environment branch being lowered.
+    free_allowed: Vec<Span>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -216,7 +218,14 @@ impl<'a> Lowerer<'a> {
             direct: Vec::new(),
             inlined: 0,
             turn: false,
+            free_allowed: Vec::new(),
         }
+    }
+
+    /// Lets `free x` stand at these spans (the top-level conjuncts of an environment
+    /// branch's update).
+    pub fn allow_free(&mut self, spans: Vec<Span>) {
+        self.free_allowed = spans;
     }
 
     /// What the expressions lowered so far mention as written, before folding: the rules
@@ -341,6 +350,7 @@ impl<'a> Lowerer<'a> {
             ExprKind::Unary { op, operand } => self.unary(*op, operand),
             ExprKind::Binary { op, lhs, rhs } => self.binary(*op, lhs, rhs, expr.span),
             ExprKind::Ite { cond, then, els } => self.ite(cond, then, els),
+            ExprKind::Call { function, args } => self.call(function, args, expr.span),
             _ => self.leaf(expr),
         }
     }
@@ -383,6 +393,77 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// `abs(t)`, `min(a, b, ...)` and `max(a, b, ...)` over numbers, lowered to
+    /// `if ... then ... else ...` terms (folded when every argument is a constant, so
+    /// that they may stand in `const` and range bounds).
+    #[inline(never)]
+    fn call(&mut self, function: &Ident, args: &[Expr], span: Span) -> Option<Typed> {
+        let Some(builtin) = Builtin::named(&function.name) else {
+            let mut diagnostic = Diagnostic::error(
+                "E0141",
+                format!("`{}` is not a function", function.name),
+                function.span,
+                "unknown function",
+            )
+            .with_note("the functions are `abs(t)`, `min(a, b, ...)` and `max(a, b, ...)`, over numbers");
+            if let Some(best) = crate::diagnostic::closest(&function.name, BUILTINS.iter().map(|(name, _)| *name)) {
+                diagnostic = diagnostic.with_help(format!("did you mean `{best}`?"));
+            }
+            return self.error(diagnostic);
+        };
+        if !builtin.takes(args.len()) {
+            return self.error(
+                Diagnostic::error(
+                    "E0142",
+                    format!("`{}` takes {}, not {}", function.name, builtin.arity(), args.len()),
+                    span,
+                    "wrong number of arguments",
+                )
+                .with_help(builtin.example()),
+            );
+        }
+        let mut terms = Vec::new();
+        for arg in args {
+            let term = self.lower(arg).and_then(|typed| self.expect_num(typed, arg.span));
+            terms.push(term);
+        }
+        let mut terms: Vec<Term> = terms.into_iter().collect::<Option<_>>()?;
+        // `abs` copies its argument three times and `min`/`max` each argument once
+        // per other one: refuse a result past the limit before building it (nested
+        // `abs(abs(...))` would grow by a factor of three a level).
+        let sizes: usize =
+            terms.iter().map(|term| measure(Node::Term(term), MAX_EXPANSION).size).fold(0, usize::saturating_add);
+        let copies = if builtin == Builtin::Abs { 3 } else { terms.len() };
+        if sizes.saturating_mul(copies) > MAX_EXPANSION {
+            return self.error(too_large_to_write_out(span, &function.name));
+        }
+        let constants: Option<Vec<&Rational>> = terms
+            .iter()
+            .map(|term| match term {
+                Term::Const(value) => Some(value),
+                _ => None,
+            })
+            .collect();
+        if let Some(values) = constants {
+            let value = match builtin {
+                Builtin::Abs => values[0].abs(),
+                Builtin::Min => values.iter().copied().min().cloned().unwrap_or_else(Rational::zero),
+                Builtin::Max => values.iter().copied().max().cloned().unwrap_or_else(Rational::zero),
+            };
+            return Some(Typed::Num(Term::Const(value)));
+        }
+        Some(Typed::Num(match builtin {
+            Builtin::Abs => {
+                let term = terms.swap_remove(0);
+                let negative = scale(Rational::one().neg(), term.clone());
+                let positive = Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::zero()));
+                Term::Ite(Box::new(positive), Box::new(term), Box::new(negative))
+            }
+            Builtin::Min => extremum(terms, Comparison::Le),
+            Builtin::Max => extremum(terms, Comparison::Ge),
+        }))
+    }
+
     /// The expressions without sub-expressions.
     #[inline(never)]
     fn leaf(&mut self, expr: &Expr) -> Option<Typed> {
@@ -400,6 +481,7 @@ impl<'a> Lowerer<'a> {
             ExprKind::Bool(value) => Some(Typed::Formula(Formula::Const(*value))),
             ExprKind::Name { name, primed } => self.name(name, *primed),
             ExprKind::Qualified { ty, value } => self.qualified(ty, value),
+            ExprKind::Free { var } => self.free(var, span),
             ExprKind::Turn => {
                 if self.place.allows_turn() {
                     self.turn = true;
@@ -421,9 +503,63 @@ impl<'a> Lowerer<'a> {
                 PlayerName::System => Player::System,
                 PlayerName::Environment => Player::Environment,
             })),
-            ExprKind::Paren(_) | ExprKind::Unary { .. } | ExprKind::Binary { .. } | ExprKind::Ite { .. } => {
-                self.lower(expr)
+            ExprKind::Paren(_)
+            | ExprKind::Unary { .. }
+            | ExprKind::Binary { .. }
+            | ExprKind::Ite { .. }
+            | ExprKind::Call { .. } => self.lower(expr),
+        }
+    }
+
+    /// `free x` in an environment branch: true, and `x'` counts as mentioned, so the
+    /// frame rule does not keep `x` (semantics.md): `x` takes any value its type and
+    /// range allow.
+    #[inline(never)]
+    fn free(&mut self, var: &Ident, span: Span) -> Option<Typed> {
+        if !self.free_allowed.contains(&span) {
+            let diagnostic = Diagnostic::error(
+                "E0143",
+                format!("`free {}` can only be a conjunct of an environment branch", var.name),
+                span,
+                format!("not allowed in {}", self.place.description()),
+            )
+            .with_help(format!(
+                "write it after the `:` of a `when` branch, joined by `&&`: `when G: ... && free {}`",
+                var.name
+            ));
+            return self.error(if self.place == Place::EnvironmentUpdate {
+                diagnostic.with_note(
+                    "a `free` under `!`, `||`, `=>` or `if` would not say which moves keep the input; \
+                     the plain `environment FORMULA` form has no frame rule, so an input it does not prime is free already",
+                )
+            } else {
+                diagnostic
+            });
+        }
+        match self.scope.lookup(&var.name) {
+            Some(Symbol::Var(id)) if self.scope.broken.contains(&id) => None,
+            Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => {
+                self.uses.push(Use { var: id, time: Time::Next, span });
+                Some(Typed::Formula(Formula::Const(true)))
             }
+            Some(Symbol::Var(_)) => self.error(
+                Diagnostic::error(
+                    "E0106",
+                    format!("the environment cannot change the output `{}`", var.name),
+                    var.span,
+                    "outputs are written by the system",
+                )
+                .with_note("outputs keep their value during the environment's move; only inputs can be `free`"),
+            ),
+            Some(Symbol::Broken) => None,
+            None if self.scope.enum_value(&var.name).is_none() => {
+                let diagnostic = self.scope.undeclared_input(var);
+                self.error(diagnostic)
+            }
+            _ => self.error(
+                Diagnostic::error("E0143", format!("`{}` is not an input", var.name), var.span, "not an input")
+                    .with_help("`free` names an input whose next value the branch leaves open"),
+            ),
         }
     }
 
@@ -772,6 +908,9 @@ impl<'a> Lowerer<'a> {
         if op.chain_level().is_some() {
             return self.chain(lhs, op, rhs, span);
         }
+        if op.is_comparison() && matches!(&lhs.kind, ExprKind::Binary { op: inner, .. } if inner.is_comparison()) {
+            return self.comparison_chain(lhs, op, rhs);
+        }
         let left = self.lower(lhs);
         // In `lamp == (if dark then off else dim)` the left side fixes the enum of
         // the bare values on the right.
@@ -782,6 +921,59 @@ impl<'a> Lowerer<'a> {
         let right = self.lower(rhs);
         self.expected_enum = saved;
         self.combine(op, left, right, (lhs.span, rhs.span, span))
+    }
+
+    /// A chained comparison `a <= b < c`, a comparison whose left side is a comparison
+    /// written without parentheses (`(a <= b) == p` compares a formula): the
+    /// conjunction of each comparison of neighbours, `a <= b && b < c`. Each operand
+    /// is lowered once (a definition's uses are counted as written) and the inner ones
+    /// are used twice.
+    #[inline(never)]
+    fn comparison_chain(&mut self, lhs: &Expr, op: BinaryOp, rhs: &Expr) -> Option<Typed> {
+        let mut rest = vec![(op, rhs)];
+        let mut first = lhs;
+        while let ExprKind::Binary { op: inner, lhs: left, rhs: right } = &first.kind {
+            if !inner.is_comparison() {
+                break;
+            }
+            rest.push((*inner, right.as_ref()));
+            first = left;
+        }
+        rest.reverse();
+        let reported = self.diagnostics.len();
+        let mut left = (self.lower(first), first.span);
+        let mut parts = Vec::new();
+        let mut failed = false;
+        for (op, operand) in rest {
+            let saved = self.expected_enum;
+            if let Some(Typed::Enum(_, id)) = &left.0 {
+                self.expected_enum = Some(*id);
+            }
+            let right = (self.lower(operand), operand.span);
+            self.expected_enum = saved;
+            let whole = Span::new(left.1.start, right.1.end);
+            match self.combine(op, left.0.clone(), right.0.clone(), (left.1, right.1, whole)) {
+                Some(Typed::Formula(formula)) => parts.push(formula),
+                _ => failed = true,
+            }
+            left = right;
+        }
+        // An inner operand of the wrong type is compared twice; say so once, with a
+        // note on what the chain means.
+        let mut seen: Vec<Diagnostic> = Vec::new();
+        for diagnostic in self.diagnostics.drain(reported..).collect::<Vec<_>>() {
+            if !seen.contains(&diagnostic) {
+                seen.push(diagnostic);
+            }
+        }
+        for diagnostic in seen {
+            self.diagnostics.push(if diagnostic.code == "E0103" {
+                diagnostic.with_note("a chained comparison `a <= b <= c` means `a <= b && b <= c`")
+            } else {
+                diagnostic
+            });
+        }
+        (!failed).then(|| Typed::Formula(Formula::and(parts)))
     }
 
     /// A left-deep chain of one level (`a && b && c`, `a - b + c`), folded from the
@@ -895,6 +1087,12 @@ impl<'a> Lowerer<'a> {
                     ),
                 }
             }
+            BinaryOp::Mod => {
+                let a = self.expect_num(left, lspan);
+                let b = self.expect_num(right, rspan);
+                let (a, b) = (a?, b?);
+                self.modulo(a, b, lspan, rspan)
+            }
             BinaryOp::Div => {
                 let a = self.expect_num(left, lspan);
                 let b = self.expect_num(right, rspan);
@@ -911,6 +1109,73 @@ impl<'a> Lowerer<'a> {
                 }
             }
         }
+    }
+
+    /// `a % k` for an integer term `a` with known bounds and a positive integer
+    /// constant `k`: `a - k·q` with the quotient `q` chosen by comparisons of `a` with
+    /// the multiples of `k` in `a`'s range (the IR has no `mod`, and this keeps the
+    /// term linear for every engine). Exact in every state, where ranges are
+    /// invariants.
+    fn modulo(&mut self, a: Term, b: Term, lspan: Span, rspan: Span) -> Option<Typed> {
+        let divisor = match &b {
+            Term::Const(value) => value.to_integer().filter(|k| k.sign() == num_bigint::Sign::Plus),
+            _ => None,
+        };
+        let Some(divisor) = divisor else {
+            let label = match &b {
+                Term::Const(value) => format!("this is {value}"),
+                _ => "not a constant".to_string(),
+            };
+            return self.error(
+                Diagnostic::error("E0144", "the divisor of `%` must be a positive integer constant", rspan, label)
+                    .with_note("`a % k` is the remainder of the integer `a` by `k`, between 0 and k - 1"),
+            );
+        };
+        let (lo, hi) = match integer_bounds(self.scope, &a) {
+            Ok(bounds) => bounds,
+            Err(why) => {
+                return self.error(
+                    Diagnostic::error("E0145", "`%` needs an integer with a bounded range on its left", lspan, why)
+                        .with_note("psg writes `a % k` as `a - k * q` with the quotient q found among the multiples of k in the range of `a`")
+                        .with_help("declare the variables `int[LO..HI]`"),
+                );
+            }
+        };
+        let k = Rational::from_integer(divisor.clone());
+        let quotient = |value: &num_bigint::BigInt| {
+            Rational::from_integer(value.clone()).div(&k).map_or_else(num_bigint::BigInt::default, |q| q.floor())
+        };
+        let (first, last) = (quotient(&lo), quotient(&hi));
+        let count: num_bigint::BigInt = &last - &first + 1;
+        if count > num_bigint::BigInt::from(MAX_MOD_QUOTIENTS) {
+            return self.error(
+                Diagnostic::error(
+                    "E0145",
+                    format!("the left side of `%` spans {count} multiples of {divisor}, more than {MAX_MOD_QUOTIENTS}"),
+                    lspan,
+                    format!("between {lo} and {hi}"),
+                )
+                .with_note("psg writes `a % k` as `a - k * q`, with one comparison for each possible quotient q")
+                .with_help("narrow the ranges of the variables, or use a larger divisor"),
+            );
+        }
+        // Each quotient copies `a` twice; refuse a result past the limit before
+        // building it.
+        let copies = num_traits::ToPrimitive::to_usize(&count).unwrap_or(usize::MAX).saturating_mul(2);
+        if measure(Node::Term(&a), MAX_EXPANSION).size.saturating_mul(copies) > MAX_EXPANSION {
+            return self.error(too_large_to_write_out(Span::new(lspan.start, rspan.end), "%"));
+        }
+        let minus_multiple =
+            |q: &num_bigint::BigInt| add(a.clone(), Term::Const(k.mul(&Rational::from_integer(q.clone())).neg()));
+        let mut result = minus_multiple(&last);
+        let mut q = last.clone();
+        while q > first {
+            q -= 1;
+            let below_next =
+                Formula::Compare(Comparison::Lt, a.clone(), Term::Const(k.mul(&Rational::from_integer(q.clone() + 1))));
+            result = Term::Ite(Box::new(below_next), Box::new(minus_multiple(&q)), Box::new(result));
+        }
+        Some(Typed::Num(result))
     }
 
     fn equality(&mut self, left: Typed, right: Typed, lspan: Span, rspan: Span, span: Span) -> Option<Formula> {
@@ -1023,6 +1288,127 @@ impl<'a> Lowerer<'a> {
             }
         }
     }
+}
+
+/// E0146: `abs`, `min`, `max` or `%` written out as `if`s past [`MAX_EXPANSION`] nodes.
+fn too_large_to_write_out(span: Span, what: &str) -> Diagnostic {
+    Diagnostic::error(
+        "E0146",
+        format!("`{what}` here would be more than {MAX_EXPANSION} IR nodes once written out"),
+        span,
+        "too large",
+    )
+    .with_note("`abs(t)` copies `t` three times, `min`/`max` each argument once per other argument, `a % k` the term `a` twice per possible quotient")
+    .with_help("introduce an input for the inner part, or bound it with linear constraints")
+}
+
+/// The most quotients one `a % k` may choose among (E0145): the term has one
+/// comparison for each.
+pub const MAX_MOD_QUOTIENTS: usize = 1024;
+
+/// The least and greatest value of an integer term, from the ranges of its variables;
+/// `Err` says why it has none (a real, a fraction, an unbounded int).
+fn integer_bounds(scope: &Scope, term: &Term) -> Result<(num_bigint::BigInt, num_bigint::BigInt), String> {
+    match term {
+        Term::Const(value) => match value.to_integer() {
+            Some(value) => Ok((value.clone(), value)),
+            None => Err(format!("{value} is not an integer")),
+        },
+        Term::Var(var, _) => {
+            let variable = &scope.variables[var.0];
+            match (variable.sort, &variable.range) {
+                (Sort::Int, Some((lo, hi))) => Ok((lo.ceil(), hi.floor())),
+                (Sort::Int, None) => Err(format!("`{}` is an int without a range", variable.name)),
+                _ => Err(format!("`{}` is not an int", variable.name)),
+            }
+        }
+        Term::Add(parts) => {
+            let mut total = (num_bigint::BigInt::default(), num_bigint::BigInt::default());
+            for part in parts {
+                let (lo, hi) = integer_bounds(scope, part)?;
+                total = (total.0 + lo, total.1 + hi);
+            }
+            Ok(total)
+        }
+        Term::Scale(factor, inner) => {
+            let Some(factor) = factor.to_integer() else {
+                return Err(format!("a multiple by {factor}, not an integer"));
+            };
+            let (lo, hi) = integer_bounds(scope, inner)?;
+            let (a, b) = (&factor * &lo, &factor * &hi);
+            Ok(if a <= b { (a, b) } else { (b, a) })
+        }
+        Term::Ite(_, then, els) => {
+            let (a, b) = (integer_bounds(scope, then)?, integer_bounds(scope, els)?);
+            Ok((a.0.min(b.0), a.1.max(b.1)))
+        }
+    }
+}
+
+/// The built-in functions of formulas (language.md, "Formulas and terms").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Builtin {
+    Abs,
+    Min,
+    Max,
+}
+
+/// The functions by name, for E0141's suggestion.
+const BUILTINS: [(&str, Builtin); 3] = [("abs", Builtin::Abs), ("min", Builtin::Min), ("max", Builtin::Max)];
+
+/// The built-in functions with what each means, for the language server's hover and
+/// completion.
+pub const FUNCTIONS: [(&str, &str); 3] = [
+    ("abs", "`abs(t)`: the absolute value of a number, `if t >= 0 then t else -t`"),
+    ("min", "`min(a, b, ...)`: the least of two or more numbers"),
+    ("max", "`max(a, b, ...)`: the greatest of two or more numbers"),
+];
+
+impl Builtin {
+    fn named(name: &str) -> Option<Builtin> {
+        BUILTINS.iter().find(|(known, _)| *known == name).map(|(_, builtin)| *builtin)
+    }
+
+    fn takes(self, count: usize) -> bool {
+        match self {
+            Builtin::Abs => count == 1,
+            Builtin::Min | Builtin::Max => count >= 2,
+        }
+    }
+
+    fn arity(self) -> &'static str {
+        match self {
+            Builtin::Abs => "one argument",
+            Builtin::Min | Builtin::Max => "two or more arguments",
+        }
+    }
+
+    fn example(self) -> &'static str {
+        match self {
+            Builtin::Abs => "write `abs(x - y)` for the distance of `x` and `y`",
+            Builtin::Min => "write `min(x, y)` or `min(x, y, z)`",
+            Builtin::Max => "write `max(x, y)` or `max(x, y, z)`",
+        }
+    }
+}
+
+/// The least (`Le`) or greatest (`Ge`) of `terms`: the first term that is `<=` (or
+/// `>=`) every later one. That term's value is the extremum: the last term with the
+/// extreme value qualifies, and an earlier one qualifies only with the same value.
+/// Each term is compared with the later ones only, so the size is quadratic in the
+/// number of arguments, not exponential as a fold of two-argument `if`s would be.
+fn extremum(terms: Vec<Term>, order: Comparison) -> Term {
+    let mut result = match terms.last() {
+        Some(last) => last.clone(),
+        None => return Term::Const(Rational::zero()),
+    };
+    for (index, candidate) in terms.iter().enumerate().rev().skip(1) {
+        let beats_later = Formula::and(
+            terms[index + 1..].iter().map(|later| Formula::Compare(order, candidate.clone(), later.clone())),
+        );
+        result = Term::Ite(Box::new(beats_later), Box::new(candidate.clone()), Box::new(result));
+    }
+    result
 }
 
 /// "a real input", "a bool input", "an input of type `Move`".

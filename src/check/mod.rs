@@ -13,11 +13,10 @@ mod mentions;
 pub mod reference;
 mod scope;
 
+pub use expr::FUNCTIONS;
 pub use formula::{as_formula, ModelScope};
 
 use std::collections::BTreeMap;
-
-use num_bigint::BigInt;
 
 use crate::diagnostic::Diagnostic;
 use crate::ir::{
@@ -495,10 +494,11 @@ impl Checker {
     /// `observe` lines (the reference lowering shares these declarations). Only a
     /// numeric input can be read (E0161), and the reading's name must be free (E0160).
     fn declare_readings(&mut self, model: &Model) {
-        for item in &model.items {
-            let ItemKind::Observe { var, observation: Observation::Within(_) } = &item.kind else {
-                continue;
-            };
+        let lines = model.items.iter().filter_map(|item| match &item.kind {
+            ItemKind::Observe { vars, observation: Observation::Within(_) } => Some((item, vars)),
+            _ => None,
+        });
+        for (item, var) in lines.flat_map(|(item, vars)| vars.iter().map(move |var| (item, var))) {
             let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
             let value = &self.scope.variables[id.0];
             if value.role != Role::Input || self.scope.readings.contains_key(&id) {
@@ -542,7 +542,12 @@ impl Checker {
         }
     }
 
-    fn resolve_type(&mut self, ty: &TypeExpr, role: Role, name: &Ident) -> Option<(Sort, Option<(BigInt, BigInt)>)> {
+    fn resolve_type(
+        &mut self,
+        ty: &TypeExpr,
+        role: Role,
+        name: &Ident,
+    ) -> Option<(Sort, Option<(Rational, Rational)>)> {
         let resolved = match ty {
             TypeExpr::Real(_) => (Sort::Real, None),
             TypeExpr::Int(_) => (Sort::Int, None),
@@ -600,7 +605,25 @@ impl Checker {
                     );
                     return None;
                 }
-                (Sort::Int, Some((lo_int, hi_int)))
+                (Sort::Int, Some((Rational::from_integer(lo_int), Rational::from_integer(hi_int))))
+            }
+            TypeExpr::RealRange { lo, hi, span } => {
+                let lo_value = self.constant(lo);
+                let hi_value = self.constant(hi);
+                let (lo_value, hi_value) = (lo_value?, hi_value?);
+                if lo_value > hi_value {
+                    self.error(
+                        Diagnostic::error(
+                            "E0116",
+                            format!("the range real[{lo_value}..{hi_value}] is empty"),
+                            *span,
+                            "lower bound above upper bound",
+                        )
+                        .with_help(format!("write `real[{hi_value}..{lo_value}]`")),
+                    );
+                    return None;
+                }
+                (Sort::Real, Some((lo_value, hi_value)))
             }
             TypeExpr::Named(name) => match self.scope.lookup(&name.name) {
                 Some(Symbol::Enum(id)) => (Sort::Enum(id), None),
@@ -702,36 +725,16 @@ impl Checker {
             .failed
             .iter()
             .filter(|failure| failure.keyword == "observe")
-            .filter_map(|failure| failure.name.clone())
+            // `observe x, y when ...` lists more names than the first.
+            .flat_map(|failure| failure.name.iter().chain(&failure.names).cloned())
             .collect();
-        for item in &model.items {
-            let ItemKind::Observe { var, observation } = &item.kind else {
-                continue;
-            };
-            has_line.push(var.name.clone());
-            let id = match self.scope.lookup(&var.name) {
-                Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => id,
-                Some(Symbol::Var(id)) => {
-                    let name = &self.scope.variables[id.0].name;
-                    self.error(
-                        Diagnostic::error(
-                            "E0115",
-                            format!("`{name}` is an output; only inputs have sensors"),
-                            var.span,
-                            "an output",
-                        )
-                        .with_note("outputs and the turn are always observable")
-                        .with_help("remove this line"),
-                    );
-                    continue;
-                }
-                Some(Symbol::Broken) => continue,
-                _ => {
-                    let diagnostic = self.scope.undeclared_input(var);
-                    self.error(diagnostic);
-                    continue;
-                }
-            };
+        // One line may list several inputs; each gets the line's observation (its
+        // condition lowered once, for one set of diagnostics).
+        let lines = model.items.iter().filter_map(|item| match &item.kind {
+            ItemKind::Observe { vars, observation } => Some((item, vars, observation)),
+            _ => None,
+        });
+        for (item, vars, observation) in lines {
             let condition = match observation {
                 Observation::Always(_) => Some(Formula::Const(true)),
                 Observation::Never(_) => Some(Formula::Const(false)),
@@ -740,6 +743,7 @@ impl Checker {
                 Observation::Within(delta) => {
                     if let Some(bound) = self.constant(delta) {
                         if bound.is_negative() {
+                            let names: Vec<&str> = vars.iter().map(|var| var.name.as_str()).collect();
                             self.error(
                                 Diagnostic::error(
                                     "E0162",
@@ -749,47 +753,90 @@ impl Checker {
                                 )
                                 .with_help(format!(
                                     "write `observe {} within {}`",
-                                    var.name,
+                                    names.join(", "),
                                     bound.neg()
                                 )),
                             );
                         }
                     }
-                    if let Some(&reading) = self.scope.readings.get(&id) {
-                        conditions.insert(reading, (Formula::Const(true), item.span));
+                    for var in vars.iter() {
+                        let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
+                        if let Some(&reading) = self.scope.readings.get(&id) {
+                            conditions.insert(reading, (Formula::Const(true), item.span));
+                        }
                     }
                     Some(Formula::Const(false))
                 }
             };
-            if let Some((_, first)) = conditions.get(&id) {
-                let first = *first;
-                let name = &var.name;
-                let help = match (first_lines.get(&id), observation) {
-                    (Some(Observation::When(a)), Observation::When(b)) => format!(
-                        "combine the conditions into one line: `observe {name} when {} || {}`",
-                        disjunct(a),
-                        disjunct(b)
-                    ),
-                    (Some(Observation::Always(_)), _) | (_, Observation::Always(_)) => {
-                        format!("keep one line: `observe {name} always` already covers every state")
+            let mut listed: BTreeMap<&str, Span> = BTreeMap::new();
+            for var in vars {
+                if let Some(first) = listed.insert(&var.name, var.span) {
+                    self.error(
+                        Diagnostic::error(
+                            "E0114",
+                            format!("`{}` is listed twice in one `observe` line", var.name),
+                            var.span,
+                            "listed again",
+                        )
+                        .with_label(first, "first listed here")
+                        .with_help("list each input once"),
+                    );
+                    continue;
+                }
+                has_line.push(var.name.clone());
+                let id = match self.scope.lookup(&var.name) {
+                    Some(Symbol::Var(id)) if self.scope.variables[id.0].role == Role::Input => id,
+                    Some(Symbol::Var(id)) => {
+                        let name = &self.scope.variables[id.0].name;
+                        self.error(
+                            Diagnostic::error(
+                                "E0115",
+                                format!("`{name}` is an output; only inputs have sensors"),
+                                var.span,
+                                "an output",
+                            )
+                            .with_note("outputs and the turn are always observable")
+                            .with_help("remove this line"),
+                        );
+                        continue;
                     }
-                    _ => format!("keep one `observe {name} ...` line, with every condition joined by `||`"),
+                    Some(Symbol::Broken) => continue,
+                    _ => {
+                        let diagnostic = self.scope.undeclared_input(var);
+                        self.error(diagnostic);
+                        continue;
+                    }
                 };
-                self.error(
-                    Diagnostic::error(
-                        "E0114",
-                        format!("`{name}` has two `observe` lines"),
-                        item.span,
-                        "second sensor for this input",
-                    )
-                    .with_label(first, "first here")
-                    .with_help(help),
-                );
-                continue;
-            }
-            first_lines.entry(id).or_insert(observation);
-            if let Some(condition) = condition {
-                conditions.insert(id, (condition, item.span));
+                if let Some((_, first)) = conditions.get(&id) {
+                    let first = *first;
+                    let name = &var.name;
+                    let help = match (first_lines.get(&id), observation) {
+                        (Some(Observation::When(a)), Observation::When(b)) => format!(
+                            "combine the conditions into one line: `observe {name} when {} || {}`",
+                            disjunct(a),
+                            disjunct(b)
+                        ),
+                        (Some(Observation::Always(_)), _) | (_, Observation::Always(_)) => {
+                            format!("keep one line: `observe {name} always` already covers every state")
+                        }
+                        _ => format!("keep one `observe {name} ...` line, with every condition joined by `||`"),
+                    };
+                    self.error(
+                        Diagnostic::error(
+                            "E0114",
+                            format!("`{name}` has two `observe` lines"),
+                            item.span,
+                            "second sensor for this input",
+                        )
+                        .with_label(first, "first here")
+                        .with_help(help),
+                    );
+                    continue;
+                }
+                first_lines.entry(id).or_insert(observation);
+                if let Some(condition) = condition.clone() {
+                    conditions.insert(id, (condition, item.span));
+                }
             }
         }
         let mut sensors = Vec::new();
@@ -1294,8 +1341,8 @@ impl Checker {
             }
             if let (Some((lo, hi)), UpdateValue::Num(term)) = (&self.scope.variables[var.0].range, &value) {
                 in_range.push(Formula::and([
-                    Formula::Compare(Comparison::Ge, term.clone(), Term::Const(Rational::from_integer(lo.clone()))),
-                    Formula::Compare(Comparison::Le, term.clone(), Term::Const(Rational::from_integer(hi.clone()))),
+                    Formula::Compare(Comparison::Ge, term.clone(), Term::Const(lo.clone())),
+                    Formula::Compare(Comparison::Le, term.clone(), Term::Const(hi.clone())),
                 ]));
             }
             updates.push(SystemUpdate { var, value });
@@ -1330,6 +1377,7 @@ impl Checker {
                     for branch in branches {
                         let guard = self.formula(&branch.guard, Place::EnvironmentGuard);
                         let mut lowerer = self.lowerer(Place::EnvironmentUpdate);
+                        lowerer.allow_free(free_conjuncts(&branch.update));
                         let update =
                             lowerer.lower(&branch.update).and_then(|t| lowerer.expect_formula(t, branch.update.span));
                         // The frame rule reads the branch as written, not as folded.
@@ -1509,10 +1557,11 @@ impl Checker {
         environment: Option<Vec<EnvironmentBranch>>,
     ) -> (Option<Formula>, Option<Vec<EnvironmentBranch>>) {
         let mut bounds: Vec<(VarId, VarId, Rational)> = Vec::new();
-        for item in &model.items {
-            let ItemKind::Observe { var, observation: Observation::Within(delta) } = &item.kind else {
-                continue;
-            };
+        let lines = model.items.iter().filter_map(|item| match &item.kind {
+            ItemKind::Observe { vars, observation: Observation::Within(delta) } => Some((vars, delta)),
+            _ => None,
+        });
+        for (var, delta) in lines.flat_map(|(vars, delta)| vars.iter().map(move |var| (var, delta))) {
             let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
             let Some(&reading) = self.scope.readings.get(&id) else { continue };
             // Reported by `sensor_model` when it is not a constant.
@@ -1530,7 +1579,7 @@ impl Checker {
                 let difference = |a: VarId, b: VarId| {
                     Term::Add(vec![
                         Term::Var(a, time),
-                        Term::Scale(Rational::from_integer(BigInt::from(-1)), Box::new(Term::Var(b, time))),
+                        Term::Scale(Rational::from_i64(-1), Box::new(Term::Var(b, time))),
                     ])
                 };
                 [
@@ -1675,6 +1724,22 @@ fn describe_product(outputs: &[(VarId, usize)]) -> String {
 fn dedup_uses(uses: Vec<Use>) -> Vec<Use> {
     let mut seen = std::collections::HashSet::new();
     uses.into_iter().filter(|read| seen.insert(*read)).collect()
+}
+
+/// The spans of the `free x` among the top-level conjuncts of a branch's update (the
+/// `&&` chain, through parentheses): where `free` may stand.
+fn free_conjuncts(update: &Expr) -> Vec<Span> {
+    let mut spans = Vec::new();
+    let mut pending = vec![update];
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Paren(inner) => pending.push(inner),
+            ExprKind::Binary { op: BinaryOp::And, lhs, rhs } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
+            ExprKind::Free { .. } => spans.push(expr.span),
+            _ => {}
+        }
+    }
+    spans
 }
 
 /// The span of the keyword that starts a declaration.

@@ -107,13 +107,15 @@ impl Reference<'_> {
         // `x_reading <= x + δ && x <= x_reading + δ`.
         let mut noisy: Vec<(VarId, VarId, Term)> = Vec::new();
         for item in &model.items {
-            if let ItemKind::Observe { var, observation: Observation::Within(delta) } = &item.kind {
-                let value = self.variable(var)?;
-                let reading = self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
-                let Lowered::Num(delta) = self.lower(delta, false, None)? else {
-                    return unexpected("a sensor's bound that is not a number");
-                };
-                noisy.push((value, reading, delta));
+            if let ItemKind::Observe { vars, observation: Observation::Within(delta) } = &item.kind {
+                for var in vars {
+                    let value = self.variable(var)?;
+                    let reading = self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
+                    let Lowered::Num(delta) = self.lower(delta, false, None)? else {
+                        return unexpected("a sensor's bound that is not a number");
+                    };
+                    noisy.push((value, reading, delta));
+                }
             }
         }
         let within = |time: Time| -> Vec<Formula> {
@@ -144,19 +146,22 @@ impl Reference<'_> {
                     }
                 }
                 ItemKind::Environment { body } => environment_body = Some(body),
-                ItemKind::Observe { var, observation } => {
-                    let condition = match observation {
-                        Observation::Always(_) => Formula::Const(true),
-                        Observation::Never(_) => Formula::Const(false),
-                        Observation::When(formula) => self.formula(formula)?,
-                        Observation::Within(_) => {
-                            let reading =
-                                self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
-                            observations.insert(reading, Formula::Const(true));
-                            Formula::Const(false)
-                        }
-                    };
-                    observations.insert(self.variable(var)?, condition);
+                // semantics.md: `observe x, y C` is `observe x C` and `observe y C`.
+                ItemKind::Observe { vars, observation } => {
+                    for var in vars {
+                        let condition = match observation {
+                            Observation::Always(_) => Formula::Const(true),
+                            Observation::Never(_) => Formula::Const(false),
+                            Observation::When(formula) => self.formula(formula)?,
+                            Observation::Within(_) => {
+                                let reading =
+                                    self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
+                                observations.insert(reading, Formula::Const(true));
+                                Formula::Const(false)
+                            }
+                        };
+                        observations.insert(self.variable(var)?, condition);
+                    }
                 }
                 ItemKind::Sensor { name, predicate, condition } => predicate_sensors.push(PredicateSensor {
                     name: name.name.clone(),
@@ -236,16 +241,8 @@ impl Reference<'_> {
                     };
                 }
                 if let (Some((lo, hi)), UpdateValue::Num(term)) = (&variable.range, &value) {
-                    ranges.push(Formula::Compare(
-                        Comparison::Le,
-                        Term::Const(Rational::from_integer(lo.clone())),
-                        term.clone(),
-                    ));
-                    ranges.push(Formula::Compare(
-                        Comparison::Le,
-                        term.clone(),
-                        Term::Const(Rational::from_integer(hi.clone())),
-                    ));
+                    ranges.push(Formula::Compare(Comparison::Le, Term::Const(lo.clone()), term.clone()));
+                    ranges.push(Formula::Compare(Comparison::Le, term.clone(), Term::Const(hi.clone())));
                 }
                 updates.push(SystemUpdate { var, value });
             }
@@ -259,8 +256,12 @@ impl Reference<'_> {
             .environment(body, &readings)?
             .into_iter()
             .map(|branch| {
+                let bounds = within(Time::Next);
+                if bounds.is_empty() {
+                    return branch;
+                }
                 let mut update = vec![branch.update];
-                update.extend(within(Time::Next));
+                update.extend(bounds);
                 EnvironmentBranch { guard: branch.guard, update: Formula::And(update) }
             })
             .collect();
@@ -440,6 +441,11 @@ impl Reference<'_> {
                     pending.push((then, next));
                     pending.push((els, next));
                 }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().map(|arg| (arg, next))),
+                // semantics.md: `free x` mentions `x'`, so the frame rule leaves it.
+                ExprKind::Free { var } => {
+                    found.variables.insert((self.variable(var)?, Time::Next));
+                }
             }
         }
         Ok(found)
@@ -518,7 +524,45 @@ impl Reference<'_> {
                 Some(_) => self.chain(expr, next),
                 None => self.binary(*op, lhs, rhs, next),
             },
+            ExprKind::Call { function, args } => self.call(&function.name, args, next),
+            // A conjunct that constrains nothing (its effect is on the frame rule).
+            ExprKind::Free { .. } => Ok(Lowered::Formula(Formula::Const(true))),
         }
+    }
+
+    /// language.md: `abs(t)` is `-t` where `t < 0` and `t` elsewhere; `min` (`max`)
+    /// is the argument that is `<=` (`>=`) every other one, the first such if several
+    /// are (they are then equal).
+    fn call(&self, function: &str, args: &[Expr], next: bool) -> Result<Lowered, ReferenceError> {
+        let mut terms = Vec::new();
+        for arg in args {
+            terms.push(self.num(arg, next)?);
+        }
+        let order = match (function, terms.len()) {
+            ("abs", 1) => {
+                let term = terms.remove(0);
+                let negative = Formula::Compare(Comparison::Lt, term.clone(), Term::Const(Rational::zero()));
+                let negated = Term::Scale(Rational::one().neg(), Box::new(term.clone()));
+                return Ok(Lowered::Num(Term::Ite(Box::new(negative), Box::new(negated), Box::new(term))));
+            }
+            ("min", 2..) => Comparison::Le,
+            ("max", 2..) => Comparison::Ge,
+            _ => return unexpected(format!("`{function}` of {} arguments", terms.len())),
+        };
+        let Some(last) = terms.last() else {
+            return unexpected("a function of no arguments");
+        };
+        let mut value = last.clone();
+        for index in (0..terms.len() - 1).rev() {
+            let mut beats_others = Vec::new();
+            for (other, term) in terms.iter().enumerate() {
+                if other != index {
+                    beats_others.push(Formula::Compare(order, terms[index].clone(), term.clone()));
+                }
+            }
+            value = Term::Ite(Box::new(Formula::And(beats_others)), Box::new(terms[index].clone()), Box::new(value));
+        }
+        Ok(Lowered::Num(value))
     }
 
     fn name(&self, name: &Ident, next: bool) -> Result<Lowered, ReferenceError> {
@@ -607,10 +651,64 @@ impl Reference<'_> {
                             Some(reciprocal) => Term::Scale(reciprocal, Box::new(product)),
                             None => return unexpected("a division by zero"),
                         },
+                        (BinaryOp::Mod, _, Some(divisor)) => self.remainder(product, &divisor)?,
                         _ => return unexpected("a product of two variables"),
                     };
                 }
                 Ok(Lowered::Num(product))
+            }
+        }
+    }
+
+    /// language.md: `a % k` is the `r` in `0 <= r < k` with `a == k·q + r` for an
+    /// integer q. Over the values `a` can take (its variables' ranges), that is
+    /// `a - k·q` for the greatest q with `k·q <= a`, tried from the greatest multiple
+    /// down.
+    fn remainder(&self, dividend: Term, divisor: &Rational) -> Result<Term, ReferenceError> {
+        let Some((least, greatest)) = self.values(&dividend) else {
+            return unexpected("a `%` of a term without integer bounds");
+        };
+        let quotients = |value: &Rational| value.div(divisor).map(|q| q.floor());
+        let (Some(low), Some(high)) = (quotients(&least), quotients(&greatest)) else {
+            return unexpected("a `%` by zero");
+        };
+        let minus = |q: &num_bigint::BigInt| {
+            let multiple = divisor.mul(&Rational::from_integer(q.clone()));
+            Term::Add(vec![dividend.clone(), Term::Scale(Rational::one().neg(), Box::new(Term::Const(multiple)))])
+        };
+        let mut value = minus(&low);
+        let mut q = low.clone();
+        while q < high {
+            q += 1;
+            let multiple = Term::Const(divisor.mul(&Rational::from_integer(q.clone())));
+            let reaches = Formula::Compare(Comparison::Ge, dividend.clone(), multiple);
+            value = Term::Ite(Box::new(reaches), Box::new(minus(&q)), Box::new(value));
+        }
+        Ok(value)
+    }
+
+    /// The least and greatest value a term can take in the variables' ranges, if
+    /// every variable in it has one (an interval walk, exact for each piece).
+    fn values(&self, term: &Term) -> Option<(Rational, Rational)> {
+        match term {
+            Term::Const(value) => Some((value.clone(), value.clone())),
+            Term::Var(var, _) => self.scope.variables[var.0].range.clone(),
+            Term::Add(parts) => {
+                let mut sum = (Rational::zero(), Rational::zero());
+                for part in parts {
+                    let (low, high) = self.values(part)?;
+                    sum = (sum.0.add(&low), sum.1.add(&high));
+                }
+                Some(sum)
+            }
+            Term::Scale(factor, inner) => {
+                let (low, high) = self.values(inner)?;
+                let (a, b) = (factor.mul(&low), factor.mul(&high));
+                Some(if a <= b { (a, b) } else { (b, a) })
+            }
+            Term::Ite(_, then, els) => {
+                let (a, b) = (self.values(then)?, self.values(els)?);
+                Some((a.0.min(b.0), a.1.max(b.1)))
             }
         }
     }
@@ -624,6 +722,19 @@ impl Reference<'_> {
 
     /// `=>`, `<=>` and the comparisons.
     fn binary(&self, op: BinaryOp, lhs: &Expr, rhs: &Expr, next: bool) -> Result<Lowered, ReferenceError> {
+        // language.md: `a <= b < c` (no parentheses around `a <= b`) is
+        // `a <= b && b < c`: the left comparison, and its right side compared on.
+        if let ExprKind::Binary { op: inner, rhs: middle, .. } = &lhs.kind {
+            if op.is_comparison() && inner.is_comparison() {
+                let Lowered::Formula(left) = self.lower(lhs, next, None)? else {
+                    return unexpected("a chained comparison that is not a formula");
+                };
+                let Lowered::Formula(right) = self.binary(op, middle, rhs, next)? else {
+                    return unexpected("a chained comparison that is not a formula");
+                };
+                return Ok(Lowered::Formula(Formula::And(vec![left, right])));
+            }
+        }
         let left = self.lower(lhs, next, None)?;
         let expected = match &left {
             Lowered::Enum(_, id) => Some(*id),

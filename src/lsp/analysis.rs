@@ -207,7 +207,8 @@ impl Resolver {
         }
         // Readings after every declaration, as the checker declares them.
         for (index, item) in items.iter().enumerate() {
-            if let ItemKind::Observe { var, observation: Observation::Within(_) } = &item.kind {
+            let ItemKind::Observe { vars, observation: Observation::Within(_) } = &item.kind else { continue };
+            for var in vars {
                 let reading = format!("{}_reading", var.name);
                 let Some(&value) = self.names.get(&var.name) else { continue };
                 if self.decls[value].kind != DeclKind::Input || self.names.contains_key(&reading) {
@@ -253,15 +254,17 @@ impl Resolver {
                             self.use_name(ty, decl, false);
                         }
                     }
-                    TypeExpr::Range { lo, hi, .. } => {
+                    TypeExpr::Range { lo, hi, .. } | TypeExpr::RealRange { lo, hi, .. } => {
                         self.expr(lo);
                         self.expr(hi);
                     }
                     _ => {}
                 },
-                ItemKind::Observe { var, observation } => {
-                    if let Some(&decl) = self.names.get(&var.name) {
-                        self.use_name(var, decl, false);
+                ItemKind::Observe { vars, observation } => {
+                    for var in vars {
+                        if let Some(&decl) = self.names.get(&var.name) {
+                            self.use_name(var, decl, false);
+                        }
                     }
                     if let Observation::When(expr) | Observation::Within(expr) = observation {
                         self.expr(expr);
@@ -312,6 +315,12 @@ impl Resolver {
                     pending.push((els, expected));
                     pending.push((then, expected));
                     pending.push((cond, None));
+                }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().rev().map(|arg| (arg, None))),
+                ExprKind::Free { var } => {
+                    if let Some(&decl) = self.names.get(&var.name) {
+                        self.use_name(var, decl, true);
+                    }
                 }
                 ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Turn | ExprKind::Player(_) => {}
             }

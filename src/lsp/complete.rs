@@ -28,6 +28,8 @@ pub enum CandidateKind {
     Type,
     /// A REPL command.
     Command,
+    /// A built-in function (`abs`, `min`, `max`).
+    Function,
 }
 
 /// One completion.
@@ -328,19 +330,24 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
             }
         }
         Some(Token::Const) => Place::CONSTANT,
-        Some(Token::Observe) => match in_declaration.len() {
-            1 => {
-                push_names(&mut completions, &vocabulary, |entry| entry.kind == NameKind::Input, 0);
-                return completions;
-            }
-            2 => {
-                for word in ["always", "never", "when", "within"] {
-                    completions.candidates.push(keyword(word, 0));
+        Some(Token::Observe) => {
+            // `observe a, b, ...`: still in the list of inputs while every token after
+            // `observe` is a name or a comma.
+            let in_list = in_declaration[1..].iter().all(|token| matches!(token, Token::Ident(_) | Token::Comma));
+            match previous {
+                Some(Token::Observe | Token::Comma) if in_list => {
+                    push_names(&mut completions, &vocabulary, |entry| entry.kind == NameKind::Input, 0);
+                    return completions;
                 }
-                return completions;
+                Some(Token::Ident(_)) if in_list => {
+                    for word in ["always", "never", "when", "within"] {
+                        completions.candidates.push(keyword(word, 0));
+                    }
+                    return completions;
+                }
+                _ => Place::SENSOR,
             }
-            _ => Place::SENSOR,
-        },
+        }
         Some(Token::Sensor) => Place::SENSOR,
         Some(Token::Define) => Place::ANYWHERE,
         Some(Token::Init) | Some(Token::Always) | Some(Token::Hint) => Place::STATE,
@@ -379,7 +386,11 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
                 let when = in_declaration.iter().rposition(|t| *t == Token::When);
                 let colon = in_declaration.iter().rposition(|t| *t == Token::Colon);
                 match (when, colon) {
-                    (Some(w), Some(c)) if c > w => Place::UPDATE,
+                    (Some(w), Some(c)) if c > w => {
+                        // `free x`: a conjunct of a branch body only.
+                        completions.candidates.push(keyword("free", 3));
+                        Place::UPDATE
+                    }
                     (Some(_), _) => Place::GUARD,
                     _ => return completions,
                 }
@@ -500,6 +511,14 @@ fn formula_candidates(completions: &mut Completions, vocabulary: &Vocabulary, to
             completions.candidates.push(primed);
         }
     }
+    for (function, meaning) in crate::check::FUNCTIONS {
+        completions.candidates.push(Candidate {
+            label: function.to_string(),
+            kind: CandidateKind::Function,
+            detail: meaning.to_string(),
+            rank: 2,
+        });
+    }
     if !place.constants_only {
         for word in ["true", "false", "if", "then", "else"] {
             completions.candidates.push(keyword(word, 3));
@@ -565,6 +584,16 @@ mod tests {
     }
 
     #[test]
+    fn an_observe_list_offers_inputs_after_a_comma_and_the_observation_after_a_name() {
+        let text = MODEL.replace("observe x always", "observe x, ");
+        assert_eq!(labels_at(&text, "observe x, "), ["x", "door"]);
+        let text = MODEL.replace("observe x always", "observe x, door ");
+        assert_eq!(labels_at(&text, "observe x, door "), ["always", "never", "when", "within"]);
+        let text = MODEL.replace("observe x always", "observe x, door when ");
+        assert!(labels_at(&text, "observe x, door when ").contains(&"x".to_string()));
+    }
+
+    #[test]
     fn a_word_after_a_character_of_several_bytes_starts_after_all_of_it() {
         let text = "game g // café 😀 note\ninput x: real\n";
         let analysis = Analysis::new(text);
@@ -602,6 +631,24 @@ mod tests {
         let text = MODEL.replace("always not x >= 9", "always not door == Lamp.");
         assert_eq!(labels_at(&text, "Lamp."), ["off", "on"]);
         let text = MODEL.replace("const c = 2", "const c = 2\nconst d = ");
-        assert_eq!(labels_at(&text, "const d = "), ["c"]);
+        assert_eq!(labels_at(&text, "const d = "), ["c", "abs", "min", "max"]);
+    }
+
+    #[test]
+    fn a_branch_body_offers_free() {
+        let text = MODEL.replace("x' == x + 1", "x' == x + 1 && ");
+        let labels = labels_at(&text, "x + 1 && ");
+        assert!(labels.contains(&"free".to_string()), "{labels:?}");
+        let guard = labels_at(MODEL, "when ");
+        assert!(!guard.contains(&"free".to_string()), "{guard:?}");
+    }
+
+    #[test]
+    fn formulas_offer_the_built_in_functions() {
+        let text = MODEL.replace("always not x >= 9", "always not ");
+        let labels = labels_at(&text, "always not ");
+        for function in ["abs", "min", "max"] {
+            assert!(labels.contains(&function.to_string()), "{labels:?}");
+        }
     }
 }

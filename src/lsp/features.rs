@@ -176,7 +176,9 @@ fn code_block(text: &str) -> String {
 /// input the sensor lines that make it visible.
 pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     let analysis = &document.analysis;
-    let occurrence = analysis.occurrence_at(offset)?;
+    let Some(occurrence) = analysis.occurrence_at(offset) else {
+        return function_hover(document, offset);
+    };
     let decl = analysis.decls.get(occurrence.decl)?;
     let item = analysis.items().get(decl.item)?;
     let declaration = analysis.slice(item.span);
@@ -222,12 +224,39 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     })
 }
 
+/// What a built-in function (`abs`, `min`, `max`) called at `offset` computes.
+fn function_hover(document: &Document, offset: usize) -> Option<Hover> {
+    let mut pending: Vec<&Expr> = document.analysis.items().iter().flat_map(|item| item.expressions()).collect();
+    while let Some(expr) = pending.pop() {
+        match &expr.kind {
+            ExprKind::Call { function, .. } if function.span.contains(offset) || function.span.end == offset => {
+                let (_, meaning) = crate::check::FUNCTIONS.iter().find(|(name, _)| *name == function.name)?;
+                return Some(Hover {
+                    contents: HoverContents::Markup(MarkupContent {
+                        kind: MarkupKind::Markdown,
+                        value: format!("{meaning}\n\nA built-in function, lowered to `if ... then ... else ...`."),
+                    }),
+                    range: Some(document.range(function.span)),
+                });
+            }
+            ExprKind::Call { args, .. } => pending.extend(args),
+            ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
+            ExprKind::Binary { lhs, rhs, .. } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
+            ExprKind::Ite { cond, then, els } => pending.extend([cond.as_ref(), then.as_ref(), els.as_ref()]),
+            _ => {}
+        }
+    }
+    None
+}
+
 /// The `observe` line of an input and the predicate sensors that mention it.
 fn sensor_lines(analysis: &Analysis, name: &str) -> String {
     let mut lines = Vec::new();
     for item in analysis.items() {
         match &item.kind {
-            ItemKind::Observe { var, .. } if var.name == name => lines.push(analysis.slice(item.span).to_string()),
+            ItemKind::Observe { vars, .. } if vars.iter().any(|var| var.name == name) => {
+                lines.push(analysis.slice(item.span).to_string())
+            }
             ItemKind::Sensor { predicate, condition, .. }
                 if mentions(predicate, name) || condition.as_ref().is_some_and(|c| mentions(c, name)) =>
             {
@@ -236,8 +265,10 @@ fn sensor_lines(analysis: &Analysis, name: &str) -> String {
             _ => {}
         }
     }
-    let observed =
-        analysis.items().iter().any(|item| matches!(&item.kind, ItemKind::Observe { var, .. } if var.name == name));
+    let observed = analysis
+        .items()
+        .iter()
+        .any(|item| matches!(&item.kind, ItemKind::Observe { vars, .. } if vars.iter().any(|var| var.name == name)));
     let mut text = String::from("Sensors:\n");
     if !observed {
         text.push_str(&format!("\n`{name}` has no `observe` line, so it is never observed (W0101)\n"));
@@ -290,10 +321,11 @@ fn mentions(expr: &Expr, name: &str) -> bool {
     let mut pending = vec![expr];
     while let Some(expr) = pending.pop() {
         match &expr.kind {
-            ExprKind::Name { name: ident, .. } if ident.name == name => return true,
+            ExprKind::Name { name: ident, .. } | ExprKind::Free { var: ident } if ident.name == name => return true,
             ExprKind::Paren(inner) | ExprKind::Unary { operand: inner, .. } => pending.push(inner),
             ExprKind::Binary { lhs, rhs, .. } => pending.extend([lhs.as_ref(), rhs.as_ref()]),
             ExprKind::Ite { cond, then, els } => pending.extend([cond.as_ref(), then.as_ref(), els.as_ref()]),
+            ExprKind::Call { args, .. } => pending.extend(args),
             _ => {}
         }
     }
@@ -441,22 +473,19 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 let detail = Some(format!("{} {}", item.kind.keyword(), text(ty.span())));
                 symbol(document, name.name.clone(), detail, SymbolKind::VARIABLE, item.span, name.span, vec![])
             }
-            ItemKind::Observe { var, observation } => {
+            ItemKind::Observe { vars, observation } => {
                 let detail = Some(match observation {
                     Observation::Always(_) => "always".to_string(),
                     Observation::Never(_) => "never".to_string(),
                     Observation::When(expr) => format!("when {}", text(expr.span)),
-                    Observation::Within(expr) => format!("within {} (reading {}_reading)", text(expr.span), var.name),
+                    Observation::Within(expr) => format!("within {} (a reading for each)", text(expr.span)),
                 });
-                symbol(
-                    document,
-                    format!("observe {}", var.name),
-                    detail,
-                    SymbolKind::EVENT,
-                    item.span,
-                    var.span,
-                    vec![],
-                )
+                let names = vars.iter().map(|var| var.name.as_str()).collect::<Vec<_>>().join(", ");
+                let selection = match (vars.first(), vars.last()) {
+                    (Some(first), Some(last)) => crate::syntax::Span::new(first.span.start, last.span.end),
+                    _ => item.span,
+                };
+                symbol(document, format!("observe {names}"), detail, SymbolKind::EVENT, item.span, selection, vec![])
             }
             ItemKind::Sensor { name, predicate, .. } => {
                 let detail = Some(text(predicate.span));
@@ -655,6 +684,7 @@ pub fn completion(document: &Document, offset: usize) -> Vec<CompletionItem> {
                 CandidateKind::Define => CompletionItemKind::FUNCTION,
                 CandidateKind::Sensor => CompletionItemKind::EVENT,
                 CandidateKind::Type => CompletionItemKind::TYPE_PARAMETER,
+                CandidateKind::Function => CompletionItemKind::FUNCTION,
             }),
             detail: Some(candidate.detail.clone()),
             sort_text: Some(format!("{}{index:05}", candidate.rank)),

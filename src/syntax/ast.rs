@@ -36,8 +36,9 @@ pub enum ItemKind {
     Input { name: Ident, ty: TypeExpr },
     /// `output NAME: TYPE`
     Output { name: Ident, ty: TypeExpr },
-    /// `observe NAME always | never | when FORMULA`
-    Observe { var: Ident, observation: Observation },
+    /// `observe NAME, ... always | never | when FORMULA`: one sensor line for each
+    /// input listed (at least one), all with the same observation.
+    Observe { vars: Vec<Ident>, observation: Observation },
     /// `sensor NAME: FORMULA [when FORMULA]`
     Sensor { name: Ident, predicate: Expr, condition: Option<Expr> },
     /// `hint FORMULA`: predicates for abstraction refinement to start with
@@ -89,6 +90,12 @@ pub enum TypeExpr {
         hi: Expr,
         span: Span,
     },
+    /// `real[LO..HI]`: a real with inclusive bounds.
+    RealRange {
+        lo: Expr,
+        hi: Expr,
+        span: Span,
+    },
     /// An enum's name.
     Named(Ident),
 }
@@ -97,7 +104,7 @@ impl TypeExpr {
     pub fn span(&self) -> Span {
         match self {
             TypeExpr::Real(span) | TypeExpr::Int(span) | TypeExpr::Bool(span) => *span,
-            TypeExpr::Range { span, .. } => *span,
+            TypeExpr::Range { span, .. } | TypeExpr::RealRange { span, .. } => *span,
             TypeExpr::Named(ident) => ident.span,
         }
     }
@@ -190,6 +197,8 @@ pub enum BinaryOp {
     Sub,
     Mul,
     Div,
+    /// `%`: the remainder of an integer by a positive integer constant.
+    Mod,
 }
 
 impl BinaryOp {
@@ -209,6 +218,7 @@ impl BinaryOp {
             BinaryOp::Sub => "-",
             BinaryOp::Mul => "*",
             BinaryOp::Div => "/",
+            BinaryOp::Mod => "%",
         }
     }
 
@@ -255,6 +265,17 @@ pub enum ExprKind {
     },
     /// `( E )`, kept so that `psg fmt` prints what the user wrote.
     Paren(Box<Expr>),
+    /// `abs(t)`, `min(a, b, ...)`, `max(a, b, ...)`: a built-in function applied to
+    /// its arguments (the checker knows the functions; any name parses).
+    Call {
+        function: Ident,
+        args: Vec<Expr>,
+    },
+    /// `free x`: a conjunct of an environment branch that lets the input `x` take any
+    /// next value (the frame rule does not keep it).
+    Free {
+        var: Ident,
+    },
 }
 
 /// How deeply an expression may nest (see [`Expr::too_deep`]): deeper input is
@@ -271,7 +292,7 @@ impl BinaryOp {
             BinaryOp::And => Some(0),
             BinaryOp::Or => Some(1),
             BinaryOp::Add | BinaryOp::Sub => Some(2),
-            BinaryOp::Mul | BinaryOp::Div => Some(3),
+            BinaryOp::Mul | BinaryOp::Div | BinaryOp::Mod => Some(3),
             _ => None,
         }
     }
@@ -300,6 +321,7 @@ fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
             | ExprKind::Qualified { .. }
             | ExprKind::Turn
             | ExprKind::Player(_)
+            | ExprKind::Free { .. }
     ) {
         return;
     }
@@ -314,6 +336,7 @@ fn take_children(kind: &mut ExprKind, out: &mut Vec<Expr>) {
             out.push(*then);
             out.push(*els);
         }
+        ExprKind::Call { args, .. } => out.extend(args),
         _ => {}
     }
 }
@@ -345,6 +368,7 @@ impl Expr {
                     pending.push((then, depth + 1));
                     pending.push((cond, depth + 1));
                 }
+                ExprKind::Call { args, .. } => pending.extend(args.iter().rev().map(|arg| (arg, depth + 1))),
                 _ => {}
             }
         }
@@ -396,7 +420,7 @@ impl Item {
             | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],
             ItemKind::Observe { .. } => Vec::new(),
             ItemKind::Input { ty, .. } | ItemKind::Output { ty, .. } => match ty {
-                TypeExpr::Range { lo, hi, .. } => vec![lo, hi],
+                TypeExpr::Range { lo, hi, .. } | TypeExpr::RealRange { lo, hi, .. } => vec![lo, hi],
                 _ => Vec::new(),
             },
             ItemKind::Sensor { predicate, condition, .. } => std::iter::once(predicate).chain(condition).collect(),

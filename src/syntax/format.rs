@@ -252,12 +252,15 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
         ItemKind::Const { name, value } => (format!("const {} = ", name.name), Some(value)),
         ItemKind::Input { name, ty } => (format!("input {}: {}", name.name, type_expr(ty)), None),
         ItemKind::Output { name, ty } => (format!("output {}: {}", name.name, type_expr(ty)), None),
-        ItemKind::Observe { var, observation } => match observation {
-            Observation::Always(_) => (format!("observe {} always", var.name), None),
-            Observation::Never(_) => (format!("observe {} never", var.name), None),
-            Observation::When(formula) => (format!("observe {} when ", var.name), Some(formula)),
-            Observation::Within(delta) => (format!("observe {} within {}", var.name, expr(delta)), None),
-        },
+        ItemKind::Observe { vars, observation } => {
+            let vars = vars.iter().map(|var| var.name.as_str()).collect::<Vec<_>>().join(", ");
+            match observation {
+                Observation::Always(_) => (format!("observe {vars} always"), None),
+                Observation::Never(_) => (format!("observe {vars} never"), None),
+                Observation::When(formula) => (format!("observe {vars} when "), Some(formula)),
+                Observation::Within(delta) => (format!("observe {vars} within {}", expr(delta)), None),
+            }
+        }
         ItemKind::Sensor { name, predicate, condition } => match condition {
             Some(condition) => (format!("sensor {}: {} when {}", name.name, expr(predicate), expr(condition)), None),
             None => (format!("sensor {}: ", name.name), Some(predicate)),
@@ -315,6 +318,7 @@ fn type_expr(ty: &TypeExpr) -> String {
         TypeExpr::Int(_) => "int".to_string(),
         TypeExpr::Bool(_) => "bool".to_string(),
         TypeExpr::Range { lo, hi, .. } => format!("int[{}..{}]", expr(lo), expr(hi)),
+        TypeExpr::RealRange { lo, hi, .. } => format!("real[{}..{}]", expr(lo), expr(hi)),
         TypeExpr::Named(name) => name.name.clone(),
     }
 }
@@ -356,6 +360,10 @@ pub fn expr(e: &Expr) -> String {
             format!("if {} then {} else {}", expr(cond), expr(then), expr(els))
         }
         ExprKind::Paren(inner) => format!("({})", expr(inner)),
+        ExprKind::Free { var } => format!("free {}", var.name),
+        ExprKind::Call { function, args } => {
+            format!("{}({})", function.name, args.iter().map(expr).collect::<Vec<_>>().join(", "))
+        }
     }
 }
 

@@ -37,6 +37,7 @@ pub const KEYWORDS: &[&str] = &[
     "if",
     "then",
     "else",
+    "free",
 ];
 
 /// The error logos reports for a character that starts no token.
@@ -102,6 +103,8 @@ pub enum Token<'src> {
     Then,
     #[token("else")]
     Else,
+    #[token("free")]
+    Free,
 
     #[regex(r"[A-Za-z_][A-Za-z0-9_]*", |lex| lex.slice())]
     Ident(&'src str),
@@ -138,6 +141,8 @@ pub enum Token<'src> {
     Star,
     #[token("/")]
     Slash,
+    #[token("%")]
+    Percent,
     #[token("'")]
     Prime,
     #[token("(")]
@@ -214,6 +219,7 @@ impl Token<'_> {
             Token::If => "if",
             Token::Then => "then",
             Token::Else => "else",
+            Token::Free => "free",
             Token::Ident(text)
             | Token::Number(text)
             | Token::LineComment(text)
@@ -234,6 +240,7 @@ impl Token<'_> {
             Token::Minus => "-",
             Token::Star => "*",
             Token::Slash => "/",
+            Token::Percent => "%",
             Token::Prime => "'",
             Token::LParen => "(",
             Token::RParen => ")",
@@ -305,7 +312,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
             Ok(token) => out.tokens.push((token, span)),
             Err(InvalidCharacter) => {
                 let found = source[range.clone()].to_string();
-                let suggestion = suggest_for(&found, &source[range.end..]);
+                let suggestion = suggest_for(&found);
                 out.errors.push(LexError { span, kind: LexErrorKind::InvalidCharacter { found, suggestion } });
             }
         }
@@ -313,7 +320,7 @@ pub fn lex(source: &str) -> Lexed<'_> {
     out
 }
 
-fn suggest_for(found: &str, rest: &str) -> Option<&'static str> {
+fn suggest_for(found: &str) -> Option<&'static str> {
     match found {
         "&" => Some("&&"),
         "|" => Some("||"),
@@ -327,7 +334,6 @@ fn suggest_for(found: &str, rest: &str) -> Option<&'static str> {
         "↔" | "⇔" => Some("<=>"),
         "’" | "′" => Some("'"),
         "~" => Some("!"),
-        "%" if rest.starts_with(' ') || rest.is_empty() => None,
         "#" => Some("//"),
         ";" => Some("nothing: remove the `;`, declarations need no separator"),
         _ => None,

@@ -164,10 +164,24 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
         | Token::Hint
         | Token::Define
         | Token::Init => true,
-        Token::Always => !(index >= 2 && tokens[index - 2].0 == Token::Observe),
+        Token::Always => !after_observed_names(tokens, index),
         Token::System | Token::Environment => !matches!(previous, Some(Token::EqEq | Token::NotEq)),
         _ => false,
     }
+}
+
+/// Whether the token at `index` follows `observe NAME, NAME, ...` (the `always` of
+/// an `observe` line). The walk back covers one list of names, and the lists that end
+/// at different `always` tokens do not overlap, so the whole split stays linear.
+fn after_observed_names(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
+    let mut name = match index.checked_sub(1) {
+        Some(previous) if matches!(tokens[previous].0, Token::Ident(_)) => previous,
+        _ => return false,
+    };
+    while name >= 2 && tokens[name - 1].0 == Token::Comma && matches!(tokens[name - 2].0, Token::Ident(_)) {
+        name -= 2;
+    }
+    name >= 1 && tokens[name - 1].0 == Token::Observe
 }
 
 fn declaration_help() -> &'static str {
@@ -190,7 +204,7 @@ fn lex_diagnostic(error: &super::lexer::LexError) -> Diagnostic {
                 }
                 Some(replacement) => diagnostic.with_help(format!("write {} instead", quote_suggestion(replacement))),
                 None => diagnostic.with_note(
-                    "tokens are names, numbers, and the operators && || ! => <=> == != < <= > >= + - * / ' ( ) { } [ ] .. . : , =",
+                    "tokens are names, numbers, and the operators && || ! => <=> == != < <= > >= + - * / % ' ( ) { } [ ] .. . : , =",
                 ),
             }
         }
@@ -288,8 +302,9 @@ fn describe_expected(expected: &[String]) -> String {
     let names: Vec<&str> = expected.iter().map(|e| e.trim_matches('"')).collect();
     let has = |name: &str| names.contains(&name);
     let mut parts: Vec<String> = Vec::new();
-    let expression_start = ["name", "number", "(", "!", "-", "true", "false", "turn", "if"];
-    let operators = ["&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "'", "."];
+    // `free x` starts an expression too (the checker says where it may stand).
+    let expression_start = ["name", "number", "(", "!", "-", "true", "false", "turn", "if", "free"];
+    let operators = ["&&", "||", "=>", "<=>", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/", "%", "'", "."];
     let is_expression = has("name") && has("number") && has("(");
     if is_expression {
         parts.push("an expression".to_string());

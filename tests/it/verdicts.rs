@@ -121,7 +121,7 @@ struct Variant {
     to: &'static str,
 }
 
-const UNREALIZABLE_VARIANTS: [Variant; 6] = [
+const UNREALIZABLE_VARIANTS: [Variant; 7] = [
     // "With `init sp == 0 && t == 0 && !w && c == keep` it is UNREALIZABLE."
     Variant {
         file: "examples/setpoint.psg",
@@ -150,6 +150,8 @@ const UNREALIZABLE_VARIANTS: [Variant; 6] = [
         from: "observe xo when xo - x <= 2 && x - xo <= 2",
         to: "observe xo never",
     },
+    // "With `input gust: real[0..3]` it is UNREALIZABLE."
+    Variant { file: "examples/convoy.psg", from: "input gust: real[0..1]", to: "input gust: real[0..3]" },
 ];
 
 /// The file with its one line that is `from` (after indentation) changed to `to`.

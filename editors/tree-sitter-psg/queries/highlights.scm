@@ -33,6 +33,7 @@
   "allow"
   "when"
   "within"
+  "free"
 ] @keyword
 
 [
@@ -114,6 +115,7 @@
   "-"
   "*"
   "/"
+  "%"
   "="
   ".."
 ] @operator
@@ -133,3 +135,6 @@
   ","
   "."
 ] @punctuation.delimiter
+
+; Built-in functions: abs(t), min(a, b), max(a, b)
+(call_expression function: (identifier) @function.builtin)

@@ -31,7 +31,7 @@ syn keyword psgDeclaration  sensor      nextgroup=psgSensorName   skipwhite skip
 syn keyword psgDeclaration  define      nextgroup=psgDefineName   skipwhite skipnl skipempty
 syn keyword psgDeclaration  init hint
 syn keyword psgDeclaration  system environment
-syn keyword psgControl      allow when within
+syn keyword psgControl      allow when within free
 syn keyword psgConditional  if then else
 syn keyword psgSpec         always not
 syn keyword psgType         real int bool
@@ -51,7 +51,9 @@ syn match   psgVarName      "\h\w*" contained nextgroup=psgTypeColon skipwhite s
 syn match   psgTypeColon    ":" contained nextgroup=psgTypeName skipwhite skipnl skipempty
 " an enum type name; real, int and bool fall through to psgType
 syn match   psgTypeName     "\<\%(\%(real\|int\|bool\)\>\)\@!\h\w*" contained
-syn match   psgObservedName "\h\w*" contained nextgroup=psgObserveMode skipwhite skipnl skipempty
+syn match   psgObservedName "\h\w*" contained nextgroup=psgObserveComma,psgObserveMode skipwhite skipnl skipempty
+" observe a, b always: a comma goes on to the next name
+syn match   psgObserveComma "," contained nextgroup=psgObservedName skipwhite skipnl skipempty
 " `always` / `never` in `observe x always` are values, not the `always not` spec
 syn keyword psgObserveMode  always never contained
 syn match   psgSensorName   "\h\w*" contained
@@ -64,9 +66,11 @@ syn match   psgFloat        "\<\d\+\.\d\+\>"
 syn match   psgQualifier    "\<\h\w*\ze\.\h"
 syn match   psgDot          "\.\ze\h"
 syn match   psgQualified    "\%(\<\h\w*\.\)\@<=\h\w*"
+" abs(t), min(a, b), max(a, b): the built-in functions, where they are called
+syn match   psgFunction     "\<\%(abs\|min\|max\)\ze\s*("
 " x' : the next-state value
 syn match   psgPrimed       "\<\h\w*'"
-syn match   psgOperator     "<=>\|=>\|&&\|||\|==\|!=\|<=\|>=\|\.\.\|[<>!+*=-]"
+syn match   psgOperator     "<=>\|=>\|&&\|||\|==\|!=\|<=\|>=\|\.\.\|[<>!+*=%-]"
 syn match   psgOperator     "/\@<!/[/*]\@!"
 syn match   psgDelimiter    "[()[\]{}:,]"
 " turn == system, turn != environment: values of turn, not declarations
@@ -100,6 +104,7 @@ hi def link psgTypeColon    Delimiter
 hi def link psgTypeName     Type
 hi def link psgObservedName Identifier
 hi def link psgObserveMode  Constant
+hi def link psgObserveComma Delimiter
 hi def link psgSensorName   Identifier
 hi def link psgDefineName   Function
 hi def link psgNumber       Number
@@ -107,6 +112,7 @@ hi def link psgFloat        Float
 hi def link psgQualifier    Type
 hi def link psgDot          Delimiter
 hi def link psgQualified    Constant
+hi def link psgFunction     Function
 hi def link psgPrimed       Special
 hi def link psgOperator     Operator
 hi def link psgDelimiter    Delimiter
