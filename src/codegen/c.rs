@@ -6,14 +6,116 @@ use std::fmt::Write;
 
 use crate::ir::{EnumTerm, Formula, Player, Sort, Term, Time};
 
-use super::{ident, small_rational, CodegenError, Field, Language, Plan, Visibility};
+use super::names::{Identifiers, Namespace};
+use super::{small_rational, CodegenError, Field, Language, Plan, Visibility};
 
+/// C's keywords up to C23 and GCC's `asm`: never a member name.
 const KEYWORDS: &[&str] = &[
-    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern", "float",
-    "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed", "sizeof",
-    "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "bool", "true", "false",
-    "obs", "err", "ctl", "main",
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "bool",
+    "true",
+    "false",
+    "alignas",
+    "alignof",
+    "constexpr",
+    "nullptr",
+    "static_assert",
+    "thread_local",
+    "typeof",
+    "typeof_unqual",
+    "asm",
 ];
+
+/// Object-like macros with lowercase letters that the included headers or GCC in its
+/// GNU modes define (`linux` is `1` under `-std=gnu17`, the default). Names without a
+/// lowercase letter (`NULL`, `EOF`, `INT64_MAX`) are mangled anyway.
+const LOWERCASE_MACROS: &[&str] = &[
+    "stdin",
+    "stdout",
+    "stderr",
+    "errno",
+    "assert",
+    "linux",
+    "unix",
+    "i386",
+    "sun",
+    "vax",
+    "mips",
+    "sparc",
+    "complex",
+    "imaginary",
+    "noreturn",
+    "L_tmpnam",
+    "L_ctermid",
+    "L_cuserid",
+    "P_tmpdir",
+];
+
+/// The generator's members of `psg_observation` and `psg_output`.
+const MEMBERS: &[&str] = &["turn", "status", "is_move"];
+
+/// Whether a model name cannot be a struct member as it is: a keyword, reserved
+/// (a leading underscore), or possibly a macro.
+fn unsafe_member(name: &str) -> bool {
+    KEYWORDS.contains(&name)
+        || LOWERCASE_MACROS.contains(&name)
+        || name.starts_with('_')
+        || !name.bytes().any(|b| b.is_ascii_lowercase())
+}
+
+/// Model names in C: members as they are where safe; every file-scope name (enum
+/// types and constants) prefixed `m_`, because the headers declare hundreds of
+/// functions and types (`free`, `div`, `index` in GNU mode) and the generator's own
+/// are `psg_…`.
+fn identifiers(game: &crate::ir::Game) -> Identifiers {
+    let mut members = Namespace::new(MEMBERS, &unsafe_member);
+    let always = |_: &str| true;
+    let mut file = Namespace::new(&[], &always);
+    let types: Vec<String> = game.enums.iter().map(|ty| file.claim(&ty.name)).collect();
+    // Constants after the types, in one namespace with them: `T_v` may also be the
+    // name of a type (enum `T_v`) or of another enum's constant.
+    let mut ids = Identifiers::new(game, &mut members, |name| name.to_string(), |_, ty, value| format!("{ty}_{value}"));
+    ids.enums = types;
+    for names in &mut ids.values {
+        for name in names.iter_mut() {
+            *name = file.claim(name);
+        }
+    }
+    ids
+}
 
 const RUNTIME: &str = r#"#include <stdbool.h>
 #include <stdint.h>
@@ -103,16 +205,21 @@ static inline bool psg_valid_number(psg_rational r, bool integer, bool bounded, 
 
 struct Writer<'p, 'a> {
     plan: &'p Plan<'a>,
+    ids: Identifiers,
 }
 
 impl Writer<'_, '_> {
     fn var(&self, var: crate::ir::VarId) -> String {
-        ident(self.plan.name(var), KEYWORDS)
+        self.ids.vars[var.0].clone()
+    }
+
+    /// A predicate sensor's member, by its name in the model.
+    fn sensor(&self, name: &str) -> Result<String, CodegenError> {
+        self.plan.sensor_index(name).map(|index| self.ids.sensors[index].clone())
     }
 
     fn enum_value(&self, id: crate::ir::EnumId, index: usize) -> String {
-        let ty = &self.plan.game.enums[id.0];
-        format!("{}_{}", ty.name, ty.values[index])
+        self.ids.values[id.0][index].clone()
     }
 
     /// The value of a variable in `obs`: the `.value` of a conditionally observed input
@@ -212,11 +319,11 @@ impl Writer<'_, '_> {
         }
         for (name, value) in &key.reporting {
             let op = if *value { "!=" } else { "==" };
-            parts.push(format!("(obs->{} {op} PSG_NOT_REPORTING)", ident(name, KEYWORDS)));
+            parts.push(format!("(obs->{} {op} PSG_NOT_REPORTING)", self.sensor(name)?));
         }
         for (name, value) in &key.readings {
             let reading = if *value { "PSG_READS_TRUE" } else { "PSG_READS_FALSE" };
-            parts.push(format!("(obs->{} == {reading})", ident(name, KEYWORDS)));
+            parts.push(format!("(obs->{} == {reading})", self.sensor(name)?));
         }
         for fact in &key.facts {
             let formula = self.formula(&fact.formula)?;
@@ -232,7 +339,7 @@ impl Writer<'_, '_> {
         match self.plan.sort(var) {
             Sort::Bool => "bool".to_string(),
             Sort::Int | Sort::Real => "psg_rational".to_string(),
-            Sort::Enum(id) => self.plan.game.enums[id.0].name.clone(),
+            Sort::Enum(id) => self.ids.enums[id.0].clone(),
         }
     }
 
@@ -264,7 +371,7 @@ fn primed() -> CodegenError {
 }
 
 pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
-    let w = Writer { plan };
+    let w = Writer { plan, ids: identifiers(plan.game) };
     let game = plan.game;
     let mut out = String::new();
     out.push_str("/*\n");
@@ -276,10 +383,9 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     out.push_str(" * `-` for not visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n */\n\n");
     out.push_str(RUNTIME);
     out.push('\n');
-    for ty in &game.enums {
-        let values: Vec<String> =
-            ty.values.iter().enumerate().map(|(i, value)| format!("{}_{value} = {i}", ty.name)).collect();
-        let _ = writeln!(out, "typedef enum {{ {} }} {};", values.join(", "), ty.name);
+    for (ty, names) in w.ids.enums.iter().zip(&w.ids.values) {
+        let values: Vec<String> = names.iter().enumerate().map(|(i, value)| format!("{value} = {i}")).collect();
+        let _ = writeln!(out, "typedef enum {{ {} }} {ty};", values.join(", "));
     }
     out.push_str("\n/* What the system observes of one state. */\ntypedef struct {\n");
     for field in &plan.fields {
@@ -296,7 +402,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
                 );
             }
             Field::Sensor { index } => {
-                let _ = writeln!(out, "    psg_reading {};", ident(&game.predicate_sensors[*index].name, KEYWORDS));
+                let _ = writeln!(out, "    psg_reading {};", w.ids.sensors[*index].clone());
             }
             Field::Output { var } => {
                 let _ = writeln!(out, "    {} {};", w.field_type(*var), w.var(*var));
@@ -325,7 +431,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
                 .valid(*var, &format!("obs->{}.value", w.var(*var)))?
                 .map(|check| format!("(!obs->{}.visible || {check})", w.var(*var))),
             Field::Sensor { index } => {
-                let name = ident(&game.predicate_sensors[*index].name, KEYWORDS);
+                let name = w.ids.sensors[*index].clone();
                 Some(format!("((int)obs->{name} >= 0 && (int)obs->{name} <= 2)"))
             }
             Field::Output { var } => w.valid(*var, &format!("obs->{}", w.var(*var)))?,
@@ -468,12 +574,8 @@ int main(void) {
         Sort::Enum(id) => {
             let ty = &game.enums[id.0];
             out.push_str("        if (ok) {\n            ");
-            for value in &ty.values {
-                let _ = write!(
-                    out,
-                    "if (strcmp(token, \"{value}\") == 0) {target} = {}_{value};\n            else ",
-                    ty.name
-                );
+            for (value, constant) in ty.values.iter().zip(&w.ids.values[id.0]) {
+                let _ = write!(out, "if (strcmp(token, \"{value}\") == 0) {target} = {constant};\n            else ");
             }
             out.push_str("ok = false;\n        }\n");
         }
@@ -492,7 +594,7 @@ int main(void) {
                 out.push_str("        }\n");
             }
             Field::Sensor { index } => {
-                let name = ident(&game.predicate_sensors[*index].name, KEYWORDS);
+                let name = w.ids.sensors[*index].clone();
                 let _ = writeln!(
                     out,
                     "        if (ok) {{\n            if (strcmp(token, \"-\") == 0) obs.{name} = PSG_NOT_REPORTING;\n            \

@@ -21,11 +21,16 @@
 //! programs (`PSG_CONTROLLER_MAIN` in C, `--cfg psg_controller_main` in Rust, running
 //! the Python file) read numbers written as psg writes them: `3`, `-1.5`, `7/3`.
 //!
+//! **Names.** Model names may be keywords, macros or the generator's own names in a
+//! target language; `names.rs` gives each one an identifier that is safe there
+//! (docs/codegen.md), so the generated code compiles for every model psg accepts.
+//!
 //! **Errors.** An observation the controller was not built for (no key of the current
 //! memory state matches, a value outside its type or range, a zero denominator, an
 //! overflow) is an error value; the memory state is left as it was.
 
 mod c;
+mod names;
 mod python;
 mod rust;
 
@@ -219,6 +224,15 @@ impl<'a> Plan<'a> {
         }
     }
 
+    /// A predicate sensor's index, by its name in the model (keys name sensors).
+    pub fn sensor_index(&self, name: &str) -> Result<usize, CodegenError> {
+        self.game
+            .predicate_sensors
+            .iter()
+            .position(|sensor| sensor.name == name)
+            .ok_or_else(|| CodegenError(format!("a key reads the sensor `{name}`, which the model does not declare")))
+    }
+
     pub fn sort(&self, var: VarId) -> Sort {
         self.game.var(var).sort
     }
@@ -342,14 +356,5 @@ pub(crate) fn small_rational(value: &crate::ir::Rational) -> Result<(i64, i64), 
     match (numer, denom) {
         (Some(n), Some(d)) => Ok((n, d)),
         _ => Err(CodegenError(format!("the constant {value} does not fit 64-bit numerator and denominator"))),
-    }
-}
-
-/// `name` made a safe identifier of a language with these keywords.
-pub(crate) fn ident(name: &str, keywords: &[&str]) -> String {
-    if keywords.contains(&name) {
-        format!("{name}_")
-    } else {
-        name.to_string()
     }
 }

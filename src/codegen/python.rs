@@ -7,21 +7,71 @@ use std::fmt::Write;
 
 use crate::ir::{EnumTerm, Formula, Player, Sort, Term, Time, VarId};
 
-use super::{ident, CodegenError, Field, Language, Plan, Visibility};
+use super::names::{Identifiers, Namespace};
+use super::{CodegenError, Field, Language, Plan, Visibility};
 
+/// Python's keywords (soft keywords such as `match` and `_` are fine as attributes).
 const KEYWORDS: &[&str] = &[
     "False", "None", "True", "and", "as", "assert", "async", "await", "break", "class", "continue", "def", "del",
     "elif", "else", "except", "finally", "for", "from", "global", "if", "import", "in", "is", "lambda", "nonlocal",
-    "not", "or", "pass", "raise", "return", "try", "while", "with", "yield", "obs", "turn",
+    "not", "or", "pass", "raise", "return", "try", "while", "with", "yield",
 ];
+
+/// The generator's field of `Observation`.
+const FIELDS: &[&str] = &["turn"];
+
+/// The generator's module-level names.
+const MODULE: &[&str] = &[
+    "sys",
+    "dataclass",
+    "Fraction",
+    "Optional",
+    "Union",
+    "StepError",
+    "number",
+    "Observation",
+    "valid",
+    "EDGES",
+    "LETTERS",
+    "Controller",
+    "main",
+];
+
+/// Whether a model name cannot be a field of the `Observation` dataclass: a keyword,
+/// or a name with two leading underscores, which the class body would rename
+/// (`__x` becomes `_Observation__x`) or which is one of its special methods.
+fn unsafe_field(name: &str) -> bool {
+    KEYWORDS.contains(&name) || name.starts_with("__")
+}
+
+/// Model names in Python: fields of `Observation`, and for each enum the module-level
+/// tuple of its values, `NAME_VALUES` in capitals (enum `e` and enum `E` would share
+/// one); enum values are strings, so they need no identifier.
+fn identifiers(game: &crate::ir::Game) -> Identifiers {
+    let mut fields = Namespace::new(FIELDS, &unsafe_field);
+    let never = |_: &str| false;
+    let mut module = Namespace::new(MODULE, &never);
+    Identifiers::new(
+        game,
+        &mut fields,
+        |name| module.claim(&format!("{}_VALUES", name.to_uppercase())),
+        |_, _, value| value.to_string(),
+    )
+}
 
 struct Writer<'p, 'a> {
     plan: &'p Plan<'a>,
+    ids: Identifiers,
 }
 
 impl Writer<'_, '_> {
     fn var(&self, var: VarId) -> String {
-        ident(self.plan.name(var), KEYWORDS)
+        self.ids.vars[var.0].clone()
+    }
+
+    /// A predicate sensor's field, by its name in the model.
+    fn sensor(&self, name: &str) -> Result<String, CodegenError> {
+        self.plan.sensor_index(name).map(|index| self.ids.sensors[index].clone())
     }
 
     fn access(&self, var: VarId) -> Result<String, CodegenError> {
@@ -109,11 +159,11 @@ impl Writer<'_, '_> {
         }
         for (name, value) in &key.reporting {
             let op = if *value { "is not" } else { "is" };
-            parts.push(format!("(obs.{} {op} None)", ident(name, KEYWORDS)));
+            parts.push(format!("(obs.{} {op} None)", self.sensor(name)?));
         }
         for (name, value) in &key.readings {
             let python = if *value { "True" } else { "False" };
-            parts.push(format!("(obs.{} is {python})", ident(name, KEYWORDS)));
+            parts.push(format!("(obs.{} is {python})", self.sensor(name)?));
         }
         for fact in &key.facts {
             let formula = self.formula(&fact.formula)?;
@@ -131,7 +181,7 @@ fn primed() -> CodegenError {
 }
 
 pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
-    let w = Writer { plan };
+    let w = Writer { plan, ids: identifiers(plan.game) };
     let game = plan.game;
     let mut out = String::from("\"\"\"\n");
     for line in plan.header(Language::Python) {
@@ -143,9 +193,9 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
          `STATE LETTER` or `STATE wait`.\n\"\"\"\n\n",
     );
     out.push_str("import sys\nfrom dataclasses import dataclass\nfrom fractions import Fraction\nfrom typing import Optional, Union\n\n");
-    for ty in &game.enums {
+    for (ty, tuple) in game.enums.iter().zip(&w.ids.enums) {
         let values: Vec<String> = ty.values.iter().map(|value| format!("{value:?}")).collect();
-        let _ = writeln!(out, "{}_VALUES = ({},)", ty.name.to_uppercase(), values.join(", "));
+        let _ = writeln!(out, "{tuple} = ({},)", values.join(", "));
     }
     out.push_str(
         r#"
@@ -181,9 +231,7 @@ class Observation:
                 };
                 (w.var(*var), ty, Some(*var))
             }
-            Field::Sensor { index } => {
-                (ident(&game.predicate_sensors[*index].name, KEYWORDS), "Optional[bool]".to_string(), None)
-            }
+            Field::Sensor { index } => (w.ids.sensors[*index].clone(), "Optional[bool]".to_string(), None),
             Field::Output { var } => (w.var(*var), "str".to_string(), Some(*var)),
             Field::Turn => ("turn".to_string(), "str".to_string(), None),
         };
@@ -201,7 +249,7 @@ class Observation:
                     .unwrap_or_default();
                 format!("isinstance(obs.{name}, Fraction) and obs.{name}.denominator == 1{range}")
             }
-            (_, Some(Sort::Enum(id))) => format!("obs.{name} in {}_VALUES", game.enums[id.0].name.to_uppercase()),
+            (_, Some(Sort::Enum(id))) => format!("obs.{name} in {}", w.ids.enums[id.0]),
             (_, None) => "True".to_string(),
         };
         checks.push(if optional { format!("(obs.{name} is None or {check})") } else { check });

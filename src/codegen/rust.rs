@@ -6,16 +6,111 @@ use std::fmt::Write;
 
 use crate::ir::{Comparison, EnumTerm, Formula, Player, Sort, Term, Time, VarId};
 
-use super::{ident, small_rational, CodegenError, Field, Language, Plan, Visibility};
+use super::names::{Identifiers, Namespace};
+use super::{small_rational, CodegenError, Field, Language, Plan, Visibility};
 
+/// Rust's strict, reserved and edition-2018+ keywords, and `_`: never a field,
+/// variant or type name (raw identifiers cannot write `_`, `self`, `Self`, `super`,
+/// `crate`, so mangling is the one rule for all).
 const KEYWORDS: &[&str] = &[
     "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in",
     "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
     "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box",
-    "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "turn", "obs",
+    "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "_",
 ];
 
-const RUNTIME: &str = r#"#![allow(dead_code, clippy::all)]
+/// Names an enum type of the model must not take: the generator's types, the
+/// prelude's and the primitive types the code uses, and the modules it names
+/// (`enum Option` would break `Option<Rational>`, `enum bool` every `bool`).
+const TYPES: &[&str] = &[
+    "Rational",
+    "Reading",
+    "Turn",
+    "StepError",
+    "Q",
+    "Observation",
+    "Output",
+    "Controller",
+    "Option",
+    "Some",
+    "None",
+    "Result",
+    "Ok",
+    "Err",
+    "Vec",
+    "String",
+    "Box",
+    "ToString",
+    "ToOwned",
+    "Clone",
+    "Copy",
+    "Send",
+    "Sync",
+    "Sized",
+    "Unpin",
+    "Drop",
+    "Fn",
+    "FnMut",
+    "FnOnce",
+    "Iterator",
+    "IntoIterator",
+    "DoubleEndedIterator",
+    "ExactSizeIterator",
+    "Extend",
+    "Default",
+    "Eq",
+    "PartialEq",
+    "Ord",
+    "PartialOrd",
+    "AsRef",
+    "AsMut",
+    "Into",
+    "From",
+    "TryFrom",
+    "TryInto",
+    "FromIterator",
+    "Debug",
+    "BufRead",
+    "bool",
+    "char",
+    "str",
+    "i8",
+    "i16",
+    "i32",
+    "i64",
+    "i128",
+    "isize",
+    "u8",
+    "u16",
+    "u32",
+    "u64",
+    "u128",
+    "usize",
+    "f32",
+    "f64",
+    "std",
+    "core",
+    "alloc",
+    "fmt",
+];
+
+/// The generator's field of `Observation`.
+const FIELDS: &[&str] = &["turn"];
+
+fn keyword(name: &str) -> bool {
+    KEYWORDS.contains(&name)
+}
+
+/// Model names in Rust: fields and enum types each in their namespace, variants per
+/// enum; a keyword (or `_`) or a name the generator or the prelude has is mangled.
+fn identifiers(game: &crate::ir::Game) -> Identifiers {
+    let mut fields = Namespace::new(FIELDS, &keyword);
+    let mut types = Namespace::new(TYPES, &keyword);
+    let mut variants: Vec<Namespace> = game.enums.iter().map(|_| Namespace::new(&[], &keyword)).collect();
+    Identifiers::new(game, &mut fields, |name| types.claim(name), |id, _, value| variants[id].claim(value))
+}
+
+const RUNTIME: &str = r#"#![allow(dead_code, non_camel_case_types, non_snake_case, clippy::all)]
 
 use std::fmt;
 
@@ -125,23 +220,28 @@ fn valid_number(r: Rational, integer: bool, range: Option<(i64, i64)>) -> bool {
 
 struct Writer<'p, 'a> {
     plan: &'p Plan<'a>,
+    ids: Identifiers,
 }
 
 impl Writer<'_, '_> {
     fn var(&self, var: VarId) -> String {
-        ident(self.plan.name(var), KEYWORDS)
+        self.ids.vars[var.0].clone()
+    }
+
+    /// A predicate sensor's field, by its name in the model.
+    fn sensor(&self, name: &str) -> Result<String, CodegenError> {
+        self.plan.sensor_index(name).map(|index| self.ids.sensors[index].clone())
     }
 
     fn enum_value(&self, id: crate::ir::EnumId, index: usize) -> String {
-        let ty = &self.plan.game.enums[id.0];
-        format!("{}::{}", ty.name, ident(&ty.values[index], KEYWORDS))
+        format!("{}::{}", self.ids.enums[id.0], self.ids.values[id.0][index])
     }
 
     fn field_type(&self, var: VarId) -> String {
         match self.plan.sort(var) {
             Sort::Bool => "bool".to_string(),
             Sort::Int | Sort::Real => "Rational".to_string(),
-            Sort::Enum(id) => self.plan.game.enums[id.0].name.clone(),
+            Sort::Enum(id) => self.ids.enums[id.0].clone(),
         }
     }
 
@@ -249,10 +349,10 @@ impl Writer<'_, '_> {
         }
         for (name, value) in &key.reporting {
             let op = if *value { "!=" } else { "==" };
-            parts.push(format!("(obs.{} {op} Reading::NotReporting)", ident(name, KEYWORDS)));
+            parts.push(format!("(obs.{} {op} Reading::NotReporting)", self.sensor(name)?));
         }
         for (name, value) in &key.readings {
-            parts.push(format!("(obs.{} == Reading::Reads({value}))", ident(name, KEYWORDS)));
+            parts.push(format!("(obs.{} == Reading::Reads({value}))", self.sensor(name)?));
         }
         for fact in &key.facts {
             let formula = self.formula(&fact.formula)?;
@@ -286,7 +386,7 @@ fn primed() -> CodegenError {
 }
 
 pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
-    let w = Writer { plan };
+    let w = Writer { plan, ids: identifiers(plan.game) };
     let game = plan.game;
     let mut out = String::new();
     for line in plan.header(Language::Rust) {
@@ -296,12 +396,10 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     out.push_str("//! that reads one observation per line (fields in the order above, or `reset`; `-` for not\n");
     out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n\n");
     out.push_str(RUNTIME);
-    for ty in &game.enums {
-        let values: Vec<String> = ty.values.iter().map(|value| ident(value, KEYWORDS)).collect();
+    for (ty, values) in w.ids.enums.iter().zip(&w.ids.values) {
         let _ = writeln!(
             out,
-            "\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\n#[allow(non_camel_case_types)]\npub enum {} {{ {} }}",
-            ty.name,
+            "\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\n#[allow(non_camel_case_types)]\npub enum {ty} {{ {} }}",
             values.join(", ")
         );
     }
@@ -320,7 +418,7 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
                 );
             }
             Field::Sensor { index } => {
-                let _ = writeln!(out, "    pub {}: Reading,", ident(&game.predicate_sensors[*index].name, KEYWORDS));
+                let _ = writeln!(out, "    pub {}: Reading,", w.ids.sensors[*index].clone());
             }
             Field::Turn => out.push_str("    pub turn: Turn,\n"),
         }
@@ -427,10 +525,8 @@ fn parse_observation(line: &str) -> Option<Observation> {
             Sort::Int | Sort::Real => "parse_number(token)?".to_string(),
             Sort::Enum(id) => {
                 let ty = &game.enums[id.0];
-                let arms: Vec<String> = ty
-                    .values
-                    .iter()
-                    .map(|value| format!("\"{value}\" => {}::{}", ty.name, ident(value, KEYWORDS)))
+                let arms: Vec<String> = (0..ty.values.len())
+                    .map(|index| format!("\"{}\" => {}", ty.values[index], w.enum_value(id, index)))
                     .collect();
                 format!("match token {{ {}, _ => return None }}", arms.join(", "))
             }
@@ -454,7 +550,7 @@ fn parse_observation(line: &str) -> Option<Observation> {
                 fields.push(format!("{0}: field_{0}", w.var(*var)));
             }
             Field::Sensor { index } => {
-                let name = ident(&game.predicate_sensors[*index].name, KEYWORDS);
+                let name = w.ids.sensors[*index].clone();
                 let _ = writeln!(
                     out,
                     "    let field_{name} = match token {{ \"-\" => Reading::NotReporting, \"true\" => Reading::Reads(true), \"false\" => Reading::Reads(false), _ => return None }};"
@@ -477,10 +573,8 @@ fn parse_observation(line: &str) -> Option<Observation> {
         .map(|(var, binding)| {
             let Sort::Enum(id) = plan.sort(*var) else { return "\"?\"".to_string() };
             let ty = &game.enums[id.0];
-            let arms: Vec<String> = ty
-                .values
-                .iter()
-                .map(|value| format!("{}::{} => \"{value}\"", ty.name, ident(value, KEYWORDS)))
+            let arms: Vec<String> = (0..ty.values.len())
+                .map(|index| format!("{} => \"{}\"", w.enum_value(id, index), ty.values[index]))
                 .collect();
             format!("match {binding} {{ {} }}", arms.join(", "))
         })

@@ -106,9 +106,10 @@ fn compile(language: Language, source: &Path, binary: &Path) {
     assert!(output.status.success(), "{} does not compile:\n{}", source.display(), text(&output.stderr));
 }
 
-/// The controller of each of `models` in `language` agrees with psg's stepping.
-fn agrees(language: Language, models: &[&str]) {
-    let dir = scratch(language.name());
+/// The controller of each of `models` in `language` agrees with psg's stepping; the
+/// files go to a scratch directory named after `test` (tests run in parallel).
+fn agrees(test: &str, language: Language, models: &[&str]) {
+    let dir = scratch(&format!("{test}-{}", language.name()));
     for &model in models {
         let (game, certificate, _) = solved(model);
         let Evidence::Realizable { controller } = &certificate.evidence else { panic!("{model} is not realizable") };
@@ -141,7 +142,7 @@ fn agrees(language: Language, models: &[&str]) {
 
 #[test]
 fn generated_c_compiles_and_agrees_with_psg_step_by_step() {
-    agrees(Language::C, &REALIZABLE);
+    agrees("examples", Language::C, &REALIZABLE);
 }
 
 #[test]
@@ -158,12 +159,37 @@ fn generated_rust_compiles_and_agrees_with_psg_step_by_step() {
         "examples/grid.psg",
         "examples/multi_output.psg",
     ];
-    agrees(Language::Rust, &models);
+    agrees("examples", Language::Rust, &models);
 }
 
 #[test]
 fn generated_python_runs_and_agrees_with_psg_step_by_step() {
-    agrees(Language::Python, &REALIZABLE);
+    agrees("examples", Language::Python, &REALIZABLE);
+}
+
+/// A model whose names are keywords, macros, reserved identifiers or the generator's
+/// own names in each language (`psg_turn`, `Turn`, `Option`, `_`, `Self`, `NULL`,
+/// `double`, `lambda`, `__init__`, enums `e` and `E`, ...): its controller compiles and
+/// steps as psg's in all three, and the C also compiles in GCC's GNU mode, where
+/// `linux` is a macro.
+#[test]
+fn generated_code_compiles_when_model_names_are_reserved_in_the_language() {
+    let model = "tests/models/reserved_names.psg";
+    for language in [Language::C, Language::Rust, Language::Python] {
+        agrees("reserved", language, &[model]);
+    }
+    let (game, certificate, _) = solved(model);
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("not realizable") };
+    let dir = scratch("gnu");
+    let source = dir.join("reserved.c");
+    std::fs::write(&source, generate(&game, controller, Language::C).expect("generates")).expect("writes");
+    let output = Command::new("cc")
+        .args(["-std=gnu17", "-Wall", "-Wextra", "-Werror", "-DPSG_CONTROLLER_MAIN", "-o"])
+        .arg(dir.join("reserved"))
+        .arg(&source)
+        .output()
+        .expect("runs cc");
+    assert!(output.status.success(), "{} does not compile as GNU C:\n{}", source.display(), text(&output.stderr));
 }
 
 /// Exactness on a boundary: Example 2's controller decides `x < 7` by exact rationals,
