@@ -7,7 +7,7 @@ use std::fmt::Write;
 use crate::ir::{EnumTerm, Formula, Player, Sort, Term, Time};
 
 use super::names::{Identifiers, Namespace};
-use super::{small_rational, CodegenError, Field, Language, Plan, Visibility};
+use super::{small_rational, CodegenError, DriverMessages, Field, FieldError, Language, Plan, Visibility};
 
 /// C's keywords up to C23 and GCC's `asm`: never a member name.
 const KEYWORDS: &[&str] = &[
@@ -380,7 +380,8 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     }
     out.push_str(" *\n * Compile with a C99 compiler that has __int128 (GCC, Clang); add -DPSG_CONTROLLER_MAIN\n");
     out.push_str(" * for a driver that reads one observation per line (fields in the order above, or `reset`,\n");
-    out.push_str(" * `-` for not visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n */\n\n");
+    out.push_str(" * `-` for not visible / not reporting) and prints `STATE LETTER` or `STATE wait`, or\n");
+    out.push_str(" * `error ...` for a line it cannot use (the grammar: psg's docs/codegen.md).\n */\n\n");
     out.push_str(RUNTIME);
     out.push('\n');
     for (ty, names) in w.ids.enums.iter().zip(&w.ids.values) {
@@ -501,119 +502,219 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     Ok(out)
 }
 
-/// The optional driver: observations from stdin, one step per line.
+/// A Rust string as a C string literal (messages hold model names and ASCII only).
+fn literal(text: &str) -> String {
+    format!("\"{}\"", text.replace('\\', "\\\\").replace('"', "\\\""))
+}
+
+/// The optional driver: observations from stdin, one step per line, in the grammar of
+/// docs/codegen.md; every message comes from `DriverMessages` and `Plan::field_error`.
 fn driver(w: &Writer) -> Result<String, CodegenError> {
     let plan = w.plan;
     let game = plan.game;
+    let count = plan.fields.len();
     let mut out = String::new();
-    out.push_str(
+    let _ = write!(
+        out,
         r#"
 #ifdef PSG_CONTROLLER_MAIN
-/* Reads `3`, `-1.5` or `7/3` exactly. */
-static inline bool psg_parse_number(const char *text, psg_rational *out) {
+#define PSG_MAX_LINE {max}
+#define PSG_FIELDS {count}
+
+/* One field of a line: its bytes, not NUL-terminated (a NUL byte is a byte like any
+   other, so it makes the field unreadable instead of ending the line). */
+typedef struct {{ const char *text; size_t len; }} psg_field;
+
+static char psg_line[PSG_MAX_LINE];
+static bool psg_failed = false;
+
+static bool psg_is(psg_field field, const char *word) {{
+    size_t len = strlen(word);
+    return field.len == len && memcmp(field.text, word, len) == 0;
+}}
+
+static void psg_answer(const char *text) {{
+    fputs(text, stdout);
+    fputc('\n', stdout);
+    fflush(stdout);
+}}
+
+static void psg_fail(const char *text) {{
+    psg_failed = true;
+    psg_answer(text);
+}}
+
+/* Reads one line into psg_line: its length, -1 at the end of the input, -2 when it has
+   more than PSG_MAX_LINE bytes before its newline (the rest is skipped), -3 when
+   reading fails. */
+static long psg_read_line(void) {{
+    size_t len = 0;
+    bool any = false, too_long = false;
+    int c;
+    while ((c = getchar()) != EOF) {{
+        any = true;
+        if (c == '\n') break;
+        if (len < PSG_MAX_LINE) psg_line[len++] = (char)c;
+        else too_long = true;
+    }}
+    if (ferror(stdin)) return -3;
+    if (!any) return -1;
+    if (too_long) return -2;
+    return (long)len;
+}}
+
+/* Adds a decimal digit to *value; false when it leaves 63 bits. */
+static inline bool psg_digit(int64_t *value, char digit) {{
+    return !__builtin_mul_overflow(*value, 10, value) && !__builtin_add_overflow(*value, digit - '0', value);
+}}
+
+/* Reads -?D+, -?D+.D+ or -?D+/D+ exactly: 0 when read, 1 when not of that syntax, 2 when
+   the numerator or denominator as written leaves 64 bits, 3 for a zero denominator. */
+static inline int psg_parse_number(psg_field field, psg_rational *out) {{
+    const char *p = field.text, *end = field.text + field.len;
     int64_t num = 0, den = 1;
-    int sign = 1;
-    const char *p = text;
-    bool digits = false;
-    if (*p == '-') { sign = -1; p++; }
-    for (; *p >= '0' && *p <= '9'; p++) {
-        if (__builtin_mul_overflow(num, 10, &num) || __builtin_add_overflow(num, *p - '0', &num)) return false;
-        digits = true;
-    }
-    if (*p == '.') {
-        for (p++; *p >= '0' && *p <= '9'; p++) {
-            if (__builtin_mul_overflow(num, 10, &num) || __builtin_add_overflow(num, *p - '0', &num)
-                || __builtin_mul_overflow(den, 10, &den)) return false;
+    bool negative = false, fits = true, digits = false;
+    if (p < end && *p == '-') {{ negative = true; p++; }}
+    for (; p < end && *p >= '0' && *p <= '9'; p++) {{ fits = fits && psg_digit(&num, *p); digits = true; }}
+    if (!digits) return 1;
+    if (p < end && *p == '.') {{
+        digits = false;
+        for (p++; p < end && *p >= '0' && *p <= '9'; p++) {{
+            fits = fits && psg_digit(&num, *p) && !__builtin_mul_overflow(den, 10, &den);
             digits = true;
-        }
-    } else if (*p == '/') {
+        }}
+        if (!digits) return 1;
+    }} else if (p < end && *p == '/') {{
         den = 0;
-        for (p++; *p >= '0' && *p <= '9'; p++) {
-            if (__builtin_mul_overflow(den, 10, &den) || __builtin_add_overflow(den, *p - '0', &den)) return false;
-        }
-    }
-    if (!digits || *p != '\0') return false;
-    out->num = sign * num;
+        digits = false;
+        for (p++; p < end && *p >= '0' && *p <= '9'; p++) {{ fits = fits && psg_digit(&den, *p); digits = true; }}
+        if (!digits) return 1;
+    }}
+    if (p != end) return 1;
+    if (!fits) return 2;
+    if (den == 0) return 3;
+    out->num = negative ? -num : num;
     out->den = den;
-    return true;
-}
+    return 0;
+}}
 
-static inline bool psg_parse_bool(const char *text, bool *out) {
-    if (strcmp(text, "true") == 0) { *out = true; return true; }
-    if (strcmp(text, "false") == 0) { *out = false; return true; }
-    return false;
-}
-
-int main(void) {
-    char line[4096];
+int main(void) {{
     psg_controller ctl;
     psg_reset(&ctl);
-    while (fgets(line, sizeof line, stdin)) {
+    for (;;) {{
+        psg_field f[PSG_FIELDS];
+        size_t found = 0, i = 0;
+        long len = psg_read_line();
         psg_observation obs;
-        char *token;
-        bool ok = true;
+        int r = 0;
+        if (len == -1) break;
+        if (len == -3) {{ fputs("error reading standard input\n", stderr); return 2; }}
+        if (len == -2) {{ psg_fail({too_long}); continue; }}
+        if (len > 0 && psg_line[len - 1] == '\r') len--;
+        while (i < (size_t)len) {{
+            size_t start;
+            while (i < (size_t)len && (psg_line[i] == ' ' || psg_line[i] == '\t')) i++;
+            if (i == (size_t)len) break;
+            start = i;
+            while (i < (size_t)len && psg_line[i] != ' ' && psg_line[i] != '\t') i++;
+            if (found < PSG_FIELDS) {{ f[found].text = psg_line + start; f[found].len = i - start; }}
+            found++;
+        }}
+        if (found == 0) continue;
+        if (found == 1 && psg_is(f[0], "reset")) {{ psg_reset(&ctl); psg_answer("reset"); continue; }}
+        if (found != PSG_FIELDS) {{
+            char message[96];
+            snprintf(message, sizeof message, "error expected %d fields, found %lu", PSG_FIELDS, (unsigned long)found);
+            psg_fail(message);
+            continue;
+        }}
         memset(&obs, 0, sizeof obs);
-        line[strcspn(line, "\r\n")] = '\0';
-        if (line[0] == '\0') continue;
-        if (strcmp(line, "reset") == 0) { psg_reset(&ctl); printf("reset\n"); continue; }
+        (void)r;
 "#,
+        max = super::MAX_LINE,
+        too_long = literal(&DriverMessages::too_long()),
     );
-    let mut first = true;
-    let mut next_token = |out: &mut String| {
-        let call = if first { "strtok(line, \" \")" } else { "strtok(NULL, \" \")" };
-        first = false;
-        let _ = writeln!(out, "        token = {call};\n        if (!token) ok = false;");
+    // Each field: a syntax error names it; a number also has its size and zero errors.
+    let fail = |position: usize, error: FieldError| {
+        format!("psg_fail({}); continue;", literal(&plan.field_error(position, error)))
     };
-    let parse = |out: &mut String, var: crate::ir::VarId, target: &str| match plan.sort(var) {
-        Sort::Bool => {
-            let _ = writeln!(out, "        if (ok && !psg_parse_bool(token, &{target})) ok = false;");
-        }
-        Sort::Int | Sort::Real => {
-            let _ = writeln!(out, "        if (ok && !psg_parse_number(token, &{target})) ok = false;");
-        }
-        Sort::Enum(id) => {
-            let ty = &game.enums[id.0];
-            out.push_str("        if (ok) {\n            ");
-            for (value, constant) in ty.values.iter().zip(&w.ids.values[id.0]) {
-                let _ = write!(out, "if (strcmp(token, \"{value}\") == 0) {target} = {constant};\n            else ");
+    let parse = |out: &mut String, position: usize, var: crate::ir::VarId, target: &str| {
+        let token = format!("f[{position}]");
+        match plan.sort(var) {
+            Sort::Bool => {
+                let _ = writeln!(
+                    out,
+                    "        if (psg_is({token}, \"true\")) {target} = true;\n        else if (psg_is({token}, \"false\")) {target} = false;\n        else {{ {} }}",
+                    fail(position, FieldError::Syntax)
+                );
             }
-            out.push_str("ok = false;\n        }\n");
+            Sort::Int | Sort::Real => {
+                let _ = writeln!(
+                    out,
+                    "        r = psg_parse_number({token}, &{target});\n        if (r == 1) {{ {} }}\n        if (r == 2) {{ {} }}\n        if (r == 3) {{ {} }}",
+                    fail(position, FieldError::Syntax),
+                    fail(position, FieldError::TooLarge),
+                    fail(position, FieldError::ZeroDenominator)
+                );
+            }
+            Sort::Enum(id) => {
+                let ty = &game.enums[id.0];
+                out.push_str("        ");
+                for (value, constant) in ty.values.iter().zip(&w.ids.values[id.0]) {
+                    let _ = write!(out, "if (psg_is({token}, \"{value}\")) {target} = {constant};\n        else ");
+                }
+                let _ = writeln!(out, "{{ {} }}", fail(position, FieldError::Syntax));
+            }
         }
     };
-    for field in &plan.fields {
-        next_token(&mut out);
+    for (position, field) in plan.fields.iter().enumerate() {
+        let token = format!("f[{position}]");
         match field {
             Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
-                parse(&mut out, *var, &format!("obs.{}", w.var(*var)));
+                parse(&mut out, position, *var, &format!("obs.{}", w.var(*var)));
             }
             Field::Input { var, visibility: Visibility::Conditional } => {
                 let name = w.var(*var);
-                let _ = writeln!(out, "        if (ok && strcmp(token, \"-\") == 0) obs.{name}.visible = false;");
-                let _ = writeln!(out, "        else if (ok) {{\n        obs.{name}.visible = true;");
-                parse(&mut out, *var, &format!("obs.{name}.value"));
+                let _ = writeln!(out, "        obs.{name}.visible = !psg_is({token}, \"-\");");
+                let _ = writeln!(out, "        if (obs.{name}.visible) {{");
+                let mut inner = String::new();
+                parse(&mut inner, position, *var, &format!("obs.{name}.value"));
+                for line in inner.lines() {
+                    let _ = writeln!(out, "    {line}");
+                }
                 out.push_str("        }\n");
             }
             Field::Sensor { index } => {
-                let name = w.ids.sensors[*index].clone();
+                let name = &w.ids.sensors[*index];
                 let _ = writeln!(
                     out,
-                    "        if (ok) {{\n            if (strcmp(token, \"-\") == 0) obs.{name} = PSG_NOT_REPORTING;\n            \
-                     else if (strcmp(token, \"true\") == 0) obs.{name} = PSG_READS_TRUE;\n            \
-                     else if (strcmp(token, \"false\") == 0) obs.{name} = PSG_READS_FALSE;\n            else ok = false;\n        }}"
+                    "        if (psg_is({token}, \"-\")) obs.{name} = PSG_NOT_REPORTING;\n        \
+                     else if (psg_is({token}, \"true\")) obs.{name} = PSG_READS_TRUE;\n        \
+                     else if (psg_is({token}, \"false\")) obs.{name} = PSG_READS_FALSE;\n        else {{ {} }}",
+                    fail(position, FieldError::Syntax)
                 );
             }
             Field::Turn => {
-                out.push_str(
-                    "        if (ok) {\n            if (strcmp(token, \"system\") == 0) obs.turn = PSG_SYSTEM;\n            \
-                     else if (strcmp(token, \"environment\") == 0) obs.turn = PSG_ENVIRONMENT;\n            else ok = false;\n        }\n",
+                let _ = writeln!(
+                    out,
+                    "        if (psg_is({token}, \"system\")) obs.turn = PSG_SYSTEM;\n        \
+                     else if (psg_is({token}, \"environment\")) obs.turn = PSG_ENVIRONMENT;\n        else {{ {} }}",
+                    fail(position, FieldError::Syntax)
                 );
             }
         }
     }
-    out.push_str("        if (!ok) { printf(\"error unreadable observation\\n\"); continue; }\n");
-    out.push_str("        {\n            psg_output o = psg_step(&ctl, &obs);\n");
-    out.push_str("            if (o.status != PSG_OK) { printf(\"error %d\\n\", (int)o.status); continue; }\n");
-    out.push_str("            if (!o.is_move) { printf(\"%d wait\\n\", ctl.state); continue; }\n");
+    let _ = write!(
+        out,
+        "        {{\n            char answer[64];\n            psg_output o = psg_step(&ctl, &obs);\n            \
+         if (o.status == PSG_UNEXPECTED_OBSERVATION) {{ psg_fail({}); continue; }}\n            \
+         if (o.status == PSG_INVALID_OBSERVATION) {{ psg_fail({}); continue; }}\n            \
+         if (o.status != PSG_OK) {{ psg_fail({}); continue; }}\n            \
+         if (!o.is_move) {{ snprintf(answer, sizeof answer, \"%d wait\", ctl.state); psg_answer(answer); continue; }}\n",
+        literal(DriverMessages::UNEXPECTED),
+        literal(DriverMessages::INVALID),
+        literal(DriverMessages::OVERFLOW)
+    );
     let outputs: Vec<crate::ir::VarId> = game.outputs().collect();
     let mut names = Vec::new();
     for var in &outputs {
@@ -624,12 +725,29 @@ int main(void) {
             writeln!(out, "            static const char *const names_{}[] = {{ {} }};", w.var(*var), cases.join(", "));
         names.push(format!("names_{}[o.{}]", w.var(*var), w.var(*var)));
     }
+    // The letter's names are model names, so the answer's length is known here.
+    let longest: usize = outputs
+        .iter()
+        .filter_map(|var| match plan.sort(*var) {
+            Sort::Enum(id) => game.enums[id.0].values.iter().map(String::len).max(),
+            _ => None,
+        })
+        .map(|len| len + 1)
+        .sum::<usize>()
+        + 32;
+    let _ = writeln!(out, "            {{\n                char letter[{longest}];");
     if names.len() == 1 {
-        let _ = writeln!(out, "            printf(\"%d %s\\n\", ctl.state, {});", names[0]);
+        let _ = writeln!(out, "                snprintf(letter, sizeof letter, \"%d %s\", ctl.state, {});", names[0]);
     } else {
         let format: Vec<&str> = names.iter().map(|_| "%s").collect();
-        let _ = writeln!(out, "            printf(\"%d ({})\\n\", ctl.state, {});", format.join(","), names.join(", "));
+        let _ = writeln!(
+            out,
+            "                snprintf(letter, sizeof letter, \"%d ({})\", ctl.state, {});",
+            format.join(","),
+            names.join(", ")
+        );
     }
-    out.push_str("        }\n    }\n    return 0;\n}\n#endif\n");
+    out.push_str("                psg_answer(letter);\n            }\n            (void)answer;\n        }\n    }\n");
+    out.push_str("    return psg_failed ? 1 : 0;\n}\n#endif\n");
     Ok(out)
 }

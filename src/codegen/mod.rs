@@ -21,6 +21,11 @@
 //! programs (`PSG_CONTROLLER_MAIN` in C, `--cfg psg_controller_main` in Rust, running
 //! the Python file) read numbers written as psg writes them: `3`, `-1.5`, `7/3`.
 //!
+//! **Driver input.** The three drivers read one grammar of lines (docs/codegen.md) and
+//! answer each line alike, errors included, down to the message: the lines they print
+//! are built here (`DriverMessages`), and each language only decides which applies.
+//! They read bytes, never text, so a non-ASCII digit or space is no digit or space.
+//!
 //! **Names.** Model names may be keywords, macros or the generator's own names in a
 //! target language; `names.rs` gives each one an identifier that is safe there
 //! (docs/codegen.md), so the generated code compiles for every model psg accepts.
@@ -338,6 +343,75 @@ pub fn observation_line(game: &Game, values: &[Value], turn: Player) -> String {
         .to_string(),
     );
     parts.join(" ")
+}
+
+/// The longest line the drivers read, in bytes before its newline (a final CR
+/// counts). A longer line is one error, not several observations.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// The lines a driver prints for input it cannot use, the same in every language.
+pub struct DriverMessages;
+
+impl DriverMessages {
+    pub fn too_long() -> String {
+        format!("error line longer than {MAX_LINE} bytes")
+    }
+
+    pub fn field_count(expected: usize, found: usize) -> String {
+        format!("error expected {expected} fields, found {found}")
+    }
+
+    pub const UNEXPECTED: &'static str = "error unexpected observation";
+    pub const INVALID: &'static str = "error invalid observation";
+    pub const OVERFLOW: &'static str = "error overflow";
+}
+
+/// How one field of a line went wrong.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FieldError {
+    /// Not of the field's syntax.
+    Syntax,
+    /// A number whose numerator or denominator, as written, leaves 64 bits.
+    TooLarge,
+    /// `n/0`.
+    ZeroDenominator,
+}
+
+impl Plan<'_> {
+    /// The name a field has in messages and in the header: the model's name.
+    pub fn field_name(&self, field: &Field) -> &str {
+        match field {
+            Field::Input { var, .. } | Field::Output { var } => self.name(*var),
+            Field::Sensor { index } => &self.game.predicate_sensors[*index].name,
+            Field::Turn => "turn",
+        }
+    }
+
+    /// What a field's text must be, for its syntax error.
+    pub fn expected(&self, field: &Field) -> String {
+        let value = |var: VarId| match self.sort(var) {
+            Sort::Bool => "true or false".to_string(),
+            Sort::Int | Sort::Real => "a number (3, -1.5 or 7/3)".to_string(),
+            Sort::Enum(id) => format!("one of {}", self.game.enums[id.0].values.join(", ")),
+        };
+        match field {
+            Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => value(*var),
+            Field::Input { var, visibility: Visibility::Conditional } => format!("{} or -", value(*var)),
+            Field::Sensor { .. } => "true, false or -".to_string(),
+            Field::Turn => "system or environment".to_string(),
+        }
+    }
+
+    /// The line a driver prints when field `position` (from 0) is wrong.
+    pub(crate) fn field_error(&self, position: usize, error: FieldError) -> String {
+        let field = &self.fields[position];
+        let what = match error {
+            FieldError::Syntax => format!("expected {}", self.expected(field)),
+            FieldError::TooLarge => "number does not fit 64-bit numerator and denominator".to_string(),
+            FieldError::ZeroDenominator => "zero denominator".to_string(),
+        };
+        format!("error field {} ({}): {what}", position + 1, self.field_name(field))
+    }
 }
 
 /// The line a driver prints for one step: `STATE LETTER` or `STATE wait`, `error ...`

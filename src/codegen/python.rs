@@ -8,7 +8,7 @@ use std::fmt::Write;
 use crate::ir::{EnumTerm, Formula, Player, Sort, Term, Time, VarId};
 
 use super::names::{Identifiers, Namespace};
-use super::{CodegenError, Field, Language, Plan, Visibility};
+use super::{CodegenError, DriverMessages, Field, FieldError, Language, Plan, Visibility};
 
 /// Python's keywords (soft keywords such as `match` and `_` are fine as attributes).
 const KEYWORDS: &[&str] = &[
@@ -176,6 +176,11 @@ impl Writer<'_, '_> {
     }
 }
 
+/// A Rust string as a Python string literal (ASCII: Rust's escapes are Python's).
+fn literal(text: &str) -> String {
+    format!("{text:?}")
+}
+
 fn primed() -> CodegenError {
     CodegenError("an observation key reads a primed variable".to_string())
 }
@@ -190,9 +195,12 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     out.push_str(
         "\nStandard library only. Run as a script, it reads one observation per line (or `reset`)\n\
          (fields in the order above, `-` for not visible / not reporting) and prints\n\
-         `STATE LETTER` or `STATE wait`.\n\"\"\"\n\n",
+         `STATE LETTER` or `STATE wait`, or `error ...` for a line it cannot use (the\n\
+         grammar: psg's docs/codegen.md).\n\"\"\"\n\n",
     );
-    out.push_str("import sys\nfrom dataclasses import dataclass\nfrom fractions import Fraction\nfrom typing import Optional, Union\n\n");
+    out.push_str(
+        "import re\nimport sys\nfrom dataclasses import dataclass\nfrom fractions import Fraction\nfrom typing import Optional, Union\n\n",
+    );
     for (ty, tuple) in game.enums.iter().zip(&w.ids.enums) {
         let values: Vec<String> = ty.values.iter().map(|value| format!("{value:?}")).collect();
         let _ = writeln!(out, "{tuple} = ({},)", values.join(", "));
@@ -207,7 +215,7 @@ class StepError(Exception):
 def number(value):
     """An observed number as an exact Fraction (never a float)."""
     if value is None:
-        raise StepError("a fact reads a value that is not visible")
+        raise StepError("unexpected observation")
     return value
 
 
@@ -316,67 +324,173 @@ class Controller:
         return LETTERS.get(nxt, "wait")
 
 
-def _parse(line):
-    tokens = line.split()
 "#,
     );
-    let _ = writeln!(out, "    if len(tokens) != {}:\n        return None", plan.fields.len());
+    let _ = write!(
+        out,
+        "# The driver's input (docs/codegen.md): bytes, so that only ASCII digits and blanks count.\nMAX_LINE = {}\n",
+        super::MAX_LINE
+    );
+    out.push_str(
+        r#"_NUMBER = re.compile(rb"(-?)([0-9]+)(?:\.([0-9]+)|/([0-9]+))?")
+_LIMIT = 2**63 - 1
+
+
+class _LineError(Exception):
+    """A line the driver cannot use; its message is the line to print."""
+
+
+def _digits(digits):
+    """The value of ASCII digits, or more than _LIMIT (never converting a long string)."""
+    digits = digits.lstrip(b"0")
+    return _LIMIT + 1 if len(digits) > 19 else int(digits or b"0")
+
+
+def _number(token, syntax, too_large, zero):
+    match = _NUMBER.fullmatch(token)
+    if match is None:
+        raise _LineError(syntax)
+    sign, whole, fraction, denominator = match.groups()
+    if fraction is not None:
+        num, den = _digits(whole + fraction), (10 ** len(fraction) if len(fraction) <= 19 else _LIMIT + 1)
+    elif denominator is not None:
+        num, den = _digits(whole), _digits(denominator)
+    else:
+        num, den = _digits(whole), 1
+    if num > _LIMIT or den > _LIMIT:
+        raise _LineError(too_large)
+    if den == 0:
+        raise _LineError(zero)
+    return Fraction(-num if sign else num, den)
+
+
+def _bool(token, syntax):
+    if token == b"true":
+        return True
+    if token == b"false":
+        return False
+    raise _LineError(syntax)
+
+
+def _enum(token, values, syntax):
+    value = token.decode("latin-1")
+    if value not in values:
+        raise _LineError(syntax)
+    return value
+
+
+def _turn(token, syntax):
+    return _enum(token, ("system", "environment"), syntax)
+
+
+def _parse(tokens):
+    """The observation of a line's fields, or _LineError naming the first wrong one."""
+"#,
+    );
     let mut args = Vec::new();
     for (position, field) in plan.fields.iter().enumerate() {
         let token = format!("tokens[{position}]");
+        let syntax = literal(&plan.field_error(position, FieldError::Syntax));
         let parse_var = |var: VarId| match plan.sort(var) {
-            Sort::Bool => format!("{{\"true\": True, \"false\": False}}.get({token})"),
-            Sort::Int | Sort::Real => format!("Fraction({token})"),
-            Sort::Enum(_) => token.clone(),
+            Sort::Bool => format!("_bool({token}, {syntax})"),
+            Sort::Int | Sort::Real => format!(
+                "_number({token}, {syntax}, {}, {})",
+                literal(&plan.field_error(position, FieldError::TooLarge)),
+                literal(&plan.field_error(position, FieldError::ZeroDenominator))
+            ),
+            Sort::Enum(id) => format!("_enum({token}, {}, {syntax})", w.ids.enums[id.0]),
         };
         args.push(match field {
             Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => parse_var(*var),
             Field::Input { var, visibility: Visibility::Conditional } => {
-                format!("None if {token} == \"-\" else {}", parse_var(*var))
+                format!("None if {token} == b\"-\" else {}", parse_var(*var))
             }
-            Field::Sensor { .. } => format!("{{\"true\": True, \"false\": False}}.get({token})"),
-            Field::Turn => token.clone(),
+            Field::Sensor { .. } => format!("None if {token} == b\"-\" else _bool({token}, {syntax})"),
+            Field::Turn => format!("_turn({token}, {syntax})"),
         });
     }
-    out.push_str("    try:\n        return Observation(\n");
+    out.push_str("    return Observation(\n");
     for arg in &args {
-        let _ = writeln!(out, "            {arg},");
+        let _ = writeln!(out, "        {arg},");
     }
-    out.push_str(
-        r#"        )
-    except (ValueError, ZeroDivisionError):
+    let _ = write!(
+        out,
+        r#"    )
+
+
+def _lines(stream):
+    """Each line of the byte stream without its newline; None for a line with more
+    than MAX_LINE bytes before its newline (the rest of it is skipped)."""
+    while True:
+        line = _read(stream)
+        if not line:
+            return
+        if line.endswith(b"\n"):
+            yield line[:-1]
+        elif len(line) <= MAX_LINE:
+            yield line
+        else:
+            while line and not line.endswith(b"\n"):
+                line = _read(stream)
+            yield None
+
+
+def _read(stream):
+    try:
+        return stream.readline(MAX_LINE + 1)
+    except OSError:
+        print("error reading standard input", file=sys.stderr)
+        sys.exit(2)
+
+
+def _answer(controller, line):
+    """What the driver prints for one line: None for a blank line; _LineError for an error."""
+    if line.endswith(b"\r"):
+        line = line[:-1]
+    tokens = [token for token in re.split(rb"[ \t]+", line) if token]
+    if not tokens:
         return None
+    if tokens == [b"reset"]:
+        controller.reset()
+        return "reset"
+    if len(tokens) != {count}:
+        raise _LineError("error expected {count} fields, found %d" % len(tokens))
+    obs = _parse(tokens)
+    try:
+        out = controller.step(obs)
+    except StepError as error:
+        raise _LineError("error " + str(error))
+    if out == "wait":
+        return "%d wait" % controller.state
+    if len(out) == 1:
+        return "%d %s" % (controller.state, out[0])
+    return "%d (%s)" % (controller.state, ",".join(out))
 
 
 def main():
     controller = Controller()
-    for line in sys.stdin:
-        if not line.strip():
-            continue
-        if line.strip() == "reset":
-            controller.reset()
-            print("reset")
-            continue
-        obs = _parse(line)
-        if obs is None:
-            print("error unreadable observation")
-            continue
-        try:
-            out = controller.step(obs)
-        except StepError as error:
-            print("error", error)
-            continue
-        if out == "wait":
-            print(controller.state, "wait")
-        elif len(out) == 1:
-            print(controller.state, out[0])
+    failed = False
+    for line in _lines(sys.stdin.buffer):
+        if line is None:
+            failed = True
+            text = {too_long}
         else:
-            print(controller.state, "(" + ",".join(out) + ")")
+            try:
+                text = _answer(controller, line)
+            except _LineError as error:
+                failed = True
+                text = str(error)
+            if text is None:
+                continue
+        print(text, flush=True)
+    sys.exit(1 if failed else 0)
 
 
 if __name__ == "__main__":
     main()
 "#,
+        count = plan.fields.len(),
+        too_long = literal(&DriverMessages::too_long()),
     );
     Ok(out)
 }

@@ -7,7 +7,7 @@ use std::fmt::Write;
 use crate::ir::{Comparison, EnumTerm, Formula, Player, Sort, Term, Time, VarId};
 
 use super::names::{Identifiers, Namespace};
-use super::{small_rational, CodegenError, Field, Language, Plan, Visibility};
+use super::{small_rational, CodegenError, DriverMessages, Field, FieldError, Language, Plan, Visibility};
 
 /// Rust's strict, reserved and edition-2018+ keywords, and `_`: never a field,
 /// variant or type name (raw identifiers cannot write `_`, `self`, `Self`, `super`,
@@ -394,7 +394,8 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     }
     out.push_str("//!\n//! No dependencies. `rustc --edition 2021 --cfg psg_controller_main FILE` builds a driver\n");
     out.push_str("//! that reads one observation per line (fields in the order above, or `reset`; `-` for not\n");
-    out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`.\n\n");
+    out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`, or `error ...` for a\n");
+    out.push_str("//! line it cannot use (the grammar: psg's docs/codegen.md).\n\n");
     out.push_str(RUNTIME);
     for (ty, values) in w.ids.enums.iter().zip(&w.ids.values) {
         let _ = writeln!(
@@ -496,56 +497,163 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     Ok(out)
 }
 
+/// A Rust string as a Rust string literal.
+fn literal(text: &str) -> String {
+    format!("{text:?}")
+}
+
+/// The optional driver: observations from stdin, one step per line, in the grammar of
+/// docs/codegen.md; every message comes from `DriverMessages` and `Plan::field_error`.
 fn driver(w: &Writer, outputs: &[VarId]) -> String {
     let plan = w.plan;
     let game = plan.game;
     let mut out = String::new();
-    out.push_str(
+    let _ = write!(
+        out,
         r#"
-/// Reads `3`, `-1.5` or `7/3` exactly.
 #[cfg(psg_controller_main)]
-fn parse_number(text: &str) -> Option<Rational> {
-    if let Some((n, d)) = text.split_once('/') {
-        return Some(Rational { num: n.parse().ok()?, den: d.parse().ok()? });
-    }
-    let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
-    let den = 10i64.checked_pow(u32::try_from(fraction.len()).ok()?)?;
-    let num: i64 = format!("{whole}{fraction}").parse().ok()?;
-    Some(Rational { num, den })
-}
+const MAX_LINE: usize = {max};
 
 #[cfg(psg_controller_main)]
-fn parse_observation(line: &str) -> Option<Observation> {
-    let mut tokens = line.split_whitespace();
+enum NumberError {{
+    Syntax,
+    TooLarge,
+    ZeroDenominator,
+}}
+
+/// The value of ASCII digits after `start`; `fits` false when it leaves 63 bits.
+#[cfg(psg_controller_main)]
+fn digits_value(digits: &[u8], start: i64, fits: &mut bool) -> i64 {{
+    digits.iter().fold(start, |value, digit| {{
+        match value.checked_mul(10).and_then(|v| v.checked_add(i64::from(digit - b'0'))) {{
+            Some(v) => v,
+            None => {{
+                *fits = false;
+                0
+            }}
+        }}
+    }})
+}}
+
+/// Reads `-?D+`, `-?D+.D+` or `-?D+/D+` exactly.
+#[cfg(psg_controller_main)]
+fn parse_number(text: &[u8]) -> Result<Rational, NumberError> {{
+    let count = |bytes: &[u8]| bytes.iter().take_while(|b| b.is_ascii_digit()).count();
+    let (negative, rest) = match text.split_first() {{
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    }};
+    let whole = count(rest);
+    if whole == 0 {{
+        return Err(NumberError::Syntax);
+    }}
+    let (integer, after) = rest.split_at(whole);
+    let mut fits = true;
+    let mut num = digits_value(integer, 0, &mut fits);
+    let mut den = 1i64;
+    match after.split_first() {{
+        None => {{}}
+        Some((b'.', fraction)) => {{
+            let n = count(fraction);
+            if n == 0 || n != fraction.len() {{
+                return Err(NumberError::Syntax);
+            }}
+            num = digits_value(fraction, num, &mut fits);
+            match u32::try_from(n).ok().and_then(|n| 10i64.checked_pow(n)) {{
+                Some(d) => den = d,
+                None => fits = false,
+            }}
+        }}
+        Some((b'/', denominator)) => {{
+            let n = count(denominator);
+            if n == 0 || n != denominator.len() {{
+                return Err(NumberError::Syntax);
+            }}
+            den = digits_value(denominator, 0, &mut fits);
+        }}
+        Some(_) => return Err(NumberError::Syntax),
+    }}
+    if !fits {{
+        return Err(NumberError::TooLarge);
+    }}
+    if den == 0 {{
+        return Err(NumberError::ZeroDenominator);
+    }}
+    Ok(Rational {{ num: if negative {{ -num }} else {{ num }}, den }})
+}}
+
+/// Reads one line (without its newline) into `line`: `None` at the end of the input,
+/// `Some(false)` when it has more than `MAX_LINE` bytes (the rest is skipped).
+#[cfg(psg_controller_main)]
+fn read_line(input: &mut impl std::io::BufRead, line: &mut Vec<u8>) -> std::io::Result<Option<bool>> {{
+    line.clear();
+    let (mut any, mut fits) = (false, true);
+    loop {{
+        let buffer = input.fill_buf()?;
+        if buffer.is_empty() {{
+            break;
+        }}
+        any = true;
+        let (chunk, end) = match buffer.iter().position(|&b| b == b'\n') {{
+            Some(newline) => (&buffer[..newline], Some(newline + 1)),
+            None => (buffer, None),
+        }};
+        let room = MAX_LINE.saturating_sub(line.len());
+        if chunk.len() > room {{
+            fits = false;
+        }}
+        line.extend_from_slice(&chunk[..chunk.len().min(room)]);
+        let used = end.unwrap_or(buffer.len());
+        input.consume(used);
+        if end.is_some() {{
+            break;
+        }}
+    }}
+    Ok(if any {{ Some(fits) }} else {{ None }})
+}}
+
+#[cfg(psg_controller_main)]
+fn parse_observation(f: &[&[u8]]) -> Result<Observation, &'static str> {{
 "#,
+        max = super::MAX_LINE,
     );
-    let parse = |var: VarId| -> String {
+    let parse = |position: usize, var: VarId| -> String {
+        let token = format!("f[{position}]");
+        let syntax = literal(&plan.field_error(position, FieldError::Syntax));
         match plan.sort(var) {
-            Sort::Bool => "token.parse::<bool>().ok()?".to_string(),
-            Sort::Int | Sort::Real => "parse_number(token)?".to_string(),
+            Sort::Bool => {
+                format!("match {token} {{ b\"true\" => true, b\"false\" => false, _ => return Err({syntax}) }}")
+            }
+            Sort::Int | Sort::Real => format!(
+                "match parse_number({token}) {{ Ok(value) => value, Err(NumberError::Syntax) => return Err({syntax}), \
+                 Err(NumberError::TooLarge) => return Err({}), Err(NumberError::ZeroDenominator) => return Err({}) }}",
+                literal(&plan.field_error(position, FieldError::TooLarge)),
+                literal(&plan.field_error(position, FieldError::ZeroDenominator))
+            ),
             Sort::Enum(id) => {
                 let ty = &game.enums[id.0];
                 let arms: Vec<String> = (0..ty.values.len())
-                    .map(|index| format!("\"{}\" => {}", ty.values[index], w.enum_value(id, index)))
+                    .map(|index| format!("b\"{}\" => {}", ty.values[index], w.enum_value(id, index)))
                     .collect();
-                format!("match token {{ {}, _ => return None }}", arms.join(", "))
+                format!("match {token} {{ {}, _ => return Err({syntax}) }}", arms.join(", "))
             }
         }
     };
     let mut fields = Vec::new();
-    for field in &plan.fields {
-        out.push_str("    let token = tokens.next()?;\n");
+    for (position, field) in plan.fields.iter().enumerate() {
+        let token = format!("f[{position}]");
+        let syntax = literal(&plan.field_error(position, FieldError::Syntax));
         match field {
             Field::Input { var, visibility: Visibility::Always } | Field::Output { var } => {
-                let _ = writeln!(out, "    let field_{} = {};", w.var(*var), parse(*var));
+                let _ = writeln!(out, "    let field_{} = {};", w.var(*var), parse(position, *var));
                 fields.push(format!("{0}: field_{0}", w.var(*var)));
             }
             Field::Input { var, visibility: Visibility::Conditional } => {
                 let _ = writeln!(
                     out,
-                    "    let field_{} = if token == \"-\" {{ None }} else {{ Some({}) }};",
+                    "    let field_{} = if {token} == b\"-\" {{ None }} else {{ Some({}) }};",
                     w.var(*var),
-                    parse(*var)
+                    parse(position, *var)
                 );
                 fields.push(format!("{0}: field_{0}", w.var(*var)));
             }
@@ -553,19 +661,20 @@ fn parse_observation(line: &str) -> Option<Observation> {
                 let name = w.ids.sensors[*index].clone();
                 let _ = writeln!(
                     out,
-                    "    let field_{name} = match token {{ \"-\" => Reading::NotReporting, \"true\" => Reading::Reads(true), \"false\" => Reading::Reads(false), _ => return None }};"
+                    "    let field_{name} = match {token} {{ b\"-\" => Reading::NotReporting, b\"true\" => Reading::Reads(true), b\"false\" => Reading::Reads(false), _ => return Err({syntax}) }};"
                 );
                 fields.push(format!("{name}: field_{name}"));
             }
             Field::Turn => {
-                out.push_str(
-                    "    let field_turn = match token { \"system\" => Turn::System, \"environment\" => Turn::Environment, _ => return None };\n",
+                let _ = writeln!(
+                    out,
+                    "    let field_turn = match {token} {{ b\"system\" => Turn::System, b\"environment\" => Turn::Environment, _ => return Err({syntax}) }};"
                 );
                 fields.push("turn: field_turn".to_string());
             }
         }
     }
-    let _ = writeln!(out, "    Some(Observation {{ {} }})\n}}\n", fields.join(", "));
+    let _ = writeln!(out, "    Ok(Observation {{ {} }})\n}}\n", fields.join(", "));
     let bindings: Vec<String> = (0..outputs.len()).map(|i| format!("v{i}")).collect();
     let shown: Vec<String> = outputs
         .iter()
@@ -586,32 +695,70 @@ fn parse_observation(line: &str) -> Option<Observation> {
     };
     let _ = write!(
         out,
-        r#"#[cfg(psg_controller_main)]
-fn main() {{
-    use std::io::BufRead;
-    let mut controller = Controller::new();
-    for line in std::io::stdin().lock().lines() {{
-        let Ok(line) = line else {{ break }};
-        if line.trim().is_empty() {{
-            continue;
-        }}
-        if line.trim() == "reset" {{
-            controller.reset();
-            println!("reset");
-            continue;
-        }}
-        let Some(obs) = parse_observation(&line) else {{
-            println!("error unreadable observation");
-            continue;
-        }};
-        match controller.step(&obs) {{
-            Ok(Output::Move({bindings})) => println!("{{}} {{}}", controller.state.unwrap_or(0), {letter}),
-            Ok(Output::Wait) => println!("{{}} wait", controller.state.unwrap_or(0)),
-            Err(error) => println!("error {{error}}"),
-        }}
+        r#"/// What the driver prints for one line: `None` for a blank line, `Err` for an error.
+#[cfg(psg_controller_main)]
+fn answer(controller: &mut Controller, line: &[u8]) -> Option<Result<String, String>> {{
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    let f: Vec<&[u8]> = line.split(|&b| b == b' ' || b == b'\t').filter(|field| !field.is_empty()).collect();
+    if f.is_empty() {{
+        return None;
     }}
+    if f.len() == 1 && f[0] == b"reset" {{
+        controller.reset();
+        return Some(Ok("reset".to_string()));
+    }}
+    if f.len() != {count} {{
+        return Some(Err(format!("error expected {count} fields, found {{}}", f.len())));
+    }}
+    let obs = match parse_observation(&f) {{
+        Ok(obs) => obs,
+        Err(message) => return Some(Err(message.to_string())),
+    }};
+    Some(match controller.step(&obs) {{
+        Ok(Output::Move({bindings})) => Ok(format!("{{}} {{}}", controller.state.unwrap_or(0), {letter})),
+        Ok(Output::Wait) => Ok(format!("{{}} wait", controller.state.unwrap_or(0))),
+        Err(StepError::UnexpectedObservation) => Err({unexpected}.to_string()),
+        Err(StepError::InvalidObservation) => Err({invalid}.to_string()),
+        Err(StepError::Overflow) => Err({overflow}.to_string()),
+    }})
+}}
+
+#[cfg(psg_controller_main)]
+fn main() {{
+    use std::io::Write;
+    let mut input = std::io::stdin().lock();
+    let mut output = std::io::stdout().lock();
+    let mut controller = Controller::new();
+    let mut line = Vec::new();
+    let mut failed = false;
+    loop {{
+        let text = match read_line(&mut input, &mut line) {{
+            Err(_) => {{
+                eprintln!("error reading standard input");
+                std::process::exit(2);
+            }}
+            Ok(None) => break,
+            Ok(Some(false)) => Err({too_long}.to_string()),
+            Ok(Some(true)) => match answer(&mut controller, &line) {{
+                None => continue,
+                Some(text) => text,
+            }},
+        }};
+        let text = text.unwrap_or_else(|error| {{
+            failed = true;
+            error
+        }});
+        let _ = writeln!(output, "{{text}}");
+        let _ = output.flush();
+    }}
+    std::process::exit(i32::from(failed));
 }}
 "#,
+        count = plan.fields.len(),
+        unexpected = literal(DriverMessages::UNEXPECTED),
+        invalid = literal(DriverMessages::INVALID),
+        overflow = literal(DriverMessages::OVERFLOW),
+        too_long = literal(&DriverMessages::too_long()),
         bindings = bindings.join(", "),
     );
     out

@@ -71,7 +71,8 @@ fn runs(game: &Game, certificate: &Certificate<Formula>) -> (String, String) {
     (input, expected)
 }
 
-fn run_program(program: &mut Command, input: &str) -> String {
+/// What a program prints on stdout for `input`, and its exit code.
+fn run_with_status(program: &mut Command, input: &[u8]) -> (String, Option<i32>) {
     let mut child = program
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -81,11 +82,18 @@ fn run_program(program: &mut Command, input: &str) -> String {
     {
         use std::io::Write;
         let mut stdin = child.stdin.take().expect("stdin is piped");
-        stdin.write_all(input.as_bytes()).expect("the program reads its input");
+        stdin.write_all(input).expect("the program reads its input");
     }
     let output = child.wait_with_output().expect("the program ends");
-    assert!(output.status.success(), "{program:?} failed: {}", text(&output.stderr));
-    text(&output.stdout)
+    assert!(output.stderr.is_empty(), "{program:?} wrote to stderr: {}", text(&output.stderr));
+    (text(&output.stdout), output.status.code())
+}
+
+/// What a program prints for input it answers without an error (exit code 0).
+fn run_program(program: &mut Command, input: &str) -> String {
+    let (printed, code) = run_with_status(program, input.as_bytes());
+    assert_eq!(code, Some(0), "{program:?} failed on\n{input}\nprinting\n{printed}");
+    printed
 }
 
 fn compile(language: Language, source: &Path, binary: &Path) {
@@ -132,11 +140,12 @@ fn agrees(test: &str, language: Language, models: &[&str]) {
         assert_eq!(printed, expected, "{model}: the {} controller disagrees with psg on\n{input}", language.name());
         // An observation it was not built for is an error value, not a crash.
         let wrong = input.lines().nth(1).unwrap_or_default().replace("system", "environment");
-        let printed = match language {
-            Language::Python => run_program(Command::new("python3").arg(&source), &format!("{wrong}\n")),
-            _ => run_program(&mut Command::new(&binary), &format!("{wrong}\n")),
+        let (printed, code) = match language {
+            Language::Python => run_with_status(Command::new("python3").arg(&source), format!("{wrong}\n").as_bytes()),
+            _ => run_with_status(&mut Command::new(&binary), format!("{wrong}\n").as_bytes()),
         };
         assert!(printed.starts_with("error"), "{model}: {wrong:?} gave {printed:?}");
+        assert_eq!(code, Some(1), "{model}: a line answered with an error makes the exit code 1");
     }
 }
 
@@ -226,4 +235,118 @@ fn psg_solve_emit_controller_writes_each_language() {
     let output = psg(&["solve", "examples/paper/example2.psg", "--emit-controller", "cobol", "x"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(text(&output.stderr).contains("unknown language"));
+}
+
+/// Builds the driver of `model`'s controller in each language: how to run each.
+fn drivers(test: &str, model: &str) -> Vec<(Language, Command)> {
+    let (game, certificate, _) = solved(model);
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("{model} is not realizable") };
+    let mut programs = Vec::new();
+    for language in [Language::C, Language::Rust, Language::Python] {
+        let dir = scratch(&format!("{test}-{}", language.name()));
+        let source = dir.join(format!("{}.{}", game.name, language.name()));
+        std::fs::write(&source, generate(&game, controller, language).expect("generates")).expect("writes");
+        let binary = dir.join(&game.name);
+        compile(language, &source, &binary);
+        programs.push((
+            language,
+            match language {
+                Language::Python => {
+                    let mut command = Command::new("python3");
+                    command.arg(&source);
+                    command
+                }
+                _ => Command::new(&binary),
+            },
+        ));
+    }
+    programs
+}
+
+/// Each driver prints `expected` for `input`, with exit code `code`.
+fn all_print(programs: &mut [(Language, Command)], input: &[u8], expected: &str, code: i32) {
+    for (language, program) in programs.iter_mut() {
+        let (printed, status) = run_with_status(program, input);
+        assert_eq!(printed, expected, "the {} driver", language.name());
+        assert_eq!(status, Some(code), "the {} driver's exit code", language.name());
+    }
+}
+
+/// The drivers read one grammar of lines (docs/codegen.md) and answer odd lines
+/// alike, message for message: blank lines, CRLF, tabs, `reset` among blanks, extra
+/// and missing fields, `+2`, `1e5`, an Arabic-Indic digit, a no-break space, `3/2` in
+/// an int field, `3/0`, a numerator past 64 bits, `.5`, `5.`, a NUL byte, a line longer
+/// than C's old 4,095-byte buffer (one observation, not two), a line of exactly
+/// `MAX_LINE` bytes, one byte more (one error, the next line read as usual), and a
+/// last line without a newline. Any error makes the exit code 1.
+#[test]
+fn drivers_read_odd_lines_alike() {
+    use psg::codegen::MAX_LINE;
+    // examples/grid.psg: fields x y t (observed when y >= 1) u turn.
+    let mut programs = drivers("lines", "examples/grid.psg");
+    let mut input: Vec<u8> = Vec::new();
+    let mut expected = String::new();
+    let mut line = |input_line: &[u8], answer: &str| {
+        input.extend_from_slice(input_line);
+        input.push(b'\n');
+        if !answer.is_empty() {
+            expected.push_str(answer);
+            expected.push('\n');
+        }
+    };
+    line(b"2 0 - north system", "0 north");
+    let mut long = vec![b'0'; 5000];
+    long.extend_from_slice(b"2 0\t- north environment");
+    long.extend(std::iter::repeat_n(b' ', 5000));
+    line(&long, "1 wait");
+    line(b"", "");
+    line(b"  \t ", "");
+    line(b"\r", "");
+    let x = "error field 1 (x): expected a number (3, -1.5 or 7/3)";
+    line(b"2 0 - north system extra", "error expected 5 fields, found 6");
+    line(b"2 0", "error expected 5 fields, found 2");
+    line(b"+2 0 - north system", x);
+    line(b"1e5 0 - north system", x);
+    line(".5 0 - north system".as_bytes(), x);
+    line(b"5. 0 - north system", x);
+    line(b"-3/-2 0 - north system", x);
+    line("\u{662} 0 - north system".as_bytes(), x);
+    line("2\u{a0}0 - north system".as_bytes(), "error expected 5 fields, found 4");
+    line(b"3/2 0 - north system", "error invalid observation");
+    line(b"3/0 0 - north system", "error field 1 (x): zero denominator");
+    line(
+        b"99999999999999999999 0 - north system",
+        "error field 1 (x): number does not fit 64-bit numerator and denominator",
+    );
+    line(b"2 0 - North system", "error field 4 (u): expected one of north, northeast, northwest");
+    line(b"2 0 - north sys", "error field 5 (turn): expected system or environment");
+    line(b"2 0 x north system", "error field 3 (t): expected a number (3, -1.5 or 7/3) or -");
+    line(b"2 0 - north system\0", "error field 5 (turn): expected system or environment");
+    line(b" reset \r", "reset");
+    line(b"2 0 - north system\r", "0 north");
+    line(&vec![b'x'; MAX_LINE + 1], &format!("error line longer than {MAX_LINE} bytes"));
+    line(b"reset", "reset");
+    let mut exact = b"2 0 - north system".to_vec();
+    exact.resize(MAX_LINE, b' ');
+    line(&exact, "0 north");
+    input.extend_from_slice(b"2 0 - north environment");
+    expected.push_str("1 wait\n");
+    all_print(&mut programs, &input, &expected, 1);
+    all_print(&mut programs, b"2 0 - north system\n2 0 - north environment\n", "0 north\n1 wait\n", 0);
+}
+
+/// Bool fields and predicate sensors have their own messages, the same in each driver.
+#[test]
+fn drivers_name_bool_and_sensor_fields_alike() {
+    // examples/multi_output.psg: x y windy h v turn.
+    let mut programs = drivers("bool", "examples/multi_output.psg");
+    all_print(
+        &mut programs,
+        b"2 2 yes east north system\n2 2 false east north system\n",
+        "error field 3 (windy): expected true or false\n0 (east,north)\n",
+        1,
+    );
+    // examples/threshold_when.psg: x high (reports when x <= 4) u turn.
+    let mut programs = drivers("sensor", "examples/threshold_when.psg");
+    all_print(&mut programs, b"4 maybe down_left system\n", "error field 2 (high): expected true, false or -\n", 1);
 }
