@@ -120,6 +120,7 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
         format: certificate.format.clone(),
         version: certificate.version,
         model: certificate.model.clone(),
+        dead_ends: certificate.dead_ends,
         evidence,
     })
 }

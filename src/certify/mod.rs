@@ -23,6 +23,7 @@
 
 pub mod controller;
 pub mod counterexample;
+mod dead_ends;
 pub mod knowledge;
 mod lower;
 mod lowering;
@@ -38,6 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ir::{Formula, Game, Player};
 
+pub use dead_ends::{environment_moves, DeadEnds};
 pub use knowledge::{KnowledgeNode, KnowledgeStrategy};
 pub use lower::{lower_certificate, LoweringError};
 pub use lowering::{compare_lowerings, compare_with_reference};
@@ -56,6 +58,10 @@ pub struct Certificate<F = String> {
     pub version: u32,
     /// The model's `game` name.
     pub model: String,
+    /// How the verdict reads a state where the environment has no move (absent in a
+    /// file: `env-loses`, psg's default).
+    #[serde(default, skip_serializing_if = "DeadEnds::is_default")]
+    pub dead_ends: DeadEnds,
     #[serde(flatten)]
     pub evidence: Evidence<F>,
 }
@@ -216,7 +222,19 @@ pub struct ConcreteState {
 
 impl<F> Certificate<F> {
     pub fn new(game: &Game, evidence: Evidence<F>) -> Self {
-        Certificate { format: FORMAT.to_string(), version: VERSION, model: game.name.clone(), evidence }
+        Certificate {
+            format: FORMAT.to_string(),
+            version: VERSION,
+            model: game.name.clone(),
+            dead_ends: DeadEnds::default(),
+            evidence,
+        }
+    }
+
+    /// The certificate for a verdict under the reading `dead_ends`.
+    pub fn reading(mut self, dead_ends: DeadEnds) -> Self {
+        self.dead_ends = dead_ends;
+        self
     }
 
     pub fn verdict(&self) -> &'static str {
@@ -304,6 +322,9 @@ pub enum Obligation {
     /// Unrealizable (knowledge strategy): every state of successor `edge` of a set is a
     /// move from one of the set's states.
     KnowledgeSuccessor { set: usize, edge: usize },
+    /// Realizable under `--dead-ends system-loses`: the environment has a move from
+    /// every state of an environment memory state.
+    EnvironmentMoves { state: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -327,6 +348,9 @@ impl fmt::Display for Obligation {
             Obligation::StateSatisfiable { state } => write!(f, "memory state {state} satisfiable"),
             Obligation::StateTurn { state } => write!(f, "memory state {state} has its turn"),
             Obligation::StateSafe { state } => write!(f, "memory state {state} safe"),
+            Obligation::EnvironmentMoves { state } => {
+                write!(f, "the environment can move from every state of memory state {state}")
+            }
             Obligation::LetterAllowed { state } => write!(f, "letter of memory state {state} allowed"),
             Obligation::SuccessorsCovered { state } => write!(f, "successors of memory state {state} covered"),
             Obligation::SuccessorLands { state, edge } => {
@@ -408,6 +432,13 @@ pub fn check(
         ));
     }
     let obligations = match &certificate.evidence {
+        // Under `system-loses` a controller must also keep the environment able to
+        // move: shown with z3's own quantifier, not with the dead-end spec that psg's
+        // projection computed (`engine::dead_ends::system_loses`), so that it cannot vouch
+        // for itself.
+        Evidence::Realizable { controller } if certificate.dead_ends == DeadEnds::SystemLoses => {
+            controller::check(game, controller, timeout)? + environment_moves(game, controller, timeout)?
+        }
         Evidence::Realizable { controller } => controller::check(game, controller, timeout)?,
         Evidence::Unrealizable { counter_strategy, knowledge_strategy } => match (counter_strategy, knowledge_strategy)
         {

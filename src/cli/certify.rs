@@ -7,11 +7,13 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use psg::certify::read::{file_too_large, MAX_CERTIFICATE_BYTES};
+use psg::certify::DeadEnds;
 use psg::certify::{
     check, compare_with_reference, queries, read as read_certificate, smtlib, Certificate, ReadError, Rejection,
 };
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
+use psg::engine::dead_ends::system_loses;
 use psg::ir::{Formula, Game};
 use psg::{errln, outln};
 
@@ -61,7 +63,27 @@ pub fn certify(model: &Path, file: &Path, timeout: Option<Duration>, smt: Option
     }
     // The game the certificate is checked against must be the model as written: a
     // second, independent lowering of it, proved equivalent part by part.
-    let as_written = lower_as_written(&parsed.model).map_err(|error| error.to_string());
+    let mut as_written = lower_as_written(&parsed.model).map_err(|error| error.to_string());
+    // An environment win under `system-loses` may end in a dead end, which the
+    // stricter game makes unsafe (both lowerings get the spec). A controller is checked
+    // against the model itself: the checker's own obligation (`EnvironmentMoves`, with
+    // z3's quantifiers) shows that the environment can always move.
+    let unrealizable = matches!(lowered.evidence, psg::certify::Evidence::Unrealizable { .. });
+    let game = if lowered.dead_ends == DeadEnds::SystemLoses && unrealizable {
+        as_written = as_written.and_then(|reference| system_loses(reference, timeout));
+        match system_loses(game, timeout) {
+            Ok(game) => game,
+            Err(reason) => {
+                outln!(
+                    "{}: certificate undecided: the dead-end spec of `system-loses` could not be computed ({reason})",
+                    file.display()
+                );
+                return ExitCode::from(EXIT_UNDECIDED);
+            }
+        }
+    } else {
+        game
+    };
     let compared = compare_with_reference(&game, as_written.as_ref().map_err(String::as_str), timeout);
     match compared.and_then(|_| check(&game, &lowered, timeout)) {
         Ok(accepted) => {

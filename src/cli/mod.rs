@@ -120,6 +120,12 @@ enum Command {
         /// warning's search takes at most 2 s, never past --timeout): for batch runs.
         #[arg(long)]
         no_dead_end_search: bool,
+        /// How a state where the environment has no move reads: `env-loses` (no move is no
+        /// transition, so the environment loses there; the verdict says when a win rests on
+        /// it) or `system-loses` (such a state is unsafe, and a controller's certificate must
+        /// show that the environment can always move).
+        #[arg(long, value_enum, default_value_t = DeadEndsArg::EnvLoses)]
+        dead_ends: DeadEndsArg,
     },
     /// Run the synthesized controller against the game, with environment moves from z3.
     #[command(after_help = simulate::EXIT_CODES)]
@@ -196,6 +202,22 @@ enum Format {
     Json,
 }
 
+/// `--dead-ends`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DeadEndsArg {
+    EnvLoses,
+    SystemLoses,
+}
+
+impl From<DeadEndsArg> for psg::certify::DeadEnds {
+    fn from(rule: DeadEndsArg) -> Self {
+        match rule {
+            DeadEndsArg::EnvLoses => psg::certify::DeadEnds::EnvironmentLoses,
+            DeadEndsArg::SystemLoses => psg::certify::DeadEnds::SystemLoses,
+        }
+    }
+}
+
 /// `--engine`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum EngineArg {
@@ -237,6 +259,7 @@ pub fn main() -> ExitCode {
             max_memory,
             engine,
             no_dead_end_search,
+            dead_ends,
         } => {
             let limits = psg::engine::Limits { max_iterations, timeout, max_states };
             let emit_controller = match emit::parse(&emit_controller) {
@@ -257,6 +280,7 @@ pub fn main() -> ExitCode {
                 max_memory: max_memory.map_or_else(psg::memory::default_limit_bytes, |mb| mb << 20),
                 engine: engine.into(),
                 dead_end_search: !no_dead_end_search,
+                dead_ends: dead_ends.into(),
             };
             solve::solve(&file, limits, &options)
         }

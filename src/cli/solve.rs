@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 
 use serde_json::json;
 
+use psg::certify::DeadEnds;
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
+use psg::engine::dead_ends::{Report, Search};
 use psg::engine::export::{controller_json, game_dot, player_name, tree_dot};
 use psg::engine::{Costs, Engine, Inconclusive, Iteration, Limits, Verdict};
 use psg::game::Winner;
@@ -60,10 +62,11 @@ pub struct Options {
     /// Look for a concrete dead end after a realizable verdict (off with
     /// `--no-dead-end-search`).
     pub dead_end_search: bool,
+    /// How an environment state with no move reads (`--dead-ends`).
+    pub dead_ends: DeadEnds,
 }
 
-/// The most time the search for a concrete dead end may take (see `engine::dead_ends`).
-const DEAD_END_SECONDS: u64 = 2;
+use psg::engine::dead_ends::DEAD_END_SECONDS;
 
 pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     // Before any z3 context is made: z3's own cap backs up the watcher's below.
@@ -100,10 +103,25 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     let Some(game) = checked.game else { return ExitCode::from(EXIT_ERROR) };
     let started = Instant::now();
     let time_limit = limits.timeout;
-    let mut engine = Engine::new(game, limits);
     // The verdict's certificate is checked against the model as written too, lowered
     // a second time, so that a lowering mistake cannot vouch for itself.
-    engine.as_written = Some(lower_as_written(&parsed.model).map_err(|error| error.to_string()));
+    let mut as_written = lower_as_written(&parsed.model).map_err(|error| error.to_string());
+    // The stricter reading is a game of its own: both lowerings get the dead-end spec,
+    // each computed from its own transition, and their comparison proves them the same.
+    let game = match options.dead_ends {
+        DeadEnds::EnvironmentLoses => game,
+        DeadEnds::SystemLoses => {
+            let strict = psg::engine::dead_ends::system_loses(game, time_limit);
+            as_written = as_written.and_then(|reference| psg::engine::dead_ends::system_loses(reference, time_limit));
+            match strict {
+                Ok(game) => game,
+                Err(reason) => return no_dead_end_spec(path, &reason, options.json),
+            }
+        }
+    };
+    let mut engine = Engine::new(game, limits);
+    engine.as_written = Some(as_written);
+    engine.dead_ends = options.dead_ends;
     engine.whole_game = options.whole_game;
     let method = match engine.choose(options.engine) {
         Ok(method) => method,
@@ -162,56 +180,44 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     // iteration before its abstraction is finished).
     let states = engine.iterations.iter().rev().map(|i| i.abstract_states).find(|states| *states > 0).unwrap_or(0);
     let costs = engine.total_costs();
-    let dead_ends = engine.last_game.as_ref().map_or(0, |game| game.dead_ends);
-    if dead_ends > 0 {
-        warnings.push(dead_end_warning(dead_ends));
-    }
-    // A system win may rest on states where the environment cannot move; the abstract
-    // dead-end count above sees only sets with no move at all.
-    if matches!(verdict, Verdict::Realizable) && options.dead_end_search {
-        // A warning is worth little time: at most DEAD_END_SECONDS, and never past
-        // --timeout (z3 4.8's quantifier elimination can take long and then fail). A
-        // deadline for the whole search, not a limit per call: its projection makes up
-        // to 2,000 checks, and each with the whole budget took a run decided in 0.2 s
-        // to 28.6 s.
-        let budget = Duration::from_secs(DEAD_END_SECONDS);
-        let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
-        let deadline = Instant::now() + budget;
-        let controller = match &engine.certificate {
-            Some(psg::certify::Certificate { evidence: psg::certify::Evidence::Realizable { controller }, .. }) => {
-                Some(controller)
-            }
-            _ => None,
-        };
-        // Inside an interruptible run, whose watcher stops the call at the deadline.
-        let ((found, where_), _) = psg::smt::interruptible(&over_memory, || {
-            psg::smt::until(Some(deadline), || match (&engine.last_game, controller) {
-                _ if budget.is_zero() => (None, ""),
-                (Some(abstract_game), _) => (
-                    psg::engine::dead_ends::find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
-                    "some states of a reachable knowledge set",
-                ),
-                (None, Some(controller)) => (
-                    psg::engine::dead_ends::find_in_controller(&engine.game, controller, Some(budget)),
-                    "some states the controller reaches",
-                ),
-                (None, None) => (None, ""),
-            })
-        });
-        if let Some(state) = found {
-            let values: Vec<String> = state
-                .iter()
-                .enumerate()
-                .map(|(var, value)| {
-                    format!("{} = {}", engine.game.variables[var].name, value_text(&engine, var, value))
-                })
-                .collect();
+    // Under `env-loses` a system win may rest on states where the environment cannot
+    // move, and the verdict says so; the abstract dead-end count sees only sets with no
+    // move at all, so one concrete search follows. Under `system-loses` those states
+    // are unsafe: nothing rests on them.
+    let report = match (&verdict, options.dead_ends) {
+        (_, DeadEnds::SystemLoses) => None,
+        (Verdict::Realizable, _) if options.dead_end_search => {
+            // Worth little time: at most DEAD_END_SECONDS, never past --timeout (z3
+            // 4.8's quantifier elimination can take long and then fail); each call with
+            // the whole budget took a run decided in 0.2 s to 28.6 s.
+            let budget = Duration::from_secs(DEAD_END_SECONDS);
+            let budget = time_limit.map_or(budget, |limit| budget.min(limit.saturating_sub(started.elapsed())));
+            // Inside an interruptible run, whose watcher stops the call at the deadline.
+            let (report, _) = psg::smt::interruptible(&over_memory, || psg::engine::dead_ends::report(&engine, budget));
+            Some(report)
+        }
+        _ => Some(Report {
+            abstract_states: engine.last_game.as_ref().map_or(0, |game| game.dead_ends),
+            search: Search::Undecided,
+            place: "",
+        }),
+    };
+    if let Some(report) = &report {
+        if report.abstract_states > 0 {
+            warnings.push(dead_end_warning(report.abstract_states));
+        }
+        if let Search::Found(state) = &report.search {
             warnings.push(format!(
-                "the environment has no move from {where_}, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
-                values.join(", ")
+                "the environment has no move from {}, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
+                report.place,
+                psg::engine::dead_ends::state_text(&engine.game, state)
             ));
         }
     }
+    let qualification = match (&verdict, &report) {
+        (Verdict::Realizable, Some(report)) => report.qualification(&engine.game),
+        _ => None,
+    };
     if options.json {
         let witness = match &verdict {
             Verdict::Unrealizable(witness) => witness_json(&engine, witness),
@@ -233,7 +239,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "predicates": predicates,
             "predicate_origins": origins,
             "abstract_states": states,
-            "dead_ends": dead_ends,
+            "dead_ends": dead_ends_json(&engine, options.dead_ends, &verdict, report.as_ref()),
             "warnings": warnings,
             "seconds": elapsed,
             "phases": costs_json(&costs),
@@ -247,14 +253,28 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 "{}: realizable, vacuously: the model has no initial state (`init` is unsatisfiable)",
                 path.display()
             ),
-            Verdict::Realizable => outln!("{}: realizable (controller checked independently)", path.display()),
+            Verdict::Realizable => match (&qualification, options.dead_ends) {
+                (Some(qualification), _) => {
+                    outln!("{}: realizable (controller checked independently), {qualification}", path.display())
+                }
+                (None, DeadEnds::SystemLoses) => outln!(
+                    "{}: realizable (controller checked independently; dead ends count against the system, and the environment can move wherever the controller goes)",
+                    path.display()
+                ),
+                (None, DeadEnds::EnvironmentLoses) => {
+                    outln!("{}: realizable (controller checked independently)", path.display())
+                }
+            },
             Verdict::Unrealizable(_) if knowledge_sets(&engine).is_some() => outln!(
-                "{}: unrealizable with these sensors (the environment's strategy over the system's knowledge checked independently)",
-                path.display()
+                "{}: unrealizable with these sensors (the environment's strategy over the system's knowledge checked independently{})",
+                path.display(),
+                strict_note(options.dead_ends)
             ),
-            Verdict::Unrealizable(_) => {
-                outln!("{}: unrealizable with these sensors (counterexample replayed)", path.display())
-            }
+            Verdict::Unrealizable(_) => outln!(
+                "{}: unrealizable with these sensors (counterexample replayed{})",
+                path.display(),
+                strict_note(options.dead_ends)
+            ),
             Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
             Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
@@ -332,6 +352,75 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         Verdict::Unrealizable(_) => EXIT_UNREALIZABLE,
         Verdict::Inconclusive(_) | Verdict::Interrupted => EXIT_INCONCLUSIVE,
     })
+}
+
+/// What an unrealizable verdict adds under `system-loses`.
+fn strict_note(dead_ends: DeadEnds) -> &'static str {
+    match dead_ends {
+        DeadEnds::SystemLoses => "; dead ends count against the system",
+        DeadEnds::EnvironmentLoses => "",
+    }
+}
+
+/// The JSON's `dead_ends`: the reading, whether the verdict rests on dead ends
+/// (`null` where that was not looked into), the abstract count, and the concrete
+/// search's result (`found`: `null` when it was not run or could not tell).
+fn dead_ends_json(engine: &Engine, rule: DeadEnds, verdict: &Verdict, report: Option<&Report>) -> serde_json::Value {
+    let example = |state: &[Value]| -> serde_json::Value {
+        let values: serde_json::Map<String, serde_json::Value> = state
+            .iter()
+            .enumerate()
+            .map(|(var, value)| (engine.game.variables[var].name.clone(), json!(value_text(engine, var, value))))
+            .collect();
+        serde_json::Value::Object(values)
+    };
+    match report {
+        None => json!({
+            "rule": rule.name(),
+            "verdict_rests_on_them": false,
+            "abstract_states": serde_json::Value::Null,
+            "found": serde_json::Value::Null,
+            "example": serde_json::Value::Null,
+        }),
+        Some(report) => {
+            let (found, state) = match &report.search {
+                Search::Found(state) => (json!(true), example(state)),
+                Search::None => (json!(false), serde_json::Value::Null),
+                Search::Undecided => (serde_json::Value::Null, serde_json::Value::Null),
+            };
+            let rests = match verdict {
+                Verdict::Realizable => json!(report.verdict_rests_on_them()),
+                _ => json!(false),
+            };
+            json!({
+                "rule": rule.name(),
+                "verdict_rests_on_them": rests,
+                "abstract_states": report.abstract_states,
+                "found": found,
+                "example": state,
+            })
+        }
+    }
+}
+
+/// `--dead-ends system-loses` on a game whose environment move psg could not project:
+/// inconclusive, a limit of psg's.
+fn no_dead_end_spec(path: &Path, reason: &str, json: bool) -> ExitCode {
+    let reason = format!(
+        "--dead-ends system-loses needs the states where the environment can move, which psg could not compute ({reason})"
+    );
+    if json {
+        let document = json!({
+            "file": path.display().to_string(),
+            "verdict": "inconclusive",
+            "reason": reason,
+            "reason_kind": "dead-end-spec",
+        });
+        outln!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
+    } else {
+        outln!("{}: inconclusive: {reason}", path.display());
+    }
+    ExitCode::from(EXIT_INCONCLUSIVE)
 }
 
 fn dead_end_warning(count: usize) -> String {

@@ -219,6 +219,7 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
         format: certificate.format.clone(),
         version: certificate.version,
         model: certificate.model.clone(),
+        dead_ends: certificate.dead_ends,
         evidence,
     }
 }

@@ -4,8 +4,13 @@
 //! whole knowledge set has no move: a set with one concrete dead end among states that
 //! can move looks normal. This asks z3 for one such state, with "the environment can
 //! move" computed once per game as ∃ next state. T₂ (quantifier elimination).
+//!
+//! It also makes the stricter reading, `--dead-ends system-loses`, a game of its own:
+//! [`system_loses`] adds the spec `always not (turn == environment && !CanMove)`, so
+//! that every engine, the explicit solver and the certificate checker see dead ends as
+//! unsafe without knowing of the option.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::abstraction::{AbstractGame, Predicates};
 use crate::ir::eval::Value;
@@ -16,16 +21,113 @@ use crate::smt::{self, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 /// eliminate exactly to their model values before z3's `qe` is asked instead.
 const MODEL_VALUE_CUBES: usize = 2_000;
 
+/// The most time a search for a concrete dead end after a verdict may take: it only
+/// qualifies the verdict.
+pub const DEAD_END_SECONDS: u64 = 2;
+
+/// What a search for a concrete dead end found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Search {
+    /// A state with no environment move.
+    Found(Vec<Value>),
+    /// z3 showed there is none where it looked.
+    None,
+    /// z3 could not tell (its time budget, an unknown, a projection that gave up), or
+    /// there was nowhere to look (no abstract game and no controller).
+    Undecided,
+}
+
+/// What a realizable verdict under `env-loses` rests on, for the verdict line, the
+/// JSON and the REPL: the abstract game's environment sets with no move at all, and a
+/// concrete dead end among the states the system may be in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// Environment knowledge sets of the last abstract game with no move.
+    pub abstract_states: usize,
+    pub search: Search,
+    /// Where the search looked, in words.
+    pub place: &'static str,
+}
+
+impl Report {
+    /// Whether the system's win may use dead ends: a concrete one was found, or a whole
+    /// abstract environment set has no move.
+    pub fn verdict_rests_on_them(&self) -> bool {
+        self.abstract_states > 0 || matches!(self.search, Search::Found(_))
+    }
+
+    /// The verdict's qualification, `None` when it does not rest on dead ends: "by
+    /// environment dead ends: …".
+    pub fn qualification(&self, game: &Game) -> Option<String> {
+        if !self.verdict_rests_on_them() {
+            return None;
+        }
+        let example = match &self.search {
+            Search::Found(state) => format!(" (e.g. {})", state_text(game, state)),
+            _ => String::new(),
+        };
+        let place = match (&self.search, self.abstract_states) {
+            (Search::Found(_), _) => self.place.to_string(),
+            (_, count) => format!("{count} abstract state{}", if count == 1 { "" } else { "s" }),
+        };
+        Some(format!(
+            "by environment dead ends: the environment has no move from {place}{example} and loses there; `--dead-ends system-loses` counts them against the system"
+        ))
+    }
+}
+
+/// A concrete state as `x = 4, u = right`.
+pub fn state_text(game: &Game, state: &[Value]) -> String {
+    state
+        .iter()
+        .enumerate()
+        .map(|(var, value)| format!("{} = {}", game.variables[var].name, value_text(game, var, value)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A value as the model writes it.
+pub fn value_text(game: &Game, var: usize, value: &Value) -> String {
+    match (value, game.variables[var].sort) {
+        (Value::Enum(index), crate::ir::Sort::Enum(id)) => {
+            game.enums[id.0].values.get(*index).cloned().unwrap_or_else(|| index.to_string())
+        }
+        (Value::Bool(b), _) => b.to_string(),
+        (Value::Num(q), _) => q.to_string(),
+        (Value::Enum(index), _) => index.to_string(),
+    }
+}
+
+/// The dead ends of a realizable verdict of `engine` under `env-loses`: the abstract
+/// count, and one concrete search of at most `budget` (a deadline for the whole
+/// search, not a limit per call: its projection makes up to 2,000 checks). The caller
+/// runs it inside `smt::interruptible` when it should stop on an interrupt.
+pub fn report(engine: &super::Engine, budget: Duration) -> Report {
+    let abstract_states = engine.last_game.as_ref().map_or(0, |game| game.dead_ends);
+    let controller = match &engine.certificate {
+        Some(crate::certify::Certificate { evidence: crate::certify::Evidence::Realizable { controller }, .. }) => {
+            Some(controller)
+        }
+        _ => None,
+    };
+    let deadline = Instant::now() + budget;
+    let (search, place) = smt::until(Some(deadline), || match (&engine.last_game, controller) {
+        _ if budget.is_zero() => (Search::Undecided, ""),
+        (Some(abstract_game), _) => (
+            find(&engine.game, &engine.predicates, abstract_game, Some(budget)),
+            "some states of a reachable knowledge set",
+        ),
+        (None, Some(controller)) => {
+            (find_in_controller(&engine.game, controller, Some(budget)), "some states the controller reaches")
+        }
+        (None, None) => (Search::Undecided, ""),
+    });
+    Report { abstract_states, search, place }
+}
+
 /// One concrete environment state with no move, in some environment knowledge set of
-/// `abstract_game` (an unsafe set counts by its unsafe vectors only, as it is kept);
-/// `None` when there is none, or when z3 cannot tell within `timeout` (a warning is
-/// then not given, which is no worse than before).
-pub fn find(
-    game: &Game,
-    predicates: &Predicates,
-    abstract_game: &AbstractGame,
-    timeout: Option<Duration>,
-) -> Option<Vec<Value>> {
+/// `abstract_game` (an unsafe set counts by its unsafe vectors only, as it is kept).
+pub fn find(game: &Game, predicates: &Predicates, abstract_game: &AbstractGame, timeout: Option<Duration>) -> Search {
     let reachable = Formula::or(
         abstract_game
             .sets
@@ -43,7 +145,7 @@ pub fn find_in_controller(
     game: &Game,
     controller: &crate::certify::Controller<Formula>,
     timeout: Option<Duration>,
-) -> Option<Vec<Value>> {
+) -> Search {
     let reachable = Formula::or(
         controller
             .states
@@ -54,10 +156,38 @@ pub fn find_in_controller(
     find_in(game, &reachable, timeout)
 }
 
+/// The spec `turn == environment ∧ ¬∃s'. T₂(s, s')` that `system-loses` adds: the
+/// environment states with no move, which the system then must avoid. `CanMove` is
+/// computed as [`find`] computes it (psg's projection, z3's `qe` where that gives up)
+/// and read back as IR; `Err` says why it could not be. The certificate checker does
+/// not trust it for controllers (`certify::environment_moves`).
+pub fn dead_end_spec(game: &Game, timeout: Option<Duration>) -> Result<Formula, String> {
+    smt::in_fresh_context(|| {
+        let mut encoder = Encoder::new(game);
+        let (current, next) = (0, 1);
+        let transition = encoder.formula(&game.environment_transition(), current, next);
+        let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
+        let next_vars = encoder.variables(next);
+        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
+            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))
+            .ok_or_else(|| "the environment's move could not be projected onto the current state".to_string())?;
+        let can_move = encoder.decode(&can_move, current)?;
+        Ok(Formula::and([Formula::Turn(Player::Environment), can_move.negate()]))
+    })
+}
+
+/// `game` under `--dead-ends system-loses`: the same game with [`dead_end_spec`] as
+/// one more `always not`.
+pub fn system_loses(mut game: Game, timeout: Option<Duration>) -> Result<Game, String> {
+    let spec = dead_end_spec(&game, timeout)?;
+    game.specs.push(spec);
+    Ok(game)
+}
+
 /// An environment state in `reachable` with no move.
-fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Option<Vec<Value>> {
+fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Search {
     if *reachable == Formula::Const(false) {
-        return None;
+        return Search::None;
     }
     smt::in_fresh_context(|| {
         let mut encoder = Encoder::new(game);
@@ -68,19 +198,23 @@ fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Optio
         // arithmetic: Cinderella's move took z3's `qe` past the 2 s budget), z3's
         // quantifier elimination where it gives up.
         let next_vars = encoder.variables(next);
-        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
-            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))?;
+        let Some(can_move) = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
+            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))
+        else {
+            return Search::Undecided;
+        };
         let solver = SmtSolver::new(Phase::Verification, timeout);
         solver.assert(&encoder.formula(reachable, current, current));
         solver.assert(&encoder.formula(&game.invariant(Time::Current), current, current));
         solver.assert(&encoder.domain(current));
         solver.assert(&can_move.not());
         match solver.check() {
-            Answer::Sat => {
-                let model = solver.model()?;
-                Some(encoder.state(&model, current))
-            }
-            Answer::Unsat | Answer::Unknown(_) => None,
+            Answer::Sat => match solver.model() {
+                Some(model) => Search::Found(encoder.state(&model, current)),
+                None => Search::Undecided,
+            },
+            Answer::Unsat => Search::None,
+            Answer::Unknown(_) => Search::Undecided,
         }
     })
 }

@@ -278,6 +278,12 @@ pub struct Engine {
     pub as_written: Option<Result<Game, String>>,
     /// The outcome of that comparison, made once: neither game changes.
     lowering_checked: Option<Result<usize, crate::certify::Rejection>>,
+    /// How the game reads an environment state with no move. Under `SystemLoses` the
+    /// caller has given the engine the game with the dead-end spec
+    /// ([`dead_ends::system_loses`]); the engine marks its certificates so, and the
+    /// checker then also proves, with z3's quantifiers, that the environment can move
+    /// from every environment memory state of a controller.
+    pub dead_ends: crate::certify::DeadEnds,
 }
 
 /// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
@@ -310,6 +316,7 @@ impl Engine {
             probe: false,
             as_written: None,
             lowering_checked: None,
+            dead_ends: crate::certify::DeadEnds::default(),
         }
     }
 
@@ -495,8 +502,8 @@ impl Engine {
         // many solver calls the abstraction makes, in which order) cannot change what
         // another finds: the predicates depend only on the game, the predicates and the
         // abstract game.
-        let (game, predicates, max_states, whole_game) =
-            (&self.game, &self.predicates, self.limits.max_states, self.whole_game);
+        let (game, predicates, max_states, whole_game, dead_ends) =
+            (&self.game, &self.predicates, self.limits.max_states, self.whole_game, self.dead_ends);
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
             // Built on demand: a controller found in part of the game is checked to
@@ -540,7 +547,7 @@ impl Engine {
             let calls = solver_calls(Phase::Verification);
             let controller = certificate::controller(game, predicates, &abstract_game, &solution);
             let certified = controller.map(|controller| {
-                let certificate = Certificate::new(game, Evidence::Realizable { controller });
+                let certificate = Certificate::new(game, Evidence::Realizable { controller }).reading(dead_ends);
                 let checked = crate::certify::check(game, &certificate, timeout);
                 (certificate, checked)
             });
@@ -722,7 +729,8 @@ impl Engine {
                 let certificate = Certificate::new(
                     &self.game,
                     Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
-                );
+                )
+                .reading(self.dead_ends);
                 let checked = crate::certify::check(&self.game, &certificate, self.remaining());
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
                 self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
@@ -778,7 +786,8 @@ impl Engine {
         let certificate = Certificate::new(
             &self.game,
             Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: Some(strategy) },
-        );
+        )
+        .reading(self.dead_ends);
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, Phase::Verification, calls);
         if interrupted() {

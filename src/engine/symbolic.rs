@@ -127,7 +127,8 @@ impl Engine {
                 let controller = self.fixpoint.as_ref().map(|fixpoint| fixpoint.controller(&self.game, timeout));
                 let result = match controller {
                     Some(Ok(controller)) => {
-                        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller });
+                        let certificate =
+                            Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, checked))
                     }
@@ -168,7 +169,8 @@ impl Engine {
                                 counter_strategy: Some(counter_strategy),
                                 knowledge_strategy: None,
                             },
-                        );
+                        )
+                        .reading(self.dead_ends);
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, witness, checked))
                     }
@@ -209,7 +211,7 @@ impl Engine {
             return None;
         }
         let controller = Controller { initial: Vec::new(), states: Vec::new() };
-        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller });
+        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
         if interrupted() {

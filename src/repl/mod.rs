@@ -537,7 +537,17 @@ impl Session {
                 }
                 break;
             }
-            text.push_str(&view::iteration_text(&loaded.engine, &iteration, timings));
+            // A win may rest on states where the environment cannot move: the verdict
+            // says so, as `psg solve`'s does (a search of at most DEAD_END_SECONDS,
+            // stopped by Ctrl-C like the step).
+            let dead_ends = match iteration.verdict {
+                Some(Verdict::Realizable) => Some(crate::engine::dead_ends::report(
+                    &loaded.engine,
+                    std::time::Duration::from_secs(crate::engine::dead_ends::DEAD_END_SECONDS),
+                )),
+                _ => None,
+            };
+            text.push_str(&view::iteration_text(&loaded.engine, &iteration, timings, dead_ends.as_ref()));
             done += 1;
         }
         Output::ok(text)

@@ -110,7 +110,14 @@ pub fn values_text(game: &Game, values: &[Value]) -> String {
 }
 
 /// The report of one iteration, as `:step` prints it.
-pub fn iteration_text(engine: &Engine, iteration: &Iteration, timings: Timings) -> String {
+/// One iteration as text; `dead_ends` is what a realizable verdict rests on (the
+/// session's search, `engine::dead_ends::report`).
+pub fn iteration_text(
+    engine: &Engine,
+    iteration: &Iteration,
+    timings: Timings,
+    dead_ends: Option<&crate::engine::dead_ends::Report>,
+) -> String {
     let mut out = if engine.method == crate::engine::Method::Symbolic {
         // A round of the fixpoint has no predicates or abstract game; its size is the
         // atoms of its regions.
@@ -155,14 +162,21 @@ pub fn iteration_text(engine: &Engine, iteration: &Iteration, timings: Timings) 
         }
     }
     if let Some(verdict) = &iteration.verdict {
-        out.push_str(&verdict_text(engine, verdict));
+        out.push_str(&verdict_text(engine, verdict, dead_ends));
     }
     out
 }
 
-pub fn verdict_text(engine: &Engine, verdict: &Verdict) -> String {
+pub fn verdict_text(
+    engine: &Engine,
+    verdict: &Verdict,
+    dead_ends: Option<&crate::engine::dead_ends::Report>,
+) -> String {
     match verdict {
-        Verdict::Realizable => "verdict: realizable (controller checked independently)\n".to_string(),
+        Verdict::Realizable => match dead_ends.and_then(|report| report.qualification(&engine.game)) {
+            Some(qualification) => format!("verdict: realizable (controller checked independently), {qualification}\n"),
+            None => "verdict: realizable (controller checked independently)\n".to_string(),
+        },
         Verdict::Unrealizable(witness) => {
             let knowledge = engine.certificate.as_ref().and_then(|certificate| match &certificate.evidence {
                 crate::certify::Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => {

@@ -250,7 +250,8 @@ fn environment_dead_ends_are_warned_about() {
     let stderr = text(&output.stderr);
     assert!(stderr.contains("warning: the environment has no move in 1 abstract state;"), "{stderr}");
     let report = json_of(&psg(&["solve", "--json", &path.to_string_lossy()]));
-    assert_eq!(report["dead_ends"], 1);
+    assert_eq!(report["dead_ends"]["abstract_states"], 1);
+    assert_eq!(report["dead_ends"]["verdict_rests_on_them"], true);
 }
 
 #[test]
@@ -387,4 +388,119 @@ fn seeding_from_full_observation_saves_iterations_and_keeps_the_verdict() {
     let output = psg(&["solve", "--seed-full-observation", "examples/deadline.psg"]);
     assert_eq!(output.status.code(), Some(0));
     assert!(text(&output.stderr).contains("--seed-full-observation does nothing here"), "{}", text(&output.stderr));
+}
+
+/// The `// expect:` lines of the blind robot: the verdict by the default reading and
+/// by `--dead-ends system-loses`.
+fn blind_robot_expects() -> (String, String) {
+    let source = std::fs::read_to_string(super::root().join("examples/blind_robot.psg")).unwrap_or_default();
+    let expect = |prefix: &str| {
+        source
+            .lines()
+            .find_map(|line| line.strip_prefix(prefix))
+            .map(|verdict| verdict.trim().to_string())
+            .unwrap_or_else(|| panic!("examples/blind_robot.psg has no `{prefix}` line"))
+    };
+    (expect("// expect:"), expect("// expect (--dead-ends system-loses):"))
+}
+
+/// A blind robot that wins only by pushing against the end of its range: the verdict
+/// line and the JSON say that the win rests on environment dead ends, with the state.
+#[test]
+fn a_realizable_verdict_that_rests_on_dead_ends_says_so() {
+    let (expected, _) = blind_robot_expects();
+    let output = psg(&["solve", "examples/blind_robot.psg"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    let verdict = stdout.lines().next().unwrap_or_default();
+    assert!(
+        verdict.contains(&format!(": {expected} (controller checked independently), by environment dead ends")),
+        "{verdict}"
+    );
+    assert!(verdict.contains("x = 4, u = right") && verdict.contains("--dead-ends system-loses"), "{verdict}");
+    let report = json_of(&psg(&["solve", "--json", "examples/blind_robot.psg"]));
+    assert_eq!(report["verdict"], expected.as_str());
+    let dead_ends = &report["dead_ends"];
+    assert_eq!(dead_ends["rule"], "env-loses");
+    assert_eq!(dead_ends["verdict_rests_on_them"], true);
+    assert_eq!(dead_ends["found"], true);
+    assert_eq!(dead_ends["example"]["x"], "4");
+    // A win that does not use dead ends says nothing of them.
+    let output = psg(&["solve", "examples/paper/example2.psg"]);
+    let verdict = text(&output.stdout).lines().next().unwrap_or_default().to_string();
+    assert!(verdict.ends_with(": realizable (controller checked independently)"), "{verdict}");
+    let report = json_of(&psg(&["solve", "--json", "examples/paper/example2.psg"]));
+    assert_eq!(report["dead_ends"]["verdict_rests_on_them"], false);
+    assert_eq!(report["dead_ends"]["found"], false);
+}
+
+/// `--dead-ends system-loses`: the blind robot is unrealizable, the certificate says
+/// which reading it is for, and `psg certify` checks that reading (without the field,
+/// the environment's run that ends in a dead end is not lost).
+#[test]
+fn dead_ends_system_loses_reads_a_dead_end_as_a_loss_of_the_system() {
+    let (_, strict) = blind_robot_expects();
+    let dir = scratch("system-loses");
+    let certificate = dir.join("robot.json");
+    let output = psg(&[
+        "solve",
+        "examples/blind_robot.psg",
+        "--dead-ends",
+        "system-loses",
+        "--certificate",
+        &certificate.to_string_lossy(),
+    ]);
+    assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    let verdict = stdout.lines().next().unwrap_or_default();
+    assert!(verdict.contains(&format!(": {strict} with these sensors")), "{verdict}");
+    assert!(verdict.contains("dead ends count against the system"), "{verdict}");
+    assert!(!text(&output.stderr).contains("the system wins there"), "no dead-end warning under system-loses");
+    let written = std::fs::read_to_string(&certificate).unwrap_or_default();
+    assert!(written.contains("\"dead_ends\": \"system-loses\""), "{written}");
+    let checked = psg(&["certify", "examples/blind_robot.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
+    let lax = dir.join("lax.json");
+    std::fs::write(&lax, written.replace("\"dead_ends\": \"system-loses\",", "")).unwrap_or_default();
+    let checked = psg(&["certify", "examples/blind_robot.psg", &lax.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(3), "{}", text(&checked.stdout));
+    assert!(text(&checked.stdout).contains("is safe and not stuck"), "{}", text(&checked.stdout));
+    // A game without reachable dead ends keeps its verdict under the stricter reading,
+    // and its controller's certificate passes the extra obligation.
+    let certificate = dir.join("room.json");
+    let output = psg(&[
+        "solve",
+        "examples/paper/example2.psg",
+        "--dead-ends",
+        "system-loses",
+        "--certificate",
+        &certificate.to_string_lossy(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stdout));
+    let report = json_of(&psg(&["solve", "--json", "--dead-ends", "system-loses", "examples/paper/example2.psg"]));
+    assert_eq!(report["dead_ends"]["rule"], "system-loses");
+    let checked = psg(&["certify", "examples/paper/example2.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
+}
+
+/// The checker itself checks the stricter reading: the blind robot's controller (push
+/// right forever), certified by the default reading, is rejected once its certificate
+/// says `system-loses`, naming the dead end.
+#[test]
+fn a_controller_that_pushes_into_a_dead_end_is_rejected_under_system_loses() {
+    let dir = scratch("pushes");
+    let certificate = dir.join("robot.json");
+    let output = psg(&["solve", "examples/blind_robot.psg", "--certificate", &certificate.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let written = std::fs::read_to_string(&certificate).unwrap_or_default();
+    let strict = dir.join("strict.json");
+    std::fs::write(&strict, written.replacen("\"model\":", "\"dead_ends\": \"system-loses\",\n  \"model\":", 1))
+        .unwrap_or_default();
+    let checked = psg(&["certify", "examples/blind_robot.psg", &strict.to_string_lossy()]);
+    let stdout = text(&checked.stdout);
+    assert_eq!(checked.status.code(), Some(3), "{stdout}");
+    assert!(stdout.contains("the environment can move from every state of memory state"), "{stdout}");
+    assert!(stdout.contains("x = 4"), "{stdout}");
+    let checked = psg(&["certify", "examples/blind_robot.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
 }
