@@ -16,6 +16,7 @@ pub mod ir;
 pub mod lsp;
 pub mod memory;
 pub mod output;
+pub mod progress;
 pub mod refine;
 pub mod repl;
 pub mod sensors;

@@ -11,6 +11,7 @@ mod emit;
 mod fmt;
 mod ir;
 mod lsp;
+mod progress;
 mod sensors;
 mod simulate;
 mod solve;

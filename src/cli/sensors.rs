@@ -48,7 +48,15 @@ pub fn sensors(path: &Path, design_options: &DesignOptions, options: &Options) -
     if options.emit_model.is_some() {
         psg::output::keep_going_when_stdout_fails();
     }
-    let report = match design(&source, design_options) {
+    // A terminal user sees which solve of the design runs; nothing for a pipe or a log.
+    let progress = super::progress::start("psg sensors", options.json, false);
+    let mut design_options = design_options.clone();
+    design_options.progress = progress.as_ref().map(|(reporter, _)| reporter.clone());
+    let designed = design(&source, &design_options);
+    if let Some((_, line)) = progress {
+        line.finish();
+    }
+    let report = match designed {
         Ok(report) => report,
         Err(DesignError::Model(diagnostics)) => {
             print_diagnostics(&diagnostics, path, &source);

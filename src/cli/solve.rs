@@ -151,6 +151,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     // progress stops and the step ends as interrupted.
     let over_memory = std::sync::Arc::new(AtomicBool::new(false));
     let watch = psg::memory::Watch::start(options.max_memory, over_memory.clone());
+    // A terminal user sees what is happening; nothing is drawn for a pipe or a log.
+    let progress = super::progress::start("psg solve", options.json, options.verbose);
+    engine.progress = progress.as_ref().map(|(reporter, _)| reporter.clone());
     psg::smt::interruptible(&over_memory, || {
         while engine.verdict.is_none() {
             let iteration = engine.step();
@@ -163,6 +166,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             }
         }
     });
+    if let Some((_, line)) = progress {
+        line.finish();
+    }
     let peak = watch.finish();
     let elapsed = started.elapsed().as_secs_f64();
     let verdict = match engine.verdict.clone() {

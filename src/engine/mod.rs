@@ -284,6 +284,8 @@ pub struct Engine {
     /// checker then also proves, with z3's quantifiers, that the environment can move
     /// from every environment memory state of a controller.
     pub dead_ends: crate::certify::DeadEnds,
+    /// Where the steps say what they are doing, for a progress line (`psg::progress`).
+    pub progress: Option<crate::progress::Reporter>,
 }
 
 /// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
@@ -317,6 +319,7 @@ impl Engine {
             as_written: None,
             lowering_checked: None,
             dead_ends: crate::certify::DeadEnds::default(),
+            progress: None,
         }
     }
 
@@ -411,6 +414,22 @@ impl Engine {
     /// anything it computed is kept: after an interrupt z3 answers unknown, and a phase
     /// may have carried on without the answers.
     pub fn step(&mut self) -> Iteration {
+        if let Some(progress) = &self.progress {
+            let (iteration, predicates) = (self.iterations.len() + 1, self.predicates.len());
+            progress.update(|status| {
+                status.iteration = iteration;
+                status.predicates = predicates;
+            });
+        }
+        let iteration = self.step_probing();
+        if let (Some(progress), true) = (&self.progress, iteration.abstract_states > 0) {
+            progress.update(|status| status.knowledge_sets = Some(iteration.abstract_states));
+        }
+        iteration
+    }
+
+    /// [`Engine::step`], with the `auto` probe's hand-over.
+    fn step_probing(&mut self) -> Iteration {
         if !self.probe || self.verdict.is_some() {
             return self.step_in_context();
         }

@@ -51,7 +51,7 @@ use crate::ir::{Formula, Game, Player, Rational, Sort, Term, VarId};
 use crate::syntax::format::format_source;
 
 /// Limits of a design.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct DesignOptions {
     /// The limits of each solve.
     pub limits: Limits,
@@ -62,11 +62,19 @@ pub struct DesignOptions {
     pub max_necessity_inputs: usize,
     /// Search a minimum-size set exactly only with at most this many candidates.
     pub max_minimum_candidates: usize,
+    /// Where each solve says what it is doing (`psg::progress`).
+    pub progress: Option<crate::progress::Reporter>,
 }
 
 impl Default for DesignOptions {
     fn default() -> Self {
-        DesignOptions { limits: Limits::default(), budget: None, max_necessity_inputs: 6, max_minimum_candidates: 12 }
+        DesignOptions {
+            limits: Limits::default(),
+            budget: None,
+            max_necessity_inputs: 6,
+            max_minimum_candidates: 12,
+            progress: None,
+        }
     }
 }
 
@@ -308,6 +316,13 @@ struct Designer {
 }
 
 impl Designer {
+    /// Says which solve of the design runs next, for the progress line.
+    fn stage(&self, stage: impl Into<String>) {
+        if let Some(progress) = &self.options.progress {
+            progress.stage(stage);
+        }
+    }
+
     /// Per-solve limits, cut to what is left of the budget; `None` when it is spent.
     fn limits(&self) -> Option<Limits> {
         let mut limits = self.options.limits;
@@ -346,6 +361,7 @@ impl Designer {
         };
         let started = Instant::now();
         let mut engine = Engine::new(game, limits);
+        engine.progress = self.options.progress.clone();
         // Not applicable leaves the CEGAR engine in place, which decides every game.
         let _ = engine.choose(choice);
         let verdict = engine.run().clone();
@@ -569,7 +585,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let started = Instant::now();
     let (_, checked) = check_source(source);
     let Some(game) = checked.game else { return Err(DesignError::Model(checked.diagnostics)) };
-    let designer = Designer { options: *options, deadline: options.budget.map(|budget| started + budget) };
+    let designer = Designer { options: options.clone(), deadline: options.budget.map(|budget| started + budget) };
 
     let sensor_of = |game: &Game, var: VarId| -> Formula {
         game.sensors.iter().find(|s| s.var == var).map_or(Formula::Const(false), |s| s.condition.clone())
@@ -593,6 +609,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         })
         .collect();
 
+    designer.stage("the model as it is");
     let (original, engine) = designer.solve(game.clone());
     let mut report = SensorReport {
         verdict: DesignVerdict::Inconclusive,
@@ -645,6 +662,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
                     for sensor in blind.sensors.iter_mut().filter(|s| s.var == var) {
                         sensor.condition = Formula::Const(false);
                     }
+                    designer.stage(format!("without observing {}", game.var(var).name));
                     let (run, _) = designer.solve(blind);
                     let (status, reason) = match outcome_of(&run) {
                         Outcome::Realizable => ("not needed", None),
@@ -668,6 +686,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     // Every input observed, the symbolic engine applies unless a predicate sensor or the
     // game rules it out; its winning region's atoms are exact where CEGAR's predicates
     // are whatever refinement happened to need.
+    designer.stage("with every input observed");
     let (full_run, full_engine) = designer.solve_with(full, EngineChoice::Auto);
     report.full_observation = Some(full_run.clone());
     match outcome_of(&full_run) {
@@ -878,6 +897,8 @@ impl SetSolver<'_> {
         let (_, checked) = check_source(&text);
         let done = match checked.game {
             Some(game) => {
+                let plural = if set.len() == 1 { "" } else { "s" };
+                self.designer.stage(format!("with {} candidate sensor{plural}", set.len()));
                 let (summary, _) = self.designer.solve(game);
                 let outcome = outcome_of(&summary);
                 (summary, outcome)

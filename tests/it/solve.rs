@@ -504,3 +504,56 @@ fn a_controller_that_pushes_into_a_dead_end_is_rejected_under_system_loses() {
     let checked = psg(&["certify", "examples/blind_robot.psg", &certificate.to_string_lossy()]);
     assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
 }
+
+/// Runs psg with stdout and stderr on a pseudo-terminal (`script` from util-linux), as a
+/// user at a terminal would: what the terminal showed.
+#[cfg(target_os = "linux")]
+fn at_a_terminal(args: &[&str]) -> String {
+    let command = std::iter::once(env!("CARGO_BIN_EXE_psg"))
+        .chain(args.iter().copied())
+        .map(|word| format!("'{word}'"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let output = std::process::Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(super::root())
+        .env("NO_COLOR", "1")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap_or_else(|error| panic!("cannot run `script` (util-linux) for a pseudo-terminal: {error}"));
+    text(&output.stdout)
+}
+
+/// At a terminal, `psg solve` and `psg sensors` show one progress line on stderr,
+/// rewritten in place and erased before the verdict; never with `--json`.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_terminal_user_sees_a_progress_line_that_is_erased_before_the_verdict() {
+    let shown = at_a_terminal(&["solve", "examples/blind_robot.psg", "--dead-ends", "system-loses"]);
+    let first = shown.find("\rpsg solve: ").unwrap_or_else(|| panic!("no progress line: {shown:?}"));
+    let verdict = shown.find("examples/blind_robot.psg: unrealizable").unwrap_or_else(|| panic!("{shown:?}"));
+    assert!(first < verdict, "{shown:?}");
+    assert!(shown[..verdict].ends_with("\r\x1b[K"), "the line is erased before the verdict: {shown:?}");
+    assert!(!shown[..verdict].contains('\n'), "one line, rewritten in place: {shown:?}");
+    let shown = at_a_terminal(&["sensors", "examples/sensors/hopeless.psg"]);
+    assert!(shown.contains("\rpsg sensors: the model as it is: "), "{shown:?}");
+    let shown = at_a_terminal(&["solve", "--json", "examples/blind_robot.psg"]);
+    assert!(!shown.contains("psg solve:") && !shown.contains("\x1b[K"), "{shown:?}");
+}
+
+/// When stderr is not a terminal (a pipe, a log), nothing is added to it: `psg solve`
+/// of a model without warnings writes nothing on stderr, and `psg sensors` only what
+/// it wrote before there was a progress line.
+#[test]
+fn no_progress_line_when_stderr_is_not_a_terminal() {
+    let output = psg(&["solve", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert_eq!(text(&output.stderr), "", "psg solve's stderr");
+    let output = psg(&["sensors", "examples/sensors/hopeless.psg"]);
+    let stderr = text(&output.stderr);
+    assert!(!stderr.contains("psg sensors:") && !stderr.contains('\r'), "{stderr:?}");
+    let output = psg(&["solve", "--json", "examples/blind_robot.psg"]);
+    let stderr = text(&output.stderr);
+    assert!(!stderr.contains("psg solve:") && !stderr.contains('\r'), "{stderr:?}");
+    json_of(&output);
+}
