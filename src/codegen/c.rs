@@ -88,11 +88,13 @@ const LOWERCASE_MACROS: &[&str] = &[
 const MEMBERS: &[&str] = &["turn", "status", "is_move"];
 
 /// Whether a model name cannot be a struct member as it is: a keyword, reserved
-/// (a leading underscore), or possibly a macro.
+/// (a leading underscore), possibly a macro, or in the generator's `psg_` namespace
+/// (a member may share a typedef's name, but a reader should not have to know that).
 fn unsafe_member(name: &str) -> bool {
     KEYWORDS.contains(&name)
         || LOWERCASE_MACROS.contains(&name)
         || name.starts_with('_')
+        || name.starts_with("psg_")
         || !name.bytes().any(|b| b.is_ascii_lowercase())
 }
 
