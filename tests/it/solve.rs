@@ -535,8 +535,12 @@ fn a_terminal_user_sees_a_progress_line_that_is_erased_before_the_verdict() {
     assert!(first < verdict, "{shown:?}");
     assert!(shown[..verdict].ends_with("\r\x1b[K"), "the line is erased before the verdict: {shown:?}");
     assert!(!shown[..verdict].contains('\n'), "one line, rewritten in place: {shown:?}");
+    // What the line says depends on when it is drawn (the first frame comes at once,
+    // before the design names its first solve); `progress::tests` test the words.
     let shown = at_a_terminal(&["sensors", "examples/sensors/hopeless.psg"]);
-    assert!(shown.contains("\rpsg sensors: the model as it is: "), "{shown:?}");
+    let first = shown.find("\rpsg sensors: ").unwrap_or_else(|| panic!("no progress line: {shown:?}"));
+    let report = shown.find("\r\x1b[K").unwrap_or_else(|| panic!("the line is not erased: {shown:?}"));
+    assert!(first < report, "{shown:?}");
     let shown = at_a_terminal(&["solve", "--json", "examples/blind_robot.psg"]);
     assert!(!shown.contains("psg solve:") && !shown.contains("\x1b[K"), "{shown:?}");
 }
