@@ -15,7 +15,8 @@ pub struct Status {
     /// The iteration running (from 1; 0 before the first).
     pub iteration: usize,
     pub predicates: usize,
-    /// The knowledge sets of the last abstract game built, once there is one.
+    /// The knowledge sets of the iteration's abstract game so far (the engine counts
+    /// them after every batch it builds), once there is one.
     pub knowledge_sets: Option<usize>,
 }
 

@@ -419,6 +419,7 @@ impl Engine {
             progress.update(|status| {
                 status.iteration = iteration;
                 status.predicates = predicates;
+                status.knowledge_sets = None;
             });
         }
         let iteration = self.step_probing();
@@ -521,14 +522,20 @@ impl Engine {
         // many solver calls the abstraction makes, in which order) cannot change what
         // another finds: the predicates depend only on the game, the predicates and the
         // abstract game.
-        let (game, predicates, max_states, whole_game, dead_ends) =
-            (&self.game, &self.predicates, self.limits.max_states, self.whole_game, self.dead_ends);
+        let (game, predicates, max_states, whole_game, dead_ends, progress) =
+            (&self.game, &self.predicates, self.limits.max_states, self.whole_game, self.dead_ends, &self.progress);
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
             // Built on demand: a controller found in part of the game is checked to
             // reach only built sets, and an environment win in part of it is real.
             let limits = AbstractionLimits { max_states, deadline };
-            let built = abstractor.build_on_demand(limits, |partial| crate::game::demand(partial, whole_game))?;
+            let built = abstractor.build_on_demand(limits, |partial| {
+                // Asked after every batch of sets built: the progress line's live count.
+                if let Some(progress) = progress {
+                    progress.update(|status| status.knowledge_sets = Some(partial.sets.len()));
+                }
+                crate::game::demand(partial, whole_game)
+            })?;
             Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
         iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);
