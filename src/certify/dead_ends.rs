@@ -125,3 +125,21 @@ fn dead_end(game: &Game, encoder: &mut Encoder, solver: &SmtSolver, obligation: 
         format!("the environment has no move from {state} (a dead end, and the system loses there)"),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_reading_has_one_name_on_the_command_line_in_json_and_in_certificates() {
+        for rule in [DeadEnds::EnvironmentLoses, DeadEnds::SystemLoses] {
+            assert_eq!(DeadEnds::from_name(rule.name()), Some(rule));
+            assert_eq!(serde_json::to_string(&rule).ok(), Some(format!("\"{}\"", rule.name())));
+            assert_eq!(rule.to_string(), rule.name());
+        }
+        assert_eq!(DeadEnds::from_name("system-wins"), None);
+        // A certificate without the field is psg's default reading.
+        assert!(DeadEnds::default().is_default());
+        assert_eq!(DeadEnds::default(), DeadEnds::EnvironmentLoses);
+    }
+}
