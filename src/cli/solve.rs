@@ -204,7 +204,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         }
         _ => Some(Report {
             abstract_states: engine.last_game.as_ref().map_or(0, |game| game.dead_ends),
-            search: Search::Undecided,
+            search: Search::NotRun,
             place: "",
         }),
     };
@@ -212,12 +212,18 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         if report.abstract_states > 0 {
             warnings.push(dead_end_warning(report.abstract_states));
         }
-        if let Search::Found(state) = &report.search {
-            warnings.push(format!(
+        match &report.search {
+            Search::Found(state) => warnings.push(format!(
                 "the environment has no move from {}, e.g. {}; the system wins there by the dead-end rule — often a modelling mistake (a guard or a range that leaves out a case)",
                 report.place,
                 psg::engine::dead_ends::state_text(&engine.game, state)
-            ));
+            )),
+            // Said, not left out: the verdict line cannot say that the win does not rest
+            // on dead ends.
+            Search::Undecided if report.abstract_states == 0 => warnings.push(format!(
+                "the search for a state where the environment has no move did not finish (at most {DEAD_END_SECONDS} s, never past --timeout), so whether the win rests on such states is not known; `--dead-ends system-loses` decides without them"
+            )),
+            _ => {}
         }
     }
     let qualification = match (&verdict, &report) {
@@ -392,7 +398,7 @@ fn dead_ends_json(engine: &Engine, rule: DeadEnds, verdict: &Verdict, report: Op
             let (found, state) = match &report.search {
                 Search::Found(state) => (json!(true), example(state)),
                 Search::None => (json!(false), serde_json::Value::Null),
-                Search::Undecided => (serde_json::Value::Null, serde_json::Value::Null),
+                Search::Undecided | Search::NotRun => (serde_json::Value::Null, serde_json::Value::Null),
             };
             let rests = match verdict {
                 Verdict::Realizable => json!(report.verdict_rests_on_them()),

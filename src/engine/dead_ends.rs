@@ -35,6 +35,8 @@ pub enum Search {
     /// z3 could not tell (its time budget, an unknown, a projection that gave up), or
     /// there was nowhere to look (no abstract game and no controller).
     Undecided,
+    /// Not looked for (`--no-dead-end-search`, or no realizable verdict).
+    NotRun,
 }
 
 /// What a realizable verdict under `env-loses` rests on, for the verdict line, the
@@ -217,4 +219,46 @@ fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Searc
             Answer::Unknown(_) => Search::Undecided,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solved(source: &str) -> super::super::Engine {
+        let (_, checked) = crate::check::check_source(source);
+        let mut engine = super::super::Engine::new(checked.game.expect("the model checks"), Default::default());
+        engine.run();
+        engine
+    }
+
+    /// The blind robot wins by pushing into the end of its range: the report finds the
+    /// dead end and qualifies the verdict; with no time it cannot tell, and says nothing
+    /// it does not know.
+    #[test]
+    fn the_report_finds_the_blind_robots_dead_end_and_qualifies_the_verdict() {
+        let engine = solved(include_str!("../../examples/blind_robot.psg"));
+        assert_eq!(engine.verdict.as_ref().map(|verdict| verdict.name()), Some("realizable"));
+        let found = report(&engine, Duration::from_secs(DEAD_END_SECONDS));
+        let Search::Found(state) = &found.search else { panic!("no dead end found: {found:?}") };
+        assert_eq!(state_text(&engine.game, state), "x = 4, u = right");
+        let qualification = found.qualification(&engine.game).expect("the verdict rests on dead ends");
+        assert!(qualification.starts_with("by environment dead ends:"), "{qualification}");
+        assert!(qualification.contains("(e.g. x = 4, u = right)"), "{qualification}");
+        let rushed = report(&engine, Duration::ZERO);
+        assert_eq!(rushed.search, Search::Undecided);
+        assert_eq!(rushed.qualification(&engine.game), None);
+    }
+
+    /// Under `system-loses` the dead ends are unsafe: the spec names the environment's
+    /// states with no move, and the robot's game becomes unrealizable.
+    #[test]
+    fn system_loses_makes_the_dead_end_unsafe() {
+        let (_, checked) = crate::check::check_source(include_str!("../../examples/blind_robot.psg"));
+        let game = checked.game.expect("the model checks");
+        let strict = system_loses(game.clone(), None).expect("the move projects");
+        assert_eq!(strict.specs.len(), game.specs.len() + 1);
+        let mut engine = super::super::Engine::new(strict, Default::default());
+        assert_eq!(engine.run().name(), "unrealizable");
+    }
 }
