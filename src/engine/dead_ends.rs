@@ -3,12 +3,16 @@
 //! which is rarely what a modeller means, and the abstract game shows it only when a
 //! whole knowledge set has no move: a set with one concrete dead end among states that
 //! can move looks normal. This asks z3 for one such state, with "the environment can
-//! move" computed once per game as ∃ next state. T₂ (quantifier elimination).
+//! move" computed once per game as ∃ next state. T₂ (quantifier elimination); [`report`]
+//! gathers what a realizable verdict rests on, for the verdict line, the JSON and the
+//! REPL, so that a win by dead ends is said in the verdict and not only in a warning.
 //!
 //! It also makes the stricter reading, `--dead-ends system-loses`, a game of its own:
 //! [`system_loses`] adds the spec `always not (turn == environment && !CanMove)`, so
-//! that every engine, the explicit solver and the certificate checker see dead ends as
-//! unsafe without knowing of the option.
+//! that every engine and the explicit solver see dead ends as unsafe without knowing
+//! of the option. The certificate says which reading it is for, and the checker proves
+//! that a controller's environment can move by itself (`certify::environment_moves`),
+//! without this spec.
 
 use std::time::{Duration, Instant};
 
