@@ -201,6 +201,251 @@ fn generated_code_compiles_when_model_names_are_reserved_in_the_language() {
     assert!(output.status.success(), "{} does not compile as GNU C:\n{}", source.display(), text(&output.stderr));
 }
 
+/// Words that are reserved, predefined or the generator's own somewhere in C (with the
+/// headers the file includes and GCC's GNU modes), Rust and Python: written out here,
+/// not taken from the generator, so that the test does not share its lists.
+const RESERVED: &[&str] = &[
+    // C keywords up to C23, GCC's, the headers' macros and functions.
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "_Bool",
+    "_Complex",
+    "_Generic",
+    "_Static_assert",
+    "alignas",
+    "alignof",
+    "constexpr",
+    "nullptr",
+    "static_assert",
+    "thread_local",
+    "typeof",
+    "asm",
+    "NULL",
+    "EOF",
+    "BUFSIZ",
+    "INT64_MAX",
+    "stdin",
+    "stdout",
+    "stderr",
+    "errno",
+    "linux",
+    "unix",
+    "free",
+    "exit",
+    "div",
+    "index",
+    "printf",
+    "strcmp",
+    "memset",
+    "size_t",
+    "int64_t",
+    "FILE",
+    // Rust keywords and the prelude's names.
+    "as",
+    "crate",
+    "fn",
+    "impl",
+    "in",
+    "let",
+    "loop",
+    "match",
+    "mod",
+    "move",
+    "mut",
+    "pub",
+    "ref",
+    "self",
+    "Self",
+    "super",
+    "trait",
+    "type",
+    "unsafe",
+    "use",
+    "where",
+    "async",
+    "await",
+    "dyn",
+    "abstract",
+    "become",
+    "box",
+    "final",
+    "macro",
+    "override",
+    "priv",
+    "unsized",
+    "virtual",
+    "yield",
+    "try",
+    "gen",
+    "Option",
+    "Some",
+    "None",
+    "Result",
+    "Ok",
+    "Err",
+    "Vec",
+    "String",
+    "Box",
+    "Default",
+    "Clone",
+    "Copy",
+    "Debug",
+    "str",
+    "u8",
+    "i64",
+    "usize",
+    "f64",
+    "std",
+    "core",
+    "fmt",
+    // Python keywords.
+    "False",
+    "True",
+    "and",
+    "assert",
+    "class",
+    "def",
+    "del",
+    "elif",
+    "except",
+    "finally",
+    "from",
+    "global",
+    "import",
+    "is",
+    "lambda",
+    "nonlocal",
+    "or",
+    "pass",
+    "raise",
+    "with",
+    "_",
+    "__init__",
+    "__class__",
+    // The generator's own names.
+    "psg_turn",
+    "psg_observation",
+    "psg_step",
+    "psg_q",
+    "PSG_SYSTEM",
+    "main",
+    "obs",
+    "err",
+    "ctl",
+    "line",
+    "status",
+    "is_move",
+    "visible",
+    "value",
+    "Turn",
+    "Observation",
+    "Output",
+    "Controller",
+    "StepError",
+    "Rational",
+    "Reading",
+    "Q",
+    "gcd",
+    "norm",
+    "q",
+    "of",
+    "add",
+    "mul",
+    "cmp",
+    "valid",
+    "number",
+    "EDGES",
+    "LETTERS",
+    "sys",
+    "re",
+    "Fraction",
+    "dataclass",
+    "Optional",
+    "Union",
+    "m_x",
+    "m_",
+];
+
+/// A model with every word of [`RESERVED`] and of Python's own keyword list as a model
+/// name, in turn a predicate sensor (a field of the observation, read by the keys, as
+/// an input is), an enum type and an enum value: its controller compiles and steps as
+/// psg's in C, Rust and Python. (Sensors rather than inputs: a hundred observed inputs
+/// take the engines minutes; every sensor here reads one predicate.)
+#[test]
+fn generated_code_compiles_when_every_reserved_word_is_a_model_name() {
+    let python = Command::new("python3")
+        .args(["-c", "import keyword; print(' '.join(keyword.kwlist + keyword.softkwlist))"])
+        .output()
+        .expect("runs python3");
+    let mut words: Vec<String> = RESERVED.iter().map(|word| word.to_string()).collect();
+    words.extend(text(&python.stdout).split_whitespace().map(str::to_string));
+    // Names psg itself reserves cannot be model names; each word is used once (enum
+    // values share one namespace with every other name).
+    let mut seen = std::collections::BTreeSet::new();
+    words.retain(|word| !psg::syntax::lexer::KEYWORDS.contains(&word.as_str()) && seen.insert(word.clone()));
+    let (mut sensors, mut enums, mut values) = (Vec::new(), Vec::new(), Vec::new());
+    for (index, word) in words.iter().enumerate() {
+        match index % 3 {
+            0 => sensors.push(word.clone()),
+            1 => enums.push(word.clone()),
+            _ => values.push(word.clone()),
+        }
+    }
+    let mut model = String::from("game keywords\n\nenum Dir { go_up, go_down }\n");
+    for (index, ty) in enums.iter().enumerate() {
+        model.push_str(&format!("enum {ty} {{ value_of_{index} }}\n"));
+    }
+    model.push_str(&format!("enum Words {{ {} }}\n\n", values.join(", ")));
+    model.push_str("input position: real\ninput word: Words\noutput dir: Dir\n\n");
+    model.push_str("observe position always\nobserve word always\n");
+    for sensor in &sensors {
+        model.push_str(&format!("sensor {sensor}: position >= 2\n"));
+    }
+    model.push_str(&format!("\ninit position == 2 && dir == go_down && word == {}\n\n", values[0]));
+    model.push_str("environment {\n  when dir == go_up: position' == position + 1\n  when dir == go_down: position' == position - 1\n}\n\n");
+    model.push_str("always not (position <= 0 || position >= 4)\n");
+    let dir = scratch("keywords-model");
+    let path = dir.join("keywords.psg");
+    std::fs::write(&path, &model).expect("writes the model");
+    let (_, checked) = psg::check::check_source(&model);
+    assert!(!checked.has_errors(), "the model does not check: {:?}\n{model}", checked.diagnostics);
+    let path = path.display().to_string();
+    for language in [Language::C, Language::Rust, Language::Python] {
+        agrees("keywords", language, &[&path]);
+    }
+}
+
 /// Exactness on a boundary: Example 2's controller decides `x < 7` by exact rationals,
 /// where 7 - 10⁻¹⁸ (not representable apart from 7 in a double) is still below 7.
 #[test]
