@@ -278,6 +278,14 @@ pub struct Engine {
     pub as_written: Option<Result<Game, String>>,
     /// The outcome of that comparison, made once: neither game changes.
     lowering_checked: Option<Result<usize, crate::certify::Rejection>>,
+    /// How the game reads an environment state with no move. Under `SystemLoses` the
+    /// caller has given the engine the game with the dead-end spec
+    /// ([`dead_ends::system_loses`]); the engine marks its certificates so, and the
+    /// checker then also proves, with z3's quantifiers, that the environment can move
+    /// from every environment memory state of a controller.
+    pub dead_ends: crate::certify::DeadEnds,
+    /// Where the steps say what they are doing, for a progress line (`psg::progress`).
+    pub progress: Option<crate::progress::Reporter>,
 }
 
 /// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
@@ -310,6 +318,8 @@ impl Engine {
             probe: false,
             as_written: None,
             lowering_checked: None,
+            dead_ends: crate::certify::DeadEnds::default(),
+            progress: None,
         }
     }
 
@@ -404,6 +414,23 @@ impl Engine {
     /// anything it computed is kept: after an interrupt z3 answers unknown, and a phase
     /// may have carried on without the answers.
     pub fn step(&mut self) -> Iteration {
+        if let Some(progress) = &self.progress {
+            let (iteration, predicates) = (self.iterations.len() + 1, self.predicates.len());
+            progress.update(|status| {
+                status.iteration = iteration;
+                status.predicates = predicates;
+                status.knowledge_sets = None;
+            });
+        }
+        let iteration = self.step_probing();
+        if let (Some(progress), true) = (&self.progress, iteration.abstract_states > 0) {
+            progress.update(|status| status.knowledge_sets = Some(iteration.abstract_states));
+        }
+        iteration
+    }
+
+    /// [`Engine::step`], with the `auto` probe's hand-over.
+    fn step_probing(&mut self) -> Iteration {
         if !self.probe || self.verdict.is_some() {
             return self.step_in_context();
         }
@@ -495,14 +522,20 @@ impl Engine {
         // many solver calls the abstraction makes, in which order) cannot change what
         // another finds: the predicates depend only on the game, the predicates and the
         // abstract game.
-        let (game, predicates, max_states, whole_game) =
-            (&self.game, &self.predicates, self.limits.max_states, self.whole_game);
+        let (game, predicates, max_states, whole_game, dead_ends, progress) =
+            (&self.game, &self.predicates, self.limits.max_states, self.whole_game, self.dead_ends, &self.progress);
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
             // Built on demand: a controller found in part of the game is checked to
             // reach only built sets, and an environment win in part of it is real.
             let limits = AbstractionLimits { max_states, deadline };
-            let built = abstractor.build_on_demand(limits, |partial| crate::game::demand(partial, whole_game))?;
+            let built = abstractor.build_on_demand(limits, |partial| {
+                // Asked after every batch of sets built: the progress line's live count.
+                if let Some(progress) = progress {
+                    progress.update(|status| status.knowledge_sets = Some(partial.sets.len()));
+                }
+                crate::game::demand(partial, whole_game)
+            })?;
             Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
         iteration.costs.abstraction = cost(started, Phase::Abstraction, calls);
@@ -540,7 +573,7 @@ impl Engine {
             let calls = solver_calls(Phase::Verification);
             let controller = certificate::controller(game, predicates, &abstract_game, &solution);
             let certified = controller.map(|controller| {
-                let certificate = Certificate::new(game, Evidence::Realizable { controller });
+                let certificate = Certificate::new(game, Evidence::Realizable { controller }).reading(dead_ends);
                 let checked = crate::certify::check(game, &certificate, timeout);
                 (certificate, checked)
             });
@@ -722,7 +755,8 @@ impl Engine {
                 let certificate = Certificate::new(
                     &self.game,
                     Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
-                );
+                )
+                .reading(self.dead_ends);
                 let checked = crate::certify::check(&self.game, &certificate, self.remaining());
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
                 self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
@@ -778,7 +812,8 @@ impl Engine {
         let certificate = Certificate::new(
             &self.game,
             Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: Some(strategy) },
-        );
+        )
+        .reading(self.dead_ends);
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, Phase::Verification, calls);
         if interrupted() {

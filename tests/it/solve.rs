@@ -250,7 +250,8 @@ fn environment_dead_ends_are_warned_about() {
     let stderr = text(&output.stderr);
     assert!(stderr.contains("warning: the environment has no move in 1 abstract state;"), "{stderr}");
     let report = json_of(&psg(&["solve", "--json", &path.to_string_lossy()]));
-    assert_eq!(report["dead_ends"], 1);
+    assert_eq!(report["dead_ends"]["abstract_states"], 1);
+    assert_eq!(report["dead_ends"]["verdict_rests_on_them"], true);
 }
 
 #[test]
@@ -422,4 +423,176 @@ fn a_hint_line_gives_initial_predicates() {
     assert!(!stdout.lines().any(|line| line.contains("h == on   (hint)")), "{stdout}");
     let ir = text(&psg(&["ir", &file.display().to_string()]).stdout);
     assert!(ir.contains("hints:"), "psg ir does not show the hints:\n{ir}");
+}
+
+/// The `// expect:` lines of the blind robot: the verdict by the default reading and
+/// by `--dead-ends system-loses`.
+fn blind_robot_expects() -> (String, String) {
+    let source = std::fs::read_to_string(super::root().join("examples/blind_robot.psg")).unwrap_or_default();
+    let expect = |prefix: &str| {
+        source
+            .lines()
+            .find_map(|line| line.strip_prefix(prefix))
+            .map(|verdict| verdict.trim().to_string())
+            .unwrap_or_else(|| panic!("examples/blind_robot.psg has no `{prefix}` line"))
+    };
+    (expect("// expect:"), expect("// expect (--dead-ends system-loses):"))
+}
+
+/// A blind robot that wins only by pushing against the end of its range: the verdict
+/// line and the JSON say that the win rests on environment dead ends, with the state.
+#[test]
+fn a_realizable_verdict_that_rests_on_dead_ends_says_so() {
+    let (expected, _) = blind_robot_expects();
+    let output = psg(&["solve", "examples/blind_robot.psg"]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    let verdict = stdout.lines().next().unwrap_or_default();
+    assert!(
+        verdict.contains(&format!(": {expected} (controller checked independently), by environment dead ends")),
+        "{verdict}"
+    );
+    assert!(verdict.contains("x = 4, u = right") && verdict.contains("--dead-ends system-loses"), "{verdict}");
+    let report = json_of(&psg(&["solve", "--json", "examples/blind_robot.psg"]));
+    assert_eq!(report["verdict"], expected.as_str());
+    let dead_ends = &report["dead_ends"];
+    assert_eq!(dead_ends["rule"], "env-loses");
+    assert_eq!(dead_ends["verdict_rests_on_them"], true);
+    assert_eq!(dead_ends["found"], true);
+    assert_eq!(dead_ends["example"]["x"], "4");
+    // A win that does not use dead ends says nothing of them.
+    let output = psg(&["solve", "examples/paper/example2.psg"]);
+    let verdict = text(&output.stdout).lines().next().unwrap_or_default().to_string();
+    assert!(verdict.ends_with(": realizable (controller checked independently)"), "{verdict}");
+    let report = json_of(&psg(&["solve", "--json", "examples/paper/example2.psg"]));
+    assert_eq!(report["dead_ends"]["verdict_rests_on_them"], false);
+    assert_eq!(report["dead_ends"]["found"], false);
+}
+
+/// `--dead-ends system-loses`: the blind robot is unrealizable, the certificate says
+/// which reading it is for, and `psg certify` checks that reading (without the field,
+/// the environment's run that ends in a dead end is not lost).
+#[test]
+fn dead_ends_system_loses_reads_a_dead_end_as_a_loss_of_the_system() {
+    let (_, strict) = blind_robot_expects();
+    let dir = scratch("system-loses");
+    let certificate = dir.join("robot.json");
+    let output = psg(&[
+        "solve",
+        "examples/blind_robot.psg",
+        "--dead-ends",
+        "system-loses",
+        "--certificate",
+        &certificate.to_string_lossy(),
+    ]);
+    assert_eq!(output.status.code(), Some(10), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    let verdict = stdout.lines().next().unwrap_or_default();
+    assert!(verdict.contains(&format!(": {strict} with these sensors")), "{verdict}");
+    assert!(verdict.contains("dead ends count against the system"), "{verdict}");
+    assert!(!text(&output.stderr).contains("the system wins there"), "no dead-end warning under system-loses");
+    let written = std::fs::read_to_string(&certificate).unwrap_or_default();
+    assert!(written.contains("\"dead_ends\": \"system-loses\""), "{written}");
+    let checked = psg(&["certify", "examples/blind_robot.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
+    let lax = dir.join("lax.json");
+    std::fs::write(&lax, written.replace("\"dead_ends\": \"system-loses\",", "")).unwrap_or_default();
+    let checked = psg(&["certify", "examples/blind_robot.psg", &lax.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(3), "{}", text(&checked.stdout));
+    assert!(text(&checked.stdout).contains("is safe and not stuck"), "{}", text(&checked.stdout));
+    // A game without reachable dead ends keeps its verdict under the stricter reading,
+    // and its controller's certificate passes the extra obligation.
+    let certificate = dir.join("room.json");
+    let output = psg(&[
+        "solve",
+        "examples/paper/example2.psg",
+        "--dead-ends",
+        "system-loses",
+        "--certificate",
+        &certificate.to_string_lossy(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stdout));
+    let report = json_of(&psg(&["solve", "--json", "--dead-ends", "system-loses", "examples/paper/example2.psg"]));
+    assert_eq!(report["dead_ends"]["rule"], "system-loses");
+    let checked = psg(&["certify", "examples/paper/example2.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
+}
+
+/// The checker itself checks the stricter reading: the blind robot's controller (push
+/// right forever), certified by the default reading, is rejected once its certificate
+/// says `system-loses`, naming the dead end.
+#[test]
+fn a_controller_that_pushes_into_a_dead_end_is_rejected_under_system_loses() {
+    let dir = scratch("pushes");
+    let certificate = dir.join("robot.json");
+    let output = psg(&["solve", "examples/blind_robot.psg", "--certificate", &certificate.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let written = std::fs::read_to_string(&certificate).unwrap_or_default();
+    let strict = dir.join("strict.json");
+    std::fs::write(&strict, written.replacen("\"model\":", "\"dead_ends\": \"system-loses\",\n  \"model\":", 1))
+        .unwrap_or_default();
+    let checked = psg(&["certify", "examples/blind_robot.psg", &strict.to_string_lossy()]);
+    let stdout = text(&checked.stdout);
+    assert_eq!(checked.status.code(), Some(3), "{stdout}");
+    assert!(stdout.contains("the environment can move from every state of memory state"), "{stdout}");
+    assert!(stdout.contains("x = 4"), "{stdout}");
+    let checked = psg(&["certify", "examples/blind_robot.psg", &certificate.to_string_lossy()]);
+    assert_eq!(checked.status.code(), Some(0), "{}", text(&checked.stdout));
+}
+
+/// Runs psg with stdout and stderr on a pseudo-terminal (`script` from util-linux), as a
+/// user at a terminal would: what the terminal showed.
+#[cfg(target_os = "linux")]
+fn at_a_terminal(args: &[&str]) -> String {
+    let command = std::iter::once(env!("CARGO_BIN_EXE_psg"))
+        .chain(args.iter().copied())
+        .map(|word| format!("'{word}'"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let output = std::process::Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(super::root())
+        .env("NO_COLOR", "1")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap_or_else(|error| panic!("cannot run `script` (util-linux) for a pseudo-terminal: {error}"));
+    text(&output.stdout)
+}
+
+/// At a terminal, `psg solve` and `psg sensors` show one progress line on stderr,
+/// rewritten in place and erased before the verdict; never with `--json`.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_terminal_user_sees_a_progress_line_that_is_erased_before_the_verdict() {
+    let shown = at_a_terminal(&["solve", "examples/blind_robot.psg", "--dead-ends", "system-loses"]);
+    let first = shown.find("\rpsg solve: ").unwrap_or_else(|| panic!("no progress line: {shown:?}"));
+    let verdict = shown.find("examples/blind_robot.psg: unrealizable").unwrap_or_else(|| panic!("{shown:?}"));
+    assert!(first < verdict, "{shown:?}");
+    assert!(shown[..verdict].ends_with("\r\x1b[K"), "the line is erased before the verdict: {shown:?}");
+    assert!(!shown[..verdict].contains('\n'), "one line, rewritten in place: {shown:?}");
+    // What the line says depends on when it is drawn (the first frame comes at once,
+    // before the design names its first solve); `progress::tests` test the words.
+    let shown = at_a_terminal(&["sensors", "examples/sensors/hopeless.psg"]);
+    let first = shown.find("\rpsg sensors: ").unwrap_or_else(|| panic!("no progress line: {shown:?}"));
+    let report = shown.find("\r\x1b[K").unwrap_or_else(|| panic!("the line is not erased: {shown:?}"));
+    assert!(first < report, "{shown:?}");
+    let shown = at_a_terminal(&["solve", "--json", "examples/blind_robot.psg"]);
+    assert!(!shown.contains("psg solve:") && !shown.contains("\x1b[K"), "{shown:?}");
+}
+
+/// When stderr is not a terminal (a pipe, a log), nothing is added to it: `psg solve`
+/// of a model without warnings writes nothing on stderr, and `psg sensors` only what
+/// it wrote before there was a progress line.
+#[test]
+fn no_progress_line_when_stderr_is_not_a_terminal() {
+    let output = psg(&["solve", "examples/paper/example2.psg"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert_eq!(text(&output.stderr), "", "psg solve's stderr");
+    let output = psg(&["sensors", "examples/sensors/hopeless.psg"]);
+    let stderr = text(&output.stderr);
+    assert!(!stderr.contains("psg sensors:") && !stderr.contains('\r'), "{stderr:?}");
+    let output = psg(&["solve", "--json", "examples/blind_robot.psg"]);
+    let stderr = text(&output.stderr);
+    assert!(!stderr.contains("psg solve:") && !stderr.contains('\r'), "{stderr:?}");
+    json_of(&output);
 }
