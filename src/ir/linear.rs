@@ -115,9 +115,16 @@ impl NormalAtom {
     /// constant on the right (`x - y <= 2`).
     pub fn to_formula(&self) -> Formula {
         let mut lhs = self.expr.clone();
-        // One variable: divide by its (positive) coefficient, `y < 5.5` not `2 * y < 11`.
-        if lhs.coefficients.len() == 1 {
-            if let Some(factor) = lhs.coefficients.values().next().and_then(|c| Rational::one().div(c)) {
+        // Divide by the gcd of the variables' (integer) coefficients: `y < 5.5` not
+        // `2 * y < 11`, `x - y < 0.5` not `2 * x - 2 * y < 1`, so that the variables
+        // carry the smallest coefficients and the constant says the threshold.
+        let gcd = lhs
+            .coefficients
+            .values()
+            .filter_map(Rational::to_integer)
+            .fold(num_bigint::BigInt::from(0), |gcd, coefficient| gcd.gcd(&coefficient));
+        if gcd > num_bigint::BigInt::from(1) {
+            if let Some(factor) = Rational::one().div(&Rational::from_integer(gcd)) {
                 let mut scaled = LinearExpr::default();
                 scaled.add_scaled(&lhs, &factor);
                 lhs = scaled;
@@ -714,7 +721,17 @@ mod tests {
         assert_eq!(printed(&over(&real, Comparison::Ge, x(), c(3))), "not x < 3");
         assert_eq!(
             printed(&over(&real, Comparison::Lt, Term::Add(vec![scaled(2, x()), scaled(-2, y())]), c(1))),
-            "2 * x - 2 * y < 1"
+            "x - y < 0.5"
+        );
+        // The two-tank design: the coefficients' gcd goes into the threshold.
+        assert_eq!(
+            printed(&over(
+                &real,
+                Comparison::Lt,
+                Term::Add(vec![scaled(82_810_000, x()), scaled(17_190_000, y())]),
+                c(60_259_741)
+            )),
+            "8281 * x + 1719 * y < 6025.9741"
         );
         // An equality with any constant is an atom.
         assert!(matches!(over(&real, Comparison::Eq, scaled(2, x()), c(3)), Normalised::Atom { .. }));

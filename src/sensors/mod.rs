@@ -279,6 +279,12 @@ pub struct SensorReport {
     /// `observe x within δ`, with the chosen sensors over other inputs, also makes the
     /// model realizable (verified by a solve like every design).
     pub noisy: Vec<NoisyAlternative>,
+    /// Atoms of the full-observation run over inputs that no move changes, which have
+    /// one truth value in every play (`init` decides them): no sensor of them can tell
+    /// the system anything, so they are not candidates. (A winning region over all
+    /// states has such atoms: a box in `[4, 8]` gave `box < -6.5`, `box < -4.5`, ...,
+    /// 90 candidates whose verification ran out of time.)
+    pub constant_candidates: Vec<String>,
 }
 
 /// A noisy sensor that would do instead of the chosen predicate sensors over one input.
@@ -657,6 +663,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         seconds: 0.0,
         model: None,
         noisy: Vec::new(),
+        constant_candidates: Vec::new(),
     };
     let finish = |mut report: SensorReport| {
         report.seconds = started.elapsed().as_secs_f64();
@@ -749,6 +756,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         }
     };
     let mut seen = BTreeSet::new();
+    let fixed = fixed_inputs(&game);
     for predicate in &candidate_predicates(&full_engine).list {
         let hidden: Vec<VarId> = predicate.vars.iter().copied().filter(|var| not_always.contains(var)).collect();
         if hidden.is_empty() {
@@ -756,6 +764,10 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         }
         let text = game.show(&predicate.formula).to_string();
         if existing.contains(&text) || !seen.insert(text.clone()) {
+            continue;
+        }
+        if predicate.vars.iter().all(|var| fixed.contains(var)) && keeps_one_value(&game, &predicate.formula) {
+            report.constant_candidates.push(text);
             continue;
         }
         // Already observable where every hidden input it reads is observed.
@@ -900,6 +912,54 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let chosen: Vec<usize> = chosen.clone();
     report.noisy = noisy_alternatives(&designer, source, &game, &report, &chosen);
     finish(report)
+}
+
+/// The inputs no move changes: every environment branch keeps them (the frame rule's
+/// `x' == x` among its conjuncts) and no system update sets them.
+fn fixed_inputs(game: &Game) -> BTreeSet<VarId> {
+    fn conjuncts<'f>(formula: &'f Formula, out: &mut Vec<&'f Formula>) {
+        match formula {
+            Formula::And(parts) => parts.iter().for_each(|part| conjuncts(part, out)),
+            other => out.push(other),
+        }
+    }
+    let keeps = |update: &Formula, var: VarId| {
+        let mut parts = Vec::new();
+        conjuncts(update, &mut parts);
+        parts.iter().any(|part| match part {
+            Formula::Compare(
+                crate::ir::Comparison::Eq,
+                Term::Var(a, crate::ir::Time::Next),
+                Term::Var(b, crate::ir::Time::Current),
+            ) => *a == var && *b == var,
+            _ => false,
+        })
+    };
+    game.inputs()
+        .filter(|var| matches!(game.var(*var).sort, Sort::Real | Sort::Int))
+        .filter(|var| game.environment.iter().all(|branch| keeps(&branch.update, *var)))
+        .filter(|var| game.system_updates.iter().flatten().all(|update| update.var != *var))
+        .collect()
+}
+
+/// Whether `atom` (over inputs no move changes) has one truth value in every initial
+/// state, and so in every state of every play. `false` when z3 cannot tell.
+fn keeps_one_value(game: &Game, atom: &Formula) -> bool {
+    crate::smt::in_fresh_context(|| {
+        let mut encoder = crate::smt::Encoder::new(game);
+        let solver = crate::smt::SmtSolver::new(crate::smt::Phase::Verification, Some(Duration::from_secs(2)));
+        solver.assert(&encoder.domain(0));
+        solver.assert(&encoder.formula(&game.invariant(crate::ir::Time::Current), 0, 0));
+        solver.assert(&encoder.formula(&game.init, 0, 0));
+        let atom = encoder.formula(atom, 0, 0);
+        [atom.clone(), atom.not()].iter().any(|side| {
+            solver.push();
+            solver.assert(side);
+            let never = solver.check() == crate::smt::Answer::Unsat;
+            solver.pop();
+            never
+        })
+    })
 }
 
 /// The error bounds tried for a noisy sensor, as multiples of the group's precision
@@ -1172,5 +1232,44 @@ mod tests {
         let text = with_sensors("game g", &["sensor s1: y >= 0"]);
         assert!(text.starts_with("game g\n"));
         assert!(text.ends_with("sensor s1: y >= 0\n"));
+    }
+}
+
+#[cfg(test)]
+mod constant_tests {
+    use super::*;
+
+    const MODEL: &str = "\
+game corridor
+enum Drive { stay, go }
+input x: real
+input wall: real
+output d: Drive
+observe x always
+observe wall never
+init x == 0 && 4 <= wall && wall <= 6 && d == stay
+environment {
+  when d == go: x' == x + 1
+  when d == stay: x' == x
+}
+always not x >= wall
+";
+
+    fn atom(text: &str) -> Formula {
+        crate::check::ModelScope::new(MODEL).expect("the model checks").formula(text).expect("an atom")
+    }
+
+    /// The hidden wall never moves, so `init` decides `wall < 3` (false in every play)
+    /// and `wall < 7` (true): neither is a candidate sensor; `wall < 5` is one.
+    #[test]
+    fn atoms_that_init_decides_over_inputs_nothing_changes_are_no_candidates() {
+        let game = check_source(MODEL).1.game.expect("the model checks");
+        let fixed = fixed_inputs(&game);
+        let wall = game.var_named("wall").expect("wall");
+        assert!(fixed.contains(&wall), "{fixed:?}");
+        assert!(!fixed.contains(&game.var_named("x").expect("x")), "x moves");
+        assert!(keeps_one_value(&game, &atom("wall < 3")));
+        assert!(keeps_one_value(&game, &atom("wall < 7")));
+        assert!(!keeps_one_value(&game, &atom("wall < 5")));
     }
 }

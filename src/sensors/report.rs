@@ -114,6 +114,14 @@ impl SensorReport {
                 }
             }
         }
+        if !self.constant_candidates.is_empty() {
+            let _ = writeln!(
+                out,
+                "\nleft out: {} atom(s) over inputs no move changes that `init` already decides (one value in every play), e.g. {}",
+                self.constant_candidates.len(),
+                self.constant_candidates.iter().take(3).cloned().collect::<Vec<_>>().join(", ")
+            );
+        }
         if !self.needs_no_sensing.is_empty() {
             let _ = writeln!(out, "\nneed no sensing: {}", self.needs_no_sensing.join(", "));
         }

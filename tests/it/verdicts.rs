@@ -194,9 +194,12 @@ fn verdicts_of_the_unrealizable_variants_the_headers_describe() {
 }
 
 /// threshold.psg: "Without the sensor (delete the `sensor` line) it is
-/// UNREALIZABLE." A counterexample needs about 16 steps, so this takes about ten
-/// iterations (some 30 s in the debug profile); before commits 5312967 and 6a0bb57
-/// the engine stopped at iteration 4 with "refinement found no new predicate".
+/// UNREALIZABLE." A counterexample needs about 16 steps; refinement adds one threshold
+/// of y (a grid of 0.5) per iteration, so this takes 21 iterations, about 60 s in the
+/// release profile (the last trees have 450 to 550 nodes and their analysis most of
+/// the time), and over the usual 120 s limit in the debug profile on a busy machine:
+/// this test has a limit of its own. Before commits 5312967 and 6a0bb57 the engine
+/// stopped at iteration 4 with "refinement found no new predicate".
 #[test]
 fn verdicts_of_threshold_without_its_sensor() {
     let name = "examples/threshold.psg";
@@ -204,7 +207,12 @@ fn verdicts_of_threshold_without_its_sensor() {
     let line = "sensor high: y >= 2.5";
     assert_eq!(source.lines().filter(|l| *l == line).count(), 1, "{name}: no single line `{line}`");
     let without: Vec<&str> = source.lines().filter(|l| *l != line).collect();
-    assert_unrealizable(&format!("{name} without its sensor"), &without.join("\n"));
+    let game = check_source(&without.join("\n")).1.game.unwrap_or_else(|| panic!("{name} without its sensor"));
+    let limits = Limits { timeout: Some(Duration::from_secs(400)), ..limits() };
+    match Engine::new(game, limits).run() {
+        Verdict::Unrealizable(witness) => assert!(!witness.traces.is_empty(), "{name}: the witness has no trace"),
+        other => panic!("{name} without its sensor: expected unrealizable, the engine says {other:?}"),
+    }
 }
 
 #[test]
