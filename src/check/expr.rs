@@ -3,7 +3,7 @@
 
 use crate::diagnostic::Diagnostic;
 use crate::ir::measure::{measure, Measure, Node};
-use crate::ir::{Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
+use crate::ir::{Comparison, EnumId, EnumTerm, EnumType, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
 
 /// The most IR nodes one expression may copy in from definitions (E0132); a chain of
@@ -705,7 +705,12 @@ impl<'a> Lowerer<'a> {
                 Some(match variable.sort {
                     Sort::Bool => Typed::Formula(Formula::BoolVar(var, time)),
                     Sort::Int | Sort::Real => Typed::Num(Term::Var(var, time)),
-                    Sort::Enum(id) => Typed::Enum(EnumTerm::Var(var, time), id),
+                    Sort::Enum(id) => match self.scope.enums.get(id.0) {
+                        Some(values) if values.first_integer.is_some() => {
+                            Typed::Num(integer_output_term(var, time, id, values))
+                        }
+                        _ => Typed::Enum(EnumTerm::Var(var, time), id),
+                    },
                 })
             }
             Some(Symbol::Const(value)) => {
@@ -1479,4 +1484,17 @@ fn add(a: Term, b: Term) -> Term {
         other => parts.push(other),
     }
     Term::Add(parts)
+}
+
+/// The number an integer output `int[lo..hi]` stands for, as a linear term over its
+/// values: `if v == lo then lo else if ... else hi` (see `EnumType::first_integer`).
+pub(super) fn integer_output_term(var: VarId, time: Time, id: EnumId, values: &EnumType) -> Term {
+    let count = values.values.len();
+    let number = |index: usize| Term::Const(Rational::from_i64(values.integer(index).unwrap_or(0)));
+    let mut term = number(count.saturating_sub(1));
+    for index in (0..count.saturating_sub(1)).rev() {
+        let is_value = EnumTerm::Var(var, time).eq(EnumTerm::Value(id, index));
+        term = Term::Ite(Box::new(is_value), Box::new(number(index)), Box::new(term));
+    }
+    term
 }

@@ -400,7 +400,7 @@ impl Checker {
                 self.scope.add_enum_value(&value.name, id, names.len(), value.span);
                 names.push(value.name.clone());
             }
-            self.scope.enums.push(EnumType { name: name.name.clone(), values: names });
+            self.scope.enums.push(EnumType { name: name.name.clone(), values: names, first_integer: None });
         }
     }
 
@@ -647,6 +647,9 @@ impl Checker {
                 }
             },
         };
+        if let (Role::Output, Sort::Int, Some((lo, hi))) = (role, resolved.0, &resolved.1) {
+            return self.integer_output(lo, hi, ty, name);
+        }
         if role == Role::Output && !matches!(resolved.0, Sort::Enum(_)) {
             let output = &name.name;
             let mut enum_name: String = output
@@ -661,16 +664,74 @@ impl Checker {
                 Sort::Bool => "on, off",
                 _ => "low, high",
             };
+            let help = match resolved.0 {
+                Sort::Int => format!("give the integers a range, e.g. `output {output}: int[0..3]`"),
+                Sort::Real => format!(
+                    "choose among finitely many values: `output {output}: int[LO..HI]`, or declare them, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
+                ),
+                _ => format!(
+                    "declare the values, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
+                ),
+            };
             self.error(
-                Diagnostic::error("E0111", "an output must have an enum type", ty.span(), "not an enum")
-                    .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
-                    .with_help(format!(
-                        "declare the values, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
-                    )),
+                Diagnostic::error(
+                    "E0111",
+                    "an output must have an enum type or a bounded integer type",
+                    ty.span(),
+                    "not finite",
+                )
+                .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
+                .with_help(help),
             );
             return None;
         }
         Some(resolved)
+    }
+
+    /// An integer output `int[lo..hi]`: its values are an enum of its own (not declared
+    /// as a name, its values named by the integers; see `EnumType::first_integer`), so
+    /// that letters, the abstraction and certificates treat it as any other output.
+    /// Its numeric uses are lowered to a term over the values (`Lowerer::name`).
+    fn integer_output(
+        &mut self,
+        lo: &Rational,
+        hi: &Rational,
+        ty: &TypeExpr,
+        name: &Ident,
+    ) -> Option<(Sort, Option<(Rational, Rational)>)> {
+        let (Some(lo), Some(hi)) = (lo.to_integer(), hi.to_integer()) else {
+            return None;
+        };
+        let count = &hi - &lo + 1;
+        if count > num_bigint::BigInt::from(MAX_LETTERS) {
+            self.error(
+                Diagnostic::error(
+                    "E0136",
+                    format!("the system's alphabet has more than {MAX_LETTERS} letters"),
+                    ty.span(),
+                    format!("`{}` alone has {count} values", name.name),
+                )
+                .with_note("a letter is one value of every output; each integer of an output's range is a value")
+                .with_help("use a smaller range, or make a numeric choice an input the system cannot pick"),
+            );
+            return None;
+        }
+        let (Ok(lo), Ok(hi)) = (i64::try_from(&lo), i64::try_from(&hi)) else {
+            self.error(
+                Diagnostic::error(
+                    "E0111",
+                    "the values of an integer output must fit in 64 bits",
+                    ty.span(),
+                    "beyond 64-bit integers",
+                )
+                .with_note("generated controllers write an integer output as a 64-bit integer")
+                .with_help("shift the range towards zero and add the offset where the output is used"),
+            );
+            return None;
+        };
+        let id = EnumId(self.scope.enums.len());
+        self.scope.enums.push(EnumType::integers(lo, hi));
+        Some((Sort::Enum(id), None))
     }
 
     fn declare_defines(&mut self, model: &Model) {
@@ -1971,8 +2032,38 @@ fn evaluate_on_letter(formula: &Formula, letter: &Letter) -> bool {
             (Some((x, _)), Some((y, _))) => x == y,
             _ => false,
         },
+        // Integer outputs are numbers: `speed <= 1` compares terms over the letter.
+        Formula::Compare(op, a, b) => match (number_on_letter(a, letter), number_on_letter(b, letter)) {
+            (Some(x), Some(y)) => op.holds(&x, &y),
+            _ => false,
+        },
         // The checker only lets outputs into a choice formula, so nothing else occurs.
-        Formula::BoolVar(..) | Formula::Turn(_) | Formula::Compare(..) => false,
+        Formula::BoolVar(..) | Formula::Turn(_) => false,
+    }
+}
+
+/// The value of a numeric term of a choice formula on a letter: constants and the
+/// terms of integer outputs (`if speed == 0 then 0 else ...`); `None` for anything
+/// else (a numeric variable, which a choice formula cannot read).
+fn number_on_letter(term: &Term, letter: &Letter) -> Option<Rational> {
+    match term {
+        Term::Const(value) => Some(value.clone()),
+        Term::Var(..) => None,
+        Term::Add(parts) => {
+            let mut sum = Rational::zero();
+            for part in parts {
+                sum = sum.add(&number_on_letter(part, letter)?);
+            }
+            Some(sum)
+        }
+        Term::Scale(factor, inner) => Some(factor.mul(&number_on_letter(inner, letter)?)),
+        Term::Ite(c, a, b) => {
+            if evaluate_on_letter(c, letter) {
+                number_on_letter(a, letter)
+            } else {
+                number_on_letter(b, letter)
+            }
+        }
     }
 }
 

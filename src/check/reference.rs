@@ -571,7 +571,26 @@ impl Reference<'_> {
             Some(Symbol::Var(var)) => Ok(match self.scope.variables[var.0].sort {
                 Sort::Bool => Lowered::Formula(Formula::BoolVar(var, time)),
                 Sort::Int | Sort::Real => Lowered::Num(Term::Var(var, time)),
-                Sort::Enum(id) => Lowered::Enum(EnumTerm::Var(var, time), id),
+                Sort::Enum(id) => match self.scope.enums[id.0].first_integer {
+                    // language.md: an integer output is a number. Its value, as the sum
+                    // over its values `v` of `(if output == v then v else 0)`.
+                    Some(lo) => {
+                        let mut sum = Vec::new();
+                        for (index, _) in self.scope.enums[id.0].values.iter().enumerate() {
+                            let Some(number) = i64::try_from(index).ok().and_then(|index| lo.checked_add(index)) else {
+                                return unexpected(format!("the values of `{}` beyond 64 bits", name.name));
+                            };
+                            let is_value = Formula::EnumEq(EnumTerm::Var(var, time), EnumTerm::Value(id, index));
+                            sum.push(Term::Ite(
+                                Box::new(is_value),
+                                Box::new(Term::Const(Rational::from_i64(number))),
+                                Box::new(Term::Const(Rational::zero())),
+                            ));
+                        }
+                        Lowered::Num(Term::Add(sum))
+                    }
+                    None => Lowered::Enum(EnumTerm::Var(var, time), id),
+                },
             }),
             Some(Symbol::Const(value)) => Ok(Lowered::Num(Term::Const(value))),
             Some(Symbol::Define(_)) => self.lower(self.definition(name)?, next, None),

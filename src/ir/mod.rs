@@ -59,6 +59,29 @@ pub enum Role {
 pub struct EnumType {
     pub name: String,
     pub values: Vec<String>,
+    /// For the values of an integer output `int[lo..hi]`: `Some(lo)`. The value with
+    /// index `i` is the integer `lo + i`, and its name is that integer written out, so
+    /// letters, certificates and traces show numbers. Every numeric use of such an
+    /// output is lowered to a term over its values, so formulas stay linear.
+    pub first_integer: Option<i64>,
+}
+
+impl EnumType {
+    /// The enum of the integer output `int[lo..hi]` (`lo <= hi`), named as the type.
+    pub fn integers(lo: i64, hi: i64) -> EnumType {
+        EnumType {
+            name: format!("int[{lo}..{hi}]"),
+            values: (lo..=hi).map(|value| value.to_string()).collect(),
+            first_integer: Some(lo),
+        }
+    }
+
+    /// The integer the value with this index stands for, if this is an integer
+    /// output's enum.
+    pub fn integer(&self, index: usize) -> Option<i64> {
+        let offset = i64::try_from(index).ok()?;
+        self.first_integer.and_then(|lo| lo.checked_add(offset))
+    }
 }
 
 /// A state variable.
