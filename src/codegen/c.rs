@@ -116,7 +116,23 @@ fn identifiers(game: &crate::ir::Game) -> Identifiers {
             *name = file.claim(name);
         }
     }
+    // An integer output is an `int64_t` and its values are integer constants.
+    for (id, ty) in game.enums.iter().enumerate() {
+        if ty.first_integer.is_some() {
+            ids.enums[id] = "int64_t".to_string();
+            ids.values[id] = (0..ty.values.len()).map(|index| c_integer(ty.integer(index).unwrap_or(0))).collect();
+        }
+    }
     ids
+}
+
+/// An `int64_t` constant (the most negative one has no literal).
+fn c_integer(value: i64) -> String {
+    if value == i64::MIN {
+        "INT64_MIN".to_string()
+    } else {
+        format!("INT64_C({value})")
+    }
 }
 
 const RUNTIME: &str = r#"#include <stdbool.h>
@@ -358,9 +374,14 @@ impl Writer<'_, '_> {
                 }
                 None => format!("psg_valid_number({access}, true, false, 0, 0)"),
             }),
-            Sort::Enum(id) => {
-                Some(format!("((int){access} >= 0 && (int){access} < {})", game.enums[id.0].values.len()))
-            }
+            Sort::Enum(id) => match &game.enums[id.0] {
+                ty if ty.first_integer.is_some() => Some(format!(
+                    "({access} >= {} && {access} <= {})",
+                    self.enum_value(id, 0),
+                    self.enum_value(id, ty.values.len().saturating_sub(1))
+                )),
+                ty => Some(format!("((int){access} >= 0 && (int){access} < {})", ty.values.len())),
+            },
         })
     }
 }
@@ -383,7 +404,10 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     out.push_str(" * `error ...` for a line it cannot use (the grammar: psg's docs/codegen.md).\n */\n\n");
     out.push_str(RUNTIME);
     out.push('\n');
-    for (ty, names) in w.ids.enums.iter().zip(&w.ids.values) {
+    for ((ty, names), enumeration) in w.ids.enums.iter().zip(&w.ids.values).zip(&game.enums) {
+        if enumeration.first_integer.is_some() {
+            continue;
+        }
         let values: Vec<String> = names.iter().enumerate().map(|(i, value)| format!("{value} = {i}")).collect();
         let _ = writeln!(out, "typedef enum {{ {} }} {ty};", values.join(", "));
     }
@@ -722,7 +746,9 @@ int main(void) {{
         let cases: Vec<String> = ty.values.iter().map(|value| format!("\"{value}\"")).collect();
         let _ =
             writeln!(out, "            static const char *const names_{}[] = {{ {} }};", w.var(*var), cases.join(", "));
-        names.push(format!("names_{}[o.{}]", w.var(*var), w.var(*var)));
+        // An integer output's names are indexed from its lowest value.
+        let offset = if ty.first_integer.is_some() { format!(" - {}", w.enum_value(id, 0)) } else { String::new() };
+        names.push(format!("names_{}[o.{}{offset}]", w.var(*var), w.var(*var)));
     }
     // The letter's names are model names, so the answer's length is known here.
     let longest: usize = outputs

@@ -51,12 +51,21 @@ fn identifiers(game: &crate::ir::Game) -> Identifiers {
     let mut fields = Namespace::new(FIELDS, &unsafe_field);
     let never = |_: &str| false;
     let mut module = Namespace::new(MODULE, &never);
-    Identifiers::new(
+    let mut ids = Identifiers::new(
         game,
         &mut fields,
         |name| module.claim(&format!("{}_VALUES", name.to_uppercase())),
         |_, _, value| value.to_string(),
-    )
+    );
+    // An integer output's values are the ints of a `range`, written where used.
+    for (id, ty) in game.enums.iter().enumerate() {
+        if let (Some(lo), Some(hi)) = (ty.integer(0), ty.integer(ty.values.len().saturating_sub(1))) {
+            if ty.first_integer.is_some() {
+                ids.enums[id] = format!("range({lo}, {})", i128::from(hi) + 1);
+            }
+        }
+    }
+    ids
 }
 
 struct Writer<'p, 'a> {
@@ -133,7 +142,7 @@ impl Writer<'_, '_> {
 
     fn enum_term(&self, term: &EnumTerm) -> Result<String, CodegenError> {
         Ok(match term {
-            EnumTerm::Value(id, index) => format!("{:?}", self.plan.game.enums[id.0].values[*index]),
+            EnumTerm::Value(id, index) => python_value(&self.plan.game.enums[id.0], *index),
             EnumTerm::Var(var, Time::Current) => self.access(*var)?,
             EnumTerm::Var(_, Time::Next) => return Err(primed()),
             EnumTerm::Ite(c, a, b) => {
@@ -202,7 +211,10 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
         "import re\nimport sys\nfrom dataclasses import dataclass\nfrom fractions import Fraction\nfrom typing import Optional, Union\n\n",
     );
     for (ty, tuple) in game.enums.iter().zip(&w.ids.enums) {
-        let values: Vec<String> = ty.values.iter().map(|value| format!("{value:?}")).collect();
+        if ty.first_integer.is_some() {
+            continue;
+        }
+        let values: Vec<String> = (0..ty.values.len()).map(|index| python_value(ty, index)).collect();
         let _ = writeln!(out, "{tuple} = ({},)", values.join(", "));
     }
     out.push_str(
@@ -231,6 +243,7 @@ class Observation:
                 let base = match plan.sort(*var) {
                     Sort::Bool => "bool",
                     Sort::Int | Sort::Real => "Fraction",
+                    Sort::Enum(id) if game.enums[id.0].first_integer.is_some() => "int",
                     Sort::Enum(_) => "str",
                 };
                 let ty = match visibility {
@@ -240,7 +253,13 @@ class Observation:
                 (w.var(*var), ty, Some(*var))
             }
             Field::Sensor { index } => (w.ids.sensors[*index].clone(), "Optional[bool]".to_string(), None),
-            Field::Output { var } => (w.var(*var), "str".to_string(), Some(*var)),
+            Field::Output { var } => {
+                let ty = match plan.sort(*var) {
+                    Sort::Enum(id) if game.enums[id.0].first_integer.is_some() => "int",
+                    _ => "str",
+                };
+                (w.var(*var), ty.to_string(), Some(*var))
+            }
             Field::Turn => ("turn".to_string(), "str".to_string(), None),
         };
         let _ = writeln!(out, "    {name}: {ty}");
@@ -256,6 +275,10 @@ class Observation:
                     .map(|(lo, hi)| format!(" and {lo} <= obs.{name} <= {hi}"))
                     .unwrap_or_default();
                 format!("isinstance(obs.{name}, Fraction) and obs.{name}.denominator == 1{range}")
+            }
+            // `True in (0, 1)` holds in Python: an integer output's value must be an int.
+            (_, Some(Sort::Enum(id))) if game.enums[id.0].first_integer.is_some() => {
+                format!("type(obs.{name}) is int and obs.{name} in {}", w.ids.enums[id.0])
             }
             (_, Some(Sort::Enum(id))) => format!("obs.{name} in {}", w.ids.enums[id.0]),
             (_, None) => "True".to_string(),
@@ -292,7 +315,7 @@ class Observation:
             let parts: Vec<String> = values
                 .iter()
                 .filter_map(|(var, value)| match plan.sort(*var) {
-                    Sort::Enum(id) => Some(format!("{:?}", game.enums[id.0].values[*value])),
+                    Sort::Enum(id) => Some(python_value(&game.enums[id.0], *value)),
                     _ => None,
                 })
                 .collect();
@@ -379,6 +402,14 @@ def _enum(token, values, syntax):
     return value
 
 
+def _integer(token, values, syntax):
+    # The value as psg writes it (`2`, `-1`), never `+2` or `02`.
+    value = token.decode("latin-1")
+    if value not in [str(v) for v in values]:
+        raise _LineError(syntax)
+    return int(value)
+
+
 def _turn(token, syntax):
     return _enum(token, ("system", "environment"), syntax)
 
@@ -398,6 +429,9 @@ def _parse(tokens):
                 literal(&plan.field_error(position, FieldError::TooLarge)),
                 literal(&plan.field_error(position, FieldError::ZeroDenominator))
             ),
+            Sort::Enum(id) if game.enums[id.0].first_integer.is_some() => {
+                format!("_integer({token}, {}, {syntax})", w.ids.enums[id.0])
+            }
             Sort::Enum(id) => format!("_enum({token}, {}, {syntax})", w.ids.enums[id.0]),
         };
         args.push(match field {
@@ -464,7 +498,7 @@ def _answer(controller, line):
         return "%d wait" % controller.state
     if len(out) == 1:
         return "%d %s" % (controller.state, out[0])
-    return "%d (%s)" % (controller.state, ",".join(out))
+    return "%d (%s)" % (controller.state, ",".join(str(value) for value in out))
 
 
 def main():
@@ -493,4 +527,13 @@ if __name__ == "__main__":
         too_long = literal(&DriverMessages::too_long()),
     );
     Ok(out)
+}
+
+/// A value of an enum in Python: the value's name as a string, or for an integer
+/// output the integer.
+fn python_value(ty: &crate::ir::EnumType, index: usize) -> String {
+    match ty.integer(index) {
+        Some(value) if ty.first_integer.is_some() => value.to_string(),
+        _ => format!("{:?}", ty.values[index]),
+    }
 }

@@ -107,7 +107,17 @@ fn identifiers(game: &crate::ir::Game) -> Identifiers {
     let mut fields = Namespace::new(FIELDS, &keyword);
     let mut types = Namespace::new(TYPES, &keyword);
     let mut variants: Vec<Namespace> = game.enums.iter().map(|_| Namespace::new(&[], &keyword)).collect();
-    Identifiers::new(game, &mut fields, |name| types.claim(name), |id, _, value| variants[id].claim(value))
+    let mut ids =
+        Identifiers::new(game, &mut fields, |name| types.claim(name), |id, _, value| variants[id].claim(value));
+    // An integer output is an `i64`; its values are integer literals (see `enum_value`).
+    for (id, ty) in game.enums.iter().enumerate() {
+        if ty.first_integer.is_some() {
+            ids.enums[id] = "i64".to_string();
+            ids.values[id] =
+                (0..ty.values.len()).map(|index| format!("{}i64", ty.integer(index).unwrap_or(0))).collect();
+        }
+    }
+    ids
 }
 
 const RUNTIME: &str = r#"#![allow(dead_code, non_camel_case_types, non_snake_case, clippy::all)]
@@ -234,6 +244,9 @@ impl Writer<'_, '_> {
     }
 
     fn enum_value(&self, id: crate::ir::EnumId, index: usize) -> String {
+        if self.plan.game.enums[id.0].first_integer.is_some() {
+            return self.ids.values[id.0][index].clone();
+        }
         format!("{}::{}", self.ids.enums[id.0], self.ids.values[id.0][index])
     }
 
@@ -367,7 +380,15 @@ impl Writer<'_, '_> {
     fn valid(&self, var: VarId, access: &str) -> Result<Option<String>, CodegenError> {
         let game = self.plan.game;
         Ok(match self.plan.sort(var) {
-            Sort::Bool | Sort::Enum(_) => None,
+            Sort::Enum(id) => match &game.enums[id.0] {
+                ty if ty.first_integer.is_some() => Some(format!(
+                    "({}..={}).contains(&{access})",
+                    self.enum_value(id, 0),
+                    self.enum_value(id, ty.values.len().saturating_sub(1))
+                )),
+                _ => None,
+            },
+            Sort::Bool => None,
             Sort::Real => Some(format!("valid_number({access}, false, None)")),
             Sort::Int => Some(match &game.var(var).range {
                 Some((lo, hi)) => {
@@ -397,7 +418,10 @@ pub(super) fn generate(plan: &Plan) -> Result<String, CodegenError> {
     out.push_str("//! visible / not reporting) and prints `STATE LETTER` or `STATE wait`, or `error ...` for a\n");
     out.push_str("//! line it cannot use (the grammar: psg's docs/codegen.md).\n\n");
     out.push_str(RUNTIME);
-    for (ty, values) in w.ids.enums.iter().zip(&w.ids.values) {
+    for ((ty, values), enumeration) in w.ids.enums.iter().zip(&w.ids.values).zip(&game.enums) {
+        if enumeration.first_integer.is_some() {
+            continue;
+        }
         let _ = writeln!(
             out,
             "\n#[derive(Debug, Clone, Copy, PartialEq, Eq)]\n#[allow(non_camel_case_types)]\npub enum {ty} {{ {} }}",
@@ -682,9 +706,13 @@ fn parse_observation(f: &[&[u8]]) -> Result<Observation, &'static str> {{
         .map(|(var, binding)| {
             let Sort::Enum(id) = plan.sort(*var) else { return "\"?\"".to_string() };
             let ty = &game.enums[id.0];
-            let arms: Vec<String> = (0..ty.values.len())
+            let mut arms: Vec<String> = (0..ty.values.len())
                 .map(|index| format!("{} => \"{}\"", w.enum_value(id, index), ty.values[index]))
                 .collect();
+            // An `i64` has other values, which a letter never has.
+            if ty.first_integer.is_some() {
+                arms.push("_ => \"?\"".to_string());
+            }
             format!("match {binding} {{ {} }}", arms.join(", "))
         })
         .collect();
