@@ -667,7 +667,7 @@ impl Checker {
             let help = match resolved.0 {
                 Sort::Int => format!("give the integers a range, e.g. `output {output}: int[0..3]`"),
                 Sort::Real => format!(
-                    "choose among finitely many values: `output {output}: int[LO..HI]`, or declare them, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
+                    "use integers in a range, e.g. `output {output}: int[0..3]`, or declare the values, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
                 ),
                 _ => format!(
                     "declare the values, e.g. `enum {enum_name} {{ {values} }}`, and use `output {output}: {enum_name}`"
@@ -678,7 +678,7 @@ impl Checker {
                     "E0111",
                     "an output must have an enum type or a bounded integer type",
                     ty.span(),
-                    "not finite",
+                    "neither an enum nor an `int[LO..HI]`",
                 )
                 .with_note("the system chooses among finitely many values (the paper's alphabet Σ)")
                 .with_help(help),
