@@ -305,3 +305,75 @@ fn functions_and_remainders_that_would_write_out_too_large_a_term_are_refused() 
     let short = (0..3).fold("a".to_string(), |inner, _| format!("abs({inner} - 1)"));
     game(&model(sensors, &format!("{short} > 1")));
 }
+
+/// A robot choosing an integer speed: fast speeds are allowed only below 10, and the
+/// speed is a number in the environment's move and in a specification.
+const SPEED: &str = "\
+game robot
+input x: int[0..20]
+output speed: int[LO..HI]
+observe x always
+init x == 0
+system { allow speed >= 2 when x <= 9 }
+environment x' == min(max(x + speed, 0), 20) || x' == max(x - 1, 0)
+always not x > 15
+always not speed > 2 && x > 5
+";
+
+fn speed(range: &str) -> String {
+    let (lo, hi) = range.split_once("..").unwrap_or_else(|| panic!("{range}"));
+    SPEED.replace("LO", lo).replace("HI", hi)
+}
+
+#[test]
+fn an_integer_output_has_its_integers_as_letters_and_is_a_number_in_formulas() {
+    // `game` proves the checker's lowering equal to the reference lowering's.
+    let speeds = game(&speed("0..3"));
+    let letters: Vec<String> = speeds.alphabet.iter().map(|letter| speeds.letter_name(letter)).collect();
+    assert_eq!(letters, ["0", "1", "2", "3"]);
+    let printed = psg::ir::print_game(&speeds);
+    assert!(printed.contains("output speed: int[0..3]"), "{printed}");
+    // `speed >= 2` holds for the letters 2 and 3 only: they alone are guarded.
+    let guards: Vec<String> = speeds.system_guards.iter().map(|guard| speeds.show(guard).to_string()).collect();
+    assert_eq!(guards[0], "true", "{guards:?}");
+    assert_eq!(guards[1], "true", "{guards:?}");
+    assert!(guards[2].contains("x <= 9") && guards[3].contains("x <= 9"), "{guards:?}");
+    // A range below zero: the letters are its integers, in order.
+    let negative = game(&speed("-2..1"));
+    let letters: Vec<String> = negative.alphabet.iter().map(|letter| negative.letter_name(letter)).collect();
+    assert_eq!(letters, ["-2", "-1", "0", "1"]);
+}
+
+#[test]
+fn an_integer_output_decides_the_verdict_as_a_number() {
+    use psg::engine::{Engine, Limits, Verdict};
+    let verdict = |source: &str| {
+        let game = game(source);
+        let mut engine = Engine::new(game, Limits::default());
+        engine.run()
+    };
+    // Speed 0 or 1 near the wall keeps x <= 15 (the environment may also push back).
+    assert!(matches!(verdict(&speed("0..3")), Verdict::Realizable), "0..3");
+    // With at least speed 1 every round and the environment free to add nothing
+    // back, x passes 15: `speed` is a number in `x + speed`.
+    let always_moving = speed("1..3").replace("|| x' == max(x - 1, 0)", "");
+    assert!(matches!(verdict(&always_moving), Verdict::Unrealizable(..)), "1..3");
+}
+
+#[test]
+fn an_integer_output_round_trips_through_certificates_and_simulation() {
+    let path = super::write_temp_model("language", "speed.psg", &speed("0..3"));
+    let path = path.to_string_lossy().to_string();
+    let certificate = format!("{path}.certificate.json");
+    let output = super::psg(&["solve", &path, "--certificate", &certificate]);
+    let stdout = super::text(&output.stdout);
+    assert!(stdout.contains("realizable (controller checked independently)"), "{stdout}");
+    let written = std::fs::read_to_string(&certificate).unwrap_or_else(|error| panic!("{certificate}: {error}"));
+    assert!(written.contains("\"letter\": \"0\"") || written.contains("\"letter\": \"1\""), "{written}");
+    let output = super::psg(&["certify", &path, &certificate]);
+    assert!(super::text(&output.stdout).contains("certificate accepted"), "{}", super::text(&output.stderr));
+    let output = super::psg(&["simulate", &path, "--steps", "4"]);
+    let stdout = super::text(&output.stdout);
+    assert!(stdout.contains("step 0 (system): x=0 speed="), "{stdout}");
+    assert!(stdout.contains("every state safe"), "{stdout}");
+}
