@@ -596,3 +596,54 @@ fn drivers_name_bool_and_sensor_fields_alike() {
     let mut programs = drivers("sensor", "examples/threshold_when.psg");
     all_print(&mut programs, b"4 maybe down_left system\n", "error field 2 (high): expected true, false or -\n", 1);
 }
+
+/// Two integer outputs, one of them below zero (`int[-1..1]`), for the drivers.
+const LANE: &str = "\
+game lane
+input x: int[-5..5]
+output dx: int[-1..1]
+output boost: int[0..1]
+observe x always
+init x == 0
+environment x' == max(min(x + dx + boost + 1, 5), -5) || x' == max(min(x + dx - 1, 5), -5)
+always not x >= 4 || x <= -4
+always not boost == 1 && x > 0
+";
+
+/// An integer output is an integer in the generated code (C `int64_t`, Rust `i64`,
+/// Python `int`), not an enum: the controllers of examples/speed.psg and of a model
+/// with a negative range compile, step as psg's, print the letter as the number and
+/// refuse a value outside the range or not written as psg writes it.
+#[test]
+fn generated_code_has_integer_outputs_as_integers() {
+    let dir = scratch("integer-outputs-model");
+    let lane = dir.join("lane.psg");
+    std::fs::write(&lane, LANE).expect("writes the model");
+    let lane = lane.display().to_string();
+    for language in [Language::C, Language::Rust, Language::Python] {
+        agrees("integer-outputs", language, &["examples/speed.psg", &lane]);
+    }
+    let (game, certificate, _) = solved(&lane);
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("lane is not realizable") };
+    let code = |language| generate(&game, controller, language).expect("generates");
+    let c = code(Language::C);
+    assert!(c.contains("    int64_t dx;") && c.contains("    int64_t boost;"), "{c}");
+    let rust = code(Language::Rust);
+    assert!(rust.contains("pub dx: i64,") && rust.contains("pub boost: i64,"), "{rust}");
+    let python = code(Language::Python);
+    assert!(python.contains("    dx: int\n") && python.contains("    boost: int\n"), "{python}");
+    // The drivers print the numbers and read them only as psg writes them.
+    let mut programs = drivers("integer-outputs", &lane);
+    let (printed, _) = run_with_status(&mut programs[0].1, b"0 -1 0 system\n");
+    let first = printed.lines().next().unwrap_or_default().to_string();
+    let letter = first.split_once(' ').map(|(_, letter)| letter.to_string()).unwrap_or_default();
+    let numbers = letter.strip_prefix('(').and_then(|rest| rest.strip_suffix(')')).unwrap_or_default();
+    assert!(numbers.split(',').all(|number| number.parse::<i64>().is_ok()), "{printed}");
+    let dx = "error field 2 (dx): expected one of -1, 0, 1";
+    all_print(
+        &mut programs,
+        b"0 -1 0 system\n0 2 0 system\n0 +1 0 system\n0 01 0 system\n",
+        &format!("{first}\n{dx}\n{dx}\n{dx}\n"),
+        1,
+    );
+}
