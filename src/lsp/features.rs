@@ -211,6 +211,13 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
                     parts.push(format!("values: {}", values.join(", ")));
                 }
             }
+            if let Some(crate::syntax::ast::TypeExpr::Range { lo, hi, .. }) = analysis.type_of(occurrence.decl) {
+                parts.push(format!(
+                    "values: the integers {} to {}, each a letter; a number in formulas",
+                    format_expr(lo),
+                    format_expr(hi)
+                ));
+            }
             parts.push("Written by the system; outputs are always observed.".to_string());
         }
         _ => {
@@ -709,6 +716,13 @@ mod tests {
             HoverContents::Markup(markup) => markup.value,
             other => panic!("not markup: {other:?}"),
         }
+    }
+
+    #[test]
+    fn hover_on_an_integer_output_says_its_values() {
+        let text = "game g\ninput x: int[0..9]\noutput speed: int[0..3]\nobserve x always\ninit x == 0\nenvironment x' == x + speed\nalways not x > 8\n";
+        let hover = hover_text(text, "speed\nalways");
+        assert!(hover.contains("values: the integers 0 to 3"), "{hover}");
     }
 
     #[test]
