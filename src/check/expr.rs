@@ -642,10 +642,16 @@ impl<'a> Lowerer<'a> {
                 let enum_name = self.scope.enums.get(id.0).map_or("", |e| e.name.as_str());
                 let known = self.scope.enums.get(id.0).is_some_and(|e| e.values.contains(&value.name));
                 let unambiguous = self.scope.enum_value(&value.name).is_some_and(|owners| owners.len() == 1);
-                let help = match (known, unambiguous) {
-                    (true, true) => format!("write `{enum_name}.{0}` or `{0}`", value.name),
-                    (true, false) => format!("write `{enum_name}.{}`", value.name),
-                    (false, _) => format!("write `{enum_name}.VALUE`"),
+                // An integer output's values are numbers, written as such.
+                let lowest =
+                    self.scope.enums.get(id.0).filter(|e| e.first_integer.is_some()).and_then(|e| e.integer(0));
+                let help = match (lowest, known, unambiguous) {
+                    (Some(lowest), _, _) => {
+                        format!("`{0}` is a number; compare it with one, e.g. `{0} == {lowest}`", ty.name)
+                    }
+                    (None, true, true) => format!("write `{enum_name}.{0}` or `{0}`", value.name),
+                    (None, true, false) => format!("write `{enum_name}.{}`", value.name),
+                    (None, false, _) => format!("write `{enum_name}.VALUE`"),
                 };
                 return self.error(
                     Diagnostic::error(

@@ -140,3 +140,55 @@ fn a_model_without_system_updates_has_none() {
     assert!(!game.has_system_updates());
     assert!(game.system_updates.iter().all(Vec::is_empty));
 }
+
+/// An integer output in a system update means the number of the letter being chosen,
+/// and a letter whose number would leave the input's range is not allowed there.
+#[test]
+fn a_system_update_adds_the_number_of_an_integer_output() {
+    let source = "\
+game steps
+input n: int[0..5]
+output k: int[-1..2]
+observe n always
+init n == 1
+system {
+  when true: n' == n + k
+}
+environment n' == n
+always not n == 5
+";
+    let game = game(source);
+    let state = |n: i64| vec![Value::Num(int(n)), Value::Enum(0)];
+    for (name, expected) in [("-1", 1), ("0", 2), ("1", 3), ("2", 4)] {
+        let after = after_system_move(&game, &state(2), letter(&game, name));
+        assert_eq!(after[0], Value::Num(int(expected)), "letter {name}");
+    }
+    let allowed = |name: &str, n: i64| {
+        eval_formula(&game.system_guards[letter(&game, name)], &Valuation::current(&state(n), Player::System))
+    };
+    assert!(allowed("-1", 1) && !allowed("-1", 0), "n' == -1 leaves int[0..5]");
+    assert!(allowed("2", 3) && !allowed("2", 4), "n' == 6 leaves int[0..5]");
+    // At a letter the output's term is its number: nothing of `if k == -1 then ...` is
+    // left in the update (`ir::rewrite` picks the branch of a decided condition).
+    let updates = game.updates_of(letter(&game, "1"));
+    let printed: Vec<String> = updates.iter().map(|update| game.show(&update.formula()).to_string()).collect();
+    assert_eq!(printed, ["n' == n + 1"]);
+}
+
+/// `speed.fast` of an integer output: the help says it is a number.
+#[test]
+fn a_qualified_value_of_an_integer_output_is_refused_with_a_number_as_help() {
+    let source = "\
+game g
+input x: int[0..9]
+output speed: int[1..3]
+observe x always
+init x == 0
+environment x' == x
+always not speed.fast && x > 8
+";
+    let (_, checked) = check_source(source);
+    let diagnostic = checked.diagnostics.iter().find(|d| d.code == "E0123").expect("E0123");
+    let help = diagnostic.help.clone().unwrap_or_default();
+    assert!(help.contains("`speed == 1`"), "{help}");
+}

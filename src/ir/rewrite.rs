@@ -78,7 +78,13 @@ pub fn map_formula(formula: &Formula, rewrite: &Rewrite) -> Formula {
         Formula::Or(parts) => Formula::or(parts.iter().map(recurse)),
         Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a)), Box::new(recurse(b))),
         Formula::Iff(a, b) => Formula::Iff(Box::new(recurse(a)), Box::new(recurse(b))),
-        Formula::Ite(c, a, b) => Formula::Ite(Box::new(recurse(c)), Box::new(recurse(a)), Box::new(recurse(b))),
+        // A condition that became constant picks its branch (an integer output's term,
+        // `if k == 0 then 0 else ...`, at a letter is its number).
+        Formula::Ite(c, a, b) => match recurse(c) {
+            Formula::Const(true) => recurse(a),
+            Formula::Const(false) => recurse(b),
+            c => Formula::Ite(Box::new(c), Box::new(recurse(a)), Box::new(recurse(b))),
+        },
         Formula::Compare(op, a, b) => {
             let (a, b) = (map_term(a, rewrite), map_term(b, rewrite));
             let constant = |term: &Term| {
@@ -113,9 +119,11 @@ pub fn map_term(term: &Term, rewrite: &Rewrite) -> Term {
         },
         Term::Add(parts) => Term::Add(parts.iter().map(|part| map_term(part, rewrite)).collect()),
         Term::Scale(factor, inner) => Term::Scale(factor.clone(), Box::new(map_term(inner, rewrite))),
-        Term::Ite(c, a, b) => {
-            Term::Ite(Box::new(map_formula(c, rewrite)), Box::new(map_term(a, rewrite)), Box::new(map_term(b, rewrite)))
-        }
+        Term::Ite(c, a, b) => match map_formula(c, rewrite) {
+            Formula::Const(true) => map_term(a, rewrite),
+            Formula::Const(false) => map_term(b, rewrite),
+            c => Term::Ite(Box::new(c), Box::new(map_term(a, rewrite)), Box::new(map_term(b, rewrite))),
+        },
     }
 }
 
@@ -130,11 +138,11 @@ pub fn map_enum(term: &EnumTerm, rewrite: &Rewrite) -> EnumTerm {
                 EnumTerm::Var(var, time)
             }
         },
-        EnumTerm::Ite(c, a, b) => EnumTerm::Ite(
-            Box::new(map_formula(c, rewrite)),
-            Box::new(map_enum(a, rewrite)),
-            Box::new(map_enum(b, rewrite)),
-        ),
+        EnumTerm::Ite(c, a, b) => match map_formula(c, rewrite) {
+            Formula::Const(true) => map_enum(a, rewrite),
+            Formula::Const(false) => map_enum(b, rewrite),
+            c => EnumTerm::Ite(Box::new(c), Box::new(map_enum(a, rewrite)), Box::new(map_enum(b, rewrite))),
+        },
     }
 }
 
