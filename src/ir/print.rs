@@ -213,7 +213,9 @@ impl Printer<'_> {
             EnumTerm::Var(var, time) => self.var(*var, *time),
             EnumTerm::Value(id, value) => {
                 let name = &self.game.enums[id.0].values[*value];
-                let shared = self.game.enums.iter().filter(|e| e.values.contains(name)).count() > 1;
+                // An integer output's value is a number (no enum to qualify it with).
+                let shared = self.game.enums[id.0].first_integer.is_none()
+                    && self.game.enums.iter().filter(|e| e.values.contains(name)).count() > 1;
                 if shared {
                     let _ = write!(self.out, "{}.", self.game.enums[id.0].name);
                 }
@@ -321,10 +323,12 @@ pub fn print_game(game: &Game) -> String {
     let _ = writeln!(out, "game {}", game.name);
     let _ = writeln!(out);
     let _ = writeln!(out, "enums:");
-    if game.enums.is_empty() {
+    // An integer output's values are shown by its type, `int[lo..hi]`.
+    let declared: Vec<&crate::ir::EnumType> = game.enums.iter().filter(|e| e.first_integer.is_none()).collect();
+    if declared.is_empty() {
         let _ = writeln!(out, "  (none)");
     }
-    for enumeration in &game.enums {
+    for enumeration in declared {
         let _ = writeln!(out, "  {} = {{ {} }}", enumeration.name, enumeration.values.join(", "));
     }
     let _ = writeln!(out, "variables:");

@@ -377,3 +377,31 @@ fn an_integer_output_round_trips_through_certificates_and_simulation() {
     assert!(stdout.contains("step 0 (system): x=0 speed="), "{stdout}");
     assert!(stdout.contains("every state safe"), "{stdout}");
 }
+
+/// Two integer outputs share value names (`0`, `1`): their values print as numbers,
+/// never qualified by a type (`int[0..1].1` is no psg syntax), so certificates read back.
+#[test]
+fn integer_outputs_that_share_values_print_as_numbers() {
+    let source = "\
+game lane
+input x: int[-5..5]
+output dx: int[-1..1]
+output boost: int[0..1]
+observe x always
+init x == 0
+environment x' == max(min(x + dx + boost + 1, 5), -5) || x' == max(min(x + dx - 1, 5), -5)
+always not x >= 4 || x <= -4
+always not boost == 1 && x > 0
+";
+    let lane = game(source);
+    let printed = psg::ir::print_game(&lane);
+    assert!(!printed.contains("]."), "{printed}");
+    assert!(printed.contains("alphabet (6 letters): (-1, 0), (-1, 1), (0, 0)"), "{printed}");
+    let path = super::write_temp_model("language", "lane.psg", source);
+    let path = path.to_string_lossy().to_string();
+    let certificate = format!("{path}.certificate.json");
+    let output = super::psg(&["solve", &path, "--certificate", &certificate]);
+    assert!(super::text(&output.stdout).contains("realizable (controller checked independently)"));
+    let output = super::psg(&["certify", &path, &certificate]);
+    assert!(super::text(&output.stdout).contains("certificate accepted"), "{}", super::text(&output.stderr));
+}
