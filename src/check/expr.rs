@@ -1068,7 +1068,7 @@ impl<'a> Lowerer<'a> {
                     BinaryOp::Gt => Comparison::Gt,
                     _ => Comparison::Ge,
                 };
-                Some(Typed::Formula(Formula::Compare(comparison, a?, b?)))
+                Some(Typed::Formula(self.numeric_comparison(comparison, a?, b?)))
             }
             BinaryOp::Add | BinaryOp::Sub => {
                 let a = self.expect_num(left, lspan);
@@ -1189,9 +1189,49 @@ impl<'a> Lowerer<'a> {
         Some(Typed::Num(result))
     }
 
+    /// `a op b`; an integer output compared with a constant is the disjunction of its
+    /// values that satisfy it (`speed > 1` over `int[0..3]`: `speed == 2 || speed ==
+    /// 3`), which is what the abstraction makes of it anyway, and keeps certificates'
+    /// `speed == 2` as small as an enum's.
+    fn numeric_comparison(&self, op: Comparison, a: Term, b: Term) -> Formula {
+        let (output, constant, flipped) = match (&a, &b) {
+            (_, Term::Const(c)) => match self.integer_output_of(&a) {
+                Some(output) => (output, c, false),
+                None => return Formula::Compare(op, a, b),
+            },
+            (Term::Const(c), _) => match self.integer_output_of(&b) {
+                Some(output) => (output, c, true),
+                None => return Formula::Compare(op, a, b),
+            },
+            _ => return Formula::Compare(op, a, b),
+        };
+        let (var, time, id) = output;
+        let Some(values) = self.scope.enums.get(id.0) else { return Formula::Compare(op, a, b) };
+        let mut holding = Vec::new();
+        for index in 0..values.values.len() {
+            let Some(number) = values.integer(index) else { return Formula::Compare(op, a, b) };
+            let number = Rational::from_i64(number);
+            let holds = if flipped { op.holds(constant, &number) } else { op.holds(&number, constant) };
+            if holds {
+                holding.push(EnumTerm::Var(var, time).eq(EnumTerm::Value(id, index)));
+            }
+        }
+        Formula::or(holding)
+    }
+
+    /// The integer output (and its time) whose term `term` is, as `name` lowers it.
+    fn integer_output_of(&self, term: &Term) -> Option<(VarId, Time, EnumId)> {
+        let Term::Ite(condition, _, _) = term else { return None };
+        let Formula::EnumEq(EnumTerm::Var(var, time), EnumTerm::Value(id, 0)) = condition.as_ref() else {
+            return None;
+        };
+        let values = self.scope.enums.get(id.0).filter(|values| values.first_integer.is_some())?;
+        (integer_output_term(*var, *time, *id, values) == *term).then_some((*var, *time, *id))
+    }
+
     fn equality(&mut self, left: Typed, right: Typed, lspan: Span, rspan: Span, span: Span) -> Option<Formula> {
         match (left, right) {
-            (Typed::Num(a), Typed::Num(b)) => Some(Formula::Compare(Comparison::Eq, a, b)),
+            (Typed::Num(a), Typed::Num(b)) => Some(self.numeric_comparison(Comparison::Eq, a, b)),
             (Typed::Formula(a), Typed::Formula(b)) => Some(Formula::Iff(Box::new(a), Box::new(b))),
             (Typed::Turn, Typed::Player(player)) | (Typed::Player(player), Typed::Turn) => Some(Formula::Turn(player)),
             (Typed::Turn, other) | (other, Typed::Turn) => {

@@ -192,3 +192,28 @@ always not speed.fast && x > 8
     let help = diagnostic.help.clone().unwrap_or_default();
     assert!(help.contains("`speed == 1`"), "{help}");
 }
+
+/// An integer output compared with a constant is the disjunction of its values that
+/// satisfy the comparison, either way round; compared with anything else it is its
+/// term, `if k == 0 then 0 else ...`.
+#[test]
+fn an_integer_output_compared_with_a_constant_is_a_disjunction_of_its_values() {
+    let source = "\
+game g
+input x: int[0..9]
+output k: int[0..3]
+observe x always
+init x == 0
+environment x' == x
+always not k > 1
+always not 2 >= k && x > 7
+always not k == 7
+always not k == x
+";
+    let game = game(source);
+    let specs: Vec<String> = game.specs.iter().map(|spec| game.show(spec).to_string()).collect();
+    assert_eq!(specs[0], "k == 2 || k == 3");
+    assert_eq!(specs[1], "(k == 0 || k == 1 || k == 2) && x > 7");
+    assert_eq!(specs[2], "false");
+    assert!(specs[3].contains("if k == 0 then 0"), "{specs:?}");
+}
