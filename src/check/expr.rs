@@ -3,7 +3,7 @@
 
 use crate::diagnostic::Diagnostic;
 use crate::ir::measure::{measure, Measure, Node};
-use crate::ir::{Comparison, EnumId, EnumTerm, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
+use crate::ir::{Comparison, EnumId, EnumTerm, EnumType, Formula, Player, Rational, Role, Sort, Term, Time, VarId};
 use crate::syntax::ast::{BinaryOp, Expr, ExprKind, Ident, PlayerName, UnaryOp};
 
 /// The most IR nodes one expression may copy in from definitions (E0132); a chain of
@@ -642,10 +642,16 @@ impl<'a> Lowerer<'a> {
                 let enum_name = self.scope.enums.get(id.0).map_or("", |e| e.name.as_str());
                 let known = self.scope.enums.get(id.0).is_some_and(|e| e.values.contains(&value.name));
                 let unambiguous = self.scope.enum_value(&value.name).is_some_and(|owners| owners.len() == 1);
-                let help = match (known, unambiguous) {
-                    (true, true) => format!("write `{enum_name}.{0}` or `{0}`", value.name),
-                    (true, false) => format!("write `{enum_name}.{}`", value.name),
-                    (false, _) => format!("write `{enum_name}.VALUE`"),
+                // An integer output's values are numbers, written as such.
+                let lowest =
+                    self.scope.enums.get(id.0).filter(|e| e.first_integer.is_some()).and_then(|e| e.integer(0));
+                let help = match (lowest, known, unambiguous) {
+                    (Some(lowest), _, _) => {
+                        format!("`{0}` is a number; compare it with one, e.g. `{0} == {lowest}`", ty.name)
+                    }
+                    (None, true, true) => format!("write `{enum_name}.{0}` or `{0}`", value.name),
+                    (None, true, false) => format!("write `{enum_name}.{}`", value.name),
+                    (None, false, _) => format!("write `{enum_name}.VALUE`"),
                 };
                 return self.error(
                     Diagnostic::error(
@@ -705,7 +711,12 @@ impl<'a> Lowerer<'a> {
                 Some(match variable.sort {
                     Sort::Bool => Typed::Formula(Formula::BoolVar(var, time)),
                     Sort::Int | Sort::Real => Typed::Num(Term::Var(var, time)),
-                    Sort::Enum(id) => Typed::Enum(EnumTerm::Var(var, time), id),
+                    Sort::Enum(id) => match self.scope.enums.get(id.0) {
+                        Some(values) if values.first_integer.is_some() => {
+                            Typed::Num(integer_output_term(var, time, id, values))
+                        }
+                        _ => Typed::Enum(EnumTerm::Var(var, time), id),
+                    },
                 })
             }
             Some(Symbol::Const(value)) => {
@@ -1057,7 +1068,7 @@ impl<'a> Lowerer<'a> {
                     BinaryOp::Gt => Comparison::Gt,
                     _ => Comparison::Ge,
                 };
-                Some(Typed::Formula(Formula::Compare(comparison, a?, b?)))
+                Some(Typed::Formula(self.numeric_comparison(comparison, a?, b?)))
             }
             BinaryOp::Add | BinaryOp::Sub => {
                 let a = self.expect_num(left, lspan);
@@ -1178,9 +1189,49 @@ impl<'a> Lowerer<'a> {
         Some(Typed::Num(result))
     }
 
+    /// `a op b`; an integer output compared with a constant is the disjunction of its
+    /// values that satisfy it (`speed > 1` over `int[0..3]`: `speed == 2 || speed ==
+    /// 3`), which is what the abstraction makes of it anyway, and keeps certificates'
+    /// `speed == 2` as small as an enum's.
+    fn numeric_comparison(&self, op: Comparison, a: Term, b: Term) -> Formula {
+        let (output, constant, flipped) = match (&a, &b) {
+            (_, Term::Const(c)) => match self.integer_output_of(&a) {
+                Some(output) => (output, c, false),
+                None => return Formula::Compare(op, a, b),
+            },
+            (Term::Const(c), _) => match self.integer_output_of(&b) {
+                Some(output) => (output, c, true),
+                None => return Formula::Compare(op, a, b),
+            },
+            _ => return Formula::Compare(op, a, b),
+        };
+        let (var, time, id) = output;
+        let Some(values) = self.scope.enums.get(id.0) else { return Formula::Compare(op, a, b) };
+        let mut holding = Vec::new();
+        for index in 0..values.values.len() {
+            let Some(number) = values.integer(index) else { return Formula::Compare(op, a, b) };
+            let number = Rational::from_i64(number);
+            let holds = if flipped { op.holds(constant, &number) } else { op.holds(&number, constant) };
+            if holds {
+                holding.push(EnumTerm::Var(var, time).eq(EnumTerm::Value(id, index)));
+            }
+        }
+        Formula::or(holding)
+    }
+
+    /// The integer output (and its time) whose term `term` is, as `name` lowers it.
+    fn integer_output_of(&self, term: &Term) -> Option<(VarId, Time, EnumId)> {
+        let Term::Ite(condition, _, _) = term else { return None };
+        let Formula::EnumEq(EnumTerm::Var(var, time), EnumTerm::Value(id, 0)) = condition.as_ref() else {
+            return None;
+        };
+        let values = self.scope.enums.get(id.0).filter(|values| values.first_integer.is_some())?;
+        (integer_output_term(*var, *time, *id, values) == *term).then_some((*var, *time, *id))
+    }
+
     fn equality(&mut self, left: Typed, right: Typed, lspan: Span, rspan: Span, span: Span) -> Option<Formula> {
         match (left, right) {
-            (Typed::Num(a), Typed::Num(b)) => Some(Formula::Compare(Comparison::Eq, a, b)),
+            (Typed::Num(a), Typed::Num(b)) => Some(self.numeric_comparison(Comparison::Eq, a, b)),
             (Typed::Formula(a), Typed::Formula(b)) => Some(Formula::Iff(Box::new(a), Box::new(b))),
             (Typed::Turn, Typed::Player(player)) | (Typed::Player(player), Typed::Turn) => Some(Formula::Turn(player)),
             (Typed::Turn, other) | (other, Typed::Turn) => {
@@ -1479,4 +1530,17 @@ fn add(a: Term, b: Term) -> Term {
         other => parts.push(other),
     }
     Term::Add(parts)
+}
+
+/// The number an integer output `int[lo..hi]` stands for, as a linear term over its
+/// values: `if v == lo then lo else if ... else hi` (see `EnumType::first_integer`).
+pub(super) fn integer_output_term(var: VarId, time: Time, id: EnumId, values: &EnumType) -> Term {
+    let count = values.values.len();
+    let number = |index: usize| Term::Const(Rational::from_i64(values.integer(index).unwrap_or(0)));
+    let mut term = number(count.saturating_sub(1));
+    for index in (0..count.saturating_sub(1)).rev() {
+        let is_value = EnumTerm::Var(var, time).eq(EnumTerm::Value(id, index));
+        term = Term::Ite(Box::new(is_value), Box::new(number(index)), Box::new(term));
+    }
+    term
 }
