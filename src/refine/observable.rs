@@ -23,7 +23,40 @@ use crate::smt::{SmtFormula, SmtVariable};
 
 use super::{Analyser, GiveUpCause};
 
+/// How far apart a reading and its value may be at most for the reading to be said to
+/// track it (`Analyser::tracks`): any bound works for a sensor; unrelated variables
+/// can be arbitrarily far apart.
+const TRACKING: i64 = 1_000_000;
+
 impl Analyser<'_> {
+    /// Whether observed input `observed` stays within [`TRACKING`] of hidden `hidden`
+    /// after every environment move (`context`: the move and the domains, over copies
+    /// 0 and 1). `false` when z3 cannot tell.
+    fn tracks(&mut self, context: &[SmtFormula], hidden: VarId, observed: VarId) -> bool {
+        use crate::ir::{Comparison, Rational, Sort, Term};
+        let numeric = |var: VarId| matches!(self.game.var(var).sort, Sort::Real | Sort::Int);
+        if !numeric(hidden) || !numeric(observed) {
+            return false;
+        }
+        let far = |a: VarId, b: VarId| {
+            Formula::Compare(
+                Comparison::Gt,
+                Term::Add(vec![
+                    Term::Var(a, Time::Current),
+                    Term::Scale(Rational::from_i64(-1), Box::new(Term::Var(b, Time::Current))),
+                ]),
+                Term::Const(Rational::from_i64(TRACKING)),
+            )
+        };
+        let apart = Formula::or([far(hidden, observed), far(observed, hidden)]);
+        let solver = crate::smt::SmtSolver::new(crate::smt::Phase::Refinement, self.time_left());
+        for part in context {
+            solver.assert(part);
+        }
+        solver.assert(&self.encoder.formula(&apart, 1, 1));
+        solver.check() == crate::smt::Answer::Unsat
+    }
+
     /// Whether `var` is an input the system does not always see.
     fn is_hidden(&self, var: VarId) -> bool {
         self.game.var(var).role == Role::Input && !self.game.always_observed(var)
@@ -102,6 +135,15 @@ impl Analyser<'_> {
         };
         let both: std::collections::BTreeSet<VarId> =
             variables(&sides[0]).intersection(&variables(&sides[1])).copied().collect();
+        // And a reading tracks its value: after every move the two differ by a bounded
+        // amount (`|h' - o'| <= TRACKING` for some hidden `h` of the atom). Obstacles
+        // that the moves' guards bound by a robot's position do not track it (the
+        // paper's first case study with x hidden: their bounds took it from 3 s to
+        // over 100 s).
+        let hidden: Vec<VarId> =
+            atom.variables().iter().map(|(var, _)| *var).filter(|var| self.is_hidden(*var)).collect();
+        let both: std::collections::BTreeSet<VarId> =
+            both.into_iter().filter(|observed| hidden.iter().any(|h| self.tracks(&context, *h, *observed))).collect();
         let mut out: Vec<Formula> = Vec::new();
         let mut keys_out: Vec<Option<PredicateKey>> = Vec::new();
         for (candidate, key) in sides.into_iter().flatten() {

@@ -596,3 +596,20 @@ fn no_progress_line_when_stderr_is_not_a_terminal() {
     assert!(!stderr.contains("psg solve:") && !stderr.contains('\r'), "{stderr:?}");
     json_of(&output);
 }
+
+/// Observed inputs that only the moves' guards relate to a hidden one (the paper's
+/// first case study with the robot's x hidden: obstacles that the robot's position
+/// bounds) are no reading of it, and give no observable bounds: they took that model
+/// from 3 s to over 100 s.
+#[test]
+fn observed_inputs_that_do_not_track_a_hidden_one_give_no_bounds() {
+    let source = std::fs::read_to_string(super::root().join("examples/sensors/case1_no_y.psg")).unwrap_or_default();
+    assert!(source.contains("observe x always"), "the model changed");
+    let dir = std::env::temp_dir().join(format!("psg-tracking-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|error| panic!("{error}"));
+    let file = dir.join("x_hidden.psg");
+    std::fs::write(&file, source.replace("observe x always", "observe x never")).unwrap_or_else(|e| panic!("{e}"));
+    let output = psg(&["solve", &file.display().to_string(), "--max-iterations", "3", "-v"]);
+    let stdout = text(&output.stdout);
+    assert!(!stdout.contains("(observable bound of a precondition"), "{stdout}");
+}
