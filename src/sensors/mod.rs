@@ -910,7 +910,22 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     report.model = Some(format_source(&text).unwrap_or(text));
     report.verdict = DesignVerdict::Designed;
     let chosen: Vec<usize> = chosen.clone();
-    report.noisy = noisy_alternatives(&designer, source, &game, &report, &chosen);
+    // Each noisy solve gets what verifying all the candidates took (at least
+    // 5 s): an alternative is a suggestion beside a verified design, and must not make
+    // the design many times slower (the paper's first case study with a deadline).
+    let verified_in = report.verification.as_ref().map_or(0.0, |run| run.seconds);
+    let noisy_limit = Duration::from_secs_f64(verified_in.max(5.0));
+    let noisy_designer = Designer {
+        options: DesignOptions {
+            limits: Limits {
+                timeout: Some(options.limits.timeout.map_or(noisy_limit, |limit| limit.min(noisy_limit))),
+                ..options.limits
+            },
+            ..options.clone()
+        },
+        deadline: designer.deadline,
+    };
+    report.noisy = noisy_alternatives(&noisy_designer, source, &game, &report, &chosen);
     finish(report)
 }
 
@@ -1017,9 +1032,14 @@ fn noisy_alternatives(
                 None => Outcome::Inconclusive("the model with the noisy sensor has errors".to_string()),
             };
             alternative.tried.push((bound.to_string(), verdict.name().to_string()));
-            if verdict == Outcome::Realizable {
-                alternative.line = Some(line);
-                break;
+            match verdict {
+                Outcome::Realizable => {
+                    alternative.line = Some(line);
+                    break;
+                }
+                // A smaller bound would take longer still.
+                Outcome::Inconclusive(_) => break,
+                Outcome::Unrealizable => {}
             }
         }
         out.push(alternative);

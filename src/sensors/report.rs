@@ -181,6 +181,14 @@ impl SensorReport {
                         Some(line) => {
                             let _ = writeln!(out, "  {line}   ({})", tried.join(", "));
                         }
+                        None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
+                            let _ = writeln!(
+                                out,
+                                "  {}: undecided within the time a noisy solve gets ({})",
+                                alternative.input,
+                                tried.join(", ")
+                            );
+                        }
                         None => {
                             let _ = writeln!(
                                 out,
