@@ -327,6 +327,13 @@ impl Engine {
         self.limits.timeout.map(|timeout| timeout.saturating_sub(self.started.elapsed()))
     }
 
+    /// Whether the time limit has been reached, for telling a solver's unknown apart from
+    /// the limit: z3's own timer, set to the time left, can fire a little before psg's
+    /// clock reaches the deadline, so the last tenth of a second counts as reached.
+    fn time_is_up(&self) -> bool {
+        self.remaining().is_some_and(|left| left <= crate::smt::TIMER_SLACK)
+    }
+
     /// An interrupted iteration: reported, not recorded.
     fn interrupted(mut iteration: Iteration) -> Iteration {
         iteration.verdict = Some(Verdict::Interrupted);
@@ -384,12 +391,18 @@ impl Engine {
     /// passed is the time limit (z3 says `timeout` or `canceled` for it, from wherever
     /// the deadline stopped it), never an answer about the model.
     fn time_limit_as_such(&self, verdict: Verdict) -> Verdict {
-        if !self.remaining().is_some_and(|left| left.is_zero()) {
+        if !self.time_is_up() {
             return verdict;
         }
         match verdict {
             Verdict::Inconclusive(Inconclusive::SolverUnknown(reason)) => {
                 Verdict::Inconclusive(Inconclusive::TimeLimit { during: None, solver: Some(reason) })
+            }
+            Verdict::Inconclusive(Inconclusive::RefinementGaveUp(mut give_up))
+                if matches!(give_up.cause, GiveUpCause::SolverUnknown(_)) =>
+            {
+                give_up.cause = GiveUpCause::TimeLimit;
+                Verdict::Inconclusive(Inconclusive::RefinementGaveUp(give_up))
             }
             Verdict::Inconclusive(Inconclusive::CertificateRejected {
                 rejection: crate::certify::Rejection::Unknown { reason, .. },
@@ -761,7 +774,7 @@ impl Engine {
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
                 self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
             }
-            Analysis::Unknown(reason) if self.remaining().is_some_and(|left| left.is_zero()) => self.finish(
+            Analysis::Unknown(reason) if self.time_is_up() => self.finish(
                 iteration,
                 Verdict::Inconclusive(Inconclusive::TimeLimit {
                     during: Some("analysing the counterexample tree"),
@@ -944,6 +957,32 @@ mod tests {
             during: "eliminating the environment's move",
         };
         assert_eq!(symbolic.kind(), "projection-limit");
+    }
+
+    /// z3's timer, set to the time left, can fire just before psg's clock reaches the
+    /// deadline; a refinement that gave up on that unknown is the time limit (CI once saw
+    /// "z3 answered unknown (timeout)" at 20.004 s of a 20 s limit), but far from the
+    /// deadline an unknown stays one.
+    #[test]
+    fn an_unknown_at_the_deadline_is_the_time_limit() {
+        use crate::refine::GiveUp;
+        let gave_up = || {
+            Verdict::Inconclusive(Inconclusive::RefinementGaveUp(GiveUp {
+                step: "the node formula",
+                node: 19,
+                cause: GiveUpCause::SolverUnknown("timeout".to_string()),
+            }))
+        };
+        let kind = |verdict: Verdict| match verdict {
+            Verdict::Inconclusive(reason) => reason.kind(),
+            other => panic!("{other:?}"),
+        };
+        let at_the_deadline = Limits { timeout: Some(Duration::from_millis(50)), ..Limits::default() };
+        let engine = Engine::new(example2(), at_the_deadline);
+        assert_eq!(kind(engine.time_limit_as_such(gave_up())), "time-limit");
+        let far_from_it = Limits { timeout: Some(Duration::from_secs(3600)), ..Limits::default() };
+        let engine = Engine::new(example2(), far_from_it);
+        assert_eq!(kind(engine.time_limit_as_such(gave_up())), "solver-unknown");
     }
 
     fn formulas(engine: &Engine) -> Vec<String> {

@@ -211,8 +211,10 @@ impl<'a> Analyser<'a> {
     }
 
     /// Whether the time limit has run out (then an unknown answer is the limit's).
+    /// Whether an unknown answer is the run's time limit (within [`crate::smt::TIMER_SLACK`]
+    /// of the deadline: z3's timer can fire a little before psg's clock reaches it).
     fn deadline_passed(&self) -> bool {
-        self.deadline.is_some_and(|deadline| Instant::now() >= deadline)
+        self.deadline.is_some_and(|deadline| Instant::now() + crate::smt::TIMER_SLACK >= deadline)
     }
 
     #[allow(clippy::too_many_arguments)]

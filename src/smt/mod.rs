@@ -394,6 +394,11 @@ pub fn deadline() -> Option<Instant> {
     DEADLINE.with(Cell::get)
 }
 
+/// How close to a deadline an unknown answer counts as the deadline's: z3's timer, set
+/// to the time left in whole milliseconds, can fire a little before psg's clock reaches
+/// the deadline, and such an answer is the time limit, not a property of the game.
+pub const TIMER_SLACK: Duration = Duration::from_millis(100);
+
 /// Whether the deadline of the work on this thread ([`until`]) has passed.
 pub fn past_deadline() -> bool {
     deadline().is_some_and(|deadline| Instant::now() >= deadline)

@@ -797,8 +797,9 @@ fn time_left(deadline: Option<Instant>) -> Option<Duration> {
     deadline.map(|deadline| deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(1)))
 }
 
+/// Whether an unknown answer is the deadline's (within [`crate::smt::TIMER_SLACK`] of it).
 fn past(deadline: Option<Instant>) -> bool {
-    deadline.is_some_and(|deadline| Instant::now() >= deadline)
+    deadline.is_some_and(|deadline| Instant::now() + crate::smt::TIMER_SLACK >= deadline)
 }
 
 fn unknown(deadline: Option<Instant>, reason: String, during: &'static str) -> Failure {
