@@ -187,6 +187,10 @@ pub struct Analyser<'a> {
     preconditions_only: bool,
     /// Whether the last refinement found every trace feasible on its own.
     every_trace_feasible: bool,
+    /// What `observable_bounds` computes once per tree, whatever the atom: the keys of
+    /// the atoms of the environment move's range, and which observed input tracks
+    /// which hidden one.
+    observable: observable::Cache,
 }
 
 /// Trees whose knowledge sets, written out vector by vector, have more literals than
@@ -252,6 +256,7 @@ impl<'a> Analyser<'a> {
             failing_projection: None,
             preconditions_only: false,
             every_trace_feasible: false,
+            observable: observable::Cache::default(),
         }
     }
 

@@ -17,6 +17,8 @@
 //! the abstraction (the verdict's certificate is checked from the model either way),
 //! so these only add precision the system can use.
 
+use std::collections::BTreeMap;
+
 use crate::abstraction::PredicateKey;
 use crate::ir::{Formula, Role, Time, VarId};
 use crate::smt::{SmtFormula, SmtVariable};
@@ -28,11 +30,31 @@ use super::{Analyser, GiveUpCause};
 /// can be arbitrarily far apart.
 const TRACKING: i64 = 1_000_000;
 
+/// What the observable bounds of every atom of one tree share: neither depends on the
+/// atom, and the thermostat's refinements asked for both once per atom.
+#[derive(Default)]
+pub(super) struct Cache {
+    /// The predicate keys of the atoms of the range `∃X, h'. T₂` (`None` for an atom
+    /// that is no predicate's), once computed.
+    range: Option<Vec<Option<PredicateKey>>>,
+    /// Whether observed input `.1` tracks hidden input `.0` ([`Analyser::tracks`]).
+    tracking: BTreeMap<(VarId, VarId), bool>,
+}
+
 impl Analyser<'_> {
     /// Whether observed input `observed` stays within [`TRACKING`] of hidden `hidden`
     /// after every environment move (`context`: the move and the domains, over copies
-    /// 0 and 1). `false` when z3 cannot tell.
+    /// 0 and 1), asked z3 once per tree. `false` when z3 cannot tell.
     fn tracks(&mut self, context: &[SmtFormula], hidden: VarId, observed: VarId) -> bool {
+        if let Some(known) = self.observable.tracking.get(&(hidden, observed)) {
+            return *known;
+        }
+        let tracks = self.decide_tracking(context, hidden, observed);
+        self.observable.tracking.insert((hidden, observed), tracks);
+        tracks
+    }
+
+    fn decide_tracking(&mut self, context: &[SmtFormula], hidden: VarId, observed: VarId) -> bool {
         use crate::ir::{Comparison, Rational, Sort, Term};
         let numeric = |var: VarId| matches!(self.game.var(var).sort, Sort::Real | Sort::Int);
         if !numeric(hidden) || !numeric(observed) {
@@ -91,7 +113,6 @@ impl Analyser<'_> {
         // appear when `atom` or its negation is required are its bounds. (On the
         // paper's first case study, taking the range's atoms too added 21 predicates
         // and made it 7 times slower.)
-        let range = self.project(&bound, &SmtFormula::and(&context))?;
         let keys = |analyser: &Self, formula: &SmtFormula| -> Vec<(Formula, Option<PredicateKey>)> {
             analyser
                 .decode(formula)
@@ -102,7 +123,15 @@ impl Analyser<'_> {
                 })
                 .collect()
         };
-        let in_range: Vec<Option<PredicateKey>> = keys(self, &range).into_iter().map(|(_, key)| key).collect();
+        let in_range: Vec<Option<PredicateKey>> = match &self.observable.range {
+            Some(known) => known.clone(),
+            None => {
+                let range = self.project(&bound, &SmtFormula::and(&context))?;
+                let found: Vec<Option<PredicateKey>> = keys(self, &range).into_iter().map(|(_, key)| key).collect();
+                self.observable.range = Some(found.clone());
+                found
+            }
+        };
         // Per side (what guarantees `atom`, what guarantees its negation): the bounds,
         // and the observed variables they are over.
         let mut sides: Vec<Vec<(Formula, Option<PredicateKey>)>> = Vec::new();
