@@ -494,11 +494,7 @@ impl Checker {
     /// `observe` lines (the reference lowering shares these declarations). Only a
     /// numeric input can be read (E0161), and the reading's name must be free (E0160).
     fn declare_readings(&mut self, model: &Model) {
-        let lines = model.items.iter().filter_map(|item| match &item.kind {
-            ItemKind::Observe { vars, observation: Observation::Within(_) } => Some((item, vars)),
-            _ => None,
-        });
-        for (item, var) in lines.flat_map(|(item, vars)| vars.iter().map(move |var| (item, var))) {
+        for (item, var, _) in model.noisy_sensors() {
             let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
             let value = &self.scope.variables[id.0];
             if value.role != Role::Input || self.scope.readings.contains_key(&id) {
@@ -1618,11 +1614,7 @@ impl Checker {
         environment: Option<Vec<EnvironmentBranch>>,
     ) -> (Option<Formula>, Option<Vec<EnvironmentBranch>>) {
         let mut bounds: Vec<(VarId, VarId, Rational)> = Vec::new();
-        let lines = model.items.iter().filter_map(|item| match &item.kind {
-            ItemKind::Observe { vars, observation: Observation::Within(delta) } => Some((vars, delta)),
-            _ => None,
-        });
-        for (var, delta) in lines.flat_map(|(vars, delta)| vars.iter().map(move |var| (var, delta))) {
+        for (_, var, delta) in model.noisy_sensors() {
             let Some(Symbol::Var(id)) = self.scope.lookup(&var.name) else { continue };
             let Some(&reading) = self.scope.readings.get(&id) else { continue };
             // Reported by `sensor_model` when it is not a constant.
@@ -1637,12 +1629,7 @@ impl Checker {
         }
         let within = |time: Time| {
             Formula::and(bounds.iter().flat_map(|(value, reading, bound)| {
-                let difference = |a: VarId, b: VarId| {
-                    Term::Add(vec![
-                        Term::Var(a, time),
-                        Term::Scale(Rational::from_i64(-1), Box::new(Term::Var(b, time))),
-                    ])
-                };
+                let difference = |a: VarId, b: VarId| Term::Var(a, time).minus(Term::Var(b, time));
                 [
                     Formula::Compare(Comparison::Le, difference(*reading, *value), Term::Const(bound.clone())),
                     Formula::Compare(Comparison::Le, difference(*value, *reading), Term::Const(bound.clone())),

@@ -106,17 +106,13 @@ impl Reference<'_> {
         // every environment move (no frame rule for it). Written here as
         // `x_reading <= x + δ && x <= x_reading + δ`.
         let mut noisy: Vec<(VarId, VarId, Term)> = Vec::new();
-        for item in &model.items {
-            if let ItemKind::Observe { vars, observation: Observation::Within(delta) } = &item.kind {
-                for var in vars {
-                    let value = self.variable(var)?;
-                    let reading = self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
-                    let Lowered::Num(delta) = self.lower(delta, false, None)? else {
-                        return unexpected("a sensor's bound that is not a number");
-                    };
-                    noisy.push((value, reading, delta));
-                }
-            }
+        for (_, var, delta) in model.noisy_sensors() {
+            let value = self.variable(var)?;
+            let reading = self.variable(&Ident { name: format!("{}_reading", var.name), span: var.span })?;
+            let Lowered::Num(delta) = self.lower(delta, false, None)? else {
+                return unexpected("a sensor's bound that is not a number");
+            };
+            noisy.push((value, reading, delta));
         }
         let within = |time: Time| -> Vec<Formula> {
             noisy

@@ -269,6 +269,11 @@ impl Formula {
 }
 
 impl Term {
+    /// `self - other`.
+    pub fn minus(self, other: Term) -> Term {
+        Term::Add(vec![self, Term::Scale(Rational::from_i64(-1), Box::new(other))])
+    }
+
     pub fn for_each_var(&self, visit: &mut impl FnMut(VarId, Time)) {
         match self {
             Term::Const(_) => {}

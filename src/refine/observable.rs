@@ -63,10 +63,7 @@ impl Analyser<'_> {
         let far = |a: VarId, b: VarId| {
             Formula::Compare(
                 Comparison::Gt,
-                Term::Add(vec![
-                    Term::Var(a, Time::Current),
-                    Term::Scale(Rational::from_i64(-1), Box::new(Term::Var(b, Time::Current))),
-                ]),
+                Term::Var(a, Time::Current).minus(Term::Var(b, Time::Current)),
                 Term::Const(Rational::from_i64(TRACKING)),
             )
         };

@@ -16,6 +16,20 @@ pub struct Model {
     pub items: Vec<Item>,
 }
 
+impl Model {
+    /// Every noisy sensor, `observe x within δ`, one per listed input, in the order of
+    /// the lines: the line, the input and the bound.
+    pub fn noisy_sensors(&self) -> impl Iterator<Item = (&Item, &Ident, &Expr)> {
+        self.items.iter().flat_map(|item| {
+            let (vars, delta): (&[Ident], _) = match &item.kind {
+                ItemKind::Observe { vars, observation: Observation::Within(delta) } => (vars, Some(delta)),
+                _ => (&[], None),
+            };
+            vars.iter().filter_map(move |var| delta.map(|delta| (item, var, delta)))
+        })
+    }
+}
+
 /// One declaration with its full span.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Item {
