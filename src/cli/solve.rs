@@ -257,6 +257,12 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "phases": costs_json(&costs),
             "witness": witness,
             "iterations_report": engine.iterations.iter().map(|i| iteration_json(&engine, i)).collect::<Vec<_>>(),
+            "hand_overs": engine.hand_overs.iter().map(|hand_over| json!({
+                "iteration": hand_over.iteration,
+                "from": hand_over.from.name(),
+                "to": hand_over.to.name(),
+                "why": hand_over.why,
+            })).collect::<Vec<_>>(),
         });
         outln!("{}", serde_json::to_string_pretty(&document).unwrap_or_default());
     } else {
@@ -290,25 +296,41 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             Verdict::Inconclusive(reason) => outln!("{}: inconclusive: {reason}", path.display()),
             Verdict::Interrupted => outln!("{}: interrupted", path.display()),
         }
+        let plural = |n: usize| if n == 1 { "" } else { "s" };
+        // Under `auto` both engines may have taken steps: each summary counts its own.
+        let steps_of = |method| engine.iterations.iter().filter(|i| i.method == method).count();
         if engine.method == psg::engine::Method::Symbolic {
             let atoms = engine.iterations.last().map_or(0, |i| i.predicate_count);
             let rounds = engine.fixpoint.as_ref().map_or(0, |fixpoint| fixpoint.rounds());
-            let probed = engine.iterations.first().is_some_and(|first| first.winner.is_some());
-            let probe = if probed { " (after a first abstraction that did not decide it)" } else { "" };
+            let refined = steps_of(psg::engine::Method::Cegar);
+            let others = if refined > 0 {
+                format!(" (and {refined} iteration{} of abstraction refinement)", plural(refined))
+            } else {
+                String::new()
+            };
             outln!(
-                "  symbolic engine (every input observed): {rounds} round{} of the fixpoint{probe}, {atoms} atoms in the last regions, {:.3} s",
-                if rounds == 1 { "" } else { "s" },
+                "  symbolic engine (every input observed): {rounds} round{} of the fixpoint{others}, {atoms} atoms in the last regions, {:.3} s",
+                plural(rounds),
                 elapsed
             );
         } else {
+            let rounds = steps_of(psg::engine::Method::Symbolic);
+            let iterations = engine.iterations.len() - rounds;
+            let others = if rounds > 0 {
+                format!(" (and {rounds} round{} of the symbolic fixpoint)", plural(rounds))
+            } else {
+                String::new()
+            };
             outln!(
-                "  {} iteration{}, {} predicates, {} abstract states, {:.3} s",
-                engine.iterations.len(),
-                if engine.iterations.len() == 1 { "" } else { "s" },
+                "  {iterations} iteration{}{others}, {} predicates, {} abstract states, {:.3} s",
+                plural(iterations),
                 predicates.len(),
                 states,
                 elapsed
             );
+        }
+        for hand_over in &engine.hand_overs {
+            outln!("  auto: {}; {} took over at iteration {}", hand_over.why, hand_over.to.name(), hand_over.iteration);
         }
         print_costs(&costs);
         // The symbolic engine uses no predicates; its certificate holds its regions.
@@ -487,6 +509,7 @@ fn iteration_json(engine: &Engine, iteration: &Iteration) -> serde_json::Value {
         .collect();
     json!({
         "index": iteration.index,
+        "engine": iteration.method.name(),
         "predicates": iteration.predicate_count,
         "abstract_states": iteration.abstract_states,
         "edges": iteration.abstract_edges,

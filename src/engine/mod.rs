@@ -7,11 +7,13 @@
 //! changes nothing: it returns an iteration with [`Verdict::Interrupted`] and leaves
 //! the engine as it was, so the same step can be taken again.
 
+mod auto;
 pub mod certificate;
 pub mod dead_ends;
 pub mod export;
 mod symbolic;
 
+pub use auto::{HandOver, AUTO_SLICE, AUTO_STATES, PROBE_STATES};
 pub use symbolic::{method_for, EngineChoice, Method};
 
 use std::sync::atomic::AtomicBool;
@@ -232,6 +234,8 @@ pub struct Iteration {
     /// What the analysis found, in words.
     pub explanation: Vec<String>,
     pub costs: Costs,
+    /// The engine that ran it: a round of the fixpoint or an iteration of refinement.
+    pub method: Method,
     /// Set when the run ends with this iteration, or to [`Verdict::Interrupted`] when
     /// the iteration was interrupted (and is not recorded).
     pub verdict: Option<Verdict>,
@@ -270,6 +274,11 @@ pub struct Engine {
     /// knowledge sets; if it reaches a verdict, that stands, otherwise the symbolic
     /// engine takes over (see [`Engine::choose`]).
     pub probe: bool,
+    /// `auto`'s alternation between the engines after the probe (`engine::auto`);
+    /// `None` when one engine runs throughout.
+    schedule: Option<auto::Schedule>,
+    /// Every change of engine so far, in order.
+    pub hand_overs: Vec<HandOver>,
     /// The model as written, lowered a second time (`check::reference`), or why that
     /// failed. When set, a verdict stands only once `certify::compare_lowerings` has
     /// proved `game` to be this game: a lowering mistake is then a rejected
@@ -287,10 +296,6 @@ pub struct Engine {
     /// Where the steps say what they are doing, for a progress line (`psg::progress`).
     pub progress: Option<crate::progress::Reporter>,
 }
-
-/// The most knowledge sets the `auto` probe's abstract game may have. A bound on work,
-/// not time, so that which engine answers depends only on the game.
-pub const PROBE_STATES: usize = 2_000;
 
 fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
     PhaseCost { seconds: started.elapsed().as_secs_f64(), solver_calls: solver_calls(phase) - calls_before }
@@ -316,6 +321,8 @@ impl Engine {
             method: Method::Cegar,
             fixpoint: None,
             probe: false,
+            schedule: None,
+            hand_overs: Vec::new(),
             as_written: None,
             lowering_checked: None,
             dead_ends: crate::certify::DeadEnds::default(),
@@ -435,49 +442,9 @@ impl Engine {
                 status.knowledge_sets = None;
             });
         }
-        let iteration = self.step_probing();
+        let iteration = self.step_scheduled();
         if let (Some(progress), true) = (&self.progress, iteration.abstract_states > 0) {
             progress.update(|status| status.knowledge_sets = Some(iteration.abstract_states));
-        }
-        iteration
-    }
-
-    /// [`Engine::step`], with the `auto` probe's hand-over.
-    fn step_probing(&mut self) -> Iteration {
-        if !self.probe || self.verdict.is_some() {
-            return self.step_in_context();
-        }
-        let max_states = self.limits.max_states;
-        self.limits.max_states = max_states.min(PROBE_STATES);
-        let mut iteration = self.step_in_context();
-        self.limits.max_states = max_states;
-        let hand_over = match &iteration.verdict {
-            // Taken again next time.
-            Some(Verdict::Interrupted) => return iteration,
-            Some(Verdict::Realizable | Verdict::Unrealizable(_)) => false,
-            // Out of time, memory or iterations: the run is over whichever engine runs.
-            Some(Verdict::Inconclusive(
-                Inconclusive::TimeLimit { .. } | Inconclusive::MemoryLimit { .. } | Inconclusive::IterationLimit(_),
-            )) => false,
-            Some(Verdict::Inconclusive(_)) | None => true,
-        };
-        self.probe = false;
-        if hand_over {
-            let note = "auto: the first abstraction did not decide the game; the symbolic engine takes over";
-            iteration.verdict = None;
-            iteration.explanation.push(note.to_string());
-            if let Some(recorded) = self.iterations.last_mut() {
-                recorded.verdict = None;
-                recorded.explanation.push(note.to_string());
-            }
-            self.verdict = None;
-            self.certificate = None;
-            self.method = Method::Symbolic;
-            self.fixpoint = None;
-            // The probe's abstract game and tree say nothing about the symbolic run.
-            self.last_game = None;
-            self.last_solution = None;
-            self.last_tree = None;
         }
         iteration
     }
@@ -495,6 +462,7 @@ impl Engine {
             refinement: None,
             explanation: Vec::new(),
             costs: Costs::default(),
+            method: self.method,
             verdict: None,
         };
         if let Some(verdict) = &self.verdict {

@@ -70,10 +70,12 @@ impl Engine {
     /// decides starts with a probe ([`Engine::probe`]): abstraction refinement's first
     /// iteration decides many such games (every Neider benchmark) in a fraction of a
     /// fixpoint round's time, and costs little where it does not (0.2 s on Cinderella).
-    /// The method returned is the one that decides when the probe does not.
+    /// The method returned is the one that decides when the probe does not; after it,
+    /// `auto` alternates between the engines in slices (`engine::auto`).
     pub fn choose(&mut self, choice: EngineChoice) -> Result<Method, NotApplicable> {
         let method = method_for(&self.game, choice)?;
         self.probe = choice == EngineChoice::Auto && method == Method::Symbolic;
+        self.schedule = self.probe.then(super::auto::Schedule::default);
         let first = if self.probe { Method::Cegar } else { method };
         if first != self.method {
             self.method = first;

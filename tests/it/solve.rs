@@ -613,3 +613,43 @@ fn observed_inputs_that_do_not_track_a_hidden_one_give_no_bounds() {
     let stdout = text(&output.stdout);
     assert!(!stdout.contains("(observable bound of a precondition"), "{stdout}");
 }
+
+/// The symbolic fixpoint never converges on the countdown product (one timer value per
+/// round); under `auto` it hands over to abstraction refinement after a slice of 16
+/// rounds, which decides the game, and the report says so.
+#[test]
+fn auto_hands_over_when_the_fixpoint_does_not_converge() {
+    let model = "examples/benchmarks/countdown-product.psg";
+    let output = psg(&["solve", "--json", model]);
+    assert_eq!(output.status.code(), Some(0), "{}", text(&output.stderr));
+    let report = json_of(&output);
+    assert_eq!(report["verdict"], "realizable", "{report:#}");
+    assert_eq!(report["engine"], "cegar", "{report:#}");
+    let hand_overs: Vec<(u64, String, String)> = report["hand_overs"]
+        .as_array()
+        .map(|list| {
+            list.iter()
+                .map(|h| {
+                    let name = |key: &str| h[key].as_str().unwrap_or("").to_string();
+                    (h["iteration"].as_u64().unwrap_or(0), name("from"), name("to"))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let pair = |iteration: u64, from: &str, to: &str| (iteration, from.to_string(), to.to_string());
+    assert_eq!(hand_overs, vec![pair(2, "cegar", "symbolic"), pair(18, "symbolic", "cegar")], "{report:#}");
+    let engines: Vec<&str> =
+        report["iterations_report"].as_array().into_iter().flatten().filter_map(|i| i["engine"].as_str()).collect();
+    assert_eq!(engines.iter().filter(|engine| **engine == "symbolic").count(), 16, "{engines:?}");
+    // The text names the hand-over.
+    let output = psg(&["solve", model]);
+    let printed = text(&output.stdout);
+    assert!(
+        printed.contains("auto: 16 rounds of the fixpoint did not converge; cegar took over at iteration 18"),
+        "{printed}"
+    );
+    // The fixpoint alone does not decide it.
+    let output = psg(&["solve", "--json", "--engine", "symbolic", "--max-iterations", "30", model]);
+    let report = json_of(&output);
+    assert_eq!(report["reason_kind"], "iteration-limit", "{report:#}");
+}
