@@ -505,6 +505,15 @@ pub struct Abstractor<'g> {
     neighbours: Option<neighbours::NeighbourSearch>,
     /// The environment post-image of each bit vector.
     post_cache: FastMap<BitVector, Vec<BitVector>>,
+    /// Per letter, the solver of its system move once one was needed (a letter whose
+    /// updates the predicates cannot follow by evaluation): the move and the domains
+    /// asserted once, each bit vector's post-image enumerated in a scope of its own.
+    /// A solver made afresh for every post-image cost the box game with system
+    /// updates 4 ms per call.
+    system_solvers: Vec<Option<SmtSolver>>,
+    /// The system post-image of each bit vector under each letter, when computed by a
+    /// solver (the same vector recurs in many knowledge sets).
+    system_post_cache: FastMap<(BitVector, usize), Vec<BitVector>>,
     timeout: Option<Duration>,
     /// Helper threads that compute environment post-images beside this one.
     helpers: usize,
@@ -569,6 +578,8 @@ impl<'g> Abstractor<'g> {
             environment,
             neighbours: neighbours::NeighbourSearch::new(game, predicates),
             post_cache: FastMap::default(),
+            system_solvers: (0..game.alphabet.len()).map(|_| None).collect(),
+            system_post_cache: FastMap::default(),
             timeout,
             helpers: default_helpers(),
             unsafe_class_cut,
@@ -770,16 +781,30 @@ impl<'g> Abstractor<'g> {
             return Ok(vec![BitVector::from_bits(&values)]);
         }
         if self.interpretation.mixed {
-            let solver = SmtSolver::new(Phase::Abstraction, self.timeout);
-            solver.assert(&self.encoder.formula(&self.game.system_transition(letter), 0, 1));
-            solver.assert(&self.encoder.domain(0));
-            solver.assert(&self.encoder.domain(1));
-            solver.assert(&self.encoder.turn(0));
-            solver.assert(&self.encoder.turn(1).not());
+            if let Some(posts) = self.system_post_cache.get(&(bits.clone(), letter)) {
+                return Ok(posts.clone());
+            }
+            if self.system_solvers[letter].is_none() {
+                let solver = SmtSolver::new(Phase::Abstraction, self.timeout);
+                solver.assert(&self.encoder.formula(&self.game.system_transition(letter), 0, 1));
+                solver.assert(&self.encoder.domain(0));
+                solver.assert(&self.encoder.domain(1));
+                solver.assert(&self.encoder.turn(0));
+                solver.assert(&self.encoder.turn(1).not());
+                self.system_solvers[letter] = Some(solver);
+            }
+            let Some(solver) = &self.system_solvers[letter] else { unreachable!("made above") };
+            solver.push();
             for literal in Self::literals(&self.current, bits) {
                 solver.assert(&literal);
             }
-            return Self::enumerate(&solver, &self.next);
+            let posts = Self::enumerate(solver, &self.next);
+            solver.pop();
+            // In a fixed order, whatever models the solver's earlier scopes led it to.
+            let mut posts = posts?;
+            posts.sort();
+            self.system_post_cache.insert((bits.clone(), letter), posts.clone());
+            return Ok(posts);
         }
         let mut next = bits.clone();
         for &(index, value) in &self.interpretation.letter_bits[letter] {
