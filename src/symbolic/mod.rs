@@ -236,8 +236,9 @@ fn repeats(same: &[Option<usize>], init: &[Formula]) -> Vec<bool> {
 }
 
 /// How the controller selects a letter in a system state: the facts of its key (the
-/// earlier letters' choices fail, this one's holds) and the states where it does.
-type Selection = (Vec<Fact<Formula>>, Formula);
+/// earlier letters' choices fail, this one's holds), the states where it does, and the
+/// states where the letter wins (its memory state's formula).
+type Selection = (Vec<Fact<Formula>>, Formula, Formula);
 
 /// The regions of one round. Either list may be shorter than Σ after the round that
 /// decides an unrealizable game: it stopped at the letter that decided (see
@@ -483,7 +484,13 @@ impl Fixpoint {
                     if satisfiable(&region)? {
                         let mut selecting = facts.clone();
                         selecting.push(Fact { formula: allowed.clone(), value: true });
-                        row.push(Some((selecting, region)));
+                        // The memory state needs only that σ wins here: the earlier
+                        // letters' failures make the key select one state, and are in
+                        // the key already. Without them the formulas of a 3×3-letter
+                        // game are a tenth as long, and the certificate's check is
+                        // that much cheaper.
+                        let winning = Formula::and([system[from].clone(), allowed.clone()]);
+                        row.push(Some((selecting, region, winning)));
                         facts.push(Fact { formula: allowed.clone(), value: false });
                     } else {
                         row.push(None);
@@ -516,12 +523,12 @@ impl Fixpoint {
             }
             for (from, row) in selections.iter().enumerate() {
                 for (to, selection) in row.iter().enumerate() {
-                    if let Some((_, region)) = selection {
+                    if let Some((_, _, winning)) = selection {
                         system_index.insert((from, to), states.len());
                         states.push(MemoryState {
                             id: states.len(),
                             turn: Turn::System,
-                            formula: Formula::and([state_of(Player::System, from), region.clone()]),
+                            formula: Formula::and([state_of(Player::System, from), winning.clone()]),
                             letter: Some(game.letter_name(&game.alphabet[to])),
                             successors: vec![Edge { observation: key(Vec::new()), state: to }],
                         });
@@ -530,7 +537,7 @@ impl Fixpoint {
             }
             for (letter, state) in states.iter_mut().enumerate().take(letters) {
                 for (to, selection) in selections[letter].iter().enumerate() {
-                    if let Some((facts, _)) = selection {
+                    if let Some((facts, _, _)) = selection {
                         state
                             .successors
                             .push(Edge { observation: key(facts.clone()), state: system_index[&(letter, to)] });
@@ -544,7 +551,7 @@ impl Fixpoint {
                     initial.push(Edge { observation: key(vec![at]), state: letter });
                 }
                 for (to, selection) in selections[letter].iter().enumerate() {
-                    let Some((facts, region)) = selection else { continue };
+                    let Some((facts, region, _)) = selection else { continue };
                     if satisfiable(&Formula::and([pieces.init_system[letter].clone(), region.clone()]))? {
                         let at = Fact { formula: state_of(Player::System, letter), value: true };
                         let facts = std::iter::once(at).chain(facts.iter().cloned()).collect();
