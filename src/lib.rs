@@ -11,6 +11,7 @@ pub mod engine;
 pub mod explicit;
 pub mod failure;
 pub mod game;
+pub mod import;
 pub mod input;
 pub mod ir;
 pub mod lsp;

@@ -1,5 +1,5 @@
 //! Command-line interface: the arguments of every command (clap) and one module per
-//! command (`check`, `solve`, `sensors`, `certify`, `simulate`, `ir`, `fmt`, `lsp`;
+//! command (`check`, `solve`, `sensors`, `certify`, `simulate`, `ir`, `fmt`, `import`, `lsp`;
 //! `repl` is `psg::repl::terminal`), sharing `common`'s file reading, exit codes and
 //! diagnostics printing. It reads files, calls the library, prints, and chooses the
 //! exit code; it holds no logic of its own.
@@ -9,6 +9,7 @@ mod check;
 mod common;
 mod emit;
 mod fmt;
+mod import;
 mod ir;
 mod lsp;
 mod progress;
@@ -166,6 +167,17 @@ enum Command {
         #[arg(long)]
         write: bool,
     },
+    /// Translate a reactive program game (`.rpg`, the rpgsolve/Issy format) into a psg model.
+    Import {
+        file: PathBuf,
+        /// Write the model to OUT instead of printing it.
+        #[arg(short = 'o', long = "output", value_name = "OUT")]
+        output: Option<PathBuf>,
+        /// How the game's step is split into psg's turns: `update` (the system's move applies its
+        /// choice as system updates) or `fused` (the environment's move applies it); see docs/import.md.
+        #[arg(long, value_enum, default_value_t = EncodingArg::Update)]
+        encoding: EncodingArg,
+    },
     /// Run the language server (diagnostics, hover, rename, formatting, ...) on stdin and stdout.
     Lsp,
     /// Sensor design: which new sensors make an unrealizable model realizable (verified, minimal).
@@ -215,6 +227,22 @@ impl From<DeadEndsArg> for psg::certify::DeadEnds {
         match rule {
             DeadEndsArg::EnvLoses => psg::certify::DeadEnds::EnvironmentLoses,
             DeadEndsArg::SystemLoses => psg::certify::DeadEnds::SystemLoses,
+        }
+    }
+}
+
+/// `psg import --encoding`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EncodingArg {
+    Update,
+    Fused,
+}
+
+impl From<EncodingArg> for psg::import::Encoding {
+    fn from(encoding: EncodingArg) -> Self {
+        match encoding {
+            EncodingArg::Update => psg::import::Encoding::Update,
+            EncodingArg::Fused => psg::import::Encoding::Fused,
         }
     }
 }
@@ -302,6 +330,7 @@ pub fn main() -> ExitCode {
         Command::Repl { file, whole_game, engine } => {
             psg::repl::terminal::main(file.as_deref(), whole_game, engine.into())
         }
+        Command::Import { file, output, encoding } => import::import(&file, output.as_deref(), encoding.into()),
         Command::Lsp => lsp::lsp(),
     }
 }

@@ -1,0 +1,911 @@
+//! From a parsed `.rpg` file to psg source: names resolved (variables and locations),
+//! terms typed and turned into psg expressions, each location's `if`/`sys` tree
+//! flattened into one clause per choice (the path's conditions conjoined), and the
+//! model written in the encoding asked for (docs/import.md has the semantics and the
+//! mapping of each construct).
+
+use std::cell::RefCell;
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::expr::{Comparison, Expr};
+use super::parser::{Choice, Name, Role, RpgFile, Sexp, Transition};
+use crate::diagnostic::Diagnostic;
+use crate::syntax::Span;
+
+/// How the game's step is split between psg's two players.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// The system's move applies its choice as system updates (`system { when … }`);
+    /// the environment's move picks the inputs afresh.
+    #[default]
+    Update,
+    /// The system's move only picks the choice; the environment's move applies it
+    /// and picks the inputs afresh, in one branch per choice.
+    Fused,
+}
+
+/// The objective a `type` line names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    Safety,
+    Reach,
+    Buechi,
+    CoBuechi,
+    Parity,
+}
+
+impl Objective {
+    fn read(text: &str) -> Option<Objective> {
+        Some(match text {
+            "Safety" => Objective::Safety,
+            "Reach" => Objective::Reach,
+            "Buechi" => Objective::Buechi,
+            // rpgsolve reads `coBuechi`; the capitalised spelling is accepted too.
+            "coBuechi" | "CoBuechi" => Objective::CoBuechi,
+            "Parity" => Objective::Parity,
+            _ => return None,
+        })
+    }
+}
+
+/// A value's sort in the game.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sort {
+    Bool,
+    Int,
+    Real,
+}
+
+impl Sort {
+    fn read(text: &str) -> Option<Sort> {
+        // `BInt` and `BReal` are rpgsolve's hint that the variable stays bounded
+        // (domain knowledge for its heuristics), not a bound: they are `int` and `real`.
+        Some(match text {
+            "Bool" => Sort::Bool,
+            "Int" | "BInt" => Sort::Int,
+            "Real" | "BReal" => Sort::Real,
+            _ => return None,
+        })
+    }
+
+    fn psg(self) -> &'static str {
+        match self {
+            Sort::Bool => "bool",
+            Sort::Int => "int",
+            Sort::Real => "real",
+        }
+    }
+
+    fn numeric(self) -> bool {
+        self != Sort::Bool
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Sort::Bool => "a Boolean",
+            Sort::Int => "an integer",
+            Sort::Real => "a real",
+        }
+    }
+}
+
+struct Variable {
+    psg: String,
+    sort: Sort,
+    role: Role,
+}
+
+struct Location {
+    raw: String,
+    span: Span,
+    psg: String,
+    value: u64,
+}
+
+/// One choice after flattening: its assignments (identity ones dropped) and target.
+struct Move {
+    assignments: Vec<(usize, Expr)>,
+    target: usize,
+}
+
+/// A leaf of a location's transition tree: the conditions on the way there.
+struct Leaf {
+    location: usize,
+    path: Vec<Expr>,
+    moves: Vec<Move>,
+}
+
+/// The translated model and what the CLI reports about it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Imported {
+    /// The psg source (not yet formatted).
+    pub source: String,
+    pub objective: Objective,
+}
+
+/// What psg reserves: its keywords and the built-in functions.
+fn reserved(name: &str) -> bool {
+    crate::syntax::lexer::KEYWORDS.contains(&name) || matches!(name, "abs" | "min" | "max")
+}
+
+/// Names made psg identifiers, each distinct from the others, with the renamings
+/// recorded for the model's header.
+#[derive(Default)]
+struct Names {
+    taken: BTreeSet<String>,
+    renamed: Vec<String>,
+}
+
+impl Names {
+    /// `raw` as a psg identifier: characters psg does not allow become `_`, a leading
+    /// digit gets `v_` before it, a keyword `_` after it, and a name already taken a
+    /// number (`_2`, `_3`, ...).
+    fn claim(&mut self, raw: &str, what: &str) -> String {
+        let mut name: String =
+            raw.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+        let mut reason = if name != raw { Some("not a psg identifier") } else { None };
+        if name.is_empty() || name.starts_with(|c: char| c.is_ascii_digit()) {
+            name = format!("v_{name}");
+            reason = Some("not a psg identifier");
+        }
+        if reserved(&name) {
+            name.push('_');
+            reason = Some("a psg keyword");
+        }
+        let base = name.clone();
+        let mut counter = 2;
+        while self.taken.contains(&name) {
+            name = format!("{base}_{counter}");
+            counter += 1;
+            reason = reason.or(Some("the name is taken"));
+        }
+        self.taken.insert(name.clone());
+        if let Some(reason) = reason {
+            self.renamed.push(format!("{what} `{raw}` is `{name}` ({reason})"));
+        }
+        name
+    }
+
+    /// A name psg's encoding introduces: `preferred`, or with a number if taken.
+    fn fresh(&mut self, preferred: &str) -> String {
+        let mut name = preferred.to_string();
+        let mut counter = 2;
+        while self.taken.contains(&name) {
+            name = format!("{preferred}_{counter}");
+            counter += 1;
+        }
+        self.taken.insert(name.clone());
+        name
+    }
+}
+
+fn error(code: &'static str, message: impl Into<String>, span: Span, label: impl Into<String>) -> Diagnostic {
+    Diagnostic::error(code, message, span, label)
+}
+
+fn is_number(text: &str) -> bool {
+    let mut dots = 0;
+    let mut digits = 0;
+    for c in text.chars() {
+        match c {
+            '.' => dots += 1,
+            '0'..='9' => digits += 1,
+            _ => return false,
+        }
+    }
+    digits > 0 && dots <= 1
+}
+
+/// A numeral as psg writes it: `.5` is `0.5`, `3.` is `3`.
+fn psg_number(text: &str) -> String {
+    let text = text.strip_suffix('.').unwrap_or(text);
+    if text.starts_with('.') {
+        format!("0{text}")
+    } else {
+        text.to_string()
+    }
+}
+
+fn is_zero(expr: &Expr) -> bool {
+    matches!(expr, Expr::Number(text) if text.chars().all(|c| c == '0' || c == '.'))
+}
+
+struct Translator {
+    variables: Vec<Variable>,
+    variable_index: BTreeMap<String, usize>,
+    locations: Vec<Location>,
+    location_index: BTreeMap<String, usize>,
+    pending: RefCell<Vec<Diagnostic>>,
+}
+
+impl Translator {
+    fn location(&self, name: &Name) -> Result<usize, Diagnostic> {
+        self.location_index.get(&name.text).copied().ok_or_else(|| {
+            let known: Vec<&str> = self.locations.iter().map(|l| l.raw.as_str()).collect();
+            error("I0005", format!("no location `{}` is declared", name.text), name.span, "not a location")
+                .with_note(format!("the locations are {}", known.join(", ")))
+        })
+    }
+
+    /// A term as a psg expression with its sort.
+    fn term(&self, sexp: &Sexp) -> Result<(Expr, Sort), Diagnostic> {
+        match sexp {
+            Sexp::Atom(name) => self.atom(name),
+            Sexp::List(items, span) => {
+                let Some((head, arguments)) = items.split_first() else {
+                    return Err(error("I0007", "an empty term `()`", *span, "empty"));
+                };
+                match head {
+                    Sexp::Atom(operator) => self.application(operator, arguments, *span),
+                    // `((+ x 1))`: rpgsolve reads a list of one term as that term.
+                    Sexp::List(..) if arguments.is_empty() => self.term(head),
+                    Sexp::List(..) => Err(error(
+                        "I0007",
+                        "a term applies a term: the head of a list must be an operator",
+                        head.span(),
+                        "not an operator",
+                    )),
+                }
+            }
+        }
+    }
+
+    fn atom(&self, name: &Name) -> Result<(Expr, Sort), Diagnostic> {
+        match name.text.as_str() {
+            "true" => return Ok((Expr::Bool(true), Sort::Bool)),
+            "false" => return Ok((Expr::Bool(false), Sort::Bool)),
+            _ => {}
+        }
+        if is_number(&name.text) {
+            let sort = if name.text.contains('.') { Sort::Real } else { Sort::Int };
+            return Ok((Expr::Number(psg_number(&name.text)), sort));
+        }
+        match self.variable_index.get(&name.text) {
+            Some(&index) => Ok((Expr::Var(self.variables[index].psg.clone()), self.variables[index].sort)),
+            None => {
+                let mut diagnostic =
+                    error("I0005", format!("no variable `{}` is declared", name.text), name.span, "not declared");
+                if self.location_index.contains_key(&name.text) {
+                    diagnostic = diagnostic.with_note("it is a location; terms are over inputs and outputs");
+                }
+                Err(diagnostic)
+            }
+        }
+    }
+
+    fn arguments(&self, arguments: &[Sexp]) -> Result<Vec<(Expr, Sort, Span)>, Diagnostic> {
+        arguments.iter().map(|argument| self.term(argument).map(|(expr, sort)| (expr, sort, argument.span()))).collect()
+    }
+
+    fn application(&self, operator: &Name, arguments: &[Sexp], span: Span) -> Result<(Expr, Sort), Diagnostic> {
+        let op = operator.text.as_str();
+        let arity = |low: usize, high: Option<usize>| -> Result<(), Diagnostic> {
+            let count = arguments.len();
+            if count < low || high.is_some_and(|high| count > high) {
+                let wanted = match high {
+                    Some(high) if high == low => format!("{low}"),
+                    Some(high) => format!("{low} to {high}"),
+                    None => format!("at least {low}"),
+                };
+                return Err(error(
+                    "I0007",
+                    format!("`{op}` takes {wanted} argument{}, not {count}", if wanted == "1" { "" } else { "s" }),
+                    span,
+                    "wrong number of arguments",
+                ));
+            }
+            Ok(())
+        };
+        let want = |(expr, sort, at): (Expr, Sort, Span), boolean: bool| -> Result<(Expr, Sort), Diagnostic> {
+            if (sort == Sort::Bool) == boolean {
+                Ok((expr, sort))
+            } else {
+                Err(error(
+                    "I0007",
+                    format!(
+                        "`{op}` needs {} here, not {}",
+                        if boolean { "a formula" } else { "a number" },
+                        sort.describe()
+                    ),
+                    at,
+                    if boolean { "not a formula" } else { "not a number" },
+                ))
+            }
+        };
+        let numeric_sort =
+            |parts: &[(Expr, Sort)]| if parts.iter().any(|(_, s)| *s == Sort::Real) { Sort::Real } else { Sort::Int };
+        match op {
+            "and" | "or" | "not" | "=>" => {
+                let parts: Vec<Expr> = self
+                    .arguments(arguments)?
+                    .into_iter()
+                    .map(|part| want(part, true).map(|(expr, _)| expr))
+                    .collect::<Result<_, _>>()?;
+                let expr = match op {
+                    "and" => match parts.len() {
+                        0 => Expr::Bool(true),
+                        1 => parts.into_iter().next().unwrap_or(Expr::Bool(true)),
+                        _ => Expr::And(parts),
+                    },
+                    "or" => match parts.len() {
+                        0 => Expr::Bool(false),
+                        1 => parts.into_iter().next().unwrap_or(Expr::Bool(false)),
+                        _ => Expr::Or(parts),
+                    },
+                    "not" => {
+                        arity(1, Some(1))?;
+                        Expr::negation(parts.into_iter().next().unwrap_or(Expr::Bool(true)))
+                    }
+                    _ => {
+                        arity(2, None)?;
+                        // Right-associative, as SMT-LIB's `=>`.
+                        let mut parts = parts.into_iter().rev();
+                        let last = parts.next().unwrap_or(Expr::Bool(true));
+                        parts.fold(last, |right, left| Expr::Implies(Box::new(left), Box::new(right)))
+                    }
+                };
+                Ok((expr, Sort::Bool))
+            }
+            "=" | "distinct" | "<" | "<=" | ">" | ">=" => {
+                arity(2, None)?;
+                let parts = self.arguments(arguments)?;
+                let boolean = parts[0].1 == Sort::Bool;
+                if !matches!(op, "=" | "distinct") && boolean {
+                    want(parts[0].clone(), false)?;
+                }
+                let parts: Vec<Expr> =
+                    parts.into_iter().map(|part| want(part, boolean).map(|(e, _)| e)).collect::<Result<_, _>>()?;
+                let compare = |a: &Expr, b: &Expr| -> Expr {
+                    let (a, b) = (a.clone(), b.clone());
+                    match (op, boolean) {
+                        ("=", true) => Expr::Iff(Box::new(a), Box::new(b)),
+                        ("distinct", true) => Expr::negation(Expr::Iff(Box::new(a), Box::new(b))),
+                        ("=", false) => Expr::compare(Comparison::Equal, a, b),
+                        ("distinct", false) => Expr::compare(Comparison::NotEqual, a, b),
+                        ("<", _) => Expr::compare(Comparison::Less, a, b),
+                        ("<=", _) => Expr::compare(Comparison::LessEqual, a, b),
+                        (">", _) => Expr::compare(Comparison::Greater, a, b),
+                        _ => Expr::compare(Comparison::GreaterEqual, a, b),
+                    }
+                };
+                let mut pairs = Vec::new();
+                if op == "distinct" {
+                    for (i, a) in parts.iter().enumerate() {
+                        for b in &parts[i + 1..] {
+                            pairs.push(compare(a, b));
+                        }
+                    }
+                } else {
+                    for pair in parts.windows(2) {
+                        pairs.push(compare(&pair[0], &pair[1]));
+                    }
+                }
+                Ok((Expr::and(pairs), Sort::Bool))
+            }
+            "+" | "-" | "*" | "/" | "abs" | "to_real" => {
+                arity(1, if matches!(op, "abs" | "to_real") { Some(1) } else { None })?;
+                if op == "/" {
+                    arity(2, None)?;
+                }
+                let parts: Vec<(Expr, Sort)> =
+                    self.arguments(arguments)?.into_iter().map(|part| want(part, false)).collect::<Result<_, _>>()?;
+                let sort = numeric_sort(&parts);
+                if op == "*" && parts.iter().filter(|(expr, _)| !expr.is_constant()).count() > 1 {
+                    return Err(error(
+                        "I0008",
+                        "a product of two variables is not linear, and psg's terms are",
+                        span,
+                        "non-linear",
+                    ));
+                }
+                if op == "/" {
+                    for ((divisor, _), argument) in parts.iter().zip(arguments).skip(1) {
+                        if !divisor.is_constant() {
+                            return Err(error(
+                                "I0008",
+                                "division by a variable is not linear, and psg's terms are",
+                                argument.span(),
+                                "not a constant",
+                            ));
+                        }
+                        if is_zero(divisor) {
+                            return Err(error("I0008", "division by zero", argument.span(), "zero"));
+                        }
+                    }
+                }
+                let mut exprs: Vec<Expr> = parts.into_iter().map(|(expr, _)| expr).collect();
+                let expr = match op {
+                    "abs" => Expr::Abs(Box::new(exprs.remove(0))),
+                    "to_real" => exprs.remove(0),
+                    _ if exprs.len() == 1 && op == "-" => Expr::Neg(Box::new(exprs.remove(0))),
+                    _ if exprs.len() == 1 => exprs.remove(0),
+                    "+" => Expr::Add(exprs),
+                    "-" => Expr::Sub(exprs),
+                    "*" => Expr::Mul(exprs),
+                    _ => {
+                        let mut exprs = exprs.into_iter();
+                        let first = exprs.next().unwrap_or(Expr::Number("0".into()));
+                        exprs.fold(first, |a, b| Expr::Div(Box::new(a), Box::new(b)))
+                    }
+                };
+                let sort = match op {
+                    "/" | "to_real" => Sort::Real,
+                    _ => sort,
+                };
+                Ok((expr, sort))
+            }
+            "ite" => {
+                arity(3, Some(3))?;
+                let mut parts = self.arguments(arguments)?;
+                let otherwise = parts.pop();
+                let then = parts.pop();
+                let (Some(condition), Some(then), Some(otherwise)) = (parts.pop(), then, otherwise) else {
+                    return Err(error("I0007", "`ite` takes 3 arguments", span, "wrong number of arguments"));
+                };
+                let (condition, _) = want(condition, true)?;
+                let boolean = then.1 == Sort::Bool;
+                let then = want(then, boolean)?;
+                let otherwise = want(otherwise, boolean)?;
+                let sort = if boolean { Sort::Bool } else { numeric_sort(&[then.clone(), otherwise.clone()]) };
+                Ok((Expr::Ite(Box::new(condition), Box::new(then.0), Box::new(otherwise.0)), sort))
+            }
+            "mod" | "div" | "let" | "forall" | "exists" => {
+                let (message, help) = match op {
+                    "mod" | "div" => (
+                        format!("`{op}` of an unbounded integer has no psg form"),
+                        "psg's `%` needs an `int[LO..HI]` variable; the game's integers are unbounded",
+                    ),
+                    "let" => ("`let` is not supported".to_string(), "write the bound terms out in place"),
+                    _ => (
+                        format!("`{op}`: a quantifier in a condition or an update"),
+                        "the game's conditions must be quantifier-free (rpgsolve refuses quantifiers there too)",
+                    ),
+                };
+                Err(error("I0008", message, operator.span, "not supported").with_help(help))
+            }
+            _ => {
+                let message = if self.variable_index.contains_key(op) {
+                    format!("`{op}` is a variable, not a function")
+                } else {
+                    format!("no function `{op}` is known")
+                };
+                Err(error("I0005", message, operator.span, "not a function").with_note(
+                    "the functions are and, or, not, =>, =, distinct, <, <=, >, >=, +, -, *, /, abs, to_real, ite",
+                ))
+            }
+        }
+    }
+
+    fn choice(&self, choice: &Choice) -> Result<Move, Diagnostic> {
+        let target = self.location(&choice.target)?;
+        let mut assignments: Vec<(usize, Expr)> = Vec::new();
+        let mut seen = BTreeSet::new();
+        for (variable, value) in &choice.assignments {
+            let Some(&index) = self.variable_index.get(&variable.text) else {
+                return Err(error(
+                    "I0005",
+                    format!("no variable `{}` is declared", variable.text),
+                    variable.span,
+                    "not declared",
+                ));
+            };
+            let declared = &self.variables[index];
+            if declared.role != Role::Output {
+                return Err(error(
+                    "I0009",
+                    format!("`{}` is an input: only outputs (program variables) are assigned", variable.text),
+                    variable.span,
+                    "an input",
+                )
+                .with_help("the environment picks the inputs in every step; assign an output instead"));
+            }
+            if !seen.insert(index) {
+                return Err(error(
+                    "I0009",
+                    format!("`{}` is assigned twice in one choice", variable.text),
+                    variable.span,
+                    "assigned again",
+                ));
+            }
+            let (expr, sort) = self.term(value)?;
+            let fits = match declared.sort {
+                Sort::Bool => sort == Sort::Bool,
+                Sort::Int => sort == Sort::Int,
+                Sort::Real => sort.numeric(),
+            };
+            if !fits {
+                return Err(error(
+                    "I0007",
+                    format!("`{}` is {} and is given {}", variable.text, declared.sort.describe(), sort.describe()),
+                    value.span(),
+                    format!("{} value", sort.describe()),
+                ));
+            }
+            // `(x x)` keeps x, as an unmentioned output does.
+            if expr != Expr::Var(declared.psg.clone()) {
+                assignments.push((index, expr));
+            }
+        }
+        Ok(Move { assignments, target })
+    }
+
+    /// The leaves of a location's tree, in source order (`then` before `else`).
+    fn leaves(&self, location: usize, body: &Transition, path: &mut Vec<Expr>, out: &mut Vec<Leaf>) {
+        match body {
+            Transition::If { condition, then, otherwise } => {
+                let condition = match self.term(condition) {
+                    Ok((expr, Sort::Bool)) => expr,
+                    Ok((_, sort)) => {
+                        self.push(error(
+                            "I0007",
+                            format!("an `if` condition must be a formula, not {}", sort.describe()),
+                            condition.span(),
+                            "not a formula",
+                        ));
+                        return;
+                    }
+                    Err(diagnostic) => {
+                        self.push(diagnostic);
+                        return;
+                    }
+                };
+                path.push(condition.clone());
+                self.leaves(location, then, path, out);
+                path.pop();
+                path.push(Expr::negation(condition));
+                self.leaves(location, otherwise, path, out);
+                path.pop();
+            }
+            Transition::Sys { choices, .. } => {
+                let mut moves = Vec::new();
+                for choice in choices {
+                    match self.choice(choice) {
+                        Ok(step) => moves.push(step),
+                        Err(diagnostic) => self.push(diagnostic),
+                    }
+                }
+                if moves.len() == choices.len() {
+                    out.push(Leaf { location, path: path.clone(), moves });
+                }
+            }
+            Transition::Goto(target) => match self.location(target) {
+                Ok(target) => out.push(Leaf {
+                    location,
+                    path: path.clone(),
+                    moves: vec![Move { assignments: Vec::new(), target }],
+                }),
+                Err(diagnostic) => self.push(diagnostic),
+            },
+        }
+    }
+
+    fn push(&self, diagnostic: Diagnostic) {
+        // Through a cell, so that `leaves` recurses on a shared borrow.
+        self.pending.borrow_mut().push(diagnostic);
+    }
+}
+
+/// The header comment's explanation of the encoding, one line each.
+fn encoding_note(encoding: Encoding, location: &str, choice: &str) -> Vec<String> {
+    let mut lines = vec![
+        format!("The location is the input `{location}`. The game's inputs are inputs that the environment"),
+        "picks afresh in every step; its outputs (program variables) are inputs that only the".to_string(),
+        format!("system's choices change. The output `{choice}` is the system's pick among the choices of the"),
+        format!("`sys (...)` the step reaches, first to last (a `{choice}` past the last takes the last)."),
+    ];
+    lines.extend(match encoding {
+        Encoding::Update => [
+            "The system's move applies its choice (system updates: the assignments, evaluated".to_string(),
+            "in the state before the move, and the new location); the environment's move then".to_string(),
+            "picks the next inputs. Everything is observed (the game has full information).".to_string(),
+        ],
+        Encoding::Fused => [
+            "The system's move only picks; the environment's move applies the choice (the".to_string(),
+            "assignments and the new location) and picks the next inputs, in one branch per".to_string(),
+            "choice. Everything is observed (the game has full information).".to_string(),
+        ],
+    });
+    lines
+}
+
+/// Translates a parsed `.rpg` file into psg source (unformatted); `file_name` names
+/// the source in the header and `game_name` is the model's name. Every problem found
+/// is reported (in source order); an objective other than safety is refused (I0010)
+/// once the rest of the file is known to be good.
+pub fn translate(
+    file: &RpgFile,
+    file_name: &str,
+    game_name: &str,
+    encoding: Encoding,
+) -> Result<Imported, Vec<Diagnostic>> {
+    let mut diagnostics = Vec::new();
+    let start = Span::new(0, 0);
+    let objective = match file.objectives.split_first() {
+        None => {
+            diagnostics.push(
+                error("I0006", "the file has no `type` line, so no objective", start, "no objective")
+                    .with_help("start the file with `type Safety`"),
+            );
+            None
+        }
+        Some((first, rest)) => {
+            for again in rest {
+                diagnostics.push(error("I0004", "a second `type` line", again.span, "the objective again"));
+            }
+            match Objective::read(&first.text) {
+                Some(objective) => Some((objective, first)),
+                None => {
+                    diagnostics.push(
+                        error("I0003", format!("unknown objective `{}`", first.text), first.span, "not an objective")
+                            .with_note("the objectives are Safety, Reach, Buechi, coBuechi and Parity"),
+                    );
+                    None
+                }
+            }
+        }
+    };
+
+    let mut names = Names::default();
+    let mut translator = Translator {
+        variables: Vec::new(),
+        variable_index: BTreeMap::new(),
+        locations: Vec::new(),
+        location_index: BTreeMap::new(),
+        pending: RefCell::new(Vec::new()),
+    };
+    for variable in &file.variables {
+        let Some(sort) = Sort::read(&variable.sort.text) else {
+            diagnostics.push(
+                error("I0003", format!("unknown sort `{}`", variable.sort.text), variable.sort.span, "not a sort")
+                    .with_note("the sorts are Int, Real, Bool, BInt and BReal"),
+            );
+            continue;
+        };
+        if translator.variable_index.contains_key(&variable.name.text) {
+            diagnostics.push(error(
+                "I0004",
+                format!("the variable `{}` is declared twice", variable.name.text),
+                variable.name.span,
+                "declared again",
+            ));
+            continue;
+        }
+        let psg = names.claim(&variable.name.text, "variable");
+        translator.variable_index.insert(variable.name.text.clone(), translator.variables.len());
+        translator.variables.push(Variable { psg, sort, role: variable.role });
+    }
+    for location in &file.locations {
+        if translator.location_index.contains_key(&location.name.text) {
+            diagnostics.push(error(
+                "I0004",
+                format!("the location `{}` is declared twice", location.name.text),
+                location.name.span,
+                "declared again",
+            ));
+            continue;
+        }
+        let Ok(value) = location.value.text.parse::<u64>() else {
+            diagnostics.push(
+                error(
+                    "I0011",
+                    format!(
+                        "the value of location `{}` is `{}`, not a natural number",
+                        location.name.text, location.value.text
+                    ),
+                    location.value.span,
+                    "not a natural number",
+                )
+                .with_help("write `loc NAME 1` for a location in the objective's set, `loc NAME 0` for one outside it"),
+            );
+            continue;
+        };
+        let psg = names.claim(&location.name.text, "location");
+        translator.location_index.insert(location.name.text.clone(), translator.locations.len());
+        translator.locations.push(Location { raw: location.name.text.clone(), span: location.name.span, psg, value });
+    }
+
+    let initial = match file.inits.split_first() {
+        None => {
+            diagnostics.push(
+                error("I0006", "the file has no `init` line, so no initial location", start, "no initial location")
+                    .with_help("add `init LOCATION`"),
+            );
+            None
+        }
+        Some((first, rest)) => {
+            for again in rest {
+                diagnostics.push(error("I0004", "a second `init` line", again.span, "the initial location again"));
+            }
+            match translator.location(first) {
+                Ok(index) => Some(index),
+                Err(diagnostic) => {
+                    diagnostics.push(diagnostic);
+                    None
+                }
+            }
+        }
+    };
+
+    let mut bodies: BTreeMap<usize, &Transition> = BTreeMap::new();
+    for trans in &file.transitions {
+        match translator.location(&trans.location) {
+            Ok(index) if bodies.contains_key(&index) => diagnostics.push(error(
+                "I0004",
+                format!("a second `trans` for location `{}`", trans.location.text),
+                trans.location.span,
+                "its transition again",
+            )),
+            Ok(index) => {
+                bodies.insert(index, &trans.body);
+            }
+            Err(diagnostic) => diagnostics.push(diagnostic),
+        }
+    }
+    let mut leaves = Vec::new();
+    for (index, location) in translator.locations.iter().enumerate() {
+        match bodies.get(&index) {
+            Some(body) => translator.leaves(index, body, &mut Vec::new(), &mut leaves),
+            None => diagnostics.push(
+                error("I0006", format!("location `{}` has no `trans`", location.raw), location.span, "no transition")
+                    .with_help(format!("add `trans {0} {0}` for a location the game stays in", location.raw)),
+            ),
+        }
+    }
+    diagnostics.append(&mut translator.pending.borrow_mut());
+    let (Some((objective, objective_name)), Some(initial), true) = (objective, initial, diagnostics.is_empty()) else {
+        diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
+        return Err(diagnostics);
+    };
+    if objective != Objective::Safety {
+        return Err(vec![error(
+            "I0010",
+            format!("the objective `{}` is not supported yet: psg imports safety games only", objective_name.text),
+            objective_name.span,
+            "not a safety objective",
+        )
+        .with_help("psg solves safety games (`always not`); reachability, Büchi, co-Büchi and parity objectives are not supported yet")]);
+    }
+    Ok(Imported { source: write(&translator, &leaves, initial, file_name, game_name, encoding, names), objective })
+}
+
+fn write(
+    translator: &Translator,
+    leaves: &[Leaf],
+    initial: usize,
+    file_name: &str,
+    game_name: &str,
+    encoding: Encoding,
+    mut names: Names,
+) -> String {
+    let type_name = names.fresh("Location");
+    let location = names.fresh("loc");
+    let choice = names.fresh("choice");
+    let choices = leaves.iter().map(|leaf| leaf.moves.len()).max().unwrap_or(1).max(1);
+    let variables = &translator.variables;
+    let locations = &translator.locations;
+    let inputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Input).collect();
+    let outputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Output).collect();
+    let unsafe_locations: Vec<&Location> = locations.iter().filter(|l| l.value == 0).collect();
+
+    let mut out = String::new();
+    let mut line = |text: &str| {
+        out.push_str(text);
+        out.push('\n');
+    };
+    line(&format!("// Imported by `psg import` from {file_name}, a reactive program game whose objective"));
+    line("// is safety: the system wins if the game never enters a location of value 0.");
+    line("//");
+    for text in encoding_note(encoding, &location, &choice) {
+        line(&format!("// {text}"));
+    }
+    if !names.renamed.is_empty() {
+        line("//");
+        line("// Renamed for psg:");
+        for renamed in &names.renamed {
+            line(&format!("//   {renamed}"));
+        }
+    }
+    line(&format!("game {game_name}"));
+    line("");
+    let values: Vec<&str> = locations.iter().map(|l| l.psg.as_str()).collect();
+    line(&format!("enum {type_name} {{ {} }}", values.join(", ")));
+    line("");
+    if !inputs.is_empty() {
+        line("// The game's inputs: the environment picks them in every step.");
+        for variable in &inputs {
+            line(&format!("input {}: {}", variable.psg, variable.sort.psg()));
+        }
+    }
+    if !outputs.is_empty() {
+        line("// The game's outputs: only the system's choices change them.");
+        for variable in &outputs {
+            line(&format!("input {}: {}", variable.psg, variable.sort.psg()));
+        }
+    }
+    line(&format!("input {location}: {type_name}"));
+    line(&format!("output {choice}: int[1..{choices}]"));
+    line("");
+    let mut observed: Vec<&str> = variables.iter().map(|v| v.psg.as_str()).collect();
+    observed.push(&location);
+    line(&format!("observe {} always", observed.join(", ")));
+    line("");
+    line(&format!("// The game starts in `{}` with any values of its variables.", locations[initial].raw));
+    line(&format!("init {location} == {}", locations[initial].psg));
+    line("");
+
+    let at = |index: usize| {
+        Expr::compare(Comparison::Equal, Expr::Var(location.clone()), Expr::Var(locations[index].psg.clone()))
+    };
+    let frees: Vec<Expr> = inputs.iter().map(|v| Expr::Var(format!("free {}", v.psg))).collect();
+    let mut clauses: Vec<(usize, String)> = Vec::new();
+    for leaf in leaves {
+        let count = leaf.moves.len();
+        for (number, step) in leaf.moves.iter().enumerate() {
+            let number = number + 1;
+            let mut condition = vec![at(leaf.location)];
+            condition.extend(leaf.path.iter().cloned());
+            if count > 1 {
+                // The last choice also takes the letters past it.
+                let op = if number < count || count == choices { Comparison::Equal } else { Comparison::GreaterEqual };
+                condition.push(Expr::compare(op, Expr::Var(choice.clone()), Expr::Number(number.to_string())));
+            }
+            let mut body: Vec<Expr> = step
+                .assignments
+                .iter()
+                .map(|(index, value)| {
+                    let next = Expr::Var(format!("{}'", variables[*index].psg));
+                    if variables[*index].sort == Sort::Bool {
+                        Expr::Iff(Box::new(next), Box::new(value.clone()))
+                    } else {
+                        Expr::compare(Comparison::Equal, next, value.clone())
+                    }
+                })
+                .collect();
+            body.push(Expr::compare(
+                Comparison::Equal,
+                Expr::Var(format!("{location}'")),
+                Expr::Var(locations[step.target].psg.clone()),
+            ));
+            if encoding == Encoding::Fused {
+                body.extend(frees.iter().cloned());
+            }
+            let text = format!("when {}: {}", Expr::and(condition).to_psg(), Expr::And(body).to_psg());
+            clauses.push((leaf.location, text.replace("when true && ", "when ")));
+        }
+    }
+    let block = |keyword: &str, clauses: &[(usize, String)], out: &mut String| {
+        out.push_str(&format!("{keyword} {{\n"));
+        let mut last = None;
+        for (index, text) in clauses {
+            if last != Some(*index) {
+                out.push_str(&format!("  // trans {}\n", locations[*index].raw));
+                last = Some(*index);
+            }
+            out.push_str(&format!("  {text}\n"));
+        }
+        out.push_str("}\n\n");
+    };
+    match encoding {
+        Encoding::Update => {
+            block("system", &clauses, &mut out);
+            let step = if frees.is_empty() {
+                Expr::compare(Comparison::Equal, Expr::Var(format!("{location}'")), Expr::Var(location.clone()))
+            } else {
+                Expr::and(frees)
+            };
+            out.push_str(&format!("environment {{\n  when true: {}\n}}\n\n", step.to_psg()));
+        }
+        Encoding::Fused => block("environment", &clauses, &mut out),
+    }
+    if unsafe_locations.is_empty() {
+        out.push_str("// No location has value 0: nothing is unsafe.\nalways not false\n");
+    } else {
+        let bad: Vec<Expr> = unsafe_locations
+            .iter()
+            .map(|l| Expr::compare(Comparison::Equal, Expr::Var(location.clone()), Expr::Var(l.psg.clone())))
+            .collect();
+        let bad = if bad.len() == 1 { bad.into_iter().next().unwrap_or(Expr::Bool(false)) } else { Expr::Or(bad) };
+        out.push_str(&format!("always not {}\n", bad.to_psg()));
+    }
+    out
+}
