@@ -34,26 +34,29 @@ pub fn game_name(file_name: &str) -> String {
 /// file's name, without directories, so that the output does not depend on where the
 /// file lies) names the source in the header and gives the game's name. The result
 /// is checked as a model before it is returned: a translation psg's checker refuses
-/// is reported (I0099), never printed.
+/// is reported (I0099) with psg's diagnostic, never printed.
 pub fn import(source: &str, file_name: &str, encoding: Encoding) -> Result<String, Vec<Diagnostic>> {
     let file = parser::parse(source).map_err(|diagnostic| vec![diagnostic])?;
     let imported = translate::translate(&file, file_name, &game_name(file_name), encoding)?;
-    let internal = |what: &str, diagnostics: Vec<Diagnostic>| {
-        let first = diagnostics.iter().find(|d| d.is_error()).map(|d| format!("{}: {}", d.code, d.message));
+    // What psg's own parser or checker says about the translation: something the
+    // importer let through that psg cannot express (a constant divisor that is zero,
+    // a constant past psg's limits), or a bug of the importer.
+    let refused = |what: &str, diagnostics: Vec<Diagnostic>| {
+        let first = diagnostics.iter().find(|d| d.is_error()).map(|d| format!("psg says: {}: {}", d.code, d.message));
         vec![Diagnostic::error(
             "I0099",
-            format!("the translation {what}: a bug in psg import"),
+            format!("the translation {what}"),
             Span::new(0, 0),
             "in this file",
         )
         .with_note(first.unwrap_or_default())
-        .with_help("please report it with the .rpg file")]
+        .with_help("the file uses something psg cannot express (see the note); if it should translate, please report it with the file")]
     };
-    let formatted =
-        crate::syntax::format::format_source(&imported.source).map_err(|d| internal("does not parse", d))?;
+    let formatted = crate::syntax::format::format_source(&imported.source)
+        .map_err(|d| refused("does not parse as a psg model", d))?;
     let (_, checked) = crate::check::check_source(&formatted);
     if checked.has_errors() || checked.game.is_none() {
-        return Err(internal("does not check", checked.diagnostics));
+        return Err(refused("is refused by psg's checker", checked.diagnostics));
     }
     Ok(formatted)
 }

@@ -6,17 +6,19 @@
 //! declaration may come after its use; this module only knows the shape of the file.
 //!
 //! Nothing here recurses on unbounded depth: s-expressions are read with an explicit
-//! stack, and `if … then … else …` nests at most [`MAX_NESTING`] levels (I0012), so
+//! stack but at most [`MAX_TERM_NESTING`] deep, and `if … then … else …` nests at most
+//! [`MAX_IF_NESTING`] levels (I0012), so
 //! that `translate`, which recurses on both, sees bounded depth.
 
 use crate::diagnostic::Diagnostic;
 use crate::syntax::Span;
 
-/// The deepest nesting of parentheses in a term, or of `if` in a transition: far past
-/// any public benchmark (of the 137 files, the deepest nests `if` 52 levels and
-/// parentheses 5), and small
-/// enough for the translation's recursion on a 2 MiB thread.
-pub const MAX_NESTING: usize = 200;
+/// The deepest nesting of `if` in a transition, and of parentheses in a term: far
+/// past any public benchmark (of the 137 files, the deepest nests `if` 52 levels and
+/// parentheses 5), and small enough for the translation's recursion on a 2 MiB thread
+/// in a debug build (a term's level costs more stack than an `if`'s).
+pub const MAX_IF_NESTING: usize = 200;
+pub const MAX_TERM_NESTING: usize = 64;
 
 /// One token of an `.rpg` file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -230,10 +232,10 @@ impl Parser<'_> {
                 None => return Err(expected("a term", None, self.end)),
                 Some((Token::Atom(text), span)) => Sexp::Atom(Name { text: text.clone(), span: *span }),
                 Some((Token::Open, span)) => {
-                    if stack.len() >= MAX_NESTING {
+                    if stack.len() >= MAX_TERM_NESTING {
                         return Err(Diagnostic::error(
                             "I0012",
-                            format!("a term nested more than {MAX_NESTING} levels deep"),
+                            format!("a term nested more than {MAX_TERM_NESTING} levels deep"),
                             *span,
                             "too deep",
                         ));
@@ -278,10 +280,10 @@ impl Parser<'_> {
         };
         match word.as_str() {
             "if" => {
-                if depth >= MAX_NESTING {
+                if depth >= MAX_IF_NESTING {
                     return Err(Diagnostic::error(
                         "I0012",
-                        format!("`if` nested more than {MAX_NESTING} levels deep"),
+                        format!("`if` nested more than {MAX_IF_NESTING} levels deep"),
                         span,
                         "too deep",
                     ));
@@ -301,6 +303,9 @@ impl Parser<'_> {
                 let close = loop {
                     if let Some(close) = self.close() {
                         break close;
+                    }
+                    if self.peek().is_none() {
+                        return Err(expected("`)` closing the system's choices", None, self.end));
                     }
                     choices.push(self.choice()?);
                 };

@@ -909,3 +909,159 @@ fn write(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::import::parser::parse;
+
+    const HEAD: &str = "type Safety\ninput a Bool\ninput d Real\noutput x Int\noutput r Real\noutput b Bool\nloc l 1\nloc bad 0\ninit l\ntrans bad bad\n";
+
+    fn model(transition: &str, encoding: Encoding) -> Result<String, Vec<Diagnostic>> {
+        let file = parse(&format!("{HEAD}trans l {transition}\n")).map_err(|d| vec![d])?;
+        translate(&file, "t.rpg", "t", encoding).map(|imported| imported.source)
+    }
+
+    /// The clauses of location `l` in the update encoding.
+    fn clauses(transition: &str) -> Vec<String> {
+        let source = model(transition, Encoding::Update).unwrap_or_else(|d| panic!("{d:?}"));
+        source.lines().filter(|line| line.starts_with("  when loc == l")).map(|line| line.trim().to_string()).collect()
+    }
+
+    fn code(transition: &str) -> Option<&'static str> {
+        model(transition, Encoding::Update).err().and_then(|d| d.first().map(|d| d.code))
+    }
+
+    #[test]
+    fn a_bare_location_is_one_move_without_assignments() {
+        assert_eq!(clauses("bad"), ["when loc == l: loc' == bad"]);
+    }
+
+    #[test]
+    fn each_choice_is_a_clause_and_the_last_takes_the_letters_past_it() {
+        let source =
+            model("if a then sys (((x 1)) l ((x 2)) l ((x 3)) l) else sys (((x 4)) l ((x x)) bad)", Encoding::Update)
+                .unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(source.contains("output choice: int[1..3]"), "{source}");
+        let lines: Vec<&str> = source.lines().filter(|l| l.starts_with("  when loc == l")).map(str::trim).collect();
+        assert_eq!(
+            lines,
+            [
+                "when loc == l && a && choice == 1: x' == 1 && loc' == l",
+                "when loc == l && a && choice == 2: x' == 2 && loc' == l",
+                "when loc == l && a && choice == 3: x' == 3 && loc' == l",
+                "when loc == l && !a && choice == 1: x' == 4 && loc' == l",
+                // `(x x)` keeps x, so it is left out.
+                "when loc == l && !a && choice >= 2: loc' == bad",
+            ]
+        );
+    }
+
+    #[test]
+    fn terms_become_psg_expressions() {
+        let cases = [
+            ("(and a (< x 0) (>= r 1.5))", "a && x < 0 && r >= 1.5"),
+            ("(or a (not a))", "(a || !a)"),
+            ("(=> a b (= x 1))", "(a => b => x == 1)"),
+            ("(= a b)", "(a <=> b)"),
+            ("(distinct x 1 r)", "x != 1 && x != r && 1 != r"),
+            ("(< 0 x 5)", "0 < x && x < 5"),
+            ("(> (- x) (- x 1 2))", "-x > x - 1 - 2"),
+            ("(= (* 2 (+ x 1)) (/ r 4))", "2 * (x + 1) == r / 4"),
+            ("(<= (abs (to_real x)) .5)", "abs(x) <= 0.5"),
+            ("(= r (ite a x (- d)))", "r == (if a then x else -d)"),
+            ("(ite a b (> d 0))", "(if a then b else d > 0)"),
+            ("(and)", "true"),
+            ("((< x 1))", "x < 1"),
+        ];
+        for (term, expected) in cases {
+            let lines = clauses(&format!("if {term} then l else bad"));
+            let expected =
+                if expected == "true" { "when loc == l".to_string() } else { format!("when loc == l && {expected}") };
+            assert!(lines[0].starts_with(&format!("{expected}:")), "{term}: {}", lines[0]);
+        }
+    }
+
+    #[test]
+    fn assignments_of_each_sort() {
+        assert_eq!(
+            clauses("sys (((b (> d 0)) (r (+ r d)) (x (- x 1))) l)"),
+            ["when loc == l: (b' <=> d > 0) && r' == r + d && x' == x - 1 && loc' == l"]
+        );
+        // A real output may take an integer.
+        assert_eq!(clauses("sys (((r x)) l)"), ["when loc == l: r' == x && loc' == l"]);
+    }
+
+    #[test]
+    fn the_fused_encoding_moves_in_the_environment_and_frees_the_inputs() {
+        let source = model("sys (((x 1)) l ((x 2)) bad)", Encoding::Fused).unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(!source.contains("system {"), "{source}");
+        assert!(source.contains("when loc == l && choice == 1: x' == 1 && loc' == l && free a && free d"), "{source}");
+        assert!(source.contains("when loc == bad: loc' == bad && free a && free d"), "{source}");
+        let update = model("sys (((x 1)) l ((x 2)) bad)", Encoding::Update).unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(update.contains("environment {\n  when true: free a && free d\n}"), "{update}");
+    }
+
+    #[test]
+    fn names_psg_reserves_or_cannot_spell_are_renamed_and_listed() {
+        let source = "type Safety\ninput loc Int\noutput in-x Int\nloc init 1\nloc 2nd 0\ninit init\ntrans init sys (((in-x loc)) 2nd)\ntrans 2nd 2nd\n";
+        let file = parse(source).unwrap_or_else(|d| panic!("{d:?}"));
+        let model = translate(&file, "t.rpg", "t", Encoding::Update).unwrap_or_else(|d| panic!("{d:?}")).source;
+        assert!(model.contains("//   variable `in-x` is `in_x` (not a psg identifier)"), "{model}");
+        assert!(model.contains("//   location `init` is `init_` (a psg keyword)"), "{model}");
+        assert!(model.contains("//   location `2nd` is `v_2nd` (not a psg identifier)"), "{model}");
+        // The encoding's own names give way to the game's.
+        assert!(model.contains("input loc_2: Location"), "{model}");
+        assert!(model.contains("when loc_2 == init_: in_x' == loc && loc_2' == v_2nd"), "{model}");
+    }
+
+    #[test]
+    fn bad_terms_and_assignments_are_refused_with_codes() {
+        assert_eq!(code("if (* 2 x) then l else l"), Some("I0007"));
+        assert_eq!(code("if (< (* x r) 1) then l else l"), Some("I0008"));
+        assert_eq!(code("if (< (/ 1 x) 1) then l else l"), Some("I0008"));
+        assert_eq!(code("if (< (/ x 0) 1) then l else l"), Some("I0008"));
+        assert_eq!(code("if (< (mod x 2) 1) then l else l"), Some("I0008"));
+        assert_eq!(code("if (exists ((y Int)) (< x y)) then l else l"), Some("I0008"));
+        assert_eq!(code("if (< y 1) then l else l"), Some("I0005"));
+        assert_eq!(code("if (f x) then l else l"), Some("I0005"));
+        assert_eq!(code("if (not a a) then l else l"), Some("I0007"));
+        assert_eq!(code("if (+ x 1) then l else l"), Some("I0007"));
+        assert_eq!(code("sys (((a true)) l)"), Some("I0009"));
+        assert_eq!(code("sys (((x 1) (x 2)) l)"), Some("I0009"));
+        assert_eq!(code("sys (((x r)) l)"), Some("I0007"));
+        assert_eq!(code("sys (((b 1)) l)"), Some("I0007"));
+        assert_eq!(code("sys (((x 1)) nowhere)"), Some("I0005"));
+    }
+
+    #[test]
+    fn declarations_are_checked() {
+        let refuse = |source: &str| -> Vec<&'static str> {
+            let file = parse(source).unwrap_or_else(|d| panic!("{d:?}"));
+            translate(&file, "t.rpg", "t", Encoding::Update).err().unwrap_or_default().iter().map(|d| d.code).collect()
+        };
+        assert_eq!(refuse("type Safety\nloc l 1\ninit l\n"), ["I0006"]);
+        assert_eq!(refuse("loc l 1\ninit l\ntrans l l\n"), ["I0006"]);
+        assert_eq!(refuse("type Safety\nloc l 1\ntrans l l\n"), ["I0006"]);
+        assert_eq!(refuse("type Safe\nloc l 1\ninit l\ntrans l l\n"), ["I0003"]);
+        assert_eq!(refuse("type Safety\ninput a Nat\nloc l 1\ninit l\ntrans l l\n"), ["I0003"]);
+        assert_eq!(refuse("type Safety\nloc l 1\nloc l 0\ninit l\ntrans l l\n"), ["I0004"]);
+        assert_eq!(refuse("type Safety\nloc l 1\ninit l\ntrans l l\ntrans l l\n"), ["I0004"]);
+        assert_eq!(refuse("type Safety\nloc l 1\nloc m -1\ninit l\ntrans l l\n"), ["I0011"]);
+        assert_eq!(refuse("type Buechi\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
+        // Other problems are reported before the objective is refused.
+        assert_eq!(refuse("type Buechi\nloc l 1\ninit m\ntrans l l\n"), ["I0005"]);
+    }
+
+    #[test]
+    fn terms_and_ifs_at_the_nesting_limits_translate_on_a_test_thread() {
+        // `(< ... 1)` is one level of the limit.
+        let depth = crate::import::parser::MAX_TERM_NESTING - 1;
+        let term = format!("{}x{}", "(- ".repeat(depth), ")".repeat(depth));
+        assert!(model(&format!("if (< {term} 1) then l else bad"), Encoding::Update).is_ok());
+        let depth = crate::import::parser::MAX_IF_NESTING;
+        let chain = "if (< x 1) then bad else ".repeat(depth - 1);
+        let deepest = format!("{chain}if (< {term} 1) then l else bad");
+        assert!(model(&deepest, Encoding::Update).is_ok());
+    }
+}

@@ -12,6 +12,7 @@ mod editors;
 mod examples;
 mod fuzz;
 mod hostile;
+mod import;
 mod knowledge;
 mod language;
 mod lean;
