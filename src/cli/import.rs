@@ -1,4 +1,4 @@
-//! `psg import FILE.rpg [-o OUT.psg] [--encoding update|fused]`: a reactive program
+//! `psg import FILE.rpg [-o OUT.psg] [--encoding fused|update]`: a reactive program
 //! game translated into a formatted psg model, printed or written atomically; the
 //! `.rpg` file's problems as diagnostics (exit 1).
 

@@ -173,9 +173,10 @@ enum Command {
         /// Write the model to OUT instead of printing it.
         #[arg(short = 'o', long = "output", value_name = "OUT")]
         output: Option<PathBuf>,
-        /// How the game's step is split into psg's turns: `update` (the system's move applies its
-        /// choice as system updates) or `fused` (the environment's move applies it); see docs/import.md.
-        #[arg(long, value_enum, default_value_t = EncodingArg::Update)]
+        /// How the game's step is split into psg's turns: `fused` (the environment's move applies the
+        /// system's choice and picks the next inputs) or `update` (the system's move applies its choice
+        /// as system updates); see docs/import.md.
+        #[arg(long, value_enum, default_value_t = EncodingArg::Fused)]
         encoding: EncodingArg,
     },
     /// Run the language server (diagnostics, hover, rename, formatting, ...) on stdin and stdout.
@@ -234,8 +235,8 @@ impl From<DeadEndsArg> for psg::certify::DeadEnds {
 /// `psg import --encoding`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum EncodingArg {
-    Update,
     Fused,
+    Update,
 }
 
 impl From<EncodingArg> for psg::import::Encoding {

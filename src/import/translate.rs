@@ -15,13 +15,14 @@ use crate::syntax::Span;
 /// How the game's step is split between psg's two players.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Encoding {
+    /// The system's move only picks the choice; the environment's move applies it
+    /// and picks the inputs afresh, in one branch per choice. The default: on the
+    /// public safety games psg solves it 1.3 to 40 times faster (docs/import.md).
+    #[default]
+    Fused,
     /// The system's move applies its choice as system updates (`system { when … }`);
     /// the environment's move picks the inputs afresh.
-    #[default]
     Update,
-    /// The system's move only picks the choice; the environment's move applies it
-    /// and picks the inputs afresh, in one branch per choice.
-    Fused,
 }
 
 /// The objective a `type` line names.
@@ -825,9 +826,12 @@ fn write(
     line(&format!("input {location}: {type_name}"));
     line(&format!("output {choice}: int[1..{choices}]"));
     line("");
-    let mut observed: Vec<&str> = variables.iter().map(|v| v.psg.as_str()).collect();
-    observed.push(&location);
-    line(&format!("observe {} always", observed.join(", ")));
+    // One line per variable, so that a sensor model is one word's edit away
+    // (`observe x never`).
+    for variable in variables {
+        line(&format!("observe {} always", variable.psg));
+    }
+    line(&format!("observe {location} always"));
     line("");
     line(&format!("// The game starts in `{}` with any values of its variables.", locations[initial].raw));
     line(&format!("init {location} == {}", locations[initial].psg));

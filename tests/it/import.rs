@@ -11,7 +11,7 @@ use psg::import::{import, Encoding};
 
 use super::{files_under, psg, relative, root, text, write_temp_model};
 
-const ENCODINGS: [(&str, Encoding); 2] = [("update", Encoding::Update), ("fused", Encoding::Fused)];
+const ENCODINGS: [&str; 2] = ["fused", "update"];
 
 fn expected_verdict(source: &str) -> &str {
     source
@@ -29,7 +29,7 @@ fn imported_games_check_and_solve_to_the_argued_verdicts() {
         let source = std::fs::read_to_string(path).unwrap_or_else(|error| panic!("{error}"));
         let expected = expected_verdict(&source);
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("game.rpg");
-        for (encoding, _) in ENCODINGS {
+        for encoding in ENCODINGS {
             let out = std::env::temp_dir().join(format!("psg-import-{}-{encoding}-{name}.psg", std::process::id()));
             let out_arg = out.to_string_lossy().into_owned();
             let imported = psg(&["import", "--encoding", encoding, &relative(path), "-o", &out_arg]);
@@ -51,10 +51,10 @@ fn imported_games_check_and_solve_to_the_argued_verdicts() {
 fn the_model_names_its_source_and_is_the_same_every_time() {
     let path = root().join("tests/import/counter.rpg");
     let source = std::fs::read_to_string(&path).unwrap_or_else(|error| panic!("{error}"));
-    let first = import(&source, "counter.rpg", Encoding::Update).unwrap_or_else(|d| panic!("{d:?}"));
+    let first = import(&source, "counter.rpg", Encoding::default()).unwrap_or_else(|d| panic!("{d:?}"));
     assert!(first.starts_with("// Imported by `psg import` from counter.rpg, "), "{first}");
     assert!(first.contains("game counter\n"), "{first}");
-    assert_eq!(import(&source, "counter.rpg", Encoding::Update).ok().as_deref(), Some(first.as_str()));
+    assert_eq!(import(&source, "counter.rpg", Encoding::default()).ok().as_deref(), Some(first.as_str()));
     // From another directory, the same model: the header names the file alone.
     let printed = psg(&["import", "tests/import/counter.rpg"]);
     assert_eq!(text(&printed.stdout), first);
