@@ -147,3 +147,25 @@ fn an_unreadable_file_or_the_input_as_output_fails_with_exit_2() {
     assert!(text(&overwrite.stderr).contains("psg::input-as-output"));
     assert_eq!(std::fs::read_to_string(&path).ok().as_deref(), Some("type Safety\nloc l 1\ninit l\ntrans l l\n"));
 }
+
+/// Every prefix of every test game, and each game with one token dropped, imports or
+/// is refused with diagnostics: the importer never panics on a broken file.
+#[test]
+fn cut_and_mutilated_files_never_panic() {
+    let mut tried = 0;
+    for path in files_under("tests/import", "rpg") {
+        let source = std::fs::read_to_string(&path).unwrap_or_default();
+        for (end, _) in source.char_indices() {
+            let _ = import(&source[..end], "cut.rpg", Encoding::default());
+            tried += 1;
+        }
+        let tokens: Vec<&str> = source.split_whitespace().collect();
+        for dropped in 0..tokens.len() {
+            let mutilated: Vec<&str> =
+                tokens.iter().enumerate().filter(|(i, _)| *i != dropped).map(|(_, token)| *token).collect();
+            let _ = import(&mutilated.join(" "), "dropped.rpg", Encoding::default());
+            tried += 1;
+        }
+    }
+    assert!(tried > 1000, "only {tried} variants tried");
+}
