@@ -169,3 +169,22 @@ fn cut_and_mutilated_files_never_panic() {
     }
     assert!(tried > 1000, "only {tried} variants tried");
 }
+
+/// Generated files are large: a condition of 20,000 conjuncts imports whole (one
+/// chain, which psg counts as one level of nesting), and more choices than psg's
+/// alphabet allows are refused with psg's reason, not a crash.
+#[test]
+fn long_conditions_import_and_too_many_choices_are_refused() {
+    let conjuncts: Vec<String> = (0..20_000).map(|k| format!("(>= a {k})")).collect();
+    let chain = format!(
+        "type Safety\ninput a Int\nloc l 1\nloc bad 0\ninit l\ntrans l if (and {}) then bad else l\ntrans bad bad\n",
+        conjuncts.join(" ")
+    );
+    let model = import(&chain, "chain.rpg", Encoding::default()).unwrap_or_else(|d| panic!("{d:?}"));
+    assert!(model.contains("a >= 0 && a >= 1") && model.contains("&& a >= 19999"), "the chain is cut");
+    let choices: Vec<String> = (0..5_000).map(|k| format!("((x {k})) l")).collect();
+    let many = format!("type Safety\noutput x Int\nloc l 1\ninit l\ntrans l sys ({})\n", choices.join(" "));
+    let refused = import(&many, "many.rpg", Encoding::default()).err().unwrap_or_default();
+    assert_eq!(refused.iter().map(|d| d.code).collect::<Vec<_>>(), ["I0099"]);
+    assert!(refused[0].notes.iter().any(|note| note.contains("E0136")), "{:?}", refused[0].notes);
+}
