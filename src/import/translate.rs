@@ -589,10 +589,10 @@ impl Translator {
 /// The header comment's explanation of the encoding, one line each.
 fn encoding_note(encoding: Encoding, location: &str, choice: &str) -> Vec<String> {
     let mut lines = vec![
-        format!("The location is the input `{location}`. The game's inputs are inputs that the environment"),
-        "picks afresh in every step; its outputs (program variables) are inputs that only the".to_string(),
-        format!("system's choices change. The output `{choice}` is the system's pick among the choices of the"),
-        format!("`sys (...)` the step reaches, first to last (a `{choice}` past the last takes the last)."),
+        format!("The location is the input `{location}`. The game's inputs are inputs the environment picks"),
+        "afresh in every step; its outputs (program variables) are inputs only the system's".to_string(),
+        format!("choices change. The output `{choice}` picks among the choices of the `sys (...)` the"),
+        format!("step reaches, first to last (a `{choice}` past the last takes the last)."),
     ];
     lines.extend(match encoding {
         Encoding::Update => [
@@ -606,6 +606,11 @@ fn encoding_note(encoding: Encoding, location: &str, choice: &str) -> Vec<String
             "choice. Everything is observed (the game has full information).".to_string(),
         ],
     });
+    let name = match encoding {
+        Encoding::Fused => "fused",
+        Encoding::Update => "update",
+    };
+    lines.push(format!("(`psg import --encoding {name}`; psg's docs/import.md has the details.)"));
     lines
 }
 
@@ -823,6 +828,7 @@ fn write(
             line(&format!("input {}: {}", variable.psg, variable.sort.psg()));
         }
     }
+    line("// Where the game is, and the system's pick of a choice.");
     line(&format!("input {location}: {type_name}"));
     line(&format!("output {choice}: int[1..{choices}]"));
     line("");
