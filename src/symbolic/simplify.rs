@@ -21,7 +21,7 @@ const LITERAL_LIMIT: usize = 400;
 /// `formula` without literals its context implies; see the module. A check that does not
 /// answer leaves the literal in place.
 pub(super) fn without_implied_literals(encoder: &mut Encoder, formula: Formula, deadline: Option<Instant>) -> Formula {
-    let formula = pruned(negation_normal(formula, false), &[]);
+    let formula = pruned(negation_normal(formula, false), &[], deadline);
     if literal_count(&formula) > LITERAL_LIMIT {
         return formula;
     }
@@ -124,41 +124,62 @@ fn literal_count(formula: &Formula) -> usize {
 
 /// Syntactic: a part of a conjunction that an enclosing conjunction (or a sibling)
 /// states is true there, its negation false. `known` holds the parts of the enclosing
-/// conjunctions.
-fn pruned(formula: Formula, known: &[Formula]) -> Formula {
+/// conjunctions. Past the deadline a formula is returned as it is (pruning only makes
+/// it smaller; the result is equivalent either way): on a region of millions of nodes
+/// this pass once ran for minutes past a 10 s limit, cloning every sibling at every
+/// level, so the context is borrowed and the parts deduplicated by hash.
+fn pruned(formula: Formula, known: &[&Formula], deadline: Option<Instant>) -> Formula {
+    if deadline.is_some_and(|deadline| Instant::now() >= deadline) {
+        return formula;
+    }
     match formula {
         Formula::And(parts) => {
             let mut kept: Vec<Formula> = Vec::new();
+            let mut seen: HashMap<u64, Vec<usize>> = HashMap::new();
             for part in parts {
                 let part = pruned_part(part, known);
-                if !kept.contains(&part) {
+                let hash = hash_of(&part);
+                let same = seen.get(&hash).is_some_and(|at| at.iter().any(|index| kept[*index] == part));
+                if !same {
+                    seen.entry(hash).or_default().push(kept.len());
                     kept.push(part);
                 }
             }
-            if kept.iter().any(|part| kept.contains(&part.clone().negate())) {
+            // In negation normal form only a literal's negation can be a sibling.
+            let contradicts = kept.iter().filter(|part| is_literal(part)).any(|part| {
+                let negated = part.clone().negate();
+                seen.get(&hash_of(&negated)).is_some_and(|at| at.iter().any(|index| kept[*index] == negated))
+            });
+            if contradicts {
                 return Formula::Const(false);
             }
-            let pruned_parts: Vec<Formula> = (0..kept.len())
-                .map(|index| {
-                    let inner: Vec<Formula> = known
-                        .iter()
-                        .chain(kept.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part))
-                        .cloned()
-                        .collect();
-                    pruned(kept[index].clone(), &inner)
-                })
-                .collect();
+            let mut pruned_parts: Vec<Formula> = Vec::with_capacity(kept.len());
+            for index in 0..kept.len() {
+                let inner: Vec<&Formula> = known
+                    .iter()
+                    .copied()
+                    .chain(kept.iter().enumerate().filter(|(at, _)| *at != index).map(|(_, part)| part))
+                    .collect();
+                pruned_parts.push(pruned(kept[index].clone(), &inner, deadline));
+            }
             Formula::and(pruned_parts)
         }
-        Formula::Or(parts) => Formula::or(parts.into_iter().map(|part| pruned(part, known))),
+        Formula::Or(parts) => Formula::or(parts.into_iter().map(|part| pruned(part, known, deadline))),
         literal => pruned_part(literal, known),
     }
 }
 
-fn pruned_part(formula: Formula, known: &[Formula]) -> Formula {
-    if known.contains(&formula) {
+fn hash_of(formula: &Formula) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    formula.hash(&mut hasher);
+    hasher.finish()
+}
+
+fn pruned_part(formula: Formula, known: &[&Formula]) -> Formula {
+    if known.contains(&&formula) {
         Formula::Const(true)
-    } else if known.contains(&formula.clone().negate()) {
+    } else if known.contains(&&formula.clone().negate()) {
         Formula::Const(false)
     } else {
         formula
@@ -269,6 +290,18 @@ mod tests {
             });
             assert_eq!(game.show(&simple).to_string(), expected, "{input}");
         }
+    }
+
+    /// The syntactic pass prunes a repeated conjunct, and past the
+    /// deadline leaves the formula as it is (it once ran for minutes past the limit).
+    #[test]
+    fn pruning_stops_at_the_deadline() {
+        let game = game();
+        let input = negation_normal(parse(&game, "x < 3 && (x < 3 && t == 1 || x > 1)"), false);
+        let show = |formula: &Formula| game.show(formula).to_string();
+        assert_eq!(show(&pruned(input.clone(), &[], None)), "x < 3 && (t == 1 || x > 1)");
+        let past = Some(Instant::now() - std::time::Duration::from_secs(1));
+        assert_eq!(pruned(input.clone(), &[], past), input);
     }
 
     #[test]
