@@ -31,6 +31,7 @@ let s:expect = [
       \ ['fixtures/room.psg', '\zs&&', 'psgOperator'],
       \ ['fixtures/room.psg', '^\zsalways not', 'psgSpec'],
       \ ['fixtures/room.psg', '^always \zsnot', 'psgSpec'],
+      \ ['fixtures/all-constructs.psg', '^\zseventually', 'psgSpec'],
       \ ['fixtures/room.psg', '^\zs// A robot', 'psgLineComment'],
       \ ['fixtures/all-constructs.psg', '^\zs/\* Every', 'psgBlockComment'],
       \ ['fixtures/all-constructs.psg', 'const \zswall', 'psgConstName'],

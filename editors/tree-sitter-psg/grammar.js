@@ -14,7 +14,7 @@
 // BEGIN KEYWORDS -- must equal psg::syntax::KEYWORDS (checked by tests/it/editors.rs)
 const KEYWORDS = [
   'game', 'enum', 'const', 'input', 'output', 'observe', 'sensor', 'hint', 'define',
-  'init', 'system', 'environment', 'allow', 'when', 'always', 'never', 'not',
+  'init', 'system', 'environment', 'allow', 'when', 'always', 'eventually', 'never', 'not',
   'turn', 'true', 'false', 'real', 'int', 'bool', 'if', 'then', 'else', 'within',
   'free',
 ];
@@ -83,6 +83,7 @@ module.exports = grammar({
       $.system_declaration,
       $.environment_declaration,
       $.spec_declaration,
+      $.reach_declaration,
     ),
 
     // game NAME
@@ -217,6 +218,12 @@ module.exports = grammar({
       kw('always'),
       kw('not'),
       field('unsafe', $._expression),
+    ),
+
+    // eventually FORMULA
+    reach_declaration: $ => seq(
+      kw('eventually'),
+      field('goal', $._expression),
     ),
 
     // ---------------------------------------------------------------- formulas

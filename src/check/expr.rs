@@ -50,6 +50,8 @@ pub enum Place {
     Spec,
     /// `hint`: current inputs, outputs, `turn`, as a specification.
     Hint,
+    /// `eventually`: current inputs, outputs, `turn`, as a specification.
+    Reach,
 }
 
 impl Place {
@@ -66,11 +68,12 @@ impl Place {
             Place::EnvironmentUpdate => "an environment update",
             Place::Spec => "a specification",
             Place::Hint => "a hint",
+            Place::Reach => "a reach goal",
         }
     }
 
     fn allows_turn(self) -> bool {
-        matches!(self, Place::Definition | Place::Init | Place::Spec | Place::Hint)
+        matches!(self, Place::Definition | Place::Init | Place::Spec | Place::Hint | Place::Reach)
     }
 
     /// Why a variable may not be read here, if it may not.
@@ -807,6 +810,9 @@ impl<'a> Lowerer<'a> {
                 ),
                 Place::SystemUpdate => format!(
                     "a system update computes the new value from the current state: write `{name}`, and prime only the updated input on the left of `==`"
+                ),
+                Place::Reach => format!(
+                    "a reach goal is a set of states, a state formula over inputs, outputs and `turn`: write `{name}`"
                 ),
                 _ => format!("primes are only allowed in the body of an environment branch; write `{name}`"),
             }),

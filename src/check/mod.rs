@@ -20,8 +20,8 @@ use std::collections::BTreeMap;
 
 use crate::diagnostic::Diagnostic;
 use crate::ir::{
-    Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter, PredicateSensor,
-    Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId, Variable,
+    Comparison, EnumId, EnumTerm, EnumType, EnvironmentBranch, Formula, Game, InputSensor, Letter, Objective,
+    PredicateSensor, Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId, Variable,
 };
 use crate::syntax::ast::{
     AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, TypeExpr,
@@ -243,7 +243,13 @@ impl Checker {
             .map(|(guard, in_range)| Formula::and([guard, in_range.clone()]))
             .collect();
         let environment = self.environment(model);
-        let specs = self.specs(model);
+        let objective = self.objective(model);
+        // A model with an `eventually` (even one that did not check) has a specification.
+        let has_goal = model
+            .items
+            .iter()
+            .any(|item| matches!(item.kind, ItemKind::Reach { .. } | ItemKind::UnsupportedTemporal { .. }));
+        let specs = self.specs(model, has_goal);
         let hints = self.hints(model);
 
         let (init, environment) = self.noise(model, init, environment);
@@ -260,6 +266,7 @@ impl Checker {
             sensors,
             predicate_sensors,
             specs: specs?,
+            objective: objective?,
             hints,
         })
     }
@@ -1675,7 +1682,85 @@ impl Checker {
         hints
     }
 
-    fn specs(&mut self, model: &Model) -> Option<Vec<Formula>> {
+    /// The objective beyond safety: the one `eventually φ` (a state formula, like a
+    /// specification), or safety alone. A second `eventually` and the temporal
+    /// combinations psg does not support yet are errors that say what is supported.
+    fn objective(&mut self, model: &Model) -> Option<Objective> {
+        let mut goal: Option<Formula> = None;
+        let mut first: Option<(Span, &Expr)> = None;
+        let mut ok = true;
+        for item in &model.items {
+            match &item.kind {
+                ItemKind::Reach { formula } => {
+                    if let Some((first, first_formula)) = first {
+                        self.error(
+                            Diagnostic::error(
+                                "E0163",
+                                "a model may have at most one `eventually`",
+                                item.span,
+                                "second reach goal",
+                            )
+                            .with_label(first, "first reach goal")
+                            .with_note("psg supports one `eventually φ` with any number of `always not ψ` for now")
+                            .with_help(format!(
+                                "if reaching either goal will do, write one goal: `eventually {} || {}`",
+                                disjunct(first_formula),
+                                disjunct(formula)
+                            )),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    first = Some((item.span, formula));
+                    match self.formula(formula, Place::Reach) {
+                        Some(lowered) => goal = Some(lowered),
+                        None => ok = false,
+                    }
+                }
+                ItemKind::UnsupportedTemporal { operators, span, formula } => {
+                    let (name, help) = match *operators {
+                        "always eventually" => (
+                            "a recurrence (Büchi) objective",
+                            "psg supports `eventually φ` (reach φ once) and `always not ψ` (safety) for now"
+                                .to_string(),
+                        ),
+                        "eventually always" => (
+                            "a persistence (co-Büchi) objective",
+                            "psg supports `eventually φ` (reach φ once) and `always not ψ` (safety) for now"
+                                .to_string(),
+                        ),
+                        _ => (
+                            "a nested temporal operator",
+                            format!(
+                                "never reaching φ is the safety specification `always not {}`",
+                                crate::syntax::format::expr(formula)
+                            ),
+                        ),
+                    };
+                    self.error(
+                        Diagnostic::error(
+                            "E0164",
+                            format!("`{operators}` is not supported"),
+                            *span,
+                            format!("{name}; not supported yet"),
+                        )
+                        .with_note("a specification's formula is a state formula: temporal operators do not nest")
+                        .with_help(help),
+                    );
+                    ok = false;
+                }
+                _ => {}
+            }
+        }
+        ok.then_some(match goal {
+            None => Objective::Safety,
+            Some(goal) => Objective::Reach { goal },
+        })
+    }
+
+    /// The `always not` lines. `has_goal`: the model has an objective beyond safety,
+    /// so it needs none of them.
+    fn specs(&mut self, model: &Model, has_goal: bool) -> Option<Vec<Formula>> {
         let mut specs = Vec::new();
         let mut ok = true;
         for item in &model.items {
@@ -1688,7 +1773,7 @@ impl Checker {
                 None => ok = false,
             }
         }
-        if specs.is_empty() && ok && !self.failed("always") {
+        if specs.is_empty() && ok && !has_goal && !self.failed("always") && !self.failed("eventually") {
             self.error(
                 Diagnostic::error(
                     "E0113",

@@ -18,8 +18,8 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ir::eval::{eval_formula, eval_term, Valuation, Value};
 use crate::ir::{
-    Comparison, EnumId, EnumTerm, EnvironmentBranch, Formula, Game, InputSensor, Letter, Player, PredicateSensor,
-    Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId,
+    Comparison, EnumId, EnumTerm, EnvironmentBranch, Formula, Game, InputSensor, Letter, Objective, Player,
+    PredicateSensor, Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId,
 };
 use crate::syntax::ast::{
     BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, PlayerName, UnaryOp,
@@ -101,6 +101,7 @@ impl Reference<'_> {
         let mut observations: BTreeMap<VarId, Formula> = BTreeMap::new();
         let mut predicate_sensors = Vec::new();
         let mut specs = Vec::new();
+        let mut goal: Option<Formula> = None;
         // docs/language.md: `observe x within δ` means the system sees `x_reading`,
         // never `x`, and `x_reading` is within δ of `x` in every initial state and after
         // every environment move (no frame rule for it). Written here as
@@ -172,6 +173,14 @@ impl Reference<'_> {
                     },
                 }),
                 ItemKind::Spec { formula } => specs.push(self.formula(formula)?),
+                // semantics.md: one `eventually φ` at most (the checker refuses a second).
+                ItemKind::Reach { formula } => {
+                    if goal.is_some() {
+                        return unexpected("a second `eventually`");
+                    }
+                    goal = Some(self.formula(formula)?);
+                }
+                ItemKind::UnsupportedTemporal { operators, .. } => return unexpected(format!("`{operators}`")),
                 _ => {}
             }
         }
@@ -283,6 +292,10 @@ impl Reference<'_> {
             sensors,
             predicate_sensors,
             specs,
+            objective: match goal {
+                None => Objective::Safety,
+                Some(goal) => Objective::Reach { goal },
+            },
             // Hints are advice to the abstraction, not part of the game (see `Game::hints`).
             hints: Vec::new(),
         })

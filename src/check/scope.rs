@@ -109,7 +109,11 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
                 stack.extend(condition);
             }
             ItemKind::Define { body, .. } => stack.push(body),
-            ItemKind::Init { formula } | ItemKind::Spec { formula } | ItemKind::Hint { formula } => stack.push(formula),
+            ItemKind::Init { formula }
+            | ItemKind::Spec { formula }
+            | ItemKind::Reach { formula }
+            | ItemKind::UnsupportedTemporal { formula, .. }
+            | ItemKind::Hint { formula } => stack.push(formula),
             ItemKind::System { clauses, updates } => {
                 for clause in clauses {
                     stack.push(&clause.choice);

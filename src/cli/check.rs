@@ -27,13 +27,14 @@ fn summary(game: &Game) -> String {
     let outputs = game.outputs().count();
     let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
     format!(
-        "game {}: {}, {}, {}, {}, {}",
+        "game {}: {}, {}, {}, {}, {}{}",
         game.name,
         plural(inputs, "input"),
         plural(outputs, "output"),
         plural(game.alphabet.len(), "letter"),
         plural(game.environment.len(), "environment branch").replace("branchs", "branches"),
         plural(game.specs.len(), "spec"),
+        if game.reach_goal().is_some() { " and a reach goal" } else { "" },
     )
 }
 

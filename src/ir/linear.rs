@@ -654,6 +654,7 @@ mod tests {
             sensors: Vec::new(),
             predicate_sensors: Vec::new(),
             specs: Vec::new(),
+            objective: crate::ir::Objective::Safety,
             hints: Vec::new(),
         };
         match normalised {

@@ -373,6 +373,18 @@ impl SystemUpdate {
     }
 }
 
+/// What the system must achieve besides the safety part ([`Game::specs`], which holds in
+/// every state of every play, also after a goal is reached).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Objective {
+    /// `always not ψ` only: stay out of the unsafe states forever.
+    #[default]
+    Safety,
+    /// `eventually φ`: reach a state of `goal` (of either player's turn unless `goal`
+    /// mentions `turn`) while staying safe forever.
+    Reach { goal: Formula },
+}
+
 /// A whole game, ready for the engine.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Game {
@@ -398,8 +410,10 @@ pub struct Game {
     /// One sensor per input, in the order of the inputs.
     pub sensors: Vec<InputSensor>,
     pub predicate_sensors: Vec<PredicateSensor>,
-    /// Each `always not φ`, as φ.
+    /// Each `always not φ`, as φ: the safety part of the objective.
     pub specs: Vec<Formula>,
+    /// The objective beyond safety (`eventually φ`), if any.
+    pub objective: Objective,
     /// Each `hint φ`: formulas whose atoms abstraction refinement starts with as
     /// predicates. No part of the game's meaning (verdicts and certificates do not
     /// depend on them), so the second lowering does not compare them.
@@ -449,6 +463,14 @@ impl Game {
             sensor.condition = Formula::Const(true);
         }
         full
+    }
+
+    /// The reach goal, when the objective is `eventually φ`.
+    pub fn reach_goal(&self) -> Option<&Formula> {
+        match &self.objective {
+            Objective::Safety => None,
+            Objective::Reach { goal } => Some(goal),
+        }
     }
 
     /// E: the unsafe states, the union of the specs.

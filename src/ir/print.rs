@@ -391,6 +391,10 @@ pub fn print_game(game: &Game) -> String {
     for spec in &game.specs {
         let _ = writeln!(out, "  {}", game.show(spec));
     }
+    if let Some(goal) = game.reach_goal() {
+        let _ = writeln!(out, "reach:");
+        let _ = writeln!(out, "  {}", game.show(goal));
+    }
     if !game.hints.is_empty() {
         let _ = writeln!(out, "hints:");
         for hint in &game.hints {

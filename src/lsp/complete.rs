@@ -302,6 +302,7 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
             completions.candidates.push(keyword(word, 0));
         }
         completions.candidates.push(keyword("always not", 0));
+        completions.candidates.push(keyword("eventually", 0));
         return completions;
     }
     let place = match in_declaration.first() {
@@ -350,7 +351,7 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
         }
         Some(Token::Sensor) => Place::SENSOR,
         Some(Token::Define) => Place::ANYWHERE,
-        Some(Token::Init) | Some(Token::Always) | Some(Token::Hint) => Place::STATE,
+        Some(Token::Init) | Some(Token::Always) | Some(Token::Eventually) | Some(Token::Hint) => Place::STATE,
         Some(Token::System) => {
             if at_line_start || previous == Some(Token::LBrace) {
                 completions.candidates.push(keyword("allow", 0));
@@ -641,6 +642,15 @@ mod tests {
         assert!(labels.contains(&"free".to_string()), "{labels:?}");
         let guard = labels_at(MODEL, "when ");
         assert!(!guard.contains(&"free".to_string()), "{guard:?}");
+    }
+
+    #[test]
+    fn a_reach_goal_is_offered_and_completes_as_a_state_formula() {
+        let text = format!("{MODEL}ev");
+        assert_eq!(labels_at(&text, &text), ["eventually"]);
+        let text = MODEL.replace("always not x >= 9", "eventually u == ");
+        let labels = labels_at(&text, "eventually u == ");
+        assert!(labels.contains(&"right".to_string()), "{labels:?}");
     }
 
     #[test]

@@ -177,7 +177,7 @@ fn code_block(text: &str) -> String {
 pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     let analysis = &document.analysis;
     let Some(occurrence) = analysis.occurrence_at(offset) else {
-        return function_hover(document, offset);
+        return reach_hover(document, offset).or_else(|| function_hover(document, offset));
     };
     let decl = analysis.decls.get(occurrence.decl)?;
     let item = analysis.items().get(decl.item)?;
@@ -232,6 +232,24 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
 }
 
 /// What a built-in function (`abs`, `min`, `max`) called at `offset` computes.
+/// On the `eventually` of a reach goal: what it asks of the system (docs/semantics.md).
+fn reach_hover(document: &Document, offset: usize) -> Option<Hover> {
+    let item = document.analysis.items().iter().find(|item| {
+        matches!(item.kind, ItemKind::Reach { .. })
+            && (item.span.start..=item.span.start + "eventually".len()).contains(&offset)
+    })?;
+    Some(Hover {
+        contents: HoverContents::Markup(MarkupContent {
+            kind: MarkupKind::Markdown,
+            value: "`eventually FORMULA`: a reach goal. Every play must reach a state where the formula holds, \
+                    while every `always not` holds in every state, also after the goal is reached. \
+                    At most one per model; solved by the symbolic engine (every input observed always)."
+                .to_string(),
+        }),
+        range: Some(document.range(crate::syntax::Span::new(item.span.start, item.span.start + "eventually".len()))),
+    })
+}
+
 fn function_hover(document: &Document, offset: usize) -> Option<Hover> {
     let mut pending: Vec<&Expr> = document.analysis.items().iter().flat_map(|item| item.expressions()).collect();
     while let Some(expr) = pending.pop() {
@@ -520,6 +538,24 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 item.span,
                 vec![],
             ),
+            ItemKind::Reach { formula } => symbol(
+                document,
+                "eventually".into(),
+                Some(text(formula.span)),
+                SymbolKind::BOOLEAN,
+                item.span,
+                item.span,
+                vec![],
+            ),
+            ItemKind::UnsupportedTemporal { operators, formula, .. } => symbol(
+                document,
+                (*operators).into(),
+                Some(text(formula.span)),
+                SymbolKind::BOOLEAN,
+                item.span,
+                item.span,
+                vec![],
+            ),
             ItemKind::Spec { formula } => symbol(
                 document,
                 "always not".into(),
@@ -716,6 +752,13 @@ mod tests {
             HoverContents::Markup(markup) => markup.value,
             other => panic!("not markup: {other:?}"),
         }
+    }
+
+    #[test]
+    fn hover_on_eventually_says_what_a_reach_goal_asks() {
+        let text = COUNTER.replace("always not n == 3\n", "always not n == 3\neventually n == 2\n");
+        let hover = hover_text(&text, "eventually n");
+        assert!(hover.contains("a reach goal") && hover.contains("also after the goal is reached"), "{hover}");
     }
 
     #[test]

@@ -55,6 +55,12 @@ pub enum ItemKind {
     Environment { body: EnvironmentBody },
     /// `always not FORMULA`
     Spec { formula: Expr },
+    /// `eventually FORMULA`: the reach goal (at most one per model, the checker says)
+    Reach { formula: Expr },
+    /// `always eventually`, `eventually always` or `always not eventually` before a
+    /// formula: combinations psg does not support yet, kept so that the checker can say
+    /// what is supported (and the formatter print them back).
+    UnsupportedTemporal { operators: &'static str, span: Span, formula: Expr },
 }
 
 impl ItemKind {
@@ -74,6 +80,8 @@ impl ItemKind {
             ItemKind::System { .. } => "system",
             ItemKind::Environment { .. } => "environment",
             ItemKind::Spec { .. } => "always not",
+            ItemKind::Reach { .. } => "eventually",
+            ItemKind::UnsupportedTemporal { operators, .. } => operators,
         }
     }
 }
@@ -415,6 +423,8 @@ impl Item {
             | ItemKind::Define { body: expr, .. }
             | ItemKind::Init { formula: expr }
             | ItemKind::Spec { formula: expr }
+            | ItemKind::Reach { formula: expr }
+            | ItemKind::UnsupportedTemporal { formula: expr, .. }
             | ItemKind::Hint { formula: expr }
             | ItemKind::Observe { observation: Observation::When(expr) | Observation::Within(expr), .. }
             | ItemKind::Environment { body: EnvironmentBody::Formula(expr) } => vec![expr],

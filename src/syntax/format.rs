@@ -272,6 +272,8 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
             ("environment ".to_string(), Some(formula))
         }
         ItemKind::Spec { formula } => ("always not ".to_string(), Some(formula)),
+        ItemKind::Reach { formula } => ("eventually ".to_string(), Some(formula)),
+        ItemKind::UnsupportedTemporal { operators, formula, .. } => (format!("{operators} "), Some(formula)),
         ItemKind::System { .. } | ItemKind::Environment { .. } => (String::new(), None),
     }
 }

@@ -25,6 +25,7 @@ pub const KEYWORDS: &[&str] = &[
     "allow",
     "when",
     "always",
+    "eventually",
     "never",
     "within",
     "not",
@@ -79,6 +80,8 @@ pub enum Token<'src> {
     When,
     #[token("always")]
     Always,
+    #[token("eventually")]
+    Eventually,
     #[token("never")]
     Never,
     #[token("within")]
@@ -207,6 +210,7 @@ impl Token<'_> {
             Token::Allow => "allow",
             Token::When => "when",
             Token::Always => "always",
+            Token::Eventually => "eventually",
             Token::Never => "never",
             Token::Within => "within",
             Token::Not => "not",

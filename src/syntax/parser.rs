@@ -164,7 +164,10 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
         | Token::Hint
         | Token::Define
         | Token::Init => true,
-        Token::Always => !after_observed_names(tokens, index),
+        // `eventually always φ` is one (unsupported) declaration, as are
+        // `always eventually φ` and `always not eventually φ`.
+        Token::Always => !after_observed_names(tokens, index) && previous != Some(Token::Eventually),
+        Token::Eventually => !matches!(previous, Some(Token::Always | Token::Not)),
         Token::System | Token::Environment => !matches!(previous, Some(Token::EqEq | Token::NotEq)),
         _ => false,
     }
@@ -186,7 +189,7 @@ fn after_observed_names(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
 
 fn declaration_help() -> &'static str {
     "a declaration starts with one of `game`, `enum`, `const`, `input`, `output`, `observe`, \
-     `sensor`, `hint`, `define`, `init`, `system`, `environment` or `always not`"
+     `sensor`, `hint`, `define`, `init`, `system`, `environment`, `always not` or `eventually`"
 }
 
 fn lex_diagnostic(error: &super::lexer::LexError) -> Diagnostic {

@@ -49,6 +49,10 @@
     "not"
   ] @keyword.directive)
 
+; Reach goal: eventually FORMULA
+(reach_declaration
+  "eventually" @keyword.directive)
+
 ; Sensor model values (leaf nodes; the predicates only name their text)
 ((observe_always) @constant.builtin
   (#eq? @constant.builtin "always"))

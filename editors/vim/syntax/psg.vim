@@ -33,7 +33,7 @@ syn keyword psgDeclaration  init hint
 syn keyword psgDeclaration  system environment
 syn keyword psgControl      allow when within free
 syn keyword psgConditional  if then else
-syn keyword psgSpec         always not
+syn keyword psgSpec         always not eventually
 syn keyword psgType         real int bool
 syn keyword psgBoolean      true false
 syn keyword psgConstant     never
