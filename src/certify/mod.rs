@@ -431,6 +431,15 @@ pub fn check(
             format!("the certificate is for model `{}`, not `{}`", certificate.model, game.name),
         ));
     }
+    // A controller that keeps the play safe need not reach the goal, and a refutation
+    // of safety is no refutation of reach-avoid: no certificate of this format proves a
+    // verdict on a reach game.
+    if game.reach_goal().is_some() {
+        return Err(Rejection::failed(
+            Obligation::WellFormed,
+            "the model has a reach goal (`eventually`), and this certificate proves a safety verdict only",
+        ));
+    }
     let obligations = match &certificate.evidence {
         // Under `system-loses` a controller must also keep the environment able to
         // move: shown with z3's own quantifier, not with the dead-end spec that psg's

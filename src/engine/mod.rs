@@ -140,6 +140,9 @@ pub enum Inconclusive {
     /// The environment's winning strategy is too large to write as a counter-strategy
     /// (more nodes than this).
     CounterexampleTooLarge(usize),
+    /// The engine that ran cannot solve the game's objective (abstraction refinement and
+    /// a reach goal): a limit of psg's, never a property of the game.
+    UnsupportedObjective { engine: &'static str, objective: &'static str },
     /// A bug of psg's, in words.
     Internal(String),
 }
@@ -163,6 +166,7 @@ impl Inconclusive {
             Inconclusive::ProjectionLimit { .. } => "projection-limit",
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
             Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
+            Inconclusive::UnsupportedObjective { .. } => "unsupported-objective",
             Inconclusive::Internal(_) => "internal-error",
         }
     }
@@ -211,6 +215,13 @@ impl std::fmt::Display for Inconclusive {
                 f,
                 "the environment wins, but its strategy unrolls into more than {nodes} nodes, too many to write and check"
             ),
+            Inconclusive::UnsupportedObjective { engine, objective } => {
+                write!(f, "the {engine} engine does not solve {objective} objectives yet")?;
+                if *engine == "cegar" {
+                    write!(f, "; the symbolic engine does, where every input is observed always (`--engine auto` picks it)")?;
+                }
+                Ok(())
+            }
             Inconclusive::Internal(what) => write!(f, "internal error: {what}"),
         }
     }
@@ -526,6 +537,11 @@ impl Engine {
         let index = iteration.index;
         if self.method == Method::Symbolic {
             return self.symbolic_step(iteration, deadline);
+        }
+        // The abstraction's game is a safety game: it would ignore the goal.
+        if self.game.reach_goal().is_some() {
+            let reason = Inconclusive::UnsupportedObjective { engine: "cegar", objective: "reach" };
+            return self.finish(iteration, Verdict::Inconclusive(reason));
         }
 
         // 1. Abstraction.

@@ -73,7 +73,8 @@ impl Engine {
     /// The method returned is the one that decides when the probe does not.
     pub fn choose(&mut self, choice: EngineChoice) -> Result<Method, NotApplicable> {
         let method = method_for(&self.game, choice)?;
-        self.probe = choice == EngineChoice::Auto && method == Method::Symbolic;
+        // The probe is abstraction refinement, which solves safety games only.
+        self.probe = choice == EngineChoice::Auto && method == Method::Symbolic && self.game.reach_goal().is_none();
         let first = if self.probe { Method::Cegar } else { method };
         if first != self.method {
             self.method = first;
@@ -84,6 +85,10 @@ impl Engine {
 
     /// One round of the fixpoint.
     pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
+        if self.game.reach_goal().is_some() {
+            let reason = Inconclusive::UnsupportedObjective { engine: "symbolic", objective: "reach" };
+            return self.finish(iteration, Verdict::Inconclusive(reason));
+        }
         if self.fixpoint.is_none() {
             if let Some(iteration) = self.vacuous_step(&mut iteration) {
                 return iteration;

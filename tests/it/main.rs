@@ -19,6 +19,7 @@ mod limits;
 mod lowering;
 mod lsp;
 mod miette;
+mod reach;
 mod repl;
 mod repl_terminal;
 mod robustness;
