@@ -82,6 +82,9 @@ pub struct Features {
     /// environment keeps; guards and the spec read it. And a flag `h`, mostly hidden,
     /// that the system's moves set and the environment sometimes clears.
     pub system_updates: bool,
+    /// A reach goal (issue 27): `eventually` one or two atoms over the inputs,
+    /// sometimes only in the system's turn, beside the safety part.
+    pub reach: bool,
 }
 
 impl Features {
@@ -98,6 +101,7 @@ impl Features {
         // allowances were measured on: a feature that is on draws more numbers.
         folding: false,
         system_updates: false,
+        reach: false,
     };
 }
 
@@ -439,6 +443,17 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     }
     let spec = bad.join(" || ");
     out += &format!("always not ({spec})\n");
+    if features.reach {
+        let mut goal = atom(&mut rng, &inputs);
+        if rng.chance(40) {
+            let join = if rng.chance(50) { "&&" } else { "||" };
+            goal = format!("{goal} {join} {}", atom(&mut rng, &inputs));
+        }
+        if rng.chance(20) {
+            goal = format!("turn == system && ({goal})");
+        }
+        out += &format!("eventually {goal}\n");
+    }
     out
 }
 

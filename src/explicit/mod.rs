@@ -1,6 +1,10 @@
 //! An explicit-state solver for FINITE games (every input bool, enum or `int[lo..hi]`):
 //! it enumerates the concrete states, builds the knowledge-based subset construction
-//! and solves the resulting safety game by a greatest fixpoint. It shares nothing with
+//! and solves the resulting safety game by a greatest fixpoint; with a reach goal
+//! (`eventually φ`), each state of a knowledge set carries whether its play has reached
+//! φ yet, and the system's attractor to the sets whose plays all have, computed inside
+//! the safety fixpoint, is the winning region (reach-avoid: safe forever, also after
+//! the goal). It shares nothing with
 //! the abstraction-refinement engine except the IR and [`crate::ir::eval`], so it can
 //! serve as the brute-force oracle in differential tests. [`check_strategy`] re-checks
 //! a winning strategy with a second, formula-driven successor computation.
@@ -73,10 +77,13 @@ pub enum Verdict {
 /// A knowledge set: concrete states (values indexed by `VarId`) of one player's turn
 /// that the system cannot tell apart. `states` is sorted and free of repeats, so two
 /// equal sets compare equal.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct KnowledgeSet {
     pub turn: Player,
     pub states: Vec<Vec<Value>>,
+    /// For each state (same index): whether its play has reached the reach goal. All
+    /// false in a game without one.
+    pub reached: Vec<bool>,
 }
 
 #[derive(Debug, Clone)]
@@ -89,8 +96,11 @@ pub struct ExplicitResult {
     pub knowledge_sets: Vec<KnowledgeSet>,
     /// The ids of the initial knowledge sets.
     pub initial: Vec<usize>,
-    /// Whether the system wins from each knowledge set.
+    /// Whether the system wins from each knowledge set (with a reach goal: reach-avoid).
     pub winning: Vec<bool>,
+    /// With a reach goal: each winning set's attractor layer (0 where every play of the
+    /// set has reached the goal), `None` for the others and in safety games.
+    pub ranks: Vec<Option<usize>>,
     /// Reachable, safe environment knowledge sets with no successor: wins the system
     /// did not earn, usually a modelling mistake.
     pub dead_ends: usize,
@@ -244,9 +254,17 @@ enum Edges {
     Unsafe,
 }
 
+/// A state of a knowledge set: a [`StateId`], plus `Solver::states` when the play has
+/// reached the reach goal.
+type Tagged = StateId;
+
 struct Solver<'g> {
     game: &'g Game,
     space: Space,
+    /// The number of concrete states (both turns): the offset of a reached tag.
+    states: StateId,
+    /// Whether each concrete state satisfies the reach goal (all false without one).
+    goal: Vec<bool>,
     obs: Vec<u32>,
     unsafe_: Vec<bool>,
     env_transition: Formula,
@@ -256,12 +274,30 @@ struct Solver<'g> {
 }
 
 impl Solver<'_> {
-    fn values(&self, state: StateId) -> &[Value] {
-        &self.space.assignments[state as usize / 2]
+    fn base(&self, state: Tagged) -> StateId {
+        state % self.states
     }
 
-    fn env_successors(&mut self, state: StateId) -> &[StateId] {
-        let index = state as usize;
+    fn reached(&self, state: Tagged) -> bool {
+        state >= self.states
+    }
+
+    /// `next`, a successor of `from`, tagged: its play has reached the goal when that of
+    /// `from` had or `next` is a goal state.
+    fn tag(&self, from: Tagged, next: StateId) -> Tagged {
+        if self.reached(from) || self.goal[next as usize] {
+            next + self.states
+        } else {
+            next
+        }
+    }
+
+    fn values(&self, state: Tagged) -> &[Value] {
+        &self.space.assignments[self.base(state) as usize / 2]
+    }
+
+    fn env_successors(&mut self, state: Tagged) -> &[StateId] {
+        let index = self.base(state) as usize;
         if self.env_succ[index].is_none() {
             let combo = index / 2;
             let output_part = combo - self.space.input_part(combo);
@@ -286,8 +322,8 @@ impl Solver<'_> {
     /// The state a system move with `letter` leads to: the outputs set to the letter
     /// and the inputs it updates to their values (evaluated here); `None` when a new
     /// value is outside its variable's domain.
-    fn system_successor(&self, state: StateId, letter: usize) -> Option<StateId> {
-        let mut combo = state as usize / 2;
+    fn system_successor(&self, state: Tagged, letter: usize) -> Option<StateId> {
+        let mut combo = self.base(state) as usize / 2;
         let updates = self.game.updates_of(letter);
         if !updates.is_empty() {
             let valuation = Valuation::current(self.values(state), Player::System);
@@ -309,10 +345,10 @@ impl Solver<'_> {
     }
 
     /// Splits a set of states into observation classes, each sorted.
-    fn split(&self, states: impl IntoIterator<Item = StateId>) -> Vec<Vec<StateId>> {
-        let mut classes: BTreeMap<u32, BTreeSet<StateId>> = BTreeMap::new();
+    fn split(&self, states: impl IntoIterator<Item = Tagged>) -> Vec<Vec<Tagged>> {
+        let mut classes: BTreeMap<u32, BTreeSet<Tagged>> = BTreeMap::new();
         for state in states {
-            classes.entry(self.obs[state as usize]).or_default().insert(state);
+            classes.entry(self.obs[self.base(state) as usize]).or_default().insert(state);
         }
         classes.into_values().map(|class| class.into_iter().collect()).collect()
     }
@@ -328,8 +364,10 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
     let mut obs_ids: HashMap<Vec<u32>, u32> = HashMap::new();
     let mut obs = Vec::with_capacity(states);
     let mut unsafe_ = Vec::with_capacity(states);
+    let mut goal = Vec::with_capacity(states);
     let mut initial_states = Vec::new();
     let unsafe_formula = game.unsafe_states();
+    let goal_formula = game.reach_goal().cloned().unwrap_or(Formula::Const(false));
     let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
     for combo in 0..space.combos {
         for turn in [Player::System, Player::Environment] {
@@ -338,6 +376,7 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
             obs.push(*obs_ids.entry(key).or_insert(next_id));
             let valuation = Valuation::current(&space.assignments[combo], turn);
             unsafe_.push(eval_formula(&unsafe_formula, &valuation));
+            goal.push(eval_formula(&goal_formula, &valuation));
             if eval_formula(&init, &valuation) {
                 initial_states.push(state_id(combo, turn));
             }
@@ -349,6 +388,8 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
     let mut solver = Solver {
         game,
         space,
+        states: states as StateId,
+        goal,
         obs,
         unsafe_,
         env_transition: game.environment_transition(),
@@ -377,6 +418,9 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
         Ok(id)
     };
     let mut initial = Vec::new();
+    // An initial state in the goal has reached it.
+    let initial_states: Vec<Tagged> =
+        initial_states.into_iter().map(|s| if solver.goal[s as usize] { s + solver.states } else { s }).collect();
     for class in solver.split(initial_states) {
         initial.push(intern(class, &mut sets, &mut queue)?);
     }
@@ -390,7 +434,7 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
             edges.push(Edges::Environment(Vec::new()));
             continue;
         };
-        if set.iter().any(|&s| solver.unsafe_[s as usize]) {
+        if set.iter().any(|&s| solver.unsafe_[solver.base(s) as usize]) {
             edges.push(Edges::Unsafe);
             continue;
         }
@@ -407,8 +451,10 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
                         mixed |= holds != 0;
                         continue;
                     }
-                    let Some(post) =
-                        set.iter().map(|&s| solver.system_successor(s, letter)).collect::<Option<Vec<StateId>>>()
+                    let Some(post) = set
+                        .iter()
+                        .map(|&s| solver.system_successor(s, letter).map(|next| solver.tag(s, next)))
+                        .collect::<Option<Vec<Tagged>>>()
                     else {
                         continue;
                     };
@@ -424,7 +470,8 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
             Player::Environment => {
                 let mut post = BTreeSet::new();
                 for &s in &set {
-                    post.extend(solver.env_successors(s).iter().copied());
+                    let successors = solver.env_successors(s).to_vec();
+                    post.extend(successors.into_iter().map(|next| solver.tag(s, next)));
                 }
                 if post.is_empty() {
                     dead_ends += 1;
@@ -458,31 +505,69 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
             }
         }
     }
+    let mut ranks = vec![None; sets.len()];
+    if game.reach_goal().is_some() {
+        // Reach-avoid: the attractor to the sets whose plays have all reached the goal,
+        // inside the safety region, layer by layer (each layer from the last one only,
+        // so that a set's move leads to strictly lower layers).
+        for (id, set) in sets.iter().enumerate() {
+            if winning[id] && set.iter().all(|&s| solver.reached(s)) {
+                ranks[id] = Some(0);
+            }
+        }
+        let mut layer = 0;
+        loop {
+            layer += 1;
+            let inside = |t: &usize, ranks: &[Option<usize>]| ranks[*t].is_some_and(|rank| rank < layer);
+            let added: Vec<usize> = (0..sets.len())
+                .filter(|&id| winning[id] && ranks[id].is_none())
+                .filter(|&id| match &edges[id] {
+                    Edges::Unsafe => false,
+                    Edges::System(moves) => moves.iter().any(|(_, targets)| targets.iter().all(|t| inside(t, &ranks))),
+                    // A dead end is lost by the environment, as for safety.
+                    Edges::Environment(targets) => targets.iter().all(|t| inside(t, &ranks)),
+                })
+                .collect();
+            if added.is_empty() {
+                break;
+            }
+            for id in added {
+                ranks[id] = Some(layer);
+            }
+        }
+        for (id, rank) in ranks.iter().enumerate() {
+            winning[id] = rank.is_some();
+        }
+    }
     let realizable = initial.iter().all(|&id| winning[id]);
+    // A winning letter: into winning sets, and with a reach goal into lower layers
+    // (layer 0 stays in layer 0, whose plays have all reached the goal).
+    let descends = |id: usize, targets: &[usize]| {
+        targets.iter().all(|&t| match (ranks[id], ranks[t]) {
+            (Some(0), Some(0)) => true,
+            (Some(rank), Some(target)) => target < rank,
+            _ => winning[t] && game.reach_goal().is_none(),
+        })
+    };
     let strategy = realizable.then(|| {
         edges
             .iter()
             .enumerate()
             .filter(|&(id, _)| winning[id])
             .filter_map(|(id, edge)| match edge {
-                Edges::System(moves) => moves
-                    .iter()
-                    .find(|(_, targets)| targets.iter().all(|&t| winning[t]))
-                    .map(|&(letter, _)| (id, letter)),
+                Edges::System(moves) => {
+                    moves.iter().find(|(_, targets)| descends(id, targets)).map(|&(letter, _)| (id, letter))
+                }
                 _ => None,
             })
             .collect()
     });
     let knowledge_sets = sets
         .iter()
-        .map(|set| KnowledgeSet {
-            turn: set.first().map_or(Player::System, |&s| turn_of(s)),
-            states: {
-                // Sorted by value, so that equal sets built elsewhere compare equal.
-                let mut states: Vec<Vec<Value>> = set.iter().map(|&s| solver.values(s).to_vec()).collect();
-                states.sort();
-                states
-            },
+        .map(|set| {
+            // Sorted by value, so that equal sets built elsewhere compare equal.
+            let states = set.iter().map(|&s| (solver.values(s).to_vec(), solver.reached(s))).collect();
+            knowledge_set(set.first().map_or(Player::System, |&s| turn_of(s)), states)
         })
         .collect();
     Ok(ExplicitResult {
@@ -491,18 +576,31 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
         knowledge_sets,
         initial,
         winning,
+        ranks,
         dead_ends,
         mixed_guard_sets,
         strategy,
     })
 }
 
+/// A knowledge set of `turn` from its states and their reached tags, in one canonical
+/// order.
+fn knowledge_set(turn: Player, mut states: Vec<(Vec<Value>, bool)>) -> KnowledgeSet {
+    states.sort();
+    states.dedup();
+    let (states, reached) = states.into_iter().unzip();
+    KnowledgeSet { turn, states, reached }
+}
+
 /// Checks a `Realizable` result's strategy from scratch: starting from the
 /// observation classes of the initial states, following the chosen letter in system
 /// sets and every successor class in environment sets, every reached knowledge set
-/// must be safe and have a choice whose move exists from each of its states. Unlike
-/// [`solve`], successors are found by evaluating `system_transition` and
-/// `environment_transition` against every candidate next state.
+/// must be safe and have a choice whose move exists from each of its states. With a
+/// reach goal, each state also carries whether its play has reached the goal, and no
+/// cycle of the strategy's sets may pass only through sets with a play that has not:
+/// by König's lemma such a cycle is a play that never reaches it. Unlike [`solve`],
+/// successors are found by evaluating `system_transition` and `environment_transition`
+/// against every candidate next state, and no rank is trusted.
 pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String> {
     let strategy = result.strategy.as_ref().ok_or("the result has no strategy")?;
     let mut choice: HashMap<&KnowledgeSet, usize> = HashMap::new();
@@ -537,30 +635,33 @@ pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String
             .collect();
         (turn, seen, predicates)
     };
-    let classes = |turn: Player, states: BTreeSet<Vec<Value>>| -> Vec<KnowledgeSet> {
+    let classes = |turn: Player, states: BTreeSet<(Vec<Value>, bool)>| -> Vec<KnowledgeSet> {
         let mut by_obs = BTreeMap::new();
-        for values in states {
+        for (values, reached) in states {
             let (_, seen, predicates) = observe(&values, turn);
-            by_obs.entry((seen, predicates)).or_insert_with(Vec::new).push(values);
+            by_obs.entry((seen, predicates)).or_insert_with(Vec::new).push((values, reached));
         }
-        by_obs.into_values().map(|states| KnowledgeSet { turn, states }).collect()
+        by_obs.into_values().map(|states| knowledge_set(turn, states)).collect()
     };
+    let reach = game.reach_goal().is_some();
+    let goal = game.reach_goal().cloned().unwrap_or(Formula::Const(false));
+    let in_goal = |values: &[Value], turn: Player| reach && eval_formula(&goal, &Valuation::current(values, turn));
     let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
     let unsafe_formula = game.unsafe_states();
     let mut todo = Vec::new();
     for turn in [Player::System, Player::Environment] {
-        let initial: BTreeSet<Vec<Value>> = all
+        let initial: BTreeSet<(Vec<Value>, bool)> = all
             .iter()
             .filter(|values| eval_formula(&init, &Valuation::current(values, turn)))
-            .map(|values| (*values).clone())
+            .map(|values| ((*values).clone(), in_goal(values, turn)))
             .collect();
         todo.extend(classes(turn, initial));
     }
     let env_transition = game.environment_transition();
-    let mut seen: BTreeSet<(bool, Vec<Vec<Value>>)> = BTreeSet::new();
+    // The strategy's graph of knowledge sets, for the cycle check.
+    let mut successors: BTreeMap<KnowledgeSet, Vec<KnowledgeSet>> = BTreeMap::new();
     while let Some(set) = todo.pop() {
-        let key = (set.turn == Player::Environment, set.states.clone());
-        if !seen.insert(key) {
+        if successors.contains_key(&set) {
             continue;
         }
         for values in &set.states {
@@ -580,19 +681,55 @@ pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String
             Player::Environment => (Player::System, env_transition.clone()),
         };
         let mut post = BTreeSet::new();
-        for values in &set.states {
-            let successors: Vec<Vec<Value>> = all
+        for (values, &reached) in set.states.iter().zip(&set.reached) {
+            let next: Vec<(Vec<Value>, bool)> = all
                 .iter()
                 .filter(|next| eval_formula(&formula, &Valuation::new(values, next, set.turn)))
-                .map(|next| (*next).clone())
+                .map(|next| ((*next).clone(), reached || in_goal(next, next_turn)))
                 .collect();
             // A system move must exist from every state of the set (the guard holds).
-            if set.turn == Player::System && successors.is_empty() {
+            if set.turn == Player::System && next.is_empty() {
                 return Err(format!("the chosen letter is not allowed in state {values:?}"));
             }
-            post.extend(successors);
+            post.extend(next);
         }
-        todo.extend(classes(next_turn, post));
+        let next = classes(next_turn, post);
+        todo.extend(next.iter().cloned());
+        successors.insert(set, next);
+    }
+    if reach {
+        // Depth-first over the sets with a play that has not reached the goal.
+        let pending = |set: &KnowledgeSet| set.reached.iter().any(|reached| !reached);
+        let mut finished: BTreeSet<&KnowledgeSet> = BTreeSet::new();
+        for root in successors.keys().filter(|set| pending(set)) {
+            if finished.contains(root) {
+                continue;
+            }
+            let mut on_path: BTreeSet<&KnowledgeSet> = BTreeSet::from([root]);
+            let mut stack: Vec<(&KnowledgeSet, usize)> = vec![(root, 0)];
+            while let Some((set, next)) = stack.pop() {
+                let children = successors.get(set).map_or(&[][..], Vec::as_slice);
+                match children.get(next) {
+                    None => {
+                        on_path.remove(set);
+                        finished.insert(set);
+                    }
+                    Some(child) => {
+                        stack.push((set, next + 1));
+                        if !pending(child) || finished.contains(child) {
+                            continue;
+                        }
+                        if !on_path.insert(child) {
+                            return Err(format!(
+                                "a play can loop forever without reaching the goal, through {:?} ({:?})",
+                                child.states, child.turn
+                            ));
+                        }
+                        stack.push((child, 0));
+                    }
+                }
+            }
+        }
     }
     Ok(())
 }

@@ -611,3 +611,158 @@ fn generated_games_with_system_updates_check_and_have_both_verdicts() {
     }
     assert!(realizable > 0 && realizable < 40, "{realizable} of 40 realizable");
 }
+
+// Reach-avoid on a rail x: int[0..8] from x = 2, one step left or right or none per
+// round (the environment applies the letter). `always not x == 0`, `eventually x == 6`:
+// go right four times: REALIZABLE, and safety alone is realizable by staying put too.
+// A wall at x = 4 (`always not x == 0 || x == 4`) cuts the way: UNREALIZABLE, though
+// its safety part alone is realizable.
+const RAIL: &str = "
+game rail
+enum Move { left, right, stay }
+input x: int[0..8]
+output u: Move
+observe x always
+init x == 2 && u == stay
+environment {
+  when u == left: x' == x - 1
+  when u == right: x' == x + 1
+  when u == stay: x' == x
+}
+always not SPEC
+GOAL
+";
+
+fn rail(spec: &str, goal: &str) -> String {
+    RAIL.replace("SPEC", spec).replace("GOAL", goal)
+}
+
+#[test]
+fn explicit_reach_avoid_needs_the_goal_and_a_safe_way_there() {
+    let reach = run(&rail("x == 0", "eventually x == 6"));
+    assert_eq!(reach.verdict, Verdict::Realizable);
+    // Four rounds of a system and an environment move from x = 2 to x = 6: layer 8.
+    assert_eq!(reach.ranks[reach.initial[0]], Some(8));
+    assert_eq!(verdict(&rail("x == 0 || x == 4", "")), Verdict::Realizable);
+    assert_eq!(verdict(&rail("x == 0 || x == 4", "eventually x == 6")), Verdict::Unrealizable);
+    // Left of the wall the goal is reachable again.
+    assert_eq!(verdict(&rail("x == 0 || x == 4", "eventually x == 3")), Verdict::Realizable);
+    // An initial state in the goal has reached it.
+    let at_start = run(&rail("x == 0", "eventually x == 2"));
+    assert_eq!(at_start.ranks[at_start.initial[0]], Some(0));
+}
+
+// Safety holds after the goal too: x only grows by one per environment move whatever
+// the system does, the goal x == 3 is reached, and x == 5 is then unsafe:
+// UNREALIZABLE (a reach-then-stop reading would call it realizable). With the unsafe
+// state out of reach of the range (x: int[0..4] has no successor at x = 4, a dead end
+// lost by the environment) it is REALIZABLE.
+#[test]
+fn explicit_reach_avoid_keeps_the_safety_part_after_the_goal() {
+    let drift = "
+game drift
+enum Move { m }
+input x: int[0..6]
+output u: Move
+observe x always
+init x == 0
+environment { when true: x' == x + 1 }
+always not x == 5
+eventually x == 3
+";
+    assert_eq!(verdict(drift), Verdict::Unrealizable);
+    assert_eq!(verdict(&drift.replace("always not x == 5\n", "")), Verdict::Realizable);
+    let dead_end = drift.replace("int[0..6]", "int[0..4]");
+    let result = run(&dead_end);
+    assert_eq!(result.verdict, Verdict::Realizable);
+    assert_eq!(result.dead_ends, 1);
+}
+
+// A reach goal that needs knowledge: after the system's move, u == a1 exactly when a
+// coin b, fixed at the start, is up. Seeing b: REALIZABLE in one move (layer 1). Blind,
+// the initial set holds both coins, and a1 then a0 reaches the goal on each play at one
+// of the two moves: REALIZABLE in layer 3, because the knowledge set tracks which of
+// its plays have reached the goal (a set whose states merely each satisfied it once
+// would not tell). With the coin re-tossed by every environment move, blind play can
+// miss forever: UNREALIZABLE.
+#[test]
+fn explicit_reach_goal_is_tracked_per_play_in_a_knowledge_set() {
+    let coin = "
+game coin
+enum Act { a0, a1 }
+input b: bool
+output u: Act
+observe b SENSOR
+init u == a0
+environment { when true: b' == b }
+eventually turn == environment && (u == a1 <=> b)
+";
+    let seen = run(&coin.replace("SENSOR", "always"));
+    assert_eq!(seen.verdict, Verdict::Realizable);
+    assert!(seen.initial.iter().all(|&id| seen.ranks[id] == Some(1)), "{:?}", seen.ranks);
+    let blind = run(&coin.replace("SENSOR", "never"));
+    assert_eq!(blind.verdict, Verdict::Realizable);
+    assert_eq!(blind.initial.len(), 1);
+    assert_eq!(blind.ranks[blind.initial[0]], Some(3));
+    let tossed = coin.replace("b' == b", "b' || !b'");
+    assert_eq!(verdict(&tossed.replace("SENSOR", "never")), Verdict::Unrealizable);
+    assert_eq!(verdict(&tossed.replace("SENSOR", "always")), Verdict::Realizable);
+}
+
+// check_strategy must reject a strategy that stays safe but never reaches the goal:
+// on the rail, `stay` everywhere is safe and loops at x = 2.
+#[test]
+fn explicit_check_strategy_rejects_a_safe_strategy_that_never_reaches() {
+    let g = game(&rail("x == 0", "eventually x == 6"));
+    let mut result = solve(&g, Limits::default()).expect("finite");
+    check_strategy(&g, &result).expect("the solver's strategy is right");
+    let stay = g.alphabet.iter().position(|letter| g.letter_name(letter).contains("stay")).expect("stay");
+    for letter in result.strategy.as_mut().expect("strategy").values_mut() {
+        *letter = stay;
+    }
+    let error = check_strategy(&g, &result).expect_err("stay never docks");
+    assert!(error.contains("without reaching the goal"), "{error}");
+    // The same strategy is fine for the safety game.
+    let safety = game(&rail("x == 0", ""));
+    let mut safe = solve(&safety, Limits::default()).expect("finite");
+    for letter in safe.strategy.as_mut().expect("strategy").values_mut() {
+        *letter = stay;
+    }
+    check_strategy(&safety, &safe).expect("staying put is safe");
+}
+
+// The generator's reach games: every strategy checks, observing every input never
+// hurts, a goal never helps the system (reach-avoid wins imply safety wins), and both
+// verdicts occur.
+#[test]
+fn explicit_metamorphic_reach_games() {
+    let mut realizable = 0;
+    let mut flips = 0;
+    for seed in 0..150 {
+        for features in [Features { reach: true, ..Features::default() }, Features { reach: true, ..Features::ALL }] {
+            let source = random_game_variant(seed, Variant { features, ..Variant::default() });
+            assert!(source.contains("\neventually "), "{source}");
+            let (g, base) = solve_source(&source);
+            let full_src = random_game_variant(seed, Variant { all_observed: true, features, ..Variant::default() });
+            let (full_game, full) = solve_source(&full_src);
+            let safety_src: String = source
+                .lines()
+                .filter(|line| !line.starts_with("eventually "))
+                .map(|line| format!("{line}\n"))
+                .collect();
+            let (_, safety) = solve_source(&safety_src);
+            if base.verdict == Verdict::Realizable {
+                realizable += 1;
+                check_strategy(&g, &base).unwrap_or_else(|e| panic!("seed {seed}: {e}\n{source}"));
+                assert_eq!(full.verdict, Verdict::Realizable, "seed {seed}:\n{full_src}");
+                assert_eq!(safety.verdict, Verdict::Realizable, "seed {seed}:\n{source}");
+            }
+            if full.verdict == Verdict::Realizable {
+                check_strategy(&full_game, &full).unwrap_or_else(|e| panic!("seed {seed}: {e}\n{full_src}"));
+            }
+            flips += usize::from(base.verdict != safety.verdict);
+        }
+    }
+    assert!(realizable > 20 && realizable < 280, "{realizable} of 300 realizable");
+    assert!(flips >= 10, "the goal changed only {flips} verdicts");
+}

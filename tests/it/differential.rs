@@ -59,6 +59,7 @@ const NONE: Features = Features {
     wide_ranges: false,
     folding: false,
     system_updates: false,
+    reach: false,
 };
 
 /// The families: the base generator and its two metamorphic variants, one family per
