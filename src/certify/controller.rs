@@ -230,6 +230,9 @@ pub(super) struct Obligations<'g> {
     game: &'g Game,
     encoder: Encoder<'g>,
     solver: SmtSolver,
+    /// The copies whose domains and range invariants are asserted: 0 and 1, and those a
+    /// query reads beyond them (a reach ranking's successor per letter), once each.
+    declared: std::collections::BTreeSet<u32>,
 }
 
 impl<'g> Obligations<'g> {
@@ -240,7 +243,22 @@ impl<'g> Obligations<'g> {
             solver.assert(&encoder.domain(copy));
             solver.assert(&encoder.formula(&game.invariant(Time::Current), copy, copy));
         }
-        Obligations { game, encoder, solver }
+        Obligations { game, encoder, solver, declared: [0, 1].into_iter().collect() }
+    }
+
+    /// Asserts the domain and range invariant of every copy `queries` read that has
+    /// none yet (outside any scope, so they stay).
+    fn declare(&mut self, queries: &[&Query]) {
+        for query in queries {
+            for &(_, current, next) in &query.parts {
+                for copy in [current, next] {
+                    if self.declared.insert(copy) {
+                        self.solver.assert(&self.encoder.domain(copy));
+                        self.solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), copy, copy));
+                    }
+                }
+            }
+        }
     }
 
     /// Asks the queries; the first one, in order, answered other than expected rejects
@@ -279,6 +297,7 @@ impl<'g> Obligations<'g> {
         if crate::smt::past_deadline() {
             return false;
         }
+        self.declare(batch);
         let disjuncts: Vec<SmtFormula> = batch.iter().map(|query| SmtFormula::and(&self.encoded(query))).collect();
         self.solver.push();
         self.solver.assert(&SmtFormula::or(&disjuncts));
@@ -293,6 +312,7 @@ impl<'g> Obligations<'g> {
         if crate::smt::past_deadline() {
             return Err(Rejection::Unknown { obligation: query.obligation.clone(), reason: "timeout".to_string() });
         }
+        self.declare(&[query]);
         self.solver.push();
         for part in self.encoded(query) {
             self.solver.assert(&part);

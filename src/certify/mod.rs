@@ -28,6 +28,7 @@ pub mod knowledge;
 mod lower;
 mod lowering;
 mod observation;
+pub mod reach;
 pub mod read;
 pub mod smtlib;
 
@@ -64,6 +65,27 @@ pub struct Certificate<F = String> {
     pub dead_ends: DeadEnds,
     #[serde(flatten)]
     pub evidence: Evidence<F>,
+    /// For a model with `eventually φ`: the ranking into the goal (realizable) or the
+    /// trap (unrealizable) beside the evidence (see [`reach`]).
+    #[serde(default, skip_serializing_if = "Option::is_none", bound(deserialize = "F: Deserialize<'de>"))]
+    pub reach: Option<Reach<F>>,
+}
+
+/// The reach part of a certificate (docs/certificates.md, "Reach goals").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", bound(deserialize = "F: Deserialize<'de>"))]
+pub enum Reach<F = String> {
+    /// Realizable, with the controller as the safety invariant W: layers L₀ ⊆ … ⊆ Lₖ
+    /// of whole states, L₀ in the goal, each in W, the initial states in Lₖ, and from
+    /// a non-goal state of Lᵢ outside Lᵢ₋₁ an allowed letter (system) or every move
+    /// (environment) into Lᵢ₋₁.
+    Ranking { layers: Vec<F> },
+    /// Unrealizable: the environment's layers B₀ ⊆ … ⊆ Bₘ to the unsafe states (from a
+    /// safe state of Bᵢ outside Bᵢ₋₁ every allowed letter, or some environment move,
+    /// leads into Bᵢ₋₁), and a trap T that meets the initial states (or Bₘ does),
+    /// has no safe goal state, and that the system leaves only into Bₘ while the
+    /// environment can always stay in T or Bₘ.
+    Trap { region: F, unsafe_layers: Vec<F> },
 }
 
 /// The evidence for one of the two verdicts.
@@ -228,7 +250,14 @@ impl<F> Certificate<F> {
             model: game.name.clone(),
             dead_ends: DeadEnds::default(),
             evidence,
+            reach: None,
         }
+    }
+
+    /// The certificate with its reach part.
+    pub fn with_reach(mut self, reach: Reach<F>) -> Self {
+        self.reach = Some(reach);
+        self
     }
 
     /// The certificate for a verdict under the reading `dead_ends`.
@@ -325,6 +354,28 @@ pub enum Obligation {
     /// Realizable under `--dead-ends system-loses`: the environment has a move from
     /// every state of an environment memory state.
     EnvironmentMoves { state: usize },
+    /// Reach, realizable: the initial states lie in the ranking's last layer.
+    RankInitial,
+    /// Reach, realizable: the first layer lies in the goal.
+    RankGoal,
+    /// Reach, realizable: a layer lies in the controller's invariant (its memory states).
+    RankInside { layer: usize },
+    /// Reach, realizable: from a non-goal state of a layer outside the one below, an
+    /// allowed letter (system) or every move (environment) leads into the one below.
+    RankDecreases { layer: usize },
+    /// Reach, unrealizable: the trap or the last unsafe layer has an initial state.
+    TrapInitial,
+    /// Reach, unrealizable: no safe state of the trap is in the goal.
+    TrapAvoidsGoal,
+    /// Reach, unrealizable: from a safe system state of the trap, every allowed letter
+    /// leads into the trap or the last unsafe layer.
+    TrapSystem { letter: String },
+    /// Reach, unrealizable: from a safe environment state of the trap, some move leads
+    /// into the trap or the last unsafe layer.
+    TrapEnvironment,
+    /// Reach, unrealizable: from a safe state of an unsafe layer outside the one below,
+    /// every allowed letter (system) or some move (environment) leads into the one below.
+    UnsafeLayer { layer: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -364,6 +415,19 @@ impl fmt::Display for Obligation {
             Obligation::TraceLost { trace } => write!(f, "trace {trace} ends lost"),
             Obligation::AllLettersBranched { node } => write!(f, "every allowed letter branched at node {node}"),
             Obligation::ObservationsAgree { node } => write!(f, "observations agree at node {node}"),
+            Obligation::RankInitial => write!(f, "initial states in the ranking's last layer"),
+            Obligation::RankGoal => write!(f, "ranking's first layer in the goal"),
+            Obligation::RankInside { layer } => write!(f, "ranking layer {layer} inside the controller's invariant"),
+            Obligation::RankDecreases { layer } => {
+                write!(f, "ranking layer {layer} leads into layer {}", layer.saturating_sub(1))
+            }
+            Obligation::TrapInitial => write!(f, "trap meets the initial states"),
+            Obligation::TrapAvoidsGoal => write!(f, "trap avoids the goal"),
+            Obligation::TrapSystem { letter } => write!(f, "letter {letter} stays in the trap"),
+            Obligation::TrapEnvironment => write!(f, "environment can stay in the trap"),
+            Obligation::UnsafeLayer { layer } => {
+                write!(f, "unsafe layer {layer} leads into layer {}", layer.saturating_sub(1))
+            }
             Obligation::KnowledgeShape => write!(f, "knowledge strategy's shape"),
             Obligation::KnowledgeInitial => write!(f, "initial set's states initial"),
             Obligation::KnowledgeSatisfiable { set } => write!(f, "set {set} satisfiable"),
@@ -431,14 +495,46 @@ pub fn check(
             format!("the certificate is for model `{}`, not `{}`", certificate.model, game.name),
         ));
     }
-    // A controller that keeps the play safe need not reach the goal, and a refutation
-    // of safety is no refutation of reach-avoid: no certificate of this format proves a
-    // verdict on a reach game.
-    if game.reach_goal().is_some() {
-        return Err(Rejection::failed(
-            Obligation::WellFormed,
-            "the model has a reach goal (`eventually`), and this certificate proves a safety verdict only",
-        ));
+    // A controller that keeps the play safe need not reach the goal: a realizable
+    // verdict on a reach game needs the ranking too. A refutation of the safety part
+    // (a counter-strategy or a knowledge strategy) refutes reach-avoid as it stands.
+    match (game.reach_goal(), &certificate.reach, &certificate.evidence) {
+        (None, None, _) | (Some(_), None, Evidence::Unrealizable { .. }) => {}
+        (None, Some(_), _) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "the certificate has a reach part, and the model has no `eventually`",
+            ))
+        }
+        (Some(_), None, Evidence::Realizable { .. }) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "the model has a reach goal (`eventually`), and this certificate proves a safety verdict only (it has no ranking)",
+            ))
+        }
+        (Some(_), Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
+            let mut obligations = controller::check(game, controller, timeout)?;
+            if certificate.dead_ends == DeadEnds::SystemLoses {
+                obligations += environment_moves(game, controller, timeout)?;
+            }
+            obligations += reach::check_ranking(game, controller, layers, timeout)?;
+            let vacuous = initial_states_exist(game, timeout) == Some(false);
+            return Ok(Accepted { obligations, vacuous });
+        }
+        (
+            Some(_),
+            Some(Reach::Trap { region, unsafe_layers }),
+            Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+        ) => {
+            let obligations = reach::check_trap(game, region, unsafe_layers, timeout)?;
+            return Ok(Accepted { obligations, vacuous: false });
+        }
+        (Some(_), Some(_), _) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "a ranking goes with a controller, a trap with an unrealizable verdict and no other refutation",
+            ))
+        }
     }
     let obligations = match &certificate.evidence {
         // Under `system-loses` a controller must also keep the environment able to
@@ -485,6 +581,20 @@ pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bo
 /// evaluation), one satisfiable-expected query per trace that pins its states and
 /// asserts that they start initial, follow the game's moves and end lost.
 pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
+    match (&certificate.reach, &certificate.evidence) {
+        (Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
+            let mut queries = controller::queries(game, controller)?.queries;
+            queries.extend(reach::ranking_queries(game, controller, layers)?);
+            return Ok(queries);
+        }
+        (Some(Reach::Trap { .. }), _) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "a trap's obligations quantify over the environment's moves; they are not written as SMT-LIB files (`psg certify` checks them with z3)",
+            ))
+        }
+        _ => {}
+    }
     match &certificate.evidence {
         Evidence::Realizable { controller } => Ok(controller::queries(game, controller)?.queries),
         Evidence::Unrealizable { counter_strategy, knowledge_strategy } => match (counter_strategy, knowledge_strategy) {

@@ -282,6 +282,11 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 path.display(),
                 strict_note(options.dead_ends)
             ),
+            Verdict::Unrealizable(_) if has_trap(&engine) => outln!(
+                "{}: unrealizable (a trap the goal is not reached from, checked independently{})",
+                path.display(),
+                strict_note(options.dead_ends)
+            ),
             Verdict::Unrealizable(_) => outln!(
                 "{}: unrealizable with these sensors (counterexample replayed{})",
                 path.display(),
@@ -567,6 +572,14 @@ fn witness_json(engine: &Engine, witness: &psg::refine::Witness) -> serde_json::
     json!({ "traces": traces })
 }
 
+/// Whether the verdict's certificate is a reach game's trap (it has no runs to show).
+fn has_trap(engine: &Engine) -> bool {
+    engine
+        .certificate
+        .as_ref()
+        .is_some_and(|certificate| matches!(certificate.reach, Some(psg::certify::Reach::Trap { .. })))
+}
+
 /// How many sets the verdict's knowledge strategy has, when its certificate is one.
 fn knowledge_sets(engine: &Engine) -> Option<usize> {
     match &engine.certificate.as_ref()?.evidence {
@@ -576,6 +589,10 @@ fn knowledge_sets(engine: &Engine) -> Option<usize> {
 }
 
 fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bool) {
+    if has_trap(engine) {
+        outln!("  counterexample: a trap region in the certificate (the environment keeps every play out of the goal, or forces an unsafe state)");
+        return;
+    }
     let shown = if all_traces { witness.traces.len() } else { witness.traces.len().min(1) };
     match knowledge_sets(engine) {
         Some(sets) => outln!(

@@ -75,6 +75,13 @@ impl fmt::Display for CodegenError {
 
 /// The controller of a certificate as source code in `language`.
 pub fn generate(game: &Game, controller: &Controller<Formula>, language: Language) -> Result<String, CodegenError> {
+    // A reach game's certificate controller is its safety invariant: run alone it need
+    // never reach the goal, and the ranking's strategy is not generated (yet).
+    if game.reach_goal().is_some() {
+        return Err(CodegenError(
+            "the model has a reach goal (`eventually`): the certificate's controller only keeps it safe, and psg does not generate the ranking's strategy that reaches the goal yet".to_string(),
+        ));
+    }
     let plan = Plan::new(game, controller)?;
     match language {
         Language::Rust => rust::generate(&plan),

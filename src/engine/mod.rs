@@ -310,6 +310,13 @@ fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
 impl Engine {
     pub fn new(game: Game, limits: Limits) -> Self {
         let predicates = Predicates::initial(&game);
+        // Abstraction refinement solves safety games only: a reach game starts on the
+        // symbolic engine where that applies (and `choose` may still ask for either).
+        let method = if game.reach_goal().is_some() && crate::symbolic::applies(&game).is_ok() {
+            Method::Symbolic
+        } else {
+            Method::Cegar
+        };
         Engine {
             game,
             predicates,
@@ -324,7 +331,7 @@ impl Engine {
             vacuous: false,
             whole_game: false,
             knowledge_search_above: KNOWLEDGE_SEARCH_ABOVE,
-            method: Method::Cegar,
+            method,
             fixpoint: None,
             probe: false,
             as_written: None,

@@ -6,7 +6,9 @@
 
 use std::time::Instant;
 
-use crate::certify::{Certificate, Child, ConcreteState, Controller, CounterStrategy, Evidence, Trace, TreeNode, Turn};
+use crate::certify::{
+    Certificate, Child, ConcreteState, Controller, CounterStrategy, Evidence, Reach, Trace, TreeNode, Turn,
+};
 use crate::ir::Game;
 use crate::refine::{Witness, WitnessState};
 use crate::smt::{interrupted, solver_calls};
@@ -85,10 +87,6 @@ impl Engine {
 
     /// One round of the fixpoint.
     pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
-        if self.game.reach_goal().is_some() {
-            let reason = Inconclusive::UnsupportedObjective { engine: "symbolic", objective: "reach" };
-            return self.finish(iteration, Verdict::Inconclusive(reason));
-        }
         if self.fixpoint.is_none() {
             if let Some(iteration) = self.vacuous_step(&mut iteration) {
                 return iteration;
@@ -132,8 +130,13 @@ impl Engine {
                 let controller = self.fixpoint.as_ref().map(|fixpoint| fixpoint.controller(&self.game, timeout));
                 let result = match controller {
                     Some(Ok(controller)) => {
-                        let certificate =
+                        let mut certificate =
                             Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
+                        // A reach goal: the attractor's layers as the ranking into it.
+                        if let (Some(_), Some(fixpoint)) = (self.game.reach_goal(), &self.fixpoint) {
+                            certificate =
+                                certificate.with_reach(Reach::Ranking { layers: fixpoint.ranking(&self.game) });
+                        }
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, checked))
                     }
@@ -163,6 +166,50 @@ impl Engine {
                     .push("an initial state lies outside the region: the environment wins".to_string());
                 let started = Instant::now();
                 let calls = solver_calls(crate::smt::Phase::Verification);
+                // A reach game whose safety region held the initial states: the trap
+                // outside the attractor (the safety part lost has the losing tree).
+                if let Some((region, unsafe_layers)) =
+                    self.fixpoint.as_ref().and_then(|fixpoint| fixpoint.trap(&self.game))
+                {
+                    iteration.explanation.push(
+                        "the attractor to the goal stopped growing without every initial state: a trap".to_string(),
+                    );
+                    let certificate = Certificate::new(
+                        &self.game,
+                        Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+                    )
+                    .reading(self.dead_ends)
+                    .with_reach(Reach::Trap { region, unsafe_layers });
+                    let checked = crate::certify::check(&self.game, &certificate, timeout);
+                    iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+                    if interrupted() {
+                        return Self::interrupted(iteration);
+                    }
+                    let start = self.fixpoint.as_ref().map(|fixpoint| fixpoint.trap_start(&self.game, timeout));
+                    return match (checked, start) {
+                        (Ok(_), Some(Ok((turn, values)))) => {
+                            self.certificate = Some(certificate);
+                            // The run is its initial state: from there the environment
+                            // keeps every play from the goal (the certificate says how).
+                            let witness = Witness { traces: vec![vec![WitnessState { node: 0, values, turn }]] };
+                            self.finish(iteration, Verdict::Unrealizable(witness))
+                        }
+                        (Ok(_), Some(Err(failure))) => {
+                            self.finish(iteration, Verdict::Inconclusive(inconclusive(failure)))
+                        }
+                        (Ok(_), None) => self.finish(
+                            iteration,
+                            Verdict::Inconclusive(Inconclusive::Internal("no fixpoint".to_string())),
+                        ),
+                        (Err(rejection), _) => self.finish(
+                            iteration,
+                            Verdict::Inconclusive(Inconclusive::CertificateRejected {
+                                verdict: "unrealizable",
+                                rejection,
+                            }),
+                        ),
+                    };
+                }
                 let tree = self.fixpoint.as_ref().map(|fixpoint| fixpoint.losing_tree(&self.game, timeout));
                 let result = match tree {
                     Some(Ok(tree)) => {
@@ -216,7 +263,10 @@ impl Engine {
             return None;
         }
         let controller = Controller { initial: Vec::new(), states: Vec::new() };
-        let certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
+        let mut certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
+        if self.game.reach_goal().is_some() {
+            certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new() });
+        }
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
         if interrupted() {

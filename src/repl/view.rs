@@ -188,6 +188,13 @@ pub fn verdict_text(
                 Some(sets) => format!(
                     "verdict: unrealizable with these sensors (the environment's strategy over {sets} sets of what the system can know, checked independently); one run it wins:\n"
                 ),
+                None if engine
+                    .certificate
+                    .as_ref()
+                    .is_some_and(|certificate| matches!(certificate.reach, Some(crate::certify::Reach::Trap { .. }))) =>
+                {
+                    "verdict: unrealizable (a trap the goal is not reached from, checked independently)\n".to_string()
+                }
                 None => "verdict: unrealizable with these sensors (counterexample replayed)\n".to_string(),
             };
             out.push_str(&witness_text(&engine.game, witness));

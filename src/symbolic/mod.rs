@@ -155,6 +155,10 @@ struct Pieces {
     /// `E` in a system (environment) state with `u = τ`.
     unsafe_system: Vec<Formula>,
     unsafe_environment: Vec<Formula>,
+    /// The reach goal in a system (environment) state with `u = τ`; `None` in a safety
+    /// game.
+    goal_system: Option<Vec<Formula>>,
+    goal_environment: Option<Vec<Formula>>,
     /// `same_system[τ] = Some(τ₀)` when an earlier letter τ₀ has the same safe states
     /// and guards, so that its region is τ's too (the output often matters to neither);
     /// the same for environment regions (same safe states and moves).
@@ -199,6 +203,12 @@ impl Pieces {
                 .iter()
                 .map(|letter| Formula::and([fixed(&game.init, Player::Environment, letter), invariant.clone()]))
                 .collect(),
+            goal_system: game
+                .reach_goal()
+                .map(|goal| letters.iter().map(|letter| fixed(goal, Player::System, letter)).collect()),
+            goal_environment: game
+                .reach_goal()
+                .map(|goal| letters.iter().map(|letter| fixed(goal, Player::Environment, letter)).collect()),
             unsafe_system,
             unsafe_environment,
             same_system: Vec::new(),
@@ -266,6 +276,30 @@ pub struct Fixpoint {
     /// round whose region it is outside.
     pub lost_at: Option<(Player, usize, usize)>,
     pub finished: bool,
+    /// With a reach goal, once the safety fixpoint above contains every initial state:
+    /// the system's attractor to the goal inside it, one layer per round.
+    pub reach: Option<Attractor>,
+}
+
+/// The reach attractor (reach-avoid) inside the safety fixpoint's region `W = (S*, N*)`,
+/// per letter as the safety regions are:
+/// - `RS_0[τ] = S*[τ] ∧ goal`: from there the system stays safe forever, in `W`;
+/// - `RE_j[σ] = N*[σ] ∧ (goal ∨ ¬∃x'. T₂ ∧ ¬RS_j[σ](x'))`;
+/// - `RS_{j+1}[τ] = S*[τ] ∧ (goal ∨ ⋁_σ guard ∧ RE_j[σ] after σ's updates)`.
+///
+/// The layers grow; the game is won as soon as every initial state is inside, lost at
+/// a fixpoint (no new system state) without. Nothing accelerates the iteration, so a
+/// goal that takes unboundedly many rounds ends at the iteration limit, never in a
+/// verdict.
+#[derive(Debug, Clone, Default)]
+pub struct Attractor {
+    /// `RS_0, RS_1, …`.
+    pub system: Vec<Vec<Formula>>,
+    /// `RE_0, RE_1, …`: `environment[j]` is computed from `system[j]`.
+    pub environment: Vec<Vec<Formula>>,
+    /// `Some(true)` once every initial state is inside, `Some(false)` at a fixpoint
+    /// that leaves one out.
+    pub decided: Option<bool>,
 }
 
 impl Fixpoint {
@@ -274,12 +308,12 @@ impl Fixpoint {
     pub fn new(game: &Game) -> Self {
         let pieces = Pieces::new(game);
         let first = pieces.safe_system.clone();
-        Fixpoint { pieces, system: vec![first], environment: Vec::new(), lost_at: None, finished: false }
+        Fixpoint { pieces, system: vec![first], environment: Vec::new(), lost_at: None, finished: false, reach: None }
     }
 
-    /// The number of rounds computed.
+    /// The number of rounds computed (the attractor's too).
     pub fn rounds(&self) -> usize {
-        self.environment.len()
+        self.environment.len() + self.reach.as_ref().map_or(0, |reach| reach.environment.len())
     }
 
     /// The winning region of the last round, per letter, for reports: `(S[τ], N[σ])`.
@@ -308,6 +342,9 @@ impl Fixpoint {
     /// Computes `N_k` from `S_k` and `S_{k+1}` from `N_k`, in a fresh z3 context.
     /// Round 0 also checks that the initial states are safe.
     pub fn round(&mut self, game: &Game, deadline: Option<Instant>) -> Result<RoundResult, Failure> {
+        if self.finished && self.lost_at.is_none() && self.pieces.goal_system.is_some() {
+            return self.reach_round(game, deadline);
+        }
         if self.finished {
             return Ok(if self.lost_at.is_some() { RoundResult::Unrealizable } else { RoundResult::Realizable });
         }
@@ -432,15 +469,208 @@ impl Fixpoint {
                 }
                 if stable {
                     self.finished = true;
-                    return Ok(RoundResult::Realizable);
+                    // With a goal, safety is only the region the attractor runs in.
+                    return Ok(if self.pieces.goal_system.is_some() {
+                        RoundResult::Continue
+                    } else {
+                        RoundResult::Realizable
+                    });
                 }
                 Ok(RoundResult::Continue)
             }
         }
     }
 
+    /// One round of the reach attractor (see [`Attractor`]), in a fresh z3 context.
+    fn reach_round(&mut self, game: &Game, deadline: Option<Instant>) -> Result<RoundResult, Failure> {
+        let pieces = &self.pieces;
+        let (Some(goal_system), Some(goal_environment)) = (&pieces.goal_system, &pieces.goal_environment) else {
+            return Err(Failure::Unreadable("a reach round of a game without a goal".to_string()));
+        };
+        let safe_system = self.system.last().cloned().unwrap_or_default();
+        let safe_environment = self.environment.last().cloned().unwrap_or_default();
+        let reach = self.reach.get_or_insert_with(|| Attractor {
+            system: vec![safe_system
+                .iter()
+                .zip(goal_system)
+                .map(|(w, goal)| Formula::and([w.clone(), goal.clone()]))
+                .collect()],
+            ..Attractor::default()
+        });
+        match reach.decided {
+            Some(true) => return Ok(RoundResult::Realizable),
+            Some(false) => return Ok(RoundResult::Unrealizable),
+            None => {}
+        }
+        let current = reach.system.last().cloned().unwrap_or_default();
+        let letters = game.alphabet.len();
+        let (environment, system, inside, stable) = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
+            let mut encoder = Encoder::new(game);
+            let mut round = RoundSolver::new();
+            let left = || time_left(deadline);
+            let mut environment = Vec::with_capacity(letters);
+            for letter in 0..letters {
+                let escape = Formula::and([pieces.moves[letter].clone(), shift_to_next(&current[letter]).negate()]);
+                let body = SmtFormula::and(&[encoder.formula(&escape, 0, 1), encoder.domain(1)]);
+                let next = encoder.variables(1);
+                let escaping = round
+                    .project(&next, &body, left())
+                    .map_err(|failure| projection_failure(deadline, failure, "eliminating the environment's move"))?;
+                let escaping = encoder.decode(&escaping, 0).map_err(Failure::Unreadable)?;
+                let forced = Formula::or([goal_environment[letter].clone(), escaping.negate()]);
+                environment.push(Formula::and([safe_environment[letter].clone(), forced]));
+            }
+            let mut system = Vec::with_capacity(letters);
+            for from in 0..letters {
+                let choices = Formula::or(environment.iter().enumerate().map(|(to, region)| {
+                    Formula::and([pieces.guards[from][to].clone(), after_updates(region, game.updates_of(to))])
+                }));
+                let forced = Formula::or([goal_system[from].clone(), choices]);
+                system.push(Formula::and([safe_system[from].clone(), forced]));
+            }
+            let none = vec![None; letters];
+            let system = simplified_all(&mut encoder, system, &none, deadline)?;
+            let environment = simplified_all(&mut encoder, environment, &none, deadline)?;
+            let mut inside = true;
+            for letter in 0..letters {
+                if outside(&mut round, &mut encoder, &pieces.init_system[letter], &system[letter], left())?
+                    || outside(
+                        &mut round,
+                        &mut encoder,
+                        &pieces.init_environment[letter],
+                        &environment[letter],
+                        left(),
+                    )?
+                {
+                    inside = false;
+                    break;
+                }
+            }
+            let mut stable = true;
+            if !inside {
+                for (old, new) in current.iter().zip(&system) {
+                    match round.escapes(&mut encoder, new, old, left()) {
+                        Ok(false) => {}
+                        Ok(true) => {
+                            stable = false;
+                            break;
+                        }
+                        Err(reason) => return Err(unknown(deadline, reason, "comparing two rounds")),
+                    }
+                }
+            }
+            Ok((environment, system, inside, stable))
+        })?;
+        reach.environment.push(environment);
+        reach.system.push(system);
+        if inside {
+            reach.decided = Some(true);
+            Ok(RoundResult::Realizable)
+        } else if stable {
+            reach.decided = Some(false);
+            Ok(RoundResult::Unrealizable)
+        } else {
+            Ok(RoundResult::Continue)
+        }
+    }
+
+    /// An initial state outside a lost reach game's attractor, with its turn: the start
+    /// of every play the trap (or its unsafe layers) keeps from the goal, for the
+    /// verdict's witness.
+    pub fn trap_start(&self, game: &Game, timeout: Option<Duration>) -> Result<(Player, Vec<Value>), Failure> {
+        let reach = self.reach.as_ref().filter(|reach| reach.decided == Some(false));
+        let (Some(system), Some(environment)) =
+            (reach.and_then(|reach| reach.system.last()), reach.and_then(|reach| reach.environment.last()))
+        else {
+            return Err(Failure::Unreadable("the attractor did not stop short of the initial states".to_string()));
+        };
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(game);
+            for letter in 0..game.alphabet.len() {
+                for (player, init, region) in [
+                    (Player::System, &self.pieces.init_system[letter], &system[letter]),
+                    (Player::Environment, &self.pieces.init_environment[letter], &environment[letter]),
+                ] {
+                    let start = Formula::and([init.clone(), region.clone().negate()]);
+                    if let Some(values) = model_state(&mut encoder, &start, game, letter, timeout)? {
+                        return Ok((player, values));
+                    }
+                }
+            }
+            Err(Failure::Unreadable("every initial state lies in the attractor".to_string()))
+        })
+    }
+
+    /// The full-state formula of per-letter regions of one turn: `turn ∧ u = τ ∧ R[τ]`
+    /// for every letter.
+    fn of_turn(game: &Game, turn: Player, regions: &[Formula]) -> Formula {
+        Formula::or(regions.iter().enumerate().map(|(letter, region)| {
+            Formula::and([
+                Formula::Turn(turn),
+                game.letter_formula(&game.alphabet[letter], Time::Current),
+                region.clone(),
+            ])
+        }))
+    }
+
+    /// A won reach game's ranking over whole states: `L_0 = RS_0`, `L_{2j+1} = RS_j ∨
+    /// RE_j` and `L_{2j+2} = RS_{j+1} ∨ RE_j` (each turn's regions grow, so the layers
+    /// do): from a non-goal state of a layer that is not in the one below, the system's
+    /// move or every environment move leads into the one below. Empty before the
+    /// attractor decided.
+    pub fn ranking(&self, game: &Game) -> Vec<Formula> {
+        let Some(reach) = self.reach.as_ref().filter(|reach| reach.decided == Some(true)) else {
+            return Vec::new();
+        };
+        let system = |j: usize| Self::of_turn(game, Player::System, &reach.system[j]);
+        let mut layers = vec![system(0)];
+        for (j, environment) in reach.environment.iter().enumerate() {
+            let environment = Self::of_turn(game, Player::Environment, environment);
+            layers.push(Formula::or([system(j), environment.clone()]));
+            layers.push(Formula::or([system(j + 1), environment]));
+        }
+        layers
+    }
+
+    /// A lost reach game's refutation, once the safety region contained the initial
+    /// states and the attractor stopped growing without them: the trap (every state
+    /// outside the attractor) and the environment's layers to the unsafe states (the
+    /// complements of the safety rounds' regions), into which the system can only
+    /// escape from the trap. `None` otherwise.
+    pub fn trap(&self, game: &Game) -> Option<(Formula, Vec<Formula>)> {
+        let reach = self.reach.as_ref().filter(|reach| reach.decided == Some(false))?;
+        let outside = |turn: Player, regions: &[Formula]| {
+            Self::of_turn(game, turn, &regions.iter().map(|region| region.clone().negate()).collect::<Vec<_>>())
+        };
+        // Inside the safety region only: a goal state outside it is lost all the same,
+        // but by the unsafe layers, not by the trap (which must avoid the goal).
+        let within = |regions: &[Formula], safe: &[Formula]| -> Vec<Formula> {
+            regions
+                .iter()
+                .zip(safe)
+                .map(|(region, safe)| Formula::and([safe.clone(), region.clone().negate()]))
+                .collect()
+        };
+        let trap = Formula::or([
+            Self::of_turn(game, Player::System, &within(reach.system.last()?, self.system.last()?)),
+            Self::of_turn(game, Player::Environment, &within(reach.environment.last()?, self.environment.last()?)),
+        ]);
+        // B_{2k} holds the system states outside S_k, B_{2k+1} adds the environment
+        // states outside N_k.
+        let mut layers = Vec::new();
+        for (k, system) in self.system.iter().enumerate() {
+            let below = layers.last().cloned().unwrap_or(Formula::Const(false));
+            layers.push(Formula::or([below, outside(Player::System, system)]));
+            if let Some(environment) = self.environment.get(k) {
+                let below = layers.last().cloned().unwrap_or(Formula::Const(false));
+                layers.push(Formula::or([below, outside(Player::Environment, environment)]));
+            }
+        }
+        Some((trap, layers))
+    }
+
     /// The controller of a realizable fixpoint (see the module comment), with only the
-    /// memory states its initial keys reach.
+    /// memory states its initial keys reach (all of them in a reach game).
     pub fn controller(&self, game: &Game, timeout: Option<Duration>) -> Result<Controller<Formula>, Failure> {
         let pieces = &self.pieces;
         let system = self.system.last().cloned().unwrap_or_default();
@@ -552,7 +782,18 @@ impl Fixpoint {
                     }
                 }
             }
-            Ok(reachable_part(Controller { initial, states }))
+            // A reach game's ranking must lie in the controller's memory states, and it
+            // goes where the safety controller alone never would: every memory state
+            // with a state stays (system ones have one by construction).
+            let mut roots = Vec::new();
+            if game.reach_goal().is_some() {
+                for (index, state) in states.iter().enumerate() {
+                    if state.turn == Turn::System || satisfiable(&state.formula)? {
+                        roots.push(index);
+                    }
+                }
+            }
+            Ok(reachable_part(Controller { initial, states }, roots))
         })
     }
 
@@ -759,10 +1000,10 @@ impl LosingTree {
 }
 
 /// The memory states the initial keys reach, renumbered in breadth-first order.
-fn reachable_part(controller: Controller<Formula>) -> Controller<Formula> {
+fn reachable_part(controller: Controller<Formula>, roots: Vec<usize>) -> Controller<Formula> {
     let mut order: Vec<usize> = Vec::new();
     let mut seen: BTreeSet<usize> = BTreeSet::new();
-    let mut queue: VecDeque<usize> = controller.initial.iter().map(|edge| edge.state).collect();
+    let mut queue: VecDeque<usize> = controller.initial.iter().map(|edge| edge.state).chain(roots).collect();
     while let Some(state) = queue.pop_front() {
         if !seen.insert(state) {
             continue;

@@ -134,6 +134,9 @@ fn a_second_solver_confirms_the_smt_lib_obligations() {
         ("examples/threshold_when.psg", 0),
         // System updates: the successor obligations say `sp@1 = sp@0 + 1`.
         ("examples/setpoint.psg", 0),
+        // A reach goal: the ranking's obligations beside the controller's, one
+        // successor copy per letter.
+        ("examples/reach_dock.psg", 0),
         ("examples/sensors/band.psg", 10),
         ("examples/sensors/local.psg", 10),
     ] {

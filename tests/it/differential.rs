@@ -65,7 +65,7 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 18] = [
+const FAMILIES: [Family; 20] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -199,6 +199,28 @@ const FAMILIES: [Family; 18] = [
     Family {
         name: "all_features_observed_symbolic",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features::ALL },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
+    },
+    // Reach goals (issue 27), with every input observed: the symbolic engine's
+    // attractor inside the safety region against the explicit solver's, rankings and
+    // traps checked (abstraction refinement refuses reach goals, so partial
+    // information has no family yet).
+    Family {
+        name: "reach_observed",
+        variant: Variant { all_observed: true, extra_sensor: false, features: Features { reach: true, ..NONE } },
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Auto,
+    },
+    Family {
+        name: "reach_all_features_observed",
+        variant: Variant {
+            all_observed: true,
+            extra_sensor: false,
+            features: Features { reach: true, ..Features::ALL },
+        },
         seeds: SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Symbolic,

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use psg::certify::{check, compare_lowerings, Certificate, Controller, Evidence};
+use psg::certify::{check, compare_lowerings, lower_certificate, Certificate, Controller, Evidence, Obligation, Reach};
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
 use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
@@ -115,4 +115,172 @@ fn a_safety_certificate_proves_nothing_about_a_reach_game() {
     let empty =
         Certificate::new(&reach, Evidence::Realizable { controller: Controller { initial: vec![], states: vec![] } });
     assert!(check(&reach, &empty, None).is_err());
+}
+
+/// A rail with the gusts of `examples/reach_dock.psg`'s description left out: `spec` the
+/// `always not` formula, `goal` the `eventually` one.
+fn rail_with(spec: &str, goal: &str) -> String {
+    rail(&format!("eventually {goal}")).replace("always not x == 0", &format!("always not {spec}"))
+}
+
+/// Solves with the engine `auto` picks, returning the verdict's name and the engine.
+fn solved(source: &str) -> (&'static str, Engine) {
+    let mut engine = Engine::new(game(source), limits());
+    assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Symbolic));
+    let verdict = engine.run();
+    (verdict.name(), engine)
+}
+
+#[test]
+fn the_symbolic_engine_decides_reach_avoid_with_checked_certificates() {
+    // Right four times: realizable, with a ranking beside the controller.
+    let (verdict, engine) = solved(&rail_with("x == 0", "x == 6"));
+    assert_eq!(verdict, "realizable");
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    let Some(Reach::Ranking { layers }) = &certificate.reach else { panic!("no ranking: {:?}", certificate.reach) };
+    // Four rounds of a system and an environment move: layers 0 to 8 at least.
+    assert!(layers.len() >= 9, "{} layers", layers.len());
+    assert!(check(&engine.game, certificate, None).is_ok());
+    // A wall at 4 cuts the way: a trap, checked.
+    let (verdict, engine) = solved(&rail_with("x == 0 || x == 4", "x == 6"));
+    assert_eq!(verdict, "unrealizable");
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(matches!(certificate.reach, Some(Reach::Trap { .. })), "{:?}", certificate.reach);
+    // Left of the wall the goal is reachable again.
+    assert_eq!(solved(&rail_with("x == 0 || x == 4", "x == 3")).0, "realizable");
+    // A goal in the initial state: realizable at once.
+    assert_eq!(solved(&rail_with("x == 0", "x == 2")).0, "realizable");
+    // The safety part lost from the start (the wall is where the robot stands): the
+    // losing tree of the safety game, as for safety.
+    let (verdict, engine) = solved(&rail_with("x == 2", "x == 6"));
+    assert_eq!(verdict, "unrealizable");
+    assert!(engine.certificate.as_ref().is_some_and(|c| c.reach.is_none()));
+}
+
+#[test]
+fn the_safety_part_holds_after_the_goal_in_the_symbolic_engine() {
+    // x grows by one per environment move whatever the system does: the goal x == 3 is
+    // reached, and then x == 5 is unsafe. Unrealizable (reach-then-stop would say
+    // realizable); without the spec, realizable.
+    let drift = "game drift\nenum Move { m }\ninput x: int[0..6]\noutput u: Move\nobserve x always\ninit x == 0\n\
+                 environment { when true: x' == x + 1 }\nalways not x == 5\neventually x == 3\n";
+    assert_eq!(solved(drift).0, "unrealizable");
+    assert_eq!(solved(&drift.replace("always not x == 5\n", "")).0, "realizable");
+}
+
+#[test]
+fn a_goal_the_environment_delays_forever_ends_at_the_iteration_limit_or_a_trap() {
+    // Over the reals the robot moves by at most 1 and the environment may undo any
+    // move: a trap, found when the attractor stops growing.
+    let slow = "game slow\nenum Move { right, wait }\ninput x: real\noutput u: Move\nobserve x always\ninit x == 0\n\
+                environment {\n  when u == right: x' == x + 1 || x' == x\n  when u == wait: x' == x\n}\neventually x >= 3\n";
+    assert_eq!(solved(slow).0, "unrealizable");
+    // An unbounded goal with no acceleration: every round adds one layer, and the
+    // iteration limit says so, never a verdict.
+    let far = "game far\nenum Move { right, left }\ninput x: int\noutput u: Move\nobserve x always\ninit x <= 0\n\
+               environment {\n  when u == right: x' == x + 1\n  when u == left: x' == x - 1\n}\neventually x >= 10\n";
+    let mut engine = Engine::new(game(far), Limits { max_iterations: 6, ..limits() });
+    match engine.run() {
+        Verdict::Inconclusive(reason) => assert_eq!(reason.kind(), "iteration-limit", "{reason}"),
+        other => panic!("a verdict without a fixpoint: {other:?}"),
+    }
+}
+
+/// The realizable rail's certificate, to break.
+fn rail_certificate() -> (Game, Certificate<Formula>, Vec<Formula>) {
+    let (verdict, engine) = solved(&rail_with("x == 0", "x == 6"));
+    assert_eq!(verdict, "realizable");
+    let certificate = engine.certificate.clone().expect("a certificate");
+    let Some(Reach::Ranking { layers }) = certificate.reach.clone() else { panic!("no ranking") };
+    (engine.game, certificate, layers)
+}
+
+#[test]
+fn the_checker_rejects_a_ranking_that_does_not_decrease() {
+    let (game, certificate, layers) = rail_certificate();
+    // The first and the last layer only: from x = 2 no move reaches the goal at once.
+    let skipping = vec![layers[0].clone(), layers[layers.len() - 1].clone()];
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: skipping });
+    let rejection = check(&game, &broken, None).expect_err("layer 1 does not lead into layer 0");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { layer: 1 }), "{rejection}");
+    // Layer 1 left out: a system state of layer 2 must now move straight into the
+    // goal, and its move only reaches an environment state of layer 1.
+    let mut without_one = layers.clone();
+    without_one.remove(1);
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: without_one });
+    let rejection = check(&game, &broken, None).expect_err("no letter leads into layer 0");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { layer: 1 }), "{rejection}");
+    assert!(rejection.to_string().contains("turn = system"), "{rejection}");
+    // A first layer outside the goal.
+    let mut wrong_goal = layers.clone();
+    wrong_goal[0] = Formula::or([layers[0].clone(), layers[1].clone()]);
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: wrong_goal });
+    let rejection = check(&game, &broken, None).expect_err("layer 0 must be goal states");
+    assert!(matches!(rejection.obligation(), Obligation::RankGoal), "{rejection}");
+    // A ranking that stops short of the initial states.
+    let short = layers[..layers.len() - 2].to_vec();
+    let broken = certificate.with_reach(Reach::Ranking { layers: short });
+    let rejection = check(&game, &broken, None).expect_err("x = 2 is not ranked");
+    assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
+}
+
+/// A trap written by hand, lowered against `game`'s model.
+fn trap(source: &str, region: &str, unsafe_layers: &[&str]) -> (Game, Certificate<Formula>) {
+    let game = game(source);
+    let written = Certificate::new(&game, Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None })
+        .with_reach(Reach::Trap {
+            region: region.to_string(),
+            unsafe_layers: unsafe_layers.iter().map(|layer| layer.to_string()).collect(),
+        });
+    let lowered = lower_certificate(source, &written).unwrap_or_else(|error| panic!("{error:?}"));
+    (game, lowered)
+}
+
+#[test]
+fn the_checker_accepts_a_trap_only_where_the_system_cannot_escape() {
+    let wall = rail_with("x == 0 || x == 4", "x == 6");
+    // Left of the wall, with the wall as the environment's layer to the unsafe states.
+    let (game, certificate) = trap(&wall, "x <= 3", &["x == 0 || x == 4"]);
+    check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // Without the layer, the move right from x = 3 leaves the trap.
+    let (game, certificate) = trap(&wall, "x <= 3", &[]);
+    let rejection = check(&game, &certificate, None).expect_err("the robot gets to x = 4");
+    assert!(matches!(rejection.obligation(), Obligation::TrapEnvironment), "{rejection}");
+    // A trap without the environment states after `right`: the system escapes by it.
+    let (game, certificate) = trap(&wall, "x <= 3 && (turn == system || u != right)", &["x == 0 || x == 4"]);
+    let rejection = check(&game, &certificate, None).expect_err("the system escapes by `right`");
+    assert!(matches!(rejection.obligation(), Obligation::TrapSystem { letter } if letter == "right"), "{rejection}");
+    // Without the wall the same region lets the system out towards the dock.
+    let (game, certificate) = trap(&rail_with("x == 0", "x == 6"), "x <= 3", &["x == 0"]);
+    assert!(check(&game, &certificate, None).is_err());
+    // A trap that holds the goal.
+    let (game, certificate) = trap(&wall, "x <= 3 || x == 6", &["x == 0 || x == 4"]);
+    let rejection = check(&game, &certificate, None).expect_err("x = 6 is the goal");
+    assert!(matches!(rejection.obligation(), Obligation::TrapAvoidsGoal), "{rejection}");
+    // An unsafe layer the environment cannot force: x == 3 is safe and the system may
+    // wait there.
+    let (game, certificate) = trap(&wall, "x <= 2", &["x == 0 || x == 4", "x == 3"]);
+    let rejection = check(&game, &certificate, None).expect_err("x = 3 is not lost");
+    assert!(matches!(rejection.obligation(), Obligation::UnsafeLayer { layer: 1 }), "{rejection}");
+}
+
+#[test]
+fn the_reach_dock_example_solves_and_its_obligations_are_written_for_a_second_solver() {
+    let output = crate::psg(&["solve", "examples/reach_dock.psg", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(report["verdict"], "realizable", "{report:#}");
+    assert_eq!(report["engine"], "symbolic", "{report:#}");
+}
+
+#[test]
+fn no_controller_is_generated_for_a_reach_game() {
+    // The certificate's controller only keeps the play safe; generated alone it would
+    // never be asked to dock.
+    let (verdict, engine) = solved(&rail_with("x == 0", "x == 6"));
+    assert_eq!(verdict, "realizable");
+    let Some(Certificate { evidence: Evidence::Realizable { controller }, .. }) = &engine.certificate else {
+        panic!("no controller")
+    };
+    let error = psg::codegen::generate(&engine.game, controller, psg::codegen::Language::Rust).expect_err("refused");
+    assert!(error.to_string().contains("reach goal"), "{error}");
 }

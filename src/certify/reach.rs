@@ -1,0 +1,219 @@
+//! The check of a reach game's certificate (`eventually φ`, docs/certificates.md,
+//! "Reach goals"), from the model alone: the engine's attractor layers are read as
+//! formulas and proved, never trusted.
+//!
+//! - *Ranking* (realizable): the controller is checked as for safety (its memory
+//!   states are an inductive, safe invariant W containing the initial states); then
+//!   layers L₀ … Lₖ with the initial states in Lₖ, L₀ in the goal, every layer in W,
+//!   and from each non-goal state of Lᵢ not in Lᵢ₋₁ an allowed letter whose move lands
+//!   in Lᵢ₋₁ (system turn) or every environment move landing there (environment turn).
+//!   The system then wins: it follows the layers down to the goal (every state on the
+//!   way in W, so safe), and from there the controller keeps it safe forever, as the
+//!   controller may start in any of its memory states. All of these are
+//!   quantifier-free queries ([`ranking_queries`]), so they are written as SMT-LIB too.
+//! - *Trap* (unrealizable): layers B₀ … Bₘ from which the environment forces an unsafe
+//!   state (from a safe state of Bᵢ not in Bᵢ₋₁: every allowed letter into Bᵢ₋₁, or
+//!   some environment move into it), and a region T with an initial state in T or Bₘ,
+//!   no safe goal state in T, every allowed letter from a safe system state of T into
+//!   T or Bₘ, and some move from a safe environment state of T into T or Bₘ. The
+//!   environment then wins: it keeps the play in T, which never meets the goal, unless
+//!   the system escapes into Bₘ, from which it forces an unsafe state. "Some move"
+//!   quantifies over the next state; z3 decides it (`smt/exists.rs`), not psg's
+//!   projection.
+
+use std::time::Duration;
+
+use crate::ir::rewrite::{fold_turn, shift_to_next};
+use crate::ir::{Formula, Game, Player, Time};
+use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtSolver};
+
+use super::controller::{describe, Expect, Obligations, Query};
+use super::{Controller, Obligation, Rejection};
+
+/// `region` read over the next copy, in a state of `turn` (whose turn the successor
+/// has is known from the move).
+fn next(region: &Formula, turn: Player) -> Formula {
+    shift_to_next(&fold_turn(region, turn))
+}
+
+/// The copy of the successor by letter `letter` in a ranking's system query: copy 0 is
+/// the state, 1 an environment successor, 2 + letter each letter's.
+fn letter_copy(letter: usize) -> u32 {
+    2 + letter as u32
+}
+
+/// The controller's invariant: the union of its memory states.
+fn invariant(controller: &Controller<Formula>) -> Formula {
+    Formula::or(controller.states.iter().map(|state| state.formula.clone()))
+}
+
+/// The queries of a ranking beside its controller's (see the module comment).
+pub fn ranking_queries(
+    game: &Game,
+    controller: &Controller<Formula>,
+    layers: &[Formula],
+) -> Result<Vec<Query>, Rejection> {
+    let goal = game
+        .reach_goal()
+        .cloned()
+        .ok_or_else(|| Rejection::failed(Obligation::WellFormed, "the model has no reach goal"))?;
+    let query =
+        |obligation, parts: Vec<(Formula, u32, u32)>| Query { obligation, parts, expect: Expect::Unsat, keys: None };
+    let invariant = invariant(controller);
+    let last = layers.last().cloned().unwrap_or(Formula::Const(false));
+    let mut queries = vec![query(Obligation::RankInitial, vec![(game.init.clone(), 0, 0), (last.negate(), 0, 0)])];
+    if let Some(first) = layers.first() {
+        queries.push(query(Obligation::RankGoal, vec![(first.clone(), 0, 0), (goal.clone().negate(), 0, 0)]));
+    }
+    for (layer, region) in layers.iter().enumerate() {
+        queries.push(query(
+            Obligation::RankInside { layer },
+            vec![(region.clone(), 0, 0), (invariant.clone().negate(), 0, 0)],
+        ));
+        if layer == 0 {
+            continue;
+        }
+        let below = &layers[layer - 1];
+        let fresh = [(region.clone(), 0, 0), (below.clone().negate(), 0, 0), (goal.clone().negate(), 0, 0)];
+        // Environment turn: a move that misses the layer below.
+        let mut environment = fresh.to_vec();
+        environment.push((Formula::Turn(Player::Environment), 0, 0));
+        environment.push((game.environment_transition(), 0, 1));
+        environment.push((next(below, Player::System).negate(), 0, 1));
+        queries.push(query(Obligation::RankDecreases { layer }, environment));
+        // System turn: every letter either not allowed or its move missing the layer
+        // below (each letter's successor in a copy of its own; the move is a function
+        // of the state, so "some successor misses" is "the successor misses").
+        let mut system = fresh.to_vec();
+        system.push((Formula::Turn(Player::System), 0, 0));
+        for letter in 0..game.alphabet.len() {
+            let misses = Formula::and([
+                game.system_transition(letter),
+                game.invariant(Time::Next),
+                next(below, Player::Environment).negate(),
+            ]);
+            system.push((Formula::or([game.system_guards[letter].clone().negate(), misses]), 0, letter_copy(letter)));
+        }
+        queries.push(query(Obligation::RankDecreases { layer }, system));
+    }
+    Ok(queries)
+}
+
+/// Checks a ranking; returns how many obligations it discharged (the controller's are
+/// counted by its own check).
+pub fn check_ranking(
+    game: &Game,
+    controller: &Controller<Formula>,
+    layers: &[Formula],
+    timeout: Option<Duration>,
+) -> Result<usize, Rejection> {
+    let queries = ranking_queries(game, controller, layers)?;
+    crate::smt::in_fresh_context(|| {
+        let mut obligations = Obligations::new(game, timeout);
+        obligations.discharge_all(&queries)?;
+        Ok(queries.len())
+    })
+}
+
+/// Checks a trap with its unsafe layers; returns how many obligations it discharged.
+pub fn check_trap(
+    game: &Game,
+    region: &Formula,
+    unsafe_layers: &[Formula],
+    timeout: Option<Duration>,
+) -> Result<usize, Rejection> {
+    let goal = game
+        .reach_goal()
+        .cloned()
+        .ok_or_else(|| Rejection::failed(Obligation::WellFormed, "the model has no reach goal"))?;
+    let unsafe_states = game.unsafe_states();
+    let escape = unsafe_layers.last().cloned().unwrap_or(Formula::Const(false));
+    let kept = Formula::or([region.clone(), escape.clone()]);
+    crate::smt::in_fresh_context(|| {
+        let mut trap = Trap { game, encoder: Encoder::new(game), timeout, count: 0 };
+        trap.expect(Obligation::TrapInitial, &[(game.init.clone(), 0, 0), (kept.clone(), 0, 0)], None, Expect::Sat)?;
+        let safe_in = |inside: &Formula, outside: &Formula| {
+            vec![(inside.clone(), 0, 0), (outside.clone().negate(), 0, 0), (unsafe_states.clone().negate(), 0, 0)]
+        };
+        let mut avoids = vec![(region.clone(), 0, 0), (unsafe_states.clone().negate(), 0, 0)];
+        avoids.push((goal.clone(), 0, 0));
+        trap.expect(Obligation::TrapAvoidsGoal, &avoids, None, Expect::Unsat)?;
+        // Layer i (B₋₁ is empty), then the trap (`None`), which may fall into the last.
+        let mut steps: Vec<(Formula, Formula, Formula, Option<usize>)> = Vec::new();
+        for (layer, inside) in unsafe_layers.iter().enumerate() {
+            let below = if layer == 0 { Formula::Const(false) } else { unsafe_layers[layer - 1].clone() };
+            steps.push((inside.clone(), below.clone(), below, Some(layer)));
+        }
+        steps.push((region.clone(), escape.clone(), kept.clone(), None));
+        for (inside, outside, target, layer) in &steps {
+            let mut system = safe_in(inside, outside);
+            system.push((Formula::Turn(Player::System), 0, 0));
+            for letter in 0..game.alphabet.len() {
+                let mut leaves = system.clone();
+                leaves.push((game.system_transition(letter), 0, 1));
+                leaves.push((next(target, Player::Environment).negate(), 0, 1));
+                let obligation = match layer {
+                    Some(layer) => Obligation::UnsafeLayer { layer: *layer },
+                    None => Obligation::TrapSystem { letter: game.letter_name(&game.alphabet[letter]) },
+                };
+                trap.expect(obligation, &leaves, None, Expect::Unsat)?;
+            }
+            let mut environment = safe_in(inside, outside);
+            environment.push((Formula::Turn(Player::Environment), 0, 0));
+            let stays = Formula::and([game.environment_transition(), next(target, Player::System)]);
+            let obligation = layer.map_or(Obligation::TrapEnvironment, |layer| Obligation::UnsafeLayer { layer });
+            trap.expect(obligation, &environment, Some(&stays), Expect::Unsat)?;
+        }
+        Ok(trap.count)
+    })
+}
+
+/// The trap's solver queries: each in a fresh solver, with the domains and range
+/// invariants of copies 0 and 1.
+struct Trap<'g> {
+    game: &'g Game,
+    encoder: Encoder<'g>,
+    timeout: Option<Duration>,
+    count: usize,
+}
+
+impl Trap<'_> {
+    /// Asks `parts` (and, when `no_move` is given, that no next state satisfies it
+    /// with the state: `¬∃x'. no_move`), expecting `expect`.
+    fn expect(
+        &mut self,
+        obligation: Obligation,
+        parts: &[(Formula, u32, u32)],
+        no_move: Option<&Formula>,
+        expect: Expect,
+    ) -> Result<(), Rejection> {
+        let solver = SmtSolver::new(Phase::Verification, self.timeout);
+        solver.assert(&self.encoder.domain(0));
+        solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 0, 0));
+        if no_move.is_none() {
+            solver.assert(&self.encoder.domain(1));
+            solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 1, 1));
+        }
+        for (formula, current, next) in parts {
+            solver.assert(&self.encoder.formula(formula, *current, *next));
+        }
+        if let Some(body) = no_move {
+            let body = SmtFormula::and(&[self.encoder.domain(1), self.encoder.formula(body, 0, 1)]);
+            let variables = self.encoder.variables(1);
+            solver.assert(&SmtFormula::exists(&variables, &body).not());
+        }
+        self.count += 1;
+        match (solver.check(), expect) {
+            (Answer::Unsat, Expect::Unsat) | (Answer::Sat, Expect::Sat) => Ok(()),
+            (Answer::Unknown(reason), _) => Err(Rejection::Unknown { obligation, reason }),
+            (Answer::Unsat, Expect::Sat) => Err(Rejection::failed(obligation, "it has no state")),
+            (Answer::Sat, Expect::Unsat) => {
+                let state = match solver.model() {
+                    Some(model) => describe(self.game, &mut self.encoder, &model, 0),
+                    None => "a state z3 gave no model for".to_string(),
+                };
+                Err(Rejection::failed(obligation, format!("for example in the state {state}")))
+            }
+        }
+    }
+}
