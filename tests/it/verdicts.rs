@@ -121,7 +121,7 @@ struct Variant {
     to: &'static str,
 }
 
-const UNREALIZABLE_VARIANTS: [Variant; 7] = [
+const UNREALIZABLE_VARIANTS: [Variant; 8] = [
     // "With `init sp == 0 && t == 0 && !w && c == keep` it is UNREALIZABLE."
     Variant {
         file: "examples/setpoint.psg",
@@ -152,6 +152,8 @@ const UNREALIZABLE_VARIANTS: [Variant; 7] = [
     },
     // "With `input gust: real[0..3]` it is UNREALIZABLE."
     Variant { file: "examples/convoy.psg", from: "input gust: real[0..1]", to: "input gust: real[0..3]" },
+    // "With `always not x == 0 || x == 5` it is UNREALIZABLE" (a reach goal's trap).
+    Variant { file: "examples/reach_dock.psg", from: "always not x == 0", to: "always not x == 0 || x == 5" },
 ];
 
 /// The file with its one line that is `from` (after indentation) changed to `to`.
