@@ -265,7 +265,7 @@ fn the_checker_accepts_a_trap_only_where_the_system_cannot_escape() {
 }
 
 #[test]
-fn the_reach_dock_example_solves_and_its_obligations_are_written_for_a_second_solver() {
+fn the_reach_dock_example_is_solved_by_the_symbolic_engine() {
     let output = crate::psg(&["solve", "examples/reach_dock.psg", "--json"]);
     let report: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
     assert_eq!(report["verdict"], "realizable", "{report:#}");
@@ -283,4 +283,37 @@ fn no_controller_is_generated_for_a_reach_game() {
     };
     let error = psg::codegen::generate(&engine.game, controller, psg::codegen::Language::Rust).expect_err("refused");
     assert!(error.to_string().contains("reach goal"), "{error}");
+}
+
+#[test]
+fn a_saved_reach_certificate_is_checked_again_against_the_model() {
+    let dir = std::env::temp_dir().join(format!("psg-reach-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let certificate = dir.join("dock.json");
+    let path = certificate.display().to_string();
+    let solved = crate::psg(&["solve", "examples/reach_dock.psg", "--certificate", &path]);
+    assert_eq!(solved.status.code(), Some(0));
+    let written = std::fs::read_to_string(&certificate).expect("written");
+    assert!(written.contains("\"ranking\""), "{written}");
+    assert_eq!(crate::psg(&["certify", "examples/reach_dock.psg", &path]).status.code(), Some(0));
+    // The same game with a second wall: the ranking runs through it.
+    let walled = std::fs::read_to_string(crate::root().join("examples/reach_dock.psg"))
+        .expect("the example")
+        .replace("always not x == 0\n", "always not x == 0 || x == 5\n");
+    let model = dir.join("walled.psg");
+    std::fs::write(&model, walled).expect("written");
+    let output = crate::psg(&["certify", &model.display().to_string(), &path]);
+    assert_ne!(output.status.code(), Some(0), "{}", String::from_utf8_lossy(&output.stdout));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_reach_model_without_initial_states_is_realizable_vacuously() {
+    let source = rail_with("x == 0", "x == 6").replace("init x == 2 && u == stay", "init x == 2 && x == 3");
+    let (verdict, engine) = solved(&source);
+    assert_eq!(verdict, "realizable");
+    assert!(engine.vacuous);
+    assert!(
+        matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Ranking { layers }) if layers.is_empty())
+    );
 }
