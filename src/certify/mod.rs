@@ -513,6 +513,7 @@ pub fn check(
             ))
         }
         (Some(_), Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
+            reach::full_information(game)?;
             let mut obligations = controller::check(game, controller, timeout)?;
             if certificate.dead_ends == DeadEnds::SystemLoses {
                 obligations += environment_moves(game, controller, timeout)?;

@@ -9,7 +9,9 @@
 //!   in Lᵢ₋₁ (system turn) or every environment move landing there (environment turn).
 //!   The system then wins: it follows the layers down to the goal (every state on the
 //!   way in W, so safe), and from there the controller keeps it safe forever, as the
-//!   controller may start in any of its memory states. All of these are
+//!   controller may start in any of its memory states. Only for games where every
+//!   input is observed always: the letter down the layers is chosen from the whole
+//!   state. All of these are
 //!   quantifier-free queries ([`ranking_queries`]), so they are written as SMT-LIB too.
 //! - *Trap* (unrealizable): layers B₀ … Bₘ from which the environment forces an unsafe
 //!   state (from a safe state of Bᵢ not in Bᵢ₋₁: every allowed letter into Bᵢ₋₁, or
@@ -47,6 +49,27 @@ fn invariant(controller: &Controller<Formula>) -> Formula {
     Formula::or(controller.states.iter().map(|state| state.formula.clone()))
 }
 
+/// A ranking's letters are chosen from the whole state: it is a strategy only where
+/// the system sees every input always (a hidden one would make it guess).
+pub fn full_information(game: &Game) -> Result<(), Rejection> {
+    let hidden: Vec<&str> = game
+        .sensors
+        .iter()
+        .filter(|sensor| sensor.condition != Formula::Const(true))
+        .map(|sensor| game.var(sensor.var).name.as_str())
+        .collect();
+    if hidden.is_empty() {
+        return Ok(());
+    }
+    Err(Rejection::failed(
+        Obligation::WellFormed,
+        format!(
+            "a ranking chooses letters from the whole state, and the system does not always see {}",
+            hidden.join(", ")
+        ),
+    ))
+}
+
 /// The queries of a ranking beside its controller's (see the module comment).
 pub fn ranking_queries(
     game: &Game,
@@ -57,6 +80,7 @@ pub fn ranking_queries(
         .reach_goal()
         .cloned()
         .ok_or_else(|| Rejection::failed(Obligation::WellFormed, "the model has no reach goal"))?;
+    full_information(game)?;
     let query =
         |obligation, parts: Vec<(Formula, u32, u32)>| Query { obligation, parts, expect: Expect::Unsat, keys: None };
     let invariant = invariant(controller);

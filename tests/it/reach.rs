@@ -317,3 +317,19 @@ fn a_reach_model_without_initial_states_is_realizable_vacuously() {
         matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Ranking { layers }) if layers.is_empty())
     );
 }
+
+#[test]
+fn a_ranking_proves_nothing_where_the_system_cannot_see_the_state() {
+    // A blind controller that keeps the robot safe (it waits), with the full-information
+    // layers beside it: each part holds alone, but no blind strategy docks.
+    let hidden = game(&rail_with("x == 0", "x == 6").replace("observe x always", "observe x never"));
+    let (_, certificate, layers) = rail_certificate();
+    let mut blind = Engine::new(game(&rail("").replace("observe x always", "observe x never")), limits());
+    assert!(matches!(blind.run(), Verdict::Realizable));
+    let blind = blind.certificate.expect("a controller").with_reach(Reach::Ranking { layers });
+    let rejection = check(&hidden, &blind, None).expect_err("the layers need x");
+    assert!(rejection.to_string().contains("does not always see x"), "{rejection}");
+    // The full-information certificate, against the game with x hidden.
+    let rejection = check(&hidden, &certificate, None).expect_err("a blind robot cannot follow the layers");
+    assert!(rejection.to_string().contains("does not always see x"), "{rejection}");
+}
