@@ -655,15 +655,18 @@ impl Fixpoint {
             Self::of_turn(game, Player::System, &within(reach.system.last()?, self.system.last()?)),
             Self::of_turn(game, Player::Environment, &within(reach.environment.last()?, self.environment.last()?)),
         ]);
-        // B_{2k} holds the system states outside S_k, B_{2k+1} adds the environment
-        // states outside N_k.
+        // B_{2k}: the system states outside S_k and the environment states outside
+        // N_{k-1}; B_{2k+1}: outside S_k and N_k (the regions shrink, so the layers grow
+        // without repeating the ones below).
         let mut layers = Vec::new();
         for (k, system) in self.system.iter().enumerate() {
-            let below = layers.last().cloned().unwrap_or(Formula::Const(false));
-            layers.push(Formula::or([below, outside(Player::System, system)]));
+            let below = k.checked_sub(1).and_then(|k| self.environment.get(k));
+            layers.push(Formula::or(
+                std::iter::once(outside(Player::System, system))
+                    .chain(below.map(|environment| outside(Player::Environment, environment))),
+            ));
             if let Some(environment) = self.environment.get(k) {
-                let below = layers.last().cloned().unwrap_or(Formula::Const(false));
-                layers.push(Formula::or([below, outside(Player::Environment, environment)]));
+                layers.push(Formula::or([outside(Player::System, system), outside(Player::Environment, environment)]));
             }
         }
         Some((trap, layers))
