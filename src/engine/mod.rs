@@ -142,6 +142,9 @@ pub enum Inconclusive {
     /// The environment's winning strategy is too large to write as a counter-strategy
     /// (more nodes than this).
     CounterexampleTooLarge(usize),
+    /// The engine that ran cannot solve the game's objective (abstraction refinement and
+    /// a reach goal): a limit of psg's, never a property of the game.
+    UnsupportedObjective { engine: &'static str, objective: &'static str },
     /// A bug of psg's, in words.
     Internal(String),
 }
@@ -165,6 +168,7 @@ impl Inconclusive {
             Inconclusive::ProjectionLimit { .. } => "projection-limit",
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
             Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
+            Inconclusive::UnsupportedObjective { .. } => "unsupported-objective",
             Inconclusive::Internal(_) => "internal-error",
         }
     }
@@ -213,6 +217,13 @@ impl std::fmt::Display for Inconclusive {
                 f,
                 "the environment wins, but its strategy unrolls into more than {nodes} nodes, too many to write and check"
             ),
+            Inconclusive::UnsupportedObjective { engine, objective } => {
+                write!(f, "the {engine} engine does not solve {objective} objectives yet")?;
+                if *engine == "cegar" {
+                    write!(f, "; the symbolic engine does, where every input is observed always (`--engine auto` picks it)")?;
+                }
+                Ok(())
+            }
             Inconclusive::Internal(what) => write!(f, "internal error: {what}"),
         }
     }
@@ -304,6 +315,13 @@ fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
 impl Engine {
     pub fn new(game: Game, limits: Limits) -> Self {
         let predicates = Predicates::initial(&game);
+        // Abstraction refinement solves safety games only: a reach game starts on the
+        // symbolic engine where that applies (and `choose` may still ask for either).
+        let method = if game.reach_goal().is_some() && crate::symbolic::applies(&game).is_ok() {
+            Method::Symbolic
+        } else {
+            Method::Cegar
+        };
         Engine {
             game,
             predicates,
@@ -318,7 +336,7 @@ impl Engine {
             vacuous: false,
             whole_game: false,
             knowledge_search_above: KNOWLEDGE_SEARCH_ABOVE,
-            method: Method::Cegar,
+            method,
             fixpoint: None,
             probe: false,
             schedule: None,
@@ -494,6 +512,11 @@ impl Engine {
         let index = iteration.index;
         if self.method == Method::Symbolic {
             return self.symbolic_step(iteration, deadline);
+        }
+        // The abstraction's game is a safety game: it would ignore the goal.
+        if self.game.reach_goal().is_some() {
+            let reason = Inconclusive::UnsupportedObjective { engine: "cegar", objective: "reach" };
+            return self.finish(iteration, Verdict::Inconclusive(reason));
         }
 
         // 1. Abstraction.
