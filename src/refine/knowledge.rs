@@ -264,15 +264,18 @@ impl Search<'_> {
             if !matches!(guard, Formula::Const(true)) && self.model(&[knowledge, guard]).is_none() {
                 continue;
             }
-            if !updates_known(self.game, letter) {
-                // The knowledge after the move would need a projection; the search
-                // concludes nothing here and the tree is analysed as before.
-                return None;
-            }
-            let after = Formula::and([
-                after_updates(self.game, &inputs_only, &state, letter),
-                self.game.letter_formula(&self.game.alphabet[letter], Time::Current),
-            ]);
+            // An input the letter updates from what the system does not see (a hidden
+            // position the robot's own step moves) has many values in the set: the
+            // knowledge after the move is the exact post-image, as after the
+            // environment's moves.
+            let moved = if updates_known(self.game, letter) {
+                after_updates(self.game, &inputs_only, &state, letter)
+            } else if let Some(shifted) = shifted(self.game, &inputs_only, &state, letter) {
+                shifted
+            } else {
+                self.system_post(knowledge, letter)?
+            };
+            let after = Formula::and([moved, self.game.letter_formula(&self.game.alphabet[letter], Time::Current)]);
             let child = self
                 .candidates(at, &abstract_move.successors)
                 .into_iter()
@@ -313,12 +316,22 @@ impl Search<'_> {
 
     /// ∃ the state before. knowledge ∧ T₂, over current variables.
     fn post(&mut self, knowledge: &Formula) -> Option<Formula> {
+        self.post_by(knowledge, &self.game.environment_transition())
+    }
+
+    /// ∃ the state before. knowledge ∧ T₁(σ): the system's move with `letter`'s
+    /// updates, over current variables (outputs conjoined by the caller).
+    fn system_post(&mut self, knowledge: &Formula, letter: usize) -> Option<Formula> {
+        self.post_by(knowledge, &self.game.system_transition(letter))
+    }
+
+    fn post_by(&mut self, knowledge: &Formula, transition: &Formula) -> Option<Formula> {
         let game = self.game;
         let body = SmtFormula::and(&[
             self.encoder.domain(0),
             self.encoder.formula(&game.invariant(Time::Current), 0, 0),
             self.encoder.formula(knowledge, 0, 0),
-            self.encoder.formula(&game.environment_transition(), 0, 1),
+            self.encoder.formula(transition, 0, 1),
         ]);
         let before = self.encoder.variables(0);
         let projected = project_explained(&before, &body, Phase::Analysis, None, MODEL_VALUE_CUBES).ok()?;
@@ -350,21 +363,99 @@ fn without_outputs(game: &Game, knowledge: &Formula, state: &[Value]) -> Formula
 /// Whether every input `letter` updates is always observed and gets a value from
 /// always-observed inputs: then it has one value in a knowledge set, before and after.
 fn updates_known(game: &Game, letter: usize) -> bool {
-    game.updates_of(letter).iter().all(|update| {
-        let mut known = game.always_observed(update.var);
-        let formula = update.formula();
-        formula.for_each_var(&mut |var, time| {
-            known &= time == Time::Next || game.var(var).role == crate::ir::Role::Output || game.always_observed(var);
-        });
-        known
-    })
+    game.updates_of(letter).iter().all(|update| known_update(game, update))
+}
+
+/// Whether `update` sets an always-observed input from always-observed inputs and
+/// outputs.
+fn known_update(game: &Game, update: &crate::ir::SystemUpdate) -> bool {
+    let mut known = game.always_observed(update.var);
+    let formula = update.formula();
+    formula.for_each_var(&mut |var, time| {
+        known &= time == Time::Next || game.var(var).role == crate::ir::Role::Output || game.always_observed(var);
+    });
+    known
+}
+
+/// `knowledge` after a system move with `letter` whose updates of hidden inputs are
+/// shifts, `h' == h + t` with `t` over outputs and always-observed inputs (one value in
+/// the set, read from `state`): the set after the move is `knowledge[h := h - t]`, the
+/// exact post-image without a projection (a robot's own step moving its hidden
+/// position: the box game with system updates made 19,000 solver calls in projections
+/// of these). The other updated inputs as [`after_updates`]. `None` when an update of
+/// a hidden input is not such a shift.
+fn shifted(game: &Game, knowledge: &Formula, state: &[Value], letter: usize) -> Option<Formula> {
+    use crate::ir::eval::{eval_term, Valuation};
+    use crate::ir::{SystemUpdate, UpdateValue};
+    let updates = game.updates_of(letter);
+    let observed = |var: VarId| game.var(var).role == crate::ir::Role::Output || game.always_observed(var);
+    let mut inverse: Vec<SystemUpdate> = Vec::new();
+    let mut known: Vec<SystemUpdate> = Vec::new();
+    for update in updates {
+        if observed(update.var) {
+            known.push(update.clone());
+            continue;
+        }
+        let UpdateValue::Num(term) = &update.value else { return None };
+        let mut other_hidden = false;
+        let mut ite = false;
+        term.for_each_var(&mut |var, _| other_hidden |= var != update.var && !observed(var));
+        visit_ites(term, &mut ite);
+        if other_hidden || ite || updates.iter().any(|other| other.var != update.var && term_mentions(term, other.var))
+        {
+            return None;
+        }
+        // `term - h` at two values of `h`: the same constant exactly when `h`'s
+        // coefficient is 1 (the term is linear).
+        let at = |value: i64| {
+            let mut values = state.to_vec();
+            values[update.var.0] = Value::Num(crate::ir::Rational::from_i64(value));
+            eval_term(term, &Valuation::new(&values, &values, Player::System))
+                .sub(&crate::ir::Rational::from_i64(value))
+        };
+        let shift = at(0);
+        if at(1) != shift {
+            return None;
+        }
+        let back = Term::Var(update.var, Time::Current).minus(Term::Const(shift));
+        inverse.push(SystemUpdate { var: update.var, value: UpdateValue::Num(back) });
+    }
+    if !known.iter().all(|update| known_update(game, update)) {
+        return None;
+    }
+    let moved = crate::ir::rewrite::after_updates(knowledge, &inverse);
+    Some(after_these_updates(game, &moved, state, letter, &known))
+}
+
+fn term_mentions(term: &Term, var: VarId) -> bool {
+    let mut found = false;
+    term.for_each_var(&mut |seen, _| found |= seen == var);
+    found
+}
+
+fn visit_ites(term: &Term, found: &mut bool) {
+    match term {
+        Term::Const(_) | Term::Var(..) => {}
+        Term::Add(parts) => parts.iter().for_each(|part| visit_ites(part, found)),
+        Term::Scale(_, inner) => visit_ites(inner, found),
+        Term::Ite(..) => *found = true,
+    }
 }
 
 /// `knowledge` after a system move with `letter` that updates inputs: each updated
 /// input's old value (the same in every state of the set, since it is always observed)
 /// substituted, and its new value, computed from `state`, conjoined.
 fn after_updates(game: &Game, knowledge: &Formula, state: &[Value], letter: usize) -> Formula {
-    let updates = game.updates_of(letter);
+    after_these_updates(game, knowledge, state, letter, game.updates_of(letter))
+}
+
+fn after_these_updates(
+    game: &Game,
+    knowledge: &Formula,
+    state: &[Value],
+    letter: usize,
+    updates: &[crate::ir::SystemUpdate],
+) -> Formula {
     if updates.is_empty() {
         return knowledge.clone();
     }
