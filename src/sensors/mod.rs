@@ -41,7 +41,9 @@
 //! limit in steps 1–5 makes the verdict [`DesignVerdict::Inconclusive`] with the
 //! reason; psg never claims a design it has not verified.
 
+pub mod order;
 pub mod report;
+pub mod rounding;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
@@ -222,6 +224,9 @@ pub enum MinimumStatus {
     MinimalIsMinimum,
     /// A smaller set than the minimal one (in [`SensorReport::minimum`]).
     Smaller,
+    /// No smaller set suffices, and a set as small as the minimal one that comes first
+    /// in the design order does (in [`SensorReport::minimum`]).
+    Simpler,
     /// Not searched (too many candidates, or no design to minimise).
     NotSearched,
     /// The search met inconclusive solves or ran out of budget; no claim.
@@ -255,8 +260,16 @@ pub struct SensorReport {
     pub groups: Vec<Group>,
     /// Inputs not always observed that no candidate reads.
     pub needs_no_sensing: Vec<String>,
-    /// The run with every candidate added.
+    /// How many candidates the verification added: all of them, or only those over one
+    /// variable (the first ones in candidate order) when those alone verify; relational
+    /// candidates are then left out, since a design of single-variable sensors comes
+    /// first in the design order ([`order`]).
+    pub verified_candidates: usize,
+    /// The run with the candidates added (`verified_candidates` of them).
     pub verification: Option<RunSummary>,
+    /// The run with only the single-variable candidates added, when there were
+    /// relational ones too and that run did not verify (so all were tried).
+    pub single_variable_verification: Option<RunSummary>,
     /// The minimal set (indices into `candidates`).
     pub minimal: Vec<usize>,
     /// Dropping each sensor of the minimal set: every one must be unrealizable for the
@@ -268,6 +281,11 @@ pub struct SensorReport {
     pub minimum: Vec<usize>,
     /// Why the minimum search was not done or not finished.
     pub minimum_note: Option<String>,
+    /// The chosen sets' precision, one per line of `sensors` (after rounding).
+    pub sensor_precision: Vec<Precision>,
+    /// For each chosen threshold sensor whose threshold is not a whole number: the
+    /// rounder thresholds tried and whether the design with each verified.
+    pub rounding: Vec<Rounding>,
     /// How many sensor sets were solved while verifying and minimising.
     pub solves: usize,
     pub seconds: f64,
@@ -285,6 +303,20 @@ pub struct SensorReport {
     /// states has such atoms: a box in `[4, 8]` gave `box < -6.5`, `box < -4.5`, ...,
     /// 90 candidates whose verification ran out of time.)
     pub constant_candidates: Vec<String>,
+}
+
+/// The rounding of one chosen sensor's threshold ([`rounding`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Rounding {
+    pub sensor: String,
+    /// The predicate as verified.
+    pub original: String,
+    /// The predicate with the roundest threshold that verified; `None`: kept as it was.
+    pub rounded: Option<String>,
+    /// Each threshold tried, in order, with the verdict of the design with it
+    /// (`realizable`, `unrealizable` or `inconclusive`: undecided within the attempt's
+    /// time, which is never kept).
+    pub tried: Vec<(String, String)>,
 }
 
 /// A noisy sensor that would do instead of the chosen predicate sensors over one input.
@@ -607,6 +639,14 @@ fn observation_text(game: &Game, condition: &Formula) -> String {
     }
 }
 
+/// The declaration of a predicate sensor.
+fn sensor_line(name: &str, predicate: &str, condition: Option<&str>) -> String {
+    match condition {
+        Some(condition) => format!("sensor {name}: {predicate} when {condition}"),
+        None => format!("sensor {name}: {predicate}"),
+    }
+}
+
 /// Runs the sensor design on a model's source text.
 pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, DesignError> {
     let started = Instant::now();
@@ -652,13 +692,17 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         candidates: Vec::new(),
         groups: Vec::new(),
         needs_no_sensing: Vec::new(),
+        verified_candidates: 0,
         verification: None,
+        single_variable_verification: None,
         minimal: Vec::new(),
         minimality_checks: Vec::new(),
         minimality_verified: false,
         minimum_status: MinimumStatus::NotSearched,
         minimum: Vec::new(),
         minimum_note: None,
+        sensor_precision: Vec::new(),
+        rounding: Vec::new(),
         solves: 0,
         seconds: 0.0,
         model: None,
@@ -757,6 +801,10 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     };
     let mut seen = BTreeSet::new();
     let fixed = fixed_inputs(&game);
+    // Collected first and then numbered in the candidate order (`order`), so that
+    // names, minimisation and the minimum search follow it, not the order in which
+    // the full-observation run produced the predicates.
+    let mut found: Vec<(order::Simplicity, Candidate, Formula)> = Vec::new();
     for predicate in &candidate_predicates(&full_engine).list {
         let hidden: Vec<VarId> = predicate.vars.iter().copied().filter(|var| not_always.contains(var)).collect();
         if hidden.is_empty() {
@@ -776,25 +824,30 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
             Formula::Const(true) => None,
             other => Some(game.show(&other).to_string()),
         };
-        let name = fresh_name();
-        let line = match &condition {
-            Some(condition) => format!("sensor {name}: {text} when {condition}"),
-            None => format!("sensor {name}: {text}"),
-        };
         let mut constants = Vec::new();
         formula_constants(&predicate.formula, &mut constants);
         let variables: Vec<String> = predicate.vars.iter().map(|var| game.var(*var).name.clone()).collect();
-        report.candidates.push(Candidate {
-            name,
+        let key = order::simplicity(&predicate.formula, variables.len(), &text);
+        let candidate = Candidate {
+            name: String::new(),
             predicate: text,
             condition,
-            line,
+            line: String::new(),
             hidden: hidden.iter().map(|var| game.var(*var).name.clone()).collect(),
             relational: variables.len() > 1,
             variables,
             precision: precision_of(&constants),
             origin: predicate.origin.to_string(),
-        });
+        };
+        found.push((key, candidate, predicate.formula.clone()));
+    }
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut formulas: Vec<Formula> = Vec::new();
+    for (_, mut candidate, formula) in found {
+        candidate.name = fresh_name();
+        candidate.line = sensor_line(&candidate.name, &candidate.predicate, candidate.condition.as_deref());
+        report.candidates.push(candidate);
+        formulas.push(formula);
     }
     for var in &not_always {
         let name = &game.var(*var).name;
@@ -815,30 +868,54 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         return finish(report);
     }
 
-    // Verification and minimisation.
+    // Verification. Candidates over one variable come first in the candidate order;
+    // when there are relational ones too, the single-variable ones are tried alone
+    // first: if they verify, a design of them comes first in the design order, and the
+    // relational ones (often dozens, which made verification run out of time) are
+    // never solved.
     let mut sets = SetSolver { designer: &designer, source, candidates: &report.candidates, cache: BTreeMap::new() };
-    let all: Vec<usize> = (0..report.candidates.len()).collect();
-    let (verification, outcome) = sets.solve(&all);
-    report.verification = Some(verification);
-    match outcome {
-        Outcome::Realizable => {}
-        Outcome::Unrealizable => {
-            report.solves = sets.cache.len();
-            report.reason = Some(
-                "the model with every candidate sensor added is still unrealizable; no design is claimed".to_string(),
-            );
-            return finish(report);
+    let n_all = report.candidates.len();
+    let single = report.candidates.iter().take_while(|candidate| candidate.variables.len() == 1).count();
+    let mut pool = n_all;
+    if single > 0 && single < n_all {
+        let prefix: Vec<usize> = (0..single).collect();
+        let (run, outcome) = sets.solve(&prefix);
+        if outcome == Outcome::Realizable {
+            pool = single;
+            report.verification = Some(run);
+        } else {
+            report.single_variable_verification = Some(run);
         }
-        Outcome::Inconclusive(reason) => {
-            report.solves = sets.cache.len();
-            report.reason = Some(format!("verifying the candidate sensors was inconclusive: {reason}"));
-            return finish(report);
+    }
+    report.verified_candidates = pool;
+    let all: Vec<usize> = (0..pool).collect();
+    if report.verification.is_none() {
+        let (verification, outcome) = sets.solve(&all);
+        report.verification = Some(verification);
+        match outcome {
+            Outcome::Realizable => {}
+            Outcome::Unrealizable => {
+                report.solves = sets.cache.len();
+                report.reason = Some(
+                    "the model with every candidate sensor added is still unrealizable; no design is claimed"
+                        .to_string(),
+                );
+                return finish(report);
+            }
+            Outcome::Inconclusive(reason) => {
+                report.solves = sets.cache.len();
+                report.reason = Some(format!("verifying the candidate sensors was inconclusive: {reason}"));
+                return finish(report);
+            }
         }
     }
 
     // Without any candidate the model is the original, whose counterexample is genuine.
     sets.cache.insert(Vec::new(), (original.clone(), Outcome::Unrealizable));
-    let current = sets.minimise(all.clone());
+    // Minimisation drops the least simple candidates first (the last in candidate
+    // order), so that the simple ones are what remains.
+    let mut current = sets.minimise(all.iter().rev().copied().collect());
+    current.sort_unstable();
     // The last pass tried every drop from `current` (cached, or ruled out by a larger
     // set's genuine counterexample): these are the checks.
     report.minimality_checks = current
@@ -852,10 +929,11 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     report.minimality_verified = report.minimality_checks.iter().all(|check| check.verdict == "unrealizable");
     report.minimal = current.clone();
 
-    // The exact minimum: every smaller subset, smallest first. With many candidates
-    // only when that is few solves (a minimal set of one sensor is a minimum at once:
-    // the model without sensors is unrealizable).
-    let n = report.candidates.len();
+    // The exact minimum: every smaller subset, smallest first and in the design order
+    // within a size, so the first realizable one is the simplest minimum. With many
+    // candidates only when that is few solves (a minimal set of one sensor is a
+    // minimum at once: the model without sensors is unrealizable).
+    let n = pool;
     let smaller_subsets: usize = (1..current.len()).map(|size| binomial(n, size)).sum();
     if n > options.max_minimum_candidates && smaller_subsets > MAX_MINIMUM_SUBSETS {
         report.minimum_note = Some(format!(
@@ -901,15 +979,114 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
             }
         }
     }
+    // The minimal set is a minimum: a set of its size before it in the design order
+    // would be simpler. Searched when they are few.
+    if report.minimum_status == MinimumStatus::MinimalIsMinimum {
+        let before: Vec<Vec<usize>> =
+            combinations(n, current.len()).into_iter().take_while(|subset| *subset != current).collect();
+        if before.len() <= MAX_MINIMUM_SUBSETS {
+            for subset in before {
+                if sets.known_unrealizable(&subset) {
+                    continue;
+                }
+                match sets.solve(&subset).1 {
+                    Outcome::Realizable => {
+                        report.minimum_status = MinimumStatus::Simpler;
+                        report.minimum = subset;
+                        break;
+                    }
+                    Outcome::Unrealizable => {}
+                    Outcome::Inconclusive(reason) => {
+                        report.minimum_note.get_or_insert(format!(
+                            "the search for a simpler set of the minimal set's size met an inconclusive solve: {reason}"
+                        ));
+                    }
+                }
+            }
+        } else {
+            report.minimum_note = Some(format!(
+                "{} sets of {} sensor(s) come before the minimal set in the design order; the search for a simpler one \
+                 runs with at most {MAX_MINIMUM_SUBSETS}",
+                before.len(),
+                current.len()
+            ));
+        }
+    }
     report.solves = sets.cache.len();
 
-    let chosen = if report.minimum_status == MinimumStatus::Smaller { &report.minimum } else { &report.minimal };
-    report.sensors = chosen.iter().map(|index| report.candidates[*index].line.clone()).collect();
-    let lines: Vec<&str> = report.sensors.iter().map(String::as_str).collect();
-    let text = with_sensors(source, &lines);
+    let chosen: Vec<usize> = if matches!(report.minimum_status, MinimumStatus::Smaller | MinimumStatus::Simpler) {
+        report.minimum.clone()
+    } else {
+        report.minimal.clone()
+    };
+    let chosen_seconds = sets.cache.get(&chosen).map_or(0.0, |(run, _)| run.seconds);
+    let mut lines: Vec<String> = chosen.iter().map(|index| report.candidates[*index].line.clone()).collect();
+    let mut precision: Vec<Precision> =
+        chosen.iter().map(|index| report.candidates[*index].precision.clone()).collect();
+
+    // Rounding: each attempt gets what verifying the chosen set took (at least 5 s),
+    // within the per-solve limit and the design's deadline.
+    let attempt_limit = Duration::from_secs_f64(chosen_seconds.max(5.0));
+    let rounding_designer = Designer {
+        options: DesignOptions {
+            limits: Limits {
+                timeout: Some(options.limits.timeout.map_or(attempt_limit, |limit| limit.min(attempt_limit))),
+                ..options.limits
+            },
+            ..options.clone()
+        },
+        deadline: designer.deadline,
+    };
+    for (place, index) in chosen.iter().enumerate() {
+        let candidate = &report.candidates[*index];
+        let Some((comparison, lhs, threshold)) = order::threshold_parts(&formulas[*index]) else { continue };
+        if threshold.is_integer() {
+            continue;
+        }
+        let rounded_formula = |value: &Rational| Formula::Compare(comparison, lhs.clone(), Term::Const(value.clone()));
+        let rounded_line = |value: &Rational| {
+            let text = game.show(&rounded_formula(value)).to_string();
+            (sensor_line(&candidate.name, &text, candidate.condition.as_deref()), text)
+        };
+        let (kept, tried) = rounding::round(
+            threshold,
+            |value| {
+                let mut trial = lines.clone();
+                trial[place] = rounded_line(value).0;
+                let refs: Vec<&str> = trial.iter().map(String::as_str).collect();
+                let (_, checked) = check_source(&with_sensors(source, &refs));
+                let Some(game) = checked.game else { return rounding::Attempt::Undecided };
+                rounding_designer.stage(format!("rounding {}", candidate.name));
+                match outcome_of(&rounding_designer.solve(game).0) {
+                    Outcome::Realizable => rounding::Attempt::Verified,
+                    Outcome::Unrealizable => rounding::Attempt::Refuted,
+                    Outcome::Inconclusive(_) => rounding::Attempt::Undecided,
+                }
+            },
+            || designer.deadline.is_some_and(|deadline| Instant::now() >= deadline),
+        );
+        let rounded = kept.map(|value| {
+            let (line, text) = rounded_line(&value);
+            lines[place] = line;
+            let mut constants = Vec::new();
+            formula_constants(&rounded_formula(&value), &mut constants);
+            precision[place] = precision_of(&constants);
+            text
+        });
+        report.rounding.push(Rounding {
+            sensor: candidate.name.clone(),
+            original: candidate.predicate.clone(),
+            rounded,
+            tried: tried.iter().map(|(value, answer)| (value.to_string(), answer.name().to_string())).collect(),
+        });
+    }
+
+    report.sensors = lines;
+    report.sensor_precision = precision;
+    let refs: Vec<&str> = report.sensors.iter().map(String::as_str).collect();
+    let text = with_sensors(source, &refs);
     report.model = Some(format_source(&text).unwrap_or(text));
     report.verdict = DesignVerdict::Designed;
-    let chosen: Vec<usize> = chosen.clone();
     // Each noisy solve gets what verifying all the candidates took (at least
     // 5 s): an alternative is a suggestion beside a verified design, and must not make
     // the design many times slower (the paper's first case study with a deadline).
@@ -925,7 +1102,12 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         },
         deadline: designer.deadline,
     };
-    report.noisy = noisy_alternatives(&noisy_designer, source, &game, &report, &chosen);
+    let chosen_sensors: Vec<(String, Vec<String>)> = chosen
+        .iter()
+        .zip(&report.sensors)
+        .map(|(index, line)| (line.clone(), report.candidates[*index].hidden.clone()))
+        .collect();
+    report.noisy = noisy_alternatives(&noisy_designer, source, &game, &report, &chosen_sensors);
     finish(report)
 }
 
@@ -991,7 +1173,7 @@ fn noisy_alternatives(
     source: &str,
     game: &Game,
     report: &SensorReport,
-    chosen: &[usize],
+    chosen: &[(String, Vec<String>)],
 ) -> Vec<NoisyAlternative> {
     let mut out = Vec::new();
     for group in &report.groups {
@@ -999,7 +1181,7 @@ fn noisy_alternatives(
         if !matches!(game.var(var).sort, Sort::Real | Sort::Int) {
             continue;
         }
-        if !chosen.iter().any(|index| report.candidates[*index].hidden.contains(&group.variable)) {
+        if !chosen.iter().any(|(_, hidden)| hidden.contains(&group.variable)) {
             continue;
         }
         let never = game.sensors.iter().any(|sensor| sensor.var == var && is_false(&sensor.condition));
@@ -1008,9 +1190,8 @@ fn noisy_alternatives(
         };
         let others: Vec<&str> = chosen
             .iter()
-            .map(|index| &report.candidates[*index])
-            .filter(|candidate| !candidate.hidden.contains(&group.variable))
-            .map(|candidate| candidate.line.as_str())
+            .filter(|(_, hidden)| !hidden.contains(&group.variable))
+            .map(|(line, _)| line.as_str())
             .collect();
         // One unit of the group's precision: 1, 0.1, 0.01, ...
         let places = group.precision.decimal_places.unwrap_or(0).min(12);

@@ -125,13 +125,32 @@ impl SensorReport {
         if !self.needs_no_sensing.is_empty() {
             let _ = writeln!(out, "\nneed no sensing: {}", self.needs_no_sensing.join(", "));
         }
-        if let Some(verification) = &self.verification {
+        if let Some(single) = &self.single_variable_verification {
             let _ = writeln!(
                 out,
-                "\nverification (all {} candidates added as sensors): {}",
-                self.candidates.len(),
-                run_line(verification)
+                "\nverification with the candidates over one variable only (s1 to s{}): {}",
+                self.candidates.iter().take_while(|c| c.variables.len() == 1).count(),
+                run_line(single)
             );
+        }
+        if let Some(verification) = &self.verification {
+            if self.verified_candidates == self.candidates.len() {
+                let _ = writeln!(
+                    out,
+                    "\nverification (all {} candidates added as sensors): {}",
+                    self.candidates.len(),
+                    run_line(verification)
+                );
+            } else {
+                let _ = writeln!(
+                    out,
+                    "\nverification (the {} candidates over one variable added as sensors): {}\n  the {} relational \
+                     candidate(s) are left out: a design of single-variable sensors comes first",
+                    self.verified_candidates,
+                    run_line(verification),
+                    self.candidates.len() - self.verified_candidates
+                );
+            }
         }
         if self.verdict == DesignVerdict::Designed {
             let _ = writeln!(out, "\nminimal set ({} sensor(s); {} sets solved):", self.minimal.len(), self.solves);
@@ -154,6 +173,15 @@ impl SensorReport {
                 MinimumStatus::MinimalIsMinimum => {
                     let _ = writeln!(out, "the minimal set is a minimum (no smaller set of candidates suffices)");
                 }
+                MinimumStatus::Simpler => {
+                    let _ = writeln!(
+                        out,
+                        "no smaller set suffices; a set of the same size comes first in the design order:"
+                    );
+                    for line in self.names(&self.minimum) {
+                        let _ = writeln!(out, "  {line}");
+                    }
+                }
                 MinimumStatus::Smaller => {
                     let _ = writeln!(out, "{} sensor(s), smaller than the minimal set:", self.minimum.len());
                     for line in self.names(&self.minimum) {
@@ -165,9 +193,37 @@ impl SensorReport {
                     let _ = writeln!(out, "not known ({note}); the minimal set is reported");
                 }
             }
+            if !self.rounding.is_empty() {
+                let _ = writeln!(out, "\nrounding (a rounder threshold is kept only if the design with it verifies):");
+                for rounding in &self.rounding {
+                    let tried: Vec<String> =
+                        rounding.tried.iter().map(|(value, verdict)| format!("{value}: {verdict}")).collect();
+                    let tried =
+                        if tried.is_empty() { "no attempt: the time ran out".to_string() } else { tried.join(", ") };
+                    match &rounding.rounded {
+                        Some(rounded) => {
+                            let _ = writeln!(
+                                out,
+                                "  {}: {} -> {}   ({tried})",
+                                rounding.sensor, rounding.original, rounded
+                            );
+                        }
+                        None => {
+                            let _ = writeln!(out, "  {}: {} kept   ({tried})", rounding.sensor, rounding.original);
+                        }
+                    }
+                }
+            }
             let _ = writeln!(out, "\nchosen sensors:");
-            for line in &self.sensors {
-                let _ = writeln!(out, "  {line}");
+            for (index, line) in self.sensors.iter().enumerate() {
+                match self.sensor_precision.get(index) {
+                    Some(precision) => {
+                        let _ = writeln!(out, "  {line}   (precision: {})", precision.describe());
+                    }
+                    None => {
+                        let _ = writeln!(out, "  {line}");
+                    }
+                }
             }
             if !self.noisy.is_empty() {
                 let _ = writeln!(
