@@ -15,7 +15,9 @@
 //!    not always observed in the model are the candidate sensors. Each is grouped under
 //!    every such input it mentions (and marked relational when it mentions more than
 //!    one variable); its constants give the precision a sensor needs. Inputs not
-//!    always observed that no candidate mentions need no sensing.
+//!    always observed that no candidate mentions need no sensing. Candidates are
+//!    numbered (`s1`, `s2`, ...) in the candidate order of [`order`]: fewer variables,
+//!    smaller coefficients, rounder thresholds first.
 //! 4. Local sensors: when a candidate reads inputs observed only `when φ`, it is
 //!    already observable where all their conditions hold, so the proposed sensor
 //!    carries the condition `!(φ₁ && ...)`: it is needed only where the inputs are not
@@ -24,17 +26,30 @@
 //!    observed `never` contributes no condition.
 //! 5. Verify: the candidates are added to the original source as `sensor sN: p` lines
 //!    and the model is checked and solved; only a realizable run (whose controller the
-//!    engine checks independently) makes a design ([`DesignVerdict::Designed`]).
-//! 6. Minimise: drop one sensor at a time, in candidate order, while the model stays
+//!    engine checks independently) makes a design ([`DesignVerdict::Designed`]). When
+//!    there are candidates over one variable and relational ones, the single-variable
+//!    ones are verified alone first; if they suffice, the design is made of them (it
+//!    comes first in the design order) and the relational ones are never solved.
+//! 6. Minimise: drop sensors, the least simple first, while the model stays
 //!    realizable, until no single sensor can be dropped (each such claim is a solve
 //!    of its own). For up to [`DesignOptions::max_minimum_candidates`] candidates, the
-//!    subsets smaller than the minimal set are also searched by increasing size for an
-//!    exact minimum; a subset of a set with a genuine counterexample is skipped, since
-//!    fewer sensors cannot help the system.
-//!
-//! 7. Noisy alternatives: for each numeric input the chosen sensors read that the model
+//!    subsets smaller than the minimal set are also searched by increasing size, in
+//!    the design order, for an exact minimum; a subset of a set with a genuine
+//!    counterexample is skipped, since fewer sensors cannot help the system. When the
+//!    minimal set is a minimum, the sets of its size before it in the design order
+//!    are solved too (when there are at most 64), and the first realizable one is the
+//!    design: the simplest minimum.
+//! 7. Round: each chosen threshold that is not a whole number is tried rounder
+//!    ([`rounding`]: whole units, halves, tenths, the nearest first), each attempt a
+//!    solve of the whole design with that threshold, with at most the time verifying
+//!    the chosen set took (at least 5 s) and never past the deadline; a rounded
+//!    threshold is kept only when that solve is realizable, and undecided attempts
+//!    are reported as such. The minimality checks are those of the design before
+//!    rounding.
+//! 8. Noisy alternatives: for each numeric input the chosen sensors read that the model
 //!    never observes, `observe x within δ` (with the chosen sensors over other inputs)
-//!    for δ down a short ladder of the group's precision; the first δ that verifies is
+//!    for δ down a short ladder of the chosen sensors' precision (after rounding); the
+//!    first δ that verifies is
 //!    reported beside the design ([`NoisyAlternative`]).
 //!
 //! Every solve has the per-run [`Limits`] and the whole design an optional budget. A
@@ -1014,7 +1029,10 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     }
     report.solves = sets.cache.len();
 
-    let chosen: Vec<usize> = if matches!(report.minimum_status, MinimumStatus::Smaller | MinimumStatus::Simpler) {
+    // The first in the design order of the minimal set and a minimum found.
+    let chosen: Vec<usize> = if matches!(report.minimum_status, MinimumStatus::Smaller | MinimumStatus::Simpler)
+        && order::compare_designs(&report.minimum, &report.minimal, single).is_lt()
+    {
         report.minimum.clone()
     } else {
         report.minimal.clone()
@@ -1102,10 +1120,11 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         },
         deadline: designer.deadline,
     };
-    let chosen_sensors: Vec<(String, Vec<String>)> = chosen
+    let chosen_sensors: Vec<(String, Vec<String>, Precision)> = chosen
         .iter()
         .zip(&report.sensors)
-        .map(|(index, line)| (line.clone(), report.candidates[*index].hidden.clone()))
+        .zip(&report.sensor_precision)
+        .map(|((index, line), precision)| (line.clone(), report.candidates[*index].hidden.clone(), precision.clone()))
         .collect();
     report.noisy = noisy_alternatives(&noisy_designer, source, &game, &report, &chosen_sensors);
     finish(report)
@@ -1159,7 +1178,7 @@ fn keeps_one_value(game: &Game, atom: &Formula) -> bool {
     })
 }
 
-/// The error bounds tried for a noisy sensor, as multiples of the group's precision
+/// The error bounds tried for a noisy sensor, as multiples of the chosen sensors' precision
 /// (whole units: 2, 1, 0.5, 0.25, 0.1; one decimal place: a tenth of those; ...).
 const NOISE_LADDER: [(i64, i64); 5] = [(2, 1), (1, 1), (1, 2), (1, 4), (1, 10)];
 
@@ -1173,7 +1192,7 @@ fn noisy_alternatives(
     source: &str,
     game: &Game,
     report: &SensorReport,
-    chosen: &[(String, Vec<String>)],
+    chosen: &[(String, Vec<String>, Precision)],
 ) -> Vec<NoisyAlternative> {
     let mut out = Vec::new();
     for group in &report.groups {
@@ -1181,7 +1200,12 @@ fn noisy_alternatives(
         if !matches!(game.var(var).sort, Sort::Real | Sort::Int) {
             continue;
         }
-        if !chosen.iter().any(|(_, hidden)| hidden.contains(&group.variable)) {
+        let reading: Vec<&Precision> = chosen
+            .iter()
+            .filter(|(_, hidden, _)| hidden.contains(&group.variable))
+            .map(|(_, _, precision)| precision)
+            .collect();
+        if reading.is_empty() {
             continue;
         }
         let never = game.sensors.iter().any(|sensor| sensor.var == var && is_false(&sensor.condition));
@@ -1190,11 +1214,12 @@ fn noisy_alternatives(
         };
         let others: Vec<&str> = chosen
             .iter()
-            .filter(|(_, hidden)| !hidden.contains(&group.variable))
-            .map(|(line, _)| line.as_str())
+            .filter(|(_, hidden, _)| !hidden.contains(&group.variable))
+            .map(|(line, _, _)| line.as_str())
             .collect();
-        // One unit of the group's precision: 1, 0.1, 0.01, ...
-        let places = group.precision.decimal_places.unwrap_or(0).min(12);
+        // One unit of the precision of the chosen sensors that read the input (after
+        // rounding, which may have made them coarser than the group's): 1, 0.1, ...
+        let places = merge_precision(&reading).decimal_places.unwrap_or(0).min(12);
         let scale = Rational::from_parts(1.into(), num_bigint::BigInt::from(10).pow(places as u32))
             .unwrap_or_else(Rational::one);
         let mut alternative = NoisyAlternative { input: group.variable.clone(), line: None, tried: Vec::new() };

@@ -13,12 +13,20 @@
 //!    then a smaller absolute value, then positive before negative;
 //! 4. its text, as a last resort (the same text is the same sensor).
 //!
-//! A design (a set of candidates) is simpler than another when it has fewer sensors,
-//! or as many and its sensors, each list sorted simplest first, are simpler at the
-//! first place where they differ. Candidates are numbered in the candidate order, so
-//! this is the lexicographic order of the sorted index lists, the order in which
-//! `combinations` lists subsets of one size: the first realizable subset met is the
-//! simplest of its size.
+//! A design (a set of candidates) is simpler than another when, in this order:
+//! 1. it has no relational sensor and the other has one (fewest variables first, as
+//!    for candidates: a design of threshold sensors before any with a sensor that
+//!    relates two variables, whatever their sizes);
+//! 2. it has fewer sensors;
+//! 3. its sensors, each list sorted simplest first, are simpler at the first place
+//!    where they differ.
+//!
+//! Candidates are numbered in the candidate order, so the single-variable ones are
+//! the first `single`, and point 3 is the lexicographic order of the sorted index
+//! lists, the order in which `combinations` lists the subsets of one size: the first
+//! realizable subset met is the simplest of its size. The designer follows point 1 by
+//! verifying the single-variable candidates alone first and searching only among them
+//! when they suffice.
 
 use std::cmp::Ordering;
 
@@ -98,15 +106,17 @@ pub fn simplicity(formula: &Formula, variables: usize, text: &str) -> Simplicity
     Simplicity { variables, largest_coefficient: largest, coefficient_sum: sum, threshold, text: text.to_string() }
 }
 
-/// The design order on two sets of candidate indices (indices in candidate order):
-/// fewer sensors first, then lexicographic on the sorted indices.
-pub fn compare_designs(a: &[usize], b: &[usize]) -> Ordering {
+/// The design order on two sets of candidate indices (indices in candidate order, the
+/// first `single` of them over one variable): designs without a relational sensor
+/// first, then fewer sensors, then lexicographic on the sorted indices.
+pub fn compare_designs(a: &[usize], b: &[usize], single: usize) -> Ordering {
     let sorted = |set: &[usize]| {
         let mut set = set.to_vec();
         set.sort_unstable();
         set
     };
-    a.len().cmp(&b.len()).then_with(|| sorted(a).cmp(&sorted(b)))
+    let relational = |set: &[usize]| set.iter().any(|index| *index >= single);
+    relational(a).cmp(&relational(b)).then_with(|| a.len().cmp(&b.len())).then_with(|| sorted(a).cmp(&sorted(b)))
 }
 
 #[cfg(test)]
@@ -191,9 +201,18 @@ always not x >= 10
 
     #[test]
     fn designs_compare_by_size_then_by_their_simplest_sensors() {
-        assert_eq!(compare_designs(&[5], &[0, 1]), Ordering::Less);
-        assert_eq!(compare_designs(&[3, 0], &[1, 2]), Ordering::Less);
-        assert_eq!(compare_designs(&[1, 2], &[2, 1]), Ordering::Equal);
-        assert_eq!(compare_designs(&[1, 4], &[1, 3]), Ordering::Greater);
+        assert_eq!(compare_designs(&[5], &[0, 1], 10), Ordering::Less);
+        assert_eq!(compare_designs(&[3, 0], &[1, 2], 10), Ordering::Less);
+        assert_eq!(compare_designs(&[1, 2], &[2, 1], 10), Ordering::Equal);
+        assert_eq!(compare_designs(&[1, 4], &[1, 3], 10), Ordering::Greater);
+    }
+
+    /// Candidates 0..3 read one variable, 3.. relate two: three threshold sensors come
+    /// before one relational sensor.
+    #[test]
+    fn designs_of_single_variable_sensors_come_first() {
+        assert_eq!(compare_designs(&[0, 1, 2], &[3], 3), Ordering::Less);
+        assert_eq!(compare_designs(&[0, 4], &[5], 3), Ordering::Greater);
+        assert_eq!(compare_designs(&[4], &[0, 3], 3), Ordering::Less);
     }
 }

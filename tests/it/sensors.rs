@@ -239,3 +239,70 @@ fn cli_exit_codes_and_text_sections() {
     assert_eq!(sufficient.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&sufficient.stdout).contains("sensors suffice"));
 }
+
+/// The chosen sensors as `psg sensors FILE` prints them.
+fn printed_design(file: &str) -> Vec<String> {
+    let output = Command::new(env!("CARGO_BIN_EXE_psg"))
+        .args(["sensors", "--timeout", "60", "--budget", "240"])
+        .arg(root().join(file))
+        .output()
+        .unwrap_or_else(|error| panic!("{error}"));
+    let text = String::from_utf8_lossy(&output.stdout).to_string();
+    assert_eq!(output.status.code(), Some(0), "{text}");
+    text.split("\nchosen sensors:\n")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no chosen sensors in\n{text}"))
+        .lines()
+        .take_while(|line| line.starts_with("  "))
+        .map(|line| line.trim().to_string())
+        .collect()
+}
+
+/// Issue 29: the narrow band's winning region has thresholds ±0.75, ±1.75, ±2.75; the
+/// design `y < 0.75` verifies, and rounding prints `y < 0` (whole units). `y < 1`, the
+/// nearer whole number, is tried first and does not verify, so it is not kept; both
+/// claims are checked here by solving.
+#[test]
+fn narrow_design_is_rounded_to_a_whole_threshold_that_verifies() {
+    let source = read("examples/sensors/narrow.psg");
+    let report = design(&source, &options()).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("narrow.psg"));
+    // Candidates are numbered in the candidate order: the roundest threshold first.
+    let predicates: Vec<&str> = report.candidates.iter().map(|c| c.predicate.as_str()).collect();
+    assert_eq!(predicates[..2], ["y < 0.75", "y <= -0.75"], "{predicates:?}");
+    assert_eq!(report.sensors, ["sensor s1: y < 0"], "{}", report.text("narrow.psg"));
+    assert_eq!(report.sensor_precision[0].describe(), "whole units");
+    assert_eq!(report.rounding.len(), 1);
+    let rounding = &report.rounding[0];
+    assert_eq!(rounding.original, "y < 0.75");
+    assert_eq!(rounding.rounded.as_deref(), Some("y < 0"));
+    assert_eq!(
+        rounding.tried,
+        [("1".to_string(), "unrealizable".to_string()), ("0".to_string(), "realizable".to_string())]
+    );
+    assert!(matches!(solve(&with_sensors(&source, &["sensor s1: y < 1"])), Verdict::Unrealizable(_)));
+    assert!(matches!(solve(&with_sensors(&source, &["sensor s1: y < 0"])), Verdict::Realizable));
+    let model = report.model.clone().unwrap_or_else(|| panic!("no model"));
+    assert!(model.contains("sensor s1: y < 0\n"), "{model}");
+    assert!(matches!(solve(&model), Verdict::Realizable));
+    assert_eq!(printed_design("examples/sensors/narrow.psg"), ["sensor s1: y < 0   (precision: whole units)"]);
+}
+
+/// Issue 29: the corridor robot that cannot see the box. Every candidate is a
+/// distance `x - box < c`; the simplest that suffices on its own is `x - box < -1`
+/// ("the box is more than 1 ahead"), not the first one minimisation happened to keep
+/// (`x - box < -4` before): `x - box < 0` alone does not suffice, checked by solving.
+#[test]
+fn obstacle_design_is_the_simplest_distance_sensor() {
+    let source = read("examples/sensors/obstacle.psg");
+    let report = design(&source, &options()).unwrap_or_else(|error| panic!("{error}"));
+    assert_eq!(report.verdict, DesignVerdict::Designed, "{}", report.text("obstacle.psg"));
+    assert!(report.candidates.iter().all(|c| c.relational && c.hidden == ["box"]), "{:?}", report.candidates);
+    assert_eq!(report.candidates[0].predicate, "x - box < 0");
+    assert_eq!(report.candidates[1].predicate, "x - box < -1");
+    assert_eq!(report.sensors, ["sensor s2: x - box < -1"], "{}", report.text("obstacle.psg"));
+    assert_eq!(report.minimum_status, MinimumStatus::MinimalIsMinimum);
+    assert!(matches!(solve(&with_sensors(&source, &["sensor s1: x - box < 0"])), Verdict::Unrealizable(_)));
+    assert!(matches!(solve(&with_sensors(&source, &["sensor s2: x - box < -1"])), Verdict::Realizable));
+    assert_eq!(printed_design("examples/sensors/obstacle.psg"), ["sensor s2: x - box < -1   (precision: whole units)"]);
+}
