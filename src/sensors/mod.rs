@@ -28,8 +28,9 @@
 //!    and the model is checked and solved; only a realizable run (whose controller the
 //!    engine checks independently) makes a design ([`DesignVerdict::Designed`]). When
 //!    there are candidates over one variable and relational ones, the single-variable
-//!    ones are verified alone first; if they suffice, the design is made of them (it
-//!    comes first in the design order) and the relational ones are never solved.
+//!    ones are tried alone first (for at most what the first two runs took, at least
+//!    5 s); if they suffice, the design is made of them (it comes first in the design
+//!    order) and the relational ones are never solved.
 //! 6. Minimise: drop sensors, the least simple first, while the model stays
 //!    realizable, until no single sensor can be dropped (each such claim is a solve
 //!    of its own). For up to [`DesignOptions::max_minimum_candidates`] candidates, the
@@ -893,8 +894,31 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let single = report.candidates.iter().take_while(|candidate| candidate.variables.len() == 1).count();
     let mut pool = n_all;
     if single > 0 && single < n_all {
+        // A try, not the verification: it gets at most what solving the model as it is
+        // and with every input observed took (at least 5 s), so that an undecided try
+        // leaves the budget to verifying all the candidates (on cinderella-2.5-blind
+        // the single-variable ones alone ran 90 s of a 120 s budget undecided, where
+        // all 15 verify in 10 s).
+        let reference = original.seconds + full_run.seconds;
+        let try_limit = Duration::from_secs_f64(reference.max(5.0));
+        let try_designer = Designer {
+            options: DesignOptions {
+                limits: Limits {
+                    timeout: Some(options.limits.timeout.map_or(try_limit, |limit| limit.min(try_limit))),
+                    ..options.limits
+                },
+                ..options.clone()
+            },
+            deadline: designer.deadline,
+        };
         let prefix: Vec<usize> = (0..single).collect();
-        let (run, outcome) = sets.solve(&prefix);
+        let mut single_sets =
+            SetSolver { designer: &try_designer, source, candidates: &report.candidates, cache: BTreeMap::new() };
+        let (run, outcome) = single_sets.solve(&prefix);
+        // Decided answers are facts about the set whatever the limit.
+        if !matches!(outcome, Outcome::Inconclusive(_)) {
+            sets.cache.insert(prefix.clone(), (run.clone(), outcome.clone()));
+        }
         if outcome == Outcome::Realizable {
             pool = single;
             report.verification = Some(run);
