@@ -87,6 +87,11 @@ pub struct DesignOptions {
     pub max_minimum_candidates: usize,
     /// Where each solve says what it is doing (`psg::progress`).
     pub progress: Option<crate::progress::Reporter>,
+    /// The least time a bounded attempt gets (the single-variable try, each rounding,
+    /// each noisy bound), whatever the runs it is measured against took: 5 s. Tests in
+    /// an unoptimised build on a loaded machine raise it, so that what they check does
+    /// not depend on the machine's speed.
+    pub least_attempt: Duration,
 }
 
 impl Default for DesignOptions {
@@ -97,6 +102,7 @@ impl Default for DesignOptions {
             max_necessity_inputs: 6,
             max_minimum_candidates: 12,
             progress: None,
+            least_attempt: Duration::from_secs(5),
         }
     }
 }
@@ -900,7 +906,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
         // the single-variable ones alone ran 90 s of a 120 s budget undecided, where
         // all 15 verify in 10 s).
         let reference = original.seconds + full_run.seconds;
-        let try_limit = Duration::from_secs_f64(reference.max(5.0));
+        let try_limit = Duration::from_secs_f64(reference).max(options.least_attempt);
         let try_designer = Designer {
             options: DesignOptions {
                 limits: Limits {
@@ -1068,7 +1074,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
 
     // Rounding: each attempt gets what verifying the chosen set took (at least 5 s),
     // within the per-solve limit and the design's deadline.
-    let attempt_limit = Duration::from_secs_f64(chosen_seconds.max(5.0));
+    let attempt_limit = Duration::from_secs_f64(chosen_seconds).max(options.least_attempt);
     let rounding_designer = Designer {
         options: DesignOptions {
             limits: Limits {
@@ -1133,7 +1139,7 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     // 5 s): an alternative is a suggestion beside a verified design, and must not make
     // the design many times slower (the paper's first case study with a deadline).
     let verified_in = report.verification.as_ref().map_or(0.0, |run| run.seconds);
-    let noisy_limit = Duration::from_secs_f64(verified_in.max(5.0));
+    let noisy_limit = Duration::from_secs_f64(verified_in).max(options.least_attempt);
     let noisy_designer = Designer {
         options: DesignOptions {
             limits: Limits {

@@ -21,6 +21,10 @@ fn options() -> DesignOptions {
     DesignOptions {
         limits: Limits { max_iterations: 30, timeout: Some(Duration::from_secs(60)), max_states: 50_000 },
         budget: Some(Duration::from_secs(120)),
+        // A noisy bound or a rounding undecided in 5 s of an unoptimised build on a
+        // loaded machine (band's `within 2` took 11 s at a load of 7 on 2 cores) is
+        // the machine, not the design.
+        least_attempt: Duration::from_secs(60),
         ..DesignOptions::default()
     }
 }
