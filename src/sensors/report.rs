@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{DesignVerdict, MinimumStatus, RunSummary, SensorReport};
+use super::{DesignVerdict, MinimumStatus, NoisyAlternative, RunSummary, SensorReport};
 
 /// At most this many counterexample traces are printed in the text report.
 const TRACES: usize = 2;
@@ -29,6 +29,21 @@ fn run_line(run: &RunSummary) -> String {
         let _ = write!(line, ": {reason}");
     }
     line
+}
+
+/// One noisy alternative in words, with the bounds tried. Nothing tried means the
+/// design's time ran out before the first bound, not that no bound suffices.
+fn noisy_line(alternative: &NoisyAlternative) -> String {
+    let tried: Vec<String> =
+        alternative.tried.iter().map(|(bound, verdict)| format!("within {bound}: {verdict}")).collect();
+    match &alternative.line {
+        Some(line) => format!("{line}   ({})", tried.join(", ")),
+        None if tried.is_empty() => format!("{}: not tried (the design's time ran out first)", alternative.input),
+        None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
+            format!("{}: undecided within the time a noisy solve gets ({})", alternative.input, tried.join(", "))
+        }
+        None => format!("{}: no bound tried suffices ({})", alternative.input, tried.join(", ")),
+    }
 }
 
 impl SensorReport {
@@ -231,33 +246,43 @@ impl SensorReport {
                     "\nor a noisy sensor instead (a reading within the bound, with the chosen sensors over other inputs):"
                 );
                 for alternative in &self.noisy {
-                    let tried: Vec<String> =
-                        alternative.tried.iter().map(|(bound, verdict)| format!("within {bound}: {verdict}")).collect();
-                    match &alternative.line {
-                        Some(line) => {
-                            let _ = writeln!(out, "  {line}   ({})", tried.join(", "));
-                        }
-                        None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
-                            let _ = writeln!(
-                                out,
-                                "  {}: undecided within the time a noisy solve gets ({})",
-                                alternative.input,
-                                tried.join(", ")
-                            );
-                        }
-                        None => {
-                            let _ = writeln!(
-                                out,
-                                "  {}: no bound tried suffices ({})",
-                                alternative.input,
-                                tried.join(", ")
-                            );
-                        }
-                    }
+                    let _ = writeln!(out, "  {}", noisy_line(alternative));
                 }
             }
         }
         let _ = writeln!(out, "\n{:.3} s in all", self.seconds);
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn alternative(line: Option<&str>, tried: &[(&str, &str)]) -> NoisyAlternative {
+        NoisyAlternative {
+            input: "x".to_string(),
+            line: line.map(str::to_string),
+            tried: tried.iter().map(|(bound, verdict)| (bound.to_string(), verdict.to_string())).collect(),
+        }
+    }
+
+    /// A design whose budget ran out before the first noisy bound said "no bound tried
+    /// suffices ()" (cinderella-2.5-blind with `--budget 120`): nothing was tried.
+    #[test]
+    fn a_noisy_alternative_with_nothing_tried_says_so() {
+        assert_eq!(noisy_line(&alternative(None, &[])), "x: not tried (the design's time ran out first)");
+        assert_eq!(
+            noisy_line(&alternative(None, &[("2", "unrealizable")])),
+            "x: no bound tried suffices (within 2: unrealizable)"
+        );
+        assert_eq!(
+            noisy_line(&alternative(None, &[("2", "unrealizable"), ("1", "inconclusive")])),
+            "x: undecided within the time a noisy solve gets (within 2: unrealizable, within 1: inconclusive)"
+        );
+        assert_eq!(
+            noisy_line(&alternative(Some("observe x within 1"), &[("2", "unrealizable"), ("1", "realizable")])),
+            "observe x within 1   (within 2: unrealizable, within 1: realizable)"
+        );
     }
 }
