@@ -187,6 +187,11 @@ impl SensorReport {
             match self.minimum_status {
                 MinimumStatus::MinimalIsMinimum => {
                     let _ = writeln!(out, "the minimal set is a minimum (no smaller set of candidates suffices)");
+                    // Why no simpler set of the same size was looked for, or why the
+                    // search for one is not complete.
+                    if let Some(note) = &self.minimum_note {
+                        let _ = writeln!(out, "  {note}");
+                    }
                 }
                 MinimumStatus::Simpler => {
                     let _ = writeln!(
