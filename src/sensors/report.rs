@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{DesignVerdict, MinimumStatus, RunSummary, SensorReport};
+use super::{DesignVerdict, MinimumStatus, NoisyAlternative, RunSummary, SensorReport};
 
 /// At most this many counterexample traces are printed in the text report.
 const TRACES: usize = 2;
@@ -29,6 +29,21 @@ fn run_line(run: &RunSummary) -> String {
         let _ = write!(line, ": {reason}");
     }
     line
+}
+
+/// One noisy alternative in words, with the bounds tried. Nothing tried means the
+/// design's time ran out before the first bound, not that no bound suffices.
+fn noisy_line(alternative: &NoisyAlternative) -> String {
+    let tried: Vec<String> =
+        alternative.tried.iter().map(|(bound, verdict)| format!("within {bound}: {verdict}")).collect();
+    match &alternative.line {
+        Some(line) => format!("{line}   ({})", tried.join(", ")),
+        None if tried.is_empty() => format!("{}: not tried (the design's time ran out first)", alternative.input),
+        None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
+            format!("{}: undecided within the time a noisy solve gets ({})", alternative.input, tried.join(", "))
+        }
+        None => format!("{}: no bound tried suffices ({})", alternative.input, tried.join(", ")),
+    }
 }
 
 impl SensorReport {
@@ -125,13 +140,32 @@ impl SensorReport {
         if !self.needs_no_sensing.is_empty() {
             let _ = writeln!(out, "\nneed no sensing: {}", self.needs_no_sensing.join(", "));
         }
-        if let Some(verification) = &self.verification {
+        if let Some(single) = &self.single_variable_verification {
             let _ = writeln!(
                 out,
-                "\nverification (all {} candidates added as sensors): {}",
-                self.candidates.len(),
-                run_line(verification)
+                "\nverification with the candidates over one variable only (s1 to s{}): {}",
+                self.candidates.iter().take_while(|c| c.variables.len() == 1).count(),
+                run_line(single)
             );
+        }
+        if let Some(verification) = &self.verification {
+            if self.verified_candidates == self.candidates.len() {
+                let _ = writeln!(
+                    out,
+                    "\nverification (all {} candidates added as sensors): {}",
+                    self.candidates.len(),
+                    run_line(verification)
+                );
+            } else {
+                let _ = writeln!(
+                    out,
+                    "\nverification (the {} candidates over one variable added as sensors): {}\n  the {} relational \
+                     candidate(s) are left out: a design of single-variable sensors comes first",
+                    self.verified_candidates,
+                    run_line(verification),
+                    self.candidates.len() - self.verified_candidates
+                );
+            }
         }
         if self.verdict == DesignVerdict::Designed {
             let _ = writeln!(out, "\nminimal set ({} sensor(s); {} sets solved):", self.minimal.len(), self.solves);
@@ -153,6 +187,20 @@ impl SensorReport {
             match self.minimum_status {
                 MinimumStatus::MinimalIsMinimum => {
                     let _ = writeln!(out, "the minimal set is a minimum (no smaller set of candidates suffices)");
+                    // Why no simpler set of the same size was looked for, or why the
+                    // search for one is not complete.
+                    if let Some(note) = &self.minimum_note {
+                        let _ = writeln!(out, "  {note}");
+                    }
+                }
+                MinimumStatus::Simpler => {
+                    let _ = writeln!(
+                        out,
+                        "no smaller set suffices; a set of the same size comes first in the design order:"
+                    );
+                    for line in self.names(&self.minimum) {
+                        let _ = writeln!(out, "  {line}");
+                    }
                 }
                 MinimumStatus::Smaller => {
                     let _ = writeln!(out, "{} sensor(s), smaller than the minimal set:", self.minimum.len());
@@ -165,9 +213,37 @@ impl SensorReport {
                     let _ = writeln!(out, "not known ({note}); the minimal set is reported");
                 }
             }
+            if !self.rounding.is_empty() {
+                let _ = writeln!(out, "\nrounding (a rounder threshold is kept only if the design with it verifies):");
+                for rounding in &self.rounding {
+                    let tried: Vec<String> =
+                        rounding.tried.iter().map(|(value, verdict)| format!("{value}: {verdict}")).collect();
+                    let tried =
+                        if tried.is_empty() { "no attempt: the time ran out".to_string() } else { tried.join(", ") };
+                    match &rounding.rounded {
+                        Some(rounded) => {
+                            let _ = writeln!(
+                                out,
+                                "  {}: {} -> {}   ({tried})",
+                                rounding.sensor, rounding.original, rounded
+                            );
+                        }
+                        None => {
+                            let _ = writeln!(out, "  {}: {} kept   ({tried})", rounding.sensor, rounding.original);
+                        }
+                    }
+                }
+            }
             let _ = writeln!(out, "\nchosen sensors:");
-            for line in &self.sensors {
-                let _ = writeln!(out, "  {line}");
+            for (index, line) in self.sensors.iter().enumerate() {
+                match self.sensor_precision.get(index) {
+                    Some(precision) => {
+                        let _ = writeln!(out, "  {line}   (precision: {})", precision.describe());
+                    }
+                    None => {
+                        let _ = writeln!(out, "  {line}");
+                    }
+                }
             }
             if !self.noisy.is_empty() {
                 let _ = writeln!(
@@ -175,33 +251,43 @@ impl SensorReport {
                     "\nor a noisy sensor instead (a reading within the bound, with the chosen sensors over other inputs):"
                 );
                 for alternative in &self.noisy {
-                    let tried: Vec<String> =
-                        alternative.tried.iter().map(|(bound, verdict)| format!("within {bound}: {verdict}")).collect();
-                    match &alternative.line {
-                        Some(line) => {
-                            let _ = writeln!(out, "  {line}   ({})", tried.join(", "));
-                        }
-                        None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
-                            let _ = writeln!(
-                                out,
-                                "  {}: undecided within the time a noisy solve gets ({})",
-                                alternative.input,
-                                tried.join(", ")
-                            );
-                        }
-                        None => {
-                            let _ = writeln!(
-                                out,
-                                "  {}: no bound tried suffices ({})",
-                                alternative.input,
-                                tried.join(", ")
-                            );
-                        }
-                    }
+                    let _ = writeln!(out, "  {}", noisy_line(alternative));
                 }
             }
         }
         let _ = writeln!(out, "\n{:.3} s in all", self.seconds);
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn alternative(line: Option<&str>, tried: &[(&str, &str)]) -> NoisyAlternative {
+        NoisyAlternative {
+            input: "x".to_string(),
+            line: line.map(str::to_string),
+            tried: tried.iter().map(|(bound, verdict)| (bound.to_string(), verdict.to_string())).collect(),
+        }
+    }
+
+    /// A design whose budget ran out before the first noisy bound said "no bound tried
+    /// suffices ()" (cinderella-2.5-blind with `--budget 120`): nothing was tried.
+    #[test]
+    fn a_noisy_alternative_with_nothing_tried_says_so() {
+        assert_eq!(noisy_line(&alternative(None, &[])), "x: not tried (the design's time ran out first)");
+        assert_eq!(
+            noisy_line(&alternative(None, &[("2", "unrealizable")])),
+            "x: no bound tried suffices (within 2: unrealizable)"
+        );
+        assert_eq!(
+            noisy_line(&alternative(None, &[("2", "unrealizable"), ("1", "inconclusive")])),
+            "x: undecided within the time a noisy solve gets (within 2: unrealizable, within 1: inconclusive)"
+        );
+        assert_eq!(
+            noisy_line(&alternative(Some("observe x within 1"), &[("2", "unrealizable"), ("1", "realizable")])),
+            "observe x within 1   (within 2: unrealizable, within 1: realizable)"
+        );
     }
 }
