@@ -28,8 +28,8 @@
 //!    and the model is checked and solved; only a realizable run (whose controller the
 //!    engine checks independently) makes a design ([`DesignVerdict::Designed`]). When
 //!    there are candidates over one variable and relational ones, the single-variable
-//!    ones are tried alone first (for at most what the first two runs took, at least
-//!    5 s); if they suffice, the design is made of them (it comes first in the design
+//!    ones are tried alone first (bounded by the work of the first two runs,
+//!    [`DesignOptions::attempt`]); if they suffice, the design is made of them (it comes first in the design
 //!    order) and the relational ones are never solved.
 //! 6. Minimise: drop sensors, the least simple first, while the model stays
 //!    realizable, until no single sensor can be dropped (each such claim is a solve
@@ -42,8 +42,8 @@
 //!    design: the simplest minimum.
 //! 7. Round: each chosen threshold that is not a whole number is tried rounder
 //!    ([`rounding`]: whole units, halves, tenths, the nearest first), each attempt a
-//!    solve of the whole design with that threshold, with at most the time verifying
-//!    the chosen set took (at least 5 s) and never past the deadline; a rounded
+//!    solve of the whole design with that threshold, bounded by the work verifying
+//!    the chosen set took ([`DesignOptions::attempt`]) and never past the deadline; a rounded
 //!    threshold is kept only when that solve is realizable, and undecided attempts
 //!    are reported as such. The minimality checks are those of the design before
 //!    rounding.
@@ -88,10 +88,33 @@ pub struct DesignOptions {
     /// Where each solve says what it is doing (`psg::progress`).
     pub progress: Option<crate::progress::Reporter>,
     /// The least time a bounded attempt gets (the single-variable try, each rounding,
-    /// each noisy bound), whatever the runs it is measured against took: 5 s. Tests in
-    /// an unoptimised build on a loaded machine raise it, so that what they check does
-    /// not depend on the machine's speed.
+    /// each noisy bound) as its safety net, whatever the runs it is measured against
+    /// took: 10 s. The attempt's bound is its work ([`DesignOptions::attempt`]), so that
+    /// what it answers does not depend on the machine's speed or load.
     pub least_attempt: Duration,
+}
+
+/// The fewest iterations a bounded attempt may take, whatever its reference runs took.
+const ATTEMPT_ITERATIONS: usize = 8;
+
+/// A bounded attempt's time net, in multiples of its reference runs' time (at least
+/// [`DesignOptions::least_attempt`]): only a run far slower than its references meets it.
+const ATTEMPT_TIME_FACTOR: f64 = 10.0;
+
+impl DesignOptions {
+    /// The limits of a bounded attempt (the single-variable try, each rounding, each
+    /// noisy bound) measured against runs that took `iterations` iterations in
+    /// `seconds`: twice their iterations (at least [`ATTEMPT_ITERATIONS`]), a bound on
+    /// work, so that the design is the same on every run and machine; and a time net
+    /// of [`ATTEMPT_TIME_FACTOR`] times their time (at least `least_attempt`), within
+    /// the per-solve limit. These attempts were bounded by time alone (what the
+    /// references took, at least 5 s), and under load the band example's noisy ladder
+    /// stopped at its first bound, undecided, where it verifies `within 0.5` unloaded.
+    fn attempt(&self, iterations: usize, seconds: f64) -> Limits {
+        let max_iterations = (2 * iterations).max(ATTEMPT_ITERATIONS).min(self.limits.max_iterations);
+        let net = Duration::from_secs_f64(seconds * ATTEMPT_TIME_FACTOR).max(self.least_attempt);
+        Limits { max_iterations, timeout: Some(self.limits.timeout.map_or(net, |limit| limit.min(net))), ..self.limits }
+    }
 }
 
 impl Default for DesignOptions {
@@ -102,7 +125,7 @@ impl Default for DesignOptions {
             max_necessity_inputs: 6,
             max_minimum_candidates: 12,
             progress: None,
-            least_attempt: Duration::from_secs(5),
+            least_attempt: Duration::from_secs(10),
         }
     }
 }
@@ -900,19 +923,14 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let single = report.candidates.iter().take_while(|candidate| candidate.variables.len() == 1).count();
     let mut pool = n_all;
     if single > 0 && single < n_all {
-        // A try, not the verification: it gets at most what solving the model as it is
-        // and with every input observed took (at least 5 s), so that an undecided try
+        // A try, not the verification: it is bounded by the work of solving the model as
+        // it is and with every input observed (`DesignOptions::attempt`), so that an undecided try
         // leaves the budget to verifying all the candidates (on cinderella-2.5-blind
         // the single-variable ones alone ran 90 s of a 120 s budget undecided, where
         // all 15 verify in 10 s).
-        let reference = original.seconds + full_run.seconds;
-        let try_limit = Duration::from_secs_f64(reference).max(options.least_attempt);
         let try_designer = Designer {
             options: DesignOptions {
-                limits: Limits {
-                    timeout: Some(options.limits.timeout.map_or(try_limit, |limit| limit.min(try_limit))),
-                    ..options.limits
-                },
+                limits: options.attempt(original.iterations + full_run.iterations, original.seconds + full_run.seconds),
                 ..options.clone()
             },
             deadline: designer.deadline,
@@ -1067,22 +1085,16 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     } else {
         report.minimal.clone()
     };
-    let chosen_seconds = sets.cache.get(&chosen).map_or(0.0, |(run, _)| run.seconds);
+    let (chosen_iterations, chosen_seconds) =
+        sets.cache.get(&chosen).map_or((0, 0.0), |(run, _)| (run.iterations, run.seconds));
     let mut lines: Vec<String> = chosen.iter().map(|index| report.candidates[*index].line.clone()).collect();
     let mut precision: Vec<Precision> =
         chosen.iter().map(|index| report.candidates[*index].precision.clone()).collect();
 
-    // Rounding: each attempt gets what verifying the chosen set took (at least 5 s),
-    // within the per-solve limit and the design's deadline.
-    let attempt_limit = Duration::from_secs_f64(chosen_seconds).max(options.least_attempt);
+    // Rounding: each attempt is bounded by the work verifying the chosen set took
+    // (`DesignOptions::attempt`), within the per-solve limit and the design's deadline.
     let rounding_designer = Designer {
-        options: DesignOptions {
-            limits: Limits {
-                timeout: Some(options.limits.timeout.map_or(attempt_limit, |limit| limit.min(attempt_limit))),
-                ..options.limits
-            },
-            ..options.clone()
-        },
+        options: DesignOptions { limits: options.attempt(chosen_iterations, chosen_seconds), ..options.clone() },
         deadline: designer.deadline,
     };
     for (place, index) in chosen.iter().enumerate() {
@@ -1135,19 +1147,13 @@ pub fn design(source: &str, options: &DesignOptions) -> Result<SensorReport, Des
     let text = with_sensors(source, &refs);
     report.model = Some(format_source(&text).unwrap_or(text));
     report.verdict = DesignVerdict::Designed;
-    // Each noisy solve gets what verifying all the candidates took (at least
-    // 5 s): an alternative is a suggestion beside a verified design, and must not make
+    // Each noisy solve is bounded by the work verifying all the candidates took
+    // (`DesignOptions::attempt`): an alternative is a suggestion beside a verified design, and must not make
     // the design many times slower (the paper's first case study with a deadline).
-    let verified_in = report.verification.as_ref().map_or(0.0, |run| run.seconds);
-    let noisy_limit = Duration::from_secs_f64(verified_in).max(options.least_attempt);
+    let (verified_iterations, verified_in) =
+        report.verification.as_ref().map_or((0, 0.0), |run| (run.iterations, run.seconds));
     let noisy_designer = Designer {
-        options: DesignOptions {
-            limits: Limits {
-                timeout: Some(options.limits.timeout.map_or(noisy_limit, |limit| limit.min(noisy_limit))),
-                ..options.limits
-            },
-            ..options.clone()
-        },
+        options: DesignOptions { limits: options.attempt(verified_iterations, verified_in), ..options.clone() },
         deadline: designer.deadline,
     };
     let chosen_sensors: Vec<(String, Vec<String>, Precision)> = chosen
@@ -1429,6 +1435,24 @@ fn combinations(n: usize, size: usize) -> Vec<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A bounded attempt's bound is work: twice its references' iterations (at least
+    /// 8, at most the run's own limit), with a time net of ten times their time.
+    #[test]
+    fn a_bounded_attempt_is_bounded_by_work() {
+        let options = DesignOptions::default();
+        let limits = options.attempt(6, 2.0);
+        assert_eq!(limits.max_iterations, 12);
+        assert_eq!(limits.timeout, Some(Duration::from_secs(20)));
+        let quick = options.attempt(1, 0.1);
+        assert_eq!((quick.max_iterations, quick.timeout), (8, Some(Duration::from_secs(10))));
+        let capped = DesignOptions {
+            limits: Limits { max_iterations: 5, timeout: Some(Duration::from_secs(3)), ..Limits::default() },
+            ..DesignOptions::default()
+        };
+        let limits = capped.attempt(6, 2.0);
+        assert_eq!((limits.max_iterations, limits.timeout), (5, Some(Duration::from_secs(3))));
+    }
 
     #[test]
     fn minimisation_finds_one_needed_sensor_among_many_in_few_solves() {

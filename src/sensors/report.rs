@@ -40,7 +40,7 @@ fn noisy_line(alternative: &NoisyAlternative) -> String {
         Some(line) => format!("{line}   ({})", tried.join(", ")),
         None if tried.is_empty() => format!("{}: not tried (the design's time ran out first)", alternative.input),
         None if alternative.tried.last().is_some_and(|(_, verdict)| verdict == "inconclusive") => {
-            format!("{}: undecided within the time a noisy solve gets ({})", alternative.input, tried.join(", "))
+            format!("{}: undecided within what a noisy solve may take ({})", alternative.input, tried.join(", "))
         }
         None => format!("{}: no bound tried suffices ({})", alternative.input, tried.join(", ")),
     }
@@ -283,7 +283,7 @@ mod tests {
         );
         assert_eq!(
             noisy_line(&alternative(None, &[("2", "unrealizable"), ("1", "inconclusive")])),
-            "x: undecided within the time a noisy solve gets (within 2: unrealizable, within 1: inconclusive)"
+            "x: undecided within what a noisy solve may take (within 2: unrealizable, within 1: inconclusive)"
         );
         assert_eq!(
             noisy_line(&alternative(Some("observe x within 1"), &[("2", "unrealizable"), ("1", "realizable")])),
