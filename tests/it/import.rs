@@ -71,27 +71,9 @@ fn rendered(path: &std::path::Path) -> String {
 
 #[test]
 fn every_bad_rpg_file_renders_its_expected_diagnostics() {
-    let update = std::env::var_os("UPDATE_EXPECT").is_some() && std::env::var_os("CI").is_none();
-    let mut failures = Vec::new();
     let files = files_under("tests/import/errors", "rpg");
     assert!(files.len() >= 12, "expected a bad file per import code, found {}", files.len());
-    for path in files {
-        let actual = rendered(&path);
-        let expected_path = path.with_extension("stderr");
-        if update {
-            std::fs::write(&expected_path, &actual).unwrap_or_else(|error| panic!("{error}"));
-            continue;
-        }
-        match std::fs::read_to_string(&expected_path) {
-            Ok(expected) if expected == actual => {}
-            Ok(expected) => failures.push(format!(
-                "{}: diagnostics differ\n--- expected\n{expected}\n--- actual\n{actual}",
-                relative(&path)
-            )),
-            Err(_) => failures.push(format!("{}: no expected output; run UPDATE_EXPECT=1 cargo test", relative(&path))),
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    super::matches_golden_files(files, rendered);
 }
 
 /// Every `I00xx` code of `src/import/` is triggered by a file of `tests/import/errors/`

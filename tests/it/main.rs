@@ -87,6 +87,31 @@ pub fn files_under(dir: &str, extension: &str) -> Vec<PathBuf> {
 }
 
 /// The path relative to the root, with forward slashes, for messages and snapshots.
+/// Compares what `render` makes of each file with the golden file beside it (same
+/// name, `.stderr`), or rewrites the golden files under `UPDATE_EXPECT=1` (never on CI).
+/// Panics with every difference at once.
+pub fn matches_golden_files(files: Vec<PathBuf>, render: impl Fn(&Path) -> String) {
+    let update = std::env::var_os("UPDATE_EXPECT").is_some() && std::env::var_os("CI").is_none();
+    let mut failures = Vec::new();
+    for path in files {
+        let actual = render(&path);
+        let expected_path = path.with_extension("stderr");
+        if update {
+            std::fs::write(&expected_path, &actual).unwrap_or_else(|error| panic!("{error}"));
+            continue;
+        }
+        match std::fs::read_to_string(&expected_path) {
+            Ok(expected) if expected == actual => {}
+            Ok(expected) => failures.push(format!(
+                "{}: diagnostics differ\n--- expected\n{expected}\n--- actual\n{actual}",
+                relative(&path)
+            )),
+            Err(_) => failures.push(format!("{}: no expected output; run UPDATE_EXPECT=1 cargo test", relative(&path))),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 pub fn relative(path: &Path) -> String {
     path.strip_prefix(root()).unwrap_or(path).to_string_lossy().replace('\\', "/")
 }
