@@ -13,7 +13,7 @@ pub mod dead_ends;
 pub mod export;
 mod symbolic;
 
-pub use auto::{HandOver, AUTO_SLICE, AUTO_STATES, PROBE_STATES};
+pub use auto::{HandOver, Schedule, AUTO_SLICE, AUTO_STATES, PROBE_STATES};
 pub use symbolic::{method_for, EngineChoice, Method};
 
 use std::sync::atomic::AtomicBool;
@@ -287,7 +287,7 @@ pub struct Engine {
     pub probe: bool,
     /// `auto`'s alternation between the engines after the probe (`engine::auto`);
     /// `None` when one engine runs throughout.
-    schedule: Option<auto::Schedule>,
+    pub schedule: Option<auto::Schedule>,
     /// Every change of engine so far, in order.
     pub hand_overs: Vec<HandOver>,
     /// The model as written, lowered a second time (`check::reference`), or why that

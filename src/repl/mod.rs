@@ -130,6 +130,12 @@ struct Snapshot {
     verdict: Option<Verdict>,
     certificate: Option<crate::certify::Certificate<crate::ir::Formula>>,
     fixpoint: Option<crate::symbolic::Fixpoint>,
+    /// Which engine steps and where `auto`'s schedule is: a step under `auto` may
+    /// have handed over to the other engine, and `:back` undoes that too.
+    method: Method,
+    probe: bool,
+    schedule: Option<crate::engine::Schedule>,
+    hand_overs: Vec<crate::engine::HandOver>,
 }
 
 impl Snapshot {
@@ -143,6 +149,10 @@ impl Snapshot {
             verdict: engine.verdict.clone(),
             certificate: engine.certificate.clone(),
             fixpoint: engine.fixpoint.clone(),
+            method: engine.method,
+            probe: engine.probe,
+            schedule: engine.schedule.clone(),
+            hand_overs: engine.hand_overs.clone(),
         }
     }
 
@@ -155,6 +165,10 @@ impl Snapshot {
         engine.verdict = self.verdict;
         engine.certificate = self.certificate;
         engine.fixpoint = self.fixpoint;
+        engine.method = self.method;
+        engine.probe = self.probe;
+        engine.schedule = self.schedule;
+        engine.hand_overs = self.hand_overs;
     }
 }
 

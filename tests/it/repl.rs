@@ -386,3 +386,31 @@ fn exports_refuse_the_sessions_models_and_make_no_directories() {
     .join()
     .expect("the session thread panicked");
 }
+
+/// Under `auto` a step may hand over to the other engine; `:back` undoes that too, and
+/// the step taken again is the one taken before (on the countdown product, the 17th
+/// step ends the fixpoint's slice and hands over to abstraction refinement).
+#[test]
+fn back_undoes_an_auto_hand_over() {
+    std::thread::spawn(|| {
+        let options = Options {
+            base: root(),
+            timings: Timings::Hide,
+            engine: psg::engine::EngineChoice::Auto,
+            ..Options::default()
+        };
+        let mut session = Session::new(options);
+        let loaded = session.execute(":load examples/benchmarks/countdown-product.psg").text;
+        assert!(!loaded.starts_with("error"), "{loaded}");
+        session.execute(":step 16");
+        let handing_over = session.execute(":step").text;
+        assert!(handing_over.contains("abstraction refinement takes over"), "{handing_over}");
+        let after = session.execute(":step").text;
+        session.execute(":back");
+        session.execute(":back");
+        assert_eq!(session.execute(":step").text, handing_over);
+        assert_eq!(session.execute(":step").text, after);
+    })
+    .join()
+    .expect("the session thread panicked");
+}
