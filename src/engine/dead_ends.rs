@@ -170,14 +170,9 @@ pub fn find_in_controller(
 pub fn dead_end_spec(game: &Game, timeout: Option<Duration>) -> Result<Formula, String> {
     smt::in_fresh_context(|| {
         let mut encoder = Encoder::new(game);
-        let (current, next) = (0, 1);
-        let transition = encoder.formula(&game.environment_transition(), current, next);
-        let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
-        let next_vars = encoder.variables(next);
-        let can_move = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
-            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))
+        let can_move = can_move(&mut encoder, game, timeout)
             .ok_or_else(|| "the environment's move could not be projected onto the current state".to_string())?;
-        let can_move = encoder.decode(&can_move, current)?;
+        let can_move = encoder.decode(&can_move, 0)?;
         Ok(Formula::and([Formula::Turn(Player::Environment), can_move.negate()]))
     })
 }
@@ -190,6 +185,18 @@ pub fn system_loses(mut game: Game, timeout: Option<Duration>) -> Result<Game, S
     Ok(game)
 }
 
+/// `CanMove = ∃s'. T₂(s, s')` over copy 0: psg's own model-based projection first
+/// (exact, and fast on linear real arithmetic: Cinderella's move took z3's `qe` past
+/// the 2 s budget), z3's quantifier elimination where it gives up; `None` when both do.
+fn can_move(encoder: &mut Encoder, game: &Game, timeout: Option<Duration>) -> Option<SmtFormula> {
+    let (current, next) = (0, 1);
+    let transition = encoder.formula(&game.environment_transition(), current, next);
+    let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
+    let next_vars = encoder.variables(next);
+    smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
+        .or_else(|| smt::eliminate(&next_vars, &moves, timeout))
+}
+
 /// An environment state in `reachable` with no move.
 fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Search {
     if *reachable == Formula::Const(false) {
@@ -197,16 +204,8 @@ fn find_in(game: &Game, reachable: &Formula, timeout: Option<Duration>) -> Searc
     }
     smt::in_fresh_context(|| {
         let mut encoder = Encoder::new(game);
-        let (current, next) = (0, 1);
-        let transition = encoder.formula(&game.environment_transition(), current, next);
-        let moves = SmtFormula::and(&[transition, encoder.domain(next)]);
-        // psg's own model-based projection first (exact, and fast on linear real
-        // arithmetic: Cinderella's move took z3's `qe` past the 2 s budget), z3's
-        // quantifier elimination where it gives up.
-        let next_vars = encoder.variables(next);
-        let Some(can_move) = smt::project(&next_vars, &moves, Phase::Verification, timeout, MODEL_VALUE_CUBES)
-            .or_else(|| smt::eliminate(&next_vars, &moves, timeout))
-        else {
+        let current = 0;
+        let Some(can_move) = can_move(&mut encoder, game, timeout) else {
             return Search::Undecided;
         };
         let solver = SmtSolver::new(Phase::Verification, timeout);
