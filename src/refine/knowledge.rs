@@ -397,26 +397,18 @@ fn shifted(game: &Game, knowledge: &Formula, state: &[Value], letter: usize) -> 
             continue;
         }
         let UpdateValue::Num(term) = &update.value else { return None };
-        let mut other_hidden = false;
-        let mut ite = false;
-        term.for_each_var(&mut |var, _| other_hidden |= var != update.var && !observed(var));
-        visit_ites(term, &mut ite);
-        if other_hidden || ite || updates.iter().any(|other| other.var != update.var && term_mentions(term, other.var))
-        {
+        // `h + t`: `h`'s coefficient 1, every other variable of `t` one that has one
+        // value in the set and that the letter does not update (its old value counts).
+        let mut linear = crate::ir::linear::LinearExpr::of_term(term)?;
+        if linear.coefficients.remove(&(update.var, Time::Current)) != Some(crate::ir::Rational::one()) {
             return None;
         }
-        // `term - h` at two values of `h`: the same constant exactly when `h`'s
-        // coefficient is 1 (the term is linear).
-        let at = |value: i64| {
-            let mut values = state.to_vec();
-            values[update.var.0] = Value::Num(crate::ir::Rational::from_i64(value));
-            eval_term(term, &Valuation::new(&values, &values, Player::System))
-                .sub(&crate::ir::Rational::from_i64(value))
-        };
-        let shift = at(0);
-        if at(1) != shift {
+        let fixed =
+            linear.coefficients.keys().all(|(var, _)| observed(*var) && updates.iter().all(|other| other.var != *var));
+        if !fixed {
             return None;
         }
+        let shift = eval_term(&linear.to_term(), &Valuation::new(state, state, Player::System));
         let back = Term::Var(update.var, Time::Current).minus(Term::Const(shift));
         inverse.push(SystemUpdate { var: update.var, value: UpdateValue::Num(back) });
     }
@@ -425,21 +417,6 @@ fn shifted(game: &Game, knowledge: &Formula, state: &[Value], letter: usize) -> 
     }
     let moved = crate::ir::rewrite::after_updates(knowledge, &inverse);
     Some(after_these_updates(game, &moved, state, letter, &known))
-}
-
-fn term_mentions(term: &Term, var: VarId) -> bool {
-    let mut found = false;
-    term.for_each_var(&mut |seen, _| found |= seen == var);
-    found
-}
-
-fn visit_ites(term: &Term, found: &mut bool) {
-    match term {
-        Term::Const(_) | Term::Var(..) => {}
-        Term::Add(parts) => parts.iter().for_each(|part| visit_ites(part, found)),
-        Term::Scale(_, inner) => visit_ites(inner, found),
-        Term::Ite(..) => *found = true,
-    }
 }
 
 /// `knowledge` after a system move with `letter` that updates inputs: each updated
