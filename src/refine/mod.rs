@@ -218,7 +218,7 @@ impl<'a> Analyser<'a> {
     /// Whether an unknown answer is the run's time limit (within [`crate::smt::TIMER_SLACK`]
     /// of the deadline: z3's timer can fire a little before psg's clock reaches it).
     fn deadline_passed(&self) -> bool {
-        self.deadline.is_some_and(|deadline| Instant::now() + crate::smt::TIMER_SLACK >= deadline)
+        crate::smt::unknown_is_the_deadline(self.deadline)
     }
 
     #[allow(clippy::too_many_arguments)]

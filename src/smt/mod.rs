@@ -399,6 +399,12 @@ pub fn deadline() -> Option<Instant> {
 /// the deadline, and such an answer is the time limit, not a property of the game.
 pub const TIMER_SLACK: Duration = Duration::from_millis(100);
 
+/// Whether an unknown answer given now is `deadline`'s: it has passed, or is within
+/// [`TIMER_SLACK`].
+pub fn unknown_is_the_deadline(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|deadline| Instant::now() + TIMER_SLACK >= deadline)
+}
+
 /// Whether the deadline of the work on this thread ([`until`]) has passed.
 pub fn past_deadline() -> bool {
     deadline().is_some_and(|deadline| Instant::now() >= deadline)

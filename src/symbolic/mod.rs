@@ -1050,7 +1050,7 @@ fn time_left(deadline: Option<Instant>) -> Option<Duration> {
 
 /// Whether an unknown answer is the deadline's (within [`crate::smt::TIMER_SLACK`] of it).
 fn past(deadline: Option<Instant>) -> bool {
-    deadline.is_some_and(|deadline| Instant::now() + crate::smt::TIMER_SLACK >= deadline)
+    crate::smt::unknown_is_the_deadline(deadline)
 }
 
 fn unknown(deadline: Option<Instant>, reason: String, during: &'static str) -> Failure {
