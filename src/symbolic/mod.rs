@@ -682,7 +682,7 @@ impl Fixpoint {
         let letters = game.alphabet.len();
         crate::smt::in_fresh_context(|| {
             let mut encoder = Encoder::new(game);
-            let mut satisfiable = |formula: &Formula| -> Result<bool, Failure> {
+            let satisfiable = |encoder: &mut Encoder, formula: &Formula| -> Result<bool, Failure> {
                 let solver = SmtSolver::new(PHASE, timeout);
                 solver.assert(&encoder.domain(0));
                 solver.assert(&encoder.formula(formula, 0, 0));
@@ -708,13 +708,31 @@ impl Fixpoint {
             for (from, choices) in choice.iter().enumerate() {
                 let mut row = Vec::new();
                 let mut facts: Vec<Fact<Formula>> = Vec::new();
+                // One solver per source letter, σ's region asked under a push: the region
+                // grows by one negated choice per selected letter, so the encoding of the
+                // system region and of the earlier failures is made once, not per letter
+                // (the phase encodings' 9×9 letters spent most of their controller here).
+                let solver = SmtSolver::new(PHASE, timeout);
+                solver.assert(&encoder.domain(0));
+                solver.assert(&encoder.formula(&system[from], 0, 0));
                 for allowed in choices {
                     let region = Formula::and(
                         std::iter::once(system[from].clone())
                             .chain(facts.iter().map(|fact| fact.formula.clone().negate()))
                             .chain([allowed.clone()]),
                     );
-                    if satisfiable(&region)? {
+                    let encoded = encoder.formula(allowed, 0, 0);
+                    solver.push();
+                    solver.assert(&encoded);
+                    let answer = solver.check();
+                    solver.pop();
+                    let selected = match answer {
+                        Answer::Sat => true,
+                        Answer::Unsat => false,
+                        Answer::Unknown(reason) => return Err(Failure::SolverUnknown(reason)),
+                    };
+                    if selected {
+                        solver.assert(&encoded.not());
                         let mut selecting = facts.clone();
                         selecting.push(Fact { formula: allowed.clone(), value: true });
                         // The memory state needs only that σ wins here: the earlier
@@ -779,13 +797,13 @@ impl Fixpoint {
             }
             let mut initial = Vec::new();
             for letter in 0..letters {
-                if satisfiable(&pieces.init_environment[letter])? {
+                if satisfiable(&mut encoder, &pieces.init_environment[letter])? {
                     let at = Fact { formula: state_of(Player::Environment, letter), value: true };
                     initial.push(Edge { observation: key(vec![at]), state: letter });
                 }
                 for (to, selection) in selections[letter].iter().enumerate() {
                     let Some((facts, region, _)) = selection else { continue };
-                    if satisfiable(&Formula::and([pieces.init_system[letter].clone(), region.clone()]))? {
+                    if satisfiable(&mut encoder, &Formula::and([pieces.init_system[letter].clone(), region.clone()]))? {
                         let at = Fact { formula: state_of(Player::System, letter), value: true };
                         let facts = std::iter::once(at).chain(facts.iter().cloned()).collect();
                         initial.push(Edge { observation: key(facts), state: system_index[&(letter, to)] });
@@ -798,7 +816,7 @@ impl Fixpoint {
             let mut roots = Vec::new();
             if game.reach_goal().is_some() {
                 for (index, state) in states.iter().enumerate() {
-                    if state.turn == Turn::System || satisfiable(&state.formula)? {
+                    if state.turn == Turn::System || satisfiable(&mut encoder, &state.formula)? {
                         roots.push(index);
                     }
                 }
