@@ -184,27 +184,66 @@ fn error(code: &'static str, message: impl Into<String>, span: Span, label: impl
     Diagnostic::error(code, message, span, label)
 }
 
+/// Digits and dots with at least one digit: rpgsolve and Issy read any number of dots.
 fn is_number(text: &str) -> bool {
-    let mut dots = 0;
-    let mut digits = 0;
-    for c in text.chars() {
-        match c {
-            '.' => dots += 1,
-            '0'..='9' => digits += 1,
-            _ => return false,
-        }
-    }
-    digits > 0 && dots <= 1
+    text.chars().all(|c| c == '.' || c.is_ascii_digit()) && text.chars().any(|c| c.is_ascii_digit())
 }
 
-/// A numeral as psg writes it: `.5` is `0.5`, `3.` is `3`.
+/// A numeral as psg writes it: `.5` is `0.5`, `3.` is `3`. A numeral with more than
+/// one dot, such as the published Cinderella files' `2.0.0`, is read as rpgsolve and
+/// Issy read it (their `tryParseRat`): each group of digits after a dot adds its own
+/// decimal fraction, so `2.0.0` is 2.0 and `1.5.5` is 2.0.
 fn psg_number(text: &str) -> String {
-    let text = text.strip_suffix('.').unwrap_or(text);
-    if text.starts_with('.') {
-        format!("0{text}")
-    } else {
-        text.to_string()
+    let mut groups = text.split('.');
+    let whole = groups.next().unwrap_or("");
+    let fractions: Vec<&str> = groups.filter(|group| !group.is_empty()).collect();
+    let whole = if whole.is_empty() { "0" } else { whole };
+    match fractions.as_slice() {
+        [] => whole.to_string(),
+        [fraction] => format!("{whole}.{fraction}"),
+        _ => {
+            // Exact: digits of the sum at the longest fraction's scale, carried by hand
+            // (the numerals may be longer than any machine integer).
+            let scale = fractions.iter().map(|fraction| fraction.len()).max().unwrap_or(0);
+            let mut digits: Vec<u32> = vec![0; scale];
+            let mut carry = 0u32;
+            for fraction in &fractions {
+                for (place, digit) in fraction.chars().enumerate() {
+                    digits[place] += digit.to_digit(10).unwrap_or(0);
+                }
+            }
+            for place in (0..scale).rev() {
+                let total = digits[place] + carry;
+                digits[place] = total % 10;
+                carry = total / 10;
+            }
+            let whole = add_small(whole, carry);
+            let fraction: String = digits.iter().map(|digit| char::from(b'0' + *digit as u8)).collect();
+            let fraction = fraction.trim_end_matches('0');
+            if fraction.is_empty() {
+                whole
+            } else {
+                format!("{whole}.{fraction}")
+            }
+        }
     }
+}
+
+/// The decimal numeral `whole` plus `carry`, both natural numbers.
+fn add_small(whole: &str, carry: u32) -> String {
+    let mut digits: Vec<u32> = whole.chars().map(|c| c.to_digit(10).unwrap_or(0)).collect();
+    let mut carry = carry;
+    for digit in digits.iter_mut().rev() {
+        let total = *digit + carry;
+        *digit = total % 10;
+        carry = total / 10;
+    }
+    let mut out = String::new();
+    if carry > 0 {
+        out.push_str(&carry.to_string());
+    }
+    out.extend(digits.iter().map(|digit| char::from(b'0' + *digit as u8)));
+    out
 }
 
 fn is_zero(expr: &Expr) -> bool {
@@ -217,6 +256,8 @@ struct Translator {
     locations: Vec<Location>,
     location_index: BTreeMap<String, usize>,
     pending: RefCell<Vec<Diagnostic>>,
+    /// Numerals with more than one dot and how they were read, for the header.
+    readings: RefCell<BTreeSet<String>>,
 }
 
 impl Translator {
@@ -259,7 +300,11 @@ impl Translator {
         }
         if is_number(&name.text) {
             let sort = if name.text.contains('.') { Sort::Real } else { Sort::Int };
-            return Ok((Expr::Number(psg_number(&name.text)), sort));
+            let number = psg_number(&name.text);
+            if name.text.matches('.').count() > 1 {
+                self.readings.borrow_mut().insert(format!("`{}` is {number}", name.text));
+            }
+            return Ok((Expr::Number(number), sort));
         }
         match self.variable_index.get(&name.text) {
             Some(&index) => Ok((Expr::Var(self.variables[index].psg.clone()), self.variables[index].sort)),
@@ -658,6 +703,7 @@ pub fn translate(
         locations: Vec::new(),
         location_index: BTreeMap::new(),
         pending: RefCell::new(Vec::new()),
+        readings: RefCell::new(BTreeSet::new()),
     };
     for variable in &file.variables {
         let Some(sort) = Sort::read(&variable.sort.text) else {
@@ -809,6 +855,15 @@ fn write(
         line("// Renamed for psg:");
         for renamed in &names.renamed {
             line(&format!("//   {renamed}"));
+        }
+    }
+    let readings = translator.readings.borrow();
+    if !readings.is_empty() {
+        line("//");
+        line("// Numerals with more than one dot, read as rpgsolve and Issy read them (each group");
+        line("// after a dot adds its own decimal fraction):");
+        for reading in readings.iter() {
+            line(&format!("//   {reading}"));
         }
     }
     line(&format!("game {game_name}"));
@@ -965,6 +1020,31 @@ mod tests {
                 "when loc == l && !a && choice >= 2: loc' == bad",
             ]
         );
+    }
+
+    #[test]
+    fn numerals_with_several_dots_are_read_as_rpgsolve_reads_them() {
+        // rpgsolve's and Issy's tryParseRat: each group after a dot is a new decimal
+        // fraction (the published popl24-cinderella-20.rpg has `2.0.0`).
+        for (text, expected) in [
+            ("2.0.0", "2"),
+            ("3.0.0", "3"),
+            ("1.5.5", "2"),
+            ("0.75.5", "1.25"),
+            ("9.9.9.9", "11.7"),
+            ("99.99.01", "100"),
+            (".5", "0.5"),
+            ("3.", "3"),
+            ("1.25", "1.25"),
+            ("7", "7"),
+        ] {
+            assert_eq!(psg_number(text), expected, "{text}");
+        }
+        let source = model("if (> r 2.0.0) then bad else l", Encoding::Update).unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(source.contains("//   `2.0.0` is 2\n"), "{source}");
+        assert!(source.contains("r > 2"), "{source}");
+        let plain = model("if (> r 2.5) then bad else l", Encoding::Update).unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(!plain.contains("more than one dot"), "{plain}");
     }
 
     #[test]
