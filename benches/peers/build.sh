@@ -66,6 +66,19 @@ log "benchmark repositories"
 get shaunazzopardi/sweap HEAD sweap benchmarks || echo "sweap clone FAILED" >>"$STATUS"
 get phheim/infinite-state-reactive-synthesis-benchmarks HEAD isrs-benchmarks \
   || echo "isrs-benchmarks clone FAILED" >>"$STATUS"
+# The published Cinderella games (rpgs/popl24-cinderella-{14,20,25,30}.rpg, BReal
+# buckets) are in the repository's commit a06c67e; a mirror that lacks rpgs/ leaves
+# them to be put into $PEERS_DIR/published by hand (README.md says from where).
+mkdir -p "$PEERS_DIR/published"
+PUBLISHED=a06c67e2b450ae2e3af59705fa511d072db0ed3c
+if git -C "$PEERS_DIR/src/isrs-benchmarks" checkout -q "$PUBLISHED" -- rpgs 2>/dev/null; then
+  cp "$PEERS_DIR"/src/isrs-benchmarks/rpgs/popl24-cinderella-*.rpg "$PEERS_DIR/published/"
+fi
+if ls "$PEERS_DIR"/published/popl24-cinderella-{14,20,25,30}.rpg >/dev/null 2>&1; then
+  echo "published Cinderella files ok" >>"$STATUS"
+else
+  echo "published Cinderella files MISSING: put rpgs/popl24-cinderella-{14,20,25,30}.rpg of phheim/infinite-state-reactive-synthesis-benchmarks $PUBLISHED into $PEERS_DIR/published" >>"$STATUS"
+fi
 
 # --- GenSys -------------------------------------------------------------------------
 log "GenSys"
@@ -123,6 +136,29 @@ if [ $ok = 1 ]; then
   else echo "issy FAILED: ghc --make failed, see build/issy.log: $(grep -m1 -A3 error "$PEERS_DIR/build/issy.log" | tr '\n' ' ')" >>"$STATUS"; fi
 else
   echo "issy FAILED: no source" >>"$STATUS"
+fi
+
+# --- Issy, later: the newest commit of its main branch that builds from the mirrors ----
+# Issy's main has moved on to a refactored hanoi (12167c8, pinned since 2558a5e of
+# 2026-01-27) that the mirror of phheim/hanoi does not have; a60c900 (2026-01-27, the
+# commit before, 70 commits before tag v3.0) is the newest that builds against the
+# mirror's heads of hanoi (cd8b7ea), finite (af77f55) and tsltools (686da01), which are
+# also what its stack.yaml pins. It is faster than v1.0-CAV25 on several games.
+ISSY_LATER=${ISSY_LATER:-a60c90087177c29c9c3159bd596e5d0426c38dfa}
+log "Issy $ISSY_LATER (issy-main)"
+ok=1
+get phheim/issy "$ISSY_LATER" issy-main || ok=0
+get phheim/tsltools 686da01befd8a442985631c1d164fc1c76c54bbc tsltools-686da01 || ok=0
+if [ $ok = 1 ]; then
+  S="$PEERS_DIR/src"
+  (cd "$S/issy-main" &&
+   ghc --make -O2 -isrc/lib -i"$S/hanoi/src/lib" -i"$S/finite/src/lib" -i"$S/tsltools-686da01/src/lib" \
+       -outputdir "$PEERS_DIR/build/issy-main" src/issy/Main.hs -o "$PEERS_DIR/bin/issy-main") \
+     >"$PEERS_DIR/build/issy-main.log" 2>&1
+  if [ -x "$PEERS_DIR/bin/issy-main" ]; then echo "issy-main ok ($ISSY_LATER)" >>"$STATUS"
+  else echo "issy-main FAILED: ghc --make failed, see build/issy-main.log: $(grep -m1 -A3 error "$PEERS_DIR/build/issy-main.log" | tr '\n' ' ')" >>"$STATUS"; fi
+else
+  echo "issy-main FAILED: no source" >>"$STATUS"
 fi
 
 cat "$STATUS"

@@ -16,9 +16,10 @@
 # The peers read their own formats. Each psg model in examples/benchmarks/ is mapped
 # below to the peer's file for the same game in the public benchmark repositories as
 # build.sh cloned them under $PEERS_DIR/src (nothing is copied into the project).
-# Where no public file exists for a peer, the cell is "n/a", except Cinderella for
-# rpgsolve and Issy: its .rpg is written by this script into $PEERS_DIR/gen (our own
-# translation, see cinderella_rpg below).
+# Where no public file exists for a peer, the cell is "n/a". Cinderella's .rpg files
+# are the published ones (C = 1.4, 2.0, 2.5, 3.0) or, for the other C, the published
+# C = 1.4 file with its capacity changed (see below). The peers are rpgsolve, Issy at
+# v1.0-CAV25 and Issy at a60c900 (`issy-main`, the newest that builds here: build.sh).
 set -u
 RUNS=${RUNS:-5}
 LIMIT=${LIMIT:-120}
@@ -55,48 +56,28 @@ neider-solitary.psg|realizable|sweap/benchmarks/rpgsolve/neider-solitary.rpg|~dt
 neider-square-5x5.psg|realizable|sweap/benchmarks/rpgsolve/neider-square-5x5.rpg|~dtsynth/square.py
 watertank.psg|realizable|isrs-benchmarks/rpg-format/bm22-watertank-double-safety.rpg|-
 repair-lock.psg|realizable|-|repairLock.py
-cinderella-1.4.psg|unrealizable|GEN:cinderella-1.4.rpg|cinderella.py 1.4 0
+cinderella-1.4.psg|unrealizable|PUB:popl24-cinderella-14.rpg|cinderella.py 1.4 0
 cinderella-1.5.psg|unrealizable|GEN:cinderella-1.5.rpg|cinderella.py 1.5 0
 cinderella-1.6.psg|unrealizable|GEN:cinderella-1.6.rpg|cinderella.py 1.6 0
 cinderella-1.8.psg|unrealizable|GEN:cinderella-1.8.rpg|cinderella.py 1.8 0
 cinderella-1.9.psg|unrealizable|GEN:cinderella-1.9.rpg|cinderella.py 1.9 0
-cinderella-2.0.psg|realizable|GEN:cinderella-2.0.rpg|cinderella.py 2.0 0
-cinderella-2.5.psg|realizable|GEN:cinderella-2.5.rpg|cinderella.py 2.5 0
-cinderella-3.0.psg|realizable|GEN:cinderella-3.0.rpg|cinderella.py 3.0 0
+cinderella-2.0.psg|realizable|PUB:popl24-cinderella-20.rpg|cinderella.py 2.0 0
+cinderella-2.5.psg|realizable|PUB:popl24-cinderella-25.rpg|cinderella.py 2.5 0
+cinderella-3.0.psg|realizable|PUB:popl24-cinderella-30.rpg|cinderella.py 3.0 0
 "
 
-# Our reactive-program-game translation of examples/benchmarks/cinderella-C.psg (no
-# public .rpg of the real-valued game exists): the stepmother's pour is the inputs
-# p1..p5 (an invalid pour, a negative amount or more than 1 in all, sends the game to
-# a safe sink: the environment loses), then the bucket check, then Cinderella's
-# choice of pair. As in GenSys's cinderella.py and psg's model, the buckets start empty.
-cinderella_rpg() {
-  local c=$1 i
-  echo "type Safety"; echo
-  for i in 1 2 3 4 5; do echo "input p$i Real"; done; echo
-  for i in 1 2 3 4 5; do echo "output b$i Real"; done; echo
-  echo "loc init 1"; echo "loc pour 1"; echo "loc empty 1"; echo "loc overflow 0"; echo "loc cheat 1"; echo
-  echo "init init"; echo
-  echo "trans init"
-  echo "    sys (((b1 0.0) (b2 0.0) (b3 0.0) (b4 0.0) (b5 0.0)) pour)"; echo
-  echo "trans pour"
-  echo "    if (or (< p1 0.0) (< p2 0.0) (< p3 0.0) (< p4 0.0) (< p5 0.0) (> (+ p1 (+ p2 (+ p3 (+ p4 p5)))) 1.0)) then cheat else"
-  echo "    sys (((b1 (+ b1 p1)) (b2 (+ b2 p2)) (b3 (+ b3 p3)) (b4 (+ b4 p4)) (b5 (+ b5 p5))) empty)"; echo
-  echo "trans empty"
-  echo "    if (or (> b1 $c) (> b2 $c) (> b3 $c) (> b4 $c) (> b5 $c)) then overflow else"
-  echo "    sys ("
-  echo "        ((b1 0.0) (b2 0.0)) pour"
-  echo "        ((b2 0.0) (b3 0.0)) pour"
-  echo "        ((b3 0.0) (b4 0.0)) pour"
-  echo "        ((b4 0.0) (b5 0.0)) pour"
-  echo "        ((b5 0.0) (b1 0.0)) pour"
-  echo "    )"; echo
-  echo "trans overflow overflow"
-  echo "trans cheat cheat"
-}
-
+# Cinderella: the published files (phheim/infinite-state-reactive-synthesis-benchmarks,
+# rpgs/popl24-cinderella-{14,20,25,30}.rpg, with BReal buckets; build.sh or README.md
+# puts them in $PEERS_DIR/published) for C = 1.4, 2.0, 2.5, 3.0. For the other C no
+# file is published: the published C = 1.4 file with only its capacity changed, written
+# into $PEERS_DIR/gen, so every C is the peers' own encoding, never a weaker one.
+PUB=$PEERS_DIR/published
 mkdir -p "$PEERS_DIR/gen" "$PEERS_DIR/logs"
-for c in 1.4 1.5 1.6 1.8 1.9 2.0 2.5 3.0; do cinderella_rpg $c >"$PEERS_DIR/gen/cinderella-$c.rpg"; done
+if [ -f "$PUB/popl24-cinderella-14.rpg" ]; then
+  for c in 1.5 1.6 1.8 1.9; do
+    sed "s/ 1\.4)/ $c)/g" "$PUB/popl24-cinderella-14.rpg" >"$PEERS_DIR/gen/cinderella-$c.rpg"
+  done
+fi
 
 now() { date +%s.%N; }
 
@@ -146,8 +127,8 @@ have() { [ -x "$PEERS_DIR/bin/$1" ]; }
 echo "psg and its peers, median of $RUNS runs (wall clock, limit $LIMIT s per run), $(date -u +%Y-%m-%d) on $(nproc) cores, $(uname -m)"
 echo "psg: $("$PSG" --version 2>/dev/null | head -1) $PSG_ARGS; z3 for the peers: $(z3 --version 2>/dev/null)"
 echo
-echo "| game | expected | psg | rpgsolve | Issy | GenSys | psg / fastest peer |"
-echo "|---|---|---|---|---|---|---|"
+echo "| game | expected | psg | rpgsolve | Issy v1.0-CAV25 | Issy a60c900 | GenSys | psg / fastest peer |"
+echo "|---|---|---|---|---|---|---|---|"
 } | tee ${OUT:+"$OUT"}
 
 echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
@@ -160,8 +141,8 @@ echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
   read -r pt pv < <(run_tool psg "$ROOT" "$PSG" solve --timeout "$LIMIT" $PSG_ARGS "$BENCH/$file")
   cells=("$(cell "$pt" "$pv" "$expected")")
   best=
-  case $rpg in GEN:*) rpgpath="$PEERS_DIR/gen/${rpg#GEN:}" ;; -) rpgpath= ;; *) rpgpath="$S/$rpg" ;; esac
-  for tool in rpgsolve issy gensys; do
+  case $rpg in GEN:*) rpgpath="$PEERS_DIR/gen/${rpg#GEN:}" ;; PUB:*) rpgpath="$PUB/${rpg#PUB:}" ;; -) rpgpath= ;; *) rpgpath="$S/$rpg" ;; esac
+  for tool in rpgsolve issy issy-main gensys; do
     t= v=
     variant=0
     if [ $tool = gensys ]; then
@@ -174,7 +155,7 @@ echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
       if [ $tool = rpgsolve ]; then
         read -r t v < <(run_tool rpgsolve "$PEERS_DIR" sh -c 'exec rpgsolve <"$1"' sh "$rpgpath")
       else
-        read -r t v < <(run_tool issy "$PEERS_DIR" issy --rpg --quiet "$rpgpath")
+        read -r t v < <(run_tool $tool "$PEERS_DIR" $tool --rpg --quiet "$rpgpath")
       fi
     fi
     if [ -z "$t" ]; then
@@ -188,5 +169,5 @@ echo "$GAMES" | while IFS='|' read -r file expected rpg gensys; do
   if [ "$pv" = "$expected" ] && [ -n "$best" ]; then
     ratio=$(echo "scale=2; $pt / $best" | bc | sed 's/^\./0./')
   else ratio="-"; fi
-  echo "| ${file%.psg} | $expected | ${cells[0]} | ${cells[1]} | ${cells[2]} | ${cells[3]} | $ratio |" | tee -a ${OUT:+"$OUT"}
+  echo "| ${file%.psg} | $expected | ${cells[0]} | ${cells[1]} | ${cells[2]} | ${cells[3]} | ${cells[4]} | $ratio |" | tee -a ${OUT:+"$OUT"}
 done
