@@ -84,6 +84,8 @@ module.exports = grammar({
       $.environment_declaration,
       $.spec_declaration,
       $.reach_declaration,
+      $.recurrence_declaration,
+      $.persistence_declaration,
     ),
 
     // game NAME
@@ -223,6 +225,20 @@ module.exports = grammar({
     // eventually FORMULA
     reach_declaration: $ => seq(
       kw('eventually'),
+      field('goal', $._expression),
+    ),
+
+    // always eventually FORMULA
+    recurrence_declaration: $ => seq(
+      kw('always'),
+      kw('eventually'),
+      field('goal', $._expression),
+    ),
+
+    // eventually always FORMULA
+    persistence_declaration: $ => seq(
+      kw('eventually'),
+      kw('always'),
       field('goal', $._expression),
     ),
 

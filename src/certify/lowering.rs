@@ -147,8 +147,15 @@ fn same_declarations(lowered: &Game, as_written: &Game) -> Result<(), Rejection>
     if sensor_names(lowered) != sensor_names(as_written) {
         return differs("declarations", "the predicate sensors differ".to_string());
     }
-    if lowered.reach_goal().is_some() != as_written.reach_goal().is_some() {
-        return differs("declarations", "one lowering has a reach goal and the other has none".to_string());
+    if lowered.objective.name() != as_written.objective.name() {
+        return differs(
+            "declarations",
+            format!(
+                "one lowering has a {} objective and the other a {} one",
+                lowered.objective.name(),
+                as_written.objective.name()
+            ),
+        );
     }
     for (what, a, b) in [
         ("environment branches", lowered.environment.len(), as_written.environment.len()),
@@ -215,8 +222,8 @@ fn parts(lowered: &Game, as_written: &Game) -> Vec<Part> {
         parts.push(part(format!("spec {}", index + 1), a, b, false));
     }
     parts.push(part("unsafe states".to_string(), &lowered.unsafe_states(), &as_written.unsafe_states(), false));
-    if let (Some(a), Some(b)) = (lowered.reach_goal(), as_written.reach_goal()) {
-        parts.push(part("reach goal".to_string(), a, b, false));
+    if let (Some(a), Some(b)) = (lowered.objective.goal(), as_written.objective.goal()) {
+        parts.push(part(format!("{} goal", lowered.objective.name()), a, b, false));
     }
     parts
 }

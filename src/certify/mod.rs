@@ -38,7 +38,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use crate::ir::{Formula, Game, Player};
+use crate::ir::{Formula, Game, Objective, Player};
 
 pub use dead_ends::{environment_moves, DeadEnds};
 pub use knowledge::{KnowledgeNode, KnowledgeStrategy};
@@ -498,6 +498,34 @@ pub fn check(
     // A controller that keeps the play safe need not reach the goal: a realizable
     // verdict on a reach game needs the ranking too. A refutation of the safety part
     // (a counter-strategy or a knowledge strategy) refutes reach-avoid as it stands.
+    // Büchi and co-Büchi: a controller that keeps the play safe need not meet the goal,
+    // and no certificate part proves that it does yet; a refutation of the safety part
+    // refutes them as it stands.
+    if matches!(game.objective, Objective::Buchi { .. } | Objective::CoBuchi { .. }) {
+        match (&certificate.reach, &certificate.evidence) {
+            (None, Evidence::Unrealizable { .. }) => {}
+            (Some(_), _) => {
+                return Err(Rejection::failed(
+                    Obligation::WellFormed,
+                    format!(
+                        "the certificate has a reach part, and the model's goal is a {} goal (`{}`)",
+                        game.objective.name(),
+                        game.objective.keyword()
+                    ),
+                ))
+            }
+            (None, Evidence::Realizable { .. }) => {
+                return Err(Rejection::failed(
+                    Obligation::WellFormed,
+                    format!(
+                        "the model has a {} goal (`{}`), and this certificate proves a safety verdict only",
+                        game.objective.name(),
+                        game.objective.keyword()
+                    ),
+                ))
+            }
+        }
+    }
     match (game.reach_goal(), &certificate.reach, &certificate.evidence) {
         (None, None, _) | (Some(_), None, Evidence::Unrealizable { .. }) => {}
         (None, Some(_), _) => {

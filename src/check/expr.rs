@@ -50,7 +50,8 @@ pub enum Place {
     Spec,
     /// `hint`: current inputs, outputs, `turn`, as a specification.
     Hint,
-    /// `eventually`: current inputs, outputs, `turn`, as a specification.
+    /// `eventually`, `always eventually`, `eventually always`: current inputs, outputs,
+    /// `turn`, as a specification.
     Reach,
 }
 
@@ -68,7 +69,7 @@ impl Place {
             Place::EnvironmentUpdate => "an environment update",
             Place::Spec => "a specification",
             Place::Hint => "a hint",
-            Place::Reach => "a reach goal",
+            Place::Reach => "a goal",
         }
     }
 
@@ -812,7 +813,7 @@ impl<'a> Lowerer<'a> {
                     "a system update computes the new value from the current state: write `{name}`, and prime only the updated input on the left of `==`"
                 ),
                 Place::Reach => format!(
-                    "a reach goal is a set of states, a state formula over inputs, outputs and `turn`: write `{name}`"
+                    "a goal is a set of states, a state formula over inputs, outputs and `turn`: write `{name}`"
                 ),
                 _ => format!("primes are only allowed in the body of an environment branch; write `{name}`"),
             }),

@@ -24,7 +24,7 @@ use crate::ir::{
     PredicateSensor, Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId, Variable,
 };
 use crate::syntax::ast::{
-    AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, TypeExpr,
+    AllowClause, BinaryOp, EnvironmentBody, Expr, ExprKind, GoalKind, Ident, ItemKind, Model, Observation, TypeExpr,
 };
 use crate::syntax::{parse, FailedDeclaration, ParsedFile, Span};
 
@@ -244,11 +244,11 @@ impl Checker {
             .collect();
         let environment = self.environment(model);
         let objective = self.objective(model);
-        // A model with an `eventually` (even one that did not check) has a specification.
+        // A model with a goal (even one that did not check) has a specification.
         let has_goal = model
             .items
             .iter()
-            .any(|item| matches!(item.kind, ItemKind::Reach { .. } | ItemKind::UnsupportedTemporal { .. }));
+            .any(|item| matches!(item.kind, ItemKind::Goal { .. } | ItemKind::UnsupportedTemporal { .. }));
         let specs = self.specs(model, has_goal);
         let hints = self.hints(model);
 
@@ -1669,69 +1669,77 @@ impl Checker {
         hints
     }
 
-    /// The objective beyond safety: the one `eventually φ` (a state formula, like a
-    /// specification), or safety alone. A second `eventually` and the temporal
-    /// combinations psg does not support yet are errors that say what is supported.
+    /// The objective beyond safety: the one `eventually φ`, `always eventually φ` or
+    /// `eventually always φ` (a state formula, like a specification), or safety alone. A
+    /// second goal and the temporal combinations psg does not support are errors that
+    /// say what is supported.
     fn objective(&mut self, model: &Model) -> Option<Objective> {
-        let mut goal: Option<Formula> = None;
-        let mut first: Option<(Span, &Expr)> = None;
+        let mut goal: Option<(GoalKind, Formula)> = None;
+        let mut first: Option<(Span, GoalKind, &Expr)> = None;
         let mut ok = true;
         for item in &model.items {
             match &item.kind {
-                ItemKind::Reach { formula } => {
-                    if let Some((first, first_formula)) = first {
-                        self.error(
-                            Diagnostic::error(
-                                "E0163",
-                                "a model may have at most one `eventually`",
-                                item.span,
-                                "second reach goal",
-                            )
-                            .with_label(first, "first reach goal")
-                            .with_note("psg supports one `eventually φ` with any number of `always not ψ` for now")
-                            .with_help(format!(
+                ItemKind::Goal { kind, formula } => {
+                    if let Some((first, first_kind, first_formula)) = first {
+                        let help = if first_kind == *kind && *kind == GoalKind::Reach {
+                            format!(
                                 "if reaching either goal will do, write one goal: `eventually {} || {}`",
                                 disjunct(first_formula),
                                 disjunct(formula)
-                            )),
+                            )
+                        } else if first_kind == *kind {
+                            format!(
+                                "two goals of one kind at once (a generalized objective) are not supported; if either will do, write one goal: `{} {} || {}`",
+                                kind.keyword(),
+                                disjunct(first_formula),
+                                disjunct(formula)
+                            )
+                        } else {
+                            "objectives of two kinds at once are not supported; keep one of them".to_string()
+                        };
+                        self.error(
+                            Diagnostic::error(
+                                "E0163",
+                                "a model may have at most one goal (`eventually`, `always eventually` or `eventually always`)",
+                                item.span,
+                                "second goal",
+                            )
+                            .with_label(first, "first goal")
+                            .with_note(
+                                "psg supports one `eventually φ`, `always eventually φ` or `eventually always φ` with any number of `always not ψ`",
+                            )
+                            .with_help(help),
                         );
                         ok = false;
                         continue;
                     }
-                    first = Some((item.span, formula));
+                    first = Some((item.span, *kind, formula));
                     match self.formula(formula, Place::Reach) {
-                        Some(lowered) => goal = Some(lowered),
+                        Some(lowered) => goal = Some((*kind, lowered)),
                         None => ok = false,
                     }
                 }
                 ItemKind::UnsupportedTemporal { operators, span, formula } => {
-                    let (name, help) = match *operators {
-                        "always eventually" => (
-                            "a recurrence (Büchi) objective",
-                            "psg supports `eventually φ` (reach φ once) and `always not ψ` (safety) for now"
-                                .to_string(),
+                    let formula = crate::syntax::format::expr(formula);
+                    let help = match *operators {
+                        "always eventually always" => format!(
+                            "from some point on always is the same as `eventually always {formula}` (a persistence goal)"
                         ),
-                        "eventually always" => (
-                            "a persistence (co-Büchi) objective",
-                            "psg supports `eventually φ` (reach φ once) and `always not ψ` (safety) for now"
-                                .to_string(),
+                        "eventually always eventually" => format!(
+                            "infinitely often from some point on is the same as `always eventually {formula}` (a recurrence goal)"
                         ),
-                        _ => (
-                            "a nested temporal operator",
-                            format!(
-                                "never reaching φ is the safety specification `always not {}`",
-                                crate::syntax::format::expr(formula)
-                            ),
-                        ),
+                        _ => format!("never reaching φ is the safety specification `always not {formula}`"),
                     };
                     self.error(
                         Diagnostic::error(
                             "E0164",
                             format!("`{operators}` is not supported"),
                             *span,
-                            format!("{name}; not supported yet"),
+                            "a nested temporal operator; not supported",
                         )
-                        .with_note("a specification's formula is a state formula: temporal operators do not nest")
+                        .with_note(
+                            "psg supports `always not ψ`, `eventually φ`, `always eventually φ` and `eventually always φ` over state formulas; temporal operators nest no deeper",
+                        )
                         .with_help(help),
                     );
                     ok = false;
@@ -1741,7 +1749,9 @@ impl Checker {
         }
         ok.then_some(match goal {
             None => Objective::Safety,
-            Some(goal) => Objective::Reach { goal },
+            Some((GoalKind::Reach, goal)) => Objective::Reach { goal },
+            Some((GoalKind::Buchi, goal)) => Objective::Buchi { goal },
+            Some((GoalKind::CoBuchi, goal)) => Objective::CoBuchi { goal },
         })
     }
 

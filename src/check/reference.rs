@@ -22,7 +22,7 @@ use crate::ir::{
     PredicateSensor, Rational, Role, Sort, SystemUpdate, Term, Time, UpdateValue, VarId,
 };
 use crate::syntax::ast::{
-    BinaryOp, EnvironmentBody, Expr, ExprKind, Ident, ItemKind, Model, Observation, PlayerName, UnaryOp,
+    BinaryOp, EnvironmentBody, Expr, ExprKind, GoalKind, Ident, ItemKind, Model, Observation, PlayerName, UnaryOp,
 };
 
 use super::scope::{Scope, Symbol};
@@ -101,7 +101,7 @@ impl Reference<'_> {
         let mut observations: BTreeMap<VarId, Formula> = BTreeMap::new();
         let mut predicate_sensors = Vec::new();
         let mut specs = Vec::new();
-        let mut goal: Option<Formula> = None;
+        let mut goal: Option<(GoalKind, Formula)> = None;
         // docs/language.md: `observe x within δ` means the system sees `x_reading`,
         // never `x`, and `x_reading` is within δ of `x` in every initial state and after
         // every environment move (no frame rule for it). Written here as
@@ -169,12 +169,13 @@ impl Reference<'_> {
                     },
                 }),
                 ItemKind::Spec { formula } => specs.push(self.formula(formula)?),
-                // semantics.md: one `eventually φ` at most (the checker refuses a second).
-                ItemKind::Reach { formula } => {
+                // semantics.md: one objective beyond safety at most (the checker refuses a
+                // second).
+                ItemKind::Goal { kind, formula } => {
                     if goal.is_some() {
-                        return unexpected("a second `eventually`");
+                        return unexpected("a second goal");
                     }
-                    goal = Some(self.formula(formula)?);
+                    goal = Some((*kind, self.formula(formula)?));
                 }
                 ItemKind::UnsupportedTemporal { operators, .. } => return unexpected(format!("`{operators}`")),
                 _ => {}
@@ -290,7 +291,9 @@ impl Reference<'_> {
             specs,
             objective: match goal {
                 None => Objective::Safety,
-                Some(goal) => Objective::Reach { goal },
+                Some((GoalKind::Reach, goal)) => Objective::Reach { goal },
+                Some((GoalKind::Buchi, goal)) => Objective::Buchi { goal },
+                Some((GoalKind::CoBuchi, goal)) => Objective::CoBuchi { goal },
             },
             // Hints are advice to the abstraction, not part of the game (see `Game::hints`).
             hints: Vec::new(),

@@ -111,7 +111,7 @@ pub fn name_references(model: &crate::syntax::ast::Model) -> BTreeMap<String, us
             ItemKind::Define { body, .. } => stack.push(body),
             ItemKind::Init { formula }
             | ItemKind::Spec { formula }
-            | ItemKind::Reach { formula }
+            | ItemKind::Goal { formula, .. }
             | ItemKind::UnsupportedTemporal { formula, .. }
             | ItemKind::Hint { formula } => stack.push(formula),
             ItemKind::System { clauses, updates } => {

@@ -34,7 +34,10 @@ fn summary(game: &Game) -> String {
         plural(game.alphabet.len(), "letter"),
         plural(game.environment.len(), "environment branch").replace("branchs", "branches"),
         plural(game.specs.len(), "spec"),
-        if game.reach_goal().is_some() { " and a reach goal" } else { "" },
+        match game.objective.goal() {
+            Some(_) => format!(" and a {} goal", game.objective.name()),
+            None => String::new(),
+        },
     )
 }
 

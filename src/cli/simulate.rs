@@ -127,9 +127,10 @@ pub fn simulate(args: &Args) -> ExitCode {
             None if !realizable => {
                 outln!("{}: unrealizable; the counterexample has no run to replay", args.file.display())
             }
-            None if game.reach_goal().is_some() => outln!(
-                "{}: realizable; the certificate's controller against the game (it keeps the play safe; the ranking that reaches the goal is not simulated)",
-                args.file.display()
+            None if !game.is_safety() => outln!(
+                "{}: realizable; the certificate's controller against the game (it keeps the play safe; the ranking that meets the {} goal is not simulated)",
+                args.file.display(),
+                game.objective.name()
             ),
             None => outln!("{}: realizable; the certificate's controller against the game", args.file.display()),
         }

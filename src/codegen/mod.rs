@@ -77,10 +77,12 @@ impl fmt::Display for CodegenError {
 pub fn generate(game: &Game, controller: &Controller<Formula>, language: Language) -> Result<String, CodegenError> {
     // A reach game's certificate controller is its safety invariant: run alone it need
     // never reach the goal, and the ranking's strategy is not generated (yet).
-    if game.reach_goal().is_some() {
-        return Err(CodegenError(
-            "the model has a reach goal (`eventually`): the certificate's controller only keeps it safe, and psg does not generate the ranking's strategy that reaches the goal yet".to_string(),
-        ));
+    if !game.is_safety() {
+        return Err(CodegenError(format!(
+            "the model has a {} goal (`{}`): the certificate's controller only keeps it safe, and psg does not generate the ranking's strategy that meets the goal yet",
+            game.objective.name(),
+            game.objective.keyword()
+        )));
     }
     let plan = Plan::new(game, controller)?;
     match language {

@@ -315,13 +315,10 @@ fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
 impl Engine {
     pub fn new(game: Game, limits: Limits) -> Self {
         let predicates = Predicates::initial(&game);
-        // Abstraction refinement solves safety games only: a reach game starts on the
+        // Abstraction refinement solves safety games only: a game with a goal starts on the
         // symbolic engine where that applies (and `choose` may still ask for either).
-        let method = if game.reach_goal().is_some() && crate::symbolic::applies(&game).is_ok() {
-            Method::Symbolic
-        } else {
-            Method::Cegar
-        };
+        let method =
+            if !game.is_safety() && crate::symbolic::applies(&game).is_ok() { Method::Symbolic } else { Method::Cegar };
         Engine {
             game,
             predicates,
@@ -514,8 +511,8 @@ impl Engine {
             return self.symbolic_step(iteration, deadline);
         }
         // The abstraction's game is a safety game: it would ignore the goal.
-        if self.game.reach_goal().is_some() {
-            let reason = Inconclusive::UnsupportedObjective { engine: "cegar", objective: "reach" };
+        if !self.game.is_safety() {
+            let reason = Inconclusive::UnsupportedObjective { engine: "cegar", objective: self.game.objective.name() };
             return self.finish(iteration, Verdict::Inconclusive(reason));
         }
 

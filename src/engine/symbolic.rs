@@ -9,7 +9,7 @@ use std::time::Instant;
 use crate::certify::{
     Certificate, Child, ConcreteState, Controller, CounterStrategy, Evidence, Reach, Trace, TreeNode, Turn,
 };
-use crate::ir::Game;
+use crate::ir::{Game, Objective};
 use crate::refine::{Witness, WitnessState};
 use crate::smt::{interrupted, solver_calls};
 use crate::symbolic::{self, Failure, Fixpoint, LosingTree, NotApplicable, RoundResult};
@@ -78,7 +78,7 @@ impl Engine {
         let method = method_for(&self.game, choice)?;
         // The probe is abstraction refinement, which solves safety games only; so is
         // every slice of it `auto` would hand over to.
-        self.probe = choice == EngineChoice::Auto && method == Method::Symbolic && self.game.reach_goal().is_none();
+        self.probe = choice == EngineChoice::Auto && method == Method::Symbolic && self.game.is_safety();
         self.schedule = self.probe.then(super::auto::Schedule::default);
         let first = if self.probe { Method::Cegar } else { method };
         if first != self.method {
@@ -90,6 +90,12 @@ impl Engine {
 
     /// One round of the fixpoint.
     pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
+        // Büchi and co-Büchi games have no fixpoint here yet: no verdict without one.
+        if matches!(self.game.objective, Objective::Buchi { .. } | Objective::CoBuchi { .. }) {
+            let reason =
+                Inconclusive::UnsupportedObjective { engine: "symbolic", objective: self.game.objective.name() };
+            return self.finish(iteration, Verdict::Inconclusive(reason));
+        }
         if self.fixpoint.is_none() {
             if let Some(iteration) = self.vacuous_step(&mut iteration) {
                 return iteration;

@@ -388,6 +388,43 @@ pub enum Objective {
     /// `eventually φ`: reach a state of `goal` (of either player's turn unless `goal`
     /// mentions `turn`) while staying safe forever.
     Reach { goal: Formula },
+    /// `always eventually φ`: visit states of `goal` infinitely often while staying safe
+    /// forever (recurrence, Büchi).
+    Buchi { goal: Formula },
+    /// `eventually always φ`: from some point on stay in states of `goal` forever, and
+    /// safe throughout (persistence, co-Büchi).
+    CoBuchi { goal: Formula },
+}
+
+impl Objective {
+    /// The goal of an objective beyond safety.
+    pub fn goal(&self) -> Option<&Formula> {
+        match self {
+            Objective::Safety => None,
+            Objective::Reach { goal } | Objective::Buchi { goal } | Objective::CoBuchi { goal } => Some(goal),
+        }
+    }
+
+    /// The objective's name in messages and reasons: `safety`, `reach`, `Büchi`,
+    /// `co-Büchi`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Objective::Safety => "safety",
+            Objective::Reach { .. } => "reach",
+            Objective::Buchi { .. } => "Büchi",
+            Objective::CoBuchi { .. } => "co-Büchi",
+        }
+    }
+
+    /// The keywords that state it in a model (`always not` for safety).
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            Objective::Safety => "always not",
+            Objective::Reach { .. } => "eventually",
+            Objective::Buchi { .. } => "always eventually",
+            Objective::CoBuchi { .. } => "eventually always",
+        }
+    }
 }
 
 /// A whole game, ready for the engine.
@@ -417,7 +454,8 @@ pub struct Game {
     pub predicate_sensors: Vec<PredicateSensor>,
     /// Each `always not φ`, as φ: the safety part of the objective.
     pub specs: Vec<Formula>,
-    /// The objective beyond safety (`eventually φ`), if any.
+    /// The objective beyond safety (`eventually φ`, `always eventually φ`, `eventually
+    /// always φ`), if any.
     pub objective: Objective,
     /// Each `hint φ`: formulas whose atoms abstraction refinement starts with as
     /// predicates. No part of the game's meaning (verdicts and certificates do not
@@ -470,12 +508,19 @@ impl Game {
         full
     }
 
-    /// The reach goal, when the objective is `eventually φ`.
+    /// The reach goal, when the objective is `eventually φ` (not a Büchi or co-Büchi
+    /// goal: see [`Objective::goal`] for any).
     pub fn reach_goal(&self) -> Option<&Formula> {
         match &self.objective {
-            Objective::Safety => None,
             Objective::Reach { goal } => Some(goal),
+            Objective::Safety | Objective::Buchi { .. } | Objective::CoBuchi { .. } => None,
         }
+    }
+
+    /// Whether the objective is safety alone (no `eventually`, `always eventually` or
+    /// `eventually always`).
+    pub fn is_safety(&self) -> bool {
+        self.objective == Objective::Safety
     }
 
     /// E: the unsafe states, the union of the specs.

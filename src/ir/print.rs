@@ -391,8 +391,13 @@ pub fn print_game(game: &Game) -> String {
     for spec in &game.specs {
         let _ = writeln!(out, "  {}", game.show(spec));
     }
-    if let Some(goal) = game.reach_goal() {
-        let _ = writeln!(out, "reach:");
+    if let Some(goal) = game.objective.goal() {
+        let heading = match game.objective {
+            crate::ir::Objective::Buchi { .. } => "recurrence (always eventually):",
+            crate::ir::Objective::CoBuchi { .. } => "persistence (eventually always):",
+            _ => "reach:",
+        };
+        let _ = writeln!(out, "{heading}");
         let _ = writeln!(out, "  {}", game.show(goal));
     }
     if !game.hints.is_empty() {

@@ -11,7 +11,7 @@ use lsp_types::{
 };
 
 use crate::diagnostic::{Diagnostic, Severity};
-use crate::syntax::ast::{EnvironmentBody, Expr, ExprKind, ItemKind, Observation};
+use crate::syntax::ast::{EnvironmentBody, Expr, ExprKind, GoalKind, ItemKind, Observation};
 use crate::syntax::format::{expr as format_expr, format_source};
 use crate::syntax::lexer::{lex, Token};
 use crate::syntax::{Span, KEYWORDS};
@@ -231,25 +231,41 @@ pub fn hover(document: &Document, offset: usize) -> Option<Hover> {
     })
 }
 
-/// What a built-in function (`abs`, `min`, `max`) called at `offset` computes.
-/// On the `eventually` of a reach goal: what it asks of the system (docs/semantics.md).
+/// On the keywords of a goal (`eventually`, `always eventually`, `eventually always`):
+/// what it asks of the system (docs/semantics.md).
 fn reach_hover(document: &Document, offset: usize) -> Option<Hover> {
-    let item = document.analysis.items().iter().find(|item| {
-        matches!(item.kind, ItemKind::Reach { .. })
-            && (item.span.start..=item.span.start + "eventually".len()).contains(&offset)
+    let (item, kind) = document.analysis.items().iter().find_map(|item| match item.kind {
+        ItemKind::Goal { kind, .. } if (item.span.start..=item.span.start + kind.keyword().len()).contains(&offset) => {
+            Some((item, kind))
+        }
+        _ => None,
     })?;
+    let meaning = match kind {
+        GoalKind::Reach => {
+            "`eventually FORMULA`: a reach goal. Every play must reach a state where the formula holds, \
+             while every `always not` holds in every state, also after the goal is reached."
+        }
+        GoalKind::Buchi => {
+            "`always eventually FORMULA`: a recurrence (Büchi) goal. Every play must visit states where the formula \
+             holds infinitely often, while every `always not` holds in every state."
+        }
+        GoalKind::CoBuchi => {
+            "`eventually always FORMULA`: a persistence (co-Büchi) goal. Every play must from some point on stay \
+             in states where the formula holds, while every `always not` holds in every state."
+        }
+    };
     Some(Hover {
         contents: HoverContents::Markup(MarkupContent {
             kind: MarkupKind::Markdown,
-            value: "`eventually FORMULA`: a reach goal. Every play must reach a state where the formula holds, \
-                    while every `always not` holds in every state, also after the goal is reached. \
-                    At most one per model; solved by the symbolic engine (every input observed always)."
-                .to_string(),
+            value: format!(
+                "{meaning} At most one goal per model; solved by the symbolic engine (every input observed always)."
+            ),
         }),
-        range: Some(document.range(crate::syntax::Span::new(item.span.start, item.span.start + "eventually".len()))),
+        range: Some(document.range(crate::syntax::Span::new(item.span.start, item.span.start + kind.keyword().len()))),
     })
 }
 
+/// What a built-in function (`abs`, `min`, `max`) called at `offset` computes.
 fn function_hover(document: &Document, offset: usize) -> Option<Hover> {
     let mut pending: Vec<&Expr> = document.analysis.items().iter().flat_map(|item| item.expressions()).collect();
     while let Some(expr) = pending.pop() {
@@ -538,9 +554,9 @@ pub fn document_symbols(document: &Document) -> Vec<DocumentSymbol> {
                 item.span,
                 vec![],
             ),
-            ItemKind::Reach { formula } => symbol(
+            ItemKind::Goal { kind, formula } => symbol(
                 document,
-                "eventually".into(),
+                kind.keyword().into(),
                 Some(text(formula.span)),
                 SymbolKind::BOOLEAN,
                 item.span,
@@ -759,6 +775,18 @@ mod tests {
         let text = COUNTER.replace("always not n == 3\n", "always not n == 3\neventually n == 2\n");
         let hover = hover_text(&text, "eventually n");
         assert!(hover.contains("a reach goal") && hover.contains("also after the goal is reached"), "{hover}");
+    }
+
+    #[test]
+    fn hover_on_always_eventually_and_eventually_always_says_what_each_asks() {
+        let text = COUNTER.replace("always not n == 3\n", "always not n == 3\nalways eventually n == 2\n");
+        let hover = hover_text(&text, "always eventually n");
+        assert!(hover.contains("recurrence (Büchi)") && hover.contains("infinitely often"), "{hover}");
+        // On `eventually`, the second keyword, too.
+        assert_eq!(hover_text(&text, "eventually n"), hover);
+        let text = COUNTER.replace("always not n == 3\n", "always not n == 3\neventually always n == 2\n");
+        let hover = hover_text(&text, "eventually always n");
+        assert!(hover.contains("persistence (co-Büchi)") && hover.contains("stay"), "{hover}");
     }
 
     #[test]

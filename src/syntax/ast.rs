@@ -69,12 +69,35 @@ pub enum ItemKind {
     Environment { body: EnvironmentBody },
     /// `always not FORMULA`
     Spec { formula: Expr },
-    /// `eventually FORMULA`: the reach goal (at most one per model, the checker says)
-    Reach { formula: Expr },
-    /// `always eventually`, `eventually always` or `always not eventually` before a
-    /// formula: combinations psg does not support yet, kept so that the checker can say
-    /// what is supported (and the formatter print them back).
+    /// `eventually FORMULA`, `always eventually FORMULA` or `eventually always FORMULA`:
+    /// the objective beyond safety (at most one per model, the checker says)
+    Goal { kind: GoalKind, formula: Expr },
+    /// `always not eventually`, `always eventually always` or `eventually always
+    /// eventually` before a formula: combinations psg does not support, kept so that the
+    /// checker can say what is supported (and the formatter print them back).
     UnsupportedTemporal { operators: &'static str, span: Span, formula: Expr },
+}
+
+/// Which temporal objective a goal declaration states (docs/semantics.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GoalKind {
+    /// `eventually φ`: reach φ once.
+    Reach,
+    /// `always eventually φ`: visit φ infinitely often (recurrence, Büchi).
+    Buchi,
+    /// `eventually always φ`: from some point on, stay in φ forever (persistence, co-Büchi).
+    CoBuchi,
+}
+
+impl GoalKind {
+    /// The keywords that start the declaration.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            GoalKind::Reach => "eventually",
+            GoalKind::Buchi => "always eventually",
+            GoalKind::CoBuchi => "eventually always",
+        }
+    }
 }
 
 impl ItemKind {
@@ -94,7 +117,7 @@ impl ItemKind {
             ItemKind::System { .. } => "system",
             ItemKind::Environment { .. } => "environment",
             ItemKind::Spec { .. } => "always not",
-            ItemKind::Reach { .. } => "eventually",
+            ItemKind::Goal { kind, .. } => kind.keyword(),
             ItemKind::UnsupportedTemporal { operators, .. } => operators,
         }
     }
@@ -437,7 +460,7 @@ impl Item {
             | ItemKind::Define { body: expr, .. }
             | ItemKind::Init { formula: expr }
             | ItemKind::Spec { formula: expr }
-            | ItemKind::Reach { formula: expr }
+            | ItemKind::Goal { formula: expr, .. }
             | ItemKind::UnsupportedTemporal { formula: expr, .. }
             | ItemKind::Hint { formula: expr }
             | ItemKind::Observe { observation: Observation::When(expr) | Observation::Within(expr), .. }

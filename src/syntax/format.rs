@@ -272,7 +272,7 @@ fn item_parts(kind: &ItemKind) -> (String, Option<&Expr>) {
             ("environment ".to_string(), Some(formula))
         }
         ItemKind::Spec { formula } => ("always not ".to_string(), Some(formula)),
-        ItemKind::Reach { formula } => ("eventually ".to_string(), Some(formula)),
+        ItemKind::Goal { kind, formula } => (format!("{} ", kind.keyword()), Some(formula)),
         ItemKind::UnsupportedTemporal { operators, formula, .. } => (format!("{operators} "), Some(formula)),
         ItemKind::System { .. } | ItemKind::Environment { .. } => (String::new(), None),
     }

@@ -164,8 +164,8 @@ pub fn starts_declaration(tokens: &[(Token<'_>, Span)], index: usize) -> bool {
         | Token::Hint
         | Token::Define
         | Token::Init => true,
-        // `eventually always φ` is one (unsupported) declaration, as are
-        // `always eventually φ` and `always not eventually φ`.
+        // `eventually always φ` is one declaration, as are `always eventually φ` and
+        // the unsupported `always not eventually φ`.
         Token::Always => !after_observed_names(tokens, index) && previous != Some(Token::Eventually),
         Token::Eventually => !matches!(previous, Some(Token::Always | Token::Not)),
         Token::System | Token::Environment => !matches!(previous, Some(Token::EqEq | Token::NotEq)),

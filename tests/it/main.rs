@@ -21,6 +21,7 @@ mod lowering;
 mod lsp;
 mod miette;
 mod reach;
+mod recurrence;
 mod repl;
 mod repl_terminal;
 mod robustness;

@@ -49,9 +49,13 @@
     "not"
   ] @keyword.directive)
 
-; Reach goal: eventually FORMULA
+; Goals: eventually FORMULA, always eventually FORMULA, eventually always FORMULA
 (reach_declaration
   "eventually" @keyword.directive)
+(recurrence_declaration
+  ["always" "eventually"] @keyword.directive)
+(persistence_declaration
+  ["eventually" "always"] @keyword.directive)
 
 ; Sensor model values (leaf nodes; the predicates only name their text)
 ((observe_always) @constant.builtin
