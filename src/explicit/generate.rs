@@ -85,6 +85,12 @@ pub struct Features {
     /// A reach goal (issue 27): `eventually` one or two atoms over the inputs,
     /// sometimes only in the system's turn, beside the safety part.
     pub reach: bool,
+    /// A recurrence goal, drawn as the reach goal is: `always eventually` (instead of
+    /// `eventually`, which it takes precedence over).
+    pub recurrence: bool,
+    /// A persistence goal, drawn as the reach goal is: `eventually always` (instead of
+    /// the other two).
+    pub persistence: bool,
 }
 
 impl Features {
@@ -102,6 +108,8 @@ impl Features {
         folding: false,
         system_updates: false,
         reach: false,
+        recurrence: false,
+        persistence: false,
     };
 }
 
@@ -443,7 +451,7 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
     }
     let spec = bad.join(" || ");
     out += &format!("always not ({spec})\n");
-    if features.reach {
+    if features.reach || features.recurrence || features.persistence {
         let mut goal = atom(&mut rng, &inputs);
         if rng.chance(40) {
             let join = if rng.chance(50) { "&&" } else { "||" };
@@ -452,7 +460,14 @@ pub fn random_game_variant(seed: u64, variant: Variant) -> String {
         if rng.chance(20) {
             goal = format!("turn == system && ({goal})");
         }
-        out += &format!("eventually {goal}\n");
+        let keyword = if features.persistence {
+            "eventually always"
+        } else if features.recurrence {
+            "always eventually"
+        } else {
+            "eventually"
+        };
+        out += &format!("{keyword} {goal}\n");
     }
     out
 }

@@ -4,7 +4,13 @@
 //! (`eventually φ`), each state of a knowledge set carries whether its play has reached
 //! φ yet, and the system's attractor to the sets whose plays all have, computed inside
 //! the safety fixpoint, is the winning region (reach-avoid: safe forever, also after
-//! the goal). It shares nothing with
+//! the goal). Büchi (`always eventually φ`) and co-Büchi (`eventually always φ`) games
+//! are solved by the classic nested fixpoints over the sets, for games where every
+//! input is observed always only ([`ExplicitError::PartialInformation`]): there every
+//! knowledge set is one concrete state, so "the set is in φ" is "the play is in φ";
+//! with larger sets the objective over the concrete play would need each state to
+//! carry how its play has met φ since the last breakpoint, which this oracle does not
+//! do. It shares nothing with
 //! the abstraction-refinement engine except the IR and [`crate::ir::eval`], so it can
 //! serve as the brute-force oracle in differential tests. [`check_strategy`] re-checks
 //! a winning strategy with a second, formula-driven successor computation.
@@ -20,7 +26,7 @@ use num_bigint::BigInt;
 use num_traits::ToPrimitive;
 
 use crate::ir::eval::{eval_formula, Valuation, Value};
-use crate::ir::{Formula, Game, Player, Rational, Role, Sort, Time};
+use crate::ir::{Formula, Game, Objective, Player, Rational, Role, Sort, Time};
 
 /// Bounds that keep the oracle from running away on a model that is too big for it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,6 +52,9 @@ pub enum ExplicitError {
     TooManyStates { states: BigInt, limit: usize },
     /// More than `limit` reachable knowledge sets.
     TooManyKnowledgeSets { limit: usize },
+    /// A Büchi or co-Büchi game where some input is not observed always (see the module
+    /// comment).
+    PartialInformation { objective: &'static str, variable: String },
 }
 
 impl fmt::Display for ExplicitError {
@@ -62,6 +71,10 @@ impl fmt::Display for ExplicitError {
             ExplicitError::TooManyKnowledgeSets { limit } => {
                 write!(f, "more than {limit} reachable knowledge sets")
             }
+            ExplicitError::PartialInformation { objective, variable } => write!(
+                f,
+                "the explicit solver solves {objective} games only where every input is observed always, and `{variable}` is not"
+            ),
         }
     }
 }
@@ -99,7 +112,10 @@ pub struct ExplicitResult {
     /// Whether the system wins from each knowledge set (with a reach goal: reach-avoid).
     pub winning: Vec<bool>,
     /// With a reach goal: each winning set's attractor layer (0 where every play of the
-    /// set has reached the goal), `None` for the others and in safety games.
+    /// set has reached the goal); with a Büchi goal its layer of the attractor to the
+    /// goal sets that can move back into the region (0 for those); with a co-Büchi goal
+    /// its level of the outer fixpoint (from 1; see [`solve`]); `None` for the others
+    /// and in safety games.
     pub ranks: Vec<Option<usize>>,
     /// Reachable, safe environment knowledge sets with no successor: wins the system
     /// did not earn, usually a modelling mistake.
@@ -263,8 +279,10 @@ struct Solver<'g> {
     space: Space,
     /// The number of concrete states (both turns): the offset of a reached tag.
     states: StateId,
-    /// Whether each concrete state satisfies the reach goal (all false without one).
+    /// Whether each concrete state satisfies the goal (all false without one).
     goal: Vec<bool>,
+    /// Whether states carry the reached tag (reach goals only).
+    tagging: bool,
     obs: Vec<u32>,
     unsafe_: Vec<bool>,
     env_transition: Formula,
@@ -285,7 +303,7 @@ impl Solver<'_> {
     /// `next`, a successor of `from`, tagged: its play has reached the goal when that of
     /// `from` had or `next` is a goal state.
     fn tag(&self, from: Tagged, next: StateId) -> Tagged {
-        if self.reached(from) || self.goal[next as usize] {
+        if self.tagging && (self.reached(from) || self.goal[next as usize]) {
             next + self.states
         } else {
             next
@@ -356,6 +374,7 @@ impl Solver<'_> {
 
 /// Solves a finite game explicitly. See the module comment.
 pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitError> {
+    full_information_for(game)?;
     let space = Space::new(game, &limits)?;
     let states = space.combos * 2;
 
@@ -367,7 +386,7 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
     let mut goal = Vec::with_capacity(states);
     let mut initial_states = Vec::new();
     let unsafe_formula = game.unsafe_states();
-    let goal_formula = game.reach_goal().cloned().unwrap_or(Formula::Const(false));
+    let goal_formula = game.objective.goal().cloned().unwrap_or(Formula::Const(false));
     let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
     for combo in 0..space.combos {
         for turn in [Player::System, Player::Environment] {
@@ -390,6 +409,7 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
         space,
         states: states as StateId,
         goal,
+        tagging: game.reach_goal().is_some(),
         obs,
         unsafe_,
         env_transition: game.environment_transition(),
@@ -419,8 +439,10 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
     };
     let mut initial = Vec::new();
     // An initial state in the goal has reached it.
-    let initial_states: Vec<Tagged> =
-        initial_states.into_iter().map(|s| if solver.goal[s as usize] { s + solver.states } else { s }).collect();
+    let initial_states: Vec<Tagged> = initial_states
+        .into_iter()
+        .map(|s| if solver.tagging && solver.goal[s as usize] { s + solver.states } else { s })
+        .collect();
     for class in solver.split(initial_states) {
         initial.push(intern(class, &mut sets, &mut queue)?);
     }
@@ -539,15 +561,103 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
             winning[id] = rank.is_some();
         }
     }
+    // Whether every state of a set is in the goal (one state each, for Büchi and
+    // co-Büchi: see `full_information_for`).
+    let in_goal: Vec<bool> =
+        sets.iter().map(|set| !set.is_empty() && set.iter().all(|&s| solver.goal[solver.base(s) as usize])).collect();
+    // The controllable predecessor of `region`: a letter into it (system) or every move
+    // into it (environment; a dead end is lost by the environment).
+    let cpre = |id: usize, region: &dyn Fn(usize) -> bool| match &edges[id] {
+        Edges::Unsafe => false,
+        Edges::System(moves) => moves.iter().any(|(_, targets)| targets.iter().all(|&t| region(t))),
+        Edges::Environment(targets) => targets.iter().all(|&t| region(t)),
+    };
+    match game.objective {
+        Objective::Buchi { .. } => {
+            // νZ. μY. (goal ∧ CPre(Z)) ∨ CPre(Y), from Z = the safety region: each round
+            // the attractor to the goal sets that can move back into Z, until Z is stable.
+            let mut region = winning.clone();
+            loop {
+                let mut layers: Vec<Option<usize>> = (0..sets.len())
+                    .map(|id| (region[id] && in_goal[id] && cpre(id, &|t| region[t])).then_some(0))
+                    .collect();
+                let mut layer = 0;
+                loop {
+                    layer += 1;
+                    let added: Vec<usize> = (0..sets.len())
+                        .filter(|&id| region[id] && layers[id].is_none())
+                        .filter(|&id| cpre(id, &|t| layers[t].is_some_and(|rank| rank < layer)))
+                        .collect();
+                    if added.is_empty() {
+                        break;
+                    }
+                    for id in added {
+                        layers[id] = Some(layer);
+                    }
+                }
+                let next: Vec<bool> = layers.iter().map(Option::is_some).collect();
+                ranks = layers;
+                if next == region {
+                    break;
+                }
+                region = next;
+            }
+            winning = region;
+        }
+        Objective::CoBuchi { .. } => {
+            // μX. νY. (goal ∧ CPre(Y)) ∨ CPre(X): level i is X_i, the states that stay
+            // in the goal inside X_i or move into X_{i-1}.
+            let mut outer = vec![false; sets.len()];
+            let mut level = 0;
+            loop {
+                level += 1;
+                let mut inner = winning.clone();
+                loop {
+                    let next: Vec<bool> = (0..sets.len())
+                        .map(|id| inner[id] && ((in_goal[id] && cpre(id, &|t| inner[t])) || cpre(id, &|t| outer[t])))
+                        .collect();
+                    if next == inner {
+                        break;
+                    }
+                    inner = next;
+                }
+                if inner == outer {
+                    break;
+                }
+                for id in 0..sets.len() {
+                    if inner[id] && !outer[id] {
+                        ranks[id] = Some(level);
+                    }
+                }
+                outer = inner;
+            }
+            winning = outer;
+        }
+        Objective::Safety | Objective::Reach { .. } => {}
+    }
     let realizable = initial.iter().all(|&id| winning[id]);
     // A winning letter: into winning sets, and with a reach goal into lower layers
     // (layer 0 stays in layer 0, whose plays have all reached the goal).
-    let descends = |id: usize, targets: &[usize]| {
-        targets.iter().all(|&t| match (ranks[id], ranks[t]) {
+    let descends = |id: usize, targets: &[usize]| match game.objective {
+        Objective::Safety => targets.iter().all(|&t| winning[t]),
+        Objective::Reach { .. } => targets.iter().all(|&t| match (ranks[id], ranks[t]) {
             (Some(0), Some(0)) => true,
             (Some(rank), Some(target)) => target < rank,
-            _ => winning[t] && game.reach_goal().is_none(),
-        })
+            _ => false,
+        }),
+        // Büchi: down the layers, and from layer 0 (goal) anywhere in the region.
+        Objective::Buchi { .. } => targets.iter().all(|&t| match (ranks[id], ranks[t]) {
+            (Some(0), Some(_)) => true,
+            (Some(rank), Some(target)) => target < rank,
+            _ => false,
+        }),
+        // Co-Büchi: a lower level, or (in the goal) the same level.
+        Objective::CoBuchi { .. } => {
+            let Some(level) = ranks[id] else { return false };
+            let below = targets.iter().all(|&t| ranks[t].is_some_and(|target| target < level));
+            let stays = in_goal[id] && targets.iter().all(|&t| ranks[t].is_some_and(|target| target <= level));
+            below || stays
+        }
     };
     let strategy = realizable.then(|| {
         edges
@@ -583,6 +693,21 @@ pub fn solve(game: &Game, limits: Limits) -> Result<ExplicitResult, ExplicitErro
     })
 }
 
+/// Büchi and co-Büchi games only where every input is observed always (see the module
+/// comment).
+fn full_information_for(game: &Game) -> Result<(), ExplicitError> {
+    if !matches!(game.objective, Objective::Buchi { .. } | Objective::CoBuchi { .. }) {
+        return Ok(());
+    }
+    match game.sensors.iter().find(|sensor| sensor.condition != Formula::Const(true)) {
+        Some(sensor) => Err(ExplicitError::PartialInformation {
+            objective: game.objective.name(),
+            variable: game.var(sensor.var).name.clone(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// A knowledge set of `turn` from its states and their reached tags, in one canonical
 /// order.
 fn knowledge_set(turn: Player, mut states: Vec<(Vec<Value>, bool)>) -> KnowledgeSet {
@@ -598,7 +723,9 @@ fn knowledge_set(turn: Player, mut states: Vec<(Vec<Value>, bool)>) -> Knowledge
 /// must be safe and have a choice whose move exists from each of its states. With a
 /// reach goal, each state also carries whether its play has reached the goal, and no
 /// cycle of the strategy's sets may pass only through sets with a play that has not:
-/// by König's lemma such a cycle is a play that never reaches it. Unlike [`solve`],
+/// by König's lemma such a cycle is a play that never reaches it. With a Büchi goal no
+/// cycle may pass only through sets outside the goal, with a co-Büchi goal no set
+/// outside the goal may lie on a cycle (sets are single states there). Unlike [`solve`],
 /// successors are found by evaluating `system_transition` and `environment_transition`
 /// against every candidate next state, and no rank is trusted.
 pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String> {
@@ -643,8 +770,9 @@ pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String
         }
         by_obs.into_values().map(|states| knowledge_set(turn, states)).collect()
     };
+    full_information_for(game).map_err(|error| error.to_string())?;
     let reach = game.reach_goal().is_some();
-    let goal = game.reach_goal().cloned().unwrap_or(Formula::Const(false));
+    let goal = game.objective.goal().cloned().unwrap_or(Formula::Const(false));
     let in_goal = |values: &[Value], turn: Player| reach && eval_formula(&goal, &Valuation::current(values, turn));
     let init = Formula::and([game.init.clone(), game.invariant(Time::Current)]);
     let unsafe_formula = game.unsafe_states();
@@ -697,9 +825,37 @@ pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String
         todo.extend(next.iter().cloned());
         successors.insert(set, next);
     }
-    if reach {
-        // Depth-first over the sets with a play that has not reached the goal.
-        let pending = |set: &KnowledgeSet| set.reached.iter().any(|reached| !reached);
+    let all_in_goal =
+        |set: &KnowledgeSet| set.states.iter().all(|values| eval_formula(&goal, &Valuation::current(values, set.turn)));
+    if let Objective::CoBuchi { .. } = game.objective {
+        // No set outside the goal on a cycle: each such set must not reach itself again.
+        for root in successors.keys().filter(|set| !all_in_goal(set)) {
+            let mut seen: BTreeSet<&KnowledgeSet> = BTreeSet::new();
+            let mut stack: Vec<&KnowledgeSet> = successors.get(root).map_or(Vec::new(), |next| next.iter().collect());
+            while let Some(set) = stack.pop() {
+                if set == root {
+                    return Err(format!(
+                        "a play can leave the goal infinitely often, through {:?} ({:?})",
+                        root.states, root.turn
+                    ));
+                }
+                if seen.insert(set) {
+                    stack.extend(successors.get(set).map_or(&[][..], Vec::as_slice));
+                }
+            }
+        }
+    }
+    let buchi = matches!(game.objective, Objective::Buchi { .. });
+    if reach || buchi {
+        // Depth-first over the sets with a play that has not reached the goal (Büchi:
+        // the sets outside the goal).
+        let pending = |set: &KnowledgeSet| {
+            if buchi {
+                !all_in_goal(set)
+            } else {
+                set.reached.iter().any(|reached| !reached)
+            }
+        };
         let mut finished: BTreeSet<&KnowledgeSet> = BTreeSet::new();
         for root in successors.keys().filter(|set| pending(set)) {
             if finished.contains(root) {
@@ -721,8 +877,10 @@ pub fn check_strategy(game: &Game, result: &ExplicitResult) -> Result<(), String
                         }
                         if !on_path.insert(child) {
                             return Err(format!(
-                                "a play can loop forever without reaching the goal, through {:?} ({:?})",
-                                child.states, child.turn
+                                "a play can loop forever without {} the goal, through {:?} ({:?})",
+                                if buchi { "visiting" } else { "reaching" },
+                                child.states,
+                                child.turn
                             ));
                         }
                         stack.push((child, 0));

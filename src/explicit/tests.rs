@@ -766,3 +766,150 @@ fn explicit_metamorphic_reach_games() {
     assert!(realizable > 20 && realizable < 280, "{realizable} of 300 realizable");
     assert!(flips >= 10, "the goal changed only {flips} verdicts");
 }
+
+// Büchi against co-Büchi: a lamp p that the system may switch on (`on`) only while it
+// is off; while the system waits the environment may switch it off or leave it. The
+// lamp is lit infinitely often (switched on again after every time it goes out):
+// `always eventually p` is REALIZABLE. The environment switches it off every time the
+// system must wait, so it is never lit for good: `eventually always p` is
+// UNREALIZABLE, and with the environment unable to switch it off (p' == p while the
+// system waits) REALIZABLE, from a dark start in level 3 (the lit states are level 1,
+// the environment's move that lights it level 2, the system's `on` before it level 3).
+const LAMP: &str = "
+game lamp
+enum Act { on, wait }
+input p: bool
+output u: Act
+observe p always
+init !p && u == wait
+system {
+  allow u == on when !p
+}
+environment {
+  when u == on: p'
+  when u == wait: OFF
+}
+GOAL
+";
+
+fn lamp(off: &str, goal: &str) -> String {
+    LAMP.replace("OFF", off).replace("GOAL", goal)
+}
+
+#[test]
+fn explicit_buchi_revisits_what_co_buchi_cannot_keep() {
+    let buchi = run(&lamp("p' || !p'", "always eventually p"));
+    assert_eq!(buchi.verdict, Verdict::Realizable);
+    check_strategy(&game(&lamp("p' || !p'", "always eventually p")), &buchi).expect("the strategy visits p");
+    assert_eq!(verdict(&lamp("p' || !p'", "eventually always p")), Verdict::Unrealizable);
+    let kept = run(&lamp("p' == p", "eventually always p"));
+    assert_eq!(kept.verdict, Verdict::Realizable);
+    check_strategy(&game(&lamp("p' == p", "eventually always p")), &kept).expect("the strategy settles");
+    assert!(kept.initial.iter().all(|&id| kept.ranks[id] == Some(3)), "{:?}", kept.ranks);
+    // A lamp the system can never switch on: neither goal.
+    let never = lamp("p' || !p'", "always eventually p").replace("allow u == on when !p", "allow u == on when false");
+    assert_eq!(verdict(&never), Verdict::Unrealizable);
+    assert_eq!(verdict(&never.replace("always eventually", "eventually always")), Verdict::Unrealizable);
+}
+
+// A goal visited once is not visited infinitely often: x grows by one per environment
+// move around a ring of 7 cells whatever the system does, so x == 3 recurs: Büchi
+// REALIZABLE, co-Büchi UNREALIZABLE; with `always not x == 5` the ring is unsafe and
+// both are UNREALIZABLE (the safety part holds throughout). With no way round (x stops
+// at 6, a dead end lost by the environment) the finite play is won whatever the goal.
+#[test]
+fn explicit_recurrence_needs_a_return_and_keeps_the_safety_part() {
+    let ring = "
+game ring
+enum Move { m }
+input x: int[0..6]
+output u: Move
+observe x always
+init x == 0
+environment { when true: x' == (if x == 6 then 0 else x + 1) }
+GOAL
+";
+    assert_eq!(verdict(&ring.replace("GOAL", "always eventually x == 3")), Verdict::Realizable);
+    assert_eq!(verdict(&ring.replace("GOAL", "eventually always x == 3")), Verdict::Unrealizable);
+    assert_eq!(verdict(&ring.replace("GOAL", "eventually always x <= 6")), Verdict::Realizable);
+    let unsafe_ring = ring.replace("GOAL", "always not x == 5\nalways eventually x == 3");
+    assert_eq!(verdict(&unsafe_ring), Verdict::Unrealizable);
+    let line = ring.replace("(if x == 6 then 0 else x + 1)", "x + 1");
+    assert_eq!(verdict(&line.replace("GOAL", "always eventually x == 3")), Verdict::Realizable);
+    assert_eq!(verdict(&line.replace("GOAL", "eventually always x == 3")), Verdict::Realizable);
+}
+
+// check_strategy rejects a Büchi strategy that loops outside the goal and a co-Büchi
+// strategy whose loop leaves it: on the rail, `stay` everywhere is safe, loops at
+// x = 2 and never visits x == 6.
+#[test]
+fn explicit_check_strategy_rejects_loops_outside_the_goal() {
+    for (goal, expected) in
+        [("always eventually x == 6", "without visiting the goal"), ("eventually always x >= 5", "leave the goal")]
+    {
+        let g = game(&rail("x == 0", goal));
+        let mut result = solve(&g, Limits::default()).expect("finite");
+        assert_eq!(result.verdict, Verdict::Realizable, "{goal}");
+        check_strategy(&g, &result).expect("the solver's strategy is right");
+        let stay = g.alphabet.iter().position(|letter| g.letter_name(letter).contains("stay")).expect("stay");
+        for letter in result.strategy.as_mut().expect("strategy").values_mut() {
+            *letter = stay;
+        }
+        let error = check_strategy(&g, &result).expect_err("stay never gets there");
+        assert!(error.contains(expected), "{goal}: {error}");
+    }
+}
+
+// The oracle refuses Büchi and co-Büchi games with partial information (see the module
+// comment) instead of answering over knowledge sets.
+#[test]
+fn explicit_buchi_needs_every_input_observed() {
+    let blind = game(&rail("x == 0", "always eventually x == 6").replace("observe x always", "observe x never"));
+    assert!(matches!(solve(&blind, Limits::default()), Err(ExplicitError::PartialInformation { .. })));
+}
+
+// The generator's games with every input observed, under the four objectives over one
+// goal: every strategy checks, and each objective implies the next weaker one
+// (eventually always φ ⇒ always eventually φ ⇒ eventually φ ⇒ safety alone), so a win
+// of the stronger is a win of the weaker; both verdicts occur for the new two, and
+// the objectives tell some games apart.
+#[test]
+fn explicit_metamorphic_recurrence_and_persistence_games() {
+    let mut wins = [0usize; 2];
+    let mut apart = 0;
+    for seed in 0..120 {
+        for base in [Features::default(), Features::ALL] {
+            let source = |features: Features| {
+                random_game_variant(seed, Variant { all_observed: true, features, ..Variant::default() })
+            };
+            let co_buchi = source(Features { persistence: true, ..base });
+            let buchi = source(Features { recurrence: true, ..base });
+            let reach = source(Features { reach: true, ..base });
+            assert!(co_buchi.contains("\neventually always ") && buchi.contains("\nalways eventually "), "{buchi}");
+            // The goal is drawn last, so the game without it is the safety part (a
+            // variant without the feature would draw other numbers).
+            let safety: String =
+                reach.lines().filter(|line| !line.starts_with("eventually ")).map(|line| format!("{line}\n")).collect();
+            let verdicts: Vec<Verdict> = [&co_buchi, &buchi, &reach, &safety]
+                .into_iter()
+                .map(|source| {
+                    let (g, result) = solve_source(source);
+                    if result.verdict == Verdict::Realizable {
+                        check_strategy(&g, &result).unwrap_or_else(|e| panic!("seed {seed}: {e}\n{source}"));
+                    }
+                    result.verdict
+                })
+                .collect();
+            for pair in verdicts.windows(2) {
+                if pair[0] == Verdict::Realizable {
+                    assert_eq!(pair[1], Verdict::Realizable, "seed {seed}: {verdicts:?}\n{co_buchi}");
+                }
+            }
+            wins[0] += usize::from(verdicts[0] == Verdict::Realizable);
+            wins[1] += usize::from(verdicts[1] == Verdict::Realizable);
+            apart += usize::from(verdicts[0] != verdicts[1] || verdicts[1] != verdicts[2]);
+        }
+    }
+    assert!(wins.iter().all(|&w| w > 10 && w < 230), "{wins:?} of 240 realizable");
+    assert!(apart >= 5, "the objectives told only {apart} games apart");
+}

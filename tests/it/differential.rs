@@ -60,6 +60,8 @@ const NONE: Features = Features {
     folding: false,
     system_updates: false,
     reach: false,
+    recurrence: false,
+    persistence: false,
 };
 
 /// The families: the base generator and its two metamorphic variants, one family per
