@@ -13,7 +13,7 @@ use crate::ir::Formula;
 
 use super::read::{formula_too_deep, formula_too_large};
 use super::{
-    Certificate, Controller, Edge, Evidence, Fact, KnowledgeNode, KnowledgeStrategy, MemoryState, ObservationKey, Reach,
+    Certificate, Controller, Edge, Evidence, Fact, KnowledgeNode, KnowledgeStrategy, MemoryState, ObservationKey,
 };
 
 /// A certificate formula that does not check against the model.
@@ -118,21 +118,7 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
     };
     let reach = match &certificate.reach {
         None => None,
-        Some(Reach::Ranking { layers }) => Some(Reach::Ranking {
-            layers: layers
-                .iter()
-                .enumerate()
-                .map(|(index, layer)| lower(format!("reach.ranking.layers[{index}]"), layer))
-                .collect::<Result<_, _>>()?,
-        }),
-        Some(Reach::Trap { region, unsafe_layers }) => Some(Reach::Trap {
-            region: lower("reach.trap.region".to_string(), region)?,
-            unsafe_layers: unsafe_layers
-                .iter()
-                .enumerate()
-                .map(|(index, layer)| lower(format!("reach.trap.unsafe_layers[{index}]"), layer))
-                .collect::<Result<_, _>>()?,
-        }),
+        Some(reach) => Some(reach.try_map(|name, formula| lower(name, formula))?),
     };
     Ok(Certificate {
         format: certificate.format.clone(),

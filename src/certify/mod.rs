@@ -30,6 +30,7 @@ mod lowering;
 mod observation;
 pub mod reach;
 pub mod read;
+pub mod recurrence;
 pub mod smtlib;
 
 use std::collections::BTreeMap;
@@ -86,6 +87,51 @@ pub enum Reach<F = String> {
     /// has no safe goal state, and that the system leaves only into Bₘ while the
     /// environment can always stay in T or Bₘ.
     Trap { region: F, unsafe_layers: Vec<F> },
+    /// Büchi (`always eventually φ`), realizable, with the controller as W: recurrence
+    /// layers R₀ ⊆ … ⊆ Rₙ in W, the initial states in Rₙ; from every state of Rⱼ not in
+    /// Rⱼ₋₁ the system moves into Rₙ, and into Rⱼ₋₁ unless it is a goal state
+    /// ([`recurrence`]).
+    Recurrence { layers: Vec<F> },
+    /// co-Büchi (`eventually always φ`), realizable, with the controller as W:
+    /// persistence levels P₀ ⊆ … ⊆ Pₙ in W, the initial states in Pₙ; from every state
+    /// of Pᵢ not in Pᵢ₋₁ the system moves into Pᵢ₋₁, or it is a goal state and moves
+    /// into Pᵢ.
+    Persistence { levels: Vec<F> },
+    /// Büchi, unrealizable: the environment's layers B₀ … Bₘ to the unsafe states and
+    /// its persistence levels outside the goal (its goal ¬φ, its moves "every allowed
+    /// letter" and "some move", each target with Bₘ), an initial state in the last or
+    /// in Bₘ.
+    Avoidance { unsafe_layers: Vec<F>, levels: Vec<F> },
+    /// co-Büchi, unrealizable: the environment's layers to the unsafe states and its
+    /// recurrence layers outside the goal, an initial state in the last or in Bₘ.
+    Departure { unsafe_layers: Vec<F>, layers: Vec<F> },
+}
+
+impl<F> Reach<F> {
+    /// Every formula mapped by `map`, which is given its path in the file
+    /// (`reach.ranking.layers[2]`).
+    pub fn try_map<G, E>(&self, mut map: impl FnMut(String, &F) -> Result<G, E>) -> Result<Reach<G>, E> {
+        let mut all = |name: &str, formulas: &[F]| -> Result<Vec<G>, E> {
+            formulas.iter().enumerate().map(|(index, formula)| map(format!("reach.{name}[{index}]"), formula)).collect()
+        };
+        Ok(match self {
+            Reach::Ranking { layers } => Reach::Ranking { layers: all("ranking.layers", layers)? },
+            Reach::Trap { region, unsafe_layers } => {
+                let unsafe_layers = all("trap.unsafe_layers", unsafe_layers)?;
+                Reach::Trap { region: map("reach.trap.region".to_string(), region)?, unsafe_layers }
+            }
+            Reach::Recurrence { layers } => Reach::Recurrence { layers: all("recurrence.layers", layers)? },
+            Reach::Persistence { levels } => Reach::Persistence { levels: all("persistence.levels", levels)? },
+            Reach::Avoidance { unsafe_layers, levels } => Reach::Avoidance {
+                unsafe_layers: all("avoidance.unsafe_layers", unsafe_layers)?,
+                levels: all("avoidance.levels", levels)?,
+            },
+            Reach::Departure { unsafe_layers, layers } => Reach::Departure {
+                unsafe_layers: all("departure.unsafe_layers", unsafe_layers)?,
+                layers: all("departure.layers", layers)?,
+            },
+        })
+    }
 }
 
 /// The evidence for one of the two verdicts.
@@ -376,6 +422,20 @@ pub enum Obligation {
     /// Reach, unrealizable: from a safe state of an unsafe layer outside the one below,
     /// every allowed letter (system) or some move (environment) leads into the one below.
     UnsafeLayer { layer: usize },
+    /// Büchi, realizable: from a state of recurrence layer `layer` outside the one
+    /// below, the system moves into the last layer, and into the one below unless it
+    /// is a goal state.
+    Recurs { layer: usize },
+    /// co-Büchi, realizable: from a state of persistence level `level` outside the one
+    /// below, the system moves into the one below, or it is a goal state and stays in
+    /// its level.
+    Persists { level: usize },
+    /// Büchi or co-Büchi, unrealizable: the environment's last set (or its last unsafe
+    /// layer) has an initial state.
+    EnvironmentInitial,
+    /// Büchi or co-Büchi, unrealizable: from a safe state of the environment's set
+    /// `level` outside the one below, the environment keeps to its shape (docs).
+    EnvironmentKeeps { level: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -428,6 +488,18 @@ impl fmt::Display for Obligation {
             Obligation::UnsafeLayer { layer } => {
                 write!(f, "unsafe layer {layer} leads into layer {}", layer.saturating_sub(1))
             }
+            Obligation::Recurs { layer } => write!(
+                f,
+                "from recurrence layer {layer} the system moves into the last layer, and into layer {} unless in the goal",
+                layer.saturating_sub(1)
+            ),
+            Obligation::Persists { level } => write!(
+                f,
+                "from persistence level {level} the system moves into level {}, or stays in the goal and its level",
+                level.saturating_sub(1)
+            ),
+            Obligation::EnvironmentInitial => write!(f, "the environment's last set meets the initial states"),
+            Obligation::EnvironmentKeeps { level } => write!(f, "the environment keeps to its set {level}"),
             Obligation::KnowledgeShape => write!(f, "knowledge strategy's shape"),
             Obligation::KnowledgeInitial => write!(f, "initial set's states initial"),
             Obligation::KnowledgeSatisfiable { set } => write!(f, "set {set} satisfiable"),
@@ -502,15 +574,43 @@ pub fn check(
     // and no certificate part proves that it does yet; a refutation of the safety part
     // refutes them as it stands.
     if matches!(game.objective, Objective::Buchi { .. } | Objective::CoBuchi { .. }) {
+        let buchi = matches!(game.objective, Objective::Buchi { .. });
         match (&certificate.reach, &certificate.evidence) {
             (None, Evidence::Unrealizable { .. }) => {}
+            (Some(Reach::Recurrence { layers: sets }), Evidence::Realizable { controller }) if buchi => {
+                return live_system(game, certificate, controller, recurrence::Shape::Recurrence, sets, timeout)
+            }
+            (Some(Reach::Persistence { levels: sets }), Evidence::Realizable { controller }) if !buchi => {
+                return live_system(game, certificate, controller, recurrence::Shape::Persistence, sets, timeout)
+            }
+            (
+                Some(Reach::Avoidance { unsafe_layers, levels: sets }),
+                Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+            ) if buchi => {
+                let obligations =
+                    recurrence::check_environment(game, recurrence::Shape::Persistence, sets, unsafe_layers, timeout)?;
+                return Ok(Accepted { obligations, vacuous: false });
+            }
+            (
+                Some(Reach::Departure { unsafe_layers, layers: sets }),
+                Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+            ) if !buchi => {
+                let obligations =
+                    recurrence::check_environment(game, recurrence::Shape::Recurrence, sets, unsafe_layers, timeout)?;
+                return Ok(Accepted { obligations, vacuous: false });
+            }
             (Some(_), _) => {
                 return Err(Rejection::failed(
                     Obligation::WellFormed,
                     format!(
-                        "the certificate has a reach part, and the model's goal is a {} goal (`{}`)",
+                        "this certificate part does not prove a verdict on a {} goal (`{}`): that takes {}",
                         game.objective.name(),
-                        game.objective.keyword()
+                        game.objective.keyword(),
+                        if buchi {
+                            "recurrence layers beside a controller, or the environment's avoidance levels"
+                        } else {
+                            "persistence levels beside a controller, or the environment's departure layers"
+                        }
                     ),
                 ))
             }
@@ -588,6 +688,26 @@ pub fn check(
     Ok(Accepted { obligations, vacuous })
 }
 
+/// A Büchi or co-Büchi game's realizable certificate: the controller as for safety,
+/// then the system's sets ([`recurrence`]).
+fn live_system(
+    game: &Game,
+    certificate: &Certificate<Formula>,
+    controller: &Controller<Formula>,
+    shape: recurrence::Shape,
+    sets: &[Formula],
+    timeout: Option<Duration>,
+) -> Result<Accepted, Rejection> {
+    reach::full_information(game)?;
+    let mut obligations = controller::check(game, controller, timeout)?;
+    if certificate.dead_ends == DeadEnds::SystemLoses {
+        obligations += environment_moves(game, controller, timeout)?;
+    }
+    obligations += recurrence::check_system(game, controller, shape, sets, timeout)?;
+    let vacuous = initial_states_exist(game, timeout) == Some(false);
+    Ok(Accepted { obligations, vacuous })
+}
+
 /// Whether the model has an initial state (`init` and the types' ranges together are
 /// satisfiable); `None` when z3 cannot tell.
 pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bool> {
@@ -616,10 +736,20 @@ pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<co
             queries.extend(reach::ranking_queries(game, controller, layers)?);
             return Ok(queries);
         }
-        (Some(Reach::Trap { .. }), _) => {
+        (Some(Reach::Recurrence { layers: sets }), Evidence::Realizable { controller }) => {
+            let mut queries = controller::queries(game, controller)?.queries;
+            queries.extend(recurrence::system_queries(game, controller, recurrence::Shape::Recurrence, sets)?);
+            return Ok(queries);
+        }
+        (Some(Reach::Persistence { levels: sets }), Evidence::Realizable { controller }) => {
+            let mut queries = controller::queries(game, controller)?.queries;
+            queries.extend(recurrence::system_queries(game, controller, recurrence::Shape::Persistence, sets)?);
+            return Ok(queries);
+        }
+        (Some(Reach::Trap { .. } | Reach::Avoidance { .. } | Reach::Departure { .. }), _) => {
             return Err(Rejection::failed(
                 Obligation::WellFormed,
-                "a trap's obligations quantify over the environment's moves; they are not written as SMT-LIB files (`psg certify` checks them with z3)",
+                "a trap's (an environment's set's) obligations quantify over the environment's moves; they are not written as SMT-LIB files (`psg certify` checks them with z3)",
             ))
         }
         _ => {}

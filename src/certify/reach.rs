@@ -154,7 +154,7 @@ pub fn check_trap(
     let escape = unsafe_layers.last().cloned().unwrap_or(Formula::Const(false));
     let kept = Formula::or([region.clone(), escape.clone()]);
     crate::smt::in_fresh_context(|| {
-        let mut trap = Trap { game, encoder: Encoder::new(game), timeout, count: 0 };
+        let mut trap = Trap::new(game, timeout);
         trap.expect(Obligation::TrapInitial, &[(game.init.clone(), 0, 0), (kept.clone(), 0, 0)], None, Expect::Sat)?;
         let safe_in = |inside: &Formula, outside: &Formula| {
             vec![(inside.clone(), 0, 0), (outside.clone().negate(), 0, 0), (unsafe_states.clone().negate(), 0, 0)]
@@ -162,49 +162,68 @@ pub fn check_trap(
         let mut avoids = vec![(region.clone(), 0, 0), (unsafe_states.clone().negate(), 0, 0)];
         avoids.push((goal.clone(), 0, 0));
         trap.expect(Obligation::TrapAvoidsGoal, &avoids, None, Expect::Unsat)?;
-        // Layer i (B₋₁ is empty), then the trap (`None`), which may fall into the last.
-        let mut steps: Vec<(Formula, Formula, Formula, Option<usize>)> = Vec::new();
-        for (layer, inside) in unsafe_layers.iter().enumerate() {
-            let below = if layer == 0 { Formula::Const(false) } else { unsafe_layers[layer - 1].clone() };
-            steps.push((inside.clone(), below.clone(), below, Some(layer)));
+        check_unsafe_layers(&mut trap, unsafe_layers)?;
+        // The trap, which may fall into the last unsafe layer.
+        let mut system = safe_in(region, &escape);
+        system.push((Formula::Turn(Player::System), 0, 0));
+        for letter in 0..game.alphabet.len() {
+            let mut leaves = system.clone();
+            leaves.push((game.system_transition(letter), 0, 1));
+            leaves.push((next(&kept, Player::Environment).negate(), 0, 1));
+            let obligation = Obligation::TrapSystem { letter: game.letter_name(&game.alphabet[letter]) };
+            trap.expect(obligation, &leaves, None, Expect::Unsat)?;
         }
-        steps.push((region.clone(), escape.clone(), kept.clone(), None));
-        for (inside, outside, target, layer) in &steps {
-            let mut system = safe_in(inside, outside);
-            system.push((Formula::Turn(Player::System), 0, 0));
-            for letter in 0..game.alphabet.len() {
-                let mut leaves = system.clone();
-                leaves.push((game.system_transition(letter), 0, 1));
-                leaves.push((next(target, Player::Environment).negate(), 0, 1));
-                let obligation = match layer {
-                    Some(layer) => Obligation::UnsafeLayer { layer: *layer },
-                    None => Obligation::TrapSystem { letter: game.letter_name(&game.alphabet[letter]) },
-                };
-                trap.expect(obligation, &leaves, None, Expect::Unsat)?;
-            }
-            let mut environment = safe_in(inside, outside);
-            environment.push((Formula::Turn(Player::Environment), 0, 0));
-            let stays = Formula::and([game.environment_transition(), next(target, Player::System)]);
-            let obligation = layer.map_or(Obligation::TrapEnvironment, |layer| Obligation::UnsafeLayer { layer });
-            trap.expect(obligation, &environment, Some(&stays), Expect::Unsat)?;
-        }
+        let mut environment = safe_in(region, &escape);
+        environment.push((Formula::Turn(Player::Environment), 0, 0));
+        let stays = Formula::and([game.environment_transition(), next(&kept, Player::System)]);
+        trap.expect(Obligation::TrapEnvironment, &environment, Some(&stays), Expect::Unsat)?;
         Ok(trap.count)
     })
 }
 
-/// The trap's solver queries: each in a fresh solver, with the domains and range
-/// invariants of copies 0 and 1.
-struct Trap<'g> {
-    game: &'g Game,
-    encoder: Encoder<'g>,
-    timeout: Option<Duration>,
-    count: usize,
+/// The environment's layers to the unsafe states, B₀ … Bₘ (B₋₁ is empty): from a safe
+/// state of Bᵢ not in Bᵢ₋₁, every allowed letter (system) or some move (environment)
+/// leads into Bᵢ₋₁. Shared by the reach trap and the Büchi and co-Büchi refutations.
+pub(super) fn check_unsafe_layers(trap: &mut Trap<'_>, unsafe_layers: &[Formula]) -> Result<(), Rejection> {
+    let game = trap.game;
+    let unsafe_states = game.unsafe_states();
+    for (layer, inside) in unsafe_layers.iter().enumerate() {
+        let below = if layer == 0 { Formula::Const(false) } else { unsafe_layers[layer - 1].clone() };
+        let safe_in =
+            vec![(inside.clone(), 0, 0), (below.clone().negate(), 0, 0), (unsafe_states.clone().negate(), 0, 0)];
+        let mut system = safe_in.clone();
+        system.push((Formula::Turn(Player::System), 0, 0));
+        for letter in 0..game.alphabet.len() {
+            let mut leaves = system.clone();
+            leaves.push((game.system_transition(letter), 0, 1));
+            leaves.push((next(&below, Player::Environment).negate(), 0, 1));
+            trap.expect(Obligation::UnsafeLayer { layer }, &leaves, None, Expect::Unsat)?;
+        }
+        let mut environment = safe_in;
+        environment.push((Formula::Turn(Player::Environment), 0, 0));
+        let stays = Formula::and([game.environment_transition(), next(&below, Player::System)]);
+        trap.expect(Obligation::UnsafeLayer { layer }, &environment, Some(&stays), Expect::Unsat)?;
+    }
+    Ok(())
 }
 
-impl Trap<'_> {
+/// The trap's solver queries: each in a fresh solver, with the domains and range
+/// invariants of copy 0 and of every copy the parts name.
+pub(super) struct Trap<'g> {
+    pub(super) game: &'g Game,
+    encoder: Encoder<'g>,
+    timeout: Option<Duration>,
+    pub(super) count: usize,
+}
+
+impl<'g> Trap<'g> {
+    pub(super) fn new(game: &'g Game, timeout: Option<Duration>) -> Self {
+        Trap { game, encoder: Encoder::new(game), timeout, count: 0 }
+    }
+
     /// Asks `parts` (and, when `no_move` is given, that no next state satisfies it
-    /// with the state: `¬∃x'. no_move`), expecting `expect`.
-    fn expect(
+    /// with the state: `¬∃x'. no_move`, over copy 1), expecting `expect`.
+    pub(super) fn expect(
         &mut self,
         obligation: Obligation,
         parts: &[(Formula, u32, u32)],
@@ -212,11 +231,16 @@ impl Trap<'_> {
         expect: Expect,
     ) -> Result<(), Rejection> {
         let solver = SmtSolver::new(Phase::Verification, self.timeout);
-        solver.assert(&self.encoder.domain(0));
-        solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 0, 0));
+        let mut copies: Vec<u32> = parts.iter().flat_map(|(_, current, next)| [*current, *next]).collect();
+        copies.push(0);
         if no_move.is_none() {
-            solver.assert(&self.encoder.domain(1));
-            solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), 1, 1));
+            copies.push(1);
+        }
+        copies.sort_unstable();
+        copies.dedup();
+        for copy in copies {
+            solver.assert(&self.encoder.domain(copy));
+            solver.assert(&self.encoder.formula(&self.game.invariant(Time::Current), copy, copy));
         }
         for (formula, current, next) in parts {
             solver.assert(&self.encoder.formula(formula, *current, *next));

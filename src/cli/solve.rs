@@ -288,6 +288,12 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 path.display(),
                 strict_note(options.dead_ends)
             ),
+            Verdict::Unrealizable(_) if environment_sets(&engine).is_some() => outln!(
+                "{}: unrealizable ({}, checked independently{})",
+                path.display(),
+                environment_sets(&engine).unwrap_or_default(),
+                strict_note(options.dead_ends)
+            ),
             Verdict::Unrealizable(_) if has_trap(&engine) => outln!(
                 "{}: unrealizable (a trap the goal is not reached from, checked independently{})",
                 path.display(),
@@ -603,6 +609,20 @@ fn has_trap(engine: &Engine) -> bool {
         .is_some_and(|certificate| matches!(certificate.reach, Some(psg::certify::Reach::Trap { .. })))
 }
 
+/// What a Büchi or co-Büchi game's refutation is, when the verdict's certificate is one
+/// (it has no runs to show).
+fn environment_sets(engine: &Engine) -> Option<&'static str> {
+    match engine.certificate.as_ref()?.reach.as_ref()? {
+        psg::certify::Reach::Avoidance { .. } => {
+            Some("the environment keeps every play out of the goal from some point on, or forces an unsafe state")
+        }
+        psg::certify::Reach::Departure { .. } => {
+            Some("the environment leaves the goal again and again, or forces an unsafe state")
+        }
+        _ => None,
+    }
+}
+
 /// How many sets the verdict's knowledge strategy has, when its certificate is one.
 fn knowledge_sets(engine: &Engine) -> Option<usize> {
     match &engine.certificate.as_ref()?.evidence {
@@ -614,6 +634,10 @@ fn knowledge_sets(engine: &Engine) -> Option<usize> {
 fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bool) {
     if has_trap(engine) {
         outln!("  counterexample: a trap region in the certificate (the environment keeps every play out of the goal, or forces an unsafe state)");
+        return;
+    }
+    if environment_sets(engine).is_some() {
+        outln!("  counterexample: the environment's sets in the certificate, from an initial state outside the system's winning region");
         return;
     }
     let shown = if all_traces { witness.traces.len() } else { witness.traces.len().min(1) };

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use crate::abstraction::{Interpretation, KnowledgeSet, Predicates};
 use crate::certify::{
     Certificate, Child, ConcreteState, Controller, CounterStrategy, Edge, Evidence, Fact, KnowledgeNode,
-    KnowledgeStrategy, MemoryState, ObservationKey, Reach, Trace, TreeNode, Turn,
+    KnowledgeStrategy, MemoryState, ObservationKey, Trace, TreeNode, Turn,
 };
 use crate::game::{controller_region, CounterexampleTree, Solution};
 use crate::ir::eval::Value;
@@ -221,10 +221,10 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
         model: certificate.model.clone(),
         dead_ends: certificate.dead_ends,
         evidence,
-        reach: certificate.reach.as_ref().map(|reach| match reach {
-            Reach::Ranking { layers } => Reach::Ranking { layers: layers.iter().map(show).collect() },
-            Reach::Trap { region, unsafe_layers } => {
-                Reach::Trap { region: show(region), unsafe_layers: unsafe_layers.iter().map(show).collect() }
+        reach: certificate.reach.as_ref().map(|reach| {
+            match reach.try_map(|_, formula| Ok::<_, std::convert::Infallible>(show(formula))) {
+                Ok(reach) => reach,
+                Err(never) => match never {},
             }
         }),
     }

@@ -90,12 +90,6 @@ impl Engine {
 
     /// One round of the fixpoint.
     pub(super) fn symbolic_step(&mut self, mut iteration: Iteration, deadline: Option<Instant>) -> Iteration {
-        // Büchi and co-Büchi games have no fixpoint here yet: no verdict without one.
-        if matches!(self.game.objective, Objective::Buchi { .. } | Objective::CoBuchi { .. }) {
-            let reason =
-                Inconclusive::UnsupportedObjective { engine: "symbolic", objective: self.game.objective.name() };
-            return self.finish(iteration, Verdict::Inconclusive(reason));
-        }
         if self.fixpoint.is_none() {
             if let Some(iteration) = self.vacuous_step(&mut iteration) {
                 return iteration;
@@ -141,10 +135,25 @@ impl Engine {
                     Some(Ok(controller)) => {
                         let mut certificate =
                             Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
-                        // A reach goal: the attractor's layers as the ranking into it.
-                        if let (Some(_), Some(fixpoint)) = (self.game.reach_goal(), &self.fixpoint) {
-                            certificate =
-                                certificate.with_reach(Reach::Ranking { layers: fixpoint.ranking(&self.game) });
+                        // A reach goal: the attractor's layers as the ranking into it; a
+                        // Büchi or co-Büchi goal: the nested fixpoint's sets.
+                        if let Some(fixpoint) = &self.fixpoint {
+                            let won = || fixpoint.recurrence.as_ref().map(|nested| nested.won(&self.game));
+                            match self.game.objective {
+                                Objective::Reach { .. } => {
+                                    certificate =
+                                        certificate.with_reach(Reach::Ranking { layers: fixpoint.ranking(&self.game) });
+                                }
+                                Objective::Buchi { .. } => {
+                                    certificate =
+                                        certificate.with_reach(Reach::Recurrence { layers: won().unwrap_or_default() });
+                                }
+                                Objective::CoBuchi { .. } => {
+                                    certificate = certificate
+                                        .with_reach(Reach::Persistence { levels: won().unwrap_or_default() });
+                                }
+                                Objective::Safety => {}
+                            }
                         }
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, checked))
@@ -175,6 +184,55 @@ impl Engine {
                     .push("an initial state lies outside the region: the environment wins".to_string());
                 let started = Instant::now();
                 let calls = solver_calls(crate::smt::Phase::Verification);
+                // A Büchi or co-Büchi game whose safety region held the initial states:
+                // the environment's sets outside the nested fixpoint's.
+                if let Some(refutation) = self.fixpoint.as_ref().and_then(|fixpoint| {
+                    let nested = fixpoint.recurrence.as_ref().filter(|nested| nested.decided == Some(false))?;
+                    let unsafe_layers = fixpoint.unsafe_layers(&self.game);
+                    let sets = nested.lost(&self.game);
+                    Some(match nested.kind {
+                        symbolic::recurrence::Kind::Buchi => Reach::Avoidance { unsafe_layers, levels: sets },
+                        symbolic::recurrence::Kind::CoBuchi => Reach::Departure { unsafe_layers, layers: sets },
+                    })
+                }) {
+                    iteration.explanation.push(format!(
+                        "the nested fixpoint for the {} goal lost an initial state: the environment's sets outside it",
+                        self.game.objective.name()
+                    ));
+                    let certificate = Certificate::new(
+                        &self.game,
+                        Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+                    )
+                    .reading(self.dead_ends)
+                    .with_reach(refutation);
+                    let checked = crate::certify::check(&self.game, &certificate, timeout);
+                    iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+                    if interrupted() {
+                        return Self::interrupted(iteration);
+                    }
+                    let start = self.fixpoint.as_ref().map(|fixpoint| fixpoint.recurrence_start(&self.game, timeout));
+                    return match (checked, start) {
+                        (Ok(_), Some(Ok((turn, values)))) => {
+                            self.certificate = Some(certificate);
+                            let witness = Witness { traces: vec![vec![WitnessState { node: 0, values, turn }]] };
+                            self.finish(iteration, Verdict::Unrealizable(witness))
+                        }
+                        (Ok(_), Some(Err(failure))) => {
+                            self.finish(iteration, Verdict::Inconclusive(inconclusive(failure)))
+                        }
+                        (Ok(_), None) => self.finish(
+                            iteration,
+                            Verdict::Inconclusive(Inconclusive::Internal("no fixpoint".to_string())),
+                        ),
+                        (Err(rejection), _) => self.finish(
+                            iteration,
+                            Verdict::Inconclusive(Inconclusive::CertificateRejected {
+                                verdict: "unrealizable",
+                                rejection,
+                            }),
+                        ),
+                    };
+                }
                 // A reach game whose safety region held the initial states: the trap
                 // outside the attractor (the safety part lost has the losing tree).
                 if let Some((region, unsafe_layers)) =
@@ -273,8 +331,13 @@ impl Engine {
         }
         let controller = Controller { initial: Vec::new(), states: Vec::new() };
         let mut certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
-        if self.game.reach_goal().is_some() {
-            certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new() });
+        match self.game.objective {
+            Objective::Reach { .. } => certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new() }),
+            Objective::Buchi { .. } => certificate = certificate.with_reach(Reach::Recurrence { layers: Vec::new() }),
+            Objective::CoBuchi { .. } => {
+                certificate = certificate.with_reach(Reach::Persistence { levels: Vec::new() })
+            }
+            Objective::Safety => {}
         }
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);

@@ -195,6 +195,16 @@ pub fn verdict_text(
                 {
                     "verdict: unrealizable (a trap the goal is not reached from, checked independently)\n".to_string()
                 }
+                None if engine.certificate.as_ref().is_some_and(|certificate| {
+                    matches!(
+                        certificate.reach,
+                        Some(crate::certify::Reach::Avoidance { .. } | crate::certify::Reach::Departure { .. })
+                    )
+                }) =>
+                {
+                    "verdict: unrealizable (the environment's sets against the goal, checked independently)\n"
+                        .to_string()
+                }
                 None => "verdict: unrealizable with these sensors (counterexample replayed)\n".to_string(),
             };
             out.push_str(&witness_text(&engine.game, witness));

@@ -41,6 +41,7 @@ use crate::ir::rewrite::{after_updates, fold_turn, map_formula, pin_inputs, shif
 use crate::ir::{EnumId, Formula, Game, Letter, Player, Sort, Time, VarId};
 use crate::smt::{simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
+pub mod recurrence;
 mod simplify;
 
 #[cfg(test)]
@@ -155,8 +156,8 @@ struct Pieces {
     /// `E` in a system (environment) state with `u = τ`.
     unsafe_system: Vec<Formula>,
     unsafe_environment: Vec<Formula>,
-    /// The reach goal in a system (environment) state with `u = τ`; `None` in a safety
-    /// game.
+    /// The goal (reach, Büchi or co-Büchi) in a system (environment) state with `u = τ`;
+    /// `None` in a safety game.
     goal_system: Option<Vec<Formula>>,
     goal_environment: Option<Vec<Formula>>,
     /// `same_system[τ] = Some(τ₀)` when an earlier letter τ₀ has the same safe states
@@ -204,10 +205,12 @@ impl Pieces {
                 .map(|letter| Formula::and([fixed(&game.init, Player::Environment, letter), invariant.clone()]))
                 .collect(),
             goal_system: game
-                .reach_goal()
+                .objective
+                .goal()
                 .map(|goal| letters.iter().map(|letter| fixed(goal, Player::System, letter)).collect()),
             goal_environment: game
-                .reach_goal()
+                .objective
+                .goal()
                 .map(|goal| letters.iter().map(|letter| fixed(goal, Player::Environment, letter)).collect()),
             unsafe_system,
             unsafe_environment,
@@ -280,6 +283,11 @@ pub struct Fixpoint {
     /// With a reach goal, once the safety fixpoint above contains every initial state:
     /// the system's attractor to the goal inside it, one layer per round.
     pub reach: Option<Attractor>,
+    /// With a Büchi or co-Büchi goal, which (`None` otherwise).
+    pub recurrence_kind: Option<recurrence::Kind>,
+    /// Its nested fixpoint inside the safety region, once that contains every initial
+    /// state ([`recurrence`]).
+    pub recurrence: Option<recurrence::Recurrence>,
 }
 
 /// The reach attractor (reach-avoid) inside the safety fixpoint's region `W = (S*, N*)`,
@@ -309,12 +317,92 @@ impl Fixpoint {
     pub fn new(game: &Game) -> Self {
         let pieces = Pieces::new(game);
         let first = pieces.safe_system.clone();
-        Fixpoint { pieces, system: vec![first], environment: Vec::new(), lost_at: None, finished: false, reach: None }
+        let recurrence_kind = match game.objective {
+            crate::ir::Objective::Buchi { .. } => Some(recurrence::Kind::Buchi),
+            crate::ir::Objective::CoBuchi { .. } => Some(recurrence::Kind::CoBuchi),
+            crate::ir::Objective::Safety | crate::ir::Objective::Reach { .. } => None,
+        };
+        Fixpoint {
+            pieces,
+            system: vec![first],
+            environment: Vec::new(),
+            lost_at: None,
+            finished: false,
+            reach: None,
+            recurrence_kind,
+            recurrence: None,
+        }
+    }
+
+    /// One round of the Büchi or co-Büchi fixpoint inside the safety region.
+    fn recurrence_round(
+        &mut self,
+        game: &Game,
+        kind: recurrence::Kind,
+        deadline: Option<Instant>,
+    ) -> Result<RoundResult, Failure> {
+        let safe = recurrence::Pair {
+            system: self.system.last().cloned().unwrap_or_default(),
+            environment: self.environment.last().cloned().unwrap_or_default(),
+        };
+        let nested = self.recurrence.get_or_insert_with(|| recurrence::Recurrence::new(kind, safe.clone()));
+        nested.round(&self.pieces, game, &safe, deadline)
+    }
+
+    /// The environment's layers to the unsafe states: the complements of the safety
+    /// rounds' regions. `B_{2k}`: the system states outside `S_k` and the environment
+    /// states outside `N_{k-1}`; `B_{2k+1}`: outside `S_k` and `N_k` (the regions
+    /// shrink, so the layers grow without repeating the ones below).
+    pub fn unsafe_layers(&self, game: &Game) -> Vec<Formula> {
+        let outside = |turn: Player, regions: &[Formula]| {
+            Self::of_turn(game, turn, &regions.iter().map(|region| region.clone().negate()).collect::<Vec<_>>())
+        };
+        let mut layers = Vec::new();
+        for (k, system) in self.system.iter().enumerate() {
+            let below = k.checked_sub(1).and_then(|k| self.environment.get(k));
+            layers.push(Formula::or(
+                std::iter::once(outside(Player::System, system))
+                    .chain(below.map(|environment| outside(Player::Environment, environment))),
+            ));
+            if let Some(environment) = self.environment.get(k) {
+                layers.push(Formula::or([outside(Player::System, system), outside(Player::Environment, environment)]));
+            }
+        }
+        layers
+    }
+
+    /// An initial state outside a lost Büchi or co-Büchi game's region, with its turn.
+    pub fn recurrence_start(&self, game: &Game, timeout: Option<Duration>) -> Result<(Player, Vec<Value>), Failure> {
+        let Some(region) = self
+            .recurrence
+            .as_ref()
+            .filter(|nested| nested.decided == Some(false))
+            .and_then(|nested| nested.losing_region())
+        else {
+            return Err(Failure::Unreadable("the nested fixpoint did not lose".to_string()));
+        };
+        crate::smt::in_fresh_context(|| {
+            let mut encoder = Encoder::new(game);
+            for letter in 0..game.alphabet.len() {
+                for (player, init, inside) in [
+                    (Player::System, &self.pieces.init_system[letter], &region.system[letter]),
+                    (Player::Environment, &self.pieces.init_environment[letter], &region.environment[letter]),
+                ] {
+                    let start = Formula::and([init.clone(), inside.clone().negate()]);
+                    if let Some(values) = model_state(&mut encoder, &start, game, letter, timeout)? {
+                        return Ok((player, values));
+                    }
+                }
+            }
+            Err(Failure::Unreadable("every initial state lies in the region".to_string()))
+        })
     }
 
     /// The number of rounds computed (the attractor's too).
     pub fn rounds(&self) -> usize {
-        self.environment.len() + self.reach.as_ref().map_or(0, |reach| reach.environment.len())
+        self.environment.len()
+            + self.reach.as_ref().map_or(0, |reach| reach.environment.len())
+            + self.recurrence.as_ref().map_or(0, recurrence::Recurrence::rounds)
     }
 
     /// The winning region of the last round, per letter, for reports: `(S[τ], N[σ])`.
@@ -344,6 +432,9 @@ impl Fixpoint {
     /// Round 0 also checks that the initial states are safe.
     pub fn round(&mut self, game: &Game, deadline: Option<Instant>) -> Result<RoundResult, Failure> {
         if self.finished && self.lost_at.is_none() && self.pieces.goal_system.is_some() {
+            if let Some(kind) = self.recurrence_kind {
+                return self.recurrence_round(game, kind, deadline);
+            }
             return self.reach_round(game, deadline);
         }
         if self.finished {
@@ -640,9 +731,6 @@ impl Fixpoint {
     /// escape from the trap. `None` otherwise.
     pub fn trap(&self, game: &Game) -> Option<(Formula, Vec<Formula>)> {
         let reach = self.reach.as_ref().filter(|reach| reach.decided == Some(false))?;
-        let outside = |turn: Player, regions: &[Formula]| {
-            Self::of_turn(game, turn, &regions.iter().map(|region| region.clone().negate()).collect::<Vec<_>>())
-        };
         // Inside the safety region only: a goal state outside it is lost all the same,
         // but by the unsafe layers, not by the trap (which must avoid the goal).
         let within = |regions: &[Formula], safe: &[Formula]| -> Vec<Formula> {
@@ -656,21 +744,7 @@ impl Fixpoint {
             Self::of_turn(game, Player::System, &within(reach.system.last()?, self.system.last()?)),
             Self::of_turn(game, Player::Environment, &within(reach.environment.last()?, self.environment.last()?)),
         ]);
-        // B_{2k}: the system states outside S_k and the environment states outside
-        // N_{k-1}; B_{2k+1}: outside S_k and N_k (the regions shrink, so the layers grow
-        // without repeating the ones below).
-        let mut layers = Vec::new();
-        for (k, system) in self.system.iter().enumerate() {
-            let below = k.checked_sub(1).and_then(|k| self.environment.get(k));
-            layers.push(Formula::or(
-                std::iter::once(outside(Player::System, system))
-                    .chain(below.map(|environment| outside(Player::Environment, environment))),
-            ));
-            if let Some(environment) = self.environment.get(k) {
-                layers.push(Formula::or([outside(Player::System, system), outside(Player::Environment, environment)]));
-            }
-        }
-        Some((trap, layers))
+        Some((trap, self.unsafe_layers(game)))
     }
 
     /// The controller of a realizable fixpoint (see the module comment), with only the
@@ -792,11 +866,11 @@ impl Fixpoint {
                     }
                 }
             }
-            // A reach game's ranking must lie in the controller's memory states, and it
+            // A reach (Büchi, co-Büchi) game's ranking must lie in the controller's memory states, and it
             // goes where the safety controller alone never would: every memory state
             // with a state stays (system ones have one by construction).
             let mut roots = Vec::new();
-            if game.reach_goal().is_some() {
+            if !game.is_safety() {
                 for (index, state) in states.iter().enumerate() {
                     if state.turn == Turn::System || satisfiable(&state.formula)? {
                         roots.push(index);

@@ -67,7 +67,7 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 20] = [
+const FAMILIES: [Family; 24] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -227,7 +227,53 @@ const FAMILIES: [Family; 20] = [
         inconclusive_allowance: 0,
         engine: EngineChoice::Symbolic,
     },
+    // Büchi and co-Büchi goals (issue 27), with every input observed (the explicit
+    // solver refuses them with partial information, and abstraction refinement too):
+    // the symbolic engine's nested fixpoints against the explicit solver's, the
+    // system's and the environment's sets checked.
+    Family {
+        name: "recurrence_observed",
+        variant: Variant { all_observed: true, extra_sensor: false, features: Features { recurrence: true, ..NONE } },
+        seeds: LIVE_SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Auto,
+    },
+    Family {
+        name: "recurrence_all_features_observed",
+        variant: Variant {
+            all_observed: true,
+            extra_sensor: false,
+            features: Features { recurrence: true, ..Features::ALL },
+        },
+        seeds: LIVE_SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
+    },
+    Family {
+        name: "persistence_observed",
+        variant: Variant { all_observed: true, extra_sensor: false, features: Features { persistence: true, ..NONE } },
+        seeds: LIVE_SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Auto,
+    },
+    Family {
+        name: "persistence_all_features_observed",
+        variant: Variant {
+            all_observed: true,
+            extra_sensor: false,
+            features: Features { persistence: true, ..Features::ALL },
+        },
+        seeds: LIVE_SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Symbolic,
+    },
 ];
+
+/// Games per Büchi and co-Büchi family: 30. With 250 each in `recurrence_observed` and
+/// `persistence_observed` (500 games) the engine agreed with the explicit solver on
+/// the 498 it decided, but the two took 400 s of two workers' time on a loaded
+/// machine, and two co-Büchi games reached the 10 s limit.
+const LIVE_SEEDS: u64 = 30;
 
 /// Disagreements known and reported but not yet fixed, as (family, seed). Each entry
 /// is an engine bug (the explicit solver's verdict was checked by hand); the lead

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use psg::certify::{check, compare_lowerings, Certificate, Controller, Evidence};
+use psg::certify::{check, compare_lowerings, lower_certificate, Certificate, Controller, Evidence, Obligation, Reach};
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
 use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
@@ -150,4 +150,175 @@ fn no_controller_is_generated_for_a_recurrence_game() {
     let live = game(&rail("always eventually x == 6"));
     let error = psg::codegen::generate(&live, controller, psg::codegen::Language::Rust).expect_err("refused");
     assert!(error.to_string().contains("Büchi goal"), "{error}");
+}
+
+/// The lamp of the explicit solver's tests: the system may switch it on only while it
+/// is off; while the system waits the environment sets it to `OFF` (`p' || !p'`: as it
+/// likes; `p' == p`: it stays). `GOAL` is the goal line.
+fn lamp(off: &str, goal: &str) -> String {
+    format!(
+        "game lamp\nenum Act {{ on, wait }}\ninput p: bool\noutput u: Act\nobserve p always\ninit !p && u == wait\n\
+         system {{\n  allow u == on when !p\n}}\nenvironment {{\n  when u == on: p'\n  when u == wait: {off}\n}}\n{goal}\n"
+    )
+}
+
+/// Solves with the engine `auto` picks (the symbolic one), returning the verdict's name.
+fn solved(source: &str) -> (&'static str, Engine) {
+    let mut engine = Engine::new(game(source), limits());
+    assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Symbolic));
+    let verdict = engine.run();
+    (verdict.name(), engine)
+}
+
+#[test]
+fn the_symbolic_engine_decides_recurrence_and_persistence_with_checked_certificates() {
+    let free = "p' || !p'";
+    // The lamp is lit again after every time it goes out, but never for good.
+    let (verdict, engine) = solved(&lamp(free, "always eventually p"));
+    assert_eq!(verdict, "realizable");
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(matches!(&certificate.reach, Some(Reach::Recurrence { layers }) if !layers.is_empty()), "{certificate:?}");
+    let (verdict, engine) = solved(&lamp(free, "eventually always p"));
+    assert_eq!(verdict, "unrealizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Departure { .. })));
+    // With the environment unable to switch it off, it stays lit.
+    let (verdict, engine) = solved(&lamp("p' == p", "eventually always p"));
+    assert_eq!(verdict, "realizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Persistence { .. })));
+    // Never switched on: no recurrence either, refuted by the environment's levels.
+    let never = lamp(free, "always eventually p").replace("when !p", "when false");
+    let (verdict, engine) = solved(&never);
+    assert_eq!(verdict, "unrealizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Avoidance { .. })));
+    // The rail: patrolling x == 6 is parking there; the safety part lost is the losing
+    // tree as for safety.
+    assert_eq!(solved(&rail("always eventually x == 6")).0, "realizable");
+    assert_eq!(solved(&rail("eventually always x >= 5 && x <= 7")).0, "realizable");
+    let walled = rail("always eventually x == 6").replace("always not x == 0", "always not x == 0 || x == 4");
+    assert_eq!(solved(&walled).0, "unrealizable");
+}
+
+fn certificate_of(source: &str) -> (Game, Certificate<Formula>) {
+    let (_, engine) = solved(source);
+    let certificate = engine.certificate.clone().expect("a certificate");
+    (engine.game, certificate)
+}
+
+#[test]
+fn the_checker_rejects_recurrence_layers_that_do_not_lead_back_to_the_goal() {
+    let (game, certificate) = certificate_of(&rail("always eventually x == 6"));
+    let Some(Reach::Recurrence { layers }) = certificate.reach.clone() else { panic!("no layers") };
+    assert!(layers.len() > 3, "{layers:?}");
+    check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // The first and the last layer only: from x = 2 no move reaches the goal at once.
+    let skipping = vec![layers[0].clone(), layers[layers.len() - 1].clone()];
+    let broken = certificate.clone().with_reach(Reach::Recurrence { layers: skipping });
+    let rejection = check(&game, &broken, None).expect_err("layer 1 does not lead into layer 0");
+    assert!(matches!(rejection.obligation(), Obligation::Recurs { layer: 1 }), "{rejection}");
+    // A first layer with a state outside the goal (x == 5) that cannot stay there.
+    let mut wrong_goal = layers.clone();
+    wrong_goal[0] = Formula::or([layers[0].clone(), game_formula(&game, "x == 5 && turn == system")]);
+    let broken = certificate.clone().with_reach(Reach::Recurrence { layers: wrong_goal });
+    let rejection = check(&game, &broken, None).expect_err("x = 5 is no goal state");
+    assert!(matches!(rejection.obligation(), Obligation::Recurs { layer: 0 }), "{rejection}");
+    // A goal layer that escapes the controller's invariant W: the unsafe x == 0.
+    let mut escaping = layers.clone();
+    escaping[0] = Formula::or([layers[0].clone(), game_formula(&game, "x == 0")]);
+    let broken = certificate.clone().with_reach(Reach::Recurrence { layers: escaping });
+    let rejection = check(&game, &broken, None).expect_err("x = 0 is outside W");
+    assert!(matches!(rejection.obligation(), Obligation::RankInside { layer: 0 }), "{rejection}");
+    // Layers that stop short of the initial states (the goal layer alone).
+    let short = layers[..1].to_vec();
+    let broken = certificate.clone().with_reach(Reach::Recurrence { layers: short });
+    let rejection = check(&game, &broken, None).expect_err("x = 2 is not ranked");
+    assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
+    // A reach ranking is no recurrence, nor persistence levels.
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: layers.clone() });
+    assert!(matches!(check(&game, &broken, None).map_err(|r| r.obligation().clone()), Err(Obligation::WellFormed)));
+    let broken = certificate.with_reach(Reach::Persistence { levels: layers });
+    assert!(matches!(check(&game, &broken, None).map_err(|r| r.obligation().clone()), Err(Obligation::WellFormed)));
+}
+
+/// A formula of `game`'s model, lowered as a certificate's formulas are.
+fn game_formula(game: &Game, formula: &str) -> Formula {
+    let source = rail("");
+    let written =
+        Certificate::new(game, Evidence::Realizable { controller: Controller { initial: vec![], states: vec![] } })
+            .with_reach(Reach::Ranking { layers: vec![formula.to_string()] });
+    let lowered = lower_certificate(&source, &written).unwrap_or_else(|error| panic!("{error:?}"));
+    match lowered.reach {
+        Some(Reach::Ranking { mut layers }) => layers.remove(0),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_checker_rejects_persistence_levels_that_leave_the_goal() {
+    let source = rail("eventually always x >= 5 && x <= 7");
+    let (game, certificate) = certificate_of(&source);
+    let Some(Reach::Persistence { levels }) = certificate.reach.clone() else { panic!("no levels") };
+    assert!(levels.len() > 2, "{levels:?}");
+    check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // Without the first level (the states that stay in the band), the next one must
+    // now stay in the goal on its own level or fall into nothing.
+    let broken = certificate.clone().with_reach(Reach::Persistence { levels: levels[1..].to_vec() });
+    let rejection = check(&game, &broken, None).expect_err("level 1 needs level 0");
+    assert!(matches!(rejection.obligation(), Obligation::Persists { level: 0 }), "{rejection}");
+    // A first level that takes in x == 8 after `right`: that environment state has no
+    // move, a dead end the environment loses, so it is fine; x == 4 is not.
+    let mut wider = levels.clone();
+    wider[0] = Formula::or([levels[0].clone(), game_formula(&game, "x == 4")]);
+    let broken = certificate.with_reach(Reach::Persistence { levels: wider });
+    let rejection = check(&game, &broken, None).expect_err("x = 4 is outside the band");
+    assert!(matches!(rejection.obligation(), Obligation::Persists { level: 0 }), "{rejection}");
+}
+
+#[test]
+fn the_checker_rejects_environment_sets_the_system_can_leave() {
+    let free = "p' || !p'";
+    // The never-lit lamp's refutation, against the lamp the system may switch on.
+    let (never, refutation) = certificate_of(&lamp(free, "always eventually p").replace("when !p", "when false"));
+    check(&never, &refutation, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    let switchable = game(&lamp(free, "always eventually p"));
+    let rejection = check(&switchable, &refutation, None).expect_err("the system switches it on");
+    assert!(matches!(rejection.obligation(), Obligation::EnvironmentKeeps { .. }), "{rejection}");
+    // The flickering lamp's refutation of persistence, against the lamp that stays lit.
+    let (flicker, refutation) = certificate_of(&lamp(free, "eventually always p"));
+    check(&flicker, &refutation, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    let kept = game(&lamp("p' == p", "eventually always p"));
+    let rejection = check(&kept, &refutation, None).expect_err("the environment cannot switch it off");
+    assert!(matches!(rejection.obligation(), Obligation::EnvironmentKeeps { .. }), "{rejection}");
+    // Sets without an initial state refute nothing.
+    let Some(Reach::Departure { unsafe_layers, .. }) = refutation.reach.clone() else { panic!("no layers") };
+    let empty = refutation.with_reach(Reach::Departure { unsafe_layers, layers: vec![] });
+    let rejection = check(&flicker, &empty, None).expect_err("no initial state");
+    assert!(matches!(rejection.obligation(), Obligation::EnvironmentInitial), "{rejection}");
+}
+
+#[test]
+fn a_saved_recurrence_certificate_is_checked_again_and_its_obligations_are_smt_lib() {
+    let path = crate::write_temp_model("recurrence", "lamp.psg", &lamp("p' || !p'", "always eventually p"));
+    let model = path.display().to_string();
+    let certificate = path.with_extension("json").display().to_string();
+    let solved = crate::psg(&["solve", &model, "--certificate", &certificate]);
+    assert_eq!(solved.status.code(), Some(0), "{}", crate::text(&solved.stdout));
+    let written = std::fs::read_to_string(&certificate).expect("written");
+    assert!(written.contains("\"recurrence\""), "{written}");
+    assert_eq!(crate::psg(&["certify", &model, &certificate]).status.code(), Some(0));
+    // The same certificate against the co-Büchi model.
+    let other = crate::write_temp_model("recurrence", "lamp_co.psg", &lamp("p' || !p'", "eventually always p"));
+    let output = crate::psg(&["certify", &other.display().to_string(), &certificate]);
+    assert_ne!(output.status.code(), Some(0), "{}", crate::text(&output.stdout));
+    // The system's obligations are quantifier-free queries, written as SMT-LIB too.
+    let (game, certificate) = certificate_of(&lamp("p' || !p'", "always eventually p"));
+    let queries = psg::certify::queries(&game, &certificate).expect("queries");
+    assert!(queries.iter().any(|query| matches!(query.obligation, Obligation::Recurs { .. })));
+}
+
+#[test]
+fn a_recurrence_model_without_initial_states_is_realizable_vacuously() {
+    let source = rail("always eventually x == 6").replace("init x == 2 && u == stay", "init x == 2 && x == 3");
+    let (verdict, engine) = solved(&source);
+    assert_eq!(verdict, "realizable");
+    assert!(engine.vacuous);
 }
