@@ -137,6 +137,10 @@ fn a_second_solver_confirms_the_smt_lib_obligations() {
         // A reach goal: the ranking's obligations beside the controller's, one
         // successor copy per letter.
         ("examples/reach_dock.psg", 0),
+        // A Büchi goal: the recurrence layers' obligations beside the controller's; a
+        // co-Büchi goal: the persistence levels', two environment successors in one.
+        ("examples/patrol.psg", 0),
+        ("examples/settle.psg", 0),
         ("examples/sensors/band.psg", 10),
         ("examples/sensors/local.psg", 10),
     ] {

@@ -322,3 +322,26 @@ fn a_recurrence_model_without_initial_states_is_realizable_vacuously() {
     assert_eq!(verdict, "realizable");
     assert!(engine.vacuous);
 }
+
+#[test]
+fn the_patrol_and_settle_examples_and_their_variants_get_the_verdicts_their_headers_say() {
+    let read = |name: &str| std::fs::read_to_string(crate::root().join(name)).expect("the example");
+    let patrol = read("examples/patrol.psg");
+    let (verdict, engine) = solved(&patrol);
+    assert_eq!(verdict, "realizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Recurrence { .. })));
+    let gusty = patrol.replace("(x' == x - 1 || x' == x - 2)", "(x' == x - 1 || x' == x - 2 || x' == x - 3)");
+    assert_ne!(gusty, patrol);
+    let (verdict, engine) = solved(&gusty);
+    assert_eq!(verdict, "unrealizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Avoidance { .. })));
+    let settle = read("examples/settle.psg");
+    let (verdict, engine) = solved(&settle);
+    assert_eq!(verdict, "realizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Persistence { .. })));
+    let drafty = settle.replace("|| !door && door'", "|| door'");
+    assert_ne!(drafty, settle);
+    let (verdict, engine) = solved(&drafty);
+    assert_eq!(verdict, "unrealizable");
+    assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Departure { .. })));
+}
