@@ -6,15 +6,16 @@
 #
 #   git --git-dir=MIRROR archive HEAD benchmarks/rpgsolve | tar -x -C DIR
 #
-# For every file: its objective and whether it imports (a safety game) or how it is
-# refused (the code; I0010 is "objective not supported yet", the other codes are
-# parse errors). Every safety game is then solved in both encodings (`--encoding
-# update` and `fused`) and, where examples/benchmarks/ has a hand-written psg model of
-# the same game, that model too: verdict and seconds. Release build, one helper thread
-# (PSG_THREADS=1), a time limit per run (LIMIT, default 120 s; a run still going at
-# three times the limit is killed and shown as `killed`).
+# For every file: its objective and whether it imports (a safety or reach game) or how
+# it is refused (the code; I0010 is "objective not supported yet", the other codes are
+# parse errors). Every imported game is then solved in both encodings (`--encoding
+# update` and `fused`, or those ENCODINGS names, e.g. ENCODINGS=fused) and, where
+# examples/benchmarks/ has a hand-written psg model of the same game, that model too:
+# verdict and seconds. Release build, one helper thread (PSG_THREADS=1), a time limit
+# per run (LIMIT, default 120 s; a run still going at three times the limit is killed
+# and shown as `killed`).
 #
-# usage: benches/import/run.sh DIR [DIR ...]
+# usage: [LIMIT=S] [ENCODINGS="update fused"] benches/import/run.sh DIR [DIR ...]
 set -euo pipefail
 [ $# -ge 1 ] || { echo "usage: $0 DIR [DIR ...]" >&2; exit 2; }
 dirs=()
@@ -24,9 +25,9 @@ psg=${PSG:-target/release/psg}
 [ -x "$psg" ] || cargo build --release --quiet
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-python3 - "$psg" "$out" "${LIMIT:-120}" "${dirs[@]}" <<'PY'
+python3 - "$psg" "$out" "${LIMIT:-120}" "${ENCODINGS:-update fused}" "${dirs[@]}" <<'PY'
 import json, os, re, subprocess, sys, time
-psg, out, limit, dirs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
+psg, out, limit, encodings, dirs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split(), sys.argv[5:]
 env = dict(os.environ, PSG_THREADS="1", NO_COLOR="1")
 # The hand-written psg models of the same games (examples/benchmarks/).
 hand = {
@@ -52,12 +53,15 @@ def solve(path):
         return f"killed {time.monotonic() - started:.0f}s"
     seconds = time.monotonic() - started
     try:
-        verdict = json.loads(done.stdout).get("verdict", "?")
+        report = json.loads(done.stdout)
+        verdict = report.get("verdict", "?")
+        if verdict == "inconclusive":
+            verdict += f" ({report.get('reason_kind', '?')})"
     except ValueError:
         verdict = f"exit {done.returncode}"
     return f"{verdict} {seconds:.2f}s"
-objectives, refused, safety = {}, {}, []
-print(f"{'file':44} {'objective':9} {'import':8} {'update':24} {'fused':24} hand-written psg models")
+objectives, refused, imported = {}, {}, []
+print(f"{'file':44} {'objective':9} {'import':8} " + " ".join(f"{e:36}" for e in encodings) + " hand-written psg models")
 for path in files:
     name = os.path.basename(path)[:-4]
     first = open(path, errors="replace").read().split()
@@ -68,19 +72,19 @@ for path in files:
     if done.returncode != 0:
         code = (re.findall(r"\[(I\d{4})\]", done.stderr) or [f"exit {done.returncode}"])[0]
         refused[code] = refused.get(code, 0) + 1
-        if objective == "Safety":
+        if objective in ("Safety", "Reach"):
             print(f"{name:44} {objective:9} {code:8}")
         continue
-    safety.append(name)
+    imported.append(name)
     results = []
-    for encoding in ["update", "fused"]:
+    for encoding in encodings:
         subprocess.run([psg, "import", "--encoding", encoding, path, "-o", model], check=True, env=env)
         results.append(solve(model))
     others = "; ".join(f"{m}: {solve(os.path.join('examples/benchmarks', m))}" for m in hand.get(name, []))
-    print(f"{name:44} {objective:9} {'ok':8} {results[0]:24} {results[1]:24} {others}", flush=True)
+    print(f"{name:44} {objective:9} {'ok':8} " + " ".join(f"{r:36}" for r in results) + f" {others}", flush=True)
 print()
 print(f"{len(files)} files; objectives: " + ", ".join(f"{k} {v}" for k, v in sorted(objectives.items())))
-print(f"imported: {len(safety)}; refused: " + (", ".join(f"{k} {v}" for k, v in sorted(refused.items())) or "none"))
-parsed = len(safety) + refused.get("I0010", 0)
+print(f"imported: {len(imported)}; refused: " + (", ".join(f"{k} {v}" for k, v in sorted(refused.items())) or "none"))
+parsed = len(imported) + refused.get("I0010", 0)
 print(f"parsed completely (imported, or refused only for the objective, I0010): {parsed} of {len(files)}")
 PY

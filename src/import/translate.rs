@@ -616,8 +616,8 @@ fn encoding_note(encoding: Encoding, location: &str, choice: &str) -> Vec<String
 
 /// Translates a parsed `.rpg` file into psg source (unformatted); `file_name` names
 /// the source in the header and `game_name` is the model's name. Every problem found
-/// is reported (in source order); an objective other than safety is refused (I0010)
-/// once the rest of the file is known to be good.
+/// is reported (in source order); an objective other than safety and reach is
+/// refused (I0010) once the rest of the file is known to be good.
 pub fn translate(
     file: &RpgFile,
     file_name: &str,
@@ -762,27 +762,35 @@ pub fn translate(
         diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
         return Err(diagnostics);
     };
-    if objective != Objective::Safety {
+    if !matches!(objective, Objective::Safety | Objective::Reach) {
         return Err(vec![error(
             "I0010",
-            format!("the objective `{}` is not supported yet: psg imports safety games only", objective_name.text),
+            format!(
+                "the objective `{}` is not supported yet: psg imports safety and reach games only",
+                objective_name.text
+            ),
             objective_name.span,
-            "not a safety objective",
+            "neither safety nor reach",
         )
-        .with_help("psg solves safety games (`always not`); reachability, Büchi, co-Büchi and parity objectives are not supported yet")]);
+        .with_help("psg solves safety (`always not`) and reach (`eventually`) games; Büchi, co-Büchi and parity objectives are not supported yet")]);
     }
-    Ok(Imported { source: write(&translator, &leaves, initial, file_name, game_name, encoding, names), objective })
+    Ok(Imported {
+        source: write(&translator, &leaves, initial, Written { file_name, game_name, encoding, objective }, names),
+        objective,
+    })
 }
 
-fn write(
-    translator: &Translator,
-    leaves: &[Leaf],
-    initial: usize,
-    file_name: &str,
-    game_name: &str,
+/// What the written model says beside the game: where it came from, its name, the
+/// encoding asked for and the objective.
+struct Written<'a> {
+    file_name: &'a str,
+    game_name: &'a str,
     encoding: Encoding,
-    mut names: Names,
-) -> String {
+    objective: Objective,
+}
+
+fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Written<'_>, mut names: Names) -> String {
+    let Written { file_name, game_name, encoding, objective } = written;
     let type_name = names.fresh("Location");
     let location = names.fresh("loc");
     let choice = names.fresh("choice");
@@ -791,7 +799,10 @@ fn write(
     let locations = &translator.locations;
     let inputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Input).collect();
     let outputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Output).collect();
+    // Safety: the locations of value 0 are to be avoided; reach: those of nonzero value
+    // are to be reached (rpgsolve's `extractPos`, the same set for both).
     let unsafe_locations: Vec<&Location> = locations.iter().filter(|l| l.value == 0).collect();
+    let goal_locations: Vec<&Location> = locations.iter().filter(|l| l.value != 0).collect();
 
     let mut out = String::new();
     let mut line = |text: &str| {
@@ -799,7 +810,11 @@ fn write(
         out.push('\n');
     };
     line(&format!("// Imported by `psg import` from {file_name}, a reactive program game whose objective"));
-    line("// is safety: the system wins if the game never enters a location of value 0.");
+    if objective == Objective::Reach {
+        line("// is reach: the system wins if the game enters a location of nonzero value.");
+    } else {
+        line("// is safety: the system wins if the game never enters a location of value 0.");
+    }
     line("//");
     for text in encoding_note(encoding, &location, &choice) {
         line(&format!("// {text}"));
@@ -907,15 +922,30 @@ fn write(
         }
         Encoding::Fused => block("environment", &clauses, &mut out),
     }
-    if unsafe_locations.is_empty() {
-        out.push_str("// No location has value 0: nothing is unsafe.\nalways not false\n");
-    } else {
-        let bad: Vec<Expr> = unsafe_locations
+    let at_any = |chosen: &[&Location]| -> Expr {
+        let at: Vec<Expr> = chosen
             .iter()
             .map(|l| Expr::compare(Comparison::Equal, Expr::Var(location.clone()), Expr::Var(l.psg.clone())))
             .collect();
-        let bad = if bad.len() == 1 { bad.into_iter().next().unwrap_or(Expr::Bool(false)) } else { Expr::Or(bad) };
-        out.push_str(&format!("always not {}\n", bad.to_psg()));
+        if at.len() == 1 {
+            at.into_iter().next().unwrap_or(Expr::Bool(false))
+        } else {
+            Expr::Or(at)
+        }
+    };
+    if objective == Objective::Reach {
+        // The goal counts in any state (a location changes in one move, and the state
+        // after it has the new location whoever's turn it is), the initial one too, as
+        // rpgsolve's attractor starts from the goal locations.
+        if goal_locations.is_empty() {
+            out.push_str("// No location has a nonzero value: there is nothing to reach.\neventually false\n");
+        } else {
+            out.push_str(&format!("eventually {}\n", at_any(&goal_locations).to_psg()));
+        }
+    } else if unsafe_locations.is_empty() {
+        out.push_str("// No location has value 0: nothing is unsafe.\nalways not false\n");
+    } else {
+        out.push_str(&format!("always not {}\n", at_any(&unsafe_locations).to_psg()));
     }
     out
 }
@@ -1013,6 +1043,27 @@ mod tests {
     }
 
     #[test]
+    fn a_reach_game_is_to_eventually_enter_a_location_of_nonzero_value() {
+        let reach = |locations: &str| {
+            let source = format!("type Reach\noutput x Int\n{locations}init a\ntrans a a\ntrans b b\ntrans c c\n");
+            let file = parse(&source).unwrap_or_else(|d| panic!("{d:?}"));
+            let imported = translate(&file, "t.rpg", "t", Encoding::Fused).unwrap_or_else(|d| panic!("{d:?}"));
+            assert_eq!(imported.objective, Objective::Reach);
+            imported.source
+        };
+        let model = reach("loc a 0\nloc b 1\nloc c 2\n");
+        assert!(model.ends_with("\neventually loc == b || loc == c\n"), "{model}");
+        assert!(!model.contains("always not"), "{model}");
+        assert!(
+            model.contains("// is reach: the system wins if the game enters a location of nonzero value."),
+            "{model}"
+        );
+        // The initial location counts: a goal at the start is reached at once.
+        assert!(reach("loc a 1\nloc b 0\nloc c 0\n").ends_with("\neventually loc == a\n"));
+        assert!(reach("loc a 0\nloc b 0\nloc c 0\n").ends_with("\neventually false\n"));
+    }
+
+    #[test]
     fn names_psg_reserves_or_cannot_spell_are_renamed_and_listed() {
         let source = "type Safety\ninput loc Int\noutput in-x Int\nloc init 1\nloc 2nd 0\ninit init\ntrans init sys (((in-x loc)) 2nd)\ntrans 2nd 2nd\n";
         let file = parse(source).unwrap_or_else(|d| panic!("{d:?}"));
@@ -1059,6 +1110,8 @@ mod tests {
         assert_eq!(refuse("type Safety\nloc l 1\ninit l\ntrans l l\ntrans l l\n"), ["I0004"]);
         assert_eq!(refuse("type Safety\nloc l 1\nloc m -1\ninit l\ntrans l l\n"), ["I0011"]);
         assert_eq!(refuse("type Buechi\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
+        assert_eq!(refuse("type coBuechi\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
+        assert_eq!(refuse("type Parity\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
         // Other problems are reported before the objective is refused.
         assert_eq!(refuse("type Buechi\nloc l 1\ninit m\ntrans l l\n"), ["I0005"]);
     }

@@ -109,12 +109,22 @@ fn every_import_code_has_a_bad_file_and_a_documented_row() {
 
 #[test]
 fn other_objectives_are_refused_with_exit_1_and_the_objective_named() {
+    for objective in ["Buechi", "coBuechi", "Parity"] {
+        let path = write_temp_model("import", "other.rpg", &format!("type {objective}\nloc l 1\ninit l\ntrans l l\n"));
+        let output = psg(&["import", &path.to_string_lossy()]);
+        assert_eq!(output.status.code(), Some(1), "{objective}");
+        let stderr = text(&output.stderr);
+        assert!(
+            stderr.contains("[I0010]") && stderr.contains(&format!("`{objective}` is not supported yet")),
+            "{stderr}"
+        );
+        assert!(output.stdout.is_empty());
+    }
+    // Reach games import.
     let path = write_temp_model("import", "reach.rpg", "type Reach\nloc l 1\ninit l\ntrans l l\n");
     let output = psg(&["import", &path.to_string_lossy()]);
-    assert_eq!(output.status.code(), Some(1));
-    let stderr = text(&output.stderr);
-    assert!(stderr.contains("[I0010]") && stderr.contains("`Reach` is not supported yet"), "{stderr}");
-    assert!(output.stdout.is_empty());
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    assert!(text(&output.stdout).contains("\neventually loc == l\n"), "{}", text(&output.stdout));
 }
 
 #[test]
