@@ -13,7 +13,8 @@ use crate::ir::Formula;
 
 use super::read::{formula_too_deep, formula_too_large};
 use super::{
-    Certificate, Controller, Edge, Evidence, Fact, KnowledgeNode, KnowledgeStrategy, MemoryState, ObservationKey, Reach,
+    Accelerated, Certificate, Controller, Edge, Evidence, Fact, KnowledgeNode, KnowledgeStrategy, MemoryState,
+    ObservationKey, Reach,
 };
 
 /// A certificate formula that does not check against the model.
@@ -118,11 +119,23 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
     };
     let reach = match &certificate.reach {
         None => None,
-        Some(Reach::Ranking { layers }) => Some(Reach::Ranking {
+        Some(Reach::Ranking { layers, accelerated }) => Some(Reach::Ranking {
             layers: layers
                 .iter()
                 .enumerate()
                 .map(|(index, layer)| lower(format!("reach.ranking.layers[{index}]"), layer))
+                .collect::<Result<_, _>>()?,
+            accelerated: accelerated
+                .iter()
+                .enumerate()
+                .map(|(index, layer)| {
+                    Ok(Accelerated {
+                        layer: layer.layer,
+                        bound: lower(format!("reach.ranking.accelerated[{index}].bound"), &layer.bound)?,
+                        system_decrease: layer.system_decrease.clone(),
+                        environment_decrease: layer.environment_decrease.clone(),
+                    })
+                })
                 .collect::<Result<_, _>>()?,
         }),
         Some(Reach::Trap { region, unsafe_layers }) => Some(Reach::Trap {

@@ -78,14 +78,43 @@ pub enum Reach<F = String> {
     /// Realizable, with the controller as the safety invariant W: layers L₀ ⊆ … ⊆ Lₖ
     /// of whole states, L₀ in the goal, each in W, the initial states in Lₖ, and from
     /// a non-goal state of Lᵢ outside Lᵢ₋₁ an allowed letter (system) or every move
-    /// (environment) into Lᵢ₋₁.
-    Ranking { layers: Vec<F> },
+    /// (environment) into Lᵢ₋₁, or, for an accelerated layer, into Lᵢ with its
+    /// ranking term lowered (see [`Accelerated`]).
+    Ranking {
+        layers: Vec<F>,
+        /// The layers that the symbolic engine's acceleration added in one step
+        /// (absent in a file: none).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        accelerated: Vec<Accelerated<F>>,
+    },
     /// Unrealizable: the environment's layers B₀ ⊆ … ⊆ Bₘ to the unsafe states (from a
     /// safe state of Bᵢ outside Bᵢ₋₁ every allowed letter, or some environment move,
     /// leads into Bᵢ₋₁), and a trap T that meets the initial states (or Bₘ does),
     /// has no safe goal state, and that the system leaves only into Bₘ while the
     /// environment can always stay in T or Bₘ.
     Trap { region: F, unsafe_layers: Vec<F> },
+}
+
+/// A ranking layer Lᵢ whose states need not reach Lᵢ₋₁ in one move: from a non-goal
+/// state of Lᵢ outside Lᵢ₋₁, an allowed letter (system) or every move (environment)
+/// leads into Lᵢ₋₁ or stays in Lᵢ with the ranking term `t` lowered by at least the
+/// player's decrease, and `t` is bounded below there (`bound`). Turns alternate and
+/// the two decreases add up to more than 0, so a play leaves Lᵢ ∖ Lᵢ₋₁ for Lᵢ₋₁ (or
+/// the goal) after finitely many moves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(bound(deserialize = "F: Deserialize<'de>"))]
+pub struct Accelerated<F = String> {
+    /// The layer's index in `layers`.
+    pub layer: usize,
+    /// `t >= c` (or `t > c`): the ranking term `t` is its left side minus its right
+    /// one, and the formula holds in every non-goal state of the layer outside the one
+    /// below.
+    pub bound: F,
+    /// The least amount by which a system move that stays in the layer lowers `t`, a
+    /// rational (`0`, `1`, `0.5`, `1/3`).
+    pub system_decrease: String,
+    /// The same for an environment move.
+    pub environment_decrease: String,
 }
 
 /// The evidence for one of the two verdicts.
@@ -361,8 +390,12 @@ pub enum Obligation {
     /// Reach, realizable: a layer lies in the controller's invariant (its memory states).
     RankInside { layer: usize },
     /// Reach, realizable: from a non-goal state of a layer outside the one below, an
-    /// allowed letter (system) or every move (environment) leads into the one below.
+    /// allowed letter (system) or every move (environment) leads into the one below
+    /// (or, in an accelerated layer, stays in it with its ranking term lowered).
     RankDecreases { layer: usize },
+    /// Reach, realizable: an accelerated layer's ranking term is bounded below (its
+    /// `bound` holds) in its non-goal states outside the layer below.
+    RankBounded { layer: usize },
     /// Reach, unrealizable: the trap or the last unsafe layer has an initial state.
     TrapInitial,
     /// Reach, unrealizable: no safe state of the trap is in the goal.
@@ -421,6 +454,7 @@ impl fmt::Display for Obligation {
             Obligation::RankDecreases { layer } => {
                 write!(f, "ranking layer {layer} leads into layer {}", layer.saturating_sub(1))
             }
+            Obligation::RankBounded { layer } => write!(f, "ranking layer {layer}'s term bounded below"),
             Obligation::TrapInitial => write!(f, "trap meets the initial states"),
             Obligation::TrapAvoidsGoal => write!(f, "trap avoids the goal"),
             Obligation::TrapSystem { letter } => write!(f, "letter {letter} stays in the trap"),
@@ -512,13 +546,13 @@ pub fn check(
                 "the model has a reach goal (`eventually`), and this certificate proves a safety verdict only (it has no ranking)",
             ))
         }
-        (Some(_), Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
+        (Some(_), Some(Reach::Ranking { layers, accelerated }), Evidence::Realizable { controller }) => {
             reach::full_information(game)?;
             let mut obligations = controller::check(game, controller, timeout)?;
             if certificate.dead_ends == DeadEnds::SystemLoses {
                 obligations += environment_moves(game, controller, timeout)?;
             }
-            obligations += reach::check_ranking(game, controller, layers, timeout)?;
+            obligations += reach::check_ranking(game, controller, layers, accelerated, timeout)?;
             let vacuous = initial_states_exist(game, timeout) == Some(false);
             return Ok(Accepted { obligations, vacuous });
         }
@@ -583,9 +617,9 @@ pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bo
 /// asserts that they start initial, follow the game's moves and end lost.
 pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
     match (&certificate.reach, &certificate.evidence) {
-        (Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
+        (Some(Reach::Ranking { layers, accelerated }), Evidence::Realizable { controller }) => {
             let mut queries = controller::queries(game, controller)?.queries;
-            queries.extend(reach::ranking_queries(game, controller, layers)?);
+            queries.extend(reach::ranking_queries(game, controller, layers, accelerated)?);
             return Ok(queries);
         }
         (Some(Reach::Trap { .. }), _) => {

@@ -23,14 +23,15 @@
 //!   quantifies over the next state; z3 decides it (`smt/exists.rs`), not psg's
 //!   projection.
 
+use std::collections::BTreeMap;
 use std::time::Duration;
 
 use crate::ir::rewrite::{fold_turn, shift_to_next};
-use crate::ir::{Formula, Game, Player, Time};
+use crate::ir::{Comparison, Formula, Game, Player, Rational, Term, Time};
 use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 use super::controller::{describe, Expect, Obligations, Query};
-use super::{Controller, Obligation, Rejection};
+use super::{Accelerated, Controller, Obligation, Rejection};
 
 /// `region` read over the next copy, in a state of `turn` (whose turn the successor
 /// has is known from the move).
@@ -70,17 +71,92 @@ pub fn full_information(game: &Game) -> Result<(), Rejection> {
     ))
 }
 
+/// An accelerated layer as the checker uses it: the ranking term, read from the
+/// bound's comparison, and the two decreases.
+struct Decrease<'a> {
+    bound: &'a Formula,
+    term: Term,
+    system: Rational,
+    environment: Rational,
+}
+
+/// A decrease as written in a certificate: a decimal (`1`, `0.5`) or a fraction (`1/3`).
+fn rational(text: &str) -> Option<Rational> {
+    match text.split_once('/') {
+        Some((numer, denom)) => {
+            let numer: Rational = numer.trim().parse().ok()?;
+            let denom: Rational = denom.trim().parse().ok()?;
+            numer.div(&denom)
+        }
+        None => text.trim().parse().ok(),
+    }
+}
+
+/// Reads the accelerated layers, one per layer at most, each a layer above the first,
+/// with a bound `a >= b` or `a > b` (the term `a - b`; `b <= a` and `b < a` alike) and
+/// decreases that are not negative and not both zero: otherwise a play could stay in
+/// the layer forever.
+fn decreases<'a>(
+    layers: &[Formula],
+    accelerated: &'a [Accelerated<Formula>],
+) -> Result<BTreeMap<usize, Decrease<'a>>, Rejection> {
+    let mut out = BTreeMap::new();
+    for (index, layer) in accelerated.iter().enumerate() {
+        let refuse = |why: String| {
+            Rejection::failed(
+                Obligation::WellFormed,
+                format!("accelerated layer {index} (layer {}): {why}", layer.layer),
+            )
+        };
+        if layer.layer == 0 || layer.layer >= layers.len() {
+            return Err(refuse(format!("there is no layer {} above the first ({} layers)", layer.layer, layers.len())));
+        }
+        let term = match &layer.bound {
+            Formula::Compare(Comparison::Ge | Comparison::Gt, a, b)
+            | Formula::Compare(Comparison::Le | Comparison::Lt, b, a) => {
+                Term::Add(vec![a.clone(), Term::Scale(Rational::one().neg(), Box::new(b.clone()))])
+            }
+            _ => return Err(refuse("the bound is not a comparison `t >= c` or `t > c`".to_string())),
+        };
+        let (Some(system), Some(environment)) =
+            (rational(&layer.system_decrease), rational(&layer.environment_decrease))
+        else {
+            return Err(refuse("a decrease is not a number".to_string()));
+        };
+        if system.is_negative() || environment.is_negative() || (system.is_zero() && environment.is_zero()) {
+            return Err(refuse(format!(
+                "the decreases ({system} for the system, {environment} for the environment) must not be negative, and not both 0"
+            )));
+        }
+        if out.insert(layer.layer, Decrease { bound: &layer.bound, term, system, environment }).is_some() {
+            return Err(refuse("the layer is accelerated twice".to_string()));
+        }
+    }
+    Ok(out)
+}
+
+/// `t' <= t - by` over the state (current) and its successor (next).
+fn lowered(term: &Term, by: &Rational) -> Formula {
+    let next = match shift_to_next(&Formula::Compare(Comparison::Eq, term.clone(), term.clone())) {
+        Formula::Compare(_, next, _) => next,
+        _ => term.clone(),
+    };
+    Formula::Compare(Comparison::Le, next, Term::Add(vec![term.clone(), Term::Const(by.neg())]))
+}
+
 /// The queries of a ranking beside its controller's (see the module comment).
 pub fn ranking_queries(
     game: &Game,
     controller: &Controller<Formula>,
     layers: &[Formula],
+    accelerated: &[Accelerated<Formula>],
 ) -> Result<Vec<Query>, Rejection> {
     let goal = game
         .reach_goal()
         .cloned()
         .ok_or_else(|| Rejection::failed(Obligation::WellFormed, "the model has no reach goal"))?;
     full_information(game)?;
+    let decreases = decreases(layers, accelerated)?;
     let query =
         |obligation, parts: Vec<(Formula, u32, u32)>| Query { obligation, parts, expect: Expect::Unsat, keys: None };
     let invariant = invariant(controller);
@@ -99,11 +175,27 @@ pub fn ranking_queries(
         }
         let below = &layers[layer - 1];
         let fresh = [(region.clone(), 0, 0), (below.clone().negate(), 0, 0), (goal.clone().negate(), 0, 0)];
+        let decrease = decreases.get(&layer);
+        // Where a move must go from the layer's new states (the successor's turn
+        // given): the layer below, or in an accelerated layer the layer itself with
+        // the term lowered by the mover's decrease.
+        let target = |turn: Player, by: &dyn Fn(&Decrease) -> Rational| match decrease {
+            None => next(below, turn),
+            Some(decrease) => Formula::or([
+                next(below, turn),
+                Formula::and([next(region, turn), lowered(&decrease.term, &by(decrease))]),
+            ]),
+        };
+        if let Some(decrease) = decrease {
+            let mut bounded = fresh.to_vec();
+            bounded.push((decrease.bound.clone().negate(), 0, 0));
+            queries.push(query(Obligation::RankBounded { layer }, bounded));
+        }
         // Environment turn: a move that misses the layer below.
         let mut environment = fresh.to_vec();
         environment.push((Formula::Turn(Player::Environment), 0, 0));
         environment.push((game.environment_transition(), 0, 1));
-        environment.push((next(below, Player::System).negate(), 0, 1));
+        environment.push((target(Player::System, &|d| d.environment.clone()).negate(), 0, 1));
         queries.push(query(Obligation::RankDecreases { layer }, environment));
         // System turn: every letter either not allowed or its move missing the layer
         // below (each letter's successor in a copy of its own; the move is a function
@@ -114,7 +206,7 @@ pub fn ranking_queries(
             let misses = Formula::and([
                 game.system_transition(letter),
                 game.invariant(Time::Next),
-                next(below, Player::Environment).negate(),
+                target(Player::Environment, &|d| d.system.clone()).negate(),
             ]);
             system.push((Formula::or([game.system_guards[letter].clone().negate(), misses]), 0, letter_copy(letter)));
         }
@@ -129,9 +221,10 @@ pub fn check_ranking(
     game: &Game,
     controller: &Controller<Formula>,
     layers: &[Formula],
+    accelerated: &[Accelerated<Formula>],
     timeout: Option<Duration>,
 ) -> Result<usize, Rejection> {
-    let queries = ranking_queries(game, controller, layers)?;
+    let queries = ranking_queries(game, controller, layers, accelerated)?;
     crate::smt::in_fresh_context(|| {
         let mut obligations = Obligations::new(game, timeout);
         obligations.discharge_all(&queries)?;

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::abstraction::{Interpretation, KnowledgeSet, Predicates};
 use crate::certify::{
-    Certificate, Child, ConcreteState, Controller, CounterStrategy, Edge, Evidence, Fact, KnowledgeNode,
+    Accelerated, Certificate, Child, ConcreteState, Controller, CounterStrategy, Edge, Evidence, Fact, KnowledgeNode,
     KnowledgeStrategy, MemoryState, ObservationKey, Reach, Trace, TreeNode, Turn,
 };
 use crate::game::{controller_region, CounterexampleTree, Solution};
@@ -222,7 +222,18 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
         dead_ends: certificate.dead_ends,
         evidence,
         reach: certificate.reach.as_ref().map(|reach| match reach {
-            Reach::Ranking { layers } => Reach::Ranking { layers: layers.iter().map(show).collect() },
+            Reach::Ranking { layers, accelerated } => Reach::Ranking {
+                layers: layers.iter().map(show).collect(),
+                accelerated: accelerated
+                    .iter()
+                    .map(|layer| Accelerated {
+                        layer: layer.layer,
+                        bound: show(&layer.bound),
+                        system_decrease: layer.system_decrease.clone(),
+                        environment_decrease: layer.environment_decrease.clone(),
+                    })
+                    .collect(),
+            },
             Reach::Trap { region, unsafe_layers } => {
                 Reach::Trap { region: show(region), unsafe_layers: unsafe_layers.iter().map(show).collect() }
             }

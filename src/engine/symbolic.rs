@@ -137,8 +137,10 @@ impl Engine {
                             Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
                         // A reach goal: the attractor's layers as the ranking into it.
                         if let (Some(_), Some(fixpoint)) = (self.game.reach_goal(), &self.fixpoint) {
-                            certificate =
-                                certificate.with_reach(Reach::Ranking { layers: fixpoint.ranking(&self.game) });
+                            certificate = {
+                                let (layers, accelerated) = fixpoint.ranking(&self.game);
+                                certificate.with_reach(Reach::Ranking { layers, accelerated })
+                            };
                         }
                         let checked = crate::certify::check(&self.game, &certificate, timeout);
                         Ok((certificate, checked))
@@ -268,7 +270,7 @@ impl Engine {
         let controller = Controller { initial: Vec::new(), states: Vec::new() };
         let mut certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
         if self.game.reach_goal().is_some() {
-            certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new() });
+            certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new(), accelerated: Vec::new() });
         }
         let checked = crate::certify::check(&self.game, &certificate, self.remaining());
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);

@@ -35,13 +35,16 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::time::{Duration, Instant};
 
-use crate::certify::{Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
+use crate::certify::{Accelerated, Controller, Edge, Fact, MemoryState, ObservationKey, Turn};
 use crate::ir::eval::{after_system_move, eval_formula, Valuation, Value};
 use crate::ir::rewrite::{after_updates, fold_turn, map_formula, pin_inputs, shift_to_next, Rewrite};
 use crate::ir::{EnumId, Formula, Game, Letter, Player, Sort, Time, VarId};
 use crate::smt::{simplify_in_context, Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
+mod accelerate;
 mod simplify;
+
+pub use accelerate::Acceleration;
 
 #[cfg(test)]
 mod tests;
@@ -289,9 +292,10 @@ pub struct Fixpoint {
 /// - `RS_{j+1}[τ] = S*[τ] ∧ (goal ∨ ⋁_σ guard ∧ RE_j[σ] after σ's updates)`.
 ///
 /// The layers grow; the game is won as soon as every initial state is inside, lost at
-/// a fixpoint (no new system state) without. Nothing accelerates the iteration, so a
-/// goal that takes unboundedly many rounds ends at the iteration limit, never in a
-/// verdict.
+/// a fixpoint (no new system state) without. Where the layers grow by a shift along a
+/// term, a round may instead add all further shifts at once, proved by a lemma
+/// (`accelerate.rs`); a goal that takes unboundedly many rounds otherwise ends at the
+/// iteration limit, never in a verdict.
 #[derive(Debug, Clone, Default)]
 pub struct Attractor {
     /// `RS_0, RS_1, …`.
@@ -301,6 +305,11 @@ pub struct Attractor {
     /// `Some(true)` once every initial state is inside, `Some(false)` at a fixpoint
     /// that leaves one out.
     pub decided: Option<bool>,
+    /// The rounds whose layers an acceleration lemma added (`environment[j]` and
+    /// `system[j + 1]`, keyed by `j`), with the ranking that proves them.
+    pub accelerated: BTreeMap<usize, Acceleration>,
+    /// The directions whose lemmas failed, so as not to try each again every round.
+    tried: accelerate::Tried,
 }
 
 impl Fixpoint {
@@ -505,6 +514,37 @@ impl Fixpoint {
         }
         let current = reach.system.last().cloned().unwrap_or_default();
         let letters = game.alphabet.len();
+        if let Some(last_environment) = reach.environment.last() {
+            let attracted = accelerate::Attracted {
+                game,
+                pieces,
+                goal_system,
+                goal_environment,
+                safe_system: &safe_system,
+                safe_environment: &safe_environment,
+                system: &current,
+                environment: last_environment,
+            };
+            if let Some(lemma) = accelerate::lemma(&attracted, &reach.system, &mut reach.tried, deadline)? {
+                let (environment, system, inside) = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
+                    let mut encoder = Encoder::new(game);
+                    let mut round = RoundSolver::new();
+                    let none = vec![None; letters];
+                    let system = simplified_all(&mut encoder, lemma.system, &none, deadline)?;
+                    let environment = simplified_all(&mut encoder, lemma.environment, &none, deadline)?;
+                    let inside = initial_inside(&mut round, &mut encoder, pieces, &system, &environment, deadline)?;
+                    Ok((environment, system, inside))
+                })?;
+                reach.accelerated.insert(reach.environment.len(), lemma.ranking);
+                reach.environment.push(environment);
+                reach.system.push(system);
+                if inside {
+                    reach.decided = Some(true);
+                    return Ok(RoundResult::Realizable);
+                }
+                return Ok(RoundResult::Continue);
+            }
+        }
         let (environment, system, inside, stable) = crate::smt::in_fresh_context(|| -> Result<_, Failure> {
             let mut encoder = Encoder::new(game);
             let mut round = RoundSolver::new();
@@ -532,21 +572,7 @@ impl Fixpoint {
             let none = vec![None; letters];
             let system = simplified_all(&mut encoder, system, &none, deadline)?;
             let environment = simplified_all(&mut encoder, environment, &none, deadline)?;
-            let mut inside = true;
-            for letter in 0..letters {
-                if outside(&mut round, &mut encoder, &pieces.init_system[letter], &system[letter], left())?
-                    || outside(
-                        &mut round,
-                        &mut encoder,
-                        &pieces.init_environment[letter],
-                        &environment[letter],
-                        left(),
-                    )?
-                {
-                    inside = false;
-                    break;
-                }
-            }
+            let inside = initial_inside(&mut round, &mut encoder, pieces, &system, &environment, deadline)?;
             let mut stable = true;
             if !inside {
                 for (old, new) in current.iter().zip(&system) {
@@ -617,20 +643,32 @@ impl Fixpoint {
     /// A won reach game's ranking over whole states: `L_0 = RS_0`, `L_{2j+1} = RS_j ∨
     /// RE_j` and `L_{2j+2} = RS_{j+1} ∨ RE_j` (each turn's regions grow, so the layers
     /// do): from a non-goal state of a layer that is not in the one below, the system's
-    /// move or every environment move leads into the one below. Empty before the
-    /// attractor decided.
-    pub fn ranking(&self, game: &Game) -> Vec<Formula> {
+    /// move or every environment move leads into the one below. An accelerated round j
+    /// is one layer, `RS_{j+1} ∨ RE_j`, whose moves may also stay in it with its ranking
+    /// term lowered (the second list). Empty before the attractor decided.
+    pub fn ranking(&self, game: &Game) -> (Vec<Formula>, Vec<Accelerated<Formula>>) {
         let Some(reach) = self.reach.as_ref().filter(|reach| reach.decided == Some(true)) else {
-            return Vec::new();
+            return (Vec::new(), Vec::new());
         };
         let system = |j: usize| Self::of_turn(game, Player::System, &reach.system[j]);
         let mut layers = vec![system(0)];
+        let mut accelerated = Vec::new();
         for (j, environment) in reach.environment.iter().enumerate() {
             let environment = Self::of_turn(game, Player::Environment, environment);
+            if let Some(acceleration) = reach.accelerated.get(&j) {
+                layers.push(Formula::or([system(j + 1), environment]));
+                accelerated.push(Accelerated {
+                    layer: layers.len() - 1,
+                    bound: acceleration.bound_formula(),
+                    system_decrease: acceleration.system_decrease.to_string(),
+                    environment_decrease: acceleration.environment_decrease.to_string(),
+                });
+                continue;
+            }
             layers.push(Formula::or([system(j), environment.clone()]));
             layers.push(Formula::or([system(j + 1), environment]));
         }
-        layers
+        (layers, accelerated)
     }
 
     /// A lost reach game's refutation, once the safety region contained the initial
@@ -1174,6 +1212,25 @@ fn simplified(encoder: &mut Encoder, formula: &Formula, deadline: Option<Instant
         .ok_or(Failure::TimeLimit("simplifying the winning region"))?;
     let simple = encoder.decode(&simple, 0).map_err(Failure::Unreadable)?;
     Ok(simplify::without_implied_literals(encoder, simple, deadline))
+}
+
+/// Whether every initial state lies in the attractor's regions of its turn and letter.
+fn initial_inside(
+    round: &mut RoundSolver,
+    encoder: &mut Encoder,
+    pieces: &Pieces,
+    system: &[Formula],
+    environment: &[Formula],
+    deadline: Option<Instant>,
+) -> Result<bool, Failure> {
+    for letter in 0..system.len() {
+        if outside(round, encoder, &pieces.init_system[letter], &system[letter], time_left(deadline))?
+            || outside(round, encoder, &pieces.init_environment[letter], &environment[letter], time_left(deadline))?
+        {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// Whether some initial state (of one letter) lies outside its region.

@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
-use psg::certify::{check, compare_lowerings, lower_certificate, Certificate, Controller, Evidence, Obligation, Reach};
+use psg::certify::{
+    check, compare_lowerings, lower_certificate, Accelerated, Certificate, Controller, Evidence, Obligation, Reach,
+};
 use psg::check::check_source;
 use psg::check::reference::lower_as_written;
 use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
@@ -137,9 +139,12 @@ fn the_symbolic_engine_decides_reach_avoid_with_checked_certificates() {
     let (verdict, engine) = solved(&rail_with("x == 0", "x == 6"));
     assert_eq!(verdict, "realizable");
     let certificate = engine.certificate.as_ref().expect("a certificate");
-    let Some(Reach::Ranking { layers }) = &certificate.reach else { panic!("no ranking: {:?}", certificate.reach) };
-    // Four rounds of a system and an environment move: layers 0 to 8 at least.
-    assert!(layers.len() >= 9, "{} layers", layers.len());
+    let Some(Reach::Ranking { layers, accelerated }) = &certificate.reach else {
+        panic!("no ranking: {:?}", certificate.reach)
+    };
+    // Four rounds of a system and an environment move: layers 0 to 8 at least, unless
+    // a round was accelerated (the layers' bound on x grows by one a round).
+    assert!(layers.len() >= 9 || !accelerated.is_empty(), "{} layers", layers.len());
     assert!(check(&engine.game, certificate, None).is_ok());
     // A wall at 4 cuts the way: a trap, checked.
     let (verdict, engine) = solved(&rail_with("x == 0 || x == 4", "x == 6"));
@@ -175,11 +180,21 @@ fn a_goal_the_environment_delays_forever_ends_at_the_iteration_limit_or_a_trap()
     let slow = "game slow\nenum Move { right, wait }\ninput x: real\noutput u: Move\nobserve x always\ninit x == 0\n\
                 environment {\n  when u == right: x' == x + 1 || x' == x\n  when u == wait: x' == x\n}\neventually x >= 3\n";
     assert_eq!(solved(slow).0, "unrealizable");
-    // An unbounded goal with no acceleration: every round adds one layer, and the
-    // iteration limit says so, never a verdict.
+    // An unbounded goal whose layers shift along x: acceleration adds every x below
+    // them in one round (docs/symbolic.md, "Acceleration"), and the ranking is checked.
     let far = "game far\nenum Move { right, left }\ninput x: int\noutput u: Move\nobserve x always\ninit x <= 0\n\
                environment {\n  when u == right: x' == x + 1\n  when u == left: x' == x - 1\n}\neventually x >= 10\n";
-    let mut engine = Engine::new(game(far), Limits { max_iterations: 6, ..limits() });
+    let (verdict, engine) = solved(far);
+    assert_eq!(verdict, "realizable");
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(matches!(&certificate.reach, Some(Reach::Ranking { accelerated, .. }) if !accelerated.is_empty()));
+    // Doubling a positive real: the layers x >= 10 / 2^k approach 0 and never shift by
+    // a constant, so no lemma holds; every round adds one layer, and the iteration
+    // limit says so, never a verdict.
+    let doubling = "game doubling\nenum Move { double, wait }\ninput x: real\noutput u: Move\nobserve x always\n\
+                    init x > 0\nenvironment {\n  when u == double: x' == 2 * x\n  when u == wait: x' == x\n}\n\
+                    eventually x >= 10\n";
+    let mut engine = Engine::new(game(doubling), Limits { max_iterations: 12, ..limits() });
     match engine.run() {
         Verdict::Inconclusive(reason) => assert_eq!(reason.kind(), "iteration-limit", "{reason}"),
         other => panic!("a verdict without a fixpoint: {other:?}"),
@@ -191,7 +206,7 @@ fn rail_certificate() -> (Game, Certificate<Formula>, Vec<Formula>) {
     let (verdict, engine) = solved(&rail_with("x == 0", "x == 6"));
     assert_eq!(verdict, "realizable");
     let certificate = engine.certificate.clone().expect("a certificate");
-    let Some(Reach::Ranking { layers }) = certificate.reach.clone() else { panic!("no ranking") };
+    let Some(Reach::Ranking { layers, .. }) = certificate.reach.clone() else { panic!("no ranking") };
     (engine.game, certificate, layers)
 }
 
@@ -200,26 +215,26 @@ fn the_checker_rejects_a_ranking_that_does_not_decrease() {
     let (game, certificate, layers) = rail_certificate();
     // The first and the last layer only: from x = 2 no move reaches the goal at once.
     let skipping = vec![layers[0].clone(), layers[layers.len() - 1].clone()];
-    let broken = certificate.clone().with_reach(Reach::Ranking { layers: skipping });
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: skipping, accelerated: Vec::new() });
     let rejection = check(&game, &broken, None).expect_err("layer 1 does not lead into layer 0");
     assert!(matches!(rejection.obligation(), Obligation::RankDecreases { layer: 1 }), "{rejection}");
     // Layer 1 left out: a system state of layer 2 must now move straight into the
     // goal, and its move only reaches an environment state of layer 1.
     let mut without_one = layers.clone();
     without_one.remove(1);
-    let broken = certificate.clone().with_reach(Reach::Ranking { layers: without_one });
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: without_one, accelerated: Vec::new() });
     let rejection = check(&game, &broken, None).expect_err("no letter leads into layer 0");
     assert!(matches!(rejection.obligation(), Obligation::RankDecreases { layer: 1 }), "{rejection}");
     assert!(rejection.to_string().contains("turn = system"), "{rejection}");
     // A first layer outside the goal.
     let mut wrong_goal = layers.clone();
     wrong_goal[0] = Formula::or([layers[0].clone(), layers[1].clone()]);
-    let broken = certificate.clone().with_reach(Reach::Ranking { layers: wrong_goal });
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: wrong_goal, accelerated: Vec::new() });
     let rejection = check(&game, &broken, None).expect_err("layer 0 must be goal states");
     assert!(matches!(rejection.obligation(), Obligation::RankGoal), "{rejection}");
     // A ranking that stops short of the initial states.
     let short = layers[..layers.len() - 2].to_vec();
-    let broken = certificate.with_reach(Reach::Ranking { layers: short });
+    let broken = certificate.with_reach(Reach::Ranking { layers: short, accelerated: Vec::new() });
     let rejection = check(&game, &broken, None).expect_err("x = 2 is not ranked");
     assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
 }
@@ -314,7 +329,7 @@ fn a_reach_model_without_initial_states_is_realizable_vacuously() {
     assert_eq!(verdict, "realizable");
     assert!(engine.vacuous);
     assert!(
-        matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Ranking { layers }) if layers.is_empty())
+        matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Ranking { layers, .. }) if layers.is_empty())
     );
 }
 
@@ -326,10 +341,108 @@ fn a_ranking_proves_nothing_where_the_system_cannot_see_the_state() {
     let (_, certificate, layers) = rail_certificate();
     let mut blind = Engine::new(game(&rail("").replace("observe x always", "observe x never")), limits());
     assert!(matches!(blind.run(), Verdict::Realizable));
-    let blind = blind.certificate.expect("a controller").with_reach(Reach::Ranking { layers });
+    let blind = blind.certificate.expect("a controller").with_reach(Reach::Ranking { layers, accelerated: Vec::new() });
     let rejection = check(&hidden, &blind, None).expect_err("the layers need x");
     assert!(rejection.to_string().contains("does not always see x"), "{rejection}");
     // The full-information certificate, against the game with x hidden.
     let rejection = check(&hidden, &certificate, None).expect_err("a blind robot cannot follow the layers");
     assert!(rejection.to_string().contains("does not always see x"), "{rejection}");
+}
+
+/// examples/benchmarks/reach-countdown.psg: x must reach 0 from any x >= 0, and the
+/// environment may take x down by as little as 1 a round, so the attractor grows by
+/// one value of x per round, forever.
+fn countdown() -> String {
+    std::fs::read_to_string(crate::root().join("examples/benchmarks/reach-countdown.psg")).expect("the example")
+}
+
+/// The countdown's certificate, with its accelerated layer, to break.
+fn countdown_certificate() -> (Game, Certificate<Formula>, Vec<Formula>, Vec<Accelerated<Formula>>) {
+    let (verdict, engine) = solved(&countdown());
+    assert_eq!(verdict, "realizable");
+    let certificate = engine.certificate.clone().expect("a certificate");
+    let Some(Reach::Ranking { layers, accelerated }) = certificate.reach.clone() else { panic!("no ranking") };
+    (engine.game, certificate, layers, accelerated)
+}
+
+#[test]
+fn an_unbounded_countdown_is_accelerated_into_a_checked_ranking() {
+    let (game, certificate, layers, accelerated) = countdown_certificate();
+    // A handful of rounds, not the iteration limit: the lemma added every x above the
+    // layers at once.
+    assert!(layers.len() < 20, "{} layers", layers.len());
+    let [layer] = accelerated.as_slice() else { panic!("one accelerated layer: {accelerated:?}") };
+    assert_eq!(layer.layer, layers.len() - 1, "the last layer is the accelerated one");
+    assert!(game.show(&layer.bound).to_string().starts_with("x >= "), "{}", game.show(&layer.bound));
+    assert_eq!((layer.system_decrease.as_str(), layer.environment_decrease.as_str()), ("0", "1"));
+    assert!(check(&game, &certificate, None).is_ok());
+    // Read as a plain layer (every move into the layer below), it is refused: no
+    // finite plain ranking holds every x >= 0.
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: layers.clone(), accelerated: Vec::new() });
+    let rejection = check(&game, &broken, None).expect_err("the accelerated layer read as a plain one");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { .. }), "{rejection}");
+}
+
+#[test]
+fn the_checker_rejects_an_accelerated_layer_whose_term_does_not_decrease() {
+    let (game, certificate, layers, accelerated) = countdown_certificate();
+    let model = countdown();
+    let with = |bound: &str, system: &str, environment: &str| {
+        let mut changed = accelerated.clone();
+        let scope = psg::check::ModelScope::new(&model).expect("the model checks");
+        changed[0].bound = scope.formula(bound).unwrap_or_else(|d| panic!("{bound}: {d:?}"));
+        changed[0].system_decrease = system.to_string();
+        changed[0].environment_decrease = environment.to_string();
+        certificate.clone().with_reach(Reach::Ranking { layers: layers.clone(), accelerated: changed })
+    };
+    let bound = game.show(&accelerated[0].bound).to_string();
+    // The same bound passes; a constant term never decreases.
+    assert!(check(&game, &with(&bound, "0", "1"), None).is_ok());
+    let rejection = check(&game, &with("x - x >= 0", "0", "1"), None).expect_err("x - x does not decrease");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { .. }), "{rejection}");
+    // A term that increases.
+    let rejection = check(&game, &with("-x >= -1000000", "0", "1"), None).expect_err("-x increases");
+    assert!(
+        matches!(rejection.obligation(), Obligation::RankDecreases { .. } | Obligation::RankBounded { .. }),
+        "{rejection}"
+    );
+    // A decrease the moves do not make: the environment may lower x by 1 only.
+    let rejection = check(&game, &with(&bound, "0", "2"), None).expect_err("x falls by 1, not 2");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { .. }), "{rejection}");
+    // The system's move does not lower x at all.
+    let rejection = check(&game, &with(&bound, "1", "0"), None).expect_err("the system's move keeps x");
+    assert!(matches!(rejection.obligation(), Obligation::RankDecreases { .. }), "{rejection}");
+    // A bound that does not hold where the layer adds states.
+    let rejection = check(&game, &with("x >= 1000", "0", "1"), None).expect_err("x is unbounded above");
+    assert!(matches!(rejection.obligation(), Obligation::RankBounded { .. }), "{rejection}");
+    // No decrease at all, a negative one, or one that is not a number, is not a ranking.
+    for (system, environment) in [("0", "0"), ("-1", "2"), ("one", "1")] {
+        let rejection = check(&game, &with(&bound, system, environment), None).expect_err("not well-formed");
+        assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{system}, {environment}: {rejection}");
+    }
+    // A bound that is not a comparison, or a layer that does not exist.
+    let rejection = check(&game, &with("x >= 3 && x >= 2", "0", "1"), None).expect_err("not a comparison");
+    assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
+    let mut beyond = accelerated.clone();
+    beyond[0].layer = layers.len();
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: layers.clone(), accelerated: beyond });
+    let rejection = check(&game, &broken, None).expect_err("no such layer");
+    assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
+}
+
+#[test]
+fn a_growing_attractor_whose_lemma_fails_is_not_accelerated() {
+    // From x >= 20 the environment may push x up instead: the layers grow as in the
+    // countdown up to x <= 19 and stop, and a lemma over all x >= 0 must fail there.
+    let source = countdown().replace(
+        "when u == down && x > 0:  x' <= x - 1 && x' >= 0",
+        "when u == down && x > 0:  x' <= x - 1 && x' >= 0 || x >= 20 && x' == x + 1",
+    );
+    assert_ne!(source, countdown(), "the environment's branch is in the example");
+    let (verdict, engine) = solved(&source);
+    assert_eq!(verdict, "unrealizable", "x = 20 never reaches 0");
+    assert!(matches!(&engine.certificate.as_ref().and_then(|c| c.reach.clone()), Some(Reach::Trap { .. })));
+    // From x <= 19 only, it is won, with acceleration or without.
+    let (verdict, _) = solved(&source.replace("init x >= 0", "init x >= 0 && x <= 19"));
+    assert_eq!(verdict, "realizable");
 }
