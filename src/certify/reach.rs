@@ -11,7 +11,10 @@
 //!   way in W, so safe), and from there the controller keeps it safe forever, as the
 //!   controller may start in any of its memory states. Only for games where every
 //!   input is observed always: the letter down the layers is chosen from the whole
-//!   state. All of these are
+//!   state. An *accelerated* layer (the symbolic engine's acceleration) may also be
+//!   left into itself, with its ranking term lowered by the mover's decrease, the term
+//!   bounded below on the layer's new states: the decreases add up to more than 0 over
+//!   two moves, so a play leaves it after finitely many. All of these are
 //!   quantifier-free queries ([`ranking_queries`]), so they are written as SMT-LIB too.
 //! - *Trap* (unrealizable): layers B₀ … Bₘ from which the environment forces an unsafe
 //!   state (from a safe state of Bᵢ not in Bᵢ₋₁: every allowed letter into Bᵢ₋₁, or
@@ -26,8 +29,8 @@
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use crate::ir::rewrite::{fold_turn, shift_to_next};
-use crate::ir::{Comparison, Formula, Game, Player, Rational, Term, Time};
+use crate::ir::rewrite::{fold_turn, shift_term_to_next, shift_to_next};
+use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Rational, Term, Time};
 use crate::smt::{Answer, Encoder, Phase, SmtFormula, SmtSolver};
 
 use super::controller::{describe, Expect, Obligations, Query};
@@ -118,6 +121,11 @@ fn decreases<'a>(
             }
             _ => return Err(refuse("the bound is not a comparison `t >= c` or `t > c`".to_string())),
         };
+        if reads_more_than_the_state(&layer.bound) {
+            return Err(refuse(
+                "the bound reads `turn` or a next state: its term must be over the state's variables".to_string(),
+            ));
+        }
         let (Some(system), Some(environment)) =
             (rational(&layer.system_decrease), rational(&layer.environment_decrease))
         else {
@@ -137,11 +145,45 @@ fn decreases<'a>(
 
 /// `t' <= t - by` over the state (current) and its successor (next).
 fn lowered(term: &Term, by: &Rational) -> Formula {
-    let next = match shift_to_next(&Formula::Compare(Comparison::Eq, term.clone(), term.clone())) {
-        Formula::Compare(_, next, _) => next,
-        _ => term.clone(),
-    };
-    Formula::Compare(Comparison::Le, next, Term::Add(vec![term.clone(), Term::Const(by.neg())]))
+    Formula::Compare(Comparison::Le, shift_term_to_next(term), Term::Add(vec![term.clone(), Term::Const(by.neg())]))
+}
+
+/// Whether `formula` reads `turn` or a next-state variable: a ranking term must be a
+/// function of the state's variables, as its successor's is read by renaming them
+/// (a `turn` in it would still read the state's turn).
+fn reads_more_than_the_state(formula: &Formula) -> bool {
+    let mut next = false;
+    formula.for_each_var(&mut |_, time| next |= time == Time::Next);
+    next || mentions_turn(formula)
+}
+
+fn mentions_turn(formula: &Formula) -> bool {
+    match formula {
+        Formula::Turn(_) => true,
+        Formula::Const(_) | Formula::BoolVar(..) => false,
+        Formula::Not(inner) => mentions_turn(inner),
+        Formula::And(parts) | Formula::Or(parts) => parts.iter().any(mentions_turn),
+        Formula::Implies(a, b) | Formula::Iff(a, b) => mentions_turn(a) || mentions_turn(b),
+        Formula::Ite(c, a, b) => mentions_turn(c) || mentions_turn(a) || mentions_turn(b),
+        Formula::Compare(_, a, b) => term_mentions_turn(a) || term_mentions_turn(b),
+        Formula::EnumEq(a, b) => enum_mentions_turn(a) || enum_mentions_turn(b),
+    }
+}
+
+fn term_mentions_turn(term: &Term) -> bool {
+    match term {
+        Term::Const(_) | Term::Var(..) => false,
+        Term::Add(parts) => parts.iter().any(term_mentions_turn),
+        Term::Scale(_, inner) => term_mentions_turn(inner),
+        Term::Ite(c, a, b) => mentions_turn(c) || term_mentions_turn(a) || term_mentions_turn(b),
+    }
+}
+
+fn enum_mentions_turn(term: &EnumTerm) -> bool {
+    match term {
+        EnumTerm::Value(..) | EnumTerm::Var(..) => false,
+        EnumTerm::Ite(c, a, b) => mentions_turn(c) || enum_mentions_turn(a) || enum_mentions_turn(b),
+    }
 }
 
 /// The queries of a ranking beside its controller's (see the module comment).

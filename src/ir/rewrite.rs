@@ -49,6 +49,19 @@ pub fn shift_to_next(formula: &Formula) -> Formula {
     )
 }
 
+/// `term` over current variables, read over the next copy instead.
+pub fn shift_term_to_next(term: &Term) -> Term {
+    map_term(
+        term,
+        &Rewrite {
+            rename: &|var, _| Some((var, Time::Next)),
+            enum_value: &|_| None,
+            number: &|_, _| None,
+            truth: &|_, _| None,
+        },
+    )
+}
+
 /// How [`map_formula`] rewrites variables: `rename` gives a variable (and time) its
 /// new name, `enum_value` the value an enum variable is replaced by, `number` the
 /// constant a numeric variable is replaced by, `truth` the one a Boolean variable is

@@ -30,7 +30,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::ir::linear::LinearExpr;
-use crate::ir::rewrite::{after_updates, shift_to_next};
+use crate::ir::rewrite::{after_updates, shift_term_to_next, shift_to_next};
 use crate::ir::{Comparison, Formula, Game, Rational, Term, Time, VarId};
 use crate::smt::{Answer, Encoder, SmtFormula, SmtSolver};
 
@@ -302,20 +302,12 @@ pub(super) fn lemma(
 /// `after` from the current one: a system move's substitution then rewrites only the
 /// successor's `t`, and encoding both copies as one reads `before` as the state.
 fn lowered_after(term: &Term, by: &Rational) -> Formula {
-    let before = match shift_to_next(&Formula::Compare(Comparison::Eq, term.clone(), term.clone())) {
-        Formula::Compare(_, before, _) => before,
-        _ => term.clone(),
-    };
-    Formula::Compare(Comparison::Le, term.clone(), Term::Add(vec![before, Term::Const(by.neg())]))
+    Formula::Compare(Comparison::Le, term.clone(), Term::Add(vec![shift_term_to_next(term), Term::Const(by.neg())]))
 }
 
 /// `t' <= t - by` over a state (current) and its successor (next).
 fn lowered_next(term: &Term, by: &Rational) -> Formula {
-    let next = match shift_to_next(&Formula::Compare(Comparison::Eq, term.clone(), term.clone())) {
-        Formula::Compare(_, next, _) => next,
-        _ => term.clone(),
-    };
-    Formula::Compare(Comparison::Le, next, Term::Add(vec![term.clone(), Term::Const(by.neg())]))
+    Formula::Compare(Comparison::Le, shift_term_to_next(term), Term::Add(vec![term.clone(), Term::Const(by.neg())]))
 }
 
 /// Whether the lemma holds, after shrinking it to the letters where it does: a

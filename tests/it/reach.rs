@@ -420,6 +420,11 @@ fn the_checker_rejects_an_accelerated_layer_whose_term_does_not_decrease() {
         let rejection = check(&game, &with(&bound, system, environment), None).expect_err("not well-formed");
         assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{system}, {environment}: {rejection}");
     }
+    // A term that reads the turn: its successor's value would be read with the
+    // state's turn, so it is refused.
+    let rejection =
+        check(&game, &with("(if turn == system then x else x + 1) >= 0", "0", "1"), None).expect_err("reads turn");
+    assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
     // A bound that is not a comparison, or a layer that does not exist.
     let rejection = check(&game, &with("x >= 3 && x >= 2", "0", "1"), None).expect_err("not a comparison");
     assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
