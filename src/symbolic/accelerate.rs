@@ -115,10 +115,16 @@ fn upper_bound(op: Comparison, a: &Term, b: &Term, positive: bool) -> Option<(Di
 }
 
 /// Calls `visit` on every comparison of `formula` with its polarity (true: it occurs
-/// unnegated); comparisons under `<=>` and `if` have both and are not visited.
+/// unnegated); comparisons under `<=>` and in the condition of an `if` have both and
+/// are not visited (the branches of an `if` have the polarity of the `if`: a system
+/// update's substitution leaves such `if`s in the layers).
 fn comparisons(formula: &Formula, positive: bool, visit: &mut dyn FnMut(Comparison, &Term, &Term, bool)) {
     match formula {
         Formula::Not(inner) => comparisons(inner, !positive, visit),
+        Formula::Ite(_, then, otherwise) => {
+            comparisons(then, positive, visit);
+            comparisons(otherwise, positive, visit);
+        }
         Formula::And(parts) | Formula::Or(parts) => {
             for part in parts {
                 comparisons(part, positive, visit);
@@ -129,12 +135,7 @@ fn comparisons(formula: &Formula, positive: bool, visit: &mut dyn FnMut(Comparis
             comparisons(b, positive, visit);
         }
         Formula::Compare(op, a, b) => visit(*op, a, b, positive),
-        Formula::Const(_)
-        | Formula::BoolVar(..)
-        | Formula::Turn(_)
-        | Formula::Iff(..)
-        | Formula::EnumEq(..)
-        | Formula::Ite(..) => {}
+        Formula::Const(_) | Formula::BoolVar(..) | Formula::Turn(_) | Formula::Iff(..) | Formula::EnumEq(..) => {}
     }
 }
 
@@ -203,6 +204,9 @@ fn unbounded_along(formula: &Formula, direction: &Direction, positive: bool) -> 
         Formula::And(parts) => Formula::and(parts.iter().map(|part| recurse(part, positive))),
         Formula::Or(parts) => Formula::or(parts.iter().map(|part| recurse(part, positive))),
         Formula::Implies(a, b) => Formula::Implies(Box::new(recurse(a, !positive)), Box::new(recurse(b, positive))),
+        Formula::Ite(condition, then, otherwise) => {
+            Formula::Ite(condition.clone(), Box::new(recurse(then, positive)), Box::new(recurse(otherwise, positive)))
+        }
         Formula::Compare(op, a, b) => match upper_bound(*op, a, b, positive) {
             Some((found, _)) if &found == direction => Formula::Const(positive),
             _ => formula.clone(),
@@ -469,5 +473,12 @@ mod tests {
         // stays; !(x > 4) is x <= 4, a bound on x, which goes.
         assert_eq!(unbounded_along(&at_most(4).negate(), &direction, true), at_most(4).negate());
         assert_eq!(unbounded_along(&above(4).negate(), &direction, true), Formula::Const(true));
+        // The branches of an `if` (a system update's substitution) have its polarity;
+        // its condition has both and stays.
+        let flag = Formula::BoolVar(VarId(1), Time::Current);
+        let branched = Formula::Ite(Box::new(at_most(0)), Box::new(at_most(3)), Box::new(flag.clone()));
+        let dropped = Formula::Ite(Box::new(at_most(0)), Box::new(Formula::Const(true)), Box::new(flag));
+        assert_eq!(unbounded_along(&branched, &direction, true), dropped);
+        assert_eq!(largest_bounds(&[branched]).get(&direction), Some(&Rational::from_i64(3)));
     }
 }
