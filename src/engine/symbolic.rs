@@ -141,8 +141,8 @@ impl Engine {
                             let won = || fixpoint.recurrence.as_ref().map(|nested| nested.won(&self.game));
                             match self.game.objective {
                                 Objective::Reach { .. } => {
-                                    certificate =
-                                        certificate.with_reach(Reach::Ranking { layers: fixpoint.ranking(&self.game) });
+                                    let (layers, accelerated) = fixpoint.ranking(&self.game);
+                                    certificate = certificate.with_reach(Reach::Ranking { layers, accelerated });
                                 }
                                 Objective::Buchi { .. } => {
                                     certificate =
@@ -332,7 +332,9 @@ impl Engine {
         let controller = Controller { initial: Vec::new(), states: Vec::new() };
         let mut certificate = Certificate::new(&self.game, Evidence::Realizable { controller }).reading(self.dead_ends);
         match self.game.objective {
-            Objective::Reach { .. } => certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new() }),
+            Objective::Reach { .. } => {
+                certificate = certificate.with_reach(Reach::Ranking { layers: Vec::new(), accelerated: Vec::new() })
+            }
             Objective::Buchi { .. } => certificate = certificate.with_reach(Reach::Recurrence { layers: Vec::new() }),
             Objective::CoBuchi { .. } => {
                 certificate = certificate.with_reach(Reach::Persistence { levels: Vec::new() })

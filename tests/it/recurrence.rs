@@ -233,7 +233,7 @@ fn the_checker_rejects_recurrence_layers_that_do_not_lead_back_to_the_goal() {
     let rejection = check(&game, &broken, None).expect_err("x = 2 is not ranked");
     assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
     // A reach ranking is no recurrence, nor persistence levels.
-    let broken = certificate.clone().with_reach(Reach::Ranking { layers: layers.clone() });
+    let broken = certificate.clone().with_reach(Reach::Ranking { layers: layers.clone(), accelerated: Vec::new() });
     assert!(matches!(check(&game, &broken, None).map_err(|r| r.obligation().clone()), Err(Obligation::WellFormed)));
     let broken = certificate.with_reach(Reach::Persistence { levels: layers });
     assert!(matches!(check(&game, &broken, None).map_err(|r| r.obligation().clone()), Err(Obligation::WellFormed)));
@@ -244,10 +244,10 @@ fn game_formula(game: &Game, formula: &str) -> Formula {
     let source = rail("");
     let written =
         Certificate::new(game, Evidence::Realizable { controller: Controller { initial: vec![], states: vec![] } })
-            .with_reach(Reach::Ranking { layers: vec![formula.to_string()] });
+            .with_reach(Reach::Ranking { layers: vec![formula.to_string()], accelerated: Vec::new() });
     let lowered = lower_certificate(&source, &written).unwrap_or_else(|error| panic!("{error:?}"));
     match lowered.reach {
-        Some(Reach::Ranking { mut layers }) => layers.remove(0),
+        Some(Reach::Ranking { mut layers, .. }) => layers.remove(0),
         other => panic!("{other:?}"),
     }
 }
