@@ -48,7 +48,8 @@ roots = [os.path.join(peers, "src/sweap/benchmarks/rpgsolve"),
 files = []
 for root in roots:
     if os.path.isdir(root):
-        files += sorted(os.path.join(root, name) for name in os.listdir(root) if name.endswith(".rpg"))
+        files += sorted(os.path.join(folder, name) for folder, _, names in os.walk(root)
+                        for name in names if name.endswith(".rpg"))
 if patterns:
     files = [f for f in files if any(p in f for p in patterns)]
 scratch = tempfile.mkdtemp(prefix="psg-suite-")
@@ -100,7 +101,7 @@ for line in lines:
 decided = {tool: 0 for tool in ["psg"] + tools}
 fastest, ratios, disagreements = 0, [], []
 for path in files:
-    name = os.path.basename(path)[:-4]
+    name = os.path.relpath(path, next(root for root in roots if path.startswith(root)))[:-4]
     kind = objective(path)
     imported = os.path.join(scratch, name + ".psg")
     done = subprocess.run([psg, "import", path, "-o", imported], capture_output=True, text=True, env=env)
