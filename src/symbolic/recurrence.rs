@@ -16,7 +16,8 @@
 //!   step computes `P = CPre(X_i)` once and then the inner greatest fixpoint from
 //!   `Y_0 = W`, one round per step (`E_{j+1} = W ∧ ((φ ∧ CPre(S_j)) ∨ P)`,
 //!   `S_{j+1} = W ∧ ((φ ∧ CPre(E_{j+1})) ∨ P)`), until it stops shrinking: that is
-//!   `X_{i+1}`. Won as soon as some `X_i` holds every initial state (they only grow),
+//!   `X_{i+1}` (the round that computes `P` also computes the first inner step). Won
+//!   as soon as some `X_i` holds every initial state (they only grow),
 //!   lost when `X_{i+1} = X_i` does not; the levels are the certificate.
 //!
 //! A lost game's certificate is the environment's: the complements of the regions
@@ -258,21 +259,30 @@ impl Recurrence {
                     self.inner.clear();
                     Ok(RoundResult::Continue)
                 }
-                // co-Büchi, a new outer step: P = CPre(X_i), and Y_0 = W.
-                (Kind::CoBuchi, None, _) => {
-                    let x = outer.unwrap_or_else(|| Pair {
-                        system: vec![Formula::Const(false); letters],
-                        environment: vec![Formula::Const(false); letters],
-                    });
-                    let environment = environment_pre(pieces, &mut encoder, &mut round, &x.system, deadline)?;
-                    let base =
-                        simplify(&mut encoder, Pair { system: system_pre(pieces, game, &x.environment), environment })?;
-                    self.base = Some(base);
-                    self.inner = vec![safe.clone()];
-                    Ok(RoundResult::Continue)
-                }
-                // co-Büchi, one inner round: E_{j+1} from S_j, S_{j+1} from E_{j+1}.
-                (Kind::CoBuchi, Some(base), Some(last)) => {
+                // co-Büchi: a new outer step computes P = CPre(X_i) (with Y_0 = W) and
+                // its first inner round; then one inner round per call: E_{j+1} from
+                // S_j, S_{j+1} from E_{j+1}.
+                (Kind::CoBuchi, base, last) => {
+                    let (base, last) = match (base, last) {
+                        (Some(base), Some(last)) => (base, last),
+                        (None, _) => {
+                            let x = outer.clone().unwrap_or_else(|| Pair {
+                                system: vec![Formula::Const(false); letters],
+                                environment: vec![Formula::Const(false); letters],
+                            });
+                            let environment = environment_pre(pieces, &mut encoder, &mut round, &x.system, deadline)?;
+                            let base = simplify(
+                                &mut encoder,
+                                Pair { system: system_pre(pieces, game, &x.environment), environment },
+                            )?;
+                            self.base = Some(base.clone());
+                            self.inner = vec![safe.clone()];
+                            (base, safe.clone())
+                        }
+                        (Some(_), None) => {
+                            return Err(Failure::Unreadable("a base without its first round".to_string()))
+                        }
+                    };
                     let pre = environment_pre(pieces, &mut encoder, &mut round, &last.system, deadline)?;
                     let environment = within(&safe.environment, &base.environment, and_each(goal_environment, pre));
                     let environment = simplified_all(&mut encoder, environment, &none, deadline)?;
@@ -301,7 +311,7 @@ impl Recurrence {
                     self.inner.clear();
                     Ok(RoundResult::Continue)
                 }
-                (_, Some(_), None) => Err(Failure::Unreadable("a base without its first round".to_string())),
+                (Kind::Buchi, Some(_), None) => Err(Failure::Unreadable("a base without its first round".to_string())),
             }
         })
     }

@@ -205,3 +205,55 @@ fn a_system_update_is_applied_in_the_pre_image_of_the_system_move() {
         assert!(tree.nodes[*path.last().expect("a path has nodes")].lost);
     }
 }
+
+/// The lamp the system may switch on only while it is off; while it waits the
+/// environment sets it to `OFF`.
+fn lamp(off: &str, goal: &str) -> String {
+    format!(
+        "game lamp\nenum Act {{ on, wait }}\ninput p: bool\noutput u: Act\nobserve p always\ninit !p && u == wait\n\
+         system {{\n  allow u == on when !p\n}}\nenvironment {{\n  when u == on: p'\n  when u == wait: {off}\n}}\n{goal}\n"
+    )
+}
+
+/// Rounds until the fixpoint decides, with the nested one's state.
+fn run_nested(source: &str) -> (RoundResult, Fixpoint, usize) {
+    let game = game(source);
+    let mut fixpoint = Fixpoint::new(&game);
+    for rounds in 1..=40 {
+        match fixpoint.round(&game, None).expect("a round") {
+            RoundResult::Continue => {}
+            decided => return (decided, fixpoint, rounds),
+        }
+    }
+    panic!("no verdict in 40 rounds:\n{source}");
+}
+
+#[test]
+fn the_nested_fixpoints_decide_the_lamp_and_keep_their_sets() {
+    // Büchi: relit after every time it goes out. The last attractor's layers start in
+    // the goal and end in the whole region.
+    let (result, fixpoint, _) = run_nested(&lamp("p' || !p'", "always eventually p"));
+    assert_eq!(result, RoundResult::Realizable);
+    let nested = fixpoint.recurrence.as_ref().expect("the nested fixpoint");
+    assert_eq!(nested.kind, recurrence::Kind::Buchi);
+    let game = game(&lamp("p' || !p'", "always eventually p"));
+    assert!(nested.won(&game).len() >= 2);
+    assert!(nested.lost(&game).is_empty());
+    // co-Büchi: switched off whenever the system must wait, so it never stays lit; the
+    // environment's layers are the complements of the last inner rounds.
+    let (result, fixpoint, _) = run_nested(&lamp("p' || !p'", "eventually always p"));
+    assert_eq!(result, RoundResult::Unrealizable);
+    let nested = fixpoint.recurrence.as_ref().expect("the nested fixpoint");
+    assert!(!nested.lost(&game).is_empty() && nested.won(&game).is_empty());
+    // Kept lit: the levels are the lit states, the environment's move that lights
+    // it, and the system's `on` before it; each outer step's first inner round is in
+    // the round that computes its base, so three levels take few rounds.
+    let (result, fixpoint, rounds) = run_nested(&lamp("p' == p", "eventually always p"));
+    assert_eq!(result, RoundResult::Realizable);
+    let nested = fixpoint.recurrence.as_ref().expect("the nested fixpoint");
+    assert_eq!(nested.won(&game).len(), 3, "{:?}", nested.won(&game));
+    assert!(rounds <= 9, "{rounds} rounds");
+    // A decided fixpoint answers the same again.
+    let mut again = fixpoint.clone();
+    assert_eq!(again.round(&game, None).expect("a round"), RoundResult::Realizable);
+}
