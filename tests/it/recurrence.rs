@@ -345,3 +345,29 @@ fn the_patrol_and_settle_examples_and_their_variants_get_the_verdicts_their_head
     assert_eq!(verdict, "unrealizable");
     assert!(matches!(engine.certificate.as_ref().and_then(|c| c.reach.as_ref()), Some(Reach::Departure { .. })));
 }
+
+// A persistence goal no closed region of the goal with a ranking into it proves: at
+// `a` the environment may stay forever or step once to `b`, outside the goal, from
+// where the system's `go` leads to `c` for good. `a` can be left, so it is in no
+// closed goal region, and kept, so it is in no ranking into one; the nested fixpoint
+// puts it on the level above `b`. REALIZABLE, as the explicit solver says too.
+#[test]
+fn persistence_levels_prove_a_goal_the_play_may_leave_once() {
+    let source = "game once\nenum S { a, b, c }\nenum Act { go, idle }\ninput s: S\noutput u: Act\nobserve s always\n\
+                  init s == a && u == idle\nenvironment {\n  when u == go: s == a && (s' == a || s' == b) || s == b && s' == c || s == c && s' == c\n\
+                  \x20 when u == idle: s == a && (s' == a || s' == b) || s == b && s' == b || s == c && s' == c\n}\n\
+                  eventually always s != b\n";
+    let (verdict, engine) = solved(source);
+    assert_eq!(verdict, "realizable");
+    let Some(Reach::Persistence { levels }) = engine.certificate.as_ref().and_then(|c| c.reach.clone()) else {
+        panic!("no levels")
+    };
+    assert!(levels.len() >= 3, "{levels:?}");
+    let explicit = psg::explicit::solve(&game(source), psg::explicit::Limits::default()).expect("finite");
+    assert_eq!(explicit.verdict, psg::explicit::Verdict::Realizable);
+    // The first level alone (what stays in the goal for good) misses `a`.
+    let (game, certificate) = certificate_of(source);
+    let broken = certificate.with_reach(Reach::Persistence { levels: levels[..1].to_vec() });
+    let rejection = check(&game, &broken, None).expect_err("a is not on the first level");
+    assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
+}
