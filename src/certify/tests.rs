@@ -821,3 +821,54 @@ fn a_range_guard_dropped_by_the_lowering_is_rejected() {
     let (part, _) = lowering_rejected(&game, &reference);
     assert_eq!(part, "system guard of letter inc");
 }
+
+/// The lamp the system may switch on only while it is off (`allow u == on when
+/// SWITCH`); while it waits the environment switches it as it likes.
+const LAMP: &str = "game lamp\nenum Act { on, wait }\ninput p: bool\noutput u: Act\nobserve p always\n\
+                    init !p && u == wait\nsystem {\n  allow u == on when SWITCH\n}\n\
+                    environment {\n  when u == on: p'\n  when u == wait: p' || !p'\n}\nalways eventually p\n";
+
+#[test]
+fn hand_written_recurrence_layers_are_proved_and_a_layer_outside_the_goal_is_not() {
+    let source = LAMP.replace("SWITCH", "!p");
+    let (game, certificate) = certified(&source);
+    let layers: Vec<Formula> =
+        ["p", "p || turn == environment && u == on", "p || turn == environment && u == on || turn == system && !p"]
+            .iter()
+            .map(|text| formula(&source, text))
+            .collect();
+    let written = certificate.clone().with_reach(Reach::Recurrence { layers: layers.clone() });
+    check(&game, &written, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // Everything in the first layer: a dark system state is no goal state and has no
+    // layer below.
+    let mut wrong = layers.clone();
+    wrong[0] = Formula::Const(true);
+    let broken = certificate.clone().with_reach(Reach::Recurrence { layers: wrong });
+    assert_eq!(rejected(&game, &broken), Obligation::Recurs { layer: 0 });
+    // The middle layer left out: `on` from the dark does not light the lamp at once.
+    let broken = certificate.with_reach(Reach::Recurrence { layers: vec![layers[0].clone(), layers[2].clone()] });
+    assert_eq!(rejected(&game, &broken), Obligation::Recurs { layer: 1 });
+}
+
+#[test]
+fn hand_written_avoidance_levels_refute_recurrence_only_where_the_system_cannot_leave() {
+    let never = LAMP.replace("SWITCH", "false");
+    let level = "!p && (turn == system || u == wait)";
+    let written = |source: &str| {
+        Certificate::<Formula>::new(
+            &game(source),
+            Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
+        )
+        .with_reach(Reach::Avoidance { unsafe_layers: vec![], levels: vec![formula(source, level)] })
+    };
+    let game_never = game(&never);
+    check(&game_never, &written(&never), None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // Where the system may switch the lamp on, its `on` leaves the level.
+    let switchable = LAMP.replace("SWITCH", "!p");
+    assert_eq!(rejected(&game(&switchable), &written(&switchable)), Obligation::EnvironmentKeeps { level: 0 });
+    // The level with the environment states after `on` too: the environment cannot
+    // keep those dark.
+    let wide =
+        written(&never).with_reach(Reach::Avoidance { unsafe_layers: vec![], levels: vec![formula(&never, "!p")] });
+    assert_eq!(rejected(&game_never, &wide), Obligation::EnvironmentKeeps { level: 0 });
+}
