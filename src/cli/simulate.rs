@@ -128,7 +128,7 @@ pub fn simulate(args: &Args) -> ExitCode {
                 outln!("{}: unrealizable; the counterexample has no run to replay", args.file.display())
             }
             None if !game.is_safety() => outln!(
-                "{}: realizable; the certificate's controller against the game (it keeps the play safe; the ranking that meets the {} goal is not simulated)",
+                "{}: realizable; the certificate's controller against the game (it keeps the play safe; the strategy down its ranking or layers, which meets the {} goal, is not simulated)",
                 args.file.display(),
                 game.objective.name()
             ),

@@ -371,3 +371,13 @@ fn persistence_levels_prove_a_goal_the_play_may_leave_once() {
     let rejection = check(&game, &broken, None).expect_err("a is not on the first level");
     assert!(matches!(rejection.obligation(), Obligation::RankInitial), "{rejection}");
 }
+
+#[test]
+fn psg_simulate_says_it_runs_the_safety_controller_of_a_recurrence_game() {
+    // The certificate's controller keeps the play in W; the layers' strategy that
+    // recharges is not what it runs, and the output says so instead of counting visits.
+    let output = crate::psg(&["simulate", "examples/patrol.psg", "--steps", "4"]);
+    assert_eq!(output.status.code(), Some(0), "{}", crate::text(&output.stderr));
+    let text = crate::text(&output.stdout);
+    assert!(text.contains("which meets the Büchi goal, is not simulated"), "{text}");
+}
