@@ -301,8 +301,9 @@ pub fn document(analysis: &Analysis, offset: usize) -> Completions {
         for word in DECLARATIONS {
             completions.candidates.push(keyword(word, 0));
         }
-        completions.candidates.push(keyword("always not", 0));
-        completions.candidates.push(keyword("eventually", 0));
+        for goal in ["always not", "eventually", "always eventually", "eventually always"] {
+            completions.candidates.push(keyword(goal, 0));
+        }
         return completions;
     }
     let place = match in_declaration.first() {
@@ -646,11 +647,22 @@ mod tests {
 
     #[test]
     fn a_reach_goal_is_offered_and_completes_as_a_state_formula() {
-        let text = format!("{MODEL}ev");
-        assert_eq!(labels_at(&text, &text), ["eventually"]);
         let text = MODEL.replace("always not x >= 9", "eventually u == ");
         let labels = labels_at(&text, "eventually u == ");
         assert!(labels.contains(&"right".to_string()), "{labels:?}");
+    }
+
+    #[test]
+    fn buchi_and_co_buchi_goals_are_offered_and_complete_as_state_formulas() {
+        let text = format!("{MODEL}al");
+        assert_eq!(labels_at(&text, &text), ["always not", "always eventually"]);
+        let text = format!("{MODEL}ev");
+        assert_eq!(labels_at(&text, &text), ["eventually", "eventually always"]);
+        for goal in ["always eventually", "eventually always"] {
+            let text = MODEL.replace("always not x >= 9", &format!("{goal} u == "));
+            let labels = labels_at(&text, &format!("{goal} u == "));
+            assert!(labels.contains(&"right".to_string()), "{goal}: {labels:?}");
+        }
     }
 
     #[test]
