@@ -157,6 +157,9 @@ impl miette::Diagnostic for Inconclusive {
             Inconclusive::CounterexampleTooLarge(_) => {
                 "the environment's winning strategy is too large to certify; a smaller instance of the model may show the same loss"
             }
+            Inconclusive::LassoUnconfirmed { .. } => {
+                "abstraction refinement proves a reach game lost only where every branch of the environment's strategy ends unsafe; with every input observed always the symbolic engine decides it (`--engine symbolic`)"
+            }
             Inconclusive::Internal(_) => "a bug in psg: please report it with the model",
             // A reason added to the engine later gets no hint until one is written here
             // (so that adding one does not break this module).

@@ -288,13 +288,18 @@ impl Predicates {
         atoms_of(formula).iter().filter(|atom| self.add_atom(atom, origin.clone())).count()
     }
 
-    /// The initial predicates: the atoms of the specs, of the sensor model (input
+    /// The initial predicates: the atoms of the specs and of a reach goal, of the sensor model (input
     /// sensors and predicate sensors), of the system guards, `u == σ` for each value
     /// of each output, the turn, and then the atoms of the model's `hint` lines.
     pub fn initial(game: &Game) -> Predicates {
         let mut predicates = Predicates { unread: unread_inputs(game), ..Predicates::over(game) };
         for spec in &game.specs {
             predicates.add_atoms_of(spec, Origin::Initial);
+        }
+        // A reach goal's atoms, so that whether a knowledge set lies in the goal is a
+        // function of its bit vectors (`game::goal_sets`).
+        if let Some(goal) = game.reach_goal() {
+            predicates.add_atoms_of(goal, Origin::Initial);
         }
         for sensor in &game.sensors {
             predicates.add_atoms_of(&sensor.condition, Origin::Initial);

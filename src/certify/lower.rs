@@ -125,6 +125,7 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
                 .map(|(index, layer)| lower(format!("reach.ranking.layers[{index}]"), layer))
                 .collect::<Result<_, _>>()?,
         }),
+        Some(Reach::MemoryRanks { ranks }) => Some(Reach::MemoryRanks { ranks: ranks.clone() }),
         Some(Reach::Trap { region, unsafe_layers }) => Some(Reach::Trap {
             region: lower("reach.trap.region".to_string(), region)?,
             unsafe_layers: unsafe_layers

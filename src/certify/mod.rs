@@ -28,6 +28,7 @@ pub mod knowledge;
 mod lower;
 mod lowering;
 mod observation;
+pub mod ranked;
 pub mod reach;
 pub mod read;
 pub mod smtlib;
@@ -86,6 +87,11 @@ pub enum Reach<F = String> {
     /// has no safe goal state, and that the system leaves only into Bₘ while the
     /// environment can always stay in T or Bₘ.
     Trap { region: F, unsafe_layers: Vec<F> },
+    /// Realizable under partial information: a rank per memory state of the
+    /// controller (`null` for a state met only after the goal), the initial keys
+    /// selecting ranked states, rank-0 states inside the goal, and every successor of
+    /// a state of rank r > 0 of rank below r ([`ranked`]).
+    MemoryRanks { ranks: Vec<Option<usize>> },
 }
 
 /// The evidence for one of the two verdicts.
@@ -376,6 +382,13 @@ pub enum Obligation {
     /// Reach, unrealizable: from a safe state of an unsafe layer outside the one below,
     /// every allowed letter (system) or some move (environment) leads into the one below.
     UnsafeLayer { layer: usize },
+    /// Reach, realizable (memory ranks): an initial key selects a ranked memory state.
+    MemoryRankInitial { edge: usize },
+    /// Reach, realizable (memory ranks): a memory state of rank 0 lies in the goal.
+    MemoryRankGoal { state: usize },
+    /// Reach, realizable (memory ranks): successor key `edge` of a memory state of rank
+    /// r > 0 selects a memory state of rank below r.
+    MemoryRankFalls { state: usize, edge: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -420,6 +433,11 @@ impl fmt::Display for Obligation {
             Obligation::RankInside { layer } => write!(f, "ranking layer {layer} inside the controller's invariant"),
             Obligation::RankDecreases { layer } => {
                 write!(f, "ranking layer {layer} leads into layer {}", layer.saturating_sub(1))
+            }
+            Obligation::MemoryRankInitial { edge } => write!(f, "initial key {edge} selects a ranked memory state"),
+            Obligation::MemoryRankGoal { state } => write!(f, "memory state {state} of rank 0 in the goal"),
+            Obligation::MemoryRankFalls { state, edge } => {
+                write!(f, "successor key {edge} of memory state {state} selects a lower rank")
             }
             Obligation::TrapInitial => write!(f, "trap meets the initial states"),
             Obligation::TrapAvoidsGoal => write!(f, "trap avoids the goal"),
@@ -522,6 +540,16 @@ pub fn check(
             let vacuous = initial_states_exist(game, timeout) == Some(false);
             return Ok(Accepted { obligations, vacuous });
         }
+        // Partial information: the controller's memory states are the ranking.
+        (Some(_), Some(Reach::MemoryRanks { ranks }), Evidence::Realizable { controller }) => {
+            let mut obligations = controller::check(game, controller, timeout)?;
+            if certificate.dead_ends == DeadEnds::SystemLoses {
+                obligations += environment_moves(game, controller, timeout)?;
+            }
+            obligations += ranked::check(game, controller, ranks, timeout)?;
+            let vacuous = initial_states_exist(game, timeout) == Some(false);
+            return Ok(Accepted { obligations, vacuous });
+        }
         (
             Some(_),
             Some(Reach::Trap { region, unsafe_layers }),
@@ -586,6 +614,11 @@ pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<co
         (Some(Reach::Ranking { layers }), Evidence::Realizable { controller }) => {
             let mut queries = controller::queries(game, controller)?.queries;
             queries.extend(reach::ranking_queries(game, controller, layers)?);
+            return Ok(queries);
+        }
+        (Some(Reach::MemoryRanks { ranks }), Evidence::Realizable { controller }) => {
+            let mut queries = controller::queries(game, controller)?.queries;
+            queries.extend(ranked::queries(game, controller, ranks)?.0);
             return Ok(queries);
         }
         (Some(Reach::Trap { .. }), _) => {

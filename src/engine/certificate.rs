@@ -65,6 +65,14 @@ pub fn controller(
     Some(Controller { initial, states })
 }
 
+/// In a reach game, the rank of each memory state of [`controller`] (in its order): the
+/// set's rank in the system's attractor of the goal sets, `None` for a set outside it,
+/// which the controller meets only after a goal set. `None` for a safety game.
+pub fn memory_ranks(abstract_game: &AbstractGame, solution: &Solution) -> Option<Vec<Option<usize>>> {
+    let goal_rank = solution.goal_rank.as_ref()?;
+    Some(controller_region(abstract_game, solution).into_iter().map(|id| goal_rank[id]).collect())
+}
+
 /// The observation key of a knowledge set: which sensors report, what the predicate
 /// sensors read, and the values of the predicates the system sees, as the abstraction
 /// computes them for the set's bit vectors (all of which look the same).
@@ -226,6 +234,7 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
             Reach::Trap { region, unsafe_layers } => {
                 Reach::Trap { region: show(region), unsafe_layers: unsafe_layers.iter().map(show).collect() }
             }
+            Reach::MemoryRanks { ranks } => Reach::MemoryRanks { ranks: ranks.clone() },
         }),
     }
 }

@@ -102,6 +102,10 @@ pub fn tree_dot(game: &Game, abstract_game: &AbstractGame, tree: &Counterexample
                 label.push_str("\nno move");
                 attributes.push_str(", color=red, fontcolor=red");
             }
+            Some(LeafKind::Loop(ancestor)) => {
+                label.push_str(&format!("\nloop to n{ancestor}"));
+                attributes.push_str(", color=orange, fontcolor=orange");
+            }
             None => {}
         }
         let shape = match player {

@@ -11,6 +11,7 @@ mod auto;
 pub mod certificate;
 pub mod dead_ends;
 pub mod export;
+mod reach;
 mod symbolic;
 
 pub use auto::{HandOver, Schedule, AUTO_SLICE, AUTO_STATES, PROBE_STATES};
@@ -145,6 +146,11 @@ pub enum Inconclusive {
     /// The engine that ran cannot solve the game's objective (abstraction refinement and
     /// a reach goal): a limit of psg's, never a property of the game.
     UnsupportedObjective { engine: &'static str, objective: &'static str },
+    /// In a reach game, the environment's abstract strategy keeps the play out of the
+    /// goal along loops of knowledge sets (`loops` of the tree's `branches` end in one),
+    /// and the tree's finite part is feasible: whether a loop is a concrete play that
+    /// never reaches the goal is not decided, so there is no verdict.
+    LassoUnconfirmed { loops: usize, branches: usize },
     /// A bug of psg's, in words.
     Internal(String),
 }
@@ -169,6 +175,7 @@ impl Inconclusive {
             Inconclusive::CertificateRejected { .. } => "certificate-rejected",
             Inconclusive::CounterexampleTooLarge(_) => "counterexample-too-large",
             Inconclusive::UnsupportedObjective { .. } => "unsupported-objective",
+            Inconclusive::LassoUnconfirmed { .. } => "lasso-unconfirmed",
             Inconclusive::Internal(_) => "internal-error",
         }
     }
@@ -224,6 +231,10 @@ impl std::fmt::Display for Inconclusive {
                 }
                 Ok(())
             }
+            Inconclusive::LassoUnconfirmed { loops, branches } => write!(
+                f,
+                "the environment wins the abstract reach game by keeping the play out of the goal: {loops} of its tree's {branches} branch(es) go round a loop of knowledge sets, the tree's finite part is feasible, and whether a loop is a concrete play that never reaches the goal is not confirmed"
+            ),
             Inconclusive::Internal(what) => write!(f, "internal error: {what}"),
         }
     }
@@ -513,11 +524,16 @@ impl Engine {
         if self.method == Method::Symbolic {
             return self.symbolic_step(iteration, deadline);
         }
-        // The abstraction's game is a safety game: it would ignore the goal.
-        if self.game.reach_goal().is_some() {
-            let reason = Inconclusive::UnsupportedObjective { engine: "cegar", objective: "reach" };
-            return self.finish(iteration, Verdict::Inconclusive(reason));
-        }
+        // A reach goal over the predicates (its atoms are initial predicates): whether a
+        // knowledge set lies surely in it is then read off its bit vectors.
+        let goal = match self.game.reach_goal().map(|goal| self.predicates.translate(goal)) {
+            None => None,
+            Some(Some(goal)) => Some(goal),
+            Some(None) => {
+                let reason = Inconclusive::Internal("the reach goal is not over the predicates".to_string());
+                return self.finish(iteration, Verdict::Inconclusive(reason));
+            }
+        };
 
         // 1. Abstraction.
         let started = Instant::now();
@@ -538,7 +554,12 @@ impl Engine {
                 if let Some(progress) = progress {
                     progress.update(|status| status.knowledge_sets = Some(partial.sets.len()));
                 }
-                crate::game::demand(partial, whole_game)
+                match &goal {
+                    Some(goal) => {
+                        crate::game::demand_reach(partial, &crate::game::goal_sets(partial, goal), whole_game)
+                    }
+                    None => crate::game::demand(partial, whole_game),
+                }
             })?;
             Ok::<_, AbstractionError>((built, abstractor.interpretation().clone()))
         });
@@ -567,7 +588,10 @@ impl Engine {
 
         // 2. Solving the finite game.
         let started = Instant::now();
-        let solution = solve(&abstract_game);
+        let solution = match &goal {
+            Some(goal) => crate::game::solve_reach(&abstract_game, &crate::game::goal_sets(&abstract_game, goal)),
+            None => solve(&abstract_game),
+        };
         // Solving the finite game makes no solver calls.
         iteration.costs.solving = PhaseCost { seconds: started.elapsed().as_secs_f64(), solver_calls: 0 };
         iteration.winner = Some(solution.winner);
@@ -576,8 +600,13 @@ impl Engine {
             let started = Instant::now();
             let calls = solver_calls(Phase::Verification);
             let controller = certificate::controller(game, predicates, &abstract_game, &solution);
+            let ranks = certificate::memory_ranks(&abstract_game, &solution);
             let certified = controller.map(|controller| {
-                let certificate = Certificate::new(game, Evidence::Realizable { controller }).reading(dead_ends);
+                let mut certificate = Certificate::new(game, Evidence::Realizable { controller }).reading(dead_ends);
+                // A reach game's controller carries its memory states' ranks.
+                if let Some(ranks) = ranks {
+                    certificate = certificate.with_reach(crate::certify::Reach::MemoryRanks { ranks });
+                }
                 let checked = crate::certify::check(game, &certificate, timeout);
                 (certificate, checked)
             });
@@ -617,7 +646,10 @@ impl Engine {
             return iteration;
         }
 
-        // 3. Analysis of the counterexample tree.
+        // 3. Analysis of the counterexample tree; a reach game's is a tree of lassos.
+        if goal.is_some() {
+            return self.reach_counterexample(iteration, abstract_game, interpretation, solution, timeout);
+        }
         let root = abstract_game.initial.iter().copied().find(|id| solution.rank[*id].is_some()).unwrap_or(0);
         let size = CounterexampleTree::size_of(&abstract_game, &solution, root);
         let mut search_cost = PhaseCost::default();
@@ -745,8 +777,16 @@ impl Engine {
         }
         self.last_game = Some(abstract_game);
         self.last_solution = Some(solution);
-        let tree_for_certificate = tree.clone();
         self.last_tree = Some(tree);
+        self.analysed(iteration, analysis, partial_tree.then_some(size))
+    }
+
+    /// The end of an iteration whose counterexample tree ([`Engine::last_tree`], in
+    /// [`Engine::last_game`]) was analysed: the unrealizable verdict with its
+    /// certificate, new predicates, or why neither. `too_large` is the size of the
+    /// whole tree when only a path of it was analysed.
+    fn analysed(&mut self, mut iteration: Iteration, analysis: Analysis, too_large: Option<usize>) -> Iteration {
+        let tree_for_certificate = self.last_tree.clone().unwrap_or(CounterexampleTree { nodes: Vec::new() });
         match analysis {
             Analysis::Genuine(witness) => {
                 let started = Instant::now();
@@ -788,7 +828,7 @@ impl Engine {
                         iteration.added.push(self.predicates.len() - 1);
                     }
                 }
-                if iteration.added.is_empty() && partial_tree {
+                if let (true, Some(size)) = (iteration.added.is_empty(), too_large) {
                     return self.finish(iteration, Verdict::Inconclusive(Inconclusive::CounterexampleTooLarge(size)));
                 }
                 if iteration.added.is_empty() {

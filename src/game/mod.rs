@@ -1,7 +1,12 @@
 //! Solving the finite abstract safety game: the environment's attractor of the unsafe
 //! knowledge sets with ranks, the system's memoryless strategy on the rest, and, when
 //! the environment wins, its rank-decreasing strategy unfolded into the abstract
-//! counterexample tree (ACT) of the paper.
+//! counterexample tree (ACT) of the paper. The reach game (`eventually φ`) is in
+//! `reach`.
+
+mod reach;
+
+pub use reach::{demand_reach, goal_sets, solve_reach};
 
 use crate::abstraction::AbstractGame;
 use crate::ir::Player;
@@ -23,11 +28,20 @@ pub struct Solution {
     /// For system sets outside the attractor: the index (into the set's moves) of the
     /// move the controller takes, the first whose successors all stay outside.
     pub strategy: Vec<Option<usize>>,
+    /// In a reach game (`game::solve_reach`): the system's rank of each set, `Some(k)`
+    /// when it forces a set surely in the goal within k rounds, staying safe. `None`
+    /// for a safety game.
+    pub goal_rank: Option<Vec<Option<usize>>>,
 }
 
 impl Solution {
+    /// Whether the system wins from set `id`: outside the environment's attractor in a
+    /// safety game, inside its own attractor of the goal in a reach game.
     pub fn winning_for_system(&self, id: usize) -> bool {
-        self.rank[id].is_none()
+        match &self.goal_rank {
+            Some(goal_rank) => goal_rank[id].is_some(),
+            None => self.rank[id].is_none(),
+        }
     }
 }
 
@@ -84,7 +98,7 @@ pub fn solve(game: &AbstractGame) -> Solution {
         })
         .collect();
     let winner = if game.initial.iter().all(|id| rank[*id].is_none()) { Winner::System } else { Winner::Environment };
-    Solution { rank, winner, strategy }
+    Solution { rank, winner, strategy, goal_rank: None }
 }
 
 /// The sets the controller can reach: from the initial sets, the chosen move at system
@@ -154,6 +168,10 @@ pub enum LeafKind {
     Unsafe,
     /// A system set where no letter is allowed.
     NoMove,
+    /// In a reach game's tree (`CounterexampleTree::build_lasso`): the set of the
+    /// ancestor node given, so the branch can go round forever without the goal; the
+    /// abstraction alone cannot say whether a concrete play does.
+    Loop(usize),
 }
 
 /// The abstract counterexample tree: the environment's strategy from one losing

@@ -855,6 +855,9 @@ impl Session {
         match node.leaf {
             Some(LeafKind::Unsafe) => text.push_str(", leaf: unsafe"),
             Some(LeafKind::NoMove) => text.push_str(", leaf: no move for the system"),
+            Some(LeafKind::Loop(ancestor)) => {
+                let _ = write!(text, ", leaf: repeats the set of node {ancestor} (a loop without the goal)");
+            }
             None => {
                 let children: Vec<String> = node.children.iter().map(|c| c.to_string()).collect();
                 let _ = write!(text, ", children {}", children.join(", "));

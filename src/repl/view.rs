@@ -247,9 +247,10 @@ pub fn tree_text(
             String::new()
         };
         let leaf = match tree_node.leaf {
-            Some(LeafKind::Unsafe) => "  UNSAFE",
-            Some(LeafKind::NoMove) => "  NO MOVE",
-            None => "",
+            Some(LeafKind::Unsafe) => "  UNSAFE".to_string(),
+            Some(LeafKind::NoMove) => "  NO MOVE".to_string(),
+            Some(LeafKind::Loop(ancestor)) => format!("  LOOP to n{ancestor}"),
+            None => String::new(),
         };
         let _ = writeln!(
             out,

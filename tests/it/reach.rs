@@ -78,14 +78,15 @@ fn fmt_prints_eventually_back_and_keeps_the_game() {
 }
 
 #[test]
-fn abstraction_refinement_refuses_a_reach_goal_with_a_typed_reason() {
+fn abstraction_refinement_decides_a_reach_goal_with_a_ranked_controller() {
     let mut engine = Engine::new(game(&rail("eventually x == 6")), limits());
     assert_eq!(engine.choose(EngineChoice::Cegar), Ok(Method::Cegar));
-    match engine.run() {
-        Verdict::Inconclusive(reason) => assert_eq!(reason.kind(), "unsupported-objective", "{reason}"),
-        other => panic!("a verdict abstraction refinement cannot prove: {other:?}"),
-    }
-    assert!(engine.certificate.is_none());
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Realizable), "{verdict:?}");
+    // The controller's memory states carry the ranking, checked again here.
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(matches!(certificate.reach, Some(Reach::MemoryRanks { .. })), "{:?}", certificate.reach);
+    assert!(check(&engine.game, certificate, None).is_ok());
 }
 
 #[test]
@@ -94,11 +95,15 @@ fn auto_picks_the_symbolic_engine_for_reach_without_the_safety_probe() {
     assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Symbolic));
     assert!(!engine.probe, "the probe is abstraction refinement, which ignores the goal");
     assert_eq!(engine.method, Method::Symbolic);
-    // With x hidden, auto falls back to abstraction refinement, which refuses.
-    let hidden = rail("eventually x == 6").replace("observe x always", "observe x never");
+    // With x hidden, auto picks abstraction refinement, which now solves reach games
+    // (`tests/it/lasso.rs`); it is not refused.
+    let hidden = rail("eventually x == 6").replace("observe x always", "observe x when x >= 5");
     let mut engine = Engine::new(game(&hidden), limits());
     assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Cegar));
-    assert!(matches!(engine.run(), Verdict::Inconclusive(reason) if reason.kind() == "unsupported-objective"));
+    match engine.run() {
+        Verdict::Realizable => assert!(engine.certificate.is_some()),
+        other => panic!("the robot moves right four times and stops at x = 6 once it sees x: {other:?}"),
+    }
 }
 
 #[test]
