@@ -15,6 +15,7 @@ mod hostile;
 mod import;
 mod knowledge;
 mod language;
+mod lasso;
 mod lean;
 mod limits;
 mod lowering;

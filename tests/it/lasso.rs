@@ -1,0 +1,180 @@
+//! Reach-avoid (`eventually φ`) under partial information, decided by abstraction
+//! refinement (issue 27): a realizable verdict's certificate is the controller with a
+//! rank per memory state, checked from the model alone and rejected when corrupted;
+//! an environment win is a tree of lassos that ends inconclusive (`lasso-unconfirmed`)
+//! when its loops are feasible, never a guessed unrealizable.
+
+use std::time::Duration;
+
+use psg::certify::{check, Certificate, Evidence, Obligation, Reach};
+use psg::check::check_source;
+use psg::engine::{Engine, EngineChoice, Limits, Method, Verdict};
+use psg::ir::{Formula, Game};
+
+use super::{psg, root, text, write_temp_model};
+
+fn game(source: &str) -> Game {
+    check_source(source).1.game.unwrap_or_else(|| panic!("does not check:\n{source}"))
+}
+
+fn limits() -> Limits {
+    Limits { max_iterations: 60, timeout: Some(Duration::from_secs(120)), max_states: 100_000 }
+}
+
+fn example() -> String {
+    std::fs::read_to_string(root().join("examples/reach_hidden.psg")).expect("the example")
+}
+
+/// The example solved by the engine `auto` picks (abstraction refinement: x is hidden
+/// far from the dock), with its certificate and memory ranks.
+fn solved_example() -> (Game, Certificate<Formula>, Vec<Option<usize>>) {
+    let mut engine = Engine::new(game(&example()), limits());
+    assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Cegar));
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Realizable), "{verdict:?}");
+    let certificate = engine.certificate.clone().expect("a certificate");
+    let Some(Reach::MemoryRanks { ranks }) = certificate.reach.clone() else {
+        panic!("no memory ranks: {:?}", certificate.reach)
+    };
+    (engine.game, certificate, ranks)
+}
+
+#[test]
+fn the_hidden_dock_is_reached_with_a_ranked_controller_the_checker_accepts() {
+    let (game, certificate, ranks) = solved_example();
+    let accepted = check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    assert!(!accepted.vacuous);
+    // Some memory state is past the goal or in it, and the initial one has the most.
+    assert!(ranks.contains(&Some(0)), "{ranks:?}");
+    assert!(ranks.iter().flatten().max() > Some(&4), "the dock is five cells away: {ranks:?}");
+}
+
+/// The memory state of `ranks` with the highest rank, and one of its successors.
+fn highest(certificate: &Certificate<Formula>, ranks: &[Option<usize>]) -> (usize, usize) {
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("no controller") };
+    let (state, _) = ranks.iter().enumerate().max_by_key(|(_, rank)| **rank).expect("a rank");
+    (state, controller.states[state].successors[0].state)
+}
+
+#[test]
+fn the_checker_rejects_a_rank_that_does_not_fall_and_a_rank_0_state_outside_the_goal() {
+    let (game, certificate, ranks) = solved_example();
+    let with = |ranks: Vec<Option<usize>>| certificate.clone().with_reach(Reach::MemoryRanks { ranks });
+    // The successor of the highest state gets its rank: no longer below it.
+    let (state, successor) = highest(&certificate, &ranks);
+    let mut flat = ranks.clone();
+    flat[successor] = flat[state];
+    let rejection = check(&game, &with(flat), None).expect_err("the rank does not fall");
+    assert!(
+        matches!(rejection.obligation(), Obligation::MemoryRankFalls { state: s, .. } if *s == state),
+        "{rejection}"
+    );
+    // A memory state far from the dock claimed to be in the goal.
+    let mut early = ranks.clone();
+    early[state] = Some(0);
+    let rejection = check(&game, &with(early), None).expect_err("x = 2 is not the dock");
+    assert!(matches!(rejection.obligation(), Obligation::MemoryRankGoal { state: s } if *s == state), "{rejection}");
+    assert!(rejection.to_string().contains("x = "), "a state is named: {rejection}");
+    // The initial memory state without a rank.
+    let Evidence::Realizable { controller } = &certificate.evidence else { panic!("no controller") };
+    let mut unranked = ranks.clone();
+    unranked[controller.initial[0].state] = None;
+    let rejection = check(&game, &with(unranked), None).expect_err("the start must be ranked");
+    assert!(matches!(rejection.obligation(), Obligation::MemoryRankInitial { edge: 0 }), "{rejection}");
+    // One rank short, and no ranks at all (a safety controller).
+    let rejection = check(&game, &with(ranks[1..].to_vec()), None).expect_err("a rank per memory state");
+    assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
+    let mut safety_only = certificate.clone();
+    safety_only.reach = None;
+    assert!(check(&game, &safety_only, None).is_err());
+    // The ranks as found are accepted: the corruptions above are what was rejected.
+    assert!(check(&game, &with(ranks), None).is_ok());
+}
+
+#[test]
+fn a_saved_ranked_certificate_is_checked_again_and_written_as_smt_lib() {
+    let dir = std::env::temp_dir().join(format!("psg-lasso-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let (certificate, smt) = (dir.join("dock.json"), dir.join("smt"));
+    let (path, smt_path) = (certificate.display().to_string(), smt.display().to_string());
+    let solved =
+        psg(&["solve", "examples/reach_hidden.psg", "--json", "--certificate", &path, "--certificate-smt", &smt_path]);
+    let report: serde_json::Value = serde_json::from_slice(&solved.stdout).expect("JSON");
+    assert_eq!(
+        (report["verdict"].as_str(), report["engine"].as_str()),
+        (Some("realizable"), Some("cegar")),
+        "{report:#}"
+    );
+    let written = std::fs::read_to_string(&certificate).expect("written");
+    assert!(written.contains("\"memory_ranks\""), "{written}");
+    let certified = psg(&["certify", "examples/reach_hidden.psg", &path]);
+    assert_eq!(certified.status.code(), Some(0), "{}", text(&certified.stdout));
+    let files: Vec<String> = std::fs::read_dir(&smt)
+        .expect("SMT-LIB files")
+        .filter_map(|entry| entry.ok().map(|entry| entry.file_name().to_string_lossy().into_owned()))
+        .collect();
+    assert!(files.iter().any(|name| name.contains("of-rank-0-in-the-goal")), "{files:?}");
+    // Against the dock moved one cell, the ranks' rank-0 states are outside the goal.
+    let moved = write_temp_model("lasso", "moved.psg", &example().replace("eventually x == 7", "eventually x == 6"));
+    let output = psg(&["certify", &moved.display().to_string(), &path]);
+    assert_ne!(output.status.code(), Some(0), "{}", text(&output.stdout));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The example with gusts that may hold the robot forever (`g` no longer bounds them):
+/// the environment keeps it from the dock, but only by going round a loop.
+fn windy() -> String {
+    example().replace("x' == x + 1 && !g' || !g && x' == x && g'", "x' == x + 1 && !g' || x' == x && g'")
+}
+
+#[test]
+fn a_loop_the_abstraction_cannot_confirm_is_inconclusive_with_its_own_reason() {
+    assert_ne!(windy(), example());
+    let mut engine = Engine::new(game(&windy()), limits());
+    match engine.run() {
+        Verdict::Inconclusive(reason) => {
+            assert_eq!(reason.kind(), "lasso-unconfirmed", "{reason}");
+            assert!(reason.to_string().contains("loop"), "{reason}");
+        }
+        other => panic!("the environment's win is a loop, which nothing confirms: {other:?}"),
+    }
+    assert!(engine.certificate.is_none());
+    // The same in the JSON report and the text.
+    let model = write_temp_model("lasso", "windy.psg", &windy());
+    let output = psg(&["solve", &model.display().to_string(), "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(report["reason_kind"], "lasso-unconfirmed", "{report:#}");
+    let output = psg(&["solve", &model.display().to_string()]);
+    let shown = text(&output.stdout);
+    assert!(shown.contains("inconclusive: the environment wins the abstract reach game"), "{shown}");
+    // And in the REPL.
+    let mut session = psg::repl::Session::new(psg::repl::Options { base: root(), ..psg::repl::Options::default() });
+    session.execute(&format!(":load {}", model.display()));
+    let ran = session.execute(":run").text;
+    assert!(ran.contains("inconclusive") && ran.contains("go round a loop"), "{ran}");
+}
+
+#[test]
+fn a_safety_loss_inside_a_reach_game_is_a_certified_counterexample() {
+    // x rises by one per environment move whatever the system does, unseen: the goal
+    // x == 3 is passed, and x == 5 is unsafe. Every branch of the environment's
+    // strategy ends unsafe, so the tree is the safety game's counter-strategy.
+    let drift = "game drift\nenum Move { m, n }\ninput x: int[0..6]\noutput u: Move\nobserve x never\ninit x == 0\n\
+                 environment { when true: x' == x + 1 }\nalways not x == 5\neventually x == 3\n";
+    let mut engine = Engine::new(game(drift), limits());
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Unrealizable(_)), "{verdict:?}");
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(certificate.reach.is_none(), "a refutation of the safety part");
+    assert!(check(&engine.game, certificate, None).is_ok());
+    // A wall at 3 between the robot and the dock: the robot cannot dock. Whatever the
+    // engine concludes, it is not realizable, and a refutation is certified.
+    let blocked = example().replace("always not x == 0 || x == 9", "always not x == 0 || x == 9 || x == 3");
+    let mut engine = Engine::new(game(&blocked), limits());
+    let verdict = engine.run();
+    assert!(!matches!(verdict, Verdict::Realizable), "{verdict:?}");
+    if let Verdict::Unrealizable(_) = verdict {
+        assert!(engine.certificate.as_ref().is_some_and(|c| check(&engine.game, c, None).is_ok()));
+    }
+}
