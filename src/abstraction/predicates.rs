@@ -150,7 +150,7 @@ fn meaning(atom: &Formula, integer: &dyn Fn(VarId) -> bool) -> Option<AtomMeanin
     }
 }
 
-/// The inputs that no formula of the game reads: not `init`, a spec, a guard, a
+/// The inputs that no formula of the game reads: not `init`, a spec, a reach goal, a guard, a
 /// sensor, nor an environment branch except through the frame rule's `v' == v` for
 /// the input itself. Such an input is noise: every state with it has the same future
 /// whatever its value, so predicates over it (which refinement would otherwise find
@@ -164,6 +164,11 @@ pub fn unread_inputs(game: &Game) -> BTreeSet<VarId> {
     };
     note(&game.init);
     game.specs.iter().for_each(&mut note);
+    // A reach goal reads its inputs too: an input only the goal reads decides whether
+    // a knowledge set lies in the goal.
+    if let Some(goal) = game.reach_goal() {
+        note(goal);
+    }
     game.system_guards.iter().for_each(&mut note);
     for sensor in &game.sensors {
         note(&sensor.condition);
@@ -394,6 +399,21 @@ mod tests {
 
     fn printed(game: &Game, predicates: &Predicates) -> Vec<String> {
         predicates.list.iter().map(|predicate| game.show(&predicate.formula).to_string()).collect()
+    }
+
+    /// An input that only the reach goal reads is read: the goal's atoms are initial
+    /// predicates, and the goal is a formula over them (generated game reach 28 ended
+    /// "the reach goal is not over the predicates" when `i1` was taken for noise).
+    #[test]
+    fn a_reach_goals_atoms_are_initial_predicates_even_over_inputs_only_it_reads() {
+        let source = "game g\nenum Move { stay, go }\ninput x: int[0..3]\ninput b: bool\noutput u: Move\n\
+            observe x always\nobserve b never\ninit x == 0\nenvironment { when true: x' == x }\n\
+            always not x == 3\neventually b || x == 2\n";
+        let g = game(source);
+        let goal = g.reach_goal().expect("a reach goal");
+        let predicates = Predicates::initial(&g);
+        assert!(predicates.translate(goal).is_some(), "{:?}", printed(&g, &predicates));
+        assert!(printed(&g, &predicates).contains(&"b".to_string()), "{:?}", printed(&g, &predicates));
     }
 
     #[test]

@@ -65,7 +65,7 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 20] = [
+const FAMILIES: [Family; 22] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -205,8 +205,7 @@ const FAMILIES: [Family; 20] = [
     },
     // Reach goals (issue 27), with every input observed: the symbolic engine's
     // attractor inside the safety region against the explicit solver's, rankings and
-    // traps checked (abstraction refinement refuses reach goals, so partial
-    // information has no family yet).
+    // traps checked.
     Family {
         name: "reach_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features { reach: true, ..NONE } },
@@ -224,6 +223,26 @@ const FAMILIES: [Family; 20] = [
         seeds: SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Symbolic,
+    },
+    // Reach goals under partial information: abstraction refinement's ranked
+    // controllers and safety counter-strategies against the explicit solver's
+    // knowledge-set attractor. The abstraction counts a knowledge set as in the goal
+    // only as a whole and never confirms a loop, so inconclusive runs are expected
+    // (`lasso-unconfirmed` where the environment's abstract win is a loop); they are
+    // counted and printed, and a decided verdict that disagrees fails.
+    Family {
+        name: "reach_hidden",
+        variant: with(Features { reach: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: SEEDS as usize,
+        engine: EngineChoice::Cegar,
+    },
+    Family {
+        name: "reach_features_hidden",
+        variant: with(Features { reach: true, ..Features::ALL }),
+        seeds: SEEDS,
+        inconclusive_allowance: SEEDS as usize,
+        engine: EngineChoice::Cegar,
     },
 ];
 
@@ -289,7 +308,9 @@ impl Outcome {
 
 /// The reason of an inconclusive run, as a short kind for the table.
 fn reason_kind(reason: &str) -> &'static str {
-    const KINDS: [(&str, &str); 11] = [
+    const KINDS: [(&str, &str); 13] = [
+        ("abstract reach game", "lasso unconfirmed"),
+        ("unrolls into more than", "counterexample too large"),
         ("refinement gave up", "refinement gave up"),
         ("agrees with the model as written", "lowering differs"),
         ("iteration limit", "iteration limit"),
