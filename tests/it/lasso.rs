@@ -178,3 +178,31 @@ fn a_safety_loss_inside_a_reach_game_is_a_certified_counterexample() {
         assert!(engine.certificate.as_ref().is_some_and(|c| check(&engine.game, c, None).is_ok()));
     }
 }
+
+/// A robot between walls at 0 and 6 that the environment may push by one cell when it
+/// waits (and may hold when it moves), blind to its position: it must stay off the
+/// walls until the clock `t` reaches 4, and after. Blind it loses the safety part;
+/// with every input observed it wins.
+const PUSHED: &str =
+    "game pushed\nenum Move { left, right, wait }\ninput x: int[0..6]\ninput t: int[0..4]\noutput u: Move\n\
+    observe x never\nobserve t always\ninit x == 3 && t == 0 && u == wait\nenvironment {\n\
+    \x20 when u == left: (x' == x - 1 || x' == x) && t' == (if t < 4 then t + 1 else t)\n\
+    \x20 when u == right: (x' == x + 1 || x' == x) && t' == (if t < 4 then t + 1 else t)\n\
+    \x20 when u == wait: (x' == x - 1 || x' == x + 1) && t' == (if t < 4 then t + 1 else t)\n}\n\
+    always not x == 0 || x == 6\neventually t == 4\n";
+
+#[test]
+fn sensor_design_works_on_a_reach_game() {
+    // The full-observation run is the symbolic engine's (every input observed), the
+    // designed sensors are verified by abstraction refinement on the reach game.
+    let model = write_temp_model("lasso", "pushed.psg", PUSHED);
+    let output = psg(&["sensors", &model.display().to_string(), "--json", "--timeout", "60"]);
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(report["original"]["verdict"], "unrealizable", "{report:#}");
+    assert_eq!(report["full_observation"]["engine"], "symbolic", "{report:#}");
+    assert_eq!(report["full_observation"]["verdict"], "realizable", "{report:#}");
+    assert_eq!(report["verdict"], "designed", "{report:#}");
+    assert_eq!(report["verification"]["engine"], "cegar", "{report:#}");
+    assert_eq!(report["verification"]["verdict"], "realizable", "{report:#}");
+    assert!(report["sensors"].as_array().is_some_and(|sensors| !sensors.is_empty()), "{report:#}");
+}
