@@ -38,7 +38,7 @@ pub const LASSO_TREE_LIMIT: usize = 2_000;
 const LOOPS_TRIED: usize = 32;
 
 /// At most this many branches of a tree too large to decide are refined one by one.
-const BRANCHES_TRIED: usize = 256;
+const BRANCHES_TRIED: usize = 64;
 
 /// What the analysis of a lasso tree concluded, with the time its refinement took and
 /// the path refined when that was one branch, or one loop gone round.
@@ -91,8 +91,13 @@ impl Engine {
                 let analysis = analyser.refine_infeasible();
                 (analysis, analyser.refinement_seconds)
             });
+            // A path whose atoms are all predicates already says nothing new; another
+            // may (a whole tree's refinement would end `no-new-predicate` on it).
+            let new = |atom: &crate::ir::Formula| {
+                predicates.key_of(atom).is_some_and(|(key, _)| predicates.index_of(&key).is_none())
+            };
             match analysis? {
-                Analysis::Spurious { found, .. } if found.is_empty() => None,
+                Analysis::Spurious { found, .. } if !found.iter().any(|found| new(&found.formula)) => None,
                 analysis => Some(LassoAnalysis { analysis, refinement_seconds, path: Some(path) }),
             }
         };

@@ -206,3 +206,19 @@ fn sensor_design_works_on_a_reach_game() {
     assert_eq!(report["verification"]["verdict"], "realizable", "{report:#}");
     assert!(report["sensors"].as_array().is_some_and(|sensors| !sensors.is_empty()), "{report:#}");
 }
+
+#[test]
+fn a_loop_that_makes_progress_is_refined_away() {
+    // `examples/reach_dock.psg` with abstraction refinement: the first abstractions
+    // let the robot loop between the start and the dock (x <= 7 and x > 2 is one set),
+    // a loop whose tree prefix is feasible. Gone round more often it is not (x rises),
+    // and its node formulas split the set until the ranks reach the start.
+    let source = std::fs::read_to_string(root().join("examples/reach_dock.psg")).expect("the example");
+    let mut engine = Engine::new(game(&source), limits());
+    assert_eq!(engine.choose(EngineChoice::Cegar), Ok(Method::Cegar));
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Realizable), "{verdict:?}");
+    assert!(engine.iterations.len() > 3, "{} iterations", engine.iterations.len());
+    let certificate = engine.certificate.as_ref().expect("a certificate");
+    assert!(matches!(certificate.reach, Some(Reach::MemoryRanks { .. })));
+}
