@@ -127,6 +127,12 @@ pub fn simulate(args: &Args) -> ExitCode {
             None if !realizable => {
                 outln!("{}: unrealizable; the counterexample has no run to replay", args.file.display())
             }
+            // Under partial information the controller's memory states are the ranking:
+            // run alone, it reaches the goal.
+            None if matches!(certificate.reach, Some(psg::certify::Reach::MemoryRanks { .. })) => outln!(
+                "{}: realizable; the certificate's controller against the game (its ranked memory states lead it to the goal)",
+                args.file.display()
+            ),
             None if game.reach_goal().is_some() => outln!(
                 "{}: realizable; the certificate's controller against the game (it keeps the play safe; the ranking that reaches the goal is not simulated)",
                 args.file.display()

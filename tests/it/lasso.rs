@@ -222,3 +222,12 @@ fn a_loop_that_makes_progress_is_refined_away() {
     let certificate = engine.certificate.as_ref().expect("a certificate");
     assert!(matches!(certificate.reach, Some(Reach::MemoryRanks { .. })));
 }
+
+#[test]
+fn the_ranked_controller_simulated_reaches_the_dock() {
+    let output = psg(&["simulate", "examples/reach_hidden.psg", "--steps", "40"]);
+    let shown = text(&output.stdout);
+    assert!(shown.contains("its ranked memory states lead it to the goal"), "{shown}");
+    assert!(shown.contains("x=7 "), "the robot docks within 40 steps:\n{shown}");
+    assert!(shown.contains("every state safe"), "{shown}");
+}
