@@ -5,6 +5,9 @@
 //! in a system state without an allowed letter, and all traces through a node show
 //! the system the same observation there.
 //!
+//! On a reach game a trace may instead end in a loop back to a state it had
+//! ([`check_with_loops`]).
+//!
 //! Why that refutes every controller: take any observation-based controller and
 //! descend the tree from the root, at a system node along the letter the controller
 //! picks (its input so far, the observations along the path, is the same on every trace
@@ -22,6 +25,32 @@ use super::{letter_index, ConcreteState, CounterStrategy, Obligation, Rejection,
 
 /// Checks the counter-strategy; returns how many obligations it discharged.
 pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection> {
+    check_traces(game, strategy, None)
+}
+
+/// Checks a counter-strategy of a reach game whose traces may end in a loop instead of
+/// lost: `loops[t]` is the position of trace t whose state its last state repeats
+/// (`None`: trace t ends lost). Beside [`check`]'s obligations (but "ends lost" for
+/// these traces): the repeated state is the last one's, values and turn; no state of
+/// a trace that loops is in the goal; and all traces through a node that a loop
+/// returns to have one state there.
+///
+/// Why that refutes every controller: descend the tree along the controller's letters
+/// as for [`check`]; at a loop leaf the play is in the state it had at the node looped
+/// to, which every trace through that node shares, so the descent starts again there
+/// (with the controller's longer history, which the tree's branches all cover). The
+/// play is lost at a lost leaf, or goes round loops forever in states outside the goal.
+pub fn check_with_loops(game: &Game, strategy: &CounterStrategy, loops: &[Option<usize>]) -> Result<usize, Rejection> {
+    if loops.len() != strategy.traces.len() {
+        return Err(Rejection::failed(
+            Obligation::WellFormed,
+            format!("{} loop entries for {} traces", loops.len(), strategy.traces.len()),
+        ));
+    }
+    check_traces(game, strategy, Some(loops))
+}
+
+fn check_traces(game: &Game, strategy: &CounterStrategy, loops: Option<&[Option<usize>]>) -> Result<usize, Rejection> {
     let letters = tree_shape(game, strategy)?;
     let mut discharged = 1;
     // Sets, not lists: a tree of a few thousand leaves would make the two inclusions
@@ -111,6 +140,27 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
             discharged += 1;
         }
         let (last, turn) = &run[run.len() - 1];
+        if let Some(position) = loops.and_then(|loops| loops.get(index).copied().flatten()) {
+            if position + 1 >= run.len() || run[position] != run[run.len() - 1] {
+                return Err(Rejection::failed(
+                    Obligation::LoopRepeats { trace: index },
+                    format!("its last state {} is not its state at position {position}", describe(game, last, *turn)),
+                ));
+            }
+            let goal = game
+                .reach_goal()
+                .ok_or_else(|| Rejection::failed(Obligation::WellFormed, "the model has no reach goal"))?;
+            if let Some((values, turn)) =
+                run.iter().find(|(values, turn)| eval_formula(goal, &Valuation::current(values, *turn)))
+            {
+                return Err(Rejection::failed(
+                    Obligation::LoopAvoidsGoal { trace: index },
+                    format!("its state {} is in the goal", describe(game, values, *turn)),
+                ));
+            }
+            discharged += 2;
+            continue;
+        }
         let valuation = Valuation::current(last, *turn);
         let stuck = *turn == Player::System && game.system_guards.iter().all(|guard| !eval_formula(guard, &valuation));
         if !eval_formula(&unsafe_states, &valuation) && !stuck {
@@ -120,6 +170,38 @@ pub fn check(game: &Game, strategy: &CounterStrategy) -> Result<usize, Rejection
             ));
         }
         discharged += 2;
+    }
+
+    // A node a loop returns to has one state, whichever trace passes it.
+    if let Some(loops) = loops {
+        let targets: BTreeSet<usize> = strategy
+            .traces
+            .iter()
+            .zip(loops)
+            .filter_map(|(trace, position)| position.and_then(|position| trace.nodes.get(position).copied()))
+            .collect();
+        let mut states: BTreeMap<usize, (usize, &(Vec<Value>, Player))> = BTreeMap::new();
+        for (index, (trace, run)) in strategy.traces.iter().zip(&runs).enumerate() {
+            for (node, state) in trace.nodes.iter().zip(run).filter(|(node, _)| targets.contains(node)) {
+                match states.get(node) {
+                    Some((other, first)) if *first != state => {
+                        return Err(Rejection::failed(
+                            Obligation::LoopTargetShared { node: *node },
+                            format!(
+                                "trace {other} has {} there and trace {index} {}",
+                                describe(game, &first.0, first.1),
+                                describe(game, &state.0, state.1)
+                            ),
+                        ));
+                    }
+                    Some(_) => {}
+                    None => {
+                        states.insert(*node, (index, state));
+                    }
+                }
+            }
+        }
+        discharged += targets.len();
     }
 
     // Every allowed letter is branched, and traces through a node look alike there.

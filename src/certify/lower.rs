@@ -126,6 +126,7 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
                 .collect::<Result<_, _>>()?,
         }),
         Some(Reach::MemoryRanks { ranks }) => Some(Reach::MemoryRanks { ranks: ranks.clone() }),
+        Some(Reach::Lasso { loops }) => Some(Reach::Lasso { loops: loops.clone() }),
         Some(Reach::Trap { region, unsafe_layers }) => Some(Reach::Trap {
             region: lower("reach.trap.region".to_string(), region)?,
             unsafe_layers: unsafe_layers

@@ -92,6 +92,11 @@ pub enum Reach<F = String> {
     /// selecting ranked states, rank-0 states inside the goal, and every successor of
     /// a state of rank r > 0 of rank below r ([`ranked`]).
     MemoryRanks { ranks: Vec<Option<usize>> },
+    /// Unrealizable under partial information, beside a counter-strategy: per trace,
+    /// `null` for one that ends lost, or the position of the trace whose state its last
+    /// state repeats (a loop the environment keeps the play in, never in the goal;
+    /// [`counterexample::check_with_loops`]).
+    Lasso { loops: Vec<Option<usize>> },
 }
 
 /// The evidence for one of the two verdicts.
@@ -389,6 +394,14 @@ pub enum Obligation {
     /// Reach, realizable (memory ranks): successor key `edge` of a memory state of rank
     /// r > 0 selects a memory state of rank below r.
     MemoryRankFalls { state: usize, edge: usize },
+    /// Reach, unrealizable (lasso): a trace that loops ends in the state it had at the
+    /// position it loops to.
+    LoopRepeats { trace: usize },
+    /// Reach, unrealizable (lasso): no state of a trace that loops is in the goal.
+    LoopAvoidsGoal { trace: usize },
+    /// Reach, unrealizable (lasso): every trace through a node a loop returns to has one
+    /// state there.
+    LoopTargetShared { node: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -439,6 +452,9 @@ impl fmt::Display for Obligation {
             Obligation::MemoryRankFalls { state, edge } => {
                 write!(f, "successor key {edge} of memory state {state} selects a lower rank")
             }
+            Obligation::LoopRepeats { trace } => write!(f, "trace {trace} ends in the state it loops to"),
+            Obligation::LoopAvoidsGoal { trace } => write!(f, "looping trace {trace} avoids the goal"),
+            Obligation::LoopTargetShared { node } => write!(f, "one state at loop target node {node}"),
             Obligation::TrapInitial => write!(f, "trap meets the initial states"),
             Obligation::TrapAvoidsGoal => write!(f, "trap avoids the goal"),
             Obligation::TrapSystem { letter } => write!(f, "letter {letter} stays in the trap"),
@@ -550,6 +566,15 @@ pub fn check(
             let vacuous = initial_states_exist(game, timeout) == Some(false);
             return Ok(Accepted { obligations, vacuous });
         }
+        // Partial information: a counter-strategy whose traces end lost or loop.
+        (
+            Some(_),
+            Some(Reach::Lasso { loops }),
+            Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
+        ) => {
+            let obligations = counterexample::check_with_loops(game, counter_strategy, loops)?;
+            return Ok(Accepted { obligations, vacuous: false });
+        }
         (
             Some(_),
             Some(Reach::Trap { region, unsafe_layers }),
@@ -620,6 +645,12 @@ pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<co
             let mut queries = controller::queries(game, controller)?.queries;
             queries.extend(ranked::queries(game, controller, ranks)?.0);
             return Ok(queries);
+        }
+        (Some(Reach::Lasso { .. }), _) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "a lasso's loops are checked by exact evaluation; they are not written as SMT-LIB files (`psg certify` checks them)",
+            ))
         }
         (Some(Reach::Trap { .. }), _) => {
             return Err(Rejection::failed(

@@ -235,6 +235,7 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
                 Reach::Trap { region: show(region), unsafe_layers: unsafe_layers.iter().map(show).collect() }
             }
             Reach::MemoryRanks { ranks } => Reach::MemoryRanks { ranks: ranks.clone() },
+            Reach::Lasso { loops } => Reach::Lasso { loops: loops.clone() },
         }),
     }
 }

@@ -6,9 +6,10 @@
 //! counterexample, certified as one. Satisfiable with a loop: each loop is gone round
 //! [`UNROLLINGS`] more times, one branch at a time, and a branch that cannot is
 //! refined (a loop that makes progress, a counter that rises, cannot be gone round
-//! forever); if every loop can, the run ends inconclusive (`lasso-unconfirmed`), as
-//! nothing shows that a concrete play goes round a loop forever without the goal:
-//! never a guessed unrealizable.
+//! forever); if every loop can, a tree steered off the sets that meet the goal is
+//! confirmed, where it can be, as concrete runs whose loops come back to the state
+//! they left ([`Engine::confirm_lasso`]): a certified unrealizable verdict. Otherwise
+//! the run ends inconclusive (`lasso-unconfirmed`): never a guessed unrealizable.
 //!
 //! A tree of more than [`LASSO_TREE_LIMIT`] nodes (a system that sees little branches
 //! on every letter at every round) is not decided as a whole: its branches are
@@ -24,7 +25,9 @@ use crate::game::{CounterexampleTree, LeafKind, Solution};
 use crate::refine::{Analyser, Analysis};
 use crate::smt::{interrupted, solver_calls, Phase};
 
-use super::{Engine, Inconclusive, Iteration, PhaseCost, Verdict};
+use crate::certify::{Certificate, Evidence};
+
+use super::{certificate, Engine, Inconclusive, Iteration, PhaseCost, Verdict};
 
 /// How many more times a loop of a feasible lasso is gone round before refinement
 /// gives up on it: a loop that raises a counter by one over a range of this many values
@@ -49,6 +52,94 @@ struct LassoAnalysis {
 }
 
 impl Engine {
+    /// A feasible lasso tree ([`Engine::last_tree`]) as a concrete strategy of the
+    /// environment that keeps the play out of the goal (`Analyser::confirmed_lasso`:
+    /// each loop back to a state it had, one state at every node a loop returns to):
+    /// the unrealizable verdict once the checker accepts its counter-strategy with
+    /// loops; `lasso-unconfirmed` when there is no such strategy in the tree.
+    fn confirm_lasso(&mut self, mut iteration: Iteration, timeout: Option<Duration>) -> Iteration {
+        let (Some(abstract_game), Some(tree), Some(solution)) =
+            (self.last_game.as_ref(), self.last_tree.as_ref(), self.last_solution.as_ref())
+        else {
+            return self.finish(iteration, Verdict::Inconclusive(Inconclusive::Internal("no lasso tree".to_string())));
+        };
+        let loops = tree.nodes.iter().filter(|node| matches!(node.leaf, Some(LeafKind::Loop(_)))).count();
+        let branches = tree.nodes.iter().filter(|node| node.children.is_empty()).count();
+        let unconfirmed = Verdict::Inconclusive(Inconclusive::LassoUnconfirmed { loops, branches });
+        let Some(goal) = self.game.reach_goal().cloned() else { return self.finish(iteration, unconfirmed) };
+        let started = Instant::now();
+        let calls = solver_calls(Phase::Analysis);
+        let (game, predicates) = (&self.game, &self.predicates);
+        let Ok(interpretation) = Interpretation::new(game, predicates) else {
+            return self.finish(iteration, unconfirmed);
+        };
+        // The tree refined so far prefers the unsafe attractor; the one confirmed keeps
+        // off sets that meet the goal and goes back where it was where it can.
+        let Some(avoid) = predicates.translate(&goal).map(|goal| crate::game::goal_meeting_sets(abstract_game, &goal))
+        else {
+            return self.finish(iteration, unconfirmed);
+        };
+        let root = tree.nodes.first().map_or(0, |node| node.set);
+        let Some(steered) =
+            CounterexampleTree::build_lasso_avoiding(abstract_game, solution, root, LASSO_TREE_LIMIT, Some(&avoid))
+        else {
+            return self.finish(iteration, unconfirmed);
+        };
+        let tree = &steered;
+        let index = iteration.index;
+        static NO_STOP: AtomicBool = AtomicBool::new(false);
+        let (confirmed, _) = crate::smt::interruptible(&NO_STOP, || {
+            crate::smt::in_fresh_context(|| {
+                Analyser::new(game, predicates, abstract_game, &interpretation, tree, index, timeout)
+                    .confirmed_lasso(&goal)
+            })
+        });
+        iteration.costs.analysis.seconds += started.elapsed().as_secs_f64();
+        iteration.costs.analysis.solver_calls += solver_calls(Phase::Analysis) - calls;
+        if interrupted() || matches!(confirmed, Some(Analysis::Interrupted)) {
+            return Self::interrupted(iteration);
+        }
+        let witness = match confirmed {
+            Some(Analysis::Genuine(witness)) => witness,
+            Some(Analysis::Unknown(reason)) => {
+                iteration.explanation.push(format!("whether a loop is a concrete one is undecided: {reason}"));
+                return self.finish(iteration, unconfirmed);
+            }
+            _ => {
+                iteration.explanation.push(format!(
+                    "the tree formula is satisfiable; {loops} of its {branches} branch(es) end in a loop that avoids the goal abstractly, each loop tried can be gone round {UNROLLINGS} more times, and no concrete strategy of the tree repeats its states round the loops"
+                ));
+                return self.finish(iteration, unconfirmed);
+            }
+        };
+        // Per trace: where its loop returns to (the ancestor's position), if it loops.
+        let positions: Vec<Option<usize>> = witness
+            .traces
+            .iter()
+            .map(|trace| {
+                let leaf = trace.last()?.node;
+                let Some(LeafKind::Loop(ancestor)) = tree.nodes[leaf].leaf else { return None };
+                trace.iter().position(|state| state.node == ancestor)
+            })
+            .collect();
+        let started = Instant::now();
+        let counter_strategy = certificate::counter_strategy(&self.game, abstract_game, tree, &witness);
+        let certificate = Certificate::new(
+            &self.game,
+            Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
+        )
+        .with_reach(crate::certify::Reach::Lasso { loops: positions })
+        .reading(self.dead_ends);
+        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
+        iteration.explanation.push(format!(
+            "the environment keeps the play out of the goal round {loops} loop(s) whose concrete states repeat"
+        ));
+        // The tree of the verdict is the one confirmed.
+        self.last_tree = Some(steered);
+        self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
+    }
+
     /// Steps 3 and 4 of an iteration on a reach game the environment wins abstractly.
     pub(super) fn reach_counterexample(
         &mut self,
@@ -167,6 +258,7 @@ impl Engine {
         // The path refined, where that was one branch or a loop gone round.
         self.last_tree = Some(path.unwrap_or(tree));
         match analysis {
+            Analysis::Genuine(_) if loops > 0 && !one_branch => self.confirm_lasso(iteration, timeout),
             Analysis::Genuine(_) if loops > 0 => {
                 iteration.explanation.push(format!(
                     "the tree formula is satisfiable; {loops} of its {branches} branch(es) end in a loop that avoids the goal abstractly, and each loop tried can be gone round {UNROLLINGS} more times"

@@ -6,7 +6,7 @@
 
 mod reach;
 
-pub use reach::{demand_reach, goal_sets, solve_reach};
+pub use reach::{demand_reach, goal_meeting_sets, goal_sets, solve_reach};
 
 use crate::abstraction::AbstractGame;
 use crate::ir::Player;

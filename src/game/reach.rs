@@ -22,6 +22,11 @@ pub fn goal_sets(game: &AbstractGame, goal: &PredicateFormula) -> Vec<bool> {
     game.sets.iter().map(|set| !set.vectors.is_empty() && set.vectors.iter().all(|bits| goal.eval(bits))).collect()
 }
 
+/// Per knowledge set: whether some cell of it meets the goal (over the predicates).
+pub fn goal_meeting_sets(game: &AbstractGame, goal: &PredicateFormula) -> Vec<bool> {
+    game.sets.iter().map(|set| set.vectors.iter().any(|bits| goal.eval(bits))).collect()
+}
+
 /// Solves the reach-avoid game: the safety solution (the environment's attractor of
 /// the unsafe sets), then the system's attractor of the goal sets inside the safety
 /// winning region. `goal[id]` says whether set `id` lies surely in the goal.
@@ -103,8 +108,21 @@ pub fn demand_reach(game: &AbstractGame, goal: &[bool], whole_game: bool) -> Dem
 
 /// The children of a node of set `set` in the environment's strategy of the reach game
 /// (see [`CounterexampleTree::build_lasso`]): (letter, child set), one per letter at a
-/// system set, one at an environment set.
-fn lasso_children(game: &AbstractGame, solution: &Solution, set: usize) -> Vec<(Option<usize>, usize)> {
+/// system set, one at an environment set. Outside the unsafe attractor a set on the
+/// node's branch (`on_branch`) comes first: going back where it was is the simplest
+/// way for the environment to avoid the goal forever, and a loop whose concrete
+/// states repeat is one psg can confirm (`Analyser::confirmed_lasso`).
+///
+/// With `avoid` (the sets that meet the goal, [`goal_meeting_sets`]), a successor
+/// outside them comes first, then one on the branch, whatever the ranks: the tree
+/// psg tries to confirm as a concrete strategy that never reaches the goal.
+fn lasso_children(
+    game: &AbstractGame,
+    solution: &Solution,
+    set: usize,
+    on_branch: impl Fn(usize) -> bool,
+    avoid: Option<&[bool]>,
+) -> Vec<(Option<usize>, usize)> {
     let own = solution.rank[set];
     let mut children = Vec::new();
     for abstract_move in &game.moves[set] {
@@ -117,7 +135,11 @@ fn lasso_children(game: &AbstractGame, solution: &Solution, set: usize) -> Vec<(
             .filter(|s| !solution.winning_for_system(*s))
             .filter(|s| own.is_none_or(|own| solution.rank[*s].is_some_and(|r| r < own)))
             .collect();
-        candidates.sort_by_key(|s| (solution.rank[*s].is_none(), solution.rank[*s], *s));
+        candidates.sort_by_key(|s| {
+            let meets = avoid.map(|avoid| avoid.get(*s).copied().unwrap_or(true));
+            let looping_first = meets.map(|_| !on_branch(*s));
+            (meets, looping_first, solution.rank[*s].is_none(), solution.rank[*s], !on_branch(*s), *s)
+        });
         if let Some(&child) = candidates.first() {
             children.push((abstract_move.letter, child));
             if game.sets[set].player == Player::Environment {
@@ -154,6 +176,19 @@ impl CounterexampleTree {
     /// branch has already ([`LeafKind::Loop`]): every branch ends, as the sets are
     /// finitely many. `None` when the tree would have more than `limit` nodes.
     pub fn build_lasso(game: &AbstractGame, solution: &Solution, root: usize, limit: usize) -> Option<Self> {
+        Self::build_lasso_avoiding(game, solution, root, limit, None)
+    }
+
+    /// [`CounterexampleTree::build_lasso`] with the environment's choices steered off
+    /// the sets `avoid` says meet the goal and back onto its branch (see
+    /// `lasso_children`): the tree to confirm as a concrete strategy.
+    pub fn build_lasso_avoiding(
+        game: &AbstractGame,
+        solution: &Solution,
+        root: usize,
+        limit: usize,
+        avoid: Option<&[bool]>,
+    ) -> Option<Self> {
         let mut tree = CounterexampleTree { nodes: Vec::new() };
         tree.nodes.push(TreeNode { set: root, parent: None, letter: None, children: Vec::new(), leaf: None });
         let mut stack = vec![0usize];
@@ -170,7 +205,13 @@ impl CounterexampleTree {
                 tree.nodes[node].leaf = leaf;
                 continue;
             }
-            for (letter, child_set) in lasso_children(game, solution, set) {
+            let mut up = Some(node);
+            let mut branch = std::collections::BTreeSet::new();
+            while let Some(at) = up {
+                branch.insert(tree.nodes[at].set);
+                up = tree.nodes[at].parent;
+            }
+            for (letter, child_set) in lasso_children(game, solution, set, |s| branch.contains(&s), avoid) {
                 let id = tree.nodes.len();
                 if id >= limit {
                     return None;
@@ -221,7 +262,7 @@ impl CounterexampleTree {
                 branches.push(path);
                 continue;
             }
-            let mut children = lasso_children(game, solution, set);
+            let mut children = lasso_children(game, solution, set, |s| branch.iter().any(|(on, _)| *on == s), None);
             // Popped last first: the system's tries on top.
             children.sort_by_key(|(_, child)| std::cmp::Reverse(solution.rank[*child].is_none()));
             for (letter, child) in children.into_iter().rev() {

@@ -375,6 +375,61 @@ impl<'a> Analyser<'a> {
         Some(analysis)
     }
 
+    /// Whether the lasso tree of a reach game (`CounterexampleTree::build_lasso`) is a
+    /// concrete strategy of the environment that never reaches `goal` on a branch that
+    /// loops: the tree formula, and on each path that ends in a loop the leaf's state
+    /// equal to the state of the ancestor it repeats, no state of the path in the goal,
+    /// and at every node a loop returns to one state shared by all paths through it
+    /// (the play goes on from there along whichever branch the system's letters pick).
+    /// `Some(Genuine)` with the witness when that is satisfiable (the certificate's
+    /// checker proves it again, `certify::lasso`), `None` when it is not, else why z3
+    /// could not tell.
+    pub fn confirmed_lasso(&mut self, goal: &Formula) -> Option<Analysis> {
+        let mut parts: Vec<SmtFormula> = Vec::new();
+        for index in 0..self.paths.len() {
+            parts.push(self.trace(index));
+        }
+        let variables: Vec<VarId> = (0..self.game.variables.len()).map(VarId).collect();
+        // The first path through each loop target, whose state there the others share.
+        let mut targets: BTreeMap<usize, usize> = BTreeMap::new();
+        for (index, path) in self.paths.clone().iter().enumerate() {
+            let Some(&leaf) = path.last() else { continue };
+            let Some(LeafKind::Loop(ancestor)) = self.tree.nodes[leaf].leaf else { continue };
+            targets.entry(ancestor).or_insert(index);
+            let (at_leaf, at_ancestor) = (self.copy(leaf, index), self.copy(ancestor, index));
+            for var in &variables {
+                parts.push(self.encoder.equal_copies(*var, at_leaf, at_ancestor));
+            }
+            for &node in path {
+                let copy = self.copy(node, index);
+                parts.push(self.encoder.formula(&goal.clone().negate(), copy, copy));
+            }
+        }
+        for (index, path) in self.paths.clone().iter().enumerate() {
+            for &node in path {
+                let Some(&first) = targets.get(&node) else { continue };
+                let (here, there) = (self.copy(node, index), self.copy(node, first));
+                for var in &variables {
+                    parts.push(self.encoder.equal_copies(*var, here, there));
+                }
+            }
+        }
+        let solver = SmtSolver::new(Phase::Analysis, self.time_left());
+        solver.assert(&SmtFormula::and(&parts));
+        let analysis = match solver.check() {
+            Answer::Unsat => return None,
+            Answer::Unknown(reason) => Analysis::Unknown(format!("lasso formula: {reason}")),
+            Answer::Sat => match solver.model() {
+                Some(model) => Analysis::Genuine(self.witness(&model)),
+                None => Analysis::Unknown("z3 said sat but gave no model".to_string()),
+            },
+        };
+        if crate::smt::interrupted() {
+            return Some(Analysis::Interrupted);
+        }
+        Some(analysis)
+    }
+
     /// The refinement of a spurious counterexample (one [`Analyser::genuine`] found
     /// spurious): new predicates from node formulas or an interpolant.
     pub fn refine(&mut self) -> Analysis {

@@ -225,10 +225,10 @@ const FAMILIES: [Family; 22] = [
         engine: EngineChoice::Symbolic,
     },
     // Reach goals under partial information: abstraction refinement's ranked
-    // controllers and safety counter-strategies against the explicit solver's
-    // knowledge-set attractor. The abstraction counts a knowledge set as in the goal
-    // only as a whole and never confirms a loop, so inconclusive runs are expected
-    // (`lasso-unconfirmed` where the environment's abstract win is a loop); they are
+    // controllers, safety counter-strategies and counter-strategies with loops against
+    // the explicit solver's knowledge-set attractor. The abstraction counts a knowledge
+    // set as in the goal only as a whole and confirms only loops whose concrete states
+    // repeat, so inconclusive runs are expected (`lasso-unconfirmed`); they are
     // counted and printed, and a decided verdict that disagrees fails.
     Family {
         name: "reach_hidden",

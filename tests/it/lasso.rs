@@ -231,3 +231,64 @@ fn the_ranked_controller_simulated_reaches_the_dock() {
     assert!(shown.contains("x=7 "), "the robot docks within 40 steps:\n{shown}");
     assert!(shown.contains("every state safe"), "{shown}");
 }
+
+/// A robot that cannot see `x`, which the environment may hold at 0 forever whatever
+/// the robot plays: the goal x == 2 is never reached, and nothing is unsafe.
+const HELD: &str = "game held\nenum Move { a, b }\ninput x: int[0..2]\noutput u: Move\nobserve x never\n\
+    init x == 0 && u == a\nenvironment {\n  when u == a: x' == x\n  when u == b: x' == x || x' == x + 1\n}\n\
+    eventually x == 2\n";
+
+/// The held robot's unrealizable certificate: a counter-strategy whose traces loop.
+fn held_certificate() -> (Game, Certificate<Formula>, Vec<Option<usize>>) {
+    let mut engine = Engine::new(game(HELD), limits());
+    let verdict = engine.run();
+    assert!(matches!(verdict, Verdict::Unrealizable(_)), "{verdict:?}");
+    let certificate = engine.certificate.clone().expect("a certificate");
+    let Some(Reach::Lasso { loops }) = certificate.reach.clone() else { panic!("no lasso: {:?}", certificate.reach) };
+    (engine.game, certificate, loops)
+}
+
+#[test]
+fn a_loop_whose_concrete_states_repeat_is_a_certified_unrealizable_verdict() {
+    let (game, certificate, loops) = held_certificate();
+    check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    assert!(loops.iter().any(Option::is_some), "{loops:?}");
+    // Saved and read back as `psg certify` reads it.
+    let written = psg::engine::certificate::written(&game, &certificate).to_json();
+    assert!(written.contains("\"lasso\""), "{written}");
+    let read = Certificate::from_json(&written).expect("the file");
+    let lowered = psg::certify::lower_certificate(HELD, &read).expect("lowered");
+    assert!(check(&game, &lowered, None).is_ok());
+}
+
+#[test]
+fn the_checker_rejects_a_loop_that_does_not_repeat_or_meets_the_goal() {
+    let (game, certificate, loops) = held_certificate();
+    let with = |loops: Vec<Option<usize>>| certificate.clone().with_reach(Reach::Lasso { loops });
+    let (trace, position) =
+        loops.iter().enumerate().find_map(|(trace, at)| at.map(|at| (trace, at))).expect("a looping trace");
+    // The loop pointed one state later: the turn differs there, so it is no repeat.
+    let mut shifted = loops.clone();
+    shifted[trace] = Some(position + 1);
+    let rejection = check(&game, &with(shifted), None).expect_err("the state does not repeat");
+    assert!(matches!(rejection.obligation(), Obligation::LoopRepeats { trace: t } if *t == trace), "{rejection}");
+    // Without its loop the trace must end lost, and it does not.
+    let mut unlooped = loops.clone();
+    unlooped[trace] = None;
+    let rejection = check(&game, &with(unlooped), None).expect_err("a safe last state");
+    assert!(matches!(rejection.obligation(), Obligation::TraceLost { trace: t } if *t == trace), "{rejection}");
+    // The same loops against a goal they meet (x == 0 is where the robot is held).
+    let other_goal = game_of_goal("x == 0");
+    let rejection = check(&other_goal, &certificate, None).expect_err("the loop is in the goal");
+    assert!(matches!(rejection.obligation(), Obligation::LoopAvoidsGoal { .. }), "{rejection}");
+    // One entry per trace.
+    let rejection = check(&game, &with(loops[1..].to_vec()), None).expect_err("an entry missing");
+    assert!(matches!(rejection.obligation(), Obligation::WellFormed), "{rejection}");
+    // A lasso is no SMT-LIB certificate, and the loops as found are accepted.
+    assert!(psg::certify::queries(&game, &certificate).is_err());
+    assert!(check(&game, &with(loops), None).is_ok());
+}
+
+fn game_of_goal(goal: &str) -> Game {
+    game(&HELD.replace("eventually x == 2", &format!("eventually {goal}")))
+}
