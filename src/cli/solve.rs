@@ -634,8 +634,19 @@ fn print_witness(engine: &Engine, witness: &psg::refine::Witness, all_traces: bo
                 .collect();
             outln!("    node {:>3} ({}): {}", state.node, player_name(state.turn), values.join(", "));
         }
-        if let Some(last) = trace.last() {
-            outln!("    {}", loss_reason(engine, last));
+        // A reach game's lasso: the trace goes back to a state it had, round again.
+        let loops_to = match engine.certificate.as_ref().and_then(|certificate| certificate.reach.as_ref()) {
+            Some(psg::certify::Reach::Lasso { loops }) => loops.get(index).copied().flatten(),
+            _ => None,
+        };
+        match (trace.last(), loops_to.and_then(|position| trace.get(position))) {
+            (Some(last), Some(back)) => outln!(
+                "    the play is back in the state of node {} (node {}), and goes round again, never in the goal",
+                back.node,
+                last.node
+            ),
+            (Some(last), None) => outln!("    {}", loss_reason(engine, last)),
+            (None, _) => {}
         }
     }
     let hidden = witness.traces.len() - shown;

@@ -126,6 +126,9 @@ pub enum Outcome {
     CounterexampleLost,
     /// Unrealizable, but the replayed run did not end lost.
     CounterexampleNotLost,
+    /// Unrealizable (a reach game's lasso): the run ends in the state it had at this
+    /// step, from which it goes round again, never in the goal (the checker proved it).
+    CounterexampleLoops(usize),
     /// The model has no initial state.
     NoInitialState,
     /// z3 could not answer.
@@ -140,7 +143,11 @@ impl Outcome {
     pub fn agrees_with_verdict(&self) -> bool {
         matches!(
             self,
-            Outcome::Safe | Outcome::EnvironmentStuck | Outcome::CounterexampleLost | Outcome::NoInitialState
+            Outcome::Safe
+                | Outcome::EnvironmentStuck
+                | Outcome::CounterexampleLost
+                | Outcome::CounterexampleLoops(_)
+                | Outcome::NoInitialState
         )
     }
 }
@@ -196,7 +203,11 @@ pub fn simulate_each(
             })
         }
         Evidence::Unrealizable { counter_strategy: Some(counter_strategy), .. } => {
-            replay(game, counter_strategy, options, on_step)
+            let loops = match &certificate.reach {
+                Some(crate::certify::Reach::Lasso { loops }) => loops.as_slice(),
+                _ => &[],
+            };
+            replay(game, counter_strategy, loops, options, on_step)
         }
         Evidence::Unrealizable { knowledge_strategy: Some(strategy), .. } => {
             // One run the strategy shows lost, along letters the seed picks.
@@ -220,7 +231,7 @@ pub fn simulate_each(
             let nodes: Vec<usize> = (0..states.len()).collect();
             let traces = if states.is_empty() { Vec::new() } else { vec![crate::certify::Trace { nodes, states }] };
             let single = crate::certify::CounterStrategy { nodes: Vec::new(), traces };
-            replay(game, &single, &Options { seed: 0, ..options.clone() }, on_step)
+            replay(game, &single, &[], &Options { seed: 0, ..options.clone() }, on_step)
         }
         Evidence::Unrealizable { .. } => {
             Ending { realizable: false, outcome: Outcome::CounterexampleNotLost, trace: None, steps: 0 }
@@ -479,10 +490,12 @@ fn environment_move(
     }
 }
 
-/// Replays one trace of a counter-strategy (picked by the seed).
+/// Replays one trace of a counter-strategy (picked by the seed); `loops` says, per
+/// trace of a reach game's lasso, the step its last state repeats.
 fn replay(
     game: &Game,
     strategy: &crate::certify::CounterStrategy,
+    loops: &[Option<usize>],
     options: &Options,
     on_step: &mut dyn FnMut(Step),
 ) -> Ending {
@@ -518,7 +531,11 @@ fn replay(
             unsafe_state,
         });
     }
-    run(steps, if lost { Outcome::CounterexampleLost } else { Outcome::CounterexampleNotLost })
+    let repeats = |step: usize| trace.states.get(step) == trace.states.last() && step + 1 < trace.states.len();
+    match loops.get(index).copied().flatten() {
+        Some(step) if repeats(step) => run(steps, Outcome::CounterexampleLoops(step)),
+        _ => run(steps, if lost { Outcome::CounterexampleLost } else { Outcome::CounterexampleNotLost }),
+    }
 }
 
 /// A written state's values in variable order; `None` when one does not parse.
@@ -575,6 +592,9 @@ pub fn outcome_text(outcome: &Outcome) -> String {
         Outcome::ControllerFailed(reason) => format!("FAILURE: the controller failed: {reason}"),
         Outcome::CounterexampleLost => "the counterexample's run ends lost, as it must".to_string(),
         Outcome::CounterexampleNotLost => "FAILURE: the counterexample's run does not end lost".to_string(),
+        Outcome::CounterexampleLoops(step) => format!(
+            "the counterexample's run is back in its state of step {step}, and goes round again, never in the goal"
+        ),
         Outcome::NoInitialState => "the model has no initial state".to_string(),
         Outcome::Unknown(reason) => format!("z3 answered unknown: {reason}"),
         Outcome::TimeLimit => "the time limit ended the run".to_string(),

@@ -259,6 +259,14 @@ fn a_loop_whose_concrete_states_repeat_is_a_certified_unrealizable_verdict() {
     let read = Certificate::from_json(&written).expect("the file");
     let lowered = psg::certify::lower_certificate(HELD, &read).expect("lowered");
     assert!(check(&game, &lowered, None).is_ok());
+    // The text says a looping trace goes round, not that it is lost; so does a replay.
+    let model = write_temp_model("lasso", "held.psg", HELD);
+    let shown = text(&psg(&["solve", &model.display().to_string(), "--all-traces"]).stdout);
+    assert!(shown.contains("goes round again, never in the goal"), "{shown}");
+    assert!(!shown.contains("no letter is allowed"), "{shown}");
+    let replayed = text(&psg(&["simulate", &model.display().to_string()]).stdout);
+    assert!(replayed.contains("goes round again, never in the goal") || replayed.contains("ends lost"), "{replayed}");
+    assert!(!replayed.contains("FAILURE"), "{replayed}");
 }
 
 #[test]
