@@ -52,11 +52,13 @@ struct LassoAnalysis {
 }
 
 impl Engine {
-    /// A feasible lasso tree ([`Engine::last_tree`]) as a concrete strategy of the
-    /// environment that keeps the play out of the goal (`Analyser::confirmed_lasso`:
-    /// each loop back to a state it had, one state at every node a loop returns to):
-    /// the unrealizable verdict once the checker accepts its counter-strategy with
-    /// loops; `lasso-unconfirmed` when there is no such strategy in the tree.
+    /// After a feasible lasso tree ([`Engine::last_tree`]): the environment's strategy
+    /// from its root once more, steered off the sets that meet the goal and back where
+    /// it was (`CounterexampleTree::build_lasso_avoiding`), as a concrete strategy that
+    /// keeps the play out of the goal (`Analyser::confirmed_lasso`: each loop back to a
+    /// state it had, one state at every node a loop returns to). The unrealizable
+    /// verdict once the checker accepts its counter-strategy with loops;
+    /// `lasso-unconfirmed` when that tree has no such strategy.
     fn confirm_lasso(&mut self, mut iteration: Iteration, timeout: Option<Duration>) -> Iteration {
         let (Some(abstract_game), Some(tree), Some(solution)) =
             (self.last_game.as_ref(), self.last_tree.as_ref(), self.last_solution.as_ref())
