@@ -300,3 +300,68 @@ fn the_checker_rejects_a_loop_that_does_not_repeat_or_meets_the_goal() {
 fn game_of_goal(goal: &str) -> Game {
     game(&HELD.replace("eventually x == 2", &format!("eventually {goal}")))
 }
+
+/// A lasso written by hand on a robot that never sees `x` or `h`: the environment
+/// holds x at 0 whatever the robot plays. Root 0 -a-> 1 -> 2 (back to 0), 0 -b-> 3 ->
+/// 4, 4 -a-> 5 -> 6 (back to 0), 4 -b-> 7 -> 8 (back to 4). `h_first` is h on the
+/// first trace, `h_rest` on the others: the root is a loop target, so they must agree.
+fn tiny_lasso(h_first: bool, h_rest: bool) -> (Game, Certificate<Formula>) {
+    use psg::certify::{Child, ConcreteState, CounterStrategy, Trace, TreeNode, Turn};
+    let source = "game tiny\nenum Move { a, b }\ninput x: int[0..2]\ninput h: bool\noutput u: Move\n\
+                  observe x never\nobserve h never\ninit x == 0 && u == a\nenvironment { when true: x' == x }\n\
+                  eventually x == 2\n";
+    let game = game(source);
+    let state = |turn: Turn, h: bool, u: &str| ConcreteState {
+        turn,
+        values: [("x", "0".to_string()), ("h", h.to_string()), ("u", u.to_string())]
+            .into_iter()
+            .map(|(name, value)| (name.to_string(), value))
+            .collect(),
+    };
+    let child = |letter: Option<&str>, node: usize| Child { letter: letter.map(str::to_string), node };
+    let node = |id: usize, turn: Turn, children: Vec<Child>| TreeNode { id, turn, children };
+    let (s, e) = (Turn::System, Turn::Environment);
+    let nodes = vec![
+        node(0, s, vec![child(Some("a"), 1), child(Some("b"), 3)]),
+        node(1, e, vec![child(None, 2)]),
+        node(2, s, vec![]),
+        node(3, e, vec![child(None, 4)]),
+        node(4, s, vec![child(Some("a"), 5), child(Some("b"), 7)]),
+        node(5, e, vec![child(None, 6)]),
+        node(6, s, vec![]),
+        node(7, e, vec![child(None, 8)]),
+        node(8, s, vec![]),
+    ];
+    let h = h_rest;
+    let traces = vec![
+        Trace {
+            nodes: vec![0, 1, 2],
+            states: vec![state(s, h_first, "a"), state(e, h_first, "a"), state(s, h_first, "a")],
+        },
+        Trace {
+            nodes: vec![0, 3, 4, 5, 6],
+            states: vec![state(s, h, "a"), state(e, h, "b"), state(s, h, "b"), state(e, h, "a"), state(s, h, "a")],
+        },
+        Trace {
+            nodes: vec![0, 3, 4, 7, 8],
+            states: vec![state(s, h, "a"), state(e, h, "b"), state(s, h, "b"), state(e, h, "b"), state(s, h, "b")],
+        },
+    ];
+    let certificate = Certificate::new(
+        &game,
+        Evidence::Unrealizable { counter_strategy: Some(CounterStrategy { nodes, traces }), knowledge_strategy: None },
+    )
+    .with_reach(Reach::Lasso { loops: vec![Some(0), Some(0), Some(2)] });
+    (game, certificate)
+}
+
+#[test]
+fn the_checker_rejects_a_loop_target_whose_traces_have_different_states() {
+    let (game, certificate) = tiny_lasso(false, false);
+    check(&game, &certificate, None).unwrap_or_else(|rejection| panic!("{rejection}"));
+    // h is hidden, so every node still shows one observation, and each trace alone is
+    // a run that loops; but the root, where two loops return, has two states.
+    let (game, certificate) = tiny_lasso(false, true);
+    let rejection = check(&game, &certificate, None).expect_err("two states at the root");
+    assert!(matches!(rejection.obligation(), Obligation::LoopTargetShared { node: 0 }), "{rejection}");
+}
