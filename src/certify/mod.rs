@@ -28,6 +28,7 @@ pub mod knowledge;
 mod lower;
 mod lowering;
 mod observation;
+pub mod ranked;
 pub mod reach;
 pub mod read;
 pub mod recurrence;
@@ -112,6 +113,16 @@ pub enum Reach<F = String> {
     /// co-Büchi, unrealizable: the environment's layers to the unsafe states and its
     /// recurrence layers outside the goal, an initial state in the last or in Bₘ.
     Departure { unsafe_layers: Vec<F>, layers: Vec<F> },
+    /// Realizable under partial information: a rank per memory state of the
+    /// controller (`null` for a state met only after the goal), the initial keys
+    /// selecting ranked states, rank-0 states inside the goal, and every successor of
+    /// a state of rank r > 0 of rank below r ([`ranked`]).
+    MemoryRanks { ranks: Vec<Option<usize>> },
+    /// Unrealizable under partial information, beside a counter-strategy: per trace,
+    /// `null` for one that ends lost, or the position of the trace whose state its last
+    /// state repeats (a loop the environment keeps the play in, never in the goal;
+    /// [`counterexample::check_with_loops`]).
+    Lasso { loops: Vec<Option<usize>> },
 }
 
 impl<F> Reach<F> {
@@ -152,6 +163,8 @@ impl<F> Reach<F> {
                 unsafe_layers: all("departure.unsafe_layers", unsafe_layers)?,
                 layers: all("departure.layers", layers)?,
             },
+            Reach::MemoryRanks { ranks } => Reach::MemoryRanks { ranks: ranks.clone() },
+            Reach::Lasso { loops } => Reach::Lasso { loops: loops.clone() },
         })
     }
 }
@@ -484,6 +497,21 @@ pub enum Obligation {
     /// Büchi or co-Büchi, unrealizable: from a safe state of the environment's set
     /// `level` outside the one below, the environment keeps to its shape (docs).
     EnvironmentKeeps { level: usize },
+    /// Reach, realizable (memory ranks): an initial key selects a ranked memory state.
+    MemoryRankInitial { edge: usize },
+    /// Reach, realizable (memory ranks): a memory state of rank 0 lies in the goal.
+    MemoryRankGoal { state: usize },
+    /// Reach, realizable (memory ranks): successor key `edge` of a memory state of rank
+    /// r > 0 selects a memory state of rank below r.
+    MemoryRankFalls { state: usize, edge: usize },
+    /// Reach, unrealizable (lasso): a trace that loops ends in the state it had at the
+    /// position it loops to.
+    LoopRepeats { trace: usize },
+    /// Reach, unrealizable (lasso): no state of a trace that loops is in the goal.
+    LoopAvoidsGoal { trace: usize },
+    /// Reach, unrealizable (lasso): every trace through a node a loop returns to has one
+    /// state there.
+    LoopTargetShared { node: usize },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -530,6 +558,14 @@ impl fmt::Display for Obligation {
                 write!(f, "ranking layer {layer} leads into layer {}", layer.saturating_sub(1))
             }
             Obligation::RankBounded { layer } => write!(f, "ranking layer {layer}'s term bounded below"),
+            Obligation::MemoryRankInitial { edge } => write!(f, "initial key {edge} selects a ranked memory state"),
+            Obligation::MemoryRankGoal { state } => write!(f, "memory state {state} of rank 0 in the goal"),
+            Obligation::MemoryRankFalls { state, edge } => {
+                write!(f, "successor key {edge} of memory state {state} selects a lower rank")
+            }
+            Obligation::LoopRepeats { trace } => write!(f, "trace {trace} ends in the state it loops to"),
+            Obligation::LoopAvoidsGoal { trace } => write!(f, "looping trace {trace} avoids the goal"),
+            Obligation::LoopTargetShared { node } => write!(f, "one state at loop target node {node}"),
             Obligation::TrapInitial => write!(f, "trap meets the initial states"),
             Obligation::TrapAvoidsGoal => write!(f, "trap avoids the goal"),
             Obligation::TrapSystem { letter } => write!(f, "letter {letter} stays in the trap"),
@@ -699,6 +735,25 @@ pub fn check(
             let vacuous = initial_states_exist(game, timeout) == Some(false);
             return Ok(Accepted { obligations, vacuous });
         }
+        // Partial information: the controller's memory states are the ranking.
+        (Some(_), Some(Reach::MemoryRanks { ranks }), Evidence::Realizable { controller }) => {
+            let mut obligations = controller::check(game, controller, timeout)?;
+            if certificate.dead_ends == DeadEnds::SystemLoses {
+                obligations += environment_moves(game, controller, timeout)?;
+            }
+            obligations += ranked::check(game, controller, ranks, timeout)?;
+            let vacuous = initial_states_exist(game, timeout) == Some(false);
+            return Ok(Accepted { obligations, vacuous });
+        }
+        // Partial information: a counter-strategy whose traces end lost or loop.
+        (
+            Some(_),
+            Some(Reach::Lasso { loops }),
+            Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
+        ) => {
+            let obligations = counterexample::check_with_loops(game, counter_strategy, loops)?;
+            return Ok(Accepted { obligations, vacuous: false });
+        }
         (
             Some(_),
             Some(Reach::Trap { region, unsafe_layers }),
@@ -794,6 +849,17 @@ pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<co
             let mut queries = controller::queries(game, controller)?.queries;
             queries.extend(recurrence::system_queries(game, controller, recurrence::Shape::Persistence, sets)?);
             return Ok(queries);
+        }
+        (Some(Reach::MemoryRanks { ranks }), Evidence::Realizable { controller }) => {
+            let mut queries = controller::queries(game, controller)?.queries;
+            queries.extend(ranked::queries(game, controller, ranks)?.0);
+            return Ok(queries);
+        }
+        (Some(Reach::Lasso { .. }), _) => {
+            return Err(Rejection::failed(
+                Obligation::WellFormed,
+                "a lasso's loops are checked by exact evaluation; they are not written as SMT-LIB files (`psg certify` checks them)",
+            ))
         }
         (Some(Reach::Trap { .. } | Reach::Avoidance { .. } | Reach::Departure { .. }), _) => {
             return Err(Rejection::failed(

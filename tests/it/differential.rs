@@ -67,7 +67,7 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 24] = [
+const FAMILIES: [Family; 26] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
     Family {
         name: "all_observed",
@@ -207,8 +207,7 @@ const FAMILIES: [Family; 24] = [
     },
     // Reach goals (issue 27), with every input observed: the symbolic engine's
     // attractor inside the safety region against the explicit solver's, rankings and
-    // traps checked (abstraction refinement refuses reach goals, so partial
-    // information has no family yet).
+    // traps checked.
     Family {
         name: "reach_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: Features { reach: true, ..NONE } },
@@ -266,6 +265,26 @@ const FAMILIES: [Family; 24] = [
         seeds: LIVE_SEEDS,
         inconclusive_allowance: 0,
         engine: EngineChoice::Symbolic,
+    },
+    // Reach goals under partial information: abstraction refinement's ranked
+    // controllers, safety counter-strategies and counter-strategies with loops against
+    // the explicit solver's knowledge-set attractor. The abstraction counts a knowledge
+    // set as in the goal only as a whole and confirms only loops whose concrete states
+    // repeat, so inconclusive runs are expected (`lasso-unconfirmed`); they are
+    // counted and printed, and a decided verdict that disagrees fails.
+    Family {
+        name: "reach_hidden",
+        variant: with(Features { reach: true, ..NONE }),
+        seeds: SEEDS,
+        inconclusive_allowance: SEEDS as usize,
+        engine: EngineChoice::Cegar,
+    },
+    Family {
+        name: "reach_features_hidden",
+        variant: with(Features { reach: true, ..Features::ALL }),
+        seeds: SEEDS,
+        inconclusive_allowance: SEEDS as usize,
+        engine: EngineChoice::Cegar,
     },
 ];
 
@@ -337,7 +356,9 @@ impl Outcome {
 
 /// The reason of an inconclusive run, as a short kind for the table.
 fn reason_kind(reason: &str) -> &'static str {
-    const KINDS: [(&str, &str); 11] = [
+    const KINDS: [(&str, &str); 13] = [
+        ("abstract reach game", "lasso unconfirmed"),
+        ("unrolls into more than", "counterexample too large"),
         ("refinement gave up", "refinement gave up"),
         ("agrees with the model as written", "lowering differs"),
         ("iteration limit", "iteration limit"),
