@@ -100,6 +100,7 @@ impl Engine {
         let game = &self.game;
         let fixpoint = self.fixpoint.get_or_insert_with(|| Fixpoint::new(game));
         let before = fixpoint.rounds();
+        let accelerated_before = fixpoint.reach.as_ref().map_or(0, |reach| reach.accelerated.len());
         let result = fixpoint.round(game, deadline);
         iteration.costs.solving = cost(started, symbolic::PHASE, calls);
         if interrupted() {
@@ -119,6 +120,18 @@ impl Engine {
             before + 1,
             iteration.predicate_count
         ));
+        // An accelerated round says which lemma added its states (docs/symbolic.md).
+        if let Some(reach) = fixpoint.reach.as_ref().filter(|reach| reach.accelerated.len() > accelerated_before) {
+            if let Some(acceleration) = reach.accelerated.values().next_back() {
+                iteration.explanation.push(format!(
+                    "accelerated along {0}: the lemma adds the layers' states unbounded along {0}, where {1}; from them the system reaches the attractor, its moves lowering {0} by at least {2} and the environment's by at least {3}",
+                    game.show_term(&acceleration.term),
+                    game.show(&acceleration.bound_formula()),
+                    acceleration.system_decrease,
+                    acceleration.environment_decrease,
+                ));
+            }
+        }
         let timeout = self.remaining();
         match result {
             Err(failure) => self.finish(iteration, Verdict::Inconclusive(inconclusive(failure))),

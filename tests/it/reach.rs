@@ -367,6 +367,9 @@ fn countdown_certificate() -> (Game, Certificate<Formula>, Vec<Formula>, Vec<Acc
 
 #[test]
 fn an_unbounded_countdown_is_accelerated_into_a_checked_ranking() {
+    let (_, engine) = solved(&countdown());
+    let said: Vec<&String> = engine.iterations.iter().flat_map(|iteration| &iteration.explanation).collect();
+    assert!(said.iter().any(|line| line.starts_with("accelerated along x: ")), "{said:?}");
     let (game, certificate, layers, accelerated) = countdown_certificate();
     // A handful of rounds, not the iteration limit: the lemma added every x above the
     // layers at once.
