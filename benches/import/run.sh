@@ -6,8 +6,8 @@
 #
 #   git --git-dir=MIRROR archive HEAD benchmarks/rpgsolve | tar -x -C DIR
 #
-# For every file: its objective and whether it imports (a safety or reach game) or how
-# it is refused (the code; I0010 is "objective not supported yet", the other codes are
+# For every file: its objective and whether it imports (safety, reach, Büchi, co-Büchi) or how
+# it is refused (the code; I0010 is "parity, not supported yet", the other codes are
 # parse errors). Every imported game is then solved in both encodings (`--encoding
 # update` and `fused`, or those ENCODINGS names, e.g. ENCODINGS=fused) and, where
 # examples/benchmarks/ has a hand-written psg model of the same game, that model too:
@@ -72,7 +72,7 @@ for path in files:
     if done.returncode != 0:
         code = (re.findall(r"\[(I\d{4})\]", done.stderr) or [f"exit {done.returncode}"])[0]
         refused[code] = refused.get(code, 0) + 1
-        if objective in ("Safety", "Reach"):
+        if objective != "Parity":
             print(f"{name:44} {objective:9} {code:8}")
         continue
     imported.append(name)

@@ -661,7 +661,7 @@ fn encoding_note(encoding: Encoding, location: &str, choice: &str) -> Vec<String
 
 /// Translates a parsed `.rpg` file into psg source (unformatted); `file_name` names
 /// the source in the header and `game_name` is the model's name. Every problem found
-/// is reported (in source order); an objective other than safety and reach is
+/// is reported (in source order); a parity objective, which psg cannot state, is
 /// refused (I0010) once the rest of the file is known to be good.
 pub fn translate(
     file: &RpgFile,
@@ -808,17 +808,17 @@ pub fn translate(
         diagnostics.sort_by_key(|diagnostic| (diagnostic.span().start, diagnostic.code));
         return Err(diagnostics);
     };
-    if !matches!(objective, Objective::Safety | Objective::Reach) {
+    if objective == Objective::Parity {
         return Err(vec![error(
             "I0010",
             format!(
-                "the objective `{}` is not supported yet: psg imports safety and reach games only",
+                "the objective `{}` is not supported yet: psg imports safety, reach, Büchi and co-Büchi games",
                 objective_name.text
             ),
             objective_name.span,
-            "neither safety nor reach",
+            "a parity objective",
         )
-        .with_help("psg solves safety (`always not`) and reach (`eventually`) games; Büchi, co-Büchi and parity objectives are not supported yet")]);
+        .with_help("psg solves safety (`always not`), reach (`eventually`), Büchi (`always eventually`) and co-Büchi (`eventually always`) games; parity objectives are not supported yet")]);
     }
     Ok(Imported {
         source: write(&translator, &leaves, initial, Written { file_name, game_name, encoding, objective }, names),
@@ -856,11 +856,18 @@ fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Writ
         out.push('\n');
     };
     line(&format!("// Imported by `psg import` from {file_name}, a reactive program game whose objective"));
-    if objective == Objective::Reach {
-        line("// is reach: the system wins if the game enters a location of nonzero value.");
-    } else {
-        line("// is safety: the system wins if the game never enters a location of value 0.");
-    }
+    line(match objective {
+        Objective::Reach => "// is reach: the system wins if the game enters a location of nonzero value.",
+        Objective::Buechi => {
+            "// is Büchi: the system wins if the game enters locations of nonzero value infinitely often."
+        }
+        Objective::CoBuechi => {
+            "// is co-Büchi: the system wins if the game eventually stays in locations of nonzero value."
+        }
+        Objective::Safety | Objective::Parity => {
+            "// is safety: the system wins if the game never enters a location of value 0."
+        }
+    });
     line("//");
     for text in encoding_note(encoding, &location, &choice) {
         line(&format!("// {text}"));
@@ -988,7 +995,20 @@ fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Writ
             Expr::Or(at)
         }
     };
-    if objective == Objective::Reach {
+    // Büchi and co-Büchi read the same set (rpgsolve's `extractPos`): the locations of
+    // nonzero value, to be visited infinitely often, or from some point on never left.
+    // A location keeps its value through the move that does not change it, so counting
+    // every state (as psg does) counts the same plays as counting locations entered.
+    if matches!(objective, Objective::Buechi | Objective::CoBuechi) {
+        let keyword = if objective == Objective::Buechi { "always eventually" } else { "eventually always" };
+        if goal_locations.is_empty() {
+            out.push_str(&format!(
+                "// No location has a nonzero value: the objective cannot be met.\n{keyword} false\n"
+            ));
+        } else {
+            out.push_str(&format!("{keyword} {}\n", at_any(&goal_locations).to_psg()));
+        }
+    } else if objective == Objective::Reach {
         // The goal counts in any state (a location changes in one move, and the state
         // after it has the new location whoever's turn it is), the initial one too, as
         // rpgsolve's attractor starts from the goal locations.
@@ -1123,6 +1143,31 @@ mod tests {
     }
 
     #[test]
+    fn buechi_and_co_buechi_games_are_over_the_locations_of_nonzero_value() {
+        let import = |objective: &str, locations: &str, encoding: Encoding| {
+            let source =
+                format!("type {objective}\noutput x Int\n{locations}init a\ntrans a b\ntrans b c\ntrans c a\n");
+            let file = parse(&source).unwrap_or_else(|d| panic!("{d:?}"));
+            translate(&file, "t.rpg", "t", encoding).unwrap_or_else(|d| panic!("{d:?}"))
+        };
+        for encoding in [Encoding::Fused, Encoding::Update] {
+            let buechi = import("Buechi", "loc a 0\nloc b 1\nloc c 3\n", encoding);
+            assert_eq!(buechi.objective, Objective::Buechi);
+            assert!(buechi.source.ends_with("\nalways eventually loc == b || loc == c\n"), "{}", buechi.source);
+            assert!(buechi.source.contains("// is Büchi: the system wins if"), "{}", buechi.source);
+            assert!(!buechi.source.contains("always not"), "{}", buechi.source);
+            let co_buechi = import("coBuechi", "loc a 0\nloc b 1\nloc c 3\n", encoding);
+            assert_eq!(co_buechi.objective, Objective::CoBuechi);
+            assert!(co_buechi.source.ends_with("\neventually always loc == b || loc == c\n"), "{}", co_buechi.source);
+            assert!(co_buechi.source.contains("// is co-Büchi: the system wins if"), "{}", co_buechi.source);
+        }
+        let none = import("Buechi", "loc a 0\nloc b 0\nloc c 0\n", Encoding::Fused);
+        assert!(none.source.ends_with("\nalways eventually false\n"), "{}", none.source);
+        let none = import("coBuechi", "loc a 0\nloc b 0\nloc c 0\n", Encoding::Fused);
+        assert!(none.source.ends_with("\neventually always false\n"), "{}", none.source);
+    }
+
+    #[test]
     fn a_reach_game_is_to_eventually_enter_a_location_of_nonzero_value() {
         let reach = |locations: &str| {
             let source = format!("type Reach\noutput x Int\n{locations}init a\ntrans a a\ntrans b b\ntrans c c\n");
@@ -1189,11 +1234,11 @@ mod tests {
         assert_eq!(refuse("type Safety\nloc l 1\nloc l 0\ninit l\ntrans l l\n"), ["I0004"]);
         assert_eq!(refuse("type Safety\nloc l 1\ninit l\ntrans l l\ntrans l l\n"), ["I0004"]);
         assert_eq!(refuse("type Safety\nloc l 1\nloc m -1\ninit l\ntrans l l\n"), ["I0011"]);
-        assert_eq!(refuse("type Buechi\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
-        assert_eq!(refuse("type coBuechi\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
         assert_eq!(refuse("type Parity\nloc l 1\ninit l\ntrans l l\n"), ["I0010"]);
+        assert!(refuse("type Buechi\nloc l 1\ninit l\ntrans l l\n").is_empty());
+        assert!(refuse("type coBuechi\nloc l 1\ninit l\ntrans l l\n").is_empty());
         // Other problems are reported before the objective is refused.
-        assert_eq!(refuse("type Buechi\nloc l 1\ninit m\ntrans l l\n"), ["I0005"]);
+        assert_eq!(refuse("type Parity\nloc l 1\ninit m\ntrans l l\n"), ["I0005"]);
     }
 
     #[test]

@@ -108,23 +108,22 @@ fn every_import_code_has_a_bad_file_and_a_documented_row() {
 }
 
 #[test]
-fn other_objectives_are_refused_with_exit_1_and_the_objective_named() {
-    for objective in ["Buechi", "coBuechi", "Parity"] {
+fn parity_is_refused_with_exit_1_and_the_objective_named() {
+    let path = write_temp_model("import", "other.rpg", "type Parity\nloc l 1\ninit l\ntrans l l\n");
+    let output = psg(&["import", &path.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = text(&output.stderr);
+    assert!(stderr.contains("[I0010]") && stderr.contains("`Parity` is not supported yet"), "{stderr}");
+    assert!(output.stdout.is_empty());
+    // Reach, Büchi and co-Büchi games import.
+    for (objective, goal) in
+        [("Reach", "eventually"), ("Buechi", "always eventually"), ("coBuechi", "eventually always")]
+    {
         let path = write_temp_model("import", "other.rpg", &format!("type {objective}\nloc l 1\ninit l\ntrans l l\n"));
         let output = psg(&["import", &path.to_string_lossy()]);
-        assert_eq!(output.status.code(), Some(1), "{objective}");
-        let stderr = text(&output.stderr);
-        assert!(
-            stderr.contains("[I0010]") && stderr.contains(&format!("`{objective}` is not supported yet")),
-            "{stderr}"
-        );
-        assert!(output.stdout.is_empty());
+        assert!(output.status.success(), "{}", text(&output.stderr));
+        assert!(text(&output.stdout).contains(&format!("\n{goal} loc == l\n")), "{}", text(&output.stdout));
     }
-    // Reach games import.
-    let path = write_temp_model("import", "reach.rpg", "type Reach\nloc l 1\ninit l\ntrans l l\n");
-    let output = psg(&["import", &path.to_string_lossy()]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
-    assert!(text(&output.stdout).contains("\neventually loc == l\n"), "{}", text(&output.stdout));
 }
 
 #[test]
