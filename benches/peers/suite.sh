@@ -103,7 +103,8 @@ fastest, ratios, disagreements = 0, [], []
 for path in files:
     name = os.path.relpath(path, next(root for root in roots if path.startswith(root)))[:-4]
     kind = objective(path)
-    imported = os.path.join(scratch, name + ".psg")
+    # A file of a subfolder (finite/...) is imported next to the others.
+    imported = os.path.join(scratch, name.replace(os.sep, "+") + ".psg")
     done = subprocess.run([psg, "import", path, "-o", imported], capture_output=True, text=True, env=env)
     refused = None
     if done.returncode != 0:
