@@ -547,15 +547,20 @@ fn print_costs(costs: &Costs) {
 }
 
 fn print_iteration(engine: &Engine, iteration: &Iteration) {
-    outln!(
-        "iteration {}: {} predicates, {} abstract states, {} edges, winner {}, tree {}",
-        iteration.index,
-        iteration.predicate_count,
-        iteration.abstract_states,
-        iteration.abstract_edges,
-        iteration.winner.map_or("-", winner_name),
-        iteration.tree_size.map_or("-".to_string(), |size| size.to_string()),
-    );
+    if iteration.method == psg::engine::Method::Symbolic {
+        // A round of the fixpoint has no predicates or abstract game (as in the REPL).
+        outln!("round {}: regions of {} atoms", iteration.index, iteration.predicate_count);
+    } else {
+        outln!(
+            "iteration {}: {} predicates, {} abstract states, {} edges, winner {}, tree {}",
+            iteration.index,
+            iteration.predicate_count,
+            iteration.abstract_states,
+            iteration.abstract_edges,
+            iteration.winner.map_or("-", winner_name),
+            iteration.tree_size.map_or("-".to_string(), |size| size.to_string()),
+        );
+    }
     for line in &iteration.explanation {
         outln!("  {line}");
     }

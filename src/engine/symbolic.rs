@@ -100,14 +100,20 @@ impl Engine {
         let game = &self.game;
         let fixpoint = self.fixpoint.get_or_insert_with(|| Fixpoint::new(game));
         let before = fixpoint.rounds();
+        let goal_round = fixpoint.in_goal_phase();
         let accelerated_before = fixpoint.reach.as_ref().map_or(0, |reach| reach.accelerated.len());
         let result = fixpoint.round(game, deadline);
         iteration.costs.solving = cost(started, symbolic::PHASE, calls);
         if interrupted() {
             return Self::interrupted(iteration);
         }
-        let regions = fixpoint.last();
-        iteration.predicate_count = regions.system.iter().chain(&regions.environment).map(atom_count).sum();
+        // A goal's round reports the regions it computed, not the safety region it runs in.
+        iteration.predicate_count = if goal_round {
+            fixpoint.last_goal_regions().iter().map(atom_count).sum()
+        } else {
+            let regions = fixpoint.last();
+            regions.system.iter().chain(&regions.environment).map(atom_count).sum()
+        };
         // A round in which an initial state falls outside keeps its regions as the
         // fixpoint computed them (see `Fixpoint::round`): more atoms, the same states.
         let unsimplified = if matches!(result, Ok(RoundResult::Unrealizable)) {
@@ -115,8 +121,15 @@ impl Engine {
         } else {
             ""
         };
+        let computed = match (goal_round, &game.objective) {
+            (false, _) | (true, Objective::Safety) => "the environment's safe region and the system's next region",
+            (true, Objective::Reach { .. }) => "the next layers of the system's attractor to the goal",
+            (true, Objective::Buchi { .. } | Objective::CoBuchi { .. }) => {
+                "the next sets of the goal's nested fixpoint"
+            }
+        };
         iteration.explanation.push(format!(
-            "round {}: the environment's safe region and the system's next region computed ({} atoms in all{unsimplified})",
+            "round {}: {computed} computed ({} atoms in all{unsimplified})",
             before + 1,
             iteration.predicate_count
         ));

@@ -422,6 +422,24 @@ impl Fixpoint {
         }
     }
 
+    /// Whether the next round is one of the goal's (the reach attractor or the Büchi or
+    /// co-Büchi nested fixpoint), the safety region around it being computed.
+    pub fn in_goal_phase(&self) -> bool {
+        self.finished && self.lost_at.is_none() && self.pieces.goal_system.is_some()
+    }
+
+    /// The regions the goal's last round computed, per letter, for reports: the
+    /// attractor's last layers (reach), or the nested fixpoint's last sets (Büchi,
+    /// co-Büchi); empty before the first such round.
+    pub fn last_goal_regions(&self) -> Vec<Formula> {
+        if let Some(reach) = &self.reach {
+            return reach.system.last().into_iter().chain(reach.environment.last()).flatten().cloned().collect();
+        }
+        let Some(nested) = &self.recurrence else { return Vec::new() };
+        let last = nested.inner.last().or(nested.base.as_ref()).or(nested.outer.last());
+        last.map(|pair| pair.system.iter().chain(&pair.environment).cloned().collect()).unwrap_or_default()
+    }
+
     /// The last round's regions simplified as the fixpoint simplifies the system's
     /// (the environment's are kept as the projection gave them until the fixpoint is
     /// reached, see `round`), in a fresh z3 context: for people to read.

@@ -459,3 +459,20 @@ fn a_growing_attractor_whose_lemma_fails_is_not_accelerated() {
     let (verdict, _) = solved(&source.replace("init x >= 0", "init x >= 0 && x <= 19"));
     assert_eq!(verdict, "realizable");
 }
+
+#[test]
+fn verbose_rounds_of_a_reach_game_say_they_grow_the_attractor_and_count_its_atoms() {
+    let path = super::write_temp_model("reach", "dock.psg", &rail("eventually x == 6"));
+    let output = super::psg(&["solve", "-v", "--engine", "symbolic", &path.to_string_lossy()]);
+    let stdout = super::text(&output.stdout);
+    assert!(output.status.success(), "{stdout}");
+    // A round of the fixpoint is not an iteration of abstraction refinement.
+    assert!(stdout.contains("round 1: regions of ") && !stdout.contains("iteration 1:"), "{stdout}");
+    // The safety region first, then the attractor's layers, each with its own atoms
+    // (they were counted as the safety region's, which a goal round leaves as it is).
+    assert!(stdout.contains("round 1: the environment's safe region and the system's next region computed"));
+    let goal_rounds: Vec<&str> =
+        stdout.lines().filter(|line| line.contains("the next layers of the system's attractor to the goal")).collect();
+    assert!(!goal_rounds.is_empty(), "{stdout}");
+    assert!(goal_rounds.iter().all(|line| !line.contains("(0 atoms in all")), "{stdout}");
+}
