@@ -40,7 +40,7 @@ PSG=${PSG:-$ROOT/target/release/psg}
 [ -x "$PSG" ] || { echo "no psg at $PSG: cargo build --release" >&2; exit 2; }
 export PATH="$PEERS_DIR/bin:$PATH"   # the z3 4.15.4 the Haskell tools call
 exec python3 - "$PSG" "$PEERS_DIR" "$RUNS" "$LIMIT" "$OUT" "$@" <<'PY'
-import math, os, re, statistics, subprocess, sys, tempfile, time
+import math, os, re, signal, statistics, subprocess, sys, tempfile, time
 psg, peers, runs, limit, out, patterns = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5], sys.argv[6:]
 roots = [os.path.join(peers, "src/sweap/benchmarks/rpgsolve"),
          os.path.join(peers, "src/isrs-benchmarks/rpg-format"),
@@ -63,12 +63,22 @@ def objective(path):
 def timed(command, stdin=None):
     """(seconds, stdout, exit code or None when the limit stopped it)"""
     started = time.monotonic()
+    # Its own process group, killed whole at the limit: rpgsolve and Issy run z3 as a
+    # child, which outlived its parent and took a core from the runs after it.
+    process = subprocess.Popen(command, stdin=stdin, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, env=env, start_new_session=True)
     try:
-        done = subprocess.run(command, stdin=stdin, capture_output=True, text=True, env=env,
-                              timeout=limit + 5)
-        return time.monotonic() - started, done.stdout, done.returncode
+        stdout, _ = process.communicate(timeout=limit + 5)
+        return time.monotonic() - started, stdout, process.returncode
     except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
         return time.monotonic() - started, "", None
+    finally:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)  # any child left behind
+        except ProcessLookupError:
+            pass
 
 def psg_run(path, imported):
     seconds, _, code = timed([psg, "solve", "--timeout", str(limit), "--no-dead-end-search", imported])
