@@ -4,12 +4,13 @@
 //! as the abstraction's: the fixpoint's controller, or its losing tree written as a
 //! counter-strategy, must be accepted by `certify::check` before it is reported.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::certify::{
     Certificate, Child, ConcreteState, Controller, CounterStrategy, Evidence, Reach, Trace, TreeNode, Turn,
 };
-use crate::ir::{Game, Objective};
+use crate::ir::eval::Value;
+use crate::ir::{Formula, Game, Objective, Player};
 use crate::refine::{Witness, WitnessState};
 use crate::smt::{interrupted, solver_calls};
 use crate::symbolic::{self, Failure, Fixpoint, LosingTree, NotApplicable, RoundResult};
@@ -86,6 +87,45 @@ impl Engine {
             self.fixpoint = None;
         }
         Ok(method)
+    }
+
+    /// Ends an unrealizable run whose certificate is the environment's sets (a reach
+    /// game's trap, a Büchi or co-Büchi game's sets outside the nested fixpoint):
+    /// checks it, and makes the witness the initial state `start` finds, from which the
+    /// environment keeps every play from the goal (the certificate says how).
+    fn finish_with_environment_sets(
+        &mut self,
+        mut iteration: Iteration,
+        sets: Reach<Formula>,
+        (started, calls): (Instant, u64),
+        timeout: Option<Duration>,
+        start: impl FnOnce(&Fixpoint, &Game, Option<Duration>) -> Result<(Player, Vec<Value>), Failure>,
+    ) -> Iteration {
+        let certificate =
+            Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None })
+                .reading(self.dead_ends)
+                .with_reach(sets);
+        let checked = crate::certify::check(&self.game, &certificate, timeout);
+        iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
+        if interrupted() {
+            return Self::interrupted(iteration);
+        }
+        let start = self.fixpoint.as_ref().map(|fixpoint| start(fixpoint, &self.game, timeout));
+        match (checked, start) {
+            (Ok(_), Some(Ok((turn, values)))) => {
+                self.certificate = Some(certificate);
+                let witness = Witness { traces: vec![vec![WitnessState { node: 0, values, turn }]] };
+                self.finish(iteration, Verdict::Unrealizable(witness))
+            }
+            (Ok(_), Some(Err(failure))) => self.finish(iteration, Verdict::Inconclusive(inconclusive(failure))),
+            (Ok(_), None) => {
+                self.finish(iteration, Verdict::Inconclusive(Inconclusive::Internal("no fixpoint".to_string())))
+            }
+            (Err(rejection), _) => self.finish(
+                iteration,
+                Verdict::Inconclusive(Inconclusive::CertificateRejected { verdict: "unrealizable", rejection }),
+            ),
+        }
     }
 
     /// One round of the fixpoint.
@@ -225,39 +265,13 @@ impl Engine {
                         "the nested fixpoint for the {} goal lost an initial state: the environment's sets outside it",
                         self.game.objective.name()
                     ));
-                    let certificate = Certificate::new(
-                        &self.game,
-                        Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
-                    )
-                    .reading(self.dead_ends)
-                    .with_reach(refutation);
-                    let checked = crate::certify::check(&self.game, &certificate, timeout);
-                    iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
-                    if interrupted() {
-                        return Self::interrupted(iteration);
-                    }
-                    let start = self.fixpoint.as_ref().map(|fixpoint| fixpoint.recurrence_start(&self.game, timeout));
-                    return match (checked, start) {
-                        (Ok(_), Some(Ok((turn, values)))) => {
-                            self.certificate = Some(certificate);
-                            let witness = Witness { traces: vec![vec![WitnessState { node: 0, values, turn }]] };
-                            self.finish(iteration, Verdict::Unrealizable(witness))
-                        }
-                        (Ok(_), Some(Err(failure))) => {
-                            self.finish(iteration, Verdict::Inconclusive(inconclusive(failure)))
-                        }
-                        (Ok(_), None) => self.finish(
-                            iteration,
-                            Verdict::Inconclusive(Inconclusive::Internal("no fixpoint".to_string())),
-                        ),
-                        (Err(rejection), _) => self.finish(
-                            iteration,
-                            Verdict::Inconclusive(Inconclusive::CertificateRejected {
-                                verdict: "unrealizable",
-                                rejection,
-                            }),
-                        ),
-                    };
+                    return self.finish_with_environment_sets(
+                        iteration,
+                        refutation,
+                        (started, calls),
+                        timeout,
+                        |fixpoint, game, timeout| fixpoint.recurrence_start(game, timeout),
+                    );
                 }
                 // A reach game whose safety region held the initial states: the trap
                 // outside the attractor (the safety part lost has the losing tree).
@@ -267,41 +281,14 @@ impl Engine {
                     iteration.explanation.push(
                         "the attractor to the goal stopped growing without every initial state: a trap".to_string(),
                     );
-                    let certificate = Certificate::new(
-                        &self.game,
-                        Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None },
-                    )
-                    .reading(self.dead_ends)
-                    .with_reach(Reach::Trap { region, unsafe_layers });
-                    let checked = crate::certify::check(&self.game, &certificate, timeout);
-                    iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
-                    if interrupted() {
-                        return Self::interrupted(iteration);
-                    }
-                    let start = self.fixpoint.as_ref().map(|fixpoint| fixpoint.trap_start(&self.game, timeout));
-                    return match (checked, start) {
-                        (Ok(_), Some(Ok((turn, values)))) => {
-                            self.certificate = Some(certificate);
-                            // The run is its initial state: from there the environment
-                            // keeps every play from the goal (the certificate says how).
-                            let witness = Witness { traces: vec![vec![WitnessState { node: 0, values, turn }]] };
-                            self.finish(iteration, Verdict::Unrealizable(witness))
-                        }
-                        (Ok(_), Some(Err(failure))) => {
-                            self.finish(iteration, Verdict::Inconclusive(inconclusive(failure)))
-                        }
-                        (Ok(_), None) => self.finish(
-                            iteration,
-                            Verdict::Inconclusive(Inconclusive::Internal("no fixpoint".to_string())),
-                        ),
-                        (Err(rejection), _) => self.finish(
-                            iteration,
-                            Verdict::Inconclusive(Inconclusive::CertificateRejected {
-                                verdict: "unrealizable",
-                                rejection,
-                            }),
-                        ),
-                    };
+                    let trap = Reach::Trap { region, unsafe_layers };
+                    return self.finish_with_environment_sets(
+                        iteration,
+                        trap,
+                        (started, calls),
+                        timeout,
+                        |fixpoint, game, timeout| fixpoint.trap_start(game, timeout),
+                    );
                 }
                 let tree = self.fixpoint.as_ref().map(|fixpoint| fixpoint.losing_tree(&self.game, timeout));
                 let result = match tree {
