@@ -107,6 +107,18 @@ pub enum Comparison {
 }
 
 impl Comparison {
+    /// The comparison that holds exactly where this one fails (`<` and `>=`, ...).
+    pub fn negated(self) -> Comparison {
+        match self {
+            Comparison::Eq => Comparison::Ne,
+            Comparison::Ne => Comparison::Eq,
+            Comparison::Lt => Comparison::Ge,
+            Comparison::Le => Comparison::Gt,
+            Comparison::Gt => Comparison::Le,
+            Comparison::Ge => Comparison::Lt,
+        }
+    }
+
     /// Whether `a op b` holds, for any ordered values (rationals, enum indices).
     pub fn holds<T: PartialOrd>(self, a: &T, b: &T) -> bool {
         match self {
@@ -683,5 +695,21 @@ impl EnumTerm {
     /// `self == other` as a formula.
     pub fn eq(self, other: EnumTerm) -> Formula {
         Formula::EnumEq(self, other)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Comparison;
+
+    #[test]
+    fn a_negated_comparison_holds_exactly_where_the_comparison_fails() {
+        let all = [Comparison::Eq, Comparison::Ne, Comparison::Lt, Comparison::Le, Comparison::Gt, Comparison::Ge];
+        for op in all {
+            for (a, b) in [(0, 1), (1, 1), (2, 1)] {
+                assert_ne!(op.holds(&a, &b), op.negated().holds(&a, &b), "{op:?} on {a} and {b}");
+            }
+            assert_eq!(op.negated().negated(), op);
+        }
     }
 }

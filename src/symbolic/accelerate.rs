@@ -78,22 +78,11 @@ impl Acceleration {
     }
 }
 
-fn negated(op: Comparison) -> Comparison {
-    match op {
-        Comparison::Eq => Comparison::Ne,
-        Comparison::Ne => Comparison::Eq,
-        Comparison::Lt => Comparison::Ge,
-        Comparison::Le => Comparison::Gt,
-        Comparison::Gt => Comparison::Le,
-        Comparison::Ge => Comparison::Lt,
-    }
-}
-
 /// The comparison `a op b`, where it holds (`positive`) or fails, as an upper bound
 /// `t <= c` or `t < c` on a direction `t`: `None` for an equation, a disequation, a
 /// constant, or a term with next-state variables or an `if`.
 fn upper_bound(op: Comparison, a: &Term, b: &Term, positive: bool) -> Option<(Direction, Rational)> {
-    let op = if positive { op } else { negated(op) };
+    let op = if positive { op } else { op.negated() };
     let linear = LinearExpr::difference(&LinearExpr::of_term(a)?, &LinearExpr::of_term(b)?);
     if linear.coefficients.is_empty() || linear.coefficients.keys().any(|(_, time)| *time != Time::Current) {
         return None;

@@ -86,24 +86,13 @@ impl<'e, 'g> Implications<'e, 'g> {
 /// negated comparison turned around (`!(x < 1)` is `x >= 1`: the sorts are numbers, no
 /// NaN), so that every literal stands in a cube where the others can imply it.
 fn negation_normal(formula: Formula, negated: bool) -> Formula {
-    use crate::ir::Comparison;
     match (formula, negated) {
         (Formula::Not(inner), _) => negation_normal(*inner, !negated),
         (Formula::And(parts), false) => Formula::and(parts.into_iter().map(|part| negation_normal(part, false))),
         (Formula::And(parts), true) => Formula::or(parts.into_iter().map(|part| negation_normal(part, true))),
         (Formula::Or(parts), false) => Formula::or(parts.into_iter().map(|part| negation_normal(part, false))),
         (Formula::Or(parts), true) => Formula::and(parts.into_iter().map(|part| negation_normal(part, true))),
-        (Formula::Compare(op, a, b), true) => {
-            let flipped = match op {
-                Comparison::Eq => Comparison::Ne,
-                Comparison::Ne => Comparison::Eq,
-                Comparison::Lt => Comparison::Ge,
-                Comparison::Le => Comparison::Gt,
-                Comparison::Gt => Comparison::Le,
-                Comparison::Ge => Comparison::Lt,
-            };
-            Formula::Compare(flipped, a, b)
-        }
+        (Formula::Compare(op, a, b), true) => Formula::Compare(op.negated(), a, b),
         (Formula::Const(value), true) => Formula::Const(!value),
         (literal, true) => literal.negate(),
         (literal, false) => literal,
