@@ -39,6 +39,9 @@ pub enum Origin {
     /// An atom of the winning region of the symbolic engine's fixpoint with every input
     /// observed, after `rounds` rounds (sensor design's candidates).
     WinningRegion { rounds: usize },
+    /// A member of a family of bounds that refinement was stepping along, added in
+    /// one go ([`Predicates::widened`]).
+    Widened { iteration: usize },
 }
 
 /// Where a predicate came from, in words (the reports and the REPL print this).
@@ -58,9 +61,31 @@ impl std::fmt::Display for Origin {
                 "winning region with every input observed, {rounds} round{}",
                 if *rounds == 1 { "" } else { "s" }
             ),
+            Origin::Widened { iteration } => write!(f, "widening of a family of bounds at iteration {iteration}"),
         }
     }
 }
+
+impl Origin {
+    /// The iteration whose refinement (or widening) found the predicate; `None` for
+    /// predicates from the model, the user or the symbolic engine.
+    pub fn refinement_iteration(&self) -> Option<usize> {
+        match self {
+            Origin::Precondition { iteration, .. }
+            | Origin::Interpolant { iteration, .. }
+            | Origin::ObservableBound { iteration, .. }
+            | Origin::Widened { iteration } => Some(*iteration),
+            Origin::Initial | Origin::User | Origin::Hint | Origin::WinningRegion { .. } => None,
+        }
+    }
+}
+
+/// A family of bounds: their linear part (without the constant) and relation.
+type Family = (Vec<((VarId, Time), crate::ir::Rational)>, crate::ir::linear::Relation);
+
+/// At most this many bounds are added by one widening ([`Predicates::widened`]): a
+/// family whose ends are far apart is filled over several iterations, not at once.
+pub const WIDENING_LIMIT: usize = 64;
 
 /// One predicate.
 #[derive(Debug, Clone)]
@@ -334,6 +359,77 @@ impl Predicates {
         predicates
     }
 
+    /// Widening of predicate families: the bounds to add after an iteration whose
+    /// refinement stepped along a family, so that the iterations do not grow with the
+    /// distance the steps must cover.
+    ///
+    /// A family is the bounds `e <= c` (or `e < c`) of one linear part `e`. Where a
+    /// predicate added at `iteration` (one of `added`) is the bound `c`, the nearest
+    /// bound of its family on one side, `c - d`, was added by an earlier iteration's
+    /// refinement, and `c - 2d` is in the family too, refinement is walking the family
+    /// one step `d` per iteration (the box game with the robot's column hidden adds
+    /// `x <= k` and `x <= w - 1 - k` at iteration k, the states from which the
+    /// environment forces a wall within k rounds). The walk is bounded by the nearest
+    /// bound beyond `c` in its direction (the other wall's `x <= w - 1 - k`), so the
+    /// bounds `c + d, c + 2d, ...` strictly before that one are what the coming
+    /// iterations would add: at most [`WIDENING_LIMIT`] of them are returned at once. A
+    /// walk with nothing beyond it is not widened (it may be unbounded). Adding
+    /// predicates never makes the abstraction unsound, only larger; and bounds of one
+    /// linear part are ordered, so each adds at most one knowledge class per state of
+    /// the others.
+    pub fn widened(&self, added: &[usize], iteration: usize) -> Vec<Formula> {
+        // Each family's bounds: value of the bound → (iteration of its refinement).
+        let mut families: BTreeMap<Family, BTreeMap<crate::ir::Rational, Option<usize>>> = BTreeMap::new();
+        let family_of = |atom: &NormalAtom| -> Family {
+            (atom.expr.coefficients.iter().map(|(k, v)| (*k, v.clone())).collect(), atom.relation)
+        };
+        for predicate in &self.list {
+            if let PredicateKey::Linear(atom) = &predicate.key {
+                if atom.relation != crate::ir::linear::Relation::Eq {
+                    families
+                        .entry(family_of(atom))
+                        .or_default()
+                        .insert(atom.expr.constant.neg(), predicate.origin.refinement_iteration());
+                }
+            }
+        }
+        let mut out = Vec::new();
+        for &index in added {
+            let Some(Predicate { key: PredicateKey::Linear(atom), .. }) = self.list.get(index) else { continue };
+            if atom.relation == crate::ir::linear::Relation::Eq {
+                continue;
+            }
+            let family = family_of(atom);
+            let Some(bounds) = families.get_mut(&family) else { continue };
+            let c = atom.expr.constant.neg();
+            for upward in [true, false] {
+                // The nearest bound behind `c` in this direction, and the one beyond.
+                let behind =
+                    if upward { bounds.range(..c.clone()).next_back() } else { bounds.range(c.clone()..).nth(1) };
+                let Some((previous, Some(found_at))) = behind.map(|(value, at)| (value.clone(), *at)) else { continue };
+                if found_at >= iteration {
+                    continue;
+                }
+                let step = c.sub(&previous);
+                if !bounds.contains_key(&previous.sub(&step)) {
+                    continue;
+                }
+                let beyond =
+                    if upward { bounds.range(c.clone()..).nth(1) } else { bounds.range(..c.clone()).next_back() };
+                let Some(end) = beyond.map(|(value, _)| value.clone()) else { continue };
+                let mut next = c.add(&step);
+                while out.len() < WIDENING_LIMIT && if upward { next < end } else { next > end } {
+                    let mut widened = atom.clone();
+                    widened.expr.constant = next.neg();
+                    out.push(widened.to_formula());
+                    bounds.insert(next.clone(), Some(iteration));
+                    next = next.add(&step);
+                }
+            }
+        }
+        out
+    }
+
     /// `formula` with its atoms replaced by predicate literals; `None` if an atom is
     /// not a predicate.
     pub fn translate(&self, formula: &Formula) -> Option<PredicateFormula> {
@@ -469,5 +565,82 @@ mod tests {
         let predicates = Predicates::initial(&g);
         let interpretation = crate::abstraction::Interpretation::new(&g, &predicates).expect("over the predicates");
         assert_eq!(interpretation.predicate_sensors.first().map(|(index, _)| *index), Some(None));
+    }
+
+    const WALLS: &str = "game g\nenum Move { stay, go }\ninput x: int\ninput r: real\noutput u: Move\n\
+        observe x never\nobserve r always\ninit x == 0 && r == 0\n\
+        environment { when true: x' - x >= -1 && x' - x <= 1 && r' == r }\n\
+        always not (x < 0 || x > 20)\n";
+
+    /// Adds `text` as a precondition of `iteration`; its index.
+    fn refined(predicates: &mut Predicates, text: &str, iteration: usize) -> usize {
+        assert!(predicates.add_atom(&atom(WALLS, text), Origin::Precondition { iteration, node: 0 }), "{text} is new");
+        predicates.len() - 1
+    }
+
+    #[test]
+    fn a_family_refinement_steps_along_is_widened_to_the_bound_that_ends_it() {
+        let g = game(WALLS);
+        let mut predicates = Predicates::initial(&g);
+        // The walls: `x <= -1` and `x <= 20`. One step from the lower wall is no walk yet.
+        let first = refined(&mut predicates, "x <= 0", 1);
+        assert!(predicates.widened(&[first], 1).is_empty());
+        // The second step, from a bound an earlier iteration found: `x <= 1` after
+        // `x <= 0` after `x <= -1`, so `x <= 2 ... x <= 19` up to the other wall.
+        let second = refined(&mut predicates, "x <= 1", 2);
+        let widened: Vec<String> = predicates.widened(&[second], 2).iter().map(|f| g.show(f).to_string()).collect();
+        let expected: Vec<String> = (2..=19).map(|c| format!("x <= {c}")).collect();
+        assert_eq!(widened, expected);
+        // Each is one predicate, new, that `translate` knows once added.
+        for formula in predicates.widened(&[second], 2) {
+            assert!(predicates.add_atom(&formula, Origin::Widened { iteration: 2 }));
+        }
+        assert!(predicates.translate(&atom(WALLS, "x > 12")).is_some());
+        // The family is full between the walls now: nothing is left to add.
+        assert!(predicates.widened(&[second], 2).is_empty());
+    }
+
+    #[test]
+    fn a_walk_is_widened_with_its_step_downwards_and_never_past_its_end() {
+        let g = game(WALLS);
+        let mut predicates = Predicates::initial(&g);
+        refined(&mut predicates, "x <= 18", 1);
+        let second = refined(&mut predicates, "x <= 16", 3);
+        let widened: Vec<String> = predicates.widened(&[second], 3).iter().map(|f| g.show(f).to_string()).collect();
+        let expected: Vec<String> = [14, 12, 10, 8, 6, 4, 2, 0].iter().map(|c| format!("x <= {c}")).collect();
+        assert_eq!(widened, expected, "step -2 from 16 down to the wall x <= -1");
+    }
+
+    #[test]
+    fn no_widening_without_a_walk_across_iterations_or_without_an_end() {
+        let g = game(WALLS);
+        // Two bounds of one iteration are no walk.
+        let mut predicates = Predicates::initial(&g);
+        let a = refined(&mut predicates, "x <= 0", 2);
+        let b = refined(&mut predicates, "x <= 1", 2);
+        assert!(predicates.widened(&[a, b], 2).is_empty());
+        // A walk away from the walls' family into a family with no bound beyond it.
+        let mut predicates = Predicates::initial(&g);
+        refined(&mut predicates, "r <= 1", 1);
+        refined(&mut predicates, "r <= 2", 2);
+        let third = refined(&mut predicates, "r <= 3", 3);
+        assert!(predicates.widened(&[third], 3).is_empty(), "nothing bounds r from above");
+        // Without `c - 2d` in the family the steps are not a walk yet.
+        let mut predicates = Predicates::initial(&g);
+        refined(&mut predicates, "x <= 5", 1);
+        let next = refined(&mut predicates, "x <= 7", 2);
+        assert!(predicates.widened(&[next], 2).is_empty());
+    }
+
+    #[test]
+    fn a_widening_adds_at_most_its_limit_at_once() {
+        let source = WALLS.replace("x > 20", "x > 1000");
+        let g = game(&source);
+        let mut predicates = Predicates::initial(&g);
+        assert!(predicates.add_atom(&atom(&source, "x <= 0"), Origin::Precondition { iteration: 1, node: 0 }));
+        assert!(predicates.add_atom(&atom(&source, "x <= 1"), Origin::Precondition { iteration: 2, node: 0 }));
+        let widened = predicates.widened(&[predicates.len() - 1], 2);
+        assert_eq!(widened.len(), WIDENING_LIMIT);
+        assert_eq!(g.show(widened.last().expect("some")).to_string(), format!("x <= {}", WIDENING_LIMIT + 1));
     }
 }

@@ -96,6 +96,11 @@ enum Command {
         /// iterations on some games (the paper's case 1), slower on others.
         #[arg(long)]
         seed_full_observation: bool,
+        /// Add only the predicates each counterexample gives, as the paper does: no widening of
+        /// a family of bounds that refinement steps along (`x <= 1`, then `x <= 2`, ...) to the
+        /// bound that ends it.
+        #[arg(long)]
+        no_widening: bool,
         /// Write the verdict's certificate (controller or counter-strategy, JSON) to FILE; check it
         /// again with `psg certify`.
         #[arg(long, value_name = "FILE")]
@@ -282,6 +287,7 @@ pub fn main() -> ExitCode {
             dot,
             whole_game,
             seed_full_observation,
+            no_widening,
             certificate,
             certificate_smt,
             emit_controller,
@@ -303,6 +309,7 @@ pub fn main() -> ExitCode {
                 dot,
                 whole_game,
                 seed_full_observation,
+                widening: !no_widening,
                 certificate,
                 certificate_smt,
                 emit_controller,

@@ -47,6 +47,8 @@ pub struct Options {
     pub whole_game: bool,
     /// See `Engine::seed_from_full_observation`.
     pub seed_full_observation: bool,
+    /// See `Engine::widening`.
+    pub widening: bool,
     /// Where to write the verdict's certificate (JSON).
     pub certificate: Option<PathBuf>,
     /// The directory for the certificate's SMT-LIB obligations.
@@ -123,6 +125,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
     engine.as_written = Some(as_written);
     engine.dead_ends = options.dead_ends;
     engine.whole_game = options.whole_game;
+    engine.widening = options.widening;
     let method = match engine.choose(options.engine) {
         Ok(method) => method,
         Err(not_applicable) => {

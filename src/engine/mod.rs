@@ -286,6 +286,9 @@ pub struct Engine {
     /// system's knowledge ([`KNOWLEDGE_SEARCH_ABOVE`]; tests lower it to make every
     /// counterexample go that way).
     pub knowledge_search_above: usize,
+    /// Widen the families of bounds refinement steps along ([`Predicates::widened`]);
+    /// off, each iteration adds only what its counterexample tree gave, as in the paper.
+    pub widening: bool,
     /// Which engine the steps run ([`Engine::choose`]); abstraction refinement unless
     /// chosen otherwise.
     pub method: Method,
@@ -344,6 +347,7 @@ impl Engine {
             vacuous: false,
             whole_game: false,
             knowledge_search_above: KNOWLEDGE_SEARCH_ABOVE,
+            widening: true,
             method,
             fixpoint: None,
             probe: false,
@@ -829,6 +833,21 @@ impl Engine {
                 for predicate in found {
                     if self.predicates.add_atom(&predicate.formula, predicate.origin) {
                         iteration.added.push(self.predicates.len() - 1);
+                    }
+                }
+                if self.widening {
+                    let widened = self.predicates.widened(&iteration.added, iteration.index);
+                    let mut count = 0;
+                    for atom in widened {
+                        if self.predicates.add_atom(&atom, Origin::Widened { iteration: iteration.index }) {
+                            iteration.added.push(self.predicates.len() - 1);
+                            count += 1;
+                        }
+                    }
+                    if count > 0 {
+                        iteration.explanation.push(format!(
+                            "refinement was stepping along a family of bounds: {count} more of its bounds added at once (widening; `--no-widening` leaves it out)"
+                        ));
                     }
                 }
                 if let (true, Some(size)) = (iteration.added.is_empty(), too_large) {

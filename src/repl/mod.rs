@@ -1014,6 +1014,7 @@ impl Session {
                         Origin::ObservableBound { node, .. } => {
                             format!("what the observed inputs say of node {node}'s node formula")
                         }
+                        Origin::Widened { .. } => "widening of the family of bounds refinement steps along".to_string(),
                         Origin::Initial | Origin::User | Origin::Hint | Origin::WinningRegion { .. } => {
                             predicate.origin.to_string()
                         }

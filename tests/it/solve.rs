@@ -653,3 +653,38 @@ fn auto_hands_over_when_the_fixpoint_does_not_converge() {
     let report = json_of(&output);
     assert_eq!(report["reason_kind"], "iteration-limit", "{report:#}");
 }
+
+/// Widening (`Predicates::widened`): on the box game with the robot's column hidden,
+/// refinement walks the bounds `x <= k` in from both walls one step per iteration; the
+/// engine adds the rest of the walk at once, which the report names as widening, and
+/// ends with the predicates refinement alone finds one iteration at a time.
+#[test]
+fn widening_adds_the_bounds_refinement_walks_and_no_widening_leaves_them_to_iterations() {
+    let model = "examples/benchmarks/partial/neider-box-hidden-x-9.psg";
+    let widened = json_of(&psg(&["solve", "--json", "--no-dead-end-search", model]));
+    let plain = json_of(&psg(&["solve", "--json", "--no-dead-end-search", "--no-widening", model]));
+    for report in [&widened, &plain] {
+        assert_eq!(report["verdict"], "unrealizable", "{report}");
+    }
+    let origins = |report: &Value| -> Vec<String> {
+        report["predicate_origins"]
+            .as_array()
+            .expect("origins")
+            .iter()
+            .map(|o| o.as_str().unwrap_or("").to_string())
+            .collect()
+    };
+    let predicates = |report: &Value| -> BTreeSet<String> {
+        report["predicates"]
+            .as_array()
+            .expect("predicates")
+            .iter()
+            .map(|p| p.as_str().unwrap_or("").to_string())
+            .collect()
+    };
+    assert!(origins(&widened).iter().any(|o| o.starts_with("widening of a family of bounds")), "{widened}");
+    assert!(!origins(&plain).iter().any(|o| o.starts_with("widening")), "{plain}");
+    assert_eq!(predicates(&widened), predicates(&plain));
+    let iterations = |report: &Value| report["iterations"].as_u64().expect("iterations");
+    assert!(iterations(&widened) < iterations(&plain), "{} vs {}", iterations(&widened), iterations(&plain));
+}
