@@ -505,6 +505,207 @@ fn replace_first_ite(term: &Term, replacement: &Term) -> Term {
     go(term, replacement, &mut false)
 }
 
+/// An interval of integers: `lo <= v <= hi`, a side `None` where unbounded.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct IntegerInterval {
+    lo: Option<BigInt>,
+    hi: Option<BigInt>,
+}
+
+impl IntegerInterval {
+    const ALL: IntegerInterval = IntegerInterval { lo: None, hi: None };
+
+    fn meet(&self, other: &IntegerInterval) -> IntegerInterval {
+        let lo = match (&self.lo, &other.lo) {
+            (Some(a), Some(b)) => Some(a.max(b).clone()),
+            (a, b) => a.clone().or_else(|| b.clone()),
+        };
+        let hi = match (&self.hi, &other.hi) {
+            (Some(a), Some(b)) => Some(a.min(b).clone()),
+            (a, b) => a.clone().or_else(|| b.clone()),
+        };
+        IntegerInterval { lo, hi }
+    }
+
+    fn is_empty(&self) -> bool {
+        matches!((&self.lo, &self.hi), (Some(lo), Some(hi)) if lo > hi)
+    }
+
+    fn to_formula(&self, var: VarId, time: Time) -> Formula {
+        let at = |value: &BigInt| Term::Const(Rational::from_integer(value.clone()));
+        let v = Term::Var(var, time);
+        match (&self.lo, &self.hi) {
+            (Some(lo), Some(hi)) if lo == hi => Formula::Compare(Comparison::Eq, v, at(lo)),
+            (lo, hi) => Formula::and(
+                lo.iter()
+                    .map(|lo| Formula::Compare(Comparison::Ge, v.clone(), at(lo)))
+                    .chain(hi.iter().map(|hi| Formula::Compare(Comparison::Le, v.clone(), at(hi)))),
+            ),
+        }
+    }
+}
+
+/// The literal as an interval of the one integer variable it bounds (`3 * x - 1 < 7`
+/// is `x <= 2`); `None` for any other literal (`x != 3` too: no interval).
+fn integer_interval(literal: &Formula, integer: &dyn Fn(VarId) -> bool) -> Option<((VarId, Time), IntegerInterval)> {
+    let (comparison, a, b) = match literal {
+        Formula::Compare(comparison, a, b) => (*comparison, a, b),
+        Formula::Not(inner) => match inner.as_ref() {
+            Formula::Compare(comparison, a, b) => (comparison.negated(), a, b),
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let expr = LinearExpr::difference(&LinearExpr::of_term(a)?, &LinearExpr::of_term(b)?);
+    let mut coefficients = expr.coefficients.iter();
+    let (Some((&key, factor)), None) = (coefficients.next(), coefficients.next()) else { return None };
+    if !integer(key.0) {
+        return None;
+    }
+    // `factor·v + constant ⋈ 0`, so `v ⋈' -constant / factor`, flipped for a negative factor.
+    let bound = expr.constant.neg().div(factor)?;
+    let comparison = if factor.is_negative() {
+        match comparison {
+            Comparison::Lt => Comparison::Gt,
+            Comparison::Le => Comparison::Ge,
+            Comparison::Gt => Comparison::Lt,
+            Comparison::Ge => Comparison::Le,
+            other => other,
+        }
+    } else {
+        comparison
+    };
+    let one = BigInt::one();
+    let interval = match comparison {
+        Comparison::Le => IntegerInterval { lo: None, hi: Some(bound.floor()) },
+        Comparison::Lt => IntegerInterval { lo: None, hi: Some(bound.ceil() - &one) },
+        Comparison::Ge => IntegerInterval { lo: Some(bound.ceil()), hi: None },
+        Comparison::Gt => IntegerInterval { lo: Some(bound.floor() + &one), hi: None },
+        Comparison::Eq => match bound.to_integer() {
+            Some(value) => IntegerInterval { lo: Some(value.clone()), hi: Some(value) },
+            None => IntegerInterval { lo: Some(one), hi: Some(BigInt::zero()) },
+        },
+        Comparison::Ne => return None,
+    };
+    Some((key, interval))
+}
+
+/// The conjuncts of a formula, nested conjunctions flattened.
+fn conjuncts(formula: &Formula, out: &mut Vec<Formula>) {
+    match formula {
+        Formula::And(parts) => parts.iter().for_each(|part| conjuncts(part, out)),
+        other => out.push(other.clone()),
+    }
+}
+
+/// The same states, with every disjunction whose disjuncts differ only in bounds on one
+/// integer variable written as the fewest intervals of it: `(1 <= x <= 3 && b) || (3 <=
+/// x <= 5 && b)` is `b && 1 <= x <= 5`. A post-image found by model-based projection is
+/// a disjunction of such cubes, one per model (the box game's knowledge of the hidden
+/// column, an interval, came as up to w/2 overlapping pieces in an order that depended on
+/// the models), so knowledge reached along two paths was written differently and was not
+/// recognised as the same, and every solver call on it was larger. Conjunctions are
+/// merged part by part and their repeated conjuncts dropped; anything else is kept as
+/// it is. `integer` says which variables are `int`.
+pub fn merged_integer_intervals(formula: &Formula, integer: &dyn Fn(VarId) -> bool) -> Formula {
+    match formula {
+        Formula::And(parts) => {
+            // Bounds on one integer variable become one interval where the first of
+            // them was (`x - -1 >= 0 && x - -1 <= 6` is `x >= -1 && x <= 5`).
+            let mut out: Vec<Formula> = Vec::new();
+            let mut bounds: Vec<((VarId, Time), IntegerInterval, usize)> = Vec::new();
+            for part in parts {
+                let mut merged = Vec::new();
+                conjuncts(&merged_integer_intervals(part, integer), &mut merged);
+                for conjunct in merged {
+                    if let Some((key, interval)) = integer_interval(&conjunct, integer) {
+                        match bounds.iter_mut().find(|(other, _, _)| *other == key) {
+                            Some((_, kept, _)) => *kept = kept.meet(&interval),
+                            None => {
+                                bounds.push((key, interval, out.len()));
+                                out.push(Formula::Const(true));
+                            }
+                        }
+                    } else if !out.contains(&conjunct) {
+                        out.push(conjunct);
+                    }
+                }
+            }
+            for ((var, time), interval, position) in bounds {
+                out[position] =
+                    if interval.is_empty() { Formula::Const(false) } else { interval.to_formula(var, time) };
+            }
+            Formula::and(out)
+        }
+        Formula::Or(disjuncts) => merged_disjunction(disjuncts, integer).unwrap_or_else(|| {
+            Formula::or(disjuncts.iter().map(|disjunct| merged_integer_intervals(disjunct, integer)))
+        }),
+        other => other.clone(),
+    }
+}
+
+/// [`merged_integer_intervals`] of a disjunction, or `None` where its disjuncts do not
+/// share their other conjuncts or bound more than one variable.
+fn merged_disjunction(disjuncts: &[Formula], integer: &dyn Fn(VarId) -> bool) -> Option<Formula> {
+    let mut variable: Option<(VarId, Time)> = None;
+    let mut rest: Option<Vec<Formula>> = None;
+    let mut intervals: Vec<IntegerInterval> = Vec::new();
+    for disjunct in disjuncts {
+        let mut literals = Vec::new();
+        conjuncts(disjunct, &mut literals);
+        let mut others: Vec<Formula> = Vec::new();
+        let mut interval = IntegerInterval::ALL;
+        for literal in literals {
+            match integer_interval(&literal, integer) {
+                Some((key, bound)) if variable.is_none_or(|var| var == key) => {
+                    variable = Some(key);
+                    interval = interval.meet(&bound);
+                }
+                _ if !others.contains(&literal) => others.push(literal),
+                _ => {}
+            }
+        }
+        let same_rest = match &rest {
+            None => true,
+            Some(first) => first.len() == others.len() && others.iter().all(|other| first.contains(other)),
+        };
+        if !same_rest {
+            return None;
+        }
+        rest.get_or_insert(others);
+        if !interval.is_empty() {
+            intervals.push(interval);
+        }
+    }
+    let (var, time) = variable?;
+    // Sorted by lower end (unbounded first), then merged where they overlap or touch.
+    intervals.sort_by(|a, b| match (&a.lo, &b.lo) {
+        (None, None) => std::cmp::Ordering::Equal,
+        (None, Some(_)) => std::cmp::Ordering::Less,
+        (Some(_), None) => std::cmp::Ordering::Greater,
+        (Some(x), Some(y)) => x.cmp(y),
+    });
+    let mut merged: Vec<IntegerInterval> = Vec::new();
+    for interval in intervals {
+        if let Some(last) = merged.last_mut() {
+            let touches = match (&last.hi, &interval.lo) {
+                (None, _) | (_, None) => true,
+                (Some(hi), Some(lo)) => lo <= &(hi + BigInt::one()),
+            };
+            if touches {
+                last.hi = match (&last.hi, &interval.hi) {
+                    (Some(a), Some(b)) => Some(a.max(b).clone()),
+                    _ => None,
+                };
+                continue;
+            }
+        }
+        merged.push(interval);
+    }
+    let pieces = Formula::or(merged.iter().map(|interval| interval.to_formula(var, time)));
+    Some(Formula::and(rest.unwrap_or_default().into_iter().chain(std::iter::once(pieces))))
+}
+
 #[cfg(test)]
 mod tests {
     /// A conjunction keeps its strongest bound on each term, a disjunction its weakest,
@@ -787,5 +988,114 @@ mod tests {
         }
         scan(&lifted, &mut has_ite);
         assert!(!has_ite, "{lifted:?}");
+    }
+
+    /// `merged_integer_intervals` keeps exactly the states: checked by evaluation on
+    /// every x in a range around the bounds, for random unions of intervals with a
+    /// shared conjunct, and on the shapes of the box game's knowledge.
+    #[test]
+    fn merged_integer_intervals_are_the_same_states_in_fewer_pieces() {
+        use crate::ir::eval::Value;
+        use crate::ir::eval::{eval_formula, Valuation};
+        let x = VarId(0);
+        let b = Formula::BoolVar(VarId(1), Time::Current);
+        let integer = |var: VarId| var == x;
+        let num = |v: i64| Term::Const(Rational::from_i64(v));
+        let var = Term::Var(x, Time::Current);
+        let holds = |formula: &Formula, value: i64, flag: bool| {
+            let state = vec![Value::Num(Rational::from_i64(value)), Value::Bool(flag)];
+            eval_formula(formula, &Valuation::current(&state, crate::ir::Player::System))
+        };
+        let mut seed: u64 = 7;
+        let mut next = |bound: u64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % bound) as i64
+        };
+        for round in 0..300 {
+            let count = 1 + next(5) as usize;
+            let mut disjuncts = Vec::new();
+            for _ in 0..count {
+                let lo = next(20) - 10;
+                let width = next(6);
+                // Written in the shapes projections give: `!(x < lo)`, `2 * x <= ...`, `x - c`.
+                let lower = match next(3) {
+                    0 => Formula::Not(Box::new(Formula::Compare(Comparison::Lt, var.clone(), num(lo)))),
+                    1 => Formula::Compare(
+                        Comparison::Ge,
+                        Term::Scale(Rational::from_i64(2), Box::new(var.clone())),
+                        num(2 * lo - 1),
+                    ),
+                    _ => Formula::Compare(Comparison::Gt, Term::Add(vec![var.clone(), num(-3)]), num(lo - 4)),
+                };
+                let upper = Formula::Compare(Comparison::Le, var.clone(), num(lo + width));
+                let mut parts = vec![lower, upper];
+                if round % 2 == 0 {
+                    parts.push(b.clone());
+                }
+                disjuncts.push(Formula::and(parts));
+            }
+            let formula = Formula::or(disjuncts);
+            let merged = merged_integer_intervals(&formula, &integer);
+            for value in -20..30 {
+                for flag in [false, true] {
+                    assert_eq!(
+                        holds(&formula, value, flag),
+                        holds(&merged, value, flag),
+                        "{formula:?} vs {merged:?} at {value}"
+                    );
+                }
+            }
+            let pieces = |f: &Formula| -> usize {
+                let mut out = Vec::new();
+                conjuncts(f, &mut out);
+                out.iter().map(|part| if let Formula::Or(parts) = part { parts.len() } else { 0 }).max().unwrap_or(0)
+            };
+            assert!(pieces(&merged) <= count, "{merged:?}");
+        }
+        // The box game's knowledge: [1, 3] or [3, 5] or [5, 7], with b in each and outside.
+        let piece = |lo, hi| {
+            Formula::and([
+                Formula::Not(Box::new(Formula::Compare(Comparison::Lt, var.clone(), num(lo)))),
+                Formula::Compare(Comparison::Le, var.clone(), num(hi)),
+                b.clone(),
+            ])
+        };
+        let knowledge = Formula::and([Formula::or([piece(3, 5), piece(1, 3), piece(5, 7)]), b.clone()]);
+        let merged = merged_integer_intervals(&knowledge, &integer);
+        assert_eq!(
+            merged,
+            Formula::and([
+                b.clone(),
+                Formula::Compare(Comparison::Ge, var.clone(), num(1)),
+                Formula::Compare(Comparison::Le, var.clone(), num(7))
+            ])
+        );
+        // Disjuncts that differ in another conjunct are left as they are.
+        let different = Formula::or([
+            piece(1, 3),
+            Formula::and([Formula::Compare(Comparison::Le, var.clone(), num(9)), b.clone().negate()]),
+        ]);
+        let kept = merged_integer_intervals(&different, &integer);
+        assert!(matches!(&kept, Formula::Or(parts) if parts.len() == 2), "{kept:?}");
+        for value in -20..30 {
+            for flag in [false, true] {
+                assert_eq!(holds(&different, value, flag), holds(&kept, value, flag), "{kept:?} at {value}");
+            }
+        }
+        // Gaps stay gaps; an equality is a point.
+        let gap = Formula::or([
+            piece(1, 2),
+            piece(4, 5),
+            Formula::and([Formula::Compare(Comparison::Eq, var.clone(), num(3)), b.clone()]),
+        ]);
+        let merged = merged_integer_intervals(&gap, &integer);
+        assert_eq!(
+            merged,
+            Formula::and([
+                b.clone(),
+                Formula::Compare(Comparison::Ge, var.clone(), num(1)),
+                Formula::Compare(Comparison::Le, var.clone(), num(5))
+            ])
+        );
     }
 }

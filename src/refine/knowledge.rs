@@ -199,7 +199,12 @@ impl Search<'_> {
         let player = self.abstract_game.sets[at].player;
         // The set's turn is its player's: the formula need not say it (it is written
         // without `turn`, as the certificate's sets are over states of one turn).
-        let knowledge = fold_turn(&knowledge, player);
+        let game = self.game;
+        // Merged intervals of the hidden integers: a post-image's cubes overlap, and
+        // their order follows z3's models, so the same knowledge came in many forms.
+        let knowledge = crate::ir::linear::merged_integer_intervals(&fold_turn(&knowledge, player), &|var| {
+            game.var(var).sort == Sort::Int
+        });
         let key = (at, written(self.game, &knowledge));
         if let Some(existing) = self.memo.get(&key) {
             return Some(*existing);
