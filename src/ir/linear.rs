@@ -1006,6 +1006,13 @@ mod tests {
             let state = vec![Value::Num(Rational::from_i64(value)), Value::Bool(flag)];
             eval_formula(formula, &Valuation::current(&state, crate::ir::Player::System))
         };
+        let same_states = |a: &Formula, b: &Formula| {
+            for value in -20..30 {
+                for flag in [false, true] {
+                    assert_eq!(holds(a, value, flag), holds(b, value, flag), "{a:?} vs {b:?} at {value}");
+                }
+            }
+        };
         let mut seed: u64 = 7;
         let mut next = |bound: u64| {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -1036,15 +1043,7 @@ mod tests {
             }
             let formula = Formula::or(disjuncts);
             let merged = merged_integer_intervals(&formula, &integer);
-            for value in -20..30 {
-                for flag in [false, true] {
-                    assert_eq!(
-                        holds(&formula, value, flag),
-                        holds(&merged, value, flag),
-                        "{formula:?} vs {merged:?} at {value}"
-                    );
-                }
-            }
+            same_states(&formula, &merged);
             let pieces = |f: &Formula| -> usize {
                 let mut out = Vec::new();
                 conjuncts(f, &mut out);
@@ -1077,12 +1076,15 @@ mod tests {
         ]);
         let kept = merged_integer_intervals(&different, &integer);
         assert!(matches!(&kept, Formula::Or(parts) if parts.len() == 2), "{kept:?}");
-        for value in -20..30 {
-            for flag in [false, true] {
-                assert_eq!(holds(&different, value, flag), holds(&kept, value, flag), "{kept:?} at {value}");
-            }
-        }
-        // Gaps stay gaps; an equality is a point.
+        same_states(&different, &kept);
+        // A gap stays a gap; a point fills it.
+        let gap = Formula::or([piece(1, 2), piece(4, 5)]);
+        let kept = merged_integer_intervals(&gap, &integer);
+        assert!(
+            matches!(&kept, Formula::And(parts) if parts.iter().any(|p| matches!(p, Formula::Or(pieces) if pieces.len() == 2))),
+            "{kept:?}"
+        );
+        same_states(&gap, &kept);
         let gap = Formula::or([
             piece(1, 2),
             piece(4, 5),
