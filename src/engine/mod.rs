@@ -846,7 +846,7 @@ impl Engine {
                     }
                     if count > 0 {
                         iteration.explanation.push(format!(
-                            "refinement was stepping along a family of bounds: {count} more of its bounds added at once (widening; `--no-widening` leaves it out)"
+                            "refinement was stepping along a family of bounds: {count} more of its bounds added at once (widening; `--no-widening`, or `:widening off` in the REPL, leaves it out)"
                         ));
                     }
                 }

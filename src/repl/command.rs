@@ -70,6 +70,8 @@ pub enum Command {
     },
     /// `:engine [auto|cegar|symbolic]`: show or choose the engine.
     Engine(Option<crate::engine::EngineChoice>),
+    /// `:widening [on|off]`: show or set whether refinement widens families of bounds.
+    Widening(Option<bool>),
     Help(Option<String>),
     Quit,
 }
@@ -231,6 +233,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":seed",
         summary: "add the atoms of the winning region with every input observed (the symbolic engine's fixpoint) as predicates, as psg solve --seed-full-observation does",
         example: ":seed",
+    },
+    CommandInfo {
+        name: "widening",
+        aliases: &[],
+        usage: ":widening [on|off]",
+        summary: "show or set whether a family of bounds that refinement walks one step per iteration is added up to the bound that ends it (on by default; off is the paper's plain refinement, as psg solve --no-widening)",
+        example: ":widening off",
     },
     CommandInfo {
         name: "sat",
@@ -407,6 +416,12 @@ impl FromStr for Command {
             }
             "pred" => Ok(Command::Pred(required("a formula")?)),
             "seed" => no_argument(Command::Seed),
+            "widening" => match argument {
+                "" => Ok(Command::Widening(None)),
+                "on" => Ok(Command::Widening(Some(true))),
+                "off" => Ok(Command::Widening(Some(false))),
+                text => Err(usage(&format!("`{text}` is not `on` or `off`"))),
+            },
             "sat" => Ok(Command::Sat(required("a formula")?)),
             "export" => {
                 let text = required("what to export and a file")?;

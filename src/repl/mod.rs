@@ -78,6 +78,8 @@ pub struct Options {
     pub whole_game: bool,
     /// The engine `:step` runs; `:engine` changes it.
     pub engine: EngineChoice,
+    /// See `Engine::widening`; `:widening` changes it.
+    pub widening: bool,
 }
 
 impl Default for Options {
@@ -89,6 +91,7 @@ impl Default for Options {
             limits: Limits::default(),
             whole_game: false,
             engine: EngineChoice::Cegar,
+            widening: true,
         }
     }
 }
@@ -102,6 +105,7 @@ fn new_engine(options: &Options, game: crate::ir::Game, source: &str) -> (Engine
     let model = crate::syntax::parse(source).model;
     engine.as_written = Some(crate::check::reference::lower_as_written(&model).map_err(|error| error.to_string()));
     engine.whole_game = options.whole_game;
+    engine.widening = options.widening;
     let note = engine
         .choose(options.engine)
         .err()
@@ -340,6 +344,7 @@ impl Session {
             Command::Quit => Output { text: String::new(), status: Status::Quit },
             Command::Design => self.design(),
             Command::Engine(choice) => self.engine(choice),
+            Command::Widening(setting) => self.widening(setting),
             other => match self.loaded.as_mut() {
                 None => Output::error("error: no model loaded; use :load FILE"),
                 Some(_) => self.with_model(other),
@@ -358,6 +363,7 @@ impl Session {
         match command {
             Command::Reload(edits) => self.reload(edits),
             Command::Reset => self.reset(),
+            Command::Widening(setting) => self.widening(setting),
             Command::Engine(choice) => self.engine(choice),
             Command::Step(count) => self.step(Some(count)),
             Command::Run => self.step(None),
@@ -475,6 +481,21 @@ impl Session {
     }
 
     /// `:engine`: which engine steps, or another one chosen (a restart, as `:reset`).
+    /// `:widening [on|off]`: for this session, the model loaded and those loaded later.
+    fn widening(&mut self, setting: Option<bool>) -> Output {
+        if let Some(on) = setting {
+            self.options.widening = on;
+            if let Some(loaded) = self.loaded.as_mut() {
+                loaded.engine.widening = on;
+            }
+        }
+        Output::ok(if self.options.widening {
+            "widening on: a family of bounds that refinement walks one step per iteration is added up to the bound that ends the walk\n"
+        } else {
+            "widening off: each iteration adds only the predicates its counterexample gives, as in the paper\n"
+        })
+    }
+
     fn engine(&mut self, choice: Option<EngineChoice>) -> Output {
         let Some(choice) = choice else {
             let asked = match self.options.engine {
