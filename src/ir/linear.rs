@@ -1059,16 +1059,17 @@ mod tests {
                 b.clone(),
             ])
         };
-        let knowledge = Formula::and([Formula::or([piece(3, 5), piece(1, 3), piece(5, 7)]), b.clone()]);
-        let merged = merged_integer_intervals(&knowledge, &integer);
-        assert_eq!(
-            merged,
+        // `b && lo <= x <= hi`, as the merge writes it.
+        let b_between = |lo, hi| {
             Formula::and([
                 b.clone(),
-                Formula::Compare(Comparison::Ge, var.clone(), num(1)),
-                Formula::Compare(Comparison::Le, var.clone(), num(7))
+                Formula::Compare(Comparison::Ge, var.clone(), num(lo)),
+                Formula::Compare(Comparison::Le, var.clone(), num(hi)),
             ])
-        );
+        };
+        let knowledge = Formula::and([Formula::or([piece(3, 5), piece(1, 3), piece(5, 7)]), b.clone()]);
+        let merged = merged_integer_intervals(&knowledge, &integer);
+        assert_eq!(merged, b_between(1, 7));
         // Disjuncts that differ in another conjunct are left as they are.
         let different = Formula::or([
             piece(1, 3),
@@ -1091,13 +1092,6 @@ mod tests {
             Formula::and([Formula::Compare(Comparison::Eq, var.clone(), num(3)), b.clone()]),
         ]);
         let merged = merged_integer_intervals(&gap, &integer);
-        assert_eq!(
-            merged,
-            Formula::and([
-                b.clone(),
-                Formula::Compare(Comparison::Ge, var.clone(), num(1)),
-                Formula::Compare(Comparison::Le, var.clone(), num(5))
-            ])
-        );
+        assert_eq!(merged, b_between(1, 5));
     }
 }

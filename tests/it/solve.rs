@@ -666,22 +666,13 @@ fn widening_adds_the_bounds_refinement_walks_and_no_widening_leaves_them_to_iter
     for report in [&widened, &plain] {
         assert_eq!(report["verdict"], "unrealizable", "{report}");
     }
-    let origins = |report: &Value| -> Vec<String> {
-        report["predicate_origins"]
-            .as_array()
-            .expect("origins")
-            .iter()
-            .map(|o| o.as_str().unwrap_or("").to_string())
-            .collect()
+    // The strings of one of the report's lists.
+    let strings = |report: &Value, key: &str| -> BTreeSet<String> {
+        let list = report[key].as_array().unwrap_or_else(|| panic!("{key} in {report}"));
+        list.iter().map(|item| item.as_str().unwrap_or("").to_string()).collect()
     };
-    let predicates = |report: &Value| -> BTreeSet<String> {
-        report["predicates"]
-            .as_array()
-            .expect("predicates")
-            .iter()
-            .map(|p| p.as_str().unwrap_or("").to_string())
-            .collect()
-    };
+    let origins = |report: &Value| strings(report, "predicate_origins");
+    let predicates = |report: &Value| strings(report, "predicates");
     assert!(origins(&widened).iter().any(|o| o.starts_with("widening of a family of bounds")), "{widened}");
     assert!(!origins(&plain).iter().any(|o| o.starts_with("widening")), "{plain}");
     assert_eq!(predicates(&widened), predicates(&plain));
