@@ -219,7 +219,7 @@ fn queries(game: &Game, strategy: &KnowledgeStrategy<Formula>, letters: &[Vec<Op
 /// Copy 0 (`Time::Current`) and copy 1 (`Time::Next`) look the same to the system:
 /// the same outputs and turn, and every sensor reports in both or in neither, with the
 /// same reading.
-fn same_observation(game: &Game) -> Formula {
+pub(super) fn same_observation(game: &Game) -> Formula {
     let equal = |var: VarId| match game.var(var).sort {
         Sort::Bool => {
             Formula::Iff(Box::new(Formula::BoolVar(var, Time::Current)), Box::new(Formula::BoolVar(var, Time::Next)))

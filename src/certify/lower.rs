@@ -125,6 +125,7 @@ pub fn lower_certificate(source: &str, certificate: &Certificate) -> Result<Cert
         version: certificate.version,
         model: certificate.model.clone(),
         dead_ends: certificate.dead_ends,
+        reckoned: certificate.reckoned.clone(),
         evidence,
         reach,
     })

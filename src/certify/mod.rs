@@ -31,6 +31,7 @@ mod observation;
 pub mod ranked;
 pub mod reach;
 pub mod read;
+pub mod reckoning;
 pub mod recurrence;
 pub mod smtlib;
 
@@ -65,6 +66,12 @@ pub struct Certificate<F = String> {
     /// file: `env-loses`, psg's default).
     #[serde(default, skip_serializing_if = "DeadEnds::is_default")]
     pub dead_ends: DeadEnds,
+    /// Inputs the system reckons (dead reckoning, [`reckoning`]): hidden or observed only
+    /// sometimes, yet determined by the initial condition and the observations so far.
+    /// The evidence is for the game with them observed always; the checker first proves
+    /// that they are reckoned (absent in a file: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reckoned: Vec<String>,
     #[serde(flatten)]
     pub evidence: Evidence<F>,
     /// For a model with `eventually φ`: the ranking into the goal (realizable) or the
@@ -352,6 +359,7 @@ impl<F> Certificate<F> {
             version: VERSION,
             model: game.name.clone(),
             dead_ends: DeadEnds::default(),
+            reckoned: Vec::new(),
             evidence,
             reach: None,
         }
@@ -512,6 +520,9 @@ pub enum Obligation {
     /// Reach, unrealizable (lasso): every trace through a node a loop returns to has one
     /// state there.
     LoopTargetShared { node: usize },
+    /// Either verdict: the inputs the certificate says the system reckons are determined
+    /// by the initial condition and the observations (`after` says at which step).
+    Reckoned { after: &'static str },
     /// Either verdict: the game the certificate was found for is the model as written:
     /// this part of it is the same in the checker's lowering and in the reference
     /// lowering ([`compare_lowerings`]).
@@ -594,6 +605,7 @@ impl fmt::Display for Obligation {
             Obligation::KnowledgeSuccessor { set, edge } => {
                 write!(f, "successor {edge} of set {set} made of moves from it")
             }
+            Obligation::Reckoned { after } => write!(f, "the reckoned inputs are determined {after}"),
             Obligation::LoweringAgrees { part } => write!(f, "the lowered {part} agrees with the model as written"),
         }
     }
@@ -642,6 +654,30 @@ pub struct Accepted {
 
 /// Checks a lowered certificate against the game. `timeout` bounds each solver call.
 pub fn check(
+    game: &Game,
+    certificate: &Certificate<Formula>,
+    timeout: Option<Duration>,
+) -> Result<Accepted, Rejection> {
+    if certificate.model != game.name {
+        return Err(Rejection::failed(
+            Obligation::WellFormed,
+            format!("the certificate is for model `{}`, not `{}`", certificate.model, game.name),
+        ));
+    }
+    if certificate.reckoned.is_empty() {
+        return check_observed(game, certificate, timeout);
+    }
+    // The evidence is for the game with the reckoned inputs observed: sound once they
+    // are shown to be reckoned in the model as it is (see `reckoning`).
+    let reckoned = reckoning::resolve(game, &certificate.reckoned)?;
+    let proved = reckoning::check(game, &reckoned, timeout)?;
+    let mut accepted = check_observed(&game.with_observed(&reckoned), certificate, timeout)?;
+    accepted.obligations += proved;
+    Ok(accepted)
+}
+
+/// [`check`] for the game whose sensors the evidence reads.
+fn check_observed(
     game: &Game,
     certificate: &Certificate<Formula>,
     timeout: Option<Duration>,
@@ -834,6 +870,17 @@ pub fn initial_states_exist(game: &Game, timeout: Option<Duration>) -> Option<bo
 /// evaluation), one satisfiable-expected query per trace that pins its states and
 /// asserts that they start initial, follow the game's moves and end lost.
 pub fn queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
+    if certificate.reckoned.is_empty() {
+        return observed_queries(game, certificate);
+    }
+    let reckoned = reckoning::resolve(game, &certificate.reckoned)?;
+    let mut queries = reckoning::queries(game, &reckoned);
+    queries.extend(observed_queries(&game.with_observed(&reckoned), certificate)?);
+    Ok(queries)
+}
+
+/// [`queries`] for the game whose sensors the evidence reads.
+fn observed_queries(game: &Game, certificate: &Certificate<Formula>) -> Result<Vec<controller::Query>, Rejection> {
     match (&certificate.reach, &certificate.evidence) {
         (Some(Reach::Ranking { layers, accelerated }), Evidence::Realizable { controller }) => {
             let mut queries = controller::queries(game, controller)?.queries;

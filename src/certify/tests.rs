@@ -872,3 +872,33 @@ fn hand_written_avoidance_levels_refute_recurrence_only_where_the_system_cannot_
         written(&never).with_reach(Reach::Avoidance { unsafe_layers: vec![], levels: vec![formula(&never, "!p")] });
     assert_eq!(rejected(&game_never, &wide), Obligation::EnvironmentKeeps { level: 0 });
 }
+
+/// The certificate of a game with reckoned inputs names them, and the checker proves
+/// them reckoned before it reads the evidence with them observed: a certificate that
+/// names an input the system cannot work out is rejected, and so is one whose keys
+/// read a reckoned input without naming it.
+#[test]
+fn reckoned_inputs_are_proved_before_the_evidence_reads_them() {
+    // x is fixed by `init` and kept: the system knows it without a sensor.
+    let known = GUESS.replace("init u == a", "init u == a && x == 1");
+    let (model, certificate) = certified(&known);
+    assert_eq!(certificate.reckoned, ["x"]);
+    let mut unnamed = certificate.clone();
+    unnamed.reckoned.clear();
+    // Its keys read x: without the name, a key is no observation of the model's.
+    let why = rejected(&model, &unnamed);
+    assert!(matches!(why, Obligation::KeyObservable { .. } | Obligation::InitialCovered), "{why:?}");
+
+    // x unknown at the start: the controller that reads it (found with x observed) is
+    // no controller of the model, however the certificate names x.
+    let unknown = game(GUESS);
+    let x = unknown.var_named("x").expect("x");
+    let mut engine = Engine::plain(unknown.with_observed(&[x]), Limits::default());
+    assert!(matches!(engine.run(), Verdict::Realizable));
+    let mut reading_x = engine.certificate.clone().expect("a certificate");
+    assert!(check(&unknown.with_observed(&[x]), &reading_x, None).is_ok());
+    let why = rejected(&unknown, &reading_x);
+    assert!(matches!(why, Obligation::KeyObservable { .. } | Obligation::InitialCovered), "{why:?}");
+    reading_x.reckoned = vec!["x".to_string()];
+    assert_eq!(rejected(&unknown, &reading_x), Obligation::Reckoned { after: "initially" });
+}

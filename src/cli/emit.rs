@@ -33,6 +33,16 @@ pub fn emit(engine: &Engine, language: Language, file: &Path) -> bool {
         errln!("note: the model is not realizable; no controller written to {}", file.display());
         return true;
     };
+    // The controller reads the reckoned inputs as if observed; generated code does not
+    // work them out from the readings yet, and must not pretend that a plant measures them.
+    if let Some(reckoning) = &engine.reckoning {
+        errln!(
+            "error: the controller cannot be written as {}: it reads {}, which the system reckons from its observations, and generated code does not reckon yet; `psg solve --no-reckoning` looks for a controller over the sensors alone",
+            language.name(),
+            reckoning.names().iter().map(|name| format!("`{name}`")).collect::<Vec<_>>().join(", ")
+        );
+        return false;
+    }
     match generate(&engine.game, controller, language) {
         Ok(code) => match psg::output::write_atomically(file, code.as_bytes()) {
             Ok(()) => true,

@@ -101,6 +101,11 @@ enum Command {
         /// bound that ends it.
         #[arg(long)]
         no_widening: bool,
+        /// Solve the game exactly as its sensors say: do not look for hidden inputs the system can
+        /// work out from its observations (dead reckoning: a hidden input that starts at a known
+        /// value and changes only in ways the system sees), which are otherwise treated as observed.
+        #[arg(long)]
+        no_reckoning: bool,
         /// Write the verdict's certificate (controller or counter-strategy, JSON) to FILE; check it
         /// again with `psg certify`.
         #[arg(long, value_name = "FILE")]
@@ -288,6 +293,7 @@ pub fn main() -> ExitCode {
             whole_game,
             seed_full_observation,
             no_widening,
+            no_reckoning,
             certificate,
             certificate_smt,
             emit_controller,
@@ -310,6 +316,7 @@ pub fn main() -> ExitCode {
                 whole_game,
                 seed_full_observation,
                 widening: !no_widening,
+                reckoning: !no_reckoning,
                 certificate,
                 certificate_smt,
                 emit_controller,

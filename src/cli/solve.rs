@@ -49,6 +49,8 @@ pub struct Options {
     pub seed_full_observation: bool,
     /// See `Engine::widening`.
     pub widening: bool,
+    /// Look for reckoned inputs (`Engine::new`; off: `Engine::plain`).
+    pub reckoning: bool,
     /// Where to write the verdict's certificate (JSON).
     pub certificate: Option<PathBuf>,
     /// The directory for the certificate's SMT-LIB obligations.
@@ -121,7 +123,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             }
         }
     };
-    let mut engine = Engine::new(game, limits);
+    let mut engine = if options.reckoning { Engine::new(game, limits) } else { Engine::plain(game, limits) };
     engine.as_written = Some(as_written);
     engine.dead_ends = options.dead_ends;
     engine.whole_game = options.whole_game;
@@ -133,6 +135,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         }
     };
     let mut warnings = Vec::new();
+    if let Some(reason) = &engine.reckoning_undecided {
+        warnings.push(format!("no input was taken as reckoned: z3 could not finish the search ({reason})"));
+    }
     if options.seed_full_observation {
         if method == psg::engine::Method::Symbolic {
             warnings.push(
@@ -260,6 +265,7 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
             "phases": costs_json(&costs),
             "witness": witness,
             "iterations_report": engine.iterations.iter().map(|i| iteration_json(&engine, i)).collect::<Vec<_>>(),
+            "reckoned": engine.reckoning.as_ref().map_or_else(Vec::new, |reckoning| reckoning.names()),
             "hand_overs": engine.hand_overs.iter().map(|hand_over| json!({
                 "iteration": hand_over.iteration,
                 "from": hand_over.from.name(),
@@ -323,7 +329,8 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 String::new()
             };
             outln!(
-                "  symbolic engine (every input observed): {rounds} round{} of the fixpoint{others}, {atoms} atoms in the last regions, {:.3} s",
+                "  symbolic engine (every input observed{}): {rounds} round{} of the fixpoint{others}, {atoms} atoms in the last regions, {:.3} s",
+                if engine.reckoning.is_some() { " or reckoned" } else { "" },
                 plural(rounds),
                 elapsed
             );
@@ -342,6 +349,9 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
                 states,
                 elapsed
             );
+        }
+        if let Some(reckoning) = &engine.reckoning {
+            outln!("  {}", reckoning_line(reckoning));
         }
         for hand_over in &engine.hand_overs {
             outln!("  auto: {}; {} took over at iteration {}", hand_over.why, hand_over.to.name(), hand_over.iteration);
@@ -379,11 +389,11 @@ pub fn solve(path: &Path, limits: Limits, options: &Options) -> ExitCode {
         match &engine.certificate {
             Some(certificate) => {
                 if let Some(file) = &options.certificate {
-                    let written = psg::engine::certificate::written(&engine.game, certificate);
+                    let written = psg::engine::certificate::written(engine.model(), certificate);
                     failed |= !write(file, &written.to_json());
                 }
                 if let Some(dir) = &options.certificate_smt {
-                    failed |= !super::certify::write_smt(&engine.game, certificate, dir);
+                    failed |= !super::certify::write_smt(engine.model(), certificate, dir);
                 }
             }
             None => errln!("note: the model is {}; there is no certificate to write", verdict.name()),
@@ -723,6 +733,16 @@ fn write_dots(engine: &Engine, dir: &Path) -> bool {
         ok &= write(&dir.join("tree.dot"), &tree_dot(&engine.game, abstract_game, tree));
     }
     ok
+}
+
+/// What the system works out without a sensor, in words.
+fn reckoning_line(reckoning: &psg::engine::Reckoning) -> String {
+    let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
+    let (them, they) = if names.len() == 1 { ("it", "it is") } else { ("them", "they are") };
+    format!(
+        "reckoned: {} (not observed always, but the initial condition and the observations determine {them}: the controller works {them} out, so {they} solved as observed)",
+        names.join(", ")
+    )
 }
 
 #[cfg(test)]

@@ -228,6 +228,7 @@ pub fn written(game: &Game, certificate: &Certificate<Formula>) -> Certificate {
         version: certificate.version,
         model: certificate.model.clone(),
         dead_ends: certificate.dead_ends,
+        reckoned: certificate.reckoned.clone(),
         evidence,
         reach: certificate.reach.as_ref().map(|reach| {
             match reach.try_map(|_, formula| Ok::<_, std::convert::Infallible>(show(formula))) {

@@ -320,6 +320,44 @@ pub struct Engine {
     pub dead_ends: crate::certify::DeadEnds,
     /// Where the steps say what they are doing, for a progress line (`psg::progress`).
     pub progress: Option<crate::progress::Reporter>,
+    /// The inputs the system reckons (`certify::reckoning`), when there are any: `game`
+    /// is then the model with them observed always, and this keeps the model as given,
+    /// which certificates are checked against and the lowering is compared with.
+    pub reckoning: Option<Reckoning>,
+    /// Why the search for reckoned inputs did not finish (z3 unknown, the time limit):
+    /// the game is then solved as given.
+    pub reckoning_undecided: Option<String>,
+}
+
+/// Inputs the system can work out from its observations, and the model as given.
+#[derive(Debug, Clone)]
+pub struct Reckoning {
+    pub inputs: Vec<crate::ir::VarId>,
+    pub model: Game,
+}
+
+impl Reckoning {
+    /// The inputs' names, in declaration order.
+    pub fn names(&self) -> Vec<String> {
+        self.inputs.iter().map(|&var| self.model.var(var).name.clone()).collect()
+    }
+}
+
+/// Checks a certificate for the game `game` the engine solves: against the model as
+/// given, with the reckoned inputs named, when some are reckoned.
+fn check_certificate(
+    reckoning: &Option<Reckoning>,
+    game: &Game,
+    certificate: &mut Certificate<Formula>,
+    timeout: Option<Duration>,
+) -> Result<crate::certify::Accepted, crate::certify::Rejection> {
+    match reckoning {
+        None => crate::certify::check(game, certificate, timeout),
+        Some(reckoning) => {
+            certificate.reckoned = reckoning.names();
+            crate::certify::check(&reckoning.model, certificate, timeout)
+        }
+    }
 }
 
 fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
@@ -327,7 +365,27 @@ fn cost(started: Instant, phase: Phase, calls_before: u64) -> PhaseCost {
 }
 
 impl Engine {
+    /// The engine for `game`, with the inputs the system reckons observed (see
+    /// [`Engine::plain`] for the game exactly as given).
     pub fn new(game: Game, limits: Limits) -> Self {
+        match crate::certify::reckoning::largest(&game, limits.timeout) {
+            Ok(inputs) if inputs.is_empty() => Engine::plain(game, limits),
+            Ok(inputs) => {
+                let mut engine = Engine::plain(game.with_observed(&inputs), limits);
+                engine.reckoning = Some(Reckoning { inputs, model: game });
+                engine
+            }
+            Err(crate::certify::reckoning::Undecided(reason)) => {
+                let mut engine = Engine::plain(game, limits);
+                engine.reckoning_undecided = Some(reason);
+                engine
+            }
+        }
+    }
+
+    /// The engine for `game` as given, every sensor as the model states it: no input is
+    /// reckoned (`--no-reckoning`).
+    pub fn plain(game: Game, limits: Limits) -> Self {
         let predicates = Predicates::initial(&game);
         // Abstraction refinement solves safety games only: a game with a goal starts on the
         // symbolic engine where that applies (and `choose` may still ask for either).
@@ -357,7 +415,14 @@ impl Engine {
             lowering_checked: None,
             dead_ends: crate::certify::DeadEnds::default(),
             progress: None,
+            reckoning: None,
+            reckoning_undecided: None,
         }
+    }
+
+    /// The model as given: `game`, unless some inputs are reckoned.
+    pub fn model(&self) -> &Game {
+        self.reckoning.as_ref().map_or(&self.game, |reckoning| &reckoning.model)
     }
 
     fn remaining(&self) -> Option<Duration> {
@@ -404,7 +469,7 @@ impl Engine {
             let started = Instant::now();
             let calls = solver_calls(Phase::Verification);
             let reference = as_written.as_ref().map_err(String::as_str);
-            let compared = crate::certify::compare_with_reference(&self.game, reference, self.remaining());
+            let compared = crate::certify::compare_with_reference(self.model(), reference, self.remaining());
             let spent = cost(started, Phase::Verification, calls);
             iteration.costs.verification.seconds += spent.seconds;
             iteration.costs.verification.solver_calls += spent.solver_calls;
@@ -549,8 +614,15 @@ impl Engine {
         // many solver calls the abstraction makes, in which order) cannot change what
         // another finds: the predicates depend only on the game, the predicates and the
         // abstract game.
-        let (game, predicates, max_states, whole_game, dead_ends, progress) =
-            (&self.game, &self.predicates, self.limits.max_states, self.whole_game, self.dead_ends, &self.progress);
+        let (game, predicates, max_states, whole_game, dead_ends, progress, reckoning) = (
+            &self.game,
+            &self.predicates,
+            self.limits.max_states,
+            self.whole_game,
+            self.dead_ends,
+            &self.progress,
+            &self.reckoning,
+        );
         let built = crate::smt::in_fresh_context(|| {
             let mut abstractor = Abstractor::new(game, predicates, timeout)?;
             // Built on demand: a controller found in part of the game is checked to
@@ -614,7 +686,7 @@ impl Engine {
                 if let Some(ranks) = ranks {
                     certificate = certificate.with_reach(crate::certify::Reach::MemoryRanks { ranks });
                 }
-                let checked = crate::certify::check(game, &certificate, timeout);
+                let checked = check_certificate(reckoning, game, &mut certificate, timeout);
                 (certificate, checked)
             });
             iteration.costs.verification = cost(started, Phase::Verification, calls);
@@ -803,12 +875,12 @@ impl Engine {
                     &tree_for_certificate,
                     &witness,
                 );
-                let certificate = Certificate::new(
+                let mut certificate = Certificate::new(
                     &self.game,
                     Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
                 )
                 .reading(self.dead_ends);
-                let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+                let checked = check_certificate(&self.reckoning, &self.game, &mut certificate, self.remaining());
                 iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
                 self.unrealizable(iteration, certificate, checked.map(|_| ()), witness)
             }
@@ -875,12 +947,12 @@ impl Engine {
         let calls = solver_calls(Phase::Verification);
         let strategy = certificate::knowledge_strategy(&self.game, refutation);
         let run = crate::certify::knowledge::losing_run(&self.game, &strategy, |_| 0, self.remaining());
-        let certificate = Certificate::new(
+        let mut certificate = Certificate::new(
             &self.game,
             Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: Some(strategy) },
         )
         .reading(self.dead_ends);
-        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        let checked = check_certificate(&self.reckoning, &self.game, &mut certificate, self.remaining());
         iteration.costs.verification = cost(started, Phase::Verification, calls);
         if interrupted() {
             return Self::interrupted(iteration);

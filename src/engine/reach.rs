@@ -126,13 +126,13 @@ impl Engine {
             .collect();
         let started = Instant::now();
         let counter_strategy = certificate::counter_strategy(&self.game, abstract_game, tree, &witness);
-        let certificate = Certificate::new(
+        let mut certificate = Certificate::new(
             &self.game,
             Evidence::Unrealizable { counter_strategy: Some(counter_strategy), knowledge_strategy: None },
         )
         .with_reach(crate::certify::Reach::Lasso { loops: positions })
         .reading(self.dead_ends);
-        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        let checked = super::check_certificate(&self.reckoning, &self.game, &mut certificate, self.remaining());
         iteration.costs.verification.seconds += started.elapsed().as_secs_f64();
         iteration.explanation.push(format!(
             "the environment keeps the play out of the goal round {loops} loop(s) whose concrete states repeat"

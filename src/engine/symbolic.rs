@@ -101,11 +101,11 @@ impl Engine {
         timeout: Option<Duration>,
         start: impl FnOnce(&Fixpoint, &Game, Option<Duration>) -> Result<(Player, Vec<Value>), Failure>,
     ) -> Iteration {
-        let certificate =
+        let mut certificate =
             Certificate::new(&self.game, Evidence::Unrealizable { counter_strategy: None, knowledge_strategy: None })
                 .reading(self.dead_ends)
                 .with_reach(sets);
-        let checked = crate::certify::check(&self.game, &certificate, timeout);
+        let checked = super::check_certificate(&self.reckoning, &self.game, &mut certificate, timeout);
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
         if interrupted() {
             return Self::interrupted(iteration);
@@ -221,7 +221,7 @@ impl Engine {
                                 Objective::Safety => {}
                             }
                         }
-                        let checked = crate::certify::check(&self.game, &certificate, timeout);
+                        let checked = super::check_certificate(&self.reckoning, &self.game, &mut certificate, timeout);
                         Ok((certificate, checked))
                     }
                     Some(Err(failure)) => Err(failure),
@@ -295,7 +295,7 @@ impl Engine {
                     Some(Ok(tree)) => {
                         iteration.tree_size = Some(tree.nodes.len());
                         let (counter_strategy, witness) = counter_strategy(&self.game, &tree);
-                        let certificate = Certificate::new(
+                        let mut certificate = Certificate::new(
                             &self.game,
                             Evidence::Unrealizable {
                                 counter_strategy: Some(counter_strategy),
@@ -303,7 +303,7 @@ impl Engine {
                             },
                         )
                         .reading(self.dead_ends);
-                        let checked = crate::certify::check(&self.game, &certificate, timeout);
+                        let checked = super::check_certificate(&self.reckoning, &self.game, &mut certificate, timeout);
                         Ok((certificate, witness, checked))
                     }
                     Some(Err(failure)) => Err(failure),
@@ -354,7 +354,7 @@ impl Engine {
             }
             Objective::Safety => {}
         }
-        let checked = crate::certify::check(&self.game, &certificate, self.remaining());
+        let checked = super::check_certificate(&self.reckoning, &self.game, &mut certificate, self.remaining());
         iteration.costs.verification = cost(started, crate::smt::Phase::Verification, calls);
         if interrupted() {
             return Some(Self::interrupted(iteration.clone()));

@@ -520,6 +520,19 @@ impl Game {
         full
     }
 
+    /// The same game with the sensors of `vars` made `always`: the game the engines solve
+    /// when those inputs are reckoned (`certify::reckoning`: the system can work them out
+    /// from what it has observed, so observing them tells it nothing new).
+    pub fn with_observed(&self, vars: &[VarId]) -> Game {
+        let mut observed = self.clone();
+        for sensor in &mut observed.sensors {
+            if vars.contains(&sensor.var) {
+                sensor.condition = Formula::Const(true);
+            }
+        }
+        observed
+    }
+
     /// The reach goal, when the objective is `eventually φ` (not a Büchi or co-Büchi
     /// goal: see [`Objective::goal`] for any).
     pub fn reach_goal(&self) -> Option<&Formula> {

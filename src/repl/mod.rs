@@ -419,6 +419,15 @@ impl Session {
     /// for (a session that never asks for another engine sees no such line).
     fn engine_lines(loaded: &Loaded) -> String {
         let mut text = loaded.engine_note.clone().unwrap_or_default();
+        if let Some(reckoning) = &loaded.engine.reckoning {
+            let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
+            let _ = writeln!(
+                text,
+                "reckoned: {} (not observed always, but the initial condition and the observations determine {}: solved as observed)",
+                names.join(", "),
+                if names.len() == 1 { "it" } else { "them" }
+            );
+        }
         if loaded.engine.method == Method::Symbolic {
             text.push_str(engine_text(&loaded.engine));
             text.push('\n');

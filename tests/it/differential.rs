@@ -42,6 +42,9 @@ struct Family {
     engine: EngineChoice,
 }
 
+/// The families whose games are solved without reckoning (`Engine::plain`).
+const PLAIN_FAMILIES: [&str; 2] = ["base_plain", "all_features_plain"];
+
 /// Games per family, unless a family says otherwise.
 const SEEDS: u64 = 90;
 
@@ -67,8 +70,19 @@ const NONE: Features = Features {
 /// The families: the base generator and its two metamorphic variants, one family per
 /// language feature, and all features together (with and without every input
 /// observed, so that both verdicts are common).
-const FAMILIES: [Family; 26] = [
+const FAMILIES: [Family; 28] = [
     Family { name: "base", variant: with(NONE), seeds: 150, inconclusive_allowance: 0, engine: EngineChoice::Cegar },
+    // The same games solved exactly as their sensors say (`Engine::plain`): most
+    // generated hidden inputs are reckoned (a hidden input the environment keeps from a
+    // known start), which would leave the knowledge sets of the plain engine little
+    // compared.
+    Family {
+        name: "base_plain",
+        variant: with(NONE),
+        seeds: 150,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
     Family {
         name: "all_observed",
         variant: Variant { all_observed: true, extra_sensor: false, features: NONE },
@@ -134,6 +148,13 @@ const FAMILIES: [Family; 26] = [
     },
     Family {
         name: "all_features",
+        variant: with(Features::ALL),
+        seeds: SEEDS,
+        inconclusive_allowance: 0,
+        engine: EngineChoice::Cegar,
+    },
+    Family {
+        name: "all_features_plain",
         variant: with(Features::ALL),
         seeds: SEEDS,
         inconclusive_allowance: 0,
@@ -336,6 +357,8 @@ struct Outcome {
     rejected: Option<String>,
     /// Whether the verdict's certificate is a knowledge strategy.
     by_knowledge: bool,
+    /// Whether the engine reckoned some hidden input (solved the game with it observed).
+    reckoned: bool,
 }
 
 impl Outcome {
@@ -411,15 +434,26 @@ fn check_outcome(source: &str, game: &Game, engine: &Engine, verdict: &Verdict) 
 /// Both verdicts for a checked game, or `None` when the explicit solver cannot
 /// handle it (it never should for generated games).
 fn outcome(source: &str, game: &Game, choice: EngineChoice) -> Option<Outcome> {
-    outcome_with(source, game, choice, psg::engine::KNOWLEDGE_SEARCH_ABOVE)
+    outcome_with(source, game, choice, psg::engine::KNOWLEDGE_SEARCH_ABOVE, true)
 }
 
 /// [`outcome`], with counterexample trees of more than `knowledge_search_above` nodes
-/// followed on the system's knowledge first.
-fn outcome_with(source: &str, game: &Game, choice: EngineChoice, knowledge_search_above: usize) -> Option<Outcome> {
+/// followed on the system's knowledge first, and hidden inputs reckoned when
+/// `reckoning` says so (else the game is solved exactly as its sensors say).
+fn outcome_with(
+    source: &str,
+    game: &Game,
+    choice: EngineChoice,
+    knowledge_search_above: usize,
+    reckoning: bool,
+) -> Option<Outcome> {
     let solved = explicit::solve(game, explicit::Limits::default()).ok()?;
     let (explicit, dead_ends) = (solved.verdict, solved.dead_ends);
-    let mut engine = Engine::new(game.clone(), engine_limits());
+    let mut engine = if reckoning {
+        Engine::new(game.clone(), engine_limits())
+    } else {
+        Engine::plain(game.clone(), engine_limits())
+    };
     engine.knowledge_search_above = knowledge_search_above;
     // As `psg solve` does: the verdict stands only if the game is the model as written.
     engine.as_written = Some(lower_as_written(&check_source(source).0.model).map_err(|error| error.to_string()));
@@ -433,6 +467,7 @@ fn outcome_with(source: &str, game: &Game, choice: EngineChoice, knowledge_searc
         engine.certificate.as_ref().map(|certificate| &certificate.evidence),
         Some(psg::certify::Evidence::Unrealizable { knowledge_strategy: Some(_), .. })
     );
+    let reckoned = engine.reckoning.is_some();
     let (engine, reason) = match verdict {
         Verdict::Realizable => (Said::Realizable, String::new()),
         Verdict::Unrealizable(_) => (Said::Unrealizable, String::new()),
@@ -440,7 +475,7 @@ fn outcome_with(source: &str, game: &Game, choice: EngineChoice, knowledge_searc
         // Nothing interrupts these runs.
         Verdict::Interrupted => (Said::Inconclusive, "interrupted".to_string()),
     };
-    Some(Outcome { explicit, dead_ends, engine, reason, rejected, by_knowledge })
+    Some(Outcome { explicit, dead_ends, engine, reason, rejected, by_knowledge, reckoned })
 }
 
 /// The outcome of a source text that checks without errors.
@@ -493,6 +528,8 @@ fn blind(source: &str, keep: Keep) -> String {
 struct Case {
     family: &'static str,
     engine: EngineChoice,
+    /// Whether the engine reckons hidden inputs (all but [`PLAIN_FAMILIES`]).
+    reckoning: bool,
     seed: u64,
     source: String,
 }
@@ -527,6 +564,7 @@ fn cases() -> Vec<Case> {
             (0..family.seeds).map(|seed| Case {
                 family: family.name,
                 engine: family.engine,
+                reckoning: !PLAIN_FAMILIES.contains(&family.name),
                 seed,
                 source: random_game_variant(seed, family.variant),
             })
@@ -550,8 +588,8 @@ fn solve_case(case: &Case) -> Solved<'_> {
     let label = case.label();
     let source = &case.source;
     let game = game_of(source).unwrap_or_else(|| panic!("{label} does not check:\n{source}"));
-    let outcome =
-        outcome(source, &game, case.engine).unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
+    let outcome = outcome_with(source, &game, case.engine, psg::engine::KNOWLEDGE_SEARCH_ABOVE, case.reckoning)
+        .unwrap_or_else(|| panic!("{label}: the explicit solver failed:\n{source}"));
     let blind = match outcome.explicit {
         Explicit::Realizable => game_of(&blind(source, Keep::Nothing))
             .or_else(|| game_of(&blind(source, Keep::AlwaysObserved)))
@@ -574,6 +612,8 @@ struct Tally {
     disagree: usize,
     inconclusive: BTreeMap<&'static str, usize>,
     rejected: usize,
+    /// Games the engine solved with a reckoned input observed.
+    reckoned: usize,
     /// Not run: in [`KNOWN_ABORTS`].
     skipped: usize,
     seconds: f64,
@@ -586,17 +626,19 @@ impl Tally {
 }
 
 /// The per-family table: games, the explicit solver's realizable count, how many of
-/// those need a sensor and how many reach an environment dead end, agree / disagree / inconclusive (by reason), verdicts
+/// those need a sensor, how many reach an environment dead end and how many the engine solved with a
+/// reckoned input, agree / disagree / inconclusive (by reason), verdicts
 /// `check_outcome` rejected, games skipped as known aborts, and the time spent on the
 /// family (summed over workers).
 fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
     let mut text = format!(
-        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7}  inconclusive by reason\n",
+        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7}  inconclusive by reason\n",
         "family",
         "games",
         "real.",
         "sensor",
         "dead end",
+        "reckoned",
         "agree",
         "disagree",
         "inconclusive",
@@ -609,12 +651,13 @@ fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
         let Some(t) = tallies.get(family.name) else { continue };
         let reasons: Vec<String> = t.inconclusive.iter().map(|(kind, n)| format!("{kind}: {n}")).collect();
         text += &format!(
-            "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}  {}\n",
+            "{:<22} {:>5} {:>6} {:>6} {:>8} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}  {}\n",
             family.name,
             t.games,
             t.explicit_realizable,
             t.sensor_essential,
             t.dead_end,
+            t.reckoned,
             t.agree,
             t.disagree,
             t.inconclusive(),
@@ -627,6 +670,7 @@ fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
         total.explicit_realizable += t.explicit_realizable;
         total.sensor_essential += t.sensor_essential;
         total.dead_end += t.dead_end;
+        total.reckoned += t.reckoned;
         total.agree += t.agree;
         total.disagree += t.disagree;
         total.rejected += t.rejected;
@@ -637,12 +681,13 @@ fn table(tallies: &BTreeMap<&'static str, Tally>) -> String {
         }
     }
     text += &format!(
-        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}\n",
+        "{:<22} {:>5} {:>6} {:>6} {:>8} {:>8} {:>5} {:>8} {:>12} {:>8} {:>7} {:>7.1}\n",
         "total",
         total.games,
         total.explicit_realizable,
         total.sensor_essential,
         total.dead_end,
+        total.reckoned,
         total.agree,
         total.disagree,
         total.inconclusive(),
@@ -682,6 +727,7 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         t.explicit_realizable += usize::from(s.outcome.explicit == Explicit::Realizable);
         t.sensor_essential += usize::from(s.blind == Some(Explicit::Unrealizable));
         t.dead_end += usize::from(s.outcome.explicit == Explicit::Realizable && s.outcome.dead_ends > 0);
+        t.reckoned += usize::from(s.outcome.reckoned);
         t.agree += usize::from(s.outcome.agrees());
         t.disagree += usize::from(s.outcome.disagrees());
         t.rejected += usize::from(s.outcome.rejected.is_some());
@@ -722,9 +768,12 @@ fn differential_engine_agrees_with_the_explicit_solver() {
         solved.iter().filter(|s| s.case.known_bad() && !s.outcome.disagrees()).map(|s| s.case.label()).collect();
     assert!(stale.is_empty(), "listed in KNOWN_DISAGREEMENTS but no longer disagreeing: {stale:?}");
     if let Some(first) = solved.iter().find(|s| s.outcome.disagrees() && !s.case.known_bad()) {
-        let shrunk =
-            shrink(&first.case.source, |text| outcome_of(text, first.case.engine).is_some_and(|o| o.disagrees()));
-        let after = outcome_of(&shrunk, first.case.engine).expect("the shrunk source still checks");
+        let of = |text: &str| {
+            let game = game_of(text)?;
+            outcome_with(text, &game, first.case.engine, psg::engine::KNOWLEDGE_SEARCH_ABOVE, first.case.reckoning)
+        };
+        let shrunk = shrink(&first.case.source, |text| of(text).is_some_and(|o| o.disagrees()));
+        let after = of(&shrunk).expect("the shrunk source still checks");
         let all: Vec<String> =
             solved.iter().filter(|s| s.outcome.disagrees() && !s.case.known_bad()).map(|s| s.case.label()).collect();
         panic!(
@@ -768,6 +817,9 @@ fn differential_engine_agrees_with_the_explicit_solver() {
     assert!(total >= 1000, "only {total} games");
     assert!(explicit_unrealizable * 5 >= total, "fewer than 20% unrealizable games: {explicit_unrealizable}");
     assert!(sensor_essential > 0, "no game is realizable only because of a sensor");
+    // Reckoning changes the game the engine solves: the comparison must cover it.
+    let reckoned = solved.iter().filter(|s| s.outcome.reckoned).count();
+    assert!(reckoned >= 10, "only {reckoned} games with a reckoned input: the reckoning is hardly compared");
 }
 
 /// The lowering of every generated game, against the model as written, lowered a
@@ -894,7 +946,7 @@ fn knowledge_strategies_agree_with_the_explicit_solver() {
                             .find(|source| game_of(source).is_some());
                         let Some(source) = source else { continue };
                         let Some(game) = game_of(&source) else { continue };
-                        let outcome = outcome_with(&source, &game, EngineChoice::Cegar, 0)
+                        let outcome = outcome_with(&source, &game, EngineChoice::Cegar, 0, true)
                             .unwrap_or_else(|| panic!("{}: the explicit solver failed", case.label()));
                         out.push((case.label(), source, outcome));
                     }

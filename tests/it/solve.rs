@@ -679,3 +679,38 @@ fn widening_adds_the_bounds_refinement_walks_and_no_widening_leaves_them_to_iter
     let iterations = |report: &Value| report["iterations"].as_u64().expect("iterations");
     assert!(iterations(&widened) < iterations(&plain), "{} vs {}", iterations(&widened), iterations(&plain));
 }
+
+/// The follower's own `y0` is hidden but determined (it starts at 0 and moves only as
+/// the follower says): psg reckons it, says so, and writes a certificate naming it that
+/// `psg certify` accepts from the model alone; `--no-reckoning` solves the game as its
+/// sensors say, and generated code is refused rather than made to read `y0`.
+#[test]
+fn a_hidden_input_the_system_can_work_out_is_reckoned_and_named_in_the_certificate() {
+    let model = "examples/benchmarks/partial/neider-follow-update-hidden-y0.psg";
+    let dir = std::env::temp_dir().join(format!("psg-reckoning-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let certificate = dir.join("certificate.json");
+    let certificate = certificate.to_str().expect("a UTF-8 path");
+    let report = json_of(&psg(&["solve", "--json", "--no-dead-end-search", "--certificate", certificate, model]));
+    assert_eq!(report["verdict"], "realizable", "{report}");
+    assert_eq!(report["reckoned"], serde_json::json!(["y0"]), "{report}");
+    let written: Value = serde_json::from_str(&std::fs::read_to_string(certificate).expect("the certificate"))
+        .expect("the certificate is JSON");
+    assert_eq!(written["reckoned"], serde_json::json!(["y0"]));
+    let certified = psg(&["certify", model, certificate]);
+    assert!(text(&certified.stdout).contains("certificate accepted: realizable"), "{}", text(&certified.stdout));
+
+    let said = psg(&["solve", "--no-dead-end-search", model]);
+    assert!(text(&said.stdout).contains("reckoned: `y0`"), "{}", text(&said.stdout));
+    let plain = json_of(&psg(&["solve", "--json", "--no-dead-end-search", "--no-reckoning", "--timeout", "2", model]));
+    assert_eq!(plain["reckoned"], serde_json::json!([]), "{plain}");
+    assert_ne!(plain["verdict"], "unrealizable", "{plain}");
+
+    let code = dir.join("controller.c");
+    let emitted =
+        psg(&["solve", "--no-dead-end-search", "--emit-controller", "c", code.to_str().expect("UTF-8"), model]);
+    assert!(!emitted.status.success());
+    assert!(text(&emitted.stderr).contains("which the system reckons"), "{}", text(&emitted.stderr));
+    assert!(!code.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
