@@ -10,13 +10,14 @@
 //! rank-decreasing abstract strategy on concrete knowledge: from the initial states of
 //! one observation, at a system set every allowed letter (its knowledge: the same
 //! states with the letter's outputs), at an environment set the exact post-image by
-//! projection, cut to one concrete observation (the readings kept as they were where
-//! the environment can keep them, so that knowledge reached along different letters
-//! meets again). Equal knowledge at the same abstract set is one node, so the result is
-//! a DAG. When every leaf's knowledge meets the unsafe states (or has no allowed
-//! letter), it is the environment's winning strategy in the knowledge game: an
-//! unrealizability certificate (`certify::knowledge`), checked from the model alone.
-//! When it does not, nothing is concluded: the caller analyses the tree as before.
+//! projection, cut to one concrete observation (each reading at its initial value
+//! where the environment can put it there, else kept as it was where the environment
+//! can keep it, so that knowledge reached along different letters meets again).
+//! Equal knowledge at the same abstract set is one node, so the result is a DAG. When
+//! every leaf's knowledge meets the unsafe states (or has no allowed letter), it is the
+//! environment's winning strategy in the knowledge game: an unrealizability
+//! certificate (`certify::knowledge`), checked from the model alone. When it does not,
+//! nothing is concluded: the caller analyses the tree as before.
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -81,6 +82,7 @@ pub fn search(
         buckets: HashMap::new(),
         path: Vec::new(),
         failure: None,
+        root_readings: Vec::new(),
         max_sets,
         deadline,
         lost: Formula::or([
@@ -93,6 +95,7 @@ pub fn search(
     let abstract_root = knowledge_formula(predicates, &abstract_game.sets[root]);
     let Some(model) = search.model(&[&start, &abstract_root]) else { return Err(vec![root]) };
     let observation = search.observation(&model, &[]);
+    search.root_readings = game.sensors.iter().map(|sensor| (sensor.var, model[sensor.var.0].clone())).collect();
     let knowledge = Formula::and([game.init.clone(), observation]);
     match search.visit(root, knowledge) {
         Some(initial) => Ok(KnowledgeRefutation { initial, sets: search.sets }),
@@ -118,6 +121,9 @@ struct Search<'a> {
     /// The path to the deepest set of the first failure: where the abstract strategy
     /// met knowledge that does not go on to a loss.
     failure: Option<Vec<usize>>,
+    /// Every sensor's reading in the initial observation (the environment's moves steer
+    /// readings back to these where they can).
+    root_readings: Vec<(VarId, Value)>,
     max_sets: usize,
     deadline: Option<Instant>,
     /// Unsafe, or no letter allowed (the latter matters at system sets only).
@@ -303,14 +309,36 @@ impl Search<'_> {
         for next in self.candidates(at, &abstract_move.successors) {
             let abstract_next = knowledge_formula(self.predicates, &self.abstract_game.sets[next]);
             let turn = Formula::Turn(Player::System);
-            let Some(state) = self.model(&[&post, &abstract_next, &turn]) else { continue };
-            // Keep the old readings where the environment can, else the model's.
-            let kept = self.observation(&state, &readings);
-            let observation = if self.model(&[&post, &abstract_next, &turn, &kept]).is_some() {
-                kept
-            } else {
-                self.observation(&state, &[])
-            };
+            if self.model(&[&post, &abstract_next, &turn]).is_none() {
+                continue;
+            }
+            // Each reading at its value in the initial observation where the environment
+            // can put it there, else as it was, else as a model has it: knowledge reached
+            // along different letters then meets again even where the system's own moves
+            // change what it reads (a robot's observed row that the environment can
+            // move back, in the update and phase encodings of the box game).
+            let mut pinned_readings: Vec<(VarId, Value)> = Vec::new();
+            let mut fixed = Formula::Const(true);
+            for (sensor, (var, before_value)) in self.game.sensors.iter().zip(&readings) {
+                // A reading is pinned only where the sensor reports it: a hidden value
+                // pinned would choose the state, not the observation.
+                if sensor.condition == Formula::Const(false) {
+                    continue;
+                }
+                let root_value =
+                    self.root_readings.iter().find(|(root_var, _)| root_var == var).map(|(_, v)| v.clone());
+                for value in root_value.iter().chain([before_value]) {
+                    let candidate =
+                        Formula::and([fixed.clone(), sensor.condition.clone(), value_formula(self.game, *var, value)]);
+                    if self.model(&[&post, &abstract_next, &turn, &candidate]).is_some() {
+                        pinned_readings.push((*var, value.clone()));
+                        fixed = candidate;
+                        break;
+                    }
+                }
+            }
+            let Some(state) = self.model(&[&post, &abstract_next, &turn, &fixed]) else { continue };
+            let observation = self.observation(&state, &pinned_readings);
             let successor = pinned(&post, &observation);
             if let Some(child) = self.visit(next, successor) {
                 return Some((self.sets[child].rank + 1, vec![(None, child)]));
