@@ -153,6 +153,24 @@ pub fn check(game: &Game, reckoned: &[VarId], timeout: Option<Duration>) -> Resu
     })
 }
 
+/// The inputs that may be reckoned, by what the model says of them: not observed
+/// always, mentioned by `init` (an input `init` leaves free has many initial values
+/// with one observation), and constrained after every environment branch (a branch
+/// that leaves it free gives it any value unseen). The rest cannot be reckoned, and
+/// leaving them out keeps the queries small (a model with 10,000 inputs nothing reads).
+fn candidates(game: &Game) -> Vec<VarId> {
+    let mentions = |formula: &Formula, var: VarId, time: Time| {
+        let mut found = false;
+        formula.for_each_var(&mut |seen, at| found |= seen == var && at == time);
+        found
+    };
+    game.inputs()
+        .filter(|&var| !game.always_observed(var))
+        .filter(|&var| mentions(&game.init, var, Time::Current))
+        .filter(|&var| game.environment.iter().all(|branch| mentions(&branch.update, var, Time::Next)))
+        .collect()
+}
+
 /// Why the search could not finish: z3 answered unknown (with its reason).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Undecided(pub String);
@@ -164,13 +182,15 @@ pub struct Undecided(pub String);
 /// landing states disagree, which no reckoned set can contain (its inputs agree before
 /// the move, so they agree after it), until no query has a counterexample.
 pub fn largest(game: &Game, timeout: Option<Duration>) -> Result<Vec<VarId>, Undecided> {
-    let mut reckoned: Vec<VarId> = game.inputs().filter(|&var| !game.always_observed(var)).collect();
+    let deadline = timeout.and_then(|timeout| std::time::Instant::now().checked_add(timeout));
+    let mut reckoned = candidates(game);
     crate::smt::in_fresh_context(|| {
         let mut encoder = Encoder::new(game);
         while !reckoned.is_empty() {
             let mut dropped = Vec::new();
             for (_, query, (a, b)) in step_queries(game, &reckoned) {
-                if crate::smt::past_deadline() {
+                if crate::smt::past_deadline() || deadline.is_some_and(|deadline| std::time::Instant::now() >= deadline)
+                {
                     return Err(Undecided("timeout".to_string()));
                 }
                 let solver = SmtSolver::new(Phase::Abstraction, timeout);

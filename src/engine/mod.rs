@@ -368,7 +368,9 @@ impl Engine {
     /// The engine for `game`, with the inputs the system reckons observed (see
     /// [`Engine::plain`] for the game exactly as given).
     pub fn new(game: Game, limits: Limits) -> Self {
-        match crate::certify::reckoning::largest(&game, limits.timeout) {
+        // The search counts towards the run's time.
+        let started = Instant::now();
+        let mut engine = match crate::certify::reckoning::largest(&game, limits.timeout) {
             Ok(inputs) if inputs.is_empty() => Engine::plain(game, limits),
             Ok(inputs) => {
                 let mut engine = Engine::plain(game.with_observed(&inputs), limits);
@@ -380,7 +382,9 @@ impl Engine {
                 engine.reckoning_undecided = Some(reason);
                 engine
             }
-        }
+        };
+        engine.started = started;
+        engine
     }
 
     /// The engine for `game` as given, every sensor as the model states it: no input is

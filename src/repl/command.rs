@@ -72,6 +72,9 @@ pub enum Command {
     Engine(Option<crate::engine::EngineChoice>),
     /// `:widening [on|off]`: show or set whether refinement widens families of bounds.
     Widening(Option<bool>),
+    /// `:reckoning [on|off]`: show or set whether hidden inputs the system can work out
+    /// are reckoned (solved as observed).
+    Reckoning(Option<bool>),
     Help(Option<String>),
     Quit,
 }
@@ -240,6 +243,13 @@ pub const COMMANDS: &[CommandInfo] = &[
         usage: ":widening [on|off]",
         summary: "show or set whether a family of bounds that refinement walks one step per iteration is added up to the bound that ends it (on by default; off is the paper's plain refinement, as psg solve --no-widening)",
         example: ":widening off",
+    },
+    CommandInfo {
+        name: "reckoning",
+        aliases: &[],
+        usage: ":reckoning [on|off]",
+        summary: "show or set whether inputs the system does not see but can work out from what it has seen (dead reckoning) are solved as observed (on by default; off solves the game as its sensors say, as psg solve --no-reckoning); setting it restarts the model",
+        example: ":reckoning off",
     },
     CommandInfo {
         name: "sat",
@@ -420,6 +430,12 @@ impl FromStr for Command {
                 "" => Ok(Command::Widening(None)),
                 "on" => Ok(Command::Widening(Some(true))),
                 "off" => Ok(Command::Widening(Some(false))),
+                text => Err(usage(&format!("`{text}` is not `on` or `off`"))),
+            },
+            "reckoning" => match argument {
+                "" => Ok(Command::Reckoning(None)),
+                "on" => Ok(Command::Reckoning(Some(true))),
+                "off" => Ok(Command::Reckoning(Some(false))),
                 text => Err(usage(&format!("`{text}` is not `on` or `off`"))),
             },
             "sat" => Ok(Command::Sat(required("a formula")?)),

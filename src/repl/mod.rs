@@ -80,6 +80,9 @@ pub struct Options {
     pub engine: EngineChoice,
     /// See `Engine::widening`; `:widening` changes it.
     pub widening: bool,
+    /// Reckon hidden inputs (`Engine::new`) or not (`Engine::plain`); `:reckoning`
+    /// changes it.
+    pub reckoning: bool,
 }
 
 impl Default for Options {
@@ -92,6 +95,7 @@ impl Default for Options {
             whole_game: false,
             engine: EngineChoice::Cegar,
             widening: true,
+            reckoning: true,
         }
     }
 }
@@ -101,7 +105,8 @@ impl Default for Options {
 /// `source` is the model the game was checked from: verdicts are checked against it as
 /// written, lowered a second time, as `psg solve` checks them.
 fn new_engine(options: &Options, game: crate::ir::Game, source: &str) -> (Engine, Option<String>) {
-    let mut engine = Engine::new(game, options.limits);
+    let mut engine =
+        if options.reckoning { Engine::new(game, options.limits) } else { Engine::plain(game, options.limits) };
     let model = crate::syntax::parse(source).model;
     engine.as_written = Some(crate::check::reference::lower_as_written(&model).map_err(|error| error.to_string()));
     engine.whole_game = options.whole_game;
@@ -111,6 +116,16 @@ fn new_engine(options: &Options, game: crate::ir::Game, source: &str) -> (Engine
         .err()
         .map(|not_applicable| format!("note: {not_applicable}; :step refines abstractions instead\n"));
     (engine, note)
+}
+
+/// The inputs the engine reckons, in words, for `:load`, `:observe` and `:reckoning`.
+fn reckoned_line(reckoning: &crate::engine::Reckoning) -> String {
+    let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
+    format!(
+        "reckoned: {} (not observed always, but the initial condition and the observations determine {}: solved as observed; :reckoning off solves the game as its sensors say)\n",
+        names.join(", "),
+        if names.len() == 1 { "it" } else { "them" }
+    )
 }
 
 /// What the engine of a session is, for `:load` and `:engine`.
@@ -345,6 +360,7 @@ impl Session {
             Command::Design => self.design(),
             Command::Engine(choice) => self.engine(choice),
             Command::Widening(setting) => self.widening(setting),
+            Command::Reckoning(setting) => self.reckoning(setting),
             other => match self.loaded.as_mut() {
                 None => Output::error("error: no model loaded; use :load FILE"),
                 Some(_) => self.with_model(other),
@@ -364,6 +380,7 @@ impl Session {
             Command::Reload(edits) => self.reload(edits),
             Command::Reset => self.reset(),
             Command::Widening(setting) => self.widening(setting),
+            Command::Reckoning(setting) => self.reckoning(setting),
             Command::Engine(choice) => self.engine(choice),
             Command::Step(count) => self.step(Some(count)),
             Command::Run => self.step(None),
@@ -420,13 +437,7 @@ impl Session {
     fn engine_lines(loaded: &Loaded) -> String {
         let mut text = loaded.engine_note.clone().unwrap_or_default();
         if let Some(reckoning) = &loaded.engine.reckoning {
-            let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
-            let _ = writeln!(
-                text,
-                "reckoned: {} (not observed always, but the initial condition and the observations determine {}: solved as observed)",
-                names.join(", "),
-                if names.len() == 1 { "it" } else { "them" }
-            );
+            text.push_str(&reckoned_line(reckoning));
         }
         if loaded.engine.method == Method::Symbolic {
             text.push_str(engine_text(&loaded.engine));
@@ -478,7 +489,8 @@ impl Session {
 
     fn reset(&mut self) -> Output {
         let Some(loaded) = self.loaded.as_mut() else { return Output::error("error: no model loaded") };
-        let game = loaded.engine.game.clone();
+        // The model as loaded, not the game with reckoned inputs observed.
+        let game = loaded.engine.model().clone();
         (loaded.engine, loaded.engine_note) = new_engine(&self.options, game, &loaded.source);
         loaded.history.clear();
         let text = if loaded.engine.method == Method::Symbolic {
@@ -503,6 +515,31 @@ impl Session {
         } else {
             "widening off: each iteration adds only the predicates its counterexample gives, as in the paper\n"
         })
+    }
+
+    /// `:reckoning [on|off]`: for this session; a change restarts the model loaded, whose
+    /// game it changes.
+    fn reckoning(&mut self, setting: Option<bool>) -> Output {
+        let changed = setting.is_some_and(|on| on != self.options.reckoning);
+        if let Some(on) = setting {
+            self.options.reckoning = on;
+        }
+        let mut text = if self.options.reckoning {
+            "reckoning on: inputs the system does not see but can work out from what it has seen are solved as observed\n"
+        } else {
+            "reckoning off: the game is solved as its sensors say\n"
+        }
+        .to_string();
+        if changed && self.loaded.is_some() {
+            let restarted = self.with_model(Command::Reset);
+            text.push_str(&restarted.text);
+            if let Some(loaded) = self.loaded.as_ref() {
+                if let Some(reckoning) = &loaded.engine.reckoning {
+                    text.push_str(&reckoned_line(reckoning));
+                }
+            }
+        }
+        Output::ok(text)
     }
 
     fn engine(&mut self, choice: Option<EngineChoice>) -> Output {

@@ -162,12 +162,20 @@ fn a_safety_loss_inside_a_reach_game_is_a_certified_counterexample() {
     // strategy ends unsafe, so the tree is the safety game's counter-strategy.
     let drift = "game drift\nenum Move { m, n }\ninput x: int[0..6]\noutput u: Move\nobserve x never\ninit x == 0\n\
                  environment { when true: x' == x + 1 }\nalways not x == 5\neventually x == 3\n";
-    let mut engine = Engine::new(game(drift), limits());
+    // (x is reckoned: known from the start and moved as the system sees. Solved as
+    // written, the abstraction's tree is what this test is about.)
+    let mut engine = Engine::plain(game(drift), limits());
     let verdict = engine.run();
     assert!(matches!(verdict, Verdict::Unrealizable(_)), "{verdict:?}");
     let certificate = engine.certificate.as_ref().expect("a certificate");
     assert!(certificate.reach.is_none(), "a refutation of the safety part");
     assert!(check(&engine.game, certificate, None).is_ok());
+    // Reckoned, it is a full-information game, lost as well, with its certificate.
+    let mut reckoned = Engine::new(game(drift), limits());
+    assert!(matches!(reckoned.run(), Verdict::Unrealizable(_)));
+    let certificate = reckoned.certificate.as_ref().expect("a certificate");
+    assert_eq!(certificate.reckoned, ["x"]);
+    assert!(check(reckoned.model(), certificate, None).is_ok());
     // A wall at 3 between the robot and the dock: the robot cannot dock. Whatever the
     // engine concludes, it is not realizable, and a refutation is certified.
     let blocked = example().replace("always not x == 0 || x == 9", "always not x == 0 || x == 9 || x == 3");
@@ -175,7 +183,7 @@ fn a_safety_loss_inside_a_reach_game_is_a_certified_counterexample() {
     let verdict = engine.run();
     assert!(!matches!(verdict, Verdict::Realizable), "{verdict:?}");
     if let Verdict::Unrealizable(_) = verdict {
-        assert!(engine.certificate.as_ref().is_some_and(|c| check(&engine.game, c, None).is_ok()));
+        assert!(engine.certificate.as_ref().is_some_and(|c| check(engine.model(), c, None).is_ok()));
     }
 }
 

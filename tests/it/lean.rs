@@ -52,7 +52,7 @@ fn the_engine_finds_the_pour_models_unrealizable_in_one_iteration_with_a_checked
         // The certificate is the selected tree's counter-strategy; the checker accepts
         // it again from the model alone.
         let certificate = engine.certificate.clone().unwrap_or_else(|| panic!("{name}: no certificate"));
-        let checked = psg::certify::check(&engine.game, &certificate, Some(Duration::from_secs(60)));
+        let checked = psg::certify::check(engine.model(), &certificate, Some(Duration::from_secs(60)));
         assert!(checked.is_ok(), "{name}: {checked:?}");
     }
 }

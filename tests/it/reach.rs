@@ -88,7 +88,7 @@ fn abstraction_refinement_decides_a_reach_goal_with_a_ranked_controller() {
     // The controller's memory states carry the ranking, checked again here.
     let certificate = engine.certificate.as_ref().expect("a certificate");
     assert!(matches!(certificate.reach, Some(Reach::MemoryRanks { .. })), "{:?}", certificate.reach);
-    assert!(check(&engine.game, certificate, None).is_ok());
+    assert!(check(engine.model(), certificate, None).is_ok());
 }
 
 #[test]
@@ -99,8 +99,11 @@ fn auto_picks_the_symbolic_engine_for_reach_without_the_safety_probe() {
     assert_eq!(engine.method, Method::Symbolic);
     // With x hidden, auto picks abstraction refinement, which now solves reach games
     // (`tests/it/lasso.rs`); it is not refused.
+    // (The robot's x starts known and only the system moves it, so x is reckoned:
+    // `Engine::new` would solve the game as observed. `Engine::plain` keeps it hidden.)
     let hidden = rail("eventually x == 6").replace("observe x always", "observe x when x >= 5");
-    let mut engine = Engine::new(game(&hidden), limits());
+    assert_eq!(Engine::new(game(&hidden), limits()).choose(EngineChoice::Auto), Ok(Method::Symbolic));
+    let mut engine = Engine::plain(game(&hidden), limits());
     assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Cegar));
     match engine.run() {
         Verdict::Realizable => assert!(engine.certificate.is_some()),
@@ -150,7 +153,7 @@ fn the_symbolic_engine_decides_reach_avoid_with_checked_certificates() {
     // Four rounds of a system and an environment move: layers 0 to 8 at least, unless
     // a round was accelerated (the layers' bound on x grows by one a round).
     assert!(layers.len() >= 9 || !accelerated.is_empty(), "{} layers", layers.len());
-    assert!(check(&engine.game, certificate, None).is_ok());
+    assert!(check(engine.model(), certificate, None).is_ok());
     // A wall at 4 cuts the way: a trap, checked.
     let (verdict, engine) = solved(&rail_with("x == 0 || x == 4", "x == 6"));
     assert_eq!(verdict, "unrealizable");
@@ -344,7 +347,8 @@ fn a_ranking_proves_nothing_where_the_system_cannot_see_the_state() {
     // layers beside it: each part holds alone, but no blind strategy docks.
     let hidden = game(&rail_with("x == 0", "x == 6").replace("observe x always", "observe x never"));
     let (_, certificate, layers) = rail_certificate();
-    let mut blind = Engine::new(game(&rail("").replace("observe x always", "observe x never")), limits());
+    // Solved as its sensors say (x would be reckoned: it starts known).
+    let mut blind = Engine::plain(game(&rail("").replace("observe x always", "observe x never")), limits());
     assert!(matches!(blind.run(), Verdict::Realizable));
     let blind = blind.certificate.expect("a controller").with_reach(Reach::Ranking { layers, accelerated: Vec::new() });
     let rejection = check(&hidden, &blind, None).expect_err("the layers need x");

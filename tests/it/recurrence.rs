@@ -115,8 +115,10 @@ fn abstraction_refinement_refuses_recurrence_and_persistence_with_a_typed_reason
         assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Symbolic));
         assert!(!engine.probe, "the probe is abstraction refinement, which ignores the goal");
         // With x hidden, auto falls back to abstraction refinement, which refuses.
+        // (Solved as its sensors say: x starts known and only the system moves it, so
+        // `Engine::new` would reckon it.)
         let hidden = rail(goal).replace("observe x always", "observe x never");
-        let mut engine = Engine::new(game(&hidden), limits());
+        let mut engine = Engine::plain(game(&hidden), limits());
         assert_eq!(engine.choose(EngineChoice::Auto), Ok(Method::Cegar));
         assert!(matches!(engine.run(), Verdict::Inconclusive(reason) if reason.kind() == "unsupported-objective"));
     }
