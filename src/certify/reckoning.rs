@@ -184,6 +184,10 @@ pub struct Undecided(pub String);
 pub fn largest(game: &Game, timeout: Option<Duration>) -> Result<Vec<VarId>, Undecided> {
     let deadline = timeout.and_then(|timeout| std::time::Instant::now().checked_add(timeout));
     let mut reckoned = candidates(game);
+    // No candidate, no solver: a fresh z3 context costs more than a small game's run.
+    if reckoned.is_empty() {
+        return Ok(reckoned);
+    }
     crate::smt::in_fresh_context(|| {
         let mut encoder = Encoder::new(game);
         while !reckoned.is_empty() {
