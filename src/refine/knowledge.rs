@@ -309,14 +309,13 @@ impl Search<'_> {
         for next in self.candidates(at, &abstract_move.successors) {
             let abstract_next = knowledge_formula(self.predicates, &self.abstract_game.sets[next]);
             let turn = Formula::Turn(Player::System);
-            if self.model(&[&post, &abstract_next, &turn]).is_none() {
-                continue;
-            }
+            let Some(mut state) = self.model(&[&post, &abstract_next, &turn]) else { continue };
             // Each reading at its value in the initial observation where the environment
             // can put it there, else as it was, else as a model has it: knowledge reached
             // along different letters then meets again even where the system's own moves
             // change what it reads (a robot's observed row that the environment can
-            // move back, in the update and phase encodings of the box game).
+            // move back, in the update and phase encodings of the box game). `state`
+            // satisfies the readings pinned so far: a value it has needs no check.
             let mut pinned_readings: Vec<(VarId, Value)> = Vec::new();
             let mut fixed = Formula::Const(true);
             for (sensor, (var, before_value)) in self.game.sensors.iter().zip(&readings) {
@@ -328,16 +327,24 @@ impl Search<'_> {
                 let root_value =
                     self.root_readings.iter().find(|(root_var, _)| root_var == var).map(|(_, v)| v.clone());
                 for value in root_value.iter().chain([before_value]) {
-                    let candidate =
-                        Formula::and([fixed.clone(), sensor.condition.clone(), value_formula(self.game, *var, value)]);
-                    if self.model(&[&post, &abstract_next, &turn, &candidate]).is_some() {
-                        pinned_readings.push((*var, value.clone()));
-                        fixed = candidate;
-                        break;
+                    let pin = Formula::and([sensor.condition.clone(), value_formula(self.game, *var, value)]);
+                    let holds = state[var.0] == *value
+                        && crate::ir::eval::eval_formula(
+                            &sensor.condition,
+                            &crate::ir::eval::Valuation::current(&state, Player::System),
+                        );
+                    let candidate = Formula::and([fixed.clone(), pin]);
+                    if !holds {
+                        match self.model(&[&post, &abstract_next, &turn, &candidate]) {
+                            Some(witness) => state = witness,
+                            None => continue,
+                        }
                     }
+                    pinned_readings.push((*var, value.clone()));
+                    fixed = candidate;
+                    break;
                 }
             }
-            let Some(state) = self.model(&[&post, &abstract_next, &turn, &fixed]) else { continue };
             let observation = self.observation(&state, &pinned_readings);
             let successor = pinned(&post, &observation);
             if let Some(child) = self.visit(next, successor) {
