@@ -180,6 +180,10 @@ pub struct RunSummary {
     pub iterations: usize,
     pub predicates: usize,
     pub seconds: f64,
+    /// The inputs the run reckoned (`certify::reckoning`): not observed always, but
+    /// worked out from the observations, so solved as observed.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub reckoned: Vec<String>,
 }
 
 /// How an input is observed in the model: `always`, `never` or `when φ`.
@@ -459,6 +463,7 @@ impl Designer {
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,
+                    reckoned: Vec::new(),
                 },
                 None,
             );
@@ -490,6 +495,7 @@ impl Designer {
             },
             predicates: engine.predicates.len(),
             seconds: started.elapsed().as_secs_f64(),
+            reckoned: engine.reckoning.as_ref().map_or_else(Vec::new, |reckoning| reckoning.names()),
         };
         (summary, Some(engine))
     }
@@ -1347,6 +1353,7 @@ impl SetSolver<'_> {
                     iterations: 0,
                     predicates: 0,
                     seconds: 0.0,
+                    reckoned: Vec::new(),
                 };
                 (summary, Outcome::Inconclusive(reason))
             }

@@ -25,6 +25,12 @@ fn run_line(run: &RunSummary) -> String {
             run.seconds
         ),
     };
+    if !run.reckoned.is_empty() {
+        // Inside the parenthesis: `... s)` becomes `... s; reckoned: `y0`)`.
+        line.pop();
+        let names: Vec<String> = run.reckoned.iter().map(|name| format!("`{name}`")).collect();
+        let _ = write!(line, "; reckoned: {})", names.join(", "));
+    }
     if let Some(reason) = &run.reason {
         let _ = write!(line, ": {reason}");
     }
@@ -288,6 +294,30 @@ mod tests {
         assert_eq!(
             noisy_line(&alternative(Some("observe x within 1"), &[("2", "unrealizable"), ("1", "realizable")])),
             "observe x within 1   (within 2: unrealizable, within 1: realizable)"
+        );
+    }
+
+    /// A run that reckoned inputs says which, inside its parenthesis, before a reason.
+    #[test]
+    fn a_run_that_reckoned_inputs_names_them() {
+        let mut run = RunSummary {
+            verdict: "realizable".to_string(),
+            reason: None,
+            reason_kind: None,
+            engine: "cegar",
+            iterations: 6,
+            predicates: 22,
+            seconds: 3.76,
+            reckoned: Vec::new(),
+        };
+        assert_eq!(run_line(&run), "realizable (6 iterations, 22 predicates, 3.760 s)");
+        run.reckoned = vec!["y0".to_string(), "k".to_string()];
+        assert_eq!(run_line(&run), "realizable (6 iterations, 22 predicates, 3.760 s; reckoned: `y0`, `k`)");
+        run.engine = "symbolic";
+        run.iterations = 1;
+        assert_eq!(
+            run_line(&run),
+            "realizable (symbolic engine, 1 round of the fixpoint, 3.760 s; reckoned: `y0`, `k`)"
         );
     }
 }
