@@ -105,6 +105,47 @@ impl Expr {
         }
     }
 
+    /// Whether the expression reads one of `names`. (Import nesting is bounded, I0012,
+    /// so the recursion is too.)
+    pub fn mentions(&self, names: &std::collections::BTreeSet<String>) -> bool {
+        match self {
+            Expr::Bool(_) | Expr::Number(_) => false,
+            Expr::Var(name) => names.contains(name),
+            Expr::Not(a) | Expr::Neg(a) | Expr::Abs(a) => a.mentions(names),
+            Expr::And(parts) | Expr::Or(parts) | Expr::Add(parts) | Expr::Sub(parts) | Expr::Mul(parts) => {
+                parts.iter().any(|part| part.mentions(names))
+            }
+            Expr::Implies(a, b) | Expr::Iff(a, b) | Expr::Compare(_, a, b) | Expr::Div(a, b) => {
+                a.mentions(names) || b.mentions(names)
+            }
+            Expr::Ite(c, a, b) => c.mentions(names) || a.mentions(names) || b.mentions(names),
+        }
+    }
+
+    /// The expression with each of `names` read in the next state (`x'`).
+    pub fn primed(&self, names: &std::collections::BTreeSet<String>) -> Expr {
+        let each = |parts: &[Expr]| parts.iter().map(|part| part.primed(names)).collect::<Vec<_>>();
+        let one = |a: &Expr| Box::new(a.primed(names));
+        match self {
+            Expr::Bool(_) | Expr::Number(_) => self.clone(),
+            Expr::Var(name) if names.contains(name) => Expr::Var(format!("{name}'")),
+            Expr::Var(_) => self.clone(),
+            Expr::Not(a) => Expr::Not(one(a)),
+            Expr::Neg(a) => Expr::Neg(one(a)),
+            Expr::Abs(a) => Expr::Abs(one(a)),
+            Expr::And(parts) => Expr::And(each(parts)),
+            Expr::Or(parts) => Expr::Or(each(parts)),
+            Expr::Add(parts) => Expr::Add(each(parts)),
+            Expr::Sub(parts) => Expr::Sub(each(parts)),
+            Expr::Mul(parts) => Expr::Mul(each(parts)),
+            Expr::Implies(a, b) => Expr::Implies(one(a), one(b)),
+            Expr::Iff(a, b) => Expr::Iff(one(a), one(b)),
+            Expr::Compare(op, a, b) => Expr::Compare(*op, one(a), one(b)),
+            Expr::Div(a, b) => Expr::Div(one(a), one(b)),
+            Expr::Ite(c, a, b) => Expr::Ite(one(c), one(a), one(b)),
+        }
+    }
+
     fn strength(&self) -> u8 {
         match self {
             Expr::Bool(_) | Expr::Number(_) | Expr::Var(_) | Expr::Ite(..) | Expr::Abs(_) => ATOM,

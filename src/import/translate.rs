@@ -835,6 +835,27 @@ struct Written<'a> {
     objective: Objective,
 }
 
+/// Whether the fused encoding may let the environment pick the inputs in the move that
+/// reads them rather than in the move before: when no choice of the system's depends on
+/// them (every leaf with two or more choices reads no input, in its conditions or its
+/// values). The game's step lets the system see the inputs before it picks; where its
+/// pick does not depend on them, seeing them one move later, in the state the move
+/// leads to, changes nothing, and the inputs of the state before are then read by no
+/// formula. On neider-follow (inputs `stax`, `stay`, `incx`, `incy` pick robot 1's
+/// step where the system has no choice) the symbolic regions fell from 86,600 atoms
+/// to 22,973, and abstraction refinement went from a strategy too large to check to a
+/// verdict.
+fn fresh_inputs(encoding: Encoding, inputs: &[&Variable], leaves: &[Leaf]) -> bool {
+    if encoding != Encoding::Fused || inputs.is_empty() {
+        return false;
+    }
+    let names: BTreeSet<String> = inputs.iter().map(|v| v.psg.clone()).collect();
+    leaves.iter().filter(|leaf| leaf.moves.len() > 1).all(|leaf| {
+        !leaf.path.iter().any(|condition| condition.mentions(&names))
+            && leaf.moves.iter().all(|step| step.assignments.iter().all(|(_, value)| !value.mentions(&names)))
+    })
+}
+
 fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Written<'_>, mut names: Names) -> String {
     let Written { file_name, game_name, encoding, objective } = written;
     let type_name = names.fresh("Location");
@@ -845,6 +866,7 @@ fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Writ
     let locations = &translator.locations;
     let inputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Input).collect();
     let outputs: Vec<&Variable> = variables.iter().filter(|v| v.role == Role::Output).collect();
+    let fresh = fresh_inputs(encoding, &inputs, leaves);
     // Safety: the locations of value 0 are to be avoided; reach: those of nonzero value
     // are to be reached (rpgsolve's `extractPos`, the same set for both).
     let unsafe_locations: Vec<&Location> = locations.iter().filter(|l| l.value == 0).collect();
@@ -871,6 +893,11 @@ fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Writ
     line("//");
     for text in encoding_note(encoding, &location, &choice) {
         line(&format!("// {text}"));
+    }
+    if fresh {
+        line("//");
+        line("// No choice of the system's depends on the inputs, so the environment picks them in");
+        line("// the move that reads them (primed there): the system sees them in the state after.");
     }
     if !names.renamed.is_empty() {
         line("//");
@@ -924,30 +951,36 @@ fn write(translator: &Translator, leaves: &[Leaf], initial: usize, written: Writ
         Expr::compare(Comparison::Equal, Expr::Var(location.clone()), Expr::Var(locations[index].psg.clone()))
     };
     let frees: Vec<Expr> = inputs.iter().map(|v| Expr::Var(format!("free {}", v.psg))).collect();
+    let input_names: BTreeSet<String> = inputs.iter().map(|v| v.psg.clone()).collect();
     let mut clauses: Vec<(usize, String)> = Vec::new();
     for leaf in leaves {
         let count = leaf.moves.len();
+        // With fresh inputs, the conditions that read them are the environment's
+        // choice in this move (the inputs primed), the rest the branch's guard.
+        let (guard_path, drawn): (Vec<Expr>, Vec<Expr>) = if fresh {
+            leaf.path.iter().cloned().partition(|condition| !condition.mentions(&input_names))
+        } else {
+            (leaf.path.clone(), Vec::new())
+        };
         for (number, step) in leaf.moves.iter().enumerate() {
             let number = number + 1;
             let mut condition = vec![at(leaf.location)];
-            condition.extend(leaf.path.iter().cloned());
+            condition.extend(guard_path.iter().cloned());
             if count > 1 {
                 // The last choice also takes the letters past it.
                 let op = if number < count || count == choices { Comparison::Equal } else { Comparison::GreaterEqual };
                 condition.push(Expr::compare(op, Expr::Var(choice.clone()), Expr::Number(number.to_string())));
             }
-            let mut body: Vec<Expr> = step
-                .assignments
-                .iter()
-                .map(|(index, value)| {
-                    let next = Expr::Var(format!("{}'", variables[*index].psg));
-                    if variables[*index].sort == Sort::Bool {
-                        Expr::Iff(Box::new(next), Box::new(value.clone()))
-                    } else {
-                        Expr::compare(Comparison::Equal, next, value.clone())
-                    }
-                })
-                .collect();
+            let mut body: Vec<Expr> = drawn.iter().map(|condition| condition.primed(&input_names)).collect();
+            body.extend(step.assignments.iter().map(|(index, value)| {
+                let value = if fresh { value.primed(&input_names) } else { value.clone() };
+                let next = Expr::Var(format!("{}'", variables[*index].psg));
+                if variables[*index].sort == Sort::Bool {
+                    Expr::Iff(Box::new(next), Box::new(value))
+                } else {
+                    Expr::compare(Comparison::Equal, next, value)
+                }
+            }));
             body.push(Expr::compare(
                 Comparison::Equal,
                 Expr::Var(format!("{location}'")),
@@ -1251,5 +1284,34 @@ mod tests {
         let chain = "if (< x 1) then bad else ".repeat(depth - 1);
         let deepest = format!("{chain}if (< {term} 1) then l else bad");
         assert!(model(&deepest, Encoding::Update).is_ok());
+    }
+    /// Inputs read only where the system has one choice are picked by the environment
+    /// in the move that reads them; one read above a system choice keeps the game's
+    /// order (the system sees them first).
+    #[test]
+    fn inputs_no_choice_depends_on_are_picked_in_the_move_that_reads_them() {
+        let fresh = model("if a then sys (((r (+ r d))) l) else sys (((x 0)) bad)", Encoding::Fused)
+            .unwrap_or_else(|d| panic!("{d:?}"));
+        let lines: Vec<&str> = fresh.lines().filter(|l| l.starts_with("  when loc == l")).map(str::trim).collect();
+        assert_eq!(
+            lines,
+            [
+                "when loc == l: a' && r' == r + d' && loc' == l && free a && free d",
+                "when loc == l: !a' && x' == 0 && loc' == bad && free a && free d",
+            ]
+        );
+        assert!(fresh.contains("the environment picks them in"), "{fresh}");
+        // A choice under `a`: the system must see `a` before it picks.
+        let seen = model("if a then sys (((x 1)) l ((x 2)) l) else sys (((x 0)) bad)", Encoding::Fused)
+            .unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(seen.contains("when loc == l && a && choice == 1: x' == 1"), "{seen}");
+        assert!(!seen.contains("a'"), "{seen}");
+        // A choice whose value reads an input: the same.
+        let valued = model("sys (((r d)) l ((x 0)) l)", Encoding::Fused).unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(valued.contains("choice == 1: r' == d && "), "{valued}");
+        // The update encoding keeps the game's order always.
+        let update = model("if a then sys (((x 1)) l) else sys (((x 0)) bad)", Encoding::Update)
+            .unwrap_or_else(|d| panic!("{d:?}"));
+        assert!(!update.contains("a'"), "{update}");
     }
 }

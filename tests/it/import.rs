@@ -172,7 +172,9 @@ fn long_conditions_import_and_too_many_choices_are_refused() {
         conjuncts.join(" ")
     );
     let model = import(&chain, "chain.rpg", Encoding::default()).unwrap_or_else(|d| panic!("{d:?}"));
-    assert!(model.contains("a >= 0 && a >= 1") && model.contains("&& a >= 19999"), "the chain is cut");
+    // (The system has no choice where `a` is read, so the environment picks it there:
+    // primed.)
+    assert!(model.contains("a' >= 0 && a' >= 1") && model.contains("&& a' >= 19999"), "the chain is cut");
     let choices: Vec<String> = (0..5_000).map(|k| format!("((x {k})) l")).collect();
     let many = format!("type Safety\noutput x Int\nloc l 1\ninit l\ntrans l sys ({})\n", choices.join(" "));
     let refused = import(&many, "many.rpg", Encoding::default()).err().unwrap_or_default();
