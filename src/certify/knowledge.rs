@@ -220,15 +220,7 @@ fn queries(game: &Game, strategy: &KnowledgeStrategy<Formula>, letters: &[Vec<Op
 /// the same outputs and turn, and every sensor reports in both or in neither, with the
 /// same reading.
 pub(super) fn same_observation(game: &Game) -> Formula {
-    let equal = |var: VarId| match game.var(var).sort {
-        Sort::Bool => {
-            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Current)), Box::new(Formula::BoolVar(var, Time::Next)))
-        }
-        Sort::Enum(_) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Var(var, Time::Next)),
-        Sort::Int | Sort::Real => {
-            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Current), Term::Var(var, Time::Next))
-        }
-    };
+    let equal = |var: VarId| same_value(game, var);
     let mut parts: Vec<Formula> = game.outputs().map(equal).collect();
     let same_truth = |formula: &Formula| Formula::Iff(Box::new(formula.clone()), Box::new(shift_to_next(formula)));
     for sensor in &game.sensors {
@@ -246,6 +238,20 @@ pub(super) fn same_observation(game: &Game) -> Formula {
         parts.push(Formula::Implies(Box::new(sensor.condition.clone()), Box::new(same_truth(&sensor.predicate))));
     }
     Formula::and(parts)
+}
+
+/// `var` has the same value in the copy `Time::Current` reads and in the one
+/// `Time::Next` reads.
+pub(super) fn same_value(game: &Game, var: VarId) -> Formula {
+    match game.var(var).sort {
+        Sort::Bool => {
+            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Current)), Box::new(Formula::BoolVar(var, Time::Next)))
+        }
+        Sort::Enum(_) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Var(var, Time::Next)),
+        Sort::Int | Sort::Real => {
+            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Current), Term::Var(var, Time::Next))
+        }
+    }
 }
 
 /// Successor `edge` of set `set`: the set `child`, by `letter` from a system set.

@@ -26,26 +26,12 @@
 
 use std::time::Duration;
 
-use crate::ir::{Comparison, EnumTerm, Formula, Game, Player, Sort, Term, Time, VarId};
+use crate::ir::{Formula, Game, Player, Time, VarId};
 use crate::smt::{Answer, Encoder, Phase, SmtSolver};
 
 use super::controller::{Expect, Obligations, Query};
-use super::knowledge::same_observation;
+use super::knowledge::{same_observation, same_value};
 use super::{Obligation, Rejection};
-
-/// `var` has the same value in the copy `Time::Current` reads and in the one
-/// `Time::Next` reads.
-fn same_value(game: &Game, var: VarId) -> Formula {
-    match game.var(var).sort {
-        Sort::Bool => {
-            Formula::Iff(Box::new(Formula::BoolVar(var, Time::Current)), Box::new(Formula::BoolVar(var, Time::Next)))
-        }
-        Sort::Enum(_) => EnumTerm::Var(var, Time::Current).eq(EnumTerm::Var(var, Time::Next)),
-        Sort::Int | Sort::Real => {
-            Formula::Compare(Comparison::Eq, Term::Var(var, Time::Current), Term::Var(var, Time::Next))
-        }
-    }
-}
 
 /// The three kinds of query, in order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

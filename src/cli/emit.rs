@@ -39,7 +39,7 @@ pub fn emit(engine: &Engine, language: Language, file: &Path) -> bool {
         errln!(
             "error: the controller cannot be written as {}: it reads {}, which the system reckons from its observations, and generated code does not reckon yet; `psg solve --no-reckoning` looks for a controller over the sensors alone",
             language.name(),
-            reckoning.names().iter().map(|name| format!("`{name}`")).collect::<Vec<_>>().join(", ")
+            reckoning.listed()
         );
         return false;
     }

@@ -737,11 +737,10 @@ fn write_dots(engine: &Engine, dir: &Path) -> bool {
 
 /// What the system works out without a sensor, in words.
 fn reckoning_line(reckoning: &psg::engine::Reckoning) -> String {
-    let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
-    let (them, they) = if names.len() == 1 { ("it", "it is") } else { ("them", "they are") };
+    let (them, they) = if reckoning.inputs.len() == 1 { ("it", "it is") } else { ("them", "they are") };
     format!(
         "reckoned: {} (not observed always, but the initial condition and the observations determine {them}: the controller works {them} out, so {they} solved as observed)",
-        names.join(", ")
+        reckoning.listed()
     )
 }
 

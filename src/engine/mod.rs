@@ -341,6 +341,11 @@ impl Reckoning {
     pub fn names(&self) -> Vec<String> {
         self.inputs.iter().map(|&var| self.model.var(var).name.clone()).collect()
     }
+
+    /// The names quoted and listed (`` `y0`, `k` ``), for messages.
+    pub fn listed(&self) -> String {
+        self.names().iter().map(|name| format!("`{name}`")).collect::<Vec<_>>().join(", ")
+    }
 }
 
 /// Checks a certificate for the game `game` the engine solves: against the model as

@@ -318,15 +318,18 @@ impl Search<'_> {
             // satisfies the readings pinned so far: a value it has needs no check.
             let mut pinned_readings: Vec<(VarId, Value)> = Vec::new();
             let mut fixed = Formula::Const(true);
-            for (sensor, (var, before_value)) in self.game.sensors.iter().zip(&readings) {
+            // `readings` and `root_readings` are in the order of the sensors (taken out
+            // for the loop, whose checks borrow the search, and put back after it).
+            let root_readings = std::mem::take(&mut self.root_readings);
+            for ((sensor, (var, before_value)), (_, root_value)) in
+                self.game.sensors.iter().zip(&readings).zip(&root_readings)
+            {
                 // A reading is pinned only where the sensor reports it: a hidden value
                 // pinned would choose the state, not the observation.
                 if sensor.condition == Formula::Const(false) {
                     continue;
                 }
-                let root_value =
-                    self.root_readings.iter().find(|(root_var, _)| root_var == var).map(|(_, v)| v.clone());
-                for value in root_value.iter().chain([before_value]) {
+                for value in [root_value, before_value] {
                     let pin = Formula::and([sensor.condition.clone(), value_formula(self.game, *var, value)]);
                     let holds = state[var.0] == *value
                         && crate::ir::eval::eval_formula(
@@ -345,6 +348,7 @@ impl Search<'_> {
                     break;
                 }
             }
+            self.root_readings = root_readings;
             let observation = self.observation(&state, &pinned_readings);
             let successor = pinned(&post, &observation);
             if let Some(child) = self.visit(next, successor) {

@@ -120,11 +120,10 @@ fn new_engine(options: &Options, game: crate::ir::Game, source: &str) -> (Engine
 
 /// The inputs the engine reckons, in words, for `:load`, `:observe` and `:reckoning`.
 fn reckoned_line(reckoning: &crate::engine::Reckoning) -> String {
-    let names: Vec<String> = reckoning.names().iter().map(|name| format!("`{name}`")).collect();
     format!(
         "reckoned: {} (not observed always, but the initial condition and the observations determine {}: solved as observed; :reckoning off solves the game as its sensors say)\n",
-        names.join(", "),
-        if names.len() == 1 { "it" } else { "them" }
+        reckoning.listed(),
+        if reckoning.inputs.len() == 1 { "it" } else { "them" }
     )
 }
 
@@ -379,8 +378,6 @@ impl Session {
         match command {
             Command::Reload(edits) => self.reload(edits),
             Command::Reset => self.reset(),
-            Command::Widening(setting) => self.widening(setting),
-            Command::Reckoning(setting) => self.reckoning(setting),
             Command::Engine(choice) => self.engine(choice),
             Command::Step(count) => self.step(Some(count)),
             Command::Run => self.step(None),
@@ -400,7 +397,13 @@ impl Session {
             Command::Seed => self.seed(),
             Command::Sat(text) => self.sat(&text),
             Command::Export { kind, file } => self.export(kind, &file),
-            Command::Load(_) | Command::Help(_) | Command::Quit | Command::Design => Output::ok(""),
+            // `run` takes these before a model is needed.
+            Command::Load(_)
+            | Command::Help(_)
+            | Command::Quit
+            | Command::Design
+            | Command::Widening(_)
+            | Command::Reckoning(_) => Output::ok(""),
         }
     }
 
@@ -501,7 +504,6 @@ impl Session {
         Output::ok(text + loaded.engine_note.as_deref().unwrap_or_default())
     }
 
-    /// `:engine`: which engine steps, or another one chosen (a restart, as `:reset`).
     /// `:widening [on|off]`: for this session, the model loaded and those loaded later.
     fn widening(&mut self, setting: Option<bool>) -> Output {
         if let Some(on) = setting {
@@ -542,6 +544,7 @@ impl Session {
         Output::ok(text)
     }
 
+    /// `:engine`: which engine steps, or another one chosen (a restart, as `:reset`).
     fn engine(&mut self, choice: Option<EngineChoice>) -> Output {
         let Some(choice) = choice else {
             let asked = match self.options.engine {
